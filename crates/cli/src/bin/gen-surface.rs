@@ -1,0 +1,78 @@
+//! gen-surface: a self-affine random surface by Fourier filtering (paper Eq. 2).
+
+use clap::Parser;
+use gfmd::field::{check_writable, write_field, Field, Sidecar};
+use gfmd::surface::{generate, Normalisation, SurfaceSpec};
+use serde_json::json;
+use std::path::PathBuf;
+
+/// Self-affine random surface by Fourier filtering, in lattice units (a = 1), periodic.
+///
+/// Power spectrum ⟨|h(q)|²⟩ ∝ (qs/q)^(2H+2) for ql ≤ |q| ≤ qs, zero elsewhere, with Gaussian
+/// random amplitudes; wavenumbers are mode numbers in units of 2π/L (L = nx·a). The result is
+/// scaled so that its rms gradient is exactly --rms-slope, where the gradient is the spectral
+/// one (the exact derivative of the band-limited Fourier series; `surface-stats` also prints the
+/// forward-difference value). Modes on the Nyquist lines are left empty. Writes OUT.npy
+/// (float64, shape (ny, nx)) and OUT.json with every parameter.
+#[derive(Parser)]
+#[command(version, about, long_about)]
+struct Args {
+    /// Grid size N (square N×N); see --nx/--ny for rectangles.
+    #[arg(long, required_unless_present_all = ["nx", "ny"])]
+    n: Option<usize>,
+    /// Columns (x); overrides --n.
+    #[arg(long)]
+    nx: Option<usize>,
+    /// Rows (y); overrides --n.
+    #[arg(long)]
+    ny: Option<usize>,
+    /// Hurst (roughness) exponent H in [0, 1].
+    #[arg(long)]
+    hurst: f64,
+    /// Long-wavelength cut-off q_l, mode number (≥ 1).
+    #[arg(long, default_value_t = 1.0)]
+    ql: f64,
+    /// Short-wavelength cut-off q_s, mode number (≤ N/2).
+    #[arg(long)]
+    qs: f64,
+    /// rms gradient of the surface (paper: 0.031).
+    #[arg(long, required_unless_present = "rms_height", conflicts_with = "rms_height")]
+    rms_slope: Option<f64>,
+    /// rms height instead of rms slope, in lattice units.
+    #[arg(long)]
+    rms_height: Option<f64>,
+    /// Random seed; the same seed gives the same surface on any number of threads.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Output .npy file ('-' for standard output, without sidecar).
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+fn main() -> std::process::ExitCode {
+    gfmd_cli::run("gen-surface", || {
+        let a = Args::parse();
+        let nx = a.nx.or(a.n).unwrap_or(0);
+        let ny = a.ny.or(a.n).unwrap_or(0);
+        let normalisation = match (a.rms_slope, a.rms_height) {
+            (Some(g), _) => Normalisation::RmsSlope(g),
+            (None, Some(h)) => Normalisation::RmsHeight(h),
+            (None, None) => return Err(gfmd::Error::input("give --rms-slope or --rms-height")),
+        };
+        let spec = SurfaceSpec { nx, ny, hurst: a.hurst, ql: a.ql, qs: a.qs, normalisation, seed: a.seed };
+        spec.validate()?;
+        check_writable(&a.output)?;
+        let h = generate(&spec)?;
+        let mut meta = Sidecar::lattice(nx, ny);
+        meta.record(
+            "gen-surface",
+            json!({
+                "nx": nx, "ny": ny, "hurst": a.hurst, "ql": a.ql, "qs": a.qs,
+                "rms_slope": a.rms_slope, "rms_height": a.rms_height, "seed": a.seed,
+                "gradient": "spectral", "version": env!("CARGO_PKG_VERSION"),
+                "command": gfmd_cli::command_line(),
+            }),
+        );
+        write_field(&a.output, &Field::new(h, meta))
+    })
+}

@@ -1,0 +1,57 @@
+//! surface-stats: rms height, rms slopes, moments, PSD and Hurst exponent of a height field.
+
+use clap::Parser;
+use gfmd::field::{read_field, write_text};
+use gfmd::stats::{radial_psd, SurfaceStats};
+use std::path::PathBuf;
+
+/// Statistics of a height field (generated or imported), as CSV on standard output.
+///
+/// Columns: nx, ny, dx, dy, unit, periodic, rms_height, mean_height, rms_slope (spectral on a
+/// periodic field, forward differences over the (nx−1)(ny−1) interior nodes on a non-periodic
+/// one), rms_slope_spectral, rms_slope_fd, skewness, excess_kurtosis, undefined_points, hurst
+/// (from the log-log slope −2(H+1) of the radially averaged PSD over the populated band) and the
+/// q range of that fit (radians per unit length). Lengths are in the field's unit.
+#[derive(Parser)]
+#[command(version, about, long_about)]
+struct Args {
+    /// Height field (.npy, with optional sidecar); '-' reads standard input.
+    input: PathBuf,
+    /// Also write the radially averaged PSD as CSV (q, q_mode, psd, modes).
+    #[arg(long)]
+    psd: Option<PathBuf>,
+    /// Logarithmic PSD bins per decade of q.
+    #[arg(long, default_value_t = 10)]
+    bins_per_decade: usize,
+    /// Omit the header row.
+    #[arg(long)]
+    no_header: bool,
+}
+
+fn main() -> std::process::ExitCode {
+    gfmd_cli::run("surface-stats", || {
+        let a = Args::parse();
+        if a.bins_per_decade == 0 {
+            return Err(gfmd::Error::input("--bins-per-decade must be at least 1"));
+        }
+        let field = read_field(&a.input)?;
+        let psd = radial_psd(&field, a.bins_per_decade);
+        let stats = SurfaceStats::compute(&field, psd.as_deref());
+        if let Some(path) = &a.psd {
+            let bins = psd.as_ref().ok_or_else(|| {
+                gfmd::Error::input_at("the PSD needs a field without undefined points (fill them first)", &a.input)
+            })?;
+            let lx = field.nx() as f64 * field.meta.dx;
+            let mut text = String::from("q,q_mode,psd,modes\n");
+            for b in bins {
+                text += &format!("{:e},{:e},{:e},{}\n", b.q, b.q * lx / (2.0 * std::f64::consts::PI), b.psd, b.modes);
+            }
+            write_text(path, &text)?;
+        }
+        if !a.no_header {
+            println!("{}", SurfaceStats::HEADER);
+        }
+        println!("{}", stats.csv_row());
+        Ok(())
+    })
+}

@@ -1,0 +1,247 @@
+//! Two-dimensional real FFT on a (ny, nx) row-major grid.
+//!
+//! Forward: a real-to-complex transform of every row (realfft), then complex transforms of every
+//! column (rustfft). The half spectrum is kept row-major, (ny, nx/2+1), which is the layout every
+//! tool here works in: no transposes are made. Columns are transformed in blocks of
+//! [`COLUMN_BLOCK`] that are gathered into a contiguous buffer, transformed and scattered back,
+//! so each cache line of the spectrum is touched once per pass. Rows and column blocks are spread
+//! over the rayon pool; the result does not depend on the thread count.
+//!
+//! [`Convolver`] fuses forward transform, multiplication by a real kernel and inverse transform
+//! (the kernel is applied while a column block is still in cache), which is the whole cost of
+//! applying the elastic Green's function once.
+
+use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
+use rayon::prelude::*;
+use rustfft::num_complex::Complex64;
+use rustfft::{Fft, FftPlanner};
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
+
+/// Columns transformed together: 16 complex doubles are four cache lines per row.
+pub const COLUMN_BLOCK: usize = 16;
+
+/// Cached plans for one grid shape.
+pub struct Fft2 {
+    pub ny: usize,
+    pub nx: usize,
+    /// nx/2 + 1: the number of non-negative x wavenumbers kept.
+    pub nkx: usize,
+    r2c: Arc<dyn RealToComplex<f64>>,
+    c2r: Arc<dyn ComplexToReal<f64>>,
+    col_fwd: Arc<dyn Fft<f64>>,
+    col_inv: Arc<dyn Fft<f64>>,
+}
+
+/// A pointer that rayon tasks may share because each task writes a disjoint set of columns.
+#[derive(Clone, Copy)]
+struct Columns(*mut Complex64);
+unsafe impl Send for Columns {}
+unsafe impl Sync for Columns {}
+
+impl Fft2 {
+    fn new(ny: usize, nx: usize) -> Self {
+        let mut real = RealFftPlanner::<f64>::new();
+        let mut cplx = FftPlanner::<f64>::new();
+        Fft2 {
+            ny,
+            nx,
+            nkx: nx / 2 + 1,
+            r2c: real.plan_fft_forward(nx),
+            c2r: real.plan_fft_inverse(nx),
+            col_fwd: cplx.plan_fft_forward(ny),
+            col_inv: cplx.plan_fft_inverse(ny),
+        }
+    }
+
+    /// Plans for a shape, built once per process and shared.
+    pub fn cached(ny: usize, nx: usize) -> Arc<Fft2> {
+        static CACHE: OnceLock<Mutex<HashMap<(usize, usize), Arc<Fft2>>>> = OnceLock::new();
+        let cache = CACHE.get_or_init(|| Mutex::new(HashMap::new()));
+        let mut map = cache.lock().unwrap_or_else(|p| p.into_inner());
+        map.entry((ny, nx)).or_insert_with(|| Arc::new(Fft2::new(ny, nx))).clone()
+    }
+
+    pub fn spectrum_len(&self) -> usize {
+        self.ny * self.nkx
+    }
+
+    /// Signed wavenumber index of spectrum row `y` (the y mode number).
+    pub fn ky_index(&self, y: usize) -> i64 {
+        signed_mode(y, self.ny)
+    }
+
+    /// Weight of column `kx` in sums over the full spectrum: the columns that stand for a
+    /// conjugate pair count twice.
+    pub fn hermitian_weight(&self, kx: usize) -> f64 {
+        if kx == 0 || (self.nx % 2 == 0 && kx == self.nx / 2) {
+            1.0
+        } else {
+            2.0
+        }
+    }
+
+    /// Row transforms of `rows` real rows of length nx (input may be shorter than ny rows: the
+    /// remaining spectrum rows are zeroed, which is zero padding in y).
+    fn rows_forward(&self, input: &[f64], row_len: usize, spec: &mut [Complex64]) {
+        let rows_in = input.len() / row_len;
+        let nkx = self.nkx;
+        let (filled, rest) = spec.split_at_mut(rows_in * nkx);
+        filled.par_chunks_mut(nkx).zip(input.par_chunks(row_len)).for_each_init(
+            || (vec![0.0; self.nx], self.r2c.make_scratch_vec()),
+            |(row, scratch), (out, inp)| {
+                row[..row_len].copy_from_slice(inp);
+                row[row_len..].fill(0.0);
+                // Lengths are right by construction, so realfft cannot fail here.
+                let _ = self.r2c.process_with_scratch(row, out, scratch);
+            },
+        );
+        rest.par_iter_mut().for_each(|c| *c = Complex64::new(0.0, 0.0));
+    }
+
+    /// Inverse row transforms of the first `rows_out` spectrum rows into real rows, keeping the
+    /// first `row_len` values of each and multiplying by `scale`.
+    fn rows_inverse(&self, spec: &mut [Complex64], out: &mut [f64], row_len: usize, scale: f64) {
+        let nkx = self.nkx;
+        let even = self.nx % 2 == 0;
+        let rows_out = out.len() / row_len;
+        spec[..rows_out * nkx].par_chunks_mut(nkx).zip(out.par_chunks_mut(row_len)).for_each_init(
+            || (vec![0.0; self.nx], self.c2r.make_scratch_vec()),
+            |(row, scratch), (inp, o)| {
+                // The imaginary parts of the kx = 0 (and Nyquist) terms are round-off of a real
+                // field; c2r requires them to be exactly zero.
+                inp[0].im = 0.0;
+                if even {
+                    inp[nkx - 1].im = 0.0;
+                }
+                let _ = self.c2r.process_with_scratch(inp, row, scratch);
+                for (d, s) in o.iter_mut().zip(row.iter()) {
+                    *d = s * scale;
+                }
+            },
+        );
+    }
+
+    /// Visit every block of columns: gather, call `work` on the gathered block (columns stored
+    /// one after another, each of length ny, `first_column` and width given), scatter back.
+    fn column_blocks(&self, spec: &mut [Complex64], work: &(dyn Fn(&mut [Complex64], usize, usize, &mut [Complex64]) + Sync)) {
+        let (ny, nkx) = (self.ny, self.nkx);
+        assert_eq!(spec.len(), ny * nkx);
+        let base = Columns(spec.as_mut_ptr());
+        let blocks = nkx.div_ceil(COLUMN_BLOCK);
+        let scratch_len = self.col_fwd.get_inplace_scratch_len().max(self.col_inv.get_inplace_scratch_len());
+        (0..blocks).into_par_iter().for_each_init(
+            || (vec![Complex64::new(0.0, 0.0); COLUMN_BLOCK * ny], vec![Complex64::new(0.0, 0.0); scratch_len]),
+            |(buf, scratch), b| {
+                let base = base;
+                let c0 = b * COLUMN_BLOCK;
+                let width = COLUMN_BLOCK.min(nkx - c0);
+                let buf = &mut buf[..width * ny];
+                // SAFETY: block b reads and writes only columns c0..c0+width of `spec`, which no
+                // other block touches, and `spec` outlives the parallel loop.
+                unsafe {
+                    for y in 0..ny {
+                        let row = base.0.add(y * nkx + c0);
+                        for c in 0..width {
+                            buf[c * ny + y] = *row.add(c);
+                        }
+                    }
+                }
+                work(buf, c0, width, scratch);
+                unsafe {
+                    for y in 0..ny {
+                        let row = base.0.add(y * nkx + c0);
+                        for c in 0..width {
+                            *row.add(c) = buf[c * ny + y];
+                        }
+                    }
+                }
+            },
+        );
+    }
+
+    /// Unnormalised forward transform: `spec[y * nkx + kx] = Σ f(x,y) e^{-2πi(kx x/nx + ky y/ny)}`.
+    pub fn forward(&self, input: &[f64], spec: &mut [Complex64]) {
+        assert_eq!(input.len(), self.ny * self.nx);
+        self.rows_forward(input, self.nx, spec);
+        let fwd = &self.col_fwd;
+        self.column_blocks(spec, &|buf, _, _, scratch| fwd.process_with_scratch(buf, scratch));
+    }
+
+    /// Inverse transform, normalised so that `inverse(forward(f)) = f`. `spec` is used as
+    /// workspace and left undefined.
+    pub fn inverse(&self, spec: &mut [Complex64], out: &mut [f64]) {
+        assert_eq!(out.len(), self.ny * self.nx);
+        let inv = &self.col_inv;
+        self.column_blocks(spec, &|buf, _, _, scratch| inv.process_with_scratch(buf, scratch));
+        self.rows_inverse(spec, out, self.nx, 1.0 / (self.nx * self.ny) as f64);
+    }
+}
+
+/// Mode number of index `i` on an axis of `n` points: 0, 1, …, n/2, −(n−1)/2, …, −1 (for even
+/// n the Nyquist index n/2 is counted as +n/2).
+pub fn signed_mode(i: usize, n: usize) -> i64 {
+    if i <= n / 2 {
+        i as i64
+    } else {
+        i as i64 - n as i64
+    }
+}
+
+/// Applies a real, even kernel in Fourier space: `out = IFFT(kernel · FFT(input))`.
+///
+/// On a periodic grid the transform grid is the field's. For a free (non-periodic) boundary the
+/// transform grid is twice the field in each direction (Hockney's zero padding): the field fills
+/// the first ny rows and nx columns, the rest is zero, and only the physical part of the result
+/// is kept, so no row transforms are spent on the padding.
+pub struct Convolver {
+    fft: Arc<Fft2>,
+    /// Field shape (rows, columns); the transform grid may be larger.
+    pub ny: usize,
+    pub nx: usize,
+    /// Kernel in column-block order: kernel_t[kx * ny_fft + y], with the 1/(nx ny) of the
+    /// inverse transform folded in.
+    kernel_t: Vec<f64>,
+    spec: Vec<Complex64>,
+}
+
+impl Convolver {
+    /// `kernel(kx_index, ky_signed_index)` on the transform grid of shape (ny_fft, nx_fft).
+    pub fn new(ny: usize, nx: usize, ny_fft: usize, nx_fft: usize, kernel: impl Fn(usize, i64) -> f64 + Sync) -> Self {
+        assert!(ny_fft >= ny && nx_fft >= nx);
+        let fft = Fft2::cached(ny_fft, nx_fft);
+        let norm = 1.0 / (ny_fft * nx_fft) as f64;
+        let mut kernel_t = vec![0.0; fft.nkx * ny_fft];
+        kernel_t.par_chunks_mut(ny_fft).enumerate().for_each(|(kx, col)| {
+            for (y, k) in col.iter_mut().enumerate() {
+                *k = kernel(kx, signed_mode(y, ny_fft)) * norm;
+            }
+        });
+        let spec = vec![Complex64::new(0.0, 0.0); fft.spectrum_len()];
+        Convolver { fft, ny, nx, kernel_t, spec }
+    }
+
+    pub fn fft(&self) -> &Fft2 {
+        &self.fft
+    }
+
+    /// `out = K * input` on the field's grid.
+    pub fn apply(&mut self, input: &[f64], out: &mut [f64]) {
+        assert_eq!(input.len(), self.ny * self.nx);
+        assert_eq!(out.len(), self.ny * self.nx);
+        let fft = &self.fft;
+        fft.rows_forward(input, self.nx, &mut self.spec);
+        let (fwd, inv) = (&fft.col_fwd, &fft.col_inv);
+        let ny_fft = fft.ny;
+        let kernel_t = &self.kernel_t;
+        fft.column_blocks(&mut self.spec, &|buf, c0, width, scratch| {
+            fwd.process_with_scratch(buf, scratch);
+            let k = &kernel_t[c0 * ny_fft..(c0 + width) * ny_fft];
+            for (z, kv) in buf.iter_mut().zip(k) {
+                *z *= *kv;
+            }
+            inv.process_with_scratch(buf, scratch);
+        });
+        fft.rows_inverse(&mut self.spec, out, self.nx, 1.0);
+    }
+}

@@ -1,0 +1,352 @@
+//! Fields on disk: `.npy` arrays (float64 heights and pressures, uint32 labels) with an optional
+//! JSON sidecar `NAME.json` beside `NAME.npy` that carries the grid spacing, unit, periodicity and
+//! provenance. Every write goes to a temporary file in the target folder and is renamed into
+//! place, so an interrupted or failed tool never leaves a half-written output behind.
+
+use crate::error::{Error, Result};
+use ndarray::Array2;
+use ndarray_npy::{ReadNpyError, ReadNpyExt, WriteNpyExt};
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+use std::fs::File;
+use std::io::{BufReader, BufWriter, Read, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+
+/// Metadata that travels with a field. Unknown keys are kept and passed on.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct Sidecar {
+    #[serde(default = "one")]
+    pub dx: f64,
+    #[serde(default = "one")]
+    pub dy: f64,
+    /// Unit of dx, dy and of the heights: "a" (lattice units) or a length unit such as "m".
+    #[serde(default = "lattice_unit")]
+    pub unit: String,
+    #[serde(default = "yes")]
+    pub periodic: bool,
+    /// Grid size as written; checked against the array on reading.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nx: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ny: Option<usize>,
+    /// One entry per tool that produced or transformed the field, keyed by tool name.
+    #[serde(default, skip_serializing_if = "Map::is_empty")]
+    pub provenance: Map<String, Value>,
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn yes() -> bool {
+    true
+}
+fn lattice_unit() -> String {
+    "a".to_string()
+}
+
+impl Default for Sidecar {
+    fn default() -> Self {
+        Sidecar {
+            dx: 1.0,
+            dy: 1.0,
+            unit: lattice_unit(),
+            periodic: true,
+            nx: None,
+            ny: None,
+            provenance: Map::new(),
+            extra: Map::new(),
+        }
+    }
+}
+
+impl Sidecar {
+    pub fn lattice(nx: usize, ny: usize) -> Self {
+        Sidecar { nx: Some(nx), ny: Some(ny), ..Default::default() }
+    }
+    /// Record what `tool` did, keeping what earlier tools recorded.
+    pub fn record(&mut self, tool: &str, what: Value) {
+        self.provenance.insert(tool.to_string(), what);
+    }
+    pub fn is_lattice(&self) -> bool {
+        self.unit == "a"
+    }
+}
+
+/// A 2D float64 field, shape (ny, nx), row = y, with its metadata.
+#[derive(Clone, Debug)]
+pub struct Field {
+    pub data: Array2<f64>,
+    pub meta: Sidecar,
+}
+
+impl Field {
+    pub fn new(data: Array2<f64>, mut meta: Sidecar) -> Self {
+        meta.ny = Some(data.nrows());
+        meta.nx = Some(data.ncols());
+        Field { data, meta }
+    }
+    pub fn nx(&self) -> usize {
+        self.data.ncols()
+    }
+    pub fn ny(&self) -> usize {
+        self.data.nrows()
+    }
+    /// Refuse a field with NaN or infinite values, saying how many and where the first is.
+    pub fn require_finite(&self, path: &Path) -> Result<()> {
+        let mut count = 0usize;
+        let mut first = None;
+        for ((y, x), v) in self.data.indexed_iter() {
+            if !v.is_finite() {
+                count += 1;
+                if first.is_none() {
+                    first = Some((y, x, *v));
+                }
+            }
+        }
+        match first {
+            None => Ok(()),
+            Some((y, x, v)) => Err(Error::input_at(
+                format!(
+                    "{count} undefined (NaN or infinite) values, the first {v} at row {y}, column {x}; \
+                     fill them first (import-surface --fill)"
+                ),
+                path,
+            )),
+        }
+    }
+}
+
+/// `surf.npy` → `surf.json`.
+pub fn sidecar_path(npy: &Path) -> PathBuf {
+    npy.with_extension("json")
+}
+
+fn is_stdio(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+/// Read the sidecar next to `npy`, or the defaults (lattice units, periodic) when there is none.
+pub fn read_sidecar(npy: &Path) -> Result<Sidecar> {
+    if is_stdio(npy) {
+        return Ok(Sidecar::default());
+    }
+    let side = sidecar_path(npy);
+    if !side.exists() {
+        return Ok(Sidecar::default());
+    }
+    let text = std::fs::read_to_string(&side).map_err(|e| Error::io("cannot read sidecar", &side, e))?;
+    let meta: Sidecar = serde_json::from_str(&text)
+        .map_err(|e| Error::input_at(format!("sidecar is not valid JSON metadata: {e}"), &side))?;
+    if !(meta.dx.is_finite() && meta.dx > 0.0 && meta.dy.is_finite() && meta.dy > 0.0) {
+        return Err(Error::input_at(
+            format!("pixel size must be positive and finite, got dx = {}, dy = {}", meta.dx, meta.dy),
+            &side,
+        ));
+    }
+    Ok(meta)
+}
+
+fn check_shape(meta: &Sidecar, ny: usize, nx: usize, npy: &Path) -> Result<()> {
+    if meta.nx.is_some_and(|n| n != nx) || meta.ny.is_some_and(|n| n != ny) {
+        return Err(Error::input_at(
+            format!(
+                "array is {ny}x{nx} (rows x columns) but its sidecar {} says {}x{}",
+                sidecar_path(npy).display(),
+                meta.ny.map_or("?".into(), |v| v.to_string()),
+                meta.nx.map_or("?".into(), |v| v.to_string())
+            ),
+            npy,
+        ));
+    }
+    if nx == 0 || ny == 0 {
+        return Err(Error::input_at("array is empty", npy));
+    }
+    Ok(())
+}
+
+fn open_input(path: &Path) -> Result<Box<dyn ReadSeek>> {
+    if is_stdio(path) {
+        // stdin cannot seek: buffer it so that several dtypes can be tried.
+        let mut bytes = Vec::new();
+        std::io::stdin()
+            .read_to_end(&mut bytes)
+            .map_err(|e| Error::io("cannot read standard input", path, e))?;
+        return Ok(Box::new(std::io::Cursor::new(bytes)));
+    }
+    let file = File::open(path).map_err(|e| Error::io("cannot open", path, e))?;
+    Ok(Box::new(BufReader::new(file)))
+}
+
+trait ReadSeek: Read + Seek {}
+impl<T: Read + Seek> ReadSeek for T {}
+
+fn npy_error(e: ReadNpyError, path: &Path) -> Error {
+    Error::input_at(format!("not a readable 2D .npy array: {e}"), path)
+}
+
+/// Read a 2D array as float64. float32 and integer arrays are converted when that is lossless.
+pub fn read_array_f64(path: &Path) -> Result<Array2<f64>> {
+    let mut r = open_input(path)?;
+    macro_rules! attempt {
+        ($t:ty, $conv:expr) => {
+            r.seek(SeekFrom::Start(0)).map_err(|e| Error::io("cannot rewind", path, e))?;
+            match Array2::<$t>::read_npy(&mut r) {
+                Ok(a) => return $conv(a),
+                Err(ReadNpyError::WrongDescriptor(_)) => {}
+                Err(e) => return Err(npy_error(e, path)),
+            }
+        };
+    }
+    let exact = |a: Array2<f64>| Ok(a);
+    attempt!(f64, exact);
+    attempt!(f32, |a: Array2<f32>| Ok(a.mapv(f64::from)));
+    attempt!(i32, |a: Array2<i32>| Ok(a.mapv(f64::from)));
+    attempt!(u32, |a: Array2<u32>| Ok(a.mapv(f64::from)));
+    attempt!(i16, |a: Array2<i16>| Ok(a.mapv(f64::from)));
+    attempt!(u16, |a: Array2<u16>| Ok(a.mapv(f64::from)));
+    attempt!(i8, |a: Array2<i8>| Ok(a.mapv(f64::from)));
+    attempt!(u8, |a: Array2<u8>| Ok(a.mapv(f64::from)));
+    let lossless = |a: Array2<i64>| {
+        if a.iter().any(|v| v.unsigned_abs() > (1u64 << 53)) {
+            Err(Error::input_at("int64 values beyond 2^53 cannot be converted to float64 without loss", path))
+        } else {
+            Ok(a.mapv(|v| v as f64))
+        }
+    };
+    attempt!(i64, lossless);
+    let lossless_u = |a: Array2<u64>| {
+        if a.iter().any(|v| *v > (1u64 << 53)) {
+            Err(Error::input_at("uint64 values beyond 2^53 cannot be converted to float64 without loss", path))
+        } else {
+            Ok(a.mapv(|v| v as f64))
+        }
+    };
+    attempt!(u64, lossless_u);
+    Err(Error::input_at(
+        "unsupported .npy dtype: expected a 2D float64 array (float32 and integers are converted)",
+        path,
+    ))
+}
+
+/// Read a float64 field and its sidecar, checking that the two agree.
+pub fn read_field(path: &Path) -> Result<Field> {
+    let data = read_array_f64(path)?;
+    let meta = read_sidecar(path)?;
+    check_shape(&meta, data.nrows(), data.ncols(), path)?;
+    Ok(Field::new(data.as_standard_layout().into_owned(), meta))
+}
+
+/// Read a cluster label map: uint32 (other unsigned or signed integer types are converted when
+/// every value fits; a float array is refused).
+pub fn read_labels(path: &Path) -> Result<(Array2<u32>, Sidecar)> {
+    let mut r = open_input(path)?;
+    let meta = read_sidecar(path)?;
+    macro_rules! attempt {
+        ($t:ty) => {
+            r.seek(SeekFrom::Start(0)).map_err(|e| Error::io("cannot rewind", path, e))?;
+            match Array2::<$t>::read_npy(&mut r) {
+                Ok(a) => {
+                    let mut out = Array2::<u32>::zeros(a.raw_dim());
+                    for (o, v) in out.iter_mut().zip(a.iter()) {
+                        *o = u32::try_from(*v).map_err(|_| {
+                            Error::input_at(format!("label {v} does not fit in uint32"), path)
+                        })?;
+                    }
+                    check_shape(&meta, out.nrows(), out.ncols(), path)?;
+                    return Ok((out.as_standard_layout().into_owned(), meta));
+                }
+                Err(ReadNpyError::WrongDescriptor(_)) => {}
+                Err(e) => return Err(npy_error(e, path)),
+            }
+        };
+    }
+    attempt!(u32);
+    attempt!(i32);
+    attempt!(u64);
+    attempt!(i64);
+    attempt!(u16);
+    attempt!(u8);
+    Err(Error::input_at("labels must be an integer .npy array (uint32); this one holds another dtype", path))
+}
+
+/// Write `bytes` produced by `fill` to `path` atomically: a temporary file in the same folder,
+/// flushed, then renamed. On error the temporary file is removed and `path` is untouched.
+pub fn atomic_write(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
+    if is_stdio(path) {
+        let stdout = std::io::stdout();
+        let mut lock = BufWriter::new(stdout.lock());
+        fill(&mut lock)?;
+        return lock.flush().map_err(|e| Error::io("cannot write standard output", path, e));
+    }
+    let tmp = temp_path(path);
+    let result = (|| {
+        let file = File::create(&tmp).map_err(|e| Error::io("cannot create output", path, e))?;
+        let mut w = BufWriter::new(file);
+        fill(&mut w)?;
+        let file = w.into_inner().map_err(|e| Error::io("cannot write output", path, e.into_error()))?;
+        file.sync_all().ok();
+        std::fs::rename(&tmp, path).map_err(|e| Error::io("cannot move output into place", path, e))
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+fn temp_path(path: &Path) -> PathBuf {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp{}", std::process::id()))
+}
+
+/// Check before a long computation that `path` can be written, so that the work is not lost
+/// at the end. Creates parent-less files nowhere; only tests the folder.
+pub fn check_writable(path: &Path) -> Result<()> {
+    if is_stdio(path) {
+        return Ok(());
+    }
+    let probe = temp_path(path);
+    match File::create(&probe) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(Error::io("cannot write output", path, e)),
+    }
+}
+
+fn write_sidecar_and(path: &Path, meta: &Sidecar, write_npy: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
+    if is_stdio(path) {
+        return atomic_write(path, write_npy);
+    }
+    let side = sidecar_path(path);
+    let json = serde_json::to_string_pretty(meta).map_err(|e| Error::Failed(format!("cannot encode sidecar: {e}")))?;
+    atomic_write(path, write_npy)?;
+    atomic_write(&side, |w| w.write_all(json.as_bytes()).map_err(|e| Error::io("cannot write", &side, e)))
+}
+
+/// Write a float64 field and its sidecar atomically.
+pub fn write_field(path: &Path, field: &Field) -> Result<()> {
+    let mut meta = field.meta.clone();
+    meta.ny = Some(field.ny());
+    meta.nx = Some(field.nx());
+    write_sidecar_and(path, &meta, |w| {
+        field.data.write_npy(w).map_err(|e| Error::Failed(format!("cannot write {}: {e}", path.display())))
+    })
+}
+
+/// Write a uint32 label map and its sidecar atomically.
+pub fn write_labels(path: &Path, labels: &Array2<u32>, meta: &Sidecar) -> Result<()> {
+    let mut meta = meta.clone();
+    meta.ny = Some(labels.nrows());
+    meta.nx = Some(labels.ncols());
+    write_sidecar_and(path, &meta, |w| {
+        labels.write_npy(w).map_err(|e| Error::Failed(format!("cannot write {}: {e}", path.display())))
+    })
+}
+
+/// Write CSV text atomically.
+pub fn write_text(path: &Path, text: &str) -> Result<()> {
+    atomic_write(path, |w| w.write_all(text.as_bytes()).map_err(|e| Error::io("cannot write", path, e)))
+}

@@ -1,0 +1,13 @@
+//! gfmd: the physics and numerics of gfmd-tools.
+//!
+//! Surfaces ([`surface`]), their statistics ([`stats`]), the elastic contact solvers
+//! ([`contact`]), contact clusters ([`clusters`]), and the file formats ([`field`], [`import`]).
+//! Nothing here parses command lines; the binaries in `gfmd-cli` are thin wrappers.
+
+pub mod error;
+pub mod fft;
+pub mod field;
+pub mod stats;
+pub mod surface;
+
+pub use error::{Error, Result};

@@ -1,0 +1,275 @@
+//! Statistics of a height field: moments, rms slopes, power spectrum and Hurst exponent.
+
+use crate::fft::{signed_mode, Fft2};
+use crate::field::Field;
+use crate::surface::spectral_mean_square_gradient;
+use rayon::prelude::*;
+use rustfft::num_complex::Complex64;
+use std::f64::consts::PI;
+
+/// Mean, standard deviation, skewness and excess kurtosis of the finite values.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Moments {
+    pub count: usize,
+    pub undefined: usize,
+    pub mean: f64,
+    pub rms: f64,
+    pub skewness: f64,
+    pub excess_kurtosis: f64,
+}
+
+pub fn moments<'a>(values: impl IntoIterator<Item = &'a f64> + Clone) -> Moments {
+    let (mut n, mut undefined, mut sum) = (0usize, 0usize, 0.0);
+    for v in values.clone() {
+        if v.is_finite() {
+            n += 1;
+            sum += v;
+        } else {
+            undefined += 1;
+        }
+    }
+    if n == 0 {
+        return Moments { undefined, mean: f64::NAN, rms: f64::NAN, skewness: f64::NAN, excess_kurtosis: f64::NAN, count: 0 };
+    }
+    let mean = sum / n as f64;
+    let (mut m2, mut m3, mut m4) = (0.0, 0.0, 0.0);
+    for v in values.into_iter().filter(|v| v.is_finite()) {
+        let d = v - mean;
+        let d2 = d * d;
+        m2 += d2;
+        m3 += d2 * d;
+        m4 += d2 * d2;
+    }
+    let nf = n as f64;
+    let (m2, m3, m4) = (m2 / nf, m3 / nf, m4 / nf);
+    Moments {
+        count: n,
+        undefined,
+        mean,
+        rms: m2.sqrt(),
+        skewness: if m2 > 0.0 { m3 / m2.powf(1.5) } else { 0.0 },
+        excess_kurtosis: if m2 > 0.0 { m4 / (m2 * m2) - 3.0 } else { 0.0 },
+    }
+}
+
+/// rms gradient from forward differences with periodic wrap-around.
+pub fn rms_slope_fd_periodic(h: &[f64], nx: usize, ny: usize, dx: f64, dy: f64) -> f64 {
+    let sum: f64 = (0..ny)
+        .into_par_iter()
+        .map(|y| {
+            let row = &h[y * nx..(y + 1) * nx];
+            let next = &h[((y + 1) % ny) * nx..((y + 1) % ny + 1) * nx];
+            (0..nx)
+                .map(|x| {
+                    let gx = (row[(x + 1) % nx] - row[x]) / dx;
+                    let gy = (next[x] - row[x]) / dy;
+                    gx * gx + gy * gy
+                })
+                .sum::<f64>()
+        })
+        .sum();
+    (sum / (nx * ny) as f64).sqrt()
+}
+
+/// rms gradient of a non-periodic map: forward differences in x and y at every node that has a
+/// right and an upper neighbour, i.e. averaged over (nx−1)(ny−1) nodes. NaN if any value used
+/// is undefined. This is the convention of the reference reader for the measured fixtures.
+pub fn rms_slope_fd_open(h: &[f64], nx: usize, ny: usize, dx: f64, dy: f64) -> f64 {
+    if nx < 2 || ny < 2 {
+        return f64::NAN;
+    }
+    let sum: f64 = (0..ny - 1)
+        .into_par_iter()
+        .map(|y| {
+            let (row, next) = (&h[y * nx..(y + 1) * nx], &h[(y + 1) * nx..(y + 2) * nx]);
+            (0..nx - 1)
+                .map(|x| {
+                    let gx = (row[x + 1] - row[x]) / dx;
+                    let gy = (next[x] - row[x]) / dy;
+                    gx * gx + gy * gy
+                })
+                .sum::<f64>()
+        })
+        .sum();
+    (sum / ((nx - 1) * (ny - 1)) as f64).sqrt()
+}
+
+/// One log-spaced bin of the radially averaged power spectrum.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PsdBin {
+    /// Mean |q| of the modes in the bin, in radians per unit length.
+    pub q: f64,
+    /// Mean of C(q) = dx dy / (nx ny) · |DFT h|², in length⁴.
+    pub psd: f64,
+    pub modes: usize,
+    /// Means of ln|q| and ln C over the bin's modes: the points the Hurst fit uses, since the
+    /// log of an exponentially distributed mode power has a q-independent bias.
+    pub mean_ln_q: f64,
+    pub mean_ln_psd: f64,
+}
+
+/// Radially averaged PSD in `bins_per_decade` logarithmic bins, over the modes that carry
+/// power (a band-limited surface has exactly empty modes, which are left out). A non-periodic
+/// field is multiplied by a Hann window first (power-preserving), so that its edges do not leak.
+/// None if the field has undefined points.
+pub fn radial_psd(field: &Field, bins_per_decade: usize) -> Option<Vec<PsdBin>> {
+    let (nx, ny) = (field.nx(), field.ny());
+    let h = field.data.as_slice()?;
+    if h.iter().any(|v| !v.is_finite()) || nx < 2 || ny < 2 {
+        return None;
+    }
+    let mean = h.iter().sum::<f64>() / h.len() as f64;
+    let mut work: Vec<f64> = h.iter().map(|v| v - mean).collect();
+    if !field.meta.periodic {
+        let wx: Vec<f64> = (0..nx).map(|i| hann(i, nx)).collect();
+        let wy: Vec<f64> = (0..ny).map(|i| hann(i, ny)).collect();
+        let norm = (wx.iter().map(|w| w * w).sum::<f64>() / nx as f64 * wy.iter().map(|w| w * w).sum::<f64>() / ny as f64).sqrt();
+        for (y, row) in work.chunks_mut(nx).enumerate() {
+            for (x, v) in row.iter_mut().enumerate() {
+                *v *= wx[x] * wy[y] / norm;
+            }
+        }
+    }
+    let fft = Fft2::cached(ny, nx);
+    let mut spec = vec![Complex64::new(0.0, 0.0); fft.spectrum_len()];
+    fft.forward(&work, &mut spec);
+    let (dx, dy) = (field.meta.dx, field.meta.dy);
+    let (lx, ly) = (nx as f64 * dx, ny as f64 * dy);
+    let norm = dx * dy / (nx * ny) as f64;
+    let power_max = spec.iter().map(|z| z.norm_sqr()).fold(0.0, f64::max);
+    if power_max == 0.0 {
+        return Some(Vec::new());
+    }
+    let q_min = 2.0 * PI / lx.max(ly);
+    let bin_of = |q: f64| ((q / q_min).log10() * bins_per_decade as f64).floor().max(0.0) as usize;
+    let q_max = PI * (1.0 / (dx * dx) + 1.0 / (dy * dy)).sqrt();
+    let nbins = bin_of(q_max) + 1;
+    let mut acc = vec![(0.0f64, 0.0f64, 0usize, 0.0f64, 0.0f64); nbins];
+    for (y, row) in spec.chunks(fft.nkx).enumerate() {
+        let qy = 2.0 * PI * signed_mode(y, ny) as f64 / ly;
+        for (kx, z) in row.iter().enumerate() {
+            let p = z.norm_sqr();
+            if (kx == 0 && y == 0) || p <= power_max * 1e-24 {
+                continue;
+            }
+            let qx = 2.0 * PI * kx as f64 / lx;
+            let q = (qx * qx + qy * qy).sqrt();
+            let w = fft.hermitian_weight(kx) as usize;
+            let b = &mut acc[bin_of(q).min(nbins - 1)];
+            b.0 += w as f64 * q;
+            b.1 += w as f64 * p * norm;
+            b.2 += w;
+            b.3 += w as f64 * q.ln();
+            b.4 += w as f64 * (p * norm).ln();
+        }
+    }
+    Some(
+        acc.into_iter()
+            .filter(|b| b.2 > 0)
+            .map(|(qs, ps, n, lq, lp)| {
+                let nf = n as f64;
+                PsdBin { q: qs / nf, psd: ps / nf, modes: n, mean_ln_q: lq / nf, mean_ln_psd: lp / nf }
+            })
+            .collect(),
+    )
+}
+
+fn hann(i: usize, n: usize) -> f64 {
+    0.5 - 0.5 * (2.0 * PI * (i as f64 + 0.5) / n as f64).cos()
+}
+
+/// Least-squares slope and intercept of y against x.
+pub fn linear_fit(x: &[f64], y: &[f64]) -> (f64, f64) {
+    weighted_linear_fit(x, y, &vec![1.0; x.len()])
+}
+
+/// Weighted least-squares slope and intercept of y against x.
+pub fn weighted_linear_fit(x: &[f64], y: &[f64], w: &[f64]) -> (f64, f64) {
+    let sw: f64 = w.iter().sum();
+    let mx = x.iter().zip(w).map(|(a, w)| a * w).sum::<f64>() / sw;
+    let my = y.iter().zip(w).map(|(b, w)| b * w).sum::<f64>() / sw;
+    let sxy: f64 = x.iter().zip(y).zip(w).map(|((a, b), w)| w * (a - mx) * (b - my)).sum();
+    let sxx: f64 = x.iter().zip(w).map(|(a, w)| w * (a - mx) * (a - mx)).sum();
+    let slope = sxy / sxx;
+    (slope, my - slope * mx)
+}
+
+/// Hurst exponent from the log-log slope −2(H+1) of the radially averaged PSD, fitted over all
+/// populated bins, each weighted by its number of modes (the inverse variance of its mean
+/// log-power, since each mode's log-power scatters by π/√6 whatever q). Returns (H, q_min, q_max of the fit) or None with fewer than three bins.
+pub fn hurst_from_psd(bins: &[PsdBin]) -> Option<(f64, f64, f64)> {
+    if bins.len() < 3 {
+        return None;
+    }
+    let x: Vec<f64> = bins.iter().map(|b| b.mean_ln_q).collect();
+    let y: Vec<f64> = bins.iter().map(|b| b.mean_ln_psd).collect();
+    let w: Vec<f64> = bins.iter().map(|b| b.modes as f64).collect();
+    let (slope, _) = weighted_linear_fit(&x, &y, &w);
+    Some((-slope / 2.0 - 1.0, bins[0].q, bins[bins.len() - 1].q))
+}
+
+/// Everything `surface-stats` reports.
+#[derive(Clone, Debug)]
+pub struct SurfaceStats {
+    pub nx: usize,
+    pub ny: usize,
+    pub dx: f64,
+    pub dy: f64,
+    pub unit: String,
+    pub periodic: bool,
+    pub moments: Moments,
+    /// The headline slope: spectral on a periodic field, open finite differences otherwise.
+    pub rms_slope: f64,
+    pub rms_slope_spectral: f64,
+    pub rms_slope_fd: f64,
+    pub hurst: f64,
+    pub fit_q_min: f64,
+    pub fit_q_max: f64,
+}
+
+impl SurfaceStats {
+    pub const HEADER: &'static str = "nx,ny,dx,dy,unit,periodic,rms_height,mean_height,rms_slope,rms_slope_spectral,rms_slope_fd,skewness,excess_kurtosis,undefined_points,hurst,hurst_fit_q_min,hurst_fit_q_max";
+
+    pub fn compute(field: &Field, psd: Option<&[PsdBin]>) -> SurfaceStats {
+        let (nx, ny) = (field.nx(), field.ny());
+        let (dx, dy) = (field.meta.dx, field.meta.dy);
+        let m = moments(field.data.iter());
+        let h = field.data.as_slice().unwrap_or(&[]);
+        let defined = m.undefined == 0;
+        let spectral = if defined {
+            let fft = Fft2::cached(ny, nx);
+            let mut spec = vec![Complex64::new(0.0, 0.0); fft.spectrum_len()];
+            fft.forward(h, &mut spec);
+            spectral_mean_square_gradient(&fft, &spec, dx, dy).sqrt()
+        } else {
+            f64::NAN
+        };
+        let fd = if field.meta.periodic { rms_slope_fd_periodic(h, nx, ny, dx, dy) } else { rms_slope_fd_open(h, nx, ny, dx, dy) };
+        let (hurst, q0, q1) = psd.and_then(hurst_from_psd).unwrap_or((f64::NAN, f64::NAN, f64::NAN));
+        SurfaceStats {
+            nx,
+            ny,
+            dx,
+            dy,
+            unit: field.meta.unit.clone(),
+            periodic: field.meta.periodic,
+            moments: m,
+            rms_slope: if field.meta.periodic { spectral } else { fd },
+            rms_slope_spectral: spectral,
+            rms_slope_fd: fd,
+            hurst,
+            fit_q_min: q0,
+            fit_q_max: q1,
+        }
+    }
+
+    pub fn csv_row(&self) -> String {
+        let m = &self.moments;
+        format!(
+            "{},{},{:e},{:e},{},{},{:e},{:e},{:e},{:e},{:e},{:.6},{:.6},{},{:.4},{:e},{:e}",
+            self.nx, self.ny, self.dx, self.dy, self.unit, self.periodic, m.rms, m.mean, self.rms_slope,
+            self.rms_slope_spectral, self.rms_slope_fd, m.skewness, m.excess_kurtosis, m.undefined, self.hurst,
+            self.fit_q_min, self.fit_q_max
+        )
+    }
+}

@@ -1,0 +1,115 @@
+//! Generated surfaces: spectrum, normalisation, Gaussianity, band limits, determinism.
+
+use gfmd::fft::Fft2;
+use gfmd::field::{Field, Sidecar};
+use gfmd::stats::{hurst_from_psd, moments, radial_psd};
+use gfmd::surface::{generate, mode_magnitude, spectral_mean_square_gradient, Normalisation, SurfaceSpec};
+use rustfft::num_complex::Complex64;
+
+fn spec(n: usize, hurst: f64, ql: f64, qs: f64, seed: u64) -> SurfaceSpec {
+    SurfaceSpec { nx: n, ny: n, hurst, ql, qs, normalisation: Normalisation::RmsSlope(0.031), seed }
+}
+
+fn spectrum(h: &ndarray::Array2<f64>) -> (std::sync::Arc<Fft2>, Vec<Complex64>) {
+    let fft = Fft2::cached(h.nrows(), h.ncols());
+    let mut s = vec![Complex64::new(0.0, 0.0); fft.spectrum_len()];
+    fft.forward(h.as_slice().unwrap(), &mut s);
+    (fft, s)
+}
+
+#[test]
+fn psd_slope_recovers_hurst_exponent() {
+    for &hurst in &[0.3, 0.8] {
+        for seed in 1..=3 {
+            let h = generate(&spec(512, hurst, 2.0, 128.0, seed)).unwrap();
+            let f = Field::new(h, Sidecar::default());
+            let bins = radial_psd(&f, 10).unwrap();
+            let (fitted, _, _) = hurst_from_psd(&bins).unwrap();
+            let slope_error = 2.0 * (fitted - hurst);
+            // The bound: PSD slope −2(H+1) within ±0.1.
+            assert!(slope_error.abs() < 0.1, "H = {hurst}, seed {seed}: fitted {fitted}");
+        }
+    }
+}
+
+#[test]
+fn rms_slope_is_exact_and_no_power_outside_band() {
+    for &(n, ql, qs) in &[(128usize, 1.0, 16.0), (96, 3.0, 40.0), (64, 1.0, 32.0)] {
+        let h = generate(&spec(n, 0.5, ql, qs, 7)).unwrap();
+        let (fft, s) = spectrum(&h);
+        let g = spectral_mean_square_gradient(&fft, &s, 1.0, 1.0).sqrt();
+        assert!((g / 0.031 - 1.0).abs() < 1e-10, "rms slope {g}");
+        let max_power = s.iter().map(|z| z.norm_sqr()).fold(0.0, f64::max);
+        for (y, row) in s.chunks(fft.nkx).enumerate() {
+            for (kx, z) in row.iter().enumerate() {
+                let q = mode_magnitude(kx, y, n, n);
+                if q < ql || q > qs {
+                    // Round-off of the transforms only.
+                    assert!(z.norm_sqr() < 1e-26 * max_power, "power at q = {q}");
+                }
+            }
+        }
+        assert!(moments(h.iter()).mean.abs() < 1e-15);
+    }
+}
+
+#[test]
+fn rms_height_normalisation() {
+    let mut sp = spec(64, 0.7, 1.0, 20.0, 2);
+    sp.normalisation = Normalisation::RmsHeight(2.5);
+    let h = generate(&sp).unwrap();
+    let m = moments(h.iter());
+    assert!((m.rms / 2.5 - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn heights_are_gaussian() {
+    // Skewness and excess kurtosis of a Gaussian field with M effectively independent modes
+    // scatter with standard errors of about sqrt(6/M) and sqrt(24/M); the band 1..64 holds about
+    // π·64²/2 ≈ 6400 independent complex modes. Allow four standard errors.
+    let h = generate(&spec(256, 0.8, 8.0, 64.0, 11)).unwrap();
+    let m = moments(h.iter());
+    let modes = std::f64::consts::PI * (64.0f64.powi(2) - 8.0f64.powi(2)) / 2.0;
+    assert!(m.skewness.abs() < 4.0 * (6.0 / modes).sqrt(), "skewness {}", m.skewness);
+    assert!(m.excess_kurtosis.abs() < 4.0 * (24.0 / modes).sqrt(), "kurtosis {}", m.excess_kurtosis);
+}
+
+#[test]
+fn deterministic_across_thread_counts() {
+    let sp = spec(128, 0.3, 1.0, 32.0, 42);
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| generate(&sp).unwrap());
+    let three = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap().install(|| generate(&sp).unwrap());
+    assert!(one.iter().zip(three.iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
+    let other = generate(&spec(128, 0.3, 1.0, 32.0, 43)).unwrap();
+    assert!(one.iter().zip(other.iter()).any(|(a, b)| a != b));
+}
+
+#[test]
+fn rectangular_grids() {
+    let mut sp = spec(0, 0.5, 1.0, 16.0, 5);
+    sp.nx = 128;
+    sp.ny = 64;
+    let h = generate(&sp).unwrap();
+    assert_eq!(h.dim(), (64, 128));
+    let (fft, s) = spectrum(&h);
+    let g = spectral_mean_square_gradient(&fft, &s, 1.0, 1.0).sqrt();
+    assert!((g / 0.031 - 1.0).abs() < 1e-10);
+}
+
+#[test]
+fn impossible_parameters_are_refused() {
+    let bad = [
+        spec(64, 0.5, 1.0, 33.0, 1), // qs > N/2
+        spec(64, 0.5, 8.0, 8.0, 1),  // ql >= qs
+        spec(64, 0.5, 0.5, 8.0, 1),  // ql < 1
+        spec(64, 1.2, 1.0, 8.0, 1),  // H > 1
+        spec(64, -0.1, 1.0, 8.0, 1), // H < 0
+        spec(3, 0.5, 1.0, 1.5, 1),   // N < 4
+    ];
+    for b in &bad {
+        assert!(generate(b).is_err(), "{b:?}");
+    }
+    let mut zero = spec(64, 0.5, 1.0, 8.0, 1);
+    zero.normalisation = Normalisation::RmsSlope(0.0);
+    assert!(generate(&zero).is_err());
+}
