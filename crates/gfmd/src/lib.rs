@@ -11,3 +11,5 @@ pub mod stats;
 pub mod surface;
 
 pub use error::{Error, Result};
+pub mod contact;
+pub mod elastic;

@@ -1,0 +1,211 @@
+//! gfmd-relax: press an elastic half-space onto a rigid rough surface and relax it.
+
+use clap::{Parser, ValueEnum};
+use gfmd::contact::{evaluate, solve, Control, Options, Problem, Solver};
+use gfmd::elastic::{Boundary, Grid};
+use gfmd::field::{check_writable, read_field, write_field, write_text, Field};
+use gfmd::Error;
+use indicatif::{ProgressBar, ProgressStyle};
+use ndarray::Array2;
+use serde_json::json;
+use std::path::PathBuf;
+
+#[derive(Clone, Copy, ValueEnum)]
+enum SolverArg {
+    Gfmd,
+    Fire,
+    Cg,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
+enum BoundaryArg {
+    Periodic,
+    Free,
+}
+
+/// Relax an elastic sheet (half-space, p(q) = |q| E'/2 u(q)) against a rigid surface with a hard
+/// wall, at a given mean pressure or approach.
+///
+/// Writes RUN/pressure.npy (contact pressure, float64, zero off contact, exactly the mean
+/// pressure asked) and RUN/summary.csv (n, nx, ny, mean_pressure, area_fraction, contact_nodes,
+/// iterations, residual, tol, seconds, solver, ...). Units: those of the surface (lattice units
+/// a = 1 by default, where E' = 8/3 from λ = μ = 1; for a surface in metres give --modulus and
+/// --pressure in Pa).
+///
+/// Residual (the same for every solver): r = max over nodes of |min(p/p̄, g/h_rms)|, with the
+/// gap g from u = G*p and the rigid position that removes all penetration, plus |mean p/p̄ − 1|.
+/// A run that does not reach --tol exits 1 and writes no result.
+#[derive(Parser)]
+#[command(version, about, long_about)]
+struct Args {
+    /// Surface heights (.npy with optional sidecar).
+    surface: PathBuf,
+    /// Mean pressure p̄ (load control).
+    #[arg(long, required_unless_present = "approach", conflicts_with = "approach")]
+    pressure: Option<f64>,
+    /// Approach d (displacement control, cg only): the sheet's rigid position is max(h) − d.
+    #[arg(long)]
+    approach: Option<f64>,
+    /// Output folder (created if missing).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// cg: Polonsky–Keer conjugate gradient (fastest); fire: mass-weighted FIRE; gfmd: the
+    /// paper's damped dynamics.
+    #[arg(long, value_enum, default_value = "cg")]
+    solver: SolverArg,
+    /// Residual to reach.
+    #[arg(long, default_value_t = 1e-8)]
+    tol: f64,
+    #[arg(long, default_value_t = 200_000)]
+    max_iter: usize,
+    /// Effective modulus E' = E/(1−ν²) [default: 8/3, lattice units].
+    #[arg(long)]
+    modulus: Option<f64>,
+    /// Boundary [default: the sidecar's `periodic`, else periodic]. free: zero padding to 2N.
+    #[arg(long, value_enum)]
+    boundary: Option<BoundaryArg>,
+    /// One CSV row per iteration: iteration, seconds, residual, area_fraction.
+    #[arg(long)]
+    history: Option<PathBuf>,
+    /// Extra fields to write, comma separated: displacement (sheet position), gap.
+    #[arg(long, value_delimiter = ',')]
+    fields: Vec<String>,
+    /// Scale of the time step of gfmd and fire (stability studies).
+    #[arg(long, default_value_t = 1.0)]
+    step_factor: f64,
+    /// No progress display.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+fn main() -> std::process::ExitCode {
+    gfmd_cli::run("gfmd-relax", run)
+}
+
+fn run() -> gfmd::Result<()> {
+    let a = Args::parse();
+    for f in &a.fields {
+        if f != "displacement" && f != "gap" {
+            return Err(Error::input(format!("unknown field '{f}' in --fields (known: displacement, gap)")));
+        }
+    }
+    let surf = read_field(&a.surface)?;
+    surf.require_finite(&a.surface)?;
+    let boundary = match a.boundary {
+        Some(BoundaryArg::Free) => Boundary::Free,
+        Some(BoundaryArg::Periodic) => Boundary::Periodic,
+        None if surf.meta.periodic => Boundary::Periodic,
+        None => Boundary::Free,
+    };
+    let modulus = a.modulus.unwrap_or(8.0 / 3.0);
+    let control = match (a.pressure, a.approach) {
+        (Some(p), _) => Control::Pressure(p),
+        (None, Some(d)) => Control::Approach(d),
+        _ => return Err(Error::input("give --pressure or --approach")),
+    };
+    let solver = match a.solver {
+        SolverArg::Gfmd => Solver::Gfmd,
+        SolverArg::Fire => Solver::Fire,
+        SolverArg::Cg => Solver::Cg,
+    };
+    let grid = Grid { nx: surf.nx(), ny: surf.ny(), dx: surf.meta.dx, dy: surf.meta.dy };
+    if boundary == Boundary::Free && (grid.nx < 2 || grid.ny < 2) {
+        return Err(Error::input_at(
+            format!("a free boundary needs at least 2x2 nodes to pad, got {}x{}", grid.ny, grid.nx),
+            &a.surface,
+        ));
+    }
+    let heights = surf.data.as_slice().ok_or_else(|| Error::Failed("heights not contiguous".into()))?;
+    let problem = Problem { heights, grid, modulus, control, boundary };
+    problem.validate().map_err(|e| e.at(&a.surface))?;
+
+    std::fs::create_dir_all(&a.output).map_err(|e| Error::io("cannot create output folder", &a.output, e))?;
+    let pressure_path = a.output.join("pressure.npy");
+    check_writable(&pressure_path)?;
+    if let Some(h) = &a.history {
+        check_writable(h)?;
+    }
+
+    let bar = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
+    bar.set_style(ProgressStyle::with_template("{spinner} {elapsed} {msg}").unwrap_or_else(|_| ProgressStyle::default_spinner()));
+    let progress = |it: usize, r: f64| {
+        if it % 10 == 0 {
+            bar.set_message(format!("iteration {it}, residual {r:.3e}"));
+            bar.tick();
+        }
+    };
+    let opts = Options { solver, tol: a.tol, max_iter: a.max_iter, step_factor: a.step_factor, progress: Some(&progress) };
+    let sol = solve(&problem, &opts)?;
+    bar.finish_and_clear();
+
+    if let Some(path) = &a.history {
+        let mut text = String::from("iteration,seconds,residual,area_fraction\n");
+        for row in &sol.history {
+            text += &format!("{},{:.6},{:e},{}\n", row.iteration, row.seconds, row.residual, row.area_fraction);
+        }
+        write_text(path, &text)?;
+    }
+    if !sol.converged {
+        let why = sol.failure.clone().unwrap_or_else(|| format!("did not reach --tol {:e} within --max-iter {}", a.tol, a.max_iter));
+        return Err(Error::Failed(format!(
+            "{why}: residual {:e} after {} iterations ({:.2} s); no result written",
+            sol.residual, sol.iterations, sol.seconds
+        )));
+    }
+
+    let mut meta = surf.meta.clone();
+    let surface_provenance = std::mem::take(&mut meta.provenance);
+    meta.provenance.insert("surface".into(), json!({ "file": a.surface.display().to_string(), "provenance": surface_provenance }));
+    let control_json = match control {
+        Control::Pressure(p) => json!({ "pressure": p }),
+        Control::Approach(d) => json!({ "approach": d }),
+    };
+    meta.record(
+        "gfmd-relax",
+        json!({
+            "solver": solver.name(), "tol": a.tol, "modulus": modulus, "control": control_json,
+            "boundary": boundary_name(boundary), "residual": sol.residual, "iterations": sol.iterations,
+            "quantity": "contact pressure", "version": env!("CARGO_PKG_VERSION"), "command": gfmd_cli::command_line(),
+        }),
+    );
+    let shape = (grid.ny, grid.nx);
+    let to_field = |v: Vec<f64>| -> gfmd::Result<Field> {
+        Ok(Field::new(Array2::from_shape_vec(shape, v).map_err(|e| Error::Failed(e.to_string()))?, meta.clone()))
+    };
+    if !a.fields.is_empty() {
+        let eval = evaluate(&problem, &sol.pressure);
+        if a.fields.iter().any(|f| f == "displacement") {
+            write_field(&a.output.join("displacement.npy"), &to_field(eval.sheet)?)?;
+        }
+        if a.fields.iter().any(|f| f == "gap") {
+            write_field(&a.output.join("gap.npy"), &to_field(eval.gap)?)?;
+        }
+    }
+    let (approach, mean_pressure) = match control {
+        Control::Approach(d) => (d, sol.mean_pressure),
+        Control::Pressure(_) => (f64::NAN, sol.mean_pressure),
+    };
+    let summary = format!(
+        "n,nx,ny,mean_pressure,area_fraction,contact_nodes,iterations,residual,tol,seconds,solver,modulus,boundary,approach,time_step\n\
+         {},{},{},{:e},{:e},{},{},{:e},{:e},{:.6},{},{:e},{},{:e},{:e}\n",
+        grid.nx, grid.nx, grid.ny, mean_pressure, sol.area_fraction, sol.contact_nodes, sol.iterations, sol.residual,
+        a.tol, sol.seconds, solver.name(), modulus, boundary_name(boundary), approach, sol.time_step.unwrap_or(f64::NAN)
+    );
+    write_field(&pressure_path, &to_field(sol.pressure)?)?;
+    write_text(&a.output.join("summary.csv"), &summary)?;
+    if !a.quiet {
+        eprintln!(
+            "gfmd-relax: {} converged in {} iterations, {:.3} s: residual {:.2e}, area fraction {:.5}",
+            solver.name(), sol.iterations, sol.seconds, sol.residual, sol.area_fraction
+        );
+    }
+    Ok(())
+}
+
+fn boundary_name(b: Boundary) -> &'static str {
+    match b {
+        Boundary::Periodic => "periodic",
+        Boundary::Free => "free",
+    }
+}
+

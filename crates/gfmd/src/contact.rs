@@ -1,0 +1,571 @@
+//! Frictionless, non-adhesive contact of an elastic half-space with a rigid rough surface
+//! (hard wall), solved three ways that all stop on the same residual.
+//!
+//! Conventions: the rigid surface has heights h(r); the elastic sheet sits at z(r) = u(r) + c,
+//! where u = G * p is the displacement caused by the contact pressure p (zero-mean on a
+//! periodic grid) and c is the rigid position of the sheet. The gap is g = z − h. A solution has
+//! g ≥ 0, p ≥ 0 and p g = 0 everywhere, and either a mean pressure p̄ (load control) or a mean
+//! sheet position c = max(h) − d for an approach d (displacement control).
+//!
+//! **Residual** (the one stopping rule of every solver, see [`natural_residual`]): with the
+//! pressure scale P (the target mean pressure) and the length scale ℓ (rms height of the
+//! surface), r = max over nodes of |min(p/P, g/ℓ)|, and in load control also |mean(p)/p̄ − 1|.
+//! It is zero exactly at a solution, and it measures penetration (g < 0), tensile pressure
+//! (p < 0) and violated complementarity (p > 0 and g > 0) alike. For a pressure field alone
+//! (what `gfmd-relax` writes), g is computed from u = G * p with the rigid position c that
+//! just removes all penetration, so the reported residual can be recomputed from the output by
+//! anyone ([`evaluate`]).
+//!
+//! Solvers: `cg`, the constrained conjugate gradient of Polonsky & Keer (Wear 231, 206, 1999);
+//! `fire`, FIRE (Bitzek et al., PRL 97, 170201, 2006) on the sheet's equations of motion with
+//! Fourier-space masses that give every elastic mode the same frequency; `gfmd`, the damped
+//! dynamics of the paper (unit masses, time step from the stiffest mode, damping critical for
+//! the softest one).
+
+use crate::elastic::{self, Boundary, Grid};
+use crate::error::{Error, Result};
+use crate::fft::Convolver;
+use rayon::prelude::*;
+use std::time::Instant;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Solver {
+    Gfmd,
+    Fire,
+    Cg,
+}
+
+impl Solver {
+    pub fn name(self) -> &'static str {
+        match self {
+            Solver::Gfmd => "gfmd",
+            Solver::Fire => "fire",
+            Solver::Cg => "cg",
+        }
+    }
+    pub const ALL: [Solver; 3] = [Solver::Gfmd, Solver::Fire, Solver::Cg];
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Control {
+    /// Mean pressure p̄ (load per area).
+    Pressure(f64),
+    /// Approach d: the sheet's rigid position is max(h) − d.
+    Approach(f64),
+}
+
+/// One contact problem. Heights are row-major (ny, nx).
+#[derive(Clone, Copy, Debug)]
+pub struct Problem<'a> {
+    pub heights: &'a [f64],
+    pub grid: Grid,
+    /// Effective modulus E' = E/(1 − ν²).
+    pub modulus: f64,
+    pub control: Control,
+    pub boundary: Boundary,
+}
+
+pub struct Options<'a> {
+    pub solver: Solver,
+    pub tol: f64,
+    pub max_iter: usize,
+    /// Multiplies the default time step of `gfmd` (1.4/ω_max) or the maximum step of `fire`
+    /// (1/ω in mass-weighted units). 1 is the default; ≥ 2/1.4 makes `gfmd` unstable.
+    pub step_factor: f64,
+    /// Called after every iteration with (iteration, residual).
+    pub progress: Option<&'a (dyn Fn(usize, f64) + Sync)>,
+}
+
+impl Default for Options<'_> {
+    fn default() -> Self {
+        Options { solver: Solver::Cg, tol: 1e-8, max_iter: 100_000, step_factor: 1.0, progress: None }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HistoryRow {
+    pub iteration: usize,
+    pub seconds: f64,
+    pub residual: f64,
+    pub area_fraction: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct Solution {
+    pub pressure: Vec<f64>,
+    pub mean_pressure: f64,
+    pub contact_nodes: usize,
+    pub area_fraction: f64,
+    pub iterations: usize,
+    /// [`evaluate`] of `pressure`.
+    pub residual: f64,
+    pub converged: bool,
+    pub seconds: f64,
+    pub history: Vec<HistoryRow>,
+    /// Time step of the dynamics solvers (the largest one reached, for `fire`).
+    pub time_step: Option<f64>,
+    /// Why the solver stopped early, if it did (divergence, stagnation).
+    pub failure: Option<String>,
+}
+
+/// Pressure and length scales of the residual.
+#[derive(Clone, Copy, Debug)]
+pub struct Scales {
+    pub pressure: f64,
+    pub length: f64,
+}
+
+fn rms(values: &[f64]) -> f64 {
+    let n = values.len() as f64;
+    let mean = values.par_iter().sum::<f64>() / n;
+    (values.par_iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n).sqrt()
+}
+
+fn max_of(values: &[f64]) -> f64 {
+    values.par_iter().cloned().reduce(|| f64::NEG_INFINITY, f64::max)
+}
+
+impl Problem<'_> {
+    pub fn validate(&self) -> Result<()> {
+        if self.heights.len() != self.grid.len() || self.grid.is_empty() {
+            return Err(Error::input("heights do not match the grid"));
+        }
+        if let Some(i) = self.heights.iter().position(|v| !v.is_finite()) {
+            let count = self.heights.iter().filter(|v| !v.is_finite()).count();
+            return Err(Error::input(format!(
+                "{count} undefined (NaN or infinite) heights, the first at row {}, column {}; fill them first",
+                i / self.grid.nx,
+                i % self.grid.nx
+            )));
+        }
+        if !(self.modulus > 0.0 && self.modulus.is_finite()) {
+            return Err(Error::input(format!("the modulus must be positive and finite, got {}", self.modulus)));
+        }
+        match self.control {
+            Control::Pressure(p) if !(p > 0.0 && p.is_finite()) => {
+                Err(Error::input(format!("the mean pressure must be positive and finite, got {p}")))
+            }
+            Control::Approach(d) if !d.is_finite() || d < 0.0 => {
+                Err(Error::input(format!("the approach must be non-negative and finite, got {d}")))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Scales of the residual: the target mean pressure (or, in displacement control, the
+    /// given one) and the rms height; a flat surface borrows the length p̄ L / E'.
+    pub fn scales(&self, mean_pressure: f64) -> Scales {
+        let l = ((self.grid.nx as f64 * self.grid.dx) * (self.grid.ny as f64 * self.grid.dy)).sqrt();
+        let pressure = match self.control {
+            Control::Pressure(p) => p,
+            Control::Approach(_) => mean_pressure,
+        };
+        let h_rms = rms(self.heights);
+        let length = if h_rms > 0.0 {
+            h_rms
+        } else if pressure > 0.0 {
+            pressure * l / self.modulus
+        } else {
+            self.grid.dx
+        };
+        let pressure = if pressure > 0.0 { pressure } else { self.modulus * length / l };
+        Scales { pressure, length }
+    }
+
+    fn target_pressure(&self) -> Option<f64> {
+        match self.control {
+            Control::Pressure(p) => Some(p),
+            Control::Approach(_) => None,
+        }
+    }
+}
+
+/// max |min(p/P, g/ℓ)| over all nodes.
+pub fn natural_residual(p: &[f64], g: &[f64], s: Scales) -> f64 {
+    p.par_iter()
+        .zip(g.par_iter())
+        .map(|(p, g)| (p / s.pressure).min(g / s.length).abs())
+        .reduce(|| 0.0, f64::max)
+}
+
+fn load_error(p: &[f64], target: Option<f64>) -> f64 {
+    match target {
+        Some(t) => (p.par_iter().sum::<f64>() / p.len() as f64 / t - 1.0).abs(),
+        None => 0.0,
+    }
+}
+
+/// The elastic state of a pressure field: displacement u = G * p, rigid position c, gap.
+pub struct Evaluation {
+    pub residual: f64,
+    /// Sheet position z = u + c.
+    pub sheet: Vec<f64>,
+    pub gap: Vec<f64>,
+    pub rigid_position: f64,
+}
+
+/// Residual of a pressure field, and the sheet and gap it implies (see the module docs).
+pub fn evaluate(problem: &Problem, pressure: &[f64]) -> Evaluation {
+    let mut green = elastic::green(problem.grid, problem.modulus, problem.boundary);
+    evaluate_with(problem, pressure, &mut green)
+}
+
+fn evaluate_with(problem: &Problem, pressure: &[f64], green: &mut Convolver) -> Evaluation {
+    let h = problem.heights;
+    let mut sheet = vec![0.0; h.len()];
+    green.apply(pressure, &mut sheet);
+    let c = rigid_position(problem, h, &sheet);
+    sheet.par_iter_mut().for_each(|z| *z += c);
+    let gap: Vec<f64> = sheet.par_iter().zip(h.par_iter()).map(|(z, h)| z - h).collect();
+    let mean_p = pressure.par_iter().sum::<f64>() / pressure.len() as f64;
+    let s = problem.scales(mean_p);
+    let residual = natural_residual(pressure, &gap, s).max(load_error(pressure, problem.target_pressure()));
+    Evaluation { residual, sheet, gap, rigid_position: c }
+}
+
+/// In load control the position that just removes all penetration, max(h − u); in
+/// displacement control max(h) − d.
+fn rigid_position(problem: &Problem, h: &[f64], u: &[f64]) -> f64 {
+    match problem.control {
+        Control::Pressure(_) => h.par_iter().zip(u.par_iter()).map(|(h, u)| h - u).reduce(|| f64::NEG_INFINITY, f64::max),
+        Control::Approach(d) => max_of(h) - d,
+    }
+}
+
+/// Solve the contact problem.
+pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
+    problem.validate()?;
+    if !(opts.tol > 0.0) {
+        return Err(Error::input(format!("the tolerance must be positive, got {}", opts.tol)));
+    }
+    if !(opts.step_factor > 0.0 && opts.step_factor.is_finite()) {
+        return Err(Error::input("the step factor must be positive"));
+    }
+    if opts.solver != Solver::Cg {
+        if problem.boundary == Boundary::Free {
+            return Err(Error::input(format!(
+                "--boundary free is solved by --solver cg only (the {} solver works on periodic grids)",
+                opts.solver.name()
+            )));
+        }
+        if matches!(problem.control, Control::Approach(_)) {
+            return Err(Error::input(format!(
+                "--approach (displacement control) is solved by --solver cg only, not {}",
+                opts.solver.name()
+            )));
+        }
+    }
+    let clock = Instant::now();
+    let mut sol = match opts.solver {
+        Solver::Cg => polonsky_keer(problem, opts, clock)?,
+        Solver::Gfmd | Solver::Fire => dynamics(problem, opts, clock)?,
+    };
+    sol.seconds = clock.elapsed().as_secs_f64();
+    Ok(sol)
+}
+
+fn finish(pressure: Vec<f64>, residual: f64, iterations: usize, history: Vec<HistoryRow>, tol: f64) -> Solution {
+    let n = pressure.len();
+    let contact_nodes = pressure.par_iter().filter(|p| **p > 0.0).count();
+    let mean_pressure = pressure.par_iter().sum::<f64>() / n as f64;
+    Solution {
+        pressure,
+        mean_pressure,
+        contact_nodes,
+        area_fraction: contact_nodes as f64 / n as f64,
+        iterations,
+        residual,
+        converged: residual <= tol,
+        seconds: 0.0,
+        history,
+        time_step: None,
+        failure: None,
+    }
+}
+
+fn area_fraction(p: &[f64]) -> f64 {
+    p.par_iter().filter(|p| **p > 0.0).count() as f64 / p.len() as f64
+}
+
+/// Polonsky–Keer constrained conjugate gradient on the pressure.
+fn polonsky_keer(problem: &Problem, opts: &Options, clock: Instant) -> Result<Solution> {
+    let h = problem.heights;
+    let n = h.len();
+    let mut green = elastic::green(problem.grid, problem.modulus, problem.boundary);
+    let compliance = elastic::self_compliance(problem.grid, problem.modulus, problem.boundary);
+    let target = problem.target_pressure();
+    let fixed_position = match problem.control {
+        Control::Approach(d) => Some(max_of(h) - d),
+        Control::Pressure(_) => None,
+    };
+    // Start from uniform pressure (load control) or from the pressure that would cancel each
+    // node's penetration by itself (displacement control).
+    let mut p: Vec<f64> = match (target, fixed_position) {
+        (Some(pm), _) => vec![pm; n],
+        (None, Some(c)) => h.par_iter().map(|h| (h - c).max(0.0) / compliance).collect(),
+        _ => unreachable!(),
+    };
+    let length = problem.scales(1.0).length;
+    let (mut u, mut g, mut t, mut r) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut use_conjugate = false;
+    let mut g_norm_old = 1.0;
+    let mut history = Vec::new();
+    let mut residual = f64::INFINITY;
+    let mut iterations = 0;
+    for it in 0..=opts.max_iter {
+        iterations = it;
+        green.apply(&p, &mut u);
+        // Residual of the current iterate, with the penetration-free rigid position.
+        let c = fixed_position.unwrap_or_else(|| rigid_position(problem, h, &u));
+        let mean_p = p.par_iter().sum::<f64>() / n as f64;
+        let s = Scales { pressure: target.unwrap_or(if mean_p > 0.0 { mean_p } else { problem.scales(0.0).pressure }), length };
+        residual = p
+            .par_iter()
+            .zip(u.par_iter().zip(h.par_iter()))
+            .map(|(p, (u, h))| (p / s.pressure).min((u + c - h) / s.length).abs())
+            .reduce(|| 0.0, f64::max)
+            .max(load_error(&p, target));
+        let af = area_fraction(&p);
+        history.push(HistoryRow { iteration: it, seconds: clock.elapsed().as_secs_f64(), residual, area_fraction: af });
+        if let Some(cb) = opts.progress {
+            cb(it, residual);
+        }
+        if residual <= opts.tol || it == opts.max_iter || !residual.is_finite() {
+            break;
+        }
+        // Gap measured from the mean gap of the contact set (load control: the rigid position
+        // is whatever makes that mean zero) or from the fixed position.
+        let shift = match fixed_position {
+            Some(c) => c,
+            None => {
+                let (sum, count) = p
+                    .par_iter()
+                    .zip(u.par_iter().zip(h.par_iter()))
+                    .filter(|(p, _)| **p > 0.0)
+                    .map(|(_, (u, h))| (u - h, 1usize))
+                    .reduce(|| (0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+                if count > 0 {
+                    -sum / count as f64
+                } else {
+                    0.0
+                }
+            }
+        };
+        g.par_iter_mut().zip(u.par_iter().zip(h.par_iter())).for_each(|(g, (u, h))| *g = u - h + shift);
+        let g_norm: f64 = p.par_iter().zip(g.par_iter()).filter(|(p, _)| **p > 0.0).map(|(_, g)| g * g).sum();
+        let beta = if use_conjugate { g_norm / g_norm_old } else { 0.0 };
+        g_norm_old = g_norm;
+        t.par_iter_mut().zip(p.par_iter().zip(g.par_iter())).for_each(|(t, (p, g))| {
+            *t = if *p > 0.0 { g + beta * *t } else { 0.0 };
+        });
+        green.apply(&t, &mut r);
+        let r_shift = if fixed_position.is_none() {
+            let (sum, count) = p
+                .par_iter()
+                .zip(r.par_iter())
+                .filter(|(p, _)| **p > 0.0)
+                .map(|(_, r)| (*r, 1usize))
+                .reduce(|| (0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+            if count > 0 {
+                sum / count as f64
+            } else {
+                0.0
+            }
+        } else {
+            0.0
+        };
+        let (gt, rt) = p
+            .par_iter()
+            .zip(g.par_iter().zip(t.par_iter().zip(r.par_iter())))
+            .filter(|(p, _)| **p > 0.0)
+            .map(|(_, (g, (t, r)))| (g * t, (r - r_shift) * t))
+            .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+        let tau = if rt > 0.0 && (gt / rt).is_finite() { gt / rt } else { 0.0 };
+        // Nodes that penetrate without pressure get pressure directly; a step of the
+        // self-compliance is safe when the conjugate step is not defined yet.
+        let tau_overlap = if tau > 0.0 { tau } else { 1.0 / compliance };
+        let overlaps = p
+            .par_iter_mut()
+            .zip(t.par_iter().zip(g.par_iter()))
+            .map(|(p, (t, g))| {
+                if *p > 0.0 {
+                    *p = (*p - tau * t).max(0.0);
+                }
+                if *p == 0.0 && *g < 0.0 {
+                    *p = -tau_overlap * g;
+                    1usize
+                } else {
+                    0
+                }
+            })
+            .sum::<usize>();
+        use_conjugate = overlaps == 0;
+        if let Some(pm) = target {
+            let total: f64 = p.par_iter().sum();
+            if total > 0.0 {
+                let scale = pm * n as f64 / total;
+                p.par_iter_mut().for_each(|p| *p *= scale);
+            } else {
+                p.par_iter_mut().for_each(|p| *p = pm);
+            }
+        }
+    }
+    let mut sol = finish(p, residual, iterations, history, opts.tol);
+    if !residual.is_finite() {
+        sol.failure = Some("the residual became non-finite".into());
+        sol.converged = false;
+    }
+    Ok(sol)
+}
+
+/// `gfmd` and `fire`: relaxation of the sheet's positions under the elastic force, the
+/// external pressure and the hard wall.
+fn dynamics(problem: &Problem, opts: &Options, clock: Instant) -> Result<Solution> {
+    let h = problem.heights;
+    let n = h.len();
+    let p_mean = problem.target_pressure().ok_or_else(|| Error::input("dynamics needs load control"))?;
+    let grid = problem.grid;
+    let e = problem.modulus;
+    let scales = problem.scales(p_mean);
+    let fire = opts.solver == Solver::Fire;
+    let mut stiffness = elastic::stiffness(grid, e);
+    let mut preconditioner = fire.then(|| elastic::mass_preconditioner(grid, e));
+    // Unit masses: ω_max² = K(q_max). Mass-weighted: every elastic mode has ω = 1.
+    let omega_max = if fire { 1.0 } else { (0.5 * e * grid.q_max()).sqrt() };
+    let damping = 2.0 * (0.5 * e * grid.q_min()).sqrt();
+    let dt_max = opts.step_factor * if fire { 1.0 } else { 1.4 } / omega_max;
+    let mut dt = if fire { 0.1 * dt_max } else { dt_max };
+    let (f_inc, f_dec, alpha_start, f_alpha, n_min) = (1.1, 0.5, 0.1, 0.99, 5usize);
+    let mut alpha = alpha_start;
+    let mut since_negative = 0usize;
+    let mut dt_used: f64 = dt;
+
+    // The sheet starts flat, touching the highest point of the surface, at rest.
+    let top = max_of(h);
+    let mut u = vec![top; n];
+    let mut v = vec![0.0; n];
+    let mut p = vec![0.0; n];
+    let mut a = vec![0.0; n];
+    let mut green = elastic::green(grid, e, problem.boundary);
+    let mut history = Vec::new();
+    let mut internal_tol = opts.tol;
+    let mut best_residual = f64::INFINITY;
+    let mut it = 0usize;
+    let mut failure = None;
+    loop {
+        // Pressure on the wall at each node: p = K u + p̄ (the negative of the net force).
+        stiffness.apply(&u, &mut p);
+        p.par_iter_mut().for_each(|p| *p += p_mean);
+        let residual = p
+            .par_iter()
+            .zip(u.par_iter().zip(h.par_iter()))
+            .map(|(p, (u, h))| (p / scales.pressure).min((u - h) / scales.length).abs())
+            .reduce(|| 0.0, f64::max);
+        history.push(HistoryRow { iteration: it, seconds: clock.elapsed().as_secs_f64(), residual, area_fraction: f64::NAN });
+        if let Some(cb) = opts.progress {
+            cb(it, residual);
+        }
+        best_residual = best_residual.min(residual);
+        if !residual.is_finite() || residual > 1e6 * best_residual.max(1.0) {
+            failure = Some(format!(
+                "{} diverged at iteration {it} (time step {dt:.4e}); a smaller --step-factor keeps it stable",
+                opts.solver.name()
+            ));
+            break;
+        }
+        if residual <= internal_tol {
+            // The written field holds pressure only where the sheet touches, and exactly the
+            // load; check that this cleaned field still meets the tolerance.
+            let clean = clean_pressure(&p, &u, h, p_mean);
+            let eval = evaluate_with(problem, &clean, &mut green);
+            if let Some(last) = history.last_mut() {
+                last.area_fraction = area_fraction(&clean);
+            }
+            if eval.residual <= opts.tol || it >= opts.max_iter || internal_tol < 1e-3 * opts.tol {
+                let mut sol = finish(clean, eval.residual, it, history, opts.tol);
+                sol.time_step = Some(dt_used);
+                return Ok(sol);
+            }
+            internal_tol *= 0.1;
+        }
+        if it >= opts.max_iter {
+            break;
+        }
+        // Force per node (m = 1), projected at the wall for the mass-weighted solver so that
+        // the non-local masses do not turn a wall reaction into motion elsewhere.
+        if let Some(pre) = preconditioner.as_mut() {
+            v.par_iter_mut().zip(a.par_iter_mut().zip(p.par_iter().zip(u.par_iter().zip(h.par_iter())))).for_each(
+                |(_, (a, (p, (u, h))))| {
+                    let f = -p;
+                    *a = if *u <= *h && f < 0.0 { 0.0 } else { f };
+                },
+            );
+            let projected = a.clone();
+            pre.apply(&projected, &mut a);
+            // A node pressed into the wall by its own force stays on it: the non-local masses
+            // must not lift it off because its neighbours move. With this projection a fixed
+            // point has zero projected force (the true solution), since M is positive definite.
+            a.par_iter_mut().zip(p.par_iter().zip(u.par_iter().zip(h.par_iter()))).for_each(|(a, (p, (u, h)))| {
+                if *u <= *h && *p > 0.0 && *a > 0.0 {
+                    *a = 0.0;
+                }
+            });
+            let (power, vv, aa) = v
+                .par_iter()
+                .zip(a.par_iter())
+                .map(|(v, a)| (v * a, v * v, a * a))
+                .reduce(|| (0.0, 0.0, 0.0), |x, y| (x.0 + y.0, x.1 + y.1, x.2 + y.2));
+            if power > 0.0 {
+                let mix = if aa > 0.0 { alpha * (vv / aa).sqrt() } else { 0.0 };
+                v.par_iter_mut().zip(a.par_iter()).for_each(|(v, a)| *v = (1.0 - alpha) * *v + mix * a);
+                since_negative += 1;
+                if since_negative > n_min {
+                    dt = (dt * f_inc).min(dt_max);
+                    alpha *= f_alpha;
+                }
+            } else {
+                v.par_iter_mut().for_each(|v| *v = 0.0);
+                dt *= f_dec;
+                alpha = alpha_start;
+                since_negative = 0;
+            }
+            dt_used = dt_used.max(dt);
+            v.par_iter_mut().zip(a.par_iter()).for_each(|(v, a)| *v += dt * a);
+        } else {
+            let keep = 1.0 - damping * dt;
+            v.par_iter_mut().zip(p.par_iter()).for_each(|(v, p)| *v = keep * *v - dt * p);
+        }
+        // Move, then the hard wall: a node that would enter the surface sits on it, at rest.
+        u.par_iter_mut().zip(v.par_iter_mut().zip(h.par_iter())).for_each(|(u, (v, h))| {
+            *u += dt * *v;
+            if *u < *h {
+                *u = *h;
+                *v = 0.0;
+            }
+        });
+        it += 1;
+    }
+    let clean = clean_pressure(&p, &u, h, p_mean);
+    let eval = evaluate_with(problem, &clean, &mut green);
+    let mut sol = finish(clean, eval.residual, it, history, opts.tol);
+    sol.time_step = Some(dt_used);
+    if failure.is_some() || !eval.residual.is_finite() {
+        sol.converged = false;
+        sol.failure = failure.or(Some("the residual became non-finite".into()));
+    }
+    Ok(sol)
+}
+
+/// Pressure where the sheet touches the wall and is pushed into it, zero elsewhere, scaled to
+/// the exact load.
+fn clean_pressure(p: &[f64], u: &[f64], h: &[f64], p_mean: f64) -> Vec<f64> {
+    let mut out: Vec<f64> =
+        p.par_iter().zip(u.par_iter().zip(h.par_iter())).map(|(p, (u, h))| if u <= h { p.max(0.0) } else { 0.0 }).collect();
+    let total: f64 = out.par_iter().sum();
+    let n = out.len() as f64;
+    if total > 0.0 {
+        let s = p_mean * n / total;
+        out.par_iter_mut().for_each(|p| *p *= s);
+    }
+    out
+}

@@ -1,0 +1,132 @@
+//! The elastic half-space in Fourier space: Green's function (pressure → displacement), its
+//! inverse, the stiffness (displacement → pressure), for periodic and free boundaries.
+//!
+//! Periodic: ũ(q) = 2/(|q| E') p̃(q) for q ≠ 0; the q = 0 mode (rigid shift) is left out, so a
+//! displacement computed here has zero mean.
+//!
+//! Free (non-periodic): the real-space Boussinesq response u(r) = p/(π E' r) integrated exactly
+//! over each square pixel of uniform pressure, on a grid doubled in both directions and
+//! transformed once (Hockney's zero padding), so that no periodic image interacts.
+
+use crate::fft::{signed_mode, Convolver, Fft2};
+use rayon::prelude::*;
+use rustfft::num_complex::Complex64;
+use std::f64::consts::PI;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Boundary {
+    Periodic,
+    Free,
+}
+
+/// Grid and material of an elastic problem.
+#[derive(Clone, Copy, Debug)]
+pub struct Grid {
+    pub nx: usize,
+    pub ny: usize,
+    pub dx: f64,
+    pub dy: f64,
+}
+
+impl Grid {
+    pub fn len(&self) -> usize {
+        self.nx * self.ny
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// |q| of a mode on a periodic grid of (ny_t, nx_t) nodes with this spacing.
+    fn q_abs(&self, kx: usize, ky: i64, nx_t: usize, ny_t: usize) -> f64 {
+        let qx = 2.0 * PI * kx as f64 / (nx_t as f64 * self.dx);
+        let qy = 2.0 * PI * ky as f64 / (ny_t as f64 * self.dy);
+        (qx * qx + qy * qy).sqrt()
+    }
+    /// Smallest non-zero |q| of the periodic grid.
+    pub fn q_min(&self) -> f64 {
+        2.0 * PI / (self.nx as f64 * self.dx).max(self.ny as f64 * self.dy)
+    }
+    /// Largest |q| of the periodic grid (the corner mode).
+    pub fn q_max(&self) -> f64 {
+        let qx = 2.0 * PI * (self.nx / 2) as f64 / (self.nx as f64 * self.dx);
+        let qy = 2.0 * PI * (self.ny / 2) as f64 / (self.ny as f64 * self.dy);
+        (qx * qx + qy * qy).sqrt()
+    }
+}
+
+/// Pressure → displacement.
+pub fn green(grid: Grid, modulus: f64, boundary: Boundary) -> Convolver {
+    match boundary {
+        Boundary::Periodic => Convolver::new(grid.ny, grid.nx, grid.ny, grid.nx, |kx, ky| {
+            let q = grid.q_abs(kx, ky, grid.nx, grid.ny);
+            if q == 0.0 {
+                0.0
+            } else {
+                2.0 / (modulus * q)
+            }
+        }),
+        Boundary::Free => free_green(grid, modulus),
+    }
+}
+
+/// Displacement → pressure on a periodic grid: p̃ = |q| E'/2 ũ (zero for q = 0).
+pub fn stiffness(grid: Grid, modulus: f64) -> Convolver {
+    Convolver::new(grid.ny, grid.nx, grid.ny, grid.nx, |kx, ky| 0.5 * modulus * grid.q_abs(kx, ky, grid.nx, grid.ny))
+}
+
+/// Inverse Fourier-space masses that give every elastic mode the same frequency: 1/max(K(q),
+/// K(q_min)). The rigid mode q = 0 gets the mass of the softest elastic mode.
+pub fn mass_preconditioner(grid: Grid, modulus: f64) -> Convolver {
+    let k_min = 0.5 * modulus * grid.q_min();
+    Convolver::new(grid.ny, grid.nx, grid.ny, grid.nx, |kx, ky| {
+        1.0 / (0.5 * modulus * grid.q_abs(kx, ky, grid.nx, grid.ny)).max(k_min)
+    })
+}
+
+/// ∫∫ dx dy / √(x² + y²) from the origin corner to (x, y), the antiderivative used for the
+/// exact pixel integral of the Boussinesq kernel.
+fn pixel_antiderivative(x: f64, y: f64) -> f64 {
+    let t = |a: f64, b: f64| if a == 0.0 { 0.0 } else { a * (b / a).asinh() };
+    t(x, y) + t(y, x)
+}
+
+fn free_green(grid: Grid, modulus: f64) -> Convolver {
+    let (my, mx) = (2 * grid.ny, 2 * grid.nx);
+    let (dx, dy) = (grid.dx, grid.dy);
+    let mut real = vec![0.0; my * mx];
+    real.par_chunks_mut(mx).enumerate().for_each(|(iy, row)| {
+        let y = signed_mode(iy, my) as f64 * dy;
+        for (ix, v) in row.iter_mut().enumerate() {
+            let x = signed_mode(ix, mx) as f64 * dx;
+            let (x1, x2, y1, y2) = (x - dx / 2.0, x + dx / 2.0, y - dy / 2.0, y + dy / 2.0);
+            let integral = pixel_antiderivative(x2, y2) - pixel_antiderivative(x1, y2) - pixel_antiderivative(x2, y1)
+                + pixel_antiderivative(x1, y1);
+            *v = integral / (PI * modulus);
+        }
+    });
+    let fft = Fft2::cached(my, mx);
+    let mut spec = vec![Complex64::new(0.0, 0.0); fft.spectrum_len()];
+    fft.forward(&real, &mut spec);
+    drop(real);
+    let nkx = fft.nkx;
+    // The kernel is real and even, so its transform is real.
+    Convolver::new(grid.ny, grid.nx, my, mx, |kx, ky| spec[(ky.rem_euclid(my as i64) as usize) * nkx + kx].re)
+}
+
+/// Displacement of a node under unit pressure on that node alone: the diagonal of the
+/// Green's operator, used as a safe first step where no better one is known.
+pub fn self_compliance(grid: Grid, modulus: f64, boundary: Boundary) -> f64 {
+    match boundary {
+        Boundary::Free => {
+            let (dx, dy) = (grid.dx, grid.dy);
+            4.0 * pixel_antiderivative(dx / 2.0, dy / 2.0) / (PI * modulus)
+        }
+        Boundary::Periodic => {
+            let mut g = green(grid, modulus, boundary);
+            let mut unit = vec![0.0; grid.len()];
+            unit[0] = 1.0;
+            let mut u = vec![0.0; grid.len()];
+            g.apply(&unit, &mut u);
+            u[0]
+        }
+    }
+}
