@@ -106,6 +106,8 @@ pub struct Solution {
     pub time_step: Option<f64>,
     /// Why the solver stopped early, if it did (divergence, stagnation).
     pub failure: Option<String>,
+    /// How many times the elastic operator (one forward and one inverse FFT) was applied.
+    pub operator_applications: usize,
 }
 
 /// Pressure and length scales of the residual.
@@ -280,6 +282,7 @@ fn finish(pressure: Vec<f64>, residual: f64, iterations: usize, history: Vec<His
         history,
         time_step: None,
         failure: None,
+        operator_applications: 0,
     }
 }
 
@@ -288,11 +291,20 @@ fn area_fraction(p: &[f64]) -> f64 {
 }
 
 /// Polonsky–Keer constrained conjugate gradient on the pressure.
+///
+/// Each iteration needs G·t for the conjugate direction t. G·p is updated from it,
+/// u ← s(u − τ G·t), whenever no node was clipped to zero pressure or given pressure for
+/// penetrating, which is most iterations near convergence; otherwise, and before accepting
+/// convergence, it is recomputed from p. The passes over the grid are fused so that an
+/// iteration costs one or two applications of G plus five streaming passes.
 fn polonsky_keer(problem: &Problem, opts: &Options, clock: Instant) -> Result<Solution> {
     let h = problem.heights;
     let n = h.len();
+    let nf = n as f64;
     let mut green = elastic::green(problem.grid, problem.modulus, problem.boundary);
-    let compliance = elastic::self_compliance(problem.grid, problem.modulus, problem.boundary);
+    // The self-compliance costs an operator application: only computed where needed.
+    let mut compliance = None;
+    let mut self_compliance = || *compliance.get_or_insert_with(|| elastic::self_compliance(problem.grid, problem.modulus, problem.boundary));
     let target = problem.target_pressure();
     let fixed_position = match problem.control {
         Control::Approach(d) => Some(max_of(h) - d),
@@ -302,115 +314,182 @@ fn polonsky_keer(problem: &Problem, opts: &Options, clock: Instant) -> Result<So
     // node's penetration by itself (displacement control).
     let mut p: Vec<f64> = match (target, fixed_position) {
         (Some(pm), _) => vec![pm; n],
-        (None, Some(c)) => h.par_iter().map(|h| (h - c).max(0.0) / compliance).collect(),
+        (None, Some(c)) => {
+            let k = 1.0 / self_compliance();
+            h.par_iter().map(|h| (h - c).max(0.0) * k).collect()
+        }
         _ => unreachable!(),
     };
-    let length = problem.scales(1.0).length;
+    let base_scales = problem.scales(0.0);
+    let length = base_scales.length;
+    let fallback_pressure = base_scales.pressure;
     let (mut u, mut g, mut t, mut r) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut u_exact = false;
+    let mut u_current = false;
     let mut use_conjugate = false;
     let mut g_norm_old = 1.0;
     let mut history = Vec::new();
-    let mut residual = f64::INFINITY;
-    let mut iterations = 0;
-    for it in 0..=opts.max_iter {
-        iterations = it;
-        green.apply(&p, &mut u);
-        // Residual of the current iterate, with the penetration-free rigid position.
-        let c = fixed_position.unwrap_or_else(|| rigid_position(problem, h, &u));
-        let mean_p = p.par_iter().sum::<f64>() / n as f64;
-        let s = Scales { pressure: target.unwrap_or(if mean_p > 0.0 { mean_p } else { problem.scales(0.0).pressure }), length };
-        residual = p
+    let (mut residual, mut iterations);
+    let mut it = 0;
+    let mut applications = 0;
+    let mut shift_ref = fixed_position.unwrap_or(0.0);
+    loop {
+        if !u_current {
+            green.apply(&p, &mut u);
+            applications += 1;
+            u_exact = true;
+        }
+        // Pass A: rigid position, load, contact set and its mean gap.
+        #[derive(Clone, Copy)]
+        struct A {
+            max_pen: f64,
+            sum_p: f64,
+            contact: usize,
+            sum_gap: f64,
+            sum_gap2: f64,
+        }
+        let zero = A { max_pen: f64::NEG_INFINITY, sum_p: 0.0, contact: 0, sum_gap: 0.0, sum_gap2: 0.0 };
+        let pass_a = p
             .par_iter()
             .zip(u.par_iter().zip(h.par_iter()))
-            .map(|(p, (u, h))| (p / s.pressure).min((u + c - h) / s.length).abs())
-            .reduce(|| 0.0, f64::max)
-            .max(load_error(&p, target));
-        let af = area_fraction(&p);
-        history.push(HistoryRow { iteration: it, seconds: clock.elapsed().as_secs_f64(), residual, area_fraction: af });
-        if let Some(cb) = opts.progress {
-            cb(it, residual);
-        }
-        if residual <= opts.tol || it == opts.max_iter || !residual.is_finite() {
-            break;
-        }
+            .fold(
+                || zero,
+                |mut acc, (p, (u, h))| {
+                    let gap = u - h;
+                    acc.max_pen = acc.max_pen.max(-gap);
+                    acc.sum_p += p;
+                    if *p > 0.0 {
+                        // Sums about the last shift, which is close to this one, so that the
+                        // norm below does not lose its digits to cancellation.
+                        let d = gap + shift_ref;
+                        acc.contact += 1;
+                        acc.sum_gap += d;
+                        acc.sum_gap2 += d * d;
+                    }
+                    acc
+                },
+            )
+            .reduce(
+                || zero,
+                |a, b| A {
+                    max_pen: a.max_pen.max(b.max_pen),
+                    sum_p: a.sum_p + b.sum_p,
+                    contact: a.contact + b.contact,
+                    sum_gap: a.sum_gap + b.sum_gap,
+                    sum_gap2: a.sum_gap2 + b.sum_gap2,
+                },
+            );
+        let c = fixed_position.unwrap_or(pass_a.max_pen);
+        let mean_p = pass_a.sum_p / nf;
+        let s = Scales { pressure: target.unwrap_or(if mean_p > 0.0 { mean_p } else { fallback_pressure }), length };
         // Gap measured from the mean gap of the contact set (load control: the rigid position
         // is whatever makes that mean zero) or from the fixed position.
         let shift = match fixed_position {
             Some(c) => c,
-            None => {
-                let (sum, count) = p
-                    .par_iter()
-                    .zip(u.par_iter().zip(h.par_iter()))
-                    .filter(|(p, _)| **p > 0.0)
-                    .map(|(_, (u, h))| (u - h, 1usize))
-                    .reduce(|| (0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
-                if count > 0 {
-                    -sum / count as f64
-                } else {
-                    0.0
-                }
-            }
+            None if pass_a.contact > 0 => shift_ref - pass_a.sum_gap / pass_a.contact as f64,
+            None => 0.0,
         };
-        g.par_iter_mut().zip(u.par_iter().zip(h.par_iter())).for_each(|(g, (u, h))| *g = u - h + shift);
-        let g_norm: f64 = p.par_iter().zip(g.par_iter()).filter(|(p, _)| **p > 0.0).map(|(_, g)| g * g).sum();
+        // Norm of the shifted gap on the contact set, from the sums of pass A.
+        let ds = shift - shift_ref;
+        let g_norm = pass_a.sum_gap2 + 2.0 * ds * pass_a.sum_gap + pass_a.contact as f64 * ds * ds;
+        shift_ref = shift;
         let beta = if use_conjugate { g_norm / g_norm_old } else { 0.0 };
-        g_norm_old = g_norm;
-        t.par_iter_mut().zip(p.par_iter().zip(g.par_iter())).for_each(|(t, (p, g))| {
-            *t = if *p > 0.0 { g + beta * *t } else { 0.0 };
+        // Pass B: residual of the current iterate (penetration-free rigid position), the gap
+        // of the iteration and the conjugate direction on the contact set.
+        let res_nodes = p
+            .par_iter()
+            .zip(g.par_iter_mut().zip(t.par_iter_mut().zip(u.par_iter().zip(h.par_iter()))))
+            .map(|(p, (g, (t, (u, h))))| {
+                *g = u - h + shift;
+                *t = if *p > 0.0 { *g + beta * *t } else { 0.0 };
+                (p / s.pressure).min((u + c - h) / s.length).abs()
+            })
+            .reduce(|| 0.0, f64::max);
+        residual = res_nodes.max(target.map_or(0.0, |t| (mean_p / t - 1.0).abs()));
+        iterations = it;
+        history.push(HistoryRow {
+            iteration: it,
+            seconds: clock.elapsed().as_secs_f64(),
+            residual,
+            area_fraction: pass_a.contact as f64 / nf,
         });
-        green.apply(&t, &mut r);
-        let r_shift = if fixed_position.is_none() {
-            let (sum, count) = p
-                .par_iter()
-                .zip(r.par_iter())
-                .filter(|(p, _)| **p > 0.0)
-                .map(|(_, r)| (*r, 1usize))
-                .reduce(|| (0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
-            if count > 0 {
-                sum / count as f64
-            } else {
-                0.0
+        if let Some(cb) = opts.progress {
+            cb(it, residual);
+        }
+        if !residual.is_finite() {
+            break;
+        }
+        if residual <= opts.tol || it >= opts.max_iter {
+            if u_exact {
+                break;
             }
-        } else {
-            0.0
-        };
-        let (gt, rt) = p
+            // Confirm on a displacement recomputed from the pressure itself; the direction
+            // was already advanced in pass B, so restart the conjugacy.
+            u_current = false;
+            use_conjugate = false;
+            history.pop();
+            continue;
+        }
+        g_norm_old = g_norm;
+        green.apply(&t, &mut r);
+        applications += 1;
+        // Pass D: step length. In load control the response is measured from its mean over
+        // the contact set: Σ (r − r̄) t = Σ r t − r̄ Σ t.
+        let (sum_r, sum_rt, sum_t, sum_gt) = p
             .par_iter()
             .zip(g.par_iter().zip(t.par_iter().zip(r.par_iter())))
             .filter(|(p, _)| **p > 0.0)
-            .map(|(_, (g, (t, r)))| (g * t, (r - r_shift) * t))
-            .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
-        let tau = if rt > 0.0 && (gt / rt).is_finite() { gt / rt } else { 0.0 };
-        // Nodes that penetrate without pressure get pressure directly; a step of the
-        // self-compliance is safe when the conjugate step is not defined yet.
-        let tau_overlap = if tau > 0.0 { tau } else { 1.0 / compliance };
-        let overlaps = p
+            .map(|(_, (g, (t, r)))| (*r, r * t, *t, g * t))
+            .reduce(|| (0.0, 0.0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2, a.3 + b.3));
+        let r_mean = if fixed_position.is_none() && pass_a.contact > 0 { sum_r / pass_a.contact as f64 } else { 0.0 };
+        let rt = sum_rt - r_mean * sum_t;
+        let tau = if rt > 0.0 && (sum_gt / rt).is_finite() { sum_gt / rt } else { 0.0 };
+        // Pass E: step, clip to non-negative pressure; nodes that penetrate without pressure
+        // get pressure directly (a step of the self-compliance where the conjugate step is
+        // not defined yet).
+        let tau_overlap = if tau > 0.0 { tau } else { 1.0 / self_compliance() };
+        let (changed, overlaps, total) = p
             .par_iter_mut()
             .zip(t.par_iter().zip(g.par_iter()))
             .map(|(p, (t, g))| {
+                let mut changed = 0usize;
+                let mut overlap = 0usize;
                 if *p > 0.0 {
-                    *p = (*p - tau * t).max(0.0);
+                    let next = *p - tau * t;
+                    if next < 0.0 {
+                        changed = 1;
+                    }
+                    *p = next.max(0.0);
                 }
                 if *p == 0.0 && *g < 0.0 {
                     *p = -tau_overlap * g;
-                    1usize
-                } else {
-                    0
+                    overlap = 1;
                 }
+                (changed + overlap, overlap, *p)
             })
-            .sum::<usize>();
+            .reduce(|| (0, 0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2));
         use_conjugate = overlaps == 0;
-        if let Some(pm) = target {
-            let total: f64 = p.par_iter().sum();
-            if total > 0.0 {
-                let scale = pm * n as f64 / total;
-                p.par_iter_mut().for_each(|p| *p *= scale);
-            } else {
-                p.par_iter_mut().for_each(|p| *p = pm);
-            }
+        // Pass F: the load, and the displacement when it follows linearly.
+        let scale = match target {
+            Some(pm) if total > 0.0 => pm * nf / total,
+            _ => 1.0,
+        };
+        u_current = changed == 0 && tau > 0.0;
+        if u_current {
+            u_exact = false;
+            p.par_iter_mut().zip(u.par_iter_mut().zip(r.par_iter())).for_each(|(p, (u, r))| {
+                *p *= scale;
+                *u = scale * (*u - tau * r);
+            });
+        } else if let (Some(pm), false) = (target, total > 0.0) {
+            p.par_iter_mut().for_each(|p| *p = pm);
+        } else if scale != 1.0 {
+            p.par_iter_mut().for_each(|p| *p *= scale);
         }
+        it += 1;
     }
     let mut sol = finish(p, residual, iterations, history, opts.tol);
+    sol.operator_applications = applications;
     if !residual.is_finite() {
         sol.failure = Some("the residual became non-finite".into());
         sol.converged = false;

@@ -1,0 +1,83 @@
+//! gfmd-bench: timings against named floors, for `make bench`.
+//!
+//! Floors: the time of one application of the Green's function (one real 2D FFT forward and
+//! one inverse with the kernel product fused), measured on the same grid in the same process.
+//! A cg iteration needs one or two of them; the ratio printed says how close to that floor the
+//! rest of the iteration (six streaming passes) keeps it.
+
+use clap::Parser;
+use gfmd::contact::{solve, Control, Options, Problem, Solver};
+use gfmd::elastic::{self, Boundary, Grid};
+use gfmd::surface::{generate, Normalisation, SurfaceSpec};
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(version, about)]
+struct Args {
+    /// Grid size of the solver benchmark (issue 3: 1024).
+    #[arg(long, default_value_t = 1024)]
+    n: usize,
+    /// Repetitions of each timing; the best is reported.
+    #[arg(long, default_value_t = 3)]
+    repeat: usize,
+    /// Also time the gfmd and fire solvers (slow).
+    #[arg(long)]
+    all_solvers: bool,
+}
+
+fn best_of<T>(repeat: usize, mut f: impl FnMut() -> T) -> (f64, T) {
+    let mut best = f64::INFINITY;
+    let mut out = None;
+    for _ in 0..repeat.max(1) {
+        let t0 = Instant::now();
+        let v = f();
+        best = best.min(t0.elapsed().as_secs_f64());
+        out = Some(v);
+    }
+    (best, out.expect("at least one repetition"))
+}
+
+fn main() -> std::process::ExitCode {
+    gfmd_cli::run("gfmd-bench", || {
+        let a = Args::parse();
+        let n = a.n;
+        let grid = Grid { nx: n, ny: n, dx: 1.0, dy: 1.0 };
+        let e = 8.0 / 3.0;
+        println!("threads: {}", rayon::current_num_threads());
+        // Floor: one Green's function application.
+        let mut green = elastic::green(grid, e, Boundary::Periodic);
+        let input: Vec<f64> = (0..n * n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut out = vec![0.0; n * n];
+        green.apply(&input, &mut out);
+        let reps = 20;
+        let (t_conv, _) = best_of(a.repeat, || {
+            for _ in 0..reps {
+                green.apply(&input, &mut out);
+            }
+        });
+        let t_conv = t_conv / reps as f64;
+        println!("green_apply n={n}: {:.3} ms (one r2c+c2c forward and c2c+c2r inverse)", t_conv * 1e3);
+
+        // The issue-3 problem: H = 0.3, ql = 1, qs = 16, rms slope 0.031, p = 0.002.
+        let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n as f64 / 64.0).max(4.0), normalisation: Normalisation::RmsSlope(0.031), seed: 1 };
+        let h = generate(&spec)?;
+        let heights = h.as_slice().unwrap_or(&[]);
+        let problem = Problem { heights, grid, modulus: e, control: Control::Pressure(0.002), boundary: Boundary::Periodic };
+        let solvers: Vec<Solver> = if a.all_solvers { Solver::ALL.to_vec() } else { vec![Solver::Cg] };
+        println!("solver,n,iterations,operator_applications,seconds,residual,area_fraction,ms_per_iteration,iteration_over_its_ffts");
+        for solver in solvers {
+            let opts = Options { solver, tol: 1e-8, ..Default::default() };
+            let (secs, sol) = best_of(if solver == Solver::Cg { a.repeat } else { 1 }, || solve(&problem, &opts));
+            let sol = sol?;
+            let per_it = secs / sol.iterations.max(1) as f64;
+            // The floor: the operator applications this solve made, at the measured cost each.
+            let fft_floor = sol.operator_applications as f64 * t_conv / sol.iterations.max(1) as f64;
+            println!(
+                "{},{n},{},{},{:.3},{:.2e},{:.5},{:.3},{:.2}",
+                solver.name(), sol.iterations, sol.operator_applications, secs, sol.residual, sol.area_fraction,
+                per_it * 1e3, per_it / fft_floor
+            );
+        }
+        Ok(())
+    })
+}
