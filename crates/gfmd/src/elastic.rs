@@ -85,8 +85,10 @@ pub fn mass_preconditioner(grid: Grid, modulus: f64) -> Convolver {
 /// ∫∫ dx dy / √(x² + y²) from the origin corner to (x, y), the antiderivative used for the
 /// exact pixel integral of the Boussinesq kernel.
 fn pixel_antiderivative(x: f64, y: f64) -> f64 {
+    // x asinh(y/x) + y asinh(x/y) in the first quadrant; odd in x and in y.
+    let (ax, ay) = (x.abs(), y.abs());
     let t = |a: f64, b: f64| if a == 0.0 { 0.0 } else { a * (b / a).asinh() };
-    t(x, y) + t(y, x)
+    x.signum() * y.signum() * (t(ax, ay) + t(ay, ax))
 }
 
 fn free_green(grid: Grid, modulus: f64) -> Convolver {

@@ -1,0 +1,183 @@
+//! The contact solvers against analytic solutions, invariants and each other.
+
+use gfmd::contact::{evaluate, solve, Control, Options, Problem, Solution, Solver};
+use gfmd::elastic::{Boundary, Grid};
+use gfmd::surface::{generate, Normalisation, SurfaceSpec};
+use std::f64::consts::PI;
+
+const E: f64 = 8.0 / 3.0;
+
+fn grid(nx: usize, ny: usize) -> Grid {
+    Grid { nx, ny, dx: 1.0, dy: 1.0 }
+}
+
+fn run(heights: &[f64], g: Grid, modulus: f64, control: Control, solver: Solver, tol: f64) -> Solution {
+    let problem = Problem { heights, grid: g, modulus, control, boundary: Boundary::Periodic };
+    let sol = solve(&problem, &Options { solver, tol, ..Default::default() }).unwrap();
+    assert!(sol.converged, "{} did not converge: {:e}", solver.name(), sol.residual);
+    sol
+}
+
+/// A paraboloid of radius R with its apex at (cx, cy), between grid nodes.
+fn paraboloid(n: usize, radius: f64, cx: f64, cy: f64) -> Vec<f64> {
+    let mut h = vec![0.0; n * n];
+    for y in 0..n {
+        for x in 0..n {
+            let (dx, dy) = (x as f64 - cx, y as f64 - cy);
+            h[y * n + x] = -(dx * dx + dy * dy) / (2.0 * radius);
+        }
+    }
+    h
+}
+
+/// Relative errors of the contact area and of the peak pressure against Hertz, for a contact
+/// radius of `a` nodes in a box of 12.8 contact radii.
+fn hertz_errors(a: f64) -> (f64, f64) {
+    let n = (12.8 * a).round() as usize;
+    let radius = 10.0 * a;
+    // Hertz: a³ = 3 F R / (4 E'), p0 = 3 F / (2 π a²).
+    let force = 4.0 * E * a.powi(3) / (3.0 * radius);
+    let p0 = 3.0 * force / (2.0 * PI * a * a);
+    let h = paraboloid(n, radius, n as f64 / 2.0 + 0.37, n as f64 / 2.0 - 0.29);
+    let sol = run(&h, grid(n, n), E, Control::Pressure(force / (n * n) as f64), Solver::Cg, 1e-10);
+    let area = sol.contact_nodes as f64;
+    let peak = sol.pressure.iter().cloned().fold(0.0, f64::max);
+    ((area / (PI * a * a) - 1.0).abs(), (peak / p0 - 1.0).abs())
+}
+
+#[test]
+fn hertz_area_and_peak_pressure_converge_with_resolution() {
+    let (area16, peak16) = hertz_errors(16.0);
+    let (area32, peak32) = hertz_errors(32.0);
+    let (area8, peak8) = hertz_errors(8.0);
+    assert!(area16 < 0.02 && peak16 < 0.01, "16 nodes per radius: area {area16}, peak {peak16}");
+    assert!(area32 < 0.02 && peak32 < 0.01, "32 nodes per radius: area {area32}, peak {peak32}");
+    // The error shrinks as resolution grows.
+    assert!(area32 < area8 && peak32 < peak8, "8: {area8} {peak8}; 32: {area32} {peak32}");
+}
+
+#[test]
+fn sinusoid_in_full_contact_has_the_analytic_pressure() {
+    // h = h0 cos(2π x/λ): full contact beyond p* = π E' h0 / λ, then p = p̄ + p* cos(2π x/λ).
+    let (nx, ny) = (64, 8);
+    let (h0, lambda) = (0.1, 32.0);
+    let h: Vec<f64> = (0..nx * ny).map(|i| h0 * (2.0 * PI * (i % nx) as f64 / lambda).cos()).collect();
+    let p_star = PI * E * h0 / lambda;
+    for solver in Solver::ALL {
+        let sol = run(&h, grid(nx, ny), E, Control::Pressure(2.0 * p_star), solver, 1e-11);
+        assert_eq!(sol.contact_nodes, nx * ny);
+        for (i, p) in sol.pressure.iter().enumerate() {
+            let want = 2.0 * p_star + p_star * (2.0 * PI * (i % nx) as f64 / lambda).cos();
+            assert!((p - want).abs() < 1e-8 * p_star, "{}: node {i}: {p} vs {want}", solver.name());
+        }
+    }
+}
+
+fn rough(n: usize, seed: u64) -> Vec<f64> {
+    let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.5, ql: 1.0, qs: 16.0, normalisation: Normalisation::RmsSlope(0.031), seed };
+    generate(&spec).unwrap().into_raw_vec_and_offset().0
+}
+
+#[test]
+fn force_balance_is_exact_for_every_solver() {
+    let n = 64;
+    let h = rough(n, 3);
+    for solver in Solver::ALL {
+        let sol = run(&h, grid(n, n), E, Control::Pressure(0.003), solver, 1e-8);
+        let total: f64 = sol.pressure.iter().sum();
+        assert!((total / (0.003 * (n * n) as f64) - 1.0).abs() < 1e-12, "{}: {total}", solver.name());
+        assert!(sol.pressure.iter().all(|p| *p >= 0.0));
+    }
+}
+
+#[test]
+fn three_solvers_agree_on_a_self_affine_surface() {
+    let n = 128;
+    let h = rough(n, 5);
+    let tol = 1e-10;
+    let sols: Vec<Solution> = Solver::ALL.iter().map(|s| run(&h, grid(n, n), E, Control::Pressure(0.002), *s, tol)).collect();
+    let reference = &sols[2].pressure;
+    let norm: f64 = reference.iter().map(|p| p * p).sum::<f64>().sqrt();
+    for sol in &sols {
+        let diff: f64 = sol.pressure.iter().zip(reference).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+        // Two solutions within residual 1e-10 each: pressure differences of the same order,
+        // amplified by the conditioning of the contact edge (measured: ~1e-9).
+        assert!(diff / norm < 1e-7, "L2 difference {}", diff / norm);
+        assert_eq!(sol.contact_nodes, sols[2].contact_nodes);
+    }
+}
+
+#[test]
+fn invariant_under_scaling_modulus_with_pressure_and_all_lengths() {
+    let n = 64;
+    let h = rough(n, 9);
+    let base = run(&h, grid(n, n), E, Control::Pressure(0.002), Solver::Cg, 1e-10);
+    // E' and p̄ scaled together by 1e6: the same field, scaled.
+    let stiff = run(&h, grid(n, n), E * 1e6, Control::Pressure(0.002 * 1e6), Solver::Cg, 1e-10);
+    // All lengths (heights and spacing) scaled by 1e-3: the same pressure.
+    let hs: Vec<f64> = h.iter().map(|v| v * 1e-3).collect();
+    let small = run(&hs, Grid { nx: n, ny: n, dx: 1e-3, dy: 1e-3 }, E, Control::Pressure(0.002), Solver::Cg, 1e-10);
+    assert_eq!(stiff.contact_nodes, base.contact_nodes);
+    assert_eq!(small.contact_nodes, base.contact_nodes);
+    for i in 0..n * n {
+        assert!((stiff.pressure[i] / 1e6 - base.pressure[i]).abs() < 1e-8 * 0.002);
+        assert!((small.pressure[i] - base.pressure[i]).abs() < 1e-8 * 0.002);
+    }
+}
+
+#[test]
+fn reported_residual_is_recomputable_from_the_pressure() {
+    let n = 64;
+    let h = rough(n, 2);
+    for solver in Solver::ALL {
+        let sol = run(&h, grid(n, n), E, Control::Pressure(0.002), solver, 1e-9);
+        let problem = Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(0.002), boundary: Boundary::Periodic };
+        let eval = evaluate(&problem, &sol.pressure);
+        assert!((eval.residual - sol.residual).abs() <= 1e-12 + 1e-6 * sol.residual, "{}", solver.name());
+        assert!(eval.gap.iter().all(|g| *g >= -1e-15));
+    }
+}
+
+#[test]
+fn displacement_control_matches_load_control() {
+    let n = 64;
+    let h = rough(n, 4);
+    let load = run(&h, grid(n, n), E, Control::Pressure(0.002), Solver::Cg, 1e-11);
+    let problem = Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(0.002), boundary: Boundary::Periodic };
+    let eval = evaluate(&problem, &load.pressure);
+    let top = h.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let approach = top - eval.rigid_position;
+    let disp = run(&h, grid(n, n), E, Control::Approach(approach), Solver::Cg, 1e-11);
+    assert!((disp.mean_pressure / 0.002 - 1.0).abs() < 1e-6, "mean pressure {}", disp.mean_pressure);
+    assert_eq!(disp.contact_nodes, load.contact_nodes);
+}
+
+#[test]
+fn free_boundary_hertz() {
+    // A paraboloid in the middle of an open (non-periodic) 96² patch, contact radius 12.
+    let n = 96;
+    let a: f64 = 12.0;
+    let radius = 120.0;
+    let force = 4.0 * E * a.powi(3) / (3.0 * radius);
+    let p0 = 3.0 * force / (2.0 * PI * a * a);
+    let h = paraboloid(n, radius, 48.3, 47.6);
+    let problem = Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(force / (n * n) as f64), boundary: Boundary::Free };
+    let sol = solve(&problem, &Options { tol: 1e-10, ..Default::default() }).unwrap();
+    assert!(sol.converged);
+    let area = sol.contact_nodes as f64 / (PI * a * a);
+    let peak = sol.pressure.iter().cloned().fold(0.0, f64::max) / p0;
+    // No periodic images: Hertz up to discretisation (12 nodes per radius).
+    assert!((area - 1.0).abs() < 0.03 && (peak - 1.0).abs() < 0.015, "area {area}, peak {peak}");
+}
+
+#[test]
+fn bad_input_is_refused() {
+    let mut h = rough(32, 1);
+    fn ok(h: &[f64], c: Control) -> Problem<'_> {
+        Problem { heights: h, grid: grid(32, 32), modulus: E, control: c, boundary: Boundary::Periodic }
+    }
+    assert!(solve(&ok(&h, Control::Pressure(-1.0)), &Options::default()).is_err());
+    assert!(solve(&ok(&h, Control::Pressure(0.0)), &Options::default()).is_err());
+    h[5] = f64::NAN;
+    assert!(solve(&ok(&h, Control::Pressure(0.01)), &Options::default()).is_err());
+}
