@@ -350,3 +350,16 @@ pub fn write_labels(path: &Path, labels: &Array2<u32>, meta: &Sidecar) -> Result
 pub fn write_text(path: &Path, text: &str) -> Result<()> {
     atomic_write(path, |w| w.write_all(text.as_bytes()).map_err(|e| Error::io("cannot write", path, e)))
 }
+
+/// The band (q_l, q_s) that generated a field, found anywhere in its provenance (gen-surface
+/// records it; tools downstream nest the surface's provenance in theirs).
+pub fn find_band(meta: &Sidecar) -> Option<(f64, f64)> {
+    fn search(v: &Value) -> Option<(f64, f64)> {
+        let obj = v.as_object()?;
+        if let (Some(ql), Some(qs)) = (obj.get("ql").and_then(Value::as_f64), obj.get("qs").and_then(Value::as_f64)) {
+            return Some((ql, qs));
+        }
+        obj.values().find_map(search)
+    }
+    meta.provenance.values().find_map(search)
+}

@@ -13,3 +13,4 @@ pub mod surface;
 pub use error::{Error, Result};
 pub mod contact;
 pub mod elastic;
+pub mod clusters;

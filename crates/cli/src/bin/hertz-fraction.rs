@@ -1,0 +1,97 @@
+//! hertz-fraction: the Hertzian and linear regimes of L_c(A_c), their crossover and the share
+//! of the real contact area in Hertzian clusters (paper Eqs. 3–5, Fig. 7).
+
+use clap::Parser;
+use gfmd::clusters::hertz_split;
+use gfmd::field::write_text;
+use gfmd::Error;
+use std::path::PathBuf;
+
+/// Fit L_c = α A_c^{3/2} on the small clusters and L_c = β A_c on the large ones; A_c* is where
+/// the two laws meet, (β/α)². The two ranges: clusters sorted by area are split at the place
+/// that minimises the total squared error of log L_c under the two laws (each side keeping at
+/// least --min-clusters). Free power-law exponents fitted on the same ranges are reported too,
+/// so that one can see whether 3/2 and 1 hold. Prints a CSV row: a_star, hertz_fraction
+/// (Σ_{A_c < A_c*} A_c / A_real), c = (A_c*/A_real)(q_s/q_l)² (paper Eq. 4), alpha, beta, ...
+#[derive(Parser)]
+#[command(version, about, long_about)]
+struct Args {
+    /// Cluster table with columns area and load (cluster-stats output); '-' reads stdin.
+    clusters: PathBuf,
+    /// Output CSV ('-' or absent: standard output).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Real contact area [default: Σ area of the table].
+    #[arg(long)]
+    a_real: Option<f64>,
+    /// Roughness ratio q_s/q_l, for c of Eq. 4.
+    #[arg(long)]
+    roughness_ratio: Option<f64>,
+    /// Fewest clusters on each side of the split.
+    #[arg(long, default_value_t = 5)]
+    min_clusters: usize,
+}
+
+fn main() -> std::process::ExitCode {
+    gfmd_cli::run("hertz-fraction", || {
+        let a = Args::parse();
+        let (areas, loads) = read_table(&a.clusters)?;
+        let a_real = a.a_real.unwrap_or_else(|| areas.iter().sum());
+        if !(a_real > 0.0) {
+            return Err(Error::input_at("the real contact area must be positive", &a.clusters));
+        }
+        let fit = hertz_split(&areas, &loads, a_real, a.min_clusters).ok_or_else(|| {
+            Error::input_at(
+                format!(
+                    "{} clusters with positive area and load: too few to fit two regimes (need {} or more)",
+                    areas.iter().zip(&loads).filter(|(x, y)| **x > 0.0 && **y > 0.0).count(),
+                    2 * a.min_clusters.max(2)
+                ),
+                &a.clusters,
+            )
+        })?;
+        let c = a.roughness_ratio.map_or(f64::NAN, |r| fit.a_star / a_real * r * r);
+        let text = format!(
+            "a_star,hertz_fraction,c,alpha,beta,a_split,n_small,n_large,small_exponent,large_exponent,a_real,rms_log_error\n\
+             {:e},{:.6},{:.6},{:e},{:e},{:e},{},{},{:.4},{:.4},{:e},{:.4}\n",
+            fit.a_star, fit.hertz_fraction, c, fit.alpha, fit.beta, fit.a_split, fit.n_small, fit.n_large,
+            fit.small_exponent, fit.large_exponent, a_real, fit.rms_log_error
+        );
+        match &a.output {
+            Some(p) if p.as_os_str() != "-" => write_text(p, &text),
+            _ => {
+                print!("{text}");
+                Ok(())
+            }
+        }
+    })
+}
+
+fn read_table(path: &PathBuf) -> gfmd::Result<(Vec<f64>, Vec<f64>)> {
+    let reader: Box<dyn std::io::Read> = if path.as_os_str() == "-" {
+        Box::new(std::io::stdin())
+    } else {
+        Box::new(std::fs::File::open(path).map_err(|e| Error::io("cannot open", path, e))?)
+    };
+    let mut rdr = csv::Reader::from_reader(reader);
+    let headers = rdr.headers().map_err(|e| Error::input_at(format!("not a CSV table: {e}"), path))?.clone();
+    let col = |name: &str| {
+        headers.iter().position(|h| h.trim() == name).ok_or_else(|| Error::input_at(format!("no '{name}' column"), path))
+    };
+    let (ia, il) = (col("area")?, col("load")?);
+    let (mut areas, mut loads) = (Vec::new(), Vec::new());
+    for (line, rec) in rdr.records().enumerate() {
+        let rec = rec.map_err(|e| Error::input_at(format!("row {}: {e}", line + 2), path))?;
+        let num = |i: usize| {
+            rec.get(i).and_then(|s| s.trim().parse::<f64>().ok()).ok_or_else(|| {
+                Error::input_at(format!("row {}: '{}' is not a number", line + 2, rec.get(i).unwrap_or("")), path)
+            })
+        };
+        areas.push(num(ia)?);
+        loads.push(num(il)?);
+    }
+    if areas.is_empty() {
+        return Err(Error::input_at("the cluster table is empty", path));
+    }
+    Ok((areas, loads))
+}

@@ -1,0 +1,420 @@
+//! Contact clusters: Hoshen–Kopelman labelling (4-connectivity, optional periodic wrap), the
+//! per-cluster table, and the distributions of the paper's Figs. 2–7.
+
+use crate::stats::{linear_fit, moments};
+use std::collections::VecDeque;
+
+/// Label the nodes whose value exceeds `threshold`. Returns labels (0 = none, 1..=K numbered in
+/// raster order of each cluster's first node) and K. On a periodic grid a cluster that crosses
+/// an edge is one cluster.
+pub fn hoshen_kopelman(values: &[f64], nx: usize, ny: usize, threshold: f64, periodic: bool) -> (Vec<u32>, usize) {
+    assert_eq!(values.len(), nx * ny);
+    let mut labels = vec![0u32; nx * ny];
+    // parent[k] for provisional label k (index 0 unused).
+    let mut parent: Vec<u32> = vec![0];
+    fn find(parent: &mut [u32], mut k: u32) -> u32 {
+        while parent[k as usize] != k {
+            let up = parent[parent[k as usize] as usize];
+            parent[k as usize] = up; // path halving
+            k = up;
+        }
+        k
+    }
+    fn union(parent: &mut [u32], a: u32, b: u32) -> u32 {
+        let (ra, rb) = (find(parent, a), find(parent, b));
+        // The smaller root wins, so roots keep raster order of first appearance.
+        let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
+        parent[hi as usize] = lo;
+        lo
+    }
+    for y in 0..ny {
+        let row = y * nx;
+        for x in 0..nx {
+            let i = row + x;
+            if values[i] <= threshold {
+                continue;
+            }
+            let left = if x > 0 { labels[i - 1] } else { 0 };
+            let up = if y > 0 { labels[i - nx] } else { 0 };
+            labels[i] = match (left, up) {
+                (0, 0) => {
+                    let k = parent.len() as u32;
+                    parent.push(k);
+                    k
+                }
+                (l, 0) => l,
+                (0, u) => u,
+                (l, u) if l == u => l,
+                (l, u) => union(&mut parent, l, u),
+            };
+        }
+    }
+    if periodic {
+        if nx > 1 {
+            for y in 0..ny {
+                let (a, b) = (labels[y * nx], labels[y * nx + nx - 1]);
+                if a != 0 && b != 0 {
+                    union(&mut parent, a, b);
+                }
+            }
+        }
+        if ny > 1 {
+            for x in 0..nx {
+                let (a, b) = (labels[x], labels[(ny - 1) * nx + x]);
+                if a != 0 && b != 0 {
+                    union(&mut parent, a, b);
+                }
+            }
+        }
+    }
+    // Final numbering: roots in order of their first node.
+    let mut final_label = vec![0u32; parent.len()];
+    let mut count = 0u32;
+    for l in labels.iter_mut() {
+        if *l == 0 {
+            continue;
+        }
+        let root = find(&mut parent, *l) as usize;
+        if final_label[root] == 0 {
+            count += 1;
+            final_label[root] = count;
+        }
+        *l = final_label[root];
+    }
+    (labels, count as usize)
+}
+
+/// Reference labeller: breadth-first flood fill, numbered the same way. Slow and obvious.
+pub fn flood_fill(values: &[f64], nx: usize, ny: usize, threshold: f64, periodic: bool) -> (Vec<u32>, usize) {
+    let mut labels = vec![0u32; nx * ny];
+    let mut count = 0u32;
+    let mut queue = VecDeque::new();
+    for start in 0..nx * ny {
+        if values[start] <= threshold || labels[start] != 0 {
+            continue;
+        }
+        count += 1;
+        labels[start] = count;
+        queue.push_back(start);
+        while let Some(i) = queue.pop_front() {
+            let (x, y) = (i % nx, i / nx);
+            let mut neighbours = Vec::with_capacity(4);
+            if x > 0 {
+                neighbours.push(i - 1);
+            } else if periodic && nx > 1 {
+                neighbours.push(i + nx - 1);
+            }
+            if x + 1 < nx {
+                neighbours.push(i + 1);
+            } else if periodic && nx > 1 {
+                neighbours.push(i + 1 - nx);
+            }
+            if y > 0 {
+                neighbours.push(i - nx);
+            } else if periodic && ny > 1 {
+                neighbours.push(i + (ny - 1) * nx);
+            }
+            if y + 1 < ny {
+                neighbours.push(i + nx);
+            } else if periodic && ny > 1 {
+                neighbours.push(x);
+            }
+            for j in neighbours {
+                if values[j] > threshold && labels[j] == 0 {
+                    labels[j] = count;
+                    queue.push_back(j);
+                }
+            }
+        }
+    }
+    (labels, count as usize)
+}
+
+/// One row of the cluster table. Areas and loads in physical units (area = nodes·dx·dy,
+/// load = Σ p dx dy).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cluster {
+    pub label: u32,
+    pub nodes: usize,
+    pub area: f64,
+    pub load: f64,
+    pub max_pressure: f64,
+    /// Edges from a cluster node to a non-contact node (edges at an open boundary not counted).
+    pub perimeter: usize,
+    pub centroid_x: f64,
+    pub centroid_y: f64,
+    /// Mean height of the surface under the cluster (NaN without heights).
+    pub mean_height: f64,
+}
+
+pub struct ClusterInput<'a> {
+    pub labels: &'a [u32],
+    pub pressure: &'a [f64],
+    pub heights: Option<&'a [f64]>,
+    pub nx: usize,
+    pub ny: usize,
+    pub dx: f64,
+    pub dy: f64,
+    pub periodic: bool,
+}
+
+/// Per-cluster table, ordered by label. The centroid on a periodic grid is the circular mean
+/// along each axis, so a cluster that crosses an edge is placed where it is, not in the middle.
+pub fn cluster_table(input: &ClusterInput) -> Vec<Cluster> {
+    let (nx, ny) = (input.nx, input.ny);
+    let k = input.labels.iter().copied().max().unwrap_or(0) as usize;
+    #[derive(Clone, Default)]
+    struct Acc {
+        nodes: usize,
+        load: f64,
+        pmax: f64,
+        perimeter: usize,
+        sx: (f64, f64),
+        sy: (f64, f64),
+        height: f64,
+    }
+    let mut acc = vec![Acc::default(); k + 1];
+    let (tx, ty) = (2.0 * std::f64::consts::PI / nx as f64, 2.0 * std::f64::consts::PI / ny as f64);
+    for y in 0..ny {
+        for x in 0..nx {
+            let i = y * nx + x;
+            let l = input.labels[i] as usize;
+            if l == 0 {
+                continue;
+            }
+            let a = &mut acc[l];
+            a.nodes += 1;
+            let p = input.pressure[i];
+            a.load += p;
+            a.pmax = a.pmax.max(p);
+            if input.periodic {
+                a.sx.0 += (tx * x as f64).cos();
+                a.sx.1 += (tx * x as f64).sin();
+                a.sy.0 += (ty * y as f64).cos();
+                a.sy.1 += (ty * y as f64).sin();
+            } else {
+                a.sx.0 += x as f64;
+                a.sy.0 += y as f64;
+            }
+            if let Some(h) = input.heights {
+                a.height += h[i];
+            }
+            let mut edge = |j: Option<usize>| {
+                if let Some(j) = j {
+                    if input.labels[j] == 0 {
+                        a.perimeter += 1;
+                    }
+                }
+            };
+            let wrap = input.periodic;
+            edge(if x > 0 { Some(i - 1) } else if wrap { Some(i + nx - 1) } else { None });
+            edge(if x + 1 < nx { Some(i + 1) } else if wrap { Some(i + 1 - nx) } else { None });
+            edge(if y > 0 { Some(i - nx) } else if wrap { Some(i + (ny - 1) * nx) } else { None });
+            edge(if y + 1 < ny { Some(i + nx) } else if wrap { Some(x) } else { None });
+        }
+    }
+    let cell = input.dx * input.dy;
+    let circular = |s: (f64, f64), step: f64, n: usize| {
+        let angle = s.1.atan2(s.0).rem_euclid(2.0 * std::f64::consts::PI);
+        (angle / step).rem_euclid(n as f64)
+    };
+    acc.iter()
+        .enumerate()
+        .skip(1)
+        .filter(|(_, a)| a.nodes > 0)
+        .map(|(l, a)| {
+            let nf = a.nodes as f64;
+            let (cx, cy) = if input.periodic {
+                (circular(a.sx, tx, nx), circular(a.sy, ty, ny))
+            } else {
+                (a.sx.0 / nf, a.sy.0 / nf)
+            };
+            Cluster {
+                label: l as u32,
+                nodes: a.nodes,
+                area: nf * cell,
+                load: a.load * cell,
+                max_pressure: a.pmax,
+                perimeter: a.perimeter,
+                centroid_x: cx * input.dx,
+                centroid_y: cy * input.dy,
+                mean_height: if input.heights.is_some() { a.height / nf } else { f64::NAN },
+            }
+        })
+        .collect()
+}
+
+/// Load against area averaged over consecutive groups of `group` clusters sorted by area
+/// (paper Fig. 2). Returns (mean area, mean load, clusters in group).
+pub fn load_area_groups(clusters: &[Cluster], group: usize) -> Vec<(f64, f64, usize)> {
+    let mut sorted: Vec<(f64, f64)> = clusters.iter().map(|c| (c.area, c.load)).collect();
+    sorted.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    sorted
+        .chunks(group.max(1))
+        .map(|g| {
+            let n = g.len() as f64;
+            (g.iter().map(|c| c.0).sum::<f64>() / n, g.iter().map(|c| c.1).sum::<f64>() / n, g.len())
+        })
+        .collect()
+}
+
+/// A histogram bin: [lo, hi), count and density (count / (total · width)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bin {
+    pub lo: f64,
+    pub hi: f64,
+    pub count: usize,
+    pub density: f64,
+}
+
+/// Logarithmic histogram of positive values, normalised as a probability density.
+pub fn log_histogram(values: &[f64], bins_per_decade: usize) -> Vec<Bin> {
+    let pos: Vec<f64> = values.iter().copied().filter(|v| *v > 0.0 && v.is_finite()).collect();
+    if pos.is_empty() {
+        return Vec::new();
+    }
+    let min = pos.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = pos.iter().copied().fold(0.0, f64::max);
+    let step = 1.0 / bins_per_decade.max(1) as f64;
+    // Bin edges at min·10^(k·step); the tiny margin keeps the minimum inside bin 0.
+    let lo0 = min * (1.0 - 1e-12);
+    let nb = (((max / lo0).log10() / step).floor() as usize) + 1;
+    let mut counts = vec![0usize; nb];
+    for v in &pos {
+        let b = (((v / lo0).log10() / step).floor() as usize).min(nb - 1);
+        counts[b] += 1;
+    }
+    let total = pos.len() as f64;
+    counts
+        .iter()
+        .enumerate()
+        .map(|(b, &c)| {
+            let lo = lo0 * 10f64.powf(b as f64 * step);
+            let hi = lo0 * 10f64.powf((b + 1) as f64 * step);
+            Bin { lo, hi, count: c, density: c as f64 / (total * (hi - lo)) }
+        })
+        .collect()
+}
+
+/// Linear histogram with `bins` bins over [lo, hi], normalised as a probability density.
+pub fn linear_histogram(values: &[f64], bins: usize, lo: f64, hi: f64) -> Vec<Bin> {
+    let bins = bins.max(1);
+    let width = if hi > lo { (hi - lo) / bins as f64 } else { 1.0 };
+    let mut counts = vec![0usize; bins];
+    let mut total = 0usize;
+    for v in values.iter().filter(|v| v.is_finite()) {
+        let b = ((v - lo) / width).floor();
+        if b >= 0.0 {
+            counts[(b as usize).min(bins - 1)] += 1;
+            total += 1;
+        }
+    }
+    counts
+        .iter()
+        .enumerate()
+        .map(|(b, &c)| Bin {
+            lo: lo + b as f64 * width,
+            hi: lo + (b + 1) as f64 * width,
+            count: c,
+            density: if total > 0 { c as f64 / (total as f64 * width) } else { 0.0 },
+        })
+        .collect()
+}
+
+/// Gaussian fitted to a sample by maximum likelihood: (mean, standard deviation).
+pub fn gaussian_fit(values: &[f64]) -> (f64, f64) {
+    let m = moments(values.iter());
+    (m.mean, m.rms)
+}
+
+/// The two scaling regimes of L_c(A_c) and where they cross (paper Eqs. 3–5).
+#[derive(Clone, Debug, PartialEq)]
+pub struct HertzSplit {
+    /// L = α A^{3/2} on the small clusters.
+    pub alpha: f64,
+    /// L = β A on the large clusters.
+    pub beta: f64,
+    /// Where the two laws meet: A* = (β/α)².
+    pub a_star: f64,
+    /// The area that separates the two fitted ranges (chosen to minimise the squared log error).
+    pub a_split: f64,
+    pub n_small: usize,
+    pub n_large: usize,
+    /// Free power-law exponents fitted on the same two ranges.
+    pub small_exponent: f64,
+    pub large_exponent: f64,
+    pub a_real: f64,
+    /// Σ_{A_c < A*} A_c / A_real.
+    pub hertz_fraction: f64,
+    /// Mean squared log-residual of the two-law model.
+    pub rms_log_error: f64,
+}
+
+/// Fit the small-cluster law L = α A^{3/2} and the large-cluster law L = β A.
+///
+/// The clusters are sorted by area and split in two at every possible place that leaves at
+/// least `min_per_side` clusters on each side; on each side the prefactor of the fixed-exponent
+/// law is the least-squares fit in log space (the mean of log L − k log A), and the split with
+/// the smallest total squared log error is kept. A* is where the two fitted laws meet.
+pub fn hertz_split(areas: &[f64], loads: &[f64], a_real: f64, min_per_side: usize) -> Option<HertzSplit> {
+    let mut pts: Vec<(f64, f64)> = areas
+        .iter()
+        .zip(loads)
+        .filter(|(a, l)| **a > 0.0 && **l > 0.0 && a.is_finite() && l.is_finite())
+        .map(|(a, l)| (a.ln(), l.ln()))
+        .collect();
+    let m = min_per_side.max(2);
+    if pts.len() < 2 * m {
+        return None;
+    }
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let n = pts.len();
+    // Prefix sums of r3 = y − 1.5 x and r1 = y − x and their squares.
+    let mut s3 = vec![(0.0, 0.0); n + 1];
+    let mut s1 = vec![(0.0, 0.0); n + 1];
+    for (i, (x, y)) in pts.iter().enumerate() {
+        let (r3, r1) = (y - 1.5 * x, y - x);
+        s3[i + 1] = (s3[i].0 + r3, s3[i].1 + r3 * r3);
+        s1[i + 1] = (s1[i].0 + r1, s1[i].1 + r1 * r1);
+    }
+    let sse = |s: &[(f64, f64)], a: usize, b: usize| {
+        let k = (b - a) as f64;
+        let (sum, sq) = (s[b].0 - s[a].0, s[b].1 - s[a].1);
+        sq - sum * sum / k
+    };
+    let mut best: Option<(f64, usize)> = None;
+    for k in m..=n - m {
+        // Only split between distinct areas.
+        if pts[k - 1].0 == pts[k].0 {
+            continue;
+        }
+        let e = sse(&s3, 0, k) + sse(&s1, k, n);
+        if best.is_none_or(|(b, _)| e < b) {
+            best = Some((e, k));
+        }
+    }
+    let (err, k) = best?;
+    let ln_alpha = (s3[k].0 - s3[0].0) / k as f64;
+    let ln_beta = (s1[n].0 - s1[k].0) / (n - k) as f64;
+    let (alpha, beta) = (ln_alpha.exp(), ln_beta.exp());
+    let a_star = (beta / alpha).powi(2);
+    let free = |range: &[(f64, f64)]| {
+        let x: Vec<f64> = range.iter().map(|p| p.0).collect();
+        let y: Vec<f64> = range.iter().map(|p| p.1).collect();
+        linear_fit(&x, &y).0
+    };
+    let hertz_area: f64 = areas.iter().filter(|a| **a < a_star).sum();
+    Some(HertzSplit {
+        alpha,
+        beta,
+        a_star,
+        a_split: (0.5 * (pts[k - 1].0 + pts[k].0)).exp(),
+        n_small: k,
+        n_large: n - k,
+        small_exponent: free(&pts[..k]),
+        large_exponent: free(&pts[k..]),
+        a_real,
+        hertz_fraction: hertz_area / a_real,
+        rms_log_error: (err / n as f64).sqrt(),
+    })
+}
