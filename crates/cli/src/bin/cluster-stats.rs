@@ -22,9 +22,9 @@ struct Args {
     /// Surface heights, for the clusters' mean height and P(h).
     #[arg(long)]
     heights: Option<PathBuf>,
-    /// Cluster table (CSV).
+    /// Cluster table (CSV); leave out to write only the distributions asked for.
     #[arg(short, long)]
-    output: PathBuf,
+    output: Option<PathBuf>,
     /// Write load against area averaged over --group clusters sorted by area, with the paper's
     /// normalisation (A_c/A_real and L_c/L times (q_s/q_l)²).
     #[arg(long)]
@@ -88,6 +88,9 @@ fn main() -> std::process::ExitCode {
             labels: lab, pressure: p, heights: hs, nx, ny, dx: pressure.meta.dx, dy: pressure.meta.dy,
             periodic: lmeta.periodic,
         };
+        if a.output.is_none() && a.load_area.is_none() && a.area_dist.is_none() && a.height_dist.is_none() && a.pressure_dist.is_none() {
+            return Err(Error::input("nothing to write: give -o and/or one of --load-area, --area-dist, --height-dist, --pressure-dist"));
+        }
         let clusters = cluster_table(&input);
         let mut text = String::from("cluster,nodes,area,load,max_pressure,perimeter,centroid_x,centroid_y,mean_height\n");
         for c in &clusters {
@@ -96,7 +99,9 @@ fn main() -> std::process::ExitCode {
                 c.label, c.nodes, c.area, c.load, c.max_pressure, c.perimeter, c.centroid_x, c.centroid_y, c.mean_height
             );
         }
-        write_text(&a.output, &text)?;
+        if let Some(out) = &a.output {
+            write_text(out, &text)?;
+        }
 
         let a_real: f64 = clusters.iter().map(|c| c.area).sum();
         let total_load: f64 = clusters.iter().map(|c| c.load).sum();

@@ -1,0 +1,158 @@
+# gfmd-tools: the figures of Campañá, PRE 78, 026110 (2008), step by step.
+#
+# Every intermediate lives under build/, named by its parameters, and can be opened with numpy:
+#   build/surf/H<H>-N<N>-qs<qs>-s<seed>.npy           surface (gen-surface)
+#   build/run/<surface>/p<p>/pressure.npy, summary.csv relaxed contact (gfmd-relax)
+#   build/run/<surface>/p<p>/labels.npy                contact clusters (hk-label)
+#   build/run/<surface>/p<p>/{clusters,load-area,area-dist,height-dist}.csv   (cluster-stats)
+#   build/run/<surface>/p<p>/hertz.csv                 crossover and Hertz fraction
+# Each figure asks for only the files it plots. Recipes run through $(RUN), e.g.
+#   make -j64 figures SCALE=paper RUN="srun -n1 -c8"
+
+SCALE ?= quick
+include data/scales/$(SCALE).mk
+RUN ?=
+SOLVER ?= cg
+TOL ?= 1e-8
+SLOPE ?= 0.031
+SEED ?= 1
+MIN_CLUSTERS ?= 5
+BIN := target/release
+FIG := figures
+TOOLS := $(addprefix $(BIN)/,gen-surface surface-stats gfmd-relax hk-label cluster-stats hertz-fraction plot-figure gfmd-bench)
+
+.PHONY: all figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 paper-check test bench tools clean
+.SECONDARY:
+.DELETE_ON_ERROR:
+.SECONDEXPANSION:
+
+all: figures
+figures: fig1 fig2 fig3 fig4 fig5 fig6 fig7
+
+tools: $(TOOLS)
+$(TOOLS) &: $(shell find crates -name '*.rs' -o -name Cargo.toml) Cargo.toml
+	cargo build --release --workspace --quiet
+	@touch $(TOOLS)
+
+# --- names --------------------------------------------------------------------------------
+surf = H$(1)-N$(2)-qs$(3)-s$(SEED)
+run = build/run/$(call surf,$(1),$(2),$(3))/p$(4)
+param = $(patsubst $(2)%,%,$(filter $(2)%,$(subst -, ,$(1))))
+surf_of = build/surf/$(firstword $(subst /, ,$(1))).npy
+load_of = $(patsubst p%,%,$(lastword $(subst /, ,$(1))))
+qs_of = $(call param,$(firstword $(subst /, ,$(1))),qs)
+
+# --- steps ---------------------------------------------------------------------------------
+build/surf/%.npy: | $(TOOLS)
+	@mkdir -p $(@D)
+	$(RUN) $(BIN)/gen-surface --n $(call param,$*,N) --hurst $(call param,$*,H) --ql 1 --qs $(call param,$*,qs) \
+	  --rms-slope $(SLOPE) --seed $(call param,$*,s) -o $@
+
+build/run/%/pressure.npy: $$(call surf_of,$$*) | $(TOOLS)
+	@mkdir -p $(@D)
+	$(RUN) $(BIN)/gfmd-relax $< --pressure $(call load_of,$*) --solver $(SOLVER) --tol $(TOL) -o $(@D) -q
+
+build/run/%/summary.csv: build/run/%/pressure.npy ;
+
+build/run/%/labels.npy: build/run/%/pressure.npy | $(TOOLS)
+	$(RUN) $(BIN)/hk-label $< -o $@
+
+build/run/%/clusters.csv: build/run/%/labels.npy | $(TOOLS)
+	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy -o $@
+
+build/run/%/load-area.csv: build/run/%/labels.npy | $(TOOLS)
+	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --load-area $@ --group 10
+
+build/run/%/area-dist.csv: build/run/%/labels.npy | $(TOOLS)
+	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --area-dist $@
+
+build/run/%/height-dist.csv: build/run/%/labels.npy $$(call surf_of,$$*) | $(TOOLS)
+	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --heights $(call surf_of,$*) --height-dist $@
+
+build/run/%/hertz.csv: build/run/%/clusters.csv | $(TOOLS)
+	$(RUN) $(BIN)/hertz-fraction $< --roughness-ratio $(call qs_of,$*) --min-clusters $(MIN_CLUSTERS) -o $@
+
+# --- figures -------------------------------------------------------------------------------
+
+FIG1_RUN := $(call run,0.3,$(N),$(QS),$(P1))
+$(FIG)/fig1.png: $(FIG1_RUN)/labels.npy | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/plot-figure map --heights build/surf/$(call surf,0.3,$(N),$(QS)).npy --labels $< -o $(FIG)/fig1 \
+	  --title "Fig. 1: H = 0.3, qs/ql = $(QS), qa/qs = $(shell echo $$(($(N)/$(QS)))), contact at p = $(P1)"
+
+FIG2_RUNS := $(foreach p,$(LOADS),$(call run,0.3,$(N),$(QS),$(p)))
+$(FIG)/fig2.png: $(addsuffix /load-area.csv,$(FIG2_RUNS)) $(addsuffix /summary.csv,$(FIG2_RUNS)) | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/plot-figure lines $(foreach r,$(FIG2_RUNS),--input "p=$(call load_of,$(r))=$(r)/load-area.csv") \
+	  --x area_norm --y load_norm --log-x --log-y --slope 1.5 --slope 1 -o $(FIG)/fig2 \
+	  --title "Fig. 2: load per cluster, H = 0.3, qs/ql = $(QS)" \
+	  --x-label "(A_c / A_real) (q_s/q_l)²" --y-label "(L_c / L) (q_s/q_l)²"
+
+FIG3_RUNS := $(foreach q,$(QS_SWEEP),$(call run,0.3,$(N),$(q),$(P_FIG3)))
+$(FIG)/fig3.png: $(addsuffix /load-area.csv,$(FIG3_RUNS)) | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/plot-figure lines $(foreach r,$(FIG3_RUNS),--input "qs/ql=$(call qs_of,$(r))=$(r)/load-area.csv") \
+	  --x area_norm --y load_norm --log-x --log-y --slope 1.5 --slope 1 -o $(FIG)/fig3 \
+	  --title "Fig. 3: load per cluster, H = 0.3, qa/ql = $(N), p = $(P_FIG3)" \
+	  --x-label "(A_c / A_real) (q_s/q_l)²" --y-label "(L_c / L) (q_s/q_l)²"
+
+FIG4_RUNS := $(foreach h,0.3 0.8,$(call run,$(h),$(N),$(QS),$(P1)))
+$(FIG)/fig4.png: $(addsuffix /area-dist.csv,$(FIG4_RUNS)) | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/plot-figure lines $(foreach r,$(FIG4_RUNS),--input "H=$(call param,$(firstword $(subst /, ,$(patsubst build/run/%,%,$(r)))),H)=$(r)/area-dist.csv") \
+	  --x area --y density --log-x --log-y --join -o $(FIG)/fig4 \
+	  --title "Fig. 4: cluster sizes, qs/ql = $(QS), p = $(P1)" --x-label "A_c / a²" --y-label "P(A_c)"
+
+$(FIG)/fig5.png: $(addsuffix /area-dist.csv,$(FIG3_RUNS)) | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/plot-figure lines $(foreach r,$(FIG3_RUNS),--input "qs/ql=$(call qs_of,$(r))=$(r)/area-dist.csv") \
+	  --x area --y density --log-x --log-y --join -o $(FIG)/fig5 \
+	  --title "Fig. 5: cluster sizes, H = 0.3, p = $(P_FIG3)" --x-label "A_c / a²" --y-label "P(A_c)"
+
+FIG6_RUNS := $(foreach h,0.3 0.8,$(foreach q,$(QS_FIG6),$(call run,$(h),$(N),$(q),$(P_FIG3))))
+$(FIG)/fig6.png: $(addsuffix /height-dist.csv,$(FIG6_RUNS)) | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/plot-figure lines \
+	  $(foreach r,$(FIG6_RUNS),--input "H=$(call param,$(firstword $(subst /, ,$(patsubst build/run/%,%,$(r)))),H) qs/ql=$(call qs_of,$(patsubst build/run/%,%,$(r)))=$(r)/height-dist.csv") \
+	  --x h --y density --fit gauss_density -o $(FIG)/fig6 \
+	  --title "Fig. 6: heights of contact nodes, with Gaussian fits" --x-label "h / a" --y-label "P(h)"
+
+FIG7A_RUNS := $(foreach n,$(N_FIG7),$(call run,0.3,$(n),$(QS),$(P_FIG7)))
+FIG7B_RUNS := $(foreach q,$(QS_FIG7),$(call run,0.3,$(N),$(q),$(P_FIG7)))
+n_of = $(call param,$(firstword $(subst /, ,$(patsubst build/run/%,%,$(1)))),N)
+build/fig7/resolution.csv: $(addsuffix /hertz.csv,$(FIG7A_RUNS)) | $(TOOLS)
+	@mkdir -p $(@D)
+	scripts/collect.sh $@ qa_over_qs,hertz_fraction hertz_fraction \
+	  $(foreach r,$(FIG7A_RUNS),$(shell echo $$(($(call n_of,$(r))/$(QS))))=$(r)/hertz.csv)
+build/fig7/roughness.csv: $(addsuffix /hertz.csv,$(FIG7B_RUNS)) | $(TOOLS)
+	@mkdir -p $(@D)
+	scripts/collect.sh $@ qa_over_qs,hertz_fraction hertz_fraction \
+	  $(foreach r,$(FIG7B_RUNS),$(shell echo $$(($(N)/$(call qs_of,$(patsubst build/run/%,%,$(r))))))=$(r)/hertz.csv)
+$(FIG)/fig7.png: build/fig7/resolution.csv build/fig7/roughness.csv | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/plot-figure lines --input "q_a/q_l varied (q_s/q_l = $(QS))=build/fig7/resolution.csv" \
+	  --input "q_s/q_l varied (q_a/q_l = $(N))=build/fig7/roughness.csv" \
+	  --x qa_over_qs --y hertz_fraction --log-x --join -o $(FIG)/fig7 \
+	  --title "Fig. 7: Hertzian share of the contact area, p = $(P_FIG7)" --x-label "q_a / q_s" --y-label "A_Hertzian / A_real"
+
+fig1: $(FIG)/fig1.png
+fig2: $(FIG)/fig2.png
+fig3: $(FIG)/fig3.png
+fig4: $(FIG)/fig4.png
+fig5: $(FIG)/fig5.png
+fig6: $(FIG)/fig6.png
+fig7: $(FIG)/fig7.png
+
+paper-check: $(addsuffix /hertz.csv,$(FIG2_RUNS) $(FIG7A_RUNS) $(FIG7B_RUNS)) $(addsuffix /summary.csv,$(FIG2_RUNS)) \
+             $(addsuffix /height-dist.csv,$(FIG6_RUNS)) | $(TOOLS)
+	@scripts/paper-check.sh "$(SLOPE)" "$(N)" "$(QS)" "$(FIG2_RUNS)" "$(FIG7B_RUNS)" "$(FIG6_RUNS)"
+
+# --- tests and benchmarks -------------------------------------------------------------------
+test:
+	cargo test --release --workspace
+
+bench: $(TOOLS)
+	$(BIN)/gfmd-bench --n 1024 --all-solvers
+
+clean:
+	rm -rf build $(FIG)

@@ -1,0 +1,307 @@
+//! plot-figure: PNG and SVG figures from the CSV tables (and .npy fields) of gfmd-tools, with
+//! the plotted data written beside them as CSV so that anyone can replot it elsewhere.
+//!
+//! The font is embedded (DejaVu Sans, data/), so no system font is needed.
+
+use clap::{Parser, Subcommand};
+use gfmd::field::{read_field, read_labels, write_text};
+use gfmd::Error;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+static FONT: &[u8] = include_bytes!("../../../data/DejaVuSans.ttf");
+
+#[derive(Parser)]
+#[command(version, about = "Figures from gfmd-tools tables: PREFIX.png, PREFIX.svg and PREFIX.csv")]
+struct Args {
+    #[command(subcommand)]
+    kind: Kind,
+}
+
+#[derive(Subcommand)]
+enum Kind {
+    /// Series of (x, y) points from CSV files, optionally on log axes with reference slopes.
+    Lines(Lines),
+    /// A height map with the contact clusters marked (paper Fig. 1).
+    Map(Map),
+}
+
+#[derive(clap::Args)]
+struct Lines {
+    /// A series: LABEL=FILE.csv (repeat for several).
+    #[arg(long = "input", required = true)]
+    inputs: Vec<String>,
+    /// Column for x.
+    #[arg(long)]
+    x: String,
+    /// Column for y.
+    #[arg(long)]
+    y: String,
+    /// Column drawn as a line beside the points (a fit).
+    #[arg(long)]
+    fit: Option<String>,
+    #[arg(long)]
+    log_x: bool,
+    #[arg(long)]
+    log_y: bool,
+    /// Join the points of a series.
+    #[arg(long)]
+    join: bool,
+    /// Reference power laws y ∝ x^S through the middle of the data (repeat).
+    #[arg(long = "slope", allow_hyphen_values = true)]
+    slopes: Vec<f64>,
+    #[arg(long, default_value = "")]
+    title: String,
+    #[arg(long, default_value = "x")]
+    x_label: String,
+    #[arg(long, default_value = "y")]
+    y_label: String,
+    /// Output prefix: writes PREFIX.png, PREFIX.svg, PREFIX.csv.
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+#[derive(clap::Args)]
+struct Map {
+    /// Surface heights (.npy).
+    #[arg(long)]
+    heights: PathBuf,
+    /// Cluster labels (.npy, uint32) of the same shape.
+    #[arg(long)]
+    labels: PathBuf,
+    #[arg(long, default_value = "")]
+    title: String,
+    /// Largest side of the drawn map, in pixels (the field is subsampled to fit).
+    #[arg(long, default_value_t = 512)]
+    pixels: usize,
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+fn fail(e: impl std::fmt::Display) -> Error {
+    Error::Failed(format!("cannot draw: {e}"))
+}
+
+fn with_ext(prefix: &Path, ext: &str) -> PathBuf {
+    let mut s = prefix.as_os_str().to_owned();
+    s.push(format!(".{ext}"));
+    PathBuf::from(s)
+}
+
+struct Series {
+    label: String,
+    points: Vec<(f64, f64)>,
+    fit: Vec<(f64, f64)>,
+}
+
+fn read_series(spec: &str, x: &str, y: &str, fit: Option<&str>, log_x: bool, log_y: bool) -> gfmd::Result<Series> {
+    let (label, file) = spec.rsplit_once('=').ok_or_else(|| Error::input(format!("--input wants LABEL=FILE, got '{spec}'")))?;
+    let path = Path::new(file);
+    let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::input_at(format!("cannot read CSV: {e}"), path))?;
+    let headers = rdr.headers().map_err(|e| Error::input_at(e.to_string(), path))?.clone();
+    let col = |name: &str| headers.iter().position(|h| h == name).ok_or_else(|| Error::input_at(format!("no column '{name}'"), path));
+    let (ix, iy) = (col(x)?, col(y)?);
+    let ifit = fit.map(col).transpose()?;
+    let ok = |v: f64, log: bool| v.is_finite() && (!log || v > 0.0);
+    let mut s = Series { label: label.to_string(), points: Vec::new(), fit: Vec::new() };
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| Error::input_at(e.to_string(), path))?;
+        let get = |i: usize| rec.get(i).and_then(|v| v.trim().parse::<f64>().ok()).unwrap_or(f64::NAN);
+        let (xv, yv) = (get(ix), get(iy));
+        if ok(xv, log_x) && ok(yv, log_y) {
+            s.points.push((xv, yv));
+        }
+        if let Some(i) = ifit {
+            let fv = get(i);
+            if ok(xv, log_x) && ok(fv, log_y) {
+                s.fit.push((xv, fv));
+            }
+        }
+    }
+    Ok(s)
+}
+
+fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (1.0, 10.0);
+    }
+    if log {
+        (lo / 1.5, hi * 1.5)
+    } else {
+        let pad = ((hi - lo) * 0.05).max(1e-12 * hi.abs().max(1.0));
+        (lo - pad, hi + pad)
+    }
+}
+
+fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, a: &Lines, series: &[Series]) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let all = || series.iter().flat_map(|s| s.points.iter().chain(s.fit.iter()));
+    let (x0, x1) = range(all().map(|p| p.0), a.log_x);
+    let (y0, y1) = range(all().map(|p| p.1), a.log_y);
+    let mut builder = ChartBuilder::on(&root);
+    builder.caption(&a.title, ("sans-serif", 24)).margin(16).x_label_area_size(48).y_label_area_size(80);
+    macro_rules! body {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .x_desc(&a.x_label)
+                .y_desc(&a.y_label)
+                .label_style(("sans-serif", 15))
+                .axis_desc_style(("sans-serif", 18))
+                .draw()
+                .map_err(|e| e.to_string())?;
+            for (k, s) in series.iter().enumerate() {
+                let color = Palette99::pick(k).to_rgba();
+                chart
+                    .draw_series(s.points.iter().map(|p| Circle::new(*p, 4, color.filled())))
+                    .map_err(|e| e.to_string())?
+                    .label(&s.label)
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+                if a.join {
+                    chart.draw_series(LineSeries::new(s.points.iter().copied(), color.stroke_width(1))).map_err(|e| e.to_string())?;
+                }
+                if !s.fit.is_empty() {
+                    chart.draw_series(LineSeries::new(s.fit.iter().copied(), BLACK.stroke_width(2))).map_err(|e| e.to_string())?;
+                }
+            }
+            // Reference power laws through the geometric middle of the data.
+            let (xm, ym) = ((x0 * x1).sqrt(), (y0 * y1).sqrt());
+            for (k, slope) in a.slopes.iter().enumerate() {
+                let f = |x: f64| ym * (x / xm).powf(*slope);
+                let pts: Vec<(f64, f64)> = (0..=50)
+                    .map(|i| x0 * (x1 / x0).powf(i as f64 / 50.0))
+                    .map(|x| (x, f(x)))
+                    .filter(|p| p.1 >= y0 && p.1 <= y1)
+                    .collect();
+                let style = if k % 2 == 0 { BLACK.stroke_width(2) } else { RGBColor(90, 90, 90).stroke_width(2) };
+                chart
+                    .draw_series(DashedLineSeries::new(pts, 8, 5, style))
+                    .map_err(|e| e.to_string())?
+                    .label(format!("∝ x^{slope}"))
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 15))
+                .position(SeriesLabelPosition::UpperLeft)
+                .draw()
+                .map_err(|e| e.to_string())?;
+        }};
+    }
+    match (a.log_x, a.log_y) {
+        (true, true) => body!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale()).map_err(|e| e.to_string())?),
+        (true, false) => body!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1).map_err(|e| e.to_string())?),
+        (false, true) => body!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(|e| e.to_string())?),
+        (false, false) => body!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(|e| e.to_string())?),
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+fn lines(a: &Lines) -> gfmd::Result<()> {
+    let series: Vec<Series> =
+        a.inputs.iter().map(|s| read_series(s, &a.x, &a.y, a.fit.as_deref(), a.log_x, a.log_y)).collect::<gfmd::Result<_>>()?;
+    let mut csv = format!("series,{},{}{}\n", a.x, a.y, a.fit.as_ref().map_or(String::new(), |f| format!(",{f}")));
+    for s in &series {
+        for (i, p) in s.points.iter().enumerate() {
+            let fit = if a.fit.is_some() { format!(",{:e}", s.fit.get(i).map_or(f64::NAN, |f| f.1)) } else { String::new() };
+            let _ = writeln!(csv, "{},{:e},{:e}{}", s.label, p.0, p.1, fit);
+        }
+    }
+    let png = with_ext(&a.output, "png");
+    let svg = with_ext(&a.output, "svg");
+    draw_lines(BitMapBackend::new(&png, (900, 650)).into_drawing_area(), a, &series).map_err(fail)?;
+    draw_lines(SVGBackend::new(&svg, (900, 650)).into_drawing_area(), a, &series).map_err(fail)?;
+    write_text(&with_ext(&a.output, "csv"), &csv)
+}
+
+fn draw_map<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str, cells: &[(usize, usize, f64, bool)], step: usize, side: (usize, usize), hr: (f64, f64)) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(48)
+        .build_cartesian_2d(0..side.0, 0..side.1)
+        .map_err(|e| e.to_string())?;
+    chart.configure_mesh().disable_mesh().label_style(("sans-serif", 14)).x_desc("x / a").y_desc("y / a").draw().map_err(|e| e.to_string())?;
+    chart
+        .draw_series(cells.iter().map(|&(x, y, h, contact)| {
+            let t = ((h - hr.0) / (hr.1 - hr.0)).clamp(0.0, 1.0);
+            let color = if contact {
+                RGBColor(255, 220, 40)
+            } else {
+                let v = (30.0 + 170.0 * t) as u8;
+                RGBColor(v / 3, v / 2, v)
+            };
+            Rectangle::new([(x, y), ((x + step).min(side.0), (y + step).min(side.1))], color.filled())
+        }))
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}
+
+fn map(a: &Map) -> gfmd::Result<()> {
+    let h = read_field(&a.heights)?;
+    let (labels, _) = read_labels(&a.labels)?;
+    if labels.dim() != h.data.dim() {
+        return Err(Error::input(format!("heights are {:?} but labels are {:?}", h.data.dim(), labels.dim())));
+    }
+    let (ny, nx) = h.data.dim();
+    let cells_for = |pixels: usize| {
+        let step = nx.max(ny).div_ceil(pixels.max(1)).max(1);
+        let mut cells = Vec::new();
+        for y in (0..ny).step_by(step) {
+            for x in (0..nx).step_by(step) {
+                // A coarse cell is in contact if any of its nodes is.
+                let contact = (y..(y + step).min(ny)).any(|yy| (x..(x + step).min(nx)).any(|xx| labels[[yy, xx]] != 0));
+                cells.push((x, y, h.data[[y, x]], contact));
+            }
+        }
+        (cells, step)
+    };
+    let hr = (h.data.iter().copied().fold(f64::INFINITY, f64::min), h.data.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    let (cells, step) = cells_for(a.pixels);
+    let png = with_ext(&a.output, "png");
+    draw_map(BitMapBackend::new(&png, (760, 760)).into_drawing_area(), &a.title, &cells, step, (nx, ny), hr).map_err(fail)?;
+    // The SVG holds one rectangle per cell: a coarser map keeps it small.
+    let (svg_cells, svg_step) = cells_for(a.pixels.min(128));
+    draw_map(SVGBackend::new(&with_ext(&a.output, "svg"), (760, 760)).into_drawing_area(), &a.title, &svg_cells, svg_step, (nx, ny), hr)
+        .map_err(fail)?;
+    let mut csv = String::from("x,y,height,contact\n");
+    for (x, y, hv, c) in &cells {
+        let _ = writeln!(csv, "{x},{y},{hv:e},{}", *c as u8);
+    }
+    write_text(&with_ext(&a.output, "csv"), &csv)
+}
+
+fn main() -> std::process::ExitCode {
+    let args = Args::parse();
+    let result = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+        .map_err(|_| Error::Failed("the embedded font is unreadable".into()))
+        .and_then(|_| match &args.kind {
+            Kind::Lines(a) => lines(a),
+            Kind::Map(a) => map(a),
+        });
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("plot-figure: error: {e}");
+            std::process::ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}

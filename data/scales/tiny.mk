@@ -1,0 +1,13 @@
+# Tiny scale for the end-to-end pipeline test: seconds. Too few clusters for trustworthy fits;
+# it checks that every step runs and connects, not the physics.
+N := 256
+QS := 16
+P1 := 0.006
+LOADS := 0.002 0.006
+QS_SWEEP := 8 16
+P_FIG3 := 0.006
+QS_FIG6 := 8 32
+N_FIG7 := 128 256
+QS_FIG7 := 16 32
+P_FIG7 := 0.006
+MIN_CLUSTERS := 3
