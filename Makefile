@@ -17,8 +17,11 @@ TOL ?= 1e-8
 SLOPE ?= 0.031
 SEED ?= 1
 MIN_CLUSTERS ?= 5
-BIN := target/release
-FIG := figures
+BUILD ?= build
+BIN ?= target/release
+FIG ?= figures
+# How the tools are built; the pipeline test sets it to true (the binaries are already built).
+CARGO_BUILD ?= cargo build --release --workspace --quiet
 TOOLS := $(addprefix $(BIN)/,gen-surface surface-stats gfmd-relax hk-label cluster-stats hertz-fraction plot-figure gfmd-bench)
 
 .PHONY: all figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 paper-check test bench tools clean
@@ -31,45 +34,49 @@ figures: fig1 fig2 fig3 fig4 fig5 fig6 fig7
 
 tools: $(TOOLS)
 $(TOOLS) &: $(shell find crates -name '*.rs' -o -name Cargo.toml) Cargo.toml
-	cargo build --release --workspace --quiet
+	$(CARGO_BUILD)
 	@touch $(TOOLS)
 
 # --- names --------------------------------------------------------------------------------
 surf = H$(1)-N$(2)-qs$(3)-s$(SEED)
-run = build/run/$(call surf,$(1),$(2),$(3))/p$(4)
+run = $(BUILD)/run/$(call surf,$(1),$(2),$(3))/p$(4)
 param = $(patsubst $(2)%,%,$(filter $(2)%,$(subst -, ,$(1))))
-surf_of = build/surf/$(firstword $(subst /, ,$(1))).npy
+# Of a run (its stem in a pattern rule, or its full path): surface tag, surface file, load, q_s, N, H.
+tag_of = $(firstword $(subst /, ,$(patsubst $(BUILD)/run/%,%,$(1))))
+surf_of = $(BUILD)/surf/$(call tag_of,$(1)).npy
 load_of = $(patsubst p%,%,$(lastword $(subst /, ,$(1))))
-qs_of = $(call param,$(firstword $(subst /, ,$(1))),qs)
+qs_of = $(call param,$(call tag_of,$(1)),qs)
+n_of = $(call param,$(call tag_of,$(1)),N)
+h_of = $(call param,$(call tag_of,$(1)),H)
 
 # --- steps ---------------------------------------------------------------------------------
-build/surf/%.npy: | $(TOOLS)
+$(BUILD)/surf/%.npy: | $(TOOLS)
 	@mkdir -p $(@D)
 	$(RUN) $(BIN)/gen-surface --n $(call param,$*,N) --hurst $(call param,$*,H) --ql 1 --qs $(call param,$*,qs) \
 	  --rms-slope $(SLOPE) --seed $(call param,$*,s) -o $@
 
-build/run/%/pressure.npy: $$(call surf_of,$$*) | $(TOOLS)
+$(BUILD)/run/%/pressure.npy: $$(call surf_of,$$*) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(RUN) $(BIN)/gfmd-relax $< --pressure $(call load_of,$*) --solver $(SOLVER) --tol $(TOL) -o $(@D) -q
 
-build/run/%/summary.csv: build/run/%/pressure.npy ;
+$(BUILD)/run/%/summary.csv: $(BUILD)/run/%/pressure.npy ;
 
-build/run/%/labels.npy: build/run/%/pressure.npy | $(TOOLS)
+$(BUILD)/run/%/labels.npy: $(BUILD)/run/%/pressure.npy | $(TOOLS)
 	$(RUN) $(BIN)/hk-label $< -o $@
 
-build/run/%/clusters.csv: build/run/%/labels.npy | $(TOOLS)
+$(BUILD)/run/%/clusters.csv: $(BUILD)/run/%/labels.npy | $(TOOLS)
 	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy -o $@
 
-build/run/%/load-area.csv: build/run/%/labels.npy | $(TOOLS)
+$(BUILD)/run/%/load-area.csv: $(BUILD)/run/%/labels.npy | $(TOOLS)
 	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --load-area $@ --group 10
 
-build/run/%/area-dist.csv: build/run/%/labels.npy | $(TOOLS)
+$(BUILD)/run/%/area-dist.csv: $(BUILD)/run/%/labels.npy | $(TOOLS)
 	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --area-dist $@
 
-build/run/%/height-dist.csv: build/run/%/labels.npy $$(call surf_of,$$*) | $(TOOLS)
+$(BUILD)/run/%/height-dist.csv: $(BUILD)/run/%/labels.npy $$(call surf_of,$$*) | $(TOOLS)
 	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --heights $(call surf_of,$*) --height-dist $@
 
-build/run/%/hertz.csv: build/run/%/clusters.csv | $(TOOLS)
+$(BUILD)/run/%/hertz.csv: $(BUILD)/run/%/clusters.csv | $(TOOLS)
 	$(RUN) $(BIN)/hertz-fraction $< --roughness-ratio $(call qs_of,$*) --min-clusters $(MIN_CLUSTERS) -o $@
 
 # --- figures -------------------------------------------------------------------------------
@@ -77,7 +84,7 @@ build/run/%/hertz.csv: build/run/%/clusters.csv | $(TOOLS)
 FIG1_RUN := $(call run,0.3,$(N),$(QS),$(P1))
 $(FIG)/fig1.png: $(FIG1_RUN)/labels.npy | $(TOOLS)
 	@mkdir -p $(@D)
-	$(BIN)/plot-figure map --heights build/surf/$(call surf,0.3,$(N),$(QS)).npy --labels $< -o $(FIG)/fig1 \
+	$(BIN)/plot-figure map --heights $(BUILD)/surf/$(call surf,0.3,$(N),$(QS)).npy --labels $< -o $(FIG)/fig1 \
 	  --title "Fig. 1: H = 0.3, qs/ql = $(QS), qa/qs = $(shell echo $$(($(N)/$(QS)))), contact at p = $(P1)"
 
 FIG2_RUNS := $(foreach p,$(LOADS),$(call run,0.3,$(N),$(QS),$(p)))
@@ -99,7 +106,7 @@ $(FIG)/fig3.png: $(addsuffix /load-area.csv,$(FIG3_RUNS)) | $(TOOLS)
 FIG4_RUNS := $(foreach h,0.3 0.8,$(call run,$(h),$(N),$(QS),$(P1)))
 $(FIG)/fig4.png: $(addsuffix /area-dist.csv,$(FIG4_RUNS)) | $(TOOLS)
 	@mkdir -p $(@D)
-	$(BIN)/plot-figure lines $(foreach r,$(FIG4_RUNS),--input "H=$(call param,$(firstword $(subst /, ,$(patsubst build/run/%,%,$(r)))),H)=$(r)/area-dist.csv") \
+	$(BIN)/plot-figure lines $(foreach r,$(FIG4_RUNS),--input "H=$(call h_of,$(r))=$(r)/area-dist.csv") \
 	  --x area --y density --log-x --log-y --join -o $(FIG)/fig4 \
 	  --title "Fig. 4: cluster sizes, qs/ql = $(QS), p = $(P1)" --x-label "A_c / a²" --y-label "P(A_c)"
 
@@ -113,25 +120,24 @@ FIG6_RUNS := $(foreach h,0.3 0.8,$(foreach q,$(QS_FIG6),$(call run,$(h),$(N),$(q
 $(FIG)/fig6.png: $(addsuffix /height-dist.csv,$(FIG6_RUNS)) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(BIN)/plot-figure lines \
-	  $(foreach r,$(FIG6_RUNS),--input "H=$(call param,$(firstword $(subst /, ,$(patsubst build/run/%,%,$(r)))),H) qs/ql=$(call qs_of,$(patsubst build/run/%,%,$(r)))=$(r)/height-dist.csv") \
+	  $(foreach r,$(FIG6_RUNS),--input "H=$(call h_of,$(r)) qs/ql=$(call qs_of,$(r))=$(r)/height-dist.csv") \
 	  --x h --y density --fit gauss_density -o $(FIG)/fig6 \
 	  --title "Fig. 6: heights of contact nodes, with Gaussian fits" --x-label "h / a" --y-label "P(h)"
 
 FIG7A_RUNS := $(foreach n,$(N_FIG7),$(call run,0.3,$(n),$(QS),$(P_FIG7)))
 FIG7B_RUNS := $(foreach q,$(QS_FIG7),$(call run,0.3,$(N),$(q),$(P_FIG7)))
-n_of = $(call param,$(firstword $(subst /, ,$(patsubst build/run/%,%,$(1)))),N)
-build/fig7/resolution.csv: $(addsuffix /hertz.csv,$(FIG7A_RUNS)) | $(TOOLS)
+$(BUILD)/fig7/resolution.csv: $(addsuffix /hertz.csv,$(FIG7A_RUNS)) | $(TOOLS)
 	@mkdir -p $(@D)
 	scripts/collect.sh $@ qa_over_qs,hertz_fraction hertz_fraction \
 	  $(foreach r,$(FIG7A_RUNS),$(shell echo $$(($(call n_of,$(r))/$(QS))))=$(r)/hertz.csv)
-build/fig7/roughness.csv: $(addsuffix /hertz.csv,$(FIG7B_RUNS)) | $(TOOLS)
+$(BUILD)/fig7/roughness.csv: $(addsuffix /hertz.csv,$(FIG7B_RUNS)) | $(TOOLS)
 	@mkdir -p $(@D)
 	scripts/collect.sh $@ qa_over_qs,hertz_fraction hertz_fraction \
-	  $(foreach r,$(FIG7B_RUNS),$(shell echo $$(($(N)/$(call qs_of,$(patsubst build/run/%,%,$(r))))))=$(r)/hertz.csv)
-$(FIG)/fig7.png: build/fig7/resolution.csv build/fig7/roughness.csv | $(TOOLS)
+	  $(foreach r,$(FIG7B_RUNS),$(shell echo $$(($(N)/$(call qs_of,$(r)))))=$(r)/hertz.csv)
+$(FIG)/fig7.png: $(BUILD)/fig7/resolution.csv $(BUILD)/fig7/roughness.csv | $(TOOLS)
 	@mkdir -p $(@D)
-	$(BIN)/plot-figure lines --input "q_a/q_l varied (q_s/q_l = $(QS))=build/fig7/resolution.csv" \
-	  --input "q_s/q_l varied (q_a/q_l = $(N))=build/fig7/roughness.csv" \
+	$(BIN)/plot-figure lines --input "q_a/q_l varied (q_s/q_l = $(QS))=$(BUILD)/fig7/resolution.csv" \
+	  --input "q_s/q_l varied (q_a/q_l = $(N))=$(BUILD)/fig7/roughness.csv" \
 	  --x qa_over_qs --y hertz_fraction --log-x --join -o $(FIG)/fig7 \
 	  --title "Fig. 7: Hertzian share of the contact area, p = $(P_FIG7)" --x-label "q_a / q_s" --y-label "A_Hertzian / A_real"
 
@@ -149,6 +155,7 @@ paper-check: $(addsuffix /hertz.csv,$(FIG2_RUNS) $(FIG7A_RUNS) $(FIG7B_RUNS)) $(
 
 # --- tests and benchmarks -------------------------------------------------------------------
 test:
+	cargo build --release --workspace
 	cargo test --release --workspace
 
 bench: $(TOOLS)

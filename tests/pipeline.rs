@@ -1,0 +1,47 @@
+//! End to end: the Makefile pipeline at the tiny scale, every figure, in a temporary folder.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
+}
+
+fn bin_dir() -> PathBuf {
+    Path::new(env!("CARGO_BIN_EXE_gfmd-relax")).parent().unwrap().to_path_buf()
+}
+
+fn make(build: &Path, figs: &Path) -> Command {
+    let mut c = Command::new("make");
+    c.current_dir(repo())
+        .args(["SCALE=tiny", "CARGO_BUILD=true"])
+        .arg(format!("BUILD={}", build.display()))
+        .arg(format!("FIG={}", figs.display()))
+        .arg(format!("BIN={}", bin_dir().display()));
+    c
+}
+
+#[test]
+fn make_figures_at_tiny_scale() {
+    let tmp = std::env::temp_dir().join(format!("gfmd-pipeline-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    let (build, figs) = (tmp.join("build"), tmp.join("figures"));
+    // `make test` builds every binary (plot-figure included) before the tests run.
+    assert!(bin_dir().join("plot-figure").exists(), "plot-figure is not built: run `make test`");
+    let out = make(&build, &figs).args(["figures", "paper-check", "-j2"]).output().expect("make runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "make failed:\n{}\n{}", stdout, String::from_utf8_lossy(&out.stderr));
+    for k in 1..=7 {
+        for ext in ["png", "svg", "csv"] {
+            let f = figs.join(format!("fig{k}.{ext}"));
+            let len = std::fs::metadata(&f).map(|m| m.len()).unwrap_or(0);
+            assert!(len > 100, "{} missing or empty", f.display());
+        }
+    }
+    // The paper-check table came out, with the headline quantities.
+    assert!(stdout.contains("c (Eq. 4)") && stdout.contains("A_Hertz/A_real"), "{stdout}");
+    // Caching: after a full run nothing is out of date.
+    let again = make(&build, &figs).args(["figures", "-q"]).status().unwrap();
+    assert!(again.success(), "make -q says something is out of date after a full run");
+    let _ = std::fs::remove_dir_all(&tmp);
+}
