@@ -1,17 +1,19 @@
-# Quick scale: a few minutes on 2 cores. The paper's discretisation ratio q_a/q_s = 64 is kept
-# (N = 2048, q_s = 32); the roughness ratio q_s/q_l is 32 instead of 64, so one solve takes
-# seconds. Sweeps keep the paper's factors where they fit on the grid.
-N := 2048
-QS := 32
+# Quick scale: under a minute on 2 cores. The paper's discretisation ratio q_a/q_s = 64 is kept
+# (N = 1024, q_s = 16); the roughness ratio q_s/q_l is 16 instead of 64, so one solve takes
+# about a second and each run has tens of clusters instead of hundreds. Sweeps keep the paper's
+# factors where they fit on the grid. (2048² with q_s = 32 takes about 15 minutes: 200–430 cg
+# iterations per solve.)
+N := 1024
+QS := 16
 # Fig. 1, 4: one load. Fig. 2: loads up to A_real/A0 of about 14 %.
 P1 := 0.004
 LOADS := 0.001 0.002 0.004 0.006
 # Fig. 3, 5: q_s/q_l varied at fixed q_a/q_l = N, about A_real/A0 = 0.145.
-QS_SWEEP := 16 32 64
+QS_SWEEP := 8 16 32
 P_FIG3 := 0.006
 # Fig. 6: two roughness ratios a factor 4 apart (paper: 64 and 256), H = 0.3 and 0.8.
-QS_FIG6 := 16 64
+QS_FIG6 := 8 32
 # Fig. 7: q_a/q_s varied by the resolution (q_s/q_l fixed) and by q_s (q_a/q_l fixed).
-N_FIG7 := 256 512 1024 2048
-QS_FIG7 := 32 64 128 256 512 1024
+N_FIG7 := 128 256 512 1024
+QS_FIG7 := 16 32 64 128 256
 P_FIG7 := 0.002
