@@ -159,7 +159,7 @@ test:
 	cargo test --release --workspace
 
 bench: $(TOOLS)
-	$(BIN)/gfmd-bench --n 1024 --all-solvers
+	$(BIN)/gfmd-bench --n 1024 --all-solvers --label-n 4096
 
 clean:
 	rm -rf build $(FIG)

@@ -23,6 +23,9 @@ struct Args {
     /// Also time the gfmd and fire solvers (slow).
     #[arg(long)]
     all_solvers: bool,
+    /// Grid size of the labelling benchmark (0 to skip).
+    #[arg(long, default_value_t = 4096)]
+    label_n: usize,
 }
 
 fn best_of<T>(repeat: usize, mut f: impl FnMut() -> T) -> (f64, T) {
@@ -78,6 +81,25 @@ fn main() -> std::process::ExitCode {
                 per_it * 1e3, per_it / fft_floor
             );
         }
+        if a.label_n > 0 {
+            label_bench(a.label_n, a.repeat)?;
+        }
         Ok(())
     })
+}
+
+/// Hoshen–Kopelman against the flood fill on a contact-like map: the nodes of a self-affine
+/// surface (H = 0.3, q_s = N/64) above the height that leaves 10 % of them, a bearing-area
+/// map with the cluster shapes of a contact at that area fraction.
+fn label_bench(n: usize, repeat: usize) -> gfmd::Result<()> {
+    let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n as f64 / 64.0).max(4.0), normalisation: Normalisation::RmsSlope(0.031), seed: 2 };
+    let h = generate(&spec)?.into_raw_vec_and_offset().0;
+    let mut sorted = h.clone();
+    sorted.sort_by(f64::total_cmp);
+    let level = sorted[(0.9 * sorted.len() as f64) as usize];
+    let (t_hk, (_, k)) = best_of(repeat, || gfmd::clusters::hoshen_kopelman(&h, n, n, level, true));
+    let (t_ff, (_, k2)) = best_of(1, || gfmd::clusters::flood_fill(&h, n, n, level, true));
+    let nodes = (n * n) as f64;
+    println!("labelling n={n} (10 % coverage, {k} clusters, flood fill {k2}): hoshen_kopelman {:.1} Mnodes/s, flood_fill {:.1} Mnodes/s", nodes / t_hk / 1e6, nodes / t_ff / 1e6);
+    Ok(())
 }
