@@ -29,15 +29,15 @@ struct Args {
 }
 
 fn best_of<T>(repeat: usize, mut f: impl FnMut() -> T) -> (f64, T) {
-    let mut best = f64::INFINITY;
-    let mut out = None;
-    for _ in 0..repeat.max(1) {
+    let t0 = Instant::now();
+    let mut out = f();
+    let mut best = t0.elapsed().as_secs_f64();
+    for _ in 1..repeat {
         let t0 = Instant::now();
-        let v = f();
+        out = f();
         best = best.min(t0.elapsed().as_secs_f64());
-        out = Some(v);
     }
-    (best, out.expect("at least one repetition"))
+    (best, out)
 }
 
 fn main() -> std::process::ExitCode {
