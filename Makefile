@@ -9,6 +9,7 @@
 # Each figure asks for only the files it plots. Recipes run through $(RUN), e.g.
 #   make -j64 figures SCALE=paper RUN="srun -n1 -c8"
 
+SHELL := /bin/bash
 SCALE ?= quick
 include data/scales/$(SCALE).mk
 RUN ?=
@@ -154,9 +155,12 @@ paper-check: $(addsuffix /hertz.csv,$(FIG2_RUNS) $(FIG7A_RUNS) $(FIG7B_RUNS)) $(
 	@scripts/paper-check.sh "$(SLOPE)" "$(N)" "$(QS)" "$(FIG2_RUNS)" "$(FIG7B_RUNS)" "$(FIG6_RUNS)"
 
 # --- tests and benchmarks -------------------------------------------------------------------
+# The last line tallies every test binary's result line, so that the total is the closing line.
 test:
 	cargo build --release --workspace
-	cargo test --release --workspace
+	@mkdir -p $(BUILD)
+	@set -o pipefail; cargo test --release --workspace 2>&1 | tee $(BUILD)/test.log
+	@awk '/^test result:/ {p += $$4; f += $$6} END {printf "tests: %d passed, %d failed\n", p, f}' $(BUILD)/test.log
 
 bench: $(TOOLS)
 	$(BIN)/gfmd-bench --n 1024 --all-solvers --label-n 4096
