@@ -525,6 +525,7 @@ fn dynamics(problem: &Problem, opts: &Options, clock: Instant) -> Result<Solutio
     let mut v = vec![0.0; n];
     let mut p = vec![0.0; n];
     let mut a = vec![0.0; n];
+    let mut projected = if fire { vec![0.0; n] } else { Vec::new() };
     let mut green = elastic::green(grid, e, problem.boundary);
     let mut history = Vec::new();
     let mut internal_tol = opts.tol;
@@ -535,12 +536,13 @@ fn dynamics(problem: &Problem, opts: &Options, clock: Instant) -> Result<Solutio
         // Pressure on the wall at each node: p = K u + p̄ (the negative of the net force).
         stiffness.apply(&u, &mut p);
         p.par_iter_mut().for_each(|p| *p += p_mean);
-        let residual = p
+        let (residual, touching) = p
             .par_iter()
             .zip(u.par_iter().zip(h.par_iter()))
-            .map(|(p, (u, h))| (p / scales.pressure).min((u - h) / scales.length).abs())
-            .reduce(|| 0.0, f64::max);
-        history.push(HistoryRow { iteration: it, seconds: clock.elapsed().as_secs_f64(), residual, area_fraction: f64::NAN });
+            .map(|(p, (u, h))| ((p / scales.pressure).min((u - h) / scales.length).abs(), (*u <= *h && *p > 0.0) as usize))
+            .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
+        let area = touching as f64 / n as f64;
+        history.push(HistoryRow { iteration: it, seconds: clock.elapsed().as_secs_f64(), residual, area_fraction: area });
         if let Some(cb) = opts.progress {
             cb(it, residual);
         }
@@ -573,13 +575,10 @@ fn dynamics(problem: &Problem, opts: &Options, clock: Instant) -> Result<Solutio
         // Force per node (m = 1), projected at the wall for the mass-weighted solver so that
         // the non-local masses do not turn a wall reaction into motion elsewhere.
         if let Some(pre) = preconditioner.as_mut() {
-            v.par_iter_mut().zip(a.par_iter_mut().zip(p.par_iter().zip(u.par_iter().zip(h.par_iter())))).for_each(
-                |(_, (a, (p, (u, h))))| {
-                    let f = -p;
-                    *a = if *u <= *h && f < 0.0 { 0.0 } else { f };
-                },
-            );
-            let projected = a.clone();
+            projected.par_iter_mut().zip(p.par_iter().zip(u.par_iter().zip(h.par_iter()))).for_each(|(a, (p, (u, h)))| {
+                let f = -p;
+                *a = if *u <= *h && f < 0.0 { 0.0 } else { f };
+            });
             pre.apply(&projected, &mut a);
             // A node pressed into the wall by its own force stays on it: the non-local masses
             // must not lift it off because its neighbours move. With this projection a fixed
