@@ -23,9 +23,9 @@ BIN ?= target/release
 FIG ?= figures
 # How the tools are built; the pipeline test sets it to true (the binaries are already built).
 CARGO_BUILD ?= cargo build --release --workspace --quiet
-TOOLS := $(addprefix $(BIN)/,gen-surface surface-stats gfmd-relax hk-label cluster-stats hertz-fraction plot-figure gfmd-bench)
+TOOLS := $(addprefix $(BIN)/,gen-surface surface-stats gfmd-relax hk-label cluster-stats hertz-fraction plot-figure gfmd-bench gfmd-study)
 
-.PHONY: all figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 paper-check test bench tools clean
+.PHONY: all figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 paper-check error-vs-time stability test bench tools clean
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
@@ -153,6 +153,36 @@ fig7: $(FIG)/fig7.png
 paper-check: $(addsuffix /hertz.csv,$(FIG2_RUNS) $(FIG7A_RUNS) $(FIG7B_RUNS)) $(addsuffix /summary.csv,$(FIG2_RUNS)) \
              $(addsuffix /height-dist.csv,$(FIG6_RUNS)) | $(TOOLS)
 	@scripts/paper-check.sh "$(SLOPE)" "$(N)" "$(QS)" "$(FIG2_RUNS)" "$(FIG7B_RUNS)" "$(FIG6_RUNS)"
+
+# --- solver studies ------------------------------------------------------------------------
+# Error against run time: every solver to tolerances 1e-2 … 1e-10 on the ERROR_N grids against a
+# cg reference at 1e-13, and one surface on grids coarsened from ERROR_FINEST.
+$(BUILD)/study/error-vs-time.csv: | $(TOOLS)
+	@mkdir -p $(@D)
+	$(RUN) $(BIN)/gfmd-study error-vs-time --n $(ERROR_N) --finest $(ERROR_FINEST) -o $@
+
+define error_plot
+$(FIG)/error-vs-time$(1).png: $(BUILD)/study/error-vs-time.csv | $(TOOLS)
+	@mkdir -p $$(@D)
+	$(BIN)/plot-figure lines --input "=$$<" --where kind=$(2) --group solver --group n --x seconds --y $(3) \
+	  --log-x --log-y --join -o $(FIG)/error-vs-time$(1) --data $(BUILD)/study/error-vs-time$(1)-plotted.csv \
+	  --title "$(4)" --x-label "wall-clock seconds (2 cores)" --y-label "$(5)"
+endef
+$(eval $(call error_plot,,convergence,pressure_error,Solver convergence: pressure error against run time,‖p − p_ref‖ / ‖p_ref‖))
+$(eval $(call error_plot,-area,convergence,area_error,Solver convergence: contact-area error against run time,|A − A_ref| / A_ref))
+$(eval $(call error_plot,-residual,convergence,residual,Solver convergence: residual against run time,residual))
+$(eval $(call error_plot,-discretisation,discretisation,area_error,Discretisation: A_real/A0 against the finest grid,|A − A_finest| / A_finest))
+
+$(FIG)/error-vs-time.csv: $(BUILD)/study/error-vs-time.csv
+	@mkdir -p $(@D)
+	cp $< $@
+error-vs-time: $(FIG)/error-vs-time.csv $(FIG)/error-vs-time.png $(FIG)/error-vs-time-area.png $(FIG)/error-vs-time-residual.png $(FIG)/error-vs-time-discretisation.png
+	@column -s, -t $(FIG)/error-vs-time.csv 2>/dev/null || cat $(FIG)/error-vs-time.csv
+
+# The stability table always reruns (it is a check); exit 1 if a case fails.
+stability: | $(TOOLS)
+	@mkdir -p $(FIG)
+	$(RUN) $(BIN)/gfmd-study stability --n $(STABILITY_N) -o $(FIG)/stability.csv
 
 # --- tests and benchmarks -------------------------------------------------------------------
 # The last line tallies every test binary's result line, so that the total is the closing line.

@@ -28,7 +28,7 @@ fn make_figures_at_tiny_scale() {
     let (build, figs) = (tmp.join("build"), tmp.join("figures"));
     // `make test` builds every binary (plot-figure included) before the tests run.
     assert!(bin_dir().join("plot-figure").exists(), "plot-figure is not built: run `make test`");
-    let out = make(&build, &figs).args(["figures", "paper-check", "-j2"]).output().expect("make runs");
+    let out = make(&build, &figs).args(["figures", "paper-check", "error-vs-time", "-j2"]).output().expect("make runs");
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "make failed:\n{}\n{}", stdout, String::from_utf8_lossy(&out.stderr));
     for k in 1..=7 {
@@ -38,6 +38,11 @@ fn make_figures_at_tiny_scale() {
             assert!(len > 100, "{} missing or empty", f.display());
         }
     }
+    for name in ["error-vs-time", "error-vs-time-area", "error-vs-time-residual", "error-vs-time-discretisation"] {
+        assert!(figs.join(format!("{name}.png")).exists(), "{name}.png missing");
+    }
+    let table = std::fs::read_to_string(figs.join("error-vs-time.csv")).unwrap();
+    assert!(table.starts_with("kind,solver,n,qa_over_qs,tol,iterations,seconds,residual,area_error,pressure_error"));
     // The paper-check table came out, with the headline quantities.
     assert!(stdout.contains("c (Eq. 4)") && stdout.contains("A_Hertz/A_real"), "{stdout}");
     // Caching: after a full run nothing is out of date.

@@ -17,3 +17,8 @@ QS_FIG6 := 8 32
 N_FIG7 := 128 256 512 1024
 QS_FIG7 := 16 32 64 128 256
 P_FIG7 := 0.002
+
+# make error-vs-time and make stability.
+ERROR_N := 256 1024
+ERROR_FINEST := 1024
+STABILITY_N := 128

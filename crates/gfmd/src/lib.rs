@@ -14,3 +14,4 @@ pub use error::{Error, Result};
 pub mod contact;
 pub mod elastic;
 pub mod clusters;
+pub mod study;

@@ -49,6 +49,12 @@ struct Lines {
     /// Join the points of a series.
     #[arg(long)]
     join: bool,
+    /// Split each input into one series per value of this column (labelled LABEL VALUE).
+    #[arg(long)]
+    group: Vec<String>,
+    /// Keep only rows where COLUMN=VALUE (repeat to require several).
+    #[arg(long = "where")]
+    filters: Vec<String>,
     /// Reference power laws y ∝ x^S through the middle of the data (repeat).
     #[arg(long = "slope", allow_hyphen_values = true)]
     slopes: Vec<f64>,
@@ -61,6 +67,9 @@ struct Lines {
     /// Output prefix: writes PREFIX.png, PREFIX.svg, PREFIX.csv.
     #[arg(short, long)]
     output: PathBuf,
+    /// Write the plotted data here instead of PREFIX.csv.
+    #[arg(long)]
+    data: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -96,31 +105,55 @@ struct Series {
     fit: Vec<(f64, f64)>,
 }
 
-fn read_series(spec: &str, x: &str, y: &str, fit: Option<&str>, log_x: bool, log_y: bool) -> gfmd::Result<Series> {
+fn read_series(a: &Lines, spec: &str) -> gfmd::Result<Vec<Series>> {
     let (label, file) = spec.rsplit_once('=').ok_or_else(|| Error::input(format!("--input wants LABEL=FILE, got '{spec}'")))?;
     let path = Path::new(file);
     let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::input_at(format!("cannot read CSV: {e}"), path))?;
     let headers = rdr.headers().map_err(|e| Error::input_at(e.to_string(), path))?.clone();
     let col = |name: &str| headers.iter().position(|h| h == name).ok_or_else(|| Error::input_at(format!("no column '{name}'"), path));
-    let (ix, iy) = (col(x)?, col(y)?);
-    let ifit = fit.map(col).transpose()?;
+    let (ix, iy) = (col(&a.x)?, col(&a.y)?);
+    let ifit = a.fit.as_deref().map(col).transpose()?;
+    let igroup = a.group.iter().map(|g| col(g)).collect::<gfmd::Result<Vec<_>>>()?;
+    let filters = a
+        .filters
+        .iter()
+        .map(|f| {
+            let (c, v) = f.split_once('=').ok_or_else(|| Error::input(format!("--where wants COLUMN=VALUE, got '{f}'")))?;
+            Ok((col(c)?, v.to_string()))
+        })
+        .collect::<gfmd::Result<Vec<_>>>()?;
     let ok = |v: f64, log: bool| v.is_finite() && (!log || v > 0.0);
-    let mut s = Series { label: label.to_string(), points: Vec::new(), fit: Vec::new() };
+    let mut out: Vec<Series> = Vec::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| Error::input_at(e.to_string(), path))?;
+        if filters.iter().any(|(c, v)| rec.get(*c) != Some(v.as_str())) {
+            continue;
+        }
+        let mut name = label.to_string();
+        for (g, i) in a.group.iter().zip(&igroup) {
+            name = format!("{name} {g}={}", rec.get(*i).unwrap_or(""));
+        }
+        let name = name.trim().to_string();
+        let k = match out.iter().position(|s| s.label == name) {
+            Some(k) => k,
+            None => {
+                out.push(Series { label: name, points: Vec::new(), fit: Vec::new() });
+                out.len() - 1
+            }
+        };
         let get = |i: usize| rec.get(i).and_then(|v| v.trim().parse::<f64>().ok()).unwrap_or(f64::NAN);
         let (xv, yv) = (get(ix), get(iy));
-        if ok(xv, log_x) && ok(yv, log_y) {
-            s.points.push((xv, yv));
+        if ok(xv, a.log_x) && ok(yv, a.log_y) {
+            out[k].points.push((xv, yv));
         }
         if let Some(i) = ifit {
             let fv = get(i);
-            if ok(xv, log_x) && ok(fv, log_y) {
-                s.fit.push((xv, fv));
+            if ok(xv, a.log_x) && ok(fv, a.log_y) {
+                out[k].fit.push((xv, fv));
             }
         }
     }
-    Ok(s)
+    Ok(out)
 }
 
 fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
@@ -211,8 +244,10 @@ where
 }
 
 fn lines(a: &Lines) -> gfmd::Result<()> {
-    let series: Vec<Series> =
-        a.inputs.iter().map(|s| read_series(s, &a.x, &a.y, a.fit.as_deref(), a.log_x, a.log_y)).collect::<gfmd::Result<_>>()?;
+    let mut series = Vec::new();
+    for spec in &a.inputs {
+        series.extend(read_series(a, spec)?);
+    }
     let mut csv = format!("series,{},{}{}\n", a.x, a.y, a.fit.as_ref().map_or(String::new(), |f| format!(",{f}")));
     for s in &series {
         for (i, p) in s.points.iter().enumerate() {
@@ -224,7 +259,7 @@ fn lines(a: &Lines) -> gfmd::Result<()> {
     let svg = with_ext(&a.output, "svg");
     draw_lines(BitMapBackend::new(&png, (900, 650)).into_drawing_area(), a, &series).map_err(fail)?;
     draw_lines(SVGBackend::new(&svg, (900, 650)).into_drawing_area(), a, &series).map_err(fail)?;
-    write_text(&with_ext(&a.output, "csv"), &csv)
+    write_text(&a.data.clone().unwrap_or_else(|| with_ext(&a.output, "csv")), &csv)
 }
 
 fn draw_map<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str, cells: &[(usize, usize, f64, bool)], step: usize, side: (usize, usize), hr: (f64, f64)) -> Result<(), String>

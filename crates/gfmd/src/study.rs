@@ -1,0 +1,321 @@
+//! Studies of the solvers themselves: error against run time, and stability on stiff and
+//! extreme cases. Each returns table rows; the binaries write and plot them.
+
+use crate::clusters::linear_histogram;
+use crate::contact::{solve, Control, Options, Problem, Solution, Solver};
+use crate::elastic::{self, Boundary, Grid};
+use crate::error::Result;
+use crate::surface::{generate, Normalisation, SurfaceSpec};
+
+const E_LATTICE: f64 = 8.0 / 3.0;
+
+fn surface(n: usize, ny: usize, hurst: f64, qs: f64, slope: f64, seed: u64) -> Result<Vec<f64>> {
+    let spec = SurfaceSpec { nx: n, ny, hurst, ql: 1.0, qs, normalisation: Normalisation::RmsSlope(slope), seed };
+    Ok(generate(&spec)?.into_raw_vec_and_offset().0)
+}
+
+fn periodic(heights: &[f64], nx: usize, ny: usize, d: f64, modulus: f64, control: Control) -> Problem<'_> {
+    Problem { heights, grid: Grid { nx, ny, dx: d, dy: d }, modulus, control, boundary: Boundary::Periodic }
+}
+
+/// One row of `figures/error-vs-time.csv`.
+#[derive(Clone, Debug)]
+pub struct ErrorRow {
+    /// "convergence" (one grid, solvers to increasing tolerance) or "discretisation".
+    pub kind: &'static str,
+    pub solver: &'static str,
+    pub n: usize,
+    pub qa_over_qs: f64,
+    pub tol: f64,
+    pub iterations: usize,
+    pub seconds: f64,
+    pub residual: f64,
+    /// |A − A_ref| / A_ref.
+    pub area_error: f64,
+    /// convergence: ‖p − p_ref‖₂/‖p_ref‖₂; discretisation: ∫|P(p/p̄) − P_ref(p/p̄)| d(p/p̄).
+    pub pressure_error: f64,
+}
+
+impl ErrorRow {
+    pub const HEADER: &'static str = "kind,solver,n,qa_over_qs,tol,iterations,seconds,residual,area_error,pressure_error";
+    pub fn csv(&self) -> String {
+        format!(
+            "{},{},{},{},{:e},{},{:.6},{:e},{:e},{:e}",
+            self.kind, self.solver, self.n, self.qa_over_qs, self.tol, self.iterations, self.seconds, self.residual,
+            self.area_error, self.pressure_error
+        )
+    }
+}
+
+/// Every solver on one self-affine problem (H = 0.3, q_s = n/64, p̄ = 0.002), run to each of
+/// `tolerances`, against a reference solved by `cg` to 1e-13.
+pub fn solver_convergence(n: usize, tolerances: &[f64], solvers: &[Solver]) -> Result<Vec<ErrorRow>> {
+    let qs = (n as f64 / 64.0).max(4.0);
+    let h = surface(n, n, 0.3, qs, 0.031, 1)?;
+    let problem = periodic(&h, n, n, 1.0, E_LATTICE, Control::Pressure(0.002));
+    let reference = solve(&problem, &Options { tol: 1e-13, max_iter: 20_000, ..Default::default() })?;
+    let norm = l2(&reference.pressure);
+    let mut rows = Vec::new();
+    for &solver in solvers {
+        for &tol in tolerances {
+            let sol = solve(&problem, &Options { solver, tol, ..Default::default() })?;
+            let diff: Vec<f64> = sol.pressure.iter().zip(&reference.pressure).map(|(a, b)| a - b).collect();
+            rows.push(ErrorRow {
+                kind: "convergence",
+                solver: solver.name(),
+                n,
+                qa_over_qs: n as f64 / qs,
+                tol,
+                iterations: sol.iterations,
+                seconds: sol.seconds,
+                residual: sol.residual,
+                area_error: rel(sol.area_fraction, reference.area_fraction),
+                pressure_error: l2(&diff) / norm,
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// One physical surface (band q_l = 1 … q_s in units of 2π/L) sampled on grids n_max/k for each
+/// k in `coarsening` (exact for a band-limited surface while q_s < n_max/(2k)), solved by `cg`
+/// at `tol`; errors against the finest grid.
+pub fn discretisation(n_max: usize, qs: f64, coarsening: &[usize], tol: f64) -> Result<Vec<ErrorRow>> {
+    let fine = surface(n_max, n_max, 0.3, qs, 0.031, 1)?;
+    let p_mean = 0.002;
+    let mut solved: Vec<(usize, Solution)> = Vec::new();
+    let mut ks: Vec<usize> = coarsening.to_vec();
+    ks.sort_unstable();
+    ks.dedup();
+    for &k in &ks {
+        let n = n_max / k;
+        let h: Vec<f64> = (0..n * n).map(|i| fine[(i / n) * k * n_max + (i % n) * k]).collect();
+        // The spacing is k: the same physical surface and modulus on a coarser grid.
+        let problem = periodic(&h, n, n, k as f64, E_LATTICE, Control::Pressure(p_mean));
+        solved.push((k, solve(&problem, &Options { tol, ..Default::default() })?));
+    }
+    let reference = &solved[0].1;
+    let p_max = reference.pressure.iter().cloned().fold(0.0, f64::max) / p_mean;
+    let histogram = |s: &Solution| {
+        let contact: Vec<f64> = s.pressure.iter().filter(|p| **p > 0.0).map(|p| p / p_mean).collect();
+        linear_histogram(&contact, 40, 0.0, p_max)
+    };
+    let ref_hist = histogram(reference);
+    Ok(solved
+        .iter()
+        .map(|(k, s)| {
+            let hist = histogram(s);
+            let distance: f64 = hist.iter().zip(&ref_hist).map(|(a, b)| (a.density - b.density).abs() * (a.hi - a.lo)).sum();
+            let n = n_max / k;
+            ErrorRow {
+                kind: "discretisation",
+                solver: "cg",
+                n,
+                qa_over_qs: n as f64 / qs,
+                tol,
+                iterations: s.iterations,
+                seconds: s.seconds,
+                residual: s.residual,
+                area_error: rel(s.area_fraction, reference.area_fraction),
+                pressure_error: distance,
+            }
+        })
+        .collect())
+}
+
+fn l2(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    ((a - b) / b).abs()
+}
+
+/// One row of `figures/stability.csv`.
+#[derive(Clone, Debug)]
+pub struct StabilityRow {
+    pub case: String,
+    pub solver: &'static str,
+    pub nx: usize,
+    pub ny: usize,
+    pub converged: bool,
+    pub iterations: usize,
+    pub residual: f64,
+    pub seconds: f64,
+    pub time_step: f64,
+    /// What makes the case pass.
+    pub check: String,
+    pub passed: bool,
+}
+
+impl StabilityRow {
+    pub const HEADER: &'static str = "case,solver,nx,ny,converged,iterations,residual,seconds,time_step,check,passed";
+    pub fn csv(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{:e},{:.4},{:e},{},{}",
+            self.case, self.solver, self.nx, self.ny, if self.converged { "yes" } else { "no" }, self.iterations,
+            self.residual, self.seconds, self.time_step, self.check, if self.passed { "pass" } else { "FAIL" }
+        )
+    }
+}
+
+/// The outcome of one solve, judged.
+fn judged(case: &str, solver: Solver, problem: &Problem, opts: &Options, check: &str, extra: impl Fn(&Solution) -> bool) -> StabilityRow {
+    let g = problem.grid;
+    let base = StabilityRow {
+        case: case.to_string(),
+        solver: solver.name(),
+        nx: g.nx,
+        ny: g.ny,
+        converged: false,
+        iterations: 0,
+        residual: f64::NAN,
+        seconds: 0.0,
+        time_step: f64::NAN,
+        check: check.to_string(),
+        passed: false,
+    };
+    match solve(problem, opts) {
+        Err(e) => StabilityRow { check: format!("{check}; refused: {e}"), ..base },
+        Ok(s) => {
+            let finite = s.pressure.iter().all(|p| p.is_finite() && *p >= 0.0) && s.residual.is_finite();
+            let passed = finite && s.converged && extra(&s);
+            StabilityRow {
+                converged: s.converged,
+                iterations: s.iterations,
+                residual: s.residual,
+                seconds: s.seconds,
+                time_step: s.time_step.unwrap_or(f64::NAN),
+                passed,
+                ..base
+            }
+        }
+    }
+}
+
+/// The pressure above which the whole surface is in contact: with u = h everywhere the
+/// pressure is K h + p̄, non-negative once p̄ ≥ −min(K h).
+pub fn full_contact_pressure(h: &[f64], grid: Grid, modulus: f64) -> f64 {
+    let mut k = elastic::stiffness(grid, modulus);
+    let mut kh = vec![0.0; h.len()];
+    k.apply(h, &mut kh);
+    -kh.iter().cloned().fold(f64::INFINITY, f64::min)
+}
+
+/// Every stability case with every solver on grids of about n² (n ≥ 16).
+pub fn stability(n: usize, solvers: &[Solver]) -> Result<Vec<StabilityRow>> {
+    let qs = (n as f64 / 8.0).max(2.0);
+    let tol = 1e-8;
+    let max_iter = 200_000;
+    let mut rows = Vec::new();
+    let opts = |solver| Options { solver, tol, max_iter, ..Default::default() };
+    let load = Control::Pressure(0.002);
+    let converged = "converged, finite, p >= 0";
+
+    for &hurst in &[0.0, 0.05, 0.95, 1.0] {
+        let h = surface(n, n, hurst, qs, 0.031, 3)?;
+        for &s in solvers {
+            rows.push(judged(&format!("hurst {hurst}"), s, &periodic(&h, n, n, 1.0, E_LATTICE, load), &opts(s), converged, |_| true));
+        }
+    }
+    for &slope in &[1e-4, 0.5] {
+        let h = surface(n, n, 0.5, qs, slope, 3)?;
+        // The same area fraction needs a pressure proportional to the slope.
+        let p = Control::Pressure(0.002 * slope / 0.031);
+        for &s in solvers {
+            rows.push(judged(&format!("rms slope {slope}"), s, &periodic(&h, n, n, 1.0, E_LATTICE, p), &opts(s), converged, |_| true));
+        }
+    }
+    let flat = vec![0.0; n * n];
+    for &s in solvers {
+        rows.push(judged("flat surface", s, &periodic(&flat, n, n, 1.0, E_LATTICE, load), &opts(s), "full contact, uniform pressure", |sol| {
+            sol.contact_nodes == n * n && sol.pressure.iter().all(|p| (p / 0.002 - 1.0).abs() < 1e-12)
+        }));
+    }
+    let mut spike = vec![0.0; n * n];
+    spike[(n / 2) * n + n / 3] = 1.0;
+    for &s in solvers {
+        rows.push(judged("single spike", s, &periodic(&spike, n, n, 1.0, E_LATTICE, Control::Pressure(1e-6)), &opts(s), "one node carries the load", |sol| {
+            sol.contact_nodes == 1
+        }));
+    }
+    // First contact at one node: a rough surface with its highest node raised, the smallest load.
+    let mut single = surface(n, n, 0.5, qs, 0.031, 4)?;
+    let top = single.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    single[n + 1] = top + 1.0;
+    let grid = Grid { nx: n, ny: n, dx: 1.0, dy: 1.0 };
+    let p_full = full_contact_pressure(&single, grid, E_LATTICE);
+    for &s in solvers {
+        rows.push(judged("first contact at one node", s, &periodic(&single, n, n, 1.0, E_LATTICE, Control::Pressure(1e-6 * p_full)), &opts(s), "one node in contact, no NaN", |sol| {
+            sol.contact_nodes == 1
+        }));
+    }
+    // Loads from 1e-6 of the full-contact pressure to full contact.
+    let rough = surface(n, n, 0.5, qs, 0.031, 5)?;
+    let p_full = full_contact_pressure(&rough, grid, E_LATTICE);
+    for &f in &[1e-6, 1e-3, 0.1, 0.5, 1.001] {
+        for &s in solvers {
+            let check = if f > 1.0 { "full contact: A/A0 = 1" } else { converged };
+            rows.push(judged(&format!("load {f} of full contact"), s, &periodic(&rough, n, n, 1.0, E_LATTICE, Control::Pressure(f * p_full)), &opts(s), check, |sol| {
+                f < 1.0 || sol.contact_nodes == n * n
+            }));
+        }
+    }
+    // E' from 1e-6 to 1e9 with the load scaled alike: the same contact area.
+    let base = solve(&periodic(&rough, n, n, 1.0, E_LATTICE, load), &Options { tol: 1e-10, ..Default::default() })?;
+    for &e in &[1e-6, 1e9] {
+        let p = Control::Pressure(0.002 * e / E_LATTICE);
+        for &s in solvers {
+            rows.push(judged(&format!("modulus {e:e}"), s, &periodic(&rough, n, n, 1.0, e, p), &opts(s), "same area as E' = 8/3 (to 1e-9)", |sol| {
+                (sol.area_fraction - base.area_fraction).abs() <= 1e-9 * base.area_fraction
+            }));
+        }
+    }
+    // Heights of magnitude 1e-12 and 1e6 (load scaled alike): the same contact area.
+    for &scale in &[1e-12 / 0.1, 1e6 / 0.1] {
+        let hs: Vec<f64> = rough.iter().map(|v| v * scale).collect();
+        for &s in solvers {
+            let p = Control::Pressure(0.002 * scale);
+            rows.push(judged(&format!("heights x{scale:e}"), s, &periodic(&hs, n, n, 1.0, E_LATTICE, p), &opts(s), "same area as unscaled (to 1e-9)", |sol| {
+                (sol.area_fraction - base.area_fraction).abs() <= 1e-9 * base.area_fraction
+            }));
+        }
+    }
+    // Awkward grid sizes: even non-power-of-two, odd, rectangular (full size: 1000², 1023², 1024×256).
+    let even = (n * 1000 / 1024).max(8) & !1;
+    for &(nx, ny) in &[(even, even), (n - 1, n - 1), (n, n / 4)] {
+        let qsg = (nx.min(ny * nx / nx.max(1)) as f64 / 8.0).max(2.0).min(ny as f64 / 2.0);
+        let h = surface(nx, ny, 0.5, qsg, 0.031, 6)?;
+        for &s in solvers {
+            rows.push(judged(&format!("grid {nx}x{ny}"), s, &periodic(&h, nx, ny, 1.0, E_LATTICE, load), &opts(s), converged, |_| true));
+        }
+    }
+    // A tolerance at the edge of double precision: reached, or a clean failure.
+    for &s in solvers {
+        let problem = periodic(&rough, n, n, 1.0, E_LATTICE, load);
+        let o = Options { solver: s, tol: 1e-14, max_iter: 20_000, ..Default::default() };
+        let mut row = judged("tol 1e-14", s, &problem, &o, "reached, or stopped with a finite residual", |_| true);
+        row.passed = row.passed || (!row.converged && row.residual.is_finite());
+        rows.push(row);
+    }
+    // The time step of the damped dynamics: the default is stable, twice it diverges (and says so).
+    let problem = periodic(&rough, n, n, 1.0, E_LATTICE, load);
+    if solvers.contains(&Solver::Gfmd) {
+        let o = Options { solver: Solver::Gfmd, tol, max_iter, step_factor: 2.0, ..Default::default() };
+        let sol = solve(&problem, &o)?;
+        rows.push(StabilityRow {
+            case: "gfmd with twice the time step".into(),
+            solver: "gfmd",
+            nx: n,
+            ny: n,
+            converged: sol.converged,
+            iterations: sol.iterations,
+            residual: sol.residual,
+            seconds: sol.seconds,
+            time_step: sol.time_step.unwrap_or(f64::NAN),
+            check: "diverges and reports it".into(),
+            passed: !sol.converged && sol.failure.as_deref().is_some_and(|f| f.contains("diverged")),
+        });
+    }
+    Ok(rows)
+}
