@@ -15,3 +15,4 @@ pub mod contact;
 pub mod elastic;
 pub mod clusters;
 pub mod study;
+pub mod import;
