@@ -164,14 +164,14 @@ $(BUILD)/study/error-vs-time.csv: | $(TOOLS)
 define error_plot
 $(FIG)/error-vs-time$(1).png: $(BUILD)/study/error-vs-time.csv | $(TOOLS)
 	@mkdir -p $$(@D)
-	$(BIN)/plot-figure lines --input "=$$<" --where kind=$(2) --group solver --group n --x seconds --y $(3) \
+	$(BIN)/plot-figure lines --input "=$$<" --where kind=$(2) $(6) --x seconds --y $(3) \
 	  --log-x --log-y --join -o $(FIG)/error-vs-time$(1) --data $(BUILD)/study/error-vs-time$(1)-plotted.csv \
 	  --title "$(4)" --x-label "wall-clock seconds (2 cores)" --y-label "$(5)"
 endef
-$(eval $(call error_plot,,convergence,pressure_error,Solver convergence: pressure error against run time,‖p − p_ref‖ / ‖p_ref‖))
-$(eval $(call error_plot,-area,convergence,area_error,Solver convergence: contact-area error against run time,|A − A_ref| / A_ref))
-$(eval $(call error_plot,-residual,convergence,residual,Solver convergence: residual against run time,residual))
-$(eval $(call error_plot,-discretisation,discretisation,area_error,Discretisation: A_real/A0 against the finest grid,|A − A_finest| / A_finest))
+$(eval $(call error_plot,,convergence,pressure_error,Solver convergence: pressure error against run time,‖p − p_ref‖ / ‖p_ref‖,--group solver --group n))
+$(eval $(call error_plot,-area,convergence,area_error,Solver convergence: contact-area error against run time,|A − A_ref| / A_ref,--group solver --group n))
+$(eval $(call error_plot,-residual,convergence,residual,Solver convergence: residual against run time,residual,--group solver --group n))
+$(eval $(call error_plot,-discretisation,discretisation,area_error,Discretisation: A_real/A0 against the finest grid (points: n = 64 … 512),|A − A_finest| / A_finest,--group solver))
 
 $(FIG)/error-vs-time.csv: $(BUILD)/study/error-vs-time.csv
 	@mkdir -p $(@D)

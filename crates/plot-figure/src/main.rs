@@ -173,6 +173,21 @@ fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     }
 }
 
+/// Tick labels: short, and in powers of ten on log axes.
+fn tick(v: f64, log: bool) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let e = v.abs().log10();
+    if log || !(-3.0..4.0).contains(&e) {
+        let s = format!("{v:.0e}");
+        if (e.round() - e).abs() < 1e-6 || !log { s } else { format!("{v:.1e}") }
+    } else {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
+}
+
 fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, a: &Lines, series: &[Series]) -> Result<(), String>
 where
     DB::ErrorType: 'static,
@@ -190,6 +205,8 @@ where
                 .configure_mesh()
                 .x_desc(&a.x_label)
                 .y_desc(&a.y_label)
+                .x_label_formatter(&|v| tick(*v, a.log_x))
+                .y_label_formatter(&|v| tick(*v, a.log_y))
                 .label_style(("sans-serif", 15))
                 .axis_desc_style(("sans-serif", 18))
                 .draw()
