@@ -25,7 +25,7 @@ FIG ?= figures
 CARGO_BUILD ?= cargo build --release --workspace --quiet
 TOOLS := $(addprefix $(BIN)/,gen-surface surface-stats gfmd-relax hk-label cluster-stats hertz-fraction plot-figure gfmd-bench gfmd-study)
 
-.PHONY: all figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 paper-check error-vs-time stability test bench tools clean
+.PHONY: all figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 paper-check error-vs-time stability measured test bench tools clean
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
@@ -183,6 +183,34 @@ error-vs-time: $(FIG)/error-vs-time.csv $(FIG)/error-vs-time.png $(FIG)/error-vs
 stability: | $(TOOLS)
 	@mkdir -p $(FIG)
 	$(RUN) $(BIN)/gfmd-study stability --n $(STABILITY_N) -o $(FIG)/stability.csv
+
+# --- a measured surface through the whole chain ---------------------------------------------
+# make measured FILE=scan.x3p [PRESSURE=Pa] [MODULUS=Pa] [DETREND=plane]: import (undefined points
+# filled, trend removed), relax on a free boundary, label without wrap-around, cluster table,
+# Hertz fraction (printed; too few clusters is reported, not fatal), and a map of the clusters.
+PRESSURE ?= 1e6
+MODULUS ?= 1e11
+DETREND ?= plane
+MNAME := $(basename $(notdir $(FILE)))
+MDIR := $(BUILD)/measured/$(MNAME)
+MRUN := $(MDIR)/p$(PRESSURE)-E$(MODULUS)
+measured: $(FIG)/measured-$(MNAME).png
+	@cat $(MRUN)/summary.csv
+	-@$(BIN)/hertz-fraction $(MRUN)/clusters.csv
+$(MDIR)/surf.npy: $(FILE) | $(TOOLS)
+	@test -n "$(FILE)" || { echo "make measured: give FILE=path/to/measurement" >&2; exit 2; }
+	@mkdir -p $(@D)
+	$(RUN) $(BIN)/import-surface $< -o $@ --fill --detrend $(DETREND)
+$(MRUN)/pressure.npy: $(MDIR)/surf.npy | $(TOOLS)
+	$(RUN) $(BIN)/gfmd-relax $< --boundary free --pressure $(PRESSURE) --modulus $(MODULUS) --tol $(TOL) -o $(@D) -q
+$(MRUN)/labels.npy: $(MRUN)/pressure.npy | $(TOOLS)
+	$(RUN) $(BIN)/hk-label $< --open -o $@
+$(MRUN)/clusters.csv: $(MRUN)/labels.npy | $(TOOLS)
+	$(RUN) $(BIN)/cluster-stats $< $(MRUN)/pressure.npy --heights $(MDIR)/surf.npy -o $@
+$(FIG)/measured-$(MNAME).png: $(MRUN)/clusters.csv | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/plot-figure map --heights $(MDIR)/surf.npy --labels $(MRUN)/labels.npy -o $(FIG)/measured-$(MNAME) \
+	  --title "$(notdir $(FILE)): contact at $(PRESSURE) Pa, E' = $(MODULUS) Pa"
 
 # --- tests and benchmarks -------------------------------------------------------------------
 # The last line tallies every test binary's result line, so that the total is the closing line.

@@ -403,7 +403,8 @@ pub fn hertz_split(areas: &[f64], loads: &[f64], a_real: f64, min_per_side: usiz
         let y: Vec<f64> = range.iter().map(|p| p.1).collect();
         linear_fit(&x, &y).0
     };
-    let hertz_area: f64 = areas.iter().filter(|a| **a < a_star).sum();
+    // (+ 0.0: an empty float sum is −0.0.)
+    let hertz_area: f64 = areas.iter().filter(|a| **a < a_star).sum::<f64>() + 0.0;
     Some(HertzSplit {
         alpha,
         beta,

@@ -48,3 +48,65 @@ fn fixtures_agree_with_the_reference_reader() {
         }
     }
 }
+
+/// Mutated fixtures (truncations, flipped and overwritten bytes, inflated header numbers) never
+/// make a reader panic: each gives a map or an error.
+#[test]
+fn readers_survive_corrupted_inputs() {
+    use rand::{Rng, SeedableRng};
+    let dir = fixtures();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let mut runs = 0;
+    for name in READ_HERE {
+        let path = dir.join(name);
+        let original = std::fs::read(&path).unwrap();
+        for trial in 0..300 {
+            let mut b = original.clone();
+            match trial % 4 {
+                0 => b.truncate(rng.random_range(0..b.len().max(1))),
+                1 => {
+                    for _ in 0..rng.random_range(1..16) {
+                        let i = rng.random_range(0..b.len());
+                        b[i] ^= 1 << rng.random_range(0..8);
+                    }
+                }
+                2 => {
+                    // Overwrite bytes in the header region, where sizes and scales live.
+                    let end = b.len().min(600);
+                    for _ in 0..4 {
+                        let i = rng.random_range(0..end);
+                        b[i] = rng.random();
+                    }
+                }
+                _ => {
+                    let i = rng.random_range(0..b.len());
+                    b.splice(i..i, std::iter::repeat_n(b'9', rng.random_range(1..8)));
+                }
+            }
+            let result = std::panic::catch_unwind(|| gfmd::import::read_bytes(&b, &path, &Hints::default()).map(|m| m.channels.len()));
+            assert!(result.is_ok(), "{name}: trial {trial} panicked");
+            runs += 1;
+        }
+    }
+    assert_eq!(runs, 300 * READ_HERE.len());
+}
+
+#[test]
+fn bad_files_get_clear_errors() {
+    let p = std::path::Path::new("x.bin");
+    let err = |b: &[u8], h: &Hints| gfmd::import::read_bytes(b, p, h).unwrap_err().to_string();
+    assert!(err(&[0xff, 0x00, 0x13, 0x37], &Hints::default()).contains("supported"));
+    assert!(err(b"", &Hints::default()).contains("empty"));
+    // A header that promises more data than the file holds.
+    let sdf = b"aISO-1.0\nNumPoints = 3\nNumProfiles = 2\nXscale = 1e-6\nYscale = 1e-6\nZscale = 1e-6\n*\n1 2 3 4\n*\n";
+    assert!(err(sdf, &Hints::default()).contains("promises"));
+    // Zero pixel size.
+    let sdf0 = b"aISO-1.0\nNumPoints = 2\nNumProfiles = 1\nXscale = 0\nYscale = 1e-6\nZscale = 1e-6\n*\n1 2\n*\n";
+    assert!(err(sdf0, &Hints::default()).contains("positive"));
+    let m = b"1 2\n3 4\n";
+    assert!(err(m, &Hints::default()).contains("pixel size"));
+    assert!(err(m, &Hints { pixel_size: Some(-1.0), unit: None }).contains("positive"));
+    // Truncated binary: a SUR header cut short.
+    let sur = std::fs::read(fixtures().join("sur-2.sur")).unwrap();
+    assert!(err(&sur[..300], &Hints::default()).contains("truncated"));
+}

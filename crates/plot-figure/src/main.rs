@@ -291,7 +291,7 @@ where
         .y_label_area_size(48)
         .build_cartesian_2d(0..side.0, 0..side.1)
         .map_err(|e| e.to_string())?;
-    chart.configure_mesh().disable_mesh().label_style(("sans-serif", 14)).x_desc("x / a").y_desc("y / a").draw().map_err(|e| e.to_string())?;
+    chart.configure_mesh().disable_mesh().label_style(("sans-serif", 14)).x_desc("x (nodes)").y_desc("y (nodes)").draw().map_err(|e| e.to_string())?;
     chart
         .draw_series(cells.iter().map(|&(x, y, h, contact)| {
             let t = ((h - hr.0) / (hr.1 - hr.0)).clamp(0.0, 1.0);

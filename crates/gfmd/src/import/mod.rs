@@ -7,6 +7,7 @@
 
 mod binary;
 mod text;
+pub mod prepare;
 
 use crate::error::{Error, Result};
 use ndarray::Array2;
