@@ -12,6 +12,11 @@ fn fixtures() -> PathBuf {
 }
 
 const READ_HERE: &[&str] = &[
+    "opd-1.opd",
+    "di-3.di",
+    "plu-1.plu",
+    "metropro-1.dat",
+    "al3d-1.al3d",
     "x3p-2.x3p",
     "sur-2.sur",
     "sdf-1.sdf",
@@ -32,7 +37,10 @@ fn fixtures_agree_with_the_reference_reader() {
     for name in READ_HERE {
         let want = &reference[*name];
         let m = read(&dir.join(name), &Hints::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let c = &m.channels[0];
+        let c = &m.channels[gfmd::import::default_channel(&m)];
+        let names: Vec<&str> = m.channels.iter().map(|c| c.name.as_str()).collect();
+        let want_names: Vec<&str> = want["channels"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+        assert_eq!(names, want_names, "{name} channels");
         let (ny, nx) = c.heights.dim();
         assert_eq!(nx as u64, want["nx"].as_u64().unwrap(), "{name} nx");
         assert_eq!(ny as u64, want["ny"].as_u64().unwrap(), "{name} ny");

@@ -3,7 +3,7 @@
 use clap::{Parser, ValueEnum};
 use gfmd::field::{check_writable, write_field, Field, Sidecar};
 use gfmd::import::prepare::{crop, detrend, fill_harmonic, resample, Trend};
-use gfmd::import::{read, Hints};
+use gfmd::import::{default_channel, read, Hints};
 use gfmd::Error;
 use serde_json::{json, Value};
 use std::path::PathBuf;
@@ -36,7 +36,7 @@ struct Args {
     /// List the channels and exit.
     #[arg(long)]
     list: bool,
-    /// Channel by name or index [default: the height channel, else the first].
+    /// Channel by name or index [default: the first height channel, i.e. in length units].
     #[arg(long)]
     channel: Option<String>,
     /// Pixel size for formats that carry none (matrix, .npy), in --unit.
@@ -86,7 +86,7 @@ fn run() -> gfmd::Result<()> {
                 let names: Vec<&str> = measured.channels.iter().map(|c| c.name.as_str()).collect();
                 Error::input_at(format!("no channel '{c}'; the file has {}", names.join(", ")), &a.input)
             })?,
-        None => measured.channels.iter().position(|c| c.name.eq_ignore_ascii_case("height")).unwrap_or(0),
+        None => default_channel(&measured),
     };
     let ch = &measured.channels[index];
     let (mut h, mut dx, mut dy) = (ch.heights.clone(), ch.dx, ch.dy);

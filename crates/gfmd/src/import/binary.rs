@@ -7,16 +7,16 @@ use std::collections::HashMap;
 use std::io::Read;
 
 /// Little-endian reader over a byte slice that reports truncation instead of panicking.
-struct Bytes<'a> {
+pub(crate) struct Bytes<'a> {
     data: &'a [u8],
-    pos: usize,
+    pub(crate) pos: usize,
 }
 
 impl<'a> Bytes<'a> {
-    fn new(data: &'a [u8]) -> Self {
+    pub(crate) fn new(data: &'a [u8]) -> Self {
         Bytes { data, pos: 0 }
     }
-    fn take(&mut self, n: usize) -> Result<&'a [u8]> {
+    pub(crate) fn take(&mut self, n: usize) -> Result<&'a [u8]> {
         let end = self.pos.checked_add(n).filter(|e| *e <= self.data.len()).ok_or_else(|| {
             Error::input(format!("truncated: needs {n} bytes at offset {}, the file has {}", self.pos, self.data.len()))
         })?;
@@ -24,25 +24,25 @@ impl<'a> Bytes<'a> {
         self.pos = end;
         Ok(s)
     }
-    fn skip(&mut self, n: usize) -> Result<()> {
+    pub(crate) fn skip(&mut self, n: usize) -> Result<()> {
         self.take(n).map(|_| ())
     }
-    fn u16(&mut self) -> Result<u16> {
+    pub(crate) fn u16(&mut self) -> Result<u16> {
         Ok(u16::from_le_bytes(self.take(2)?.try_into().unwrap_or_default()))
     }
-    fn i32(&mut self) -> Result<i32> {
+    pub(crate) fn i32(&mut self) -> Result<i32> {
         Ok(i32::from_le_bytes(self.take(4)?.try_into().unwrap_or_default()))
     }
-    fn u32(&mut self) -> Result<u32> {
+    pub(crate) fn u32(&mut self) -> Result<u32> {
         Ok(u32::from_le_bytes(self.take(4)?.try_into().unwrap_or_default()))
     }
-    fn f32(&mut self) -> Result<f64> {
+    pub(crate) fn f32(&mut self) -> Result<f64> {
         Ok(f32::from_le_bytes(self.take(4)?.try_into().unwrap_or_default()) as f64)
     }
-    fn f64(&mut self) -> Result<f64> {
+    pub(crate) fn f64(&mut self) -> Result<f64> {
         Ok(f64::from_le_bytes(self.take(8)?.try_into().unwrap_or_default()))
     }
-    fn text(&mut self, n: usize) -> Result<String> {
+    pub(crate) fn text(&mut self, n: usize) -> Result<String> {
         Ok(String::from_utf8_lossy(self.take(n)?).trim_matches(|c: char| c == '\0' || c.is_whitespace()).to_string())
     }
 }

@@ -7,6 +7,7 @@
 
 mod binary;
 mod text;
+mod vendor;
 pub mod prepare;
 
 use crate::error::{Error, Result};
@@ -36,7 +37,7 @@ pub struct Measured {
 
 /// Formats `import-surface` reads, for messages.
 pub const SUPPORTED: &str = "X3P (ISO 25178-72), SDF (ISO 25178-71, ASCII and binary), Digital Surf SUR, \
-text matrix with a Gwyddion header, XYZ text on a regular grid, CSV or whitespace matrix, .npy";
+Wyko OPD, Bruker/DI Nanoscope, Sensofar PLU (.plu), Zygo MetroPro DAT, Alicona AL3D, text matrix with a Gwyddion header, XYZ text on a regular grid, CSV or whitespace matrix, .npy";
 
 /// What a reader needs besides the bytes: a pixel size for formats that carry none.
 #[derive(Clone, Debug, Default)]
@@ -83,6 +84,22 @@ pub fn read_bytes(bytes: &[u8], path: &Path, hints: &Hints) -> Result<Measured> 
     if bytes.starts_with(b"DIGITAL SURF") {
         return binary::sur(bytes);
     }
+    if bytes.len() > 11 && &bytes[2..11] == b"Directory" {
+        return vendor::opd(bytes);
+    }
+    if bytes.starts_with(b"\\*File list") {
+        return vendor::nanoscope(bytes);
+    }
+    if bytes.starts_with(b"\x88\x1b\x03\x6f") || bytes.starts_with(b"\x88\x1b\x03\x70") || bytes.starts_with(b"\x88\x1b\x03\x71") {
+        return vendor::metropro(bytes);
+    }
+    if bytes.starts_with(b"AliconaImaging") {
+        return vendor::al3d(bytes);
+    }
+    if ext == "plu" || ext == "apx" {
+        // Sensofar PLU has no magic number: trust the extension.
+        return vendor::plu(bytes);
+    }
     if bytes.starts_with(b"\x93NUMPY") {
         return binary::npy(bytes, hints);
     }
@@ -90,6 +107,12 @@ pub fn read_bytes(bytes: &[u8], path: &Path, hints: &Hints) -> Result<Measured> 
         return text::text(s, &ext, hints);
     }
     Err(Error::input(format!("unsupported format (not recognised from its content); supported: {SUPPORTED}")))
+}
+
+/// The channel to use when none is asked for: the first one measured in lengths (a height
+/// channel; on an AFM the closed-loop height sensor comes before the piezo height), else the first.
+pub fn default_channel(m: &Measured) -> usize {
+    m.channels.iter().position(|c| c.unit == "m").unwrap_or(0)
 }
 
 pub(crate) fn grid(values: Vec<f64>, ny: usize, nx: usize) -> Result<Array2<f64>> {
