@@ -2,41 +2,125 @@
 //! per-cluster table, and the distributions of the paper's Figs. 2–7.
 
 use crate::stats::{linear_fit, moments};
+use rayon::prelude::*;
 use std::collections::VecDeque;
 
 /// Label the nodes whose value exceeds `threshold`. Returns labels (0 = none, 1..=K numbered in
 /// raster order of each cluster's first node) and K. On a periodic grid a cluster that crosses
 /// an edge is one cluster.
+///
+/// Hoshen–Kopelman on horizontal stripes in parallel: each stripe is scanned with its own
+/// provisional labels (offset so that they never collide), the stripes are joined by unions along
+/// their borders (and along the wrap-around edges), and the final numbers are assigned from the
+/// union-find forest. Unions always keep the smaller label as root, and provisional labels grow
+/// in raster order, so each cluster's root is its first node's label: ranking the roots gives
+/// the raster-order numbering directly, and the result does not depend on the stripe count.
 pub fn hoshen_kopelman(values: &[f64], nx: usize, ny: usize, threshold: f64, periodic: bool) -> (Vec<u32>, usize) {
     assert_eq!(values.len(), nx * ny);
     let mut labels = vec![0u32; nx * ny];
-    // parent[k] for provisional label k (index 0 unused).
+    if nx == 0 || ny == 0 {
+        return (labels, 0);
+    }
+    let stripes = rayon::current_num_threads().clamp(1, 64).min(ny);
+    let rows_per = ny.div_ceil(stripes);
+    let chunk = rows_per * nx;
+    let local: Vec<Vec<u32>> = labels
+        .par_chunks_mut(chunk)
+        .zip(values.par_chunks(chunk))
+        .map(|(lab, val)| scan_stripe(lab, val, nx, threshold))
+        .collect();
+    // Global label = local label + the number of labels of the stripes above.
+    let mut offsets = Vec::with_capacity(local.len());
     let mut parent: Vec<u32> = vec![0];
-    fn find(parent: &mut [u32], mut k: u32) -> u32 {
-        while parent[k as usize] != k {
-            let up = parent[parent[k as usize] as usize];
-            parent[k as usize] = up; // path halving
-            k = up;
-        }
-        k
+    for p in &local {
+        let offset = parent.len() as u32 - 1;
+        offsets.push(offset);
+        parent.extend(p.iter().skip(1).map(|q| q + offset));
     }
-    fn union(parent: &mut [u32], a: u32, b: u32) -> u32 {
-        let (ra, rb) = (find(parent, a), find(parent, b));
-        // The smaller root wins, so roots keep raster order of first appearance.
-        let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
-        parent[hi as usize] = lo;
-        lo
-    }
-    for y in 0..ny {
-        let row = y * nx;
+    let global = |i: usize, labels: &[u32]| {
+        let l = labels[i];
+        if l == 0 { 0 } else { l + offsets[i / chunk] }
+    };
+    let mut pairs: Vec<(u32, u32)> = Vec::new();
+    for k in 1..local.len() {
+        let y = k * rows_per;
         for x in 0..nx {
-            let i = row + x;
-            if values[i] <= threshold {
+            pairs.push((global((y - 1) * nx + x, &labels), global(y * nx + x, &labels)));
+        }
+    }
+    if periodic {
+        if nx > 1 {
+            for y in 0..ny {
+                pairs.push((global(y * nx, &labels), global(y * nx + nx - 1, &labels)));
+            }
+        }
+        if ny > 1 {
+            for x in 0..nx {
+                pairs.push((global(x, &labels), global((ny - 1) * nx + x, &labels)));
+            }
+        }
+    }
+    for (a, b) in pairs {
+        if a != 0 && b != 0 {
+            union(&mut parent, a, b);
+        }
+    }
+    // parent[i] ≤ i, so one ascending pass leaves every entry pointing at its root; roots are
+    // then ranked in label order, which is raster order of first appearance.
+    let mut rank = vec![0u32; parent.len()];
+    let mut count = 0u32;
+    for i in 1..parent.len() {
+        let p = parent[parent[i] as usize];
+        parent[i] = p;
+        if p as usize == i {
+            count += 1;
+            rank[i] = count;
+        }
+    }
+    labels.par_chunks_mut(chunk).zip(offsets.par_iter()).for_each(|(lab, offset)| {
+        for l in lab.iter_mut().filter(|l| **l != 0) {
+            *l = rank[parent[(*l + offset) as usize] as usize];
+        }
+    });
+    (labels, count as usize)
+}
+
+fn find(parent: &mut [u32], mut k: u32) -> u32 {
+    while parent[k as usize] != k {
+        let up = parent[parent[k as usize] as usize];
+        parent[k as usize] = up; // path halving
+        k = up;
+    }
+    k
+}
+
+/// Join two sets; the smaller root wins, so a root is always the smallest label of its set.
+fn union(parent: &mut [u32], a: u32, b: u32) -> u32 {
+    let (ra, rb) = (find(parent, a), find(parent, b));
+    let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
+    parent[hi as usize] = lo;
+    lo
+}
+
+/// Scan one stripe with its own labels from 1; returns its parent array (index 0 unused).
+fn scan_stripe(labels: &mut [u32], values: &[f64], nx: usize, threshold: f64) -> Vec<u32> {
+    let rows = values.len() / nx;
+    let mut parent: Vec<u32> = vec![0];
+    // Row by row, carrying the left neighbour's label: the scan is mostly non-contact nodes,
+    // so the common path is one comparison per node.
+    for y in 0..rows {
+        let (done, rest) = labels.split_at_mut(y * nx);
+        let up_row = if y > 0 { &done[(y - 1) * nx..] } else { &[][..] };
+        let row = &mut rest[..nx];
+        let vals = &values[y * nx..(y + 1) * nx];
+        let mut left = 0u32;
+        for x in 0..nx {
+            if vals[x] <= threshold {
+                left = 0;
                 continue;
             }
-            let left = if x > 0 { labels[i - 1] } else { 0 };
-            let up = if y > 0 { labels[i - nx] } else { 0 };
-            labels[i] = match (left, up) {
+            let up = if y > 0 { up_row[x] } else { 0 };
+            let l = match (left, up) {
                 (0, 0) => {
                     let k = parent.len() as u32;
                     parent.push(k);
@@ -47,41 +131,11 @@ pub fn hoshen_kopelman(values: &[f64], nx: usize, ny: usize, threshold: f64, per
                 (l, u) if l == u => l,
                 (l, u) => union(&mut parent, l, u),
             };
+            row[x] = l;
+            left = l;
         }
     }
-    if periodic {
-        if nx > 1 {
-            for y in 0..ny {
-                let (a, b) = (labels[y * nx], labels[y * nx + nx - 1]);
-                if a != 0 && b != 0 {
-                    union(&mut parent, a, b);
-                }
-            }
-        }
-        if ny > 1 {
-            for x in 0..nx {
-                let (a, b) = (labels[x], labels[(ny - 1) * nx + x]);
-                if a != 0 && b != 0 {
-                    union(&mut parent, a, b);
-                }
-            }
-        }
-    }
-    // Final numbering: roots in order of their first node.
-    let mut final_label = vec![0u32; parent.len()];
-    let mut count = 0u32;
-    for l in labels.iter_mut() {
-        if *l == 0 {
-            continue;
-        }
-        let root = find(&mut parent, *l) as usize;
-        if final_label[root] == 0 {
-            count += 1;
-            final_label[root] = count;
-        }
-        *l = final_label[root];
-    }
-    (labels, count as usize)
+    parent
 }
 
 /// Reference labeller: breadth-first flood fill, numbered the same way. Slow and obvious.

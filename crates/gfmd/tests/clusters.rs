@@ -128,3 +128,20 @@ fn log_histogram_is_a_density() {
     assert!((integral - 1.0).abs() < 1e-12);
     assert_eq!(bins.iter().map(|b| b.count).sum::<usize>(), 1000);
 }
+
+#[test]
+fn labels_do_not_depend_on_the_number_of_stripes() {
+    // The labeller splits the rows over the thread pool; every split must give the flood fill.
+    for threads in [1, 3, 7, 16] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            for (k, &(nx, ny)) in [(40, 37), (13, 5), (64, 64), (5, 40)].iter().enumerate() {
+                for &density in &[0.3, 0.6, 0.95] {
+                    for periodic in [false, true] {
+                        check(&random_map(nx, ny, density, 1000 + k as u64), nx, ny, periodic);
+                    }
+                }
+            }
+        });
+    }
+}

@@ -26,6 +26,9 @@ struct Args {
     /// Grid size of the labelling benchmark (0 to skip).
     #[arg(long, default_value_t = 4096)]
     label_n: usize,
+    /// Label this relaxed pressure field instead of a generated bearing-area map.
+    #[arg(long)]
+    label_map: Option<std::path::PathBuf>,
 }
 
 fn best_of<T>(repeat: usize, mut f: impl FnMut() -> T) -> (f64, T) {
@@ -81,7 +84,11 @@ fn main() -> std::process::ExitCode {
                 per_it * 1e3, per_it / fft_floor
             );
         }
-        if a.label_n > 0 {
+        if let Some(path) = &a.label_map {
+            let f = gfmd::field::read_field(path)?;
+            let p = f.data.as_slice().unwrap_or(&[]);
+            time_labellers(p, f.nx(), f.ny(), 0.0, a.repeat, &format!("relaxed pressure {}", path.display()));
+        } else if a.label_n > 0 {
             label_bench(a.label_n, a.repeat)?;
         }
         Ok(())
@@ -97,9 +104,17 @@ fn label_bench(n: usize, repeat: usize) -> gfmd::Result<()> {
     let mut sorted = h.clone();
     sorted.sort_by(f64::total_cmp);
     let level = sorted[(0.9 * sorted.len() as f64) as usize];
-    let (t_hk, (_, k)) = best_of(repeat, || gfmd::clusters::hoshen_kopelman(&h, n, n, level, true));
-    let (t_ff, (_, k2)) = best_of(1, || gfmd::clusters::flood_fill(&h, n, n, level, true));
-    let nodes = (n * n) as f64;
-    println!("labelling n={n} (10 % coverage, {k} clusters, flood fill {k2}): hoshen_kopelman {:.1} Mnodes/s, flood_fill {:.1} Mnodes/s", nodes / t_hk / 1e6, nodes / t_ff / 1e6);
+    time_labellers(&h, n, n, level, repeat, "bearing-area map at 10 % coverage");
     Ok(())
+}
+
+fn time_labellers(values: &[f64], nx: usize, ny: usize, threshold: f64, repeat: usize, what: &str) {
+    let (t_hk, (_, k)) = best_of(repeat, || gfmd::clusters::hoshen_kopelman(values, nx, ny, threshold, true));
+    let (t_ff, (_, k2)) = best_of(1, || gfmd::clusters::flood_fill(values, nx, ny, threshold, true));
+    let nodes = (nx * ny) as f64;
+    println!(
+        "labelling {nx}x{ny} {what} ({k} clusters; flood fill {k2}): hoshen_kopelman {:.1} Mnodes/s, flood_fill {:.1} Mnodes/s",
+        nodes / t_hk / 1e6,
+        nodes / t_ff / 1e6
+    );
 }
