@@ -45,6 +45,13 @@ fn make_figures_at_tiny_scale() {
     assert!(table.starts_with("kind,solver,n,qa_over_qs,tol,iterations,seconds,residual,area_error,pressure_error"));
     // The paper-check table came out, with the headline quantities.
     assert!(stdout.contains("c (Eq. 4)") && stdout.contains("A_Hertz/A_real"), "{stdout}");
+    // A measured AFM map through the whole chain.
+    let afm = repo().join("../shared/fixtures/measured/matrix-3.txt");
+    let out = make(&build, &figs).arg("measured").arg(format!("FILE={}", afm.display())).args(["PRESSURE=5e8", "MODULUS=1e11"]).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "make measured failed:\n{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(figs.join("measured-matrix-3.png").exists());
+    assert!(stdout.contains("a_star,hertz_fraction") && stdout.contains(",free,"), "{stdout}");
     // Caching: after a full run nothing is out of date.
     let again = make(&build, &figs).args(["figures", "-q"]).status().unwrap();
     assert!(again.success(), "make -q says something is out of date after a full run");
