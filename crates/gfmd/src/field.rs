@@ -301,7 +301,7 @@ fn temp_path(path: &Path) -> PathBuf {
 }
 
 /// Check before a long computation that `path` can be written, so that the work is not lost
-/// at the end. Creates parent-less files nowhere; only tests the folder.
+/// at the end. Leaves nothing behind: the probe file is removed at once.
 pub fn check_writable(path: &Path) -> Result<()> {
     if is_stdio(path) {
         return Ok(());
