@@ -46,7 +46,11 @@ fn make_figures_at_tiny_scale() {
     // The paper-check table came out, with the headline quantities.
     assert!(stdout.contains("c (Eq. 4)") && stdout.contains("A_Hertz/A_real"), "{stdout}");
     // A measured AFM map through the whole chain.
-    let afm = repo().join("../shared/fixtures/measured/matrix-3.txt");
+    let afm = std::env::var_os("GFMD_FIXTURES")
+        .map(PathBuf::from)
+        .or_else(|| repo().ancestors().map(|a| a.join("shared/fixtures/measured")).find(|p| p.exists()))
+        .expect("the measured fixtures (shared/fixtures/measured beside the repository, or $GFMD_FIXTURES)")
+        .join("matrix-3.txt");
     let out = make(&build, &figs).arg("measured").arg(format!("FILE={}", afm.display())).args(["PRESSURE=5e8", "MODULUS=1e11"]).output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "make measured failed:\n{stdout}\n{}", String::from_utf8_lossy(&out.stderr));

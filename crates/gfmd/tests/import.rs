@@ -7,8 +7,17 @@ use gfmd::stats::{moments, rms_slope_fd_open};
 use serde_json::Value;
 use std::path::PathBuf;
 
+/// The measured fixtures: $GFMD_FIXTURES, else shared/fixtures/measured in the nearest folder
+/// above the repository that has one (CI lays shared/ beside the clone).
 fn fixtures() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/fixtures/measured")
+    if let Some(dir) = std::env::var_os("GFMD_FIXTURES") {
+        return PathBuf::from(dir);
+    }
+    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    here.ancestors()
+        .map(|a| a.join("shared/fixtures/measured"))
+        .find(|p| p.join("reference.json").exists())
+        .expect("the measured fixtures (shared/fixtures/measured beside the repository, or $GFMD_FIXTURES)")
 }
 
 const READ_HERE: &[&str] = &[
