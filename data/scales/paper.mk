@@ -10,7 +10,8 @@ QS_FIG7 := 64 128 256 512 1024 2048
 P_FIG7 := 0.002
 P1 := 0.004
 
-# make error-vs-time and make stability (the issue's full sizes: 1000², 1023², 1024x256).
+# make error-vs-time and make stability (its awkward grids are the full 1000², 1023², 1024x256
+# from N = 128 on; larger N only slows the gfmd single-node cases, whose softest mode is one node).
 ERROR_N := 1024 4096
 ERROR_FINEST := 4096
-STABILITY_N := 1024
+STABILITY_N := 128

@@ -202,7 +202,8 @@ pub fn full_contact_pressure(h: &[f64], grid: Grid, modulus: f64) -> f64 {
     -kh.iter().cloned().fold(f64::INFINITY, f64::min)
 }
 
-/// Every stability case with every solver on grids of about n² (n ≥ 16).
+/// Every stability case with every solver on grids of about n² (n ≥ 16); the awkward grid
+/// sizes are the full 1000², 1023², 1024×256 from n = 128 on.
 pub fn stability(n: usize, solvers: &[Solver]) -> Result<Vec<StabilityRow>> {
     let qs = (n as f64 / 8.0).max(2.0);
     let tol = 1e-8;
@@ -281,9 +282,15 @@ pub fn stability(n: usize, solvers: &[Solver]) -> Result<Vec<StabilityRow>> {
             }));
         }
     }
-    // Awkward grid sizes: even non-power-of-two, odd, rectangular (full size: 1000², 1023², 1024×256).
-    let even = (n * 1000 / 1024).max(8) & !1;
-    for &(nx, ny) in &[(even, even), (n - 1, n - 1), (n, n / 4)] {
+    // Awkward grid sizes: even non-power-of-two, odd, rectangular. From n = 128 on these are
+    // the full 1000², 1023² and 1024×256; below, the same shapes scaled to n.
+    let sizes = if n >= 128 {
+        [(1000, 1000), (1023, 1023), (1024, 256)]
+    } else {
+        let even = (n * 1000 / 1024).max(8) & !1;
+        [(even, even), (n - 1, n - 1), (n, n / 4)]
+    };
+    for &(nx, ny) in &sizes {
         let qsg = (nx.min(ny * nx / nx.max(1)) as f64 / 8.0).max(2.0).min(ny as f64 / 2.0);
         let h = surface(nx, ny, 0.5, qsg, 0.031, 6)?;
         for &s in solvers {
