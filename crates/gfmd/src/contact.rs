@@ -531,10 +531,12 @@ fn dynamics(problem: &Problem, opts: &Options, clock: Instant) -> Result<Solutio
     let mut internal_tol = opts.tol;
     let mut best_residual = f64::INFINITY;
     let mut it = 0usize;
+    let mut applications = 0usize;
     let mut failure = None;
     loop {
         // Pressure on the wall at each node: p = K u + p̄ (the negative of the net force).
         stiffness.apply(&u, &mut p);
+        applications += 1;
         p.par_iter_mut().for_each(|p| *p += p_mean);
         let (residual, touching) = p
             .par_iter()
@@ -559,12 +561,14 @@ fn dynamics(problem: &Problem, opts: &Options, clock: Instant) -> Result<Solutio
             // load; check that this cleaned field still meets the tolerance.
             let clean = clean_pressure(&p, &u, h, p_mean);
             let eval = evaluate_with(problem, &clean, &mut green);
+            applications += 1;
             if let Some(last) = history.last_mut() {
                 last.area_fraction = area_fraction(&clean);
             }
             if eval.residual <= opts.tol || it >= opts.max_iter || internal_tol < 1e-3 * opts.tol {
                 let mut sol = finish(clean, eval.residual, it, history, opts.tol);
                 sol.time_step = Some(dt_used);
+                sol.operator_applications = applications;
                 return Ok(sol);
             }
             internal_tol *= 0.1;
@@ -580,6 +584,7 @@ fn dynamics(problem: &Problem, opts: &Options, clock: Instant) -> Result<Solutio
                 *a = if *u <= *h && f < 0.0 { 0.0 } else { f };
             });
             pre.apply(&projected, &mut a);
+            applications += 1;
             // A node pressed into the wall by its own force stays on it: the non-local masses
             // must not lift it off because its neighbours move. With this projection a fixed
             // point has zero projected force (the true solution), since M is positive definite.
@@ -627,6 +632,7 @@ fn dynamics(problem: &Problem, opts: &Options, clock: Instant) -> Result<Solutio
     let eval = evaluate_with(problem, &clean, &mut green);
     let mut sol = finish(clean, eval.residual, it, history, opts.tol);
     sol.time_step = Some(dt_used);
+    sol.operator_applications = applications + 1;
     if failure.is_some() || !eval.residual.is_finite() {
         sol.converged = false;
         sol.failure = failure.or(Some("the residual became non-finite".into()));
