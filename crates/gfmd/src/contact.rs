@@ -22,7 +22,7 @@
 //! dynamics of the paper (unit masses, time step from the stiffest mode, damping critical for
 //! the softest one).
 
-use crate::elastic::{self, Boundary, Grid};
+use crate::elastic::{self, Boundary, Grid, PointResponse};
 use crate::error::{Error, Result};
 use crate::fft::Convolver;
 use rayon::prelude::*;
@@ -108,6 +108,9 @@ pub struct Solution {
     pub failure: Option<String>,
     /// How many times the elastic operator (one forward and one inverse FFT) was applied.
     pub operator_applications: usize,
+    /// How many displacement updates added point responses instead (cg: a few nodes whose
+    /// pressure jumped off the step), each a streaming pass per node.
+    pub point_updates: usize,
 }
 
 /// Pressure and length scales of the residual.
@@ -283,6 +286,7 @@ fn finish(pressure: Vec<f64>, residual: f64, iterations: usize, history: Vec<His
         time_step: None,
         failure: None,
         operator_applications: 0,
+        point_updates: 0,
     }
 }
 
@@ -292,15 +296,20 @@ fn area_fraction(p: &[f64]) -> f64 {
 
 /// Polonsky–Keer constrained conjugate gradient on the pressure.
 ///
-/// Each iteration needs G·t for the conjugate direction t. G·p is updated from it,
-/// u ← s(u − τ G·t), whenever no node was clipped to zero pressure or given pressure for
-/// penetrating, which is most iterations near convergence; otherwise, and before accepting
-/// convergence, it is recomputed from p. The passes over the grid are fused so that an
-/// iteration costs one or two applications of G plus five streaming passes.
+/// The state is the pressure p, the gap u − h and the conjugate direction t. Each iteration
+/// applies G once, to the new direction, with the streaming work fused into the transform's
+/// row passes: the new direction is made as the forward row transforms read it (pass B) and
+/// the step is taken as the inverse row transforms produce G·t (pass E), so G·t is never
+/// stored. In load control the direction has zero sum on the contact set, so that a step
+/// keeps the load and its length needs only tᵀGt, which the column pass takes from the
+/// spectrum. The gap follows the step linearly; a few nodes whose pressure jumped off it
+/// (clipped to zero, or given pressure for penetrating) add their point responses; only when
+/// many did, and before accepting convergence, is it recomputed from p.
 fn polonsky_keer(problem: &Problem, opts: &Options, clock: Instant) -> Result<Solution> {
     let h = problem.heights;
     let n = h.len();
     let nf = n as f64;
+    let nx = problem.grid.nx;
     let mut green = elastic::green(problem.grid, problem.modulus, problem.boundary);
     // The self-compliance costs an operator application: only computed where needed.
     let mut compliance = None;
@@ -323,9 +332,14 @@ fn polonsky_keer(problem: &Problem, opts: &Options, clock: Instant) -> Result<So
     let base_scales = problem.scales(0.0);
     let length = base_scales.length;
     let fallback_pressure = base_scales.pressure;
-    let (mut u, mut g, mut t, mut r) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let mut u_exact = false;
-    let mut u_current = false;
+    let (mut gap, mut t) = (vec![0.0; n], vec![0.0; n]);
+    let mut point_response = None;
+    let mut point_updates = 0;
+    // The gap must be recomputed from p; it is exactly G·p − h (not stepped since); the
+    // contact-set sums of the current iterate, if the last pass took them.
+    let mut need_gap = true;
+    let mut gap_exact = false;
+    let mut sums: Option<ContactSums> = None;
     let mut use_conjugate = false;
     let mut g_norm_old = 1.0;
     let mut history = Vec::new();
@@ -334,85 +348,41 @@ fn polonsky_keer(problem: &Problem, opts: &Options, clock: Instant) -> Result<So
     let mut applications = 0;
     let mut shift_ref = fixed_position.unwrap_or(0.0);
     loop {
-        if !u_current {
-            green.apply(&p, &mut u);
+        if need_gap {
+            sums = Some(recompute_gap(&mut green, &mut p, &mut gap, h, &t, shift_ref));
             applications += 1;
-            u_exact = true;
+            gap_exact = true;
+            need_gap = false;
         }
-        // Pass A: rigid position, load, contact set and its mean gap.
-        #[derive(Clone, Copy)]
-        struct A {
-            max_pen: f64,
-            sum_p: f64,
-            contact: usize,
-            sum_gap: f64,
-            sum_gap2: f64,
-        }
-        let zero = A { max_pen: f64::NEG_INFINITY, sum_p: 0.0, contact: 0, sum_gap: 0.0, sum_gap2: 0.0 };
-        let pass_a = p
-            .par_iter()
-            .zip(u.par_iter().zip(h.par_iter()))
-            .fold(
-                || zero,
-                |mut acc, (p, (u, h))| {
-                    let gap = u - h;
-                    acc.max_pen = acc.max_pen.max(-gap);
-                    acc.sum_p += p;
-                    if *p > 0.0 {
-                        // Sums about the last shift, which is close to this one, so that the
-                        // norm below does not lose its digits to cancellation.
-                        let d = gap + shift_ref;
-                        acc.contact += 1;
-                        acc.sum_gap += d;
-                        acc.sum_gap2 += d * d;
-                    }
-                    acc
-                },
-            )
-            .reduce(
-                || zero,
-                |a, b| A {
-                    max_pen: a.max_pen.max(b.max_pen),
-                    sum_p: a.sum_p + b.sum_p,
-                    contact: a.contact + b.contact,
-                    sum_gap: a.sum_gap + b.sum_gap,
-                    sum_gap2: a.sum_gap2 + b.sum_gap2,
-                },
-            );
-        let c = fixed_position.unwrap_or(pass_a.max_pen);
-        let mean_p = pass_a.sum_p / nf;
+        // Pass A (only after the gap changed other than by a plain step).
+        let a = sums.take().unwrap_or_else(|| contact_sums(&p, &gap, &t, shift_ref));
+        let c = fixed_position.unwrap_or(a.max_pen);
+        let mean_p = a.sum_p / nf;
         let s = Scales { pressure: target.unwrap_or(if mean_p > 0.0 { mean_p } else { fallback_pressure }), length };
         // Gap measured from the mean gap of the contact set (load control: the rigid position
         // is whatever makes that mean zero) or from the fixed position.
         let shift = match fixed_position {
             Some(c) => c,
-            None if pass_a.contact > 0 => shift_ref - pass_a.sum_gap / pass_a.contact as f64,
+            None if a.count > 0.0 => shift_ref - a.sum_d / a.count,
             None => 0.0,
         };
-        // Norm of the shifted gap on the contact set, from the sums of pass A.
         let ds = shift - shift_ref;
-        let g_norm = pass_a.sum_gap2 + 2.0 * ds * pass_a.sum_gap + pass_a.contact as f64 * ds * ds;
+        let g_norm = a.sum_d2 + 2.0 * ds * a.sum_d + a.count * ds * ds;
         shift_ref = shift;
         let beta = if use_conjugate { g_norm / g_norm_old } else { 0.0 };
-        // Pass B: residual of the current iterate (penetration-free rigid position), the gap
-        // of the iteration and the conjugate direction on the contact set.
-        let res_nodes = p
-            .par_iter()
-            .zip(g.par_iter_mut().zip(t.par_iter_mut().zip(u.par_iter().zip(h.par_iter()))))
-            .map(|(p, (g, (t, (u, h))))| {
-                *g = u - h + shift;
-                *t = if *p > 0.0 { *g + beta * *t } else { 0.0 };
-                (p / s.pressure).min((u + c - h) / s.length).abs()
-            })
-            .reduce(|| 0.0, f64::max);
+        // The gap has zero sum on the contact set; the old direction, cut to the new set, may not.
+        let mean_old = if fixed_position.is_none() && a.count > 0.0 { beta * a.sum_t / a.count } else { 0.0 };
+        // Pass B, as the forward transform reads the new direction.
+        let dir = Direction { shift, beta, mean_old, c, inv_p: 1.0 / s.pressure, inv_l: 1.0 / s.length };
+        let rows = green.forward_rows(&mut t, |y, t_row, input| dir.row(&p[y * nx..][..nx], &gap[y * nx..][..nx], t_row, input));
+        let res_nodes = rows.iter().map(|r| r.0).fold(0.0, f64::max);
+        let sum_gt: f64 = rows.iter().map(|r| r.1).sum();
         residual = res_nodes.max(target.map_or(0.0, |t| (mean_p / t - 1.0).abs()));
+        if !(a.sum_p.is_finite() && g_norm.is_finite()) {
+            residual = f64::NAN;
+        }
         iterations = it;
-        history.push(HistoryRow {
-            iteration: it,
-            seconds: clock.elapsed().as_secs_f64(),
-            residual,
-            area_fraction: pass_a.contact as f64 / nf,
-        });
+        history.push(HistoryRow { iteration: it, seconds: clock.elapsed().as_secs_f64(), residual, area_fraction: a.count / nf });
         if let Some(cb) = opts.progress {
             cb(it, residual);
         }
@@ -420,81 +390,303 @@ fn polonsky_keer(problem: &Problem, opts: &Options, clock: Instant) -> Result<So
             break;
         }
         if residual <= opts.tol || it >= opts.max_iter {
-            if u_exact {
+            if gap_exact {
                 break;
             }
-            // Confirm on a displacement recomputed from the pressure itself; the direction
-            // was already advanced in pass B, so restart the conjugacy.
-            u_current = false;
+            // Confirm on a gap recomputed from the pressure itself; the direction was already
+            // advanced in pass B, so restart the conjugacy.
+            need_gap = true;
             use_conjugate = false;
             history.pop();
             continue;
         }
         g_norm_old = g_norm;
-        green.apply(&t, &mut r);
+        let t_g_t = green.convolve_columns();
         applications += 1;
-        // Pass D: step length. In load control the response is measured from its mean over
-        // the contact set: Σ (r − r̄) t = Σ r t − r̄ Σ t.
-        let (sum_r, sum_rt, sum_t, sum_gt) = p
-            .par_iter()
-            .zip(g.par_iter().zip(t.par_iter().zip(r.par_iter())))
-            .filter(|(p, _)| **p > 0.0)
-            .map(|(_, (g, (t, r)))| (*r, r * t, *t, g * t))
-            .reduce(|| (0.0, 0.0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2, a.3 + b.3));
-        let r_mean = if fixed_position.is_none() && pass_a.contact > 0 { sum_r / pass_a.contact as f64 } else { 0.0 };
-        let rt = sum_rt - r_mean * sum_t;
-        let tau = if rt > 0.0 && (sum_gt / rt).is_finite() { sum_gt / rt } else { 0.0 };
-        // Pass E: step, clip to non-negative pressure; nodes that penetrate without pressure
-        // get pressure directly (a step of the self-compliance where the conjugate step is
-        // not defined yet).
-        let tau_overlap = if tau > 0.0 { tau } else { 1.0 / self_compliance() };
-        let (changed, overlaps, total) = p
-            .par_iter_mut()
-            .zip(t.par_iter().zip(g.par_iter()))
-            .map(|(p, (t, g))| {
-                let mut changed = 0usize;
-                let mut overlap = 0usize;
-                if *p > 0.0 {
-                    let next = *p - tau * t;
-                    if next < 0.0 {
-                        changed = 1;
-                    }
-                    *p = next.max(0.0);
-                }
-                if *p == 0.0 && *g < 0.0 {
-                    *p = -tau_overlap * g;
-                    overlap = 1;
-                }
-                (changed + overlap, overlap, *p)
-            })
-            .reduce(|| (0, 0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2));
-        use_conjugate = overlaps == 0;
-        // Pass F: the load, and the displacement when it follows linearly.
+        let tau = if t_g_t > 0.0 && (sum_gt / t_g_t).is_finite() { sum_gt / t_g_t } else { 0.0 };
+        // The step keeps the load; the rescale removes the load error that jumps left.
+        // A load error below 1e-14 (the round-off of a few hundred steps) is left alone, so
+        // that a plain step needs no heights.
         let scale = match target {
-            Some(pm) if total > 0.0 => pm * nf / total,
+            Some(pm) if a.sum_p > 0.0 && (pm * nf / a.sum_p).is_finite() && (pm * nf / a.sum_p - 1.0).abs() > 1e-14 => pm * nf / a.sum_p,
             _ => 1.0,
         };
-        u_current = changed == 0 && tau > 0.0;
-        if u_current {
-            u_exact = false;
-            p.par_iter_mut().zip(u.par_iter_mut().zip(r.par_iter())).for_each(|(p, (u, r))| {
-                *p *= scale;
-                *u = scale * (*u - tau * r);
-            });
-        } else if let (Some(pm), false) = (target, total > 0.0) {
+        // Pass E, as the inverse transform gives G·t: step and rescale, clip to non-negative
+        // pressure; nodes that penetrate without pressure get pressure directly (a step of the
+        // self-compliance where the conjugate step is not defined yet).
+        let tau_overlap = if tau > 0.0 { tau } else { 1.0 / self_compliance() };
+        let step = Step { tau, tau_overlap, scale, shift };
+        let rows = green.inverse_rows(&mut p, &mut gap, |y, p_row, gap_row, r_row| {
+            step.row(y * nx, p_row, gap_row, &t[y * nx..][..nx], r_row, &h[y * nx..][..nx])
+        });
+        let (jumps, next) = rows.iter().fold((Jumps::default(), ContactSums::EMPTY), |a, b| (a.0.merge(&b.0), a.1.merge(&b.1)));
+        use_conjugate = jumps.overlaps == 0;
+        if let (Some(pm), false) = (target, next.sum_p > 0.0) {
             p.par_iter_mut().for_each(|p| *p = pm);
-        } else if scale != 1.0 {
-            p.par_iter_mut().for_each(|p| *p *= scale);
+            need_gap = true;
+        } else if tau > 0.0 && jumps.count == 0 {
+            gap_exact = false;
+            sums = Some(next);
+        } else if tau > 0.0 && jumps.count <= Jumps::MAX {
+            let response = point_response.get_or_insert_with(|| PointResponse::new(problem.grid, problem.modulus, problem.boundary));
+            response.add(&mut gap, &jumps.points[..jumps.count]);
+            point_updates += 1;
+            gap_exact = false;
+        } else {
+            need_gap = true;
         }
         it += 1;
     }
     let mut sol = finish(p, residual, iterations, history, opts.tol);
     sol.operator_applications = applications;
+    sol.point_updates = point_updates;
     if !residual.is_finite() {
         sol.failure = Some("the residual became non-finite".into());
         sol.converged = false;
     }
     Ok(sol)
+}
+
+/// gap ← G·p − h, and pass A on it as the rows appear.
+fn recompute_gap(green: &mut Convolver, p: &mut [f64], gap: &mut [f64], h: &[f64], t: &[f64], shift_ref: f64) -> ContactSums {
+    let nx = green.nx;
+    green.forward_rows(p, |_, p_row, input| input.copy_from_slice(p_row));
+    green.convolve_columns();
+    let rows = green.inverse_rows(p, gap, |y, p_row, gap_row, u_row| {
+        let (h, t) = (&h[y * nx..][..nx], &t[y * nx..][..nx]);
+        let mut acc = ContactLanes::new();
+        in_lanes(nx, |i, l| {
+            gap_row[i] = u_row[i] - h[i];
+            acc.add(l, p_row[i], gap_row[i], t[i], shift_ref);
+        });
+        acc.total()
+    });
+    rows.iter().fold(ContactSums::EMPTY, ContactSums::merge)
+}
+
+// The passes of the conjugate gradient run over rows in parallel (inside the transform, or on
+// their own), and within a row keep LANES independent partial sums, so that the sums
+// vectorise instead of waiting on each other's add latency. Row results are added in row
+// order, so the solve does not depend on the thread count.
+
+const LANES: usize = 8;
+
+/// Calls `body(i, lane)` for i in 0..m, in groups of LANES so the compiler can pack a group.
+#[inline(always)]
+fn in_lanes(m: usize, mut body: impl FnMut(usize, usize)) {
+    let full = m - m % LANES;
+    for k in (0..full).step_by(LANES) {
+        for l in 0..LANES {
+            body(k + l, l);
+        }
+    }
+    for i in full..m {
+        body(i, 0);
+    }
+}
+
+#[inline(always)]
+fn larger(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// Sums over the contact set (p > 0) that start an iteration: load, size, the gap taken
+/// about a rigid position close to the coming one, d = u − h + shift_ref (so that Σd² keeps its
+/// digits when the mean is removed from it), and the last direction t; and the largest
+/// penetration max(h − u) over all nodes.
+#[derive(Clone, Copy)]
+struct ContactSums {
+    sum_p: f64,
+    count: f64,
+    sum_d: f64,
+    sum_d2: f64,
+    sum_t: f64,
+    max_pen: f64,
+}
+
+impl ContactSums {
+    const EMPTY: ContactSums = ContactSums { sum_p: 0.0, count: 0.0, sum_d: 0.0, sum_d2: 0.0, sum_t: 0.0, max_pen: f64::NEG_INFINITY };
+    fn merge(self, b: &ContactSums) -> ContactSums {
+        ContactSums {
+            sum_p: self.sum_p + b.sum_p,
+            count: self.count + b.count,
+            sum_d: self.sum_d + b.sum_d,
+            sum_d2: self.sum_d2 + b.sum_d2,
+            sum_t: self.sum_t + b.sum_t,
+            max_pen: self.max_pen.max(b.max_pen),
+        }
+    }
+}
+
+/// ContactSums in LANES partial sums.
+struct ContactLanes([[f64; LANES]; 6]);
+
+impl ContactLanes {
+    fn new() -> Self {
+        let mut s = [[0.0; LANES]; 6];
+        s[5] = [f64::NEG_INFINITY; LANES];
+        ContactLanes(s)
+    }
+    /// A node with pressure `p`, gap u − h and direction `t`.
+    #[inline(always)]
+    fn add(&mut self, l: usize, p: f64, gap: f64, t: f64, shift_ref: f64) {
+        let s = &mut self.0;
+        let contact = p > 0.0;
+        let d = if contact { gap + shift_ref } else { 0.0 };
+        s[0][l] += p;
+        s[1][l] += if contact { 1.0 } else { 0.0 };
+        s[2][l] += d;
+        s[3][l] += d * d;
+        s[4][l] += if contact { t } else { 0.0 };
+        s[5][l] = larger(-gap, s[5][l]);
+    }
+    fn total(&self) -> ContactSums {
+        let s = &self.0;
+        ContactSums {
+            sum_p: s[0].iter().sum(),
+            count: s[1].iter().sum(),
+            sum_d: s[2].iter().sum(),
+            sum_d2: s[3].iter().sum(),
+            sum_t: s[4].iter().sum(),
+            max_pen: s[5].iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        }
+    }
+}
+
+/// Pass A on its own (after point responses changed the gap).
+fn contact_sums(p: &[f64], gap: &[f64], t: &[f64], shift_ref: f64) -> ContactSums {
+    const BLOCK: usize = 4096;
+    let parts: Vec<ContactSums> = p
+        .par_chunks(BLOCK)
+        .zip(gap.par_chunks(BLOCK).zip(t.par_chunks(BLOCK)))
+        .map(|(p, (gap, t))| {
+            let mut acc = ContactLanes::new();
+            in_lanes(p.len(), |i, l| acc.add(l, p[i], gap[i], t[i], shift_ref));
+            acc.total()
+        })
+        .collect();
+    parts.iter().fold(ContactSums::EMPTY, ContactSums::merge)
+}
+
+/// Pass B: with g = gap + shift, t ← g + βt − mean_old on the contact set, 0 off it.
+#[derive(Clone, Copy)]
+struct Direction {
+    shift: f64,
+    beta: f64,
+    /// β times the mean of the old direction over the contact set, taken off the new one.
+    mean_old: f64,
+    /// Rigid position of the residual (penetration-free in load control).
+    c: f64,
+    inv_p: f64,
+    inv_l: f64,
+}
+
+impl Direction {
+    /// One row: writes t and the transform's input; returns the row's part of the node
+    /// residual, max |min(p/P, (gap + c)/ℓ)|, and of Σ g t over the contact set.
+    fn row(&self, p: &[f64], gap: &[f64], t: &mut [f64], input: &mut [f64]) -> (f64, f64) {
+        let mut res = [0.0; LANES];
+        let mut gt = [0.0; LANES];
+        in_lanes(t.len(), |i, l| {
+            let g = gap[i] + self.shift;
+            let next = if p[i] > 0.0 { g + self.beta * t[i] - self.mean_old } else { 0.0 };
+            t[i] = next;
+            input[i] = next;
+            gt[l] += g * next;
+            let (a, b) = (p[i] * self.inv_p, (gap[i] + self.c) * self.inv_l);
+            let m = if a < b { a } else { b };
+            res[l] = larger(m.abs(), res[l]);
+        });
+        (res.iter().copied().fold(0.0, f64::max), gt.iter().sum())
+    }
+}
+
+/// Pass E: p ← s(p − τt) clipped at zero, u ← s(u − τ G·t), penetrating nodes without
+/// pressure given some.
+#[derive(Clone, Copy)]
+struct Step {
+    tau: f64,
+    tau_overlap: f64,
+    scale: f64,
+    /// The rigid position just used, about which the next sums are taken.
+    shift: f64,
+}
+
+impl Step {
+    /// One row (its first node is `start`) with r = G·t; returns the jumps off the linear
+    /// step and the row's part of the sums that start the next iteration.
+    fn row(&self, start: usize, p: &mut [f64], gap: &mut [f64], t: &[f64], r: &[f64], h: &[f64]) -> (Jumps, ContactSums) {
+        let Step { tau, tau_overlap, scale, shift } = *self;
+        // The gap scales with u = gap + h: s(gap + h − τr) − h.
+        let new_gap = |gap: f64, h: f64, r: f64| if scale == 1.0 { gap - tau * r } else { scale * (gap + h - tau * r) - h };
+        let mut jumps = Jumps::default();
+        let mut acc = ContactLanes::new();
+        // Most rows have no jump: look first, so that the update is branch-free.
+        let mut irregular = [0.0; LANES];
+        in_lanes(p.len(), |i, l| {
+            let clipped = p[i] > 0.0 && scale * (p[i] - tau * t[i]) < 0.0;
+            let overlap = p[i] <= 0.0 && gap[i] + shift < 0.0;
+            irregular[l] += if clipped || overlap { 1.0 } else { 0.0 };
+        });
+        if irregular.iter().sum::<f64>() == 0.0 {
+            in_lanes(p.len(), |i, l| {
+                p[i] = if p[i] > 0.0 { scale * (p[i] - tau * t[i]) } else { 0.0 };
+                gap[i] = new_gap(gap[i], h[i], r[i]);
+                acc.add(l, p[i], gap[i], t[i], shift);
+            });
+        } else {
+            for i in 0..p.len() {
+                if p[i] > 0.0 {
+                    let next = scale * (p[i] - tau * t[i]);
+                    if next < 0.0 {
+                        jumps.push(start + i, -next);
+                    }
+                    p[i] = next.max(0.0);
+                }
+                let g = gap[i] + shift;
+                if p[i] == 0.0 && g < 0.0 {
+                    p[i] = -tau_overlap * g;
+                    jumps.push(start + i, p[i]);
+                    jumps.overlaps += 1;
+                }
+                gap[i] = new_gap(gap[i], h[i], r[i]);
+                acc.add(0, p[i], gap[i], t[i], shift);
+            }
+        }
+        (jumps, acc.total())
+    }
+}
+
+/// Nodes whose pressure jumped off the linear step in pass E, kept while there are few enough
+/// that point responses (a streaming pass each, on one table) are cheaper than a transform.
+#[derive(Clone, Copy, Default)]
+struct Jumps {
+    count: usize,
+    overlaps: usize,
+    points: [(usize, f64); Jumps::MAX],
+}
+
+impl Jumps {
+    const MAX: usize = 8;
+    fn push(&mut self, j: usize, delta: f64) {
+        if self.count < Self::MAX {
+            self.points[self.count] = (j, delta);
+        }
+        self.count += 1;
+    }
+    fn merge(mut self, other: &Jumps) -> Jumps {
+        for &(j, d) in &other.points[..other.count.min(Self::MAX)] {
+            self.push(j, d);
+        }
+        // Beyond MAX only the count matters.
+        self.count += other.count - other.count.min(Self::MAX);
+        self.overlaps += other.overlaps;
+        self
+    }
 }
 
 /// `gfmd` and `fire`: relaxation of the sheet's positions under the elastic force, the

@@ -91,6 +91,14 @@ fn pixel_antiderivative(x: f64, y: f64) -> f64 {
     x.signum() * y.signum() * (t(ax, ay) + t(ay, ax))
 }
 
+/// Free-surface displacement at offset (x, y) from a square pixel of unit pressure.
+fn pixel_response(x: f64, y: f64, dx: f64, dy: f64, modulus: f64) -> f64 {
+    let (x1, x2, y1, y2) = (x - dx / 2.0, x + dx / 2.0, y - dy / 2.0, y + dy / 2.0);
+    let integral = pixel_antiderivative(x2, y2) - pixel_antiderivative(x1, y2) - pixel_antiderivative(x2, y1)
+        + pixel_antiderivative(x1, y1);
+    integral / (PI * modulus)
+}
+
 fn free_green(grid: Grid, modulus: f64) -> Convolver {
     let (my, mx) = (2 * grid.ny, 2 * grid.nx);
     let (dx, dy) = (grid.dx, grid.dy);
@@ -98,11 +106,7 @@ fn free_green(grid: Grid, modulus: f64) -> Convolver {
     real.par_chunks_mut(mx).enumerate().for_each(|(iy, row)| {
         let y = signed_mode(iy, my) as f64 * dy;
         for (ix, v) in row.iter_mut().enumerate() {
-            let x = signed_mode(ix, mx) as f64 * dx;
-            let (x1, x2, y1, y2) = (x - dx / 2.0, x + dx / 2.0, y - dy / 2.0, y + dy / 2.0);
-            let integral = pixel_antiderivative(x2, y2) - pixel_antiderivative(x1, y2) - pixel_antiderivative(x2, y1)
-                + pixel_antiderivative(x1, y1);
-            *v = integral / (PI * modulus);
+            *v = pixel_response(signed_mode(ix, mx) as f64 * dx, y, dx, dy, modulus);
         }
     });
     let fft = Fft2::cached(my, mx);
@@ -118,17 +122,72 @@ fn free_green(grid: Grid, modulus: f64) -> Convolver {
 /// Green's operator, used as a safe first step where no better one is known.
 pub fn self_compliance(grid: Grid, modulus: f64, boundary: Boundary) -> f64 {
     match boundary {
-        Boundary::Free => {
-            let (dx, dy) = (grid.dx, grid.dy);
-            4.0 * pixel_antiderivative(dx / 2.0, dy / 2.0) / (PI * modulus)
-        }
-        Boundary::Periodic => {
-            let mut g = green(grid, modulus, boundary);
-            let mut unit = vec![0.0; grid.len()];
-            unit[0] = 1.0;
-            let mut u = vec![0.0; grid.len()];
-            g.apply(&unit, &mut u);
-            u[0]
-        }
+        Boundary::Free => pixel_response(0.0, 0.0, grid.dx, grid.dy, modulus),
+        Boundary::Periodic => PointResponse::new(grid, modulus, boundary).table[0],
+    }
+}
+
+/// The displacement field of unit pressure on one node, in real space, so that a change of
+/// pressure on a few nodes updates the displacement in a few streaming passes instead of a
+/// transform. The operator is translation invariant: periodic, the response at offset
+/// (Δy, Δx) is the table entry at (Δy mod ny, Δx mod nx); free, it is even in both
+/// directions and the table holds it at (|Δy|, |Δx|).
+pub struct PointResponse {
+    nx: usize,
+    ny: usize,
+    periodic: bool,
+    table: Vec<f64>,
+}
+
+impl PointResponse {
+    pub fn new(grid: Grid, modulus: f64, boundary: Boundary) -> Self {
+        let (nx, ny) = (grid.nx, grid.ny);
+        let table = match boundary {
+            Boundary::Periodic => {
+                let mut unit = vec![0.0; grid.len()];
+                unit[0] = 1.0;
+                let mut u = vec![0.0; grid.len()];
+                green(grid, modulus, boundary).apply(&unit, &mut u);
+                u
+            }
+            Boundary::Free => {
+                let mut t = vec![0.0; grid.len()];
+                t.par_chunks_mut(nx).enumerate().for_each(|(iy, row)| {
+                    for (ix, v) in row.iter_mut().enumerate() {
+                        *v = pixel_response(ix as f64 * grid.dx, iy as f64 * grid.dy, grid.dx, grid.dy, modulus);
+                    }
+                });
+                t
+            }
+        };
+        PointResponse { nx, ny, periodic: boundary == Boundary::Periodic, table }
+    }
+
+    /// `u += Σ δ · (response to unit pressure on node j)` over `points` = (j, δ).
+    pub fn add(&self, u: &mut [f64], points: &[(usize, f64)]) {
+        let (nx, ny) = (self.nx, self.ny);
+        assert_eq!(u.len(), nx * ny);
+        u.par_chunks_mut(nx).enumerate().for_each(|(iy, row)| {
+            for &(j, delta) in points {
+                let (jy, jx) = (j / nx, j % nx);
+                let dy = if self.periodic { (iy + ny - jy) % ny } else { iy.abs_diff(jy) };
+                let k = &self.table[dy * nx..(dy + 1) * nx];
+                // Columns at and right of jx see offsets 0, 1, …; those left of it see the
+                // wrapped offsets (periodic) or the mirrored ones (free).
+                let (left, right) = row.split_at_mut(jx);
+                for (v, kv) in right.iter_mut().zip(k) {
+                    *v += delta * kv;
+                }
+                if self.periodic {
+                    for (v, kv) in left.iter_mut().zip(&k[nx - jx..]) {
+                        *v += delta * kv;
+                    }
+                } else {
+                    for (v, kv) in left.iter_mut().zip(k[1..=jx].iter().rev()) {
+                        *v += delta * kv;
+                    }
+                }
+            }
+        });
     }
 }

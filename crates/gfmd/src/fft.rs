@@ -108,12 +108,7 @@ impl Fft2 {
         spec[..rows_out * nkx].par_chunks_mut(nkx).zip(out.par_chunks_mut(row_len)).for_each_init(
             || (vec![0.0; self.nx], self.c2r.make_scratch_vec()),
             |(row, scratch), (inp, o)| {
-                // The imaginary parts of the kx = 0 (and Nyquist) terms are round-off of a real
-                // field; c2r requires them to be exactly zero.
-                inp[0].im = 0.0;
-                if even {
-                    inp[nkx - 1].im = 0.0;
-                }
+                clear_real_parts(inp, even);
                 let _ = self.c2r.process_with_scratch(inp, row, scratch);
                 for (d, s) in o.iter_mut().zip(row.iter()) {
                     *d = s * scale;
@@ -124,40 +119,46 @@ impl Fft2 {
 
     /// Visit every block of columns: gather, call `work` on the gathered block (columns stored
     /// one after another, each of length ny, `first_column` and width given), scatter back.
-    fn column_blocks(&self, spec: &mut [Complex64], work: &(dyn Fn(&mut [Complex64], usize, usize, &mut [Complex64]) + Sync)) {
+    /// Returns the sum of what `work` returned, added in block order whatever the threads.
+    fn column_blocks(&self, spec: &mut [Complex64], work: &(dyn Fn(&mut [Complex64], usize, usize, &mut [Complex64]) -> f64 + Sync)) -> f64 {
         let (ny, nkx) = (self.ny, self.nkx);
         assert_eq!(spec.len(), ny * nkx);
         let base = Columns(spec.as_mut_ptr());
         let blocks = nkx.div_ceil(COLUMN_BLOCK);
         let scratch_len = self.col_fwd.get_inplace_scratch_len().max(self.col_inv.get_inplace_scratch_len());
-        (0..blocks).into_par_iter().for_each_init(
-            || (vec![Complex64::new(0.0, 0.0); COLUMN_BLOCK * ny], vec![Complex64::new(0.0, 0.0); scratch_len]),
-            |(buf, scratch), b| {
-                let base = base;
-                let c0 = b * COLUMN_BLOCK;
-                let width = COLUMN_BLOCK.min(nkx - c0);
-                let buf = &mut buf[..width * ny];
-                // SAFETY: block b reads and writes only columns c0..c0+width of `spec`, which no
-                // other block touches, and `spec` outlives the parallel loop.
-                unsafe {
-                    for y in 0..ny {
-                        let row = base.0.add(y * nkx + c0);
-                        for c in 0..width {
-                            buf[c * ny + y] = *row.add(c);
+        let parts: Vec<f64> = (0..blocks)
+            .into_par_iter()
+            .map_init(
+                || (vec![Complex64::new(0.0, 0.0); COLUMN_BLOCK * ny], vec![Complex64::new(0.0, 0.0); scratch_len]),
+                |(buf, scratch), b| {
+                    let base = base;
+                    let c0 = b * COLUMN_BLOCK;
+                    let width = COLUMN_BLOCK.min(nkx - c0);
+                    let buf = &mut buf[..width * ny];
+                    // SAFETY: block b reads and writes only columns c0..c0+width of `spec`, which
+                    // no other block touches, and `spec` outlives the parallel loop.
+                    unsafe {
+                        for y in 0..ny {
+                            let row = base.0.add(y * nkx + c0);
+                            for c in 0..width {
+                                buf[c * ny + y] = *row.add(c);
+                            }
                         }
                     }
-                }
-                work(buf, c0, width, scratch);
-                unsafe {
-                    for y in 0..ny {
-                        let row = base.0.add(y * nkx + c0);
-                        for c in 0..width {
-                            *row.add(c) = buf[c * ny + y];
+                    let part = work(buf, c0, width, scratch);
+                    unsafe {
+                        for y in 0..ny {
+                            let row = base.0.add(y * nkx + c0);
+                            for c in 0..width {
+                                *row.add(c) = buf[c * ny + y];
+                            }
                         }
                     }
-                }
-            },
-        );
+                    part
+                },
+            )
+            .collect();
+        parts.iter().sum()
     }
 
     /// Unnormalised forward transform: `spec[y * nkx + kx] = Σ f(x,y) e^{-2πi(kx x/nx + ky y/ny)}`.
@@ -165,7 +166,10 @@ impl Fft2 {
         assert_eq!(input.len(), self.ny * self.nx);
         self.rows_forward(input, self.nx, spec);
         let fwd = &self.col_fwd;
-        self.column_blocks(spec, &|buf, _, _, scratch| fwd.process_with_scratch(buf, scratch));
+        self.column_blocks(spec, &|buf, _, _, scratch| {
+            fwd.process_with_scratch(buf, scratch);
+            0.0
+        });
     }
 
     /// Inverse transform, normalised so that `inverse(forward(f)) = f`. `spec` is used as
@@ -173,7 +177,10 @@ impl Fft2 {
     pub fn inverse(&self, spec: &mut [Complex64], out: &mut [f64]) {
         assert_eq!(out.len(), self.ny * self.nx);
         let inv = &self.col_inv;
-        self.column_blocks(spec, &|buf, _, _, scratch| inv.process_with_scratch(buf, scratch));
+        self.column_blocks(spec, &|buf, _, _, scratch| {
+            inv.process_with_scratch(buf, scratch);
+            0.0
+        });
         self.rows_inverse(spec, out, self.nx, 1.0 / (self.nx * self.ny) as f64);
     }
 }
@@ -229,19 +236,98 @@ impl Convolver {
     pub fn apply(&mut self, input: &[f64], out: &mut [f64]) {
         assert_eq!(input.len(), self.ny * self.nx);
         assert_eq!(out.len(), self.ny * self.nx);
+        self.fft.rows_forward(input, self.nx, &mut self.spec);
+        self.convolve_columns();
+        self.fft.rows_inverse(&mut self.spec, out, self.nx, 1.0);
+    }
+
+    /// The first third of an application, for callers that make the input as it is
+    /// transformed: `fill(y, aux_row, input_row)` writes row y of the input (and may update
+    /// row y of `aux`, a field of the same shape). Returns what the calls returned, in row order.
+    pub fn forward_rows<R: Send>(&mut self, aux: &mut [f64], fill: impl Fn(usize, &mut [f64], &mut [f64]) -> R + Sync) -> Vec<R> {
+        let (nx, fft) = (self.nx, &self.fft);
+        assert_eq!(aux.len(), self.ny * nx);
+        let (filled, rest) = self.spec.split_at_mut(self.ny * fft.nkx);
+        let out = filled
+            .par_chunks_mut(fft.nkx)
+            .zip(aux.par_chunks_mut(nx))
+            .enumerate()
+            .map_init(
+                || (vec![0.0; fft.nx], fft.r2c.make_scratch_vec()),
+                |(row, scratch), (y, (spec_row, aux_row))| {
+                    let result = fill(y, aux_row, &mut row[..nx]);
+                    row[nx..].fill(0.0);
+                    let _ = fft.r2c.process_with_scratch(row, spec_row, scratch);
+                    result
+                },
+            )
+            .collect();
+        rest.par_iter_mut().for_each(|c| *c = Complex64::new(0.0, 0.0));
+        out
+    }
+
+    /// The middle third: column transforms and the kernel. Returns Σ f·(K*f) for the input f,
+    /// taken from the spectrum while it is in cache (Parseval: Σ_q K̃ |f̃|² / (ny nx) on the
+    /// transform grid; with zero padding f vanishes where the kept output ends, so the sum is
+    /// the same).
+    pub fn convolve_columns(&mut self) -> f64 {
         let fft = &self.fft;
-        fft.rows_forward(input, self.nx, &mut self.spec);
         let (fwd, inv) = (&fft.col_fwd, &fft.col_inv);
         let ny_fft = fft.ny;
         let kernel_t = &self.kernel_t;
         fft.column_blocks(&mut self.spec, &|buf, c0, width, scratch| {
             fwd.process_with_scratch(buf, scratch);
-            let k = &kernel_t[c0 * ny_fft..(c0 + width) * ny_fft];
-            for (z, kv) in buf.iter_mut().zip(k) {
-                *z *= *kv;
+            let mut energy = 0.0;
+            for c in 0..width {
+                let column = &mut buf[c * ny_fft..(c + 1) * ny_fft];
+                let k = &kernel_t[(c0 + c) * ny_fft..(c0 + c + 1) * ny_fft];
+                let mut column_energy = 0.0;
+                for (z, kv) in column.iter_mut().zip(k) {
+                    column_energy += kv * z.norm_sqr();
+                    *z *= *kv;
+                }
+                energy += fft.hermitian_weight(c0 + c) * column_energy;
             }
             inv.process_with_scratch(buf, scratch);
-        });
-        fft.rows_inverse(&mut self.spec, out, self.nx, 1.0);
+            energy
+        })
+    }
+
+    /// The last third, for callers that use the result as it appears: `take(y, a_row, b_row,
+    /// result_row)` gets row y of K*f and rows y of two fields it may update. Returns what the
+    /// calls returned, in row order.
+    pub fn inverse_rows<R: Send>(
+        &mut self,
+        a: &mut [f64],
+        b: &mut [f64],
+        take: impl Fn(usize, &mut [f64], &mut [f64], &[f64]) -> R + Sync,
+    ) -> Vec<R> {
+        let (nx, fft) = (self.nx, &self.fft);
+        assert_eq!(a.len(), self.ny * nx);
+        assert_eq!(b.len(), self.ny * nx);
+        let (nkx, even) = (fft.nkx, fft.nx % 2 == 0);
+        self.spec[..self.ny * nkx]
+            .par_chunks_mut(nkx)
+            .zip(a.par_chunks_mut(nx).zip(b.par_chunks_mut(nx)))
+            .enumerate()
+            .map_init(
+                || (vec![0.0; fft.nx], fft.c2r.make_scratch_vec()),
+                |(row, scratch), (y, (spec_row, (a_row, b_row)))| {
+                    clear_real_parts(spec_row, even);
+                    let _ = fft.c2r.process_with_scratch(spec_row, row, scratch);
+                    take(y, a_row, b_row, &row[..nx])
+                },
+            )
+            .collect()
+    }
+}
+
+/// The imaginary parts of the kx = 0 (and Nyquist) terms are round-off of a real field; c2r
+/// requires them to be exactly zero.
+fn clear_real_parts(spec_row: &mut [Complex64], even: bool) {
+    spec_row[0].im = 0.0;
+    if even {
+        let last = spec_row.len() - 1;
+        spec_row[last].im = 0.0;
     }
 }

@@ -1,7 +1,7 @@
 //! The contact solvers against analytic solutions, invariants and each other.
 
 use gfmd::contact::{evaluate, solve, Control, Options, Problem, Solution, Solver};
-use gfmd::elastic::{Boundary, Grid};
+use gfmd::elastic::{green, Boundary, Grid, PointResponse};
 use gfmd::surface::{generate, Normalisation, SurfaceSpec};
 use std::f64::consts::PI;
 
@@ -180,4 +180,43 @@ fn bad_input_is_refused() {
     assert!(solve(&ok(&h, Control::Pressure(0.0)), &Options::default()).is_err());
     h[5] = f64::NAN;
     assert!(solve(&ok(&h, Control::Pressure(0.01)), &Options::default()).is_err());
+}
+
+/// The real-space response to pressure on a few nodes, which cg adds instead of a transform
+/// when few nodes jump, is G applied to those nodes' pressure (periodic and free, nodes near
+/// the edges so that wrap-around and mirroring are exercised, a non-square grid).
+#[test]
+fn point_responses_are_the_green_function_applied_to_point_loads() {
+    let g = Grid { nx: 24, ny: 17, dx: 0.7, dy: 1.3 };
+    let points = [(0usize, 1.5), (23, -0.5), (16 * 24 + 3, 2.0), (9 * 24 + 11, 0.25)];
+    for boundary in [Boundary::Periodic, Boundary::Free] {
+        let mut load = vec![0.0; g.len()];
+        for &(j, d) in &points {
+            load[j] += d;
+        }
+        let mut expected = vec![0.0; g.len()];
+        green(g, 2.0, boundary).apply(&load, &mut expected);
+        let mut u: Vec<f64> = (0..g.len()).map(|i| (i as f64).sin()).collect();
+        let start = u.clone();
+        PointResponse::new(g, 2.0, boundary).add(&mut u, &points);
+        let scale = expected.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        for i in 0..g.len() {
+            let got = u[i] - start[i];
+            assert!((got - expected[i]).abs() < 1e-12 * scale, "{boundary:?} node {i}: {got} vs {}", expected[i]);
+        }
+    }
+}
+
+/// cg adds its sums in row order: the same pressure, bit for bit, on 1 and 2 threads.
+#[test]
+fn cg_does_not_depend_on_the_thread_count() {
+    let (n, g) = (128, grid(128, 128));
+    let h = rough(n, 3);
+    let solve_on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| run(&h, g, 2.0, Control::Pressure(0.01), Solver::Cg, 1e-9))
+    };
+    let (one, two) = (solve_on(1), solve_on(2));
+    assert_eq!(one.iterations, two.iterations);
+    assert!(one.pressure == two.pressure, "pressures differ between 1 and 2 threads");
 }

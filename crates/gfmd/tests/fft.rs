@@ -125,3 +125,36 @@ fn padded_convolution_is_linear_convolution() {
         }
     }
 }
+
+/// The three row-wise thirds of an application give what `apply` gives, and the column pass's
+/// Σ f·(K*f), taken from the spectrum, is the sum over the grid (periodic and zero-padded).
+#[test]
+fn split_application_and_its_spectral_energy_match_the_direct_sums() {
+    for &(ny, nx, my, mx) in &[(8, 8, 8, 8), (9, 15, 9, 15), (6, 10, 12, 20), (7, 13, 14, 26)] {
+        let f = field(ny, nx);
+        let kernel = |kx: usize, ky: i64| 1.0 / (1.0 + (kx * kx) as f64 + 0.5 * (ky * ky) as f64);
+        let mut conv = Convolver::new(ny, nx, my, mx, kernel);
+        let mut direct = vec![0.0; ny * nx];
+        conv.apply(&f, &mut direct);
+        let mut aux = vec![0.0; ny * nx];
+        let rows = conv.forward_rows(&mut aux, |y, aux_row, input| {
+            input.copy_from_slice(&f[y * nx..(y + 1) * nx]);
+            aux_row.fill(y as f64);
+            y
+        });
+        assert_eq!(rows, (0..ny).collect::<Vec<_>>(), "rows come back in order");
+        assert!(aux.iter().enumerate().all(|(i, v)| *v == (i / nx) as f64), "aux rows were handed over");
+        let energy = conv.convolve_columns();
+        let (mut a, mut b) = (vec![0.0; ny * nx], vec![0.0; ny * nx]);
+        conv.inverse_rows(&mut a, &mut b, |_, a_row, b_row, result| {
+            a_row.copy_from_slice(result);
+            b_row.fill(1.0);
+        });
+        let scale: f64 = direct.iter().map(|v| v.abs()).sum();
+        for (x, y) in a.iter().zip(&direct) {
+            assert!((x - y).abs() <= 1e-14 * scale, "{ny}x{nx} on {my}x{mx}: {x} vs {y}");
+        }
+        let sum: f64 = f.iter().zip(&direct).map(|(f, u)| f * u).sum();
+        assert!((energy - sum).abs() <= 1e-12 * sum.abs(), "{ny}x{nx} on {my}x{mx}: energy {energy} vs {sum}");
+    }
+}

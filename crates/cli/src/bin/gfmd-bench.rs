@@ -2,8 +2,8 @@
 //!
 //! Floors: the time of one application of the Green's function (one real 2D FFT forward and
 //! one inverse with the kernel product fused), measured on the same grid in the same process.
-//! A cg iteration needs one or two of them; the ratio printed says how close to that floor the
-//! rest of the iteration (six streaming passes) keeps it.
+//! A cg iteration needs one of them, or two where the gap is recomputed; the ratios printed
+//! say how close to the applications it made, and to a single one, an iteration keeps.
 
 use clap::Parser;
 use gfmd::contact::{solve, Control, Options, Problem, Solver};
@@ -31,6 +31,11 @@ struct Args {
     label_map: Option<std::path::PathBuf>,
 }
 
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
 fn best_of<T>(repeat: usize, mut f: impl FnMut() -> T) -> (f64, T) {
     let t0 = Instant::now();
     let mut out = f();
@@ -55,13 +60,15 @@ fn main() -> std::process::ExitCode {
         let input: Vec<f64> = (0..n * n).map(|i| (i as f64 * 0.37).sin()).collect();
         let mut out = vec![0.0; n * n];
         green.apply(&input, &mut out);
-        let reps = 20;
-        let (t_conv, _) = best_of(a.repeat, || {
+        let mut time_application = || {
+            let reps = 10;
+            let t0 = Instant::now();
             for _ in 0..reps {
                 green.apply(&input, &mut out);
             }
-        });
-        let t_conv = t_conv / reps as f64;
+            t0.elapsed().as_secs_f64() / reps as f64
+        };
+        let t_conv = (0..a.repeat).map(|_| time_application()).fold(f64::INFINITY, f64::min);
         println!("green_apply n={n}: {:.3} ms (one r2c+c2c forward and c2c+c2r inverse)", t_conv * 1e3);
 
         // The issue-3 problem: H = 0.3, ql = 1, qs = 16, rms slope 0.031, p = 0.002.
@@ -70,18 +77,31 @@ fn main() -> std::process::ExitCode {
         let heights = h.as_slice().unwrap_or(&[]);
         let problem = Problem { heights, grid, modulus: e, control: Control::Pressure(0.002), boundary: Boundary::Periodic };
         let solvers: Vec<Solver> = if a.all_solvers { Solver::ALL.to_vec() } else { vec![Solver::Cg] };
-        println!("solver,n,iterations,operator_applications,seconds,residual,area_fraction,ms_per_iteration,iteration_over_its_ffts");
+        // The floor of an iteration: the applications it made, each timed just before the
+        // solve (so a change in the machine's load between rounds does not bias the ratio);
+        // the median ratio over the rounds is printed, with the fastest solve.
+        println!("solver,n,iterations,operator_applications,seconds,residual,area_fraction,ms_per_iteration,iteration_over_its_ffts,iteration_over_one_application");
         for solver in solvers {
             let opts = Options { solver, tol: 1e-8, ..Default::default() };
-            let (secs, sol) = best_of(if solver == Solver::Cg { a.repeat } else { 1 }, || solve(&problem, &opts));
-            let sol = sol?;
-            let per_it = secs / sol.iterations.max(1) as f64;
-            // The floor: the operator applications this solve made, at the measured cost each.
-            let fft_floor = sol.operator_applications as f64 * t_conv / sol.iterations.max(1) as f64;
+            let rounds = if solver == Solver::Cg { a.repeat } else { 1 };
+            let (mut best, mut ratios, mut ratios_one, mut last) = (f64::INFINITY, vec![], vec![], None);
+            for _ in 0..rounds {
+                let t_app = time_application();
+                let t0 = Instant::now();
+                let sol = solve(&problem, &opts)?;
+                let secs = t0.elapsed().as_secs_f64();
+                let per_it = secs / sol.iterations.max(1) as f64;
+                ratios.push(per_it / (sol.operator_applications as f64 / sol.iterations.max(1) as f64 * t_app));
+                ratios_one.push(per_it / t_app);
+                best = best.min(secs);
+                last = Some(sol);
+            }
+            let Some(sol) = last else { continue };
+            let per_it = best / sol.iterations.max(1) as f64;
             println!(
-                "{},{n},{},{},{:.3},{:.2e},{:.5},{:.3},{:.2}",
-                solver.name(), sol.iterations, sol.operator_applications, secs, sol.residual, sol.area_fraction,
-                per_it * 1e3, per_it / fft_floor
+                "{},{n},{},{},{:.3},{:.2e},{:.5},{:.3},{:.2},{:.2}",
+                solver.name(), sol.iterations, sol.operator_applications, best, sol.residual, sol.area_fraction,
+                per_it * 1e3, median(&mut ratios), median(&mut ratios_one)
             );
         }
         if let Some(path) = &a.label_map {
