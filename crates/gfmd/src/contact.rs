@@ -347,9 +347,15 @@ fn polonsky_keer(problem: &Problem, opts: &Options, clock: Instant) -> Result<So
     let mut it = 0;
     let mut applications = 0;
     let mut shift_ref = fixed_position.unwrap_or(0.0);
+    // Σp as it stands, so that a recomputation starts from the target load.
+    let mut total = target.map_or(0.0, |pm| pm * nf);
     loop {
         if need_gap {
-            sums = Some(recompute_gap(&mut green, &mut p, &mut gap, h, &t, shift_ref));
+            let load_scale = match target {
+                Some(pm) if total > 0.0 && (pm * nf / total).is_finite() => pm * nf / total,
+                _ => 1.0,
+            };
+            sums = Some(recompute_gap(&mut green, &mut p, &mut gap, h, &t, shift_ref, load_scale));
             applications += 1;
             gap_exact = true;
             need_gap = false;
@@ -397,6 +403,7 @@ fn polonsky_keer(problem: &Problem, opts: &Options, clock: Instant) -> Result<So
             // advanced in pass B, so restart the conjugacy.
             need_gap = true;
             use_conjugate = false;
+            total = a.sum_p;
             history.pop();
             continue;
         }
@@ -421,6 +428,7 @@ fn polonsky_keer(problem: &Problem, opts: &Options, clock: Instant) -> Result<So
         });
         let (jumps, next) = rows.iter().fold((Jumps::default(), ContactSums::EMPTY), |a, b| (a.0.merge(&b.0), a.1.merge(&b.1)));
         use_conjugate = jumps.overlaps == 0;
+        total = next.sum_p;
         if let (Some(pm), false) = (target, next.sum_p > 0.0) {
             p.par_iter_mut().for_each(|p| *p = pm);
             need_gap = true;
@@ -447,10 +455,16 @@ fn polonsky_keer(problem: &Problem, opts: &Options, clock: Instant) -> Result<So
     Ok(sol)
 }
 
-/// gap ← G·p − h, and pass A on it as the rows appear.
-fn recompute_gap(green: &mut Convolver, p: &mut [f64], gap: &mut [f64], h: &[f64], t: &[f64], shift_ref: f64) -> ContactSums {
+/// p ← s p, gap ← G·p − h, and pass A on it as the rows appear.
+#[allow(clippy::too_many_arguments)]
+fn recompute_gap(green: &mut Convolver, p: &mut [f64], gap: &mut [f64], h: &[f64], t: &[f64], shift_ref: f64, s: f64) -> ContactSums {
     let nx = green.nx;
-    green.forward_rows(p, |_, p_row, input| input.copy_from_slice(p_row));
+    green.forward_rows(p, |_, p_row, input| {
+        for (p, x) in p_row.iter_mut().zip(input.iter_mut()) {
+            *p *= s;
+            *x = *p;
+        }
+    });
     green.convolve_columns();
     let rows = green.inverse_rows(p, gap, |y, p_row, gap_row, u_row| {
         let (h, t) = (&h[y * nx..][..nx], &t[y * nx..][..nx]);
@@ -621,18 +635,27 @@ impl Step {
     /// step and the row's part of the sums that start the next iteration.
     fn row(&self, start: usize, p: &mut [f64], gap: &mut [f64], t: &[f64], r: &[f64], h: &[f64]) -> (Jumps, ContactSums) {
         let Step { tau, tau_overlap, scale, shift } = *self;
-        // The gap scales with u = gap + h: s(gap + h − τr) − h.
+        // The gap scales with u = gap + h: s(gap + h − τr) − h. Penetration is judged on the
+        // rescaled iterate, s(gap + h) − h, not on one whose load is off.
         let new_gap = |gap: f64, h: f64, r: f64| if scale == 1.0 { gap - tau * r } else { scale * (gap + h - tau * r) - h };
+        let rescaled_gap = |gap: f64, h: f64| if scale == 1.0 { gap } else { scale * (gap + h) - h };
         let mut jumps = Jumps::default();
         let mut acc = ContactLanes::new();
         // Most rows have no jump: look first, so that the update is branch-free.
         let mut irregular = [0.0; LANES];
         in_lanes(p.len(), |i, l| {
             let clipped = p[i] > 0.0 && scale * (p[i] - tau * t[i]) < 0.0;
-            let overlap = p[i] <= 0.0 && gap[i] + shift < 0.0;
+            let overlap = p[i] <= 0.0 && rescaled_gap(gap[i], h[i]) + shift < 0.0;
             irregular[l] += if clipped || overlap { 1.0 } else { 0.0 };
         });
-        if irregular.iter().sum::<f64>() == 0.0 {
+        if irregular.iter().sum::<f64>() == 0.0 && scale == 1.0 {
+            // The common case, which needs no heights.
+            in_lanes(p.len(), |i, l| {
+                p[i] = if p[i] > 0.0 { p[i] - tau * t[i] } else { 0.0 };
+                gap[i] -= tau * r[i];
+                acc.add(l, p[i], gap[i], t[i], shift);
+            });
+        } else if irregular.iter().sum::<f64>() == 0.0 {
             in_lanes(p.len(), |i, l| {
                 p[i] = if p[i] > 0.0 { scale * (p[i] - tau * t[i]) } else { 0.0 };
                 gap[i] = new_gap(gap[i], h[i], r[i]);
@@ -647,7 +670,7 @@ impl Step {
                     }
                     p[i] = next.max(0.0);
                 }
-                let g = gap[i] + shift;
+                let g = rescaled_gap(gap[i], h[i]) + shift;
                 if p[i] == 0.0 && g < 0.0 {
                     p[i] = -tau_overlap * g;
                     jumps.push(start + i, p[i]);
@@ -671,7 +694,7 @@ struct Jumps {
 }
 
 impl Jumps {
-    const MAX: usize = 8;
+    const MAX: usize = 16;
     fn push(&mut self, j: usize, delta: f64) {
         if self.count < Self::MAX {
             self.points[self.count] = (j, delta);
