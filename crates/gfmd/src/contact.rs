@@ -379,7 +379,7 @@ fn polonsky_keer(problem: &Problem, opts: &Options, clock: Instant) -> Result<So
         // The gap has zero sum on the contact set; the old direction, cut to the new set, may not.
         let mean_old = if fixed_position.is_none() && a.count > 0.0 { beta * a.sum_t / a.count } else { 0.0 };
         // Pass B, as the forward transform reads the new direction.
-        let dir = Direction { shift, beta, mean_old, c, inv_p: 1.0 / s.pressure, inv_l: 1.0 / s.length };
+        let dir = Direction { shift, beta, mean_old, c, load_control: fixed_position.is_none(), inv_p: 1.0 / s.pressure, inv_l: 1.0 / s.length };
         let rows = green.forward_rows(&mut t, |y, t_row, input| dir.row(&p[y * nx..][..nx], &gap[y * nx..][..nx], t_row, input));
         let res_nodes = rows.iter().map(|r| r.0).fold(0.0, f64::max);
         let sum_gt: f64 = rows.iter().map(|r| r.1).sum();
@@ -468,35 +468,41 @@ fn recompute_gap(green: &mut Convolver, p: &mut [f64], gap: &mut [f64], h: &[f64
     green.convolve_columns();
     let rows = green.inverse_rows(p, gap, |y, p_row, gap_row, u_row| {
         let (h, t) = (&h[y * nx..][..nx], &t[y * nx..][..nx]);
-        let mut acc = ContactLanes::new();
-        in_lanes(nx, |i, l| {
-            gap_row[i] = u_row[i] - h[i];
-            acc.add(l, p_row[i], gap_row[i], t[i], shift_ref);
-        });
-        acc.total()
+        for (g, (u, h)) in gap_row.iter_mut().zip(u_row.iter().zip(h)) {
+            *g = u - h;
+        }
+        ContactLanes::of(p_row, gap_row, t, shift_ref)
     });
     rows.iter().fold(ContactSums::EMPTY, ContactSums::merge)
 }
 
 // The passes of the conjugate gradient run over rows in parallel (inside the transform, or on
-// their own), and within a row keep LANES independent partial sums, so that the sums
-// vectorise instead of waiting on each other's add latency. Row results are added in row
-// order, so the solve does not depend on the thread count.
+// their own). Within a row they go in groups of LANES nodes with LANES independent partial
+// sums, so that the sums vectorise instead of waiting on each other's add latency, and a group
+// with no node in contact does only what such nodes need (most of them, at the areas of the
+// study). Row results are added in row order, so the solve does not depend on the thread count.
 
 const LANES: usize = 8;
 
-/// Calls `body(i, lane)` for i in 0..m, in groups of LANES so the compiler can pack a group.
+/// Calls `body(i, i − k)` for i in k..end (at most LANES of them); a full group has a constant
+/// trip count, so the compiler can pack it.
 #[inline(always)]
-fn in_lanes(m: usize, mut body: impl FnMut(usize, usize)) {
-    let full = m - m % LANES;
-    for k in (0..full).step_by(LANES) {
+fn in_group(k: usize, end: usize, mut body: impl FnMut(usize, usize)) {
+    if end - k == LANES {
         for l in 0..LANES {
             body(k + l, l);
         }
+    } else {
+        for i in k..end {
+            body(i, i - k);
+        }
     }
-    for i in full..m {
-        body(i, 0);
-    }
+}
+
+/// No node of the group carries pressure.
+#[inline(always)]
+fn off_contact(p: &[f64]) -> bool {
+    p.iter().all(|p| *p <= 0.0)
 }
 
 #[inline(always)]
@@ -558,6 +564,24 @@ impl ContactLanes {
         s[4][l] += if contact { t } else { 0.0 };
         s[5][l] = larger(-gap, s[5][l]);
     }
+    /// The sums of a stretch of nodes.
+    fn of(p: &[f64], gap: &[f64], t: &[f64], shift_ref: f64) -> ContactSums {
+        let mut acc = ContactLanes::new();
+        for k in (0..p.len()).step_by(LANES) {
+            let end = (k + LANES).min(p.len());
+            if off_contact(&p[k..end]) {
+                in_group(k, end, |i, l| acc.add_off_contact(l, gap[i]));
+            } else {
+                in_group(k, end, |i, l| acc.add(l, p[i], gap[i], t[i], shift_ref));
+            }
+        }
+        acc.total()
+    }
+    /// A node without pressure: only its penetration counts.
+    #[inline(always)]
+    fn add_off_contact(&mut self, l: usize, gap: f64) {
+        self.0[5][l] = larger(-gap, self.0[5][l]);
+    }
     fn total(&self) -> ContactSums {
         let s = &self.0;
         ContactSums {
@@ -577,11 +601,7 @@ fn contact_sums(p: &[f64], gap: &[f64], t: &[f64], shift_ref: f64) -> ContactSum
     let parts: Vec<ContactSums> = p
         .par_chunks(BLOCK)
         .zip(gap.par_chunks(BLOCK).zip(t.par_chunks(BLOCK)))
-        .map(|(p, (gap, t))| {
-            let mut acc = ContactLanes::new();
-            in_lanes(p.len(), |i, l| acc.add(l, p[i], gap[i], t[i], shift_ref));
-            acc.total()
-        })
+        .map(|(p, (gap, t))| ContactLanes::of(p, gap, t, shift_ref))
         .collect();
     parts.iter().fold(ContactSums::EMPTY, ContactSums::merge)
 }
@@ -595,6 +615,7 @@ struct Direction {
     mean_old: f64,
     /// Rigid position of the residual (penetration-free in load control).
     c: f64,
+    load_control: bool,
     inv_p: f64,
     inv_l: f64,
 }
@@ -605,16 +626,34 @@ impl Direction {
     fn row(&self, p: &[f64], gap: &[f64], t: &mut [f64], input: &mut [f64]) -> (f64, f64) {
         let mut res = [0.0; LANES];
         let mut gt = [0.0; LANES];
-        in_lanes(t.len(), |i, l| {
-            let g = gap[i] + self.shift;
-            let next = if p[i] > 0.0 { g + self.beta * t[i] - self.mean_old } else { 0.0 };
-            t[i] = next;
-            input[i] = next;
-            gt[l] += g * next;
-            let (a, b) = (p[i] * self.inv_p, (gap[i] + self.c) * self.inv_l);
-            let m = if a < b { a } else { b };
-            res[l] = larger(m.abs(), res[l]);
-        });
+        for k in (0..t.len()).step_by(LANES) {
+            let end = (k + LANES).min(t.len());
+            if off_contact(&p[k..end]) {
+                // Off the contact set the direction is zero (written only where it was not)
+                // and the residual is the penetration, none in load control (gap + c ≥ 0 by
+                // the choice of c), where the gap is then not even read.
+                if t[k..end].iter().any(|t| *t != 0.0) {
+                    t[k..end].fill(0.0);
+                }
+                input[k..end].fill(0.0);
+                if !self.load_control {
+                    for i in k..end {
+                        res[0] = larger(-(gap[i] + self.c) * self.inv_l, res[0]);
+                    }
+                }
+                continue;
+            }
+            in_group(k, end, |i, l| {
+                let g = gap[i] + self.shift;
+                let next = if p[i] > 0.0 { g + self.beta * t[i] - self.mean_old } else { 0.0 };
+                t[i] = next;
+                input[i] = next;
+                gt[l] += g * next;
+                let (a, b) = (p[i] * self.inv_p, (gap[i] + self.c) * self.inv_l);
+                let m = if a < b { a } else { b };
+                res[l] = larger(m.abs(), res[l]);
+            });
+        }
         (res.iter().copied().fold(0.0, f64::max), gt.iter().sum())
     }
 }
@@ -634,35 +673,59 @@ impl Step {
     /// One row (its first node is `start`) with r = G·t; returns the jumps off the linear
     /// step and the row's part of the sums that start the next iteration.
     fn row(&self, start: usize, p: &mut [f64], gap: &mut [f64], t: &[f64], r: &[f64], h: &[f64]) -> (Jumps, ContactSums) {
+        // Without a rescale the heights are not needed.
+        if self.scale == 1.0 {
+            self.row_with::<false>(start, p, gap, t, r, h)
+        } else {
+            self.row_with::<true>(start, p, gap, t, r, h)
+        }
+    }
+
+    /// The gap scales with u = gap + h: s(gap + h) − h, and after the step s(gap + h − τr) − h.
+    /// Penetration is judged on the rescaled iterate, not on one whose load is off.
+    #[inline(always)]
+    fn rescaled<const RESCALE: bool>(&self, gap: f64, h: &[f64], i: usize) -> f64 {
+        if RESCALE {
+            self.scale * (gap + h[i]) - h[i]
+        } else {
+            gap
+        }
+    }
+
+    #[inline(always)]
+    fn stepped<const RESCALE: bool>(&self, gap: f64, r: f64, h: &[f64], i: usize) -> f64 {
+        if RESCALE {
+            self.scale * (gap + h[i] - self.tau * r) - h[i]
+        } else {
+            gap - self.tau * r
+        }
+    }
+
+    fn row_with<const RESCALE: bool>(&self, start: usize, p: &mut [f64], gap: &mut [f64], t: &[f64], r: &[f64], h: &[f64]) -> (Jumps, ContactSums) {
         let Step { tau, tau_overlap, scale, shift } = *self;
-        // The gap scales with u = gap + h: s(gap + h − τr) − h. Penetration is judged on the
-        // rescaled iterate, s(gap + h) − h, not on one whose load is off.
-        let new_gap = |gap: f64, h: f64, r: f64| if scale == 1.0 { gap - tau * r } else { scale * (gap + h - tau * r) - h };
-        let rescaled_gap = |gap: f64, h: f64| if scale == 1.0 { gap } else { scale * (gap + h) - h };
         let mut jumps = Jumps::default();
         let mut acc = ContactLanes::new();
-        // Most rows have no jump: look first, so that the update is branch-free.
-        let mut irregular = [0.0; LANES];
-        in_lanes(p.len(), |i, l| {
-            let clipped = p[i] > 0.0 && scale * (p[i] - tau * t[i]) < 0.0;
-            let overlap = p[i] <= 0.0 && rescaled_gap(gap[i], h[i]) + shift < 0.0;
-            irregular[l] += if clipped || overlap { 1.0 } else { 0.0 };
-        });
-        if irregular.iter().sum::<f64>() == 0.0 && scale == 1.0 {
-            // The common case, which needs no heights.
-            in_lanes(p.len(), |i, l| {
-                p[i] = if p[i] > 0.0 { p[i] - tau * t[i] } else { 0.0 };
-                gap[i] -= tau * r[i];
-                acc.add(l, p[i], gap[i], t[i], shift);
-            });
-        } else if irregular.iter().sum::<f64>() == 0.0 {
-            in_lanes(p.len(), |i, l| {
-                p[i] = if p[i] > 0.0 { scale * (p[i] - tau * t[i]) } else { 0.0 };
-                gap[i] = new_gap(gap[i], h[i], r[i]);
-                acc.add(l, p[i], gap[i], t[i], shift);
-            });
-        } else {
-            for i in 0..p.len() {
+        for k in (0..p.len()).step_by(LANES) {
+            let end = (k + LANES).min(p.len());
+            // Groups off the contact set keep p = 0 unless they penetrate, and need no t. A
+            // group is checked for jumps first, so that the update of most is branch-free.
+            if off_contact(&p[k..end]) {
+                if (k..end).all(|i| self.rescaled::<RESCALE>(gap[i], h, i) + shift >= 0.0) {
+                    in_group(k, end, |i, l| {
+                        gap[i] = self.stepped::<RESCALE>(gap[i], r[i], h, i);
+                        acc.add_off_contact(l, gap[i]);
+                    });
+                    continue;
+                }
+            } else if (k..end).all(|i| if p[i] > 0.0 { scale * (p[i] - tau * t[i]) >= 0.0 } else { self.rescaled::<RESCALE>(gap[i], h, i) + shift >= 0.0 }) {
+                in_group(k, end, |i, l| {
+                    p[i] = if p[i] > 0.0 { scale * (p[i] - tau * t[i]) } else { 0.0 };
+                    gap[i] = self.stepped::<RESCALE>(gap[i], r[i], h, i);
+                    acc.add(l, p[i], gap[i], t[i], shift);
+                });
+                continue;
+            }
+            for i in k..end {
                 if p[i] > 0.0 {
                     let next = scale * (p[i] - tau * t[i]);
                     if next < 0.0 {
@@ -670,14 +733,14 @@ impl Step {
                     }
                     p[i] = next.max(0.0);
                 }
-                let g = rescaled_gap(gap[i], h[i]) + shift;
+                let g = self.rescaled::<RESCALE>(gap[i], h, i) + shift;
                 if p[i] == 0.0 && g < 0.0 {
                     p[i] = -tau_overlap * g;
                     jumps.push(start + i, p[i]);
                     jumps.overlaps += 1;
                 }
-                gap[i] = new_gap(gap[i], h[i], r[i]);
-                acc.add(0, p[i], gap[i], t[i], shift);
+                gap[i] = self.stepped::<RESCALE>(gap[i], r[i], h, i);
+                acc.add(i - k, p[i], gap[i], t[i], shift);
             }
         }
         (jumps, acc.total())
