@@ -139,7 +139,7 @@ $(FIG)/fig7.png: $(BUILD)/fig7/resolution.csv $(BUILD)/fig7/roughness.csv | $(TO
 	@mkdir -p $(@D)
 	$(BIN)/plot-figure lines --input "q_a/q_l varied (q_s/q_l = $(QS))=$(BUILD)/fig7/resolution.csv" \
 	  --input "q_s/q_l varied (q_a/q_l = $(N))=$(BUILD)/fig7/roughness.csv" \
-	  --x qa_over_qs --y hertz_fraction --log-x --join -o $(FIG)/fig7 \
+	  --x qa_over_qs --y hertz_fraction --log-x --join --legend upper-right -o $(FIG)/fig7 \
 	  --title "Fig. 7: Hertzian share of the contact area, p = $(P_FIG7)" --x-label "q_a / q_s" --y-label "A_Hertzian / A_real"
 
 fig1: $(FIG)/fig1.png

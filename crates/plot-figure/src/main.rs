@@ -49,6 +49,9 @@ struct Lines {
     /// Join the points of a series.
     #[arg(long)]
     join: bool,
+    /// Corner of the legend, out of the data's way.
+    #[arg(long, value_enum, default_value_t = Corner::UpperLeft)]
+    legend: Corner,
     /// Split each input into one series per value of this column (labelled LABEL VALUE).
     #[arg(long)]
     group: Vec<String>,
@@ -173,12 +176,27 @@ fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     }
 }
 
-/// Tick labels: short, and in powers of ten on log axes.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Corner {
+    UpperLeft,
+    UpperRight,
+    LowerLeft,
+    LowerRight,
+}
+
+/// Tick labels: short, and in powers of ten on log axes, where only the 1, 2 and 5 of each
+/// decade are labelled so the labels do not run into each other.
 fn tick(v: f64, log: bool) -> String {
     if v == 0.0 {
         return "0".into();
     }
     let e = v.abs().log10();
+    if log {
+        let mantissa = v.abs() / 10f64.powf(e.floor());
+        if ![1.0, 2.0, 5.0, 10.0].iter().any(|m| (mantissa - m).abs() < 1e-6 * m) {
+            return String::new();
+        }
+    }
     if log || !(-3.0..4.0).contains(&e) {
         let s = format!("{v:.0e}");
         if (e.round() - e).abs() < 1e-6 || !log { s } else { format!("{v:.1e}") }
@@ -246,7 +264,12 @@ where
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 15))
-                .position(SeriesLabelPosition::UpperLeft)
+                .position(match a.legend {
+                    Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
+                    Corner::UpperRight => SeriesLabelPosition::UpperRight,
+                    Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
+                    Corner::LowerRight => SeriesLabelPosition::LowerRight,
+                })
                 .draw()
                 .map_err(|e| e.to_string())?;
         }};
