@@ -80,7 +80,7 @@ fn main() -> std::process::ExitCode {
         // The floor of an iteration: the applications it made, each timed just before the
         // solve (so a change in the machine's load between rounds does not bias the ratio);
         // the median ratio over the rounds is printed, with the fastest solve.
-        println!("solver,n,iterations,operator_applications,seconds,residual,area_fraction,ms_per_iteration,iteration_over_its_ffts,iteration_over_one_application");
+        println!("solver,n,iterations,operator_applications,point_updates,seconds,residual,area_fraction,ms_per_iteration,iteration_over_its_ffts,iteration_over_one_application");
         for solver in solvers {
             let opts = Options { solver, tol: 1e-8, ..Default::default() };
             let rounds = if solver == Solver::Cg { a.repeat } else { 1 };
@@ -99,8 +99,8 @@ fn main() -> std::process::ExitCode {
             let Some(sol) = last else { continue };
             let per_it = best / sol.iterations.max(1) as f64;
             println!(
-                "{},{n},{},{},{:.3},{:.2e},{:.5},{:.3},{:.2},{:.2}",
-                solver.name(), sol.iterations, sol.operator_applications, best, sol.residual, sol.area_fraction,
+                "{},{n},{},{},{},{:.3},{:.2e},{:.5},{:.3},{:.2},{:.2}",
+                solver.name(), sol.iterations, sol.operator_applications, sol.point_updates, best, sol.residual, sol.area_fraction,
                 per_it * 1e3, median(&mut ratios), median(&mut ratios_one)
             );
         }
