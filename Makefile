@@ -185,12 +185,14 @@ stability: | $(TOOLS)
 	$(RUN) $(BIN)/gfmd-study stability --n $(STABILITY_N) -o $(FIG)/stability.csv
 
 # --- a measured surface through the whole chain ---------------------------------------------
-# make measured FILE=scan.x3p [PRESSURE=Pa] [MODULUS=Pa] [DETREND=plane]: import (undefined points
+# make measured FILE=scan.x3p [PRESSURE=Pa] [MODULUS=Pa] [DETREND=plane] [IMPORT_FLAGS="--format text
+# --skip-header 3 --pixel-size 0.5 --unit um"]: import (undefined points
 # filled, trend removed), relax on a free boundary, label without wrap-around, cluster table,
 # Hertz fraction (printed; too few clusters is reported, not fatal), and a map of the clusters.
 PRESSURE ?= 1e6
 MODULUS ?= 1e11
 DETREND ?= plane
+IMPORT_FLAGS ?=
 MNAME := $(basename $(notdir $(FILE)))
 MDIR := $(BUILD)/measured/$(MNAME)
 MRUN := $(MDIR)/p$(PRESSURE)-E$(MODULUS)
@@ -200,7 +202,7 @@ measured: $(FIG)/measured-$(MNAME).png
 $(MDIR)/surf.npy: $(FILE) | $(TOOLS)
 	@test -n "$(FILE)" || { echo "make measured: give FILE=path/to/measurement" >&2; exit 2; }
 	@mkdir -p $(@D)
-	$(RUN) $(BIN)/import-surface $< -o $@ --fill --detrend $(DETREND)
+	$(RUN) $(BIN)/import-surface $< -o $@ --fill --detrend $(DETREND) $(IMPORT_FLAGS)
 $(MRUN)/pressure.npy: $(MDIR)/surf.npy | $(TOOLS)
 	$(RUN) $(BIN)/gfmd-relax $< --boundary free --pressure $(PRESSURE) --modulus $(MODULUS) --tol $(TOL) -o $(@D) -q
 $(MRUN)/labels.npy: $(MRUN)/pressure.npy | $(TOOLS)

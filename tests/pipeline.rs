@@ -45,17 +45,20 @@ fn make_figures_at_tiny_scale() {
     assert!(table.starts_with("kind,solver,n,qa_over_qs,tol,iterations,seconds,residual,area_error,pressure_error"));
     // The paper-check table came out, with the headline quantities.
     assert!(stdout.contains("c (Eq. 4)") && stdout.contains("A_Hertz/A_real"), "{stdout}");
-    // A measured AFM map through the whole chain.
-    let afm = std::env::var_os("GFMD_FIXTURES")
-        .map(PathBuf::from)
-        .or_else(|| repo().ancestors().map(|a| a.join("shared/fixtures/measured")).find(|p| p.exists()))
-        .expect("the measured fixtures (shared/fixtures/measured beside the repository, or $GFMD_FIXTURES)")
-        .join("matrix-3.txt");
-    let out = make(&build, &figs).arg("measured").arg(format!("FILE={}", afm.display())).args(["PRESSURE=5e8", "MODULUS=1e11"]).output().unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "make measured failed:\n{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
-    assert!(figs.join("measured-matrix-3.png").exists());
-    assert!(stdout.contains("a_star,hertz_fraction") && stdout.contains(",free,"), "{stdout}");
+    // Measured maps through the whole chain: an AFM text matrix, a `key=value` text header
+    // (Koala), a SUR with a z offset and undefined points (filled).
+    let fixtures = repo().join("tests/fixtures/measured");
+    for name in ["matrix-3.txt", "koala-phase.txt", "sur-offset.sur"] {
+        let out = make(&build, &figs).arg("measured").arg(format!("FILE={}", fixtures.join(name).display())).args(["PRESSURE=5e8", "MODULUS=1e11"]).output().unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "make measured {name} failed:\n{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+        let stem = name.rsplit_once('.').unwrap().0;
+        assert!(figs.join(format!("measured-{stem}.png")).exists(), "{name}: no map");
+        assert!(stdout.contains("mean_pressure,area_fraction"), "{name}: no summary\n{stdout}");
+        if name == "matrix-3.txt" {
+            assert!(stdout.contains("a_star,hertz_fraction") && stdout.contains(",free,"), "{stdout}");
+        }
+    }
     // Caching: after a full run nothing is out of date.
     let again = make(&build, &figs).args(["figures", "-q"]).status().unwrap();
     assert!(again.success(), "make -q says something is out of date after a full run");

@@ -1,39 +1,21 @@
-//! Every supported measured fixture against the values of an independent reader
-//! (../shared/fixtures/measured/reference.json): grid, physical size, undefined points, mean and
-//! rms height, rms gradient, all to 1e-6 relative.
+//! Every reader against the values of an independent reader (tests/fixtures/measured/
+//! reference.json): grid, physical size, undefined points, mean and rms height, rms gradient and,
+//! where given, the heights at three corners, all to 1e-6 relative; every format has a fixture.
 
-use gfmd::import::{read, Hints};
+use gfmd::import::{read, Hints, FORMATS};
 use gfmd::stats::{moments, rms_slope_fd_open};
 use serde_json::Value;
 use std::path::PathBuf;
 
-/// The measured fixtures: $GFMD_FIXTURES, else shared/fixtures/measured in the nearest folder
-/// above the repository that has one (CI lays shared/ beside the clone).
+/// The measured fixtures, kept in the repository.
 fn fixtures() -> PathBuf {
-    if let Some(dir) = std::env::var_os("GFMD_FIXTURES") {
-        return PathBuf::from(dir);
-    }
-    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    here.ancestors()
-        .map(|a| a.join("shared/fixtures/measured"))
-        .find(|p| p.join("reference.json").exists())
-        .expect("the measured fixtures (shared/fixtures/measured beside the repository, or $GFMD_FIXTURES)")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/measured")
 }
 
-const READ_HERE: &[&str] = &[
-    "opd-1.opd",
-    "di-3.di",
-    "plu-1.plu",
-    "metropro-1.dat",
-    "al3d-1.al3d",
-    "x3p-2.x3p",
-    "sur-2.sur",
-    "sdf-1.sdf",
-    "matrix-3.txt",
-    "txt_example.txt",
-    "gwyddion-export-english.txt",
-    "xyz-1.txt",
-];
+fn reference() -> serde_json::Map<String, Value> {
+    let text = std::fs::read_to_string(fixtures().join("reference.json")).expect("tests/fixtures/measured/reference.json");
+    serde_json::from_str::<Value>(&text).unwrap().as_object().unwrap().clone()
+}
 
 fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-6 * b.abs().max(1e-300)
@@ -42,10 +24,15 @@ fn close(a: f64, b: f64) -> bool {
 #[test]
 fn fixtures_agree_with_the_reference_reader() {
     let dir = fixtures();
-    let reference: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("reference.json")).expect("shared fixtures beside the repo")).unwrap();
-    for name in READ_HERE {
-        let want = &reference[*name];
-        let m = read(&dir.join(name), &Hints::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let mut formats_seen = std::collections::BTreeSet::new();
+    for (name, want) in reference() {
+        let hints = Hints {
+            pixel_size: want["hints"]["pixel_size"].as_f64(),
+            unit: want["hints"]["unit"].as_str().map(str::to_string),
+            ..Hints::default()
+        };
+        let m = read(&dir.join(&name), &hints).unwrap_or_else(|e| panic!("{name}: {e}"));
+        formats_seen.insert(m.format);
         let c = &m.channels[gfmd::import::default_channel(&m)];
         let names: Vec<&str> = m.channels.iter().map(|c| c.name.as_str()).collect();
         let want_names: Vec<&str> = want["channels"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
@@ -58,11 +45,21 @@ fn fixtures_agree_with_the_reference_reader() {
         let mo = moments(c.heights.iter());
         assert_eq!(mo.undefined as u64, want["undefined_points"].as_u64().unwrap(), "{name} undefined");
         assert!(close(mo.rms, want["rms_height_m"].as_f64().unwrap()), "{name} rms {}", mo.rms);
-        assert!(close(mo.mean, want["mean_height_m"].as_f64().unwrap()), "{name} mean {}", mo.mean);
+        let mean = want["overrides"]["mean_height_m"]["value"].as_f64().or(want["mean_height_m"].as_f64()).unwrap();
+        assert!(close(mo.mean, mean), "{name} mean {} vs {mean}", mo.mean);
         if let Some(g) = want["rms_gradient"].as_f64() {
             let got = rms_slope_fd_open(c.heights.as_slice().unwrap(), nx, ny, c.dx, c.dy);
             assert!(close(got, g), "{name} rms gradient {got} vs {g}");
         }
+        if let Some(corners) = want["corner_heights_m"].as_array() {
+            let got = [c.heights[[0, 0]], c.heights[[0, nx - 1]], c.heights[[ny - 1, 0]]];
+            for (g, w) in got.iter().zip(corners) {
+                assert!(close(*g, w.as_f64().unwrap()), "{name} corners {got:?} vs {corners:?}");
+            }
+        }
+    }
+    for f in FORMATS {
+        assert!(formats_seen.contains(f.name), "format {} has no fixture in reference.json", f.name);
     }
 }
 
@@ -74,7 +71,8 @@ fn readers_survive_corrupted_inputs() {
     let dir = fixtures();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let mut runs = 0;
-    for name in READ_HERE {
+    let names: Vec<String> = reference().keys().cloned().collect();
+    for name in &names {
         let path = dir.join(name);
         let original = std::fs::read(&path).unwrap();
         for trial in 0..300 {
@@ -105,7 +103,7 @@ fn readers_survive_corrupted_inputs() {
             runs += 1;
         }
     }
-    assert_eq!(runs, 300 * READ_HERE.len());
+    assert_eq!(runs, 300 * names.len());
 }
 
 #[test]
@@ -122,8 +120,63 @@ fn bad_files_get_clear_errors() {
     assert!(err(sdf0, &Hints::default()).contains("positive"));
     let m = b"1 2\n3 4\n";
     assert!(err(m, &Hints::default()).contains("pixel size"));
-    assert!(err(m, &Hints { pixel_size: Some(-1.0), unit: None }).contains("positive"));
+    assert!(err(m, &Hints { pixel_size: Some(-1.0), ..Hints::default() }).contains("positive"));
     // Truncated binary: a SUR header cut short.
     let sur = std::fs::read(fixtures().join("sur-2.sur")).unwrap();
     assert!(err(&sur[..300], &Hints::default()).contains("truncated"));
+}
+
+/// Text headers: `key=value` lines (several on one line), units and the height conversion factor;
+/// a line that is not understood names itself and the way out; --skip-header passes over it.
+#[test]
+fn text_headers_are_read_or_refused_by_line() {
+    let p = std::path::Path::new("x.txt");
+    let read = |b: &str, h: &Hints| gfmd::import::read_bytes(b.as_bytes(), p, h);
+    let koala = "h=2 w=3\npixel size=2.5e-007 m\ndata unit=rad\nheight conversion factor (-> nm)=4\n1 2 3\n4 5 6\n";
+    let m = read(koala, &Hints::default()).unwrap();
+    let c = &m.channels[0];
+    assert_eq!(c.heights.dim(), (2, 3));
+    assert_eq!((c.dx, c.dy, c.unit.as_str()), (2.5e-7, 2.5e-7, "m"));
+    assert!((c.heights[[1, 2]] - 24e-9).abs() < 1e-22);
+    // The header's grid must match the data.
+    let short = koala.replace("h=2", "h=3");
+    assert!(read(&short, &Hints::default()).unwrap_err().to_string().contains("promises 3 rows"));
+    // A value unit that is not a length and no conversion factor.
+    let phase = "w=2 h=1\npixel size=1 um\ndata unit=rad\n1 2\n";
+    assert!(read(phase, &Hints::default()).unwrap_err().to_string().contains("not a length"));
+    // An unknown header line: the error names the line and the way out.
+    let odd = "Sample: steel\nmagnification=50x\n1 2\n3 4\n";
+    let e = read(odd, &Hints::default()).unwrap_err().to_string();
+    assert!(e.contains("line 2") && e.contains("magnification") && e.contains("--skip-header"), "{e}");
+    let skip = Hints { skip_header: Some(2), pixel_size: Some(1.0), unit: Some("µm".into()), ..Hints::default() };
+    let m = read(odd, &skip).unwrap();
+    assert_eq!((m.channels[0].heights[[1, 0]], m.channels[0].dx), (3e-6, 1e-6));
+    // Gwyddion style with units on the sizes.
+    let gwy = "# Channel: Z\n# Width: 3 um\n# Height: 2 um\n# Value units: nm\n1 2 3\n4 5 6\n";
+    let c = &read(gwy, &Hints::default()).unwrap().channels[0];
+    assert_eq!((c.name.as_str(), c.dx, c.dy), ("Z", 1e-6, 1e-6));
+    assert!((c.heights[[0, 1]] - 2e-9).abs() < 1e-24);
+}
+
+/// `--format` reads an ambiguous file as the named format; an unknown name lists the formats.
+#[test]
+fn format_override_and_registry() {
+    let p = std::path::Path::new("points.txt");
+    let rows = "0 0 1\n1 0 2\n0 1 3\n1 1 4\n";
+    let as_is = gfmd::import::read_bytes(rows.as_bytes(), p, &Hints::default()).unwrap();
+    assert_eq!((as_is.format, as_is.channels[0].heights.dim()), ("xyz", (2, 2)));
+    let forced = Hints { format: Some("text".into()), pixel_size: Some(1.0), ..Hints::default() };
+    let m = gfmd::import::read_bytes(rows.as_bytes(), p, &forced).unwrap();
+    assert_eq!((m.format, m.channels[0].heights.dim()), ("text", (4, 3)));
+    let e = gfmd::import::read_bytes(rows.as_bytes(), p, &Hints { format: Some("tiff".into()), ..Hints::default() }).unwrap_err().to_string();
+    for f in FORMATS {
+        assert!(e.contains(f.name), "{e}");
+    }
+    // Names are unique, and the table that --help shows has every one.
+    let table = gfmd::import::formats_table();
+    let mut names: Vec<&str> = FORMATS.iter().map(|f| f.name).collect();
+    names.sort();
+    names.dedup();
+    assert_eq!(names.len(), FORMATS.len());
+    assert!(FORMATS.iter().all(|f| table.contains(f.name) && table.contains(f.description)));
 }

@@ -1,9 +1,10 @@
 //! import-surface: a measured topography file → heights in metres as .npy with a sidecar.
 
-use clap::{Parser, ValueEnum};
+use clap::{CommandFactory, FromArgMatches, Parser, ValueEnum};
+use std::io::Read;
 use gfmd::field::{check_writable, write_field, Field, Sidecar};
 use gfmd::import::prepare::{crop, detrend, fill_harmonic, resample, Trend};
-use gfmd::import::{default_channel, read, Hints};
+use gfmd::import::{default_channel, formats_table, read, read_bytes, Hints};
 use gfmd::Error;
 use serde_json::{json, Value};
 use std::path::PathBuf;
@@ -15,27 +16,35 @@ enum TrendArg {
     Curvature,
 }
 
-/// Read a measured surface (format from the content; the extension is only a hint) and write
-/// its heights in metres as float64 .npy, shape (ny, nx), with a sidecar: dx, dy in metres,
-/// unit, periodic: false, the source file, channel and the metadata the file carries.
+/// Read a measured surface (format from the content, or --format) and write its heights in
+/// metres as float64 .npy, shape (ny, nx), with a sidecar: dx, dy in metres, unit, periodic:
+/// false, the source file, format, channel and the metadata the file carries.
 ///
-/// Formats: X3P (ISO 25178-72), SDF (ISO 25178-71, ASCII and binary), Digital Surf SUR,
-/// text matrix with a Gwyddion header, XYZ text on a regular grid, CSV/whitespace matrix and
-/// .npy (these two need --pixel-size). Undefined points stay NaN unless --fill; gfmd-relax refuses
-/// a map with NaN and says how many and where.
-///
-/// Order of the preparation steps: crop, fill, detrend, resample.
+/// Undefined points stay NaN unless --fill; gfmd-relax refuses a map with NaN and says how many
+/// and where. Order of the preparation steps: crop, fill, detrend, resample. The formats are
+/// listed below and by --formats.
 #[derive(Parser)]
 #[command(version, about, long_about)]
 struct Args {
-    /// Measured file.
-    input: PathBuf,
+    /// Measured file (- for standard input).
+    #[arg(required_unless_present = "formats")]
+    input: Option<PathBuf>,
     /// Output .npy (a sidecar .json is written beside it).
-    #[arg(short, long, required_unless_present = "list")]
+    #[arg(short, long, required_unless_present_any = ["list", "formats"])]
     output: Option<PathBuf>,
-    /// List the channels and exit.
+    /// List the channels (and the format) and exit.
     #[arg(long)]
     list: bool,
+    /// List the formats and exit.
+    #[arg(long)]
+    formats: bool,
+    /// Read as this format instead of recognising it (names: --formats).
+    #[arg(long)]
+    format: Option<String>,
+    /// Text files: pass over this many lines before the data (a header that is not understood;
+    /// then give --pixel-size and --unit).
+    #[arg(long, value_name = "N")]
+    skip_header: Option<usize>,
     /// Channel by name or index [default: the first height channel, i.e. in length units].
     #[arg(long)]
     channel: Option<String>,
@@ -64,13 +73,25 @@ fn main() -> std::process::ExitCode {
 }
 
 fn run() -> gfmd::Result<()> {
-    let a = Args::parse();
-    let hints = Hints { pixel_size: a.pixel_size, unit: a.unit.clone() };
-    let measured = read(&a.input, &hints)?;
+    let help = format!("Formats (name, usual extensions, what):\n{}", formats_table());
+    let a = Args::from_arg_matches(&Args::command().after_long_help(help).get_matches()).unwrap_or_else(|e| e.exit());
+    if a.formats {
+        println!("{}", formats_table());
+        return Ok(());
+    }
+    let input = a.input.clone().ok_or_else(|| Error::input("give the measured FILE"))?;
+    let hints = Hints { pixel_size: a.pixel_size, unit: a.unit.clone(), skip_header: a.skip_header, format: a.format.clone() };
+    let measured = if input.as_os_str() == "-" {
+        let mut bytes = Vec::new();
+        std::io::stdin().read_to_end(&mut bytes).map_err(|e| Error::io("cannot read", &input, e))?;
+        read_bytes(&bytes, &input, &hints).map_err(|e| e.at(&input))?
+    } else {
+        read(&input, &hints)?
+    };
     if a.list {
-        println!("channel,name,nx,ny,dx,dy,unit");
+        println!("channel,name,nx,ny,dx,dy,unit,format");
         for (i, c) in measured.channels.iter().enumerate() {
-            println!("{i},{},{},{},{:e},{:e},{}", c.name, c.heights.ncols(), c.heights.nrows(), c.dx, c.dy, c.unit);
+            println!("{i},{},{},{},{:e},{:e},{},{}", c.name, c.heights.ncols(), c.heights.nrows(), c.dx, c.dy, c.unit, measured.format);
         }
         return Ok(());
     }
@@ -84,7 +105,7 @@ fn run() -> gfmd::Result<()> {
             .or_else(|| c.parse::<usize>().ok().filter(|i| *i < measured.channels.len()))
             .ok_or_else(|| {
                 let names: Vec<&str> = measured.channels.iter().map(|c| c.name.as_str()).collect();
-                Error::input_at(format!("no channel '{c}'; the file has {}", names.join(", ")), &a.input)
+                Error::input_at(format!("no channel '{c}'; the file has {}", names.join(", ")), &input)
             })?,
         None => default_channel(&measured),
     };
@@ -120,7 +141,7 @@ fn run() -> gfmd::Result<()> {
     meta.record(
         "import-surface",
         json!({
-            "source": a.input.display().to_string(), "format": measured.format, "channel": ch.name,
+            "source": input.display().to_string(), "format": measured.format, "channel": ch.name,
             "undefined_points": undefined, "filled": filled,
             "detrend": a.detrend.map(|t| match t { TrendArg::Mean => "mean", TrendArg::Plane => "plane", TrendArg::Curvature => "curvature" }),
             "crop": a.crop, "resample": a.resample, "metadata": Value::Object(measured.metadata.clone()),

@@ -1,14 +1,25 @@
 //! Measured topographies in: instrument files → heights in metres on a regular grid.
 //!
-//! The format is recognised from the file's content (the extension is only a hint for text and
-//! `.npy`). Readers return every channel the file holds; undefined points are NaN.
+//! The format is recognised from the file's content (the extension decides only for Sensofar PLU,
+//! which has no signature, and between XYZ columns and a CSV matrix), or named with `--format`.
+//! One module per format; [`FORMATS`] lists them. Readers return every channel the file holds;
+//! undefined points are NaN.
 //! The layouts were read from the public specifications (ISO 25178-71 SDF, ISO 25178-72 X3P)
 //! and from the documented behaviour of public readers; the code here is our own.
 
-mod binary;
-mod text;
-mod vendor;
+mod al3d;
+mod bytes;
+mod metropro;
+mod nanoscope;
+mod npy;
+mod opd;
+mod plu;
 pub mod prepare;
+mod sdf;
+mod sur;
+mod text;
+mod x3p;
+mod xyz;
 
 use crate::error::{Error, Result};
 use ndarray::Array2;
@@ -35,15 +46,60 @@ pub struct Measured {
     pub metadata: Map<String, Value>,
 }
 
-/// Formats `import-surface` reads, for messages.
-pub const SUPPORTED: &str = "X3P (ISO 25178-72), SDF (ISO 25178-71, ASCII and binary), Digital Surf SUR, \
-Wyko OPD, Bruker/DI Nanoscope, Sensofar PLU (.plu), Zygo MetroPro DAT, Alicona AL3D, text matrix with a Gwyddion header, XYZ text on a regular grid, CSV or whitespace matrix, .npy";
-
-/// What a reader needs besides the bytes: a pixel size for formats that carry none.
+/// What a reader needs besides the bytes: a pixel size and unit for formats that carry none, a
+/// number of header lines to pass over, and a format named by the user.
 #[derive(Clone, Debug, Default)]
 pub struct Hints {
     pub pixel_size: Option<f64>,
     pub unit: Option<String>,
+    /// Text files: pass over this many lines (a header that is not understood) before the data.
+    pub skip_header: Option<usize>,
+    /// Read as this format (a name from [`FORMATS`]) instead of recognising it.
+    pub format: Option<String>,
+}
+
+/// One file format: how it is recognised and read. [`FORMATS`] is the one table that detection,
+/// `import-surface --formats`, its `--help` and the error messages are made from.
+pub struct Format {
+    /// The name `--format` takes and the sidecar records.
+    pub name: &'static str,
+    pub description: &'static str,
+    /// Extensions (lower case, no dot) the format is usually found under; a hint only, except
+    /// for formats without a signature.
+    pub extensions: &'static [&'static str],
+    /// Whether the content (and, for formats without a signature, the extension) is this format.
+    pub detect: fn(&[u8], &str) -> bool,
+    pub read: fn(&[u8], &Hints) -> Result<Measured>,
+}
+
+/// Every format, in the order detection tries them: signatures first, then the extension-only
+/// format, then text (XYZ columns before matrices).
+pub const FORMATS: &[Format] = &[
+    x3p::FORMAT,
+    sdf::FORMAT,
+    sur::FORMAT,
+    opd::FORMAT,
+    nanoscope::FORMAT,
+    metropro::FORMAT,
+    al3d::FORMAT,
+    npy::FORMAT,
+    plu::FORMAT,
+    xyz::FORMAT,
+    text::FORMAT,
+];
+
+/// The format names, for messages.
+pub fn format_names() -> String {
+    FORMATS.iter().map(|f| f.name).collect::<Vec<_>>().join(", ")
+}
+
+/// One line per format: name, extensions, description (for `--help` and `--formats`).
+pub fn formats_table() -> String {
+    FORMATS
+        .iter()
+        .map(|f| format!("{:<10} {:<20} {}", f.name, f.extensions.iter().map(|e| format!(".{e}")).collect::<Vec<_>>().join(" "), f.description))
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 /// Metres per unit of a length unit as instruments spell it.
@@ -54,7 +110,7 @@ pub fn metres_per(unit: &str) -> Option<f64> {
         "dm" => 1e-1,
         "cm" => 1e-2,
         "mm" => 1e-3,
-        "µm" | "um" | "μm" | "micron" | "microns" => 1e-6,
+        "µm" | "um" | "μm" | "micron" | "microns" | "\u{e6}m" => 1e-6,
         "nm" => 1e-9,
         "Å" | "A" | "angstrom" => 1e-10,
         "pm" => 1e-12,
@@ -67,46 +123,25 @@ pub fn read(path: &Path, hints: &Hints) -> Result<Measured> {
     read_bytes(&bytes, path, hints).map_err(|e| e.at(path))
 }
 
+/// Read `bytes` as the format `hints.format` names, else as the first format of [`FORMATS`]
+/// that recognises them; `path` gives the extension.
 pub fn read_bytes(bytes: &[u8], path: &Path, hints: &Hints) -> Result<Measured> {
     let ext = path.extension().map(|e| e.to_string_lossy().to_lowercase()).unwrap_or_default();
     if bytes.is_empty() {
         return Err(Error::input("the file is empty"));
     }
-    if bytes.starts_with(b"PK\x03\x04") {
-        return binary::x3p(bytes);
-    }
-    if bytes.starts_with(b"aISO") {
-        return text::sdf_ascii(bytes);
-    }
-    if bytes.starts_with(b"bISO") {
-        return binary::sdf_binary(bytes);
-    }
-    if bytes.starts_with(b"DIGITAL SURF") {
-        return binary::sur(bytes);
-    }
-    if bytes.len() > 11 && &bytes[2..11] == b"Directory" {
-        return vendor::opd(bytes);
-    }
-    if bytes.starts_with(b"\\*File list") {
-        return vendor::nanoscope(bytes);
-    }
-    if bytes.starts_with(b"\x88\x1b\x03\x6f") || bytes.starts_with(b"\x88\x1b\x03\x70") || bytes.starts_with(b"\x88\x1b\x03\x71") {
-        return vendor::metropro(bytes);
-    }
-    if bytes.starts_with(b"AliconaImaging") {
-        return vendor::al3d(bytes);
-    }
-    if ext == "plu" || ext == "apx" {
-        // Sensofar PLU has no magic number: trust the extension.
-        return vendor::plu(bytes);
-    }
-    if bytes.starts_with(b"\x93NUMPY") {
-        return binary::npy(bytes, hints);
-    }
-    if let Ok(s) = std::str::from_utf8(bytes) {
-        return text::text(s, &ext, hints);
-    }
-    Err(Error::input(format!("unsupported format (not recognised from its content); supported: {SUPPORTED}")))
+    let format = match &hints.format {
+        Some(name) => FORMATS
+            .iter()
+            .find(|f| f.name.eq_ignore_ascii_case(name))
+            .ok_or_else(|| Error::input(format!("unknown format '{name}'; the formats are {}", format_names())))?,
+        None => FORMATS.iter().find(|f| (f.detect)(bytes, &ext)).ok_or_else(|| {
+            Error::input(format!("unsupported format (not recognised from its content; --format NAME to say which): the formats are {}", format_names()))
+        })?,
+    };
+    let mut m = (format.read)(bytes, hints)?;
+    m.format = format.name;
+    Ok(m)
 }
 
 /// The channel to use when none is asked for: the first one measured in lengths (a height

@@ -1,156 +1,293 @@
-//! Text formats: ASCII SDF, matrices with a Gwyddion header, bare matrices (CSV or
-//! whitespace), XYZ columns on a regular grid.
+//! Text matrices: one row of heights per line (row = y), with or without a header.
+//!
+//! A header is every line before the first line of numbers. Two styles are read, and a line in
+//! either may carry several pairs (`h=650 w=650`):
+//! - Gwyddion's export: `# Channel: …`, `# Width: 12.34 µm`, `# Height: 5.6 µm`, `# Value units: m`;
+//! - `key=value` lines, as Lyncée Tec Koala writes them: `h=650 w=650` (rows, columns),
+//!   `pixel size=3.69862e-007 m`, `data unit=rad`, `height conversion factor (-> m)=6.30079e-008`
+//!   (stored value × factor = height in the unit in brackets).
+//!
+//! Keys are matched without regard to case, and a leading `#`, `%` or `;` is dropped. A header
+//! line that is not understood is an error that names the line: such a header can be passed over
+//! with `--skip-header N`, and the grid then described with `--pixel-size` and `--unit`.
 
-use super::{grid, metres_per, positive, Channel, Hints, Measured, SUPPORTED};
+use super::{grid, metres_per, positive, Channel, Format, Hints, Measured};
 use crate::error::{Error, Result};
 use serde_json::{Map, Value};
 
-fn number(token: &str) -> Result<f64> {
+pub(super) const FORMAT: Format = Format {
+    name: "text",
+    description: "text matrix, a row of heights per line (spaces, tabs, commas or semicolons), with a Gwyddion \
+                  `# Key: value` or a `key=value` header (Koala), or bare (give --pixel-size and --unit)",
+    extensions: &["txt", "asc", "csv", "dat"],
+    detect: |b, _| std::str::from_utf8(b).is_ok(),
+    read,
+};
+
+/// A value token: a number, or one of the markers instruments write for undefined points.
+pub(super) fn number(token: &str) -> Result<f64> {
     let t = token.trim();
-    if t.eq_ignore_ascii_case("nan") || t == "-" || t.eq_ignore_ascii_case("na") {
+    if ["nan", "na", "-", "bad", "inf", "infinite"].iter().any(|m| t.eq_ignore_ascii_case(m)) {
         return Ok(f64::NAN);
     }
     t.parse::<f64>().map_err(|_| Error::input(format!("'{t}' is not a number")))
 }
 
-fn split(line: &str) -> impl Iterator<Item = &str> {
+pub(super) fn split(line: &str) -> impl Iterator<Item = &str> {
     line.split(|c: char| c == ',' || c == ';' || c.is_whitespace()).filter(|t| !t.is_empty())
 }
 
-/// ISO 25178-71 ASCII: `aISO-1.0`, `Key = value` lines up to `*`, NumPoints·NumProfiles values
-/// up to the next `*`, then optional trailer.
-pub fn sdf_ascii(bytes: &[u8]) -> Result<Measured> {
-    let s = std::str::from_utf8(bytes).map_err(|_| Error::input("ASCII SDF with non-text bytes"))?;
-    let mut sections = s.splitn(3, '*');
-    let header = sections.next().unwrap_or("");
-    let data = sections.next().ok_or_else(|| Error::input("SDF header has no closing '*'"))?;
-    let mut meta = Map::new();
-    for line in header.lines().skip(1) {
-        if let Some((k, v)) = line.split_once('=') {
-            meta.insert(k.trim().to_string(), Value::String(v.trim().to_string()));
-        }
-    }
-    let key = |k: &str| -> Result<f64> {
-        meta.get(k).and_then(Value::as_str).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| Error::input(format!("SDF header lacks {k}")))
-    };
-    let (nx, ny) = (key("NumPoints")? as usize, key("NumProfiles")? as usize);
-    let (sx, sy, sz) = (positive(key("Xscale")?, "Xscale")?, positive(key("Yscale")?, "Yscale")?, key("Zscale")?);
-    let values: Vec<f64> = split(data).map(number).collect::<Result<_>>()?;
-    if values.len() != nx * ny {
-        return Err(Error::input(format!("SDF header promises {nx}x{ny} = {} values, the data section holds {}", nx * ny, values.len())));
-    }
-    let heights = grid(values.into_iter().map(|v| v * sz).collect(), ny, nx)?;
-    Ok(Measured { format: "sdf", channels: vec![Channel { name: "Default".into(), heights, dx: sx, dy: sy, unit: "m".into() }], metadata: meta })
+/// A line of numbers, or None if any token is not one.
+pub(super) fn numbers(line: &str) -> Option<Vec<f64>> {
+    let v: Vec<f64> = split(line).map(number).collect::<Result<_>>().ok()?;
+    (!v.is_empty()).then_some(v)
 }
 
-/// Everything else that is text.
-pub fn text(s: &str, ext: &str, hints: &Hints) -> Result<Measured> {
-    let lines: Vec<&str> = s.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
-    if lines.is_empty() {
-        return Err(Error::input("the file holds no data"));
-    }
-    if lines[0].starts_with('#') {
-        return gwyddion(&lines);
-    }
-    let rows: Vec<Vec<f64>> = lines.iter().map(|l| split(l).map(number).collect::<Result<Vec<_>>>()).collect::<Result<_>>().map_err(|e| {
-        Error::input(format!("{e}: not a text format this tool reads; supported: {SUPPORTED}"))
-    })?;
-    if ext != "csv" && rows.len() >= 4 && rows.iter().all(|r| r.len() == 3) {
-        return xyz(&rows, hints);
-    }
-    matrix(rows, hints)
+/// The keys a header may use, by what they say.
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Key {
+    Columns,
+    Rows,
+    Width,
+    Height,
+    PixelSize,
+    PixelSizeY,
+    LateralUnit,
+    ValueUnit,
+    /// `height conversion factor (-> UNIT)`: stored value × factor = height in UNIT.
+    HeightFactor,
+    ZScale,
+    Channel,
+    /// Descriptive only (kept in the metadata).
+    Note,
 }
 
-fn length(value: &str) -> Result<f64> {
+const KEYS: &[(&str, Key)] = &[
+    ("w", Key::Columns),
+    ("nx", Key::Columns),
+    ("x-pixels", Key::Columns),
+    ("columns", Key::Columns),
+    ("h", Key::Rows),
+    ("ny", Key::Rows),
+    ("y-pixels", Key::Rows),
+    ("rows", Key::Rows),
+    ("lines", Key::Rows),
+    ("width", Key::Width),
+    ("x-length", Key::Width),
+    ("height", Key::Height),
+    ("y-length", Key::Height),
+    ("pixel size", Key::PixelSize),
+    ("pixel spacing", Key::PixelSize),
+    ("dx", Key::PixelSize),
+    ("dy", Key::PixelSizeY),
+    ("x-unit", Key::LateralUnit),
+    ("xy-unit", Key::LateralUnit),
+    ("lateral unit", Key::LateralUnit),
+    ("unit x", Key::LateralUnit),
+    ("z-unit", Key::ValueUnit),
+    ("value units", Key::ValueUnit),
+    ("value unit", Key::ValueUnit),
+    ("data unit", Key::ValueUnit),
+    ("unit data", Key::ValueUnit),
+    ("z-scale", Key::ZScale),
+    ("channel", Key::Channel),
+    ("channel name", Key::Channel),
+    ("title", Key::Note),
+    ("comment", Key::Note),
+    ("date", Key::Note),
+    ("time", Key::Note),
+    ("instrument", Key::Note),
+    ("operator", Key::Note),
+    ("sample", Key::Note),
+    ("description", Key::Note),
+];
+
+fn key_of(key: &str) -> Option<Key> {
+    let k = key.split_whitespace().collect::<Vec<_>>().join(" ").to_lowercase();
+    if k.starts_with("height conversion factor") {
+        return Some(Key::HeightFactor);
+    }
+    KEYS.iter().find(|(name, _)| *name == k).map(|(_, key)| *key)
+}
+
+/// `key=value key=value` or `key: value`: the pairs of one header line. Where a line has several
+/// `=`, the text between two of them is the previous value and, after its last space, the next key.
+fn pairs(line: &str) -> Option<Vec<(String, String)>> {
+    let sep = if line.contains('=') { '=' } else { ':' };
+    let parts: Vec<&str> = line.split(sep).collect();
+    if parts.len() < 2 {
+        return None;
+    }
+    if sep == ':' {
+        let (k, v) = line.split_once(':')?;
+        return Some(vec![(k.trim().to_string(), v.trim().to_string())]);
+    }
+    let mut out = Vec::new();
+    let mut key = parts[0].trim().to_string();
+    for (i, part) in parts[1..].iter().enumerate() {
+        let last = i == parts.len() - 2;
+        let (value, next) = if last { (part.trim(), "") } else { part.trim().rsplit_once(char::is_whitespace)? };
+        out.push((key, value.trim().to_string()));
+        key = next.trim().to_string();
+    }
+    Some(out)
+}
+
+/// A number with an optional unit after it: `3.69862e-007 m`, `12.34 µm`.
+fn quantity(value: &str) -> Result<(f64, Option<String>)> {
     let mut parts = value.split_whitespace();
     let v = number(parts.next().unwrap_or(""))?;
-    let unit = parts.next().unwrap_or("m");
-    let f = metres_per(unit).ok_or_else(|| Error::input(format!("unknown length unit '{unit}'")))?;
-    Ok(v * f)
+    Ok((v, parts.next().map(str::to_string)))
 }
 
-/// Gwyddion's text export: `# Channel:`, `# Width:`, `# Height:`, `# Value units:` lines, then
-/// one matrix row per line (row = y).
-fn gwyddion(lines: &[&str]) -> Result<Measured> {
-    let mut meta = Map::new();
-    let mut body = Vec::new();
-    for l in lines {
-        if let Some(h) = l.strip_prefix('#') {
-            if let Some((k, v)) = h.split_once(':') {
-                meta.insert(k.trim().to_string(), Value::String(v.trim().to_string()));
+fn length_factor(unit: &str, what: &str) -> Result<f64> {
+    metres_per(unit).ok_or_else(|| Error::input(format!("unknown length unit '{unit}' for {what}")))
+}
+
+#[derive(Default)]
+struct Header {
+    columns: Option<usize>,
+    rows: Option<usize>,
+    width: Option<(f64, Option<String>)>,
+    height: Option<(f64, Option<String>)>,
+    pixel: Option<(f64, Option<String>)>,
+    pixel_y: Option<(f64, Option<String>)>,
+    lateral_unit: Option<String>,
+    value_unit: Option<String>,
+    /// Factor and the unit it converts to.
+    height_factor: Option<(f64, String)>,
+    z_scale: Option<f64>,
+    channel: Option<String>,
+    /// Whether the header is Gwyddion's (`#` lines): its values are in metres unless it says.
+    gwyddion: bool,
+    metadata: Map<String, Value>,
+}
+
+impl Header {
+    fn take(&mut self, number_of_line: usize, line: &str) -> Result<()> {
+        let stripped = line.trim_start_matches(['#', '%', ';']).trim();
+        if stripped.is_empty() {
+            return Ok(());
+        }
+        self.gwyddion |= line.starts_with('#');
+        let not_understood = |why: &str| {
+            Error::input(format!(
+                "line {number_of_line}: header line '{line}' {why}; known keys: {}, height conversion factor (-> UNIT). \
+                 Pass over a header with --skip-header N and give --pixel-size and --unit",
+                KEYS.iter().map(|(k, _)| *k).collect::<Vec<_>>().join(", ")
+            ))
+        };
+        let pairs = pairs(stripped).ok_or_else(|| not_understood("is not `key=value` or `key: value`"))?;
+        for (key, value) in pairs {
+            let which = key_of(&key).ok_or_else(|| not_understood(&format!("has the unknown key '{key}'")))?;
+            let bad = |e: Error| Error::input(format!("line {number_of_line}: {key}: {e}"));
+            let count = |v: &str| v.trim().parse::<usize>().map_err(|_| bad(Error::input(format!("'{v}' is not a whole number"))));
+            match which {
+                Key::Columns => self.columns = Some(count(&value)?),
+                Key::Rows => self.rows = Some(count(&value)?),
+                Key::Width => self.width = Some(quantity(&value).map_err(bad)?),
+                Key::Height => self.height = Some(quantity(&value).map_err(bad)?),
+                Key::PixelSize => self.pixel = Some(quantity(&value).map_err(bad)?),
+                Key::PixelSizeY => self.pixel_y = Some(quantity(&value).map_err(bad)?),
+                Key::LateralUnit => self.lateral_unit = Some(value.clone()),
+                Key::ValueUnit => self.value_unit = Some(value.clone()),
+                Key::HeightFactor => {
+                    let unit = key.split_once("->").map(|(_, u)| u.trim_end_matches(')').trim().to_string()).unwrap_or_else(|| "m".into());
+                    self.height_factor = Some((number(&value).map_err(bad)?, unit));
+                }
+                Key::ZScale => self.z_scale = Some(number(&value).map_err(bad)?),
+                Key::Channel => self.channel = Some(value.clone()),
+                Key::Note => {}
             }
-        } else {
-            body.push(*l);
+            self.metadata.insert(key, Value::String(value));
+        }
+        Ok(())
+    }
+
+    /// Metres per lateral length as given (its own unit, else the header's lateral unit, else
+    /// --unit, else the value unit if it is a length).
+    fn lateral(&self, q: &(f64, Option<String>), hints: &Hints, what: &str) -> Result<f64> {
+        let unit = q.1.clone().or_else(|| self.lateral_unit.clone()).or_else(|| hints.unit.clone()).or_else(|| self.value_unit.clone());
+        let f = match unit {
+            Some(u) => length_factor(&u, what)?,
+            None if self.gwyddion => 1.0,
+            None => return Err(Error::input(format!("the header gives {what} without a unit: give --unit"))),
+        };
+        Ok(positive(q.0, what)? * f)
+    }
+
+    /// Metres per stored value, or None when the values are in no known length unit.
+    fn height_scale(&self, hints: &Hints) -> Result<Option<f64>> {
+        if let Some((f, unit)) = &self.height_factor {
+            return Ok(Some(f * length_factor(unit, "the height conversion factor")?));
+        }
+        let z = self.z_scale.unwrap_or(1.0);
+        match (&self.value_unit, &hints.unit) {
+            (_, Some(u)) => Ok(Some(z * length_factor(u, "--unit")?)),
+            (Some(u), None) => match metres_per(u) {
+                Some(f) => Ok(Some(z * f)),
+                None => Err(Error::input(format!(
+                    "the values are in '{u}', not a length, and the header has no height conversion factor: give --unit if they are lengths"
+                ))),
+            },
+            (None, None) if self.gwyddion => Ok(Some(z)),
+            (None, None) => Ok(None),
         }
     }
-    let get = |k: &str| meta.get(k).and_then(Value::as_str).map(str::to_string);
-    let rows: Vec<Vec<f64>> = body.iter().map(|l| split(l).map(number).collect::<Result<Vec<_>>>()).collect::<Result<_>>()?;
-    let (ny, nx) = (rows.len(), rows.first().map_or(0, Vec::len));
-    if nx == 0 || rows.iter().any(|r| r.len() != nx) {
-        return Err(Error::input("matrix rows differ in length"));
-    }
-    let width = length(&get("Width").ok_or_else(|| Error::input("Gwyddion header lacks Width"))?)?;
-    let height = length(&get("Height").ok_or_else(|| Error::input("Gwyddion header lacks Height"))?)?;
-    let zunit = get("Value units").unwrap_or_else(|| "m".into());
-    let zf = metres_per(&zunit).ok_or_else(|| Error::input(format!("unknown value unit '{zunit}'")))?;
-    let heights = grid(rows.into_iter().flatten().map(|v| v * zf).collect(), ny, nx)?;
-    let name = get("Channel").unwrap_or_else(|| "Default".into());
-    Ok(Measured {
-        format: "gwyddion-text",
-        channels: vec![Channel { name, heights, dx: positive(width, "Width")? / nx as f64, dy: positive(height, "Height")? / ny as f64, unit: "m".into() }],
-        metadata: meta,
-    })
 }
 
-fn unit_of(hints: &Hints) -> Result<(f64, String)> {
-    match &hints.unit {
-        Some(u) => Ok((metres_per(u).ok_or_else(|| Error::input(format!("unknown unit '{u}'")))?, "m".into())),
-        None => Ok((1.0, "unknown".into())),
-    }
-}
-
-/// x, y, z columns on a regular grid, in any order of the points.
-fn xyz(rows: &[Vec<f64>], hints: &Hints) -> Result<Measured> {
-    let axis = |i: usize| {
-        let mut v: Vec<f64> = rows.iter().map(|r| r[i]).collect();
-        v.sort_by(f64::total_cmp);
-        v.dedup();
-        v
-    };
-    let (xs, ys) = (axis(0), axis(1));
-    let (nx, ny) = (xs.len(), ys.len());
-    if nx * ny != rows.len() || nx < 2 || ny < 2 {
-        return Err(Error::input(format!("{} XYZ points do not form a regular {nx}x{ny} grid", rows.len())));
-    }
-    let step = |v: &[f64]| {
-        let d = (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64;
-        let regular = v.windows(2).all(|w| ((w[1] - w[0]) / d - 1.0).abs() < 1e-6);
-        if regular {
-            Ok(d)
-        } else {
-            Err(Error::input("XYZ points are not evenly spaced"))
+fn read(bytes: &[u8], hints: &Hints) -> Result<Measured> {
+    let s = std::str::from_utf8(bytes).map_err(|_| Error::input("not text (bytes that are not UTF-8)"))?;
+    let mut header = Header::default();
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    for (i, line) in s.lines().enumerate().skip(hints.skip_header.unwrap_or(0)) {
+        let line = line.trim();
+        if line.is_empty() {
+            continue;
         }
-    };
-    let (dx, dy) = (step(&xs)?, step(&ys)?);
-    let mut values = vec![f64::NAN; nx * ny];
-    let index = |v: f64, axis: &[f64], d: f64| ((v - axis[0]) / d).round() as usize;
-    for r in rows {
-        values[index(r[1], &ys, dy) * nx + index(r[0], &xs, dx)] = r[2];
+        if rows.is_empty() {
+            if let Some(v) = numbers(line) {
+                rows.push(v);
+            } else if hints.skip_header.is_some() {
+                return Err(Error::input(format!("line {}: '{line}' is not a row of numbers (after --skip-header)", i + 1)));
+            } else {
+                header.take(i + 1, line)?;
+            }
+            continue;
+        }
+        let row = split(line).map(number).collect::<Result<Vec<_>>>().map_err(|e| Error::input(format!("line {}: {e}", i + 1)))?;
+        rows.push(row);
     }
-    let (f, unit) = unit_of(hints)?;
-    let heights = grid(values.into_iter().map(|v| v * f).collect(), ny, nx)?;
-    Ok(Measured { format: "xyz", channels: vec![Channel { name: "default".into(), heights, dx: dx * f, dy: dy * f, unit }], metadata: Map::new() })
-}
-
-/// A bare matrix: needs --pixel-size.
-fn matrix(rows: Vec<Vec<f64>>, hints: &Hints) -> Result<Measured> {
     let (ny, nx) = (rows.len(), rows.first().map_or(0, Vec::len));
-    if nx == 0 || rows.iter().any(|r| r.len() != nx) {
-        return Err(Error::input("matrix rows differ in length"));
+    if ny == 0 {
+        return Err(Error::input("the file holds no rows of numbers"));
     }
-    let d = hints.pixel_size.ok_or_else(|| Error::input("a bare matrix carries no pixel size: give --pixel-size (and --unit)"))?;
-    let (f, unit) = unit_of(hints)?;
-    let d = positive(d, "--pixel-size")? * f;
-    let heights = grid(rows.into_iter().flatten().map(|v| v * f).collect(), ny, nx)?;
-    Ok(Measured { format: "matrix", channels: vec![Channel { name: "Default".into(), heights, dx: d, dy: d, unit }], metadata: Map::new() })
+    if let Some(r) = rows.iter().position(|r| r.len() != nx) {
+        return Err(Error::input(format!("matrix rows differ in length: row {} has {} values, the first {nx}", r + 1, rows[r].len())));
+    }
+    for (what, want, got) in [("columns", header.columns, nx), ("rows", header.rows, ny)] {
+        if want.is_some_and(|w| w != got) {
+            return Err(Error::input(format!("the header promises {} {what}, the data have {got}", want.unwrap_or(0))));
+        }
+    }
+    let z = header.height_scale(hints)?;
+    let (dx, dy) = if let Some(d) = hints.pixel_size {
+        let f = hints.unit.as_deref().map(|u| length_factor(u, "--unit")).transpose()?.unwrap_or(1.0);
+        let d = positive(d, "--pixel-size")? * f;
+        (d, d)
+    } else if let Some(p) = &header.pixel {
+        let dx = header.lateral(p, hints, "the pixel size")?;
+        (dx, header.pixel_y.as_ref().map(|q| header.lateral(q, hints, "the y pixel size")).transpose()?.unwrap_or(dx))
+    } else if let (Some(w), Some(h)) = (&header.width, &header.height) {
+        (header.lateral(w, hints, "Width")? / nx as f64, header.lateral(h, hints, "Height")? / ny as f64)
+    } else {
+        return Err(Error::input("the file carries no pixel size (no header with one): give --pixel-size and --unit"));
+    };
+    let (scale, unit) = match z {
+        Some(f) => (f, "m"),
+        None => (1.0, "unknown"),
+    };
+    let heights = grid(rows.into_iter().flatten().map(|v| v * scale).collect(), ny, nx)?;
+    let name = header.channel.clone().unwrap_or_else(|| "Default".into());
+    Ok(Measured { format: "text", channels: vec![Channel { name, heights, dx, dy, unit: unit.into() }], metadata: header.metadata })
 }
