@@ -13,7 +13,7 @@ SHELL := /bin/bash
 SCALE ?= quick
 include data/scales/$(SCALE).mk
 RUN ?=
-SOLVER ?= cg
+SOLVER ?= bccg
 TOL ?= 1e-8
 SLOPE ?= 0.031
 SEED ?= 1

@@ -151,3 +151,26 @@ fn cluster_tools_refuse_bad_input() {
     std::fs::write(d.join("empty.csv"), "cluster,area,load\n").unwrap();
     assert_refused(&run(tool("hertz-fraction").arg(d.join("empty.csv"))), 2);
 }
+
+/// `--pressure P1,P2,…` solves each load in one process into RUN/p<P>/, the same files and the
+/// same pressure as separate runs; a bad load in the list is refused before anything is written.
+#[test]
+fn gfmd_relax_load_sweep_writes_one_folder_per_load() {
+    let d = tmp("sweep");
+    let s = d.join("s.npy");
+    surface(&s, "64", "8");
+    let sweep = d.join("sweep");
+    let o = run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.001,0.003", "-q", "-o"]).arg(&sweep));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for load in ["0.001", "0.003"] {
+        let single = d.join(format!("single{load}"));
+        let o = run(tool("gfmd-relax").arg(&s).args(["--pressure", load, "-q", "-o"]).arg(&single));
+        assert!(o.status.success());
+        let dir = sweep.join(format!("p{load}"));
+        assert!(dir.join("summary.csv").exists(), "{} has no summary", dir.display());
+        assert_eq!(std::fs::read(dir.join("pressure.npy")).unwrap(), std::fs::read(single.join("pressure.npy")).unwrap(), "{load}");
+    }
+    let bad = d.join("bad");
+    assert_refused(&run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.001,-2", "-q", "-o"]).arg(&bad)), 2);
+    assert!(!bad.exists(), "a refused sweep created its folder");
+}

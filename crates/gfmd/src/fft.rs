@@ -241,6 +241,16 @@ impl Convolver {
         self.fft.rows_inverse(&mut self.spec, out, self.nx, 1.0);
     }
 
+    /// `out = K * input`, and Σ input·out (from the spectrum).
+    pub fn apply_energy(&mut self, input: &[f64], out: &mut [f64]) -> f64 {
+        assert_eq!(input.len(), self.ny * self.nx);
+        assert_eq!(out.len(), self.ny * self.nx);
+        self.fft.rows_forward(input, self.nx, &mut self.spec);
+        let energy = self.convolve_columns();
+        self.fft.rows_inverse(&mut self.spec, out, self.nx, 1.0);
+        energy
+    }
+
     /// The first third of an application, for callers that make the input as it is
     /// transformed: `fill(y, aux_row, input_row)` writes row y of the input (and may update
     /// row y of `aux`, a field of the same shape). Returns what the calls returned, in row order.

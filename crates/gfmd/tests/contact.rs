@@ -32,14 +32,14 @@ fn paraboloid(n: usize, radius: f64, cx: f64, cy: f64) -> Vec<f64> {
 
 /// Relative errors of the contact area and of the peak pressure against Hertz, for a contact
 /// radius of `a` nodes in a box of 12.8 contact radii.
-fn hertz_errors(a: f64) -> (f64, f64) {
+fn hertz_errors(a: f64, solver: Solver) -> (f64, f64) {
     let n = (12.8 * a).round() as usize;
     let radius = 10.0 * a;
     // Hertz: a³ = 3 F R / (4 E'), p0 = 3 F / (2 π a²).
     let force = 4.0 * E * a.powi(3) / (3.0 * radius);
     let p0 = 3.0 * force / (2.0 * PI * a * a);
     let h = paraboloid(n, radius, n as f64 / 2.0 + 0.37, n as f64 / 2.0 - 0.29);
-    let sol = run(&h, grid(n, n), E, Control::Pressure(force / (n * n) as f64), Solver::Cg, 1e-10);
+    let sol = run(&h, grid(n, n), E, Control::Pressure(force / (n * n) as f64), solver, 1e-10);
     let area = sol.contact_nodes as f64;
     let peak = sol.pressure.iter().cloned().fold(0.0, f64::max);
     ((area / (PI * a * a) - 1.0).abs(), (peak / p0 - 1.0).abs())
@@ -47,13 +47,16 @@ fn hertz_errors(a: f64) -> (f64, f64) {
 
 #[test]
 fn hertz_area_and_peak_pressure_converge_with_resolution() {
-    let (area16, peak16) = hertz_errors(16.0);
-    let (area32, peak32) = hertz_errors(32.0);
-    let (area8, peak8) = hertz_errors(8.0);
-    assert!(area16 < 0.02 && peak16 < 0.01, "16 nodes per radius: area {area16}, peak {peak16}");
-    assert!(area32 < 0.02 && peak32 < 0.01, "32 nodes per radius: area {area32}, peak {peak32}");
-    // The error shrinks as resolution grows.
-    assert!(area32 < area8 && peak32 < peak8, "8: {area8} {peak8}; 32: {area32} {peak32}");
+    for solver in [Solver::Cg, Solver::Bccg] {
+        let (area16, peak16) = hertz_errors(16.0, solver);
+        let (area32, peak32) = hertz_errors(32.0, solver);
+        let (area8, peak8) = hertz_errors(8.0, solver);
+        let name = solver.name();
+        assert!(area16 < 0.02 && peak16 < 0.01, "{name}, 16 nodes per radius: area {area16}, peak {peak16}");
+        assert!(area32 < 0.02 && peak32 < 0.01, "{name}, 32 nodes per radius: area {area32}, peak {peak32}");
+        // The error shrinks as resolution grows.
+        assert!(area32 < area8 && peak32 < peak8, "{name}, 8: {area8} {peak8}; 32: {area32} {peak32}");
+    }
 }
 
 #[test]
@@ -111,17 +114,19 @@ fn three_solvers_agree_on_a_self_affine_surface() {
 fn invariant_under_scaling_modulus_with_pressure_and_all_lengths() {
     let n = 64;
     let h = rough(n, 9);
-    let base = run(&h, grid(n, n), E, Control::Pressure(0.002), Solver::Cg, 1e-10);
-    // E' and p̄ scaled together by 1e6: the same field, scaled.
-    let stiff = run(&h, grid(n, n), E * 1e6, Control::Pressure(0.002 * 1e6), Solver::Cg, 1e-10);
-    // All lengths (heights and spacing) scaled by 1e-3: the same pressure.
-    let hs: Vec<f64> = h.iter().map(|v| v * 1e-3).collect();
-    let small = run(&hs, Grid { nx: n, ny: n, dx: 1e-3, dy: 1e-3 }, E, Control::Pressure(0.002), Solver::Cg, 1e-10);
-    assert_eq!(stiff.contact_nodes, base.contact_nodes);
-    assert_eq!(small.contact_nodes, base.contact_nodes);
-    for i in 0..n * n {
-        assert!((stiff.pressure[i] / 1e6 - base.pressure[i]).abs() < 1e-8 * 0.002);
-        assert!((small.pressure[i] - base.pressure[i]).abs() < 1e-8 * 0.002);
+    for solver in [Solver::Cg, Solver::Bccg] {
+        let base = run(&h, grid(n, n), E, Control::Pressure(0.002), solver, 1e-10);
+        // E' and p̄ scaled together by 1e6: the same field, scaled.
+        let stiff = run(&h, grid(n, n), E * 1e6, Control::Pressure(0.002 * 1e6), solver, 1e-10);
+        // All lengths (heights and spacing) scaled by 1e-3: the same pressure.
+        let hs: Vec<f64> = h.iter().map(|v| v * 1e-3).collect();
+        let small = run(&hs, Grid { nx: n, ny: n, dx: 1e-3, dy: 1e-3 }, E, Control::Pressure(0.002), solver, 1e-10);
+        assert_eq!(stiff.contact_nodes, base.contact_nodes);
+        assert_eq!(small.contact_nodes, base.contact_nodes);
+        for i in 0..n * n {
+            assert!((stiff.pressure[i] / 1e6 - base.pressure[i]).abs() < 1e-8 * 0.002, "{}", solver.name());
+            assert!((small.pressure[i] - base.pressure[i]).abs() < 1e-8 * 0.002, "{}", solver.name());
+        }
     }
 }
 
@@ -147,9 +152,11 @@ fn displacement_control_matches_load_control() {
     let eval = evaluate(&problem, &load.pressure);
     let top = h.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let approach = top - eval.rigid_position;
-    let disp = run(&h, grid(n, n), E, Control::Approach(approach), Solver::Cg, 1e-11);
-    assert!((disp.mean_pressure / 0.002 - 1.0).abs() < 1e-6, "mean pressure {}", disp.mean_pressure);
-    assert_eq!(disp.contact_nodes, load.contact_nodes);
+    for solver in [Solver::Cg, Solver::Bccg] {
+        let disp = run(&h, grid(n, n), E, Control::Approach(approach), solver, 1e-11);
+        assert!((disp.mean_pressure / 0.002 - 1.0).abs() < 1e-6, "{}: mean pressure {}", solver.name(), disp.mean_pressure);
+        assert_eq!(disp.contact_nodes, load.contact_nodes, "{}", solver.name());
+    }
 }
 
 #[test]
@@ -162,12 +169,14 @@ fn free_boundary_hertz() {
     let p0 = 3.0 * force / (2.0 * PI * a * a);
     let h = paraboloid(n, radius, 48.3, 47.6);
     let problem = Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(force / (n * n) as f64), boundary: Boundary::Free };
-    let sol = solve(&problem, &Options { tol: 1e-10, ..Default::default() }).unwrap();
-    assert!(sol.converged);
-    let area = sol.contact_nodes as f64 / (PI * a * a);
-    let peak = sol.pressure.iter().cloned().fold(0.0, f64::max) / p0;
-    // No periodic images: Hertz up to discretisation (12 nodes per radius).
-    assert!((area - 1.0).abs() < 0.03 && (peak - 1.0).abs() < 0.015, "area {area}, peak {peak}");
+    for solver in [Solver::Cg, Solver::Bccg] {
+        let sol = solve(&problem, &Options { solver, tol: 1e-10, ..Default::default() }).unwrap();
+        assert!(sol.converged, "{}", solver.name());
+        let area = sol.contact_nodes as f64 / (PI * a * a);
+        let peak = sol.pressure.iter().cloned().fold(0.0, f64::max) / p0;
+        // No periodic images: Hertz up to discretisation (12 nodes per radius).
+        assert!((area - 1.0).abs() < 0.03 && (peak - 1.0).abs() < 0.015, "{}: area {area}, peak {peak}", solver.name());
+    }
 }
 
 #[test]
@@ -207,16 +216,35 @@ fn point_responses_are_the_green_function_applied_to_point_loads() {
     }
 }
 
-/// cg adds its sums in row order: the same pressure, bit for bit, on 1 and 2 threads.
+/// cg and bccg add their sums in row order: the same pressure, bit for bit, on 1 and 2 threads.
 #[test]
 fn cg_does_not_depend_on_the_thread_count() {
     let (n, g) = (128, grid(128, 128));
     let h = rough(n, 3);
-    let solve_on = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| run(&h, g, 2.0, Control::Pressure(0.01), Solver::Cg, 1e-9))
+    for solver in [Solver::Cg, Solver::Bccg] {
+        let solve_on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| run(&h, g, 2.0, Control::Pressure(0.01), solver, 1e-9))
+        };
+        let (one, two) = (solve_on(1), solve_on(2));
+        assert_eq!(one.iterations, two.iterations, "{}", solver.name());
+        assert!(one.pressure == two.pressure, "{}: pressures differ between 1 and 2 threads", solver.name());
+    }
+}
+
+/// bccg's work hardly grows with the grid: on self-affine surfaces with q_a/q_s = 64 at about
+/// 15 % contact it needs far fewer operator applications than cg, and no more than 1.6 times as
+/// many at 256² as at 64² (measured: see the README's solver table).
+#[test]
+fn bccg_needs_few_applications_and_they_grow_slowly() {
+    let apps = |n: usize, solver: Solver| {
+        let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n / 64).max(2) as f64, normalisation: Normalisation::RmsSlope(0.031), seed: 1 };
+        let h = generate(&spec).unwrap().into_raw_vec_and_offset().0;
+        let sol = run(&h, grid(n, n), E, Control::Pressure(0.006), solver, 1e-8);
+        sol.operator_applications as f64 + sol.cascade_applications + sol.point_updates as f64
     };
-    let (one, two) = (solve_on(1), solve_on(2));
-    assert_eq!(one.iterations, two.iterations);
-    assert!(one.pressure == two.pressure, "pressures differ between 1 and 2 threads");
+    let (small, large) = (apps(64, Solver::Bccg), apps(256, Solver::Bccg));
+    let cg = apps(256, Solver::Cg);
+    assert!(large < cg, "bccg {large} applications, cg {cg}");
+    assert!(large < 1.6 * small, "bccg: {small} applications at 64², {large} at 256²");
 }

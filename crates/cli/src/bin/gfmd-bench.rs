@@ -29,6 +29,61 @@ struct Args {
     /// Label this relaxed pressure field instead of a generated bearing-area map.
     #[arg(long)]
     label_map: Option<std::path::PathBuf>,
+    /// The scaling table instead: bccg and cg on 256² … TABLE_MAX² (q_s = N/64) at p̄ = 0.002
+    /// and 0.006 (about 5 % and 15 % contact), tol 1e-8.
+    #[arg(long)]
+    table: bool,
+    #[arg(long, default_value_t = 2048)]
+    table_max: usize,
+}
+
+/// Time one Green's function application on an n² periodic grid (best of `repeat` means of 5).
+fn application_seconds(n: usize, repeat: usize) -> f64 {
+    let grid = Grid { nx: n, ny: n, dx: 1.0, dy: 1.0 };
+    let mut green = elastic::green(grid, 8.0 / 3.0, Boundary::Periodic);
+    let input: Vec<f64> = (0..n * n).map(|i| (i as f64 * 0.37).sin()).collect();
+    let mut out = vec![0.0; n * n];
+    green.apply(&input, &mut out);
+    (0..repeat.max(1))
+        .map(|_| {
+            let t0 = Instant::now();
+            for _ in 0..5 {
+                green.apply(&input, &mut out);
+            }
+            t0.elapsed().as_secs_f64() / 5.0
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Operator applications (each a forward and an inverse FFT; cg's point-response updates, a
+/// streaming pass per jumping node, listed apart), iterations and seconds of bccg and cg against
+/// the grid, and the time of a solve over the time of the applications it made.
+fn scaling_table(max: usize, repeat: usize) -> gfmd::Result<()> {
+    println!("n,mean_pressure,area_fraction,solver,iterations,applications,point_updates,seconds,ms_per_iteration,iteration_over_its_ffts");
+    let mut n = 256;
+    while n <= max {
+        let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n / 64) as f64, normalisation: Normalisation::RmsSlope(0.031), seed: 1 };
+        let h = generate(&spec)?;
+        let heights = h.as_slice().unwrap_or(&[]);
+        let grid = Grid { nx: n, ny: n, dx: 1.0, dy: 1.0 };
+        for load in [0.002, 0.006] {
+            let problem = Problem { heights, grid, modulus: 8.0 / 3.0, control: Control::Pressure(load), boundary: Boundary::Periodic };
+            for solver in [Solver::Bccg, Solver::Cg] {
+                let t_app = application_seconds(n, repeat);
+                let t0 = Instant::now();
+                let sol = solve(&problem, &Options { solver, tol: 1e-8, ..Default::default() })?;
+                let secs = t0.elapsed().as_secs_f64();
+                let its = sol.iterations.max(1) as f64;
+                println!(
+                    "{n},{load},{:.4},{},{},{},{},{secs:.3},{:.2},{:.2}",
+                    sol.area_fraction, solver.name(), sol.iterations, sol.operator_applications, sol.point_updates,
+                    secs / its * 1e3, secs / (sol.operator_applications as f64 * t_app)
+                );
+            }
+        }
+        n *= 2;
+    }
+    Ok(())
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -51,6 +106,12 @@ fn best_of<T>(repeat: usize, mut f: impl FnMut() -> T) -> (f64, T) {
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("gfmd-bench", || {
         let a = Args::parse();
+        if a.repeat == 0 || a.n < 8 {
+            return Err(gfmd::Error::input("--repeat must be at least 1 and --n at least 8"));
+        }
+        if a.table {
+            return scaling_table(a.table_max, a.repeat);
+        }
         let n = a.n;
         let grid = Grid { nx: n, ny: n, dx: 1.0, dy: 1.0 };
         let e = 8.0 / 3.0;
@@ -76,14 +137,14 @@ fn main() -> std::process::ExitCode {
         let h = generate(&spec)?;
         let heights = h.as_slice().unwrap_or(&[]);
         let problem = Problem { heights, grid, modulus: e, control: Control::Pressure(0.002), boundary: Boundary::Periodic };
-        let solvers: Vec<Solver> = if a.all_solvers { Solver::ALL.to_vec() } else { vec![Solver::Cg] };
+        let solvers: Vec<Solver> = if a.all_solvers { Solver::ALL.to_vec() } else { vec![Solver::Bccg, Solver::Cg] };
         // The floor of an iteration: the applications it made, each timed just before the
         // solve (so a change in the machine's load between rounds does not bias the ratio);
         // the median ratio over the rounds is printed, with the fastest solve.
         println!("solver,n,iterations,operator_applications,point_updates,seconds,residual,area_fraction,ms_per_iteration,iteration_over_its_ffts,iteration_over_one_application");
         for solver in solvers {
             let opts = Options { solver, tol: 1e-8, ..Default::default() };
-            let rounds = if solver == Solver::Cg { a.repeat } else { 1 };
+            let rounds = if matches!(solver, Solver::Cg | Solver::Bccg) { a.repeat } else { 1 };
             let (mut best, mut ratios, mut ratios_one, mut last) = (f64::INFINITY, vec![], vec![], None);
             for _ in 0..rounds {
                 let t_app = time_application();

@@ -15,6 +15,7 @@ enum SolverArg {
     Gfmd,
     Fire,
     Cg,
+    Bccg,
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
@@ -40,18 +41,20 @@ enum BoundaryArg {
 struct Args {
     /// Surface heights (.npy with optional sidecar).
     surface: PathBuf,
-    /// Mean pressure p̄ (load control).
-    #[arg(long, required_unless_present = "approach", conflicts_with = "approach")]
-    pressure: Option<f64>,
-    /// Approach d (displacement control, cg only): the sheet's rigid position is max(h) − d.
+    /// Mean pressure p̄ (load control). A comma-separated list solves each load in this one
+    /// process and writes RUN/p<P>/ per load (P as written), the same files in each.
+    #[arg(long, required_unless_present = "approach", conflicts_with = "approach", value_delimiter = ',')]
+    pressure: Vec<String>,
+    /// Approach d (displacement control; bccg and cg): the sheet's rigid position is max(h) − d.
     #[arg(long)]
     approach: Option<f64>,
     /// Output folder (created if missing).
     #[arg(short, long)]
     output: PathBuf,
-    /// cg: Polonsky–Keer conjugate gradient (fastest); fire: mass-weighted FIRE; gfmd: the
-    /// paper's damped dynamics.
-    #[arg(long, value_enum, default_value = "cg")]
+    /// bccg: bound-constrained conjugate gradient preconditioned by the stiffness on the free
+    /// set; cg: Polonsky–Keer conjugate gradient; fire: mass-weighted FIRE; gfmd: the paper's
+    /// damped dynamics.
+    #[arg(long, value_enum, default_value = "bccg")]
     solver: SolverArg,
     /// Residual to reach.
     #[arg(long, default_value_t = 1e-8)]
@@ -98,15 +101,22 @@ fn run() -> gfmd::Result<()> {
         None => Boundary::Free,
     };
     let modulus = a.modulus.unwrap_or(8.0 / 3.0);
-    let control = match (a.pressure, a.approach) {
-        (Some(p), _) => Control::Pressure(p),
-        (None, Some(d)) => Control::Approach(d),
-        _ => return Err(Error::input("give --pressure or --approach")),
+    let loads: Vec<(String, f64)> = a
+        .pressure
+        .iter()
+        .map(|t| t.trim().parse::<f64>().map(|p| (t.trim().to_string(), p)).map_err(|_| Error::input(format!("--pressure: '{t}' is not a number"))))
+        .collect::<gfmd::Result<_>>()?;
+    let runs: Vec<(Control, PathBuf)> = match (loads.len(), a.approach) {
+        (0, Some(d)) => vec![(Control::Approach(d), a.output.clone())],
+        (0, None) => return Err(Error::input("give --pressure or --approach")),
+        (1, _) => vec![(Control::Pressure(loads[0].1), a.output.clone())],
+        _ => loads.iter().map(|(t, p)| (Control::Pressure(*p), a.output.join(format!("p{t}")))).collect(),
     };
     let solver = match a.solver {
         SolverArg::Gfmd => Solver::Gfmd,
         SolverArg::Fire => Solver::Fire,
         SolverArg::Cg => Solver::Cg,
+        SolverArg::Bccg => Solver::Bccg,
     };
     let grid = Grid { nx: surf.nx(), ny: surf.ny(), dx: surf.meta.dx, dy: surf.meta.dy };
     if boundary == Boundary::Free && (grid.nx < 2 || grid.ny < 2) {
@@ -116,11 +126,22 @@ fn run() -> gfmd::Result<()> {
         ));
     }
     let heights = surf.data.as_slice().ok_or_else(|| Error::Failed("heights not contiguous".into()))?;
-    let problem = Problem { heights, grid, modulus, control, boundary };
-    problem.validate().map_err(|e| e.at(&a.surface))?;
+    // Every load is checked before the first is solved.
+    for (control, _) in &runs {
+        Problem { heights, grid, modulus, control: *control, boundary }.validate().map_err(|e| e.at(&a.surface))?;
+    }
+    for (control, dir) in runs {
+        let problem = Problem { heights, grid, modulus, control, boundary };
+        relax_one(&a, &surf, &problem, solver, &dir)?;
+    }
+    Ok(())
+}
 
-    std::fs::create_dir_all(&a.output).map_err(|e| Error::io("cannot create output folder", &a.output, e))?;
-    let pressure_path = a.output.join("pressure.npy");
+/// Solve one problem and write its folder.
+fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, output: &std::path::Path) -> gfmd::Result<()> {
+    let (grid, modulus, control, boundary) = (problem.grid, problem.modulus, problem.control, problem.boundary);
+    std::fs::create_dir_all(output).map_err(|e| Error::io("cannot create output folder", output, e))?;
+    let pressure_path = output.join("pressure.npy");
     check_writable(&pressure_path)?;
     if let Some(h) = &a.history {
         check_writable(h)?;
@@ -135,7 +156,7 @@ fn run() -> gfmd::Result<()> {
         }
     };
     let opts = Options { solver, tol: a.tol, max_iter: a.max_iter, step_factor: a.step_factor, progress: Some(&progress) };
-    let sol = solve(&problem, &opts)?;
+    let sol = solve(problem, &opts)?;
     bar.finish_and_clear();
 
     if let Some(path) = &a.history {
@@ -173,12 +194,12 @@ fn run() -> gfmd::Result<()> {
         Ok(Field::new(Array2::from_shape_vec(shape, v).map_err(|e| Error::Failed(e.to_string()))?, meta.clone()))
     };
     if !a.fields.is_empty() {
-        let eval = evaluate(&problem, &sol.pressure);
+        let eval = evaluate(problem, &sol.pressure);
         if a.fields.iter().any(|f| f == "displacement") {
-            write_field(&a.output.join("displacement.npy"), &to_field(eval.sheet)?)?;
+            write_field(&output.join("displacement.npy"), &to_field(eval.sheet)?)?;
         }
         if a.fields.iter().any(|f| f == "gap") {
-            write_field(&a.output.join("gap.npy"), &to_field(eval.gap)?)?;
+            write_field(&output.join("gap.npy"), &to_field(eval.gap)?)?;
         }
     }
     let (approach, mean_pressure) = match control {
@@ -186,13 +207,14 @@ fn run() -> gfmd::Result<()> {
         Control::Pressure(_) => (f64::NAN, sol.mean_pressure),
     };
     let summary = format!(
-        "n,nx,ny,mean_pressure,area_fraction,contact_nodes,iterations,residual,tol,seconds,solver,modulus,boundary,approach,time_step\n\
-         {},{},{},{:e},{:e},{},{},{:e},{:e},{:.6},{},{:e},{},{:e},{:e}\n",
+        "n,nx,ny,mean_pressure,area_fraction,contact_nodes,iterations,residual,tol,seconds,solver,modulus,boundary,approach,time_step,operator_applications,point_updates,coarse_applications\n\
+         {},{},{},{:e},{:e},{},{},{:e},{:e},{:.6},{},{:e},{},{:e},{:e},{},{},{:.2}\n",
         grid.nx, grid.nx, grid.ny, mean_pressure, sol.area_fraction, sol.contact_nodes, sol.iterations, sol.residual,
-        a.tol, sol.seconds, solver.name(), modulus, boundary_name(boundary), approach, sol.time_step.unwrap_or(f64::NAN)
+        a.tol, sol.seconds, solver.name(), modulus, boundary_name(boundary), approach, sol.time_step.unwrap_or(f64::NAN),
+        sol.operator_applications, sol.point_updates, sol.cascade_applications
     );
     write_field(&pressure_path, &to_field(sol.pressure)?)?;
-    write_text(&a.output.join("summary.csv"), &summary)?;
+    write_text(&output.join("summary.csv"), &summary)?;
     if !a.quiet {
         eprintln!(
             "gfmd-relax: {} converged in {} iterations, {:.3} s: residual {:.2e}, area fraction {:.5}",

@@ -1,0 +1,315 @@
+//! Frictionless, non-adhesive contact of an elastic half-space with a rigid rough surface
+//! (hard wall), solved three ways that all stop on the same residual.
+//!
+//! Conventions: the rigid surface has heights h(r); the elastic sheet sits at z(r) = u(r) + c,
+//! where u = G * p is the displacement caused by the contact pressure p (zero-mean on a
+//! periodic grid) and c is the rigid position of the sheet. The gap is g = z − h. A solution has
+//! g ≥ 0, p ≥ 0 and p g = 0 everywhere, and either a mean pressure p̄ (load control) or a mean
+//! sheet position c = max(h) − d for an approach d (displacement control).
+//!
+//! **Residual** (the one stopping rule of every solver, see [`natural_residual`]): with the
+//! pressure scale P (the target mean pressure) and the length scale ℓ (rms height of the
+//! surface), r = max over nodes of |min(p/P, g/ℓ)|, and in load control also |mean(p)/p̄ − 1|.
+//! It is zero exactly at a solution, and it measures penetration (g < 0), tensile pressure
+//! (p < 0) and violated complementarity (p > 0 and g > 0) alike. For a pressure field alone
+//! (what `gfmd-relax` writes), g is computed from u = G * p with the rigid position c that
+//! just removes all penetration, so the reported residual can be recomputed from the output by
+//! anyone ([`evaluate`]).
+//!
+//! Solvers: `cg`, the constrained conjugate gradient of Polonsky & Keer (Wear 231, 206, 1999);
+//! `fire`, FIRE (Bitzek et al., PRL 97, 170201, 2006) on the sheet's equations of motion with
+//! Fourier-space masses that give every elastic mode the same frequency; `gfmd`, the damped
+//! dynamics of the paper (unit masses, time step from the stiffest mode, damping critical for
+//! the softest one).
+
+mod bccg;
+mod dynamics;
+mod polonsky_keer;
+
+use crate::elastic::{self, Boundary, Grid};
+use crate::error::{Error, Result};
+use crate::fft::Convolver;
+use rayon::prelude::*;
+use std::time::Instant;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Solver {
+    Gfmd,
+    Fire,
+    Cg,
+    Bccg,
+}
+
+impl Solver {
+    pub fn name(self) -> &'static str {
+        match self {
+            Solver::Gfmd => "gfmd",
+            Solver::Fire => "fire",
+            Solver::Cg => "cg",
+            Solver::Bccg => "bccg",
+        }
+    }
+    pub const ALL: [Solver; 4] = [Solver::Gfmd, Solver::Fire, Solver::Cg, Solver::Bccg];
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Control {
+    /// Mean pressure p̄ (load per area).
+    Pressure(f64),
+    /// Approach d: the sheet's rigid position is max(h) − d.
+    Approach(f64),
+}
+
+/// One contact problem. Heights are row-major (ny, nx).
+#[derive(Clone, Copy, Debug)]
+pub struct Problem<'a> {
+    pub heights: &'a [f64],
+    pub grid: Grid,
+    /// Effective modulus E' = E/(1 − ν²).
+    pub modulus: f64,
+    pub control: Control,
+    pub boundary: Boundary,
+}
+
+pub struct Options<'a> {
+    pub solver: Solver,
+    pub tol: f64,
+    pub max_iter: usize,
+    /// Multiplies the default time step of `gfmd` (1.4/ω_max) or the maximum step of `fire`
+    /// (1/ω in mass-weighted units). 1 is the default; ≥ 2/1.4 makes `gfmd` unstable.
+    pub step_factor: f64,
+    /// Called after every iteration with (iteration, residual).
+    pub progress: Option<&'a (dyn Fn(usize, f64) + Sync)>,
+}
+
+impl Default for Options<'_> {
+    fn default() -> Self {
+        Options { solver: Solver::Bccg, tol: 1e-8, max_iter: 100_000, step_factor: 1.0, progress: None }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HistoryRow {
+    pub iteration: usize,
+    pub seconds: f64,
+    pub residual: f64,
+    pub area_fraction: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct Solution {
+    pub pressure: Vec<f64>,
+    pub mean_pressure: f64,
+    pub contact_nodes: usize,
+    pub area_fraction: f64,
+    pub iterations: usize,
+    /// [`evaluate`] of `pressure`.
+    pub residual: f64,
+    pub converged: bool,
+    pub seconds: f64,
+    pub history: Vec<HistoryRow>,
+    /// Time step of the dynamics solvers (the largest one reached, for `fire`).
+    pub time_step: Option<f64>,
+    /// Why the solver stopped early, if it did (divergence, stagnation).
+    pub failure: Option<String>,
+    /// How many times the elastic operator (one forward and one inverse FFT) was applied.
+    pub operator_applications: usize,
+    /// bccg's multi-resolution start: the applications made on coarser grids, each counted as
+    /// the fraction of one on this grid that it costs (a quarter per halving).
+    pub cascade_applications: f64,
+    /// How many displacement updates added point responses instead (cg: a few nodes whose
+    /// pressure jumped off the step), each a streaming pass per node.
+    pub point_updates: usize,
+}
+
+/// Pressure and length scales of the residual.
+#[derive(Clone, Copy, Debug)]
+pub struct Scales {
+    pub pressure: f64,
+    pub length: f64,
+}
+
+pub(crate) fn rms(values: &[f64]) -> f64 {
+    let n = values.len() as f64;
+    let mean = values.par_iter().sum::<f64>() / n;
+    (values.par_iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n).sqrt()
+}
+
+pub(crate) fn max_of(values: &[f64]) -> f64 {
+    values.par_iter().cloned().reduce(|| f64::NEG_INFINITY, f64::max)
+}
+
+impl Problem<'_> {
+    pub fn validate(&self) -> Result<()> {
+        if self.heights.len() != self.grid.len() || self.grid.is_empty() {
+            return Err(Error::input("heights do not match the grid"));
+        }
+        if let Some(i) = self.heights.iter().position(|v| !v.is_finite()) {
+            let count = self.heights.iter().filter(|v| !v.is_finite()).count();
+            return Err(Error::input(format!(
+                "{count} undefined (NaN or infinite) heights, the first at row {}, column {}; fill them first",
+                i / self.grid.nx,
+                i % self.grid.nx
+            )));
+        }
+        if !(self.modulus > 0.0 && self.modulus.is_finite()) {
+            return Err(Error::input(format!("the modulus must be positive and finite, got {}", self.modulus)));
+        }
+        match self.control {
+            Control::Pressure(p) if !(p > 0.0 && p.is_finite()) => {
+                Err(Error::input(format!("the mean pressure must be positive and finite, got {p}")))
+            }
+            Control::Approach(d) if !d.is_finite() || d < 0.0 => {
+                Err(Error::input(format!("the approach must be non-negative and finite, got {d}")))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Scales of the residual: the target mean pressure (or, in displacement control, the
+    /// given one) and the rms height; a flat surface borrows the length p̄ L / E'.
+    pub fn scales(&self, mean_pressure: f64) -> Scales {
+        let l = ((self.grid.nx as f64 * self.grid.dx) * (self.grid.ny as f64 * self.grid.dy)).sqrt();
+        let pressure = match self.control {
+            Control::Pressure(p) => p,
+            Control::Approach(_) => mean_pressure,
+        };
+        let h_rms = rms(self.heights);
+        let length = if h_rms > 0.0 {
+            h_rms
+        } else if pressure > 0.0 {
+            pressure * l / self.modulus
+        } else {
+            self.grid.dx
+        };
+        let pressure = if pressure > 0.0 { pressure } else { self.modulus * length / l };
+        Scales { pressure, length }
+    }
+
+    /// The sheet's rigid position in displacement control: max(h) − d.
+    pub(crate) fn fixed_position(&self) -> Option<f64> {
+        match self.control {
+            Control::Approach(d) => Some(max_of(self.heights) - d),
+            Control::Pressure(_) => None,
+        }
+    }
+
+    pub(crate) fn target_pressure(&self) -> Option<f64> {
+        match self.control {
+            Control::Pressure(p) => Some(p),
+            Control::Approach(_) => None,
+        }
+    }
+}
+
+/// max |min(p/P, g/ℓ)| over all nodes.
+pub fn natural_residual(p: &[f64], g: &[f64], s: Scales) -> f64 {
+    p.par_iter()
+        .zip(g.par_iter())
+        .map(|(p, g)| (p / s.pressure).min(g / s.length).abs())
+        .reduce(|| 0.0, f64::max)
+}
+
+fn load_error(p: &[f64], target: Option<f64>) -> f64 {
+    match target {
+        Some(t) => (p.par_iter().sum::<f64>() / p.len() as f64 / t - 1.0).abs(),
+        None => 0.0,
+    }
+}
+
+/// The elastic state of a pressure field: displacement u = G * p, rigid position c, gap.
+pub struct Evaluation {
+    pub residual: f64,
+    /// Sheet position z = u + c.
+    pub sheet: Vec<f64>,
+    pub gap: Vec<f64>,
+    pub rigid_position: f64,
+}
+
+/// Residual of a pressure field, and the sheet and gap it implies (see the module docs).
+pub fn evaluate(problem: &Problem, pressure: &[f64]) -> Evaluation {
+    let mut green = elastic::green(problem.grid, problem.modulus, problem.boundary);
+    evaluate_with(problem, pressure, &mut green)
+}
+
+pub(crate) fn evaluate_with(problem: &Problem, pressure: &[f64], green: &mut Convolver) -> Evaluation {
+    let h = problem.heights;
+    let mut sheet = vec![0.0; h.len()];
+    green.apply(pressure, &mut sheet);
+    let c = rigid_position(problem, h, &sheet);
+    sheet.par_iter_mut().for_each(|z| *z += c);
+    let gap: Vec<f64> = sheet.par_iter().zip(h.par_iter()).map(|(z, h)| z - h).collect();
+    let mean_p = pressure.par_iter().sum::<f64>() / pressure.len() as f64;
+    let s = problem.scales(mean_p);
+    let residual = natural_residual(pressure, &gap, s).max(load_error(pressure, problem.target_pressure()));
+    Evaluation { residual, sheet, gap, rigid_position: c }
+}
+
+/// In load control the position that just removes all penetration, max(h − u); in
+/// displacement control max(h) − d.
+fn rigid_position(problem: &Problem, h: &[f64], u: &[f64]) -> f64 {
+    match problem.control {
+        Control::Pressure(_) => h.par_iter().zip(u.par_iter()).map(|(h, u)| h - u).reduce(|| f64::NEG_INFINITY, f64::max),
+        Control::Approach(d) => max_of(h) - d,
+    }
+}
+
+/// Solve the contact problem.
+pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
+    problem.validate()?;
+    if !(opts.tol > 0.0) {
+        return Err(Error::input(format!("the tolerance must be positive, got {}", opts.tol)));
+    }
+    if !(opts.step_factor > 0.0 && opts.step_factor.is_finite()) {
+        return Err(Error::input("the step factor must be positive"));
+    }
+    if matches!(opts.solver, Solver::Gfmd | Solver::Fire) {
+        if problem.boundary == Boundary::Free {
+            return Err(Error::input(format!(
+                "--boundary free is solved by --solver cg only (the {} solver works on periodic grids)",
+                opts.solver.name()
+            )));
+        }
+        if matches!(problem.control, Control::Approach(_)) {
+            return Err(Error::input(format!(
+                "--approach (displacement control) is solved by --solver cg only, not {}",
+                opts.solver.name()
+            )));
+        }
+    }
+    let clock = Instant::now();
+    let mut sol = match opts.solver {
+        Solver::Cg => polonsky_keer::solve(problem, opts, clock)?,
+        Solver::Bccg => bccg::solve(problem, opts, clock)?,
+        Solver::Gfmd | Solver::Fire => dynamics::solve(problem, opts, clock)?,
+    };
+    sol.seconds = clock.elapsed().as_secs_f64();
+    Ok(sol)
+}
+
+pub(crate) fn finish(pressure: Vec<f64>, residual: f64, iterations: usize, history: Vec<HistoryRow>, tol: f64) -> Solution {
+    let n = pressure.len();
+    let contact_nodes = pressure.par_iter().filter(|p| **p > 0.0).count();
+    let mean_pressure = pressure.par_iter().sum::<f64>() / n as f64;
+    Solution {
+        pressure,
+        mean_pressure,
+        contact_nodes,
+        area_fraction: contact_nodes as f64 / n as f64,
+        iterations,
+        residual,
+        converged: residual <= tol,
+        seconds: 0.0,
+        history,
+        time_step: None,
+        failure: None,
+        operator_applications: 0,
+        cascade_applications: 0.0,
+        point_updates: 0,
+    }
+}
+
+pub(crate) fn area_fraction(p: &[f64]) -> f64 {
+    p.par_iter().filter(|p| **p > 0.0).count() as f64 / p.len() as f64
+}
+
