@@ -9,7 +9,7 @@ for r in $fig2; do
   p=${r##*/p}
   af=$(col "$r/summary.csv" area_fraction)
   kappa=$(awk -v a="$af" -v p="$p" -v g="$slope" 'BEGIN{printf "%.3f", a*(8/3)*g/p}')
-  echo "kappa (Eq. 3) at p=$p,~1.6-2.0,$kappa,A/A0=$af"
+  echo "kappa (Eq. 3) at p=$p,no value given,$kappa,A/A0=$af"
   echo "c (Eq. 4) at p=$p,~2,$(col "$r/hertz.csv" c),qs/ql=$qs"
   echo "small-cluster exponent at p=$p,1.5,$(col "$r/hertz.csv" small_exponent),"
   echo "large-cluster exponent at p=$p,1,$(col "$r/hertz.csv" large_exponent),"

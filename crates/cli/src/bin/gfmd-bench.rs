@@ -59,7 +59,7 @@ fn application_seconds(n: usize, repeat: usize) -> f64 {
 /// streaming pass per jumping node, listed apart), iterations and seconds of bccg and cg against
 /// the grid, and the time of a solve over the time of the applications it made.
 fn scaling_table(max: usize, repeat: usize) -> gfmd::Result<()> {
-    println!("n,mean_pressure,area_fraction,solver,iterations,applications,point_updates,seconds,ms_per_iteration,iteration_over_its_ffts");
+    println!("n,mean_pressure,area_fraction,solver,iterations,applications,coarse_applications,point_updates,seconds,ms_per_iteration,solve_over_its_ffts");
     let mut n = 256;
     while n <= max {
         let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n / 64) as f64, normalisation: Normalisation::RmsSlope(0.031), seed: 1 };
@@ -74,10 +74,11 @@ fn scaling_table(max: usize, repeat: usize) -> gfmd::Result<()> {
                 let sol = solve(&problem, &Options { solver, tol: 1e-8, ..Default::default() })?;
                 let secs = t0.elapsed().as_secs_f64();
                 let its = sol.iterations.max(1) as f64;
+                let fine_equivalent = sol.operator_applications as f64 + sol.cascade_applications;
                 println!(
-                    "{n},{load},{:.4},{},{},{},{},{secs:.3},{:.2},{:.2}",
-                    sol.area_fraction, solver.name(), sol.iterations, sol.operator_applications, sol.point_updates,
-                    secs / its * 1e3, secs / (sol.operator_applications as f64 * t_app)
+                    "{n},{load},{:.4},{},{},{},{:.1},{},{secs:.3},{:.2},{:.2}",
+                    sol.area_fraction, solver.name(), sol.iterations, sol.operator_applications, sol.cascade_applications,
+                    sol.point_updates, secs / its * 1e3, secs / (fine_equivalent * t_app)
                 );
             }
         }

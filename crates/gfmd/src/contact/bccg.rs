@@ -16,8 +16,11 @@
 //!   when nothing was clipped and is recomputed from p otherwise;
 //! - in load control p and u are rescaled to the target load.
 //!
-//! Two operator applications an iteration (K·g and G·t), a third when nodes were clipped. Sums go
-//! in row order, so the result does not depend on the thread count.
+//! Two operator applications an iteration (K·g and G·t), a third when nodes were clipped. The
+//! streaming work is done inside the transforms' row passes (the gap on F as K's forward rows
+//! read it, the sums over F as its inverse rows appear, the direction as G's forward rows read
+//! it, the step as G·t appears), so no other pass over the grid is needed in most iterations.
+//! Sums go in row order, so the result does not depend on the thread count.
 
 use super::{finish, HistoryRow, Options, Problem, Scales, Solution};
 use crate::elastic;
@@ -92,10 +95,11 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     let target = problem.target_pressure();
     let fixed_position = problem.fixed_position();
     let length = problem.scales(0.0).length;
+    let fallback_pressure = problem.scales(0.0).pressure;
     let mut applications = 0;
 
-    // Start from uniform pressure (load control) or from the pressure that would cancel each
-    // node's penetration by itself (displacement control).
+    // Start from the coarser grid's solution, else from uniform pressure (load control) or from
+    // the pressure that would cancel each node's penetration by itself (displacement control).
     let start = coarse_start(problem, opts)?;
     let cascade_applications = start.as_ref().map_or(0.0, |s| s.1);
     let mut p: Vec<f64> = match (start, target, fixed_position) {
@@ -110,63 +114,48 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     let mut u = vec![0.0; n];
     green.apply(&p, &mut u);
     applications += 1;
-    let (mut z, mut z_old, mut t, mut work) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    // The free set: nodes with pressure, and nodes without pressure that penetrate.
-    let mut free = vec![false; n];
-    let mut u_exact = true;
-    let mut gz_old = 0.0;
+    // z: the preconditioned gradient χ_F K(χ_F g) as the transform gives it (its mean on F is
+    // removed where it is used); z_old: the last iteration's, zero off its free set, so that a
+    // non-zero entry marks a node of that set; t: the direction, zero off F and mean-free on it.
+    let (mut z, mut z_old, mut t) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut mz_old, mut gz_old) = (0.0, 0.0);
     let mut have_old = false;
-    // The rigid position that defines the free set: the last iteration's.
-    let mut c = fixed_position.unwrap_or_else(|| h.par_iter().zip(&u).map(|(h, u)| h - u).reduce(|| f64::NEG_INFINITY, f64::max));
+    let mut u_exact = true;
+    // The rigid position that defines the free set: the last iteration's (initially the one
+    // that removes all penetration).
+    let mut c_prev = fixed_position.unwrap_or_else(|| h.par_iter().zip(&u).map(|(h, u)| h - u).reduce(|| f64::NEG_INFINITY, f64::max));
+    // The free-set sums of the current p and u, when the last pass took them.
+    let mut sums: Option<RowSums> = None;
     let mut history = Vec::new();
     let mut it = 0;
     let (mut residual, mut iterations);
     loop {
-        // Pass A: the free set (by the last rigid position), the mean gap on it, the load, and
-        // the position that removes all penetration (for the residual).
-        let a = p
-            .par_chunks(nx)
-            .zip(u.par_chunks(nx).zip(h.par_chunks(nx).zip(free.par_chunks_mut(nx))))
-            .map(|(p, (u, (h, f)))| {
-                let mut s = RowSums::default();
-                for i in 0..p.len() {
-                    let hu = h[i] - u[i];
-                    f[i] = p[i] > 0.0 || c - hu < 0.0;
-                    if f[i] {
-                        s.count += 1.0;
-                        s.sum_hu += hu;
-                    }
-                    s.max_hu = s.max_hu.max(hu);
-                    s.sum_p += p[i];
-                    s.contact += (p[i] > 0.0) as u8 as f64;
-                }
-                s
-            })
-            .collect::<Vec<_>>()
-            .into_iter()
-            .fold(RowSums::default(), RowSums::merge);
-        c = match fixed_position {
+        let a = match sums.take() {
+            Some(a) => a,
+            None => free_set_sums(&p, &u, h, nx, c_prev),
+        };
+        let c = match fixed_position {
             Some(c) => c,
             None if a.count > 0.0 => a.sum_hu / a.count,
             None => a.max_hu,
         };
         let mean_p = a.sum_p / nf;
-        let s = Scales { pressure: target.unwrap_or(if mean_p > 0.0 { mean_p } else { problem.scales(0.0).pressure }), length };
-        // Pass B: the residual (gap from the position that removes all penetration, or the
-        // fixed one) and the gap on the free set, the input of the preconditioner.
+        let s = Scales { pressure: target.unwrap_or(if mean_p > 0.0 { mean_p } else { fallback_pressure }), length };
         let c_res = fixed_position.unwrap_or(a.max_hu);
-        let node_residual = work
-            .par_chunks_mut(nx)
-            .zip(p.par_chunks(nx).zip(u.par_chunks(nx).zip(h.par_chunks(nx).zip(free.par_chunks(nx)))))
-            .map(|(g, (p, (u, (h, f))))| {
+        let (pr, ur) = (&p, &u);
+        let in_free = |i: usize| pr[i] > 0.0 || ur[i] + c_prev - h[i] < 0.0;
+        // K's forward rows read χ_F g as it is made; the residual (gap from the position that
+        // removes all penetration, or the fixed one) is taken on the way.
+        let node_residual = stiffness
+            .forward_rows(&mut z, |y, _, input| {
                 let mut r: f64 = 0.0;
-                for i in 0..p.len() {
-                    r = r.max((p[i] / s.pressure).min((u[i] + c_res - h[i]) / s.length).abs());
-                    g[i] = if f[i] { u[i] + c - h[i] } else { 0.0 };
+                for (x, v) in input.iter_mut().enumerate() {
+                    let i = y * nx + x;
+                    r = r.max((pr[i] / s.pressure).min((ur[i] + c_res - h[i]) / s.length).abs());
+                    *v = if in_free(i) { ur[i] + c - h[i] } else { 0.0 };
                 }
                 r
             })
-            .collect::<Vec<_>>()
             .into_iter()
             .fold(0.0, f64::max);
         residual = node_residual.max(target.map_or(0.0, |t| (mean_p / t - 1.0).abs()));
@@ -193,113 +182,122 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             history.pop();
             continue;
         }
-        stiffness.apply(&work, &mut z);
-        applications += 1;
-        // Pass D: over F, Σ z and Σ t_old; g·z and g·z_old (g is zero off F).
-        let d = rows::<4>(
-            z.par_chunks(nx)
-                .zip(work.par_chunks(nx).zip(z_old.par_chunks(nx).zip(t.par_chunks(nx).zip(free.par_chunks(nx)))))
-                .map(|(z, (g, (zo, (t, f))))| {
-                    let mut s = [0.0; 4];
-                    for i in 0..z.len() {
-                        if f[i] {
-                            s[0] += z[i];
-                            s[1] += t[i];
-                        }
-                        s[2] += g[i] * z[i];
-                        s[3] += g[i] * zo[i];
+        stiffness.convolve_columns();
+        // K's inverse rows give z; over F: Σ z, Σ t_old, g·z and g·z_old (z_old mean-free on
+        // its own set).
+        let tr = &t;
+        let d = rows::<4>(stiffness.inverse_rows(&mut z, &mut z_old, |y, z_row, zo_row, kz| {
+            let mut s = [0.0; 4];
+            for x in 0..nx {
+                let i = y * nx + x;
+                if in_free(i) {
+                    let g = ur[i] + c - h[i];
+                    z_row[x] = kz[x];
+                    s[0] += kz[x];
+                    s[1] += tr[i];
+                    s[2] += g * kz[x];
+                    if zo_row[x] != 0.0 {
+                        s[3] += g * (zo_row[x] - mz_old);
                     }
-                    s
-                })
-                .collect(),
-        );
-        let count = a.count;
+                } else {
+                    z_row[x] = 0.0;
+                }
+            }
+            s
+        }));
+        applications += 1;
         let load_control = fixed_position.is_none();
-        let (mz, mt) = if load_control && count > 0.0 { (d[0] / count, d[1] / count) } else { (0.0, 0.0) };
+        let (mz, mt) = if load_control && a.count > 0.0 { (d[0] / a.count, d[1] / a.count) } else { (0.0, 0.0) };
         // Σ_F g = 0 in load control, so the means drop out of the products with g.
         let gz = d[2];
-        let beta = if have_old && gz_old > 0.0 { ((gz - d[3]) / gz_old).max(0.0) } else { 0.0 };
-        // Pass E: z ← χ_F (z − mean), t ← z + β χ_F (t − mean); ⟨g, t⟩.
-        let gt: f64 = z
-            .par_chunks_mut(nx)
-            .zip(t.par_chunks_mut(nx).zip(free.par_chunks(nx).zip(work.par_chunks(nx))))
-            .map(|(z, (t, (f, g)))| {
-                let mut s = 0.0;
-                for i in 0..z.len() {
-                    if f[i] {
-                        z[i] -= mz;
-                        t[i] = z[i] + beta * (t[i] - mt);
-                    } else {
-                        z[i] = 0.0;
-                        t[i] = 0.0;
-                    }
-                    s += g[i] * t[i];
-                }
-                s
-            })
-            .collect::<Vec<_>>()
-            .iter()
-            .sum();
-        let gt = if gt > 0.0 {
-            gt
-        } else {
-            // Not a descent direction: restart from the preconditioned gradient.
-            t.par_iter_mut().zip(z.par_iter()).for_each(|(t, z)| *t = *z);
-            gz
-        };
-        std::mem::swap(&mut z, &mut z_old);
-        gz_old = gz;
-        have_old = true;
-        // G·t and tᵀGt.
-        let tgt = green.apply_energy(&t, &mut work);
-        applications += 1;
-        let tau = if tgt > 0.0 && (gt / tgt).is_finite() { gt / tgt } else { 0.0 };
-        // Pass H: p ← max(0, p − τ t), u ← u − τ G·t; the load after the step.
-        let step = rows::<2>(
-            p.par_chunks_mut(nx)
-                .zip(u.par_chunks_mut(nx).zip(t.par_chunks(nx).zip(work.par_chunks(nx))))
-                .map(|(p, (u, (t, r)))| {
-                    let mut s = [0.0; 2];
-                    for i in 0..p.len() {
-                        let next = p[i] - tau * t[i];
-                        if next < 0.0 {
-                            s[1] += 1.0;
-                            p[i] = 0.0;
-                        } else {
-                            p[i] = next;
+        let mut beta = if have_old && gz_old > 0.0 { ((gz - d[3]) / gz_old).max(0.0) } else { 0.0 };
+        // G's forward rows read the new direction t = (z − mz) + β (t_old − mt) on F as it is
+        // made, and ⟨g, t⟩; where that is not a descent direction, again with β = 0.
+        let gt = loop {
+            let zr = &z;
+            let gt: f64 = green
+                .forward_rows(&mut t, |y, t_row, input| {
+                    let mut s = 0.0;
+                    for x in 0..nx {
+                        let i = y * nx + x;
+                        t_row[x] = if in_free(i) { zr[i] - mz + beta * (t_row[x] - mt) } else { 0.0 };
+                        input[x] = t_row[x];
+                        if t_row[x] != 0.0 {
+                            s += (ur[i] + c - h[i]) * t_row[x];
                         }
-                        u[i] -= tau * r[i];
-                        s[0] += p[i];
                     }
                     s
                 })
-                .collect(),
-        );
-        let (total, clipped) = (step[0], step[1]);
-        let scale = match target {
-            Some(pm) if total > 0.0 && (pm * nf / total).is_finite() => pm * nf / total,
-            Some(pm) => {
+                .iter()
+                .sum();
+            if gt > 0.0 || beta == 0.0 {
+                break gt;
+            }
+            beta = 0.0;
+        };
+        std::mem::swap(&mut z, &mut z_old);
+        (mz_old, gz_old, have_old) = (mz, gz, true);
+        let tgt = green.convolve_columns();
+        applications += 1;
+        let tau = if tgt > 0.0 && (gt / tgt).is_finite() { gt / tgt } else { 0.0 };
+        c_prev = c;
+        // G's inverse rows give G·t: the step p ← max(0, p − τ t), u ← u − τ G·t, and the
+        // free-set sums of the result for the next iteration.
+        let tr = &t;
+        let step = green
+            .inverse_rows(&mut p, &mut u, |y, p_row, u_row, r_row| {
+                let mut s = RowSums::default();
+                let mut clipped = 0usize;
+                for x in 0..nx {
+                    let i = y * nx + x;
+                    let next = p_row[x] - tau * tr[i];
+                    if next < 0.0 {
+                        clipped += 1;
+                        p_row[x] = 0.0;
+                    } else {
+                        p_row[x] = next;
+                    }
+                    u_row[x] -= tau * r_row[x];
+                    s.add(p_row[x], u_row[x], h[i], c);
+                }
+                (s, clipped)
+            })
+            .into_iter()
+            .fold((RowSums::default(), 0), |(a, k), (b, l)| (RowSums::merge(a, b), k + l));
+        let (next, clipped) = step;
+        let total = next.sum_p;
+        match target {
+            Some(pm) if !(total > 0.0 && (pm * nf / total).is_finite()) => {
                 // Every node lost its pressure: start again from uniform pressure.
                 p.par_iter_mut().for_each(|p| *p = pm);
-                1.0
+                green.apply(&p, &mut u);
+                applications += 1;
+                u_exact = true;
+                have_old = false;
             }
-            None => 1.0,
-        };
-        if clipped > 0.0 || total <= 0.0 {
-            if scale != 1.0 {
-                p.par_iter_mut().for_each(|p| *p *= scale);
+            _ if clipped > 0 => {
+                // The linear step is not the displacement of the clipped pressure.
+                let scale = target.map_or(1.0, |pm| pm * nf / total);
+                if scale != 1.0 {
+                    p.par_iter_mut().for_each(|p| *p *= scale);
+                }
+                green.apply(&p, &mut u);
+                applications += 1;
+                u_exact = true;
             }
-            green.apply(&p, &mut u);
-            applications += 1;
-            u_exact = true;
-        } else {
-            if scale != 1.0 {
+            Some(pm) if (pm * nf / total - 1.0).abs() > 1e-14 => {
+                // Round-off drift of the load: rescale p and u together (u is linear in p).
+                let scale = pm * nf / total;
                 p.par_iter_mut().zip(u.par_iter_mut()).for_each(|(p, u)| {
                     *p *= scale;
                     *u *= scale;
                 });
+                u_exact = false;
             }
-            u_exact = false;
+            _ => {
+                sums = Some(next);
+                u_exact = false;
+            }
         }
         it += 1;
     }
@@ -311,6 +309,22 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         sol.converged = false;
     }
     Ok(sol)
+}
+
+/// The sums that start an iteration, over the free set by the rigid position `c`.
+fn free_set_sums(p: &[f64], u: &[f64], h: &[f64], nx: usize, c: f64) -> RowSums {
+    p.par_chunks(nx)
+        .zip(u.par_chunks(nx).zip(h.par_chunks(nx)))
+        .map(|(p, (u, h))| {
+            let mut s = RowSums::default();
+            for i in 0..p.len() {
+                s.add(p[i], u[i], h[i], c);
+            }
+            s
+        })
+        .collect::<Vec<_>>()
+        .into_iter()
+        .fold(RowSums::default(), RowSums::merge)
 }
 
 #[derive(Clone, Copy)]
@@ -329,6 +343,18 @@ impl Default for RowSums {
 }
 
 impl RowSums {
+    /// One node: in the free set (by rigid position c) if it has pressure or penetrates.
+    fn add(&mut self, p: f64, u: f64, h: f64, c: f64) {
+        let hu = h - u;
+        if p > 0.0 || c - hu < 0.0 {
+            self.count += 1.0;
+            self.sum_hu += hu;
+        }
+        self.max_hu = self.max_hu.max(hu);
+        self.sum_p += p;
+        self.contact += (p > 0.0) as u8 as f64;
+    }
+
     fn merge(a: RowSums, b: RowSums) -> RowSums {
         RowSums { count: a.count + b.count, contact: a.contact + b.contact, sum_hu: a.sum_hu + b.sum_hu, sum_p: a.sum_p + b.sum_p, max_hu: a.max_hu.max(b.max_hu) }
     }
