@@ -174,3 +174,40 @@ fn gfmd_relax_load_sweep_writes_one_folder_per_load() {
     assert_refused(&run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.001,-2", "-q", "-o"]).arg(&bad)), 2);
     assert!(!bad.exists(), "a refused sweep created its folder");
 }
+
+/// In a pipe: a closed stdout ends a tool quietly; data on stdout stays data; every tool
+/// names itself in --version.
+#[test]
+fn tools_behave_in_pipes() {
+    let d = tmp("pipes");
+    let s = d.join("s.npy");
+    surface(&s, "256", "16");
+    let bin = Path::new(env!("CARGO_BIN_EXE_gfmd-relax")).parent().unwrap().to_path_buf();
+    let r = d.join("r");
+    assert!(run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.004", "-q", "-o"]).arg(&r)).status.success());
+    // 256 KB of labels into a pipe that is closed at once; and the stats row likewise.
+    for cmd in [
+        format!("{} {} -o - | true; echo \"status ${{PIPESTATUS[0]}}\"", bin.join("hk-label").display(), r.join("pressure.npy").display()),
+        format!("{} {} | true; echo \"status ${{PIPESTATUS[0]}}\"", bin.join("surface-stats").display(), s.display()),
+    ] {
+        let o = run(Command::new("bash").arg("-c").arg(&cmd));
+        let (err, out) = (String::from_utf8_lossy(&o.stderr), String::from_utf8_lossy(&o.stdout));
+        assert!(err.is_empty(), "{cmd}: {err}");
+        // 0 if the row went out before the reader closed, 141 (SIGPIPE) if not; never 101 (panic).
+        assert!(out.contains("status 0") || out.contains("status 141"), "{cmd}: {out}");
+    }
+    // Labels to stdout: the count goes to stderr, stdout is exactly the .npy.
+    let o = run(tool("hk-label").arg(r.join("pressure.npy")).args(["-o", "-", "--count"]));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.stdout.starts_with(b"\x93NUMPY"));
+    let k: usize = String::from_utf8_lossy(&o.stderr).trim().parse().expect("the count on stderr");
+    let file = d.join("l.npy");
+    let o2 = run(tool("hk-label").arg(r.join("pressure.npy")).arg("-o").arg(&file));
+    assert!(o2.status.success());
+    assert_eq!(o.stdout, std::fs::read(&file).unwrap(), "stdout carried more than the labels ({k} clusters)");
+    for name in ["gen-surface", "surface-stats", "gfmd-relax", "hk-label", "cluster-stats", "hertz-fraction", "import-surface", "gfmd-study", "gfmd-bench", "plot-figure"] {
+        let o = run(tool(name).arg("--version"));
+        let v = String::from_utf8_lossy(&o.stdout);
+        assert!(v.starts_with(&format!("{name} ")), "{name} --version says {v}");
+    }
+}

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 static FONT: &[u8] = include_bytes!("../../../data/DejaVuSans.ttf");
 
 #[derive(Parser)]
-#[command(version, about = "Figures from gfmd-tools tables: PREFIX.png, PREFIX.svg and PREFIX.csv")]
+#[command(name = "plot-figure", version, about = "Figures from gfmd-tools tables: PREFIX.png, PREFIX.svg and PREFIX.csv")]
 struct Args {
     #[command(subcommand)]
     kind: Kind,

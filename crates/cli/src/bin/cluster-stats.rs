@@ -13,7 +13,7 @@ use std::path::PathBuf;
 /// bins (Figs. 4–5), P(h) of the heights of every contact node with its Gaussian fit (Fig. 6),
 /// and P(p) of the contact pressures. Areas are nodes·dx·dy, loads Σ p·dx·dy.
 #[derive(Parser)]
-#[command(version, about, long_about)]
+#[command(name = "cluster-stats", version, about, long_about)]
 struct Args {
     /// Cluster labels from hk-label (.npy, uint32).
     labels: PathBuf,

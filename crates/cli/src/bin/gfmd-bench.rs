@@ -12,7 +12,7 @@ use gfmd::surface::{generate, Normalisation, SurfaceSpec};
 use std::time::Instant;
 
 #[derive(Parser)]
-#[command(version, about)]
+#[command(name = "gfmd-bench", version, about)]
 struct Args {
     /// Grid size of the solver benchmark (issue 3: 1024).
     #[arg(long, default_value_t = 1024)]

@@ -37,7 +37,7 @@ enum BoundaryArg {
 /// gap g from u = G*p and the rigid position that removes all penetration, plus |mean p/p̄ − 1|.
 /// A run that does not reach --tol exits 1 and writes no result.
 #[derive(Parser)]
-#[command(version, about, long_about)]
+#[command(name = "gfmd-relax", version, about, long_about)]
 struct Args {
     /// Surface heights (.npy with optional sidecar).
     surface: PathBuf,

@@ -8,7 +8,7 @@ use gfmd::study::{discretisation, solver_convergence, stability, ErrorRow, Stabi
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(version, about = "Solver studies: error against run time, stability on stiff and extreme cases")]
+#[command(name = "gfmd-study", version, about = "Solver studies: error against run time, stability on stiff and extreme cases")]
 struct Args {
     #[command(subcommand)]
     study: Study,

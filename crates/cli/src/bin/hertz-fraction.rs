@@ -14,7 +14,7 @@ use std::path::PathBuf;
 /// so that one can see whether 3/2 and 1 hold. Prints a CSV row: a_star, hertz_fraction
 /// (Σ_{A_c < A_c*} A_c / A_real), c = (A_c*/A_real)(q_s/q_l)² (paper Eq. 4), alpha, beta, ...
 #[derive(Parser)]
-#[command(version, about, long_about)]
+#[command(name = "hertz-fraction", version, about, long_about)]
 struct Args {
     /// Cluster table with columns area and load (cluster-stats output); '-' reads stdin.
     clusters: PathBuf,

@@ -11,7 +11,7 @@ use std::path::PathBuf;
 /// crosses an edge is one cluster. Writes uint32 labels, 0 = no contact, 1..K numbered in raster
 /// order of each cluster's first node.
 #[derive(Parser)]
-#[command(version, about, long_about)]
+#[command(name = "hk-label", version, about, long_about)]
 struct Args {
     /// Pressure field (.npy); '-' reads standard input.
     pressure: PathBuf,
@@ -24,7 +24,8 @@ struct Args {
     /// Do not join clusters across the edges (non-periodic fields).
     #[arg(long)]
     open: bool,
-    /// Print the number of clusters on standard output.
+    /// Print the number of clusters on standard output (on standard error when the labels go to
+    /// standard output).
     #[arg(long)]
     count: bool,
 }
@@ -54,7 +55,9 @@ fn main() -> std::process::ExitCode {
         let arr = ndarray::Array2::from_shape_vec((field.ny(), field.nx()), labels)
             .map_err(|e| gfmd::Error::Failed(e.to_string()))?;
         write_labels(&a.output, &arr, &meta)?;
-        if a.count {
+        if a.count && a.output.as_os_str() == "-" {
+            eprintln!("{k}");
+        } else if a.count {
             println!("{k}");
         }
         Ok(())

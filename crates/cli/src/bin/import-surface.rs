@@ -24,7 +24,7 @@ enum TrendArg {
 /// and where. Order of the preparation steps: crop, fill, detrend, resample. The formats are
 /// listed below and by --formats.
 #[derive(Parser)]
-#[command(version, about, long_about)]
+#[command(name = "import-surface", version, about, long_about)]
 struct Args {
     /// Measured file (- for standard input).
     #[arg(required_unless_present = "formats")]

@@ -13,7 +13,7 @@ use std::path::PathBuf;
 /// (from the log-log slope −2(H+1) of the radially averaged PSD over the populated band) and the
 /// q range of that fit (radians per unit length). Lengths are in the field's unit.
 #[derive(Parser)]
-#[command(version, about, long_about)]
+#[command(name = "surface-stats", version, about, long_about)]
 struct Args {
     /// Height field (.npy, with optional sidecar); '-' reads standard input.
     input: PathBuf,
