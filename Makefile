@@ -222,7 +222,11 @@ test:
 	@set -o pipefail; cargo test --release --workspace 2>&1 | tee $(BUILD)/test.log
 	@awk '/^test result:/ {p += $$4; f += $$6} END {printf "tests: %d passed, %d failed\n", p, f}' $(BUILD)/test.log
 
+# The solver table (bccg and cg, 256² … BENCH_MAX², 5 % and 15 % contact), then every solver on the
+# 1024² problem with the FFT floor, and the labelling throughput.
+BENCH_MAX ?= 2048
 bench: $(TOOLS)
+	$(BIN)/gfmd-bench --table --table-max $(BENCH_MAX)
 	$(BIN)/gfmd-bench --n 1024 --all-solvers --label-n 4096
 
 clean:

@@ -28,7 +28,7 @@ fn make_figures_at_tiny_scale() {
     let (build, figs) = (tmp.join("build"), tmp.join("figures"));
     // `make test` builds every binary (plot-figure included) before the tests run.
     assert!(bin_dir().join("plot-figure").exists(), "plot-figure is not built: run `make test`");
-    let out = make(&build, &figs).args(["figures", "paper-check", "error-vs-time", "-j2"]).output().expect("make runs");
+    let out = make(&build, &figs).args(["figures", "paper-check", "error-vs-time", "stability", "-j2"]).output().expect("make runs");
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "make failed:\n{}\n{}", stdout, String::from_utf8_lossy(&out.stderr));
     for k in 1..=7 {
@@ -57,6 +57,33 @@ fn make_figures_at_tiny_scale() {
         assert!(stdout.contains("mean_pressure,area_fraction"), "{name}: no summary\n{stdout}");
         if name == "matrix-3.txt" {
             assert!(stdout.contains("a_star,hertz_fraction") && stdout.contains(",free,"), "{stdout}");
+        }
+    }
+    // Every CSV the pipeline wrote parses with a standard CSV reader into rows as long as the
+    // header; the tables written through csv::Writer leave inapplicable fields empty, never NaN.
+    let mut tables = Vec::new();
+    let mut stack = vec![build.clone(), figs.clone()];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap().flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.extension().is_some_and(|e| e == "csv") {
+                tables.push(path);
+            }
+        }
+    }
+    assert!(tables.len() > 20, "only {} CSV files found", tables.len());
+    for path in &tables {
+        let mut rdr = csv::Reader::from_path(path).unwrap();
+        let width = rdr.headers().unwrap().len();
+        for (i, rec) in rdr.records().enumerate() {
+            let rec = rec.unwrap_or_else(|e| panic!("{}: row {}: {e}", path.display(), i + 2));
+            assert_eq!(rec.len(), width, "{}: row {} has {} fields under {width} columns", path.display(), i + 2, rec.len());
+            let name = path.file_name().unwrap().to_string_lossy();
+            if name == "summary.csv" || name == "error-vs-time.csv" {
+                assert!(rec.iter().all(|f| f != "NaN"), "{}: row {}: a NaN field", path.display(), i + 2);
+            }
         }
     }
     // Caching: after a full run nothing is out of date.

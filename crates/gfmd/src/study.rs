@@ -18,8 +18,8 @@ fn periodic(heights: &[f64], nx: usize, ny: usize, d: f64, modulus: f64, control
     Problem { heights, grid: Grid { nx, ny, dx: d, dy: d }, modulus, control, boundary: Boundary::Periodic }
 }
 
-/// One row of `figures/error-vs-time.csv`.
-#[derive(Clone, Debug)]
+/// One row of `figures/error-vs-time.csv` (written with [`crate::field::csv_table`]).
+#[derive(Clone, Debug, serde::Serialize)]
 pub struct ErrorRow {
     /// "convergence" (one grid, solvers to increasing tolerance) or "discretisation".
     pub kind: &'static str,
@@ -34,17 +34,6 @@ pub struct ErrorRow {
     pub area_error: f64,
     /// convergence: ‖p − p_ref‖₂/‖p_ref‖₂; discretisation: ∫|P(p/p̄) − P_ref(p/p̄)| d(p/p̄).
     pub pressure_error: f64,
-}
-
-impl ErrorRow {
-    pub const HEADER: &'static str = "kind,solver,n,qa_over_qs,tol,iterations,seconds,residual,area_error,pressure_error";
-    pub fn csv(&self) -> String {
-        format!(
-            "{},{},{},{},{:e},{},{:.6},{:e},{:e},{:e}",
-            self.kind, self.solver, self.n, self.qa_over_qs, self.tol, self.iterations, self.seconds, self.residual,
-            self.area_error, self.pressure_error
-        )
-    }
 }
 
 /// Every solver on one self-affine problem (H = 0.3, q_s = n/64, p̄ = 0.002), run to each of
@@ -131,32 +120,32 @@ fn rel(a: f64, b: f64) -> f64 {
     ((a - b) / b).abs()
 }
 
-/// One row of `figures/stability.csv`.
-#[derive(Clone, Debug)]
+/// One row of `figures/stability.csv` (written with [`crate::field::csv_table`]; `time_step`
+/// is empty for the solvers that have none).
+#[derive(Clone, Debug, serde::Serialize)]
 pub struct StabilityRow {
     pub case: String,
     pub solver: &'static str,
     pub nx: usize,
     pub ny: usize,
+    #[serde(serialize_with = "yes_no")]
     pub converged: bool,
     pub iterations: usize,
     pub residual: f64,
     pub seconds: f64,
-    pub time_step: f64,
+    pub time_step: Option<f64>,
     /// What makes the case pass.
     pub check: String,
+    #[serde(serialize_with = "pass_fail")]
     pub passed: bool,
 }
 
-impl StabilityRow {
-    pub const HEADER: &'static str = "case,solver,nx,ny,converged,iterations,residual,seconds,time_step,check,passed";
-    pub fn csv(&self) -> String {
-        format!(
-            "{},{},{},{},{},{},{:e},{:.4},{:e},{},{}",
-            self.case, self.solver, self.nx, self.ny, if self.converged { "yes" } else { "no" }, self.iterations,
-            self.residual, self.seconds, self.time_step, self.check, if self.passed { "pass" } else { "FAIL" }
-        )
-    }
+fn yes_no<S: serde::Serializer>(v: &bool, s: S) -> std::result::Result<S::Ok, S::Error> {
+    s.serialize_str(if *v { "yes" } else { "no" })
+}
+
+fn pass_fail<S: serde::Serializer>(v: &bool, s: S) -> std::result::Result<S::Ok, S::Error> {
+    s.serialize_str(if *v { "pass" } else { "FAIL" })
 }
 
 /// The outcome of one solve, judged.
@@ -171,7 +160,7 @@ fn judged(case: &str, solver: Solver, problem: &Problem, opts: &Options, check: 
         iterations: 0,
         residual: f64::NAN,
         seconds: 0.0,
-        time_step: f64::NAN,
+        time_step: None,
         check: check.to_string(),
         passed: false,
     };
@@ -185,7 +174,7 @@ fn judged(case: &str, solver: Solver, problem: &Problem, opts: &Options, check: 
                 iterations: s.iterations,
                 residual: s.residual,
                 seconds: s.seconds,
-                time_step: s.time_step.unwrap_or(f64::NAN),
+                time_step: s.time_step,
                 passed,
                 ..base
             }
@@ -319,7 +308,7 @@ pub fn stability(n: usize, solvers: &[Solver]) -> Result<Vec<StabilityRow>> {
             iterations: sol.iterations,
             residual: sol.residual,
             seconds: sol.seconds,
-            time_step: sol.time_step.unwrap_or(f64::NAN),
+            time_step: sol.time_step,
             check: "diverges and reports it".into(),
             passed: !sol.converged && sol.failure.as_deref().is_some_and(|f| f.contains("diverged")),
         });

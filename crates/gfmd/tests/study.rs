@@ -1,12 +1,12 @@
 //! The stability table at a reduced size (the issue asks for it in CI), and the error studies.
 
 use gfmd::contact::Solver;
-use gfmd::study::{discretisation, solver_convergence, stability, StabilityRow};
+use gfmd::study::{discretisation, solver_convergence, stability};
 
 #[test]
 fn every_stability_case_passes_at_reduced_size() {
     let rows = stability(32, &Solver::ALL).unwrap();
-    let failed: Vec<String> = rows.iter().filter(|r| !r.passed).map(StabilityRow::csv).collect();
+    let failed: Vec<String> = rows.iter().filter(|r| !r.passed).map(|r| format!("{r:?}")).collect();
     assert!(failed.is_empty(), "failing cases:\n{}", failed.join("\n"));
     assert!(rows.len() > 60);
 }
@@ -14,7 +14,7 @@ fn every_stability_case_passes_at_reduced_size() {
 #[test]
 fn errors_fall_as_the_tolerance_tightens() {
     let rows = solver_convergence(64, &[1e-3, 1e-6, 1e-9], &Solver::ALL).unwrap();
-    for solver in ["gfmd", "fire", "cg"] {
+    for solver in ["gfmd", "fire", "cg", "bccg"] {
         let r: Vec<_> = rows.iter().filter(|r| r.solver == solver).collect();
         assert!(r[2].pressure_error < r[0].pressure_error, "{solver}");
         // At tolerance 1e-9 the pressure is within 1e-6 of the reference (conditioning of the

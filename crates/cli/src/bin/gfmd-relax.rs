@@ -3,7 +3,7 @@
 use clap::{Parser, ValueEnum};
 use gfmd::contact::{evaluate, solve, Control, Options, Problem, Solver};
 use gfmd::elastic::{Boundary, Grid};
-use gfmd::field::{check_writable, read_field, write_field, write_text, Field};
+use gfmd::field::{check_writable, csv_table, read_field, write_field, write_text, Field};
 use gfmd::Error;
 use indicatif::{ProgressBar, ProgressStyle};
 use ndarray::Array2;
@@ -203,16 +203,29 @@ fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, output: 
         }
     }
     let (approach, mean_pressure) = match control {
-        Control::Approach(d) => (d, sol.mean_pressure),
-        Control::Pressure(_) => (f64::NAN, sol.mean_pressure),
+        Control::Approach(d) => (Some(d), sol.mean_pressure),
+        Control::Pressure(_) => (None, sol.mean_pressure),
     };
-    let summary = format!(
-        "n,nx,ny,mean_pressure,area_fraction,contact_nodes,iterations,residual,tol,seconds,solver,modulus,boundary,approach,time_step,operator_applications,point_updates,coarse_applications\n\
-         {},{},{},{:e},{:e},{},{},{:e},{:e},{:.6},{},{:e},{},{:e},{:e},{},{},{:.2}\n",
-        grid.nx, grid.nx, grid.ny, mean_pressure, sol.area_fraction, sol.contact_nodes, sol.iterations, sol.residual,
-        a.tol, sol.seconds, solver.name(), modulus, boundary_name(boundary), approach, sol.time_step.unwrap_or(f64::NAN),
-        sol.operator_applications, sol.point_updates, sol.cascade_applications
-    );
+    let summary = csv_table(&[Summary {
+        n: grid.nx,
+        nx: grid.nx,
+        ny: grid.ny,
+        mean_pressure,
+        area_fraction: sol.area_fraction,
+        contact_nodes: sol.contact_nodes,
+        iterations: sol.iterations,
+        residual: sol.residual,
+        tol: a.tol,
+        seconds: sol.seconds,
+        solver: solver.name(),
+        modulus,
+        boundary: boundary_name(boundary),
+        approach,
+        time_step: sol.time_step,
+        operator_applications: sol.operator_applications,
+        point_updates: sol.point_updates,
+        coarse_applications: sol.cascade_applications,
+    }])?;
     write_field(&pressure_path, &to_field(sol.pressure)?)?;
     write_text(&output.join("summary.csv"), &summary)?;
     if !a.quiet {
@@ -222,6 +235,30 @@ fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, output: 
         );
     }
     Ok(())
+}
+
+/// RUN/summary.csv (contract: n, mean_pressure, area_fraction, iterations, residual, seconds,
+/// solver); `approach` is empty in load control, `time_step` for the solvers that have none.
+#[derive(serde::Serialize)]
+struct Summary {
+    n: usize,
+    nx: usize,
+    ny: usize,
+    mean_pressure: f64,
+    area_fraction: f64,
+    contact_nodes: usize,
+    iterations: usize,
+    residual: f64,
+    tol: f64,
+    seconds: f64,
+    solver: &'static str,
+    modulus: f64,
+    boundary: &'static str,
+    approach: Option<f64>,
+    time_step: Option<f64>,
+    operator_applications: usize,
+    point_updates: usize,
+    coarse_applications: f64,
 }
 
 fn boundary_name(b: Boundary) -> &'static str {

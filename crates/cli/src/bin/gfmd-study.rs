@@ -3,8 +3,8 @@
 
 use clap::{Parser, Subcommand};
 use gfmd::contact::Solver;
-use gfmd::field::write_text;
-use gfmd::study::{discretisation, solver_convergence, stability, ErrorRow, StabilityRow};
+use gfmd::field::{csv_table, write_text};
+use gfmd::study::{discretisation, solver_convergence, stability, ErrorRow};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -50,21 +50,14 @@ fn main() -> std::process::ExitCode {
             }
             let ks: Vec<usize> = [1, 2, 4, 8, 16].into_iter().filter(|k| finest / k >= 32).collect();
             rows.extend(discretisation(finest, 16.0, &ks, 1e-8)?);
-            let mut text = format!("{}\n", ErrorRow::HEADER);
-            for r in &rows {
-                text += &format!("{}\n", r.csv());
-            }
-            write_text(&output, &text)
+            write_text(&output, &csv_table(&rows)?)
         }
         Study::Stability { n, output } => {
             if n < 16 {
                 return Err(gfmd::Error::input("--n must be at least 16"));
             }
             let rows = stability(n, &Solver::ALL)?;
-            let mut text = format!("{}\n", StabilityRow::HEADER);
-            for r in &rows {
-                text += &format!("{}\n", r.csv());
-            }
+            let text = csv_table(&rows)?;
             print!("{text}");
             write_text(&output, &text)?;
             let failed = rows.iter().filter(|r| !r.passed).count();
