@@ -150,6 +150,10 @@ fn cluster_tools_refuse_bad_input() {
     // An empty table.
     std::fs::write(d.join("empty.csv"), "cluster,area,load\n").unwrap();
     assert_refused(&run(tool("hertz-fraction").arg(d.join("empty.csv"))), 2);
+    // A roughness ratio that cannot be q_s/q_l.
+    for r in ["0", "-4", "nan", "inf", "0.5"] {
+        assert_refused(&run(tool("hertz-fraction").arg(d.join("empty.csv")).args(["--roughness-ratio", r])), 2);
+    }
 }
 
 /// `--pressure P1,P2,…` solves each load in one process into RUN/p<P>/, the same files and the

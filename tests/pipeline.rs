@@ -81,7 +81,7 @@ fn make_figures_at_tiny_scale() {
             let rec = rec.unwrap_or_else(|e| panic!("{}: row {}: {e}", path.display(), i + 2));
             assert_eq!(rec.len(), width, "{}: row {} has {} fields under {width} columns", path.display(), i + 2, rec.len());
             let name = path.file_name().unwrap().to_string_lossy();
-            if name == "summary.csv" || name == "error-vs-time.csv" {
+            if ["summary.csv", "error-vs-time.csv", "stability.csv", "hertz.csv"].contains(&name.as_ref()) {
                 assert!(rec.iter().all(|f| f != "NaN"), "{}: row {}: a NaN field", path.display(), i + 2);
             }
         }

@@ -3,7 +3,7 @@
 
 use clap::Parser;
 use gfmd::clusters::hertz_split;
-use gfmd::field::write_text;
+use gfmd::field::{csv_table, write_text};
 use gfmd::Error;
 use std::path::PathBuf;
 
@@ -35,6 +35,11 @@ struct Args {
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("hertz-fraction", || {
         let a = Args::parse();
+        if let Some(r) = a.roughness_ratio {
+            if !(r.is_finite() && r >= 1.0) {
+                return Err(Error::input(format!("--roughness-ratio is q_s/q_l and must be finite and at least 1, got {r}")));
+            }
+        }
         let (areas, loads) = read_table(&a.clusters)?;
         let a_real = a.a_real.unwrap_or_else(|| areas.iter().sum());
         if !(a_real > 0.0) {
@@ -50,13 +55,21 @@ fn main() -> std::process::ExitCode {
                 &a.clusters,
             )
         })?;
-        let c = a.roughness_ratio.map_or(f64::NAN, |r| fit.a_star / a_real * r * r);
-        let text = format!(
-            "a_star,hertz_fraction,c,alpha,beta,a_split,n_small,n_large,small_exponent,large_exponent,a_real,rms_log_error\n\
-             {:e},{:.6},{:.6},{:e},{:e},{:e},{},{},{:.4},{:.4},{:e},{:.4}\n",
-            fit.a_star, fit.hertz_fraction, c, fit.alpha, fit.beta, fit.a_split, fit.n_small, fit.n_large,
-            fit.small_exponent, fit.large_exponent, a_real, fit.rms_log_error
-        );
+        let c = a.roughness_ratio.map(|r| fit.a_star / a_real * r * r);
+        let text = csv_table(&[Row {
+            a_star: fit.a_star,
+            hertz_fraction: fit.hertz_fraction,
+            c,
+            alpha: fit.alpha,
+            beta: fit.beta,
+            a_split: fit.a_split,
+            n_small: fit.n_small,
+            n_large: fit.n_large,
+            small_exponent: fit.small_exponent,
+            large_exponent: fit.large_exponent,
+            a_real,
+            rms_log_error: fit.rms_log_error,
+        }])?;
         match &a.output {
             Some(p) if p.as_os_str() != "-" => write_text(p, &text),
             _ => {
@@ -65,6 +78,23 @@ fn main() -> std::process::ExitCode {
             }
         }
     })
+}
+
+/// One row of the output (`c` empty without --roughness-ratio).
+#[derive(serde::Serialize)]
+struct Row {
+    a_star: f64,
+    hertz_fraction: f64,
+    c: Option<f64>,
+    alpha: f64,
+    beta: f64,
+    a_split: f64,
+    n_small: usize,
+    n_large: usize,
+    small_exponent: f64,
+    large_exponent: f64,
+    a_real: f64,
+    rms_log_error: f64,
 }
 
 fn read_table(path: &PathBuf) -> gfmd::Result<(Vec<f64>, Vec<f64>)> {
