@@ -215,3 +215,26 @@ fn tools_behave_in_pipes() {
         assert!(v.starts_with(&format!("{name} ")), "{name} --version says {v}");
     }
 }
+
+/// Runs that cannot succeed are refused up front (exit 2, nothing written): a tolerance below
+/// what float64 reaches or not below 1, an approach at or past full contact, a load far past it.
+#[test]
+fn gfmd_relax_refuses_impossible_runs() {
+    let d = tmp("impossible");
+    let s = d.join("s.npy");
+    surface(&s, "64", "8");
+    let cases: &[&[&str]] = &[
+        &["--pressure", "0.002", "--tol", "1e-16"],
+        &["--pressure", "0.002", "--tol", "inf"],
+        &["--pressure", "0.002", "--tol", "1"],
+        &["--approach", "100"],
+        &["--pressure", "1e10"],
+        &["--pressure", "0.002", "--modulus", "1e-300"],
+    ];
+    for args in cases {
+        let r = d.join("r");
+        let o = run(tool("gfmd-relax").arg(&s).args(*args).arg("-q").arg("-o").arg(&r));
+        assert_refused(&o, 2);
+        assert!(!r.join("pressure.npy").exists(), "{args:?} wrote a result");
+    }
+}

@@ -248,3 +248,16 @@ fn bccg_needs_few_applications_and_they_grow_slowly() {
     assert!(large < cg, "bccg {large} applications, cg {cg}");
     assert!(large < 1.6 * small, "bccg: {small} applications at 64², {large} at 256²");
 }
+
+/// A problem whose round-off floor is above the tolerance (a load 1e5 times past the onset of
+/// full contact, tol 1e-15) ends quickly: converged, or stopped as stagnated, never run to
+/// max_iter.
+#[test]
+fn bccg_stops_on_stagnation() {
+    let n = 64;
+    let h = rough(n, 6);
+    let problem = Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(1e5 * E * 0.031), boundary: Boundary::Periodic };
+    let sol = solve(&problem, &Options { solver: Solver::Bccg, tol: 1e-15, max_iter: 100_000, ..Default::default() }).unwrap();
+    assert!(sol.iterations < 1000, "{} iterations", sol.iterations);
+    assert!(sol.converged || sol.failure.as_deref().is_some_and(|f| f.contains("stagnated")), "{:?} {:e}", sol.failure, sol.residual);
+}

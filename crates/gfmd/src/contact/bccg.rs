@@ -129,6 +129,9 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     let mut history = Vec::new();
     let mut it = 0;
     let (mut residual, mut iterations);
+    // Stagnation: the residual has not halved its best value for STALL iterations (round-off
+    // floors of extreme problems: loads far past full contact, moduli near underflow).
+    let (mut best_mark, mut mark_it, mut stalled) = (f64::INFINITY, 0usize, None);
     loop {
         let a = match sums.take() {
             Some(a) => a,
@@ -169,6 +172,21 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         }
         if !residual.is_finite() {
             break;
+        }
+        if residual < 0.5 * best_mark {
+            (best_mark, mark_it) = (residual, it);
+        }
+        if residual > opts.tol && it >= mark_it + STALL {
+            if u_exact {
+                stalled = Some(format!("stagnated: the residual has not halved in {STALL} iterations; this problem's round-off floor is above --tol"));
+                break;
+            }
+            // Judge on a displacement recomputed from the pressure, not one stepped since.
+            green.apply(&p, &mut u);
+            applications += 1;
+            (u_exact, have_old, mark_it, best_mark) = (true, false, it, f64::INFINITY);
+            history.pop();
+            continue;
         }
         if residual <= opts.tol || it >= opts.max_iter {
             if u_exact {
@@ -307,9 +325,15 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     if !residual.is_finite() {
         sol.failure = Some("the residual became non-finite".into());
         sol.converged = false;
+    } else if stalled.is_some() {
+        sol.failure = stalled;
+        sol.converged = false;
     }
     Ok(sol)
 }
+
+/// Iterations without the residual halving after which bccg stops as stagnated.
+const STALL: usize = 60;
 
 /// The sums that start an iteration, over the free set by the rigid position `c`.
 fn free_set_sums(p: &[f64], u: &[f64], h: &[f64], nx: usize, c: f64) -> RowSums {

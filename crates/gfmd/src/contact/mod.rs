@@ -162,6 +162,18 @@ impl Problem<'_> {
             Control::Approach(d) if !d.is_finite() || d < 0.0 => {
                 Err(Error::input(format!("the approach must be non-negative and finite, got {d}")))
             }
+            Control::Pressure(p) if self.dimensionless_load(p) > MAX_DIMENSIONLESS_LOAD => Err(Error::input(format!(
+                "the load p̄/(E' ḡ) = {:e} (ḡ the rms slope) is beyond {MAX_DIMENSIONLESS_LOAD:e}, far past full contact \
+                 (which is reached near 1), where the solution is round-off: give a smaller --pressure or a larger --modulus",
+                self.dimensionless_load(p)
+            ))),
+            Control::Approach(d) if self.boundary == Boundary::Periodic && d > 0.0 && d >= self.full_contact_approach() => {
+                Err(Error::input(format!(
+                    "the approach {d} is at or beyond full contact (max(h) − mean(h) = {:e}): on a periodic grid the mean \
+                     gap would be negative; give a smaller --approach, or --pressure",
+                    self.full_contact_approach()
+                )))
+            }
             _ => Ok(()),
         }
     }
@@ -184,6 +196,38 @@ impl Problem<'_> {
         };
         let pressure = if pressure > 0.0 { pressure } else { self.modulus * length / l };
         Scales { pressure, length }
+    }
+
+    /// p̄/(E' ḡ), with ḡ the rms slope by forward differences (0 for a flat surface).
+    pub fn dimensionless_load(&self, p: f64) -> f64 {
+        let (nx, ny, h) = (self.grid.nx, self.grid.ny, self.heights);
+        let sum: f64 = (0..ny)
+            .into_par_iter()
+            .map(|y| {
+                (0..nx)
+                    .map(|x| {
+                        let v = h[y * nx + x];
+                        let gx = (h[y * nx + (x + 1) % nx] - v) / self.grid.dx;
+                        let gy = (h[((y + 1) % ny) * nx + x] - v) / self.grid.dy;
+                        gx * gx + gy * gy
+                    })
+                    .sum::<f64>()
+            })
+            .collect::<Vec<_>>()
+            .iter()
+            .sum();
+        let slope = (sum / h.len() as f64).sqrt();
+        if slope > 0.0 {
+            p / (self.modulus * slope)
+        } else {
+            0.0
+        }
+    }
+
+    /// The approach at which a periodic sheet, whose displacement has zero mean, reaches the
+    /// mean height: max(h) − mean(h).
+    pub fn full_contact_approach(&self) -> f64 {
+        max_of(self.heights) - self.heights.par_iter().sum::<f64>() / self.heights.len() as f64
     }
 
     /// The sheet's rigid position in displacement control: max(h) − d.
@@ -254,11 +298,23 @@ fn rigid_position(problem: &Problem, h: &[f64], u: &[f64]) -> f64 {
     }
 }
 
+/// The largest p̄/(E' ḡ) a solve accepts: full contact comes near 1, and at 1e10 the residual's
+/// round-off floor is 1e-4 (measured, 128²).
+pub const MAX_DIMENSIONLESS_LOAD: f64 = 1e6;
+
+/// The smallest tolerance a solve accepts.
+pub const MIN_TOL: f64 = 1e-15;
+
 /// Solve the contact problem.
 pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
     problem.validate()?;
-    if !(opts.tol > 0.0) {
-        return Err(Error::input(format!("the tolerance must be positive, got {}", opts.tol)));
+    // Below about 1e-15 the residual is round-off (it is relative to p̄ and the rms height);
+    // at 1 and above every field would pass.
+    if !(opts.tol >= MIN_TOL && opts.tol < 1.0) {
+        return Err(Error::input(format!(
+            "the tolerance must be at least {MIN_TOL:e} (about what float64 reaches on this residual) and below 1, got {}",
+            opts.tol
+        )));
     }
     if !(opts.step_factor > 0.0 && opts.step_factor.is_finite()) {
         return Err(Error::input("the step factor must be positive"));
