@@ -160,10 +160,7 @@ fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, output: 
     bar.finish_and_clear();
 
     if let Some(path) = &a.history {
-        let mut text = String::from("iteration,seconds,residual,area_fraction\n");
-        for row in &sol.history {
-            text += &format!("{},{:.6},{:e},{}\n", row.iteration, row.seconds, row.residual, row.area_fraction);
-        }
+        let text = csv_table(&sol.history)?;
         write_text(path, &text)?;
     }
     if !sol.converged {

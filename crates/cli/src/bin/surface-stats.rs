@@ -1,7 +1,7 @@
 //! surface-stats: rms height, rms slopes, moments, PSD and Hurst exponent of a height field.
 
 use clap::Parser;
-use gfmd::field::{read_field, write_text};
+use gfmd::field::{csv_table, read_field, write_text};
 use gfmd::stats::{radial_psd, SurfaceStats};
 use std::path::PathBuf;
 
@@ -28,6 +28,16 @@ struct Args {
     no_header: bool,
 }
 
+/// One row of the --psd table: |q|, |q| in mode numbers 2π/L_x, the radially averaged PSD, and
+/// how many modes the bin averages.
+#[derive(serde::Serialize)]
+struct PsdRow {
+    q: f64,
+    q_mode: f64,
+    psd: f64,
+    modes: usize,
+}
+
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("surface-stats", || {
         let a = Args::parse();
@@ -42,11 +52,9 @@ fn main() -> std::process::ExitCode {
                 gfmd::Error::input_at("the PSD needs a field without undefined points (fill them first)", &a.input)
             })?;
             let lx = field.nx() as f64 * field.meta.dx;
-            let mut text = String::from("q,q_mode,psd,modes\n");
-            for b in bins {
-                text += &format!("{:e},{:e},{:e},{}\n", b.q, b.q * lx / (2.0 * std::f64::consts::PI), b.psd, b.modes);
-            }
-            write_text(path, &text)?;
+            let rows: Vec<PsdRow> =
+                bins.iter().map(|b| PsdRow { q: b.q, q_mode: b.q * lx / (2.0 * std::f64::consts::PI), psd: b.psd, modes: b.modes }).collect();
+            write_text(path, &csv_table(&rows)?)?;
         }
         if !a.no_header {
             println!("{}", SurfaceStats::HEADER);

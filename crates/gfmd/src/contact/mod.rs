@@ -88,7 +88,8 @@ impl Default for Options<'_> {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// One row of `history.csv`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct HistoryRow {
     pub iteration: usize,
     pub seconds: f64,
