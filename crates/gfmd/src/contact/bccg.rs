@@ -22,7 +22,7 @@
 //! it, the step as G·t appears), so no other pass over the grid is needed in most iterations.
 //! Sums go in row order, so the result does not depend on the thread count.
 
-use super::{finish, HistoryRow, Options, Problem, Scales, Solution};
+use super::{finish, Options, Problem, Scales, Solution};
 use crate::elastic;
 use crate::error::Result;
 use rayon::prelude::*;
@@ -166,10 +166,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             residual = f64::NAN;
         }
         iterations = it;
-        history.push(HistoryRow { iteration: it, seconds: clock.elapsed().as_secs_f64(), residual, area_fraction: a.contact / nf });
-        if let Some(cb) = opts.progress {
-            cb(it, residual);
-        }
+        opts.record(&mut history, it, clock, residual, a.contact / nf);
         if !residual.is_finite() {
             break;
         }

@@ -1,7 +1,7 @@
 //! `gfmd` and `fire`: damped dynamics of the sheet (the paper's method) and FIRE on the same
 //! equations of motion with Fourier-space masses.
 
-use super::{area_fraction, evaluate_with, finish, max_of, HistoryRow, Options, Problem, Solution, Solver};
+use super::{area_fraction, evaluate_with, finish, max_of, Options, Problem, Solution, Solver};
 use crate::elastic;
 use crate::error::{Error, Result};
 use rayon::prelude::*;
@@ -55,10 +55,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             .map(|(p, (u, h))| ((p / scales.pressure).min((u - h) / scales.length).abs(), (*u <= *h && *p > 0.0) as usize))
             .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
         let area = touching as f64 / n as f64;
-        history.push(HistoryRow { iteration: it, seconds: clock.elapsed().as_secs_f64(), residual, area_fraction: area });
-        if let Some(cb) = opts.progress {
-            cb(it, residual);
-        }
+        opts.record(&mut history, it, clock, residual, area);
         best_residual = best_residual.min(residual);
         if !residual.is_finite() || residual > 1e6 * best_residual.max(1.0) {
             failure = Some(format!(

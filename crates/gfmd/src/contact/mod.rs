@@ -123,6 +123,16 @@ pub struct Solution {
     pub point_updates: usize,
 }
 
+impl Options<'_> {
+    /// Log one iteration: a history row and the progress callback.
+    pub(crate) fn record(&self, history: &mut Vec<HistoryRow>, iteration: usize, clock: Instant, residual: f64, area_fraction: f64) {
+        history.push(HistoryRow { iteration, seconds: clock.elapsed().as_secs_f64(), residual, area_fraction });
+        if let Some(cb) = self.progress {
+            cb(iteration, residual);
+        }
+    }
+}
+
 /// Pressure and length scales of the residual.
 #[derive(Clone, Copy, Debug)]
 pub struct Scales {

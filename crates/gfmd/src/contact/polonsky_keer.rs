@@ -1,7 +1,7 @@
 //! `cg`: the constrained conjugate gradient of Polonsky & Keer (Wear 231, 206, 1999), with the
 //! streaming work fused into the transforms' row passes.
 
-use super::{finish, max_of, Control, HistoryRow, Options, Problem, Scales, Solution};
+use super::{finish, max_of, Control, Options, Problem, Scales, Solution};
 use crate::elastic::{self, PointResponse};
 use crate::error::Result;
 use crate::fft::Convolver;
@@ -102,10 +102,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             residual = f64::NAN;
         }
         iterations = it;
-        history.push(HistoryRow { iteration: it, seconds: clock.elapsed().as_secs_f64(), residual, area_fraction: a.count / nf });
-        if let Some(cb) = opts.progress {
-            cb(it, residual);
-        }
+        opts.record(&mut history, it, clock, residual, a.count / nf);
         if !residual.is_finite() {
             break;
         }
