@@ -13,6 +13,16 @@ SHELL := /bin/bash
 SCALE ?= quick
 include data/scales/$(SCALE).mk
 RUN ?=
+# The ensemble of surfaces Fig. 8 and 9 average over (the scale file may set it).
+SEEDS ?= 1 2 3 4
+FIG8_LOADS ?= $(LOADS)
+# Loads the asperity models are drawn at (lattice units), and Fig. 9's P(p): its load and bins.
+MODEL_LOADS ?= 0.0005 0.0007 0.001 0.0014 0.002 0.003 0.004 0.006 0.008 0.011 0.016
+P_FIG9 ?= $(P1)
+PDIST_BINS ?= 50
+PDIST_MAX ?= 0.2
+comma := ,
+space := $(subst ,, )
 SOLVER ?= bccg
 TOL ?= 1e-8
 SLOPE ?= 0.031
@@ -23,15 +33,16 @@ BIN ?= target/release
 FIG ?= figures
 # How the tools are built; the pipeline test sets it to true (the binaries are already built).
 CARGO_BUILD ?= cargo build --release --workspace --quiet
-TOOLS := $(addprefix $(BIN)/,gen-surface surface-stats gfmd-relax hk-label cluster-stats hertz-fraction plot-figure gfmd-bench gfmd-study)
+TOOLS := $(addprefix $(BIN)/,gen-surface surface-stats gfmd-relax hk-label cluster-stats hertz-fraction plot-figure gfmd-bench gfmd-study \
+  asperity-model ensemble-mean)
 
-.PHONY: all figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 paper-check error-vs-time stability measured test bench tools clean
+.PHONY: all figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 paper-check error-vs-time stability measured test bench tools clean
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
 
 all: figures
-figures: fig1 fig2 fig3 fig4 fig5 fig6 fig7
+figures: fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9
 
 tools: $(TOOLS)
 $(TOOLS) &: $(shell find crates -name '*.rs' -o -name Cargo.toml) Cargo.toml
@@ -41,6 +52,8 @@ $(TOOLS) &: $(shell find crates -name '*.rs' -o -name Cargo.toml) Cargo.toml
 # --- names --------------------------------------------------------------------------------
 surf = H$(1)-N$(2)-qs$(3)-s$(SEED)
 run = $(BUILD)/run/$(call surf,$(1),$(2),$(3))/p$(4)
+# The same for seed $(5) of the ensemble SEEDS.
+run_s = $(BUILD)/run/H$(1)-N$(2)-qs$(3)-s$(5)/p$(4)
 param = $(patsubst $(2)%,%,$(filter $(2)%,$(subst -, ,$(1))))
 # Of a run (its stem in a pattern rule, or its full path): surface tag, surface file, load, q_s, N, H.
 tag_of = $(firstword $(subst /, ,$(patsubst $(BUILD)/run/%,%,$(1))))
@@ -76,6 +89,12 @@ $(BUILD)/run/%/area-dist.csv: $(BUILD)/run/%/labels.npy | $(TOOLS)
 
 $(BUILD)/run/%/height-dist.csv: $(BUILD)/run/%/labels.npy $$(call surf_of,$$*) | $(TOOLS)
 	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --heights $(call surf_of,$*) --height-dist $@
+
+$(BUILD)/run/%/totals.csv: $(BUILD)/run/%/labels.npy | $(TOOLS)
+	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --summary $@
+
+$(BUILD)/run/%/pressure-dist.csv: $(BUILD)/run/%/labels.npy | $(TOOLS)
+	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --pressure-dist $@ --bins $(PDIST_BINS) --pressure-max $(PDIST_MAX)
 
 $(BUILD)/run/%/hertz.csv: $(BUILD)/run/%/clusters.csv | $(TOOLS)
 	$(RUN) $(BIN)/hertz-fraction $< --roughness-ratio $(call qs_of,$*) --min-clusters $(MIN_CLUSTERS) -o $@
@@ -142,6 +161,56 @@ $(FIG)/fig7.png: $(BUILD)/fig7/resolution.csv $(BUILD)/fig7/roughness.csv | $(TO
 	  --x qa_over_qs --y hertz_fraction --log-x --join --legend upper-right -o $(FIG)/fig7 \
 	  --title "Fig. 7: Hertzian share of the contact area, p = $(P_FIG7)" --x-label "q_a / q_s" --y-label "A_Hertzian / A_real"
 
+# Fig. 8 and 9 (not in the paper; its question): GFMD over the seeds SEEDS beside the asperity
+# models of the first seed's surface (GW, BGT, Persson; GW depends on H through m0 and m4, BGT and
+# Persson only on the rms slope, so they are drawn once).
+FIRST_SEED := $(firstword $(SEEDS))
+$(BUILD)/models/H%.csv: $(BUILD)/surf/H%-s$(FIRST_SEED).npy | $(TOOLS)
+	@mkdir -p $(@D)
+	$(RUN) $(BIN)/asperity-model $< --pressure $(subst $(space),$(comma),$(sort $(MODEL_LOADS) $(FIG8_LOADS))) \
+	  $(if $(filter 0.3-%,$*),,--models gw) -o $@
+$(BUILD)/models/pressure-dist-H%.csv: $(BUILD)/surf/H%-s$(FIRST_SEED).npy | $(TOOLS)
+	@mkdir -p $(@D)
+	$(RUN) $(BIN)/asperity-model $< --pressure $(P_FIG9) --models persson --pressure-dist $@ \
+	  --bins $(PDIST_BINS) --pressure-max $(PDIST_MAX) -o $(@D)/persson-H$*.csv
+ensemble_runs = $(foreach s,$(SEEDS),$(foreach p,$(2),$(call run_s,$(1),$(N),$(QS),$(p),$(s))))
+$(BUILD)/fig8/gfmd-H%.csv: $$(addsuffix /summary.csv,$$(call ensemble_runs,$$*,$$(FIG8_LOADS))) | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/ensemble-mean --key load $(foreach r,$(call ensemble_runs,$*,$(FIG8_LOADS)),$(call load_of,$(r))=$(r)/summary.csv) \
+	  --value mean_pressure,reduced_pressure,area_fraction,kappa -o $@
+$(BUILD)/fig9/gfmd-H%.csv: $$(addsuffix /totals.csv,$$(call ensemble_runs,$$*,$$(FIG8_LOADS))) | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/ensemble-mean --key load $(foreach r,$(call ensemble_runs,$*,$(FIG8_LOADS)),$(call load_of,$(r))=$(r)/totals.csv) \
+	  --value mean_pressure,clusters,contacts_per_area,mean_contact_area -o $@
+$(BUILD)/fig9/pressure-dist-H%.csv: $$(addsuffix /pressure-dist.csv,$$(call ensemble_runs,$$*,$(P_FIG9))) | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/ensemble-mean --by p $(addsuffix /pressure-dist.csv,$(call ensemble_runs,$*,$(P_FIG9))) --value density_nominal -o $@
+
+MODEL_TAG = $(1)-N$(N)-qs$(QS)
+$(FIG)/fig8.png: $(foreach h,0.3 0.8,$(BUILD)/fig8/gfmd-H$(h).csv $(BUILD)/models/H$(call MODEL_TAG,$(h)).csv) | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/plot-figure lines $(foreach h,0.3 0.8,--input "GFMD H=$(h)=$(BUILD)/fig8/gfmd-H$(h).csv") \
+	  --curve "H=0.3=$(BUILD)/models/H$(call MODEL_TAG,0.3).csv" --curve "H=0.8=$(BUILD)/models/H$(call MODEL_TAG,0.8).csv" --group model \
+	  --x reduced_pressure --y area_fraction --y kappa --err area_fraction=area_fraction_se --err kappa=kappa_se --log-x \
+	  --legend upper-right -o $(FIG)/fig8 --x-label "p̄ / (E' ḡ)" --y-label "A_real / A0" --y-label "κ = (A/A0) E'ḡ / p̄" \
+	  --title "Fig. 8: GFMD ($(words $(SEEDS)) seeds, ± s.e.) against asperity models, qs/ql = $(QS)"
+$(FIG)/fig9.png: $(foreach h,0.3 0.8,$(BUILD)/fig9/gfmd-H$(h).csv $(BUILD)/models/H$(call MODEL_TAG,$(h)).csv) \
+                 $(BUILD)/fig9/pressure-dist-H0.3.csv $(BUILD)/models/pressure-dist-H$(call MODEL_TAG,0.3).csv | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/plot-figure lines $(foreach h,0.3 0.8,--input "GFMD H=$(h)=$(BUILD)/fig9/gfmd-H$(h).csv") \
+	  $(foreach h,0.3 0.8,--curve "H=$(h)=$(BUILD)/models/H$(call MODEL_TAG,$(h)).csv") --group model \
+	  --x mean_pressure --y contacts_per_area --y mean_contact_area --err contacts_per_area=contacts_per_area_se \
+	  --err mean_contact_area=mean_contact_area_se --log-x --log-y -o $(FIG)/fig9 --x-label "p̄ (E' = 8/3, ḡ = $(SLOPE))" \
+	  --y-label "contacts per area (1/a²)" --y-label "mean contact area (a²)" --legend lower-right \
+	  --title "Fig. 9: number and size of contacts, GFMD ($(words $(SEEDS)) seeds) against GW, qs/ql = $(QS)"
+	$(BIN)/plot-figure lines --input "GFMD H=0.3 ($(words $(SEEDS)) seeds)=$(BUILD)/fig9/pressure-dist-H0.3.csv" \
+	  --curve "Persson=$(BUILD)/models/pressure-dist-H$(call MODEL_TAG,0.3).csv" --x p --y density_nominal \
+	  --err density_nominal=density_nominal_se -o $(FIG)/fig9-pressure --legend upper-right --x-label "p" \
+	  --title "Fig. 9b: pressure distribution at p̄ = $(P_FIG9), H = 0.3, qs/ql = $(QS)" \
+	  --y-label "P(p) over the nominal area"
+fig8: $(FIG)/fig8.png
+fig9: $(FIG)/fig9.png
+
 fig1: $(FIG)/fig1.png
 fig2: $(FIG)/fig2.png
 fig3: $(FIG)/fig3.png
@@ -151,8 +220,10 @@ fig6: $(FIG)/fig6.png
 fig7: $(FIG)/fig7.png
 
 paper-check: $(addsuffix /hertz.csv,$(FIG2_RUNS) $(FIG7A_RUNS) $(FIG7B_RUNS)) $(addsuffix /summary.csv,$(FIG2_RUNS)) \
-             $(addsuffix /height-dist.csv,$(FIG6_RUNS)) | $(TOOLS)
+             $(addsuffix /height-dist.csv,$(FIG6_RUNS)) \
+             $(foreach h,0.3 0.8,$(BUILD)/fig8/gfmd-H$(h).csv $(BUILD)/fig9/gfmd-H$(h).csv $(BUILD)/models/H$(call MODEL_TAG,$(h)).csv) | $(TOOLS)
 	@scripts/paper-check.sh "$(SLOPE)" "$(N)" "$(QS)" "$(FIG2_RUNS)" "$(FIG7B_RUNS)" "$(FIG6_RUNS)"
+	@scripts/model-check.sh $(BUILD)/fig8 $(BUILD)/fig9 $(BUILD)/models $(call MODEL_TAG,0.3) $(call MODEL_TAG,0.8)
 
 # --- solver studies ------------------------------------------------------------------------
 # Error against run time: every solver to tolerances 1e-2 … 1e-10 on the ERROR_N grids against a

@@ -209,7 +209,7 @@ fn tools_behave_in_pipes() {
     let o2 = run(tool("hk-label").arg(r.join("pressure.npy")).arg("-o").arg(&file));
     assert!(o2.status.success());
     assert_eq!(o.stdout, std::fs::read(&file).unwrap(), "stdout carried more than the labels ({k} clusters)");
-    for name in ["gen-surface", "surface-stats", "gfmd-relax", "hk-label", "cluster-stats", "hertz-fraction", "import-surface", "gfmd-study", "gfmd-bench", "plot-figure"] {
+    for name in ["gen-surface", "surface-stats", "gfmd-relax", "hk-label", "cluster-stats", "hertz-fraction", "import-surface", "gfmd-study", "gfmd-bench", "plot-figure", "asperity-model", "ensemble-mean"] {
         let o = run(tool(name).arg("--version"));
         let v = String::from_utf8_lossy(&o.stdout);
         assert!(v.starts_with(&format!("{name} ")), "{name} --version says {v}");
@@ -237,4 +237,159 @@ fn gfmd_relax_refuses_impossible_runs() {
         assert_refused(&o, 2);
         assert!(!r.join("pressure.npy").exists(), "{args:?} wrote a result");
     }
+}
+
+fn csv_rows(path: &Path) -> Vec<std::collections::HashMap<String, String>> {
+    let mut rdr = csv::Reader::from_path(path).unwrap();
+    let headers = rdr.headers().unwrap().clone();
+    rdr.records().map(|r| headers.iter().zip(r.unwrap().iter()).map(|(h, v)| (h.to_string(), v.to_string())).collect()).collect()
+}
+
+fn num(row: &std::collections::HashMap<String, String>, col: &str) -> f64 {
+    row[col].parse().unwrap_or_else(|_| panic!("{col} = '{}'", row[col]))
+}
+
+/// asperity-model from a generated surface and from its PSD table: one row per model and load,
+/// the closed-form limits, Persson's P(p) integrating to its area; bad input refused, nothing written.
+#[test]
+fn asperity_model_rows_limits_and_refusals() {
+    let d = tmp("asperity");
+    let s = d.join("s.npy");
+    surface(&s, "256", "32");
+    let m = d.join("m.csv");
+    let pd = d.join("pd.csv");
+    let o = run(tool("asperity-model").arg(&s).args(["--pressure", "1e-5,0.004", "--pressure-dist"]).arg(&pd).args(["--bins", "400", "-o"]).arg(&m));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = csv_rows(&m);
+    let models: Vec<&str> = rows.iter().map(|r| r["model"].as_str()).collect();
+    assert_eq!(models, ["gw", "bgt", "persson", "gw", "bgt", "persson"]);
+    let (modulus, slope) = (8.0 / 3.0, 0.031);
+    for r in &rows {
+        assert!((num(r, "rms_slope") - slope).abs() < 1e-10 * slope, "the generator sets ḡ exactly");
+        let p = num(r, "mean_pressure");
+        assert!((num(r, "reduced_pressure") - p / (modulus * slope)).abs() < 1e-12);
+        assert!((num(r, "kappa") - num(r, "area_fraction") * modulus * slope / p).abs() < 1e-9);
+        match r["model"].as_str() {
+            "bgt" => assert!((num(r, "kappa") - (2.0 * std::f64::consts::PI).sqrt()).abs() < 1e-9),
+            "persson" if p < 1e-4 => assert!((num(r, "kappa") - (8.0 / std::f64::consts::PI).sqrt()).abs() < 1e-6),
+            "gw" => {
+                assert!(num(r, "contacts_per_area") > 0.0 && num(r, "alpha") > 1.5);
+                let a = num(r, "area_fraction") / num(r, "contacts_per_area");
+                assert!((num(r, "mean_contact_area") - a).abs() < 1e-9 * a);
+            }
+            _ => assert!(r["contacts_per_area"].is_empty(), "only gw resolves contacts"),
+        }
+    }
+    // P(p) over [0, p̄ + 12 E'ḡ/√8) in 400 bins: midpoint sums of density and p·density give A/A0
+    // and p̄ (the tail beyond holds e⁻³⁶ of the peak; the midpoint rule errs by ~1e-5 here).
+    let persson = rows.iter().find(|r| r["model"] == "persson" && r["mean_pressure"] == "0.004").unwrap();
+    let dist: Vec<_> = csv_rows(&pd).into_iter().filter(|r| r["mean_pressure"] == "0.004").collect();
+    let width = num(&dist[1], "p") - num(&dist[0], "p");
+    let area: f64 = dist.iter().map(|r| num(r, "density_nominal") * width).sum();
+    let load: f64 = dist.iter().map(|r| num(r, "p") * num(r, "density_nominal") * width).sum();
+    assert!((area / num(persson, "area_fraction") - 1.0).abs() < 1e-4, "{area}");
+    assert!((load / 0.004 - 1.0).abs() < 1e-4, "{load}");
+    // From the PSD table of the same surface: the same rms slope to the binning (a few per cent).
+    let psd = d.join("psd.csv");
+    assert!(run(tool("surface-stats").arg(&s).arg("--psd").arg(&psd)).status.success());
+    let o = run(tool("asperity-model").arg(&psd).args(["--pressure", "0.004"]));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let mut rdr = csv::Reader::from_reader(text.as_bytes());
+    let h = rdr.headers().unwrap().clone();
+    let g: f64 = rdr.records().next().unwrap().unwrap()[h.iter().position(|c| c == "rms_slope").unwrap()].parse().unwrap();
+    assert!((g / slope - 1.0).abs() < 0.05, "ḡ from the PSD table: {g}");
+    // Refused: bad loads and modulus, a flat surface, a table without q, bins of zero.
+    let flat = d.join("flat.npy");
+    std::fs::write(&flat, npy_f64(&[0.0; 16], 4, 4)).unwrap();
+    let bad_table = d.join("bad.csv");
+    std::fs::write(&bad_table, "k,psd\n1,2\n2,3\n").unwrap();
+    let out = d.join("never.csv");
+    let cases: Vec<Vec<std::ffi::OsString>> = vec![
+        vec![s.clone().into(), "--pressure".into(), "-1".into()],
+        vec![s.clone().into(), "--pressure".into(), "nan".into()],
+        vec![s.clone().into(), "--pressure".into(), "0.01".into(), "--modulus".into(), "0".into()],
+        vec![s.clone().into(), "--pressure".into(), "0.01".into(), "--bins".into(), "0".into()],
+        vec![flat.into(), "--pressure".into(), "0.01".into()],
+        vec![bad_table.into(), "--pressure".into(), "0.01".into()],
+        vec![d.join("missing.npy").into(), "--pressure".into(), "0.01".into()],
+    ];
+    for args in cases {
+        let o = run(tool("asperity-model").args(&args).arg("-o").arg(&out));
+        assert_refused(&o, 2);
+        assert!(!out.exists(), "{args:?} wrote a table");
+    }
+}
+
+/// A float64 .npy of shape (ny, nx).
+fn npy_f64(values: &[f64], ny: usize, nx: usize) -> Vec<u8> {
+    let mut header = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({ny}, {nx}), }}");
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(' ');
+    }
+    header.push('\n');
+    let mut b = b"\x93NUMPY\x01\x00".to_vec();
+    b.extend((header.len() as u16).to_le_bytes());
+    b.extend(header.as_bytes());
+    for v in values {
+        b.extend(v.to_le_bytes());
+    }
+    b
+}
+
+/// ensemble-mean: means and standard errors by key, empty fields left out of a column's mean.
+#[test]
+fn ensemble_mean_groups_by_key() {
+    let d = tmp("ensemble");
+    let (a, b, c) = (d.join("a.csv"), d.join("b.csv"), d.join("c.csv"));
+    std::fs::write(&a, "x,v,w\n1,2.0,\n2,10,1\n").unwrap();
+    std::fs::write(&b, "x,v,w\n1,4.0,3\n2,14,5\n").unwrap();
+    std::fs::write(&c, "x,v,w\n1,6.0,5\n").unwrap();
+    let out = d.join("m.csv");
+    let o = run(tool("ensemble-mean").arg(&a).arg(&b).arg(&c).args(["--by", "x", "--value", "v,w", "-o"]).arg(&out));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = csv_rows(&out);
+    assert_eq!(rows.len(), 2);
+    // x = 1: v = 2, 4, 6 → mean 4, sd 2, se 2/√3; w = 3, 5 (the empty one left out) → 4, se 1.
+    assert_eq!(rows[0]["x"], "1");
+    assert_eq!(rows[0]["seeds"], "3");
+    assert!((num(&rows[0], "v") - 4.0).abs() < 1e-12 && (num(&rows[0], "v_se") - 2.0 / 3f64.sqrt()).abs() < 1e-12);
+    assert!((num(&rows[0], "w") - 4.0).abs() < 1e-12 && (num(&rows[0], "w_se") - 1.0).abs() < 1e-12);
+    // x = 2: two seeds.
+    assert_eq!(rows[1]["seeds"], "2");
+    assert!((num(&rows[1], "v") - 12.0).abs() < 1e-12 && (num(&rows[1], "v_se") - 2.0).abs() < 1e-12);
+    // KEY=FILE names the group; a single value has no standard error.
+    let o = run(tool("ensemble-mean").arg(format!("0.1={}", c.display())).args(["--key", "load", "--value", "v"]));
+    assert!(o.status.success());
+    assert_eq!(String::from_utf8_lossy(&o.stdout), "load,seeds,v,v_se\n0.1,1,6,\n");
+    for args in [vec![a.display().to_string(), "--value".into(), "nope".into()], vec![format!("k={}", a.display()), b.display().to_string(), "--value".into(), "v".into()]] {
+        assert_refused(&run(tool("ensemble-mean").args(&args)), 2);
+    }
+}
+
+/// plot-figure: panels, error bars and curves; a table with nothing to draw is refused.
+#[test]
+fn plot_figure_panels_errors_and_curves() {
+    let d = tmp("plot");
+    let (pts, model, empty) = (d.join("pts.csv"), d.join("model.csv"), d.join("empty.csv"));
+    std::fs::write(&pts, "x,a,a_se,b\n1,2,0.5,3\n2,4,0.5,5\n").unwrap();
+    std::fs::write(&model, "x,a,b,model\n2,4.5,5.5,m1\n1,2.5,3.5,m1\n1,1,1,m2\n").unwrap();
+    std::fs::write(&empty, "x,a,b\n").unwrap();
+    let prefix = d.join("f");
+    let o = run(tool("plot-figure").args(["lines", "--input"]).arg(format!("data={}", pts.display())).arg("--curve").arg(format!("theory={}", model.display()))
+        .args(["--group", "model", "--x", "x", "--y", "a", "--y", "b", "--err", "a=a_se", "-o"]).arg(&prefix));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for ext in ["png", "svg", "csv"] {
+        assert!(d.join(format!("f.{ext}")).exists(), "f.{ext}");
+    }
+    let data = std::fs::read_to_string(d.join("f.csv")).unwrap();
+    let mut lines = data.lines();
+    assert_eq!(lines.next(), Some("series,kind,x,a,a_err,b"));
+    // Curves come out in x order.
+    assert!(data.contains("theory model=m1,curve,1e0,2.5e0,,3.5e0\ntheory model=m1,curve,2e0,4.5e0,,5.5e0"), "{data}");
+    let o = run(tool("plot-figure").args(["lines", "--input"]).arg(format!("e={}", empty.display())).args(["--x", "x", "--y", "a", "-o"]).arg(d.join("g")));
+    assert_refused(&o, 2);
+    assert!(!d.join("g.png").exists());
+    let o = run(tool("plot-figure").args(["lines", "--input"]).arg(format!("d={}", pts.display())).args(["--x", "x", "--y", "a", "--err", "c=a_se", "-o"]).arg(d.join("g")));
+    assert_refused(&o, 2);
 }

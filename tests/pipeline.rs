@@ -31,9 +31,9 @@ fn make_figures_at_tiny_scale() {
     let out = make(&build, &figs).args(["figures", "paper-check", "error-vs-time", "stability", "-j2"]).output().expect("make runs");
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "make failed:\n{}\n{}", stdout, String::from_utf8_lossy(&out.stderr));
-    for k in 1..=7 {
+    for name in (1..=9).map(|k| format!("fig{k}")).chain(["fig9-pressure".to_string()]) {
         for ext in ["png", "svg", "csv"] {
-            let f = figs.join(format!("fig{k}.{ext}"));
+            let f = figs.join(format!("{name}.{ext}"));
             let len = std::fs::metadata(&f).map(|m| m.len()).unwrap_or(0);
             assert!(len > 100, "{} missing or empty", f.display());
         }
@@ -45,6 +45,11 @@ fn make_figures_at_tiny_scale() {
     assert!(table.starts_with("kind,solver,n,qa_over_qs,tol,iterations,seconds,residual,area_error,pressure_error"));
     // The paper-check table came out, with the headline quantities.
     assert!(stdout.contains("c (Eq. 4)") && stdout.contains("A_Hertz/A_real"), "{stdout}");
+    // GFMD over the seeds beside the asperity models, with an interval.
+    assert!(stdout.contains("kappa at H=0.3 p=0.006: GFMD against models") && stdout.contains("(2 seeds),GW "), "{stdout}");
+    let fig8 = std::fs::read_to_string(figs.join("fig8.csv")).unwrap();
+    assert!(fig8.starts_with("series,kind,reduced_pressure,area_fraction,area_fraction_err,kappa,kappa_err"), "{fig8}");
+    assert!(fig8.contains("H=0.3 model=persson,curve") && fig8.contains("GFMD H=0.8,points"), "{fig8}");
     // Measured maps through the whole chain: an AFM text matrix, a `key=value` text header
     // (Koala), a SUR with a z offset and undefined points (filled).
     let fixtures = repo().join("tests/fixtures/measured");

@@ -15,3 +15,5 @@ P1 := 0.004
 ERROR_N := 1024 4096
 ERROR_FINEST := 4096
 STABILITY_N := 128
+# Fig. 8 and 9: one surface per H (add seeds with SEEDS="1 2 3").
+SEEDS ?= 1

@@ -1,7 +1,8 @@
 //! gfmd: the physics and numerics of gfmd-tools.
 //!
 //! Surfaces ([`surface`]), their statistics ([`stats`]), the elastic contact solvers
-//! ([`contact`]), contact clusters ([`clusters`]), and the file formats ([`field`], [`import`]).
+//! ([`contact`]), contact clusters ([`clusters`]), the asperity models beside them ([`asperity`]),
+//! and the file formats ([`field`], [`import`]).
 //! Nothing here parses command lines; the binaries in `gfmd-cli` are thin wrappers.
 
 pub mod error;
@@ -16,3 +17,4 @@ pub mod elastic;
 pub mod clusters;
 pub mod study;
 pub mod import;
+pub mod asperity;

@@ -52,6 +52,21 @@ pub fn moments<'a>(values: impl IntoIterator<Item = &'a f64> + Clone) -> Moments
     }
 }
 
+/// Mean of a sample and its standard error (sample standard deviation over √n, n − 1 in the
+/// variance): (None, None) for an empty sample, no standard error for a single value.
+pub fn mean_and_standard_error(values: &[f64]) -> (Option<f64>, Option<f64>) {
+    let n = values.len();
+    if n == 0 {
+        return (None, None);
+    }
+    let mean = values.iter().sum::<f64>() / n as f64;
+    if n == 1 {
+        return (Some(mean), None);
+    }
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    (Some(mean), Some((var / n as f64).sqrt()))
+}
+
 /// rms gradient from forward differences with periodic wrap-around.
 pub fn rms_slope_fd_periodic(h: &[f64], nx: usize, ny: usize, dx: f64, dy: f64) -> f64 {
     let sum: f64 = (0..ny)

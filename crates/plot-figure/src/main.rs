@@ -30,16 +30,22 @@ enum Kind {
 
 #[derive(clap::Args)]
 struct Lines {
-    /// A series: LABEL=FILE.csv (repeat for several).
-    #[arg(long = "input", required = true)]
+    /// A series of points: LABEL=FILE.csv (repeat for several).
+    #[arg(long = "input")]
     inputs: Vec<String>,
+    /// A series drawn as a line without markers (a model, a theory): LABEL=FILE.csv.
+    #[arg(long = "curve")]
+    curves: Vec<String>,
     /// Column for x.
     #[arg(long)]
     x: String,
-    /// Column for y.
-    #[arg(long)]
-    y: String,
-    /// Column drawn as a line beside the points (a fit).
+    /// Column for y; repeat for panels side by side, one per column, sharing x.
+    #[arg(long, required = true)]
+    y: Vec<String>,
+    /// Error bars: Y=COLUMN draws y ± COLUMN in the panel of Y (rows without it have none).
+    #[arg(long = "err")]
+    errors: Vec<String>,
+    /// Column drawn as a line beside the points of the first panel (a fit).
     #[arg(long)]
     fit: Option<String>,
     #[arg(long)]
@@ -52,7 +58,8 @@ struct Lines {
     /// Corner of the legend, out of the data's way.
     #[arg(long, value_enum, default_value_t = Corner::UpperLeft)]
     legend: Corner,
-    /// Split each input into one series per value of this column (labelled LABEL VALUE).
+    /// Split each input into one series per value of this column (labelled LABEL COLUMN=VALUE);
+    /// inputs without the column stay one series.
     #[arg(long)]
     group: Vec<String>,
     /// Keep only rows where COLUMN=VALUE (repeat to require several).
@@ -65,8 +72,9 @@ struct Lines {
     title: String,
     #[arg(long, default_value = "x")]
     x_label: String,
-    #[arg(long, default_value = "y")]
-    y_label: String,
+    /// Label of each panel's y axis, in the order of --y.
+    #[arg(long)]
+    y_label: Vec<String>,
     /// Output prefix: writes PREFIX.png, PREFIX.svg, PREFIX.csv.
     #[arg(short, long)]
     output: PathBuf,
@@ -102,21 +110,48 @@ fn with_ext(prefix: &Path, ext: &str) -> PathBuf {
     PathBuf::from(s)
 }
 
-struct Series {
-    label: String,
-    points: Vec<(f64, f64)>,
-    fit: Vec<(f64, f64)>,
+struct Point {
+    x: f64,
+    /// One value per panel (NaN where the row has none) and its error bar (NaN: none).
+    y: Vec<f64>,
+    err: Vec<f64>,
+    fit: f64,
 }
 
-fn read_series(a: &Lines, spec: &str) -> gfmd::Result<Vec<Series>> {
-    let (label, file) = spec.rsplit_once('=').ok_or_else(|| Error::input(format!("--input wants LABEL=FILE, got '{spec}'")))?;
+struct Series {
+    label: String,
+    curve: bool,
+    points: Vec<Point>,
+}
+
+impl Series {
+    /// The (x, y) of panel k that can be drawn on these axes.
+    fn xy(&self, k: usize, log_y: bool) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.points.iter().filter(move |p| ok(p.y[k], log_y)).map(move |p| (p.x, p.y[k]))
+    }
+}
+
+fn ok(v: f64, log: bool) -> bool {
+    v.is_finite() && (!log || v > 0.0)
+}
+
+fn read_series(a: &Lines, spec: &str, curve: bool) -> gfmd::Result<Vec<Series>> {
+    let (label, file) = spec.rsplit_once('=').ok_or_else(|| Error::input(format!("--input and --curve want LABEL=FILE, got '{spec}'")))?;
     let path = Path::new(file);
     let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::input_at(format!("cannot read CSV: {e}"), path))?;
     let headers = rdr.headers().map_err(|e| Error::input_at(e.to_string(), path))?.clone();
-    let col = |name: &str| headers.iter().position(|h| h == name).ok_or_else(|| Error::input_at(format!("no column '{name}'"), path));
-    let (ix, iy) = (col(&a.x)?, col(&a.y)?);
-    let ifit = a.fit.as_deref().map(col).transpose()?;
-    let igroup = a.group.iter().map(|g| col(g)).collect::<gfmd::Result<Vec<_>>>()?;
+    let find = |name: &str| headers.iter().position(|h| h == name);
+    let col = |name: &str| find(name).ok_or_else(|| Error::input_at(format!("no column '{name}'"), path));
+    let ix = col(&a.x)?;
+    let iy = a.y.iter().map(|y| col(y)).collect::<gfmd::Result<Vec<_>>>()?;
+    let mut ierr = vec![None; a.y.len()];
+    for e in &a.errors {
+        let (y, c) = e.split_once('=').ok_or_else(|| Error::input(format!("--err wants Y=COLUMN, got '{e}'")))?;
+        let k = a.y.iter().position(|v| v == y).ok_or_else(|| Error::input(format!("--err {e}: '{y}' is not one of the --y columns")))?;
+        ierr[k] = find(c);
+    }
+    let ifit = if curve { None } else { a.fit.as_deref().map(col).transpose()? };
+    let igroup: Vec<(String, usize)> = a.group.iter().filter_map(|g| find(g).map(|i| (g.clone(), i))).collect();
     let filters = a
         .filters
         .iter()
@@ -125,7 +160,6 @@ fn read_series(a: &Lines, spec: &str) -> gfmd::Result<Vec<Series>> {
             Ok((col(c)?, v.to_string()))
         })
         .collect::<gfmd::Result<Vec<_>>>()?;
-    let ok = |v: f64, log: bool| v.is_finite() && (!log || v > 0.0);
     let mut out: Vec<Series> = Vec::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| Error::input_at(e.to_string(), path))?;
@@ -133,27 +167,26 @@ fn read_series(a: &Lines, spec: &str) -> gfmd::Result<Vec<Series>> {
             continue;
         }
         let mut name = label.to_string();
-        for (g, i) in a.group.iter().zip(&igroup) {
+        for (g, i) in &igroup {
             name = format!("{name} {g}={}", rec.get(*i).unwrap_or(""));
         }
         let name = name.trim().to_string();
         let k = match out.iter().position(|s| s.label == name) {
             Some(k) => k,
             None => {
-                out.push(Series { label: name, points: Vec::new(), fit: Vec::new() });
+                out.push(Series { label: name, curve, points: Vec::new() });
                 out.len() - 1
             }
         };
-        let get = |i: usize| rec.get(i).and_then(|v| v.trim().parse::<f64>().ok()).unwrap_or(f64::NAN);
-        let (xv, yv) = (get(ix), get(iy));
-        if ok(xv, a.log_x) && ok(yv, a.log_y) {
-            out[k].points.push((xv, yv));
-        }
-        if let Some(i) = ifit {
-            let fv = get(i);
-            if ok(xv, a.log_x) && ok(fv, a.log_y) {
-                out[k].fit.push((xv, fv));
-            }
+        let get = |i: Option<usize>| i.and_then(|i| rec.get(i)).and_then(|v| v.trim().parse::<f64>().ok()).unwrap_or(f64::NAN);
+        let x = get(Some(ix));
+        if ok(x, a.log_x) {
+            out[k].points.push(Point {
+                x,
+                y: iy.iter().map(|i| get(Some(*i))).collect(),
+                err: ierr.iter().map(|i| get(*i)).collect(),
+                fit: get(ifit),
+            });
         }
     }
     Ok(out)
@@ -184,75 +217,118 @@ enum Corner {
     LowerRight,
 }
 
-/// Tick labels: short, and in powers of ten on log axes, where only the 1, 2 and 5 of each
-/// decade are labelled so the labels do not run into each other.
+/// Tick labels: plain numbers (0.002, 20, 500) from 10⁻³ to 10⁵, powers of ten beyond; on log
+/// axes only the 1, 2 and 5 of each decade are labelled so the labels do not run into each other.
 fn tick(v: f64, log: bool) -> String {
     if v == 0.0 {
         return "0".into();
     }
-    let e = v.abs().log10();
-    if log {
-        let mantissa = v.abs() / 10f64.powf(e.floor());
-        if ![1.0, 2.0, 5.0, 10.0].iter().any(|m| (mantissa - m).abs() < 1e-6 * m) {
-            return String::new();
-        }
+    let decade = v.abs().log10().floor();
+    let mantissa = v.abs() / 10f64.powf(decade);
+    let (mantissa, decade) = if mantissa >= 9.999_999 { (1.0, decade + 1.0) } else { (mantissa, decade) };
+    if log && ![1.0, 2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 1e-6 * m) {
+        return String::new();
     }
-    if log || !(-3.0..4.0).contains(&e) {
-        let s = format!("{v:.0e}");
-        if (e.round() - e).abs() < 1e-6 || !log { s } else { format!("{v:.1e}") }
+    if (-3.0..5.0).contains(&decade) {
+        // Enough decimals for the first significant digits, none trailing.
+        let decimals = if log { (-decade).max(0.0) as usize } else { (2.0 - decade).max(0.0) as usize };
+        let s = format!("{v:.decimals$}");
+        if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+    } else if log {
+        let sign = if v < 0.0 { "-" } else { "" };
+        format!("{sign}{mantissa:.0}e{decade:.0}")
     } else {
-        let s = format!("{v:.3}");
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
+        format!("{v:.1e}")
     }
 }
 
-fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, a: &Lines, series: &[Series]) -> Result<(), String>
+/// Lowest and highest value panel k draws: points, their error bars, fits.
+fn panel_values(series: &[Series], k: usize, log: bool) -> Vec<f64> {
+    let mut v = Vec::new();
+    for s in series {
+        for p in &s.points {
+            if !ok(p.y[k], log) {
+                continue;
+            }
+            v.push(p.y[k]);
+            if p.err[k].is_finite() {
+                v.extend([p.y[k] + p.err[k], p.y[k] - p.err[k]].into_iter().filter(|e| ok(*e, log)));
+            }
+            if k == 0 && ok(p.fit, log) {
+                v.push(p.fit);
+            }
+        }
+    }
+    v
+}
+
+fn draw_lines<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, a: &Lines, series: &[Series], k: usize) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let all = || series.iter().flat_map(|s| s.points.iter().chain(s.fit.iter()));
-    let (x0, x1) = range(all().map(|p| p.0), a.log_x);
-    let (y0, y1) = range(all().map(|p| p.1), a.log_y);
-    let mut builder = ChartBuilder::on(&root);
-    builder.caption(&a.title, ("sans-serif", 24)).margin(16).x_label_area_size(48).y_label_area_size(80);
+    let (x0, x1) = range(series.iter().flat_map(|s| s.xy(k, a.log_y).map(|p| p.0)), a.log_x);
+    let (y0, y1) = range(panel_values(series, k, a.log_y).into_iter(), a.log_y);
+    let mut builder = ChartBuilder::on(root);
+    let caption = if k == 0 { a.title.as_str() } else { "" };
+    builder.caption(caption, ("sans-serif", 24)).margin(16).x_label_area_size(48).y_label_area_size(80);
+    let y_label = a.y_label.get(k).cloned().unwrap_or_else(|| a.y[k].clone());
     macro_rules! body {
         ($chart:expr) => {{
             let mut chart = $chart;
             chart
                 .configure_mesh()
                 .x_desc(&a.x_label)
-                .y_desc(&a.y_label)
+                .y_desc(&y_label)
                 .x_label_formatter(&|v| tick(*v, a.log_x))
                 .y_label_formatter(&|v| tick(*v, a.log_y))
                 .label_style(("sans-serif", 15))
                 .axis_desc_style(("sans-serif", 18))
                 .draw()
                 .map_err(|e| e.to_string())?;
-            for (k, s) in series.iter().enumerate() {
-                let color = Palette99::pick(k).to_rgba();
+            for (n, s) in series.iter().enumerate() {
+                let color = Palette99::pick(n).to_rgba();
+                let pts: Vec<(f64, f64)> = s.xy(k, a.log_y).collect();
+                if pts.is_empty() {
+                    continue;
+                }
+                if s.curve {
+                    chart
+                        .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                        .map_err(|e| e.to_string())?
+                        .label(&s.label)
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                    continue;
+                }
+                // Error bars: a vertical line from y − e to y + e (clipped to positive values on
+                // a log axis).
+                let bars = s.points.iter().filter(|p| ok(p.y[k], a.log_y) && p.err[k].is_finite() && p.err[k] > 0.0).map(|p| {
+                    let lo = if a.log_y && p.y[k] - p.err[k] <= 0.0 { y0 } else { p.y[k] - p.err[k] };
+                    PathElement::new(vec![(p.x, lo.max(y0)), (p.x, (p.y[k] + p.err[k]).min(y1))], color.stroke_width(2))
+                });
+                chart.draw_series(bars).map_err(|e| e.to_string())?;
                 chart
-                    .draw_series(s.points.iter().map(|p| Circle::new(*p, 4, color.filled())))
+                    .draw_series(pts.iter().map(|p| Circle::new(*p, 4, color.filled())))
                     .map_err(|e| e.to_string())?
                     .label(&s.label)
                     .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
                 if a.join {
-                    chart.draw_series(LineSeries::new(s.points.iter().copied(), color.stroke_width(1))).map_err(|e| e.to_string())?;
+                    chart.draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(1))).map_err(|e| e.to_string())?;
                 }
-                if !s.fit.is_empty() {
-                    chart.draw_series(LineSeries::new(s.fit.iter().copied(), BLACK.stroke_width(2))).map_err(|e| e.to_string())?;
+                let fit: Vec<(f64, f64)> = s.points.iter().filter(|p| k == 0 && ok(p.fit, a.log_y)).map(|p| (p.x, p.fit)).collect();
+                if !fit.is_empty() {
+                    chart.draw_series(LineSeries::new(fit, BLACK.stroke_width(2))).map_err(|e| e.to_string())?;
                 }
             }
             // Reference power laws through the geometric middle of the data.
             let (xm, ym) = ((x0 * x1).sqrt(), (y0 * y1).sqrt());
-            for (k, slope) in a.slopes.iter().enumerate() {
+            for (n, slope) in a.slopes.iter().enumerate() {
                 let f = |x: f64| ym * (x / xm).powf(*slope);
                 let pts: Vec<(f64, f64)> = (0..=50)
                     .map(|i| x0 * (x1 / x0).powf(i as f64 / 50.0))
                     .map(|x| (x, f(x)))
                     .filter(|p| p.1 >= y0 && p.1 <= y1)
                     .collect();
-                let style = if k % 2 == 0 { BLACK.stroke_width(2) } else { RGBColor(90, 90, 90).stroke_width(2) };
+                let style = if n % 2 == 0 { BLACK.stroke_width(2) } else { RGBColor(90, 90, 90).stroke_width(2) };
                 chart
                     .draw_series(DashedLineSeries::new(pts, 8, 5, style))
                     .map_err(|e| e.to_string())?
@@ -280,25 +356,77 @@ where
         (false, true) => body!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(|e| e.to_string())?),
         (false, false) => body!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(|e| e.to_string())?),
     }
+    Ok(())
+}
+
+/// All panels, side by side.
+fn draw_panels<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, a: &Lines, series: &[Series]) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    for (k, area) in root.split_evenly((1, a.y.len())).iter().enumerate() {
+        draw_lines(area, a, series, k)?;
+    }
     root.present().map_err(|e| e.to_string())
 }
 
+/// The plotted data, one row per point: series, kind (points or curve), x, each panel's y (and
+/// its error where --err gives one), the fit.
 fn lines(a: &Lines) -> gfmd::Result<()> {
+    if a.inputs.is_empty() && a.curves.is_empty() {
+        return Err(Error::input("give at least one --input or --curve"));
+    }
     let mut series = Vec::new();
     for spec in &a.inputs {
-        series.extend(read_series(a, spec)?);
+        series.extend(read_series(a, spec, false)?);
     }
-    let mut csv = format!("series,{},{}{}\n", a.x, a.y, a.fit.as_ref().map_or(String::new(), |f| format!(",{f}")));
-    for s in &series {
-        for (i, p) in s.points.iter().enumerate() {
-            let fit = if a.fit.is_some() { format!(",{:e}", s.fit.get(i).map_or(f64::NAN, |f| f.1)) } else { String::new() };
-            let _ = writeln!(csv, "{},{:e},{:e}{}", s.label, p.0, p.1, fit);
+    for spec in &a.curves {
+        for mut s in read_series(a, spec, true)? {
+            // A curve is a function of x: drawn in x order whatever the table's row order.
+            s.points.sort_by(|p, q| p.x.total_cmp(&q.x));
+            series.push(s);
         }
     }
+    if (0..a.y.len()).all(|k| series.iter().all(|s| s.xy(k, a.log_y).next().is_none())) {
+        return Err(Error::input(format!("nothing to plot: no row has a drawable {} and {}", a.x, a.y.join(" or "))));
+    }
+    // Columns in a fixed order (the map would sort them): y's, then errors, then the fit.
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header = vec!["series".to_string(), "kind".into(), a.x.clone()];
+    for y in &a.y {
+        header.push(y.clone());
+        if a.errors.iter().any(|e| e.split_once('=').map(|p| p.0) == Some(y)) {
+            header.push(format!("{y}_err"));
+        }
+    }
+    if let Some(f) = &a.fit {
+        header.push(f.clone());
+    }
+    let csv_fail = |e: csv::Error| Error::Failed(format!("cannot write the plotted data: {e}"));
+    w.write_record(&header).map_err(csv_fail)?;
+    let cell = |v: f64| if v.is_finite() { format!("{v:e}") } else { String::new() };
+    for s in &series {
+        for p in &s.points {
+            let mut row = vec![s.label.clone(), if s.curve { "curve" } else { "points" }.to_string(), cell(p.x)];
+            for (k, y) in a.y.iter().enumerate() {
+                row.push(cell(p.y[k]));
+                if a.errors.iter().any(|e| e.split_once('=').map(|p| p.0) == Some(y)) {
+                    row.push(cell(p.err[k]));
+                }
+            }
+            if a.fit.is_some() {
+                row.push(cell(p.fit));
+            }
+            w.write_record(&row).map_err(csv_fail)?;
+        }
+    }
+    let csv = String::from_utf8(w.into_inner().map_err(|e| Error::Failed(e.to_string()))?).map_err(|e| Error::Failed(e.to_string()))?;
     let png = with_ext(&a.output, "png");
     let svg = with_ext(&a.output, "svg");
-    draw_lines(BitMapBackend::new(&png, (900, 650)).into_drawing_area(), a, &series).map_err(fail)?;
-    draw_lines(SVGBackend::new(&svg, (900, 650)).into_drawing_area(), a, &series).map_err(fail)?;
+    let size = (900 * a.y.len() as u32, 650);
+    draw_panels(BitMapBackend::new(&png, size).into_drawing_area(), a, &series).map_err(fail)?;
+    draw_panels(SVGBackend::new(&svg, size).into_drawing_area(), a, &series).map_err(fail)?;
     write_text(&a.data.clone().unwrap_or_else(|| with_ext(&a.output, "csv")), &csv)
 }
 

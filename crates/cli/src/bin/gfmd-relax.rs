@@ -29,7 +29,7 @@ enum BoundaryArg {
 ///
 /// Writes RUN/pressure.npy (contact pressure, float64, zero off contact, exactly the mean
 /// pressure asked) and RUN/summary.csv (n, nx, ny, mean_pressure, area_fraction, contact_nodes,
-/// iterations, residual, tol, seconds, solver, ...). Units: those of the surface (lattice units
+/// iterations, residual, tol, seconds, solver, ..., rms_slope ḡ, reduced_pressure p̄/(E'ḡ), kappa). Units: those of the surface (lattice units
 /// a = 1 by default, where E' = 8/3 from λ = μ = 1; for a surface in metres give --modulus and
 /// --pressure in Pa).
 ///
@@ -130,15 +130,17 @@ fn run() -> gfmd::Result<()> {
     for (control, _) in &runs {
         Problem { heights, grid, modulus, control: *control, boundary }.validate().map_err(|e| e.at(&a.surface))?;
     }
+    // ḡ for κ = (A/A0) E' ḡ / p̄ in the summary (none for a flat surface).
+    let rms_slope = gfmd::asperity::SpectralMoments::of_field(&surf).ok().map(|m| m.rms_slope());
     for (control, dir) in runs {
         let problem = Problem { heights, grid, modulus, control, boundary };
-        relax_one(&a, &surf, &problem, solver, &dir)?;
+        relax_one(&a, &surf, &problem, solver, rms_slope, &dir)?;
     }
     Ok(())
 }
 
 /// Solve one problem and write its folder.
-fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, output: &std::path::Path) -> gfmd::Result<()> {
+fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, rms_slope: Option<f64>, output: &std::path::Path) -> gfmd::Result<()> {
     let (grid, modulus, control, boundary) = (problem.grid, problem.modulus, problem.control, problem.boundary);
     std::fs::create_dir_all(output).map_err(|e| Error::io("cannot create output folder", output, e))?;
     let pressure_path = output.join("pressure.npy");
@@ -203,6 +205,7 @@ fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, output: 
         Control::Approach(d) => (Some(d), sol.mean_pressure),
         Control::Pressure(_) => (None, sol.mean_pressure),
     };
+    let reduced_pressure = rms_slope.map(|g| mean_pressure / (modulus * g));
     let summary = csv_table(&[Summary {
         n: grid.nx,
         nx: grid.nx,
@@ -222,6 +225,9 @@ fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, output: 
         operator_applications: sol.operator_applications,
         point_updates: sol.point_updates,
         coarse_applications: sol.cascade_applications,
+        rms_slope,
+        reduced_pressure,
+        kappa: reduced_pressure.filter(|x| *x > 0.0).map(|x| sol.area_fraction / x),
     }])?;
     write_field(&pressure_path, &to_field(sol.pressure)?)?;
     write_text(&output.join("summary.csv"), &summary)?;
@@ -256,6 +262,11 @@ struct Summary {
     operator_applications: usize,
     point_updates: usize,
     coarse_applications: f64,
+    /// ḡ: spectral rms gradient of a periodic surface, forward differences of a free one.
+    rms_slope: Option<f64>,
+    /// p̄ / (E' ḡ), and κ = (A/A0) / that (paper Eq. 3).
+    reduced_pressure: Option<f64>,
+    kappa: Option<f64>,
 }
 
 fn boundary_name(b: Boundary) -> &'static str {

@@ -1,0 +1,105 @@
+//! ensemble-mean: mean and standard error over an ensemble of CSV tables (one per seed).
+
+use clap::Parser;
+use gfmd::field::write_text;
+use gfmd::stats::mean_and_standard_error;
+use gfmd::Error;
+use std::path::PathBuf;
+
+/// Mean and standard error over seeds: reads one table per seed (same columns), groups the rows
+/// of all of them by KEY (given as KEY=FILE, written in a first column named by --key) and the
+/// --by columns (matched as written), and writes one row per group with the key, the --by
+/// columns, `seeds` (rows in the group), and for every --value column V the mean `V`
+/// and its standard error `V_se` (sample standard deviation / √n; empty for one seed). Empty or
+/// non-finite values are left out of that column's mean. Groups keep the order in which they
+/// first appear.
+#[derive(Parser)]
+#[command(name = "ensemble-mean", version, about, long_about)]
+struct Args {
+    /// Tables, one per seed, as FILE or KEY=FILE.
+    #[arg(required = true)]
+    tables: Vec<String>,
+    /// Name of the column that holds the KEY of KEY=FILE.
+    #[arg(long, default_value = "key")]
+    key: String,
+    /// Columns that identify a row across seeds (e.g. a bin's centre).
+    #[arg(long = "by", value_delimiter = ',')]
+    by: Vec<String>,
+    /// Columns to average.
+    #[arg(long = "value", required = true, value_delimiter = ',')]
+    values: Vec<String>,
+    /// Output CSV ('-' for standard output).
+    #[arg(short, long, default_value = "-")]
+    output: PathBuf,
+}
+
+struct Group {
+    key: Vec<String>,
+    rows: usize,
+    values: Vec<Vec<f64>>,
+}
+
+fn main() -> std::process::ExitCode {
+    gfmd_cli::run("ensemble-mean", || {
+        let a = Args::parse();
+        let mut groups: Vec<Group> = Vec::new();
+        let keyed = a.tables.iter().any(|t| t.contains('='));
+        for spec in &a.tables {
+            let (key, path) = match spec.split_once('=') {
+                Some((k, f)) => (k.to_string(), std::path::Path::new(f)),
+                None if keyed => return Err(Error::input(format!("give every table as KEY=FILE or none: '{spec}' has no key"))),
+                None => (String::new(), std::path::Path::new(spec.as_str())),
+            };
+            let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::input_at(format!("cannot read CSV: {e}"), path))?;
+            let headers = rdr.headers().map_err(|e| Error::input_at(e.to_string(), path))?.clone();
+            let col = |name: &String| headers.iter().position(|h| h == name).ok_or_else(|| Error::input_at(format!("no column '{name}'"), path));
+            let by = a.by.iter().map(col).collect::<gfmd::Result<Vec<_>>>()?;
+            let values = a.values.iter().map(col).collect::<gfmd::Result<Vec<_>>>()?;
+            for rec in rdr.records() {
+                let rec = rec.map_err(|e| Error::input_at(e.to_string(), path))?;
+                let key: Vec<String> =
+                    std::iter::once(key.clone()).chain(by.iter().map(|&i| rec.get(i).unwrap_or("").trim().to_string())).collect();
+                let k = match groups.iter().position(|g| g.key == key) {
+                    Some(k) => k,
+                    None => {
+                        groups.push(Group { key, rows: 0, values: vec![Vec::new(); values.len()] });
+                        groups.len() - 1
+                    }
+                };
+                groups[k].rows += 1;
+                for (slot, &i) in values.iter().enumerate() {
+                    if let Some(v) = rec.get(i).and_then(|v| v.trim().parse::<f64>().ok()).filter(|v| v.is_finite()) {
+                        groups[k].values[slot].push(v);
+                    }
+                }
+            }
+        }
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let mut header: Vec<String> = if keyed { vec![a.key.clone()] } else { Vec::new() };
+        header.extend(a.by.iter().cloned());
+        header.push("seeds".into());
+        for v in &a.values {
+            header.push(v.clone());
+            header.push(format!("{v}_se"));
+        }
+        let fail = |e: csv::Error| Error::Failed(format!("cannot write a CSV row: {e}"));
+        w.write_record(&header).map_err(fail)?;
+        for g in &groups {
+            let mut row: Vec<String> = g.key.iter().skip(if keyed { 0 } else { 1 }).cloned().collect();
+            row.push(g.rows.to_string());
+            for v in &g.values {
+                let (mean, se) = mean_and_standard_error(v);
+                row.push(mean.map_or(String::new(), |m| m.to_string()));
+                row.push(se.map_or(String::new(), |s| s.to_string()));
+            }
+            w.write_record(&row).map_err(fail)?;
+        }
+        let bytes = w.into_inner().map_err(|e| Error::Failed(format!("cannot write a CSV table: {e}")))?;
+        if a.output.as_os_str() == "-" {
+            use std::io::Write;
+            std::io::stdout().write_all(&bytes).map_err(|e| Error::io("cannot write", std::path::Path::new("-"), e))
+        } else {
+            write_text(&a.output, &String::from_utf8_lossy(&bytes))
+        }
+    })
+}
