@@ -393,3 +393,442 @@ fn plot_figure_panels_errors_and_curves() {
     let o = run(tool("plot-figure").args(["lines", "--input"]).arg(format!("d={}", pts.display())).args(["--x", "x", "--y", "a", "--err", "c=a_se", "-o"]).arg(d.join("g")));
     assert_refused(&o, 2);
 }
+
+/// Issue 12: sizes from headers and arguments are checked before anything is allocated.
+#[test]
+fn hostile_sizes_are_refused_before_allocating() {
+    let d = tmp("sizes");
+    // A header that claims 1e6 x 1e6 float64 in front of 800 bytes.
+    let mut b = npy_f64(&[1.0; 100], 10, 10);
+    let text = String::from_utf8_lossy(&b[10..]).replace("(10, 10)", "(1000000, 1000000)");
+    let header_len = b.len() - 10 - 800;
+    let mut header = text[..header_len].trim_end().to_string();
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(' ');
+    }
+    header.push('\n');
+    b.truncate(8);
+    b.extend((header.len() as u16).to_le_bytes());
+    b.extend(header.as_bytes());
+    b.extend(std::iter::repeat(0u8).take(800));
+    let liar = d.join("liar.npy");
+    std::fs::write(&liar, &b).unwrap();
+    for t in ["surface-stats", "asperity-model", "hk-label"] {
+        let mut c = tool(t);
+        c.arg(&liar);
+        if t == "asperity-model" {
+            c.args(["--pressure", "0.01"]);
+        }
+        if t == "hk-label" {
+            c.args(["-o"]).arg(d.join("l.npy"));
+        }
+        let o = run(&mut c);
+        assert_refused(&o, 2);
+        assert!(String::from_utf8_lossy(&o.stderr).contains("only 800 bytes of data follow"), "{t}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+    // A label map with one label 4294967295 (a 309 GB table if allocated by label value).
+    let labels = d.join("labels.npy");
+    let mut b = b"\x93NUMPY\x01\x00".to_vec();
+    let mut header = "{'descr': '<u4', 'fortran_order': False, 'shape': (2, 2), }".to_string();
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(' ');
+    }
+    header.push('\n');
+    b.extend((header.len() as u16).to_le_bytes());
+    b.extend(header.as_bytes());
+    for v in [0u32, u32::MAX, 7, u32::MAX] {
+        b.extend(v.to_le_bytes());
+    }
+    std::fs::write(&labels, &b).unwrap();
+    let p = d.join("p.npy");
+    std::fs::write(&p, npy_f64(&[0.0, 1.0, 2.0, 3.0], 2, 2)).unwrap();
+    let table = d.join("c.csv");
+    let o = run(tool("cluster-stats").arg(&labels).arg(&p).arg("-o").arg(&table));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = csv_rows(&table);
+    assert_eq!(rows.len(), 2);
+    assert_eq!((rows[0]["cluster"].as_str(), rows[1]["cluster"].as_str()), ("7", "4294967295"));
+    assert_eq!(rows[1]["nodes"], "2");
+    // Arguments that would need more memory than any machine has, or overflow.
+    let s = d.join("s.npy");
+    surface(&s, "64", "8");
+    let cases: Vec<(&str, Vec<String>)> = vec![
+        ("gen-surface", vec!["--n".into(), "65536".into(), "--qs".into(), "8".into(), "--hurst".into(), "0.3".into(), "--rms-slope".into(), "0.031".into(), "-o".into(), d.join("g.npy").display().to_string()]),
+        ("gen-surface", vec!["--n".into(), "4611686018427387904".into(), "--qs".into(), "8".into(), "--hurst".into(), "0.3".into(), "--rms-slope".into(), "0.031".into(), "-o".into(), d.join("g.npy").display().to_string()]),
+        ("import-surface", vec![s.display().to_string(), "--pixel-size".into(), "1".into(), "--unit".into(), "um".into(), "--resample".into(), "1000000".into(), "-o".into(), d.join("r.npy").display().to_string()]),
+        ("gfmd-study", vec!["stability".into(), "--n".into(), "1048576".into(), "-o".into(), d.join("st.csv").display().to_string()]),
+        ("cluster-stats", vec![labels.display().to_string(), p.display().to_string(), "--bins".into(), "4000000000".into(), "--pressure-dist".into(), d.join("pd.csv").display().to_string()]),
+        ("gfmd-bench", vec!["--n".into(), "0".into()]),
+        ("gfmd-bench", vec!["--repeat".into(), "0".into()]),
+    ];
+    for (t, args) in cases {
+        let o = run(tool(t).args(&args));
+        assert_refused(&o, 2);
+        let err = String::from_utf8_lossy(&o.stderr);
+        if args.iter().any(|a| a == "65536" || a == "1000000" || a == "1048576") {
+            assert!(err.contains("of memory"), "{t} {args:?}: {err}");
+        }
+    }
+    assert!(std::fs::read_dir(&d).unwrap().flatten().all(|e| !e.file_name().to_string_lossy().contains(".tmp")));
+}
+
+fn file_type(p: &Path) -> std::fs::FileType {
+    std::fs::symlink_metadata(p).unwrap().file_type()
+}
+
+/// Issue 12: an output that is a FIFO or a device is written through, a symlink keeps pointing
+/// at its (replaced) target, a directory is refused.
+#[test]
+fn outputs_that_are_not_regular_files_are_respected() {
+    use std::os::unix::fs::FileTypeExt;
+    let d = tmp("special");
+    let s = d.join("s.npy");
+    surface(&s, "64", "8");
+    let model = |out: &Path| run(tool("asperity-model").arg(&s).args(["--pressure", "0.004", "-o"]).arg(out));
+    // FIFO: a reader takes what is written; the FIFO is still a FIFO.
+    let fifo = d.join("fifo.csv");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
+    };
+    let o = model(&fifo);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(reader.join().unwrap().starts_with("model,mean_pressure,area_fraction,kappa"));
+    assert!(file_type(&fifo).is_fifo());
+    // Symlinks, to a file and dangling: the link stays, the target gets the table.
+    let target = d.join("target.csv");
+    std::fs::write(&target, "old").unwrap();
+    let link = d.join("link.csv");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    assert!(model(&link).status.success());
+    assert!(file_type(&link).is_symlink());
+    assert!(std::fs::read_to_string(&target).unwrap().starts_with("model,"));
+    let dangling = d.join("dangling.csv");
+    std::os::unix::fs::symlink("made-by-the-tool.csv", &dangling).unwrap();
+    assert!(model(&dangling).status.success());
+    assert!(file_type(&dangling).is_symlink() && d.join("made-by-the-tool.csv").exists());
+    // A character device made here (only where mknod is allowed: as root).
+    let null = d.join("null");
+    if Command::new("mknod").arg(&null).args(["c", "1", "3"]).status().is_ok_and(|s| s.success()) {
+        assert!(model(&null).status.success());
+        assert!(file_type(&null).is_char_device(), "the device node was replaced");
+        let labels = run(tool("hk-label").arg(&s).arg("-o").arg(&null));
+        assert!(labels.status.success(), "{}", String::from_utf8_lossy(&labels.stderr));
+        assert!(file_type(&null).is_char_device());
+    }
+    // A directory is refused, and nothing is written into it.
+    let dir = d.join("dir.csv");
+    std::fs::create_dir(&dir).unwrap();
+    assert_refused(&model(&dir), 2);
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+    // And no output is written over an input.
+    let labels = d.join("l.npy");
+    assert!(run(tool("hk-label").arg(&s).arg("-o").arg(&labels)).status.success());
+    let before = std::fs::read(&s).unwrap();
+    for (t, args) in [
+        ("cluster-stats", vec![labels.clone().into_os_string(), s.clone().into(), "-o".into(), s.clone().into()]),
+        ("hk-label", vec![s.clone().into(), "-o".into(), s.clone().into()]),
+        ("surface-stats", vec![s.clone().into(), "--psd".into(), s.clone().into()]),
+    ] {
+        assert_refused(&run(tool(t).args(&args)), 2);
+    }
+    assert_eq!(before, std::fs::read(&s).unwrap());
+}
+
+/// Issue 12: the files of one result are written together or not at all.
+#[test]
+fn multi_file_outputs_commit_together() {
+    let d = tmp("commit");
+    // gen-surface writes s.npy and s.json: with s.json a folder, neither appears.
+    std::fs::create_dir(d.join("s.json")).unwrap();
+    let o = run(tool("gen-surface").args(["--n", "64", "--hurst", "0.3", "--qs", "8", "--rms-slope", "0.031", "-o"]).arg(d.join("s.npy")));
+    assert_refused(&o, 2);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("directory"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!d.join("s.npy").exists());
+    // gfmd-relax with RUN/summary.csv a folder: refused before the solve, nothing written.
+    let s = d.join("t.npy");
+    surface(&s, "64", "8");
+    let r = d.join("run");
+    std::fs::create_dir_all(r.join("summary.csv")).unwrap();
+    let o = run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.004", "-q", "--fields", "gap", "-o"]).arg(&r));
+    assert_refused(&o, 2);
+    let left: Vec<String> = std::fs::read_dir(&r).unwrap().flatten().map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(left, ["summary.csv"], "{left:?}");
+    // plot-figure draws into temporaries: a failed draw (missing folder) leaves nothing.
+    let table = d.join("t.csv");
+    std::fs::write(&table, "x,y\n1,2\n2,3\n").unwrap();
+    let o = run(tool("plot-figure").args(["lines", "--input"]).arg(format!("a={}", table.display())).args(["--x", "x", "--y", "y", "-o"]).arg(d.join("missing/f")));
+    assert_refused(&o, 2);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("Os {"), "a raw debug error: {}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// Issue 12: an interrupt removes the temporaries; a result is either whole or absent.
+#[test]
+fn interrupts_leave_no_temporaries() {
+    let d = tmp("interrupt");
+    for (k, delay_ms) in [40u64, 120, 250, 400, 600, 900].into_iter().enumerate() {
+        let out = d.join(format!("s{k}.npy"));
+        let mut child = tool("gen-surface").args(["--n", "2048", "--hurst", "0.3", "--qs", "64", "--rms-slope", "0.031", "-o"]).arg(&out).spawn().unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        unsafe {
+            libc::kill(child.id() as i32, libc::SIGINT);
+        }
+        let status = child.wait().unwrap();
+        assert!(matches!(status.code(), Some(0) | Some(130)), "after {delay_ms} ms: {status:?}");
+        let (npy, json) = (out.exists(), out.with_extension("json").exists());
+        assert_eq!(npy, json, "after {delay_ms} ms: the field and its sidecar must land together");
+        // A signal after the renames finds the result in place; then it is whole.
+        if npy {
+            let o = run(tool("surface-stats").arg(&out));
+            assert!(o.status.success(), "after {delay_ms} ms ({status:?}): {}", String::from_utf8_lossy(&o.stderr));
+        }
+    }
+    let temps: Vec<_> = std::fs::read_dir(&d).unwrap().flatten().filter(|e| e.file_name().to_string_lossy().contains(".tmp")).collect();
+    assert!(temps.is_empty(), "temporaries left: {temps:?}");
+}
+
+/// Issue 12: values that cannot be right get a message and exit 2 instead of a result.
+#[test]
+fn bad_values_are_refused() {
+    let d = tmp("values");
+    let s = d.join("s.npy");
+    surface(&s, "128", "16");
+    let r = d.join("r");
+    assert!(run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.004", "-q", "-o"]).arg(&r)).status.success());
+    let labels = d.join("l.npy");
+    assert!(run(tool("hk-label").arg(r.join("pressure.npy")).arg("-o").arg(&labels)).status.success());
+    let table = d.join("c.csv");
+    assert!(run(tool("cluster-stats").arg(&labels).arg(r.join("pressure.npy")).arg("-o").arg(&table)).status.success());
+    let good = std::fs::read_to_string(&table).unwrap();
+    let mut lines: Vec<String> = good.lines().map(String::from).collect();
+    let hostile = |row: &str| {
+        let mut l = lines.clone();
+        l[1] = row.to_string();
+        l.join("\n") + "\n"
+    };
+    let n_cols = lines[0].split(',').count();
+    let row = |area: &str, load: &str| {
+        let mut f: Vec<String> = lines[1].split(',').map(String::from).collect();
+        f[2] = area.into();
+        f[3] = load.into();
+        assert_eq!(f.len(), n_cols);
+        f.join(",")
+    };
+    for (area, load) in [("-3", "0.1"), ("inf", "0.1"), ("NaN", "0.1"), ("3", "-1")] {
+        let bad = d.join("bad.csv");
+        std::fs::write(&bad, hostile(&row(area, load))).unwrap();
+        let o = run(tool("hertz-fraction").arg(&bad).args(["--min-clusters", "2"]));
+        assert_refused(&o, 2);
+        assert!(String::from_utf8_lossy(&o.stderr).contains("row 2"), "{area},{load}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+    lines.truncate(lines.len());
+    assert_refused(&run(tool("hertz-fraction").arg(&table).args(["--a-real", "10", "--min-clusters", "2"])), 2);
+    for rr in ["0", "-4", "nan"] {
+        assert_refused(&run(tool("hertz-fraction").arg(&table).args(["--roughness-ratio", rr])), 2);
+    }
+    // cluster-stats: a band that cannot normalise.
+    for (ql, qs) in [("0", "16"), ("16", "4"), ("1", "inf")] {
+        let o = run(tool("cluster-stats").arg(&labels).arg(r.join("pressure.npy")).args(["--ql", ql, "--qs", qs, "--load-area"]).arg(d.join("la.csv")));
+        assert_refused(&o, 2);
+    }
+    // import-surface: a crop whose end overflows, decimal commas, a truncated matrix.
+    let m = d.join("m.txt");
+    std::fs::write(&m, "1 2 3\n4 5 6\n7 8 9\n").unwrap();
+    let imp = |file: &Path, extra: &[&str]| run(tool("import-surface").arg(file).args(["--pixel-size", "1", "--unit", "um"]).args(extra).arg("-o").arg(d.join("i.npy")));
+    assert_refused(&imp(&m, &["--crop", "18446744073709551615,0,10,10"]), 2);
+    assert!(imp(&m, &["--crop", "0,0,2,2"]).status.success(), "the comma form of --crop is accepted");
+    assert!(imp(&m, &["--crop", "0", "0", "2", "2"]).status.success());
+    let comma = d.join("comma.txt");
+    std::fs::write(&comma, "1,5 2,5\n3,5 4,5\n").unwrap();
+    let o = imp(&comma, &[]);
+    assert_refused(&o, 2);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("decimal commas"));
+    let cut = d.join("cut.txt");
+    std::fs::write(&cut, "1 2 3\n4 5 6\n7 8").unwrap();
+    assert_refused(&imp(&cut, &[]), 2);
+    // plot-figure: a slope that is not a number, a map of zero pixels.
+    let t = d.join("t.csv");
+    std::fs::write(&t, "x,y\n1,2\n2,3\n").unwrap();
+    assert_refused(&run(tool("plot-figure").args(["lines", "--input"]).arg(format!("a={}", t.display())).args(["--x", "x", "--y", "y", "--slope", "NaN", "-o"]).arg(d.join("f"))), 2);
+    assert_refused(&run(tool("plot-figure").args(["map", "--heights"]).arg(&s).arg("--labels").arg(&labels).args(["--pixels", "0", "-o"]).arg(d.join("f"))), 2);
+    assert!(!d.join("f.png").exists() && !d.join("i.npy.tmp").exists());
+}
+
+/// Issue 12: usage errors carry the tool's prefix, negative numbers reach the tool, a failed
+/// write to standard output is a failed run (exit 1) in every tool.
+#[test]
+fn messages_and_exit_codes_are_uniform() {
+    let d = tmp("messages");
+    let s = d.join("s.npy");
+    surface(&s, "64", "8");
+    let o = run(tool("gfmd-relax").arg(&s).arg("--bogus"));
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.starts_with("gfmd-relax: error: unexpected argument '--bogus'"), "{err}");
+    let o = run(tool("gfmd-relax").arg(&s).args(["--pressure", "-0.002", "-o"]).arg(d.join("r")));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_refused(&o, 2);
+    assert!(err.contains("positive") && !err.contains("-- -0.002"), "{err}");
+    for (t, args) in [
+        ("surface-stats", vec![s.display().to_string()]),
+        ("asperity-model", vec![s.display().to_string(), "--pressure".into(), "0.01".into()]),
+        ("hk-label", vec![s.display().to_string(), "-o".into(), "-".into()]),
+        ("import-surface", vec!["--formats".into()]),
+    ] {
+        let cmd = format!("{} {} > /dev/full", tool(t).get_program().to_string_lossy(), args.join(" "));
+        let o = run(Command::new("bash").arg("-c").arg(&cmd));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{cmd}: {err}");
+        assert!(err.contains(&format!("{t}: error:")) && !err.contains("panicked"), "{cmd}: {err}");
+    }
+    // A named pipe (process substitution) is read once, not rewound.
+    let cmd = format!("{} <(cat {})", tool("surface-stats").get_program().to_string_lossy(), s.display());
+    let o = run(Command::new("bash").arg("-c").arg(&cmd));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("nx,ny,dx,dy,unit,periodic,rms_height"));
+}
+
+const TOOLS: [&str; 12] = [
+    "gen-surface", "surface-stats", "gfmd-relax", "hk-label", "cluster-stats", "hertz-fraction", "import-surface",
+    "gfmd-study", "gfmd-bench", "asperity-model", "ensemble-mean", "plot-figure",
+];
+
+/// Issue 12: every option of every tool says what it is in --help.
+#[test]
+fn every_option_is_described_in_help() {
+    let mut missing = Vec::new();
+    let commands: Vec<Vec<&str>> = TOOLS
+        .iter()
+        .flat_map(|t| match *t {
+            "gfmd-study" => vec![vec![*t, "error-vs-time"], vec![*t, "stability"]],
+            "plot-figure" => vec![vec![*t, "lines"], vec![*t, "map"]],
+            _ => vec![vec![*t]],
+        })
+        .collect();
+    for cmd in commands {
+        let o = run(tool(cmd[0]).args(&cmd[1..]).arg("--help"));
+        let text = String::from_utf8_lossy(&o.stdout).into_owned();
+        let lines: Vec<&str> = text.lines().collect();
+        for (i, l) in lines.iter().enumerate() {
+            let indent = l.len() - l.trim_start().len();
+            let t = l.trim_start();
+            if !(2..=6).contains(&indent) || !(t.starts_with('-') || t.starts_with('<') || t.starts_with('[')) || t.contains("--help") || t.contains("--version") {
+                continue;
+            }
+            // The description: after two spaces on the same line, or on the next, indented line;
+            // a bare "[default: …]" does not count.
+            let same = t.split_once("  ").map(|(_, r)| r.trim()).unwrap_or("");
+            let next = lines.get(i + 1).filter(|n| n.starts_with("          ")).map(|n| n.trim()).unwrap_or("");
+            let desc = if same.is_empty() { next } else { same };
+            if desc.is_empty() || desc.starts_with("[default") || desc.starts_with("[possible") {
+                missing.push(format!("{}: {}", cmd.join(" "), t));
+            }
+        }
+        assert!(text.contains("Usage:"), "{cmd:?}");
+    }
+    assert!(missing.is_empty(), "options without a description:\n{}", missing.join("\n"));
+}
+
+/// Issue 12: random command lines never make a tool panic or abort (a fuzz over the arguments:
+/// flags of every tool, numbers at the edges, files that are not what they claim).
+#[test]
+fn fuzz_command_lines() {
+    use rand::{Rng, SeedableRng};
+    let d = tmp("fuzz");
+    let s = d.join("s.npy");
+    surface(&s, "32", "4");
+    let empty = d.join("empty.npy");
+    std::fs::write(&empty, b"").unwrap();
+    let text = d.join("t.csv");
+    std::fs::write(&text, "area,load,q,psd,x,y\n1,2,0.1,1,1,1\n-1,nan,0.2,2,2,2\n").unwrap();
+    let values: Vec<String> = [
+        "0", "-1", "1", "2", "3", "1e308", "-1e308", "nan", "inf", "-inf", "1e-320", "18446744073709551616", "4294967295",
+        "0.004", "64", "", ",", "a,b", "1,2,3,4", "-", "bccg", "gfmd", "cg", "fire", "free", "plane", "x",
+    ]
+    .iter()
+    .map(|v| v.to_string())
+    .chain([s.display().to_string(), empty.display().to_string(), text.display().to_string(), d.display().to_string()])
+    .collect();
+    let flags = [
+        "--n", "--nx", "--ny", "--hurst", "--ql", "--qs", "--rms-slope", "--rms-height", "--seed", "--pressure", "--approach",
+        "--solver", "--tol", "--max-iter", "--modulus", "--boundary", "--threshold", "--open", "--count", "--bins",
+        "--pressure-max", "--summary", "--group", "--roughness-ratio", "--min-clusters", "--a-real", "--format", "--crop",
+        "--resample", "--fill", "--detrend", "--pixel-size", "--unit", "--repeat", "--label-n", "--by", "--value", "--x", "--y",
+        "--models", "--pressure-dist", "--step-factor", "--fields", "-o", "--psd",
+    ];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+    let mut runs = 0;
+    for round in 0..16 {
+        for t in TOOLS {
+            let mut args: Vec<String> = Vec::new();
+            if t == "gfmd-study" {
+                args.push(["stability", "error-vs-time"][round % 2].into());
+            }
+            if t == "plot-figure" {
+                args.push(["lines", "map"][round % 2].into());
+            }
+            for _ in 0..rng.random_range(0..6) {
+                if rng.random_bool(0.6) {
+                    args.push(flags[rng.random_range(0..flags.len())].into());
+                }
+                // Relative names land in the fuzz folder (the working directory).
+                args.push(values[rng.random_range(0..values.len())].clone());
+            }
+            // Never a grid large enough to take time: --n, --nx, --ny stay small when given.
+            for i in 0..args.len().saturating_sub(1) {
+                if ["--n", "--nx", "--ny", "--label-n"].contains(&args[i].as_str()) && args[i + 1].parse::<f64>().is_ok_and(|v| v > 64.0) {
+                    args[i + 1] = "16".into();
+                }
+            }
+            let mut child = tool(t).args(&args).current_dir(&d).stdin(std::process::Stdio::null()).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped()).spawn().unwrap();
+            // A combination that starts a real computation is stopped after 5 s (not a failure).
+            let start = std::time::Instant::now();
+            let status = loop {
+                if let Some(st) = child.try_wait().unwrap() {
+                    break Some(st);
+                }
+                if start.elapsed().as_secs() > 5 {
+                    let _ = child.kill();
+                    let _ = child.wait();
+                    break None;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            };
+            let mut err = String::new();
+            use std::io::Read;
+            let _ = child.stderr.take().unwrap().read_to_string(&mut err);
+            if let Some(st) = status {
+                assert!(!err.contains("panicked") && !matches!(st.code(), Some(101) | Some(134)) && st.code().is_some(), "{t} {args:?}: {st:?}\n{err}");
+                if !st.success() {
+                    assert!(err.contains(&format!("{t}: ")), "{t} {args:?}: a message without the tool's name:\n{err}");
+                }
+            }
+            runs += 1;
+        }
+    }
+    assert_eq!(runs, 16 * TOOLS.len());
+}
+
+/// Issue 12: a tolerance at the round-off floor ends as stagnated (exit 1, nothing written) in a
+/// few hundred iterations, not at --max-iter.
+#[test]
+fn stagnation_ends_a_run_early() {
+    let d = tmp("stagnation");
+    let s = d.join("s.npy");
+    surface(&s, "128", "16");
+    for solver in ["bccg", "cg"] {
+        let r = d.join(solver);
+        let o = run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.004", "--tol", "1e-15", "--solver", solver, "-q", "-o"]).arg(&r));
+        let err = String::from_utf8_lossy(&o.stderr);
+        match o.status.code() {
+            Some(0) => assert!(r.join("pressure.npy").exists()),
+            Some(1) => {
+                assert!(err.contains("stagnated") && !r.join("pressure.npy").exists(), "{solver}: {err}");
+                let its: usize = err.split(" after ").nth(1).and_then(|t| t.split(' ').next()).and_then(|t| t.parse().ok()).unwrap();
+                assert!(its < 5000, "{solver}: {its} iterations before stopping");
+            }
+            other => panic!("{solver}: {other:?} {err}"),
+        }
+    }
+}

@@ -7,13 +7,22 @@ use std::process::ExitCode;
 /// code of DESIGN.md (2 bad input, 1 failed run).
 ///
 /// A closed standard output (`tool | head`) ends the tool quietly, as in coreutils: SIGPIPE gets
-/// its default action back (Rust ignores it, and a print would then panic).
+/// its default action back (Rust ignores it, and a print would then panic). An interrupt
+/// removes the temporaries of unfinished outputs.
 pub fn run(tool: &str, body: impl FnOnce() -> gfmd::Result<()>) -> ExitCode {
     #[cfg(unix)]
     // SAFETY: called first thing in main, before any thread exists; SIG_DFL is a valid action.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // SIGINT, SIGTERM, SIGHUP: remove the temporaries of outputs not yet in place, then exit
+    // 130 as a shell does for an interrupted command. Outputs already renamed stay complete.
+    let name = tool.to_string();
+    let _ = ctrlc::set_handler(move || {
+        gfmd::output::remove_temporaries();
+        eprintln!("{name}: interrupted: no output left half-written");
+        std::process::exit(130);
+    });
     match body() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -26,4 +35,63 @@ pub fn run(tool: &str, body: impl FnOnce() -> gfmd::Result<()>) -> ExitCode {
 /// The command line as one string, for provenance records.
 pub fn command_line() -> String {
     std::env::args().collect::<Vec<_>>().join(" ")
+}
+
+/// Parse the command line. Usage errors are printed as `TOOL: error: …` with the usage and exit
+/// 2; `--help` and `--version` print to standard output and exit 0. Negative numbers are taken
+/// as values (`--pressure -0.002` reaches the tool, which says why it refuses it), so clap's
+/// hint to write `-- -0.002`, which these tools do not accept, never appears.
+pub fn parse<T: clap::Parser>() -> T {
+    parse_with::<T>(|c| c)
+}
+
+/// [`parse`], with the command changed first (e.g. a help text made at run time).
+pub fn parse_with<T: clap::Parser>(edit: impl FnOnce(clap::Command) -> clap::Command) -> T {
+    fn negatives(cmd: clap::Command) -> clap::Command {
+        cmd.mut_args(|a| if a.get_action().takes_values() { a.allow_negative_numbers(true) } else { a })
+            .mut_subcommands(negatives)
+    }
+    let cmd = negatives(edit(T::command()));
+    let name = cmd.get_name().to_string();
+    let parsed = cmd.try_get_matches().and_then(|m| T::from_arg_matches(&m));
+    match parsed {
+        Ok(args) => args,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                let _ = e.print();
+                std::process::exit(0);
+            }
+            let text = e.render().to_string();
+            if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                eprint!("{text}");
+                std::process::exit(2);
+            }
+            let mut out = String::new();
+            for line in text.lines().filter(|l| !l.contains("use '-- ")) {
+                if !(line.trim().is_empty() && out.ends_with("\n\n")) {
+                    out.push_str(line);
+                    out.push('\n');
+                }
+            }
+            eprintln!("{name}: {}", out.trim_end());
+            std::process::exit(2);
+        }
+    }
+}
+
+/// Write to standard output; a failure (a full disk, a closed descriptor) is a failed run,
+/// exit 1, in every tool. (A closed pipe ends the tool earlier, through SIGPIPE.)
+pub fn print_bytes(bytes: &[u8]) -> gfmd::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_all(bytes).and_then(|_| out.flush()).map_err(|e| gfmd::Error::Failed(format!("cannot write to standard output: {e}")))
+}
+
+/// `println!` that reports a failed write as an error of the tool instead of panicking.
+#[macro_export]
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::print_bytes(format!("{}\n", format_args!($($arg)*)).as_bytes())?
+    };
 }

@@ -217,6 +217,21 @@ pub struct ClusterInput<'a> {
 pub fn cluster_table(input: &ClusterInput) -> Vec<Cluster> {
     let (nx, ny) = (input.nx, input.ny);
     let k = input.labels.iter().copied().max().unwrap_or(0) as usize;
+    // Labels of hk-label run 1..K with K at most the number of nodes; a map from elsewhere may
+    // use any labels (one of 4294967295): then they are ranked, so memory goes by their count.
+    let ranked: Option<Vec<u32>> = (k > input.labels.len()).then(|| {
+        let mut u: Vec<u32> = input.labels.iter().copied().filter(|l| *l != 0).collect();
+        u.sort_unstable();
+        u.dedup();
+        u
+    });
+    let slot = |l: u32| -> usize {
+        match &ranked {
+            Some(u) => u.binary_search(&l).map_or(0, |r| r + 1),
+            None => l as usize,
+        }
+    };
+    let k = ranked.as_ref().map_or(k, |u| u.len());
     #[derive(Clone, Default)]
     struct Acc {
         nodes: usize,
@@ -232,11 +247,10 @@ pub fn cluster_table(input: &ClusterInput) -> Vec<Cluster> {
     for y in 0..ny {
         for x in 0..nx {
             let i = y * nx + x;
-            let l = input.labels[i] as usize;
-            if l == 0 {
+            if input.labels[i] == 0 {
                 continue;
             }
-            let a = &mut acc[l];
+            let a = &mut acc[slot(input.labels[i])];
             a.nodes += 1;
             let p = input.pressure[i];
             a.load += p;
@@ -284,7 +298,7 @@ pub fn cluster_table(input: &ClusterInput) -> Vec<Cluster> {
                 (a.sx.0 / nf, a.sy.0 / nf)
             };
             Cluster {
-                label: l as u32,
+                label: ranked.as_ref().map_or(l as u32, |u| u[l - 1]),
                 nodes: a.nodes,
                 area: nf * cell,
                 load: a.load * cell,

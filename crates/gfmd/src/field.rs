@@ -4,12 +4,14 @@
 //! place, so an interrupted or failed tool never leaves a half-written output behind.
 
 use crate::error::{Error, Result};
+use crate::output::is_stdio;
+pub use crate::output::{atomic_write, check_writable, Commit};
 use ndarray::Array2;
 use ndarray_npy::{ReadNpyError, ReadNpyExt, WriteNpyExt};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 use std::fs::File;
-use std::io::{BufReader, BufWriter, Read, Seek, SeekFrom, Write};
+use std::io::{BufReader, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 /// Metadata that travels with a field. Unknown keys are kept and passed on.
@@ -123,10 +125,6 @@ pub fn sidecar_path(npy: &Path) -> PathBuf {
     npy.with_extension("json")
 }
 
-fn is_stdio(path: &Path) -> bool {
-    path.as_os_str() == "-"
-}
-
 /// Read the sidecar next to `npy`, or the defaults (lattice units, periodic) when there is none.
 pub fn read_sidecar(npy: &Path) -> Result<Sidecar> {
     if is_stdio(npy) {
@@ -166,17 +164,86 @@ fn check_shape(meta: &Sidecar, ny: usize, nx: usize, npy: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Open an input for reading with rewinds (several dtypes are tried). Standard input, named
+/// pipes and process substitutions cannot seek: they are read once into memory. The size the
+/// .npy header declares is checked against the bytes present before anything is allocated.
 fn open_input(path: &Path) -> Result<Box<dyn ReadSeek>> {
-    if is_stdio(path) {
-        // stdin cannot seek: buffer it so that several dtypes can be tried.
+    let mut r: Box<dyn ReadSeek> = if is_stdio(path) {
         let mut bytes = Vec::new();
-        std::io::stdin()
-            .read_to_end(&mut bytes)
-            .map_err(|e| Error::io("cannot read standard input", path, e))?;
-        return Ok(Box::new(std::io::Cursor::new(bytes)));
+        std::io::stdin().read_to_end(&mut bytes).map_err(|e| Error::io("cannot read standard input", path, e))?;
+        Box::new(std::io::Cursor::new(bytes))
+    } else {
+        let mut file = File::open(path).map_err(|e| Error::io("cannot open", path, e))?;
+        crate::output::note_input(path);
+        let regular = file.metadata().map(|m| m.is_file()).unwrap_or(false);
+        if regular {
+            Box::new(BufReader::new(file))
+        } else {
+            let mut bytes = Vec::new();
+            file.read_to_end(&mut bytes).map_err(|e| Error::io("cannot read", path, e))?;
+            Box::new(std::io::Cursor::new(bytes))
+        }
+    };
+    check_npy_size(&mut r, path)?;
+    r.seek(SeekFrom::Start(0)).map_err(|e| Error::io("cannot rewind", path, e))?;
+    Ok(r)
+}
+
+/// Refuse a .npy whose header declares more data than the file holds (a header claiming
+/// 1e6 x 1e6 in front of 800 bytes would otherwise be allocated before the read fails).
+/// Headers this cannot parse are left to the .npy reader's own messages.
+fn check_npy_size(r: &mut Box<dyn ReadSeek>, path: &Path) -> Result<()> {
+    let total = r.seek(SeekFrom::End(0)).map_err(|e| Error::io("cannot read", path, e))?;
+    r.seek(SeekFrom::Start(0)).map_err(|e| Error::io("cannot rewind", path, e))?;
+    let mut head = vec![0u8; 12];
+    if r.read_exact(&mut head).is_err() || &head[..6] != b"\x93NUMPY" {
+        return Ok(());
     }
-    let file = File::open(path).map_err(|e| Error::io("cannot open", path, e))?;
-    Ok(Box::new(BufReader::new(file)))
+    let (len, start) = match head[6] {
+        1 => (u16::from_le_bytes([head[8], head[9]]) as u64, 10u64),
+        2 | 3 => (u32::from_le_bytes([head[8], head[9], head[10], head[11]]) as u64, 12u64),
+        _ => return Ok(()),
+    };
+    if len > 1 << 20 || start + len > total {
+        return Err(Error::input_at(format!("truncated .npy: its header claims {len} bytes, the file has {total}"), path));
+    }
+    r.seek(SeekFrom::Start(start)).map_err(|e| Error::io("cannot read", path, e))?;
+    let mut text = vec![0u8; len as usize];
+    r.read_exact(&mut text).map_err(|e| Error::io("cannot read", path, e))?;
+    let text = String::from_utf8_lossy(&text);
+    let Some(shape) = npy_shape(&text) else { return Ok(()) };
+    let Some(item) = npy_item_size(&text) else { return Ok(()) };
+    let need = shape.iter().try_fold(item, |acc, &d| acc.checked_mul(d));
+    let have = total - start - len;
+    match need {
+        Some(n) if n <= have => Ok(()),
+        _ => Err(Error::input_at(
+            format!(
+                "truncated or corrupt .npy: its header declares shape {:?} of {item}-byte values ({}), but only {have} bytes of data follow",
+                shape,
+                need.map_or("more than 2^64 bytes".to_string(), |n| format!("{n} bytes")),
+            ),
+            path,
+        )),
+    }
+}
+
+fn npy_shape(header: &str) -> Option<Vec<u64>> {
+    let at = header.find("'shape'")?;
+    let rest = &header[at..];
+    let open = rest.find('(')?;
+    let close = rest[open..].find(')')? + open;
+    rest[open + 1..close].split(',').map(str::trim).filter(|t| !t.is_empty()).map(|t| t.parse::<u64>().ok()).collect()
+}
+
+fn npy_item_size(header: &str) -> Option<u64> {
+    let at = header.find("'descr'")?;
+    let rest = &header[at + 7..];
+    let q = rest.find('\'')?;
+    let descr = &rest[q + 1..];
+    let end = descr.find('\'')?;
+    let digits: String = descr[..end].chars().filter(|c| c.is_ascii_digit()).collect();
+    digits.parse().ok()
 }
 
 trait ReadSeek: Read + Seek {}
@@ -271,79 +338,44 @@ pub fn read_labels(path: &Path) -> Result<(Array2<u32>, Sidecar)> {
     Err(Error::input_at("labels must be an integer .npy array (uint32); this one holds another dtype", path))
 }
 
-/// Write `bytes` produced by `fill` to `path` atomically: a temporary file in the same folder,
-/// flushed, then renamed. On error the temporary file is removed and `path` is untouched.
-pub fn atomic_write(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
-    if is_stdio(path) {
-        let stdout = std::io::stdout();
-        let mut lock = BufWriter::new(stdout.lock());
-        fill(&mut lock)?;
-        return lock.flush().map_err(|e| Error::io("cannot write standard output", path, e));
-    }
-    let tmp = temp_path(path);
-    let result = (|| {
-        let file = File::create(&tmp).map_err(|e| Error::io("cannot create output", path, e))?;
-        let mut w = BufWriter::new(file);
-        fill(&mut w)?;
-        let file = w.into_inner().map_err(|e| Error::io("cannot write output", path, e.into_error()))?;
-        file.sync_all().ok();
-        std::fs::rename(&tmp, path).map_err(|e| Error::io("cannot move output into place", path, e))
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
-
-fn temp_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp{}", std::process::id()))
-}
-
-/// Check before a long computation that `path` can be written, so that the work is not lost
-/// at the end. Leaves nothing behind: the probe file is removed at once.
-pub fn check_writable(path: &Path) -> Result<()> {
+/// Stage an array and its sidecar in `commit` (on standard output, the array alone).
+fn stage_with_sidecar(commit: &mut Commit, path: &Path, meta: &Sidecar, write_npy: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
+    commit.stage(path, write_npy)?;
     if is_stdio(path) {
         return Ok(());
     }
-    let probe = temp_path(path);
-    match File::create(&probe) {
-        Ok(_) => {
-            let _ = std::fs::remove_file(&probe);
-            Ok(())
-        }
-        Err(e) => Err(Error::io("cannot write output", path, e)),
-    }
-}
-
-fn write_sidecar_and(path: &Path, meta: &Sidecar, write_npy: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
-    if is_stdio(path) {
-        return atomic_write(path, write_npy);
-    }
     let side = sidecar_path(path);
     let json = serde_json::to_string_pretty(meta).map_err(|e| Error::Failed(format!("cannot encode sidecar: {e}")))?;
-    atomic_write(path, write_npy)?;
-    atomic_write(&side, |w| w.write_all(json.as_bytes()).map_err(|e| Error::io("cannot write", &side, e)))
+    commit.stage(&side, |w| w.write_all(json.as_bytes()).map_err(|e| Error::io("cannot write", &side, e)))
 }
 
-/// Write a float64 field and its sidecar atomically.
-pub fn write_field(path: &Path, field: &Field) -> Result<()> {
+/// Stage a float64 field and its sidecar in `commit`.
+pub fn stage_field(commit: &mut Commit, path: &Path, field: &Field) -> Result<()> {
     let mut meta = field.meta.clone();
     meta.ny = Some(field.ny());
     meta.nx = Some(field.nx());
-    write_sidecar_and(path, &meta, |w| {
+    stage_with_sidecar(commit, path, &meta, |w| {
         field.data.write_npy(w).map_err(|e| Error::Failed(format!("cannot write {}: {e}", path.display())))
     })
 }
 
-/// Write a uint32 label map and its sidecar atomically.
+/// Write a float64 field and its sidecar, both or neither.
+pub fn write_field(path: &Path, field: &Field) -> Result<()> {
+    let mut commit = Commit::new();
+    stage_field(&mut commit, path, field)?;
+    commit.finish()
+}
+
+/// Write a uint32 label map and its sidecar, both or neither.
 pub fn write_labels(path: &Path, labels: &Array2<u32>, meta: &Sidecar) -> Result<()> {
     let mut meta = meta.clone();
     meta.ny = Some(labels.nrows());
     meta.nx = Some(labels.ncols());
-    write_sidecar_and(path, &meta, |w| {
+    let mut commit = Commit::new();
+    stage_with_sidecar(&mut commit, path, &meta, |w| {
         labels.write_npy(w).map_err(|e| Error::Failed(format!("cannot write {}: {e}", path.display())))
-    })
+    })?;
+    commit.finish()
 }
 
 /// Write CSV text atomically.

@@ -8,6 +8,8 @@
 pub mod error;
 pub mod fft;
 pub mod field;
+pub mod output;
+pub mod memory;
 pub mod stats;
 pub mod surface;
 

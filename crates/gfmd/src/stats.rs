@@ -19,8 +19,19 @@ pub struct Moments {
 }
 
 pub fn moments<'a>(values: impl IntoIterator<Item = &'a f64> + Clone) -> Moments {
+    // Sums of values near f64::MAX overflow: work in units of the largest magnitude.
+    let scale = values.clone().into_iter().filter(|v| v.is_finite()).fold(0.0f64, |m, v| m.max(v.abs()));
+    let scale = if scale > 0.0 { scale } else { 1.0 };
+    let scaled: Vec<f64> = values.into_iter().map(|v| v / scale).collect();
+    let mut m = moments_unscaled(&scaled);
+    m.mean *= scale;
+    m.rms *= scale;
+    m
+}
+
+fn moments_unscaled(values: &[f64]) -> Moments {
     let (mut n, mut undefined, mut sum) = (0usize, 0usize, 0.0);
-    for v in values.clone() {
+    for v in values {
         if v.is_finite() {
             n += 1;
             sum += v;
@@ -33,7 +44,7 @@ pub fn moments<'a>(values: impl IntoIterator<Item = &'a f64> + Clone) -> Moments
     }
     let mean = sum / n as f64;
     let (mut m2, mut m3, mut m4) = (0.0, 0.0, 0.0);
-    for v in values.into_iter().filter(|v| v.is_finite()) {
+    for v in values.iter().filter(|v| v.is_finite()) {
         let d = v - mean;
         let d2 = d * d;
         m2 += d2;
@@ -237,30 +248,73 @@ pub struct SurfaceStats {
     pub rms_slope: f64,
     pub rms_slope_spectral: f64,
     pub rms_slope_fd: f64,
-    pub hurst: f64,
-    pub fit_q_min: f64,
-    pub fit_q_max: f64,
+    /// None when the fit is not meaningful (too few bins, or a value outside [0, 1]: see
+    /// `hurst_warning`).
+    pub hurst: Option<f64>,
+    pub fit_q_min: Option<f64>,
+    pub fit_q_max: Option<f64>,
+    pub hurst_warning: Option<String>,
+}
+
+/// One `surface-stats` row (contract columns first).
+#[derive(serde::Serialize)]
+pub struct SurfaceStatsRow<'a> {
+    pub nx: usize,
+    pub ny: usize,
+    pub dx: f64,
+    pub dy: f64,
+    pub unit: &'a str,
+    pub periodic: bool,
+    pub rms_height: f64,
+    pub mean_height: f64,
+    pub rms_slope: Option<f64>,
+    pub rms_slope_spectral: Option<f64>,
+    pub rms_slope_fd: Option<f64>,
+    pub skewness: f64,
+    pub excess_kurtosis: f64,
+    pub undefined_points: usize,
+    pub hurst: Option<f64>,
+    pub hurst_fit_q_min: Option<f64>,
+    pub hurst_fit_q_max: Option<f64>,
 }
 
 impl SurfaceStats {
-    pub const HEADER: &'static str = "nx,ny,dx,dy,unit,periodic,rms_height,mean_height,rms_slope,rms_slope_spectral,rms_slope_fd,skewness,excess_kurtosis,undefined_points,hurst,hurst_fit_q_min,hurst_fit_q_max";
-
     pub fn compute(field: &Field, psd: Option<&[PsdBin]>) -> SurfaceStats {
         let (nx, ny) = (field.nx(), field.ny());
         let (dx, dy) = (field.meta.dx, field.meta.dy);
         let m = moments(field.data.iter());
-        let h = field.data.as_slice().unwrap_or(&[]);
+        // Slopes in units of the largest height, so that squares of heights near f64::MAX do not
+        // overflow.
+        let scale = field.data.iter().filter(|v| v.is_finite()).fold(0.0f64, |a, v| a.max(v.abs()));
+        let scale = if scale > 0.0 { scale } else { 1.0 };
+        let scaled: Vec<f64> = field.data.iter().map(|v| v / scale).collect();
+        let h = scaled.as_slice();
         let defined = m.undefined == 0;
         let spectral = if defined {
             let fft = Fft2::cached(ny, nx);
             let mut spec = vec![Complex64::new(0.0, 0.0); fft.spectrum_len()];
             fft.forward(h, &mut spec);
-            spectral_mean_square_gradient(&fft, &spec, dx, dy).sqrt()
+            spectral_mean_square_gradient(&fft, &spec, dx, dy).sqrt() * scale
         } else {
             f64::NAN
         };
-        let fd = if field.meta.periodic { rms_slope_fd_periodic(h, nx, ny, dx, dy) } else { rms_slope_fd_open(h, nx, ny, dx, dy) };
-        let (hurst, q0, q1) = psd.and_then(hurst_from_psd).unwrap_or((f64::NAN, f64::NAN, f64::NAN));
+        let fd = scale * if field.meta.periodic { rms_slope_fd_periodic(h, nx, ny, dx, dy) } else { rms_slope_fd_open(h, nx, ny, dx, dy) };
+        // The fit is confined to the band that generated the surface when its provenance says
+        // so: beyond q_s a generated surface holds only rounding noise (a float32 copy, added
+        // noise), whose flat spectrum would drag the slope.
+        let band = crate::field::find_band(&field.meta).map(|(ql, qs)| {
+            let unit = 2.0 * std::f64::consts::PI / (nx as f64 * dx);
+            (ql * unit * (1.0 - 1e-9), qs * unit * (1.0 + 1e-9))
+        });
+        let in_band: Option<Vec<PsdBin>> = psd.map(|bins| bins.iter().filter(|b| band.is_none_or(|(lo, hi)| b.q >= lo && b.q <= hi)).cloned().collect());
+        let fit = in_band.as_deref().and_then(hurst_from_psd);
+        let (mut hurst, mut hurst_warning) = (fit.map(|f| f.0), None);
+        if let Some(h) = hurst.filter(|h| !(-0.05..=1.05).contains(h)) {
+            hurst_warning = Some(format!(
+                "the PSD's log-log slope gives H = {h:.2}, outside [0, 1]: the fitted band likely holds a noise floor or a cut-off; hurst left empty"
+            ));
+            hurst = None;
+        }
         SurfaceStats {
             nx,
             ny,
@@ -273,18 +327,34 @@ impl SurfaceStats {
             rms_slope_spectral: spectral,
             rms_slope_fd: fd,
             hurst,
-            fit_q_min: q0,
-            fit_q_max: q1,
+            fit_q_min: fit.map(|f| f.1),
+            fit_q_max: fit.map(|f| f.2),
+            hurst_warning,
         }
     }
 
-    pub fn csv_row(&self) -> String {
+    pub fn row(&self) -> SurfaceStatsRow<'_> {
         let m = &self.moments;
-        format!(
-            "{},{},{:e},{:e},{},{},{:e},{:e},{:e},{:e},{:e},{:.6},{:.6},{},{:.4},{:e},{:e}",
-            self.nx, self.ny, self.dx, self.dy, self.unit, self.periodic, m.rms, m.mean, self.rms_slope,
-            self.rms_slope_spectral, self.rms_slope_fd, m.skewness, m.excess_kurtosis, m.undefined, self.hurst,
-            self.fit_q_min, self.fit_q_max
-        )
+        let finite = |v: f64| v.is_finite().then_some(v);
+        SurfaceStatsRow {
+            nx: self.nx,
+            ny: self.ny,
+            dx: self.dx,
+            dy: self.dy,
+            unit: &self.unit,
+            periodic: self.periodic,
+            rms_height: m.rms,
+            mean_height: m.mean,
+            rms_slope: finite(self.rms_slope),
+            rms_slope_spectral: finite(self.rms_slope_spectral),
+            rms_slope_fd: finite(self.rms_slope_fd),
+            skewness: m.skewness,
+            excess_kurtosis: m.excess_kurtosis,
+            undefined_points: m.undefined,
+            hurst: self.hurst,
+            hurst_fit_q_min: self.fit_q_min,
+            hurst_fit_q_max: self.fit_q_max,
+        }
     }
+
 }

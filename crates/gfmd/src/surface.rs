@@ -48,6 +48,9 @@ impl SurfaceSpec {
         if n < 4 {
             return Err(Error::input(format!("grid must be at least 4x4, got {}x{}", self.nx, self.ny)));
         }
+        // Noise, its spectrum and the surface: about 40 bytes per node.
+        let nodes = crate::memory::nodes(self.nx, self.ny)?;
+        crate::memory::require(nodes as f64 * 40.0, &format!("a {}x{} surface", self.nx, self.ny))?;
         if !(0.0..=1.0).contains(&self.hurst) {
             return Err(Error::input(format!("Hurst exponent must lie in [0, 1], got {}", self.hurst)));
         }

@@ -4,7 +4,7 @@
 //! The font is embedded (DejaVu Sans, data/), so no system font is needed.
 
 use clap::{Parser, Subcommand};
-use gfmd::field::{read_field, read_labels, write_text};
+use gfmd::field::{read_field, read_labels, Commit};
 use gfmd::Error;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -48,8 +48,10 @@ struct Lines {
     /// Column drawn as a line beside the points of the first panel (a fit).
     #[arg(long)]
     fit: Option<String>,
+    /// Logarithmic x axis (rows with x ≤ 0 are left out).
     #[arg(long)]
     log_x: bool,
+    /// Logarithmic y axes (values ≤ 0 are left out).
     #[arg(long)]
     log_y: bool,
     /// Join the points of a series.
@@ -68,8 +70,10 @@ struct Lines {
     /// Reference power laws y ∝ x^S through the middle of the data (repeat).
     #[arg(long = "slope", allow_hyphen_values = true)]
     slopes: Vec<f64>,
+    /// Title above the first panel.
     #[arg(long, default_value = "")]
     title: String,
+    /// Label of the x axis.
     #[arg(long, default_value = "x")]
     x_label: String,
     /// Label of each panel's y axis, in the order of --y.
@@ -91,17 +95,19 @@ struct Map {
     /// Cluster labels (.npy, uint32) of the same shape.
     #[arg(long)]
     labels: PathBuf,
+    /// Title above the map.
     #[arg(long, default_value = "")]
     title: String,
     /// Largest side of the drawn map, in pixels (the field is subsampled to fit).
     #[arg(long, default_value_t = 512)]
     pixels: usize,
+    /// Output prefix: writes PREFIX.png, PREFIX.svg, PREFIX.csv (x, y, height, contact per drawn cell).
     #[arg(short, long)]
     output: PathBuf,
 }
 
-fn fail(e: impl std::fmt::Display) -> Error {
-    Error::Failed(format!("cannot draw: {e}"))
+fn fail(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Failed(format!("cannot draw {}: {e}", path.display()))
 }
 
 fn with_ext(prefix: &Path, ext: &str) -> PathBuf {
@@ -138,6 +144,7 @@ fn ok(v: f64, log: bool) -> bool {
 fn read_series(a: &Lines, spec: &str, curve: bool) -> gfmd::Result<Vec<Series>> {
     let (label, file) = spec.rsplit_once('=').ok_or_else(|| Error::input(format!("--input and --curve want LABEL=FILE, got '{spec}'")))?;
     let path = Path::new(file);
+    gfmd::output::note_input(path);
     let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::input_at(format!("cannot read CSV: {e}"), path))?;
     let headers = rdr.headers().map_err(|e| Error::input_at(e.to_string(), path))?.clone();
     let find = |name: &str| headers.iter().position(|h| h == name);
@@ -377,6 +384,9 @@ fn lines(a: &Lines) -> gfmd::Result<()> {
     if a.inputs.is_empty() && a.curves.is_empty() {
         return Err(Error::input("give at least one --input or --curve"));
     }
+    if let Some(s) = a.slopes.iter().find(|s| !s.is_finite()) {
+        return Err(Error::input(format!("--slope must be a finite exponent, got {s}")));
+    }
     let mut series = Vec::new();
     for spec in &a.inputs {
         series.extend(read_series(a, spec, false)?);
@@ -422,12 +432,18 @@ fn lines(a: &Lines) -> gfmd::Result<()> {
         }
     }
     let csv = String::from_utf8(w.into_inner().map_err(|e| Error::Failed(e.to_string()))?).map_err(|e| Error::Failed(e.to_string()))?;
-    let png = with_ext(&a.output, "png");
-    let svg = with_ext(&a.output, "svg");
+    // The three files are drawn to temporaries and moved into place together.
+    let mut commit = Commit::new();
     let size = (900 * a.y.len() as u32, 650);
-    draw_panels(BitMapBackend::new(&png, size).into_drawing_area(), a, &series).map_err(fail)?;
-    draw_panels(SVGBackend::new(&svg, size).into_drawing_area(), a, &series).map_err(fail)?;
-    write_text(&a.data.clone().unwrap_or_else(|| with_ext(&a.output, "csv")), &csv)
+    let png = with_ext(&a.output, "png");
+    let tmp = commit.stage_path(&png)?;
+    draw_panels(BitMapBackend::new(&tmp, size).into_drawing_area(), a, &series).map_err(|e| fail(&png, e))?;
+    let svg = with_ext(&a.output, "svg");
+    let tmp = commit.stage_path(&svg)?;
+    draw_panels(SVGBackend::new(&tmp, size).into_drawing_area(), a, &series).map_err(|e| fail(&svg, e))?;
+    let data = a.data.clone().unwrap_or_else(|| with_ext(&a.output, "csv"));
+    commit.stage(&data, |w| w.write_all(csv.as_bytes()).map_err(|e| Error::io("cannot write", &data, e)))?;
+    commit.finish()
 }
 
 fn draw_map<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str, cells: &[(usize, usize, f64, bool)], step: usize, side: (usize, usize), hr: (f64, f64)) -> Result<(), String>
@@ -459,6 +475,9 @@ where
 }
 
 fn map(a: &Map) -> gfmd::Result<()> {
+    if !(16..=8192).contains(&a.pixels) {
+        return Err(Error::input(format!("--pixels must lie in 16 ..= 8192, got {}", a.pixels)));
+    }
     let h = read_field(&a.heights)?;
     let (labels, _) = read_labels(&a.labels)?;
     if labels.dim() != h.data.dim() {
@@ -478,33 +497,36 @@ fn map(a: &Map) -> gfmd::Result<()> {
         (cells, step)
     };
     let hr = (h.data.iter().copied().fold(f64::INFINITY, f64::min), h.data.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    if !(hr.0.is_finite() && hr.1.is_finite()) {
+        return Err(Error::input_at("the heights have undefined or infinite values (fill them first)", &a.heights));
+    }
     let (cells, step) = cells_for(a.pixels);
+    let mut commit = Commit::new();
     let png = with_ext(&a.output, "png");
-    draw_map(BitMapBackend::new(&png, (760, 760)).into_drawing_area(), &a.title, &cells, step, (nx, ny), hr).map_err(fail)?;
+    let tmp = commit.stage_path(&png)?;
+    draw_map(BitMapBackend::new(&tmp, (760, 760)).into_drawing_area(), &a.title, &cells, step, (nx, ny), hr).map_err(|e| fail(&png, e))?;
     // The SVG holds one rectangle per cell: a coarser map keeps it small.
     let (svg_cells, svg_step) = cells_for(a.pixels.min(128));
-    draw_map(SVGBackend::new(&with_ext(&a.output, "svg"), (760, 760)).into_drawing_area(), &a.title, &svg_cells, svg_step, (nx, ny), hr)
-        .map_err(fail)?;
+    let svg = with_ext(&a.output, "svg");
+    let tmp = commit.stage_path(&svg)?;
+    draw_map(SVGBackend::new(&tmp, (760, 760)).into_drawing_area(), &a.title, &svg_cells, svg_step, (nx, ny), hr).map_err(|e| fail(&svg, e))?;
     let mut csv = String::from("x,y,height,contact\n");
     for (x, y, hv, c) in &cells {
         let _ = writeln!(csv, "{x},{y},{hv:e},{}", *c as u8);
     }
-    write_text(&with_ext(&a.output, "csv"), &csv)
+    let data = with_ext(&a.output, "csv");
+    commit.stage(&data, |w| w.write_all(csv.as_bytes()).map_err(|e| Error::io("cannot write", &data, e)))?;
+    commit.finish()
 }
 
 fn main() -> std::process::ExitCode {
-    let args = Args::parse();
-    let result = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
-        .map_err(|_| Error::Failed("the embedded font is unreadable".into()))
-        .and_then(|_| match &args.kind {
+    gfmd_cli::run("plot-figure", || {
+        let args = gfmd_cli::parse::<Args>();
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+            .map_err(|_| Error::Failed("the embedded font is unreadable".into()))?;
+        match &args.kind {
             Kind::Lines(a) => lines(a),
             Kind::Map(a) => map(a),
-        });
-    match result {
-        Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("plot-figure: error: {e}");
-            std::process::ExitCode::from(e.exit_code() as u8)
         }
-    }
+    })
 }

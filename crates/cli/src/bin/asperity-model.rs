@@ -35,7 +35,10 @@ use std::path::{Path, PathBuf};
 /// Columns: model, mean_pressure, area_fraction, kappa, reduced_pressure (p̄/(E'ḡ)),
 /// contacts_per_area and mean_contact_area (gw), separation (gw: flat above the mean plane),
 /// summit_density, summit_radius, summit_height_mean, summit_height_sd, alpha, m0, m2, m4,
-/// rms_slope, modulus. Fields a model does not have are empty.
+/// rms_slope, modulus. Fields a model does not have are empty. Units: pressures and E' in the
+/// modulus' unit; lengths (summit radius, heights, separation) in the field's unit L, areas in
+/// L², densities per area in 1/L²; m0 in L², m2 dimensionless, m4 in 1/L²; A/A0, κ and α
+/// dimensionless.
 #[derive(Parser)]
 #[command(name = "asperity-model", version, about, long_about)]
 struct Args {
@@ -55,6 +58,7 @@ struct Args {
     /// `cluster-stats --pressure-dist` with the same flags.
     #[arg(long)]
     pressure_dist: Option<PathBuf>,
+    /// Bins of --pressure-dist.
     #[arg(long, default_value_t = 50)]
     bins: usize,
     /// Top of the --pressure-dist bins [default: p̄ + 12 E'ḡ/√8 = p̄ + 12√V for each load, beyond which P(p)
@@ -104,6 +108,7 @@ struct DensityRow {
 
 fn moments(input: &Path) -> gfmd::Result<SpectralMoments> {
     if input.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+        gfmd::output::note_input(input);
         let mut rdr = csv::Reader::from_path(input).map_err(|e| Error::input_at(format!("cannot read the PSD table: {e}"), input))?;
         let headers = rdr.headers().map_err(|e| Error::input_at(e.to_string(), input))?.clone();
         let col = |name: &str| {
@@ -129,7 +134,7 @@ fn moments(input: &Path) -> gfmd::Result<SpectralMoments> {
 
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("asperity-model", || {
-        let a = Args::parse();
+        let a = gfmd_cli::parse::<Args>();
         let modulus = a.modulus.unwrap_or(8.0 / 3.0);
         if !(modulus > 0.0 && modulus.is_finite()) {
             return Err(Error::input(format!("--modulus must be positive and finite, got {modulus}")));
@@ -207,8 +212,7 @@ fn main() -> std::process::ExitCode {
         }
         let table = csv_table(&rows)?;
         if a.output.as_os_str() == "-" {
-            use std::io::Write;
-            std::io::stdout().write_all(table.as_bytes()).map_err(|e| Error::io("cannot write", Path::new("-"), e))
+            gfmd_cli::print_bytes(table.as_bytes())
         } else {
             write_text(&a.output, &table)
         }

@@ -28,16 +28,19 @@ struct Args {
     /// normalisation (A_c/A_real and L_c/L times (q_s/q_l)²).
     #[arg(long)]
     load_area: Option<PathBuf>,
+    /// Clusters per group of --load-area (consecutive in area).
     #[arg(long, default_value_t = 10)]
     group: usize,
     /// q_l and q_s for the normalisation [default: from the provenance of the pressure field].
     #[arg(long)]
     ql: Option<f64>,
+    /// q_s of the normalisation (with --ql), mode numbers in units of 2π/L.
     #[arg(long)]
     qs: Option<f64>,
     /// Write P(A_c), logarithmic bins, as a probability density in 1/area.
     #[arg(long)]
     area_dist: Option<PathBuf>,
+    /// Logarithmic bins per decade of area in --area-dist.
     #[arg(long, default_value_t = 5)]
     bins_per_decade: usize,
     /// Write P(h) of contact-node heights (needs --heights), with the Gaussian fit.
@@ -62,7 +65,7 @@ struct Args {
 
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("cluster-stats", || {
-        let a = Args::parse();
+        let a = gfmd_cli::parse::<Args>();
         let (labels, lmeta) = read_labels(&a.labels)?;
         let pressure = read_field(&a.pressure)?;
         pressure.require_finite(&a.pressure)?;
@@ -87,6 +90,10 @@ fn main() -> std::process::ExitCode {
         }
         if a.group == 0 || a.bins == 0 || a.bins_per_decade == 0 {
             return Err(Error::input("--group, --bins and --bins-per-decade must be at least 1"));
+        }
+        // A histogram is a table to read, not a field: ten million bins is far past any use.
+        if a.bins > 10_000_000 || a.bins_per_decade > 10_000_000 {
+            return Err(Error::input(format!("--bins and --bins-per-decade must be at most 10000000, got {} and {}", a.bins, a.bins_per_decade)));
         }
         let (nx, ny) = (pressure.nx(), pressure.ny());
         let lab = labels.as_slice().unwrap_or(&[]);

@@ -41,7 +41,7 @@ struct Group {
 
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("ensemble-mean", || {
-        let a = Args::parse();
+        let a = gfmd_cli::parse::<Args>();
         let mut groups: Vec<Group> = Vec::new();
         let keyed = a.tables.iter().any(|t| t.contains('='));
         for spec in &a.tables {
@@ -50,6 +50,7 @@ fn main() -> std::process::ExitCode {
                 None if keyed => return Err(Error::input(format!("give every table as KEY=FILE or none: '{spec}' has no key"))),
                 None => (String::new(), std::path::Path::new(spec.as_str())),
             };
+            gfmd::output::note_input(path);
             let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::input_at(format!("cannot read CSV: {e}"), path))?;
             let headers = rdr.headers().map_err(|e| Error::input_at(e.to_string(), path))?.clone();
             let col = |name: &String| headers.iter().position(|h| h == name).ok_or_else(|| Error::input_at(format!("no column '{name}'"), path));
@@ -96,8 +97,7 @@ fn main() -> std::process::ExitCode {
         }
         let bytes = w.into_inner().map_err(|e| Error::Failed(format!("cannot write a CSV table: {e}")))?;
         if a.output.as_os_str() == "-" {
-            use std::io::Write;
-            std::io::stdout().write_all(&bytes).map_err(|e| Error::io("cannot write", std::path::Path::new("-"), e))
+            gfmd_cli::print_bytes(&bytes)
         } else {
             write_text(&a.output, &String::from_utf8_lossy(&bytes))
         }

@@ -51,7 +51,7 @@ struct Args {
 
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("gen-surface", || {
-        let a = Args::parse();
+        let a = gfmd_cli::parse::<Args>();
         let nx = a.nx.or(a.n).unwrap_or(0);
         let ny = a.ny.or(a.n).unwrap_or(0);
         let normalisation = match (a.rms_slope, a.rms_height) {

@@ -11,8 +11,11 @@ use gfmd::elastic::{self, Boundary, Grid};
 use gfmd::surface::{generate, Normalisation, SurfaceSpec};
 use std::time::Instant;
 
+/// Timings of the contact solvers and the labeller on this machine, each against the floor of
+/// the FFTs it needs: one Green's function application (forward and inverse real 2D FFT),
+/// timed just before each solve.
 #[derive(Parser)]
-#[command(name = "gfmd-bench", version, about)]
+#[command(name = "gfmd-bench", version, about, long_about)]
 struct Args {
     /// Grid size of the solver benchmark (issue 3: 1024).
     #[arg(long, default_value_t = 1024)]
@@ -33,6 +36,7 @@ struct Args {
     /// and 0.006 (about 5 % and 15 % contact), tol 1e-8.
     #[arg(long)]
     table: bool,
+    /// Largest grid of --table (256², 512², … up to this).
     #[arg(long, default_value_t = 2048)]
     table_max: usize,
 }
@@ -59,7 +63,7 @@ fn application_seconds(n: usize, repeat: usize) -> f64 {
 /// streaming pass per jumping node, listed apart), iterations and seconds of bccg and cg against
 /// the grid, and the time of a solve over the time of the applications it made.
 fn scaling_table(max: usize, repeat: usize) -> gfmd::Result<()> {
-    println!("n,mean_pressure,area_fraction,solver,iterations,applications,coarse_applications,point_updates,seconds,ms_per_iteration,solve_over_its_ffts");
+    gfmd_cli::outln!("n,mean_pressure,area_fraction,solver,iterations,applications,coarse_applications,point_updates,seconds,ms_per_iteration,solve_over_its_ffts");
     let mut n = 256;
     while n <= max {
         let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n / 64) as f64, normalisation: Normalisation::RmsSlope(0.031), seed: 1 };
@@ -75,7 +79,7 @@ fn scaling_table(max: usize, repeat: usize) -> gfmd::Result<()> {
                 let secs = t0.elapsed().as_secs_f64();
                 let its = sol.iterations.max(1) as f64;
                 let fine_equivalent = sol.operator_applications as f64 + sol.cascade_applications;
-                println!(
+                gfmd_cli::outln!(
                     "{n},{load},{:.4},{},{},{},{:.1},{},{secs:.3},{:.2},{:.2}",
                     sol.area_fraction, solver.name(), sol.iterations, sol.operator_applications, sol.cascade_applications,
                     sol.point_updates, secs / its * 1e3, secs / (fine_equivalent * t_app)
@@ -106,7 +110,7 @@ fn best_of<T>(repeat: usize, mut f: impl FnMut() -> T) -> (f64, T) {
 
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("gfmd-bench", || {
-        let a = Args::parse();
+        let a = gfmd_cli::parse::<Args>();
         if a.repeat == 0 || a.n < 8 {
             return Err(gfmd::Error::input("--repeat must be at least 1 and --n at least 8"));
         }
@@ -116,7 +120,7 @@ fn main() -> std::process::ExitCode {
         let n = a.n;
         let grid = Grid { nx: n, ny: n, dx: 1.0, dy: 1.0 };
         let e = 8.0 / 3.0;
-        println!("threads: {}", rayon::current_num_threads());
+        gfmd_cli::outln!("threads: {}", rayon::current_num_threads());
         // Floor: one Green's function application.
         let mut green = elastic::green(grid, e, Boundary::Periodic);
         let input: Vec<f64> = (0..n * n).map(|i| (i as f64 * 0.37).sin()).collect();
@@ -131,7 +135,7 @@ fn main() -> std::process::ExitCode {
             t0.elapsed().as_secs_f64() / reps as f64
         };
         let t_conv = (0..a.repeat).map(|_| time_application()).fold(f64::INFINITY, f64::min);
-        println!("green_apply n={n}: {:.3} ms (one r2c+c2c forward and c2c+c2r inverse)", t_conv * 1e3);
+        gfmd_cli::outln!("green_apply n={n}: {:.3} ms (one r2c+c2c forward and c2c+c2r inverse)", t_conv * 1e3);
 
         // The issue-3 problem: H = 0.3, ql = 1, qs = 16, rms slope 0.031, p = 0.002.
         let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n as f64 / 64.0).max(4.0), normalisation: Normalisation::RmsSlope(0.031), seed: 1 };
@@ -142,7 +146,7 @@ fn main() -> std::process::ExitCode {
         // The floor of an iteration: the applications it made, each timed just before the
         // solve (so a change in the machine's load between rounds does not bias the ratio);
         // the median ratio over the rounds is printed, with the fastest solve.
-        println!("solver,n,iterations,operator_applications,point_updates,seconds,residual,area_fraction,ms_per_iteration,iteration_over_its_ffts,iteration_over_one_application");
+        gfmd_cli::outln!("solver,n,iterations,operator_applications,point_updates,seconds,residual,area_fraction,ms_per_iteration,iteration_over_its_ffts,iteration_over_one_application");
         for solver in solvers {
             let opts = Options { solver, tol: 1e-8, ..Default::default() };
             let rounds = if matches!(solver, Solver::Cg | Solver::Bccg) { a.repeat } else { 1 };
@@ -160,7 +164,7 @@ fn main() -> std::process::ExitCode {
             }
             let Some(sol) = last else { continue };
             let per_it = best / sol.iterations.max(1) as f64;
-            println!(
+            gfmd_cli::outln!(
                 "{},{n},{},{},{},{:.3},{:.2e},{:.5},{:.3},{:.2},{:.2}",
                 solver.name(), sol.iterations, sol.operator_applications, sol.point_updates, best, sol.residual, sol.area_fraction,
                 per_it * 1e3, median(&mut ratios), median(&mut ratios_one)
@@ -169,7 +173,7 @@ fn main() -> std::process::ExitCode {
         if let Some(path) = &a.label_map {
             let f = gfmd::field::read_field(path)?;
             let p = f.data.as_slice().unwrap_or(&[]);
-            time_labellers(p, f.nx(), f.ny(), 0.0, a.repeat, &format!("relaxed pressure {}", path.display()));
+            time_labellers(p, f.nx(), f.ny(), 0.0, a.repeat, &format!("relaxed pressure {}", path.display()))?;
         } else if a.label_n > 0 {
             label_bench(a.label_n, a.repeat)?;
         }
@@ -186,17 +190,18 @@ fn label_bench(n: usize, repeat: usize) -> gfmd::Result<()> {
     let mut sorted = h.clone();
     sorted.sort_by(f64::total_cmp);
     let level = sorted[(0.9 * sorted.len() as f64) as usize];
-    time_labellers(&h, n, n, level, repeat, "bearing-area map at 10 % coverage");
+    time_labellers(&h, n, n, level, repeat, "bearing-area map at 10 % coverage")?;
     Ok(())
 }
 
-fn time_labellers(values: &[f64], nx: usize, ny: usize, threshold: f64, repeat: usize, what: &str) {
+fn time_labellers(values: &[f64], nx: usize, ny: usize, threshold: f64, repeat: usize, what: &str) -> gfmd::Result<()> {
     let (t_hk, (_, k)) = best_of(repeat, || gfmd::clusters::hoshen_kopelman(values, nx, ny, threshold, true));
     let (t_ff, (_, k2)) = best_of(1, || gfmd::clusters::flood_fill(values, nx, ny, threshold, true));
     let nodes = (nx * ny) as f64;
-    println!(
+    gfmd_cli::outln!(
         "labelling {nx}x{ny} {what} ({k} clusters; flood fill {k2}): hoshen_kopelman {:.1} Mnodes/s, flood_fill {:.1} Mnodes/s",
         nodes / t_hk / 1e6,
         nodes / t_ff / 1e6
     );
+    Ok(())
 }

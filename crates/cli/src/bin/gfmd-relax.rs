@@ -3,7 +3,7 @@
 use clap::{Parser, ValueEnum};
 use gfmd::contact::{evaluate, solve, Control, Options, Problem, Solver};
 use gfmd::elastic::{Boundary, Grid};
-use gfmd::field::{check_writable, csv_table, read_field, write_field, write_text, Field};
+use gfmd::field::{check_writable, csv_table, read_field, stage_field, write_text, Commit, Field};
 use gfmd::Error;
 use indicatif::{ProgressBar, ProgressStyle};
 use ndarray::Array2;
@@ -56,9 +56,10 @@ struct Args {
     /// damped dynamics.
     #[arg(long, value_enum, default_value = "bccg")]
     solver: SolverArg,
-    /// Residual to reach.
-    #[arg(long, default_value_t = 1e-8)]
+    /// Residual to reach, in [1e-15, 1).
+    #[arg(long, default_value = "1e-8")]
     tol: f64,
+    /// Iterations after which a run that has not reached --tol fails (exit 1, nothing written).
     #[arg(long, default_value_t = 200_000)]
     max_iter: usize,
     /// Effective modulus E' = E/(1−ν²) [default: 8/3, lattice units].
@@ -86,7 +87,7 @@ fn main() -> std::process::ExitCode {
 }
 
 fn run() -> gfmd::Result<()> {
-    let a = Args::parse();
+    let a = gfmd_cli::parse::<Args>();
     for f in &a.fields {
         if f != "displacement" && f != "gap" {
             return Err(Error::input(format!("unknown field '{f}' in --fields (known: displacement, gap)")));
@@ -144,7 +145,13 @@ fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, rms_slop
     let (grid, modulus, control, boundary) = (problem.grid, problem.modulus, problem.control, problem.boundary);
     std::fs::create_dir_all(output).map_err(|e| Error::io("cannot create output folder", output, e))?;
     let pressure_path = output.join("pressure.npy");
-    check_writable(&pressure_path)?;
+    // Every file of the run, before the solve: a folder in the way is found now, not after it.
+    for name in ["pressure.npy", "pressure.json", "summary.csv"] {
+        check_writable(&output.join(name))?;
+    }
+    for f in &a.fields {
+        check_writable(&output.join(format!("{f}.npy")))?;
+    }
     if let Some(h) = &a.history {
         check_writable(h)?;
     }
@@ -192,13 +199,15 @@ fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, rms_slop
     let to_field = |v: Vec<f64>| -> gfmd::Result<Field> {
         Ok(Field::new(Array2::from_shape_vec(shape, v).map_err(|e| Error::Failed(e.to_string()))?, meta.clone()))
     };
+    // The run's files are staged and moved into place together, or none of them.
+    let mut commit = Commit::new();
     if !a.fields.is_empty() {
         let eval = evaluate(problem, &sol.pressure);
         if a.fields.iter().any(|f| f == "displacement") {
-            write_field(&output.join("displacement.npy"), &to_field(eval.sheet)?)?;
+            stage_field(&mut commit, &output.join("displacement.npy"), &to_field(eval.sheet)?)?;
         }
         if a.fields.iter().any(|f| f == "gap") {
-            write_field(&output.join("gap.npy"), &to_field(eval.gap)?)?;
+            stage_field(&mut commit, &output.join("gap.npy"), &to_field(eval.gap)?)?;
         }
     }
     let (approach, mean_pressure) = match control {
@@ -229,8 +238,10 @@ fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, rms_slop
         reduced_pressure,
         kappa: reduced_pressure.filter(|x| *x > 0.0).map(|x| sol.area_fraction / x),
     }])?;
-    write_field(&pressure_path, &to_field(sol.pressure)?)?;
-    write_text(&output.join("summary.csv"), &summary)?;
+    stage_field(&mut commit, &pressure_path, &to_field(sol.pressure)?)?;
+    let summary_path = output.join("summary.csv");
+    commit.stage(&summary_path, |w| w.write_all(summary.as_bytes()).map_err(|e| Error::io("cannot write", &summary_path, e)))?;
+    commit.finish()?;
     if !a.quiet {
         eprintln!(
             "gfmd-relax: {} converged in {} iterations, {:.3} s: residual {:.2e}, area fraction {:.5}",

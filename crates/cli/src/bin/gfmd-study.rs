@@ -27,21 +27,24 @@ enum Study {
         /// Finest grid of the discretisation study (q_s = 16).
         #[arg(long, default_value_t = 1024)]
         finest: usize,
+        /// The CSV table to write.
         #[arg(short, long)]
         output: PathBuf,
     },
     /// Every stability case with every solver on grids of about N²; the table is printed and
     /// written. Exit 1 if any case fails its check.
     Stability {
+        /// Grid size of the cases (the awkward grids are made from it: N², (N−1)², N×N/4, …).
         #[arg(long, default_value_t = 128)]
         n: usize,
+        /// The CSV table to write.
         #[arg(short, long)]
         output: PathBuf,
     },
 }
 
 fn main() -> std::process::ExitCode {
-    gfmd_cli::run("gfmd-study", || match Args::parse().study {
+    gfmd_cli::run("gfmd-study", || match gfmd_cli::parse::<Args>().study {
         Study::ErrorVsTime { n, finest, output } => {
             let tolerances = [1e-2, 1e-4, 1e-6, 1e-8, 1e-10];
             let mut rows: Vec<ErrorRow> = Vec::new();
@@ -58,7 +61,7 @@ fn main() -> std::process::ExitCode {
             }
             let rows = stability(n, &Solver::ALL)?;
             let text = csv_table(&rows)?;
-            print!("{text}");
+            gfmd_cli::print_bytes(text.as_bytes())?;
             write_text(&output, &text)?;
             let failed = rows.iter().filter(|r| !r.passed).count();
             if failed > 0 {

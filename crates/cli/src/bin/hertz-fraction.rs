@@ -34,16 +34,21 @@ struct Args {
 
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("hertz-fraction", || {
-        let a = Args::parse();
+        let a = gfmd_cli::parse::<Args>();
         if let Some(r) = a.roughness_ratio {
             if !(r.is_finite() && r >= 1.0) {
                 return Err(Error::input(format!("--roughness-ratio is q_s/q_l and must be finite and at least 1, got {r}")));
             }
         }
         let (areas, loads) = read_table(&a.clusters)?;
-        let a_real = a.a_real.unwrap_or_else(|| areas.iter().sum());
-        if !(a_real > 0.0) {
-            return Err(Error::input_at("the real contact area must be positive", &a.clusters));
+        let table_area: f64 = areas.iter().sum();
+        let a_real = a.a_real.unwrap_or(table_area);
+        if !(a_real > 0.0 && a_real.is_finite()) {
+            return Err(Error::input_at("the real contact area must be positive and finite", &a.clusters));
+        }
+        // A_real holds every cluster (and may hold more, e.g. clusters left out of the table).
+        if a_real < table_area * (1.0 - 1e-12) {
+            return Err(Error::input(format!("--a-real {a_real} is smaller than the clusters' total area {table_area}")));
         }
         let fit = hertz_split(&areas, &loads, a_real, a.min_clusters).ok_or_else(|| {
             Error::input_at(
@@ -73,7 +78,7 @@ fn main() -> std::process::ExitCode {
         match &a.output {
             Some(p) if p.as_os_str() != "-" => write_text(p, &text),
             _ => {
-                print!("{text}");
+                gfmd_cli::print_bytes(text.as_bytes())?;
                 Ok(())
             }
         }
@@ -101,6 +106,7 @@ fn read_table(path: &PathBuf) -> gfmd::Result<(Vec<f64>, Vec<f64>)> {
     let reader: Box<dyn std::io::Read> = if path.as_os_str() == "-" {
         Box::new(std::io::stdin())
     } else {
+        gfmd::output::note_input(path);
         Box::new(std::fs::File::open(path).map_err(|e| Error::io("cannot open", path, e))?)
     };
     let mut rdr = csv::Reader::from_reader(reader);
@@ -117,8 +123,17 @@ fn read_table(path: &PathBuf) -> gfmd::Result<(Vec<f64>, Vec<f64>)> {
                 Error::input_at(format!("row {}: '{}' is not a number", line + 2, rec.get(i).unwrap_or("")), path)
             })
         };
-        areas.push(num(ia)?);
-        loads.push(num(il)?);
+        let (area, load) = (num(ia)?, num(il)?);
+        // A cluster has a positive area and a non-negative load; anything else would be dropped
+        // from the fit but kept in A_real.
+        if !(area > 0.0 && area.is_finite() && load >= 0.0 && load.is_finite()) {
+            return Err(Error::input_at(
+                format!("row {}: a cluster needs a positive finite area and a non-negative finite load, got area {area}, load {load}", line + 2),
+                path,
+            ));
+        }
+        areas.push(area);
+        loads.push(load);
     }
     if areas.is_empty() {
         return Err(Error::input_at("the cluster table is empty", path));

@@ -32,7 +32,7 @@ struct Args {
 
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("hk-label", || {
-        let a = Args::parse();
+        let a = gfmd_cli::parse::<Args>();
         if !a.threshold.is_finite() {
             return Err(gfmd::Error::input("--threshold must be finite"));
         }
@@ -58,7 +58,7 @@ fn main() -> std::process::ExitCode {
         if a.count && a.output.as_os_str() == "-" {
             eprintln!("{k}");
         } else if a.count {
-            println!("{k}");
+            gfmd_cli::outln!("{k}");
         }
         Ok(())
     })

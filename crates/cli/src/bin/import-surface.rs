@@ -1,6 +1,6 @@
 //! import-surface: a measured topography file → heights in metres as .npy with a sidecar.
 
-use clap::{CommandFactory, FromArgMatches, Parser, ValueEnum};
+use clap::{Parser, ValueEnum};
 use std::io::Read;
 use gfmd::field::{check_writable, write_field, Field, Sidecar};
 use gfmd::import::prepare::{crop, detrend, fill_harmonic, resample, Trend};
@@ -60,8 +60,8 @@ struct Args {
     /// Remove a least-squares trend.
     #[arg(long, value_enum)]
     detrend: Option<TrendArg>,
-    /// Crop: X0,Y0,WIDTH,HEIGHT in nodes.
-    #[arg(long, value_delimiter = ',', num_args = 4)]
+    /// Crop: X0,Y0,WIDTH,HEIGHT in nodes (or the four separated by spaces).
+    #[arg(long, value_delimiter = ',', num_args = 1..=4)]
     crop: Option<Vec<usize>>,
     /// Resample bilinearly to N (N×N) or NXxNY nodes spanning the same extent.
     #[arg(long)]
@@ -74,9 +74,9 @@ fn main() -> std::process::ExitCode {
 
 fn run() -> gfmd::Result<()> {
     let help = format!("Formats (name, usual extensions, what):\n{}", formats_table());
-    let a = Args::from_arg_matches(&Args::command().after_long_help(help).get_matches()).unwrap_or_else(|e| e.exit());
+    let a = gfmd_cli::parse_with::<Args>(|c| c.after_long_help(help));
     if a.formats {
-        println!("{}", formats_table());
+        gfmd_cli::outln!("{}", formats_table());
         return Ok(());
     }
     let input = a.input.clone().ok_or_else(|| Error::input("give the measured FILE"))?;
@@ -89,9 +89,9 @@ fn run() -> gfmd::Result<()> {
         read(&input, &hints)?
     };
     if a.list {
-        println!("channel,name,nx,ny,dx,dy,unit,format");
+        gfmd_cli::outln!("channel,name,nx,ny,dx,dy,unit,format");
         for (i, c) in measured.channels.iter().enumerate() {
-            println!("{i},{},{},{},{:e},{:e},{},{}", c.name, c.heights.ncols(), c.heights.nrows(), c.dx, c.dy, c.unit, measured.format);
+            gfmd_cli::outln!("{i},{},{},{},{:e},{:e},{},{}", c.name, c.heights.ncols(), c.heights.nrows(), c.dx, c.dy, c.unit, measured.format);
         }
         return Ok(());
     }
@@ -112,6 +112,9 @@ fn run() -> gfmd::Result<()> {
     let ch = &measured.channels[index];
     let (mut h, mut dx, mut dy) = (ch.heights.clone(), ch.dx, ch.dy);
     if let Some(c) = &a.crop {
+        if c.len() != 4 {
+            return Err(Error::input(format!("--crop wants X0,Y0,WIDTH,HEIGHT, got {} values", c.len())));
+        }
         h = crop(&h, c[0], c[1], c[2], c[3])?;
     }
     let undefined = h.iter().filter(|v| !v.is_finite()).count();

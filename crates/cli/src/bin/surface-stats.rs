@@ -10,8 +10,10 @@ use std::path::PathBuf;
 /// Columns: nx, ny, dx, dy, unit, periodic, rms_height, mean_height, rms_slope (spectral on a
 /// periodic field, forward differences over the (nx−1)(ny−1) interior nodes on a non-periodic
 /// one), rms_slope_spectral, rms_slope_fd, skewness, excess_kurtosis, undefined_points, hurst
-/// (from the log-log slope −2(H+1) of the radially averaged PSD over the populated band) and the
-/// q range of that fit (radians per unit length). Lengths are in the field's unit.
+/// (from the log-log slope −2(H+1) of the radially averaged PSD over the populated band, or over
+/// q_l..q_s when the provenance says which band generated the surface; empty, with a warning,
+/// when the slope gives H outside [0, 1]) and the q range of that fit (radians per unit length).
+/// Lengths are in the field's unit; fields that cannot be computed are empty.
 #[derive(Parser)]
 #[command(name = "surface-stats", version, about, long_about)]
 struct Args {
@@ -40,9 +42,9 @@ struct PsdRow {
 
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("surface-stats", || {
-        let a = Args::parse();
-        if a.bins_per_decade == 0 {
-            return Err(gfmd::Error::input("--bins-per-decade must be at least 1"));
+        let a = gfmd_cli::parse::<Args>();
+        if !(1..=1000).contains(&a.bins_per_decade) {
+            return Err(gfmd::Error::input(format!("--bins-per-decade must lie in 1 ..= 1000, got {}", a.bins_per_decade)));
         }
         let field = read_field(&a.input)?;
         let psd = radial_psd(&field, a.bins_per_decade);
@@ -56,10 +58,11 @@ fn main() -> std::process::ExitCode {
                 bins.iter().map(|b| PsdRow { q: b.q, q_mode: b.q * lx / (2.0 * std::f64::consts::PI), psd: b.psd, modes: b.modes }).collect();
             write_text(path, &csv_table(&rows)?)?;
         }
-        if !a.no_header {
-            println!("{}", SurfaceStats::HEADER);
+        if let Some(w) = &stats.hurst_warning {
+            eprintln!("surface-stats: warning: {w}");
         }
-        println!("{}", stats.csv_row());
-        Ok(())
+        let table = csv_table(&[stats.row()])?;
+        let text = if a.no_header { table.split_once('\n').map_or("", |(_, rest)| rest) } else { table.as_str() };
+        gfmd_cli::print_bytes(text.as_bytes())
     })
 }

@@ -132,6 +132,9 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     // Stagnation: the residual has not halved its best value for STALL iterations (round-off
     // floors of extreme problems: loads far past full contact, moduli near underflow).
     let (mut best_mark, mut mark_it, mut stalled) = (f64::INFINITY, 0usize, None);
+    // Set when a stall was met once and u recomputed; a second stall without a halving between
+    // ends the run.
+    let mut rechecked = false;
     loop {
         let a = match sums.take() {
             Some(a) => a,
@@ -171,17 +174,17 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             break;
         }
         if residual < 0.5 * best_mark {
-            (best_mark, mark_it) = (residual, it);
+            (best_mark, mark_it, rechecked) = (residual, it, false);
         }
         if residual > opts.tol && it >= mark_it + STALL {
-            if u_exact {
+            if u_exact || rechecked {
                 stalled = Some(format!("stagnated: the residual has not halved in {STALL} iterations; this problem's round-off floor is above --tol"));
                 break;
             }
             // Judge on a displacement recomputed from the pressure, not one stepped since.
             green.apply(&p, &mut u);
             applications += 1;
-            (u_exact, have_old, mark_it, best_mark) = (true, false, it, f64::INFINITY);
+            (u_exact, have_old, mark_it, rechecked) = (true, false, it, true);
             history.pop();
             continue;
         }

@@ -44,6 +44,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     let mut it = 0usize;
     let mut applications = 0usize;
     let mut failure = None;
+    let (mut mark, mut mark_it) = (f64::INFINITY, 0usize);
     loop {
         // Pressure on the wall at each node: p = K u + p̄ (the negative of the net force).
         stiffness.apply(&u, &mut p);
@@ -57,6 +58,13 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         let area = touching as f64 / n as f64;
         opts.record(&mut history, it, clock, residual, area);
         best_residual = best_residual.min(residual);
+        if residual <= 0.5 * mark {
+            (mark, mark_it) = (residual, it);
+        }
+        if residual > internal_tol && it >= mark_it + STALL_DYNAMICS {
+            failure = Some(format!("stagnated: the residual has not halved in {STALL_DYNAMICS} iterations (last halved to {mark:e})"));
+            break;
+        }
         if !residual.is_finite() || residual > 1e6 * best_residual.max(1.0) {
             failure = Some(format!(
                 "{} diverged at iteration {it} (time step {dt:.4e}); a smaller --step-factor keeps it stable",
@@ -162,3 +170,7 @@ fn clean_pressure(p: &[f64], u: &[f64], h: &[f64], p_mean: f64) -> Vec<f64> {
     out
 }
 
+
+/// Iterations without the residual halving after which gfmd and fire stop as stagnated (damped
+/// dynamics halves it every hundred or so: 2053 iterations to 1e-8 at 1024²).
+const STALL_DYNAMICS: usize = 20_000;

@@ -63,6 +63,8 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     let mut shift_ref = fixed_position.unwrap_or(0.0);
     // Σp as it stands, so that a recomputation starts from the target load.
     let mut total = target.map_or(0.0, |pm| pm * nf);
+    // Stagnation: the best residual has not halved in STALL_CG iterations.
+    let (mut mark, mut mark_it, mut stalled) = (f64::INFINITY, 0usize, None);
     loop {
         if need_gap {
             let load_scale = match target {
@@ -104,6 +106,13 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         iterations = it;
         opts.record(&mut history, it, clock, residual, a.count / nf);
         if !residual.is_finite() {
+            break;
+        }
+        if residual <= 0.5 * mark {
+            (mark, mark_it) = (residual, it);
+        }
+        if residual > opts.tol && it >= mark_it + STALL_CG {
+            stalled = Some(format!("stagnated: the residual has not halved in {STALL_CG} iterations (last halved to {mark:e})"));
             break;
         }
         if residual <= opts.tol || it >= opts.max_iter {
@@ -162,9 +171,16 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     if !residual.is_finite() {
         sol.failure = Some("the residual became non-finite".into());
         sol.converged = false;
+    } else if stalled.is_some() {
+        sol.failure = stalled;
+        sol.converged = false;
     }
     Ok(sol)
 }
+
+/// Iterations without the residual halving after which cg stops as stagnated (its longest
+/// measured run, 2087 iterations at 4096², halves it every 77 on average).
+const STALL_CG: usize = 2000;
 
 /// p ← s p, gap ← G·p − h, and pass A on it as the rows appear.
 #[allow(clippy::too_many_arguments)]

@@ -119,6 +119,7 @@ pub fn metres_per(unit: &str) -> Option<f64> {
 }
 
 pub fn read(path: &Path, hints: &Hints) -> Result<Measured> {
+    crate::output::note_input(path);
     let bytes = std::fs::read(path).map_err(|e| Error::io("cannot read", path, e))?;
     read_bytes(&bytes, path, hints).map_err(|e| e.at(path))
 }

@@ -112,7 +112,8 @@ fn solve_dense(mut a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
 /// Crop to columns x0..x0+w and rows y0..y0+h.
 pub fn crop(h: &Array2<f64>, x0: usize, y0: usize, w: usize, hgt: usize) -> Result<Array2<f64>> {
     let (ny, nx) = h.dim();
-    if w == 0 || hgt == 0 || x0 + w > nx || y0 + hgt > ny {
+    let fits = |start: usize, len: usize, n: usize| start.checked_add(len).is_some_and(|end| end <= n);
+    if w == 0 || hgt == 0 || !fits(x0, w, nx) || !fits(y0, hgt, ny) {
         return Err(Error::input(format!("crop {x0},{y0},{w},{hgt} does not fit in the {nx}x{ny} map")));
     }
     Ok(h.slice(s![y0..y0 + hgt, x0..x0 + w]).to_owned())
@@ -125,6 +126,9 @@ pub fn resample(h: &Array2<f64>, dx: f64, dy: f64, nx2: usize, ny2: usize) -> Re
     if nx2 < 2 || ny2 < 2 || nx < 2 || ny < 2 {
         return Err(Error::input("resampling needs at least 2x2 nodes before and after"));
     }
+    // The resampled field, and what the tools after it will hold of it (a field, its spectrum).
+    let nodes = crate::memory::nodes(nx2, ny2)?;
+    crate::memory::require(nodes as f64 * 24.0, &format!("--resample {nx2}x{ny2}"))?;
     let (sx, sy) = ((nx - 1) as f64 / (nx2 - 1) as f64, (ny - 1) as f64 / (ny2 - 1) as f64);
     let out = Array2::from_shape_fn((ny2, nx2), |(j, i)| {
         let (x, y) = (i as f64 * sx, j as f64 * sy);

@@ -33,6 +33,19 @@ pub(super) fn number(token: &str) -> Result<f64> {
     t.parse::<f64>().map_err(|_| Error::input(format!("'{t}' is not a number")))
 }
 
+/// Whether a line is whitespace-separated numbers that each hold one comma between digits
+/// ("1,5 2,5"): decimal commas, not a comma-separated row.
+fn decimal_commas(line: &str) -> bool {
+    let tokens: Vec<&str> = line.split_whitespace().collect();
+    let one_decimal_comma = |t: &str| {
+        let t = t.trim_start_matches(['-', '+']);
+        t.split_once(',').is_some_and(|(a, b)| {
+            !a.is_empty() && !b.is_empty() && a.bytes().all(|c| c.is_ascii_digit()) && b.bytes().all(|c| c.is_ascii_digit() || b"eE+-".contains(&c)) && !b.contains(',')
+        })
+    };
+    tokens.len() >= 2 && tokens.iter().all(|t| one_decimal_comma(t))
+}
+
 pub(super) fn split(line: &str) -> impl Iterator<Item = &str> {
     line.split(|c: char| c == ',' || c == ';' || c.is_whitespace()).filter(|t| !t.is_empty())
 }
@@ -244,6 +257,12 @@ fn read(bytes: &[u8], hints: &Hints) -> Result<Measured> {
         let line = line.trim();
         if line.is_empty() {
             continue;
+        }
+        if decimal_commas(line) {
+            return Err(Error::input(format!(
+                "line {}: '{line}' looks like numbers with decimal commas, which would be read as separators: write decimal points (e.g. tr , .)",
+                i + 1
+            )));
         }
         if rows.is_empty() {
             if let Some(v) = numbers(line) {

@@ -1,0 +1,40 @@
+//! How much memory a computation will need, checked before it allocates: a size from a header
+//! or an argument that the machine cannot hold is refused with the amount, instead of aborting
+//! on a failed allocation.
+
+use crate::error::{Error, Result};
+
+/// Physical memory of this machine in bytes (Linux: MemTotal of /proc/meminfo).
+pub fn machine_bytes() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024.0)
+}
+
+fn human(bytes: f64) -> String {
+    if bytes >= 1e12 {
+        format!("{:.1} TB", bytes / 1e12)
+    } else if bytes >= 1e9 {
+        format!("{:.1} GB", bytes / 1e9)
+    } else {
+        format!("{:.0} MB", bytes / 1e6)
+    }
+}
+
+/// Refuse `what` if it needs more than the machine's memory (bytes as f64: no overflow).
+pub fn require(bytes: f64, what: &str) -> Result<()> {
+    match machine_bytes() {
+        Some(total) if bytes > total => Err(Error::input(format!(
+            "{what} would need about {} of memory; this machine has {}",
+            human(bytes),
+            human(total)
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// nx·ny as a node count, refusing an overflow.
+pub fn nodes(nx: usize, ny: usize) -> Result<usize> {
+    nx.checked_mul(ny).ok_or_else(|| Error::input(format!("a {nx}x{ny} grid has more nodes than this machine can count")))
+}
