@@ -387,6 +387,9 @@ fn plot_figure_panels_errors_and_curves() {
     assert_eq!(lines.next(), Some("series,kind,x,a,a_err,b"));
     // Curves come out in x order.
     assert!(data.contains("theory model=m1,curve,1e0,2.5e0,,3.5e0\ntheory model=m1,curve,2e0,4.5e0,,5.5e0"), "{data}");
+    // A series from standard input.
+    let o = run(tool("plot-figure").args(["lines", "--input", "piped=-", "--x", "x", "--y", "a", "-o"]).arg(d.join("p")).stdin(std::fs::File::open(&pts).unwrap()));
+    assert!(o.status.success() && d.join("p.png").exists(), "{}", String::from_utf8_lossy(&o.stderr));
     let o = run(tool("plot-figure").args(["lines", "--input"]).arg(format!("e={}", empty.display())).args(["--x", "x", "--y", "a", "-o"]).arg(d.join("g")));
     assert_refused(&o, 2);
     assert!(!d.join("g.png").exists());

@@ -4,6 +4,7 @@ use gfmd::fft::Fft2;
 use gfmd::field::{Field, Sidecar};
 use gfmd::stats::{hurst_from_psd, moments, radial_psd};
 use gfmd::surface::{generate, mode_magnitude, spectral_mean_square_gradient, Normalisation, SurfaceSpec};
+use rand::SeedableRng;
 use rustfft::num_complex::Complex64;
 
 fn spec(n: usize, hurst: f64, ql: f64, qs: f64, seed: u64) -> SurfaceSpec {
@@ -112,4 +113,37 @@ fn impossible_parameters_are_refused() {
     let mut zero = spec(64, 0.5, 1.0, 8.0, 1);
     zero.normalisation = Normalisation::RmsSlope(0.0);
     assert!(generate(&zero).is_err());
+}
+
+/// The Hurst fit of `surface-stats` does not take in a noise floor: confined to the generating
+/// band when the provenance gives it, refused (None, with a warning) when the slope says H
+/// outside [0, 1]; and heights near f64::MAX do not overflow the moments.
+#[test]
+fn hurst_fit_ignores_noise_floors_and_heights_do_not_overflow() {
+    use gfmd::stats::SurfaceStats;
+    let h = generate(&spec(256, 0.3, 1.0, 32.0, 4)).unwrap();
+    let mut with_band = Sidecar::default();
+    with_band.record("gen-surface", serde_json::json!({ "ql": 1.0, "qs": 32.0 }));
+    let stats = |h: &ndarray::Array2<f64>, meta: &Sidecar| {
+        let f = Field::new(h.clone(), meta.clone());
+        let bins = radial_psd(&f, 10).unwrap();
+        SurfaceStats::compute(&f, Some(&bins))
+    };
+    // A float32 copy: rounding noise fills the empty modes beyond q_s.
+    let f32_copy = h.mapv(|v| v as f32 as f64);
+    let banded = stats(&f32_copy, &with_band);
+    assert!((banded.hurst.unwrap() - 0.3).abs() < 0.05, "{:?}", banded.hurst);
+    // White noise at 1e-9 of the rms, no provenance: the fit over every populated bin gives an
+    // H far outside [0, 1] (4–5 measured), which is refused with a warning.
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let rms = (h.iter().map(|v| v * v).sum::<f64>() / h.len() as f64).sqrt();
+    let noisy = h.mapv(|v| v + 1e-9 * rms * rand_distr::Distribution::<f64>::sample(&rand_distr::StandardNormal, &mut rng));
+    let unbanded = stats(&noisy, &Sidecar::default());
+    assert!(unbanded.hurst.is_none() && unbanded.hurst_warning.is_some(), "{:?}", unbanded.hurst);
+    assert!((stats(&noisy, &with_band).hurst.unwrap() - 0.3).abs() < 0.05);
+    // Heights of 1e300: rms height and slopes finite, in proportion.
+    let big = stats(&h.mapv(|v| v * 1e300), &with_band);
+    let small = stats(&h, &with_band);
+    assert!((big.moments.rms / 1e300 / small.moments.rms - 1.0).abs() < 1e-12);
+    assert!((big.rms_slope / 1e300 / small.rms_slope - 1.0).abs() < 1e-12);
 }

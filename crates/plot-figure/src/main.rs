@@ -30,7 +30,7 @@ enum Kind {
 
 #[derive(clap::Args)]
 struct Lines {
-    /// A series of points: LABEL=FILE.csv (repeat for several).
+    /// A series of points: LABEL=FILE.csv (repeat for several; FILE '-' is standard input).
     #[arg(long = "input")]
     inputs: Vec<String>,
     /// A series drawn as a line without markers (a model, a theory): LABEL=FILE.csv.
@@ -145,7 +145,13 @@ fn read_series(a: &Lines, spec: &str, curve: bool) -> gfmd::Result<Vec<Series>> 
     let (label, file) = spec.rsplit_once('=').ok_or_else(|| Error::input(format!("--input and --curve want LABEL=FILE, got '{spec}'")))?;
     let path = Path::new(file);
     gfmd::output::note_input(path);
-    let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::input_at(format!("cannot read CSV: {e}"), path))?;
+    // '-' reads the table from standard input (one series can come from a pipe).
+    let source: Box<dyn std::io::Read> = if file == "-" {
+        Box::new(std::io::stdin())
+    } else {
+        Box::new(std::fs::File::open(path).map_err(|e| Error::io("cannot read CSV", path, e))?)
+    };
+    let mut rdr = csv::Reader::from_reader(source);
     let headers = rdr.headers().map_err(|e| Error::input_at(e.to_string(), path))?.clone();
     let find = |name: &str| headers.iter().position(|h| h == name);
     let col = |name: &str| find(name).ok_or_else(|| Error::input_at(format!("no column '{name}'"), path));
