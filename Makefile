@@ -97,7 +97,8 @@ $(BUILD)/run/%/pressure-dist.csv: $(BUILD)/run/%/labels.npy | $(TOOLS)
 	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --pressure-dist $@ --bins $(PDIST_BINS) --pressure-max $(PDIST_MAX)
 
 $(BUILD)/run/%/hertz.csv: $(BUILD)/run/%/clusters.csv | $(TOOLS)
-	$(RUN) $(BIN)/hertz-fraction $< --roughness-ratio $(call qs_of,$*) --min-clusters $(MIN_CLUSTERS) -o $@
+	$(RUN) $(BIN)/hertz-fraction $< --roughness-ratio $(call qs_of,$*) --lambda-s $(shell echo $$(($(call n_of,$*)/$(call qs_of,$*)))) \
+	  --min-clusters $(MIN_CLUSTERS) -o $@
 
 # --- figures -------------------------------------------------------------------------------
 

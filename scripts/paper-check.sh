@@ -3,7 +3,15 @@
 # beside ours, from the cached runs.
 set -eu
 slope=$1; n=$2; qs=$3; fig2=$4; fig7b=$5; fig6=$6
-col() { awk -F, -v col="$2" 'NR==1{for(i=1;i<=NF;i++) if($i==col) c=i} NR>1{v=$c} END{print v}' "$1"; }
+# col FILE COLUMN [ESTIMATOR]: the column's value in the last row (of that estimator, default
+# cluster, where the table has an estimator column).
+col() { awk -F, -v col="$2" -v est="${3:-cluster}" 'NR==1{for(i=1;i<=NF;i++) {if($i==col) c=i; if($i=="estimator") e=i}} NR>1 && (!e || $e==est) {v=$c} END{print v}' "$1"; }
+# share FILE: the Hertzian share by every estimator with its bootstrap interval.
+share() {
+  for e in cluster binned split; do
+    printf '%s %s [%s; %s]%s' "$e" "$(col "$1" hertz_fraction $e | cut -c1-5)" "$(col "$1" ci_low $e | cut -c1-5)" "$(col "$1" ci_high $e | cut -c1-5)" "$([ $e = split ] || echo '; ')"
+  done
+}
 echo "quantity,paper,ours,where"
 for r in $fig2; do
   p=${r##*/p}
@@ -17,6 +25,7 @@ done
 for r in $fig7b; do
   q=$(echo "$r" | sed 's/.*-qs\([0-9]*\)-.*/\1/')
   echo "A_Hertz/A_real at qa/qs=$((n / q)),~10% at 64; ~30% at 2,$(col "$r/hertz.csv" hertz_fraction),qs/ql=$q"
+  echo "A_Hertz/A_real at qa/qs=$((n / q)) by estimator [bootstrap 95%],~10% at 64; ~30% at 2,$(share "$r/hertz.csv"),A*/lambda_s^2 = $(col "$r/hertz.csv" a_star_over_lambda_s2 | cut -c1-5) (cluster); resolved $(col "$r/hertz.csv" resolved)"
 done
 for r in $fig6; do
   echo "P(h) Gaussian width,decreases with qs/ql,$(col "$r/height-dist.csv" gauss_sd),$(echo "$r" | sed 's|build/run/||; s|/p.*||')"

@@ -45,6 +45,7 @@ fn make_figures_at_tiny_scale() {
     assert!(table.starts_with("kind,solver,n,qa_over_qs,tol,iterations,seconds,residual,area_error,pressure_error"));
     // The paper-check table came out, with the headline quantities.
     assert!(stdout.contains("c (Eq. 4)") && stdout.contains("A_Hertz/A_real"), "{stdout}");
+    assert!(stdout.contains("by estimator [bootstrap 95%]") && stdout.contains("binned "), "{stdout}");
     // GFMD over the seeds beside the asperity models, with an interval.
     assert!(stdout.contains("kappa at H=0.3 p=0.006: GFMD against models") && stdout.contains("(2 seeds),GW "), "{stdout}");
     let fig8 = std::fs::read_to_string(figs.join("fig8.csv")).unwrap();
@@ -61,7 +62,7 @@ fn make_figures_at_tiny_scale() {
         assert!(figs.join(format!("measured-{stem}.png")).exists(), "{name}: no map");
         assert!(stdout.contains("mean_pressure,area_fraction"), "{name}: no summary\n{stdout}");
         if name == "matrix-3.txt" {
-            assert!(stdout.contains("a_star,hertz_fraction") && stdout.contains(",free,"), "{stdout}");
+            assert!(stdout.contains("estimator,a_star,") && stdout.contains("\ncluster,") && stdout.contains("\nbinned,") && stdout.contains(",free,"), "{stdout}");
         }
     }
     // Every CSV the pipeline wrote parses with a standard CSV reader into rows as long as the

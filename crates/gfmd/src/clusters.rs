@@ -1,7 +1,7 @@
 //! Contact clusters: Hoshen–Kopelman labelling (4-connectivity, optional periodic wrap), the
 //! per-cluster table, and the distributions of the paper's Figs. 2–7.
 
-use crate::stats::{linear_fit, moments};
+use crate::stats::moments;
 use rayon::prelude::*;
 use std::collections::VecDeque;
 
@@ -393,97 +393,4 @@ pub fn linear_histogram(values: &[f64], bins: usize, lo: f64, hi: f64) -> Vec<Bi
 pub fn gaussian_fit(values: &[f64]) -> (f64, f64) {
     let m = moments(values.iter());
     (m.mean, m.rms)
-}
-
-/// The two scaling regimes of L_c(A_c) and where they cross (paper Eqs. 3–5).
-#[derive(Clone, Debug, PartialEq)]
-pub struct HertzSplit {
-    /// L = α A^{3/2} on the small clusters.
-    pub alpha: f64,
-    /// L = β A on the large clusters.
-    pub beta: f64,
-    /// Where the two laws meet: A* = (β/α)².
-    pub a_star: f64,
-    /// The area that separates the two fitted ranges (chosen to minimise the squared log error).
-    pub a_split: f64,
-    pub n_small: usize,
-    pub n_large: usize,
-    /// Free power-law exponents fitted on the same two ranges.
-    pub small_exponent: f64,
-    pub large_exponent: f64,
-    pub a_real: f64,
-    /// Σ_{A_c < A*} A_c / A_real.
-    pub hertz_fraction: f64,
-    /// Mean squared log-residual of the two-law model.
-    pub rms_log_error: f64,
-}
-
-/// Fit the small-cluster law L = α A^{3/2} and the large-cluster law L = β A.
-///
-/// The clusters are sorted by area and split in two at every possible place that leaves at
-/// least `min_per_side` clusters on each side; on each side the prefactor of the fixed-exponent
-/// law is the least-squares fit in log space (the mean of log L − k log A), and the split with
-/// the smallest total squared log error is kept. A* is where the two fitted laws meet.
-pub fn hertz_split(areas: &[f64], loads: &[f64], a_real: f64, min_per_side: usize) -> Option<HertzSplit> {
-    let mut pts: Vec<(f64, f64)> = areas
-        .iter()
-        .zip(loads)
-        .filter(|(a, l)| **a > 0.0 && **l > 0.0 && a.is_finite() && l.is_finite())
-        .map(|(a, l)| (a.ln(), l.ln()))
-        .collect();
-    let m = min_per_side.max(2);
-    if pts.len() < 2 * m {
-        return None;
-    }
-    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let n = pts.len();
-    // Prefix sums of r3 = y − 1.5 x and r1 = y − x and their squares.
-    let mut s3 = vec![(0.0, 0.0); n + 1];
-    let mut s1 = vec![(0.0, 0.0); n + 1];
-    for (i, (x, y)) in pts.iter().enumerate() {
-        let (r3, r1) = (y - 1.5 * x, y - x);
-        s3[i + 1] = (s3[i].0 + r3, s3[i].1 + r3 * r3);
-        s1[i + 1] = (s1[i].0 + r1, s1[i].1 + r1 * r1);
-    }
-    let sse = |s: &[(f64, f64)], a: usize, b: usize| {
-        let k = (b - a) as f64;
-        let (sum, sq) = (s[b].0 - s[a].0, s[b].1 - s[a].1);
-        sq - sum * sum / k
-    };
-    let mut best: Option<(f64, usize)> = None;
-    for k in m..=n - m {
-        // Only split between distinct areas.
-        if pts[k - 1].0 == pts[k].0 {
-            continue;
-        }
-        let e = sse(&s3, 0, k) + sse(&s1, k, n);
-        if best.is_none_or(|(b, _)| e < b) {
-            best = Some((e, k));
-        }
-    }
-    let (err, k) = best?;
-    let ln_alpha = (s3[k].0 - s3[0].0) / k as f64;
-    let ln_beta = (s1[n].0 - s1[k].0) / (n - k) as f64;
-    let (alpha, beta) = (ln_alpha.exp(), ln_beta.exp());
-    let a_star = (beta / alpha).powi(2);
-    let free = |range: &[(f64, f64)]| {
-        let x: Vec<f64> = range.iter().map(|p| p.0).collect();
-        let y: Vec<f64> = range.iter().map(|p| p.1).collect();
-        linear_fit(&x, &y).0
-    };
-    // (+ 0.0: an empty float sum is −0.0.)
-    let hertz_area: f64 = areas.iter().filter(|a| **a < a_star).sum::<f64>() + 0.0;
-    Some(HertzSplit {
-        alpha,
-        beta,
-        a_star,
-        a_split: (0.5 * (pts[k - 1].0 + pts[k].0)).exp(),
-        n_small: k,
-        n_large: n - k,
-        small_exponent: free(&pts[..k]),
-        large_exponent: free(&pts[k..]),
-        a_real,
-        hertz_fraction: hertz_area / a_real,
-        rms_log_error: (err / n as f64).sqrt(),
-    })
 }

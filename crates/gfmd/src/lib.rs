@@ -17,6 +17,7 @@ pub use error::{Error, Result};
 pub mod contact;
 pub mod elastic;
 pub mod clusters;
+pub mod hertz;
 pub mod study;
 pub mod import;
 pub mod asperity;

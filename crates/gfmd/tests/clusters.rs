@@ -1,6 +1,7 @@
 //! Cluster labelling against a brute-force flood fill; table invariants; the Hertz split.
 
-use gfmd::clusters::{cluster_table, flood_fill, hertz_split, hoshen_kopelman, log_histogram, ClusterInput};
+use gfmd::clusters::{cluster_table, flood_fill, hoshen_kopelman, log_histogram, ClusterInput};
+use gfmd::hertz::hertz_split;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -144,4 +145,44 @@ fn labels_do_not_depend_on_the_number_of_stripes() {
             }
         });
     }
+}
+
+/// The three estimators on clusters that follow the two laws exactly up to 5 % scatter: all
+/// find A*; the bootstrap interval holds the true share and is reproducible; `resolved` says
+/// whether the small branch spans a decade with exponent 1.5.
+#[test]
+fn hertz_estimators_and_their_intervals() {
+    use gfmd::hertz::{bootstrap_interval, hertz_split_by, resolved, Estimator};
+    let (alpha, beta): (f64, f64) = (0.02, 0.5);
+    let a_star: f64 = (beta / alpha).powi(2); // 625
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    // Many small clusters, few large ones, as in a contact: log-uniform areas weighted to small.
+    let (mut areas, mut loads) = (Vec::new(), Vec::new());
+    for _ in 0..600 {
+        let area = 10f64.powf(5.0 * rng.random::<f64>().powi(2));
+        let law = if area < a_star { alpha * area.powf(1.5) } else { beta * area };
+        areas.push(area);
+        loads.push(law * (1.0 + 0.05 * (rng.random::<f64>() - 0.5) * 2.0));
+    }
+    let a_real: f64 = areas.iter().sum();
+    let truth: f64 = areas.iter().filter(|a| **a < a_star).sum::<f64>() / a_real;
+    for e in Estimator::ALL {
+        let fit = hertz_split_by(&areas, &loads, a_real, 5, e).unwrap();
+        // The split lies between neighbouring clusters on either side of A*: within the gap
+        // between two clusters near 625, a few per cent here.
+        assert!((fit.a_star / a_star - 1.0).abs() < 0.1, "{}: A* = {}", e.name(), fit.a_star);
+        let ((s_lo, s_hi), (f_lo, f_hi)) = bootstrap_interval(&areas, &loads, a_real, 5, e, 200, 9).unwrap();
+        assert!(s_lo <= fit.a_star && fit.a_star <= s_hi, "{}: A* {} outside [{s_lo}, {s_hi}]", e.name(), fit.a_star);
+        assert!(f_lo <= truth && truth <= f_hi, "{}: share {truth} outside [{f_lo}, {f_hi}]", e.name());
+        assert_eq!(bootstrap_interval(&areas, &loads, a_real, 5, e, 200, 9), bootstrap_interval(&areas, &loads, a_real, 5, e, 200, 9));
+        assert!(resolved(&fit, &areas, &loads), "{}", e.name());
+    }
+    // The split estimator reads the share below the split itself.
+    let split = hertz_split_by(&areas, &loads, a_real, 5, Estimator::Split).unwrap();
+    assert_eq!(split.a_star, split.a_split);
+    // A small branch of less than a decade (areas 100 … 625 only) is not resolved.
+    let keep: Vec<usize> = (0..areas.len()).filter(|&i| areas[i] >= 100.0).collect();
+    let (a2, l2): (Vec<f64>, Vec<f64>) = keep.iter().map(|&i| (areas[i], loads[i])).unzip();
+    let fit = hertz_split_by(&a2, &l2, a2.iter().sum(), 5, Estimator::Cluster).unwrap();
+    assert!(!resolved(&fit, &a2, &l2), "A* {}", fit.a_star);
 }

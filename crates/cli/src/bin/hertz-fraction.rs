@@ -2,17 +2,29 @@
 //! of the real contact area in Hertzian clusters (paper Eqs. 3–5, Fig. 7).
 
 use clap::Parser;
-use gfmd::clusters::hertz_split;
+use gfmd::hertz::{bootstrap_interval, hertz_split_by, resolved, Estimator};
 use gfmd::field::{csv_table, write_text};
 use gfmd::Error;
 use std::path::PathBuf;
 
-/// Fit L_c = α A_c^{3/2} on the small clusters and L_c = β A_c on the large ones; A_c* is where
-/// the two laws meet, (β/α)². The two ranges: clusters sorted by area are split at the place
-/// that minimises the total squared error of log L_c under the two laws (each side keeping at
-/// least --min-clusters). Free power-law exponents fitted on the same ranges are reported too,
-/// so that one can see whether 3/2 and 1 hold. Prints a CSV row: a_star, hertz_fraction
-/// (Σ_{A_c < A_c*} A_c / A_real), c = (A_c*/A_real)(q_s/q_l)² (paper Eq. 4), alpha, beta, ...
+/// Fit L_c = α A_c^{3/2} on the small clusters and L_c = β A_c on the large ones, and report
+/// the crossover A_c* and the Hertzian share Σ_{A_c < A_c*} A_c / A_real by three estimators,
+/// one CSV row each (column `estimator`):
+///
+///   cluster: one point per cluster; the clusters sorted by area are split where the total
+///   squared error of log L_c under the two laws is least (each side keeping at least
+///   --min-clusters); A_c* = (β/α)², where the laws meet.
+///
+///   binned: the same on one point per logarithmic area bin (5 per decade: the means of log A_c
+///   and log L_c), what reading the paper's log–log plot amounts to.
+///
+///   split: the share below the fitted split of the cluster fit instead of below A_c*.
+///
+/// Each with a 95 % bootstrap interval (ci_low, ci_high for the share; a_star_ci_low,
+/// a_star_ci_high; resampling clusters, --bootstrap times, seeded by --seed), c =
+/// (A_c*/A_real)(q_s/q_l)² (paper Eq. 4) with --roughness-ratio, A_c*/λ_s² with --lambda-s, and
+/// `resolved`: true when the clusters below A_c* span a decade of area and their free exponent
+/// lies within 1.5 ± 0.15. Free exponents fitted on the two ranges are reported too.
 #[derive(Parser)]
 #[command(name = "hertz-fraction", version, about, long_about)]
 struct Args {
@@ -27,9 +39,18 @@ struct Args {
     /// Roughness ratio q_s/q_l, for c of Eq. 4.
     #[arg(long)]
     roughness_ratio: Option<f64>,
-    /// Fewest clusters on each side of the split.
+    /// Shortest wavelength λ_s = L/q_s of the surface, in the table's length unit, for A*/λ_s².
+    #[arg(long)]
+    lambda_s: Option<f64>,
+    /// Fewest clusters on each side of the split (cluster and split estimators).
     #[arg(long, default_value_t = 5)]
     min_clusters: usize,
+    /// Bootstrap resamples for the intervals (0: no intervals).
+    #[arg(long, default_value_t = 200)]
+    bootstrap: usize,
+    /// Seed of the bootstrap.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
 }
 
 fn main() -> std::process::ExitCode {
@@ -39,6 +60,12 @@ fn main() -> std::process::ExitCode {
             if !(r.is_finite() && r >= 1.0) {
                 return Err(Error::input(format!("--roughness-ratio is q_s/q_l and must be finite and at least 1, got {r}")));
             }
+        }
+        if let Some(l) = a.lambda_s.filter(|l| !(*l > 0.0 && l.is_finite())) {
+            return Err(Error::input(format!("--lambda-s must be positive and finite, got {l}")));
+        }
+        if a.bootstrap > 100_000 {
+            return Err(Error::input(format!("--bootstrap must be at most 100000, got {}", a.bootstrap)));
         }
         let (areas, loads) = read_table(&a.clusters)?;
         let table_area: f64 = areas.iter().sum();
@@ -50,54 +77,73 @@ fn main() -> std::process::ExitCode {
         if a_real < table_area * (1.0 - 1e-12) {
             return Err(Error::input(format!("--a-real {a_real} is smaller than the clusters' total area {table_area}")));
         }
-        let fit = hertz_split(&areas, &loads, a_real, a.min_clusters).ok_or_else(|| {
-            Error::input_at(
-                format!(
-                    "{} clusters with positive area and load: too few to fit two regimes (need {} or more)",
-                    areas.iter().zip(&loads).filter(|(x, y)| **x > 0.0 && **y > 0.0).count(),
-                    2 * a.min_clusters.max(2)
-                ),
-                &a.clusters,
-            )
-        })?;
-        let c = a.roughness_ratio.map(|r| fit.a_star / a_real * r * r);
-        let text = csv_table(&[Row {
-            a_star: fit.a_star,
-            hertz_fraction: fit.hertz_fraction,
-            c,
-            alpha: fit.alpha,
-            beta: fit.beta,
-            a_split: fit.a_split,
-            n_small: fit.n_small,
-            n_large: fit.n_large,
-            small_exponent: fit.small_exponent,
-            large_exponent: fit.large_exponent,
-            a_real,
-            rms_log_error: fit.rms_log_error,
-        }])?;
+        let mut rows = Vec::new();
+        for estimator in Estimator::ALL {
+            let Some(fit) = hertz_split_by(&areas, &loads, a_real, a.min_clusters, estimator) else {
+                if estimator == Estimator::Cluster {
+                    return Err(Error::input_at(
+                        format!(
+                            "{} clusters with positive area and load: too few to fit two regimes (need {} or more)",
+                            areas.iter().zip(&loads).filter(|(x, y)| **x > 0.0 && **y > 0.0).count(),
+                            2 * a.min_clusters.max(2)
+                        ),
+                        &a.clusters,
+                    ));
+                }
+                continue;
+            };
+            let ci = bootstrap_interval(&areas, &loads, a_real, a.min_clusters, estimator, a.bootstrap, a.seed);
+            let finite = |v: f64| v.is_finite().then_some(v);
+            rows.push(Row {
+                estimator: estimator.name(),
+                a_star: fit.a_star,
+                a_star_ci_low: ci.map(|c| c.0 .0),
+                a_star_ci_high: ci.map(|c| c.0 .1),
+                a_star_over_lambda_s2: a.lambda_s.map(|l| fit.a_star / (l * l)),
+                hertz_fraction: fit.hertz_fraction,
+                ci_low: ci.map(|c| c.1 .0),
+                ci_high: ci.map(|c| c.1 .1),
+                c: a.roughness_ratio.map(|r| fit.a_star / a_real * r * r),
+                resolved: resolved(&fit, &areas, &loads),
+                alpha: fit.alpha,
+                beta: fit.beta,
+                a_split: fit.a_split,
+                n_small: fit.n_small,
+                n_large: fit.n_large,
+                small_exponent: finite(fit.small_exponent),
+                large_exponent: finite(fit.large_exponent),
+                a_real,
+                rms_log_error: fit.rms_log_error,
+            });
+        }
+        let text = csv_table(&rows)?;
         match &a.output {
             Some(p) if p.as_os_str() != "-" => write_text(p, &text),
-            _ => {
-                gfmd_cli::print_bytes(text.as_bytes())?;
-                Ok(())
-            }
+            _ => gfmd_cli::print_bytes(text.as_bytes()),
         }
     })
 }
 
-/// One row of the output (`c` empty without --roughness-ratio).
+/// One row of the output per estimator (fields that do not apply are empty).
 #[derive(serde::Serialize)]
 struct Row {
+    estimator: &'static str,
     a_star: f64,
+    a_star_ci_low: Option<f64>,
+    a_star_ci_high: Option<f64>,
+    a_star_over_lambda_s2: Option<f64>,
     hertz_fraction: f64,
+    ci_low: Option<f64>,
+    ci_high: Option<f64>,
     c: Option<f64>,
+    resolved: bool,
     alpha: f64,
     beta: f64,
     a_split: f64,
     n_small: usize,
     n_large: usize,
-    small_exponent: f64,
-    large_exponent: f64,
+    small_exponent: Option<f64>,
+    large_exponent: Option<f64>,
     a_real: f64,
     rms_log_error: f64,
 }
