@@ -28,6 +28,12 @@ TOL ?= 1e-8
 SLOPE ?= 0.031
 SEED ?= 1
 MIN_CLUSTERS ?= 5
+# Which estimator of A* and the Hertzian share Fig. 7 draws (hertz-fraction: cluster, binned, split).
+ESTIMATOR ?= cluster
+export ESTIMATOR
+# A file that changes when ESTIMATOR does (written here only then), so that Fig. 7 is redrawn.
+ESTIMATOR_STAMP := $(BUILD)/fig7/estimator
+$(shell mkdir -p $(BUILD)/fig7 && { [ "$$(cat $(ESTIMATOR_STAMP) 2>/dev/null)" = "$(ESTIMATOR)" ] || echo "$(ESTIMATOR)" > $(ESTIMATOR_STAMP); })
 BUILD ?= build
 BIN ?= target/release
 FIG ?= figures
@@ -147,20 +153,20 @@ $(FIG)/fig6.png: $(addsuffix /height-dist.csv,$(FIG6_RUNS)) | $(TOOLS)
 
 FIG7A_RUNS := $(foreach n,$(N_FIG7),$(call run,0.3,$(n),$(QS),$(P_FIG7)))
 FIG7B_RUNS := $(foreach q,$(QS_FIG7),$(call run,0.3,$(N),$(q),$(P_FIG7)))
-$(BUILD)/fig7/resolution.csv: $(addsuffix /hertz.csv,$(FIG7A_RUNS)) | $(TOOLS)
+$(BUILD)/fig7/resolution-$(ESTIMATOR).csv: $(addsuffix /hertz.csv,$(FIG7A_RUNS)) | $(TOOLS)
 	@mkdir -p $(@D)
 	scripts/collect.sh $@ qa_over_qs,hertz_fraction hertz_fraction \
 	  $(foreach r,$(FIG7A_RUNS),$(shell echo $$(($(call n_of,$(r))/$(QS))))=$(r)/hertz.csv)
-$(BUILD)/fig7/roughness.csv: $(addsuffix /hertz.csv,$(FIG7B_RUNS)) | $(TOOLS)
+$(BUILD)/fig7/roughness-$(ESTIMATOR).csv: $(addsuffix /hertz.csv,$(FIG7B_RUNS)) | $(TOOLS)
 	@mkdir -p $(@D)
 	scripts/collect.sh $@ qa_over_qs,hertz_fraction hertz_fraction \
 	  $(foreach r,$(FIG7B_RUNS),$(shell echo $$(($(N)/$(call qs_of,$(r)))))=$(r)/hertz.csv)
-$(FIG)/fig7.png: $(BUILD)/fig7/resolution.csv $(BUILD)/fig7/roughness.csv | $(TOOLS)
+$(FIG)/fig7.png: $(BUILD)/fig7/resolution-$(ESTIMATOR).csv $(BUILD)/fig7/roughness-$(ESTIMATOR).csv $(ESTIMATOR_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
-	$(BIN)/plot-figure lines --input "q_a/q_l varied (q_s/q_l = $(QS))=$(BUILD)/fig7/resolution.csv" \
-	  --input "q_s/q_l varied (q_a/q_l = $(N))=$(BUILD)/fig7/roughness.csv" \
+	$(BIN)/plot-figure lines --input "q_a/q_l varied (q_s/q_l = $(QS))=$(BUILD)/fig7/resolution-$(ESTIMATOR).csv" \
+	  --input "q_s/q_l varied (q_a/q_l = $(N))=$(BUILD)/fig7/roughness-$(ESTIMATOR).csv" \
 	  --x qa_over_qs --y hertz_fraction --log-x --join --legend upper-right -o $(FIG)/fig7 \
-	  --title "Fig. 7: Hertzian share of the contact area, p = $(P_FIG7)" --x-label "q_a / q_s" --y-label "A_Hertzian / A_real"
+	  --title "Fig. 7: Hertzian share of the contact area ($(ESTIMATOR) estimator), p = $(P_FIG7)" --x-label "q_a / q_s" --y-label "A_Hertzian / A_real"
 
 # Fig. 8 and 9 (not in the paper; its question): GFMD over the seeds SEEDS beside the asperity
 # models of the first seed's surface (GW, BGT, Persson; GW depends on H through m0 and m4, BGT and
