@@ -107,7 +107,7 @@ fn whole_chain_through_files_and_pipes() {
         Path::new(env!("CARGO_BIN_EXE_hertz-fraction")).display()
     )));
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.starts_with("a_star,hertz_fraction"), "{out} {}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.starts_with("estimator,a_star,") && out.contains("\ncluster,") && out.contains("\nsplit,"), "{out} {}", String::from_utf8_lossy(&o.stderr));
 }
 
 #[test]

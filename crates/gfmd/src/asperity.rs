@@ -310,6 +310,17 @@ impl Summits {
     }
 }
 
+/// The area of a Hertz contact of a sphere of radius R whose mean pressure is p_c: the load
+/// (4/3) E' a³/R over π a² gives p_c = 4 E' a / (3π R), so a = 3π R p_c / (4 E') and
+/// A = π a². With R Nayak's mean summit radius and p_c the mean contact pressure p̄/(A/A0) it is
+/// the size at which an asperity of the surface, pressed as hard as the contact is on average,
+/// is a Hertz contact: a prediction of the crossover A* of the paper's Eq. 4. With A/A0 =
+/// κ p̄/(E'ḡ) it is π (3π R ḡ / (4κ))², independent of the load.
+pub fn hertz_crossover_area(summit_radius: f64, contact_pressure: f64, modulus: f64) -> f64 {
+    let a = 3.0 * PI * summit_radius * contact_pressure / (4.0 * modulus);
+    PI * a * a
+}
+
 /// Bush–Gibson–Thomas in the small-load limit: A/A0 = √(2π) p̄/(E' ḡ).
 pub fn bgt_small_load(pressure: f64, modulus: f64, rms_slope: f64) -> Prediction {
     Prediction {

@@ -250,3 +250,17 @@ fn models_scale_with_all_lengths() {
     assert!(rel(gm.area_fraction, g.area_fraction) < 1e-9);
     assert!(rel(persson(1e-3 * mu, 8.0 / 3.0 * mu, 0.031).area_fraction, persson(1e-3, 8.0 / 3.0, 0.031).area_fraction) < 1e-12);
 }
+
+#[test]
+fn hertz_crossover_area_is_the_hertz_contact_at_that_mean_pressure() {
+    // One sphere per unit area: GW on identical summits is a single Hertz contact; its area at
+    // load p̄ has mean pressure p̄ / A, and hertz_crossover_area must give that area back.
+    let (r, modulus) = (40.0, 8.0 / 3.0);
+    let s = Summits { density: 1.0, radius: r, heights: SummitHeights::Identical(0.0) };
+    for &p in &[1e-4, 1e-2, 1.0] {
+        let g = s.at_pressure(p, modulus).unwrap();
+        let area = g.area_fraction; // per unit area, one contact
+        let predicted = gfmd::asperity::hertz_crossover_area(r, p / area, modulus);
+        assert!(rel(predicted, area) < 1e-9, "p = {p}: {predicted} against {area}");
+    }
+}

@@ -1,7 +1,7 @@
 //! asperity-model: Greenwood–Williamson, Bush–Gibson–Thomas and Persson predictions for a surface.
 
 use clap::Parser;
-use gfmd::asperity::{bgt_small_load, persson, persson_pressure_density, Prediction, SpectralMoments, SummitHeights, Summits};
+use gfmd::asperity::{bgt_small_load, hertz_crossover_area, persson, persson_pressure_density, Prediction, SpectralMoments, SummitHeights, Summits};
 use gfmd::field::{check_writable, csv_table, read_field, write_text};
 use gfmd::Error;
 use std::path::{Path, PathBuf};
@@ -34,8 +34,10 @@ use std::path::{Path, PathBuf};
 ///
 /// Columns: model, mean_pressure, area_fraction, kappa, reduced_pressure (p̄/(E'ḡ)),
 /// contacts_per_area and mean_contact_area (gw), separation (gw: flat above the mean plane),
-/// summit_density, summit_radius, summit_height_mean, summit_height_sd, alpha, m0, m2, m4,
-/// rms_slope, modulus. Fields a model does not have are empty. Units: pressures and E' in the
+/// summit_density, summit_radius, summit_height_mean, summit_height_sd, alpha,
+/// hertz_crossover_area (the area of a Hertz contact of Nayak's mean summit radius R whose mean
+/// pressure is the model's mean contact pressure p_c = p̄/(A/A0): π (3π R p_c / (4E'))², a
+/// prediction of the paper's A*), m0, m2, m4, rms_slope, modulus. Fields a model does not have are empty. Units: pressures and E' in the
 /// modulus' unit; lengths (summit radius, heights, separation) in the field's unit L, areas in
 /// L², densities per area in 1/L²; m0 in L², m2 dimensionless, m4 in 1/L²; A/A0, κ and α
 /// dimensionless.
@@ -92,6 +94,7 @@ struct Row {
     summit_height_mean: Option<f64>,
     summit_height_sd: Option<f64>,
     alpha: Option<f64>,
+    hertz_crossover_area: Option<f64>,
     m0: f64,
     m2: f64,
     m4: f64,
@@ -160,6 +163,8 @@ fn main() -> std::process::ExitCode {
         if let Some(Err(e)) = &summits {
             eprintln!("asperity-model: warning: no gw rows: {e}");
         }
+        // Nayak's mean summit radius, for the Hertz crossover area of every model's row.
+        let nayak_radius = Summits::nayak(&m).ok().map(|s| s.radius);
         let mut rows = Vec::new();
         for &p in &a.pressure {
             let mut push = |model: &'static str, pred: Prediction, summits: Option<&Summits>| {
@@ -181,6 +186,7 @@ fn main() -> std::process::ExitCode {
                     summit_height_mean: mean,
                     summit_height_sd: sd,
                     alpha: summits.map(|_| m.bandwidth()),
+                    hertz_crossover_area: nayak_radius.map(|r| hertz_crossover_area(r, p / pred.area_fraction, modulus)),
                     m0: m.m0,
                     m2: m.m2,
                     m4: m.m4,
