@@ -1,7 +1,6 @@
 //! Contact clusters: Hoshen–Kopelman labelling (4-connectivity, optional periodic wrap), the
 //! per-cluster table, and the distributions of the paper's Figs. 2–7.
 
-use crate::stats::moments;
 use rayon::prelude::*;
 use std::collections::VecDeque;
 
@@ -326,71 +325,3 @@ pub fn load_area_groups(clusters: &[Cluster], group: usize) -> Vec<(f64, f64, us
         .collect()
 }
 
-/// A histogram bin: [lo, hi), count and density (count / (total · width)).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Bin {
-    pub lo: f64,
-    pub hi: f64,
-    pub count: usize,
-    pub density: f64,
-}
-
-/// Logarithmic histogram of positive values, normalised as a probability density.
-pub fn log_histogram(values: &[f64], bins_per_decade: usize) -> Vec<Bin> {
-    let pos: Vec<f64> = values.iter().copied().filter(|v| *v > 0.0 && v.is_finite()).collect();
-    if pos.is_empty() {
-        return Vec::new();
-    }
-    let min = pos.iter().copied().fold(f64::INFINITY, f64::min);
-    let max = pos.iter().copied().fold(0.0, f64::max);
-    let step = 1.0 / bins_per_decade.max(1) as f64;
-    // Bin edges at min·10^(k·step); the tiny margin keeps the minimum inside bin 0.
-    let lo0 = min * (1.0 - 1e-12);
-    let nb = (((max / lo0).log10() / step).floor() as usize) + 1;
-    let mut counts = vec![0usize; nb];
-    for v in &pos {
-        let b = (((v / lo0).log10() / step).floor() as usize).min(nb - 1);
-        counts[b] += 1;
-    }
-    let total = pos.len() as f64;
-    counts
-        .iter()
-        .enumerate()
-        .map(|(b, &c)| {
-            let lo = lo0 * 10f64.powf(b as f64 * step);
-            let hi = lo0 * 10f64.powf((b + 1) as f64 * step);
-            Bin { lo, hi, count: c, density: c as f64 / (total * (hi - lo)) }
-        })
-        .collect()
-}
-
-/// Linear histogram with `bins` bins over [lo, hi], normalised as a probability density.
-pub fn linear_histogram(values: &[f64], bins: usize, lo: f64, hi: f64) -> Vec<Bin> {
-    let bins = bins.max(1);
-    let width = if hi > lo { (hi - lo) / bins as f64 } else { 1.0 };
-    let mut counts = vec![0usize; bins];
-    let mut total = 0usize;
-    for v in values.iter().filter(|v| v.is_finite()) {
-        let b = ((v - lo) / width).floor();
-        if b >= 0.0 {
-            counts[(b as usize).min(bins - 1)] += 1;
-            total += 1;
-        }
-    }
-    counts
-        .iter()
-        .enumerate()
-        .map(|(b, &c)| Bin {
-            lo: lo + b as f64 * width,
-            hi: lo + (b + 1) as f64 * width,
-            count: c,
-            density: if total > 0 { c as f64 / (total as f64 * width) } else { 0.0 },
-        })
-        .collect()
-}
-
-/// Gaussian fitted to a sample by maximum likelihood: (mean, standard deviation).
-pub fn gaussian_fit(values: &[f64]) -> (f64, f64) {
-    let m = moments(values.iter());
-    (m.mean, m.rms)
-}

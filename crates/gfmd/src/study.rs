@@ -1,7 +1,7 @@
 //! Studies of the solvers themselves: error against run time, and stability on stiff and
 //! extreme cases. Each returns table rows; the binaries write and plot them.
 
-use crate::clusters::linear_histogram;
+use crate::stats::linear_histogram;
 use crate::contact::{solve, Control, Options, Problem, Solution, Solver};
 use crate::elastic::{self, Boundary, Grid};
 use crate::error::Result;

@@ -1,6 +1,7 @@
 //! Cluster labelling against a brute-force flood fill; table invariants; the Hertz split.
 
-use gfmd::clusters::{cluster_table, flood_fill, hoshen_kopelman, log_histogram, ClusterInput};
+use gfmd::clusters::{cluster_table, flood_fill, hoshen_kopelman, ClusterInput};
+use gfmd::stats::{log_histogram, whole_node_log_histogram};
 use gfmd::hertz::hertz_split;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -128,6 +129,29 @@ fn log_histogram_is_a_density() {
     let integral: f64 = bins.iter().map(|b| b.density * (b.hi - b.lo)).sum();
     assert!((integral - 1.0).abs() < 1e-12);
     assert_eq!(bins.iter().map(|b| b.count).sum::<usize>(), 1000);
+}
+
+#[test]
+fn whole_node_bins_hold_whole_node_counts() {
+    // Areas of 1 … 3000 nodes (node area 0.25): bins are contiguous, one node count each while a
+    // log bin would be narrower than a node, never narrower than a node, and a density.
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let areas: Vec<f64> = (0..5000).map(|_| 0.25 * (10f64.powf(rng.random_range(0.0..3.5))).round()).collect();
+    let bins = whole_node_log_histogram(&areas, 5, 0.25);
+    let integral: f64 = bins.iter().map(|(b, _)| b.density * (b.hi - b.lo)).sum();
+    assert!((integral - 1.0).abs() < 1e-12);
+    assert_eq!(bins.iter().map(|(b, _)| b.count).sum::<usize>(), areas.len());
+    for w in bins.windows(2) {
+        assert_eq!(w[0].0.hi, w[1].0.lo);
+    }
+    for (b, mean) in &bins {
+        let width_nodes = (b.hi - b.lo) / 0.25;
+        assert!((width_nodes - width_nodes.round()).abs() < 1e-9 && width_nodes >= 1.0 - 1e-9, "{b:?}");
+        assert!(b.count == 0 || (*mean >= b.lo && *mean < b.hi));
+    }
+    // The first bins are single node counts: 1, 2, 3, … nodes.
+    assert_eq!(((bins[0].0.hi - bins[0].0.lo) / 0.25).round(), 1.0);
+    assert!(bins.iter().take(5).all(|(b, _)| b.count > 0), "no empty bins among the smallest areas");
 }
 
 #[test]

@@ -1,7 +1,8 @@
 //! cluster-stats: the per-cluster table and the distributions the figures need.
 
 use clap::Parser;
-use gfmd::clusters::{cluster_table, gaussian_fit, linear_histogram, load_area_groups, log_histogram, ClusterInput};
+use gfmd::clusters::{cluster_table, load_area_groups, ClusterInput};
+use gfmd::stats::{gaussian_fit, linear_histogram, whole_node_log_histogram};
 use gfmd::field::{csv_table, find_band, read_field, read_labels, write_text};
 use gfmd::Error;
 use std::path::PathBuf;
@@ -37,7 +38,9 @@ struct Args {
     /// q_s of the normalisation (with --ql), mode numbers in units of 2π/L.
     #[arg(long)]
     qs: Option<f64>,
-    /// Write P(A_c), logarithmic bins, as a probability density in 1/area.
+    /// Write P(A_c) as a probability density in 1/area: logarithmic bins where they are wider
+    /// than a node, one node count per bin below (edges halfway between node counts); `area` is
+    /// the mean area of the bin's clusters.
     #[arg(long)]
     area_dist: Option<PathBuf>,
     /// Logarithmic bins per decade of area in --area-dist.
@@ -156,9 +159,10 @@ fn main() -> std::process::ExitCode {
         }
         if let Some(path) = &a.area_dist {
             let areas: Vec<f64> = clusters.iter().map(|c| c.area).collect();
-            let rows: Vec<AreaBin> = log_histogram(&areas, a.bins_per_decade)
+            let node_area = pressure.meta.dx * pressure.meta.dy;
+            let rows: Vec<AreaBin> = whole_node_log_histogram(&areas, a.bins_per_decade, node_area)
                 .iter()
-                .map(|b| AreaBin { area_lo: b.lo, area_hi: b.hi, area: (b.lo * b.hi).sqrt(), count: b.count, density: b.density })
+                .map(|(b, mean)| AreaBin { area_lo: b.lo, area_hi: b.hi, area: *mean, count: b.count, density: b.density })
                 .collect();
             write_text(path, &csv_table(&rows)?)?;
         }
