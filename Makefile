@@ -151,22 +151,31 @@ $(FIG)/fig6.png: $(addsuffix /height-dist.csv,$(FIG6_RUNS)) | $(TOOLS)
 	  --x h --y density --fit gauss_density -o $(FIG)/fig6 \
 	  --title "Fig. 6: heights of contact nodes, with Gaussian fits" --x-label "h / a" --y-label "P(h)"
 
-FIG7A_RUNS := $(foreach n,$(N_FIG7),$(call run,0.3,$(n),$(QS),$(P_FIG7)))
-FIG7B_RUNS := $(foreach q,$(QS_FIG7),$(call run,0.3,$(N),$(q),$(P_FIG7)))
-$(BUILD)/fig7/resolution-$(ESTIMATOR).csv: $(addsuffix /hertz.csv,$(FIG7A_RUNS)) | $(TOOLS)
+# One series of each kind per load of P_FIG7.
+qa_over_qs = $(shell echo $$(($(1)/$(2))))
+fig7a_runs = $(foreach n,$(N_FIG7),$(call run,0.3,$(n),$(QS),$(1)))
+fig7b_runs = $(foreach q,$(QS_FIG7),$(call run,0.3,$(N),$(q),$(1)))
+FIG7A_RUNS := $(foreach p,$(P_FIG7),$(call fig7a_runs,$(p)))
+FIG7B_RUNS := $(foreach p,$(P_FIG7),$(call fig7b_runs,$(p)))
+define fig7_tables
+$(BUILD)/fig7/resolution-$(ESTIMATOR)-p$(1).csv: $(addsuffix /hertz.csv,$(call fig7a_runs,$(1))) | $(TOOLS)
+	@mkdir -p $$(@D)
+	scripts/collect.sh $$@ qa_over_qs,hertz_fraction hertz_fraction \
+	  $(foreach r,$(call fig7a_runs,$(1)),$(call qa_over_qs,$(call n_of,$(r)),$(QS))=$(r)/hertz.csv)
+$(BUILD)/fig7/roughness-$(ESTIMATOR)-p$(1).csv: $(addsuffix /hertz.csv,$(call fig7b_runs,$(1))) | $(TOOLS)
+	@mkdir -p $$(@D)
+	scripts/collect.sh $$@ qa_over_qs,hertz_fraction hertz_fraction \
+	  $(foreach r,$(call fig7b_runs,$(1)),$(call qa_over_qs,$(N),$(call qs_of,$(r)))=$(r)/hertz.csv)
+endef
+$(foreach p,$(P_FIG7),$(eval $(call fig7_tables,$(p))))
+FIG7_TABLES := $(foreach p,$(P_FIG7),$(BUILD)/fig7/resolution-$(ESTIMATOR)-p$(p).csv $(BUILD)/fig7/roughness-$(ESTIMATOR)-p$(p).csv)
+$(FIG)/fig7.png: $(FIG7_TABLES) $(ESTIMATOR_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
-	scripts/collect.sh $@ qa_over_qs,hertz_fraction hertz_fraction \
-	  $(foreach r,$(FIG7A_RUNS),$(shell echo $$(($(call n_of,$(r))/$(QS))))=$(r)/hertz.csv)
-$(BUILD)/fig7/roughness-$(ESTIMATOR).csv: $(addsuffix /hertz.csv,$(FIG7B_RUNS)) | $(TOOLS)
-	@mkdir -p $(@D)
-	scripts/collect.sh $@ qa_over_qs,hertz_fraction hertz_fraction \
-	  $(foreach r,$(FIG7B_RUNS),$(shell echo $$(($(N)/$(call qs_of,$(r)))))=$(r)/hertz.csv)
-$(FIG)/fig7.png: $(BUILD)/fig7/resolution-$(ESTIMATOR).csv $(BUILD)/fig7/roughness-$(ESTIMATOR).csv $(ESTIMATOR_STAMP) | $(TOOLS)
-	@mkdir -p $(@D)
-	$(BIN)/plot-figure lines --input "q_a/q_l varied (q_s/q_l = $(QS))=$(BUILD)/fig7/resolution-$(ESTIMATOR).csv" \
-	  --input "q_s/q_l varied (q_a/q_l = $(N))=$(BUILD)/fig7/roughness-$(ESTIMATOR).csv" \
+	$(BIN)/plot-figure lines \
+	  $(foreach p,$(P_FIG7),--input "q_a/q_l varied (q_s/q_l = $(QS)) p=$(p)=$(BUILD)/fig7/resolution-$(ESTIMATOR)-p$(p).csv" \
+	    --input "q_s/q_l varied (q_a/q_l = $(N)) p=$(p)=$(BUILD)/fig7/roughness-$(ESTIMATOR)-p$(p).csv") \
 	  --x qa_over_qs --y hertz_fraction --log-x --join --legend upper-right -o $(FIG)/fig7 \
-	  --title "Fig. 7: Hertzian share of the contact area ($(ESTIMATOR) estimator), p = $(P_FIG7)" --x-label "q_a / q_s" --y-label "A_Hertzian / A_real"
+	  --title "Fig. 7: Hertzian share of the contact area ($(ESTIMATOR) estimator)" --x-label "q_a / q_s" --y-label "A_Hertzian / A_real"
 
 # Fig. 8 and 9 (not in the paper; its question): GFMD over the seeds SEEDS beside the asperity
 # models of the first seed's surface (GW, BGT, Persson; GW depends on H through m0 and m4, BGT and

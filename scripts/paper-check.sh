@@ -27,9 +27,9 @@ for r in $fig2; do
   echo "large-cluster exponent at p=$p,1,$(col "$r/hertz.csv" large_exponent),"
 done
 for r in $fig7b; do
-  q=$(echo "$r" | sed 's/.*-qs\([0-9]*\)-.*/\1/')
-  echo "A_Hertz/A_real at qa/qs=$((n / q)),~10% at 64; ~30% at 2,$(col "$r/hertz.csv" hertz_fraction),qs/ql=$q"
-  echo "A_Hertz/A_real at qa/qs=$((n / q)) by estimator [bootstrap 95%],~10% at 64; ~30% at 2,$(share "$r/hertz.csv"),A*/lambda_s^2 = $(col "$r/hertz.csv" a_star_over_lambda_s2 | cut -c1-5) (cluster); resolved $(col "$r/hertz.csv" resolved)"
+  q=$(echo "$r" | sed 's/.*-qs\([0-9]*\)-.*/\1/'); pl=${r##*/p}
+  echo "A_Hertz/A_real at qa/qs=$((n / q)) p=$pl,~10% at 64; ~30% at 2,$(col "$r/hertz.csv" hertz_fraction),qs/ql=$q"
+  echo "A_Hertz/A_real at qa/qs=$((n / q)) p=$pl by estimator [bootstrap 95%],~10% at 64; ~30% at 2,$(share "$r/hertz.csv"),A*/lambda_s^2 = $(col "$r/hertz.csv" a_star_over_lambda_s2 | cut -c1-5) (cluster); resolved $(col "$r/hertz.csv" resolved)"
 done
 for r in $fig6; do
   echo "P(h) Gaussian width,decreases with qs/ql,$(col "$r/height-dist.csv" gauss_sd),$(echo "$r" | sed 's|build/run/||; s|/p.*||')"

@@ -16,7 +16,7 @@ QS_FIG6 := 8 32
 # Fig. 7: q_a/q_s varied by the resolution (q_s/q_l fixed) and by q_s (q_a/q_l fixed).
 N_FIG7 := 128 256 512 1024
 QS_FIG7 := 16 32 64 128 256
-P_FIG7 := 0.002
+P_FIG7 := 0.002 0.006
 
 # make error-vs-time and make stability.
 ERROR_N := 256 1024
