@@ -151,31 +151,37 @@ $(FIG)/fig6.png: $(addsuffix /height-dist.csv,$(FIG6_RUNS)) | $(TOOLS)
 	  --x h --y density --fit gauss_density -o $(FIG)/fig6 \
 	  --title "Fig. 6: heights of contact nodes, with Gaussian fits" --x-label "h / a" --y-label "P(h)"
 
-# One series of each kind per load of P_FIG7.
+# One series of each kind per load of P_FIG7, each the mean ± standard error over SEEDS (a
+# per-seed table, then ensemble-mean); paper-check reads the runs of SEED.
 qa_over_qs = $(shell echo $$(($(1)/$(2))))
-fig7a_runs = $(foreach n,$(N_FIG7),$(call run,0.3,$(n),$(QS),$(1)))
-fig7b_runs = $(foreach q,$(QS_FIG7),$(call run,0.3,$(N),$(q),$(1)))
-FIG7A_RUNS := $(foreach p,$(P_FIG7),$(call fig7a_runs,$(p)))
-FIG7B_RUNS := $(foreach p,$(P_FIG7),$(call fig7b_runs,$(p)))
-define fig7_tables
-$(BUILD)/fig7/resolution-$(ESTIMATOR)-p$(1).csv: $(addsuffix /hertz.csv,$(call fig7a_runs,$(1))) | $(TOOLS)
+fig7a_runs = $(foreach n,$(N_FIG7),$(call run_s,0.3,$(n),$(QS),$(1),$(2)))
+fig7b_runs = $(foreach q,$(QS_FIG7),$(call run_s,0.3,$(N),$(q),$(1),$(2)))
+FIG7A_RUNS := $(foreach p,$(P_FIG7),$(call fig7a_runs,$(p),$(SEED)))
+FIG7B_RUNS := $(foreach p,$(P_FIG7),$(call fig7b_runs,$(p),$(SEED)))
+define fig7_seed_tables
+$(BUILD)/fig7/resolution-$(ESTIMATOR)-p$(1)-s$(2).csv: $(addsuffix /hertz.csv,$(call fig7a_runs,$(1),$(2))) | $(TOOLS)
 	@mkdir -p $$(@D)
 	scripts/collect.sh $$@ qa_over_qs,hertz_fraction hertz_fraction \
-	  $(foreach r,$(call fig7a_runs,$(1)),$(call qa_over_qs,$(call n_of,$(r)),$(QS))=$(r)/hertz.csv)
-$(BUILD)/fig7/roughness-$(ESTIMATOR)-p$(1).csv: $(addsuffix /hertz.csv,$(call fig7b_runs,$(1))) | $(TOOLS)
+	  $(foreach r,$(call fig7a_runs,$(1),$(2)),$(call qa_over_qs,$(call n_of,$(r)),$(QS))=$(r)/hertz.csv)
+$(BUILD)/fig7/roughness-$(ESTIMATOR)-p$(1)-s$(2).csv: $(addsuffix /hertz.csv,$(call fig7b_runs,$(1),$(2))) | $(TOOLS)
 	@mkdir -p $$(@D)
 	scripts/collect.sh $$@ qa_over_qs,hertz_fraction hertz_fraction \
-	  $(foreach r,$(call fig7b_runs,$(1)),$(call qa_over_qs,$(N),$(call qs_of,$(r)))=$(r)/hertz.csv)
+	  $(foreach r,$(call fig7b_runs,$(1),$(2)),$(call qa_over_qs,$(N),$(call qs_of,$(r)))=$(r)/hertz.csv)
 endef
-$(foreach p,$(P_FIG7),$(eval $(call fig7_tables,$(p))))
+define fig7_ensemble
+$(BUILD)/fig7/$(2)-$(ESTIMATOR)-p$(1).csv: $(foreach s,$(SEEDS),$(BUILD)/fig7/$(2)-$(ESTIMATOR)-p$(1)-s$(s).csv) | $(TOOLS)
+	$(BIN)/ensemble-mean $$^ --by qa_over_qs --value hertz_fraction -o $$@
+endef
+$(foreach p,$(P_FIG7),$(foreach s,$(SEEDS),$(eval $(call fig7_seed_tables,$(p),$(s)))))
+$(foreach p,$(P_FIG7),$(foreach k,resolution roughness,$(eval $(call fig7_ensemble,$(p),$(k)))))
 FIG7_TABLES := $(foreach p,$(P_FIG7),$(BUILD)/fig7/resolution-$(ESTIMATOR)-p$(p).csv $(BUILD)/fig7/roughness-$(ESTIMATOR)-p$(p).csv)
 $(FIG)/fig7.png: $(FIG7_TABLES) $(ESTIMATOR_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(BIN)/plot-figure lines \
 	  $(foreach p,$(P_FIG7),--input "q_a/q_l varied (q_s/q_l = $(QS)) p=$(p)=$(BUILD)/fig7/resolution-$(ESTIMATOR)-p$(p).csv" \
 	    --input "q_s/q_l varied (q_a/q_l = $(N)) p=$(p)=$(BUILD)/fig7/roughness-$(ESTIMATOR)-p$(p).csv") \
-	  --x qa_over_qs --y hertz_fraction --log-x --join --legend upper-right -o $(FIG)/fig7 \
-	  --title "Fig. 7: Hertzian share of the contact area ($(ESTIMATOR) estimator)" --x-label "q_a / q_s" --y-label "A_Hertzian / A_real"
+	  --x qa_over_qs --y hertz_fraction --err hertz_fraction=hertz_fraction_se --log-x --join --legend upper-right -o $(FIG)/fig7 \
+	  --title "Fig. 7: Hertzian share ($(ESTIMATOR) estimator), $(words $(SEEDS)) seeds, ± s.e." --x-label "q_a / q_s" --y-label "A_Hertzian / A_real"
 
 # Fig. 8 and 9 (not in the paper; its question): GFMD over the seeds SEEDS beside the asperity
 # models of the first seed's surface (GW, BGT, Persson; GW depends on H through m0 and m4, BGT and
