@@ -322,13 +322,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     let mut sol = finish(p, residual, iterations, history, opts.tol);
     sol.operator_applications = applications;
     sol.cascade_applications = cascade_applications;
-    if !residual.is_finite() {
-        sol.failure = Some("the residual became non-finite".into());
-        sol.converged = false;
-    } else if stalled.is_some() {
-        sol.failure = stalled;
-        sol.converged = false;
-    }
+    sol.fail_on(stalled);
     Ok(sol)
 }
 

@@ -380,6 +380,20 @@ pub(crate) fn finish(pressure: Vec<f64>, residual: f64, iterations: usize, histo
     }
 }
 
+impl Solution {
+    /// A run that ended on a non-finite residual or stopped as stagnated is not converged,
+    /// whatever residual it reached.
+    pub(crate) fn fail_on(&mut self, stalled: Option<String>) {
+        if !self.residual.is_finite() {
+            self.failure = Some("the residual became non-finite".into());
+            self.converged = false;
+        } else if stalled.is_some() {
+            self.failure = stalled;
+            self.converged = false;
+        }
+    }
+}
+
 pub(crate) fn area_fraction(p: &[f64]) -> f64 {
     p.par_iter().filter(|p| **p > 0.0).count() as f64 / p.len() as f64
 }
