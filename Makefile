@@ -62,7 +62,7 @@ run = $(BUILD)/run/$(call surf,$(1),$(2),$(3))/p$(4)
 run_s = $(BUILD)/run/H$(1)-N$(2)-qs$(3)-s$(5)/p$(4)
 param = $(patsubst $(2)%,%,$(filter $(2)%,$(subst -, ,$(1))))
 # Of a run (its stem in a pattern rule, or its full path): surface tag, surface file, load, q_s, N, H.
-tag_of = $(firstword $(subst /, ,$(patsubst $(BUILD)/run/%,%,$(1))))
+tag_of = $(firstword $(subst /, ,$(patsubst $(BUILD)/ensemble/%,%,$(patsubst $(BUILD)/run/%,%,$(1)))))
 surf_of = $(BUILD)/surf/$(call tag_of,$(1)).npy
 load_of = $(patsubst p%,%,$(lastword $(subst /, ,$(1))))
 qs_of = $(call param,$(call tag_of,$(1)),qs)
@@ -130,18 +130,26 @@ $(FIG)/fig3.png: $(addsuffix /load-area.csv,$(FIG3_RUNS)) | $(TOOLS)
 	  --title "Fig. 3: load per cluster, H = 0.3, qa/ql = $(N), p = $(P_FIG3)" \
 	  --x-label "(A_c / A_real) (q_s/q_l)²" --y-label "(L_c / L) (q_s/q_l)²"
 
-FIG4_RUNS := $(foreach h,0.3 0.8,$(call run,$(h),$(N),$(QS),$(P1)))
-$(FIG)/fig4.png: $(addsuffix /area-dist.csv,$(FIG4_RUNS)) | $(TOOLS)
+# P(A_c) over the seeds SEEDS: each seed's histogram (the same whole-node bins for all), then
+# the mean density per bin and its standard error (a bin a seed does not reach counts as 0).
+ens = $(BUILD)/ensemble/H$(1)-N$(2)-qs$(3)/p$(4)
+$(BUILD)/ensemble/%/area-dist.csv: $$(foreach s,$$(SEEDS),$(BUILD)/run/$$(subst /,-s$$(s)/,$$*)/area-dist.csv) | $(TOOLS)
 	@mkdir -p $(@D)
-	$(BIN)/plot-figure lines $(foreach r,$(FIG4_RUNS),--input "H=$(call h_of,$(r))=$(r)/area-dist.csv") \
-	  --x area --y density --log-x --log-y --join -o $(FIG)/fig4 \
-	  --title "Fig. 4: cluster sizes, qs/ql = $(QS), p = $(P1)" --x-label "A_c / a²" --y-label "P(A_c)"
+	$(BIN)/ensemble-mean $^ --by area_lo,area_hi --value area,density --zero-missing density -o $@
 
-$(FIG)/fig5.png: $(addsuffix /area-dist.csv,$(FIG3_RUNS)) | $(TOOLS)
+FIG4_ENS := $(foreach h,0.3 0.8,$(call ens,$(h),$(N),$(QS),$(P1)))
+$(FIG)/fig4.png: $(addsuffix /area-dist.csv,$(FIG4_ENS)) | $(TOOLS)
 	@mkdir -p $(@D)
-	$(BIN)/plot-figure lines $(foreach r,$(FIG3_RUNS),--input "qs/ql=$(call qs_of,$(r))=$(r)/area-dist.csv") \
-	  --x area --y density --log-x --log-y --join -o $(FIG)/fig5 \
-	  --title "Fig. 5: cluster sizes, H = 0.3, p = $(P_FIG3)" --x-label "A_c / a²" --y-label "P(A_c)"
+	$(BIN)/plot-figure lines $(foreach r,$(FIG4_ENS),--input "H=$(call h_of,$(r))=$(r)/area-dist.csv") \
+	  --x area --y density --err density=density_se --log-x --log-y --join -o $(FIG)/fig4 \
+	  --title "Fig. 4: cluster sizes, qs/ql = $(QS), p = $(P1), $(words $(SEEDS)) seeds ± s.e." --x-label "A_c / a²" --y-label "P(A_c)"
+
+FIG5_ENS := $(foreach q,$(QS_SWEEP),$(call ens,0.3,$(N),$(q),$(P_FIG3)))
+$(FIG)/fig5.png: $(addsuffix /area-dist.csv,$(FIG5_ENS)) | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/plot-figure lines $(foreach r,$(FIG5_ENS),--input "qs/ql=$(call qs_of,$(r))=$(r)/area-dist.csv") \
+	  --x area --y density --err density=density_se --log-x --log-y --join -o $(FIG)/fig5 \
+	  --title "Fig. 5: cluster sizes, H = 0.3, p = $(P_FIG3), $(words $(SEEDS)) seeds ± s.e." --x-label "A_c / a²" --y-label "P(A_c)"
 
 FIG6_RUNS := $(foreach h,0.3 0.8,$(foreach q,$(QS_FIG6),$(call run,$(h),$(N),$(q),$(P_FIG3))))
 $(FIG)/fig6.png: $(addsuffix /height-dist.csv,$(FIG6_RUNS)) | $(TOOLS)

@@ -362,6 +362,11 @@ fn ensemble_mean_groups_by_key() {
     let o = run(tool("ensemble-mean").arg(format!("0.1={}", c.display())).args(["--key", "load", "--value", "v"]));
     assert!(o.status.success());
     assert_eq!(String::from_utf8_lossy(&o.stdout), "load,seeds,v,v_se\n0.1,1,6,\n");
+    // A histogram bin that one table lacks counts as 0 there with --zero-missing: x = 2 is
+    // missing from c.csv, so v = (10 + 14 + 0)/3.
+    let o = run(tool("ensemble-mean").arg(&a).arg(&b).arg(&c).args(["--by", "x", "--value", "v", "--zero-missing", "v"]));
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("\n2,2,8,"), "{}", String::from_utf8_lossy(&o.stdout));
     for args in [vec![a.display().to_string(), "--value".into(), "nope".into()], vec![format!("k={}", a.display()), b.display().to_string(), "--value".into(), "v".into()]] {
         assert_refused(&run(tool("ensemble-mean").args(&args)), 2);
     }

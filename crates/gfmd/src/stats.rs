@@ -431,16 +431,19 @@ pub fn gaussian_fit(values: &[f64]) -> (f64, f64) {
 /// Logarithmic histogram of cluster areas in whole nodes: bins of `bins_per_decade` per decade
 /// where that is wider than a node, one node count per bin below (areas are whole numbers of
 /// nodes of area `node_area`, so narrower log bins would alternate between holding a count and
-/// holding none). Edges lie halfway between node counts; `density` is count / (total · width),
+/// holding none). Edges lie halfway between node counts, from half a node on (the same for
+/// every table); `density` is count / (total · width),
 /// and each bin's `mean` is the mean area of its clusters (the geometric centre when empty).
 pub fn whole_node_log_histogram(areas: &[f64], bins_per_decade: usize, node_area: f64) -> Vec<(Bin, f64)> {
     let nodes: Vec<f64> = areas.iter().filter(|a| **a > 0.0 && a.is_finite()).map(|a| (a / node_area).round().max(1.0)).collect();
     if nodes.is_empty() || !(node_area > 0.0) {
         return Vec::new();
     }
-    let (min, max) = nodes.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(*v), hi.max(*v)));
+    let max = nodes.iter().fold(0.0f64, |hi, v| hi.max(*v));
     let ratio = 10f64.powf(1.0 / bins_per_decade.max(1) as f64);
-    let mut edges = vec![min - 0.5];
+    // The edges start at half a node whatever the data, so that the tables of several seeds
+    // share their bins (bins below the smallest cluster are empty).
+    let mut edges = vec![0.5];
     while *edges.last().expect("one edge") < max + 0.5 {
         let last = *edges.last().expect("one edge");
         // The next log edge, moved to the half-integer below it, but at least one node on.

@@ -265,7 +265,13 @@ fn panel_values(series: &[Series], k: usize, log: bool) -> Vec<f64> {
             }
             v.push(p.y[k]);
             if p.err[k].is_finite() {
-                v.extend([p.y[k] + p.err[k], p.y[k] - p.err[k]].into_iter().filter(|e| ok(*e, log)));
+                // On a log axis an error bar reaching down to (nearly) zero runs off the bottom
+                // instead of stretching the axis over decades.
+                let lo = p.y[k] - p.err[k];
+                v.push(p.y[k] + p.err[k]);
+                if !log || lo > 1e-3 * p.y[k] {
+                    v.push(lo);
+                }
             }
             if k == 0 && ok(p.fit, log) {
                 v.push(p.fit);
@@ -315,7 +321,7 @@ where
                 // Error bars: a vertical line from y − e to y + e (clipped to positive values on
                 // a log axis).
                 let bars = s.points.iter().filter(|p| ok(p.y[k], a.log_y) && p.err[k].is_finite() && p.err[k] > 0.0).map(|p| {
-                    let lo = if a.log_y && p.y[k] - p.err[k] <= 0.0 { y0 } else { p.y[k] - p.err[k] };
+                    let lo = if a.log_y && p.y[k] - p.err[k] <= 1e-3 * p.y[k] { y0 } else { p.y[k] - p.err[k] };
                     PathElement::new(vec![(p.x, lo.max(y0)), (p.x, (p.y[k] + p.err[k]).min(y1))], color.stroke_width(2))
                 });
                 chart.draw_series(bars).map_err(|e| e.to_string())?;

@@ -11,8 +11,9 @@ use std::path::PathBuf;
 /// --by columns (matched as written), and writes one row per group with the key, the --by
 /// columns, `seeds` (rows in the group), and for every --value column V the mean `V`
 /// and its standard error `V_se` (sample standard deviation / √n; empty for one seed). Empty or
-/// non-finite values are left out of that column's mean. Groups keep the order in which they
-/// first appear.
+/// non-finite values are left out of that column's mean (--zero-missing counts a missing row
+/// as 0 for the columns named, as for the bins of a histogram). Groups keep the order in which
+/// they first appear.
 #[derive(Parser)]
 #[command(name = "ensemble-mean", version, about, long_about)]
 struct Args {
@@ -28,6 +29,11 @@ struct Args {
     /// Columns to average.
     #[arg(long = "value", required = true, value_delimiter = ',')]
     values: Vec<String>,
+    /// Columns whose value counts as 0 in a table that lacks the group's row (a histogram's bin
+    /// beyond that seed's largest value): their mean is over all tables, while `seeds` still
+    /// counts the tables that have the row.
+    #[arg(long = "zero-missing", value_delimiter = ',')]
+    zero_missing: Vec<String>,
     /// Output CSV ('-' for standard output).
     #[arg(short, long, default_value = "-")]
     output: PathBuf,
@@ -72,6 +78,19 @@ fn main() -> std::process::ExitCode {
                     if let Some(v) = rec.get(i).and_then(|v| v.trim().parse::<f64>().ok()).filter(|v| v.is_finite()) {
                         groups[k].values[slot].push(v);
                     }
+                }
+            }
+        }
+        for z in &a.zero_missing {
+            if !a.values.contains(z) {
+                return Err(Error::input(format!("--zero-missing {z} is not one of the --value columns")));
+            }
+        }
+        let tables = a.tables.len();
+        for g in &mut groups {
+            for (v, name) in g.values.iter_mut().zip(&a.values) {
+                if a.zero_missing.contains(name) && g.rows < tables {
+                    v.extend(std::iter::repeat(0.0).take(tables - g.rows));
                 }
             }
         }
