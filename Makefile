@@ -251,9 +251,11 @@ fig7: $(FIG)/fig7.png
 
 paper-check: $(addsuffix /hertz.csv,$(FIG2_RUNS) $(FIG7A_RUNS) $(FIG7B_RUNS)) $(addsuffix /summary.csv,$(FIG2_RUNS)) \
              $(addsuffix /height-dist.csv,$(FIG6_RUNS)) \
-             $(foreach h,0.3 0.8,$(BUILD)/fig8/gfmd-H$(h).csv $(BUILD)/fig9/gfmd-H$(h).csv $(BUILD)/models/H$(call MODEL_TAG,$(h)).csv) | $(TOOLS)
+             $(foreach h,0.3 0.8,$(BUILD)/fig8/gfmd-H$(h).csv $(BUILD)/fig9/gfmd-H$(h).csv $(BUILD)/models/H$(call MODEL_TAG,$(h)).csv) \
+             $(foreach p,$(P_FIG7),$(BUILD)/fig7/roughness-$(ESTIMATOR)-p$(p).csv) | $(TOOLS)
 	@scripts/paper-check.sh "$(SLOPE)" "$(N)" "$(QS)" "$(FIG2_RUNS)" "$(FIG7B_RUNS)" "$(FIG6_RUNS)" $(BUILD)/models/H$(call MODEL_TAG,0.3).csv
 	@scripts/model-check.sh $(BUILD)/fig8 $(BUILD)/fig9 $(BUILD)/models $(call MODEL_TAG,0.3) $(call MODEL_TAG,0.8)
+	@scripts/seed-check.sh $(foreach p,$(P_FIG7),$(p)=$(BUILD)/fig7/roughness-$(ESTIMATOR)-p$(p).csv)
 
 # --- solver studies ------------------------------------------------------------------------
 # Error against run time: every solver to tolerances 1e-2 … 1e-10 on the ERROR_N grids against a

@@ -46,6 +46,7 @@ fn make_figures_at_tiny_scale() {
     // The paper-check table came out, with the headline quantities.
     assert!(stdout.contains("c (Eq. 4)") && stdout.contains("A_Hertz/A_real"), "{stdout}");
     assert!(stdout.contains("by estimator [bootstrap 95%]") && stdout.contains("binned "), "{stdout}");
+    assert!(stdout.contains("over seeds (cluster estimator; the mean and 95% interval)") && stdout.contains("(2 seeds),Fig. 7"), "{stdout}");
     // GFMD over the seeds beside the asperity models, with an interval.
     assert!(stdout.contains("kappa at H=0.3 p=0.006: GFMD against models") && stdout.contains("(2 seeds),GW "), "{stdout}");
     let fig8 = std::fs::read_to_string(figs.join("fig8.csv")).unwrap();
