@@ -321,9 +321,10 @@ fn asperity_model_rows_limits_and_refusals() {
     }
 }
 
-/// A float64 .npy of shape (ny, nx).
-fn npy_f64(values: &[f64], ny: usize, nx: usize) -> Vec<u8> {
-    let mut header = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({ny}, {nx}), }}");
+/// A version-1 .npy: `descr` ('<f8', '<u4', …), the shape as written in the header ("(2, 2)"; it
+/// need not match the data, for hostile files), and the raw data bytes.
+fn npy(descr: &str, shape: &str, data: &[u8]) -> Vec<u8> {
+    let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
     while (10 + header.len() + 1) % 64 != 0 {
         header.push(' ');
     }
@@ -331,10 +332,14 @@ fn npy_f64(values: &[f64], ny: usize, nx: usize) -> Vec<u8> {
     let mut b = b"\x93NUMPY\x01\x00".to_vec();
     b.extend((header.len() as u16).to_le_bytes());
     b.extend(header.as_bytes());
-    for v in values {
-        b.extend(v.to_le_bytes());
-    }
+    b.extend(data);
     b
+}
+
+/// A float64 .npy of shape (ny, nx).
+fn npy_f64(values: &[f64], ny: usize, nx: usize) -> Vec<u8> {
+    let data: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    npy("<f8", &format!("({ny}, {nx})"), &data)
 }
 
 /// ensemble-mean: means and standard errors by key, empty fields left out of a column's mean.
@@ -407,18 +412,7 @@ fn plot_figure_panels_errors_and_curves() {
 fn hostile_sizes_are_refused_before_allocating() {
     let d = tmp("sizes");
     // A header that claims 1e6 x 1e6 float64 in front of 800 bytes.
-    let mut b = npy_f64(&[1.0; 100], 10, 10);
-    let text = String::from_utf8_lossy(&b[10..]).replace("(10, 10)", "(1000000, 1000000)");
-    let header_len = b.len() - 10 - 800;
-    let mut header = text[..header_len].trim_end().to_string();
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    b.truncate(8);
-    b.extend((header.len() as u16).to_le_bytes());
-    b.extend(header.as_bytes());
-    b.extend(std::iter::repeat(0u8).take(800));
+    let b = npy("<f8", "(1000000, 1000000)", &[0u8; 800]);
     let liar = d.join("liar.npy");
     std::fs::write(&liar, &b).unwrap();
     for t in ["surface-stats", "asperity-model", "hk-label"] {
@@ -436,17 +430,8 @@ fn hostile_sizes_are_refused_before_allocating() {
     }
     // A label map with one label 4294967295 (a 309 GB table if allocated by label value).
     let labels = d.join("labels.npy");
-    let mut b = b"\x93NUMPY\x01\x00".to_vec();
-    let mut header = "{'descr': '<u4', 'fortran_order': False, 'shape': (2, 2), }".to_string();
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    b.extend((header.len() as u16).to_le_bytes());
-    b.extend(header.as_bytes());
-    for v in [0u32, u32::MAX, 7, u32::MAX] {
-        b.extend(v.to_le_bytes());
-    }
+    let data: Vec<u8> = [0u32, u32::MAX, 7, u32::MAX].iter().flat_map(|v| v.to_le_bytes()).collect();
+    let b = npy("<u4", "(2, 2)", &data);
     std::fs::write(&labels, &b).unwrap();
     let p = d.join("p.npy");
     std::fs::write(&p, npy_f64(&[0.0, 1.0, 2.0, 3.0], 2, 2)).unwrap();
