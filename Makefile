@@ -13,8 +13,9 @@ SHELL := /bin/bash
 SCALE ?= quick
 include data/scales/$(SCALE).mk
 RUN ?=
-# The ensemble of surfaces Fig. 8 and 9 average over (the scale file may set it).
-SEEDS ?= 1 2 3 4
+# The ensemble of surfaces every figure averages over (the scale file may set it); the maps
+# of Fig. 1 show seed SEED.
+SEEDS ?= 1 2 3 4 5 6 7 8
 FIG8_LOADS ?= $(LOADS)
 # Loads the asperity models are drawn at (lattice units), and Fig. 9's P(p): its load and bins.
 MODEL_LOADS ?= 0.0005 0.0007 0.001 0.0014 0.002 0.003 0.004 0.006 0.008 0.011 0.016
@@ -104,7 +105,7 @@ $(BUILD)/run/%/pressure-dist.csv: $(BUILD)/run/%/labels.npy | $(TOOLS)
 
 $(BUILD)/run/%/hertz.csv: $(BUILD)/run/%/clusters.csv | $(TOOLS)
 	$(RUN) $(BIN)/hertz-fraction $< --roughness-ratio $(call qs_of,$*) --lambda-s $(shell echo $$(($(call n_of,$*)/$(call qs_of,$*)))) \
-	  --min-clusters $(MIN_CLUSTERS) -o $@
+	  --min-clusters $(MIN_CLUSTERS) --allow-too-few -o $@
 
 # --- figures -------------------------------------------------------------------------------
 
@@ -114,28 +115,60 @@ $(FIG)/fig1.png: $(FIG1_RUN)/labels.npy | $(TOOLS)
 	$(BIN)/plot-figure map --heights $(BUILD)/surf/$(call surf,0.3,$(N),$(QS)).npy --labels $< -o $(FIG)/fig1 \
 	  --title "Fig. 1: H = 0.3, qs/ql = $(QS), qa/qs = $(shell echo $$(($(N)/$(QS)))), contact at p = $(P1)"
 
-FIG2_RUNS := $(foreach p,$(LOADS),$(call run,0.3,$(N),$(QS),$(p)))
-$(FIG)/fig2.png: $(addsuffix /load-area.csv,$(FIG2_RUNS)) $(addsuffix /summary.csv,$(FIG2_RUNS)) | $(TOOLS)
+# Distributions pooled over the seeds SEEDS: one cluster-stats over every seed's run of the
+# configuration (each run normalised by its own A_real and L), with the spread over seeds per
+# bin (density_se) or per group of clusters (load_norm_se).
+ens = $(BUILD)/ensemble/H$(1)-N$(2)-qs$(3)/p$(4)
+ens_runs = $(foreach s,$(SEEDS),$(BUILD)/run/$(subst /,-s$(s)/,$(1)))
+ens_pairs = $(foreach r,$(call ens_runs,$(1)),$(r)/labels.npy $(r)/pressure.npy)
+ens_surfs = $(foreach s,$(SEEDS),$(BUILD)/surf/$(firstword $(subst /, ,$(1)))-s$(s).npy)
+$(BUILD)/ensemble/%/load-area.csv: $$(addsuffix /labels.npy,$$(call ens_runs,$$*)) | $(TOOLS)
 	@mkdir -p $(@D)
-	$(BIN)/plot-figure lines $(foreach r,$(FIG2_RUNS),--input "p=$(call load_of,$(r))=$(r)/load-area.csv") \
-	  --x area_norm --y load_norm --log-x --log-y --slope 1.5 --slope 1 -o $(FIG)/fig2 \
-	  --title "Fig. 2: load per cluster, H = 0.3, qs/ql = $(QS)" \
+	$(RUN) $(BIN)/cluster-stats $(call ens_pairs,$*) --load-area $@ --group 10
+$(BUILD)/ensemble/%/area-dist.csv: $$(addsuffix /labels.npy,$$(call ens_runs,$$*)) | $(TOOLS)
+	@mkdir -p $(@D)
+	$(RUN) $(BIN)/cluster-stats $(call ens_pairs,$*) --area-dist $@
+$(BUILD)/ensemble/%/height-dist.csv: $$(addsuffix /labels.npy,$$(call ens_runs,$$*)) $$(call ens_surfs,$$*) | $(TOOLS)
+	@mkdir -p $(@D)
+	$(RUN) $(BIN)/cluster-stats $(call ens_pairs,$*) $(addprefix --heights ,$(call ens_surfs,$*)) --height-dist $@
+
+# The crossover of every seed's fit (hertz.csv, one row per estimator), as mean, standard error
+# and 95 % interval over SEEDS against a key: $(1) table, $(2) key column, $(3) KEY=RUN pairs.
+define crossover_table
+$(1): $$(foreach s,$$(SEEDS),$$(foreach r,$(3),$$(subst -s$$(SEED)/,-s$$(s)/,$$(lastword $$(subst =, ,$$(r))))/hertz.csv)) | $$(TOOLS)
+	@mkdir -p $$(@D)
+	$$(BIN)/ensemble-mean --key $(2) --by estimator \
+	  $$(foreach s,$$(SEEDS),$$(foreach r,$(3),$$(firstword $$(subst =, ,$$(r)))=$$(subst -s$$(SEED)/,-s$$(s)/,$$(lastword $$(subst =, ,$$(r))))/hertz.csv)) \
+	  --value a_star,a_star_over_lambda_s2,c,hertz_fraction,small_exponent,large_exponent,resolved -o $$@
+endef
+
+FIG2_RUNS := $(foreach p,$(LOADS),$(call run,0.3,$(N),$(QS),$(p)))
+FIG2_ENS := $(foreach p,$(LOADS),$(call ens,0.3,$(N),$(QS),$(p)))
+$(eval $(call crossover_table,$(BUILD)/fig2/crossover.csv,load,$(foreach r,$(FIG2_RUNS),$(call load_of,$(r))=$(r))))
+$(FIG)/fig2.png: $(addsuffix /load-area.csv,$(FIG2_ENS)) $(BUILD)/fig2/crossover.csv | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/plot-figure lines $(foreach r,$(FIG2_ENS),--input "p=$(call load_of,$(r))=$(r)/load-area.csv") \
+	  --x area_norm --y load_norm --err load_norm=load_norm_se --log-x --log-y --slope 1.5 --slope 1 -o $(FIG)/fig2 \
+	  --title "Fig. 2: load per cluster, H = 0.3, qs/ql = $(QS), $(words $(SEEDS)) seeds pooled" \
 	  --x-label "(A_c / A_real) (q_s/q_l)²" --y-label "(L_c / L) (q_s/q_l)²"
+	$(BIN)/plot-figure lines --input "=$(BUILD)/fig2/crossover.csv" --group estimator --x load --y a_star_over_lambda_s2 --y c \
+	  --err a_star_over_lambda_s2=a_star_over_lambda_s2_se --err c=c_se --log-x --join --legend upper-right -o $(FIG)/fig2-crossover \
+	  --title "Fig. 2 (fits): crossover against load, H = 0.3, qs/ql = $(QS), $(words $(SEEDS)) seeds ± s.e." \
+	  --x-label "p̄ (E' = 8/3)" --y-label "A* / λ_s²" --y-label "c of Eq. 4"
 
 FIG3_RUNS := $(foreach q,$(QS_SWEEP),$(call run,0.3,$(N),$(q),$(P_FIG3)))
-$(FIG)/fig3.png: $(addsuffix /load-area.csv,$(FIG3_RUNS)) | $(TOOLS)
+FIG3_ENS := $(foreach q,$(QS_SWEEP),$(call ens,0.3,$(N),$(q),$(P_FIG3)))
+$(eval $(call crossover_table,$(BUILD)/fig3/crossover.csv,qs_over_ql,$(foreach r,$(FIG3_RUNS),$(call qs_of,$(r))=$(r))))
+$(FIG)/fig3.png: $(addsuffix /load-area.csv,$(FIG3_ENS)) $(BUILD)/fig3/crossover.csv | $(TOOLS)
 	@mkdir -p $(@D)
-	$(BIN)/plot-figure lines $(foreach r,$(FIG3_RUNS),--input "qs/ql=$(call qs_of,$(r))=$(r)/load-area.csv") \
-	  --x area_norm --y load_norm --log-x --log-y --slope 1.5 --slope 1 -o $(FIG)/fig3 \
-	  --title "Fig. 3: load per cluster, H = 0.3, qa/ql = $(N), p = $(P_FIG3)" \
+	$(BIN)/plot-figure lines $(foreach r,$(FIG3_ENS),--input "qs/ql=$(call qs_of,$(r))=$(r)/load-area.csv") \
+	  --x area_norm --y load_norm --err load_norm=load_norm_se --log-x --log-y --slope 1.5 --slope 1 -o $(FIG)/fig3 \
+	  --title "Fig. 3: load per cluster, H = 0.3, qa/ql = $(N), p = $(P_FIG3), $(words $(SEEDS)) seeds pooled" \
 	  --x-label "(A_c / A_real) (q_s/q_l)²" --y-label "(L_c / L) (q_s/q_l)²"
-
-# P(A_c) over the seeds SEEDS: each seed's histogram (the same whole-node bins for all), then
-# the mean density per bin and its standard error (a bin a seed does not reach counts as 0).
-ens = $(BUILD)/ensemble/H$(1)-N$(2)-qs$(3)/p$(4)
-$(BUILD)/ensemble/%/area-dist.csv: $$(foreach s,$$(SEEDS),$(BUILD)/run/$$(subst /,-s$$(s)/,$$*)/area-dist.csv) | $(TOOLS)
-	@mkdir -p $(@D)
-	$(BIN)/ensemble-mean $^ --by area_lo,area_hi --value area,density --zero-missing density -o $@
+	$(BIN)/plot-figure lines --input "=$(BUILD)/fig3/crossover.csv" --group estimator --x qs_over_ql --y a_star_over_lambda_s2 --y c \
+	  --err a_star_over_lambda_s2=a_star_over_lambda_s2_se --err c=c_se --log-x --join --legend upper-right -o $(FIG)/fig3-crossover \
+	  --title "Fig. 3 (fits): crossover against q_s/q_l, H = 0.3, p = $(P_FIG3), $(words $(SEEDS)) seeds ± s.e." \
+	  --x-label "q_s / q_l" --y-label "A* / λ_s²" --y-label "c of Eq. 4"
 
 FIG4_ENS := $(foreach h,0.3 0.8,$(call ens,$(h),$(N),$(QS),$(P1)))
 $(FIG)/fig4.png: $(addsuffix /area-dist.csv,$(FIG4_ENS)) | $(TOOLS)
@@ -152,12 +185,21 @@ $(FIG)/fig5.png: $(addsuffix /area-dist.csv,$(FIG5_ENS)) | $(TOOLS)
 	  --title "Fig. 5: cluster sizes, H = 0.3, p = $(P_FIG3), $(words $(SEEDS)) seeds ± s.e." --x-label "A_c / a²" --y-label "P(A_c)"
 
 FIG6_RUNS := $(foreach h,0.3 0.8,$(foreach q,$(QS_FIG6),$(call run,$(h),$(N),$(q),$(P_FIG3))))
-$(FIG)/fig6.png: $(addsuffix /height-dist.csv,$(FIG6_RUNS)) | $(TOOLS)
+FIG6_ENS := $(foreach h,0.3 0.8,$(foreach q,$(QS_FIG6),$(call ens,$(h),$(N),$(q),$(P_FIG3))))
+$(FIG)/fig6.png: $(addsuffix /height-dist.csv,$(FIG6_ENS)) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(BIN)/plot-figure lines \
-	  $(foreach r,$(FIG6_RUNS),--input "H=$(call h_of,$(r)) qs/ql=$(call qs_of,$(r))=$(r)/height-dist.csv") \
-	  --x h --y density --fit gauss_density -o $(FIG)/fig6 \
-	  --title "Fig. 6: heights of contact nodes, with Gaussian fits" --x-label "h / a" --y-label "P(h)"
+	  $(foreach r,$(FIG6_ENS),--input "H=$(call h_of,$(r)) qs/ql=$(call qs_of,$(r))=$(r)/height-dist.csv") \
+	  --x h --y density --err density=density_se --fit gauss_density -o $(FIG)/fig6 \
+	  --title "Fig. 6: heights of contact nodes, $(words $(SEEDS)) seeds pooled ± s.e., Gaussian fits" --x-label "h / a" --y-label "P(h)"
+# The Gaussian width of every seed's P(h) (one row per H, q_s/q_l and seed), and its mean and
+# interval over the seeds.
+$(BUILD)/fig6/widths-per-seed.csv: $$(foreach s,$$(SEEDS),$$(foreach r,$$(FIG6_RUNS),$$(subst -s$$(SEED)/,-s$$(s)/,$$(r))/height-dist.csv)) | $(TOOLS)
+	@mkdir -p $(@D)
+	scripts/collect.sh $@ H,qs_over_ql,seed,gauss_sd gauss_sd \
+	  $(foreach s,$(SEEDS),$(foreach r,$(FIG6_RUNS),$(call h_of,$(r)),$(call qs_of,$(r)),$(s)=$(subst -s$(SEED)/,-s$(s)/,$(r))/height-dist.csv))
+$(BUILD)/fig6/widths.csv: $(BUILD)/fig6/widths-per-seed.csv | $(TOOLS)
+	$(BIN)/ensemble-mean $< --by H,qs_over_ql --value gauss_sd -o $@
 
 # One series of each kind per load of P_FIG7, each the mean ± standard error over SEEDS (a
 # per-seed table, then ensemble-mean); paper-check reads the runs of SEED.
@@ -182,6 +224,8 @@ $(BUILD)/fig7/$(2)-$(ESTIMATOR)-p$(1).csv: $(foreach s,$(SEEDS),$(BUILD)/fig7/$(
 endef
 $(foreach p,$(P_FIG7),$(foreach s,$(SEEDS),$(eval $(call fig7_seed_tables,$(p),$(s)))))
 $(foreach p,$(P_FIG7),$(foreach k,resolution roughness,$(eval $(call fig7_ensemble,$(p),$(k)))))
+# Every estimator over the seeds for the q_s/q_l series (paper-check's Hertzian shares).
+$(foreach p,$(P_FIG7),$(eval $(call crossover_table,$(BUILD)/fig7/estimators-p$(p).csv,qa_over_qs,$(foreach r,$(call fig7b_runs,$(p),$(SEED)),$(call qa_over_qs,$(N),$(call qs_of,$(r)))=$(r)))))
 FIG7_TABLES := $(foreach p,$(P_FIG7),$(BUILD)/fig7/resolution-$(ESTIMATOR)-p$(p).csv $(BUILD)/fig7/roughness-$(ESTIMATOR)-p$(p).csv)
 $(FIG)/fig7.png: $(FIG7_TABLES) $(ESTIMATOR_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
@@ -249,13 +293,13 @@ fig5: $(FIG)/fig5.png
 fig6: $(FIG)/fig6.png
 fig7: $(FIG)/fig7.png
 
-paper-check: $(addsuffix /hertz.csv,$(FIG2_RUNS) $(FIG7A_RUNS) $(FIG7B_RUNS)) $(addsuffix /summary.csv,$(FIG2_RUNS)) \
-             $(addsuffix /height-dist.csv,$(FIG6_RUNS)) \
+paper-check: $(BUILD)/fig2/crossover.csv $(BUILD)/fig3/crossover.csv $(BUILD)/fig6/widths.csv \
              $(foreach h,0.3 0.8,$(BUILD)/fig8/gfmd-H$(h).csv $(BUILD)/fig9/gfmd-H$(h).csv $(BUILD)/models/H$(call MODEL_TAG,$(h)).csv) \
-             $(foreach p,$(P_FIG7),$(BUILD)/fig7/roughness-$(ESTIMATOR)-p$(p).csv) | $(TOOLS)
-	@scripts/paper-check.sh "$(SLOPE)" "$(N)" "$(QS)" "$(FIG2_RUNS)" "$(FIG7B_RUNS)" "$(FIG6_RUNS)" $(BUILD)/models/H$(call MODEL_TAG,0.3).csv
+             $(foreach p,$(P_FIG7),$(BUILD)/fig7/estimators-p$(p).csv) | $(TOOLS)
+	@scripts/paper-check.sh "$(SLOPE)" "$(N)" "$(QS)" $(BUILD)/fig2/crossover.csv $(BUILD)/fig3/crossover.csv \
+	  $(BUILD)/fig8/gfmd-H0.3.csv $(BUILD)/models/H$(call MODEL_TAG,0.3).csv $(BUILD)/fig6/widths.csv \
+	  $(foreach p,$(P_FIG7),$(p)=$(BUILD)/fig7/estimators-p$(p).csv)
 	@scripts/model-check.sh $(BUILD)/fig8 $(BUILD)/fig9 $(BUILD)/models $(call MODEL_TAG,0.3) $(call MODEL_TAG,0.8)
-	@scripts/seed-check.sh $(foreach p,$(P_FIG7),$(p)=$(BUILD)/fig7/roughness-$(ESTIMATOR)-p$(p).csv)
 
 # --- solver studies ------------------------------------------------------------------------
 # Error against run time: every solver to tolerances 1e-2 … 1e-10 on the ERROR_N grids against a

@@ -1,36 +1,68 @@
 #!/bin/sh
-# paper-check.sh SLOPE N QS "FIG2_RUNS" "FIG7B_RUNS" "FIG6_RUNS" MODELS: the paper's headline
-# numbers beside ours, from the cached runs; MODELS is asperity-model's table of the H = 0.3 surface.
+# paper-check.sh SLOPE N QS CROSSOVER2 CROSSOVER3 GFMD08 MODELS WIDTHS LOAD=ESTIMATORS...: the
+# paper's headline numbers beside ours. Ours are means over the seeds with their 95 % interval
+# (Student t on the standard error over seeds, from ensemble-mean's tables):
+#   CROSSOVER2  hertz.csv fits over seeds against the load (Fig. 2's runs), one row per estimator
+#   CROSSOVER3  the same against q_s/q_l (Fig. 3's runs)
+#   GFMD08      Fig. 8's GFMD table of H = 0.3 (A/A0 and kappa per load)
+#   MODELS      asperity-model's table of the H = 0.3 surface (Nayak's summit radius)
+#   WIDTHS      the Gaussian width of P(h) per H and q_s/q_l (Fig. 6's runs)
+#   ESTIMATORS  the Fig. 7 q_s/q_l series, every estimator, at one load
+# $ESTIMATOR (default cluster) is the estimator quoted first; the others follow it.
 set -eu
-slope=$1; n=$2; qs=$3; fig2=$4; fig7b=$5; fig6=$6; models=$7
-# col FILE COLUMN [ESTIMATOR]: the column's value in the last row (of that estimator, default
-# cluster, where the table has an estimator column).
-col() { awk -F, -v col="$2" -v est="${3:-cluster}" 'NR==1{for(i=1;i<=NF;i++) {if($i==col) c=i; if($i=="estimator") e=i}} NR>1 && (!e || $e==est) {v=$c} END{print v}' "$1"; }
-# share FILE: the Hertzian share by every estimator with its bootstrap interval.
-share() {
-  for e in cluster binned split; do
-    printf '%s %s [%s; %s]%s' "$e" "$(col "$1" hertz_fraction $e | cut -c1-5)" "$(col "$1" ci_low $e | cut -c1-5)" "$(col "$1" ci_high $e | cut -c1-5)" "$([ $e = split ] || echo '; ')"
-  done
+slope=$1; n=$2; qs=$3; cross2=$4; cross3=$5; gfmd=$6; models=$7; widths=$8; shift 8
+est=${ESTIMATOR:-cluster}
+others=$(for e in cluster binned split; do [ "$e" = "$est" ] || printf '%s ' "$e"; done)
+# value FILE COLUMN [KEY=VALUE ...]: "mean [low; high] (n seeds)" of COLUMN in the first row
+# whose KEY columns hold VALUE ("mean (1 seed)" without an interval).
+value() {
+  file=$1; column=$2; shift 2
+  awk -F, -v col="$column" -v conds="$*" '
+    NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; k = split(conds, cs, " "); next }
+    {
+      for (j = 1; j <= k; j++) { split(cs[j], kv, "="); if ($(c[kv[1]]) != kv[2]) next }
+      m = $(c[col]); lo = $(c[col "_ci_low"]); hi = $(c[col "_ci_high"]); s = $(c["seeds"])
+      if (m == "") print "no value"
+      else if (col == "resolved") printf "%d of %d seeds\n", m * s + 0.5, s
+      else if (lo == "") printf "%.3g (%d seed)\n", m, s
+      else printf "%.3g [%.3g; %.3g] (%d seeds)\n", m, lo, hi, s
+      exit
+    }' "$file"
 }
-# Nayak's mean summit radius (the gw rows of the models table, which have no estimator column).
+# Nayak's mean summit radius (the gw rows of the models table).
 radius=$(awk -F, 'NR==1{for(i=1;i<=NF;i++) if($i=="summit_radius") c=i} NR>1 && $1=="gw" {v=$c} END{print v}' "$models")
 echo "quantity,paper,ours,where"
-for r in $fig2; do
-  p=${r##*/p}
-  af=$(col "$r/summary.csv" area_fraction)
-  kappa=$(awk -v a="$af" -v p="$p" -v g="$slope" 'BEGIN{printf "%.3f", a*(8/3)*g/p}')
-  echo "kappa (Eq. 3) at p=$p,no value given,$kappa,A/A0=$af"
-  echo "c (Eq. 4) at p=$p,~2,$(col "$r/hertz.csv" c),qs/ql=$qs"
-  kappa_run=$(col "$r/summary.csv" kappa)
-  echo "A* at p=$p (nodes): measured against a Hertz asperity of Nayak's radius at the mean contact pressure,no value given,$(col "$r/hertz.csv" a_star | cut -c1-7),$(awk -v r="$radius" -v g="$slope" -v k="$kappa_run" 'BEGIN{pi=atan2(0,-1); a=3*pi*r*g/(4*k); printf "predicted %.0f with the measured kappa %.3f (R = %.1f)", pi*a*a, k, r}')"
-  echo "small-cluster exponent at p=$p,1.5,$(col "$r/hertz.csv" small_exponent),"
-  echo "large-cluster exponent at p=$p,1,$(col "$r/hertz.csv" large_exponent),"
+# Which estimator leads, and the measured reason to prefer one: the mean width of the 95 %
+# interval over seeds of the Hertzian share, relative to the share, over the Fig. 7 rows.
+widths_by_estimator=$(for pair in "$@"; do cat "${pair#*=}"; done | awk -F, '
+  $1 == "qa_over_qs" { for (i = 1; i <= NF; i++) c[$i] = i; next }
+  { m = $(c["hertz_fraction"]); lo = $(c["hertz_fraction_ci_low"]); hi = $(c["hertz_fraction_ci_high"]); e = $(c["estimator"])
+    if (m > 0 && lo != "") { w[e] += (hi - lo) / m; k[e]++ } }
+  END { for (e in w) printf "%s %.2f; ", e, w[e] / k[e] }')
+echo "estimator of A* and the Hertzian share,,$est (alternatives beside it in every row),mean relative width of the 95% interval over seeds of the share: $widths_by_estimator"
+for p in $(awk -F, 'NR>1 && !seen[$1]++ {print $1}' "$cross2"); do
+  echo "A/A0 at p=$p,,$(value "$gfmd" area_fraction load=$p),Fig. 2 runs H=0.3 qs/ql=$qs"
+  echo "kappa (Eq. 3) at p=$p,no value given,$(value "$gfmd" kappa load=$p),kappa = (A/A0) E' g / p"
+  echo "c (Eq. 4) at p=$p ($est estimator),c ≈ 2,$(value "$cross2" c load=$p estimator=$est),$(for e in $others; do printf '%s %s; ' "$e" "$(value "$cross2" c load=$p estimator=$e)"; done)"
+  # A Hertzian asperity of Nayak's radius R at the mean contact pressure p/(A/A0) = E'g/kappa:
+  # a = 3 pi R g / (4 kappa), A* = pi a^2 (README, "A* against theory").
+  kappa=$(awk -F, -v p="$p" 'NR==1{for(i=1;i<=NF;i++) c[$i]=i; next} $(c["load"])==p {print $(c["kappa"]); exit}' "$gfmd")
+  predicted=$(awk -v r="$radius" -v g="$slope" -v k="$kappa" -v n="$n" -v q="$qs" 'BEGIN{pi=atan2(0,-1); if (k == "") exit; a=3*pi*r*g/(4*k); l=n/q; printf "%.3g (R = %.1f a and the mean kappa)", pi*a*a/(l*l), r}')
+  echo "A*/lambda_s^2 at p=$p ($est estimator),no value given,$(value "$cross2" a_star_over_lambda_s2 load=$p estimator=$est),predicted $predicted"
+  echo "small-cluster exponent at p=$p ($est estimator),3/2 (L_c ~ A_c^{3/2}),$(value "$cross2" small_exponent load=$p estimator=$est),"
+  echo "large-cluster exponent at p=$p ($est estimator),1 (L_c ~ A_c),$(value "$cross2" large_exponent load=$p estimator=$est),"
+  echo "share of seeds whose small branch is resolved at p=$p,,$(value "$cross2" resolved load=$p estimator=$est),a decade and exponent within 1.5 ± 0.15"
 done
-for r in $fig7b; do
-  q=$(echo "$r" | sed 's/.*-qs\([0-9]*\)-.*/\1/'); pl=${r##*/p}
-  echo "A_Hertz/A_real at qa/qs=$((n / q)) p=$pl,~10% at 64; ~30% at 2,$(col "$r/hertz.csv" hertz_fraction),qs/ql=$q"
-  echo "A_Hertz/A_real at qa/qs=$((n / q)) p=$pl by estimator [bootstrap 95%],~10% at 64; ~30% at 2,$(share "$r/hertz.csv"),A*/lambda_s^2 = $(col "$r/hertz.csv" a_star_over_lambda_s2 | cut -c1-5) (cluster); resolved $(col "$r/hertz.csv" resolved)"
+for q in $(awk -F, 'NR>1 && !seen[$1]++ {print $1}' "$cross3"); do
+  echo "c (Eq. 4) at qs/ql=$q ($est estimator),c ≈ 2,$(value "$cross3" c qs_over_ql=$q estimator=$est),Fig. 3 runs"
 done
-for r in $fig6; do
-  echo "P(h) Gaussian width,decreases with qs/ql,$(col "$r/height-dist.csv" gauss_sd),$(echo "$r" | sed 's|build/run/||; s|/p.*||')"
+for pair in "$@"; do
+  pl=${pair%%=*}; file=${pair#*=}
+  for qa in $(awk -F, 'NR>1 && !seen[$1]++ {print $1}' "$file"); do
+    case $qa in 64) paper="≈10% at qa/qs = 64";; 2) paper="≈30% at qa/qs = 2 (expected to decrease with resolution)";; *) paper="";; esac
+    echo "A_Hertz/A_real at qa/qs=$qa p=$pl ($est estimator),$paper,$(value "$file" hertz_fraction qa_over_qs=$qa estimator=$est),$(for e in $others; do printf '%s %s; ' "$e" "$(value "$file" hertz_fraction qa_over_qs=$qa estimator=$e)"; done)Fig. 7 q_s/q_l series"
+  done
+done
+awk -F, 'NR==1{for(i=1;i<=NF;i++) c[$i]=i; next} {print $(c["H"]) "," $(c["qs_over_ql"])}' "$widths" | while IFS=, read -r h q; do
+  echo "P(h) Gaussian width at H=$h qs/ql=$q,width inversely proportional to qs/ql,$(value "$widths" gauss_sd H=$h qs_over_ql=$q),"
 done

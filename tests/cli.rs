@@ -360,13 +360,16 @@ fn ensemble_mean_groups_by_key() {
     assert_eq!(rows[0]["seeds"], "3");
     assert!((num(&rows[0], "v") - 4.0).abs() < 1e-12 && (num(&rows[0], "v_se") - 2.0 / 3f64.sqrt()).abs() < 1e-12);
     assert!((num(&rows[0], "w") - 4.0).abs() < 1e-12 && (num(&rows[0], "w_se") - 1.0).abs() < 1e-12);
+    // The 95 % interval of three values: mean ± t(0.975, 2) · se = 4 ± 4.303 · 2/√3.
+    let half = 4.303 * 2.0 / 3f64.sqrt();
+    assert!((num(&rows[0], "v_ci_low") - (4.0 - half)).abs() < 1e-9 && (num(&rows[0], "v_ci_high") - (4.0 + half)).abs() < 1e-9);
     // x = 2: two seeds.
     assert_eq!(rows[1]["seeds"], "2");
     assert!((num(&rows[1], "v") - 12.0).abs() < 1e-12 && (num(&rows[1], "v_se") - 2.0).abs() < 1e-12);
     // KEY=FILE names the group; a single value has no standard error.
     let o = run(tool("ensemble-mean").arg(format!("0.1={}", c.display())).args(["--key", "load", "--value", "v"]));
     assert!(o.status.success());
-    assert_eq!(String::from_utf8_lossy(&o.stdout), "load,seeds,v,v_se\n0.1,1,6,\n");
+    assert_eq!(String::from_utf8_lossy(&o.stdout), "load,seeds,v,v_se,v_ci_low,v_ci_high\n0.1,1,6,,,\n");
     // A histogram bin that one table lacks counts as 0 there with --zero-missing: x = 2 is
     // missing from c.csv, so v = (10 + 14 + 0)/3.
     let o = run(tool("ensemble-mean").arg(&a).arg(&b).arg(&c).args(["--by", "x", "--value", "v", "--zero-missing", "v"]));
@@ -824,4 +827,65 @@ fn stagnation_ends_a_run_early() {
             other => panic!("{solver}: {other:?} {err}"),
         }
     }
+}
+
+/// Issue 14: several LABELS PRESSURE pairs pool their clusters. Two seeds pooled hold every
+/// cluster of both (counts add up), a seed twice over gives its own normalised load–area points
+/// with no scatter between the copies, and per-run tables refuse an ensemble.
+#[test]
+fn cluster_stats_pools_runs() {
+    let d = tmp("pool");
+    let mut pairs = Vec::new();
+    for seed in ["1", "2"] {
+        let s = d.join(format!("s{seed}.npy"));
+        assert!(run(tool("gen-surface").args(["--n", "128", "--hurst", "0.3", "--qs", "16", "--rms-slope", "0.031", "--seed", seed, "-o"]).arg(&s)).status.success());
+        let r = d.join(format!("r{seed}"));
+        assert!(run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.004", "-q", "-o"]).arg(&r)).status.success());
+        let l = r.join("labels.npy");
+        assert!(run(tool("hk-label").arg(r.join("pressure.npy")).arg("-o").arg(&l)).status.success());
+        pairs.push((l, r.join("pressure.npy"), s));
+    }
+    let stats = |runs: &[&(PathBuf, PathBuf, PathBuf)], extra: &[&str], out: &Path| {
+        let mut c = tool("cluster-stats");
+        for (l, p, h) in runs {
+            c.arg(l).arg(p);
+            c.arg("--heights").arg(h);
+        }
+        run(c.args(extra).arg(out))
+    };
+    let total = |f: &Path| csv_rows(f).iter().map(|r| num(r, "count")).sum::<f64>();
+    let (one, two, both) = (d.join("a1.csv"), d.join("a2.csv"), d.join("a12.csv"));
+    for (runs, out) in [(vec![&pairs[0]], &one), (vec![&pairs[1]], &two), (vec![&pairs[0], &pairs[1]], &both)] {
+        assert!(stats(&runs, &["--area-dist"], out).status.success());
+    }
+    assert_eq!(total(&both), total(&one) + total(&two));
+    let rows = csv_rows(&both);
+    assert!(rows.iter().all(|r| r["runs"] == "2") && rows.iter().any(|r| num(r, "density_se") > 0.0));
+    // Heights pooled: every contact node of both runs, densities integrating to one.
+    let h = d.join("h.csv");
+    assert!(stats(&[&pairs[0], &pairs[1]], &["--height-dist"], &h).status.success());
+    let integral: f64 = csv_rows(&h).iter().map(|r| num(r, "density") * (num(r, "h_hi") - num(r, "h_lo"))).sum();
+    assert!((integral - 1.0).abs() < 1e-9, "∫P(h) = {integral}");
+    // The same run twice: the single run's points, groups of twice the size, no scatter.
+    let (single, twice) = (d.join("la1.csv"), d.join("la11.csv"));
+    assert!(stats(&[&pairs[0]], &["--group", "1", "--load-area"], &single).status.success());
+    assert!(stats(&[&pairs[0], &pairs[0]], &["--group", "2", "--load-area"], &twice).status.success());
+    let (s, t) = (csv_rows(&single), csv_rows(&twice));
+    assert_eq!(s.len(), t.len());
+    for (a, b) in s.iter().zip(&t) {
+        assert!((num(a, "area_norm") - num(b, "area_norm")).abs() < 1e-12 && (num(a, "load_norm") - num(b, "load_norm")).abs() < 1e-9);
+        assert!(num(b, "load_norm_se") < 1e-9);
+    }
+    // Refused: an odd number of files, -o or --summary for an ensemble, a --heights per run missing.
+    let (l, p, _) = &pairs[0];
+    assert_refused(&run(tool("cluster-stats").arg(l).arg(p).arg(l).args(["--area-dist"]).arg(d.join("x.csv"))), 2);
+    assert_refused(&run(tool("cluster-stats").arg(l).arg(p).arg(l).arg(p).arg("-o").arg(d.join("x.csv"))), 2);
+    assert_refused(&run(tool("cluster-stats").arg(l).arg(p).arg(l).arg(p).arg("--heights").arg(&pairs[0].2).arg("--height-dist").arg(d.join("x.csv"))), 2);
+    // hertz-fraction --allow-too-few: a table of three clusters gives a warning and the header.
+    let few = d.join("few.csv");
+    std::fs::write(&few, "cluster,area,load\n1,1,0.1\n2,4,0.5\n3,9,1.2\n").unwrap();
+    assert_refused(&run(tool("hertz-fraction").arg(&few)), 2);
+    let o = run(tool("hertz-fraction").arg(&few).arg("--allow-too-few"));
+    assert!(o.status.success() && String::from_utf8_lossy(&o.stderr).contains("too few"));
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("estimator,a_star,") && String::from_utf8_lossy(&o.stdout).lines().count() == 1);
 }

@@ -45,8 +45,21 @@ fn make_figures_at_tiny_scale() {
     assert!(table.starts_with("kind,solver,n,qa_over_qs,tol,iterations,seconds,residual,area_error,pressure_error"));
     // The paper-check table came out, with the headline quantities.
     assert!(stdout.contains("c (Eq. 4)") && stdout.contains("A_Hertz/A_real"), "{stdout}");
-    assert!(stdout.contains("by estimator [bootstrap 95%]") && stdout.contains("binned "), "{stdout}");
-    assert!(stdout.contains("over seeds (cluster estimator; the mean and 95% interval)") && stdout.contains("(2 seeds),Fig. 7"), "{stdout}");
+    // Every quantity over the seeds, the estimator said and the others beside it.
+    assert!(stdout.contains("estimator of A* and the Hertzian share,,cluster"), "{stdout}");
+    assert!(stdout.contains("A_Hertz/A_real at qa/qs=16 p=0.002 (cluster estimator)") && stdout.contains("binned "), "{stdout}");
+    for row in ["c (Eq. 4) at p=0.006", "A*/lambda_s^2 at p=0.006", "small-cluster exponent at p=0.006", "P(h) Gaussian width at H=0.3 qs/ql=8"] {
+        let line = stdout.lines().find(|l| l.starts_with(row)).unwrap_or_else(|| panic!("no row {row}:\n{stdout}"));
+        assert!(line.contains(" seeds)") || line.contains("(1 seed)"), "{line}");
+    }
+    // Pooled distributions and the crossover against load and roughness, over both seeds.
+    for name in ["fig2-crossover", "fig3-crossover"] {
+        assert!(figs.join(format!("{name}.png")).exists(), "{name}.png missing");
+    }
+    let crossover = std::fs::read_to_string(build.join("fig2/crossover.csv")).unwrap();
+    assert!(crossover.starts_with("load,estimator,seeds,a_star,a_star_se,a_star_ci_low,a_star_ci_high"), "{crossover}");
+    let pooled = std::fs::read_to_string(build.join("ensemble/H0.3-N256-qs16/p0.006/load-area.csv")).unwrap();
+    assert!(pooled.lines().next().unwrap().contains("load_norm_se") && pooled.lines().nth(1).unwrap().ends_with(",2"), "{pooled}");
     // GFMD over the seeds beside the asperity models, with an interval.
     assert!(stdout.contains("kappa at H=0.3 p=0.006: GFMD against models") && stdout.contains("(2 seeds),GW "), "{stdout}");
     let fig8 = std::fs::read_to_string(figs.join("fig8.csv")).unwrap();

@@ -1,6 +1,7 @@
 //! Contact clusters: Hoshen–Kopelman labelling (4-connectivity, optional periodic wrap), the
 //! per-cluster table, and the distributions of the paper's Figs. 2–7.
 
+use crate::grid::Grid;
 use rayon::prelude::*;
 use std::collections::VecDeque;
 
@@ -14,7 +15,8 @@ use std::collections::VecDeque;
 /// union-find forest. Unions always keep the smaller label as root, and provisional labels grow
 /// in raster order, so each cluster's root is its first node's label: ranking the roots gives
 /// the raster-order numbering directly, and the result does not depend on the stripe count.
-pub fn hoshen_kopelman(values: &[f64], nx: usize, ny: usize, threshold: f64, periodic: bool) -> (Vec<u32>, usize) {
+pub fn hoshen_kopelman(values: &[f64], grid: Grid, threshold: f64) -> (Vec<u32>, usize) {
+    let (nx, ny, periodic) = (grid.nx, grid.ny, grid.periodic);
     assert_eq!(values.len(), nx * ny);
     let mut labels = vec![0u32; nx * ny];
     if nx == 0 || ny == 0 {
@@ -138,7 +140,8 @@ fn scan_stripe(labels: &mut [u32], values: &[f64], nx: usize, threshold: f64) ->
 }
 
 /// Reference labeller: breadth-first flood fill, numbered the same way. Slow and obvious.
-pub fn flood_fill(values: &[f64], nx: usize, ny: usize, threshold: f64, periodic: bool) -> (Vec<u32>, usize) {
+pub fn flood_fill(values: &[f64], grid: Grid, threshold: f64) -> (Vec<u32>, usize) {
+    let (nx, ny, periodic) = (grid.nx, grid.ny, grid.periodic);
     let mut labels = vec![0u32; nx * ny];
     let mut count = 0u32;
     let mut queue = VecDeque::new();
@@ -204,17 +207,13 @@ pub struct ClusterInput<'a> {
     pub labels: &'a [u32],
     pub pressure: &'a [f64],
     pub heights: Option<&'a [f64]>,
-    pub nx: usize,
-    pub ny: usize,
-    pub dx: f64,
-    pub dy: f64,
-    pub periodic: bool,
+    pub grid: Grid,
 }
 
 /// Per-cluster table, ordered by label. The centroid on a periodic grid is the circular mean
 /// along each axis, so a cluster that crosses an edge is placed where it is, not in the middle.
 pub fn cluster_table(input: &ClusterInput) -> Vec<Cluster> {
-    let (nx, ny) = (input.nx, input.ny);
+    let (nx, ny) = (input.grid.nx, input.grid.ny);
     let k = input.labels.iter().copied().max().unwrap_or(0) as usize;
     // Labels of hk-label run 1..K with K at most the number of nodes; a map from elsewhere may
     // use any labels (one of 4294967295): then they are ranked, so memory goes by their count.
@@ -254,7 +253,7 @@ pub fn cluster_table(input: &ClusterInput) -> Vec<Cluster> {
             let p = input.pressure[i];
             a.load += p;
             a.pmax = a.pmax.max(p);
-            if input.periodic {
+            if input.grid.periodic {
                 a.sx.0 += (tx * x as f64).cos();
                 a.sx.1 += (tx * x as f64).sin();
                 a.sy.0 += (ty * y as f64).cos();
@@ -273,14 +272,14 @@ pub fn cluster_table(input: &ClusterInput) -> Vec<Cluster> {
                     }
                 }
             };
-            let wrap = input.periodic;
+            let wrap = input.grid.periodic;
             edge(if x > 0 { Some(i - 1) } else if wrap { Some(i + nx - 1) } else { None });
             edge(if x + 1 < nx { Some(i + 1) } else if wrap { Some(i + 1 - nx) } else { None });
             edge(if y > 0 { Some(i - nx) } else if wrap { Some(i + (ny - 1) * nx) } else { None });
             edge(if y + 1 < ny { Some(i + nx) } else if wrap { Some(x) } else { None });
         }
     }
-    let cell = input.dx * input.dy;
+    let cell = input.grid.node_area();
     let circular = |s: (f64, f64), step: f64, n: usize| {
         let angle = s.1.atan2(s.0).rem_euclid(2.0 * std::f64::consts::PI);
         (angle / step).rem_euclid(n as f64)
@@ -291,7 +290,7 @@ pub fn cluster_table(input: &ClusterInput) -> Vec<Cluster> {
         .filter(|(_, a)| a.nodes > 0)
         .map(|(l, a)| {
             let nf = a.nodes as f64;
-            let (cx, cy) = if input.periodic {
+            let (cx, cy) = if input.grid.periodic {
                 (circular(a.sx, tx, nx), circular(a.sy, ty, ny))
             } else {
                 (a.sx.0 / nf, a.sy.0 / nf)
@@ -303,25 +302,52 @@ pub fn cluster_table(input: &ClusterInput) -> Vec<Cluster> {
                 load: a.load * cell,
                 max_pressure: a.pmax,
                 perimeter: a.perimeter,
-                centroid_x: cx * input.dx,
-                centroid_y: cy * input.dy,
+                centroid_x: cx * input.grid.dx,
+                centroid_y: cy * input.grid.dy,
                 mean_height: if input.heights.is_some() { a.height / nf } else { f64::NAN },
             }
         })
         .collect()
 }
 
-/// Load against area averaged over consecutive groups of `group` clusters sorted by area
-/// (paper Fig. 2). Returns (mean area, mean load, clusters in group).
-pub fn load_area_groups(clusters: &[Cluster], group: usize) -> Vec<(f64, f64, usize)> {
-    let mut sorted: Vec<(f64, f64)> = clusters.iter().map(|c| (c.area, c.load)).collect();
-    sorted.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    sorted
+/// One group of the load–area plot: means over `clusters` clusters consecutive in area.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadAreaGroup {
+    pub area: f64,
+    pub load: f64,
+    /// A_c/A_real and L_c/L times (q_s/q_l)², each cluster normalised by its own run.
+    pub area_norm: f64,
+    pub load_norm: f64,
+    /// Standard error of the group's mean normalised load (the scatter of its clusters).
+    pub load_norm_se: Option<f64>,
+    pub clusters: usize,
+}
+
+/// Load against area (paper Fig. 2) over one run or several pooled (an ensemble of seeds):
+/// every cluster in the paper's normalisation by its own run (A_c/A_real and L_c/L, times
+/// `ratio2` = (q_s/q_l)² of that run), all sorted by normalised area and averaged over
+/// consecutive groups of `group`.
+pub fn load_area_groups(runs: &[(&[Cluster], f64)], group: usize) -> Vec<LoadAreaGroup> {
+    let mut points: Vec<[f64; 4]> = Vec::new();
+    for (clusters, ratio2) in runs {
+        let a_real: f64 = clusters.iter().map(|c| c.area).sum();
+        let total: f64 = clusters.iter().map(|c| c.load).sum();
+        points.extend(clusters.iter().map(|c| [c.area / a_real * ratio2, c.load / total * ratio2, c.area, c.load]));
+    }
+    points.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    points
         .chunks(group.max(1))
         .map(|g| {
-            let n = g.len() as f64;
-            (g.iter().map(|c| c.0).sum::<f64>() / n, g.iter().map(|c| c.1).sum::<f64>() / n, g.len())
+            let mean = |k: usize| g.iter().map(|p| p[k]).sum::<f64>() / g.len() as f64;
+            let loads: Vec<f64> = g.iter().map(|p| p[1]).collect();
+            LoadAreaGroup {
+                area: mean(2),
+                load: mean(3),
+                area_norm: mean(0),
+                load_norm: mean(1),
+                load_norm_se: crate::stats::mean_and_standard_error(&loads).1,
+                clusters: g.len(),
+            }
         })
         .collect()
 }
-

@@ -13,50 +13,12 @@ use rayon::prelude::*;
 use rustfft::num_complex::Complex64;
 use std::f64::consts::PI;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Boundary {
-    Periodic,
-    Free,
-}
+pub use crate::grid::Grid;
 
-/// Grid and material of an elastic problem.
-#[derive(Clone, Copy, Debug)]
-pub struct Grid {
-    pub nx: usize,
-    pub ny: usize,
-    pub dx: f64,
-    pub dy: f64,
-}
-
-impl Grid {
-    pub fn len(&self) -> usize {
-        self.nx * self.ny
-    }
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-    /// |q| of a mode on a periodic grid of (ny_t, nx_t) nodes with this spacing.
-    fn q_abs(&self, kx: usize, ky: i64, nx_t: usize, ny_t: usize) -> f64 {
-        let qx = 2.0 * PI * kx as f64 / (nx_t as f64 * self.dx);
-        let qy = 2.0 * PI * ky as f64 / (ny_t as f64 * self.dy);
-        (qx * qx + qy * qy).sqrt()
-    }
-    /// Smallest non-zero |q| of the periodic grid.
-    pub fn q_min(&self) -> f64 {
-        2.0 * PI / (self.nx as f64 * self.dx).max(self.ny as f64 * self.dy)
-    }
-    /// Largest |q| of the periodic grid (the corner mode).
-    pub fn q_max(&self) -> f64 {
-        let qx = 2.0 * PI * (self.nx / 2) as f64 / (self.nx as f64 * self.dx);
-        let qy = 2.0 * PI * (self.ny / 2) as f64 / (self.ny as f64 * self.dy);
-        (qx * qx + qy * qy).sqrt()
-    }
-}
-
-/// Pressure → displacement.
-pub fn green(grid: Grid, modulus: f64, boundary: Boundary) -> Convolver {
-    match boundary {
-        Boundary::Periodic => Convolver::new(grid.ny, grid.nx, grid.ny, grid.nx, |kx, ky| {
+/// Pressure → displacement (the grid says periodic or free).
+pub fn green(grid: Grid, modulus: f64) -> Convolver {
+    match grid.periodic {
+        true => Convolver::new(grid.ny, grid.nx, grid.ny, grid.nx, |kx, ky| {
             let q = grid.q_abs(kx, ky, grid.nx, grid.ny);
             if q == 0.0 {
                 0.0
@@ -64,7 +26,7 @@ pub fn green(grid: Grid, modulus: f64, boundary: Boundary) -> Convolver {
                 2.0 / (modulus * q)
             }
         }),
-        Boundary::Free => free_green(grid, modulus),
+        false => free_green(grid, modulus),
     }
 }
 
@@ -120,10 +82,10 @@ fn free_green(grid: Grid, modulus: f64) -> Convolver {
 
 /// Displacement of a node under unit pressure on that node alone: the diagonal of the
 /// Green's operator, used as a safe first step where no better one is known.
-pub fn self_compliance(grid: Grid, modulus: f64, boundary: Boundary) -> f64 {
-    match boundary {
-        Boundary::Free => pixel_response(0.0, 0.0, grid.dx, grid.dy, modulus),
-        Boundary::Periodic => PointResponse::new(grid, modulus, boundary).table[0],
+pub fn self_compliance(grid: Grid, modulus: f64) -> f64 {
+    match grid.periodic {
+        false => pixel_response(0.0, 0.0, grid.dx, grid.dy, modulus),
+        true => PointResponse::new(grid, modulus).table[0],
     }
 }
 
@@ -140,17 +102,17 @@ pub struct PointResponse {
 }
 
 impl PointResponse {
-    pub fn new(grid: Grid, modulus: f64, boundary: Boundary) -> Self {
+    pub fn new(grid: Grid, modulus: f64) -> Self {
         let (nx, ny) = (grid.nx, grid.ny);
-        let table = match boundary {
-            Boundary::Periodic => {
+        let table = match grid.periodic {
+            true => {
                 let mut unit = vec![0.0; grid.len()];
                 unit[0] = 1.0;
                 let mut u = vec![0.0; grid.len()];
-                green(grid, modulus, boundary).apply(&unit, &mut u);
+                green(grid, modulus).apply(&unit, &mut u);
                 u
             }
-            Boundary::Free => {
+            false => {
                 let mut t = vec![0.0; grid.len()];
                 t.par_chunks_mut(nx).enumerate().for_each(|(iy, row)| {
                     for (ix, v) in row.iter_mut().enumerate() {
@@ -160,7 +122,7 @@ impl PointResponse {
                 t
             }
         };
-        PointResponse { nx, ny, periodic: boundary == Boundary::Periodic, table }
+        PointResponse { nx, ny, periodic: grid.periodic, table }
     }
 
     /// `u += Σ δ · (response to unit pressure on node j)` over `points` = (j, δ).

@@ -92,6 +92,10 @@ impl Field {
     pub fn nx(&self) -> usize {
         self.data.ncols()
     }
+    /// The grid of the field: its shape, the sidecar's spacing and periodicity.
+    pub fn grid(&self) -> crate::grid::Grid {
+        crate::grid::Grid::of(&self.meta, self.nx(), self.ny())
+    }
     pub fn ny(&self) -> usize {
         self.data.nrows()
     }

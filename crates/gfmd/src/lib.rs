@@ -1,12 +1,13 @@
 //! gfmd: the physics and numerics of gfmd-tools.
 //!
-//! Surfaces ([`surface`]), their statistics ([`stats`]), the elastic contact solvers
+//! Surfaces ([`surface`]), their statistics ([`stats`]), the grid they live on ([`grid`]), the elastic contact solvers
 //! ([`contact`]), contact clusters ([`clusters`]), the asperity models beside them ([`asperity`]),
 //! and the file formats ([`field`], [`import`]).
 //! Nothing here parses command lines; the binaries in `gfmd-cli` are thin wrappers.
 
 pub mod error;
 pub mod fft;
+pub mod grid;
 pub mod field;
 pub mod output;
 pub mod memory;

@@ -2,6 +2,7 @@
 
 use crate::fft::{signed_mode, Fft2};
 use crate::field::Field;
+use crate::grid::Grid;
 use crate::surface::spectral_mean_square_gradient;
 use rayon::prelude::*;
 use rustfft::num_complex::Complex64;
@@ -78,8 +79,43 @@ pub fn mean_and_standard_error(values: &[f64]) -> (Option<f64>, Option<f64>) {
     (Some(mean), Some((var / n as f64).sqrt()))
 }
 
-/// rms gradient from forward differences with periodic wrap-around.
-pub fn rms_slope_fd_periodic(h: &[f64], nx: usize, ny: usize, dx: f64, dy: f64) -> f64 {
+/// The 97.5 % quantile of Student's t distribution with `dof` degrees of freedom: the factor
+/// that turns a standard error of n values (dof = n − 1) into a two-sided 95 % interval.
+/// Tabulated to 30 degrees of freedom (3 decimals, the standard table); beyond, the
+/// Cornish–Fisher expansion in 1/dof about the normal quantile 1.959964 (error below 1e-4).
+pub fn student_t_975(dof: usize) -> Option<f64> {
+    const TABLE: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131, 2.120,
+        2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+    ];
+    match dof {
+        0 => None,
+        1..=30 => Some(TABLE[dof - 1]),
+        _ => {
+            let (z, v): (f64, f64) = (1.959_963_985, dof as f64);
+            let g1 = (z.powi(3) + z) / 4.0;
+            let g2 = (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / 96.0;
+            let g3 = (3.0 * z.powi(7) + 19.0 * z.powi(5) + 17.0 * z.powi(3) - 15.0 * z) / 384.0;
+            Some(z + g1 / v + g2 / (v * v) + g3 / (v * v * v))
+        }
+    }
+}
+
+/// The two-sided 95 % interval of the mean of `values` (Student t on the standard error):
+/// None for fewer than two values.
+pub fn mean_interval_95(values: &[f64]) -> Option<(f64, f64)> {
+    let (mean, se) = mean_and_standard_error(values);
+    let half = student_t_975(values.len().saturating_sub(1))? * se?;
+    mean.map(|m| (m - half, m + half))
+}
+
+/// rms gradient from forward differences: with wrap-around on a periodic grid, else over the
+/// nodes that have a right and an upper neighbour.
+pub fn rms_slope_fd(h: &[f64], grid: Grid) -> f64 {
+    let Grid { nx, ny, dx, dy, periodic } = grid;
+    if !periodic {
+        return rms_slope_fd_open(h, nx, ny, dx, dy);
+    }
     let sum: f64 = (0..ny)
         .into_par_iter()
         .map(|y| {
@@ -100,7 +136,7 @@ pub fn rms_slope_fd_periodic(h: &[f64], nx: usize, ny: usize, dx: f64, dy: f64) 
 /// rms gradient of a non-periodic map: forward differences in x and y at every node that has a
 /// right and an upper neighbour, i.e. averaged over (nx−1)(ny−1) nodes. NaN if any value used
 /// is undefined. This is the convention of the reference reader for the measured fixtures.
-pub fn rms_slope_fd_open(h: &[f64], nx: usize, ny: usize, dx: f64, dy: f64) -> f64 {
+fn rms_slope_fd_open(h: &[f64], nx: usize, ny: usize, dx: f64, dy: f64) -> f64 {
     if nx < 2 || ny < 2 {
         return f64::NAN;
     }
@@ -298,7 +334,7 @@ impl SurfaceStats {
         } else {
             f64::NAN
         };
-        let fd = scale * if field.meta.periodic { rms_slope_fd_periodic(h, nx, ny, dx, dy) } else { rms_slope_fd_open(h, nx, ny, dx, dy) };
+        let fd = scale * rms_slope_fd(h, field.grid());
         // The fit is confined to the band that generated the surface when its provenance says
         // so: beyond q_s a generated surface holds only rounding noise (a float32 copy, added
         // noise), whose flat spectrum would drag the slope.
@@ -418,6 +454,37 @@ pub fn linear_histogram(values: &[f64], bins: usize, lo: f64, hi: f64) -> Vec<Bi
             hi: lo + (b + 1) as f64 * width,
             count: c,
             density: if total > 0 { c as f64 / (total as f64 * width) } else { 0.0 },
+        })
+        .collect()
+}
+
+/// The standard error over runs of each bin's density: every run's sample is put in the same
+/// bins (contiguous, as a histogram of the pooled sample gives them) and its own density taken
+/// (count / (its values in range · width)); the spread of those densities over the runs, √n
+/// in the denominator. None with fewer than two runs.
+pub fn density_standard_errors(bins: &[Bin], runs: &[Vec<f64>]) -> Vec<Option<f64>> {
+    let (Some(first), Some(last)) = (bins.first(), bins.last()) else { return Vec::new() };
+    let per_run: Vec<Vec<f64>> = runs
+        .iter()
+        .map(|values| {
+            let mut counts = vec![0usize; bins.len()];
+            let mut total = 0usize;
+            for v in values.iter().copied().filter(|v| v.is_finite() && *v >= first.lo && *v <= last.hi) {
+                let k = bins.partition_point(|b| b.lo <= v).saturating_sub(1);
+                counts[k] += 1;
+                total += 1;
+            }
+            counts
+                .iter()
+                .zip(bins)
+                .map(|(&c, b)| if total > 0 { c as f64 / (total as f64 * (b.hi - b.lo)) } else { 0.0 })
+                .collect()
+        })
+        .collect();
+    (0..bins.len())
+        .map(|k| {
+            let densities: Vec<f64> = per_run.iter().map(|d| d[k]).collect();
+            if densities.len() < 2 { None } else { mean_and_standard_error(&densities).1 }
         })
         .collect()
 }

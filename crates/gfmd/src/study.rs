@@ -3,7 +3,7 @@
 
 use crate::stats::linear_histogram;
 use crate::contact::{solve, Control, Options, Problem, Solution, Solver};
-use crate::elastic::{self, Boundary, Grid};
+use crate::elastic::{self, Grid};
 use crate::error::Result;
 use crate::surface::{generate, Normalisation, SurfaceSpec};
 
@@ -15,7 +15,7 @@ fn surface(n: usize, ny: usize, hurst: f64, qs: f64, slope: f64, seed: u64) -> R
 }
 
 fn periodic(heights: &[f64], nx: usize, ny: usize, d: f64, modulus: f64, control: Control) -> Problem<'_> {
-    Problem { heights, grid: Grid { nx, ny, dx: d, dy: d }, modulus, control, boundary: Boundary::Periodic }
+    Problem { heights, grid: Grid { nx, ny, dx: d, dy: d, periodic: true }, modulus, control }
 }
 
 /// One row of `figures/error-vs-time.csv` (written with [`crate::field::csv_table`]).
@@ -233,7 +233,7 @@ pub fn stability(n: usize, solvers: &[Solver]) -> Result<Vec<StabilityRow>> {
     let mut single = surface(n, n, 0.5, qs, 0.031, 4)?;
     let top = single.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     single[n + 1] = top + 1.0;
-    let grid = Grid { nx: n, ny: n, dx: 1.0, dy: 1.0 };
+    let grid = Grid::lattice(n, n);
     let p_full = full_contact_pressure(&single, grid, E_LATTICE);
     for &s in solvers {
         rows.push(judged("first contact at one node", s, &periodic(&single, n, n, 1.0, E_LATTICE, Control::Pressure(1e-6 * p_full)), &opts(s), "one node in contact, no NaN", |sol| {

@@ -1,6 +1,7 @@
 //! Cluster labelling against a brute-force flood fill; table invariants; the Hertz split.
 
 use gfmd::clusters::{cluster_table, flood_fill, hoshen_kopelman, ClusterInput};
+use gfmd::grid::Grid;
 use gfmd::stats::{log_histogram, whole_node_log_histogram};
 use gfmd::hertz::hertz_split;
 use rand::{Rng, SeedableRng};
@@ -12,8 +13,8 @@ fn random_map(nx: usize, ny: usize, density: f64, seed: u64) -> Vec<f64> {
 }
 
 fn check(values: &[f64], nx: usize, ny: usize, periodic: bool) {
-    let (hk, k1) = hoshen_kopelman(values, nx, ny, 0.0, periodic);
-    let (ff, k2) = flood_fill(values, nx, ny, 0.0, periodic);
+    let (hk, k1) = hoshen_kopelman(values, Grid::lattice(nx, ny).with_periodic(periodic), 0.0);
+    let (ff, k2) = flood_fill(values, Grid::lattice(nx, ny).with_periodic(periodic), 0.0);
     assert_eq!(k1, k2, "{nx}x{ny} periodic={periodic}");
     // Both number clusters by their first node in raster order, so the maps are identical.
     assert_eq!(hk, ff, "{nx}x{ny} periodic={periodic}");
@@ -43,22 +44,22 @@ fn clusters_wrap_around_one_or_both_edges() {
     for &i in &[2 * nx, 2 * nx + nx - 1, 3, (ny - 1) * nx + 3, 0, nx - 1, (ny - 1) * nx, ny * nx - 1] {
         v[i] = 1.0;
     }
-    let (_, open) = hoshen_kopelman(&v, nx, ny, 0.0, false);
-    let (_, wrapped) = hoshen_kopelman(&v, nx, ny, 0.0, true);
+    let (_, open) = hoshen_kopelman(&v, Grid::lattice(nx, ny).with_periodic(false), 0.0);
+    let (_, wrapped) = hoshen_kopelman(&v, Grid::lattice(nx, ny), 0.0);
     assert_eq!(open, 8);
     assert_eq!(wrapped, 3);
     check(&v, nx, ny, true);
     // A full map is one cluster, an empty one none; single nodes are clusters of one.
-    assert_eq!(hoshen_kopelman(&vec![1.0; 12], 4, 3, 0.0, true).1, 1);
-    assert_eq!(hoshen_kopelman(&vec![0.0; 12], 4, 3, 0.0, true).1, 0);
+    assert_eq!(hoshen_kopelman(&vec![1.0; 12], Grid::lattice(4, 3), 0.0).1, 1);
+    assert_eq!(hoshen_kopelman(&vec![0.0; 12], Grid::lattice(4, 3), 0.0).1, 0);
     let checker: Vec<f64> = (0..16).map(|i| ((i % 4 + i / 4) % 2) as f64).collect();
-    assert_eq!(hoshen_kopelman(&checker, 4, 4, 0.0, true).1, 8);
+    assert_eq!(hoshen_kopelman(&checker, Grid::lattice(4, 4), 0.0).1, 8);
 }
 
 #[test]
 fn threshold_selects_nodes_strictly_above() {
     let v = [0.0, 0.5, 1.0, 0.5, 0.0, 2.0];
-    let (l, k) = hoshen_kopelman(&v, 6, 1, 0.5, false);
+    let (l, k) = hoshen_kopelman(&v, Grid::lattice(6, 1).with_periodic(false), 0.5);
     assert_eq!(k, 2);
     assert_eq!(l, vec![0, 0, 1, 0, 0, 2]);
 }
@@ -69,8 +70,8 @@ fn table_sums_are_exact() {
     let p = random_map(nx, ny, 0.5, 99);
     let h: Vec<f64> = (0..nx * ny).map(|i| (i as f64).sin()).collect();
     for periodic in [false, true] {
-        let (labels, k) = hoshen_kopelman(&p, nx, ny, 0.0, periodic);
-        let t = cluster_table(&ClusterInput { labels: &labels, pressure: &p, heights: Some(&h), nx, ny, dx: 0.5, dy: 2.0, periodic });
+        let (labels, k) = hoshen_kopelman(&p, Grid::lattice(nx, ny).with_periodic(periodic), 0.0);
+        let t = cluster_table(&ClusterInput { labels: &labels, pressure: &p, heights: Some(&h), grid: Grid { nx, ny, dx: 0.5, dy: 2.0, periodic } });
         assert_eq!(t.len(), k);
         let contact = p.iter().filter(|v| **v > 0.0).count();
         assert_eq!(t.iter().map(|c| c.nodes).sum::<usize>(), contact);
@@ -88,9 +89,9 @@ fn centroid_of_a_cluster_across_the_edge_sits_on_the_edge() {
     let mut p = vec![0.0; nx * ny];
     p[nx + 9] = 1.0;
     p[nx] = 1.0; // row 1, columns 9 and 0: centre at x = 9.5
-    let (labels, k) = hoshen_kopelman(&p, nx, ny, 0.0, true);
+    let (labels, k) = hoshen_kopelman(&p, Grid::lattice(nx, ny), 0.0);
     assert_eq!(k, 1);
-    let t = cluster_table(&ClusterInput { labels: &labels, pressure: &p, heights: None, nx, ny, dx: 1.0, dy: 1.0, periodic: true });
+    let t = cluster_table(&ClusterInput { labels: &labels, pressure: &p, heights: None, grid: Grid::lattice(nx, ny) });
     assert!((t[0].centroid_x - 9.5).abs() < 1e-9, "{}", t[0].centroid_x);
     assert!((t[0].centroid_y - 1.0).abs() < 1e-9);
     assert_eq!(t[0].perimeter, 6);

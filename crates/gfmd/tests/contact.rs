@@ -1,18 +1,18 @@
 //! The contact solvers against analytic solutions, invariants and each other.
 
 use gfmd::contact::{evaluate, solve, Control, Options, Problem, Solution, Solver};
-use gfmd::elastic::{green, Boundary, Grid, PointResponse};
+use gfmd::elastic::{green, Grid, PointResponse};
 use gfmd::surface::{generate, Normalisation, SurfaceSpec};
 use std::f64::consts::PI;
 
 const E: f64 = 8.0 / 3.0;
 
 fn grid(nx: usize, ny: usize) -> Grid {
-    Grid { nx, ny, dx: 1.0, dy: 1.0 }
+    Grid::lattice(nx, ny)
 }
 
 fn run(heights: &[f64], g: Grid, modulus: f64, control: Control, solver: Solver, tol: f64) -> Solution {
-    let problem = Problem { heights, grid: g, modulus, control, boundary: Boundary::Periodic };
+    let problem = Problem { heights, grid: g, modulus, control };
     let sol = solve(&problem, &Options { solver, tol, ..Default::default() }).unwrap();
     assert!(sol.converged, "{} did not converge: {:e}", solver.name(), sol.residual);
     sol
@@ -120,7 +120,7 @@ fn invariant_under_scaling_modulus_with_pressure_and_all_lengths() {
         let stiff = run(&h, grid(n, n), E * 1e6, Control::Pressure(0.002 * 1e6), solver, 1e-10);
         // All lengths (heights and spacing) scaled by 1e-3: the same pressure.
         let hs: Vec<f64> = h.iter().map(|v| v * 1e-3).collect();
-        let small = run(&hs, Grid { nx: n, ny: n, dx: 1e-3, dy: 1e-3 }, E, Control::Pressure(0.002), solver, 1e-10);
+        let small = run(&hs, Grid { nx: n, ny: n, dx: 1e-3, dy: 1e-3, periodic: true }, E, Control::Pressure(0.002), solver, 1e-10);
         assert_eq!(stiff.contact_nodes, base.contact_nodes);
         assert_eq!(small.contact_nodes, base.contact_nodes);
         for i in 0..n * n {
@@ -136,7 +136,7 @@ fn reported_residual_is_recomputable_from_the_pressure() {
     let h = rough(n, 2);
     for solver in Solver::ALL {
         let sol = run(&h, grid(n, n), E, Control::Pressure(0.002), solver, 1e-9);
-        let problem = Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(0.002), boundary: Boundary::Periodic };
+        let problem = Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(0.002) };
         let eval = evaluate(&problem, &sol.pressure);
         assert!((eval.residual - sol.residual).abs() <= 1e-12 + 1e-6 * sol.residual, "{}", solver.name());
         assert!(eval.gap.iter().all(|g| *g >= -1e-15));
@@ -148,7 +148,7 @@ fn displacement_control_matches_load_control() {
     let n = 64;
     let h = rough(n, 4);
     let load = run(&h, grid(n, n), E, Control::Pressure(0.002), Solver::Cg, 1e-11);
-    let problem = Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(0.002), boundary: Boundary::Periodic };
+    let problem = Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(0.002) };
     let eval = evaluate(&problem, &load.pressure);
     let top = h.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let approach = top - eval.rigid_position;
@@ -168,7 +168,7 @@ fn free_boundary_hertz() {
     let force = 4.0 * E * a.powi(3) / (3.0 * radius);
     let p0 = 3.0 * force / (2.0 * PI * a * a);
     let h = paraboloid(n, radius, 48.3, 47.6);
-    let problem = Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(force / (n * n) as f64), boundary: Boundary::Free };
+    let problem = Problem { heights: &h, grid: grid(n, n).with_periodic(false), modulus: E, control: Control::Pressure(force / (n * n) as f64) };
     for solver in [Solver::Cg, Solver::Bccg] {
         let sol = solve(&problem, &Options { solver, tol: 1e-10, ..Default::default() }).unwrap();
         assert!(sol.converged, "{}", solver.name());
@@ -183,7 +183,7 @@ fn free_boundary_hertz() {
 fn bad_input_is_refused() {
     let mut h = rough(32, 1);
     fn ok(h: &[f64], c: Control) -> Problem<'_> {
-        Problem { heights: h, grid: grid(32, 32), modulus: E, control: c, boundary: Boundary::Periodic }
+        Problem { heights: h, grid: grid(32, 32), modulus: E, control: c }
     }
     assert!(solve(&ok(&h, Control::Pressure(-1.0)), &Options::default()).is_err());
     assert!(solve(&ok(&h, Control::Pressure(0.0)), &Options::default()).is_err());
@@ -196,22 +196,22 @@ fn bad_input_is_refused() {
 /// the edges so that wrap-around and mirroring are exercised, a non-square grid).
 #[test]
 fn point_responses_are_the_green_function_applied_to_point_loads() {
-    let g = Grid { nx: 24, ny: 17, dx: 0.7, dy: 1.3 };
     let points = [(0usize, 1.5), (23, -0.5), (16 * 24 + 3, 2.0), (9 * 24 + 11, 0.25)];
-    for boundary in [Boundary::Periodic, Boundary::Free] {
+    for periodic in [true, false] {
+        let g = Grid { nx: 24, ny: 17, dx: 0.7, dy: 1.3, periodic };
         let mut load = vec![0.0; g.len()];
         for &(j, d) in &points {
             load[j] += d;
         }
         let mut expected = vec![0.0; g.len()];
-        green(g, 2.0, boundary).apply(&load, &mut expected);
+        green(g, 2.0).apply(&load, &mut expected);
         let mut u: Vec<f64> = (0..g.len()).map(|i| (i as f64).sin()).collect();
         let start = u.clone();
-        PointResponse::new(g, 2.0, boundary).add(&mut u, &points);
+        PointResponse::new(g, 2.0).add(&mut u, &points);
         let scale = expected.iter().map(|v| v.abs()).fold(0.0, f64::max);
         for i in 0..g.len() {
             let got = u[i] - start[i];
-            assert!((got - expected[i]).abs() < 1e-12 * scale, "{boundary:?} node {i}: {got} vs {}", expected[i]);
+            assert!((got - expected[i]).abs() < 1e-12 * scale, "periodic {periodic}, node {i}: {got} vs {}", expected[i]);
         }
     }
 }
@@ -256,7 +256,7 @@ fn bccg_needs_few_applications_and_they_grow_slowly() {
 fn bccg_stops_on_stagnation() {
     let n = 64;
     let h = rough(n, 6);
-    let problem = Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(1e5 * E * 0.031), boundary: Boundary::Periodic };
+    let problem = Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(1e5 * E * 0.031) };
     let sol = solve(&problem, &Options { solver: Solver::Bccg, tol: 1e-15, max_iter: 100_000, ..Default::default() }).unwrap();
     assert!(sol.iterations < 1000, "{} iterations", sol.iterations);
     assert!(sol.converged || sol.failure.as_deref().is_some_and(|f| f.contains("stagnated")), "{:?} {:e}", sol.failure, sol.residual);

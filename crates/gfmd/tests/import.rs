@@ -3,7 +3,8 @@
 //! where given, the heights at three corners, all to 1e-6 relative; every format has a fixture.
 
 use gfmd::import::{read, Hints, FORMATS};
-use gfmd::stats::{moments, rms_slope_fd_open};
+use gfmd::grid::Grid;
+use gfmd::stats::{moments, rms_slope_fd};
 use serde_json::Value;
 use std::path::PathBuf;
 
@@ -48,7 +49,7 @@ fn fixtures_agree_with_the_reference_reader() {
         let mean = want["overrides"]["mean_height_m"]["value"].as_f64().or(want["mean_height_m"].as_f64()).unwrap();
         assert!(close(mo.mean, mean), "{name} mean {} vs {mean}", mo.mean);
         if let Some(g) = want["rms_gradient"].as_f64() {
-            let got = rms_slope_fd_open(c.heights.as_slice().unwrap(), nx, ny, c.dx, c.dy);
+            let got = rms_slope_fd(c.heights.as_slice().unwrap(), Grid { nx, ny, dx: c.dx, dy: c.dy, periodic: false });
             assert!(close(got, g), "{name} rms gradient {got} vs {g}");
         }
         if let Some(corners) = want["corner_heights_m"].as_array() {

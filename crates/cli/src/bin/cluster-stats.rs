@@ -1,28 +1,33 @@
 //! cluster-stats: the per-cluster table and the distributions the figures need.
 
 use clap::Parser;
-use gfmd::clusters::{cluster_table, load_area_groups, ClusterInput};
-use gfmd::stats::{gaussian_fit, linear_histogram, whole_node_log_histogram};
+use gfmd::clusters::{cluster_table, load_area_groups, Cluster, ClusterInput};
+use gfmd::stats::{density_standard_errors, gaussian_fit, linear_histogram, whole_node_log_histogram, Bin};
 use gfmd::field::{csv_table, find_band, read_field, read_labels, write_text};
 use gfmd::Error;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Per-cluster table (one row per cluster: cluster, nodes, area, load, max_pressure,
 /// perimeter, centroid_x, centroid_y, mean_height), and on request the distributions of the
 /// paper: load against area averaged over groups of clusters (Fig. 2–3), P(A_c) in logarithmic
 /// bins (Figs. 4–5), P(h) of the heights of every contact node with its Gaussian fit (Fig. 6),
 /// and P(p) of the contact pressures. Areas are nodes·dx·dy, loads Σ p·dx·dy.
+///
+/// Several runs (LABELS PRESSURE pairs, e.g. one per seed) pool their clusters and nodes into
+/// each distribution; every distribution then also gives, per bin or group, the standard error
+/// over the runs (`density_se`: each run's own density in the pooled bins; `load_norm_se`: the
+/// scatter of the group's clusters) and `runs`.
 #[derive(Parser)]
 #[command(name = "cluster-stats", version, about, long_about)]
 struct Args {
-    /// Cluster labels from hk-label (.npy, uint32).
-    labels: PathBuf,
-    /// The pressure field the labels were made from.
-    pressure: PathBuf,
-    /// Surface heights, for the clusters' mean height and P(h).
+    /// Cluster labels from hk-label (.npy, uint32) and the pressure field they were made from;
+    /// several LABELS PRESSURE pairs pool their runs.
+    #[arg(required = true, value_name = "LABELS PRESSURE")]
+    runs: Vec<PathBuf>,
+    /// Surface heights, for the clusters' mean height and P(h): one per run, in order.
     #[arg(long)]
-    heights: Option<PathBuf>,
-    /// Cluster table (CSV); leave out to write only the distributions asked for.
+    heights: Vec<PathBuf>,
+    /// Cluster table (CSV; one run only); leave out to write only the distributions asked for.
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Write load against area averaged over --group clusters sorted by area, with the paper's
@@ -57,8 +62,9 @@ struct Args {
     /// largest pressure]: fixed bins make the tables of several seeds line up.
     #[arg(long)]
     pressure_max: Option<f64>,
-    /// Write one row of totals: nx, ny, clusters, contact_nodes, real_area, area_fraction,
-    /// total_load, mean_pressure, contacts_per_area, mean_contact_area (a contact is a cluster).
+    /// Write one row of totals (one run only): nx, ny, clusters, contact_nodes, real_area,
+    /// area_fraction, total_load, mean_pressure, contacts_per_area, mean_contact_area (a
+    /// contact is a cluster).
     #[arg(long)]
     summary: Option<PathBuf>,
     /// Linear bins of P(h) and P(p).
@@ -66,29 +72,83 @@ struct Args {
     bins: usize,
 }
 
+/// What one run contributes: its clusters, and the heights and pressures of its contact nodes.
+struct Run {
+    clusters: Vec<Cluster>,
+    /// (q_s/q_l)² of the normalisation, if the band is known.
+    ratio2: Option<f64>,
+    contact_pressures: Vec<f64>,
+    contact_heights: Vec<f64>,
+    nodes: usize,
+    nx: usize,
+    ny: usize,
+    node_area: f64,
+}
+
+fn read_run(a: &Args, labels_path: &Path, pressure_path: &Path, heights_path: Option<&PathBuf>) -> gfmd::Result<Run> {
+    let (labels, lmeta) = read_labels(labels_path)?;
+    let pressure = read_field(pressure_path)?;
+    pressure.require_finite(pressure_path)?;
+    if labels.dim() != pressure.data.dim() {
+        return Err(Error::input(format!(
+            "labels {} are {:?} but pressure {} is {:?} (rows, columns)",
+            labels_path.display(), labels.dim(), pressure_path.display(), pressure.data.dim()
+        )));
+    }
+    let heights = match heights_path {
+        Some(p) => {
+            let h = read_field(p)?;
+            if h.data.dim() != pressure.data.dim() {
+                return Err(Error::input_at(format!("heights are {:?}, pressure is {:?}", h.data.dim(), pressure.data.dim()), p));
+            }
+            Some(h)
+        }
+        None => None,
+    };
+    let (nx, ny) = (pressure.nx(), pressure.ny());
+    let lab = labels.as_slice().unwrap_or(&[]);
+    let p = pressure.data.as_slice().unwrap_or(&[]);
+    let hs = heights.as_ref().and_then(|h| h.data.as_slice());
+    // The labels say whether clusters wrap around (hk-label --open), the pressure the spacing.
+    let grid = pressure.grid().with_periodic(lmeta.periodic);
+    let input = ClusterInput { labels: lab, pressure: p, heights: hs, grid };
+    let band = match (a.ql, a.qs) {
+        (Some(l), Some(s)) => Some((l, s)),
+        _ => find_band(&pressure.meta),
+    };
+    if let Some((l, s)) = band.filter(|(l, s)| !(*l > 0.0 && s > l && s.is_finite())) {
+        return Err(Error::input(format!("the band must have 0 < q_l < q_s, got q_l = {l}, q_s = {s}")));
+    }
+    let contact: Vec<usize> = (0..lab.len()).filter(|i| lab[*i] != 0).collect();
+    Ok(Run {
+        clusters: cluster_table(&input),
+        ratio2: band.map(|(l, s)| (s / l).powi(2)),
+        contact_pressures: contact.iter().map(|i| p[*i]).collect(),
+        contact_heights: hs.map_or_else(Vec::new, |h| contact.iter().map(|i| h[*i]).collect()),
+        nodes: lab.len(),
+        nx,
+        ny,
+        node_area: grid.node_area(),
+    })
+}
+
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("cluster-stats", || {
         let a = gfmd_cli::parse::<Args>();
-        let (labels, lmeta) = read_labels(&a.labels)?;
-        let pressure = read_field(&a.pressure)?;
-        pressure.require_finite(&a.pressure)?;
-        if labels.dim() != pressure.data.dim() {
+        if a.runs.len() % 2 != 0 {
             return Err(Error::input(format!(
-                "labels {} are {:?} but pressure {} is {:?} (rows, columns)",
-                a.labels.display(), labels.dim(), a.pressure.display(), pressure.data.dim()
+                "give the runs as LABELS PRESSURE pairs: {} file(s) given, the last ({}) has no partner",
+                a.runs.len(), a.runs[a.runs.len() - 1].display()
             )));
         }
-        let heights = match &a.heights {
-            Some(p) => {
-                let h = read_field(p)?;
-                if h.data.dim() != pressure.data.dim() {
-                    return Err(Error::input_at(format!("heights are {:?}, pressure is {:?}", h.data.dim(), pressure.data.dim()), p));
-                }
-                Some(h)
-            }
-            None => None,
-        };
-        if a.height_dist.is_some() && heights.is_none() {
+        let pairs: Vec<(&PathBuf, &PathBuf)> = a.runs.chunks(2).map(|c| (&c[0], &c[1])).collect();
+        if !a.heights.is_empty() && a.heights.len() != pairs.len() {
+            return Err(Error::input(format!("give one --heights per run: {} run(s), {} --heights", pairs.len(), a.heights.len())));
+        }
+        if pairs.len() > 1 && (a.output.is_some() || a.summary.is_some()) {
+            return Err(Error::input("-o and --summary are per-run tables: give one LABELS PRESSURE pair for them"));
+        }
+        if a.height_dist.is_some() && a.heights.is_empty() {
             return Err(Error::input("--height-dist needs --heights"));
         }
         if a.group == 0 || a.bins == 0 || a.bins_per_decade == 0 {
@@ -98,23 +158,21 @@ fn main() -> std::process::ExitCode {
         if a.bins > 10_000_000 || a.bins_per_decade > 10_000_000 {
             return Err(Error::input(format!("--bins and --bins-per-decade must be at most 10000000, got {} and {}", a.bins, a.bins_per_decade)));
         }
-        let (nx, ny) = (pressure.nx(), pressure.ny());
-        let lab = labels.as_slice().unwrap_or(&[]);
-        let p = pressure.data.as_slice().unwrap_or(&[]);
-        let hs = heights.as_ref().and_then(|h| h.data.as_slice());
-        let input = ClusterInput {
-            labels: lab, pressure: p, heights: hs, nx, ny, dx: pressure.meta.dx, dy: pressure.meta.dy,
-            periodic: lmeta.periodic,
-        };
         if a.output.is_none() && a.load_area.is_none() && a.area_dist.is_none() && a.height_dist.is_none() && a.pressure_dist.is_none() && a.summary.is_none() {
             return Err(Error::input("nothing to write: give -o and/or one of --load-area, --area-dist, --height-dist, --pressure-dist, --summary"));
         }
         if let Some(m) = a.pressure_max.filter(|m| !(*m > 0.0 && m.is_finite())) {
             return Err(Error::input(format!("--pressure-max must be positive and finite, got {m}")));
         }
-        let clusters = cluster_table(&input);
+        let runs = pairs
+            .iter()
+            .enumerate()
+            .map(|(k, (l, p))| read_run(&a, l, p, a.heights.get(k)))
+            .collect::<gfmd::Result<Vec<Run>>>()?;
+        let count = runs.len();
         if let Some(out) = &a.output {
-            let rows: Vec<ClusterRow> = clusters
+            let rows: Vec<ClusterRow> = runs[0]
+                .clusters
                 .iter()
                 .map(|c| ClusterRow {
                     cluster: c.label,
@@ -130,83 +188,98 @@ fn main() -> std::process::ExitCode {
                 .collect();
             write_text(out, &csv_table(&rows)?)?;
         }
-
-        let a_real: f64 = clusters.iter().map(|c| c.area).sum();
-        let total_load: f64 = clusters.iter().map(|c| c.load).sum();
+        let mean_over_runs = |f: &dyn Fn(&Run) -> f64| runs.iter().map(f).sum::<f64>() / count as f64;
         if let Some(path) = &a.load_area {
-            let band = match (a.ql, a.qs) {
-                (Some(l), Some(s)) => Some((l, s)),
-                _ => find_band(&pressure.meta),
-            };
-            if let Some((l, s)) = band.filter(|(l, s)| !(*l > 0.0 && s > l && s.is_finite())) {
-                return Err(Error::input(format!("the band must have 0 < q_l < q_s, got q_l = {l}, q_s = {s}")));
-            }
-            let ratio2 = band.map(|(l, s)| (s / l).powi(2));
-            let rows: Vec<LoadAreaRow> = load_area_groups(&clusters, a.group)
+            let known = runs.iter().all(|r| r.ratio2.is_some());
+            let ratios: Vec<(&[Cluster], f64)> = runs.iter().map(|r| (r.clusters.as_slice(), r.ratio2.unwrap_or(1.0))).collect();
+            let same_ratio = runs.windows(2).all(|w| w[0].ratio2 == w[1].ratio2);
+            let a_real = mean_over_runs(&|r| r.clusters.iter().map(|c| c.area).sum());
+            let total_load = mean_over_runs(&|r| r.clusters.iter().map(|c| c.load).sum());
+            let rows: Vec<LoadAreaRow> = load_area_groups(&ratios, a.group)
                 .into_iter()
-                .map(|(ar, ld, k)| LoadAreaRow {
-                    area: ar,
-                    load: ld,
-                    clusters: k,
-                    area_norm: ratio2.map(|r| ar / a_real * r),
-                    load_norm: ratio2.map(|r| ld / total_load * r),
+                .map(|g| LoadAreaRow {
+                    area: g.area,
+                    load: g.load,
+                    clusters: g.clusters,
+                    area_norm: known.then_some(g.area_norm),
+                    load_norm: known.then_some(g.load_norm),
+                    load_norm_se: if known { g.load_norm_se } else { None },
                     a_real,
                     total_load,
-                    roughness_ratio: ratio2.map(f64::sqrt),
+                    roughness_ratio: if same_ratio { runs[0].ratio2.map(f64::sqrt) } else { None },
+                    runs: count,
                 })
                 .collect();
             write_text(path, &csv_table(&rows)?)?;
         }
         if let Some(path) = &a.area_dist {
-            let areas: Vec<f64> = clusters.iter().map(|c| c.area).collect();
-            let node_area = pressure.meta.dx * pressure.meta.dy;
-            let rows: Vec<AreaBin> = whole_node_log_histogram(&areas, a.bins_per_decade, node_area)
+            let node_area = runs[0].node_area;
+            if runs.iter().any(|r| r.node_area != node_area) {
+                return Err(Error::input("--area-dist pools whole nodes: the runs must have the same dx·dy"));
+            }
+            let per_run: Vec<Vec<f64>> = runs.iter().map(|r| r.clusters.iter().map(|c| (c.area / node_area).round() * node_area).collect()).collect();
+            let pooled: Vec<f64> = per_run.concat();
+            let hist = whole_node_log_histogram(&pooled, a.bins_per_decade, node_area);
+            let bins: Vec<Bin> = hist.iter().map(|(b, _)| *b).collect();
+            let spread = density_standard_errors(&bins, &per_run);
+            let rows: Vec<AreaBin> = hist
                 .iter()
-                .map(|(b, mean)| AreaBin { area_lo: b.lo, area_hi: b.hi, area: *mean, count: b.count, density: b.density })
+                .zip(spread)
+                .map(|((b, mean), se)| AreaBin { area_lo: b.lo, area_hi: b.hi, area: *mean, count: b.count, density: b.density, density_se: se, runs: count })
                 .collect();
             write_text(path, &csv_table(&rows)?)?;
         }
-        let contact: Vec<usize> = (0..lab.len()).filter(|i| lab[*i] != 0).collect();
-        if let (Some(path), Some(h)) = (&a.height_dist, hs) {
-            let values: Vec<f64> = contact.iter().map(|i| h[*i]).collect();
-            write_text(path, &csv_table(&height_distribution(&values, a.bins))?)?;
+        if let Some(path) = &a.height_dist {
+            let per_run: Vec<Vec<f64>> = runs.iter().map(|r| r.contact_heights.clone()).collect();
+            write_text(path, &csv_table(&height_distribution(&per_run, a.bins))?)?;
         }
         if let Some(path) = &a.pressure_dist {
-            let values: Vec<f64> = contact.iter().map(|i| p[*i]).collect();
-            let top = a.pressure_max.unwrap_or_else(|| values.iter().copied().fold(0.0, f64::max));
-            let kept: Vec<f64> = values.iter().copied().filter(|v| a.pressure_max.is_none() || *v < top).collect();
+            let per_run: Vec<Vec<f64>> = runs.iter().map(|r| r.contact_pressures.clone()).collect();
+            let pooled: Vec<f64> = per_run.concat();
+            let top = a.pressure_max.unwrap_or_else(|| pooled.iter().copied().fold(0.0, f64::max));
+            let inside = |v: &f64| a.pressure_max.is_none() || *v < top;
+            let kept: Vec<f64> = pooled.iter().copied().filter(inside).collect();
+            let kept_per_run: Vec<Vec<f64>> = per_run.iter().map(|v| v.iter().copied().filter(inside).collect()).collect();
             let width = top / a.bins as f64;
+            let all_nodes: usize = runs.iter().map(|r| r.nodes).sum();
             let rows: Vec<PressureBin> = if kept.is_empty() || !(width > 0.0) {
                 Vec::new()
             } else {
-                linear_histogram(&kept, a.bins, 0.0, top)
-                    .iter()
-                    .map(|b| PressureBin {
+                let hist = linear_histogram(&kept, a.bins, 0.0, top);
+                let spread = density_standard_errors(&hist, &kept_per_run);
+                hist.iter()
+                    .zip(spread)
+                    .map(|(b, se)| PressureBin {
                         p_lo: b.lo,
                         p_hi: b.hi,
                         p: 0.5 * (b.lo + b.hi),
                         count: b.count,
-                        density: b.count as f64 / (values.len() as f64 * width),
-                        density_nominal: b.count as f64 / (lab.len() as f64 * width),
+                        density: b.count as f64 / (pooled.len() as f64 * width),
+                        density_nominal: b.count as f64 / (all_nodes as f64 * width),
+                        density_se: se,
+                        runs: count,
                     })
                     .collect()
             };
             write_text(path, &csv_table(&rows)?)?;
         }
         if let Some(path) = &a.summary {
-            let nominal = (nx * ny) as f64 * pressure.meta.dx * pressure.meta.dy;
-            let count = clusters.len();
+            let r = &runs[0];
+            let nominal = r.nodes as f64 * r.node_area;
+            let a_real: f64 = r.clusters.iter().map(|c| c.area).sum();
+            let total_load: f64 = r.clusters.iter().map(|c| c.load).sum();
+            let clusters = r.clusters.len();
             let row = Totals {
-                nx,
-                ny,
-                clusters: count,
-                contact_nodes: contact.len(),
+                nx: r.nx,
+                ny: r.ny,
+                clusters,
+                contact_nodes: r.contact_pressures.len(),
                 real_area: a_real,
                 area_fraction: a_real / nominal,
                 total_load,
                 mean_pressure: total_load / nominal,
-                contacts_per_area: count as f64 / nominal,
-                mean_contact_area: (count > 0).then(|| a_real / count as f64),
+                contacts_per_area: clusters as f64 / nominal,
+                mean_contact_area: (clusters > 0).then(|| a_real / clusters as f64),
             };
             write_text(path, &csv_table(&[row])?)?;
         }
@@ -222,6 +295,9 @@ struct PressureBin {
     count: usize,
     density: f64,
     density_nominal: f64,
+    /// Standard error of `density` over the runs (empty for one run).
+    density_se: Option<f64>,
+    runs: usize,
 }
 
 /// The --summary row.
@@ -264,6 +340,9 @@ struct LoadAreaRow {
     a_real: f64,
     total_load: f64,
     roughness_ratio: Option<f64>,
+    /// Standard error of the group's mean `load_norm` (empty for a group of one).
+    load_norm_se: Option<f64>,
+    runs: usize,
 }
 
 #[derive(serde::Serialize)]
@@ -273,6 +352,8 @@ struct AreaBin {
     area: f64,
     count: usize,
     density: f64,
+    density_se: Option<f64>,
+    runs: usize,
 }
 
 #[derive(serde::Serialize)]
@@ -282,25 +363,34 @@ struct HeightBin {
     h: f64,
     count: usize,
     density: f64,
+    density_se: Option<f64>,
+    runs: usize,
     gauss_density: f64,
     gauss_mean: f64,
     gauss_sd: f64,
 }
 
-/// P(h) over the heights' range with the maximum-likelihood Gaussian beside each bin.
-fn height_distribution(values: &[f64], bins: usize) -> Vec<HeightBin> {
+/// P(h) of the pooled heights over their range, with the maximum-likelihood Gaussian of the
+/// pooled sample beside each bin and each bin's spread over the runs.
+fn height_distribution(per_run: &[Vec<f64>], bins: usize) -> Vec<HeightBin> {
+    let values: Vec<f64> = per_run.concat();
     if values.is_empty() {
         return Vec::new();
     }
     let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let (mean, sd) = gaussian_fit(values);
-    linear_histogram(values, bins, lo, hi)
-        .iter()
-        .map(|b| {
+    let (mean, sd) = gaussian_fit(&values);
+    let hist = linear_histogram(&values, bins, lo, hi);
+    let spread = density_standard_errors(&hist, per_run);
+    hist.iter()
+        .zip(spread)
+        .map(|(b, density_se)| {
             let h = 0.5 * (b.lo + b.hi);
             let gauss_density = (-(h - mean).powi(2) / (2.0 * sd * sd)).exp() / (sd * (2.0 * std::f64::consts::PI).sqrt());
-            HeightBin { h_lo: b.lo, h_hi: b.hi, h, count: b.count, density: b.density, gauss_density, gauss_mean: mean, gauss_sd: sd }
+            HeightBin {
+                h_lo: b.lo, h_hi: b.hi, h, count: b.count, density: b.density, density_se, runs: per_run.len(),
+                gauss_density, gauss_mean: mean, gauss_sd: sd,
+            }
         })
         .collect()
 }

@@ -2,18 +2,20 @@
 
 use clap::Parser;
 use gfmd::field::write_text;
-use gfmd::stats::mean_and_standard_error;
+use gfmd::stats::{mean_and_standard_error, mean_interval_95};
 use gfmd::Error;
 use std::path::PathBuf;
 
 /// Mean and standard error over seeds: reads one table per seed (same columns), groups the rows
 /// of all of them by KEY (given as KEY=FILE, written in a first column named by --key) and the
 /// --by columns (matched as written), and writes one row per group with the key, the --by
-/// columns, `seeds` (rows in the group), and for every --value column V the mean `V`
-/// and its standard error `V_se` (sample standard deviation / √n; empty for one seed). Empty or
-/// non-finite values are left out of that column's mean (--zero-missing counts a missing row
-/// as 0 for the columns named, as for the bins of a histogram). Groups keep the order in which
-/// they first appear.
+/// columns, `seeds` (rows in the group), and for every --value column V the mean `V`, its
+/// standard error `V_se` (sample standard deviation / √n) and the two-sided 95 % interval of
+/// the mean `V_ci_low`, `V_ci_high` (Student t with n − 1 degrees of freedom; all three empty
+/// for one seed). Empty or non-finite values are left out of that column's mean; `true` and
+/// `false` count as 1 and 0, so a flag's mean is the share of seeds where it holds
+/// (--zero-missing counts a missing row as 0 for the columns named, as for the bins of a
+/// histogram). Groups keep the order in which they first appear.
 #[derive(Parser)]
 #[command(name = "ensemble-mean", version, about, long_about)]
 struct Args {
@@ -37,6 +39,15 @@ struct Args {
     /// Output CSV ('-' for standard output).
     #[arg(short, long, default_value = "-")]
     output: PathBuf,
+}
+
+/// A number, or a flag (`true` 1, `false` 0: its mean is the share of seeds where it holds).
+fn number_or_truth(field: &str) -> Option<f64> {
+    match field.trim() {
+        "true" => Some(1.0),
+        "false" => Some(0.0),
+        v => v.parse::<f64>().ok(),
+    }
 }
 
 struct Group {
@@ -75,7 +86,7 @@ fn main() -> std::process::ExitCode {
                 };
                 groups[k].rows += 1;
                 for (slot, &i) in values.iter().enumerate() {
-                    if let Some(v) = rec.get(i).and_then(|v| v.trim().parse::<f64>().ok()).filter(|v| v.is_finite()) {
+                    if let Some(v) = rec.get(i).and_then(number_or_truth).filter(|v| v.is_finite()) {
                         groups[k].values[slot].push(v);
                     }
                 }
@@ -101,6 +112,8 @@ fn main() -> std::process::ExitCode {
         for v in &a.values {
             header.push(v.clone());
             header.push(format!("{v}_se"));
+            header.push(format!("{v}_ci_low"));
+            header.push(format!("{v}_ci_high"));
         }
         let fail = |e: csv::Error| Error::Failed(format!("cannot write a CSV row: {e}"));
         w.write_record(&header).map_err(fail)?;
@@ -111,6 +124,9 @@ fn main() -> std::process::ExitCode {
                 let (mean, se) = mean_and_standard_error(v);
                 row.push(mean.map_or(String::new(), |m| m.to_string()));
                 row.push(se.map_or(String::new(), |s| s.to_string()));
+                let interval = mean_interval_95(v);
+                row.push(interval.map_or(String::new(), |i| i.0.to_string()));
+                row.push(interval.map_or(String::new(), |i| i.1.to_string()));
             }
             w.write_record(&row).map_err(fail)?;
         }

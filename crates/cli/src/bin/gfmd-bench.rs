@@ -7,7 +7,7 @@
 
 use clap::Parser;
 use gfmd::contact::{solve, Control, Options, Problem, Solver};
-use gfmd::elastic::{self, Boundary, Grid};
+use gfmd::elastic::{self, Grid};
 use gfmd::surface::{generate, Normalisation, SurfaceSpec};
 use std::time::Instant;
 
@@ -43,8 +43,8 @@ struct Args {
 
 /// Time one Green's function application on an n² periodic grid (best of `repeat` means of 5).
 fn application_seconds(n: usize, repeat: usize) -> f64 {
-    let grid = Grid { nx: n, ny: n, dx: 1.0, dy: 1.0 };
-    let mut green = elastic::green(grid, 8.0 / 3.0, Boundary::Periodic);
+    let grid = Grid::lattice(n, n);
+    let mut green = elastic::green(grid, 8.0 / 3.0);
     let input: Vec<f64> = (0..n * n).map(|i| (i as f64 * 0.37).sin()).collect();
     let mut out = vec![0.0; n * n];
     green.apply(&input, &mut out);
@@ -69,9 +69,9 @@ fn scaling_table(max: usize, repeat: usize) -> gfmd::Result<()> {
         let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n / 64) as f64, normalisation: Normalisation::RmsSlope(0.031), seed: 1 };
         let h = generate(&spec)?;
         let heights = h.as_slice().unwrap_or(&[]);
-        let grid = Grid { nx: n, ny: n, dx: 1.0, dy: 1.0 };
+        let grid = Grid::lattice(n, n);
         for load in [0.002, 0.006] {
-            let problem = Problem { heights, grid, modulus: 8.0 / 3.0, control: Control::Pressure(load), boundary: Boundary::Periodic };
+            let problem = Problem { heights, grid, modulus: 8.0 / 3.0, control: Control::Pressure(load) };
             for solver in [Solver::Bccg, Solver::Cg] {
                 let t_app = application_seconds(n, repeat);
                 let t0 = Instant::now();
@@ -118,11 +118,11 @@ fn main() -> std::process::ExitCode {
             return scaling_table(a.table_max, a.repeat);
         }
         let n = a.n;
-        let grid = Grid { nx: n, ny: n, dx: 1.0, dy: 1.0 };
+        let grid = Grid::lattice(n, n);
         let e = 8.0 / 3.0;
         gfmd_cli::outln!("threads: {}", rayon::current_num_threads());
         // Floor: one Green's function application.
-        let mut green = elastic::green(grid, e, Boundary::Periodic);
+        let mut green = elastic::green(grid, e);
         let input: Vec<f64> = (0..n * n).map(|i| (i as f64 * 0.37).sin()).collect();
         let mut out = vec![0.0; n * n];
         green.apply(&input, &mut out);
@@ -141,7 +141,7 @@ fn main() -> std::process::ExitCode {
         let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n as f64 / 64.0).max(4.0), normalisation: Normalisation::RmsSlope(0.031), seed: 1 };
         let h = generate(&spec)?;
         let heights = h.as_slice().unwrap_or(&[]);
-        let problem = Problem { heights, grid, modulus: e, control: Control::Pressure(0.002), boundary: Boundary::Periodic };
+        let problem = Problem { heights, grid, modulus: e, control: Control::Pressure(0.002) };
         let solvers: Vec<Solver> = if a.all_solvers { Solver::ALL.to_vec() } else { vec![Solver::Bccg, Solver::Cg] };
         // The floor of an iteration: the applications it made, each timed just before the
         // solve (so a change in the machine's load between rounds does not bias the ratio);
@@ -195,8 +195,8 @@ fn label_bench(n: usize, repeat: usize) -> gfmd::Result<()> {
 }
 
 fn time_labellers(values: &[f64], nx: usize, ny: usize, threshold: f64, repeat: usize, what: &str) -> gfmd::Result<()> {
-    let (t_hk, (_, k)) = best_of(repeat, || gfmd::clusters::hoshen_kopelman(values, nx, ny, threshold, true));
-    let (t_ff, (_, k2)) = best_of(1, || gfmd::clusters::flood_fill(values, nx, ny, threshold, true));
+    let (t_hk, (_, k)) = best_of(repeat, || gfmd::clusters::hoshen_kopelman(values, Grid::lattice(nx, ny), threshold));
+    let (t_ff, (_, k2)) = best_of(1, || gfmd::clusters::flood_fill(values, Grid::lattice(nx, ny), threshold));
     let nodes = (nx * ny) as f64;
     gfmd_cli::outln!(
         "labelling {nx}x{ny} {what} ({k} clusters; flood fill {k2}): hoshen_kopelman {:.1} Mnodes/s, flood_fill {:.1} Mnodes/s",

@@ -2,7 +2,6 @@
 
 use clap::{Parser, ValueEnum};
 use gfmd::contact::{evaluate, solve, Control, Options, Problem, Solver};
-use gfmd::elastic::{Boundary, Grid};
 use gfmd::field::{check_writable, csv_table, read_field, stage_field, write_text, Commit, Field};
 use gfmd::Error;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -95,12 +94,6 @@ fn run() -> gfmd::Result<()> {
     }
     let surf = read_field(&a.surface)?;
     surf.require_finite(&a.surface)?;
-    let boundary = match a.boundary {
-        Some(BoundaryArg::Free) => Boundary::Free,
-        Some(BoundaryArg::Periodic) => Boundary::Periodic,
-        None if surf.meta.periodic => Boundary::Periodic,
-        None => Boundary::Free,
-    };
     let modulus = a.modulus.unwrap_or(8.0 / 3.0);
     let loads: Vec<(String, f64)> = a
         .pressure
@@ -119,8 +112,13 @@ fn run() -> gfmd::Result<()> {
         SolverArg::Cg => Solver::Cg,
         SolverArg::Bccg => Solver::Bccg,
     };
-    let grid = Grid { nx: surf.nx(), ny: surf.ny(), dx: surf.meta.dx, dy: surf.meta.dy };
-    if boundary == Boundary::Free && (grid.nx < 2 || grid.ny < 2) {
+    // The surface's own periodicity unless --boundary says otherwise.
+    let grid = surf.grid().with_periodic(match a.boundary {
+        Some(BoundaryArg::Free) => false,
+        Some(BoundaryArg::Periodic) => true,
+        None => surf.meta.periodic,
+    });
+    if !grid.periodic && (grid.nx < 2 || grid.ny < 2) {
         return Err(Error::input_at(
             format!("a free boundary needs at least 2x2 nodes to pad, got {}x{}", grid.ny, grid.nx),
             &a.surface,
@@ -129,12 +127,12 @@ fn run() -> gfmd::Result<()> {
     let heights = surf.data.as_slice().ok_or_else(|| Error::Failed("heights not contiguous".into()))?;
     // Every load is checked before the first is solved.
     for (control, _) in &runs {
-        Problem { heights, grid, modulus, control: *control, boundary }.validate().map_err(|e| e.at(&a.surface))?;
+        Problem { heights, grid, modulus, control: *control }.validate().map_err(|e| e.at(&a.surface))?;
     }
     // ḡ for κ = (A/A0) E' ḡ / p̄ in the summary (none for a flat surface).
     let rms_slope = gfmd::asperity::SpectralMoments::of_field(&surf).ok().map(|m| m.rms_slope());
     for (control, dir) in runs {
-        let problem = Problem { heights, grid, modulus, control, boundary };
+        let problem = Problem { heights, grid, modulus, control };
         relax_one(&a, &surf, &problem, solver, rms_slope, &dir)?;
     }
     Ok(())
@@ -142,7 +140,7 @@ fn run() -> gfmd::Result<()> {
 
 /// Solve one problem and write its folder.
 fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, rms_slope: Option<f64>, output: &std::path::Path) -> gfmd::Result<()> {
-    let (grid, modulus, control, boundary) = (problem.grid, problem.modulus, problem.control, problem.boundary);
+    let (grid, modulus, control) = (problem.grid, problem.modulus, problem.control);
     std::fs::create_dir_all(output).map_err(|e| Error::io("cannot create output folder", output, e))?;
     let pressure_path = output.join("pressure.npy");
     // Every file of the run, before the solve: a folder in the way is found now, not after it.
@@ -191,7 +189,7 @@ fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, rms_slop
         "gfmd-relax",
         json!({
             "solver": solver.name(), "tol": a.tol, "modulus": modulus, "control": control_json,
-            "boundary": boundary_name(boundary), "residual": sol.residual, "iterations": sol.iterations,
+            "boundary": boundary_name(grid), "residual": sol.residual, "iterations": sol.iterations,
             "quantity": "contact pressure", "version": env!("CARGO_PKG_VERSION"), "command": gfmd_cli::command_line(),
         }),
     );
@@ -228,7 +226,7 @@ fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, rms_slop
         seconds: sol.seconds,
         solver: solver.name(),
         modulus,
-        boundary: boundary_name(boundary),
+        boundary: boundary_name(grid),
         approach,
         time_step: sol.time_step,
         operator_applications: sol.operator_applications,
@@ -280,10 +278,7 @@ struct Summary {
     kappa: Option<f64>,
 }
 
-fn boundary_name(b: Boundary) -> &'static str {
-    match b {
-        Boundary::Periodic => "periodic",
-        Boundary::Free => "free",
-    }
+fn boundary_name(grid: gfmd::grid::Grid) -> &'static str {
+    if grid.periodic { "periodic" } else { "free" }
 }
 

@@ -51,6 +51,10 @@ struct Args {
     /// Seed of the bootstrap.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// With too few clusters to fit, warn and write the header only (exit 0) instead of failing:
+    /// for an ensemble, where a seed without a fit is left out of the mean.
+    #[arg(long)]
+    allow_too_few: bool,
 }
 
 fn main() -> std::process::ExitCode {
@@ -81,14 +85,16 @@ fn main() -> std::process::ExitCode {
         for estimator in Estimator::ALL {
             let Some(fit) = hertz_split_by(&areas, &loads, a_real, a.min_clusters, estimator) else {
                 if estimator == Estimator::Cluster {
-                    return Err(Error::input_at(
-                        format!(
-                            "{} clusters with positive area and load: too few to fit two regimes (need {} or more)",
-                            areas.iter().zip(&loads).filter(|(x, y)| **x > 0.0 && **y > 0.0).count(),
-                            2 * a.min_clusters.max(2)
-                        ),
-                        &a.clusters,
-                    ));
+                    let why = format!(
+                        "{} clusters with positive area and load: too few to fit two regimes (need {} or more)",
+                        areas.iter().zip(&loads).filter(|(x, y)| **x > 0.0 && **y > 0.0).count(),
+                        2 * a.min_clusters.max(2)
+                    );
+                    if !a.allow_too_few {
+                        return Err(Error::input_at(why, &a.clusters));
+                    }
+                    eprintln!("hertz-fraction: warning: {why} ({}); the header only is written", a.clusters.display());
+                    break;
                 }
                 continue;
             };
@@ -116,7 +122,11 @@ fn main() -> std::process::ExitCode {
                 rms_log_error: fit.rms_log_error,
             });
         }
-        let text = csv_table(&rows)?;
+        // No fit: the header alone (taken from a blank row), so that the columns are still named.
+        let text = match rows.is_empty() {
+            true => csv_table(&[Row::default()])?.lines().next().map(|h| format!("{h}\n")).unwrap_or_default(),
+            false => csv_table(&rows)?,
+        };
         match &a.output {
             Some(p) if p.as_os_str() != "-" => write_text(p, &text),
             _ => gfmd_cli::print_bytes(text.as_bytes()),
@@ -125,7 +135,7 @@ fn main() -> std::process::ExitCode {
 }
 
 /// One row of the output per estimator (fields that do not apply are empty).
-#[derive(serde::Serialize)]
+#[derive(serde::Serialize, Default)]
 struct Row {
     estimator: &'static str,
     a_star: f64,

@@ -55,14 +55,14 @@ fn coarse_start(problem: &Problem, opts: &Options) -> Result<Option<(Vec<f64>, f
     let (cx, cy) = (g.nx / 2, g.ny / 2);
     let h = problem.heights;
     let coarse_h: Vec<f64> = (0..cy).flat_map(|y| (0..cx).map(move |x| h[2 * y * g.nx + 2 * x])).collect();
-    let coarse = Problem { heights: &coarse_h, grid: elastic::Grid { nx: cx, ny: cy, dx: 2.0 * g.dx, dy: 2.0 * g.dy }, ..*problem };
+    let coarse = Problem { heights: &coarse_h, grid: elastic::Grid { nx: cx, ny: cy, dx: 2.0 * g.dx, dy: 2.0 * g.dy, ..g }, ..*problem };
     let sol = solve(&coarse, &Options { tol: CASCADE_TOL, progress: None, ..*opts }, Instant::now())?;
     if !sol.converged {
         return Ok(None);
     }
     let cost = (sol.operator_applications as f64 + sol.cascade_applications) / 4.0;
     let pc = &sol.pressure;
-    let periodic = problem.boundary == crate::elastic::Boundary::Periodic;
+    let periodic = g.periodic;
     // Coarse node (I, J) sits on fine node (2I, 2J); fine nodes between take the mean of their
     // coarse neighbours (wrapping on a periodic grid, the edge value on a free one).
     let at = |y: usize, x: usize| {
@@ -90,7 +90,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     let h = problem.heights;
     let (n, nx) = (h.len(), problem.grid.nx);
     let nf = n as f64;
-    let mut green = elastic::green(problem.grid, problem.modulus, problem.boundary);
+    let mut green = elastic::green(problem.grid, problem.modulus);
     let mut stiffness = elastic::stiffness(problem.grid, problem.modulus);
     let target = problem.target_pressure();
     let fixed_position = problem.fixed_position();
@@ -106,7 +106,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         (Some((p, _)), _, _) => p,
         (None, Some(pm), _) => vec![pm; n],
         (None, None, Some(c)) => {
-            let k = 1.0 / elastic::self_compliance(problem.grid, problem.modulus, problem.boundary);
+            let k = 1.0 / elastic::self_compliance(problem.grid, problem.modulus);
             h.par_iter().map(|h| (h - c).max(0.0) * k).collect()
         }
         _ => unreachable!("a problem is in load or displacement control"),

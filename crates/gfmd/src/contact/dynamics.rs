@@ -37,7 +37,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     let mut p = vec![0.0; n];
     let mut a = vec![0.0; n];
     let mut projected = if fire { vec![0.0; n] } else { Vec::new() };
-    let mut green = elastic::green(grid, e, problem.boundary);
+    let mut green = elastic::green(grid, e);
     let mut history = Vec::new();
     let mut internal_tol = opts.tol;
     let mut best_residual = f64::INFINITY;

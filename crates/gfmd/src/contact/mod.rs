@@ -26,7 +26,8 @@ mod bccg;
 mod dynamics;
 mod polonsky_keer;
 
-use crate::elastic::{self, Boundary, Grid};
+use crate::elastic;
+pub use crate::grid::Grid;
 use crate::error::{Error, Result};
 use crate::fft::Convolver;
 use rayon::prelude::*;
@@ -68,7 +69,6 @@ pub struct Problem<'a> {
     /// Effective modulus E' = E/(1 − ν²).
     pub modulus: f64,
     pub control: Control,
-    pub boundary: Boundary,
 }
 
 pub struct Options<'a> {
@@ -157,7 +157,7 @@ impl Problem<'_> {
         }
         // Measured: 71 bytes per node at 4096² (periodic, bccg, its coarse grids included); the
         // free boundary transforms a grid four times larger.
-        let per_node = if self.boundary == Boundary::Free { 400.0 } else { 100.0 };
+        let per_node = if !self.grid.periodic { 400.0 } else { 100.0 };
         crate::memory::require(self.grid.len() as f64 * per_node, &format!("relaxing a {}x{} grid", self.grid.nx, self.grid.ny))?;
         if let Some(i) = self.heights.iter().position(|v| !v.is_finite()) {
             let count = self.heights.iter().filter(|v| !v.is_finite()).count();
@@ -182,7 +182,7 @@ impl Problem<'_> {
                  (which is reached near 1), where the solution is round-off: give a smaller --pressure or a larger --modulus",
                 self.dimensionless_load(p)
             ))),
-            Control::Approach(d) if self.boundary == Boundary::Periodic && d > 0.0 && d >= self.full_contact_approach() => {
+            Control::Approach(d) if self.grid.periodic && d > 0.0 && d >= self.full_contact_approach() => {
                 Err(Error::input(format!(
                     "the approach {d} is at or beyond full contact (max(h) − mean(h) = {:e}): on a periodic grid the mean \
                      gap would be negative; give a smaller --approach, or --pressure",
@@ -287,7 +287,7 @@ pub struct Evaluation {
 
 /// Residual of a pressure field, and the sheet and gap it implies (see the module docs).
 pub fn evaluate(problem: &Problem, pressure: &[f64]) -> Evaluation {
-    let mut green = elastic::green(problem.grid, problem.modulus, problem.boundary);
+    let mut green = elastic::green(problem.grid, problem.modulus);
     evaluate_with(problem, pressure, &mut green)
 }
 
@@ -335,7 +335,7 @@ pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
         return Err(Error::input("the step factor must be positive"));
     }
     if matches!(opts.solver, Solver::Gfmd | Solver::Fire) {
-        if problem.boundary == Boundary::Free {
+        if !problem.grid.periodic {
             return Err(Error::input(format!(
                 "--boundary free is solved by --solver cg only (the {} solver works on periodic grids)",
                 opts.solver.name()

@@ -24,10 +24,10 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     let n = h.len();
     let nf = n as f64;
     let nx = problem.grid.nx;
-    let mut green = elastic::green(problem.grid, problem.modulus, problem.boundary);
+    let mut green = elastic::green(problem.grid, problem.modulus);
     // The self-compliance costs an operator application: only computed where needed.
     let mut compliance = None;
-    let mut self_compliance = || *compliance.get_or_insert_with(|| elastic::self_compliance(problem.grid, problem.modulus, problem.boundary));
+    let mut self_compliance = || *compliance.get_or_insert_with(|| elastic::self_compliance(problem.grid, problem.modulus));
     let target = problem.target_pressure();
     let fixed_position = match problem.control {
         Control::Approach(d) => Some(max_of(h) - d),
@@ -156,7 +156,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             gap_exact = false;
             sums = Some(next);
         } else if tau > 0.0 && jumps.count <= Jumps::MAX {
-            let response = point_response.get_or_insert_with(|| PointResponse::new(problem.grid, problem.modulus, problem.boundary));
+            let response = point_response.get_or_insert_with(|| PointResponse::new(problem.grid, problem.modulus));
             response.add(&mut gap, &jumps.points[..jumps.count]);
             point_updates += 1;
             gap_exact = false;
