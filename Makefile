@@ -32,10 +32,13 @@ MIN_CLUSTERS ?= 5
 # Which estimator of A* and the Hertzian share Fig. 7 draws (hertz-fraction: cluster, binned, split).
 ESTIMATOR ?= cluster
 export ESTIMATOR
-# A file that changes when ESTIMATOR does (written here only then), so that Fig. 7 is redrawn.
-ESTIMATOR_STAMP := $(BUILD)/fig7/estimator
-$(shell mkdir -p $(BUILD)/fig7 && { [ "$$(cat $(ESTIMATOR_STAMP) 2>/dev/null)" = "$(ESTIMATOR)" ] || echo "$(ESTIMATOR)" > $(ESTIMATOR_STAMP); })
 BUILD ?= build
+# Files that change when ESTIMATOR or SEEDS do (written here only then), so that what depends
+# on them is redone: Fig. 7 redrawn, every ensemble table remade over the seeds now asked for
+# (a missing seed's runs are intermediates, which make would not otherwise bring back).
+stamp = $(shell mkdir -p $(dir $(1)) && { [ "$$(cat $(1) 2>/dev/null)" = "$(2)" ] || echo "$(2)" > $(1); })$(1)
+ESTIMATOR_STAMP := $(call stamp,$(BUILD)/fig7/estimator,$(ESTIMATOR))
+SEEDS_STAMP := $(call stamp,$(BUILD)/seeds,$(SEEDS))
 BIN ?= target/release
 FIG ?= figures
 # How the tools are built; the pipeline test sets it to true (the binaries are already built).
@@ -122,20 +125,20 @@ ens = $(BUILD)/ensemble/H$(1)-N$(2)-qs$(3)/p$(4)
 ens_runs = $(foreach s,$(SEEDS),$(BUILD)/run/$(subst /,-s$(s)/,$(1)))
 ens_pairs = $(foreach r,$(call ens_runs,$(1)),$(r)/labels.npy $(r)/pressure.npy)
 ens_surfs = $(foreach s,$(SEEDS),$(BUILD)/surf/$(firstword $(subst /, ,$(1)))-s$(s).npy)
-$(BUILD)/ensemble/%/load-area.csv: $$(addsuffix /labels.npy,$$(call ens_runs,$$*)) | $(TOOLS)
+$(BUILD)/ensemble/%/load-area.csv: $$(addsuffix /labels.npy,$$(call ens_runs,$$*)) $(SEEDS_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(RUN) $(BIN)/cluster-stats $(call ens_pairs,$*) --load-area $@ --group 10
-$(BUILD)/ensemble/%/area-dist.csv: $$(addsuffix /labels.npy,$$(call ens_runs,$$*)) | $(TOOLS)
+$(BUILD)/ensemble/%/area-dist.csv: $$(addsuffix /labels.npy,$$(call ens_runs,$$*)) $(SEEDS_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(RUN) $(BIN)/cluster-stats $(call ens_pairs,$*) --area-dist $@
-$(BUILD)/ensemble/%/height-dist.csv: $$(addsuffix /labels.npy,$$(call ens_runs,$$*)) $$(call ens_surfs,$$*) | $(TOOLS)
+$(BUILD)/ensemble/%/height-dist.csv: $$(addsuffix /labels.npy,$$(call ens_runs,$$*)) $$(call ens_surfs,$$*) $(SEEDS_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(RUN) $(BIN)/cluster-stats $(call ens_pairs,$*) $(addprefix --heights ,$(call ens_surfs,$*)) --height-dist $@
 
 # The crossover of every seed's fit (hertz.csv, one row per estimator), as mean, standard error
 # and 95 % interval over SEEDS against a key: $(1) table, $(2) key column, $(3) KEY=RUN pairs.
 define crossover_table
-$(1): $$(foreach s,$$(SEEDS),$$(foreach r,$(3),$$(subst -s$$(SEED)/,-s$$(s)/,$$(lastword $$(subst =, ,$$(r))))/hertz.csv)) | $$(TOOLS)
+$(1): $$(foreach s,$$(SEEDS),$$(foreach r,$(3),$$(subst -s$$(SEED)/,-s$$(s)/,$$(lastword $$(subst =, ,$$(r))))/hertz.csv)) $$(SEEDS_STAMP) | $$(TOOLS)
 	@mkdir -p $$(@D)
 	$$(BIN)/ensemble-mean --key $(2) --by estimator \
 	  $$(foreach s,$$(SEEDS),$$(foreach r,$(3),$$(firstword $$(subst =, ,$$(r)))=$$(subst -s$$(SEED)/,-s$$(s)/,$$(lastword $$(subst =, ,$$(r))))/hertz.csv)) \
@@ -194,7 +197,7 @@ $(FIG)/fig6.png: $(addsuffix /height-dist.csv,$(FIG6_ENS)) | $(TOOLS)
 	  --title "Fig. 6: heights of contact nodes, $(words $(SEEDS)) seeds pooled ± s.e., Gaussian fits" --x-label "h / a" --y-label "P(h)"
 # The Gaussian width of every seed's P(h) (one row per H, q_s/q_l and seed), and its mean and
 # interval over the seeds.
-$(BUILD)/fig6/widths-per-seed.csv: $$(foreach s,$$(SEEDS),$$(foreach r,$$(FIG6_RUNS),$$(subst -s$$(SEED)/,-s$$(s)/,$$(r))/height-dist.csv)) | $(TOOLS)
+$(BUILD)/fig6/widths-per-seed.csv: $$(foreach s,$$(SEEDS),$$(foreach r,$$(FIG6_RUNS),$$(subst -s$$(SEED)/,-s$$(s)/,$$(r))/height-dist.csv)) $(SEEDS_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	scripts/collect.sh $@ H,qs_over_ql,seed,gauss_sd gauss_sd \
 	  $(foreach s,$(SEEDS),$(foreach r,$(FIG6_RUNS),$(call h_of,$(r)),$(call qs_of,$(r)),$(s)=$(subst -s$(SEED)/,-s$(s)/,$(r))/height-dist.csv))
@@ -219,8 +222,8 @@ $(BUILD)/fig7/roughness-$(ESTIMATOR)-p$(1)-s$(2).csv: $(addsuffix /hertz.csv,$(c
 	  $(foreach r,$(call fig7b_runs,$(1),$(2)),$(call qa_over_qs,$(N),$(call qs_of,$(r)))=$(r)/hertz.csv)
 endef
 define fig7_ensemble
-$(BUILD)/fig7/$(2)-$(ESTIMATOR)-p$(1).csv: $(foreach s,$(SEEDS),$(BUILD)/fig7/$(2)-$(ESTIMATOR)-p$(1)-s$(s).csv) | $(TOOLS)
-	$(BIN)/ensemble-mean $$^ --by qa_over_qs --value hertz_fraction -o $$@
+$(BUILD)/fig7/$(2)-$(ESTIMATOR)-p$(1).csv: $(foreach s,$(SEEDS),$(BUILD)/fig7/$(2)-$(ESTIMATOR)-p$(1)-s$(s).csv) $(SEEDS_STAMP) | $(TOOLS)
+	$(BIN)/ensemble-mean $$(filter-out $(SEEDS_STAMP),$$^) --by qa_over_qs --value hertz_fraction -o $$@
 endef
 $(foreach p,$(P_FIG7),$(foreach s,$(SEEDS),$(eval $(call fig7_seed_tables,$(p),$(s)))))
 $(foreach p,$(P_FIG7),$(foreach k,resolution roughness,$(eval $(call fig7_ensemble,$(p),$(k)))))
@@ -248,15 +251,15 @@ $(BUILD)/models/pressure-dist-H%.csv: $(BUILD)/surf/H%-s$(FIRST_SEED).npy | $(TO
 	$(RUN) $(BIN)/asperity-model $< --pressure $(P_FIG9) --models persson --pressure-dist $@ \
 	  --bins $(PDIST_BINS) --pressure-max $(PDIST_MAX) -o $(@D)/persson-H$*.csv
 ensemble_runs = $(foreach s,$(SEEDS),$(foreach p,$(2),$(call run_s,$(1),$(N),$(QS),$(p),$(s))))
-$(BUILD)/fig8/gfmd-H%.csv: $$(addsuffix /summary.csv,$$(call ensemble_runs,$$*,$$(FIG8_LOADS))) | $(TOOLS)
+$(BUILD)/fig8/gfmd-H%.csv: $$(addsuffix /summary.csv,$$(call ensemble_runs,$$*,$$(FIG8_LOADS))) $(SEEDS_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(BIN)/ensemble-mean --key load $(foreach r,$(call ensemble_runs,$*,$(FIG8_LOADS)),$(call load_of,$(r))=$(r)/summary.csv) \
 	  --value mean_pressure,reduced_pressure,area_fraction,kappa -o $@
-$(BUILD)/fig9/gfmd-H%.csv: $$(addsuffix /totals.csv,$$(call ensemble_runs,$$*,$$(FIG8_LOADS))) | $(TOOLS)
+$(BUILD)/fig9/gfmd-H%.csv: $$(addsuffix /totals.csv,$$(call ensemble_runs,$$*,$$(FIG8_LOADS))) $(SEEDS_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(BIN)/ensemble-mean --key load $(foreach r,$(call ensemble_runs,$*,$(FIG8_LOADS)),$(call load_of,$(r))=$(r)/totals.csv) \
 	  --value mean_pressure,clusters,contacts_per_area,mean_contact_area -o $@
-$(BUILD)/fig9/pressure-dist-H%.csv: $$(addsuffix /pressure-dist.csv,$$(call ensemble_runs,$$*,$(P_FIG9))) | $(TOOLS)
+$(BUILD)/fig9/pressure-dist-H%.csv: $$(addsuffix /pressure-dist.csv,$$(call ensemble_runs,$$*,$(P_FIG9))) $(SEEDS_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(BIN)/ensemble-mean --by p $(addsuffix /pressure-dist.csv,$(call ensemble_runs,$*,$(P_FIG9))) --value density_nominal -o $@
 

@@ -21,7 +21,8 @@ value() {
     NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; k = split(conds, cs, " "); next }
     {
       for (j = 1; j <= k; j++) { split(cs[j], kv, "="); if ($(c[kv[1]]) != kv[2]) next }
-      m = $(c[col]); lo = $(c[col "_ci_low"]); hi = $(c[col "_ci_high"]); s = $(c["seeds"])
+      m = $(c[col]); s = $(c["seeds"])
+      lo = ((col "_ci_low") in c) ? $(c[col "_ci_low"]) : ""; hi = ((col "_ci_high") in c) ? $(c[col "_ci_high"]) : ""
       if (m == "") print "no value"
       else if (col == "resolved") printf "%d of %d seeds\n", m * s + 0.5, s
       else if (lo == "") printf "%.3g (%d seed)\n", m, s

@@ -157,7 +157,7 @@ fn cluster_tools_refuse_bad_input() {
 }
 
 /// `--pressure P1,P2,…` solves each load in one process into RUN/p<P>/, the same files and the
-/// same pressure as separate runs; a bad load in the list is refused before anything is written.
+/// same solution as separate runs; a bad load in the list is refused before anything is written.
 #[test]
 fn gfmd_relax_load_sweep_writes_one_folder_per_load() {
     let d = tmp("sweep");
@@ -172,7 +172,14 @@ fn gfmd_relax_load_sweep_writes_one_folder_per_load() {
         assert!(o.status.success());
         let dir = sweep.join(format!("p{load}"));
         assert!(dir.join("summary.csv").exists(), "{} has no summary", dir.display());
-        assert_eq!(std::fs::read(dir.join("pressure.npy")).unwrap(), std::fs::read(single.join("pressure.npy")).unwrap(), "{load}");
+        // The second load starts from the first (no multi-resolution start on 64²), so the
+        // sweep reaches the same solution by another path: the same contact nodes, the same
+        // pressure to well within the tolerance.
+        let (a, b) = (gfmd::field::read_field(&dir.join("pressure.npy")).unwrap(), gfmd::field::read_field(&single.join("pressure.npy")).unwrap());
+        let p_mean: f64 = load.parse().unwrap();
+        assert!(a.data.iter().zip(b.data.iter()).all(|(x, y)| (*x > 0.0) == (*y > 0.0)), "{load}: contact sets differ");
+        let worst = a.data.iter().zip(b.data.iter()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        assert!(worst < 1e-6 * p_mean, "{load}: pressures differ by {worst:e}");
     }
     let bad = d.join("bad");
     assert_refused(&run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.001,-2", "-q", "-o"]).arg(&bad)), 2);

@@ -109,5 +109,10 @@ fn make_figures_at_tiny_scale() {
     // Caching: after a full run nothing is out of date.
     let again = make(&build, &figs).args(["figures", "-q"]).status().unwrap();
     assert!(again.success(), "make -q says something is out of date after a full run");
+    // (After the check above: the plan rewrites the SEEDS stamp.) A seed added to SEEDS brings its runs back into every ensemble (its files are new
+    // intermediates, which make would otherwise leave unmade behind up-to-date figures).
+    let dry = make(&build, &figs).args(["-n", "figures", "SEEDS=1 2 3"]).output().unwrap();
+    let plan = String::from_utf8_lossy(&dry.stdout);
+    assert!(dry.status.success() && plan.contains("-s3/p0.006 -q") && plan.contains("--seed 3"), "{plan}");
     let _ = std::fs::remove_dir_all(&tmp);
 }

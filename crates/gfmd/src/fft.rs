@@ -303,6 +303,46 @@ impl Convolver {
         })
     }
 
+    /// The middle third split in two, for callers that need Σ f·(K*f) before they know whether
+    /// they want K*f at all: the column transforms and the energy (no kernel applied yet) ...
+    pub fn forward_columns_energy(&mut self) -> f64 {
+        let fft = &self.fft;
+        let fwd = &fft.col_fwd;
+        let ny_fft = fft.ny;
+        let kernel_t = &self.kernel_t;
+        fft.column_blocks(&mut self.spec, &|buf, c0, width, scratch| {
+            fwd.process_with_scratch(buf, scratch);
+            let mut energy = 0.0;
+            for c in 0..width {
+                let column = &buf[c * ny_fft..(c + 1) * ny_fft];
+                let k = &kernel_t[(c0 + c) * ny_fft..(c0 + c + 1) * ny_fft];
+                let column_energy: f64 = column.iter().zip(k).map(|(z, kv)| kv * z.norm_sqr()).sum();
+                energy += fft.hermitian_weight(c0 + c) * column_energy;
+            }
+            energy
+        })
+    }
+
+    /// ... and, after `forward_columns_energy`, the kernel and the inverse column transforms,
+    /// so that `inverse_rows` gives K*f as after `convolve_columns`.
+    pub fn finish_columns(&mut self) {
+        let fft = &self.fft;
+        let inv = &fft.col_inv;
+        let ny_fft = fft.ny;
+        let kernel_t = &self.kernel_t;
+        fft.column_blocks(&mut self.spec, &|buf, c0, width, scratch| {
+            for c in 0..width {
+                let column = &mut buf[c * ny_fft..(c + 1) * ny_fft];
+                let k = &kernel_t[(c0 + c) * ny_fft..(c0 + c + 1) * ny_fft];
+                for (z, kv) in column.iter_mut().zip(k) {
+                    *z *= *kv;
+                }
+            }
+            inv.process_with_scratch(buf, scratch);
+            0.0
+        });
+    }
+
     /// The last third, for callers that use the result as it appears: `take(y, a_row, b_row,
     /// result_row)` gets row y of K*f and rows y of two fields it may update. Returns what the
     /// calls returned, in row order.

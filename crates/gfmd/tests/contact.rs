@@ -241,12 +241,35 @@ fn bccg_needs_few_applications_and_they_grow_slowly() {
         let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n / 64).max(2) as f64, normalisation: Normalisation::RmsSlope(0.031), seed: 1 };
         let h = generate(&spec).unwrap().into_raw_vec_and_offset().0;
         let sol = run(&h, grid(n, n), E, Control::Pressure(0.006), solver, 1e-8);
-        sol.operator_applications as f64 + sol.cascade_applications + sol.point_updates as f64
+        sol.operator_applications + sol.cascade_applications + sol.point_updates as f64
     };
     let (small, large) = (apps(64, Solver::Bccg), apps(256, Solver::Bccg));
     let cg = apps(256, Solver::Cg);
     assert!(large < cg, "bccg {large} applications, cg {cg}");
     assert!(large < 1.6 * small, "bccg: {small} applications at 64², {large} at 256²");
+}
+
+/// A given start is taken where bccg has no coarse start (an odd grid): its own solution
+/// converges at once; where the coarse start applies (256²) the given start is left alone.
+#[test]
+fn bccg_starts_from_a_given_pressure_only_without_a_coarse_start() {
+    for (n, used) in [(63usize, true), (256, false)] {
+        let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: 4.0, normalisation: Normalisation::RmsSlope(0.031), seed: 2 };
+        let h = generate(&spec).unwrap().into_raw_vec_and_offset().0;
+        let problem = Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(0.004) };
+        let cold = solve(&problem, &Options { tol: 1e-9, ..Default::default() }).unwrap();
+        // The solution at another load: rescaled to this one, it is a start close to the answer.
+        let shifted: Vec<f64> = cold.pressure.iter().map(|p| 3.0 * p).collect();
+        let warm = solve(&problem, &Options { tol: 1e-9, start: Some(&shifted), ..Default::default() }).unwrap();
+        assert!(cold.converged && warm.converged);
+        if used {
+            assert!(warm.iterations <= 1, "{n}²: {} iterations from the solution itself", warm.iterations);
+        } else {
+            assert_eq!(warm.iterations, cold.iterations, "{n}²: the coarse start should win");
+        }
+        let worst = cold.pressure.iter().zip(&warm.pressure).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(worst < 1e-6 * 0.004, "{n}²: pressures differ by {worst:e}");
+    }
 }
 
 /// A problem whose round-off floor is above the tolerance (a load 1e5 times past the onset of

@@ -156,5 +156,14 @@ fn split_application_and_its_spectral_energy_match_the_direct_sums() {
         }
         let sum: f64 = f.iter().zip(&direct).map(|(f, u)| f * u).sum();
         assert!((energy - sum).abs() <= 1e-12 * sum.abs(), "{ny}x{nx} on {my}x{mx}: energy {energy} vs {sum}");
+        // The column pass in two halves: the energy first, the kernel and inverse after.
+        conv.forward_rows(&mut aux, |y, _, input| input.copy_from_slice(&f[y * nx..(y + 1) * nx]));
+        let early = conv.forward_columns_energy();
+        assert!((early - sum).abs() <= 1e-12 * sum.abs(), "{ny}x{nx} on {my}x{mx}: energy {early} vs {sum}");
+        conv.finish_columns();
+        conv.inverse_rows(&mut a, &mut b, |_, a_row, _, result| a_row.copy_from_slice(result));
+        for (x, y) in a.iter().zip(&direct) {
+            assert!((x - y).abs() <= 1e-14 * scale, "split columns, {ny}x{nx} on {my}x{mx}: {x} vs {y}");
+        }
     }
 }

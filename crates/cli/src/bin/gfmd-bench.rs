@@ -78,7 +78,7 @@ fn scaling_table(max: usize, repeat: usize) -> gfmd::Result<()> {
                 let sol = solve(&problem, &Options { solver, tol: 1e-8, ..Default::default() })?;
                 let secs = t0.elapsed().as_secs_f64();
                 let its = sol.iterations.max(1) as f64;
-                let fine_equivalent = sol.operator_applications as f64 + sol.cascade_applications;
+                let fine_equivalent = sol.operator_applications + sol.cascade_applications;
                 gfmd_cli::outln!(
                     "{n},{load},{:.4},{},{},{},{:.1},{},{secs:.3},{:.2},{:.2}",
                     sol.area_fraction, solver.name(), sol.iterations, sol.operator_applications, sol.cascade_applications,
@@ -157,7 +157,7 @@ fn main() -> std::process::ExitCode {
                 let sol = solve(&problem, &opts)?;
                 let secs = t0.elapsed().as_secs_f64();
                 let per_it = secs / sol.iterations.max(1) as f64;
-                ratios.push(per_it / (sol.operator_applications as f64 / sol.iterations.max(1) as f64 * t_app));
+                ratios.push(per_it / (sol.operator_applications / sol.iterations.max(1) as f64 * t_app));
                 ratios_one.push(per_it / t_app);
                 best = best.min(secs);
                 last = Some(sol);

@@ -131,15 +131,18 @@ fn run() -> gfmd::Result<()> {
     }
     // ḡ for κ = (A/A0) E' ḡ / p̄ in the summary (none for a flat surface).
     let rms_slope = gfmd::asperity::SpectralMoments::of_field(&surf).ok().map(|m| m.rms_slope());
+    // Each load of a list starts from the one before where that pays (see Options::start).
+    let mut previous: Option<Vec<f64>> = None;
     for (control, dir) in runs {
         let problem = Problem { heights, grid, modulus, control };
-        relax_one(&a, &surf, &problem, solver, rms_slope, &dir)?;
+        previous = Some(relax_one(&a, &surf, &problem, solver, rms_slope, &dir, previous.as_deref())?);
     }
     Ok(())
 }
 
 /// Solve one problem and write its folder.
-fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, rms_slope: Option<f64>, output: &std::path::Path) -> gfmd::Result<()> {
+#[allow(clippy::too_many_arguments)]
+fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, rms_slope: Option<f64>, output: &std::path::Path, start: Option<&[f64]>) -> gfmd::Result<Vec<f64>> {
     let (grid, modulus, control) = (problem.grid, problem.modulus, problem.control);
     std::fs::create_dir_all(output).map_err(|e| Error::io("cannot create output folder", output, e))?;
     let pressure_path = output.join("pressure.npy");
@@ -162,7 +165,7 @@ fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, rms_slop
             bar.tick();
         }
     };
-    let opts = Options { solver, tol: a.tol, max_iter: a.max_iter, step_factor: a.step_factor, progress: Some(&progress) };
+    let opts = Options { solver, tol: a.tol, max_iter: a.max_iter, step_factor: a.step_factor, progress: Some(&progress), start };
     let sol = solve(problem, &opts)?;
     bar.finish_and_clear();
 
@@ -236,7 +239,7 @@ fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, rms_slop
         reduced_pressure,
         kappa: reduced_pressure.filter(|x| *x > 0.0).map(|x| sol.area_fraction / x),
     }])?;
-    stage_field(&mut commit, &pressure_path, &to_field(sol.pressure)?)?;
+    stage_field(&mut commit, &pressure_path, &to_field(sol.pressure.clone())?)?;
     let summary_path = output.join("summary.csv");
     commit.stage(&summary_path, |w| w.write_all(summary.as_bytes()).map_err(|e| Error::io("cannot write", &summary_path, e)))?;
     commit.finish()?;
@@ -246,7 +249,7 @@ fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, rms_slop
             solver.name(), sol.iterations, sol.seconds, sol.residual, sol.area_fraction
         );
     }
-    Ok(())
+    Ok(sol.pressure)
 }
 
 /// RUN/summary.csv (contract: n, mean_pressure, area_fraction, iterations, residual, seconds,
@@ -268,7 +271,7 @@ struct Summary {
     boundary: &'static str,
     approach: Option<f64>,
     time_step: Option<f64>,
-    operator_applications: usize,
+    operator_applications: f64,
     point_updates: usize,
     coarse_applications: f64,
     /// ḡ: spectral rms gradient of a periodic surface, forward differences of a free one.

@@ -44,23 +44,53 @@ fn rows<const K: usize>(parts: Vec<[f64; K]>) -> [f64; K] {
 const CASCADE_MIN: usize = 128;
 const CASCADE_TOL: f64 = 1e-4;
 
+/// Whether every other node still describes the surface: the rms slope from differences over
+/// two nodes against the one over one node. For a single wave of θ radians per node the ratio
+/// is cos(θ/2); measured on self-affine surfaces (H = 0.3, 2048²) it is 0.994, 0.977, 0.915 and
+/// 0.756 at q_a/q_s = 16, 8, 4 and 2. The coarse start paid at 16 and above (99.5 + 16.5
+/// against 148.5 applications at 15 % contact), was even at 8 and cost more below (213 against
+/// 188.5 at 4, 301 against 241 at 2): the coarse grid then holds an aliased surface.
+fn resolved_on_half_the_nodes(h: &[f64], g: elastic::Grid) -> bool {
+    const RATIO: f64 = 0.95;
+    let (nx, ny) = (g.nx, g.ny);
+    let diff = |y: usize, x: usize, k: usize| -> [f64; 2] {
+        let i = y * nx + x;
+        let right = if x + k < nx { Some(i + k) } else if g.periodic { Some(y * nx + (x + k) % nx) } else { None };
+        let up = if y + k < ny { Some(i + k * nx) } else if g.periodic { Some(((y + k) % ny) * nx + x) } else { None };
+        let sq = |j: Option<usize>, d: f64| j.map_or(0.0, |j| ((h[j] - h[i]) / d).powi(2));
+        [sq(right, k as f64 * g.dx), sq(up, k as f64 * g.dy)]
+    };
+    let sums = (0..ny)
+        .into_par_iter()
+        .map(|y| (0..nx).fold([0.0; 2], |s, x| {
+            let (a, b) = (diff(y, x, 1), diff(y, x, 2));
+            [s[0] + a[0] + a[1], s[1] + b[0] + b[1]]
+        }))
+        .collect::<Vec<_>>()
+        .into_iter()
+        .fold([0.0; 2], |a, b| [a[0] + b[0], a[1] + b[1]]);
+    // Open edges leave out a few more pairs over two nodes than over one; at the sizes where a
+    // coarse start is tried (128 nodes and more) that is below 1 %.
+    sums[0] > 0.0 && (sums[1] / sums[0]).sqrt() >= RATIO
+}
+
 /// The start from the coarser grid, and its cost in applications on this grid (an application
 /// on a grid coarsened by two costs a quarter of one here).
 fn coarse_start(problem: &Problem, opts: &Options) -> Result<Option<(Vec<f64>, f64)>> {
     let g = problem.grid;
     let Some(pm) = problem.target_pressure() else { return Ok(None) };
-    if g.nx % 2 != 0 || g.ny % 2 != 0 || g.nx.min(g.ny) < CASCADE_MIN || opts.tol >= CASCADE_TOL {
+    if g.nx % 2 != 0 || g.ny % 2 != 0 || g.nx.min(g.ny) < CASCADE_MIN || opts.tol >= CASCADE_TOL || !resolved_on_half_the_nodes(problem.heights, g) {
         return Ok(None);
     }
     let (cx, cy) = (g.nx / 2, g.ny / 2);
     let h = problem.heights;
     let coarse_h: Vec<f64> = (0..cy).flat_map(|y| (0..cx).map(move |x| h[2 * y * g.nx + 2 * x])).collect();
     let coarse = Problem { heights: &coarse_h, grid: elastic::Grid { nx: cx, ny: cy, dx: 2.0 * g.dx, dy: 2.0 * g.dy, ..g }, ..*problem };
-    let sol = solve(&coarse, &Options { tol: CASCADE_TOL, progress: None, ..*opts }, Instant::now())?;
+    let sol = solve(&coarse, &Options { tol: CASCADE_TOL, progress: None, start: None, ..*opts }, Instant::now())?;
     if !sol.converged {
         return Ok(None);
     }
-    let cost = (sol.operator_applications as f64 + sol.cascade_applications) / 4.0;
+    let cost = (sol.operator_applications + sol.cascade_applications) / 4.0;
     let pc = &sol.pressure;
     let periodic = g.periodic;
     // Coarse node (I, J) sits on fine node (2I, 2J); fine nodes between take the mean of their
@@ -96,11 +126,28 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     let fixed_position = problem.fixed_position();
     let length = problem.scales(0.0).length;
     let fallback_pressure = problem.scales(0.0).pressure;
-    let mut applications = 0;
+    let mut applications = 0.0;
+    let mut point_response = None;
+    let mut point_updates = 0;
 
     // Start from the coarser grid's solution, else from uniform pressure (load control) or from
     // the pressure that would cancel each node's penetration by itself (displacement control).
-    let start = coarse_start(problem, opts)?;
+    let given = opts.start.filter(|p0| p0.len() == n && p0.iter().all(|v| v.is_finite() && *v >= 0.0)).and_then(|p0| {
+        let total: f64 = p0.iter().sum();
+        match target {
+            Some(pm) if total > 0.0 => Some((p0.iter().map(|v| v * pm * nf / total).collect::<Vec<f64>>(), 0.0)),
+            Some(_) => None,
+            None => Some((p0.to_vec(), 0.0)),
+        }
+    });
+    // A given start (a neighbouring load's solution) is used only where the multi-resolution
+    // start does not apply: at 2048² (q_a/q_s = 64 and 16, loads 0.001 … 0.006 in either order)
+    // it needed 0–40 % more applications than the coarse start, on a 2001² grid, which has no
+    // coarse start, 4–9 % fewer than the uniform start.
+    let start = match coarse_start(problem, opts)? {
+        Some(s) => Some(s),
+        None => given,
+    };
     let cascade_applications = start.as_ref().map_or(0.0, |s| s.1);
     let mut p: Vec<f64> = match (start, target, fixed_position) {
         (Some((p, _)), _, _) => p,
@@ -113,7 +160,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     };
     let mut u = vec![0.0; n];
     green.apply(&p, &mut u);
-    applications += 1;
+    applications += 1.0;
     // z: the preconditioned gradient χ_F K(χ_F g) as the transform gives it (its mean on F is
     // removed where it is used); z_old: the last iteration's, zero off its free set, so that a
     // non-zero entry marks a node of that set; t: the direction, zero off F and mean-free on it.
@@ -183,7 +230,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             }
             // Judge on a displacement recomputed from the pressure, not one stepped since.
             green.apply(&p, &mut u);
-            applications += 1;
+            applications += 1.0;
             (u_exact, have_old, mark_it, rechecked) = (true, false, it, true);
             history.pop();
             continue;
@@ -194,7 +241,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             }
             // Confirm on a displacement recomputed from the pressure itself.
             green.apply(&p, &mut u);
-            applications += 1;
+            applications += 1.0;
             u_exact = true;
             have_old = false;
             history.pop();
@@ -223,7 +270,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             }
             s
         }));
-        applications += 1;
+        applications += 1.0;
         let load_control = fixed_position.is_none();
         let (mz, mt) = if load_control && a.count > 0.0 { (d[0] / a.count, d[1] / a.count) } else { (0.0, 0.0) };
         // Σ_F g = 0 in load control, so the means drop out of the products with g.
@@ -255,66 +302,81 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         };
         std::mem::swap(&mut z, &mut z_old);
         (mz_old, gz_old, have_old) = (mz, gz, true);
-        let tgt = green.convolve_columns();
-        applications += 1;
+        // tᵀGt from the spectrum of t; whether G·t itself is wanted depends on the step.
+        let tgt = green.forward_columns_energy();
         let tau = if tgt > 0.0 && (gt / tgt).is_finite() { gt / tgt } else { 0.0 };
         c_prev = c;
-        // G's inverse rows give G·t: the step p ← max(0, p − τ t), u ← u − τ G·t, and the
-        // free-set sums of the result for the next iteration.
-        let tr = &t;
-        let step = green
-            .inverse_rows(&mut p, &mut u, |y, p_row, u_row, r_row| {
-                let mut s = RowSums::default();
-                let mut clipped = 0usize;
+        let clip = Clip::scan(&p, &t, tau, nx);
+        let scale = match target {
+            Some(pm) if clip.total > 0.0 && (pm * nf / clip.total).is_finite() => pm * nf / clip.total,
+            Some(_) => f64::NAN,
+            None => 1.0,
+        };
+        if scale.is_nan() {
+            // Every node would lose its pressure: start again from uniform pressure.
+            let pm = target.unwrap_or(0.0);
+            p.par_iter_mut().for_each(|p| *p = pm);
+            green.apply(&p, &mut u);
+            applications += 1.5;
+            (u_exact, have_old) = (true, false);
+        } else if clip.count > Clip::POINTS {
+            // Many nodes leave the free set: G·t would not give the displacement of the
+            // clipped pressure, so make that directly from the clipped, rescaled pressure (half
+            // an application less than finishing G·t and recomputing), with the sums of the
+            // next iteration as its rows appear.
+            let tr = &t;
+            green.forward_rows(&mut p, |y, p_row, input| {
                 for x in 0..nx {
-                    let i = y * nx + x;
-                    let next = p_row[x] - tau * tr[i];
-                    if next < 0.0 {
-                        clipped += 1;
-                        p_row[x] = 0.0;
-                    } else {
-                        p_row[x] = next;
+                    p_row[x] = scale * (p_row[x] - tau * tr[y * nx + x]).max(0.0);
+                    input[x] = p_row[x];
+                }
+            });
+            green.convolve_columns();
+            let next = green
+                .inverse_rows(&mut p, &mut u, |y, p_row, u_row, r_row| {
+                    let mut s = RowSums::default();
+                    for x in 0..nx {
+                        u_row[x] = r_row[x];
+                        s.add(p_row[x], u_row[x], h[y * nx + x], c);
                     }
-                    u_row[x] -= tau * r_row[x];
-                    s.add(p_row[x], u_row[x], h[i], c);
-                }
-                (s, clipped)
-            })
-            .into_iter()
-            .fold((RowSums::default(), 0), |(a, k), (b, l)| (RowSums::merge(a, b), k + l));
-        let (next, clipped) = step;
-        let total = next.sum_p;
-        match target {
-            Some(pm) if !(total > 0.0 && (pm * nf / total).is_finite()) => {
-                // Every node lost its pressure: start again from uniform pressure.
-                p.par_iter_mut().for_each(|p| *p = pm);
-                green.apply(&p, &mut u);
-                applications += 1;
-                u_exact = true;
-                have_old = false;
-            }
-            _ if clipped > 0 => {
-                // The linear step is not the displacement of the clipped pressure.
-                let scale = target.map_or(1.0, |pm| pm * nf / total);
-                if scale != 1.0 {
-                    p.par_iter_mut().for_each(|p| *p *= scale);
-                }
-                green.apply(&p, &mut u);
-                applications += 1;
-                u_exact = true;
-            }
-            Some(pm) if (pm * nf / total - 1.0).abs() > 1e-14 => {
-                // Round-off drift of the load: rescale p and u together (u is linear in p).
-                let scale = pm * nf / total;
-                p.par_iter_mut().zip(u.par_iter_mut()).for_each(|(p, u)| {
-                    *p *= scale;
-                    *u *= scale;
-                });
-                u_exact = false;
-            }
-            _ => {
+                    s
+                })
+                .into_iter()
+                .fold(RowSums::default(), RowSums::merge);
+            applications += 1.5;
+            sums = Some(next);
+            u_exact = true;
+        } else {
+            // G's inverse rows give G·t: the step p ← s·max(0, p − τ t), u ← s(u − τ G·t), and
+            // the free-set sums of the result for the next iteration; the few clipped nodes
+            // then add the point responses of the pressure they were given back.
+            green.finish_columns();
+            let tr = &t;
+            let next = green
+                .inverse_rows(&mut p, &mut u, |y, p_row, u_row, r_row| {
+                    let mut s = RowSums::default();
+                    for x in 0..nx {
+                        let i = y * nx + x;
+                        p_row[x] = scale * (p_row[x] - tau * tr[i]).max(0.0);
+                        u_row[x] = scale * (u_row[x] - tau * r_row[x]);
+                        s.add(p_row[x], u_row[x], h[i], c);
+                    }
+                    s
+                })
+                .into_iter()
+                .fold(RowSums::default(), RowSums::merge);
+            applications += 1.0;
+            u_exact = false;
+            if clip.count == 0 {
                 sums = Some(next);
-                u_exact = false;
+            } else {
+                let response = point_response.get_or_insert_with(|| {
+                    applications += 1.0;
+                    elastic::PointResponse::new(problem.grid, problem.modulus)
+                });
+                let given_back: Vec<(usize, f64)> = clip.points[..clip.count].iter().map(|&(i, d)| (i, scale * d)).collect();
+                response.add(&mut u, &given_back);
+                point_updates += 1;
             }
         }
         it += 1;
@@ -322,8 +384,57 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     let mut sol = finish(p, residual, iterations, history, opts.tol);
     sol.operator_applications = applications;
     sol.cascade_applications = cascade_applications;
+    sol.point_updates = point_updates;
     sol.fail_on(stalled);
     Ok(sol)
+}
+
+/// The nodes a step p − τt would take below zero: how many, the first `POINTS` of them with the
+/// pressure clipping gives back (τt − p), and the load that is left, Σ max(0, p − τt).
+struct Clip {
+    count: usize,
+    points: [(usize, f64); Clip::POINTS],
+    total: f64,
+}
+
+impl Clip {
+    /// Up to this many clipped nodes are corrected by point responses (a streaming pass each)
+    /// instead of making the displacement again (a transform pair).
+    const POINTS: usize = 8;
+
+    fn scan(p: &[f64], t: &[f64], tau: f64, nx: usize) -> Clip {
+        let rows: Vec<Clip> = p
+            .par_chunks(nx)
+            .zip(t.par_chunks(nx))
+            .enumerate()
+            .map(|(y, (p, t))| {
+                let mut c = Clip { count: 0, points: [(0, 0.0); Clip::POINTS], total: 0.0 };
+                for x in 0..nx {
+                    let next = p[x] - tau * t[x];
+                    if next < 0.0 {
+                        if c.count < Clip::POINTS {
+                            c.points[c.count] = (y * nx + x, -next);
+                        }
+                        c.count += 1;
+                    } else {
+                        c.total += next;
+                    }
+                }
+                c
+            })
+            .collect();
+        rows.into_iter().fold(Clip { count: 0, points: [(0, 0.0); Clip::POINTS], total: 0.0 }, |mut a, b| {
+            for &point in &b.points[..b.count.min(Clip::POINTS)] {
+                if a.count < Clip::POINTS {
+                    a.points[a.count] = point;
+                }
+                a.count += 1;
+            }
+            a.count += b.count - b.count.min(Clip::POINTS);
+            a.total += b.total;
+            a
+        })
+    }
 }
 
 /// Iterations without the residual halving after which bccg stops as stagnated.

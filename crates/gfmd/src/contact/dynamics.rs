@@ -84,7 +84,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             if eval.residual <= opts.tol || it >= opts.max_iter || internal_tol < 1e-3 * opts.tol {
                 let mut sol = finish(clean, eval.residual, it, history, opts.tol);
                 sol.time_step = Some(dt_used);
-                sol.operator_applications = applications;
+                sol.operator_applications = applications as f64;
                 return Ok(sol);
             }
             internal_tol *= 0.1;
@@ -148,7 +148,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     let eval = evaluate_with(problem, &clean, &mut green);
     let mut sol = finish(clean, eval.residual, it, history, opts.tol);
     sol.time_step = Some(dt_used);
-    sol.operator_applications = applications + 1;
+    sol.operator_applications = (applications + 1) as f64;
     if failure.is_some() || !eval.residual.is_finite() {
         sol.converged = false;
         sol.failure = failure.or(Some("the residual became non-finite".into()));

@@ -80,11 +80,15 @@ pub struct Options<'a> {
     pub step_factor: f64,
     /// Called after every iteration with (iteration, residual).
     pub progress: Option<&'a (dyn Fn(usize, f64) + Sync)>,
+    /// A pressure to start from where the solver has no better start (bccg, where its
+    /// multi-resolution start does not apply; the others ignore it), e.g. the solution at a
+    /// neighbouring load; rescaled to the target load.
+    pub start: Option<&'a [f64]>,
 }
 
 impl Default for Options<'_> {
     fn default() -> Self {
-        Options { solver: Solver::Bccg, tol: 1e-8, max_iter: 100_000, step_factor: 1.0, progress: None }
+        Options { solver: Solver::Bccg, tol: 1e-8, max_iter: 100_000, step_factor: 1.0, progress: None, start: None }
     }
 }
 
@@ -113,8 +117,9 @@ pub struct Solution {
     pub time_step: Option<f64>,
     /// Why the solver stopped early, if it did (divergence, stagnation).
     pub failure: Option<String>,
-    /// How many times the elastic operator (one forward and one inverse FFT) was applied.
-    pub operator_applications: usize,
+    /// How many times the elastic operator (one forward and one inverse FFT) was applied; a
+    /// forward transform whose inverse was not needed counts a half.
+    pub operator_applications: f64,
     /// bccg's multi-resolution start: the applications made on coarser grids, each counted as
     /// the fraction of one on this grid that it costs (a quarter per halving).
     pub cascade_applications: f64,
@@ -374,7 +379,7 @@ pub(crate) fn finish(pressure: Vec<f64>, residual: f64, iterations: usize, histo
         history,
         time_step: None,
         failure: None,
-        operator_applications: 0,
+        operator_applications: 0.0,
         cascade_applications: 0.0,
         point_updates: 0,
     }

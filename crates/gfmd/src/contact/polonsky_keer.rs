@@ -20,91 +20,17 @@ use std::time::Instant;
 /// (clipped to zero, or given pressure for penetrating) add their point responses; only when
 /// many did, and before accepting convergence, is it recomputed from p.
 pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result<Solution> {
-    let h = problem.heights;
-    let n = h.len();
-    let nf = n as f64;
-    let nx = problem.grid.nx;
-    let mut green = elastic::green(problem.grid, problem.modulus);
-    // The self-compliance costs an operator application: only computed where needed.
-    let mut compliance = None;
-    let mut self_compliance = || *compliance.get_or_insert_with(|| elastic::self_compliance(problem.grid, problem.modulus));
-    let target = problem.target_pressure();
-    let fixed_position = match problem.control {
-        Control::Approach(d) => Some(max_of(h) - d),
-        Control::Pressure(_) => None,
-    };
-    // Start from uniform pressure (load control) or from the pressure that would cancel each
-    // node's penetration by itself (displacement control).
-    let mut p: Vec<f64> = match (target, fixed_position) {
-        (Some(pm), _) => vec![pm; n],
-        (None, Some(c)) => {
-            let k = 1.0 / self_compliance();
-            h.par_iter().map(|h| (h - c).max(0.0) * k).collect()
-        }
-        _ => unreachable!(),
-    };
-    let base_scales = problem.scales(0.0);
-    let length = base_scales.length;
-    let fallback_pressure = base_scales.pressure;
-    let (mut gap, mut t) = (vec![0.0; n], vec![0.0; n]);
-    let mut point_response = None;
-    let mut point_updates = 0;
-    // The gap must be recomputed from p; it is exactly G·p − h (not stepped since); the
-    // contact-set sums of the current iterate, if the last pass took them.
-    let mut need_gap = true;
-    let mut gap_exact = false;
-    let mut sums: Option<ContactSums> = None;
-    let mut use_conjugate = false;
-    let mut g_norm_old = 1.0;
+    let mut cg = PolonskyKeer::new(problem);
     let mut history = Vec::new();
     let (mut residual, mut iterations);
     let mut it = 0;
-    let mut applications = 0;
-    let mut shift_ref = fixed_position.unwrap_or(0.0);
-    // Σp as it stands, so that a recomputation starts from the target load.
-    let mut total = target.map_or(0.0, |pm| pm * nf);
     // Stagnation: the best residual has not halved in STALL_CG iterations.
     let (mut mark, mut mark_it, mut stalled) = (f64::INFINITY, 0usize, None);
     loop {
-        if need_gap {
-            let load_scale = match target {
-                Some(pm) if total > 0.0 && (pm * nf / total).is_finite() => pm * nf / total,
-                _ => 1.0,
-            };
-            sums = Some(recompute_gap(&mut green, &mut p, &mut gap, h, &t, shift_ref, load_scale));
-            applications += 1;
-            gap_exact = true;
-            need_gap = false;
-        }
-        // Pass A (only after the gap changed other than by a plain step).
-        let a = sums.take().unwrap_or_else(|| contact_sums(&p, &gap, &t, shift_ref));
-        let c = fixed_position.unwrap_or(a.max_pen);
-        let mean_p = a.sum_p / nf;
-        let s = Scales { pressure: target.unwrap_or(if mean_p > 0.0 { mean_p } else { fallback_pressure }), length };
-        // Gap measured from the mean gap of the contact set (load control: the rigid position
-        // is whatever makes that mean zero) or from the fixed position.
-        let shift = match fixed_position {
-            Some(c) => c,
-            None if a.count > 0.0 => shift_ref - a.sum_d / a.count,
-            None => 0.0,
-        };
-        let ds = shift - shift_ref;
-        let g_norm = a.sum_d2 + 2.0 * ds * a.sum_d + a.count * ds * ds;
-        shift_ref = shift;
-        let beta = if use_conjugate { g_norm / g_norm_old } else { 0.0 };
-        // The gap has zero sum on the contact set; the old direction, cut to the new set, may not.
-        let mean_old = if fixed_position.is_none() && a.count > 0.0 { beta * a.sum_t / a.count } else { 0.0 };
-        // Pass B, as the forward transform reads the new direction.
-        let dir = Direction { shift, beta, mean_old, c, load_control: fixed_position.is_none(), inv_p: 1.0 / s.pressure, inv_l: 1.0 / s.length };
-        let rows = green.forward_rows(&mut t, |y, t_row, input| dir.row(&p[y * nx..][..nx], &gap[y * nx..][..nx], t_row, input));
-        let res_nodes = rows.iter().map(|r| r.0).fold(0.0, f64::max);
-        let sum_gt: f64 = rows.iter().map(|r| r.1).sum();
-        residual = res_nodes.max(target.map_or(0.0, |t| (mean_p / t - 1.0).abs()));
-        if !(a.sum_p.is_finite() && g_norm.is_finite()) {
-            residual = f64::NAN;
-        }
+        let dir = cg.direction();
+        residual = dir.residual;
         iterations = it;
-        opts.record(&mut history, it, clock, residual, a.count / nf);
+        opts.record(&mut history, it, clock, residual, dir.contact / cg.nodes());
         if !residual.is_finite() {
             break;
         }
@@ -116,60 +42,217 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             break;
         }
         if residual <= opts.tol || it >= opts.max_iter {
-            if gap_exact {
+            if cg.gap_state == Gap::Exact {
                 break;
             }
-            // Confirm on a gap recomputed from the pressure itself; the direction was already
-            // advanced in pass B, so restart the conjugacy.
-            need_gap = true;
-            use_conjugate = false;
-            total = a.sum_p;
+            // Confirm on a gap recomputed from the pressure itself.
+            cg.recompute_before_next(dir.load);
             history.pop();
             continue;
         }
-        g_norm_old = g_norm;
-        let t_g_t = green.convolve_columns();
-        applications += 1;
-        let tau = if t_g_t > 0.0 && (sum_gt / t_g_t).is_finite() { sum_gt / t_g_t } else { 0.0 };
+        cg.step(&dir);
+        it += 1;
+    }
+    let mut sol = finish(std::mem::take(&mut cg.p), residual, iterations, history, opts.tol);
+    sol.operator_applications = cg.applications as f64;
+    sol.point_updates = cg.point_updates;
+    sol.fail_on(stalled);
+    Ok(sol)
+}
+
+/// How the gap stands against the pressure.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Gap {
+    /// To be recomputed from p before it is used.
+    Stale,
+    /// G·p − h as recomputed, not stepped since.
+    Exact,
+    /// Followed the steps linearly (and point responses) since it was recomputed.
+    Stepped,
+}
+
+/// The iterate of the conjugate gradient and what its next iteration needs.
+struct PolonskyKeer<'a> {
+    problem: &'a Problem<'a>,
+    green: Convolver,
+    /// The self-compliance costs an operator application: computed when first needed.
+    compliance: Option<f64>,
+    point_response: Option<PointResponse>,
+    target: Option<f64>,
+    fixed_position: Option<f64>,
+    p: Vec<f64>,
+    gap: Vec<f64>,
+    t: Vec<f64>,
+    gap_state: Gap,
+    /// The contact-set sums of the current iterate, if the last pass took them.
+    sums: Option<ContactSums>,
+    /// Σg² of the last direction when the next may be conjugate to it (None: restart).
+    conjugate_to: Option<f64>,
+    /// The rigid position the sums were taken about.
+    shift_ref: f64,
+    /// Σp as it stands, so that a recomputation starts from the target load.
+    total: f64,
+    applications: usize,
+    point_updates: usize,
+}
+
+/// What an iteration's pass B found: the residual, the step's inputs and the iterate's load.
+struct Iterate {
+    residual: f64,
+    contact: f64,
+    load: f64,
+    g_norm: f64,
+    sum_gt: f64,
+    shift: f64,
+}
+
+impl<'a> PolonskyKeer<'a> {
+    /// Start from uniform pressure (load control) or from the pressure that would cancel each
+    /// node's penetration by itself (displacement control).
+    fn new(problem: &'a Problem<'a>) -> Self {
+        let h = problem.heights;
+        let n = h.len();
+        let target = problem.target_pressure();
+        let fixed_position = match problem.control {
+            Control::Approach(d) => Some(max_of(h) - d),
+            Control::Pressure(_) => None,
+        };
+        let mut cg = PolonskyKeer {
+            problem,
+            green: elastic::green(problem.grid, problem.modulus),
+            compliance: None,
+            point_response: None,
+            target,
+            fixed_position,
+            p: Vec::new(),
+            gap: vec![0.0; n],
+            t: vec![0.0; n],
+            gap_state: Gap::Stale,
+            sums: None,
+            conjugate_to: None,
+            shift_ref: fixed_position.unwrap_or(0.0),
+            total: target.map_or(0.0, |pm| pm * n as f64),
+            applications: 0,
+            point_updates: 0,
+        };
+        cg.p = match (target, fixed_position) {
+            (Some(pm), _) => vec![pm; n],
+            (None, Some(c)) => {
+                let k = 1.0 / cg.self_compliance();
+                h.par_iter().map(|h| (h - c).max(0.0) * k).collect()
+            }
+            _ => unreachable!("a problem is in load or displacement control"),
+        };
+        cg
+    }
+
+    fn nodes(&self) -> f64 {
+        self.p.len() as f64
+    }
+
+    fn self_compliance(&mut self) -> f64 {
+        let (grid, modulus) = (self.problem.grid, self.problem.modulus);
+        *self.compliance.get_or_insert_with(|| elastic::self_compliance(grid, modulus))
+    }
+
+    /// The gap is recomputed before the next iteration, from the pressure rescaled to the
+    /// target load (`load` is Σp now); the conjugacy restarts.
+    fn recompute_before_next(&mut self, load: f64) {
+        self.gap_state = Gap::Stale;
+        self.conjugate_to = None;
+        self.total = load;
+    }
+
+    /// Pass B: the residual of the iterate and the new direction t, made as G's forward rows
+    /// read it (recomputing the gap first where it is stale).
+    fn direction(&mut self) -> Iterate {
+        let nf = self.nodes();
+        let nx = self.problem.grid.nx;
+        let h = self.problem.heights;
+        if self.gap_state == Gap::Stale {
+            let load_scale = match self.target {
+                Some(pm) if self.total > 0.0 && (pm * nf / self.total).is_finite() => pm * nf / self.total,
+                _ => 1.0,
+            };
+            self.sums = Some(recompute_gap(&mut self.green, &mut self.p, &mut self.gap, h, &self.t, self.shift_ref, load_scale));
+            self.applications += 1;
+            self.gap_state = Gap::Exact;
+        }
+        // Pass A (only after the gap changed other than by a plain step).
+        let a = self.sums.take().unwrap_or_else(|| contact_sums(&self.p, &self.gap, &self.t, self.shift_ref));
+        let c = self.fixed_position.unwrap_or(a.max_pen);
+        let mean_p = a.sum_p / nf;
+        let base = self.problem.scales(0.0);
+        let s = Scales { pressure: self.target.unwrap_or(if mean_p > 0.0 { mean_p } else { base.pressure }), length: base.length };
+        // Gap measured from the mean gap of the contact set (load control: the rigid position
+        // is whatever makes that mean zero) or from the fixed position.
+        let shift = match self.fixed_position {
+            Some(c) => c,
+            None if a.count > 0.0 => self.shift_ref - a.sum_d / a.count,
+            None => 0.0,
+        };
+        let ds = shift - self.shift_ref;
+        let g_norm = a.sum_d2 + 2.0 * ds * a.sum_d + a.count * ds * ds;
+        self.shift_ref = shift;
+        let beta = self.conjugate_to.map_or(0.0, |old| g_norm / old);
+        // The gap has zero sum on the contact set; the old direction, cut to the new set, may not.
+        let load_control = self.fixed_position.is_none();
+        let mean_old = if load_control && a.count > 0.0 { beta * a.sum_t / a.count } else { 0.0 };
+        let dir = Direction { shift, beta, mean_old, c, load_control, inv_p: 1.0 / s.pressure, inv_l: 1.0 / s.length };
+        let (p, gap) = (&self.p, &self.gap);
+        let rows = self.green.forward_rows(&mut self.t, |y, t_row, input| dir.row(&p[y * nx..][..nx], &gap[y * nx..][..nx], t_row, input));
+        let res_nodes = rows.iter().map(|r| r.0).fold(0.0, f64::max);
+        let sum_gt: f64 = rows.iter().map(|r| r.1).sum();
+        let mut residual = res_nodes.max(self.target.map_or(0.0, |t| (mean_p / t - 1.0).abs()));
+        if !(a.sum_p.is_finite() && g_norm.is_finite()) {
+            residual = f64::NAN;
+        }
+        Iterate { residual, contact: a.count, load: a.sum_p, g_norm, sum_gt, shift }
+    }
+
+    /// The rest of the iteration after pass B: tᵀGt, then pass E (the step, as G's inverse rows
+    /// give G·t), and the gap brought up to date the cheapest way the step allows.
+    fn step(&mut self, it: &Iterate) {
+        let nf = self.nodes();
+        let nx = self.problem.grid.nx;
+        let h = self.problem.heights;
+        let t_g_t = self.green.convolve_columns();
+        self.applications += 1;
+        let tau = if t_g_t > 0.0 && (it.sum_gt / t_g_t).is_finite() { it.sum_gt / t_g_t } else { 0.0 };
         // The step keeps the load; the rescale removes the load error that jumps left.
         // A load error below 1e-14 (the round-off of a few hundred steps) is left alone, so
         // that a plain step needs no heights.
-        let scale = match target {
-            Some(pm) if a.sum_p > 0.0 && (pm * nf / a.sum_p).is_finite() && (pm * nf / a.sum_p - 1.0).abs() > 1e-14 => pm * nf / a.sum_p,
+        let scale = match self.target {
+            Some(pm) if it.load > 0.0 && (pm * nf / it.load).is_finite() && (pm * nf / it.load - 1.0).abs() > 1e-14 => pm * nf / it.load,
             _ => 1.0,
         };
-        // Pass E, as the inverse transform gives G·t: step and rescale, clip to non-negative
-        // pressure; nodes that penetrate without pressure get pressure directly (a step of the
+        // Nodes that penetrate without pressure get pressure directly (a step of the
         // self-compliance where the conjugate step is not defined yet).
-        let tau_overlap = if tau > 0.0 { tau } else { 1.0 / self_compliance() };
-        let step = Step { tau, tau_overlap, scale, shift };
-        let rows = green.inverse_rows(&mut p, &mut gap, |y, p_row, gap_row, r_row| {
+        let tau_overlap = if tau > 0.0 { tau } else { 1.0 / self.self_compliance() };
+        let step = Step { tau, tau_overlap, scale, shift: it.shift };
+        let t = &self.t;
+        let rows = self.green.inverse_rows(&mut self.p, &mut self.gap, |y, p_row, gap_row, r_row| {
             step.row(y * nx, p_row, gap_row, &t[y * nx..][..nx], r_row, &h[y * nx..][..nx])
         });
         let (jumps, next) = rows.iter().fold((Jumps::default(), ContactSums::EMPTY), |a, b| (a.0.merge(&b.0), a.1.merge(&b.1)));
-        use_conjugate = jumps.overlaps == 0;
-        total = next.sum_p;
-        if let (Some(pm), false) = (target, next.sum_p > 0.0) {
-            p.par_iter_mut().for_each(|p| *p = pm);
-            need_gap = true;
+        self.conjugate_to = (jumps.overlaps == 0).then_some(it.g_norm);
+        self.total = next.sum_p;
+        if let (Some(pm), false) = (self.target, next.sum_p > 0.0) {
+            self.p.par_iter_mut().for_each(|p| *p = pm);
+            self.gap_state = Gap::Stale;
         } else if tau > 0.0 && jumps.count == 0 {
-            gap_exact = false;
-            sums = Some(next);
+            self.gap_state = Gap::Stepped;
+            self.sums = Some(next);
         } else if tau > 0.0 && jumps.count <= Jumps::MAX {
-            let response = point_response.get_or_insert_with(|| PointResponse::new(problem.grid, problem.modulus));
-            response.add(&mut gap, &jumps.points[..jumps.count]);
-            point_updates += 1;
-            gap_exact = false;
+            let (grid, modulus) = (self.problem.grid, self.problem.modulus);
+            let response = self.point_response.get_or_insert_with(|| PointResponse::new(grid, modulus));
+            response.add(&mut self.gap, &jumps.points[..jumps.count]);
+            self.point_updates += 1;
+            self.gap_state = Gap::Stepped;
         } else {
-            need_gap = true;
+            self.gap_state = Gap::Stale;
         }
-        it += 1;
     }
-    let mut sol = finish(p, residual, iterations, history, opts.tol);
-    sol.operator_applications = applications;
-    sol.point_updates = point_updates;
-    sol.fail_on(stalled);
-    Ok(sol)
 }
 
 /// Iterations without the residual halving after which cg stops as stagnated (its longest
