@@ -387,6 +387,29 @@ fn ensemble_mean_groups_by_key() {
     }
 }
 
+/// plot-figure's log axes are labelled 1, 2, 5 of each decade as plain numbers, with a label
+/// near both ends of the range (read back from the SVG's text).
+#[test]
+fn log_axes_are_labelled_one_two_five() {
+    let d = tmp("ticks");
+    let t = d.join("t.csv");
+    std::fs::write(&t, "x,y\n1.7,0.004\n4,0.01\n16,0.03\n64,0.2\n90,0.3\n").unwrap();
+    let prefix = d.join("f");
+    let o = run(tool("plot-figure").args(["lines", "--input"]).arg(format!("t={}", t.display())).args(["--x", "x", "--y", "y", "--log-x", "--log-y", "-o"]).arg(&prefix));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(prefix.with_extension("svg")).unwrap();
+    let labels: Vec<String> = svg
+        .split("<text")
+        .skip(1)
+        .filter_map(|t| t.split_once('>').and_then(|(_, rest)| rest.split_once("</text>")).map(|(l, _)| l.trim().to_string()))
+        .filter(|l| !l.is_empty())
+        .collect();
+    for want in ["2", "5", "10", "20", "50", "0.005", "0.01", "0.02", "0.05", "0.1", "0.2"] {
+        assert!(labels.iter().any(|l| l == want), "no label {want}: {labels:?}");
+    }
+    assert!(!labels.iter().any(|l| l.contains('e') && l.chars().any(|c| c.is_ascii_digit()) && l != "x" && l != "y"), "{labels:?}");
+}
+
 /// plot-figure: panels, error bars and curves; a table with nothing to draw is refused.
 #[test]
 fn plot_figure_panels_errors_and_curves() {

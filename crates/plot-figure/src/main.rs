@@ -230,8 +230,7 @@ enum Corner {
     LowerRight,
 }
 
-/// Tick labels: plain numbers (0.002, 20, 500) from 10⁻³ to 10⁵, powers of ten beyond; on log
-/// axes only the 1, 2 and 5 of each decade are labelled so the labels do not run into each other.
+/// Tick labels: plain numbers (0.002, 20, 500) from 10⁻³ to 10⁵, powers of ten beyond.
 fn tick(v: f64, log: bool) -> String {
     if v == 0.0 {
         return "0".into();
@@ -239,9 +238,6 @@ fn tick(v: f64, log: bool) -> String {
     let decade = v.abs().log10().floor();
     let mantissa = v.abs() / 10f64.powf(decade);
     let (mantissa, decade) = if mantissa >= 9.999_999 { (1.0, decade + 1.0) } else { (mantissa, decade) };
-    if log && ![1.0, 2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 1e-6 * m) {
-        return String::new();
-    }
     if (-3.0..5.0).contains(&decade) {
         // Enough decimals for the first significant digits, none trailing.
         let decimals = if log { (-decade).max(0.0) as usize } else { (2.0 - decade).max(0.0) as usize };
@@ -253,6 +249,26 @@ fn tick(v: f64, log: bool) -> String {
     } else {
         format!("{v:.1e}")
     }
+}
+
+/// The labelled and the light ticks of a log axis over [lo, hi]: 1, 2 and 5 of each decade over
+/// up to four decades (1 of each beyond, so that labels do not run into each other), every
+/// digit where fewer than three of those fall inside, so that both ends of a short range are
+/// labelled; the light ones at every digit.
+fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
+    let (d0, d1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let at = |mantissas: &[f64]| -> Vec<f64> {
+        (d0..=d1)
+            .flat_map(|d| mantissas.iter().map(move |m| m * 10f64.powi(d)))
+            .filter(|v| *v >= lo * (1.0 - 1e-9) && *v <= hi * (1.0 + 1e-9))
+            .collect()
+    };
+    let digits: Vec<f64> = (1..10).map(f64::from).collect();
+    let mut bold = at(if d1 - d0 > 4 { &[1.0] } else { &[1.0, 2.0, 5.0] });
+    if bold.len() < 3 {
+        bold = at(&digits);
+    }
+    (bold, at(&digits))
 }
 
 /// Lowest and highest value panel k draws: points, their error bars, fits.
@@ -369,10 +385,13 @@ where
                 .map_err(|e| e.to_string())?;
         }};
     }
+    let ((xb, xl), (yb, yl)) = (log_ticks(x0, x1), log_ticks(y0, y1));
+    let log_x = || (x0..x1).log_scale().with_key_points(xb.clone()).with_light_points(xl.clone());
+    let log_y = || (y0..y1).log_scale().with_key_points(yb.clone()).with_light_points(yl.clone());
     match (a.log_x, a.log_y) {
-        (true, true) => body!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale()).map_err(|e| e.to_string())?),
-        (true, false) => body!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1).map_err(|e| e.to_string())?),
-        (false, true) => body!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(|e| e.to_string())?),
+        (true, true) => body!(builder.build_cartesian_2d(log_x(), log_y()).map_err(|e| e.to_string())?),
+        (true, false) => body!(builder.build_cartesian_2d(log_x(), y0..y1).map_err(|e| e.to_string())?),
+        (false, true) => body!(builder.build_cartesian_2d(x0..x1, log_y()).map_err(|e| e.to_string())?),
         (false, false) => body!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(|e| e.to_string())?),
     }
     Ok(())
