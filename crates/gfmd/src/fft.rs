@@ -281,24 +281,11 @@ impl Convolver {
     /// transform grid; with zero padding f vanishes where the kept output ends, so the sum is
     /// the same).
     pub fn convolve_columns(&mut self) -> f64 {
-        let fft = &self.fft;
-        let (fwd, inv) = (&fft.col_fwd, &fft.col_inv);
-        let ny_fft = fft.ny;
-        let kernel_t = &self.kernel_t;
+        let (fft, kernel_t) = (&self.fft, &self.kernel_t);
         fft.column_blocks(&mut self.spec, &|buf, c0, width, scratch| {
-            fwd.process_with_scratch(buf, scratch);
-            let mut energy = 0.0;
-            for c in 0..width {
-                let column = &mut buf[c * ny_fft..(c + 1) * ny_fft];
-                let k = &kernel_t[(c0 + c) * ny_fft..(c0 + c + 1) * ny_fft];
-                let mut column_energy = 0.0;
-                for (z, kv) in column.iter_mut().zip(k) {
-                    column_energy += kv * z.norm_sqr();
-                    *z *= *kv;
-                }
-                energy += fft.hermitian_weight(c0 + c) * column_energy;
-            }
-            inv.process_with_scratch(buf, scratch);
+            fft.col_fwd.process_with_scratch(buf, scratch);
+            let energy = weigh_columns(fft, kernel_t, buf, c0, width, true);
+            fft.col_inv.process_with_scratch(buf, scratch);
             energy
         })
     }
@@ -306,39 +293,20 @@ impl Convolver {
     /// The middle third split in two, for callers that need Σ f·(K*f) before they know whether
     /// they want K*f at all: the column transforms and the energy (no kernel applied yet) ...
     pub fn forward_columns_energy(&mut self) -> f64 {
-        let fft = &self.fft;
-        let fwd = &fft.col_fwd;
-        let ny_fft = fft.ny;
-        let kernel_t = &self.kernel_t;
+        let (fft, kernel_t) = (&self.fft, &self.kernel_t);
         fft.column_blocks(&mut self.spec, &|buf, c0, width, scratch| {
-            fwd.process_with_scratch(buf, scratch);
-            let mut energy = 0.0;
-            for c in 0..width {
-                let column = &buf[c * ny_fft..(c + 1) * ny_fft];
-                let k = &kernel_t[(c0 + c) * ny_fft..(c0 + c + 1) * ny_fft];
-                let column_energy: f64 = column.iter().zip(k).map(|(z, kv)| kv * z.norm_sqr()).sum();
-                energy += fft.hermitian_weight(c0 + c) * column_energy;
-            }
-            energy
+            fft.col_fwd.process_with_scratch(buf, scratch);
+            weigh_columns(fft, kernel_t, buf, c0, width, false)
         })
     }
 
     /// ... and, after `forward_columns_energy`, the kernel and the inverse column transforms,
     /// so that `inverse_rows` gives K*f as after `convolve_columns`.
     pub fn finish_columns(&mut self) {
-        let fft = &self.fft;
-        let inv = &fft.col_inv;
-        let ny_fft = fft.ny;
-        let kernel_t = &self.kernel_t;
+        let (fft, kernel_t) = (&self.fft, &self.kernel_t);
         fft.column_blocks(&mut self.spec, &|buf, c0, width, scratch| {
-            for c in 0..width {
-                let column = &mut buf[c * ny_fft..(c + 1) * ny_fft];
-                let k = &kernel_t[(c0 + c) * ny_fft..(c0 + c + 1) * ny_fft];
-                for (z, kv) in column.iter_mut().zip(k) {
-                    *z *= *kv;
-                }
-            }
-            inv.process_with_scratch(buf, scratch);
+            weigh_columns(fft, kernel_t, buf, c0, width, true);
+            fft.col_inv.process_with_scratch(buf, scratch);
             0.0
         });
     }
@@ -370,6 +338,26 @@ impl Convolver {
             )
             .collect()
     }
+}
+
+/// Σ K |f̃|² over a block of `width` transformed columns from column c0 (with the weights of
+/// the columns a half spectrum stands for), and the block multiplied by K when `apply`.
+fn weigh_columns(fft: &Fft2, kernel_t: &[f64], buf: &mut [Complex64], c0: usize, width: usize, apply: bool) -> f64 {
+    let ny = fft.ny;
+    let mut energy = 0.0;
+    for c in 0..width {
+        let column = &mut buf[c * ny..(c + 1) * ny];
+        let k = &kernel_t[(c0 + c) * ny..(c0 + c + 1) * ny];
+        let mut column_energy = 0.0;
+        for (z, kv) in column.iter_mut().zip(k) {
+            column_energy += kv * z.norm_sqr();
+            if apply {
+                *z *= *kv;
+            }
+        }
+        energy += fft.hermitian_weight(c0 + c) * column_energy;
+    }
+    energy
 }
 
 /// The imaginary parts of the kx = 0 (and Nyquist) terms are round-off of a real field; c2r

@@ -12,11 +12,14 @@
 //!   projection, the iteration goes to a wrong fixed point;
 //! - β by Polak–Ribière, clipped at zero; direction t = z + β χ_F t_old, mean-free on F, reset to
 //!   z where it is not a descent direction;
-//! - step τ = ⟨g, t⟩_F / tᵀGt; p ← max(0, p − τ t); the displacement follows the step linearly
-//!   when nothing was clipped and is recomputed from p otherwise;
+//! - step τ = ⟨g, t⟩_F / tᵀGt, tᵀGt taken from the spectrum of t before G·t is finished;
+//!   p ← max(0, p − τ t); the displacement follows the step linearly when nothing was clipped,
+//!   plus the point responses of up to 8 clipped nodes, and is made from the clipped p (G·t
+//!   left unfinished) when more were clipped;
 //! - in load control p and u are rescaled to the target load.
 //!
-//! Two operator applications an iteration (K·g and G·t), a third when nodes were clipped. The
+//! Two operator applications an iteration (K·g and G·t), two and a half when many nodes were
+//! clipped. The
 //! streaming work is done inside the transforms' row passes (the gap on F as K's forward rows
 //! read it, the sums over F as its inverse rows appear, the direction as G's forward rows read
 //! it, the step as G·t appears), so no other pass over the grid is needed in most iterations.
