@@ -62,6 +62,11 @@ fn make_figures_at_tiny_scale() {
     assert!(pooled.lines().next().unwrap().contains("load_norm_se") && pooled.lines().nth(1).unwrap().ends_with(",2"), "{pooled}");
     // GFMD over the seeds beside the asperity models, with an interval.
     assert!(stdout.contains("kappa at H=0.3 p=0.006: GFMD against models") && stdout.contains("(2 seeds),GW "), "{stdout}");
+    // Each figure's data says how many seeds every point is over.
+    for name in ["fig2", "fig4", "fig6", "fig7", "fig8"] {
+        let data = std::fs::read_to_string(figs.join(format!("{name}.csv"))).unwrap();
+        assert!(data.lines().next().unwrap().ends_with(",seeds") && data.lines().nth(1).unwrap().ends_with(",2"), "{name}: {data}");
+    }
     let fig8 = std::fs::read_to_string(figs.join("fig8.csv")).unwrap();
     assert!(fig8.starts_with("series,kind,reduced_pressure,area_fraction,area_fraction_err,kappa,kappa_err"), "{fig8}");
     assert!(fig8.contains("H=0.3 model=persson,curve") && fig8.contains("GFMD H=0.8,points"), "{fig8}");

@@ -122,6 +122,8 @@ struct Point {
     y: Vec<f64>,
     err: Vec<f64>,
     fit: f64,
+    /// How many seeds the point is a mean over (the input's `seeds` or `runs`; NaN: not said).
+    seeds: f64,
 }
 
 struct Series {
@@ -164,6 +166,7 @@ fn read_series(a: &Lines, spec: &str, curve: bool) -> gfmd::Result<Vec<Series>> 
         ierr[k] = find(c);
     }
     let ifit = if curve { None } else { a.fit.as_deref().map(col).transpose()? };
+    let iseeds = find("seeds").or_else(|| find("runs"));
     let igroup: Vec<(String, usize)> = a.group.iter().filter_map(|g| find(g).map(|i| (g.clone(), i))).collect();
     let filters = a
         .filters
@@ -199,6 +202,7 @@ fn read_series(a: &Lines, spec: &str, curve: bool) -> gfmd::Result<Vec<Series>> 
                 y: iy.iter().map(|i| get(Some(*i))).collect(),
                 err: ierr.iter().map(|i| get(*i)).collect(),
                 fit: get(ifit),
+                seeds: get(iseeds),
             });
         }
     }
@@ -410,7 +414,7 @@ where
 }
 
 /// The plotted data, one row per point: series, kind (points or curve), x, each panel's y (and
-/// its error where --err gives one), the fit.
+/// its error where --err gives one), the fit, and the number of seeds where the input says it.
 fn lines(a: &Lines) -> gfmd::Result<()> {
     if a.inputs.is_empty() && a.curves.is_empty() {
         return Err(Error::input("give at least one --input or --curve"));
@@ -444,6 +448,11 @@ fn lines(a: &Lines) -> gfmd::Result<()> {
     if let Some(f) = &a.fit {
         header.push(f.clone());
     }
+    // An ensemble's points say how many seeds each is over.
+    let with_seeds = series.iter().any(|s| s.points.iter().any(|p| p.seeds.is_finite()));
+    if with_seeds {
+        header.push("seeds".into());
+    }
     let csv_fail = |e: csv::Error| Error::Failed(format!("cannot write the plotted data: {e}"));
     w.write_record(&header).map_err(csv_fail)?;
     let cell = |v: f64| if v.is_finite() { format!("{v:e}") } else { String::new() };
@@ -458,6 +467,9 @@ fn lines(a: &Lines) -> gfmd::Result<()> {
             }
             if a.fit.is_some() {
                 row.push(cell(p.fit));
+            }
+            if with_seeds {
+                row.push(if p.seeds.is_finite() { format!("{}", p.seeds) } else { String::new() });
             }
             w.write_record(&row).map_err(csv_fail)?;
         }
