@@ -65,5 +65,5 @@ for pair in "$@"; do
   done
 done
 awk -F, 'NR==1{for(i=1;i<=NF;i++) c[$i]=i; next} {print $(c["H"]) "," $(c["qs_over_ql"])}' "$widths" | while IFS=, read -r h q; do
-  echo "P(h) Gaussian width at H=$h qs/ql=$q,width inversely proportional to qs/ql,$(value "$widths" gauss_sd H=$h qs_over_ql=$q),"
+  echo "P(h) Gaussian width at H=$h qs/ql=$q,the width of the distribution shows inverse proportionality with q_s/q_l,$(value "$widths" gauss_sd H=$h qs_over_ql=$q),"
 done
