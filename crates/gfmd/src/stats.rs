@@ -462,14 +462,14 @@ pub fn linear_histogram(values: &[f64], bins: usize, lo: f64, hi: f64) -> Vec<Bi
 /// bins (contiguous, as a histogram of the pooled sample gives them) and its own density taken
 /// (count / (its values in range · width)); the spread of those densities over the runs, √n
 /// in the denominator. None with fewer than two runs.
-pub fn density_standard_errors(bins: &[Bin], runs: &[Vec<f64>]) -> Vec<Option<f64>> {
+pub fn density_standard_errors<R: AsRef<[f64]>>(bins: &[Bin], runs: &[R]) -> Vec<Option<f64>> {
     let (Some(first), Some(last)) = (bins.first(), bins.last()) else { return Vec::new() };
     let per_run: Vec<Vec<f64>> = runs
         .iter()
         .map(|values| {
             let mut counts = vec![0usize; bins.len()];
             let mut total = 0usize;
-            for v in values.iter().copied().filter(|v| v.is_finite() && *v >= first.lo && *v <= last.hi) {
+            for v in values.as_ref().iter().copied().filter(|v| v.is_finite() && *v >= first.lo && *v <= last.hi) {
                 let k = bins.partition_point(|b| b.lo <= v).saturating_sub(1);
                 counts[k] += 1;
                 total += 1;

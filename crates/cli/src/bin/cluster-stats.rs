@@ -230,11 +230,11 @@ fn main() -> std::process::ExitCode {
             write_text(path, &csv_table(&rows)?)?;
         }
         if let Some(path) = &a.height_dist {
-            let per_run: Vec<Vec<f64>> = runs.iter().map(|r| r.contact_heights.clone()).collect();
+            let per_run: Vec<&[f64]> = runs.iter().map(|r| r.contact_heights.as_slice()).collect();
             write_text(path, &csv_table(&height_distribution(&per_run, a.bins))?)?;
         }
         if let Some(path) = &a.pressure_dist {
-            let per_run: Vec<Vec<f64>> = runs.iter().map(|r| r.contact_pressures.clone()).collect();
+            let per_run: Vec<&[f64]> = runs.iter().map(|r| r.contact_pressures.as_slice()).collect();
             let pooled: Vec<f64> = per_run.concat();
             let top = a.pressure_max.unwrap_or_else(|| pooled.iter().copied().fold(0.0, f64::max));
             let inside = |v: &f64| a.pressure_max.is_none() || *v < top;
@@ -372,7 +372,7 @@ struct HeightBin {
 
 /// P(h) of the pooled heights over their range, with the maximum-likelihood Gaussian of the
 /// pooled sample beside each bin and each bin's spread over the runs.
-fn height_distribution(per_run: &[Vec<f64>], bins: usize) -> Vec<HeightBin> {
+fn height_distribution(per_run: &[&[f64]], bins: usize) -> Vec<HeightBin> {
     let values: Vec<f64> = per_run.concat();
     if values.is_empty() {
         return Vec::new();
