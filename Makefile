@@ -85,6 +85,24 @@ $(BUILD)/run/%/pressure.npy: $$(call surf_of,$$*) | $(TOOLS)
 
 $(BUILD)/run/%/summary.csv: $(BUILD)/run/%/pressure.npy ;
 
+# Load sweeps: where the goals need every load of a surface's list (Fig. 2 on H = 0.3, Figs. 8
+# and 9 on both), one gfmd-relax solves the list in one process and writes RUN/p<P>/ per load,
+# the same files as one load at a time (which is what any other goal, e.g. `make fig1`, runs).
+# Where a coarse start applies, as on every surface of these lists at the quick and paper
+# scales, a load's solution does not depend on the loads solved before it.
+goals := $(or $(MAKECMDGOALS),all)
+fig2_goal := $(filter all figures fig2 paper-check,$(goals))
+fig8_goal := $(filter all figures fig8 fig9 paper-check,$(goals))
+SWEEP_LOADS_H0.3 := $(sort $(if $(fig2_goal),$(LOADS)) $(if $(fig8_goal),$(FIG8_LOADS)))
+SWEEP_LOADS_H0.8 := $(sort $(if $(fig8_goal),$(FIG8_LOADS)))
+define sweep_rule
+$(foreach p,$(2),$(BUILD)/run/$(1)/p$(p)/pressure.npy) &: $(BUILD)/surf/$(1).npy | $(TOOLS)
+	@mkdir -p $(BUILD)/run/$(1)
+	$(RUN) $(BIN)/gfmd-relax $$< --pressure $(subst $(space),$(comma),$(2)) --solver $(SOLVER) --tol $(TOL) -o $(BUILD)/run/$(1) -q
+endef
+$(foreach h,0.3 0.8,$(if $(word 2,$(SWEEP_LOADS_H$(h))),$(foreach s,$(SEEDS),\
+  $(eval $(call sweep_rule,H$(h)-N$(N)-qs$(QS)-s$(s),$(SWEEP_LOADS_H$(h)))))))
+
 $(BUILD)/run/%/labels.npy: $(BUILD)/run/%/pressure.npy | $(TOOLS)
 	$(RUN) $(BIN)/hk-label $< -o $@
 

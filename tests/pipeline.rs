@@ -119,5 +119,19 @@ fn make_figures_at_tiny_scale() {
     let dry = make(&build, &figs).args(["-n", "figures", "SEEDS=1 2 3"]).output().unwrap();
     let plan = String::from_utf8_lossy(&dry.stdout);
     assert!(dry.status.success() && plan.contains("-s3/p0.006 -q") && plan.contains("--seed 3"), "{plan}");
+    // Figs. 2, 8 and 9 solve each surface's loads in one sweep; a goal that needs one load
+    // (Fig. 1, from an empty cache) solves that load alone.
+    assert!(plan.contains("--pressure 0.002,0.006 --solver bccg --tol 1e-8 -o") && plan.contains("run/H0.8-N256-qs16-s3 -q"), "{plan}");
+    let dry = make(&tmp.join("empty/build"), &tmp.join("empty/figures")).args(["-n", "fig1"]).output().unwrap();
+    let plan = String::from_utf8_lossy(&dry.stdout);
+    assert!(dry.status.success() && plan.contains("--pressure 0.006 --solver") && !plan.contains("0.002,0.006"), "{plan}");
+    // The sweep's second load is the load solved alone, to the byte (a coarse start applies on
+    // this surface, so the first load's solution is not its start).
+    let surf = build.join("surf/H0.3-N256-qs16-s1.npy");
+    let alone = tmp.join("alone");
+    let st = Command::new(bin_dir().join("gfmd-relax")).arg(&surf).args(["--pressure", "0.006", "-q", "-o"]).arg(&alone).status().unwrap();
+    assert!(st.success());
+    let swept = std::fs::read(build.join("run/H0.3-N256-qs16-s1/p0.006/pressure.npy")).unwrap();
+    assert!(swept == std::fs::read(alone.join("pressure.npy")).unwrap(), "the swept load differs from the load solved alone");
     let _ = std::fs::remove_dir_all(&tmp);
 }
