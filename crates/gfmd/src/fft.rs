@@ -255,17 +255,29 @@ impl Convolver {
     /// transformed: `fill(y, aux_row, input_row)` writes row y of the input (and may update
     /// row y of `aux`, a field of the same shape). Returns what the calls returned, in row order.
     pub fn forward_rows<R: Send>(&mut self, aux: &mut [f64], fill: impl Fn(usize, &mut [f64], &mut [f64]) -> R + Sync) -> Vec<R> {
+        assert_eq!(aux.len(), self.ny * self.nx);
+        let nx = self.nx;
+        self.forward_rows_with(aux.par_chunks_mut(nx), fill)
+    }
+
+    /// `forward_rows` with any per-row items beside the input (e.g. rows of two fields zipped):
+    /// `fill(y, item_y, input_row)`; `items` must yield one item per row.
+    pub fn forward_rows_with<I: Send, R: Send>(
+        &mut self,
+        items: impl IndexedParallelIterator<Item = I>,
+        fill: impl Fn(usize, I, &mut [f64]) -> R + Sync,
+    ) -> Vec<R> {
         let (nx, fft) = (self.nx, &self.fft);
-        assert_eq!(aux.len(), self.ny * nx);
+        assert_eq!(items.len(), self.ny);
         let (filled, rest) = self.spec.split_at_mut(self.ny * fft.nkx);
         let out = filled
             .par_chunks_mut(fft.nkx)
-            .zip(aux.par_chunks_mut(nx))
+            .zip(items)
             .enumerate()
             .map_init(
                 || (vec![0.0; fft.nx], fft.r2c.make_scratch_vec()),
-                |(row, scratch), (y, (spec_row, aux_row))| {
-                    let result = fill(y, aux_row, &mut row[..nx]);
+                |(row, scratch), (y, (spec_row, item))| {
+                    let result = fill(y, item, &mut row[..nx]);
                     row[nx..].fill(0.0);
                     let _ = fft.r2c.process_with_scratch(row, spec_row, scratch);
                     result

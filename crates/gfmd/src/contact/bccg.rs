@@ -19,11 +19,12 @@
 //! - in load control p and u are rescaled to the target load.
 //!
 //! Two operator applications an iteration (K·g and G·t), two and a half when many nodes were
-//! clipped. The
-//! streaming work is done inside the transforms' row passes (the gap on F as K's forward rows
-//! read it, the sums over F as its inverse rows appear, the direction as G's forward rows read
-//! it, the step as G·t appears), so no other pass over the grid is needed in most iterations.
-//! Sums go in row order, so the result does not depend on the thread count.
+//! clipped. The streaming work is done inside the transforms' row passes (the gap on F as K's
+//! forward rows read it, the sums over F as its inverse rows appear, the direction as G's
+//! forward rows read it, the step as G·t appears), and only the first of them reads the
+//! pressure and the sheet: it leaves the gap on F and the free set (one byte a node) to the
+//! others. Besides them, one pass finds the nodes the step clips. Sums go in row order, so the
+//! result does not depend on the thread count.
 
 use super::{finish, Options, Problem, Scales, Solution};
 use crate::elastic;
@@ -161,20 +162,24 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         }
         _ => unreachable!("a problem is in load or displacement control"),
     };
-    let mut u = vec![0.0; n];
-    green.apply(&p, &mut u);
+    // hu = h − u: the rigid surface over the displaced sheet, so that the gap is c − hu and
+    // the passes need not read h as well.
+    let mut hu = vec![0.0; n];
+    over_sheet(&mut green, &p, h, &mut hu);
     applications += 1.0;
     // z: the preconditioned gradient χ_F K(χ_F g) as the transform gives it (its mean on F is
     // removed where it is used); z_old: the last iteration's, zero off its free set, so that a
     // non-zero entry marks a node of that set; t: the direction, zero off F and mean-free on it.
     let (mut z, mut z_old, mut t) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    // The free set of the iteration, 1 for its nodes.
+    let mut free = vec![0u8; n];
     let (mut mz_old, mut gz_old) = (0.0, 0.0);
     let mut have_old = false;
     let mut u_exact = true;
     // The rigid position that defines the free set: the last iteration's (initially the one
     // that removes all penetration).
-    let mut c_prev = fixed_position.unwrap_or_else(|| h.par_iter().zip(&u).map(|(h, u)| h - u).reduce(|| f64::NEG_INFINITY, f64::max));
-    // The free-set sums of the current p and u, when the last pass took them.
+    let mut c_prev = fixed_position.unwrap_or_else(|| hu.par_iter().copied().reduce(|| f64::NEG_INFINITY, f64::max));
+    // The free-set sums of the current p and hu, when the last pass took them.
     let mut sums: Option<RowSums> = None;
     let mut history = Vec::new();
     let mut it = 0;
@@ -188,7 +193,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     loop {
         let a = match sums.take() {
             Some(a) => a,
-            None => free_set_sums(&p, &u, h, nx, c_prev),
+            None => free_set_sums(&p, &hu, nx, c_prev),
         };
         let c = match fixed_position {
             Some(c) => c,
@@ -198,17 +203,21 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         let mean_p = a.sum_p / nf;
         let s = Scales { pressure: target.unwrap_or(if mean_p > 0.0 { mean_p } else { fallback_pressure }), length };
         let c_res = fixed_position.unwrap_or(a.max_hu);
-        let (pr, ur) = (&p, &u);
-        let in_free = |i: usize| pr[i] > 0.0 || ur[i] + c_prev - h[i] < 0.0;
-        // K's forward rows read χ_F g as it is made; the residual (gap from the position that
-        // removes all penetration, or the fixed one) is taken on the way.
+        let (pr, hr) = (&p, &hu);
+        let (inv_p, inv_l) = (1.0 / s.pressure, 1.0 / s.length);
+        // K's forward rows read χ_F g as it is made, which also goes to z (read back when K's
+        // inverse rows overwrite it) with the free set F to `free`, so that the passes after
+        // this one read neither p nor hu; the residual (gap from the position that removes
+        // all penetration, or the fixed one) is taken on the way.
         let node_residual = stiffness
-            .forward_rows(&mut z, |y, _, input| {
+            .forward_rows_with(z.par_chunks_mut(nx).zip(free.par_chunks_mut(nx)), |y, (g_row, f_row), input| {
+                let (p, hu) = (&pr[y * nx..][..nx], &hr[y * nx..][..nx]);
                 let mut r: f64 = 0.0;
-                for (x, v) in input.iter_mut().enumerate() {
-                    let i = y * nx + x;
-                    r = r.max((pr[i] / s.pressure).min((ur[i] + c_res - h[i]) / s.length).abs());
-                    *v = if in_free(i) { ur[i] + c - h[i] } else { 0.0 };
+                for x in 0..nx {
+                    r = r.max((p[x] * inv_p).min((c_res - hu[x]) * inv_l).abs());
+                    let is_free = p[x] > 0.0 || c_prev - hu[x] < 0.0;
+                    let g = if is_free { c - hu[x] } else { 0.0 };
+                    (f_row[x], g_row[x], input[x]) = (is_free as u8, g, g);
                 }
                 r
             })
@@ -232,7 +241,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
                 break;
             }
             // Judge on a displacement recomputed from the pressure, not one stepped since.
-            green.apply(&p, &mut u);
+            over_sheet(&mut green, &p, h, &mut hu);
             applications += 1.0;
             (u_exact, have_old, mark_it, rechecked) = (true, false, it, true);
             history.pop();
@@ -243,7 +252,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
                 break;
             }
             // Confirm on a displacement recomputed from the pressure itself.
-            green.apply(&p, &mut u);
+            over_sheet(&mut green, &p, h, &mut hu);
             applications += 1.0;
             u_exact = true;
             have_old = false;
@@ -251,22 +260,24 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             continue;
         }
         stiffness.convolve_columns();
-        // K's inverse rows give z; over F: Σ z, Σ t_old, g·z and g·z_old (z_old mean-free on
-        // its own set).
-        let tr = &t;
-        let d = rows::<4>(stiffness.inverse_rows(&mut z, &mut z_old, |y, z_row, zo_row, kz| {
-            let mut s = [0.0; 4];
+        // K's inverse rows give z; over F: Σ z, Σ t_old, g·z, g·z_old (z_old mean-free on its
+        // own set), g·t_old and Σ g, from which ⟨g, t⟩ of the new direction follows for any β.
+        let (tr, fr) = (&t, &free);
+        let d = rows::<6>(stiffness.inverse_rows(&mut z, &mut z_old, |y, z_row, zo_row, kz| {
+            let (f, t) = (&fr[y * nx..][..nx], &tr[y * nx..][..nx]);
+            let mut s = [0.0; 6];
             for x in 0..nx {
-                let i = y * nx + x;
-                if in_free(i) {
-                    let g = ur[i] + c - h[i];
+                if f[x] != 0 {
+                    let g = z_row[x];
                     z_row[x] = kz[x];
                     s[0] += kz[x];
-                    s[1] += tr[i];
+                    s[1] += t[x];
                     s[2] += g * kz[x];
                     if zo_row[x] != 0.0 {
                         s[3] += g * (zo_row[x] - mz_old);
                     }
+                    s[4] += g * t[x];
+                    s[5] += g;
                 } else {
                     z_row[x] = 0.0;
                 }
@@ -276,33 +287,23 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         applications += 1.0;
         let load_control = fixed_position.is_none();
         let (mz, mt) = if load_control && a.count > 0.0 { (d[0] / a.count, d[1] / a.count) } else { (0.0, 0.0) };
-        // Σ_F g = 0 in load control, so the means drop out of the products with g.
-        let gz = d[2];
-        let mut beta = if have_old && gz_old > 0.0 { ((gz - d[3]) / gz_old).max(0.0) } else { 0.0 };
-        // G's forward rows read the new direction t = (z − mz) + β (t_old − mt) on F as it is
-        // made, and ⟨g, t⟩; where that is not a descent direction, again with β = 0.
-        let gt = loop {
-            let zr = &z;
-            let gt: f64 = green
-                .forward_rows(&mut t, |y, t_row, input| {
-                    let mut s = 0.0;
-                    for x in 0..nx {
-                        let i = y * nx + x;
-                        t_row[x] = if in_free(i) { zr[i] - mz + beta * (t_row[x] - mt) } else { 0.0 };
-                        input[x] = t_row[x];
-                        if t_row[x] != 0.0 {
-                            s += (ur[i] + c - h[i]) * t_row[x];
-                        }
-                    }
-                    s
-                })
-                .iter()
-                .sum();
-            if gt > 0.0 || beta == 0.0 {
-                break gt;
-            }
+        // ⟨g, t⟩ for t = (z − mz) + β (t_old − mt) on F; where that is not a descent
+        // direction, β = 0.
+        let gt_of = |beta: f64| (d[2] - mz * d[5]) + beta * (d[4] - mt * d[5]);
+        let mut beta = if have_old && gz_old > 0.0 { ((d[2] - d[3]) / gz_old).max(0.0) } else { 0.0 };
+        if !(gt_of(beta) > 0.0) {
             beta = 0.0;
-        };
+        }
+        let (gt, gz) = (gt_of(beta), d[2]);
+        // G's forward rows read the new direction as it is made.
+        let zr = &z;
+        green.forward_rows(&mut t, |y, t_row, input| {
+            let (f, z) = (&fr[y * nx..][..nx], &zr[y * nx..][..nx]);
+            for x in 0..nx {
+                t_row[x] = if f[x] != 0 { z[x] - mz + beta * (t_row[x] - mt) } else { 0.0 };
+                input[x] = t_row[x];
+            }
+        });
         std::mem::swap(&mut z, &mut z_old);
         (mz_old, gz_old, have_old) = (mz, gz, true);
         // tᵀGt from the spectrum of t; whether G·t itself is wanted depends on the step.
@@ -310,7 +311,9 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         let tau = if tgt > 0.0 && (gt / tgt).is_finite() { gt / tgt } else { 0.0 };
         c_prev = c;
         let clip = Clip::scan(&p, &t, tau, nx);
+        // Nothing clipped leaves the load as it was (t is mean-free on F), so it is not rescaled.
         let scale = match target {
+            Some(_) if clip.count == 0 => 1.0,
             Some(pm) if clip.total > 0.0 && (pm * nf / clip.total).is_finite() => pm * nf / clip.total,
             Some(_) => f64::NAN,
             None => 1.0,
@@ -319,7 +322,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             // Every node would lose its pressure: start again from uniform pressure.
             let pm = target.unwrap_or(0.0);
             p.par_iter_mut().for_each(|p| *p = pm);
-            green.apply(&p, &mut u);
+            over_sheet(&mut green, &p, h, &mut hu);
             applications += 1.5;
             (u_exact, have_old) = (true, false);
         } else if clip.count > Clip::POINTS {
@@ -336,11 +339,11 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             });
             green.convolve_columns();
             let next = green
-                .inverse_rows(&mut p, &mut u, |y, p_row, u_row, r_row| {
+                .inverse_rows(&mut p, &mut hu, |y, p_row, hu_row, u_row| {
                     let mut s = RowSums::default();
                     for x in 0..nx {
-                        u_row[x] = r_row[x];
-                        s.add(p_row[x], u_row[x], h[y * nx + x], c);
+                        hu_row[x] = h[y * nx + x] - u_row[x];
+                        s.add(p_row[x], hu_row[x], c);
                     }
                     s
                 })
@@ -350,19 +353,29 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             sums = Some(next);
             u_exact = true;
         } else {
-            // G's inverse rows give G·t: the step p ← s·max(0, p − τ t), u ← s(u − τ G·t), and
-            // the free-set sums of the result for the next iteration; the few clipped nodes
-            // then add the point responses of the pressure they were given back.
+            // G's inverse rows give G·t: the step p ← s·max(0, p − τ t), u ← s(u − τ G·t), so
+            // hu ← s·hu + sτ G·t + (1 − s) h (h read only where s ≠ 1), and the free-set sums
+            // of the result for the next iteration; the few clipped nodes then add the point
+            // responses of the pressure they were given back.
             green.finish_columns();
             let tr = &t;
             let next = green
-                .inverse_rows(&mut p, &mut u, |y, p_row, u_row, r_row| {
+                .inverse_rows(&mut p, &mut hu, |y, p_row, hu_row, gt_row| {
                     let mut s = RowSums::default();
-                    for x in 0..nx {
-                        let i = y * nx + x;
-                        p_row[x] = scale * (p_row[x] - tau * tr[i]).max(0.0);
-                        u_row[x] = scale * (u_row[x] - tau * r_row[x]);
-                        s.add(p_row[x], u_row[x], h[i], c);
+                    let t = &tr[y * nx..][..nx];
+                    if scale == 1.0 {
+                        for x in 0..nx {
+                            p_row[x] = (p_row[x] - tau * t[x]).max(0.0);
+                            hu_row[x] += tau * gt_row[x];
+                            s.add(p_row[x], hu_row[x], c);
+                        }
+                    } else {
+                        let h = &h[y * nx..][..nx];
+                        for x in 0..nx {
+                            p_row[x] = scale * (p_row[x] - tau * t[x]).max(0.0);
+                            hu_row[x] = scale * (hu_row[x] + tau * gt_row[x]) + (1.0 - scale) * h[x];
+                            s.add(p_row[x], hu_row[x], c);
+                        }
                     }
                     s
                 })
@@ -377,8 +390,9 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
                     applications += 1.0;
                     elastic::PointResponse::new(problem.grid, problem.modulus)
                 });
-                let given_back: Vec<(usize, f64)> = clip.points[..clip.count].iter().map(|&(i, d)| (i, scale * d)).collect();
-                response.add(&mut u, &given_back);
+                // The sheet rises under the pressure given back, so hu falls.
+                let given_back: Vec<(usize, f64)> = clip.points[..clip.count].iter().map(|&(i, d)| (i, -scale * d)).collect();
+                response.add(&mut hu, &given_back);
                 point_updates += 1;
             }
         }
@@ -443,14 +457,20 @@ impl Clip {
 /// Iterations without the residual halving after which bccg stops as stagnated.
 const STALL: usize = 60;
 
+/// hu = h − G p: the rigid surface over the sheet displaced by the pressure p.
+fn over_sheet(green: &mut crate::fft::Convolver, p: &[f64], h: &[f64], hu: &mut [f64]) {
+    green.apply(p, hu);
+    hu.par_iter_mut().zip(h).for_each(|(v, h)| *v = h - *v);
+}
+
 /// The sums that start an iteration, over the free set by the rigid position `c`.
-fn free_set_sums(p: &[f64], u: &[f64], h: &[f64], nx: usize, c: f64) -> RowSums {
+fn free_set_sums(p: &[f64], hu: &[f64], nx: usize, c: f64) -> RowSums {
     p.par_chunks(nx)
-        .zip(u.par_chunks(nx).zip(h.par_chunks(nx)))
-        .map(|(p, (u, h))| {
+        .zip(hu.par_chunks(nx))
+        .map(|(p, hu)| {
             let mut s = RowSums::default();
             for i in 0..p.len() {
-                s.add(p[i], u[i], h[i], c);
+                s.add(p[i], hu[i], c);
             }
             s
         })
@@ -475,9 +495,9 @@ impl Default for RowSums {
 }
 
 impl RowSums {
-    /// One node: in the free set (by rigid position c) if it has pressure or penetrates.
-    fn add(&mut self, p: f64, u: f64, h: f64, c: f64) {
-        let hu = h - u;
+    /// One node (hu = h − u): in the free set (by rigid position c) if it has pressure or
+    /// penetrates.
+    fn add(&mut self, p: f64, hu: f64, c: f64) {
         if p > 0.0 || c - hu < 0.0 {
             self.count += 1.0;
             self.sum_hu += hu;
