@@ -39,6 +39,9 @@ struct Args {
     /// Largest grid of --table (256², 512², … up to this).
     #[arg(long, default_value_t = 2048)]
     table_max: usize,
+    /// The scaling table for bccg alone (cg's rows take most of its time).
+    #[arg(long)]
+    table_bccg_only: bool,
 }
 
 /// Time one Green's function application on an n² periodic grid (best of `repeat` means of 5).
@@ -60,9 +63,12 @@ fn application_seconds(n: usize, repeat: usize) -> f64 {
 }
 
 /// Operator applications (each a forward and an inverse FFT; cg's point-response updates, a
-/// streaming pass per jumping node, listed apart), iterations and seconds of bccg and cg against
-/// the grid, and the time of a solve over the time of the applications it made.
-fn scaling_table(max: usize, repeat: usize) -> gfmd::Result<()> {
+/// streaming pass per jumping node, listed apart), iterations and seconds of `solvers` against
+/// the grid, and the time of a solve over the time of the applications it made (coarse grids
+/// included at their cost). bccg is solved `repeat` times (cg once: 7 minutes at 4096²), each
+/// time beside a fresh timing of one application; the fastest solve and the median ratio are
+/// printed, since this machine's speed drifts between rounds.
+fn scaling_table(max: usize, repeat: usize, solvers: &[Solver]) -> gfmd::Result<()> {
     gfmd_cli::outln!("n,mean_pressure,area_fraction,solver,iterations,applications,coarse_applications,point_updates,seconds,ms_per_iteration,solve_over_its_ffts");
     let mut n = 256;
     while n <= max {
@@ -72,17 +78,24 @@ fn scaling_table(max: usize, repeat: usize) -> gfmd::Result<()> {
         let grid = Grid::lattice(n, n);
         for load in [0.002, 0.006] {
             let problem = Problem { heights, grid, modulus: 8.0 / 3.0, control: Control::Pressure(load) };
-            for solver in [Solver::Bccg, Solver::Cg] {
-                let t_app = application_seconds(n, repeat);
-                let t0 = Instant::now();
-                let sol = solve(&problem, &Options { solver, tol: 1e-8, ..Default::default() })?;
-                let secs = t0.elapsed().as_secs_f64();
+            for &solver in solvers {
+                let rounds = if solver == Solver::Bccg { repeat } else { 1 };
+                let (mut best, mut ratios, mut last) = (f64::INFINITY, vec![], None);
+                for _ in 0..rounds {
+                    let t_app = application_seconds(n, 1);
+                    let t0 = Instant::now();
+                    let sol = solve(&problem, &Options { solver, tol: 1e-8, ..Default::default() })?;
+                    let secs = t0.elapsed().as_secs_f64();
+                    ratios.push(secs / ((sol.operator_applications + sol.cascade_applications) * t_app));
+                    best = best.min(secs);
+                    last = Some(sol);
+                }
+                let Some(sol) = last else { continue };
                 let its = sol.iterations.max(1) as f64;
-                let fine_equivalent = sol.operator_applications + sol.cascade_applications;
                 gfmd_cli::outln!(
-                    "{n},{load},{:.4},{},{},{},{:.1},{},{secs:.3},{:.2},{:.2}",
+                    "{n},{load},{:.4},{},{},{},{:.1},{},{best:.3},{:.2},{:.2}",
                     sol.area_fraction, solver.name(), sol.iterations, sol.operator_applications, sol.cascade_applications,
-                    sol.point_updates, secs / its * 1e3, secs / (fine_equivalent * t_app)
+                    sol.point_updates, best / its * 1e3, median(&mut ratios)
                 );
             }
         }
@@ -115,7 +128,8 @@ fn main() -> std::process::ExitCode {
             return Err(gfmd::Error::input("--repeat must be at least 1 and --n at least 8"));
         }
         if a.table {
-            return scaling_table(a.table_max, a.repeat);
+            let solvers: Vec<Solver> = if a.table_bccg_only { vec![Solver::Bccg] } else { vec![Solver::Bccg, Solver::Cg] };
+            return scaling_table(a.table_max, a.repeat, &solvers);
         }
         let n = a.n;
         let grid = Grid::lattice(n, n);

@@ -212,14 +212,18 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         let node_residual = stiffness
             .forward_rows_with(z.par_chunks_mut(nx).zip(free.par_chunks_mut(nx)), |y, (g_row, f_row), input| {
                 let (p, hu) = (&pr[y * nx..][..nx], &hr[y * nx..][..nx]);
-                let mut r: f64 = 0.0;
+                // Four running maxima, so that the comparisons do not wait on each other.
+                let mut r = [0.0f64; 4];
                 for x in 0..nx {
-                    r = r.max((p[x] * inv_p).min((c_res - hu[x]) * inv_l).abs());
+                    let v = (p[x] * inv_p).min((c_res - hu[x]) * inv_l).abs();
+                    if v > r[x % 4] {
+                        r[x % 4] = v;
+                    }
                     let is_free = p[x] > 0.0 || c_prev - hu[x] < 0.0;
                     let g = if is_free { c - hu[x] } else { 0.0 };
                     (f_row[x], g_row[x], input[x]) = (is_free as u8, g, g);
                 }
-                r
+                r[0].max(r[1]).max(r[2].max(r[3]))
             })
             .into_iter()
             .fold(0.0, f64::max);
@@ -426,17 +430,19 @@ impl Clip {
             .enumerate()
             .map(|(y, (p, t))| {
                 let mut c = Clip { count: 0, points: [(0, 0.0); Clip::POINTS], total: 0.0 };
+                // Four partial sums, so that the additions do not wait on each other.
+                let mut total = [0.0; 4];
                 for x in 0..nx {
                     let next = p[x] - tau * t[x];
+                    total[x % 4] += next.max(0.0);
                     if next < 0.0 {
                         if c.count < Clip::POINTS {
                             c.points[c.count] = (y * nx + x, -next);
                         }
                         c.count += 1;
-                    } else {
-                        c.total += next;
                     }
                 }
+                c.total = (total[0] + total[1]) + (total[2] + total[3]);
                 c
             })
             .collect();
