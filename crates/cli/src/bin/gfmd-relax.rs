@@ -131,11 +131,15 @@ fn run() -> gfmd::Result<()> {
     }
     // ḡ for κ = (A/A0) E' ḡ / p̄ in the summary (none for a flat surface).
     let rms_slope = gfmd::asperity::SpectralMoments::of_field(&surf).ok().map(|m| m.rms_slope());
-    // Each load of a list starts from the one before where that pays (see Options::start).
+    // Each load of a list starts from the one before where that pays (see Options::start); the
+    // last solution is kept only then (at 4096² it is 134 MB beside the solve).
     let mut previous: Option<Vec<f64>> = None;
     for (control, dir) in runs {
         let problem = Problem { heights, grid, modulus, control };
-        previous = Some(relax_one(&a, &surf, &problem, solver, rms_slope, &dir, previous.as_deref())?);
+        // (The same for every load of the list: it depends on the surface, grid and tolerance.)
+        let keep = gfmd::contact::uses_given_start(&problem, &Options { solver, tol: a.tol, ..Default::default() });
+        let solution = relax_one(&a, &surf, &problem, solver, rms_slope, &dir, previous.as_deref())?;
+        previous = keep.then_some(solution);
     }
     Ok(())
 }

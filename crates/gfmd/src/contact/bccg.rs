@@ -78,12 +78,25 @@ fn resolved_on_half_the_nodes(h: &[f64], g: elastic::Grid) -> bool {
     sums[0] > 0.0 && (sums[1] / sums[0]).sqrt() >= RATIO
 }
 
+/// Whether a solve starts from the coarser grid's solution (which it then does whatever
+/// `Options::start` says): load control, an even grid of at least `CASCADE_MIN` nodes a side,
+/// a tolerance below `CASCADE_TOL`, and a surface that every other node still describes.
+pub(super) fn coarse_start_applies(problem: &Problem, opts: &Options) -> bool {
+    let g = problem.grid;
+    problem.target_pressure().is_some()
+        && g.nx % 2 == 0
+        && g.ny % 2 == 0
+        && g.nx.min(g.ny) >= CASCADE_MIN
+        && opts.tol < CASCADE_TOL
+        && resolved_on_half_the_nodes(problem.heights, g)
+}
+
 /// The start from the coarser grid, and its cost in applications on this grid (an application
 /// on a grid coarsened by two costs a quarter of one here).
 fn coarse_start(problem: &Problem, opts: &Options) -> Result<Option<(Vec<f64>, f64)>> {
     let g = problem.grid;
     let Some(pm) = problem.target_pressure() else { return Ok(None) };
-    if g.nx % 2 != 0 || g.ny % 2 != 0 || g.nx.min(g.ny) < CASCADE_MIN || opts.tol >= CASCADE_TOL || !resolved_on_half_the_nodes(problem.heights, g) {
+    if !coarse_start_applies(problem, opts) {
         return Ok(None);
     }
     let (cx, cy) = (g.nx / 2, g.ny / 2);
@@ -136,21 +149,23 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
 
     // Start from the coarser grid's solution, else from uniform pressure (load control) or from
     // the pressure that would cancel each node's penetration by itself (displacement control).
-    let given = opts.start.filter(|p0| p0.len() == n && p0.iter().all(|v| v.is_finite() && *v >= 0.0)).and_then(|p0| {
-        let total: f64 = p0.iter().sum();
-        match target {
-            Some(pm) if total > 0.0 => Some((p0.iter().map(|v| v * pm * nf / total).collect::<Vec<f64>>(), 0.0)),
-            Some(_) => None,
-            None => Some((p0.to_vec(), 0.0)),
-        }
-    });
+    let given = || {
+        opts.start.filter(|p0| p0.len() == n && p0.iter().all(|v| v.is_finite() && *v >= 0.0)).and_then(|p0| {
+            let total: f64 = p0.iter().sum();
+            match target {
+                Some(pm) if total > 0.0 => Some((p0.iter().map(|v| v * pm * nf / total).collect::<Vec<f64>>(), 0.0)),
+                Some(_) => None,
+                None => Some((p0.to_vec(), 0.0)),
+            }
+        })
+    };
     // A given start (a neighbouring load's solution) is used only where the multi-resolution
     // start does not apply: at 2048² (q_a/q_s = 64 and 16, loads 0.001 … 0.006 in either order)
     // it needed 0–40 % more applications than the coarse start, on a 2001² grid, which has no
     // coarse start, 4–9 % fewer than the uniform start.
     let start = match coarse_start(problem, opts)? {
         Some(s) => Some(s),
-        None => given,
+        None => given(),
     };
     let cascade_applications = start.as_ref().map_or(0.0, |s| s.1);
     let mut p: Vec<f64> = match (start, target, fixed_position) {

@@ -326,6 +326,12 @@ pub const MAX_DIMENSIONLESS_LOAD: f64 = 1e6;
 pub const MIN_TOL: f64 = 1e-15;
 
 /// Solve the contact problem.
+/// Whether `opts.start` would be used by this solve: bccg, where its multi-resolution start
+/// does not apply. A load sweep keeps the last solution only then.
+pub fn uses_given_start(problem: &Problem, opts: &Options) -> bool {
+    opts.solver == Solver::Bccg && !bccg::coarse_start_applies(problem, opts)
+}
+
 pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
     problem.validate()?;
     // Below about 1e-15 the residual is round-off (it is relative to p̄ and the rms height);
