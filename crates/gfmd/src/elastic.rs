@@ -125,6 +125,25 @@ impl PointResponse {
         PointResponse { nx, ny, periodic: grid.periodic, table }
     }
 
+    /// The same table, made on a periodic grid with the Green's function convolver the caller
+    /// already has (`green(grid, modulus)`), so that no second convolver and no unit field are
+    /// built beside it: at 4096² that was 20 bytes a node at the solver's peak.
+    pub fn from_green(green: &mut Convolver, grid: Grid, modulus: f64) -> Self {
+        if !grid.periodic {
+            return PointResponse::new(grid, modulus);
+        }
+        let mut table = vec![0.0; grid.len()];
+        green.forward_rows(&mut table, |y, _, input| {
+            input.fill(0.0);
+            if y == 0 {
+                input[0] = 1.0;
+            }
+        });
+        green.convolve_columns();
+        green.inverse_into(&mut table);
+        PointResponse { nx: grid.nx, ny: grid.ny, periodic: true, table }
+    }
+
     /// `u += Σ δ · (response to unit pressure on node j)` over `points` = (j, δ).
     pub fn add(&self, u: &mut [f64], points: &[(usize, f64)]) {
         let (nx, ny) = (self.nx, self.ny);

@@ -323,6 +323,12 @@ impl Convolver {
         });
     }
 
+    /// The last third into a field of the input's shape.
+    pub fn inverse_into(&mut self, out: &mut [f64]) {
+        assert_eq!(out.len(), self.ny * self.nx);
+        self.fft.rows_inverse(&mut self.spec, out, self.nx, 1.0);
+    }
+
     /// The last third, for callers that use the result as it appears: `take(y, a_row, b_row,
     /// result_row)` gets row y of K*f and rows y of two fields it may update. Returns what the
     /// calls returned, in row order.

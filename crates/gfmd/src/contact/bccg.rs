@@ -407,7 +407,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             } else {
                 let response = point_response.get_or_insert_with(|| {
                     applications += 1.0;
-                    elastic::PointResponse::new(problem.grid, problem.modulus)
+                    elastic::PointResponse::from_green(&mut green, problem.grid, problem.modulus)
                 });
                 // The sheet rises under the pressure given back, so hu falls.
                 let given_back: Vec<(usize, f64)> = clip.points[..clip.count].iter().map(|&(i, d)| (i, -scale * d)).collect();
