@@ -89,6 +89,74 @@ pub fn self_compliance(grid: Grid, modulus: f64) -> f64 {
     }
 }
 
+/// |Σ_{k<b} e^{ikθ}|² = sin²(bθ/2)/sin²(θ/2) for θ = 2π m/n: the spectrum of b neighbouring
+/// unit values, b² at m = 0.
+fn block_spectrum(b: usize, m: i64, n: usize) -> f64 {
+    let half = PI * m as f64 / n as f64;
+    if m.rem_euclid(n as i64) == 0 {
+        (b * b) as f64
+    } else {
+        ((b as f64 * half).sin() / half.sin()).powi(2)
+    }
+}
+
+/// Periodic Green's function at fine mode (kx, ky) (signed indices).
+fn periodic_green_mode(grid: Grid, modulus: f64, kx: i64, ky: i64) -> f64 {
+    let q = grid.q_abs(kx.unsigned_abs() as usize, ky, grid.nx, grid.ny);
+    if q == 0.0 {
+        0.0
+    } else {
+        2.0 / (modulus * q)
+    }
+}
+
+/// Σ over node pairs (i, j) of a b × b block of the displacement at i under unit pressure on
+/// j: the compliance of the block loaded uniformly (b = 1: the self-compliance). Periodic,
+/// from the kernel weighted by the block's spectrum in each direction (no transform); free,
+/// from the pixel responses at the b⁴ offsets.
+pub fn block_compliance(grid: Grid, modulus: f64, b: usize) -> f64 {
+    if !grid.periodic {
+        let offsets = |d: usize, h: f64| (0..b).map(move |i| (i as f64 - d as f64) * h);
+        return (0..b)
+            .flat_map(|y| (0..b).map(move |x| (y, x)))
+            .map(|(y, x)| offsets(y, grid.dy).flat_map(|dy| offsets(x, grid.dx).map(move |dx| pixel_response(dx, dy, grid.dx, grid.dy, modulus))).sum::<f64>())
+            .sum();
+    }
+    let (nx, ny) = (grid.nx, grid.ny);
+    let wx: Vec<f64> = (0..nx).map(|k| block_spectrum(b, signed_mode(k, nx), nx)).collect();
+    let rows: Vec<f64> = (0..ny)
+        .into_par_iter()
+        .map(|ky| {
+            let ky = signed_mode(ky, ny);
+            let wy = block_spectrum(b, ky, ny);
+            (0..nx).map(|kx| periodic_green_mode(grid, modulus, signed_mode(kx, nx), ky) * wx[kx] * wy).sum::<f64>()
+        })
+        .collect();
+    rows.iter().sum::<f64>() / grid.len() as f64
+}
+
+/// On a periodic grid whose sides b divides: the mean compliance between two uniformly loaded
+/// b × b blocks, as a convolution on the grid of blocks (its modes gather the fine modes they
+/// alias, each weighted by both blocks' spectra), so that blocks of full contact interact
+/// exactly.
+pub fn block_green(grid: Grid, modulus: f64, b: usize) -> Convolver {
+    assert!(grid.periodic && grid.nx % b == 0 && grid.ny % b == 0);
+    let (cx, cy) = (grid.nx / b, grid.ny / b);
+    let norm = 1.0 / (b as f64).powi(6);
+    Convolver::new(cy, cx, cy, cx, |kx, ky| {
+        let mut sum = 0.0;
+        for my in 0..b as i64 {
+            let fy = signed_mode((ky + my * cy as i64).rem_euclid(grid.ny as i64) as usize, grid.ny);
+            let wy = block_spectrum(b, fy, grid.ny);
+            for mx in 0..b as i64 {
+                let fx = signed_mode((kx as i64 + mx * cx as i64).rem_euclid(grid.nx as i64) as usize, grid.nx);
+                sum += periodic_green_mode(grid, modulus, fx, fy) * block_spectrum(b, fx, grid.nx) * wy;
+            }
+        }
+        sum * norm
+    })
+}
+
 /// The displacement field of unit pressure on one node, in real space, so that a change of
 /// pressure on a few nodes updates the displacement in a few streaming passes instead of a
 /// transform. The operator is translation invariant: periodic, the response at offset

@@ -1,7 +1,7 @@
 //! The contact solvers against analytic solutions, invariants and each other.
 
 use gfmd::contact::{evaluate, solve, Control, Options, Problem, Solution, Solver};
-use gfmd::elastic::{green, Grid, PointResponse};
+use gfmd::elastic::{block_compliance, block_green, green, self_compliance, Grid, PointResponse};
 use gfmd::surface::{generate, Normalisation, SurfaceSpec};
 use std::f64::consts::PI;
 
@@ -212,6 +212,58 @@ fn point_responses_are_the_green_function_applied_to_point_loads() {
         for i in 0..g.len() {
             let got = u[i] - start[i];
             assert!((got - expected[i]).abs() < 1e-12 * scale, "periodic {periodic}, node {i}: {got} vs {}", expected[i]);
+        }
+    }
+}
+
+/// The block compliances behind bccg's coarse correction against the Green's function applied
+/// to loaded blocks: a block's own compliance (b = 1: the self-compliance), and the mean
+/// compliance between any two blocks that `block_green` convolves (periodic, a non-square grid
+/// of unequal spacings, blocks that wrap around).
+#[test]
+fn block_compliances_are_the_green_function_summed_over_blocks() {
+    let b = 4;
+    for periodic in [true, false] {
+        let g = Grid { nx: 32, ny: 24, dx: 0.7, dy: 1.3, periodic };
+        let block_at = |by: usize, bx: usize| {
+            let mut load = vec![0.0; g.len()];
+            for y in by * b..(by + 1) * b {
+                for x in bx * b..(bx + 1) * b {
+                    load[y * g.nx + x] = 1.0;
+                }
+            }
+            load
+        };
+        let mut u = vec![0.0; g.len()];
+        green(g, 2.0).apply(&block_at(2, 3), &mut u);
+        let own: f64 = block_at(2, 3).iter().zip(&u).map(|(l, u)| l * u).sum();
+        let got = block_compliance(g, 2.0, b);
+        assert!((got / own - 1.0).abs() < 1e-12, "periodic {periodic}: {got} vs {own}");
+        let single = block_compliance(g, 2.0, 1);
+        assert!((single / self_compliance(g, 2.0) - 1.0).abs() < 1e-12, "periodic {periodic}: {single}");
+    }
+    let g = Grid { nx: 32, ny: 24, dx: 0.7, dy: 1.3, periodic: true };
+    let (cx, cy) = (g.nx / b, g.ny / b);
+    let mut coarse = block_green(g, 2.0, b);
+    let (jy, jx) = (5usize, 7usize);
+    let mut impulse = vec![0.0; cx * cy];
+    impulse[jy * cx + jx] = 1.0;
+    let mut mean = vec![0.0; cx * cy];
+    coarse.apply(&impulse, &mut mean);
+    let mut load = vec![0.0; g.len()];
+    for y in jy * b..(jy + 1) * b {
+        for x in jx * b..(jx + 1) * b {
+            load[y * g.nx + x] = 1.0;
+        }
+    }
+    let mut u = vec![0.0; g.len()];
+    green(g, 2.0).apply(&load, &mut u);
+    let scale = mean.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    for iy in 0..cy {
+        for ix in 0..cx {
+            let sum: f64 = (iy * b..(iy + 1) * b).flat_map(|y| (ix * b..(ix + 1) * b).map(move |x| (y, x))).map(|(y, x)| u[y * g.nx + x]).sum();
+            let expected = sum / (b * b * b * b) as f64;
+            assert!((mean[iy * cx + ix] - expected).abs() < 1e-12 * scale, "block ({iy}, {ix}): {} vs {expected}", mean[iy * cx + ix]);
         }
     }
 }

@@ -9,7 +9,9 @@
 //! - the preconditioned gradient z = χ_F · K(χ_F g), K = E'|q|/2 the inverse of the Green's
 //!   function (the periodic one, also as an approximation for a free boundary), made mean-free
 //!   on F in load control. Acting on F only matters: applied on the whole domain with a plain
-//!   projection, the iteration goes to a wrong fixed point;
+//!   projection, the iteration goes to a wrong fixed point. Once the free set has nearly
+//!   settled, the block means of z over F come from a coarse solve instead (`two_level`),
+//!   which stops the iterations growing with the grid on fragmented free sets;
 //! - β by Polak–Ribière, clipped at zero; direction t = z + β χ_F t_old, mean-free on F, reset to
 //!   z where it is not a descent direction;
 //! - step τ = ⟨g, t⟩_F / tᵀGt, tᵀGt taken from the spectrum of t before G·t is finished;
@@ -26,6 +28,7 @@
 //! others. Besides them, one pass finds the nodes the step clips. Sums go in row order, so the
 //! result does not depend on the thread count.
 
+use super::two_level::{TwoLevel, B};
 use super::{finish, Options, Problem, Scales, Solution};
 use crate::elastic;
 use crate::error::Result;
@@ -139,6 +142,8 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     let nf = n as f64;
     let mut green = elastic::green(problem.grid, problem.modulus);
     let mut stiffness = elastic::stiffness(problem.grid, problem.modulus);
+    // The coarse half of the preconditioner, where the grid divides into its blocks.
+    let mut two_level = TwoLevel::new(problem.grid, problem.modulus);
     let target = problem.target_pressure();
     let fixed_position = problem.fixed_position();
     let length = problem.scales(0.0).length;
@@ -198,6 +203,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     let mut sums: Option<RowSums> = None;
     let mut history = Vec::new();
     let mut it = 0;
+    let (mut last_clipped, mut coarse_was_on) = (usize::MAX, false);
     let (mut residual, mut iterations);
     // Stagnation: the residual has not halved its best value for STALL iterations (round-off
     // floors of extreme problems: loads far past full contact, moduli near underflow).
@@ -278,11 +284,23 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             history.pop();
             continue;
         }
+        // The coarse correction only once the free set has nearly settled: it takes the whole
+        // step on smooth changes, which, while many nodes still enter and leave, makes the step
+        // clip more and the free set oscillate (2048², q_s = N/2: stagnated at residual 4 when
+        // on from the start).
+        let coarse_on = two_level.is_some() && (last_clipped as f64) <= SETTLED * a.count;
+        if coarse_on != coarse_was_on {
+            have_old = false;
+            coarse_was_on = coarse_on;
+        }
+        if let (Some(coarse), true) = (two_level.as_mut(), coarse_on) {
+            coarse.solve(&z, &free);
+        }
         stiffness.convolve_columns();
         // K's inverse rows give z; over F: Σ z, Σ t_old, g·z, g·z_old (z_old mean-free on its
         // own set), g·t_old and Σ g, from which ⟨g, t⟩ of the new direction follows for any β.
         let (tr, fr) = (&t, &free);
-        let d = rows::<6>(stiffness.inverse_rows(&mut z, &mut z_old, |y, z_row, zo_row, kz| {
+        let mut d = rows::<6>(stiffness.inverse_rows(&mut z, &mut z_old, |y, z_row, zo_row, kz| {
             let (f, t) = (&fr[y * nx..][..nx], &tr[y * nx..][..nx]);
             let mut s = [0.0; 6];
             for x in 0..nx {
@@ -304,6 +322,11 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             s
         }));
         applications += 1.0;
+        if let (Some(coarse), true) = (two_level.as_mut(), coarse_on) {
+            let (sum_z, sum_gz) = coarse.shift(&z, &free);
+            d[0] += sum_z;
+            d[2] += sum_gz;
+        }
         let load_control = fixed_position.is_none();
         let (mz, mt) = if load_control && a.count > 0.0 { (d[0] / a.count, d[1] / a.count) } else { (0.0, 0.0) };
         // ⟨g, t⟩ for t = (z − mz) + β (t_old − mt) on F; where that is not a descent
@@ -315,9 +338,18 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         }
         let (gt, gz) = (gt_of(beta), d[2]);
         // G's forward rows read the new direction as it is made.
-        let zr = &z;
-        green.forward_rows(&mut t, |y, t_row, input| {
-            let (f, z) = (&fr[y * nx..][..nx], &zr[y * nx..][..nx]);
+        let coarse = two_level.as_ref().filter(|_| coarse_on);
+        green.forward_rows_with(t.par_chunks_mut(nx).zip(z.par_chunks_mut(nx)), |y, (t_row, z), input| {
+            let f = &fr[y * nx..][..nx];
+            if let Some(coarse) = coarse {
+                // The coarse correction completes z (kept for the next β).
+                let shifts = coarse.row_shifts(y);
+                for x in 0..nx {
+                    if f[x] != 0 {
+                        z[x] += shifts[x / B];
+                    }
+                }
+            }
             for x in 0..nx {
                 t_row[x] = if f[x] != 0 { z[x] - mz + beta * (t_row[x] - mt) } else { 0.0 };
                 input[x] = t_row[x];
@@ -330,6 +362,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         let tau = if tgt > 0.0 && (gt / tgt).is_finite() { gt / tgt } else { 0.0 };
         c_prev = c;
         let clip = Clip::scan(&p, &t, tau, nx);
+        last_clipped = clip.count;
         // Nothing clipped leaves the load as it was (t is mean-free on F), so it is not rescaled.
         let scale = match target {
             Some(_) if clip.count == 0 => 1.0,
@@ -418,7 +451,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         it += 1;
     }
     let mut sol = finish(p, residual, iterations, history, opts.tol);
-    sol.operator_applications = applications;
+    sol.operator_applications = applications + two_level.map_or(0.0, |c| c.cost());
     sol.cascade_applications = cascade_applications;
     sol.point_updates = point_updates;
     sol.fail_on(stalled);
@@ -474,6 +507,12 @@ impl Clip {
         })
     }
 }
+
+/// The coarse correction is used in iterations that follow a step that clipped at most this
+/// fraction of the free set. Applications at 4096² (H = 0.3, fine + coarse start) with 1 % and
+/// 3 %: q_s = 2048, 5 %: 152, 140; q_s = 1024: 130, 142; q_s = 512: 135, 123; q_s = 256 at
+/// 15 % contact: 152, 235 (one level: 280, 193, 161, 163).
+const SETTLED: f64 = 0.01;
 
 /// Iterations without the residual halving after which bccg stops as stagnated.
 const STALL: usize = 60;

@@ -25,6 +25,7 @@
 mod bccg;
 mod dynamics;
 mod polonsky_keer;
+mod two_level;
 
 use crate::elastic;
 pub use crate::grid::Grid;

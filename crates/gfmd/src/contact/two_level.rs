@@ -1,0 +1,220 @@
+//! The coarse half of bccg's preconditioner: blocks of B × B nodes, solved together.
+//!
+//! Why: on a fragmented free set (many small contact patches, as on surfaces rough down to a
+//! few nodes) the stiffness restricted to the free set, K_FF, is much stiffer than the inverse
+//! of the restricted compliance G_FF for pressure changes that are smooth over many patches.
+//! The eigenvalues of K_FF G_FF lie in [1, λ_max], and λ_max grows with the grid: measured on
+//! the free sets of converged solves (H = 0.3, q_s = N/2, 7 % contact, ARPACK on the operator)
+//! λ_max = 8.9, 14, 24, 43 at 256², 512², 1024², 2048², so that the iterations grew with the
+//! grid (69 at 2048², 119 at 4096²).
+//!
+//! What: with Z the free nodes of each block (one column a block), Π = Z (ZᵀZ)⁻¹ Zᵀ the block
+//! means over F, and Ẽ ≈ Zᵀ G Z the compliance between blocks,
+//!   z = (I − Π) χ_F K(χ_F g) + Z Ẽ⁻¹ Zᵀ g:
+//! the stiffness keeps what varies inside a block, a coarse solve sets the block means. Ẽ
+//! takes two blocks' mutual compliance as n_I n_J times the mean compliance between the two
+//! blocks fully loaded (`elastic::block_green`, a convolution on the grid of blocks), and a
+//! block's own compliance as that of its n free nodes with the mean pair compliance ḡ of a
+//! full block: n g₀ + n(n − 1) ḡ, exact for n = 1 and n = B², so that Ẽ is exact where blocks
+//! are in full contact and positive definite. It is solved by a conjugate gradient
+//! preconditioned with the coarse stiffness, to a tenth of the start's residual (five to seven
+//! iterations; a hundredth changed the outer iterations by none and cost 2–4 % more
+//! applications; the outer iteration takes Polak–Ribière's β, which tolerates a preconditioner
+//! that changes a little between iterations). bccg uses it only once the free set has nearly
+//! settled (`SETTLED` there).
+//!
+//! Measured on the same fixed free sets (a conjugate gradient on G_FF to 1e-8 from a random
+//! right-hand side, numpy): 23 → 17 iterations at 256², 38 → 16 at 1024², 50 → 18 at 2048²,
+//! and at 15 % contact, q_s = N/16, 36 → 19 at 2048². B = 4 gave 15 at 1024², B = 16 gave 21;
+//! the exact block compliance instead of n g₀ + n(n − 1) ḡ changed 21 to 19 at most.
+
+use crate::elastic;
+use crate::fft::Convolver;
+use rayon::prelude::*;
+
+/// Block side, in nodes.
+pub(super) const B: usize = 8;
+/// Coarse solve: to this fraction of its start's residual, in at most this many iterations.
+const INNER_TOL: f64 = 0.1;
+const INNER_MAX: usize = 20;
+
+pub(super) struct TwoLevel {
+    nx: usize,
+    cx: usize,
+    green: Convolver,
+    stiffness: Convolver,
+    /// A block's own compliance less the coarse convolution's diagonal, by free-node count.
+    own: Vec<f64>,
+    /// Free nodes of each block (n), Zᵀg, the coarse solution, and what is added to the
+    /// preconditioned gradient on each block's free nodes (coarse solution − block mean).
+    count: Vec<f64>,
+    rhs: Vec<f64>,
+    solution: Vec<f64>,
+    shift: Vec<f64>,
+    work: [Vec<f64>; 4],
+    scratch: Vec<f64>,
+    /// One coarse application in fine-grid applications.
+    cost_ratio: f64,
+    /// Coarse applications so far.
+    applications: usize,
+}
+
+impl TwoLevel {
+    /// On periodic grids that divide into blocks, at least 8 blocks a side.
+    pub(super) fn new(grid: elastic::Grid, modulus: f64) -> Option<TwoLevel> {
+        if !grid.periodic || grid.nx % B != 0 || grid.ny % B != 0 || grid.nx / B < 8 || grid.ny / B < 8 {
+            return None;
+        }
+        let coarse = elastic::Grid { nx: grid.nx / B, ny: grid.ny / B, dx: grid.dx * B as f64, dy: grid.dy * B as f64, ..grid };
+        let b2 = (B * B) as f64;
+        // A block of n free nodes: n g₀ + n(n − 1) ḡ, less the n² S/B⁴ of the coarse
+        // convolution's diagonal (S: the compliance of the full block, so that ḡ makes it
+        // exact at n = B²): n (g₀ − ḡ)(1 − n/B²) ≥ 0.
+        let g0 = elastic::block_compliance(grid, modulus, 1);
+        let pair = (elastic::block_compliance(grid, modulus, B) - b2 * g0) / (b2 * b2 - b2);
+        let own = (0..=B * B).map(|n| n as f64).map(|n| n * (g0 - pair) * (1.0 - n / b2)).collect();
+        let m = coarse.len();
+        Some(TwoLevel {
+            nx: grid.nx,
+            cx: coarse.nx,
+            green: elastic::block_green(grid, modulus, B),
+            stiffness: elastic::stiffness(coarse, modulus),
+            own,
+            count: vec![0.0; m],
+            rhs: vec![0.0; m],
+            solution: vec![0.0; m],
+            shift: vec![0.0; m],
+            work: std::array::from_fn(|_| vec![0.0; m]),
+            scratch: vec![0.0; m],
+            cost_ratio: 1.0 / b2,
+            applications: 0,
+        })
+    }
+
+    /// The coarse applications so far, in fine-grid applications.
+    pub(super) fn cost(&self) -> f64 {
+        self.applications as f64 * self.cost_ratio
+    }
+
+    /// Block sums of `field` over the free nodes, into `out`, and the free-node counts.
+    fn block_sums(&self, field: &[f64], free: &[u8], out: &mut [f64], count: Option<&mut [f64]>) {
+        let (nx, cx) = (self.nx, self.cx);
+        let block_row = |by: usize, sums: &mut [f64], counts: Option<&mut [f64]>| {
+            sums.fill(0.0);
+            let mut n = vec![0u32; cx];
+            for y in by * B..(by + 1) * B {
+                let (f, v) = (&free[y * nx..][..nx], &field[y * nx..][..nx]);
+                for (bx, (f, v)) in f.chunks_exact(B).zip(v.chunks_exact(B)).enumerate() {
+                    for (f, v) in f.iter().zip(v) {
+                        if *f != 0 {
+                            sums[bx] += v;
+                            n[bx] += 1;
+                        }
+                    }
+                }
+            }
+            if let Some(c) = counts {
+                c.iter_mut().zip(&n).for_each(|(c, n)| *c = *n as f64);
+            }
+        };
+        match count {
+            Some(count) => out.par_chunks_mut(cx).zip(count.par_chunks_mut(cx)).enumerate().for_each(|(by, (s, c))| block_row(by, s, Some(c))),
+            None => out.par_chunks_mut(cx).enumerate().for_each(|(by, s)| block_row(by, s, None)),
+        }
+    }
+
+    /// From the gap on F (zero off it) and the free set: Zᵀg and the coarse solution.
+    pub(super) fn solve(&mut self, gap: &[f64], free: &[u8]) {
+        let (mut rhs, mut count) = (std::mem::take(&mut self.rhs), std::mem::take(&mut self.count));
+        self.block_sums(gap, free, &mut rhs, Some(&mut count));
+        (self.rhs, self.count) = (rhs, count);
+        if !self.coarse_cg() {
+            // A coarse operator that is not positive on this free set: one level only.
+            self.solution.fill(f64::NAN);
+        }
+    }
+
+    /// Ẽ v = n ∘ C(n ∘ v) + own(n) ∘ v on blocks with free nodes (C: `block_green`).
+    fn operator(&mut self, v: &[f64], out: &mut [f64]) {
+        self.scratch.iter_mut().zip(v).zip(&self.count).for_each(|((s, v), n)| *s = n * v);
+        self.green.apply(&self.scratch, out);
+        for ((o, v), n) in out.iter_mut().zip(v).zip(&self.count) {
+            *o = if *n > 0.0 { n * *o + self.own[*n as usize] * v } else { 0.0 };
+        }
+        self.applications += 1;
+    }
+
+    /// The coarse stiffness on the blocks with free nodes, scaled by their counts.
+    fn preconditioner(&mut self, r: &[f64], out: &mut [f64]) {
+        self.scratch.iter_mut().zip(r).zip(&self.count).for_each(|((s, r), n)| *s = if *n > 0.0 { r / n } else { 0.0 });
+        self.stiffness.apply(&self.scratch, out);
+        for (o, n) in out.iter_mut().zip(&self.count) {
+            *o = if *n > 0.0 { *o / n } else { 0.0 };
+        }
+        self.applications += 1;
+    }
+
+    /// Conjugate gradient on Ẽ x = Zᵀg from zero; false if Ẽ was not positive on a direction.
+    fn coarse_cg(&mut self) -> bool {
+        let [mut r, mut z, mut t, mut et] = std::mem::take(&mut self.work);
+        let mut x = std::mem::take(&mut self.solution);
+        x.fill(0.0);
+        r.copy_from_slice(&self.rhs);
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(a, b)| a * b).sum::<f64>();
+        let r0 = dot(&r, &r).sqrt();
+        let mut ok = true;
+        if r0 > 0.0 {
+            self.preconditioner(&r, &mut z);
+            t.copy_from_slice(&z);
+            let mut rz = dot(&r, &z);
+            for _ in 0..INNER_MAX {
+                self.operator(&t, &mut et);
+                let curvature = dot(&t, &et);
+                if !(curvature > 0.0 && rz.is_finite()) {
+                    ok = false;
+                    break;
+                }
+                let alpha = rz / curvature;
+                for i in 0..x.len() {
+                    x[i] += alpha * t[i];
+                    r[i] -= alpha * et[i];
+                }
+                if dot(&r, &r).sqrt() <= INNER_TOL * r0 {
+                    break;
+                }
+                self.preconditioner(&r, &mut z);
+                let rz_next = dot(&r, &z);
+                let beta = rz_next / rz;
+                rz = rz_next;
+                for i in 0..t.len() {
+                    t[i] = z[i] + beta * t[i];
+                }
+            }
+        }
+        self.solution = x;
+        self.work = [r, z, t, et];
+        ok && self.solution.iter().all(|v| v.is_finite())
+    }
+
+    /// After K(χ_F g) is on F in `kz`: the shift of each block (coarse solution − block mean
+    /// of kz), and what it adds to Σ_F z and to Σ_F g z.
+    pub(super) fn shift(&mut self, kz: &[f64], free: &[u8]) -> (f64, f64) {
+        let mut means = std::mem::take(&mut self.shift);
+        self.block_sums(kz, free, &mut means, None);
+        let usable = self.solution.iter().all(|v| v.is_finite());
+        let (mut sum_z, mut sum_gz) = (0.0, 0.0);
+        for i in 0..means.len() {
+            let n = self.count[i];
+            means[i] = if n > 0.0 && usable { self.solution[i] - means[i] / n } else { 0.0 };
+            sum_z += n * means[i];
+            sum_gz += self.rhs[i] * means[i];
+        }
+        self.shift = means;
+        (sum_z, sum_gz)
+    }
+
+    /// The shifts of the blocks that fine row y crosses, one a block.
+    pub(super) fn row_shifts(&self, y: usize) -> &[f64] {
+        &self.shift[(y / B) * self.cx..][..self.cx]
+    }
+}
