@@ -301,6 +301,30 @@ fn bccg_needs_few_applications_and_they_grow_slowly() {
     assert!(large < 1.6 * small, "bccg: {small} applications at 64², {large} at 256²");
 }
 
+/// On surfaces rough down to two nodes (q_s = N/2, 7 % contact in islands of one or two nodes)
+/// the coarse correction keeps bccg's work from growing with the grid as the stiffness alone
+/// let it (applications 45, 53, 61.5, 76 at 64² … 512² with it; 46, 59.5, 72, 95 without:
+/// 1.67× against 2.07× from 64² to 512²), and the solution is cg's.
+#[test]
+fn bccg_on_islands_of_single_nodes_grows_slowly_and_agrees_with_cg() {
+    let surface = |n: usize| {
+        let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n / 2) as f64, normalisation: Normalisation::RmsSlope(0.031), seed: 1 };
+        generate(&spec).unwrap().into_raw_vec_and_offset().0
+    };
+    let apps = |n: usize| {
+        let sol = run(&surface(n), grid(n, n), E, Control::Pressure(0.002), Solver::Bccg, 1e-8);
+        sol.operator_applications + sol.cascade_applications + sol.point_updates as f64
+    };
+    let (small, large) = (apps(64), apps(512));
+    assert!(large < 1.85 * small, "{small} applications at 64², {large} at 512²");
+    let h = surface(256);
+    let (b, c) = (run(&h, grid(256, 256), E, Control::Pressure(0.002), Solver::Bccg, 1e-10), run(&h, grid(256, 256), E, Control::Pressure(0.002), Solver::Cg, 1e-10));
+    assert_eq!(b.contact_nodes, c.contact_nodes);
+    let norm: f64 = c.pressure.iter().map(|p| p * p).sum::<f64>().sqrt();
+    let diff: f64 = b.pressure.iter().zip(&c.pressure).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+    assert!(diff / norm < 1e-7, "L2 difference {}", diff / norm);
+}
+
 /// A given start is taken where bccg has no coarse start (an odd grid): its own solution
 /// converges at once; where the coarse start applies (256²) the given start is left alone.
 #[test]

@@ -288,13 +288,18 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         // step on smooth changes, which, while many nodes still enter and leave, makes the step
         // clip more and the free set oscillate (2048², q_s = N/2: stagnated at residual 4 when
         // on from the start).
-        let coarse_on = two_level.is_some() && (last_clipped as f64) <= SETTLED * a.count;
+        let settled = (last_clipped as f64) <= SETTLED * a.count;
+        let coarse_on = match two_level.as_mut() {
+            Some(coarse) if settled => coarse.gather(&z, &free),
+            _ => false,
+        };
         if coarse_on != coarse_was_on {
-            have_old = false;
-            coarse_was_on = coarse_on;
+            // β from the other preconditioner would mix two metrics (kept across the switch:
+            // 103 → 123 and 106 → 147 applications at 2048², q_s = 1024 and 128).
+            (have_old, coarse_was_on) = (false, coarse_on);
         }
         if let (Some(coarse), true) = (two_level.as_mut(), coarse_on) {
-            coarse.solve(&z, &free);
+            coarse.solve();
         }
         stiffness.convolve_columns();
         // K's inverse rows give z; over F: Σ z, Σ t_old, g·z, g·z_old (z_old mean-free on its

@@ -19,7 +19,7 @@
 //! are in full contact and positive definite. It is solved by a conjugate gradient
 //! preconditioned with the coarse stiffness, to a tenth of the start's residual (five to seven
 //! iterations; a hundredth changed the outer iterations by none and cost 2–4 % more
-//! applications; the outer iteration takes Polak–Ribière's β, which tolerates a preconditioner
+//! applications, a quarter cost 3 more of 152 at 4096², q_s = 2048; the outer iteration takes Polak–Ribière's β, which tolerates a preconditioner
 //! that changes a little between iterations). bccg uses it only once the free set has nearly
 //! settled (`SETTLED` there).
 //!
@@ -37,6 +37,17 @@ pub(super) const B: usize = 8;
 /// Coarse solve: to this fraction of its start's residual, in at most this many iterations.
 const INNER_TOL: f64 = 0.1;
 const INNER_MAX: usize = 20;
+/// Where the coarse solve pays, by the mean number of free nodes in the blocks that have any
+/// (of B² = 64): below `FRAGMENTED` on any grid, below `FRAGMENTED_LARGE` from `LARGE` blocks a
+/// side (2048²). Measured in applications (fine + coarse start), one level against two, H = 0.3:
+/// mean fills 4–5 (q_s = N/2, 5–7 % contact): 59.5 → 53 at 128², 72 → 61.5 at 256², 95 → 76
+/// at 512², 161 → 103 at 2048², 280 → 152 at 4096²; fill 15.5 at 512² (q_s = 64): 67 → 78.5;
+/// 24.7 at 1024²: 76 → 87; at 2048² 28 (q_s = 128, 15 %): 116 → 106, 35.8 (q_s = 64, 5 %):
+/// 80 → 85; at 4096² 24.7–28.4 (q_s = 256): 122 → 119, 163 → 152, 36–46 (q_s = 64–128,
+/// H = 0.3 and 0.8): 75–121 → 84–133.
+const FRAGMENTED: f64 = 12.0;
+const FRAGMENTED_LARGE: f64 = 32.0;
+const LARGE: usize = 256;
 
 pub(super) struct TwoLevel {
     nx: usize,
@@ -123,11 +134,19 @@ impl TwoLevel {
         }
     }
 
-    /// From the gap on F (zero off it) and the free set: Zᵀg and the coarse solution.
-    pub(super) fn solve(&mut self, gap: &[f64], free: &[u8]) {
+    /// From the gap on F (zero off it) and the free set: Zᵀg and the free-node counts. Returns
+    /// whether the free set is fragmented enough on this grid for the coarse solve to pay.
+    pub(super) fn gather(&mut self, gap: &[f64], free: &[u8]) -> bool {
         let (mut rhs, mut count) = (std::mem::take(&mut self.rhs), std::mem::take(&mut self.count));
         self.block_sums(gap, free, &mut rhs, Some(&mut count));
         (self.rhs, self.count) = (rhs, count);
+        let (nodes, blocks) = self.count.iter().fold((0.0, 0.0), |(s, k), n| (s + n, k + (*n > 0.0) as u8 as f64));
+        let fill = if blocks > 0.0 { nodes / blocks } else { 0.0 };
+        fill < FRAGMENTED || (self.cx.min(self.count.len() / self.cx) >= LARGE && fill < FRAGMENTED_LARGE)
+    }
+
+    /// The coarse solution for the gathered Zᵀg.
+    pub(super) fn solve(&mut self) {
         if !self.coarse_cg() {
             // A coarse operator that is not positive on this free set: one level only.
             self.solution.fill(f64::NAN);
