@@ -204,6 +204,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     let mut history = Vec::new();
     let mut it = 0;
     let (mut last_clipped, mut coarse_was_on) = (usize::MAX, false);
+    let (mut prev_clipped, mut backed_off) = (usize::MAX, false);
     let (mut residual, mut iterations);
     // Stagnation: the residual has not halved its best value for STALL iterations (round-off
     // floors of extreme problems: loads far past full contact, moduli near underflow).
@@ -287,8 +288,16 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         // The coarse correction only once the free set has nearly settled: it takes the whole
         // step on smooth changes, which, while many nodes still enter and leave, makes the step
         // clip more and the free set oscillate (2048², q_s = N/2: stagnated at residual 4 when
-        // on from the start).
-        let settled = (last_clipped as f64) <= SETTLED * a.count;
+        // on from the start). It is tried from EARLY; if the clipping then grows it waits for
+        // SETTLED.
+        let clipped = last_clipped as f64;
+        if coarse_was_on && last_clipped > prev_clipped && clipped > SETTLED * a.count {
+            backed_off = true;
+        }
+        if clipped <= SETTLED * a.count {
+            backed_off = false;
+        }
+        let settled = clipped <= if backed_off { SETTLED } else { EARLY } * a.count;
         let coarse_on = match two_level.as_mut() {
             Some(coarse) if settled => coarse.gather(&z, &free),
             _ => false,
@@ -367,6 +376,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         let tau = if tgt > 0.0 && (gt / tgt).is_finite() { gt / tgt } else { 0.0 };
         c_prev = c;
         let clip = Clip::scan(&p, &t, tau, nx);
+        prev_clipped = last_clipped;
         last_clipped = clip.count;
         // Nothing clipped leaves the load as it was (t is mean-free on F), so it is not rescaled.
         let scale = match target {
@@ -513,10 +523,13 @@ impl Clip {
     }
 }
 
-/// The coarse correction is used in iterations that follow a step that clipped at most this
-/// fraction of the free set. Applications at 4096² (H = 0.3, fine + coarse start) with 1 % and
-/// 3 %: q_s = 2048, 5 %: 152, 140; q_s = 1024: 130, 142; q_s = 512: 135, 123; q_s = 256 at
-/// 15 % contact: 152, 235 (one level: 280, 193, 161, 163).
+/// The coarse correction is used in iterations that follow a step that clipped at most EARLY
+/// of the free set, and, once a step with it clipped more than the one before (and more than
+/// SETTLED), at most SETTLED until a step clips that little. Applications at 4096² (H = 0.3,
+/// fine + coarse start), always from 1 %, always from 3 %, and this rule: q_s = 2048, 5 %
+/// contact: 152, 140, 137; q_s = 1024: 130, 142, –; q_s = 1024 seed 2: 159, –, 144; q_s = 256
+/// at 15 % contact: 152, 235, 130; its seed 2: 156, –, 144 (one level: 280, 193, 163).
+const EARLY: f64 = 0.03;
 const SETTLED: f64 = 0.01;
 
 /// Iterations without the residual halving after which bccg stops as stagnated.
