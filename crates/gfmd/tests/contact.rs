@@ -303,8 +303,8 @@ fn bccg_needs_few_applications_and_they_grow_slowly() {
 
 /// On surfaces rough down to two nodes (q_s = N/2, 7 % contact in islands of one or two nodes)
 /// the coarse correction keeps bccg's work from growing with the grid as the stiffness alone
-/// let it (applications 45, 53, 61.5, 76 at 64² … 512² with it; 46, 59.5, 72, 95 without:
-/// 1.67× against 2.07× from 64² to 512²), and the solution is cg's.
+/// let it (applications 43.3, 53.3, 63, 73.9 at 64² … 512² with it; 46, 59.5, 72, 95
+/// without: 1.71× against 2.07× from 64² to 512²), and the solution is cg's.
 #[test]
 fn bccg_on_islands_of_single_nodes_grows_slowly_and_agrees_with_cg() {
     let surface = |n: usize| {
