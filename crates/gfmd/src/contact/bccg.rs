@@ -526,9 +526,11 @@ impl Clip {
 /// The coarse correction is used in iterations that follow a step that clipped at most EARLY
 /// of the free set, and, once a step with it clipped more than the one before (and more than
 /// SETTLED), at most SETTLED until a step clips that little. Applications at 4096² (H = 0.3,
-/// fine + coarse start), always from 1 %, always from 3 %, and this rule: q_s = 2048, 5 %
-/// contact: 152, 140, 137; q_s = 1024: 130, 142, –; q_s = 1024 seed 2: 159, –, 144; q_s = 256
-/// at 15 % contact: 152, 235, 130; its seed 2: 156, –, 144 (one level: 280, 193, 163).
+/// fine + coarse start), always from 1 %, always from 3 %, and this rule (– not run): q_s =
+/// 2048, 5 % contact: 152, 140, 137; q_s = 1024: 130, 142, 130; its seed 2: 159, –, 144; q_s =
+/// 512: 135, 123, 127; q_s = 256 at 15 % contact: 152, 235, 130; its seed 2: 156, –, 144; q_s =
+/// 256 at 5 %: 119, –, 156 (one level: 280, 193, 161, 163, 122). The rule is tuned on these,
+/// not derived.
 const EARLY: f64 = 0.03;
 const SETTLED: f64 = 0.01;
 
