@@ -8,7 +8,6 @@ use gfmd::field::{read_field, read_labels, Commit};
 use gfmd::Error;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 static FONT: &[u8] = include_bytes!("../../../data/DejaVuSans.ttf");
@@ -453,7 +452,6 @@ fn lines(a: &Lines) -> gfmd::Result<()> {
     if with_seeds {
         header.push("seeds".into());
     }
-    let csv_fail = |e: csv::Error| Error::Failed(format!("cannot write the plotted data: {e}"));
     w.write_record(&header).map_err(csv_fail)?;
     let cell = |v: f64| if v.is_finite() { format!("{v:e}") } else { String::new() };
     for s in &series {
@@ -553,13 +551,19 @@ fn map(a: &Map) -> gfmd::Result<()> {
     let svg = with_ext(&a.output, "svg");
     let tmp = commit.stage_path(&svg)?;
     draw_map(SVGBackend::new(&tmp, (760, 760)).into_drawing_area(), &a.title, &svg_cells, svg_step, (nx, ny), hr).map_err(|e| fail(&svg, e))?;
-    let mut csv = String::from("x,y,height,contact\n");
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(["x", "y", "height", "contact"]).map_err(csv_fail)?;
     for (x, y, hv, c) in &cells {
-        let _ = writeln!(csv, "{x},{y},{hv:e},{}", *c as u8);
+        w.write_record([x.to_string(), y.to_string(), format!("{hv:e}"), (*c as u8).to_string()]).map_err(csv_fail)?;
     }
+    let csv = w.into_inner().map_err(|e| Error::Failed(e.to_string()))?;
     let data = with_ext(&a.output, "csv");
-    commit.stage(&data, |w| w.write_all(csv.as_bytes()).map_err(|e| Error::io("cannot write", &data, e)))?;
+    commit.stage(&data, |w| w.write_all(&csv).map_err(|e| Error::io("cannot write", &data, e)))?;
     commit.finish()
+}
+
+fn csv_fail(e: csv::Error) -> Error {
+    Error::Failed(format!("cannot write the plotted data: {e}"))
 }
 
 fn main() -> std::process::ExitCode {
