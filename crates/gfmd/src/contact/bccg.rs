@@ -11,7 +11,9 @@
 //!   on F in load control. Acting on F only matters: applied on the whole domain with a plain
 //!   projection, the iteration goes to a wrong fixed point. Once the free set has nearly
 //!   settled, the block means of z over F come from a coarse solve instead (`two_level`),
-//!   which stops the iterations growing with the grid on fragmented free sets;
+//!   which stops the iterations growing with the grid on fragmented free sets (on every
+//!   block once the free set has nearly settled where it is islands of a few nodes; on the
+//!   blocks whose free nodes held over the last step where it is patches);
 //! - β by Polak–Ribière, clipped at zero; direction t = z + β χ_F t_old, mean-free on F, reset to
 //!   z where it is not a descent direction;
 //! - step τ = ⟨g, t⟩_F / tᵀGt, tᵀGt taken from the spectrum of t before G·t is finished;
@@ -28,7 +30,7 @@
 //! others. Besides them, one pass finds the nodes the step clips. Sums go in row order, so the
 //! result does not depend on the thread count.
 
-use super::two_level::{TwoLevel, B};
+use super::two_level::{Fragmentation, TwoLevel, B};
 use super::{finish, Options, Problem, Scales, Solution};
 use crate::elastic;
 use crate::error::Result;
@@ -285,11 +287,12 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             history.pop();
             continue;
         }
-        // The coarse correction only once the free set has nearly settled: it takes the whole
-        // step on smooth changes, which, while many nodes still enter and leave, makes the step
-        // clip more and the free set oscillate (2048², q_s = N/2: stagnated at residual 4 when
-        // on from the start). It is tried from EARLY; if the clipping then grows it waits for
-        // SETTLED.
+        // The coarse correction takes the whole step on smooth changes, which, while many nodes
+        // still enter and leave, makes the step clip more and the free set oscillate (2048²,
+        // q_s = N/2: stagnated at residual 4 when on from the start). On islands it takes every
+        // block once the free set has nearly settled: tried from EARLY, and if the clipping then
+        // grows, from SETTLED. On patches it takes the blocks whose pattern held over the last
+        // step, once the step clips at most CHURNING of F.
         let clipped = last_clipped as f64;
         if coarse_was_on && last_clipped > prev_clipped && clipped > SETTLED * a.count {
             backed_off = true;
@@ -299,8 +302,12 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         }
         let settled = clipped <= if backed_off { SETTLED } else { EARLY } * a.count;
         let coarse_on = match two_level.as_mut() {
-            Some(coarse) if settled => coarse.gather(&z, &free),
-            _ => false,
+            Some(coarse) => match coarse.observe(&free) {
+                Fragmentation::Islands => settled && coarse.gather(&z, &free, true),
+                Fragmentation::Patches => clipped <= CHURNING * a.count && coarse.gather(&z, &free, false),
+                Fragmentation::Resolved => false,
+            },
+            None => false,
         };
         if coarse_on != coarse_was_on {
             // β from the other preconditioner would mix two metrics (kept across the switch:
@@ -523,16 +530,25 @@ impl Clip {
     }
 }
 
-/// The coarse correction is used in iterations that follow a step that clipped at most EARLY
-/// of the free set, and, once a step with it clipped more than the one before (and more than
-/// SETTLED), at most SETTLED until a step clips that little. Applications at 4096² (H = 0.3,
-/// fine + coarse start), always from 1 %, always from 3 %, and this rule (– not run): q_s =
-/// 2048, 5 % contact: 152, 140, 137; q_s = 1024: 130, 142, 130; its seed 2: 159, –, 144; q_s =
-/// 512: 135, 123, 127; q_s = 256 at 15 % contact: 152, 235, 130; its seed 2: 156, –, 144; q_s =
-/// 256 at 5 %: 119, –, 156 (one level: 280, 193, 161, 163, 122). The rule is tuned on these,
-/// not derived.
+/// On islands (`Fragmentation::Islands`) the coarse correction is used in iterations that
+/// follow a step that clipped at most EARLY of the free set, and, once a step with it clipped
+/// more than the one before (and more than SETTLED), at most SETTLED until a step clips that
+/// little. Applications at 4096² (H = 0.3, fine + coarse start), always from 1 %, always from
+/// 3 %, and this rule (– not run): q_s = 2048, 5 % contact: 152, 140, 137; q_s = 1024: 130,
+/// 142, 130; its seed 2: 159, –, 144 (one level: 280, 193). Taking only the blocks whose
+/// pattern held (as on patches) with this rule: 167 at q_s = 2048 (seed 2: 161), 141 at 1024
+/// (seed 2: 156). The rule is tuned on these, not derived.
 const EARLY: f64 = 0.03;
 const SETTLED: f64 = 0.01;
+/// On patches (`Fragmentation::Patches`: from 2048², blocks partly filled) it takes only the
+/// blocks whose free pattern held over the last step, in iterations after a step that clipped
+/// at most CHURNING of F. Applications at 4096², H = 0.3, seeds 1 and 2 (q_s = 512 and 256 at
+/// 5 % contact, 256 at 15 %), with every block from the islands' rule: 127, 132; 156, 137;
+/// 130, 144. With the held blocks from the start: 126, 129; 102, 111; 129, 121 (but 186 and
+/// 157 at q_s = 2048 and 1024, whose early free sets are patches until they break up); from a
+/// step that clipped ≤ 5 %: 134, 153; 107, 102; 127, 129; ≤ 10 % (this rule): 131, 149; 106,
+/// 113; 142, 138; q_s = 128 at 15 %, seed 1: 125, 123, 123, 122. Tuned on these too.
+const CHURNING: f64 = 0.10;
 
 /// Iterations without the residual halving after which bccg stops as stagnated.
 const STALL: usize = 60;

@@ -19,9 +19,13 @@
 //! are in full contact and positive definite. It is solved by a conjugate gradient
 //! preconditioned with the coarse stiffness, to a tenth of the start's residual (five to seven
 //! iterations; a hundredth changed the outer iterations by none and cost 2–4 % more
-//! applications, a quarter cost 3 more of 152 at 4096², q_s = 2048; the outer iteration takes Polak–Ribière's β, which tolerates a preconditioner
-//! that changes a little between iterations). bccg uses it only once the free set has nearly
-//! settled (`SETTLED` there).
+//! applications, a quarter cost 3 more of 152 at 4096², q_s = 2048; the outer iteration takes
+//! Polak–Ribière's β, which tolerates a preconditioner that changes a little between
+//! iterations). bccg uses it on free sets of islands once they have nearly settled (`SETTLED`
+//! there), on free sets of patches over the blocks whose free pattern held over the last step
+//! (`CHURNING` there): those it leaves out keep one level. The coarse operator is made the
+//! first time a solve asks for it, so that solves on resolved surfaces pay only one pass
+//! over the free set (one byte a node) an iteration for it.
 //!
 //! Measured on the same fixed free sets (a conjugate gradient on G_FF to 1e-8 from a random
 //! right-hand side, numpy): 23 → 17 iterations at 256², 38 → 16 at 1024², 50 → 18 at 2048²,
@@ -45,37 +49,57 @@ const INNER_MAX: usize = 20;
 /// 24.7 at 1024²: 76 → 87; at 2048² 28 (q_s = 128, 15 %): 116 → 106, 35.8 (q_s = 64, 5 %):
 /// 80 → 85; at 4096² 24.7–28.4 (q_s = 256): 122 → 119, 163 → 152, 36–46 (q_s = 64–128,
 /// H = 0.3 and 0.8): 75–121 → 84–133.
+/// These fills were measured with the coarse solve over every block (the islands' rule).
 const FRAGMENTED: f64 = 12.0;
 const FRAGMENTED_LARGE: f64 = 32.0;
 const LARGE: usize = 256;
 
+/// How the free set fills the blocks (`FRAGMENTED`), which decides how the coarse solve is used.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub(super) enum Fragmentation {
+    /// Few free nodes in each occupied block: islands of one or a few nodes.
+    Islands,
+    /// On large grids, blocks partly filled by patches of many nodes.
+    Patches,
+    /// Blocks mostly full: the coarse solve does not pay.
+    Resolved,
+}
+
 pub(super) struct TwoLevel {
+    grid: elastic::Grid,
+    modulus: f64,
     nx: usize,
     cx: usize,
-    green: Convolver,
-    stiffness: Convolver,
-    /// A block's own compliance less the coarse convolution's diagonal, by free-node count.
-    own: Vec<f64>,
-    /// Free nodes of each block (n), Zᵀg, the coarse solution, and what is added to the
-    /// preconditioned gradient on each block's free nodes (coarse solution − block mean).
+    /// The coarse operator and preconditioner, made the first time they are needed.
+    coarse: Option<Coarse>,
+    /// Each block's free nodes as a bit pattern (bit 8·row + column), from the last `observe`,
+    /// and whether it was the same in the observation before.
+    pattern: Vec<u64>,
+    unchanged: Vec<bool>,
+    /// Free nodes of the blocks the coarse solve takes (n; zero for the others), Zᵀg, the
+    /// coarse solution, and what is added to the preconditioned gradient on each block's free
+    /// nodes (coarse solution − block mean).
     count: Vec<f64>,
     rhs: Vec<f64>,
     solution: Vec<f64>,
     shift: Vec<f64>,
-    work: [Vec<f64>; 4],
-    scratch: Vec<f64>,
     /// One coarse application in fine-grid applications.
     cost_ratio: f64,
     /// Coarse applications so far.
     applications: usize,
 }
 
-impl TwoLevel {
-    /// On periodic grids that divide into blocks, at least 8 blocks a side.
-    pub(super) fn new(grid: elastic::Grid, modulus: f64) -> Option<TwoLevel> {
-        if !grid.periodic || grid.nx % B != 0 || grid.ny % B != 0 || grid.nx / B < 8 || grid.ny / B < 8 {
-            return None;
-        }
+struct Coarse {
+    green: Convolver,
+    stiffness: Convolver,
+    /// A block's own compliance less the coarse convolution's diagonal, by free-node count.
+    own: Vec<f64>,
+    work: [Vec<f64>; 4],
+    scratch: Vec<f64>,
+}
+
+impl Coarse {
+    fn new(grid: elastic::Grid, modulus: f64) -> Coarse {
         let coarse = elastic::Grid { nx: grid.nx / B, ny: grid.ny / B, dx: grid.dx * B as f64, dy: grid.dy * B as f64, ..grid };
         let b2 = (B * B) as f64;
         // A block of n free nodes: n g₀ + n(n − 1) ḡ, less the n² S/B⁴ of the coarse
@@ -85,19 +109,37 @@ impl TwoLevel {
         let pair = (elastic::block_compliance(grid, modulus, B) - b2 * g0) / (b2 * b2 - b2);
         let own = (0..=B * B).map(|n| n as f64).map(|n| n * (g0 - pair) * (1.0 - n / b2)).collect();
         let m = coarse.len();
-        Some(TwoLevel {
-            nx: grid.nx,
-            cx: coarse.nx,
+        Coarse {
             green: elastic::block_green(grid, modulus, B),
             stiffness: elastic::stiffness(coarse, modulus),
             own,
+            work: std::array::from_fn(|_| vec![0.0; m]),
+            scratch: vec![0.0; m],
+        }
+    }
+}
+
+impl TwoLevel {
+    /// On periodic grids that divide into blocks, at least 8 blocks a side. Cheap: the coarse
+    /// operator is made when a solve first asks for it.
+    pub(super) fn new(grid: elastic::Grid, modulus: f64) -> Option<TwoLevel> {
+        if !grid.periodic || grid.nx % B != 0 || grid.ny % B != 0 || grid.nx / B < 8 || grid.ny / B < 8 {
+            return None;
+        }
+        let m = grid.len() / (B * B);
+        Some(TwoLevel {
+            grid,
+            modulus,
+            nx: grid.nx,
+            cx: grid.nx / B,
+            coarse: None,
+            pattern: vec![0; m],
+            unchanged: vec![false; m],
             count: vec![0.0; m],
             rhs: vec![0.0; m],
             solution: vec![0.0; m],
             shift: vec![0.0; m],
-            work: std::array::from_fn(|_| vec![0.0; m]),
-            scratch: vec![0.0; m],
-            cost_ratio: 1.0 / b2,
+            cost_ratio: 1.0 / (B * B) as f64,
             applications: 0,
         })
     }
@@ -107,42 +149,65 @@ impl TwoLevel {
         self.applications as f64 * self.cost_ratio
     }
 
-    /// Block sums of `field` over the free nodes, into `out`, and the free-node counts.
-    fn block_sums(&self, field: &[f64], free: &[u8], out: &mut [f64], count: Option<&mut [f64]>) {
+    /// Block sums of `field` over the free nodes of the blocks the coarse solve takes.
+    fn block_sums(&self, field: &[f64], free: &[u8], out: &mut [f64]) {
         let (nx, cx) = (self.nx, self.cx);
-        let block_row = |by: usize, sums: &mut [f64], counts: Option<&mut [f64]>| {
+        out.par_chunks_mut(cx).zip(self.count.par_chunks(cx)).enumerate().for_each(|(by, (sums, n))| {
             sums.fill(0.0);
-            let mut n = vec![0u32; cx];
             for y in by * B..(by + 1) * B {
                 let (f, v) = (&free[y * nx..][..nx], &field[y * nx..][..nx]);
                 for (bx, (f, v)) in f.chunks_exact(B).zip(v.chunks_exact(B)).enumerate() {
-                    for (f, v) in f.iter().zip(v) {
-                        if *f != 0 {
-                            sums[bx] += v;
-                            n[bx] += 1;
-                        }
+                    if n[bx] > 0.0 {
+                        sums[bx] += f.iter().zip(v).filter(|(f, _)| **f != 0).map(|(_, v)| v).sum::<f64>();
                     }
                 }
             }
-            if let Some(c) = counts {
-                c.iter_mut().zip(&n).for_each(|(c, n)| *c = *n as f64);
+        });
+    }
+
+    /// Reads the free set's pattern in each block (one byte a node) and says how fragmented it
+    /// is, by the mean number of free nodes in the blocks that have any.
+    pub(super) fn observe(&mut self, free: &[u8]) -> Fragmentation {
+        let (nx, cx) = (self.nx, self.cx);
+        self.pattern.par_chunks_mut(cx).zip(self.unchanged.par_chunks_mut(cx)).enumerate().for_each(|(by, (pattern, unchanged))| {
+            let mut next = vec![0u64; cx];
+            for r in 0..B {
+                let f = &free[(by * B + r) * nx..][..nx];
+                for (bits, f) in next.iter_mut().zip(f.chunks_exact(B)) {
+                    for (c, f) in f.iter().enumerate() {
+                        *bits |= ((*f != 0) as u64) << (B * r + c);
+                    }
+                }
             }
-        };
-        match count {
-            Some(count) => out.par_chunks_mut(cx).zip(count.par_chunks_mut(cx)).enumerate().for_each(|(by, (s, c))| block_row(by, s, Some(c))),
-            None => out.par_chunks_mut(cx).enumerate().for_each(|(by, s)| block_row(by, s, None)),
+            for ((p, u), q) in pattern.iter_mut().zip(unchanged.iter_mut()).zip(next) {
+                (*u, *p) = (*p == q, q);
+            }
+        });
+        let (nodes, blocks) = self.pattern.iter().fold((0u64, 0u64), |(s, k), p| (s + p.count_ones() as u64, k + (*p != 0) as u64));
+        let fill = if blocks > 0 { nodes as f64 / blocks as f64 } else { 0.0 };
+        if fill < FRAGMENTED {
+            Fragmentation::Islands
+        } else if self.cx.min(self.pattern.len() / self.cx) >= LARGE && fill < FRAGMENTED_LARGE {
+            Fragmentation::Patches
+        } else {
+            Fragmentation::Resolved
         }
     }
 
-    /// From the gap on F (zero off it) and the free set: Zᵀg and the free-node counts. Returns
-    /// whether the free set is fragmented enough on this grid for the coarse solve to pay.
-    pub(super) fn gather(&mut self, gap: &[f64], free: &[u8]) -> bool {
-        let (mut rhs, mut count) = (std::mem::take(&mut self.rhs), std::mem::take(&mut self.count));
-        self.block_sums(gap, free, &mut rhs, Some(&mut count));
-        (self.rhs, self.count) = (rhs, count);
-        let (nodes, blocks) = self.count.iter().fold((0.0, 0.0), |(s, k), n| (s + n, k + (*n > 0.0) as u8 as f64));
-        let fill = if blocks > 0.0 { nodes / blocks } else { 0.0 };
-        fill < FRAGMENTED || (self.cx.min(self.count.len() / self.cx) >= LARGE && fill < FRAGMENTED_LARGE)
+    /// From the gap on F (zero off it) and the free set: Zᵀg over the blocks the coarse solve
+    /// takes, those whose pattern `observe` found unchanged (all of them if `all`). False if
+    /// there are none.
+    pub(super) fn gather(&mut self, gap: &[f64], free: &[u8], all: bool) -> bool {
+        for ((n, p), u) in self.count.iter_mut().zip(&self.pattern).zip(&self.unchanged) {
+            *n = if all || *u { p.count_ones() as f64 } else { 0.0 };
+        }
+        if self.count.iter().all(|n| *n == 0.0) {
+            return false;
+        }
+        let mut rhs = std::mem::take(&mut self.rhs);
+        self.block_sums(gap, free, &mut rhs);
+        self.rhs = rhs;
+        true
     }
 
     /// The coarse solution for the gathered Zᵀg.
@@ -154,40 +219,43 @@ impl TwoLevel {
     }
 
     /// Ẽ v = n ∘ C(n ∘ v) + own(n) ∘ v on blocks with free nodes (C: `block_green`).
-    fn operator(&mut self, v: &[f64], out: &mut [f64]) {
-        self.scratch.iter_mut().zip(v).zip(&self.count).for_each(|((s, v), n)| *s = n * v);
-        self.green.apply(&self.scratch, out);
-        for ((o, v), n) in out.iter_mut().zip(v).zip(&self.count) {
-            *o = if *n > 0.0 { n * *o + self.own[*n as usize] * v } else { 0.0 };
+    fn operator(c: &mut Coarse, count: &[f64], v: &[f64], out: &mut [f64]) {
+        c.scratch.iter_mut().zip(v).zip(count).for_each(|((s, v), n)| *s = n * v);
+        c.green.apply(&c.scratch, out);
+        for ((o, v), n) in out.iter_mut().zip(v).zip(count) {
+            *o = if *n > 0.0 { n * *o + c.own[*n as usize] * v } else { 0.0 };
         }
-        self.applications += 1;
     }
 
     /// The coarse stiffness on the blocks with free nodes, scaled by their counts.
-    fn preconditioner(&mut self, r: &[f64], out: &mut [f64]) {
-        self.scratch.iter_mut().zip(r).zip(&self.count).for_each(|((s, r), n)| *s = if *n > 0.0 { r / n } else { 0.0 });
-        self.stiffness.apply(&self.scratch, out);
-        for (o, n) in out.iter_mut().zip(&self.count) {
+    fn preconditioner(c: &mut Coarse, count: &[f64], r: &[f64], out: &mut [f64]) {
+        c.scratch.iter_mut().zip(r).zip(count).for_each(|((s, r), n)| *s = if *n > 0.0 { r / n } else { 0.0 });
+        c.stiffness.apply(&c.scratch, out);
+        for (o, n) in out.iter_mut().zip(count) {
             *o = if *n > 0.0 { *o / n } else { 0.0 };
         }
-        self.applications += 1;
     }
 
     /// Conjugate gradient on Ẽ x = Zᵀg from zero; false if Ẽ was not positive on a direction.
     fn coarse_cg(&mut self) -> bool {
-        let [mut r, mut z, mut t, mut et] = std::mem::take(&mut self.work);
-        let mut x = std::mem::take(&mut self.solution);
+        let (grid, modulus) = (self.grid, self.modulus);
+        let c = self.coarse.get_or_insert_with(|| Coarse::new(grid, modulus));
+        let count = &self.count;
+        let [mut r, mut z, mut t, mut et] = std::mem::take(&mut c.work);
+        let x = &mut self.solution;
         x.fill(0.0);
         r.copy_from_slice(&self.rhs);
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(a, b)| a * b).sum::<f64>();
         let r0 = dot(&r, &r).sqrt();
         let mut ok = true;
         if r0 > 0.0 {
-            self.preconditioner(&r, &mut z);
+            Self::preconditioner(c, count, &r, &mut z);
+            self.applications += 1;
             t.copy_from_slice(&z);
             let mut rz = dot(&r, &z);
             for _ in 0..INNER_MAX {
-                self.operator(&t, &mut et);
+                Self::operator(c, count, &t, &mut et);
+                self.applications += 1;
                 let curvature = dot(&t, &et);
                 if !(curvature > 0.0 && rz.is_finite()) {
                     ok = false;
@@ -201,7 +269,8 @@ impl TwoLevel {
                 if dot(&r, &r).sqrt() <= INNER_TOL * r0 {
                     break;
                 }
-                self.preconditioner(&r, &mut z);
+                Self::preconditioner(c, count, &r, &mut z);
+                self.applications += 1;
                 let rz_next = dot(&r, &z);
                 let beta = rz_next / rz;
                 rz = rz_next;
@@ -210,8 +279,7 @@ impl TwoLevel {
                 }
             }
         }
-        self.solution = x;
-        self.work = [r, z, t, et];
+        c.work = [r, z, t, et];
         ok && self.solution.iter().all(|v| v.is_finite())
     }
 
@@ -219,7 +287,7 @@ impl TwoLevel {
     /// of kz), and what it adds to Σ_F z and to Σ_F g z.
     pub(super) fn shift(&mut self, kz: &[f64], free: &[u8]) -> (f64, f64) {
         let mut means = std::mem::take(&mut self.shift);
-        self.block_sums(kz, free, &mut means, None);
+        self.block_sums(kz, free, &mut means);
         let usable = self.solution.iter().all(|v| v.is_finite());
         let (mut sum_z, mut sum_gz) = (0.0, 0.0);
         for i in 0..means.len() {
@@ -235,5 +303,63 @@ impl TwoLevel {
     /// The shifts of the blocks that fine row y crosses, one a block.
     pub(super) fn row_shifts(&self, y: usize) -> &[f64] {
         &self.shift[(y / B) * self.cx..][..self.cx]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn two_level(n: usize) -> TwoLevel {
+        TwoLevel::new(elastic::Grid::lattice(n, n), 8.0 / 3.0).expect("a periodic grid that 8 divides")
+    }
+
+    /// A free set with `per_block` nodes in the top rows of every occupied block, every other
+    /// block occupied.
+    fn free_set(n: usize, per_block: usize) -> Vec<u8> {
+        let mut free = vec![0u8; n * n];
+        for y in 0..n {
+            for x in 0..n {
+                let ((by, bx), (r, c)) = ((y / B, x / B), (y % B, x % B));
+                free[y * n + x] = ((by + bx) % 2 == 0 && r * B + c < per_block) as u8;
+            }
+        }
+        free
+    }
+
+    /// The verdict follows the mean fill of the occupied blocks (empty blocks do not count),
+    /// and partly filled blocks count as patches only from `LARGE` blocks a side.
+    #[test]
+    fn fragmentation_is_the_mean_fill_of_occupied_blocks() {
+        assert_eq!(two_level(64).observe(&free_set(64, 3)), Fragmentation::Islands);
+        assert_eq!(two_level(64).observe(&free_set(64, 20)), Fragmentation::Resolved);
+        assert_eq!(two_level(LARGE * B).observe(&free_set(LARGE * B, 20)), Fragmentation::Patches);
+        assert_eq!(two_level(LARGE * B).observe(&free_set(LARGE * B, 40)), Fragmentation::Resolved);
+    }
+
+    /// With `all` false the coarse solve takes only the blocks whose pattern did not change
+    /// between the last two observations, and their Zᵀg.
+    #[test]
+    fn gather_takes_the_blocks_whose_pattern_held() {
+        let n = 64;
+        let mut coarse = two_level(n);
+        let mut free = free_set(n, 20);
+        let gap: Vec<f64> = (0..n * n).map(|i| i as f64).collect();
+        coarse.observe(&free);
+        // First sight: nothing has held yet.
+        assert!(!coarse.gather(&gap, &free, false));
+        // One node of block (0, 0) leaves; the other occupied blocks hold.
+        free[0] = 0;
+        coarse.observe(&free);
+        assert!(coarse.gather(&gap, &free, false));
+        let occupied = coarse.pattern.iter().filter(|p| **p != 0).count();
+        let taken = coarse.count.iter().filter(|c| **c > 0.0).count();
+        assert_eq!((coarse.count[0], taken), (0.0, occupied - 1));
+        // Block (0, 2): its free nodes are rows 0..2 (20 nodes) of columns 16..24.
+        let expected: f64 = (0..20).map(|k| (k / B * n + 2 * B + k % B) as f64).sum();
+        assert_eq!((coarse.count[2], coarse.rhs[2]), (20.0, expected));
+        // All blocks with free nodes when asked.
+        assert!(coarse.gather(&gap, &free, true));
+        assert_eq!(coarse.count[0], 19.0);
     }
 }
