@@ -78,7 +78,7 @@ pub(super) struct TwoLevel {
     unchanged: Vec<bool>,
     /// Free nodes of the blocks the coarse solve takes (n; zero for the others), Zᵀg, the
     /// coarse solution, and what is added to the preconditioned gradient on each block's free
-    /// nodes (coarse solution − block mean).
+    /// nodes (coarse solution − block mean): empty until the first `gather`.
     count: Vec<f64>,
     rhs: Vec<f64>,
     solution: Vec<f64>,
@@ -135,10 +135,10 @@ impl TwoLevel {
             coarse: None,
             pattern: vec![0; m],
             unchanged: vec![false; m],
-            count: vec![0.0; m],
-            rhs: vec![0.0; m],
-            solution: vec![0.0; m],
-            shift: vec![0.0; m],
+            count: Vec::new(),
+            rhs: Vec::new(),
+            solution: Vec::new(),
+            shift: Vec::new(),
             cost_ratio: 1.0 / (B * B) as f64,
             applications: 0,
         })
@@ -198,6 +198,11 @@ impl TwoLevel {
     /// takes, those whose pattern `observe` found unchanged (all of them if `all`). False if
     /// there are none.
     pub(super) fn gather(&mut self, gap: &[f64], free: &[u8], all: bool) -> bool {
+        // The block vectors are made here, so that solves that never ask keep none.
+        let m = self.pattern.len();
+        for v in [&mut self.count, &mut self.rhs, &mut self.solution, &mut self.shift] {
+            v.resize(m, 0.0);
+        }
         for ((n, p), u) in self.count.iter_mut().zip(&self.pattern).zip(&self.unchanged) {
             *n = if all || *u { p.count_ones() as f64 } else { 0.0 };
         }
