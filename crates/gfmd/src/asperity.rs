@@ -108,7 +108,11 @@ impl SpectralMoments {
 fn spectral_moments(field: &Field) -> SpectralMoments {
     let (ny, nx) = field.data.dim();
     let fft = Fft2::cached(ny, nx);
-    let heights: Vec<f64> = field.data.iter().copied().collect();
+    // The heights as they are where the field is row-major (a copy is 8 B a node of fresh memory).
+    let heights = match field.data.as_slice() {
+        Some(h) => std::borrow::Cow::Borrowed(h),
+        None => std::borrow::Cow::Owned(field.data.iter().copied().collect()),
+    };
     let mut spec = vec![Default::default(); fft.spectrum_len()];
     fft.forward(&heights, &mut spec);
     let (lx, ly) = (nx as f64 * field.meta.dx, ny as f64 * field.meta.dy);

@@ -8,7 +8,7 @@
 //! over each square pixel of uniform pressure, on a grid doubled in both directions and
 //! transformed once (Hockney's zero padding), so that no periodic image interacts.
 
-use crate::fft::{signed_mode, Convolver, Fft2};
+use crate::fft::{signed_mode, Convolver, Fft2, SeparableFactor};
 use rayon::prelude::*;
 use rustfft::num_complex::Complex64;
 use std::f64::consts::PI;
@@ -33,6 +33,18 @@ pub fn green(grid: Grid, modulus: f64) -> Convolver {
 /// Displacement → pressure on a periodic grid: p̃ = |q| E'/2 ũ (zero for q = 0).
 pub fn stiffness(grid: Grid, modulus: f64) -> Convolver {
     Convolver::new(grid.ny, grid.nx, grid.ny, grid.nx, |kx, ky| 0.5 * modulus * grid.q_abs(kx, ky, grid.nx, grid.ny))
+}
+
+/// The stiffness as a factor of the periodic Green's function: E'|q|/2 = G̃(q) · (E'²/4)(q_x² +
+/// q_y²) (both zero at q = 0), so that `green(grid, modulus)` applies it through its own
+/// spectrum and kernel (`Convolver::convolve_columns_reweighed`).
+pub fn stiffness_over_green(grid: Grid, modulus: f64) -> SeparableFactor {
+    assert!(grid.periodic, "the stiffness is a factor of the periodic Green's function only");
+    let c = 0.25 * modulus * modulus;
+    let (qx, qy) = (2.0 * PI / (grid.nx as f64 * grid.dx), 2.0 * PI / (grid.ny as f64 * grid.dy));
+    let by_column = (0..grid.nx / 2 + 1).map(|kx| c * (qx * kx as f64).powi(2)).collect();
+    let by_row = (0..grid.ny).map(|y| c * (qy * signed_mode(y, grid.ny) as f64).powi(2)).collect();
+    SeparableFactor { by_column, by_row }
 }
 
 /// Inverse Fourier-space masses that give every elastic mode the same frequency: 1/max(K(q),
@@ -159,84 +171,103 @@ pub fn block_green(grid: Grid, modulus: f64, b: usize) -> Convolver {
 
 /// The displacement field of unit pressure on one node, in real space, so that a change of
 /// pressure on a few nodes updates the displacement in a few streaming passes instead of a
-/// transform. The operator is translation invariant: periodic, the response at offset
-/// (Δy, Δx) is the table entry at (Δy mod ny, Δx mod nx); free, it is even in both
-/// directions and the table holds it at (|Δy|, |Δx|).
+/// transform. The operator is translation invariant and even in both directions, so the table
+/// holds the response at offsets (|Δy|, |Δx|) only: periodic, with the offsets taken around the
+/// ring and folded (min(Δ, n − Δ), a quarter of the grid: 2 B a node instead of 8); free, the
+/// whole grid of offsets.
 pub struct PointResponse {
     nx: usize,
     ny: usize,
     periodic: bool,
+    /// Row length of the table: nx/2 + 1 periodic, nx free.
+    width: usize,
     table: Vec<f64>,
 }
 
 impl PointResponse {
     pub fn new(grid: Grid, modulus: f64) -> Self {
-        let (nx, ny) = (grid.nx, grid.ny);
-        let table = match grid.periodic {
-            true => {
-                let mut unit = vec![0.0; grid.len()];
-                unit[0] = 1.0;
-                let mut u = vec![0.0; grid.len()];
-                green(grid, modulus).apply(&unit, &mut u);
-                u
+        if grid.periodic {
+            return PointResponse::from_green(&mut green(grid, modulus), grid, modulus);
+        }
+        let nx = grid.nx;
+        let mut table = vec![0.0; grid.len()];
+        table.par_chunks_mut(nx).enumerate().for_each(|(iy, row)| {
+            for (ix, v) in row.iter_mut().enumerate() {
+                *v = pixel_response(ix as f64 * grid.dx, iy as f64 * grid.dy, grid.dx, grid.dy, modulus);
             }
-            false => {
-                let mut t = vec![0.0; grid.len()];
-                t.par_chunks_mut(nx).enumerate().for_each(|(iy, row)| {
-                    for (ix, v) in row.iter_mut().enumerate() {
-                        *v = pixel_response(ix as f64 * grid.dx, iy as f64 * grid.dy, grid.dx, grid.dy, modulus);
-                    }
-                });
-                t
-            }
-        };
-        PointResponse { nx, ny, periodic: grid.periodic, table }
+        });
+        PointResponse { nx, ny: grid.ny, periodic: false, width: nx, table }
     }
 
     /// The same table, made on a periodic grid with the Green's function convolver the caller
-    /// already has (`green(grid, modulus)`), so that no second convolver and no unit field are
-    /// built beside it: at 4096² that was 20 bytes a node at the solver's peak.
+    /// already has (`green(grid, modulus)`): the response to a unit load on node 0, of which
+    /// the inverse row transforms keep only the folded quarter, so that no second convolver
+    /// and no whole field are built beside it.
     pub fn from_green(green: &mut Convolver, grid: Grid, modulus: f64) -> Self {
         if !grid.periodic {
             return PointResponse::new(grid, modulus);
         }
-        let mut table = vec![0.0; grid.len()];
-        green.forward_rows(&mut table, |y, _, input| {
+        let (nx, ny) = (grid.nx, grid.ny);
+        let (width, rows) = (nx / 2 + 1, ny / 2 + 1);
+        let mut table = vec![0.0; width * rows];
+        green.forward_rows_with((0..ny).into_par_iter(), |y, _, input| {
             input.fill(0.0);
             if y == 0 {
                 input[0] = 1.0;
             }
         });
         green.convolve_columns();
-        green.inverse_into(&mut table);
-        PointResponse { nx: grid.nx, ny: grid.ny, periodic: true, table }
+        let kept = table.par_chunks_mut(width).map(Some).chain((rows..ny).into_par_iter().map(|_| None));
+        green.inverse_rows_with(kept, |_, row, response| {
+            if let Some(row) = row {
+                row.copy_from_slice(&response[..width]);
+            }
+        });
+        PointResponse { nx, ny, periodic: true, width, table }
     }
 
     /// `u += Σ δ · (response to unit pressure on node j)` over `points` = (j, δ).
     pub fn add(&self, u: &mut [f64], points: &[(usize, f64)]) {
-        let (nx, ny) = (self.nx, self.ny);
+        let (nx, ny, width) = (self.nx, self.ny, self.width);
         assert_eq!(u.len(), nx * ny);
-        u.par_chunks_mut(nx).enumerate().for_each(|(iy, row)| {
-            for &(j, delta) in points {
-                let (jy, jx) = (j / nx, j % nx);
-                let dy = if self.periodic { (iy + ny - jy) % ny } else { iy.abs_diff(jy) };
-                let k = &self.table[dy * nx..(dy + 1) * nx];
-                // Columns at and right of jx see offsets 0, 1, …; those left of it see the
-                // wrapped offsets (periodic) or the mirrored ones (free).
-                let (left, right) = row.split_at_mut(jx);
-                for (v, kv) in right.iter_mut().zip(k) {
-                    *v += delta * kv;
-                }
-                if self.periodic {
-                    for (v, kv) in left.iter_mut().zip(&k[nx - jx..]) {
-                        *v += delta * kv;
+        u.par_chunks_mut(nx).enumerate().for_each_init(
+            || vec![0.0; if self.periodic { nx } else { 0 }],
+            |ring, (iy, row)| {
+                for &(j, delta) in points {
+                    let (jy, jx) = (j / nx, j % nx);
+                    let dy = match self.periodic {
+                        true => {
+                            let d = (iy + ny - jy) % ny;
+                            d.min(ny - d)
+                        }
+                        false => iy.abs_diff(jy),
+                    };
+                    let k = &self.table[dy * width..(dy + 1) * width];
+                    // Columns at and right of jx see offsets 0, 1, …; those left of it see the
+                    // wrapped offsets (periodic: the table row unfolded onto the ring) or the
+                    // mirrored ones (free).
+                    let (left, right) = row.split_at_mut(jx);
+                    if self.periodic {
+                        ring[..width].copy_from_slice(k);
+                        for (o, v) in ring.iter_mut().enumerate().skip(width) {
+                            *v = k[nx - o];
+                        }
+                        for (v, kv) in right.iter_mut().zip(ring.iter()) {
+                            *v += delta * kv;
+                        }
+                        for (v, kv) in left.iter_mut().zip(&ring[nx - jx..]) {
+                            *v += delta * kv;
+                        }
+                    } else {
+                        for (v, kv) in right.iter_mut().zip(k) {
+                            *v += delta * kv;
+                        }
+                        for (v, kv) in left.iter_mut().zip(k[1..=jx].iter().rev()) {
+                            *v += delta * kv;
+                        }
                     }
-                } else {
-                    for (v, kv) in left.iter_mut().zip(k[1..=jx].iter().rev()) {
-                        *v += delta * kv;
-                    }
                 }
-            }
-        });
+            },
+        );
     }
 }

@@ -212,6 +212,24 @@ pub struct Convolver {
     spec: Vec<Complex64>,
 }
 
+/// A second kernel made from a convolver's own one, K₂ = K · (by_column[kx] + by_row[y]) on
+/// its transform grid (y the row of the spectrum), applied by
+/// [`Convolver::convolve_columns_reweighed`]: where K₂ is such a product (the elastic stiffness
+/// E'|q|/2 = G̃ · (E'²/4)(q_x² + q_y²)), one spectrum and one kernel table serve both.
+pub struct SeparableFactor {
+    pub by_column: Vec<f64>,
+    pub by_row: Vec<f64>,
+}
+
+/// What the column pass multiplies the spectrum by.
+#[derive(Clone, Copy)]
+enum Weight<'a> {
+    /// Nothing yet (only the energy is taken).
+    EnergyOnly,
+    Kernel,
+    Reweighed(&'a SeparableFactor),
+}
+
 impl Convolver {
     /// `kernel(kx_index, ky_signed_index)` on the transform grid of shape (ny_fft, nx_fft).
     pub fn new(ny: usize, nx: usize, ny_fft: usize, nx_fft: usize, kernel: impl Fn(usize, i64) -> f64 + Sync) -> Self {
@@ -296,7 +314,20 @@ impl Convolver {
         let (fft, kernel_t) = (&self.fft, &self.kernel_t);
         fft.column_blocks(&mut self.spec, &|buf, c0, width, scratch| {
             fft.col_fwd.process_with_scratch(buf, scratch);
-            let energy = weigh_columns(fft, kernel_t, buf, c0, width, true);
+            let energy = weigh_columns(fft, kernel_t, buf, c0, width, Weight::Kernel);
+            fft.col_inv.process_with_scratch(buf, scratch);
+            energy
+        })
+    }
+
+    /// `convolve_columns` with the kernel K · `factor` instead of K (the factor's tables must
+    /// span this convolver's transform grid).
+    pub fn convolve_columns_reweighed(&mut self, factor: &SeparableFactor) -> f64 {
+        let (fft, kernel_t) = (&self.fft, &self.kernel_t);
+        assert!(factor.by_column.len() >= fft.nkx && factor.by_row.len() >= fft.ny);
+        fft.column_blocks(&mut self.spec, &|buf, c0, width, scratch| {
+            fft.col_fwd.process_with_scratch(buf, scratch);
+            let energy = weigh_columns(fft, kernel_t, buf, c0, width, Weight::Reweighed(factor));
             fft.col_inv.process_with_scratch(buf, scratch);
             energy
         })
@@ -308,7 +339,7 @@ impl Convolver {
         let (fft, kernel_t) = (&self.fft, &self.kernel_t);
         fft.column_blocks(&mut self.spec, &|buf, c0, width, scratch| {
             fft.col_fwd.process_with_scratch(buf, scratch);
-            weigh_columns(fft, kernel_t, buf, c0, width, false)
+            weigh_columns(fft, kernel_t, buf, c0, width, Weight::EnergyOnly)
         })
     }
 
@@ -317,7 +348,7 @@ impl Convolver {
     pub fn finish_columns(&mut self) {
         let (fft, kernel_t) = (&self.fft, &self.kernel_t);
         fft.column_blocks(&mut self.spec, &|buf, c0, width, scratch| {
-            weigh_columns(fft, kernel_t, buf, c0, width, true);
+            weigh_columns(fft, kernel_t, buf, c0, width, Weight::Kernel);
             fft.col_inv.process_with_scratch(buf, scratch);
             0.0
         });
@@ -338,20 +369,32 @@ impl Convolver {
         b: &mut [f64],
         take: impl Fn(usize, &mut [f64], &mut [f64], &[f64]) -> R + Sync,
     ) -> Vec<R> {
-        let (nx, fft) = (self.nx, &self.fft);
+        let nx = self.nx;
         assert_eq!(a.len(), self.ny * nx);
         assert_eq!(b.len(), self.ny * nx);
+        self.inverse_rows_with(a.par_chunks_mut(nx).zip(b.par_chunks_mut(nx)), |y, (a_row, b_row), row| take(y, a_row, b_row, row))
+    }
+
+    /// `inverse_rows` with any per-row items: `take(y, item_y, result_row)`; `items` must yield
+    /// one item per row.
+    pub fn inverse_rows_with<I: Send, R: Send>(
+        &mut self,
+        items: impl IndexedParallelIterator<Item = I>,
+        take: impl Fn(usize, I, &[f64]) -> R + Sync,
+    ) -> Vec<R> {
+        let (nx, fft) = (self.nx, &self.fft);
+        assert_eq!(items.len(), self.ny);
         let (nkx, even) = (fft.nkx, fft.nx % 2 == 0);
         self.spec[..self.ny * nkx]
             .par_chunks_mut(nkx)
-            .zip(a.par_chunks_mut(nx).zip(b.par_chunks_mut(nx)))
+            .zip(items)
             .enumerate()
             .map_init(
                 || (vec![0.0; fft.nx], fft.c2r.make_scratch_vec()),
-                |(row, scratch), (y, (spec_row, (a_row, b_row)))| {
+                |(row, scratch), (y, (spec_row, item))| {
                     clear_real_parts(spec_row, even);
                     let _ = fft.c2r.process_with_scratch(spec_row, row, scratch);
-                    take(y, a_row, b_row, &row[..nx])
+                    take(y, item, &row[..nx])
                 },
             )
             .collect()
@@ -359,18 +402,34 @@ impl Convolver {
 }
 
 /// Σ K |f̃|² over a block of `width` transformed columns from column c0 (with the weights of
-/// the columns a half spectrum stands for), and the block multiplied by K when `apply`.
-fn weigh_columns(fft: &Fft2, kernel_t: &[f64], buf: &mut [Complex64], c0: usize, width: usize, apply: bool) -> f64 {
+/// the columns a half spectrum stands for; K the kernel `weight` applies, or the convolver's
+/// own where it applies none), and the block multiplied by that kernel.
+fn weigh_columns(fft: &Fft2, kernel_t: &[f64], buf: &mut [Complex64], c0: usize, width: usize, weight: Weight) -> f64 {
     let ny = fft.ny;
     let mut energy = 0.0;
     for c in 0..width {
         let column = &mut buf[c * ny..(c + 1) * ny];
         let k = &kernel_t[(c0 + c) * ny..(c0 + c + 1) * ny];
         let mut column_energy = 0.0;
-        for (z, kv) in column.iter_mut().zip(k) {
-            column_energy += kv * z.norm_sqr();
-            if apply {
-                *z *= *kv;
+        match weight {
+            Weight::EnergyOnly => {
+                for (z, kv) in column.iter().zip(k) {
+                    column_energy += kv * z.norm_sqr();
+                }
+            }
+            Weight::Kernel => {
+                for (z, kv) in column.iter_mut().zip(k) {
+                    column_energy += kv * z.norm_sqr();
+                    *z *= *kv;
+                }
+            }
+            Weight::Reweighed(f) => {
+                let a = f.by_column[c0 + c];
+                for ((z, kv), b) in column.iter_mut().zip(k).zip(&f.by_row) {
+                    let kv = kv * (a + b);
+                    column_energy += kv * z.norm_sqr();
+                    *z *= kv;
+                }
             }
         }
         energy += fft.hermitian_weight(c0 + c) * column_energy;

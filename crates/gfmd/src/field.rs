@@ -306,7 +306,17 @@ pub fn read_field(path: &Path) -> Result<Field> {
     let data = read_array_f64(path)?;
     let meta = read_sidecar(path)?;
     check_shape(&meta, data.nrows(), data.ncols(), path)?;
-    Ok(Field::new(data.as_standard_layout().into_owned(), meta))
+    Ok(Field::new(standard_layout(data), meta))
+}
+
+/// The array in row-major order, copied only when the file stored it otherwise (Fortran order):
+/// a copy of a 4096² field is 134 MB of fresh memory.
+fn standard_layout<T: Clone>(a: Array2<T>) -> Array2<T> {
+    if a.is_standard_layout() {
+        a
+    } else {
+        a.as_standard_layout().into_owned()
+    }
 }
 
 /// Read a cluster label map: uint32 (other unsigned or signed integer types are converted when
@@ -326,7 +336,7 @@ pub fn read_labels(path: &Path) -> Result<(Array2<u32>, Sidecar)> {
                         })?;
                     }
                     check_shape(&meta, out.nrows(), out.ncols(), path)?;
-                    return Ok((out.as_standard_layout().into_owned(), meta));
+                    return Ok((standard_layout(out), meta));
                 }
                 Err(ReadNpyError::WrongDescriptor(_)) => {}
                 Err(e) => return Err(npy_error(e, path)),

@@ -325,6 +325,33 @@ fn bccg_on_islands_of_single_nodes_grows_slowly_and_agrees_with_cg() {
     assert!(diff / norm < 1e-7, "L2 difference {}", diff / norm);
 }
 
+/// The running count of applications in the history: it never falls, it rises every
+/// iteration, and for bccg its last row is the solve's total (the coarse correction's
+/// included: q_s = N/2 makes islands, where the correction is used), so that the history
+/// gives each iteration's cost; cg's last row is within its total (a final recomputation may
+/// follow).
+#[test]
+fn history_counts_the_applications_each_iteration_makes() {
+    let n = 256;
+    let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n / 2) as f64, normalisation: Normalisation::RmsSlope(0.031), seed: 1 };
+    let h = generate(&spec).unwrap().into_raw_vec_and_offset().0;
+    for solver in [Solver::Bccg, Solver::Cg] {
+        let sol = run(&h, grid(n, n), E, Control::Pressure(0.002), solver, 1e-8);
+        let apps: Vec<f64> = sol.history.iter().map(|r| r.applications).collect();
+        assert!(apps.len() > 5 && apps[0] >= 1.0, "{solver:?}: {apps:?}");
+        assert!(apps.windows(2).all(|w| w[1] > w[0]), "{solver:?}: {apps:?}");
+        let last = apps[apps.len() - 1];
+        match solver {
+            Solver::Bccg => {
+                // Fine-grid steps come in halves; the coarse grid's in 1/64.
+                assert!(apps.windows(2).any(|w| ((w[1] - w[0]) * 2.0).fract() != 0.0), "the coarse correction was not used: {apps:?}");
+                assert_eq!(last, sol.operator_applications);
+            }
+            _ => assert!(last <= sol.operator_applications && last >= sol.operator_applications - 2.0, "{last} of {}", sol.operator_applications),
+        }
+    }
+}
+
 /// A given start is taken where bccg has no coarse start (an odd grid): its own solution
 /// converges at once; where the coarse start applies (256²) the given start is left alone.
 #[test]

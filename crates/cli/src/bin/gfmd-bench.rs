@@ -26,6 +26,11 @@ struct Args {
     /// Also time the gfmd and fire solvers (slow).
     #[arg(long)]
     all_solvers: bool,
+    /// Instead of the solvers: the time to write a fresh block of this many MiB for the first
+    /// time (the pages mapped on first touch) against writing it again, `repeat` rounds, each
+    /// block new. The solvers' first passes over their work vectors pay the first.
+    #[arg(long, value_name = "MIB")]
+    fresh_memory: Option<usize>,
     /// Grid size of the labelling benchmark (0 to skip).
     #[arg(long, default_value_t = 4096)]
     label_n: usize,
@@ -69,7 +74,7 @@ fn application_seconds(n: usize, repeat: usize) -> f64 {
 /// time beside a fresh timing of one application; the fastest solve and the median ratio are
 /// printed, since this machine's speed drifts between rounds.
 fn scaling_table(max: usize, repeat: usize, solvers: &[Solver]) -> gfmd::Result<()> {
-    gfmd_cli::outln!("n,mean_pressure,area_fraction,solver,iterations,applications,coarse_applications,point_updates,seconds,ms_per_iteration,solve_over_its_ffts");
+    gfmd_cli::outln!("n,mean_pressure,area_fraction,solver,iterations,applications,coarse_applications,point_updates,seconds,ms_per_iteration,solve_over_its_ffts,iterations_over_their_ffts,from_third_over_its_ffts");
     let mut n = 256;
     while n <= max {
         let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n / 64) as f64, normalisation: Normalisation::RmsSlope(0.031), seed: 1 };
@@ -81,25 +86,64 @@ fn scaling_table(max: usize, repeat: usize, solvers: &[Solver]) -> gfmd::Result<
             for &solver in solvers {
                 let rounds = if solver == Solver::Bccg { repeat } else { 1 };
                 let (mut best, mut ratios, mut last) = (f64::INFINITY, vec![], None);
+                let (mut loop_ratios, mut steady_ratios) = (vec![], vec![]);
                 for _ in 0..rounds {
                     let t_app = application_seconds(n, 1);
                     let t0 = Instant::now();
                     let sol = solve(&problem, &Options { solver, tol: 1e-8, ..Default::default() })?;
                     let secs = t0.elapsed().as_secs_f64();
                     ratios.push(secs / ((sol.operator_applications + sol.cascade_applications) * t_app));
+                    loop_ratios.push(iterations_over_their_ffts(&sol.history, 0, t_app));
+                    steady_ratios.push(iterations_over_their_ffts(&sol.history, 2, t_app));
                     best = best.min(secs);
                     last = Some(sol);
                 }
                 let Some(sol) = last else { continue };
                 let its = sol.iterations.max(1) as f64;
                 gfmd_cli::outln!(
-                    "{n},{load},{:.4},{},{},{},{:.1},{},{best:.3},{:.2},{:.2}",
+                    "{n},{load},{:.4},{},{},{},{:.1},{},{best:.3},{:.2},{:.2},{:.2},{:.2}",
                     sol.area_fraction, solver.name(), sol.iterations, sol.operator_applications, sol.cascade_applications,
-                    sol.point_updates, best / its * 1e3, median(&mut ratios)
+                    sol.point_updates, best / its * 1e3, median(&mut ratios), median(&mut loop_ratios), median(&mut steady_ratios)
                 );
             }
         }
         n *= 2;
+    }
+    Ok(())
+}
+
+/// The iterations' own time over the applications they made, each `t_app`, from the history
+/// (`seconds` and the running `applications`), from row `from` to the last: from the first row
+/// it leaves out the set-up (kernels, the cascade start, the first transform); from the third,
+/// also the first writes of the work vectors, which on this machine cost 2–50 µs a 4 KiB page
+/// (`gfmd-bench --fresh-memory`).
+fn iterations_over_their_ffts(history: &[gfmd::contact::HistoryRow], from: usize, t_app: f64) -> f64 {
+    match (history.get(from), history.last()) {
+        (Some(a), Some(b)) if b.applications > a.applications => (b.seconds - a.seconds) / ((b.applications - a.applications) * t_app),
+        _ => f64::NAN,
+    }
+}
+
+/// First writes of fresh memory against second ones, per 4 KiB page, on one thread.
+fn fresh_memory(mib: usize, repeat: usize) -> gfmd::Result<()> {
+    if mib == 0 {
+        return Err(gfmd::Error::input("--fresh-memory needs at least 1 MiB"));
+    }
+    let bytes = mib << 20;
+    let pages = (bytes / 4096) as f64;
+    gfmd_cli::outln!("round,mib,first_write_s,second_write_s,first_us_per_page,second_us_per_page");
+    for round in 1..=repeat {
+        // calloc's pages are mapped on the first write, not here.
+        let mut block = vec![0u8; bytes];
+        let t0 = Instant::now();
+        block.fill(1);
+        let first = t0.elapsed().as_secs_f64();
+        std::hint::black_box(&mut block);
+        let t0 = Instant::now();
+        block.fill(2);
+        let second = t0.elapsed().as_secs_f64();
+        std::hint::black_box(&block);
+        gfmd_cli::outln!("{round},{mib},{first:.3},{second:.3},{:.2},{:.2}", first / pages * 1e6, second / pages * 1e6);
     }
     Ok(())
 }
@@ -126,6 +170,9 @@ fn main() -> std::process::ExitCode {
         let a = gfmd_cli::parse::<Args>();
         if a.repeat == 0 || a.n < 8 {
             return Err(gfmd::Error::input("--repeat must be at least 1 and --n at least 8"));
+        }
+        if let Some(mib) = a.fresh_memory {
+            return fresh_memory(mib, a.repeat);
         }
         if a.table {
             let solvers: Vec<Solver> = if a.table_bccg_only { vec![Solver::Bccg] } else { vec![Solver::Bccg, Solver::Cg] };

@@ -143,7 +143,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     let (n, nx) = (h.len(), problem.grid.nx);
     let nf = n as f64;
     let mut green = elastic::green(problem.grid, problem.modulus);
-    let mut stiffness = elastic::stiffness(problem.grid, problem.modulus);
+    let mut stiffness = Stiffness::new(problem.grid, problem.modulus);
     // The coarse half of the preconditioner, where the grid divides into its blocks.
     let mut two_level = TwoLevel::new(problem.grid, problem.modulus);
     let target = problem.target_pressure();
@@ -234,6 +234,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         // this one read neither p nor hu; the residual (gap from the position that removes
         // all penetration, or the fixed one) is taken on the way.
         let node_residual = stiffness
+            .convolver(&mut green)
             .forward_rows_with(z.par_chunks_mut(nx).zip(free.par_chunks_mut(nx)), |y, (g_row, f_row), input| {
                 let (p, hu) = (&pr[y * nx..][..nx], &hr[y * nx..][..nx]);
                 // Four running maxima, so that the comparisons do not wait on each other.
@@ -256,7 +257,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             residual = f64::NAN;
         }
         iterations = it;
-        opts.record(&mut history, it, clock, residual, a.contact / nf);
+        opts.record(&mut history, it, clock, residual, a.contact / nf, applications + two_level.as_ref().map_or(0.0, |c| c.cost()));
         if !residual.is_finite() {
             break;
         }
@@ -317,11 +318,11 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         if let (Some(coarse), true) = (two_level.as_mut(), coarse_on) {
             coarse.solve();
         }
-        stiffness.convolve_columns();
+        stiffness.convolve_columns(&mut green);
         // K's inverse rows give z; over F: Σ z, Σ t_old, g·z, g·z_old (z_old mean-free on its
         // own set), g·t_old and Σ g, from which ⟨g, t⟩ of the new direction follows for any β.
         let (tr, fr) = (&t, &free);
-        let mut d = rows::<6>(stiffness.inverse_rows(&mut z, &mut z_old, |y, z_row, zo_row, kz| {
+        let mut d = rows::<6>(stiffness.convolver(&mut green).inverse_rows(&mut z, &mut z_old, |y, z_row, zo_row, kz| {
             let (f, t) = (&fr[y * nx..][..nx], &tr[y * nx..][..nx]);
             let mut s = [0.0; 6];
             for x in 0..nx {
@@ -478,6 +479,40 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     sol.point_updates = point_updates;
     sol.fail_on(stalled);
     Ok(sol)
+}
+
+/// K = E'|q|/2, the preconditioner. On a periodic grid it goes through G's own transforms,
+/// spectrum and kernel, as K̃ = G̃ · (E'²/4)(q_x² + q_y²): G's spectrum is free while K is
+/// applied, and a second convolver would hold 12 B a node more (0.2 GB at 4096², which this
+/// machine takes 2–50 µs a page to map afresh). A free boundary's G is zero-padded, so there K
+/// keeps a periodic convolver of its own.
+enum Stiffness {
+    ThroughGreen(crate::fft::SeparableFactor),
+    Own(crate::fft::Convolver),
+}
+
+impl Stiffness {
+    fn new(grid: elastic::Grid, modulus: f64) -> Stiffness {
+        match grid.periodic {
+            true => Stiffness::ThroughGreen(elastic::stiffness_over_green(grid, modulus)),
+            false => Stiffness::Own(elastic::stiffness(grid, modulus)),
+        }
+    }
+
+    /// The convolver whose row transforms K's rows go through.
+    fn convolver<'a>(&'a mut self, green: &'a mut crate::fft::Convolver) -> &'a mut crate::fft::Convolver {
+        match self {
+            Stiffness::ThroughGreen(_) => green,
+            Stiffness::Own(k) => k,
+        }
+    }
+
+    fn convolve_columns(&mut self, green: &mut crate::fft::Convolver) {
+        match self {
+            Stiffness::ThroughGreen(factor) => green.convolve_columns_reweighed(factor),
+            Stiffness::Own(k) => k.convolve_columns(),
+        };
+    }
 }
 
 /// The nodes a step p − τt would take below zero: how many, the first `POINTS` of them with the

@@ -56,7 +56,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             .map(|(p, (u, h))| ((p / scales.pressure).min((u - h) / scales.length).abs(), (*u <= *h && *p > 0.0) as usize))
             .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
         let area = touching as f64 / n as f64;
-        opts.record(&mut history, it, clock, residual, area);
+        opts.record(&mut history, it, clock, residual, area, applications as f64);
         best_residual = best_residual.min(residual);
         if residual <= 0.5 * mark {
             (mark, mark_it) = (residual, it);

@@ -100,6 +100,10 @@ pub struct HistoryRow {
     pub seconds: f64,
     pub residual: f64,
     pub area_fraction: f64,
+    /// Green's function applications (forward + inverse transform pairs, fine-grid equivalents)
+    /// the solve has made so far, a cascade start's before the first row not counted: with
+    /// `seconds`, what each iteration costs against the transforms it makes.
+    pub applications: f64,
 }
 
 #[derive(Clone, Debug)]
@@ -131,8 +135,8 @@ pub struct Solution {
 
 impl Options<'_> {
     /// Log one iteration: a history row and the progress callback.
-    pub(crate) fn record(&self, history: &mut Vec<HistoryRow>, iteration: usize, clock: Instant, residual: f64, area_fraction: f64) {
-        history.push(HistoryRow { iteration, seconds: clock.elapsed().as_secs_f64(), residual, area_fraction });
+    pub(crate) fn record(&self, history: &mut Vec<HistoryRow>, iteration: usize, clock: Instant, residual: f64, area_fraction: f64, applications: f64) {
+        history.push(HistoryRow { iteration, seconds: clock.elapsed().as_secs_f64(), residual, area_fraction, applications });
         if let Some(cb) = self.progress {
             cb(iteration, residual);
         }

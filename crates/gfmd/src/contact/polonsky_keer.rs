@@ -30,7 +30,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         let dir = cg.direction();
         residual = dir.residual;
         iterations = it;
-        opts.record(&mut history, it, clock, residual, dir.contact / cg.nodes());
+        opts.record(&mut history, it, clock, residual, dir.contact / cg.nodes(), cg.applications as f64);
         if !residual.is_finite() {
             break;
         }
