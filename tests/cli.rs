@@ -486,12 +486,15 @@ fn hostile_sizes_are_refused_before_allocating() {
         ("cluster-stats", vec![labels.display().to_string(), p.display().to_string(), "--bins".into(), "4000000000".into(), "--pressure-dist".into(), d.join("pd.csv").display().to_string()]),
         ("gfmd-bench", vec!["--n".into(), "0".into()]),
         ("gfmd-bench", vec!["--repeat".into(), "0".into()]),
+        ("gfmd-bench", vec!["--fresh-memory".into(), "0".into()]),
+        ("gfmd-bench", vec!["--fresh-memory".into(), "100000000".into()]),
+        ("gfmd-bench", vec!["--fresh-memory".into(), "18446744073709551615".into()]),
     ];
     for (t, args) in cases {
         let o = run(tool(t).args(&args));
         assert_refused(&o, 2);
         let err = String::from_utf8_lossy(&o.stderr);
-        if args.iter().any(|a| a == "65536" || a == "1000000" || a == "1048576") {
+        if args.iter().any(|a| a == "65536" || a == "1000000" || a == "1048576" || a == "100000000") {
             assert!(err.contains("of memory"), "{t} {args:?}: {err}");
         }
     }

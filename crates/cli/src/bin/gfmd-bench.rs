@@ -126,10 +126,10 @@ fn iterations_over_their_ffts(history: &[gfmd::contact::HistoryRow], from: usize
 
 /// First writes of fresh memory against second ones, per 4 KiB page, on one thread.
 fn fresh_memory(mib: usize, repeat: usize) -> gfmd::Result<()> {
-    if mib == 0 {
-        return Err(gfmd::Error::input("--fresh-memory needs at least 1 MiB"));
-    }
-    let bytes = mib << 20;
+    let Some(bytes) = mib.checked_mul(1 << 20).filter(|_| mib > 0) else {
+        return Err(gfmd::Error::input("--fresh-memory needs at least 1 MiB, and a size that can be addressed"));
+    };
+    gfmd::memory::require(bytes as f64, &format!("--fresh-memory {mib}"))?;
     let pages = (bytes / 4096) as f64;
     gfmd_cli::outln!("round,mib,first_write_s,second_write_s,first_us_per_page,second_us_per_page");
     for round in 1..=repeat {

@@ -67,7 +67,8 @@ struct Args {
     /// Boundary [default: the sidecar's `periodic`, else periodic]. free: zero padding to 2N.
     #[arg(long, value_enum)]
     boundary: Option<BoundaryArg>,
-    /// One CSV row per iteration: iteration, seconds, residual, area_fraction.
+    /// One CSV row per iteration: iteration, seconds, residual, area_fraction, applications (Green's
+    /// function applications so far, fine-grid equivalents).
     #[arg(long)]
     history: Option<PathBuf>,
     /// Extra fields to write, comma separated: displacement (sheet position), gap.
