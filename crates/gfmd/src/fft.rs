@@ -311,23 +311,21 @@ impl Convolver {
     /// transform grid; with zero padding f vanishes where the kept output ends, so the sum is
     /// the same).
     pub fn convolve_columns(&mut self) -> f64 {
-        let (fft, kernel_t) = (&self.fft, &self.kernel_t);
-        fft.column_blocks(&mut self.spec, &|buf, c0, width, scratch| {
-            fft.col_fwd.process_with_scratch(buf, scratch);
-            let energy = weigh_columns(fft, kernel_t, buf, c0, width, Weight::Kernel);
-            fft.col_inv.process_with_scratch(buf, scratch);
-            energy
-        })
+        self.convolve_columns_by(Weight::Kernel)
     }
 
     /// `convolve_columns` with the kernel K · `factor` instead of K (the factor's tables must
     /// span this convolver's transform grid).
     pub fn convolve_columns_reweighed(&mut self, factor: &SeparableFactor) -> f64 {
+        assert!(factor.by_column.len() >= self.fft.nkx && factor.by_row.len() >= self.fft.ny);
+        self.convolve_columns_by(Weight::Reweighed(factor))
+    }
+
+    fn convolve_columns_by(&mut self, weight: Weight) -> f64 {
         let (fft, kernel_t) = (&self.fft, &self.kernel_t);
-        assert!(factor.by_column.len() >= fft.nkx && factor.by_row.len() >= fft.ny);
         fft.column_blocks(&mut self.spec, &|buf, c0, width, scratch| {
             fft.col_fwd.process_with_scratch(buf, scratch);
-            let energy = weigh_columns(fft, kernel_t, buf, c0, width, Weight::Reweighed(factor));
+            let energy = weigh_columns(fft, kernel_t, buf, c0, width, weight);
             fft.col_inv.process_with_scratch(buf, scratch);
             energy
         })

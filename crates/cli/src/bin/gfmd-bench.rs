@@ -115,7 +115,7 @@ fn scaling_table(max: usize, repeat: usize, solvers: &[Solver]) -> gfmd::Result<
 /// The iterations' own time over the applications they made, each `t_app`, from the history
 /// (`seconds` and the running `applications`), from row `from` to the last: from the first row
 /// it leaves out the set-up (kernels, the cascade start, the first transform); from the third,
-/// also the first writes of the work vectors, which on this machine cost 2–50 µs a 4 KiB page
+/// also the first writes of the work vectors, which on this machine cost 1.5–50 µs a 4 KiB page
 /// (`gfmd-bench --fresh-memory`).
 fn iterations_over_their_ffts(history: &[gfmd::contact::HistoryRow], from: usize, t_app: f64) -> f64 {
     match (history.get(from), history.last()) {

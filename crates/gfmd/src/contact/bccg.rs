@@ -484,7 +484,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
 /// K = E'|q|/2, the preconditioner. On a periodic grid it goes through G's own transforms,
 /// spectrum and kernel, as K̃ = G̃ · (E'²/4)(q_x² + q_y²): G's spectrum is free while K is
 /// applied, and a second convolver would hold 12 B a node more (0.2 GB at 4096², which this
-/// machine takes 2–50 µs a page to map afresh). A free boundary's G is zero-padded, so there K
+/// machine takes 1.5–50 µs a page to map afresh). A free boundary's G is zero-padded, so there K
 /// keeps a periodic convolver of its own.
 enum Stiffness {
     ThroughGreen(crate::fft::SeparableFactor),
