@@ -268,19 +268,30 @@ fn block_compliances_are_the_green_function_summed_over_blocks() {
     }
 }
 
-/// cg and bccg add their sums in row order: the same pressure, bit for bit, on 1 and 2 threads.
+/// cg and bccg add their sums in row order: the same pressure, bit for bit, on 1 and 2 threads;
+/// and so are the numbers reported from it (the mean pressure, the residual recomputed from the
+/// pressure), on a grid large enough (512²) that the threads split the sums differently.
 #[test]
 fn cg_does_not_depend_on_the_thread_count() {
-    let (n, g) = (128, grid(128, 128));
-    let h = rough(n, 3);
-    for solver in [Solver::Cg, Solver::Bccg] {
-        let solve_on = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            pool.install(|| run(&h, g, 2.0, Control::Pressure(0.01), solver, 1e-9))
-        };
-        let (one, two) = (solve_on(1), solve_on(2));
-        assert_eq!(one.iterations, two.iterations, "{}", solver.name());
-        assert!(one.pressure == two.pressure, "{}: pressures differ between 1 and 2 threads", solver.name());
+    for (n, solvers) in [(128, vec![Solver::Cg, Solver::Bccg]), (512, vec![Solver::Bccg])] {
+        let g = grid(n, n);
+        let h = rough(n, 3);
+        for solver in solvers {
+            let problem = Problem { heights: &h, grid: g, modulus: 2.0, control: Control::Pressure(0.01) };
+            let solve_on = |threads: usize| {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                pool.install(|| {
+                    let sol = run(&h, g, 2.0, Control::Pressure(0.01), solver, 1e-9);
+                    let recomputed = evaluate(&problem, &sol.pressure).residual;
+                    (sol, recomputed)
+                })
+            };
+            let ((one, r1), (two, r2)) = (solve_on(1), solve_on(2));
+            assert_eq!(one.iterations, two.iterations, "{}", solver.name());
+            assert!(one.pressure == two.pressure, "{}: pressures differ between 1 and 2 threads", solver.name());
+            assert_eq!(one.mean_pressure.to_bits(), two.mean_pressure.to_bits(), "{}: mean pressure", solver.name());
+            assert_eq!(r1.to_bits(), r2.to_bits(), "{}: recomputed residual {r1:e} vs {r2:e}", solver.name());
+        }
     }
 }
 

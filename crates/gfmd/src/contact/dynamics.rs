@@ -161,7 +161,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
 fn clean_pressure(p: &[f64], u: &[f64], h: &[f64], p_mean: f64) -> Vec<f64> {
     let mut out: Vec<f64> =
         p.par_iter().zip(u.par_iter().zip(h.par_iter())).map(|(p, (u, h))| if u <= h { p.max(0.0) } else { 0.0 }).collect();
-    let total: f64 = out.par_iter().sum();
+    let total = super::ordered_sum(&out);
     let n = out.len() as f64;
     if total > 0.0 {
         let s = p_mean * n / total;

@@ -150,10 +150,23 @@ pub struct Scales {
     pub length: f64,
 }
 
+/// Σ values, added in chunks of fixed length and the chunks in order, so that the sum (and
+/// every number reported from it) is the same on any number of threads; rayon's `sum` splits
+/// where the threads steal, which moved the last digits of summary.csv between runs.
+pub(crate) fn ordered_sum(values: &[f64]) -> f64 {
+    ordered_sum_of(values, |v| v)
+}
+
+/// Σ f(v) over values, added as `ordered_sum` adds.
+pub(crate) fn ordered_sum_of(values: &[f64], f: impl Fn(f64) -> f64 + Sync) -> f64 {
+    let chunks: Vec<f64> = values.par_chunks(4096).map(|c| c.iter().map(|v| f(*v)).sum::<f64>()).collect();
+    chunks.iter().sum()
+}
+
 pub(crate) fn rms(values: &[f64]) -> f64 {
     let n = values.len() as f64;
-    let mean = values.par_iter().sum::<f64>() / n;
-    (values.par_iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n).sqrt()
+    let mean = ordered_sum(values) / n;
+    (ordered_sum_of(values, |v| (v - mean) * (v - mean)) / n).sqrt()
 }
 
 pub(crate) fn max_of(values: &[f64]) -> f64 {
@@ -254,7 +267,7 @@ impl Problem<'_> {
     /// The approach at which a periodic sheet, whose displacement has zero mean, reaches the
     /// mean height: max(h) − mean(h).
     pub fn full_contact_approach(&self) -> f64 {
-        max_of(self.heights) - self.heights.par_iter().sum::<f64>() / self.heights.len() as f64
+        max_of(self.heights) - ordered_sum(self.heights) / self.heights.len() as f64
     }
 
     /// The sheet's rigid position in displacement control: max(h) − d.
@@ -283,7 +296,7 @@ pub fn natural_residual(p: &[f64], g: &[f64], s: Scales) -> f64 {
 
 fn load_error(p: &[f64], target: Option<f64>) -> f64 {
     match target {
-        Some(t) => (p.par_iter().sum::<f64>() / p.len() as f64 / t - 1.0).abs(),
+        Some(t) => (ordered_sum(p) / p.len() as f64 / t - 1.0).abs(),
         None => 0.0,
     }
 }
@@ -310,7 +323,7 @@ pub(crate) fn evaluate_with(problem: &Problem, pressure: &[f64], green: &mut Con
     let c = rigid_position(problem, h, &sheet);
     sheet.par_iter_mut().for_each(|z| *z += c);
     let gap: Vec<f64> = sheet.par_iter().zip(h.par_iter()).map(|(z, h)| z - h).collect();
-    let mean_p = pressure.par_iter().sum::<f64>() / pressure.len() as f64;
+    let mean_p = ordered_sum(pressure) / pressure.len() as f64;
     let s = problem.scales(mean_p);
     let residual = natural_residual(pressure, &gap, s).max(load_error(pressure, problem.target_pressure()));
     Evaluation { residual, sheet, gap, rigid_position: c }
@@ -379,7 +392,7 @@ pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
 pub(crate) fn finish(pressure: Vec<f64>, residual: f64, iterations: usize, history: Vec<HistoryRow>, tol: f64) -> Solution {
     let n = pressure.len();
     let contact_nodes = pressure.par_iter().filter(|p| **p > 0.0).count();
-    let mean_pressure = pressure.par_iter().sum::<f64>() / n as f64;
+    let mean_pressure = ordered_sum(&pressure) / n as f64;
     Solution {
         pressure,
         mean_pressure,
