@@ -392,7 +392,6 @@ pub fn write_labels(path: &Path, labels: &Array2<u32>, meta: &Sidecar) -> Result
     commit.finish()
 }
 
-/// Write CSV text atomically.
 /// A table as CSV text, through `csv::Writer`: the header from the row type's field names (one
 /// definition for both), `None` fields left empty, text quoted where it has to be.
 pub fn csv_table<T: serde::Serialize>(rows: &[T]) -> Result<String> {
@@ -404,6 +403,7 @@ pub fn csv_table<T: serde::Serialize>(rows: &[T]) -> Result<String> {
     String::from_utf8(bytes).map_err(|e| Error::Failed(format!("CSV table is not UTF-8: {e}")))
 }
 
+/// Write text atomically.
 pub fn write_text(path: &Path, text: &str) -> Result<()> {
     atomic_write(path, |w| w.write_all(text.as_bytes()).map_err(|e| Error::io("cannot write", path, e)))
 }

@@ -124,6 +124,17 @@ fn iterations_over_their_ffts(history: &[gfmd::contact::HistoryRow], from: usize
     }
 }
 
+/// One round of `--fresh-memory`.
+#[derive(serde::Serialize)]
+struct FreshMemoryRound {
+    round: usize,
+    mib: usize,
+    first_write_s: f64,
+    second_write_s: f64,
+    first_us_per_page: f64,
+    second_us_per_page: f64,
+}
+
 /// First writes of fresh memory against second ones, per 4 KiB page, on one thread.
 fn fresh_memory(mib: usize, repeat: usize) -> gfmd::Result<()> {
     let Some(bytes) = mib.checked_mul(1 << 20).filter(|_| mib > 0) else {
@@ -131,7 +142,7 @@ fn fresh_memory(mib: usize, repeat: usize) -> gfmd::Result<()> {
     };
     gfmd::memory::require(bytes as f64, &format!("--fresh-memory {mib}"))?;
     let pages = (bytes / 4096) as f64;
-    gfmd_cli::outln!("round,mib,first_write_s,second_write_s,first_us_per_page,second_us_per_page");
+    let mut rounds = Vec::with_capacity(repeat);
     for round in 1..=repeat {
         // calloc's pages are mapped on the first write, not here.
         let mut block = vec![0u8; bytes];
@@ -143,8 +154,16 @@ fn fresh_memory(mib: usize, repeat: usize) -> gfmd::Result<()> {
         block.fill(2);
         let second = t0.elapsed().as_secs_f64();
         std::hint::black_box(&block);
-        gfmd_cli::outln!("{round},{mib},{first:.3},{second:.3},{:.2},{:.2}", first / pages * 1e6, second / pages * 1e6);
+        rounds.push(FreshMemoryRound {
+            round,
+            mib,
+            first_write_s: first,
+            second_write_s: second,
+            first_us_per_page: first / pages * 1e6,
+            second_us_per_page: second / pages * 1e6,
+        });
     }
+    gfmd_cli::print_bytes(gfmd::field::csv_table(&rounds)?.as_bytes())?;
     Ok(())
 }
 
