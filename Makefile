@@ -396,6 +396,7 @@ BENCH_MAX ?= 2048
 bench: $(TOOLS)
 	$(BIN)/gfmd-bench --table --table-max $(BENCH_MAX)
 	$(BIN)/gfmd-bench --n 1024 --all-solvers --label-n 4096
+	$(BIN)/gfmd-bench --parts 2048 --repeat 3
 	$(BIN)/gfmd-bench --fresh-memory 512 --repeat 3
 
 clean:

@@ -489,12 +489,15 @@ fn hostile_sizes_are_refused_before_allocating() {
         ("gfmd-bench", vec!["--fresh-memory".into(), "0".into()]),
         ("gfmd-bench", vec!["--fresh-memory".into(), "100000000".into()]),
         ("gfmd-bench", vec!["--fresh-memory".into(), "18446744073709551615".into()]),
+        ("gfmd-bench", vec!["--parts".into(), "0".into()]),
+        ("gfmd-bench", vec!["--parts".into(), "4294967296".into()]),
+        ("gfmd-bench", vec!["--parts".into(), "100000".into()]),
     ];
     for (t, args) in cases {
         let o = run(tool(t).args(&args));
         assert_refused(&o, 2);
         let err = String::from_utf8_lossy(&o.stderr);
-        if args.iter().any(|a| a == "65536" || a == "1000000" || a == "1048576" || a == "100000000") {
+        if args.iter().any(|a| a == "65536" || a == "1000000" || a == "1048576" || a == "100000000" || a == "100000") {
             assert!(err.contains("of memory"), "{t} {args:?}: {err}");
         }
     }

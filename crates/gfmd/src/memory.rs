@@ -38,3 +38,14 @@ pub fn require(bytes: f64, what: &str) -> Result<()> {
 pub fn nodes(nx: usize, ny: usize) -> Result<usize> {
     nx.checked_mul(ny).ok_or_else(|| Error::input(format!("a {nx}x{ny} grid has more nodes than this machine can count")))
 }
+
+/// n zeros, written rather than only allocated, for a vector that is read before it is first
+/// written. A zeroed allocation leaves its pages unmapped; a read maps the shared zero page,
+/// and the first write must then replace it: a second fault, and a TLB flush on every core the
+/// process runs on. Writing first maps each page once (in parallel, as the solvers' passes do).
+pub fn written_zeros(n: usize) -> Vec<f64> {
+    use rayon::prelude::*;
+    let mut v = Vec::with_capacity(n);
+    v.par_extend(rayon::iter::repeat_n(0.0, n));
+    v
+}

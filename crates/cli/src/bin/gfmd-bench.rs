@@ -31,6 +31,11 @@ struct Args {
     /// block new. The solvers' first passes over their work vectors pay the first.
     #[arg(long, value_name = "MIB")]
     fresh_memory: Option<usize>,
+    /// Instead of the solvers: the parts of one application on an N² grid, each against the
+    /// whole (row transforms forward and inverse, the column pass with the kernel, and that
+    /// pass split in two as bccg does where it needs tᵀGt before it knows whether it wants G·t).
+    #[arg(long, value_name = "N")]
+    parts: Option<usize>,
     /// Grid size of the labelling benchmark (0 to skip).
     #[arg(long, default_value_t = 4096)]
     label_n: usize,
@@ -167,6 +172,58 @@ fn fresh_memory(mib: usize, repeat: usize) -> gfmd::Result<()> {
     Ok(())
 }
 
+/// One round of `--parts`: milliseconds of each part of an application.
+#[derive(serde::Serialize)]
+struct ApplicationParts {
+    round: usize,
+    n: usize,
+    application_ms: f64,
+    forward_rows_ms: f64,
+    columns_ms: f64,
+    columns_split_ms: f64,
+    inverse_rows_ms: f64,
+    split_over_columns: f64,
+}
+
+/// The parts of one Green's function application, each the mean of 10, `repeat` rounds.
+fn application_parts(n: usize, repeat: usize) -> gfmd::Result<()> {
+    if n < 8 {
+        return Err(gfmd::Error::input("--parts needs a grid of at least 8"));
+    }
+    let nodes = gfmd::memory::nodes(n, n)?;
+    gfmd::memory::require(nodes as f64 * 56.0, &format!("--parts {n}"))?;
+    let mut green = elastic::green(Grid::lattice(n, n), 8.0 / 3.0);
+    let input: Vec<f64> = (0..nodes).map(|i| (i as f64 * 0.37).sin()).collect();
+    let (mut out, mut aux) = (vec![0.0; nodes], vec![0.0; nodes]);
+    green.apply(&input, &mut out);
+    let ms = |f: &mut dyn FnMut()| {
+        let t0 = Instant::now();
+        for _ in 0..10 {
+            f();
+        }
+        t0.elapsed().as_secs_f64() / 10.0 * 1e3
+    };
+    let mut rounds = Vec::with_capacity(repeat);
+    for round in 1..=repeat {
+        let application_ms = ms(&mut || green.apply(&input, &mut out));
+        let forward_rows_ms = ms(&mut || {
+            green.forward_rows(&mut aux, |y, _, row| row.copy_from_slice(&input[y * n..][..n]));
+        });
+        let columns_ms = ms(&mut || {
+            green.convolve_columns();
+        });
+        let columns_split_ms = ms(&mut || {
+            green.forward_columns_energy();
+            green.finish_columns();
+        });
+        let inverse_rows_ms = ms(&mut || green.inverse_into(&mut out));
+        let split_over_columns = columns_split_ms / columns_ms;
+        rounds.push(ApplicationParts { round, n, application_ms, forward_rows_ms, columns_ms, columns_split_ms, inverse_rows_ms, split_over_columns });
+    }
+    gfmd_cli::print_bytes(gfmd::field::csv_table(&rounds)?.as_bytes())?;
+    Ok(())
+}
+
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -192,6 +249,9 @@ fn main() -> std::process::ExitCode {
         }
         if let Some(mib) = a.fresh_memory {
             return fresh_memory(mib, a.repeat);
+        }
+        if let Some(n) = a.parts {
+            return application_parts(n, a.repeat);
         }
         if a.table {
             let solvers: Vec<Solver> = if a.table_bccg_only { vec![Solver::Bccg] } else { vec![Solver::Bccg, Solver::Cg] };

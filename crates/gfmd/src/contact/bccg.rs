@@ -16,14 +16,15 @@
 //!   blocks whose free nodes held over the last step where it is patches);
 //! - β by Polak–Ribière, clipped at zero; direction t = z + β χ_F t_old, mean-free on F, reset to
 //!   z where it is not a descent direction;
-//! - step τ = ⟨g, t⟩_F / tᵀGt, tᵀGt taken from the spectrum of t before G·t is finished;
+//! - step τ = ⟨g, t⟩_F / tᵀGt, tᵀGt taken from the spectrum of t (in the column pass that
+//!   finishes G·t where the last step clipped few nodes, before G·t is finished otherwise);
 //!   p ← max(0, p − τ t); the displacement follows the step linearly when nothing was clipped,
 //!   plus the point responses of up to 8 clipped nodes, and is made from the clipped p (G·t
-//!   left unfinished) when more were clipped;
+//!   unused) when more were clipped;
 //! - in load control p and u are rescaled to the target load.
 //!
 //! Two operator applications an iteration (K·g and G·t), two and a half when many nodes were
-//! clipped. The streaming work is done inside the transforms' row passes (the gap on F as K's
+//! clipped (two and three quarters when G·t had been finished in vain). The streaming work is done inside the transforms' row passes (the gap on F as K's
 //! forward rows read it, the sums over F as its inverse rows appear, the direction as G's
 //! forward rows read it, the step as G·t appears), and only the first of them reads the
 //! pressure and the sheet: it leaves the gap on F and the free set (one byte a node) to the
@@ -321,22 +322,28 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         stiffness.convolve_columns(&mut green);
         // K's inverse rows give z; over F: Σ z, Σ t_old, g·z, g·z_old (z_old mean-free on its
         // own set), g·t_old and Σ g, from which ⟨g, t⟩ of the new direction follows for any β.
-        let (tr, fr) = (&t, &free);
-        let mut d = rows::<6>(stiffness.convolver(&mut green).inverse_rows(&mut z, &mut z_old, |y, z_row, zo_row, kz| {
-            let (f, t) = (&fr[y * nx..][..nx], &tr[y * nx..][..nx]);
+        // Without an old direction (β = 0) the sums of t_old and z_old are not wanted, and not
+        // reading them matters: in the first iteration their pages are still unmapped, and a
+        // read maps the shared zero page, which the first write must then replace (a second
+        // fault and a TLB flush on every core: 6 % of a 2048² run's samples, in `do_wp_page`).
+        let (tr, zr, fr, old) = (&t, &z_old, &free, have_old);
+        let mut d = rows::<6>(stiffness.convolver(&mut green).inverse_rows_with(z.par_chunks_mut(nx), |y, z_row, kz| {
+            let (f, t, zo) = (&fr[y * nx..][..nx], &tr[y * nx..][..nx], &zr[y * nx..][..nx]);
             let mut s = [0.0; 6];
             for x in 0..nx {
                 if f[x] != 0 {
                     let g = z_row[x];
                     z_row[x] = kz[x];
                     s[0] += kz[x];
-                    s[1] += t[x];
                     s[2] += g * kz[x];
-                    if zo_row[x] != 0.0 {
-                        s[3] += g * (zo_row[x] - mz_old);
-                    }
-                    s[4] += g * t[x];
                     s[5] += g;
+                    if old {
+                        s[1] += t[x];
+                        if zo[x] != 0.0 {
+                            s[3] += g * (zo[x] - mz_old);
+                        }
+                        s[4] += g * t[x];
+                    }
                 } else {
                     z_row[x] = 0.0;
                 }
@@ -372,15 +379,26 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
                     }
                 }
             }
+            // With β = 0, t_old is not read (see the sums above: its pages may be unmapped).
             for x in 0..nx {
-                t_row[x] = if f[x] != 0 { z[x] - mz + beta * (t_row[x] - mt) } else { 0.0 };
+                t_row[x] = match (f[x] != 0, beta != 0.0) {
+                    (true, true) => z[x] - mz + beta * (t_row[x] - mt),
+                    (true, false) => z[x] - mz,
+                    (false, _) => 0.0,
+                };
                 input[x] = t_row[x];
             }
         });
         std::mem::swap(&mut z, &mut z_old);
         (mz_old, gz_old, have_old) = (mz, gz, true);
-        // tᵀGt from the spectrum of t; whether G·t itself is wanted depends on the step.
-        let tgt = green.forward_columns_energy();
+        // tᵀGt from the spectrum of t. Whether G·t itself is wanted depends on the step; where
+        // the last step clipped few nodes this one likely will too, and G·t is finished in the
+        // same column pass (a second pass over the spectrum costs a quarter of an application:
+        // 17.1 against 11.2 ms at 2048², `gfmd-bench --parts 2048`); where that guess fails, its
+        // inverse column transforms are wasted and counted.
+        let finished = last_clipped <= Clip::POINTS;
+        let tgt = if finished { green.convolve_columns() } else { green.forward_columns_energy() };
+        let wasted = if finished { 0.75 } else { 0.5 };
         let tau = if tgt > 0.0 && (gt / tgt).is_finite() { gt / tgt } else { 0.0 };
         c_prev = c;
         let clip = Clip::scan(&p, &t, tau, nx);
@@ -398,7 +416,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             let pm = target.unwrap_or(0.0);
             p.par_iter_mut().for_each(|p| *p = pm);
             over_sheet(&mut green, &p, h, &mut hu);
-            applications += 1.5;
+            applications += 1.0 + wasted;
             (u_exact, have_old) = (true, false);
         } else if clip.count > Clip::POINTS {
             // Many nodes leave the free set: G·t would not give the displacement of the
@@ -424,7 +442,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
                 })
                 .into_iter()
                 .fold(RowSums::default(), RowSums::merge);
-            applications += 1.5;
+            applications += 1.0 + wasted;
             sums = Some(next);
             u_exact = true;
         } else {
@@ -432,7 +450,9 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             // hu ← s·hu + sτ G·t + (1 − s) h (h read only where s ≠ 1), and the free-set sums
             // of the result for the next iteration; the few clipped nodes then add the point
             // responses of the pressure they were given back.
-            green.finish_columns();
+            if !finished {
+                green.finish_columns();
+            }
             let tr = &t;
             let next = green
                 .inverse_rows(&mut p, &mut hu, |y, p_row, hu_row, gt_row| {

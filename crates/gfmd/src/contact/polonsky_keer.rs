@@ -126,7 +126,7 @@ impl<'a> PolonskyKeer<'a> {
             fixed_position,
             p: Vec::new(),
             gap: vec![0.0; n],
-            t: vec![0.0; n],
+            t: crate::memory::written_zeros(n),
             gap_state: Gap::Stale,
             sums: None,
             conjugate_to: None,
