@@ -24,11 +24,11 @@
 //! - in load control p and u are rescaled to the target load.
 //!
 //! Two operator applications an iteration (K·g and G·t), two and a half when many nodes were
-//! clipped (two and three quarters when G·t had been finished in vain). The streaming work is done inside the transforms' row passes (the gap on F as K's
-//! forward rows read it, the sums over F as its inverse rows appear, the direction as G's
-//! forward rows read it, the step as G·t appears), and only the first of them reads the
-//! pressure and the sheet: it leaves the gap on F and the free set (one byte a node) to the
-//! others. Besides them, one pass finds the nodes the step clips. Sums go in row order, so the
+//! clipped (two and three quarters when G·t had been finished in vain). The streaming work is
+//! done inside the transforms' row passes (the gap on F as K's forward rows read it, the sums
+//! over F as its inverse rows appear, the direction as G's forward rows read it, the step as
+//! G·t appears), and only the first of them reads the pressure and the sheet: it leaves the gap
+//! on F and the free set (one byte a node) to the others. Besides them, one pass finds the nodes the step clips. Sums go in row order, so the
 //! result does not depend on the thread count.
 
 use super::two_level::{Fragmentation, TwoLevel, B};
