@@ -28,8 +28,9 @@
 //! done inside the transforms' row passes (the gap on F as K's forward rows read it, the sums
 //! over F as its inverse rows appear, the direction as G's forward rows read it, the step as
 //! G·t appears), and only the first of them reads the pressure and the sheet: it leaves the gap
-//! on F and the free set (one byte a node) to the others. Besides them, one pass finds the nodes the step clips. Sums go in row order, so the
-//! result does not depend on the thread count.
+//! on F and the free set (one byte a node) to the others. Besides them, one pass finds the
+//! nodes the step clips. Sums go in row order, so the result does not depend on the thread
+//! count.
 
 use super::two_level::{Fragmentation, TwoLevel, B};
 use super::{finish, Options, Problem, Scales, Solution};
