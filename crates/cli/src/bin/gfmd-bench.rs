@@ -61,15 +61,7 @@ fn application_seconds(n: usize, repeat: usize) -> f64 {
     let input: Vec<f64> = (0..n * n).map(|i| (i as f64 * 0.37).sin()).collect();
     let mut out = vec![0.0; n * n];
     green.apply(&input, &mut out);
-    (0..repeat.max(1))
-        .map(|_| {
-            let t0 = Instant::now();
-            for _ in 0..5 {
-                green.apply(&input, &mut out);
-            }
-            t0.elapsed().as_secs_f64() / 5.0
-        })
-        .fold(f64::INFINITY, f64::min)
+    (0..repeat.max(1)).map(|_| mean_seconds(5, &mut || green.apply(&input, &mut out))).fold(f64::INFINITY, f64::min)
 }
 
 /// Operator applications (each a forward and an inverse FFT; cg's point-response updates, a
@@ -196,13 +188,7 @@ fn application_parts(n: usize, repeat: usize) -> gfmd::Result<()> {
     let input: Vec<f64> = (0..nodes).map(|i| (i as f64 * 0.37).sin()).collect();
     let (mut out, mut aux) = (vec![0.0; nodes], vec![0.0; nodes]);
     green.apply(&input, &mut out);
-    let ms = |f: &mut dyn FnMut()| {
-        let t0 = Instant::now();
-        for _ in 0..10 {
-            f();
-        }
-        t0.elapsed().as_secs_f64() / 10.0 * 1e3
-    };
+    let ms = |f: &mut dyn FnMut()| mean_seconds(10, f) * 1e3;
     let mut rounds = Vec::with_capacity(repeat);
     for round in 1..=repeat {
         let application_ms = ms(&mut || green.apply(&input, &mut out));
@@ -222,6 +208,15 @@ fn application_parts(n: usize, repeat: usize) -> gfmd::Result<()> {
     }
     gfmd_cli::print_bytes(gfmd::field::csv_table(&rounds)?.as_bytes())?;
     Ok(())
+}
+
+/// The mean time of `reps` calls of `f`, in seconds.
+fn mean_seconds(reps: usize, f: &mut dyn FnMut()) -> f64 {
+    let t0 = Instant::now();
+    for _ in 0..reps {
+        f();
+    }
+    t0.elapsed().as_secs_f64() / reps as f64
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -266,14 +261,7 @@ fn main() -> std::process::ExitCode {
         let input: Vec<f64> = (0..n * n).map(|i| (i as f64 * 0.37).sin()).collect();
         let mut out = vec![0.0; n * n];
         green.apply(&input, &mut out);
-        let mut time_application = || {
-            let reps = 10;
-            let t0 = Instant::now();
-            for _ in 0..reps {
-                green.apply(&input, &mut out);
-            }
-            t0.elapsed().as_secs_f64() / reps as f64
-        };
+        let mut time_application = || mean_seconds(10, &mut || green.apply(&input, &mut out));
         let t_conv = (0..a.repeat).map(|_| time_application()).fold(f64::INFINITY, f64::min);
         gfmd_cli::outln!("green_apply n={n}: {:.3} ms (one r2c+c2c forward and c2c+c2r inverse)", t_conv * 1e3);
 
