@@ -27,10 +27,10 @@
 //! clipped (two and three quarters when G·t had been finished in vain). The streaming work is
 //! done inside the transforms' row passes (the gap on F as K's forward rows read it, the sums
 //! over F as its inverse rows appear, the direction as G's forward rows read it, the step as
-//! G·t appears), and only the first of them reads the pressure and the sheet: it leaves the gap
-//! on F and the free set (one byte a node) to the others. Besides them, one pass finds the
-//! nodes the step clips. Sums go in row order, so the result does not depend on the thread
-//! count.
+//! G·t appears). Of those before the step, only the first reads the pressure: it leaves the
+//! free set (one byte a node) to the others, which make the gap on F again from the sheet.
+//! Besides them, one pass finds the nodes the step clips. Sums go in row order, so the result
+//! does not depend on the thread count.
 
 use super::two_level::{Fragmentation, TwoLevel, B};
 use super::{finish, Options, Problem, Scales, Solution};
@@ -231,13 +231,14 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         let c_res = fixed_position.unwrap_or(a.max_hu);
         let (pr, hr) = (&p, &hu);
         let (inv_p, inv_l) = (1.0 / s.pressure, 1.0 / s.length);
-        // K's forward rows read χ_F g as it is made, which also goes to z (read back when K's
-        // inverse rows overwrite it) with the free set F to `free`, so that the passes after
-        // this one read neither p nor hu; the residual (gap from the position that removes
-        // all penetration, or the fixed one) is taken on the way.
+        // K's forward rows read χ_F g as it is made, with the free set F going to `free`, so
+        // that the passes after this one need not read p; the residual (gap from the position
+        // that removes all penetration, or the fixed one) is taken on the way. The gap on F is
+        // made again (c − hu) where it is wanted: storing it cost more (a write and a read of
+        // 8 B a node; 1024², 5 and 15 % contact: solves 3.6 % slower, median of five).
         let node_residual = stiffness
             .convolver(&mut green)
-            .forward_rows_with(z.par_chunks_mut(nx).zip(free.par_chunks_mut(nx)), |y, (g_row, f_row), input| {
+            .forward_rows_with(free.par_chunks_mut(nx), |y, f_row, input| {
                 let (p, hu) = (&pr[y * nx..][..nx], &hr[y * nx..][..nx]);
                 // Four running maxima, so that the comparisons do not wait on each other.
                 let mut r = [0.0f64; 4];
@@ -247,8 +248,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
                         r[x % 4] = v;
                     }
                     let is_free = p[x] > 0.0 || c_prev - hu[x] < 0.0;
-                    let g = if is_free { c - hu[x] } else { 0.0 };
-                    (f_row[x], g_row[x], input[x]) = (is_free as u8, g, g);
+                    (f_row[x], input[x]) = (is_free as u8, if is_free { c - hu[x] } else { 0.0 });
                 }
                 r[0].max(r[1]).max(r[2].max(r[3]))
             })
@@ -306,8 +306,8 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         let settled = clipped <= if backed_off { SETTLED } else { EARLY } * a.count;
         let coarse_on = match two_level.as_mut() {
             Some(coarse) => match coarse.observe(&free) {
-                Fragmentation::Islands => settled && coarse.gather(&z, &free, true),
-                Fragmentation::Patches => clipped <= CHURNING * a.count && coarse.gather(&z, &free, false),
+                Fragmentation::Islands => settled && coarse.gather(&hu, c, &free, true),
+                Fragmentation::Patches => clipped <= CHURNING * a.count && coarse.gather(&hu, c, &free, false),
                 Fragmentation::Resolved => false,
             },
             None => false,
@@ -327,13 +327,13 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         // reading them matters: in the first iteration their pages are still unmapped, and a
         // read maps the shared zero page, which the first write must then replace (a second
         // fault and a TLB flush on every core: 6 % of a 2048² run's samples, in `do_wp_page`).
-        let (tr, zr, fr, old) = (&t, &z_old, &free, have_old);
+        let (tr, zr, fr, hr, old) = (&t, &z_old, &free, &hu, have_old);
         let mut d = rows::<6>(stiffness.convolver(&mut green).inverse_rows_with(z.par_chunks_mut(nx), |y, z_row, kz| {
-            let (f, t, zo) = (&fr[y * nx..][..nx], &tr[y * nx..][..nx], &zr[y * nx..][..nx]);
+            let (f, t, zo, hu) = (&fr[y * nx..][..nx], &tr[y * nx..][..nx], &zr[y * nx..][..nx], &hr[y * nx..][..nx]);
             let mut s = [0.0; 6];
             for x in 0..nx {
                 if f[x] != 0 {
-                    let g = z_row[x];
+                    let g = c - hu[x];
                     z_row[x] = kz[x];
                     s[0] += kz[x];
                     s[2] += g * kz[x];

@@ -150,7 +150,7 @@ impl TwoLevel {
     }
 
     /// Block sums of `field` over the free nodes of the blocks the coarse solve takes.
-    fn block_sums(&self, field: &[f64], free: &[u8], out: &mut [f64]) {
+    fn block_sums(&self, field: &[f64], free: &[u8], value: impl Fn(f64) -> f64 + Sync, out: &mut [f64]) {
         let (nx, cx) = (self.nx, self.cx);
         out.par_chunks_mut(cx).zip(self.count.par_chunks(cx)).enumerate().for_each(|(by, (sums, n))| {
             sums.fill(0.0);
@@ -158,7 +158,7 @@ impl TwoLevel {
                 let (f, v) = (&free[y * nx..][..nx], &field[y * nx..][..nx]);
                 for (bx, (f, v)) in f.chunks_exact(B).zip(v.chunks_exact(B)).enumerate() {
                     if n[bx] > 0.0 {
-                        sums[bx] += f.iter().zip(v).filter(|(f, _)| **f != 0).map(|(_, v)| v).sum::<f64>();
+                        sums[bx] += f.iter().zip(v).filter(|(f, _)| **f != 0).map(|(_, v)| value(*v)).sum::<f64>();
                     }
                 }
             }
@@ -194,10 +194,10 @@ impl TwoLevel {
         }
     }
 
-    /// From the gap on F (zero off it) and the free set: Zᵀg over the blocks the coarse solve
-    /// takes, those whose pattern `observe` found unchanged (all of them if `all`). False if
-    /// there are none.
-    pub(super) fn gather(&mut self, gap: &[f64], free: &[u8], all: bool) -> bool {
+    /// From the rigid surface over the sheet (hu, the gap on F being c − hu) and the free set:
+    /// Zᵀg over the blocks the coarse solve takes, those whose pattern `observe` found
+    /// unchanged (all of them if `all`). False if there are none.
+    pub(super) fn gather(&mut self, hu: &[f64], c: f64, free: &[u8], all: bool) -> bool {
         // The block vectors are made here, so that solves that never ask keep none.
         let m = self.pattern.len();
         for v in [&mut self.count, &mut self.rhs, &mut self.solution, &mut self.shift] {
@@ -210,7 +210,7 @@ impl TwoLevel {
             return false;
         }
         let mut rhs = std::mem::take(&mut self.rhs);
-        self.block_sums(gap, free, &mut rhs);
+        self.block_sums(hu, free, |hu| c - hu, &mut rhs);
         self.rhs = rhs;
         true
     }
@@ -292,7 +292,7 @@ impl TwoLevel {
     /// of kz), and what it adds to Σ_F z and to Σ_F g z.
     pub(super) fn shift(&mut self, kz: &[f64], free: &[u8]) -> (f64, f64) {
         let mut means = std::mem::take(&mut self.shift);
-        self.block_sums(kz, free, &mut means);
+        self.block_sums(kz, free, |kz| kz, &mut means);
         let usable = self.solution.iter().all(|v| v.is_finite());
         let (mut sum_z, mut sum_gz) = (0.0, 0.0);
         for i in 0..means.len() {
