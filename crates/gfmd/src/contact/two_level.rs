@@ -349,14 +349,15 @@ mod tests {
         let n = 64;
         let mut coarse = two_level(n);
         let mut free = free_set(n, 20);
-        let gap: Vec<f64> = (0..n * n).map(|i| i as f64).collect();
+        // With the rigid position at 0, the gap c − hu of node i is i.
+        let hu: Vec<f64> = (0..n * n).map(|i| -(i as f64)).collect();
         coarse.observe(&free);
         // First sight: nothing has held yet.
-        assert!(!coarse.gather(&gap, &free, false));
+        assert!(!coarse.gather(&hu, 0.0, &free, false));
         // One node of block (0, 0) leaves; the other occupied blocks hold.
         free[0] = 0;
         coarse.observe(&free);
-        assert!(coarse.gather(&gap, &free, false));
+        assert!(coarse.gather(&hu, 0.0, &free, false));
         let occupied = coarse.pattern.iter().filter(|p| **p != 0).count();
         let taken = coarse.count.iter().filter(|c| **c > 0.0).count();
         assert_eq!((coarse.count[0], taken), (0.0, occupied - 1));
@@ -364,7 +365,7 @@ mod tests {
         let expected: f64 = (0..20).map(|k| (k / B * n + 2 * B + k % B) as f64).sum();
         assert_eq!((coarse.count[2], coarse.rhs[2]), (20.0, expected));
         // All blocks with free nodes when asked.
-        assert!(coarse.gather(&gap, &free, true));
+        assert!(coarse.gather(&hu, 0.0, &free, true));
         assert_eq!(coarse.count[0], 19.0);
     }
 }
