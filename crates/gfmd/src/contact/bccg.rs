@@ -16,21 +16,21 @@
 //!   blocks whose free nodes held over the last step where it is patches);
 //! - β by Polak–Ribière, clipped at zero; direction t = z + β χ_F t_old, mean-free on F, reset to
 //!   z where it is not a descent direction;
-//! - step τ = ⟨g, t⟩_F / tᵀGt, tᵀGt taken from the spectrum of t (in the column pass that
-//!   finishes G·t where the last step clipped few nodes, before G·t is finished otherwise);
-//!   p ← max(0, p − τ t); the displacement follows the step linearly when nothing was clipped,
-//!   plus the point responses of up to 8 clipped nodes, and is made from the clipped p (G·t
-//!   unused) when more were clipped;
+//! - step τ = ⟨g, t⟩_F / tᵀGt, tᵀGt taken from the spectrum of t; p ← max(0, p − τ t). Where
+//!   the last step clipped at most 8 nodes, G·t is finished in the same column pass and the
+//!   displacement follows the step linearly, plus the point responses of the clipped nodes (if
+//!   more than 8 were clipped after all, it is made afresh); otherwise G·t is not finished and
+//!   the displacement is made from the clipped p;
 //! - in load control p and u are rescaled to the target load.
 //!
-//! Two operator applications an iteration (K·g and G·t), two and a half when many nodes were
-//! clipped (two and three quarters when G·t had been finished in vain). The streaming work is
-//! done inside the transforms' row passes (the gap on F as K's forward rows read it, the sums
-//! over F as its inverse rows appear, the direction as G's forward rows read it, the step as
-//! G·t appears). Of those before the step, only the first reads the pressure: it leaves the
-//! free set (one byte a node) to the others, which make the gap on F again from the sheet.
-//! Besides them, one pass finds the nodes the step clips. Sums go in row order, so the result
-//! does not depend on the thread count.
+//! Two operator applications an iteration (K·g and G·t), two and a half where the displacement
+//! is made afresh (three where G·t had been finished in vain). The streaming work is done
+//! inside the transforms' row passes: the gap on F as K's forward rows read it, the sums over F
+//! as its inverse rows appear, the direction as G's forward rows read it, and the step, with
+//! the nodes it clips, as G·t appears or as the clipped pressure's forward rows read it. Of
+//! the passes before the step, only the first reads the pressure: it leaves the free set (one
+//! byte a node) to the others, which make the gap on F again from the sheet. Sums go in row
+//! order, so the result does not depend on the thread count.
 
 use super::two_level::{Fragmentation, TwoLevel, B};
 use super::{finish, Options, Problem, Scales, Solution};
@@ -392,17 +392,45 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         });
         std::mem::swap(&mut z, &mut z_old);
         (mz_old, gz_old, have_old) = (mz, gz, true);
-        // tᵀGt from the spectrum of t. Whether G·t itself is wanted depends on the step; where
-        // the last step clipped few nodes this one likely will too, and G·t is finished in the
-        // same column pass (a second pass over the spectrum costs a quarter of an application:
-        // 17.1 against 11.2 ms at 2048², `gfmd-bench --parts 2048`); where that guess fails, its
-        // inverse column transforms are wasted and counted.
-        let finished = last_clipped <= Clip::POINTS;
-        let tgt = if finished { green.convolve_columns() } else { green.forward_columns_energy() };
-        let wasted = if finished { 0.75 } else { 0.5 };
+        // tᵀGt from the spectrum of t; then the step p ← max(0, p − τt), taken by one of two
+        // routes chosen before τ is known, each of which finds the nodes the step clips as it
+        // goes (a pass of its own made solves 8 % slower at 1024² and 2048²):
+        // - where the last step clipped few nodes, this one likely will too: G·t is finished in
+        //   the same column pass (a second pass over the spectrum costs a quarter of an
+        //   application: 17.1 against 11.2 ms at 2048², `gfmd-bench --parts 2048`), and its
+        //   inverse rows take the step and hu ← hu + τ G·t, with the free-set sums of the
+        //   result for the next iteration;
+        // - otherwise the displacement is made afresh from the clipped pressure, whose forward
+        //   rows take the step.
+        // Where the guess fails, the work done in vain is counted.
+        let stepping = last_clipped <= Clip::POINTS;
+        let tgt = if stepping { green.convolve_columns() } else { green.forward_columns_energy() };
         let tau = if tgt > 0.0 && (gt / tgt).is_finite() { gt / tgt } else { 0.0 };
         c_prev = c;
-        let clip = Clip::scan(&p, &t, tau, nx);
+        let tr = &t;
+        let (clip, stepped_sums) = if stepping {
+            let rows = green.inverse_rows(&mut p, &mut hu, |y, p_row, hu_row, gt_row| {
+                let clip = Clip::step_row(y, p_row, &tr[y * nx..][..nx], tau);
+                let mut s = RowSums::default();
+                for x in 0..nx {
+                    hu_row[x] += tau * gt_row[x];
+                    s.add(p_row[x], hu_row[x], c);
+                }
+                (clip, s)
+            });
+            let sums = rows.iter().fold(RowSums::default(), |a, r| RowSums::merge(a, r.1));
+            (Clip::merge(rows.into_iter().map(|r| r.0)), Some(sums))
+        } else {
+            let rows = green.forward_rows(&mut p, |y, p_row, input| {
+                let clip = Clip::step_row(y, p_row, &tr[y * nx..][..nx], tau);
+                input.copy_from_slice(p_row);
+                clip
+            });
+            (Clip::merge(rows.into_iter()), None)
+        };
+        // So far G's forward half and, stepping, its inverse half; otherwise the forward rows
+        // of the clipped pressure.
+        applications += if stepping { 1.0 } else { 0.75 };
         prev_clipped = last_clipped;
         last_clipped = clip.count;
         // Nothing clipped leaves the load as it was (t is mean-free on F), so it is not rescaled.
@@ -417,71 +445,51 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             let pm = target.unwrap_or(0.0);
             p.par_iter_mut().for_each(|p| *p = pm);
             over_sheet(&mut green, &p, h, &mut hu);
-            applications += 1.0 + wasted;
+            applications += 1.0;
             (u_exact, have_old) = (true, false);
-        } else if clip.count > Clip::POINTS {
-            // Many nodes leave the free set: G·t would not give the displacement of the
-            // clipped pressure, so make that directly from the clipped, rescaled pressure (half
-            // an application less than finishing G·t and recomputing), with the sums of the
-            // next iteration as its rows appear.
-            let tr = &t;
-            green.forward_rows(&mut p, |y, p_row, input| {
-                for x in 0..nx {
-                    p_row[x] = scale * (p_row[x] - tau * tr[y * nx + x]).max(0.0);
-                    input[x] = p_row[x];
-                }
-            });
+        } else if !stepping || clip.count > Clip::POINTS {
+            // Many nodes leave the free set (or were expected to): G·t would not give the
+            // displacement of the clipped pressure, so make it directly from the clipped
+            // pressure (its forward rows already transformed where not stepping), rescaled,
+            // with the sums of the next iteration as its rows appear. The transform is
+            // linear, so the load's scale is applied to its result.
+            if stepping {
+                green.forward_rows(&mut p, |_, p_row, input| input.copy_from_slice(p_row));
+                applications += 0.25;
+            }
             green.convolve_columns();
             let next = green
                 .inverse_rows(&mut p, &mut hu, |y, p_row, hu_row, u_row| {
                     let mut s = RowSums::default();
+                    let (h, p_row, hu_row) = (&h[y * nx..][..nx], &mut p_row[..nx], &mut hu_row[..nx]);
                     for x in 0..nx {
-                        hu_row[x] = h[y * nx + x] - u_row[x];
+                        p_row[x] *= scale;
+                        hu_row[x] = h[x] - scale * u_row[x];
                         s.add(p_row[x], hu_row[x], c);
                     }
                     s
                 })
                 .into_iter()
                 .fold(RowSums::default(), RowSums::merge);
-            applications += 1.0 + wasted;
+            applications += 0.75;
             sums = Some(next);
             u_exact = true;
         } else {
-            // G's inverse rows give G·t: the step p ← s·max(0, p − τ t), u ← s(u − τ G·t), so
-            // hu ← s·hu + sτ G·t + (1 − s) h (h read only where s ≠ 1), and the free-set sums
-            // of the result for the next iteration; the few clipped nodes then add the point
-            // responses of the pressure they were given back.
-            if !finished {
-                green.finish_columns();
-            }
-            let tr = &t;
-            let next = green
-                .inverse_rows(&mut p, &mut hu, |y, p_row, hu_row, gt_row| {
-                    let mut s = RowSums::default();
-                    let t = &tr[y * nx..][..nx];
-                    if scale == 1.0 {
-                        for x in 0..nx {
-                            p_row[x] = (p_row[x] - tau * t[x]).max(0.0);
-                            hu_row[x] += tau * gt_row[x];
-                            s.add(p_row[x], hu_row[x], c);
-                        }
-                    } else {
-                        let h = &h[y * nx..][..nx];
-                        for x in 0..nx {
-                            p_row[x] = scale * (p_row[x] - tau * t[x]).max(0.0);
-                            hu_row[x] = scale * (hu_row[x] + tau * gt_row[x]) + (1.0 - scale) * h[x];
-                            s.add(p_row[x], hu_row[x], c);
-                        }
-                    }
-                    s
-                })
-                .into_iter()
-                .fold(RowSums::default(), RowSums::merge);
-            applications += 1.0;
+            // Stepped with G·t. In load control, s = pm/Σ p rescales the step: p ← s·p and
+            // u ← s·u, so hu ← s·hu + (1 − s) h; the few clipped nodes then add the point
+            // responses of the pressure they were given back (the sums are taken afresh).
             u_exact = false;
             if clip.count == 0 {
-                sums = Some(next);
+                sums = stepped_sums;
             } else {
+                if scale != 1.0 {
+                    p.par_chunks_mut(nx).zip(hu.par_chunks_mut(nx)).zip(h.par_chunks(nx)).for_each(|((p, hu), h)| {
+                        for x in 0..nx {
+                            p[x] *= scale;
+                            hu[x] = scale * hu[x] + (1.0 - scale) * h[x];
+                        }
+                    });
+                }
                 let response = point_response.get_or_insert_with(|| {
                     applications += 1.0;
                     elastic::PointResponse::from_green(&mut green, problem.grid, problem.modulus)
@@ -549,30 +557,30 @@ impl Clip {
     /// instead of making the displacement again (a transform pair).
     const POINTS: usize = 8;
 
-    fn scan(p: &[f64], t: &[f64], tau: f64, nx: usize) -> Clip {
-        let rows: Vec<Clip> = p
-            .par_chunks(nx)
-            .zip(t.par_chunks(nx))
-            .enumerate()
-            .map(|(y, (p, t))| {
-                let mut c = Clip { count: 0, points: [(0, 0.0); Clip::POINTS], total: 0.0 };
-                // Four partial sums, so that the additions do not wait on each other.
-                let mut total = [0.0; 4];
-                for x in 0..nx {
-                    let next = p[x] - tau * t[x];
-                    total[x % 4] += next.max(0.0);
-                    if next < 0.0 {
-                        if c.count < Clip::POINTS {
-                            c.points[c.count] = (y * nx + x, -next);
-                        }
-                        c.count += 1;
-                    }
+    /// Row y of the step: p ← max(0, p − τt), and the nodes it clips.
+    fn step_row(y: usize, p: &mut [f64], t: &[f64], tau: f64) -> Clip {
+        let nx = p.len();
+        let mut c = Clip { count: 0, points: [(0, 0.0); Clip::POINTS], total: 0.0 };
+        // Four partial sums, so that the additions do not wait on each other.
+        let mut total = [0.0; 4];
+        for x in 0..nx {
+            let next = p[x] - tau * t[x];
+            total[x % 4] += next.max(0.0);
+            if next < 0.0 {
+                if c.count < Clip::POINTS {
+                    c.points[c.count] = (y * nx + x, -next);
                 }
-                c.total = (total[0] + total[1]) + (total[2] + total[3]);
-                c
-            })
-            .collect();
-        rows.into_iter().fold(Clip { count: 0, points: [(0, 0.0); Clip::POINTS], total: 0.0 }, |mut a, b| {
+                c.count += 1;
+            }
+            p[x] = next.max(0.0);
+        }
+        c.total = (total[0] + total[1]) + (total[2] + total[3]);
+        c
+    }
+
+    /// The rows' clips, added in row order.
+    fn merge(rows: impl Iterator<Item = Clip>) -> Clip {
+        rows.fold(Clip { count: 0, points: [(0, 0.0); Clip::POINTS], total: 0.0 }, |mut a, b| {
             for &point in &b.points[..b.count.min(Clip::POINTS)] {
                 if a.count < Clip::POINTS {
                     a.points[a.count] = point;
