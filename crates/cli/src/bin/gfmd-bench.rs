@@ -271,9 +271,10 @@ fn main() -> std::process::ExitCode {
         let heights = h.as_slice().unwrap_or(&[]);
         let problem = Problem { heights, grid, modulus: e, control: Control::Pressure(0.002) };
         let solvers: Vec<Solver> = if a.all_solvers { Solver::ALL.to_vec() } else { vec![Solver::Bccg, Solver::Cg] };
-        // The floor of an iteration: the applications it made, each timed just before the
-        // solve (so a change in the machine's load between rounds does not bias the ratio);
-        // the median ratio over the rounds is printed, with the fastest solve.
+        // The floor of an iteration: the applications it made (bccg's on the coarser grids
+        // too, since their time is in the solve's), each timed just before the solve (so a
+        // change in the machine's load between rounds does not bias the ratio); the median
+        // ratio over the rounds is printed, with the fastest solve.
         gfmd_cli::outln!("solver,n,iterations,operator_applications,point_updates,seconds,residual,area_fraction,ms_per_iteration,iteration_over_its_ffts,iteration_over_one_application");
         for solver in solvers {
             let opts = Options { solver, tol: 1e-8, ..Default::default() };
@@ -285,7 +286,8 @@ fn main() -> std::process::ExitCode {
                 let sol = solve(&problem, &opts)?;
                 let secs = t0.elapsed().as_secs_f64();
                 let per_it = secs / sol.iterations.max(1) as f64;
-                ratios.push(per_it / (sol.operator_applications / sol.iterations.max(1) as f64 * t_app));
+                let applications = sol.operator_applications + sol.cascade_applications;
+                ratios.push(per_it / (applications / sol.iterations.max(1) as f64 * t_app));
                 ratios_one.push(per_it / t_app);
                 best = best.min(secs);
                 last = Some(sol);
