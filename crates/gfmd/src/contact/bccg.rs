@@ -192,9 +192,10 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     over_sheet(&mut green, &p, h, &mut hu);
     applications += 1.0;
     // z: the preconditioned gradient χ_F K(χ_F g) as the transform gives it (its mean on F is
-    // removed where it is used); z_old: the last iteration's, zero off its free set, so that a
-    // non-zero entry marks a node of that set; t: the direction, zero off F and mean-free on it.
-    let (mut z, mut z_old, mut t) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    // removed where it is used), zero off F; until K's inverse rows overwrite it, the last
+    // iteration's, a non-zero entry marking a node of that iteration's F (one vector for both:
+    // 8 B a node less to hold and to stream); t: the direction, zero off F and mean-free on it.
+    let (mut z, mut t) = (vec![0.0; n], vec![0.0; n]);
     // The free set of the iteration, 1 for its nodes.
     let mut free = vec![0u8; n];
     let (mut mz_old, mut gz_old) = (0.0, 0.0);
@@ -321,30 +322,32 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             coarse.solve();
         }
         stiffness.convolve_columns(&mut green);
-        // K's inverse rows give z; over F: Σ z, Σ t_old, g·z, g·z_old (z_old mean-free on its
-        // own set), g·t_old and Σ g, from which ⟨g, t⟩ of the new direction follows for any β.
-        // Without an old direction (β = 0) the sums of t_old and z_old are not wanted, and not
-        // reading them matters: in the first iteration their pages are still unmapped, and a
-        // read maps the shared zero page, which the first write must then replace (a second
-        // fault and a TLB flush on every core: 6 % of a 2048² run's samples, in `do_wp_page`).
-        let (tr, zr, fr, hr, old) = (&t, &z_old, &free, &hu, have_old);
+        // K's inverse rows give z in place of the old one; over F: Σ z, Σ t_old, g·z, g·z_old
+        // (z_old mean-free on its own set), g·t_old and Σ g, from which ⟨g, t⟩ of the new
+        // direction follows for any β. Without an old direction (β = 0) the sums of t_old and
+        // z_old are not wanted, and not reading them matters: in the first iteration their
+        // pages are still unmapped, and a read maps the shared zero page, which the first
+        // write must then replace (a second fault and a TLB flush on every core: 6 % of a
+        // 2048² run's samples, in `do_wp_page`).
+        let (tr, fr, hr, old) = (&t, &free, &hu, have_old);
         let mut d = rows::<6>(stiffness.convolver(&mut green).inverse_rows_with(z.par_chunks_mut(nx), |y, z_row, kz| {
-            let (f, t, zo, hu) = (&fr[y * nx..][..nx], &tr[y * nx..][..nx], &zr[y * nx..][..nx], &hr[y * nx..][..nx]);
+            let (f, t, hu) = (&fr[y * nx..][..nx], &tr[y * nx..][..nx], &hr[y * nx..][..nx]);
             let mut s = [0.0; 6];
             for x in 0..nx {
                 if f[x] != 0 {
                     let g = c - hu[x];
+                    if old {
+                        let zo = z_row[x];
+                        s[1] += t[x];
+                        if zo != 0.0 {
+                            s[3] += g * (zo - mz_old);
+                        }
+                        s[4] += g * t[x];
+                    }
                     z_row[x] = kz[x];
                     s[0] += kz[x];
                     s[2] += g * kz[x];
                     s[5] += g;
-                    if old {
-                        s[1] += t[x];
-                        if zo[x] != 0.0 {
-                            s[3] += g * (zo[x] - mz_old);
-                        }
-                        s[4] += g * t[x];
-                    }
                 } else {
                     z_row[x] = 0.0;
                 }
@@ -390,7 +393,6 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
                 input[x] = t_row[x];
             }
         });
-        std::mem::swap(&mut z, &mut z_old);
         (mz_old, gz_old, have_old) = (mz, gz, true);
         // tᵀGt from the spectrum of t; then the step p ← max(0, p − τt), taken by one of two
         // routes chosen before τ is known, each of which finds the nodes the step clips as it

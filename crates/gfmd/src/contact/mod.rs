@@ -178,8 +178,9 @@ impl Problem<'_> {
         if self.heights.len() != self.grid.len() || self.grid.is_empty() {
             return Err(Error::input("heights do not match the grid"));
         }
-        // Measured: 63.7 bytes per node at 4096² (periodic, bccg, its coarse grids, the point
-        // responses and the surface the tool read included; 81.5 before session 9); the margin
+        // Measured: 55.7 bytes per node at 4096² (periodic, bccg, its coarse grids, the point
+        // responses and the surface the tool read included; 81.5 before session 9, 63.7
+        // before session 11); the margin
         // is kept for cg and the other solvers; the free boundary transforms a grid four times
         // larger.
         let per_node = if !self.grid.periodic { 400.0 } else { 90.0 };
