@@ -236,7 +236,8 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         // that the passes after this one need not read p; the residual (gap from the position
         // that removes all penetration, or the fixed one) is taken on the way. The gap on F is
         // made again (c − hu) where it is wanted: storing it cost more (a write and a read of
-        // 8 B a node; 1024², 5 and 15 % contact: solves 3.6 % slower, median of five).
+        // 8 B a node; 1024², 5 and 15 % contact: solves 2–4 % slower, medians of five rounds
+        // alternated, twice).
         let node_residual = stiffness
             .convolver(&mut green)
             .forward_rows_with(free.par_chunks_mut(nx), |y, f_row, input| {
