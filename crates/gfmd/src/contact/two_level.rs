@@ -149,7 +149,7 @@ impl TwoLevel {
         self.applications as f64 * self.cost_ratio
     }
 
-    /// Block sums of `field` over the free nodes of the blocks the coarse solve takes.
+    /// Block sums of `value(field)` over the free nodes of the blocks the coarse solve takes.
     fn block_sums(&self, field: &[f64], free: &[u8], value: impl Fn(f64) -> f64 + Sync, out: &mut [f64]) {
         let (nx, cx) = (self.nx, self.cx);
         out.par_chunks_mut(cx).zip(self.count.par_chunks(cx)).enumerate().for_each(|(by, (sums, n))| {
