@@ -27,7 +27,9 @@ fn assert_refused(out: &Output, code: i32) {
 }
 
 fn surface(path: &Path, n: &str, qs: &str) {
-    let o = run(tool("gen-surface").args(["--n", n, "--hurst", "0.3", "--qs", qs, "--rms-slope", "0.031", "-o"]).arg(path));
+    let o = run(tool("gen-surface")
+        .args(["--n", n, "--hurst", "0.3", "--qs", qs, "--rms-slope", "0.031", "-o"])
+        .arg(path));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
@@ -48,7 +50,18 @@ fn gen_surface_refuses_impossible_parameters_and_writes_nothing() {
         assert_refused(&o, 2);
         assert!(!out.exists(), "{args:?} left an output");
     }
-    let o = run(tool("gen-surface").args(["--n", "16", "--hurst", "0.5", "--qs", "4", "--rms-slope", "0.03", "-o", "/nonexistent/dir/s.npy"]));
+    let o = run(tool("gen-surface").args([
+        "--n",
+        "16",
+        "--hurst",
+        "0.5",
+        "--qs",
+        "4",
+        "--rms-slope",
+        "0.03",
+        "-o",
+        "/nonexistent/dir/s.npy",
+    ]));
     assert_refused(&o, 2);
 }
 
@@ -58,7 +71,19 @@ fn same_seed_same_bytes_on_any_thread_count() {
     let mk = |name: &str, threads: &str| {
         let o = run(tool("gen-surface")
             .env("RAYON_NUM_THREADS", threads)
-            .args(["--n", "64", "--hurst", "0.3", "--qs", "16", "--rms-slope", "0.031", "--seed", "5", "-o"])
+            .args([
+                "--n",
+                "64",
+                "--hurst",
+                "0.3",
+                "--qs",
+                "16",
+                "--rms-slope",
+                "0.031",
+                "--seed",
+                "5",
+                "-o",
+            ])
             .arg(d.join(name)));
         assert!(o.status.success());
         std::fs::read(d.join(name)).unwrap()
@@ -78,11 +103,18 @@ fn whole_chain_through_files_and_pipes() {
         assert!(header.contains(&col), "{col} missing from {header:?}");
     }
     let r = d.join("run");
-    let o = run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.004", "-q", "--history"]).arg(d.join("h.csv")).arg("-o").arg(&r));
+    let o = run(tool("gfmd-relax")
+        .arg(&s)
+        .args(["--pressure", "0.004", "-q", "--history"])
+        .arg(d.join("h.csv"))
+        .arg("-o")
+        .arg(&r));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let summary = std::fs::read_to_string(r.join("summary.csv")).unwrap();
     let head = summary.lines().next().unwrap();
-    for col in ["n", "mean_pressure", "area_fraction", "iterations", "residual", "seconds", "solver"] {
+    for col in
+        ["n", "mean_pressure", "area_fraction", "iterations", "residual", "seconds", "solver"]
+    {
         assert!(head.split(',').any(|c| c == col), "{col} missing from summary");
     }
     let hist = std::fs::read_to_string(d.join("h.csv")).unwrap();
@@ -93,12 +125,19 @@ fn whole_chain_through_files_and_pipes() {
     let k: usize = String::from_utf8_lossy(&o.stdout).trim().parse().unwrap();
     assert!(k > 0);
     let clusters = d.join("clusters.csv");
-    let o = run(tool("cluster-stats").arg(&labels).arg(r.join("pressure.npy")).arg("--heights").arg(&s).arg("-o").arg(&clusters));
+    let o = run(tool("cluster-stats")
+        .arg(&labels)
+        .arg(r.join("pressure.npy"))
+        .arg("--heights")
+        .arg(&s)
+        .arg("-o")
+        .arg(&clusters));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let table = std::fs::read_to_string(&clusters).unwrap();
     assert_eq!(table.lines().count(), k + 1);
     // Σ cluster loads = total load = p̄ N².
-    let load: f64 = table.lines().skip(1).map(|l| l.split(',').nth(3).unwrap().parse::<f64>().unwrap()).sum();
+    let load: f64 =
+        table.lines().skip(1).map(|l| l.split(',').nth(3).unwrap().parse::<f64>().unwrap()).sum();
     assert!((load / (0.004 * 128.0 * 128.0) - 1.0).abs() < 1e-9, "{load}");
     // hertz-fraction reads the table from a pipe.
     let o = run(Command::new("sh").arg("-c").arg(format!(
@@ -107,7 +146,13 @@ fn whole_chain_through_files_and_pipes() {
         Path::new(env!("CARGO_BIN_EXE_hertz-fraction")).display()
     )));
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.starts_with("estimator,a_star,") && out.contains("\ncluster,") && out.contains("\nsplit,"), "{out} {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        out.starts_with("estimator,a_star,")
+            && out.contains("\ncluster,")
+            && out.contains("\nsplit,"),
+        "{out} {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }
 
 #[test]
@@ -121,17 +166,27 @@ fn gfmd_relax_refuses_bad_input_and_unconverged_runs_write_nothing() {
     }
     // Not converged within --max-iter: exit 1, nothing that looks like a result.
     let r = d.join("short");
-    let o = run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.002", "--max-iter", "3", "-q", "-o"]).arg(&r));
+    let o = run(tool("gfmd-relax")
+        .arg(&s)
+        .args(["--pressure", "0.002", "--max-iter", "3", "-q", "-o"])
+        .arg(&r));
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("residual"));
     assert!(!r.join("pressure.npy").exists() && !r.join("summary.csv").exists());
     // A sidecar that disagrees with the array.
-    std::fs::write(d.join("s.json"), r#"{"dx":1,"dy":1,"unit":"a","periodic":true,"nx":32,"ny":64}"#).unwrap();
+    std::fs::write(
+        d.join("s.json"),
+        r#"{"dx":1,"dy":1,"unit":"a","periodic":true,"nx":32,"ny":64}"#,
+    )
+    .unwrap();
     let o = run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.002", "-o"]).arg(d.join("r2")));
     assert_refused(&o, 2);
     // Not a .npy at all.
     std::fs::write(d.join("junk.npy"), b"not an array").unwrap();
-    let o = run(tool("gfmd-relax").arg(d.join("junk.npy")).args(["--pressure", "0.002", "-o"]).arg(d.join("r3")));
+    let o = run(tool("gfmd-relax")
+        .arg(d.join("junk.npy"))
+        .args(["--pressure", "0.002", "-o"])
+        .arg(d.join("r3")));
     assert_refused(&o, 2);
 }
 
@@ -152,7 +207,10 @@ fn cluster_tools_refuse_bad_input() {
     assert_refused(&run(tool("hertz-fraction").arg(d.join("empty.csv"))), 2);
     // A roughness ratio that cannot be q_s/q_l.
     for r in ["0", "-4", "nan", "inf", "0.5"] {
-        assert_refused(&run(tool("hertz-fraction").arg(d.join("empty.csv")).args(["--roughness-ratio", r])), 2);
+        assert_refused(
+            &run(tool("hertz-fraction").arg(d.join("empty.csv")).args(["--roughness-ratio", r])),
+            2,
+        );
     }
 }
 
@@ -164,7 +222,8 @@ fn gfmd_relax_load_sweep_writes_one_folder_per_load() {
     let s = d.join("s.npy");
     surface(&s, "64", "8");
     let sweep = d.join("sweep");
-    let o = run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.001,0.003", "-q", "-o"]).arg(&sweep));
+    let o =
+        run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.001,0.003", "-q", "-o"]).arg(&sweep));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for load in ["0.001", "0.003"] {
         let single = d.join(format!("single{load}"));
@@ -175,14 +234,24 @@ fn gfmd_relax_load_sweep_writes_one_folder_per_load() {
         // The second load starts from the first (no multi-resolution start on 64²), so the
         // sweep reaches the same solution by another path: the same contact nodes, the same
         // pressure to well within the tolerance.
-        let (a, b) = (gfmd::field::read_field(&dir.join("pressure.npy")).unwrap(), gfmd::field::read_field(&single.join("pressure.npy")).unwrap());
+        let (a, b) = (
+            gfmd::field::read_field(&dir.join("pressure.npy")).unwrap(),
+            gfmd::field::read_field(&single.join("pressure.npy")).unwrap(),
+        );
         let p_mean: f64 = load.parse().unwrap();
-        assert!(a.data.iter().zip(b.data.iter()).all(|(x, y)| (*x > 0.0) == (*y > 0.0)), "{load}: contact sets differ");
-        let worst = a.data.iter().zip(b.data.iter()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        assert!(
+            a.data.iter().zip(b.data.iter()).all(|(x, y)| (*x > 0.0) == (*y > 0.0)),
+            "{load}: contact sets differ"
+        );
+        let worst =
+            a.data.iter().zip(b.data.iter()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
         assert!(worst < 1e-6 * p_mean, "{load}: pressures differ by {worst:e}");
     }
     let bad = d.join("bad");
-    assert_refused(&run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.001,-2", "-q", "-o"]).arg(&bad)), 2);
+    assert_refused(
+        &run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.001,-2", "-q", "-o"]).arg(&bad)),
+        2,
+    );
     assert!(!bad.exists(), "a refused sweep created its folder");
 }
 
@@ -195,11 +264,21 @@ fn tools_behave_in_pipes() {
     surface(&s, "256", "16");
     let bin = Path::new(env!("CARGO_BIN_EXE_gfmd-relax")).parent().unwrap().to_path_buf();
     let r = d.join("r");
-    assert!(run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.004", "-q", "-o"]).arg(&r)).status.success());
+    assert!(run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.004", "-q", "-o"]).arg(&r))
+        .status
+        .success());
     // 256 KB of labels into a pipe that is closed at once; and the stats row likewise.
     for cmd in [
-        format!("{} {} -o - | true; echo \"status ${{PIPESTATUS[0]}}\"", bin.join("hk-label").display(), r.join("pressure.npy").display()),
-        format!("{} {} | true; echo \"status ${{PIPESTATUS[0]}}\"", bin.join("surface-stats").display(), s.display()),
+        format!(
+            "{} {} -o - | true; echo \"status ${{PIPESTATUS[0]}}\"",
+            bin.join("hk-label").display(),
+            r.join("pressure.npy").display()
+        ),
+        format!(
+            "{} {} | true; echo \"status ${{PIPESTATUS[0]}}\"",
+            bin.join("surface-stats").display(),
+            s.display()
+        ),
     ] {
         let o = run(Command::new("bash").arg("-c").arg(&cmd));
         let (err, out) = (String::from_utf8_lossy(&o.stderr), String::from_utf8_lossy(&o.stdout));
@@ -215,8 +294,25 @@ fn tools_behave_in_pipes() {
     let file = d.join("l.npy");
     let o2 = run(tool("hk-label").arg(r.join("pressure.npy")).arg("-o").arg(&file));
     assert!(o2.status.success());
-    assert_eq!(o.stdout, std::fs::read(&file).unwrap(), "stdout carried more than the labels ({k} clusters)");
-    for name in ["gen-surface", "surface-stats", "gfmd-relax", "hk-label", "cluster-stats", "hertz-fraction", "import-surface", "gfmd-study", "gfmd-bench", "plot-figure", "asperity-model", "ensemble-mean"] {
+    assert_eq!(
+        o.stdout,
+        std::fs::read(&file).unwrap(),
+        "stdout carried more than the labels ({k} clusters)"
+    );
+    for name in [
+        "gen-surface",
+        "surface-stats",
+        "gfmd-relax",
+        "hk-label",
+        "cluster-stats",
+        "hertz-fraction",
+        "import-surface",
+        "gfmd-study",
+        "gfmd-bench",
+        "plot-figure",
+        "asperity-model",
+        "ensemble-mean",
+    ] {
         let o = run(tool(name).arg("--version"));
         let v = String::from_utf8_lossy(&o.stdout);
         assert!(v.starts_with(&format!("{name} ")), "{name} --version says {v}");
@@ -249,7 +345,15 @@ fn gfmd_relax_refuses_impossible_runs() {
 fn csv_rows(path: &Path) -> Vec<std::collections::HashMap<String, String>> {
     let mut rdr = csv::Reader::from_path(path).unwrap();
     let headers = rdr.headers().unwrap().clone();
-    rdr.records().map(|r| headers.iter().zip(r.unwrap().iter()).map(|(h, v)| (h.to_string(), v.to_string())).collect()).collect()
+    rdr.records()
+        .map(|r| {
+            headers
+                .iter()
+                .zip(r.unwrap().iter())
+                .map(|(h, v)| (h.to_string(), v.to_string()))
+                .collect()
+        })
+        .collect()
 }
 
 fn num(row: &std::collections::HashMap<String, String>, col: &str) -> f64 {
@@ -265,20 +369,30 @@ fn asperity_model_rows_limits_and_refusals() {
     surface(&s, "256", "32");
     let m = d.join("m.csv");
     let pd = d.join("pd.csv");
-    let o = run(tool("asperity-model").arg(&s).args(["--pressure", "1e-5,0.004", "--pressure-dist"]).arg(&pd).args(["--bins", "400", "-o"]).arg(&m));
+    let o = run(tool("asperity-model")
+        .arg(&s)
+        .args(["--pressure", "1e-5,0.004", "--pressure-dist"])
+        .arg(&pd)
+        .args(["--bins", "400", "-o"])
+        .arg(&m));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let rows = csv_rows(&m);
     let models: Vec<&str> = rows.iter().map(|r| r["model"].as_str()).collect();
     assert_eq!(models, ["gw", "bgt", "persson", "gw", "bgt", "persson"]);
     let (modulus, slope) = (8.0 / 3.0, 0.031);
     for r in &rows {
-        assert!((num(r, "rms_slope") - slope).abs() < 1e-10 * slope, "the generator sets ḡ exactly");
+        assert!(
+            (num(r, "rms_slope") - slope).abs() < 1e-10 * slope,
+            "the generator sets ḡ exactly"
+        );
         let p = num(r, "mean_pressure");
         assert!((num(r, "reduced_pressure") - p / (modulus * slope)).abs() < 1e-12);
         assert!((num(r, "kappa") - num(r, "area_fraction") * modulus * slope / p).abs() < 1e-9);
         match r["model"].as_str() {
             "bgt" => assert!((num(r, "kappa") - (2.0 * std::f64::consts::PI).sqrt()).abs() < 1e-9),
-            "persson" if p < 1e-4 => assert!((num(r, "kappa") - (8.0 / std::f64::consts::PI).sqrt()).abs() < 1e-6),
+            "persson" if p < 1e-4 => {
+                assert!((num(r, "kappa") - (8.0 / std::f64::consts::PI).sqrt()).abs() < 1e-6)
+            }
             "gw" => {
                 assert!(num(r, "contacts_per_area") > 0.0 && num(r, "alpha") > 1.5);
                 let a = num(r, "area_fraction") / num(r, "contacts_per_area");
@@ -289,8 +403,10 @@ fn asperity_model_rows_limits_and_refusals() {
     }
     // P(p) over [0, p̄ + 12 E'ḡ/√8) in 400 bins: midpoint sums of density and p·density give A/A0
     // and p̄ (the tail beyond holds e⁻³⁶ of the peak; the midpoint rule errs by ~1e-5 here).
-    let persson = rows.iter().find(|r| r["model"] == "persson" && r["mean_pressure"] == "0.004").unwrap();
-    let dist: Vec<_> = csv_rows(&pd).into_iter().filter(|r| r["mean_pressure"] == "0.004").collect();
+    let persson =
+        rows.iter().find(|r| r["model"] == "persson" && r["mean_pressure"] == "0.004").unwrap();
+    let dist: Vec<_> =
+        csv_rows(&pd).into_iter().filter(|r| r["mean_pressure"] == "0.004").collect();
     let width = num(&dist[1], "p") - num(&dist[0], "p");
     let area: f64 = dist.iter().map(|r| num(r, "density_nominal") * width).sum();
     let load: f64 = dist.iter().map(|r| num(r, "p") * num(r, "density_nominal") * width).sum();
@@ -304,7 +420,10 @@ fn asperity_model_rows_limits_and_refusals() {
     let text = String::from_utf8_lossy(&o.stdout);
     let mut rdr = csv::Reader::from_reader(text.as_bytes());
     let h = rdr.headers().unwrap().clone();
-    let g: f64 = rdr.records().next().unwrap().unwrap()[h.iter().position(|c| c == "rms_slope").unwrap()].parse().unwrap();
+    let g: f64 = rdr.records().next().unwrap().unwrap()
+        [h.iter().position(|c| c == "rms_slope").unwrap()]
+    .parse()
+    .unwrap();
     assert!((g / slope - 1.0).abs() < 0.05, "ḡ from the PSD table: {g}");
     // Refused: bad loads and modulus, a flat surface, a table without q, bins of zero.
     let flat = d.join("flat.npy");
@@ -358,31 +477,65 @@ fn ensemble_mean_groups_by_key() {
     std::fs::write(&b, "x,v,w\n1,4.0,3\n2,14,5\n").unwrap();
     std::fs::write(&c, "x,v,w\n1,6.0,5\n").unwrap();
     let out = d.join("m.csv");
-    let o = run(tool("ensemble-mean").arg(&a).arg(&b).arg(&c).args(["--by", "x", "--value", "v,w", "-o"]).arg(&out));
+    let o = run(tool("ensemble-mean")
+        .arg(&a)
+        .arg(&b)
+        .arg(&c)
+        .args(["--by", "x", "--value", "v,w", "-o"])
+        .arg(&out));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let rows = csv_rows(&out);
     assert_eq!(rows.len(), 2);
     // x = 1: v = 2, 4, 6 → mean 4, sd 2, se 2/√3; w = 3, 5 (the empty one left out) → 4, se 1.
     assert_eq!(rows[0]["x"], "1");
     assert_eq!(rows[0]["seeds"], "3");
-    assert!((num(&rows[0], "v") - 4.0).abs() < 1e-12 && (num(&rows[0], "v_se") - 2.0 / 3f64.sqrt()).abs() < 1e-12);
-    assert!((num(&rows[0], "w") - 4.0).abs() < 1e-12 && (num(&rows[0], "w_se") - 1.0).abs() < 1e-12);
+    assert!(
+        (num(&rows[0], "v") - 4.0).abs() < 1e-12
+            && (num(&rows[0], "v_se") - 2.0 / 3f64.sqrt()).abs() < 1e-12
+    );
+    assert!(
+        (num(&rows[0], "w") - 4.0).abs() < 1e-12 && (num(&rows[0], "w_se") - 1.0).abs() < 1e-12
+    );
     // The 95 % interval of three values: mean ± t(0.975, 2) · se = 4 ± 4.303 · 2/√3.
     let half = 4.303 * 2.0 / 3f64.sqrt();
-    assert!((num(&rows[0], "v_ci_low") - (4.0 - half)).abs() < 1e-9 && (num(&rows[0], "v_ci_high") - (4.0 + half)).abs() < 1e-9);
+    assert!(
+        (num(&rows[0], "v_ci_low") - (4.0 - half)).abs() < 1e-9
+            && (num(&rows[0], "v_ci_high") - (4.0 + half)).abs() < 1e-9
+    );
     // x = 2: two seeds.
     assert_eq!(rows[1]["seeds"], "2");
-    assert!((num(&rows[1], "v") - 12.0).abs() < 1e-12 && (num(&rows[1], "v_se") - 2.0).abs() < 1e-12);
+    assert!(
+        (num(&rows[1], "v") - 12.0).abs() < 1e-12 && (num(&rows[1], "v_se") - 2.0).abs() < 1e-12
+    );
     // KEY=FILE names the group; a single value has no standard error.
-    let o = run(tool("ensemble-mean").arg(format!("0.1={}", c.display())).args(["--key", "load", "--value", "v"]));
+    let o = run(tool("ensemble-mean")
+        .arg(format!("0.1={}", c.display()))
+        .args(["--key", "load", "--value", "v"]));
     assert!(o.status.success());
-    assert_eq!(String::from_utf8_lossy(&o.stdout), "load,seeds,v,v_se,v_ci_low,v_ci_high\n0.1,1,6,,,\n");
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout),
+        "load,seeds,v,v_se,v_ci_low,v_ci_high\n0.1,1,6,,,\n"
+    );
     // A histogram bin that one table lacks counts as 0 there with --zero-missing: x = 2 is
     // missing from c.csv, so v = (10 + 14 + 0)/3.
-    let o = run(tool("ensemble-mean").arg(&a).arg(&b).arg(&c).args(["--by", "x", "--value", "v", "--zero-missing", "v"]));
+    let o = run(tool("ensemble-mean").arg(&a).arg(&b).arg(&c).args([
+        "--by",
+        "x",
+        "--value",
+        "v",
+        "--zero-missing",
+        "v",
+    ]));
     assert!(o.status.success());
-    assert!(String::from_utf8_lossy(&o.stdout).contains("\n2,2,8,"), "{}", String::from_utf8_lossy(&o.stdout));
-    for args in [vec![a.display().to_string(), "--value".into(), "nope".into()], vec![format!("k={}", a.display()), b.display().to_string(), "--value".into(), "v".into()]] {
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("\n2,2,8,"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    for args in [
+        vec![a.display().to_string(), "--value".into(), "nope".into()],
+        vec![format!("k={}", a.display()), b.display().to_string(), "--value".into(), "v".into()],
+    ] {
         assert_refused(&run(tool("ensemble-mean").args(&args)), 2);
     }
 }
@@ -395,19 +548,33 @@ fn log_axes_are_labelled_one_two_five() {
     let t = d.join("t.csv");
     std::fs::write(&t, "x,y\n1.7,0.004\n4,0.01\n16,0.03\n64,0.2\n90,0.3\n").unwrap();
     let prefix = d.join("f");
-    let o = run(tool("plot-figure").args(["lines", "--input"]).arg(format!("t={}", t.display())).args(["--x", "x", "--y", "y", "--log-x", "--log-y", "-o"]).arg(&prefix));
+    let o = run(tool("plot-figure")
+        .args(["lines", "--input"])
+        .arg(format!("t={}", t.display()))
+        .args(["--x", "x", "--y", "y", "--log-x", "--log-y", "-o"])
+        .arg(&prefix));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let svg = std::fs::read_to_string(prefix.with_extension("svg")).unwrap();
     let labels: Vec<String> = svg
         .split("<text")
         .skip(1)
-        .filter_map(|t| t.split_once('>').and_then(|(_, rest)| rest.split_once("</text>")).map(|(l, _)| l.trim().to_string()))
+        .filter_map(|t| {
+            t.split_once('>')
+                .and_then(|(_, rest)| rest.split_once("</text>"))
+                .map(|(l, _)| l.trim().to_string())
+        })
         .filter(|l| !l.is_empty())
         .collect();
     for want in ["2", "5", "10", "20", "50", "0.005", "0.01", "0.02", "0.05", "0.1", "0.2"] {
         assert!(labels.iter().any(|l| l == want), "no label {want}: {labels:?}");
     }
-    assert!(!labels.iter().any(|l| l.contains('e') && l.chars().any(|c| c.is_ascii_digit()) && l != "x" && l != "y"), "{labels:?}");
+    assert!(
+        !labels.iter().any(|l| l.contains('e')
+            && l.chars().any(|c| c.is_ascii_digit())
+            && l != "x"
+            && l != "y"),
+        "{labels:?}"
+    );
 }
 
 /// plot-figure: panels, error bars and curves; a table with nothing to draw is refused.
@@ -419,8 +586,13 @@ fn plot_figure_panels_errors_and_curves() {
     std::fs::write(&model, "x,a,b,model\n2,4.5,5.5,m1\n1,2.5,3.5,m1\n1,1,1,m2\n").unwrap();
     std::fs::write(&empty, "x,a,b\n").unwrap();
     let prefix = d.join("f");
-    let o = run(tool("plot-figure").args(["lines", "--input"]).arg(format!("data={}", pts.display())).arg("--curve").arg(format!("theory={}", model.display()))
-        .args(["--group", "model", "--x", "x", "--y", "a", "--y", "b", "--err", "a=a_se", "-o"]).arg(&prefix));
+    let o = run(tool("plot-figure")
+        .args(["lines", "--input"])
+        .arg(format!("data={}", pts.display()))
+        .arg("--curve")
+        .arg(format!("theory={}", model.display()))
+        .args(["--group", "model", "--x", "x", "--y", "a", "--y", "b", "--err", "a=a_se", "-o"])
+        .arg(&prefix));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for ext in ["png", "svg", "csv"] {
         assert!(d.join(format!("f.{ext}")).exists(), "f.{ext}");
@@ -429,14 +601,34 @@ fn plot_figure_panels_errors_and_curves() {
     let mut lines = data.lines();
     assert_eq!(lines.next(), Some("series,kind,x,a,a_err,b"));
     // Curves come out in x order.
-    assert!(data.contains("theory model=m1,curve,1e0,2.5e0,,3.5e0\ntheory model=m1,curve,2e0,4.5e0,,5.5e0"), "{data}");
+    assert!(
+        data.contains(
+            "theory model=m1,curve,1e0,2.5e0,,3.5e0\ntheory model=m1,curve,2e0,4.5e0,,5.5e0"
+        ),
+        "{data}"
+    );
     // A series from standard input.
-    let o = run(tool("plot-figure").args(["lines", "--input", "piped=-", "--x", "x", "--y", "a", "-o"]).arg(d.join("p")).stdin(std::fs::File::open(&pts).unwrap()));
-    assert!(o.status.success() && d.join("p.png").exists(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = run(tool("plot-figure").args(["lines", "--input"]).arg(format!("e={}", empty.display())).args(["--x", "x", "--y", "a", "-o"]).arg(d.join("g")));
+    let o = run(tool("plot-figure")
+        .args(["lines", "--input", "piped=-", "--x", "x", "--y", "a", "-o"])
+        .arg(d.join("p"))
+        .stdin(std::fs::File::open(&pts).unwrap()));
+    assert!(
+        o.status.success() && d.join("p.png").exists(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = run(tool("plot-figure")
+        .args(["lines", "--input"])
+        .arg(format!("e={}", empty.display()))
+        .args(["--x", "x", "--y", "a", "-o"])
+        .arg(d.join("g")));
     assert_refused(&o, 2);
     assert!(!d.join("g.png").exists());
-    let o = run(tool("plot-figure").args(["lines", "--input"]).arg(format!("d={}", pts.display())).args(["--x", "x", "--y", "a", "--err", "c=a_se", "-o"]).arg(d.join("g")));
+    let o = run(tool("plot-figure")
+        .args(["lines", "--input"])
+        .arg(format!("d={}", pts.display()))
+        .args(["--x", "x", "--y", "a", "--err", "c=a_se", "-o"])
+        .arg(d.join("g")));
     assert_refused(&o, 2);
 }
 
@@ -459,11 +651,16 @@ fn hostile_sizes_are_refused_before_allocating() {
         }
         let o = run(&mut c);
         assert_refused(&o, 2);
-        assert!(String::from_utf8_lossy(&o.stderr).contains("only 800 bytes of data follow"), "{t}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains("only 800 bytes of data follow"),
+            "{t}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
     }
     // A label map with one label 4294967295 (a 309 GB table if allocated by label value).
     let labels = d.join("labels.npy");
-    let data: Vec<u8> = [0u32, u32::MAX, 7, u32::MAX].iter().flat_map(|v| v.to_le_bytes()).collect();
+    let data: Vec<u8> =
+        [0u32, u32::MAX, 7, u32::MAX].iter().flat_map(|v| v.to_le_bytes()).collect();
     let b = npy("<u4", "(2, 2)", &data);
     std::fs::write(&labels, &b).unwrap();
     let p = d.join("p.npy");
@@ -479,11 +676,71 @@ fn hostile_sizes_are_refused_before_allocating() {
     let s = d.join("s.npy");
     surface(&s, "64", "8");
     let cases: Vec<(&str, Vec<String>)> = vec![
-        ("gen-surface", vec!["--n".into(), "65536".into(), "--qs".into(), "8".into(), "--hurst".into(), "0.3".into(), "--rms-slope".into(), "0.031".into(), "-o".into(), d.join("g.npy").display().to_string()]),
-        ("gen-surface", vec!["--n".into(), "4611686018427387904".into(), "--qs".into(), "8".into(), "--hurst".into(), "0.3".into(), "--rms-slope".into(), "0.031".into(), "-o".into(), d.join("g.npy").display().to_string()]),
-        ("import-surface", vec![s.display().to_string(), "--pixel-size".into(), "1".into(), "--unit".into(), "um".into(), "--resample".into(), "1000000".into(), "-o".into(), d.join("r.npy").display().to_string()]),
-        ("gfmd-study", vec!["stability".into(), "--n".into(), "1048576".into(), "-o".into(), d.join("st.csv").display().to_string()]),
-        ("cluster-stats", vec![labels.display().to_string(), p.display().to_string(), "--bins".into(), "4000000000".into(), "--pressure-dist".into(), d.join("pd.csv").display().to_string()]),
+        (
+            "gen-surface",
+            vec![
+                "--n".into(),
+                "65536".into(),
+                "--qs".into(),
+                "8".into(),
+                "--hurst".into(),
+                "0.3".into(),
+                "--rms-slope".into(),
+                "0.031".into(),
+                "-o".into(),
+                d.join("g.npy").display().to_string(),
+            ],
+        ),
+        (
+            "gen-surface",
+            vec![
+                "--n".into(),
+                "4611686018427387904".into(),
+                "--qs".into(),
+                "8".into(),
+                "--hurst".into(),
+                "0.3".into(),
+                "--rms-slope".into(),
+                "0.031".into(),
+                "-o".into(),
+                d.join("g.npy").display().to_string(),
+            ],
+        ),
+        (
+            "import-surface",
+            vec![
+                s.display().to_string(),
+                "--pixel-size".into(),
+                "1".into(),
+                "--unit".into(),
+                "um".into(),
+                "--resample".into(),
+                "1000000".into(),
+                "-o".into(),
+                d.join("r.npy").display().to_string(),
+            ],
+        ),
+        (
+            "gfmd-study",
+            vec![
+                "stability".into(),
+                "--n".into(),
+                "1048576".into(),
+                "-o".into(),
+                d.join("st.csv").display().to_string(),
+            ],
+        ),
+        (
+            "cluster-stats",
+            vec![
+                labels.display().to_string(),
+                p.display().to_string(),
+                "--bins".into(),
+                "4000000000".into(),
+                "--pressure-dist".into(),
+                d.join("pd.csv").display().to_string(),
+            ],
+        ),
         ("gfmd-bench", vec!["--n".into(), "0".into()]),
         ("gfmd-bench", vec!["--repeat".into(), "0".into()]),
         ("gfmd-bench", vec!["--fresh-memory".into(), "0".into()]),
@@ -497,11 +754,16 @@ fn hostile_sizes_are_refused_before_allocating() {
         let o = run(tool(t).args(&args));
         assert_refused(&o, 2);
         let err = String::from_utf8_lossy(&o.stderr);
-        if args.iter().any(|a| a == "65536" || a == "1000000" || a == "1048576" || a == "100000000" || a == "100000") {
+        if args.iter().any(|a| {
+            a == "65536" || a == "1000000" || a == "1048576" || a == "100000000" || a == "100000"
+        }) {
             assert!(err.contains("of memory"), "{t} {args:?}: {err}");
         }
     }
-    assert!(std::fs::read_dir(&d).unwrap().flatten().all(|e| !e.file_name().to_string_lossy().contains(".tmp")));
+    assert!(std::fs::read_dir(&d)
+        .unwrap()
+        .flatten()
+        .all(|e| !e.file_name().to_string_lossy().contains(".tmp")));
 }
 
 fn file_type(p: &Path) -> std::fs::FileType {
@@ -516,7 +778,9 @@ fn outputs_that_are_not_regular_files_are_respected() {
     let d = tmp("special");
     let s = d.join("s.npy");
     surface(&s, "64", "8");
-    let model = |out: &Path| run(tool("asperity-model").arg(&s).args(["--pressure", "0.004", "-o"]).arg(out));
+    let model = |out: &Path| {
+        run(tool("asperity-model").arg(&s).args(["--pressure", "0.004", "-o"]).arg(out))
+    };
     // FIFO: a reader takes what is written; the FIFO is still a FIFO.
     let fifo = d.join("fifo.csv");
     assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
@@ -559,7 +823,10 @@ fn outputs_that_are_not_regular_files_are_respected() {
     assert!(run(tool("hk-label").arg(&s).arg("-o").arg(&labels)).status.success());
     let before = std::fs::read(&s).unwrap();
     for (t, args) in [
-        ("cluster-stats", vec![labels.clone().into_os_string(), s.clone().into(), "-o".into(), s.clone().into()]),
+        (
+            "cluster-stats",
+            vec![labels.clone().into_os_string(), s.clone().into(), "-o".into(), s.clone().into()],
+        ),
         ("hk-label", vec![s.clone().into(), "-o".into(), s.clone().into()]),
         ("surface-stats", vec![s.clone().into(), "--psd".into(), s.clone().into()]),
     ] {
@@ -574,25 +841,46 @@ fn multi_file_outputs_commit_together() {
     let d = tmp("commit");
     // gen-surface writes s.npy and s.json: with s.json a folder, neither appears.
     std::fs::create_dir(d.join("s.json")).unwrap();
-    let o = run(tool("gen-surface").args(["--n", "64", "--hurst", "0.3", "--qs", "8", "--rms-slope", "0.031", "-o"]).arg(d.join("s.npy")));
+    let o = run(tool("gen-surface")
+        .args(["--n", "64", "--hurst", "0.3", "--qs", "8", "--rms-slope", "0.031", "-o"])
+        .arg(d.join("s.npy")));
     assert_refused(&o, 2);
-    assert!(String::from_utf8_lossy(&o.stderr).contains("directory"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("directory"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert!(!d.join("s.npy").exists());
     // gfmd-relax with RUN/summary.csv a folder: refused before the solve, nothing written.
     let s = d.join("t.npy");
     surface(&s, "64", "8");
     let r = d.join("run");
     std::fs::create_dir_all(r.join("summary.csv")).unwrap();
-    let o = run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.004", "-q", "--fields", "gap", "-o"]).arg(&r));
+    let o = run(tool("gfmd-relax")
+        .arg(&s)
+        .args(["--pressure", "0.004", "-q", "--fields", "gap", "-o"])
+        .arg(&r));
     assert_refused(&o, 2);
-    let left: Vec<String> = std::fs::read_dir(&r).unwrap().flatten().map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+    let left: Vec<String> = std::fs::read_dir(&r)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
     assert_eq!(left, ["summary.csv"], "{left:?}");
     // plot-figure draws into temporaries: a failed draw (missing folder) leaves nothing.
     let table = d.join("t.csv");
     std::fs::write(&table, "x,y\n1,2\n2,3\n").unwrap();
-    let o = run(tool("plot-figure").args(["lines", "--input"]).arg(format!("a={}", table.display())).args(["--x", "x", "--y", "y", "-o"]).arg(d.join("missing/f")));
+    let o = run(tool("plot-figure")
+        .args(["lines", "--input"])
+        .arg(format!("a={}", table.display()))
+        .args(["--x", "x", "--y", "y", "-o"])
+        .arg(d.join("missing/f")));
     assert_refused(&o, 2);
-    assert!(!String::from_utf8_lossy(&o.stderr).contains("Os {"), "a raw debug error: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        !String::from_utf8_lossy(&o.stderr).contains("Os {"),
+        "a raw debug error: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }
 
 /// Issue 12: an interrupt removes the temporaries; a result is either whole or absent.
@@ -601,7 +889,11 @@ fn interrupts_leave_no_temporaries() {
     let d = tmp("interrupt");
     for (k, delay_ms) in [40u64, 120, 250, 400, 600, 900].into_iter().enumerate() {
         let out = d.join(format!("s{k}.npy"));
-        let mut child = tool("gen-surface").args(["--n", "2048", "--hurst", "0.3", "--qs", "64", "--rms-slope", "0.031", "-o"]).arg(&out).spawn().unwrap();
+        let mut child = tool("gen-surface")
+            .args(["--n", "2048", "--hurst", "0.3", "--qs", "64", "--rms-slope", "0.031", "-o"])
+            .arg(&out)
+            .spawn()
+            .unwrap();
         std::thread::sleep(std::time::Duration::from_millis(delay_ms));
         unsafe {
             libc::kill(child.id() as i32, libc::SIGINT);
@@ -613,10 +905,18 @@ fn interrupts_leave_no_temporaries() {
         // A signal after the renames finds the result in place; then it is whole.
         if npy {
             let o = run(tool("surface-stats").arg(&out));
-            assert!(o.status.success(), "after {delay_ms} ms ({status:?}): {}", String::from_utf8_lossy(&o.stderr));
+            assert!(
+                o.status.success(),
+                "after {delay_ms} ms ({status:?}): {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
         }
     }
-    let temps: Vec<_> = std::fs::read_dir(&d).unwrap().flatten().filter(|e| e.file_name().to_string_lossy().contains(".tmp")).collect();
+    let temps: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+        .collect();
     assert!(temps.is_empty(), "temporaries left: {temps:?}");
 }
 
@@ -627,11 +927,21 @@ fn bad_values_are_refused() {
     let s = d.join("s.npy");
     surface(&s, "128", "16");
     let r = d.join("r");
-    assert!(run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.004", "-q", "-o"]).arg(&r)).status.success());
+    assert!(run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.004", "-q", "-o"]).arg(&r))
+        .status
+        .success());
     let labels = d.join("l.npy");
-    assert!(run(tool("hk-label").arg(r.join("pressure.npy")).arg("-o").arg(&labels)).status.success());
+    assert!(run(tool("hk-label").arg(r.join("pressure.npy")).arg("-o").arg(&labels))
+        .status
+        .success());
     let table = d.join("c.csv");
-    assert!(run(tool("cluster-stats").arg(&labels).arg(r.join("pressure.npy")).arg("-o").arg(&table)).status.success());
+    assert!(run(tool("cluster-stats")
+        .arg(&labels)
+        .arg(r.join("pressure.npy"))
+        .arg("-o")
+        .arg(&table))
+    .status
+    .success());
     let good = std::fs::read_to_string(&table).unwrap();
     let mut lines: Vec<String> = good.lines().map(String::from).collect();
     let hostile = |row: &str| {
@@ -652,24 +962,45 @@ fn bad_values_are_refused() {
         std::fs::write(&bad, hostile(&row(area, load))).unwrap();
         let o = run(tool("hertz-fraction").arg(&bad).args(["--min-clusters", "2"]));
         assert_refused(&o, 2);
-        assert!(String::from_utf8_lossy(&o.stderr).contains("row 2"), "{area},{load}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains("row 2"),
+            "{area},{load}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
     }
     lines.truncate(lines.len());
-    assert_refused(&run(tool("hertz-fraction").arg(&table).args(["--a-real", "10", "--min-clusters", "2"])), 2);
+    assert_refused(
+        &run(tool("hertz-fraction").arg(&table).args(["--a-real", "10", "--min-clusters", "2"])),
+        2,
+    );
     for rr in ["0", "-4", "nan"] {
         assert_refused(&run(tool("hertz-fraction").arg(&table).args(["--roughness-ratio", rr])), 2);
     }
     // cluster-stats: a band that cannot normalise.
     for (ql, qs) in [("0", "16"), ("16", "4"), ("1", "inf")] {
-        let o = run(tool("cluster-stats").arg(&labels).arg(r.join("pressure.npy")).args(["--ql", ql, "--qs", qs, "--load-area"]).arg(d.join("la.csv")));
+        let o = run(tool("cluster-stats")
+            .arg(&labels)
+            .arg(r.join("pressure.npy"))
+            .args(["--ql", ql, "--qs", qs, "--load-area"])
+            .arg(d.join("la.csv")));
         assert_refused(&o, 2);
     }
     // import-surface: a crop whose end overflows, decimal commas, a truncated matrix.
     let m = d.join("m.txt");
     std::fs::write(&m, "1 2 3\n4 5 6\n7 8 9\n").unwrap();
-    let imp = |file: &Path, extra: &[&str]| run(tool("import-surface").arg(file).args(["--pixel-size", "1", "--unit", "um"]).args(extra).arg("-o").arg(d.join("i.npy")));
+    let imp = |file: &Path, extra: &[&str]| {
+        run(tool("import-surface")
+            .arg(file)
+            .args(["--pixel-size", "1", "--unit", "um"])
+            .args(extra)
+            .arg("-o")
+            .arg(d.join("i.npy")))
+    };
     assert_refused(&imp(&m, &["--crop", "18446744073709551615,0,10,10"]), 2);
-    assert!(imp(&m, &["--crop", "0,0,2,2"]).status.success(), "the comma form of --crop is accepted");
+    assert!(
+        imp(&m, &["--crop", "0,0,2,2"]).status.success(),
+        "the comma form of --crop is accepted"
+    );
     assert!(imp(&m, &["--crop", "0", "0", "2", "2"]).status.success());
     let comma = d.join("comma.txt");
     std::fs::write(&comma, "1,5 2,5\n3,5 4,5\n").unwrap();
@@ -682,8 +1013,24 @@ fn bad_values_are_refused() {
     // plot-figure: a slope that is not a number, a map of zero pixels.
     let t = d.join("t.csv");
     std::fs::write(&t, "x,y\n1,2\n2,3\n").unwrap();
-    assert_refused(&run(tool("plot-figure").args(["lines", "--input"]).arg(format!("a={}", t.display())).args(["--x", "x", "--y", "y", "--slope", "NaN", "-o"]).arg(d.join("f"))), 2);
-    assert_refused(&run(tool("plot-figure").args(["map", "--heights"]).arg(&s).arg("--labels").arg(&labels).args(["--pixels", "0", "-o"]).arg(d.join("f"))), 2);
+    assert_refused(
+        &run(tool("plot-figure")
+            .args(["lines", "--input"])
+            .arg(format!("a={}", t.display()))
+            .args(["--x", "x", "--y", "y", "--slope", "NaN", "-o"])
+            .arg(d.join("f"))),
+        2,
+    );
+    assert_refused(
+        &run(tool("plot-figure")
+            .args(["map", "--heights"])
+            .arg(&s)
+            .arg("--labels")
+            .arg(&labels)
+            .args(["--pixels", "0", "-o"])
+            .arg(d.join("f"))),
+        2,
+    );
     assert!(!d.join("f.png").exists() && !d.join("i.npy.tmp").exists());
 }
 
@@ -708,22 +1055,34 @@ fn messages_and_exit_codes_are_uniform() {
         ("hk-label", vec![s.display().to_string(), "-o".into(), "-".into()]),
         ("import-surface", vec!["--formats".into()]),
     ] {
-        let cmd = format!("{} {} > /dev/full", tool(t).get_program().to_string_lossy(), args.join(" "));
+        let cmd =
+            format!("{} {} > /dev/full", tool(t).get_program().to_string_lossy(), args.join(" "));
         let o = run(Command::new("bash").arg("-c").arg(&cmd));
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(1), "{cmd}: {err}");
         assert!(err.contains(&format!("{t}: error:")) && !err.contains("panicked"), "{cmd}: {err}");
     }
     // A named pipe (process substitution) is read once, not rewound.
-    let cmd = format!("{} <(cat {})", tool("surface-stats").get_program().to_string_lossy(), s.display());
+    let cmd =
+        format!("{} <(cat {})", tool("surface-stats").get_program().to_string_lossy(), s.display());
     let o = run(Command::new("bash").arg("-c").arg(&cmd));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).starts_with("nx,ny,dx,dy,unit,periodic,rms_height"));
 }
 
 const TOOLS: [&str; 12] = [
-    "gen-surface", "surface-stats", "gfmd-relax", "hk-label", "cluster-stats", "hertz-fraction", "import-surface",
-    "gfmd-study", "gfmd-bench", "asperity-model", "ensemble-mean", "plot-figure",
+    "gen-surface",
+    "surface-stats",
+    "gfmd-relax",
+    "hk-label",
+    "cluster-stats",
+    "hertz-fraction",
+    "import-surface",
+    "gfmd-study",
+    "gfmd-bench",
+    "asperity-model",
+    "ensemble-mean",
+    "plot-figure",
 ];
 
 /// Issue 12: every option of every tool says what it is in --help.
@@ -745,13 +1104,21 @@ fn every_option_is_described_in_help() {
         for (i, l) in lines.iter().enumerate() {
             let indent = l.len() - l.trim_start().len();
             let t = l.trim_start();
-            if !(2..=6).contains(&indent) || !(t.starts_with('-') || t.starts_with('<') || t.starts_with('[')) || t.contains("--help") || t.contains("--version") {
+            if !(2..=6).contains(&indent)
+                || !(t.starts_with('-') || t.starts_with('<') || t.starts_with('['))
+                || t.contains("--help")
+                || t.contains("--version")
+            {
                 continue;
             }
             // The description: after two spaces on the same line, or on the next, indented line;
             // a bare "[default: …]" does not count.
             let same = t.split_once("  ").map(|(_, r)| r.trim()).unwrap_or("");
-            let next = lines.get(i + 1).filter(|n| n.starts_with("          ")).map(|n| n.trim()).unwrap_or("");
+            let next = lines
+                .get(i + 1)
+                .filter(|n| n.starts_with("          "))
+                .map(|n| n.trim())
+                .unwrap_or("");
             let desc = if same.is_empty() { next } else { same };
             if desc.is_empty() || desc.starts_with("[default") || desc.starts_with("[possible") {
                 missing.push(format!("{}: {}", cmd.join(" "), t));
@@ -775,19 +1142,89 @@ fn fuzz_command_lines() {
     let text = d.join("t.csv");
     std::fs::write(&text, "area,load,q,psd,x,y\n1,2,0.1,1,1,1\n-1,nan,0.2,2,2,2\n").unwrap();
     let values: Vec<String> = [
-        "0", "-1", "1", "2", "3", "1e308", "-1e308", "nan", "inf", "-inf", "1e-320", "18446744073709551616", "4294967295",
-        "0.004", "64", "", ",", "a,b", "1,2,3,4", "-", "bccg", "gfmd", "cg", "fire", "free", "plane", "x",
+        "0",
+        "-1",
+        "1",
+        "2",
+        "3",
+        "1e308",
+        "-1e308",
+        "nan",
+        "inf",
+        "-inf",
+        "1e-320",
+        "18446744073709551616",
+        "4294967295",
+        "0.004",
+        "64",
+        "",
+        ",",
+        "a,b",
+        "1,2,3,4",
+        "-",
+        "bccg",
+        "gfmd",
+        "cg",
+        "fire",
+        "free",
+        "plane",
+        "x",
     ]
     .iter()
     .map(|v| v.to_string())
-    .chain([s.display().to_string(), empty.display().to_string(), text.display().to_string(), d.display().to_string()])
+    .chain([
+        s.display().to_string(),
+        empty.display().to_string(),
+        text.display().to_string(),
+        d.display().to_string(),
+    ])
     .collect();
     let flags = [
-        "--n", "--nx", "--ny", "--hurst", "--ql", "--qs", "--rms-slope", "--rms-height", "--seed", "--pressure", "--approach",
-        "--solver", "--tol", "--max-iter", "--modulus", "--boundary", "--threshold", "--open", "--count", "--bins",
-        "--pressure-max", "--summary", "--group", "--roughness-ratio", "--min-clusters", "--a-real", "--format", "--crop",
-        "--resample", "--fill", "--detrend", "--pixel-size", "--unit", "--repeat", "--label-n", "--by", "--value", "--x", "--y",
-        "--models", "--pressure-dist", "--step-factor", "--fields", "-o", "--psd",
+        "--n",
+        "--nx",
+        "--ny",
+        "--hurst",
+        "--ql",
+        "--qs",
+        "--rms-slope",
+        "--rms-height",
+        "--seed",
+        "--pressure",
+        "--approach",
+        "--solver",
+        "--tol",
+        "--max-iter",
+        "--modulus",
+        "--boundary",
+        "--threshold",
+        "--open",
+        "--count",
+        "--bins",
+        "--pressure-max",
+        "--summary",
+        "--group",
+        "--roughness-ratio",
+        "--min-clusters",
+        "--a-real",
+        "--format",
+        "--crop",
+        "--resample",
+        "--fill",
+        "--detrend",
+        "--pixel-size",
+        "--unit",
+        "--repeat",
+        "--label-n",
+        "--by",
+        "--value",
+        "--x",
+        "--y",
+        "--models",
+        "--pressure-dist",
+        "--step-factor",
+        "--fields",
+        "-o",
+        "--psd",
     ];
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
     let mut runs = 0;
@@ -809,11 +1246,20 @@ fn fuzz_command_lines() {
             }
             // Never a grid large enough to take time: --n, --nx, --ny stay small when given.
             for i in 0..args.len().saturating_sub(1) {
-                if ["--n", "--nx", "--ny", "--label-n"].contains(&args[i].as_str()) && args[i + 1].parse::<f64>().is_ok_and(|v| v > 64.0) {
+                if ["--n", "--nx", "--ny", "--label-n"].contains(&args[i].as_str())
+                    && args[i + 1].parse::<f64>().is_ok_and(|v| v > 64.0)
+                {
                     args[i + 1] = "16".into();
                 }
             }
-            let mut child = tool(t).args(&args).current_dir(&d).stdin(std::process::Stdio::null()).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped()).spawn().unwrap();
+            let mut child = tool(t)
+                .args(&args)
+                .current_dir(&d)
+                .stdin(std::process::Stdio::null())
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap();
             // A combination that starts a real computation is stopped after 5 s (not a failure).
             let start = std::time::Instant::now();
             let status = loop {
@@ -831,9 +1277,17 @@ fn fuzz_command_lines() {
             use std::io::Read;
             let _ = child.stderr.take().unwrap().read_to_string(&mut err);
             if let Some(st) = status {
-                assert!(!err.contains("panicked") && !matches!(st.code(), Some(101) | Some(134)) && st.code().is_some(), "{t} {args:?}: {st:?}\n{err}");
+                assert!(
+                    !err.contains("panicked")
+                        && !matches!(st.code(), Some(101) | Some(134))
+                        && st.code().is_some(),
+                    "{t} {args:?}: {st:?}\n{err}"
+                );
                 if !st.success() {
-                    assert!(err.contains(&format!("{t}: ")), "{t} {args:?}: a message without the tool's name:\n{err}");
+                    assert!(
+                        err.contains(&format!("{t}: ")),
+                        "{t} {args:?}: a message without the tool's name:\n{err}"
+                    );
                 }
             }
             runs += 1;
@@ -851,13 +1305,24 @@ fn stagnation_ends_a_run_early() {
     surface(&s, "128", "16");
     for solver in ["bccg", "cg"] {
         let r = d.join(solver);
-        let o = run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.004", "--tol", "1e-15", "--solver", solver, "-q", "-o"]).arg(&r));
+        let o = run(tool("gfmd-relax")
+            .arg(&s)
+            .args(["--pressure", "0.004", "--tol", "1e-15", "--solver", solver, "-q", "-o"])
+            .arg(&r));
         let err = String::from_utf8_lossy(&o.stderr);
         match o.status.code() {
             Some(0) => assert!(r.join("pressure.npy").exists()),
             Some(1) => {
-                assert!(err.contains("stagnated") && !r.join("pressure.npy").exists(), "{solver}: {err}");
-                let its: usize = err.split(" after ").nth(1).and_then(|t| t.split(' ').next()).and_then(|t| t.parse().ok()).unwrap();
+                assert!(
+                    err.contains("stagnated") && !r.join("pressure.npy").exists(),
+                    "{solver}: {err}"
+                );
+                let its: usize = err
+                    .split(" after ")
+                    .nth(1)
+                    .and_then(|t| t.split(' ').next())
+                    .and_then(|t| t.parse().ok())
+                    .unwrap();
                 assert!(its < 5000, "{solver}: {its} iterations before stopping");
             }
             other => panic!("{solver}: {other:?} {err}"),
@@ -874,11 +1339,31 @@ fn cluster_stats_pools_runs() {
     let mut pairs = Vec::new();
     for seed in ["1", "2"] {
         let s = d.join(format!("s{seed}.npy"));
-        assert!(run(tool("gen-surface").args(["--n", "128", "--hurst", "0.3", "--qs", "16", "--rms-slope", "0.031", "--seed", seed, "-o"]).arg(&s)).status.success());
+        assert!(run(tool("gen-surface")
+            .args([
+                "--n",
+                "128",
+                "--hurst",
+                "0.3",
+                "--qs",
+                "16",
+                "--rms-slope",
+                "0.031",
+                "--seed",
+                seed,
+                "-o"
+            ])
+            .arg(&s))
+        .status
+        .success());
         let r = d.join(format!("r{seed}"));
-        assert!(run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.004", "-q", "-o"]).arg(&r)).status.success());
+        assert!(run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.004", "-q", "-o"]).arg(&r))
+            .status
+            .success());
         let l = r.join("labels.npy");
-        assert!(run(tool("hk-label").arg(r.join("pressure.npy")).arg("-o").arg(&l)).status.success());
+        assert!(run(tool("hk-label").arg(r.join("pressure.npy")).arg("-o").arg(&l))
+            .status
+            .success());
         pairs.push((l, r.join("pressure.npy"), s));
     }
     let stats = |runs: &[&(PathBuf, PathBuf, PathBuf)], extra: &[&str], out: &Path| {
@@ -891,37 +1376,67 @@ fn cluster_stats_pools_runs() {
     };
     let total = |f: &Path| csv_rows(f).iter().map(|r| num(r, "count")).sum::<f64>();
     let (one, two, both) = (d.join("a1.csv"), d.join("a2.csv"), d.join("a12.csv"));
-    for (runs, out) in [(vec![&pairs[0]], &one), (vec![&pairs[1]], &two), (vec![&pairs[0], &pairs[1]], &both)] {
+    for (runs, out) in
+        [(vec![&pairs[0]], &one), (vec![&pairs[1]], &two), (vec![&pairs[0], &pairs[1]], &both)]
+    {
         assert!(stats(&runs, &["--area-dist"], out).status.success());
     }
     assert_eq!(total(&both), total(&one) + total(&two));
     let rows = csv_rows(&both);
-    assert!(rows.iter().all(|r| r["runs"] == "2") && rows.iter().any(|r| num(r, "density_se") > 0.0));
+    assert!(
+        rows.iter().all(|r| r["runs"] == "2") && rows.iter().any(|r| num(r, "density_se") > 0.0)
+    );
     // Heights pooled: every contact node of both runs, densities integrating to one.
     let h = d.join("h.csv");
     assert!(stats(&[&pairs[0], &pairs[1]], &["--height-dist"], &h).status.success());
-    let integral: f64 = csv_rows(&h).iter().map(|r| num(r, "density") * (num(r, "h_hi") - num(r, "h_lo"))).sum();
+    let integral: f64 =
+        csv_rows(&h).iter().map(|r| num(r, "density") * (num(r, "h_hi") - num(r, "h_lo"))).sum();
     assert!((integral - 1.0).abs() < 1e-9, "∫P(h) = {integral}");
     // The same run twice: the single run's points, groups of twice the size, no scatter.
     let (single, twice) = (d.join("la1.csv"), d.join("la11.csv"));
     assert!(stats(&[&pairs[0]], &["--group", "1", "--load-area"], &single).status.success());
-    assert!(stats(&[&pairs[0], &pairs[0]], &["--group", "2", "--load-area"], &twice).status.success());
+    assert!(stats(&[&pairs[0], &pairs[0]], &["--group", "2", "--load-area"], &twice)
+        .status
+        .success());
     let (s, t) = (csv_rows(&single), csv_rows(&twice));
     assert_eq!(s.len(), t.len());
     for (a, b) in s.iter().zip(&t) {
-        assert!((num(a, "area_norm") - num(b, "area_norm")).abs() < 1e-12 && (num(a, "load_norm") - num(b, "load_norm")).abs() < 1e-9);
+        assert!(
+            (num(a, "area_norm") - num(b, "area_norm")).abs() < 1e-12
+                && (num(a, "load_norm") - num(b, "load_norm")).abs() < 1e-9
+        );
         assert!(num(b, "load_norm_se") < 1e-9);
     }
     // Refused: an odd number of files, -o or --summary for an ensemble, a --heights per run missing.
     let (l, p, _) = &pairs[0];
-    assert_refused(&run(tool("cluster-stats").arg(l).arg(p).arg(l).args(["--area-dist"]).arg(d.join("x.csv"))), 2);
-    assert_refused(&run(tool("cluster-stats").arg(l).arg(p).arg(l).arg(p).arg("-o").arg(d.join("x.csv"))), 2);
-    assert_refused(&run(tool("cluster-stats").arg(l).arg(p).arg(l).arg(p).arg("--heights").arg(&pairs[0].2).arg("--height-dist").arg(d.join("x.csv"))), 2);
+    assert_refused(
+        &run(tool("cluster-stats").arg(l).arg(p).arg(l).args(["--area-dist"]).arg(d.join("x.csv"))),
+        2,
+    );
+    assert_refused(
+        &run(tool("cluster-stats").arg(l).arg(p).arg(l).arg(p).arg("-o").arg(d.join("x.csv"))),
+        2,
+    );
+    assert_refused(
+        &run(tool("cluster-stats")
+            .arg(l)
+            .arg(p)
+            .arg(l)
+            .arg(p)
+            .arg("--heights")
+            .arg(&pairs[0].2)
+            .arg("--height-dist")
+            .arg(d.join("x.csv"))),
+        2,
+    );
     // hertz-fraction --allow-too-few: a table of three clusters gives a warning and the header.
     let few = d.join("few.csv");
     std::fs::write(&few, "cluster,area,load\n1,1,0.1\n2,4,0.5\n3,9,1.2\n").unwrap();
     assert_refused(&run(tool("hertz-fraction").arg(&few)), 2);
     let o = run(tool("hertz-fraction").arg(&few).arg("--allow-too-few"));
     assert!(o.status.success() && String::from_utf8_lossy(&o.stderr).contains("too few"));
-    assert!(String::from_utf8_lossy(&o.stdout).starts_with("estimator,a_star,") && String::from_utf8_lossy(&o.stdout).lines().count() == 1);
+    assert!(
+        String::from_utf8_lossy(&o.stdout).starts_with("estimator,a_star,")
+            && String::from_utf8_lossy(&o.stdout).lines().count() == 1
+    );
 }

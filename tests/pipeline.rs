@@ -28,9 +28,17 @@ fn make_figures_at_tiny_scale() {
     let (build, figs) = (tmp.join("build"), tmp.join("figures"));
     // `make test` builds every binary (plot-figure included) before the tests run.
     assert!(bin_dir().join("plot-figure").exists(), "plot-figure is not built: run `make test`");
-    let out = make(&build, &figs).args(["figures", "paper-check", "error-vs-time", "stability", "-j2"]).output().expect("make runs");
+    let out = make(&build, &figs)
+        .args(["figures", "paper-check", "error-vs-time", "stability", "-j2"])
+        .output()
+        .expect("make runs");
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "make failed:\n{}\n{}", stdout, String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "make failed:\n{}\n{}",
+        stdout,
+        String::from_utf8_lossy(&out.stderr)
+    );
     for name in (1..=9).map(|k| format!("fig{k}")).chain(["fig9-pressure".to_string()]) {
         for ext in ["png", "svg", "csv"] {
             let f = figs.join(format!("{name}.{ext}"));
@@ -38,18 +46,37 @@ fn make_figures_at_tiny_scale() {
             assert!(len > 100, "{} missing or empty", f.display());
         }
     }
-    for name in ["error-vs-time", "error-vs-time-area", "error-vs-time-residual", "error-vs-time-discretisation"] {
+    for name in [
+        "error-vs-time",
+        "error-vs-time-area",
+        "error-vs-time-residual",
+        "error-vs-time-discretisation",
+    ] {
         assert!(figs.join(format!("{name}.png")).exists(), "{name}.png missing");
     }
     let table = std::fs::read_to_string(figs.join("error-vs-time.csv")).unwrap();
-    assert!(table.starts_with("kind,solver,n,qa_over_qs,tol,iterations,seconds,residual,area_error,pressure_error"));
+    assert!(table.starts_with(
+        "kind,solver,n,qa_over_qs,tol,iterations,seconds,residual,area_error,pressure_error"
+    ));
     // The paper-check table came out, with the headline quantities.
     assert!(stdout.contains("c (Eq. 4)") && stdout.contains("A_Hertz/A_real"), "{stdout}");
     // Every quantity over the seeds, the estimator said and the others beside it.
     assert!(stdout.contains("estimator of A* and the Hertzian share,,cluster"), "{stdout}");
-    assert!(stdout.contains("A_Hertz/A_real at qa/qs=16 p=0.002 (cluster estimator)") && stdout.contains("binned "), "{stdout}");
-    for row in ["c (Eq. 4) at p=0.006", "A*/lambda_s^2 at p=0.006", "small-cluster exponent at p=0.006", "P(h) Gaussian width at H=0.3 qs/ql=8"] {
-        let line = stdout.lines().find(|l| l.starts_with(row)).unwrap_or_else(|| panic!("no row {row}:\n{stdout}"));
+    assert!(
+        stdout.contains("A_Hertz/A_real at qa/qs=16 p=0.002 (cluster estimator)")
+            && stdout.contains("binned "),
+        "{stdout}"
+    );
+    for row in [
+        "c (Eq. 4) at p=0.006",
+        "A*/lambda_s^2 at p=0.006",
+        "small-cluster exponent at p=0.006",
+        "P(h) Gaussian width at H=0.3 qs/ql=8",
+    ] {
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with(row))
+            .unwrap_or_else(|| panic!("no row {row}:\n{stdout}"));
         assert!(line.contains(" seeds)") || line.contains("(1 seed)"), "{line}");
     }
     // Pooled distributions and the crossover against load and roughness, over both seeds.
@@ -57,31 +84,71 @@ fn make_figures_at_tiny_scale() {
         assert!(figs.join(format!("{name}.png")).exists(), "{name}.png missing");
     }
     let crossover = std::fs::read_to_string(build.join("fig2/crossover.csv")).unwrap();
-    assert!(crossover.starts_with("load,estimator,seeds,a_star,a_star_se,a_star_ci_low,a_star_ci_high"), "{crossover}");
-    let pooled = std::fs::read_to_string(build.join("ensemble/H0.3-N256-qs16/p0.006/load-area.csv")).unwrap();
-    assert!(pooled.lines().next().unwrap().contains("load_norm_se") && pooled.lines().nth(1).unwrap().ends_with(",2"), "{pooled}");
+    assert!(
+        crossover.starts_with("load,estimator,seeds,a_star,a_star_se,a_star_ci_low,a_star_ci_high"),
+        "{crossover}"
+    );
+    let pooled =
+        std::fs::read_to_string(build.join("ensemble/H0.3-N256-qs16/p0.006/load-area.csv"))
+            .unwrap();
+    assert!(
+        pooled.lines().next().unwrap().contains("load_norm_se")
+            && pooled.lines().nth(1).unwrap().ends_with(",2"),
+        "{pooled}"
+    );
     // GFMD over the seeds beside the asperity models, with an interval.
-    assert!(stdout.contains("kappa at H=0.3 p=0.006: GFMD against models") && stdout.contains("(2 seeds),GW "), "{stdout}");
+    assert!(
+        stdout.contains("kappa at H=0.3 p=0.006: GFMD against models")
+            && stdout.contains("(2 seeds),GW "),
+        "{stdout}"
+    );
     // Each figure's data says how many seeds every point is over.
     for name in ["fig2", "fig4", "fig6", "fig7", "fig8"] {
         let data = std::fs::read_to_string(figs.join(format!("{name}.csv"))).unwrap();
-        assert!(data.lines().next().unwrap().ends_with(",seeds") && data.lines().nth(1).unwrap().ends_with(",2"), "{name}: {data}");
+        assert!(
+            data.lines().next().unwrap().ends_with(",seeds")
+                && data.lines().nth(1).unwrap().ends_with(",2"),
+            "{name}: {data}"
+        );
     }
     let fig8 = std::fs::read_to_string(figs.join("fig8.csv")).unwrap();
-    assert!(fig8.starts_with("series,kind,reduced_pressure,area_fraction,area_fraction_err,kappa,kappa_err"), "{fig8}");
-    assert!(fig8.contains("H=0.3 model=persson,curve") && fig8.contains("GFMD H=0.8,points"), "{fig8}");
+    assert!(
+        fig8.starts_with(
+            "series,kind,reduced_pressure,area_fraction,area_fraction_err,kappa,kappa_err"
+        ),
+        "{fig8}"
+    );
+    assert!(
+        fig8.contains("H=0.3 model=persson,curve") && fig8.contains("GFMD H=0.8,points"),
+        "{fig8}"
+    );
     // Measured maps through the whole chain: an AFM text matrix, a `key=value` text header
     // (Koala), a SUR with a z offset and undefined points (filled).
     let fixtures = repo().join("tests/fixtures/measured");
     for name in ["matrix-3.txt", "koala-phase.txt", "sur-offset.sur"] {
-        let out = make(&build, &figs).arg("measured").arg(format!("FILE={}", fixtures.join(name).display())).args(["PRESSURE=5e8", "MODULUS=1e11"]).output().unwrap();
+        let out = make(&build, &figs)
+            .arg("measured")
+            .arg(format!("FILE={}", fixtures.join(name).display()))
+            .args(["PRESSURE=5e8", "MODULUS=1e11"])
+            .output()
+            .unwrap();
         let stdout = String::from_utf8_lossy(&out.stdout);
-        assert!(out.status.success(), "make measured {name} failed:\n{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "make measured {name} failed:\n{stdout}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let stem = name.rsplit_once('.').unwrap().0;
         assert!(figs.join(format!("measured-{stem}.png")).exists(), "{name}: no map");
         assert!(stdout.contains("mean_pressure,area_fraction"), "{name}: no summary\n{stdout}");
         if name == "matrix-3.txt" {
-            assert!(stdout.contains("estimator,a_star,") && stdout.contains("\ncluster,") && stdout.contains("\nbinned,") && stdout.contains(",free,"), "{stdout}");
+            assert!(
+                stdout.contains("estimator,a_star,")
+                    && stdout.contains("\ncluster,")
+                    && stdout.contains("\nbinned,")
+                    && stdout.contains(",free,"),
+                "{stdout}"
+            );
         }
     }
     // Every CSV the pipeline wrote parses with a standard CSV reader into rows as long as the
@@ -104,10 +171,24 @@ fn make_figures_at_tiny_scale() {
         let width = rdr.headers().unwrap().len();
         for (i, rec) in rdr.records().enumerate() {
             let rec = rec.unwrap_or_else(|e| panic!("{}: row {}: {e}", path.display(), i + 2));
-            assert_eq!(rec.len(), width, "{}: row {} has {} fields under {width} columns", path.display(), i + 2, rec.len());
+            assert_eq!(
+                rec.len(),
+                width,
+                "{}: row {} has {} fields under {width} columns",
+                path.display(),
+                i + 2,
+                rec.len()
+            );
             let name = path.file_name().unwrap().to_string_lossy();
-            if ["summary.csv", "error-vs-time.csv", "stability.csv", "hertz.csv"].contains(&name.as_ref()) {
-                assert!(rec.iter().all(|f| f != "NaN"), "{}: row {}: a NaN field", path.display(), i + 2);
+            if ["summary.csv", "error-vs-time.csv", "stability.csv", "hertz.csv"]
+                .contains(&name.as_ref())
+            {
+                assert!(
+                    rec.iter().all(|f| f != "NaN"),
+                    "{}: row {}: a NaN field",
+                    path.display(),
+                    i + 2
+                );
             }
         }
     }
@@ -118,20 +199,43 @@ fn make_figures_at_tiny_scale() {
     // intermediates, which make would otherwise leave unmade behind up-to-date figures).
     let dry = make(&build, &figs).args(["-n", "figures", "SEEDS=1 2 3"]).output().unwrap();
     let plan = String::from_utf8_lossy(&dry.stdout);
-    assert!(dry.status.success() && plan.contains("-s3/p0.006 -q") && plan.contains("--seed 3"), "{plan}");
+    assert!(
+        dry.status.success() && plan.contains("-s3/p0.006 -q") && plan.contains("--seed 3"),
+        "{plan}"
+    );
     // Figs. 2, 8 and 9 solve each surface's loads in one sweep; a goal that needs one load
     // (Fig. 1, from an empty cache) solves that load alone.
-    assert!(plan.contains("--pressure 0.002,0.006 --solver bccg --tol 1e-8 -o") && plan.contains("run/H0.8-N256-qs16-s3 -q"), "{plan}");
-    let dry = make(&tmp.join("empty/build"), &tmp.join("empty/figures")).args(["-n", "fig1"]).output().unwrap();
+    assert!(
+        plan.contains("--pressure 0.002,0.006 --solver bccg --tol 1e-8 -o")
+            && plan.contains("run/H0.8-N256-qs16-s3 -q"),
+        "{plan}"
+    );
+    let dry = make(&tmp.join("empty/build"), &tmp.join("empty/figures"))
+        .args(["-n", "fig1"])
+        .output()
+        .unwrap();
     let plan = String::from_utf8_lossy(&dry.stdout);
-    assert!(dry.status.success() && plan.contains("--pressure 0.006 --solver") && !plan.contains("0.002,0.006"), "{plan}");
+    assert!(
+        dry.status.success()
+            && plan.contains("--pressure 0.006 --solver")
+            && !plan.contains("0.002,0.006"),
+        "{plan}"
+    );
     // The sweep's second load is the load solved alone, to the byte (a coarse start applies on
     // this surface, so the first load's solution is not its start).
     let surf = build.join("surf/H0.3-N256-qs16-s1.npy");
     let alone = tmp.join("alone");
-    let st = Command::new(bin_dir().join("gfmd-relax")).arg(&surf).args(["--pressure", "0.006", "-q", "-o"]).arg(&alone).status().unwrap();
+    let st = Command::new(bin_dir().join("gfmd-relax"))
+        .arg(&surf)
+        .args(["--pressure", "0.006", "-q", "-o"])
+        .arg(&alone)
+        .status()
+        .unwrap();
     assert!(st.success());
     let swept = std::fs::read(build.join("run/H0.3-N256-qs16-s1/p0.006/pressure.npy")).unwrap();
-    assert!(swept == std::fs::read(alone.join("pressure.npy")).unwrap(), "the swept load differs from the load solved alone");
+    assert!(
+        swept == std::fs::read(alone.join("pressure.npy")).unwrap(),
+        "the swept load differs from the load solved alone"
+    );
     let _ = std::fs::remove_dir_all(&tmp);
 }

@@ -48,8 +48,10 @@ pub fn parse<T: clap::Parser>() -> T {
 /// [`parse`], with the command changed first (e.g. a help text made at run time).
 pub fn parse_with<T: clap::Parser>(edit: impl FnOnce(clap::Command) -> clap::Command) -> T {
     fn negatives(cmd: clap::Command) -> clap::Command {
-        cmd.mut_args(|a| if a.get_action().takes_values() { a.allow_negative_numbers(true) } else { a })
-            .mut_subcommands(negatives)
+        cmd.mut_args(
+            |a| if a.get_action().takes_values() { a.allow_negative_numbers(true) } else { a },
+        )
+        .mut_subcommands(negatives)
     }
     let cmd = negatives(edit(T::command()));
     let name = cmd.get_name().to_string();
@@ -85,7 +87,9 @@ pub fn parse_with<T: clap::Parser>(edit: impl FnOnce(clap::Command) -> clap::Com
 pub fn print_bytes(bytes: &[u8]) -> gfmd::Result<()> {
     use std::io::Write;
     let mut out = std::io::stdout().lock();
-    out.write_all(bytes).and_then(|_| out.flush()).map_err(|e| gfmd::Error::Failed(format!("cannot write to standard output: {e}")))
+    out.write_all(bytes)
+        .and_then(|_| out.flush())
+        .map_err(|e| gfmd::Error::Failed(format!("cannot write to standard output: {e}")))
 }
 
 /// `println!` that reports a failed write as an error of the tool instead of panicking.

@@ -50,12 +50,20 @@ impl SpectralMoments {
     pub fn of_field(field: &Field) -> Result<SpectralMoments> {
         let (ny, nx) = field.data.dim();
         if nx < 3 || ny < 3 {
-            return Err(Error::input(format!("moments need a grid of at least 3x3, got {nx}x{ny}")));
+            return Err(Error::input(format!(
+                "moments need a grid of at least 3x3, got {nx}x{ny}"
+            )));
         }
         if field.data.iter().any(|v| !v.is_finite()) {
-            return Err(Error::input("the field has undefined or non-finite heights (fill them first)"));
+            return Err(Error::input(
+                "the field has undefined or non-finite heights (fill them first)",
+            ));
         }
-        let moments = if field.meta.periodic { spectral_moments(field) } else { finite_difference_moments(field) };
+        let moments = if field.meta.periodic {
+            spectral_moments(field)
+        } else {
+            finite_difference_moments(field)
+        };
         moments.check()
     }
 
@@ -66,23 +74,37 @@ impl SpectralMoments {
         if q.len() != psd.len() || q.len() < 2 {
             return Err(Error::input("a PSD table needs at least two rows of q and psd"));
         }
-        if q.iter().chain(psd).any(|v| !v.is_finite() || *v < 0.0) || q.windows(2).any(|w| w[1] <= w[0]) {
-            return Err(Error::input("a PSD table needs finite, non-negative psd at strictly increasing q > 0"));
+        if q.iter().chain(psd).any(|v| !v.is_finite() || *v < 0.0)
+            || q.windows(2).any(|w| w[1] <= w[0])
+        {
+            return Err(Error::input(
+                "a PSD table needs finite, non-negative psd at strictly increasing q > 0",
+            ));
         }
         let integral = |power: i32| {
             q.windows(2)
                 .zip(psd.windows(2))
-                .map(|(qw, cw)| 0.5 * (qw[1] - qw[0]) * (cw[0] * qw[0].powi(power) + cw[1] * qw[1].powi(power)))
+                .map(|(qw, cw)| {
+                    0.5 * (qw[1] - qw[0]) * (cw[0] * qw[0].powi(power) + cw[1] * qw[1].powi(power))
+                })
                 .sum::<f64>()
                 / (2.0 * PI)
         };
         let gradient = integral(3);
-        SpectralMoments { m0: integral(1), m2: gradient / 2.0, m4: 3.0 / 8.0 * integral(5), m2_x: gradient / 2.0, m2_y: gradient / 2.0 }
-            .check()
+        SpectralMoments {
+            m0: integral(1),
+            m2: gradient / 2.0,
+            m4: 3.0 / 8.0 * integral(5),
+            m2_x: gradient / 2.0,
+            m2_y: gradient / 2.0,
+        }
+        .check()
     }
 
     fn check(self) -> Result<SpectralMoments> {
-        if !(self.m0 > 0.0 && self.m2 > 0.0 && self.m4 > 0.0) || ![self.m0, self.m2, self.m4].iter().all(|v| v.is_finite()) {
+        if !(self.m0 > 0.0 && self.m2 > 0.0 && self.m4 > 0.0)
+            || ![self.m0, self.m2, self.m4].iter().all(|v| v.is_finite())
+        {
             return Err(Error::input(format!(
                 "the surface's moments are m0 = {:e}, m2 = {:e}, m4 = {:e}: a rough surface needs all three positive and finite",
                 self.m0, self.m2, self.m4
@@ -169,7 +191,10 @@ fn finite_difference_moments(field: &Field) -> SpectralMoments {
 /// How the summit heights of a GW model are distributed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SummitHeights {
-    Gaussian { mean: f64, sd: f64 },
+    Gaussian {
+        mean: f64,
+        sd: f64,
+    },
     /// Every summit at the same height (a regular array of spheres: GW is then exactly Hertz).
     Identical(f64),
 }
@@ -242,7 +267,10 @@ impl Summits {
         Ok(Summits {
             density: m.m4 / (6.0 * PI * 3f64.sqrt() * m.m2),
             radius: 0.375 * (PI / m.m4).sqrt(),
-            heights: SummitHeights::Gaussian { mean: 4.0 * (m.m0 / (PI * alpha)).sqrt(), sd: ((1.0 - 0.8968 / alpha) * m.m0).sqrt() },
+            heights: SummitHeights::Gaussian {
+                mean: 4.0 * (m.m0 / (PI * alpha)).sqrt(),
+                sd: ((1.0 - 0.8968 / alpha) * m.m0).sqrt(),
+            },
         })
     }
 
@@ -256,7 +284,9 @@ impl Summits {
                     0.0
                 }
             }
-            SummitHeights::Gaussian { mean, sd } => sd.powf(k) * normal_partial_moment(k, (d - mean) / sd),
+            SummitHeights::Gaussian { mean, sd } => {
+                sd.powf(k) * normal_partial_moment(k, (d - mean) / sd)
+            }
         }
     }
 
@@ -292,7 +322,9 @@ impl Summits {
             lo = top - (top - lo) * 2.0;
             widen += 1;
             if widen > 200 {
-                return Err(Error::input(format!("GW cannot carry p = {pressure:e}: no separation found")));
+                return Err(Error::input(format!(
+                    "GW cannot carry p = {pressure:e}: no separation found"
+                )));
             }
         }
         let (mut lo, mut hi) = (lo, hi);
@@ -354,5 +386,6 @@ pub fn persson_pressure_density(p: f64, pressure: f64, modulus: f64, rms_slope: 
         return 0.0;
     }
     let v = (modulus * rms_slope).powi(2) / 8.0;
-    ((-(p - pressure).powi(2) / (4.0 * v)).exp() - (-(p + pressure).powi(2) / (4.0 * v)).exp()) / (2.0 * (PI * v).sqrt())
+    ((-(p - pressure).powi(2) / (4.0 * v)).exp() - (-(p + pressure).powi(2) / (4.0 * v)).exp())
+        / (2.0 * (PI * v).sqrt())
 }

@@ -40,7 +40,11 @@ pub fn hoshen_kopelman(values: &[f64], grid: Grid, threshold: f64) -> (Vec<u32>,
     }
     let global = |i: usize, labels: &[u32]| {
         let l = labels[i];
-        if l == 0 { 0 } else { l + offsets[i / chunk] }
+        if l == 0 {
+            0
+        } else {
+            l + offsets[i / chunk]
+        }
     };
     let mut pairs: Vec<(u32, u32)> = Vec::new();
     for k in 1..local.len() {
@@ -273,10 +277,34 @@ pub fn cluster_table(input: &ClusterInput) -> Vec<Cluster> {
                 }
             };
             let wrap = input.grid.periodic;
-            edge(if x > 0 { Some(i - 1) } else if wrap { Some(i + nx - 1) } else { None });
-            edge(if x + 1 < nx { Some(i + 1) } else if wrap { Some(i + 1 - nx) } else { None });
-            edge(if y > 0 { Some(i - nx) } else if wrap { Some(i + (ny - 1) * nx) } else { None });
-            edge(if y + 1 < ny { Some(i + nx) } else if wrap { Some(x) } else { None });
+            edge(if x > 0 {
+                Some(i - 1)
+            } else if wrap {
+                Some(i + nx - 1)
+            } else {
+                None
+            });
+            edge(if x + 1 < nx {
+                Some(i + 1)
+            } else if wrap {
+                Some(i + 1 - nx)
+            } else {
+                None
+            });
+            edge(if y > 0 {
+                Some(i - nx)
+            } else if wrap {
+                Some(i + (ny - 1) * nx)
+            } else {
+                None
+            });
+            edge(if y + 1 < ny {
+                Some(i + nx)
+            } else if wrap {
+                Some(x)
+            } else {
+                None
+            });
         }
     }
     let cell = input.grid.node_area();
@@ -332,7 +360,11 @@ pub fn load_area_groups(runs: &[(&[Cluster], f64)], group: usize) -> Vec<LoadAre
     for (clusters, ratio2) in runs {
         let a_real: f64 = clusters.iter().map(|c| c.area).sum();
         let total: f64 = clusters.iter().map(|c| c.load).sum();
-        points.extend(clusters.iter().map(|c| [c.area / a_real * ratio2, c.load / total * ratio2, c.area, c.load]));
+        points.extend(
+            clusters
+                .iter()
+                .map(|c| [c.area / a_real * ratio2, c.load / total * ratio2, c.area, c.load]),
+        );
     }
     points.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     points

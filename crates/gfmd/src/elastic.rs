@@ -32,7 +32,9 @@ pub fn green(grid: Grid, modulus: f64) -> Convolver {
 
 /// Displacement → pressure on a periodic grid: p̃ = |q| E'/2 ũ (zero for q = 0).
 pub fn stiffness(grid: Grid, modulus: f64) -> Convolver {
-    Convolver::new(grid.ny, grid.nx, grid.ny, grid.nx, |kx, ky| 0.5 * modulus * grid.q_abs(kx, ky, grid.nx, grid.ny))
+    Convolver::new(grid.ny, grid.nx, grid.ny, grid.nx, |kx, ky| {
+        0.5 * modulus * grid.q_abs(kx, ky, grid.nx, grid.ny)
+    })
 }
 
 /// The stiffness as a factor of the periodic Green's function: E'|q|/2 = G̃(q) · (E'²/4)(q_x² +
@@ -68,8 +70,9 @@ fn pixel_antiderivative(x: f64, y: f64) -> f64 {
 /// Free-surface displacement at offset (x, y) from a square pixel of unit pressure.
 fn pixel_response(x: f64, y: f64, dx: f64, dy: f64, modulus: f64) -> f64 {
     let (x1, x2, y1, y2) = (x - dx / 2.0, x + dx / 2.0, y - dy / 2.0, y + dy / 2.0);
-    let integral = pixel_antiderivative(x2, y2) - pixel_antiderivative(x1, y2) - pixel_antiderivative(x2, y1)
-        + pixel_antiderivative(x1, y1);
+    let integral =
+        pixel_antiderivative(x2, y2) - pixel_antiderivative(x1, y2) - pixel_antiderivative(x2, y1)
+            + pixel_antiderivative(x1, y1);
     integral / (PI * modulus)
 }
 
@@ -89,7 +92,9 @@ fn free_green(grid: Grid, modulus: f64) -> Convolver {
     drop(real);
     let nkx = fft.nkx;
     // The kernel is real and even, so its transform is real.
-    Convolver::new(grid.ny, grid.nx, my, mx, |kx, ky| spec[(ky.rem_euclid(my as i64) as usize) * nkx + kx].re)
+    Convolver::new(grid.ny, grid.nx, my, mx, |kx, ky| {
+        spec[(ky.rem_euclid(my as i64) as usize) * nkx + kx].re
+    })
 }
 
 /// Displacement of a node under unit pressure on that node alone: the diagonal of the
@@ -131,7 +136,14 @@ pub fn block_compliance(grid: Grid, modulus: f64, b: usize) -> f64 {
         let offsets = |d: usize, h: f64| (0..b).map(move |i| (i as f64 - d as f64) * h);
         return (0..b)
             .flat_map(|y| (0..b).map(move |x| (y, x)))
-            .map(|(y, x)| offsets(y, grid.dy).flat_map(|dy| offsets(x, grid.dx).map(move |dx| pixel_response(dx, dy, grid.dx, grid.dy, modulus))).sum::<f64>())
+            .map(|(y, x)| {
+                offsets(y, grid.dy)
+                    .flat_map(|dy| {
+                        offsets(x, grid.dx)
+                            .map(move |dx| pixel_response(dx, dy, grid.dx, grid.dy, modulus))
+                    })
+                    .sum::<f64>()
+            })
             .sum();
     }
     let (nx, ny) = (grid.nx, grid.ny);
@@ -141,7 +153,9 @@ pub fn block_compliance(grid: Grid, modulus: f64, b: usize) -> f64 {
         .map(|ky| {
             let ky = signed_mode(ky, ny);
             let wy = block_spectrum(b, ky, ny);
-            (0..nx).map(|kx| periodic_green_mode(grid, modulus, signed_mode(kx, nx), ky) * wx[kx] * wy).sum::<f64>()
+            (0..nx)
+                .map(|kx| periodic_green_mode(grid, modulus, signed_mode(kx, nx), ky) * wx[kx] * wy)
+                .sum::<f64>()
         })
         .collect();
     rows.iter().sum::<f64>() / grid.len() as f64
@@ -158,11 +172,17 @@ pub fn block_green(grid: Grid, modulus: f64, b: usize) -> Convolver {
     Convolver::new(cy, cx, cy, cx, |kx, ky| {
         let mut sum = 0.0;
         for my in 0..b as i64 {
-            let fy = signed_mode((ky + my * cy as i64).rem_euclid(grid.ny as i64) as usize, grid.ny);
+            let fy =
+                signed_mode((ky + my * cy as i64).rem_euclid(grid.ny as i64) as usize, grid.ny);
             let wy = block_spectrum(b, fy, grid.ny);
             for mx in 0..b as i64 {
-                let fx = signed_mode((kx as i64 + mx * cx as i64).rem_euclid(grid.nx as i64) as usize, grid.nx);
-                sum += periodic_green_mode(grid, modulus, fx, fy) * block_spectrum(b, fx, grid.nx) * wy;
+                let fx = signed_mode(
+                    (kx as i64 + mx * cx as i64).rem_euclid(grid.nx as i64) as usize,
+                    grid.nx,
+                );
+                sum += periodic_green_mode(grid, modulus, fx, fy)
+                    * block_spectrum(b, fx, grid.nx)
+                    * wy;
             }
         }
         sum * norm
@@ -193,7 +213,13 @@ impl PointResponse {
         let mut table = vec![0.0; grid.len()];
         table.par_chunks_mut(nx).enumerate().for_each(|(iy, row)| {
             for (ix, v) in row.iter_mut().enumerate() {
-                *v = pixel_response(ix as f64 * grid.dx, iy as f64 * grid.dy, grid.dx, grid.dy, modulus);
+                *v = pixel_response(
+                    ix as f64 * grid.dx,
+                    iy as f64 * grid.dy,
+                    grid.dx,
+                    grid.dy,
+                    modulus,
+                );
             }
         });
         PointResponse { nx, ny: grid.ny, periodic: false, width: nx, table }
@@ -217,7 +243,8 @@ impl PointResponse {
             }
         });
         green.convolve_columns();
-        let kept = table.par_chunks_mut(width).map(Some).chain((rows..ny).into_par_iter().map(|_| None));
+        let kept =
+            table.par_chunks_mut(width).map(Some).chain((rows..ny).into_par_iter().map(|_| None));
         green.inverse_rows_with(kept, |_, row, response| {
             if let Some(row) = row {
                 row.copy_from_slice(&response[..width]);

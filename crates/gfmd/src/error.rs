@@ -10,7 +10,12 @@ pub enum Error {
     Input { what: String, path: Option<PathBuf> },
     /// Reading or writing a file failed at the operating-system level: exit code 2.
     #[error("{what}: {source}{}", where_suffix(.path))]
-    Io { what: String, path: Option<PathBuf>, #[source] source: std::io::Error },
+    Io {
+        what: String,
+        path: Option<PathBuf>,
+        #[source]
+        source: std::io::Error,
+    },
     /// A computation ran but did not reach what was asked (e.g. tolerance): exit code 1.
     #[error("{0}")]
     Failed(String),
@@ -36,8 +41,12 @@ impl Error {
     /// Attach a path to an error that has none yet.
     pub fn at(self, path: &Path) -> Self {
         match self {
-            Error::Input { what, path: None } => Error::Input { what, path: Some(path.to_path_buf()) },
-            Error::Io { what, path: None, source } => Error::Io { what, path: Some(path.to_path_buf()), source },
+            Error::Input { what, path: None } => {
+                Error::Input { what, path: Some(path.to_path_buf()) }
+            }
+            Error::Io { what, path: None, source } => {
+                Error::Io { what, path: Some(path.to_path_buf()), source }
+            }
             other => other,
         }
     }

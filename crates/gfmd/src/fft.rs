@@ -11,8 +11,8 @@
 //! (the kernel is applied while a column block is still in cache), which is the whole cost of
 //! applying the elastic Green's function once.
 
-use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rayon::prelude::*;
+use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::num_complex::Complex64;
 use rustfft::{Fft, FftPlanner};
 use std::collections::HashMap;
@@ -120,16 +120,26 @@ impl Fft2 {
     /// Visit every block of columns: gather, call `work` on the gathered block (columns stored
     /// one after another, each of length ny, `first_column` and width given), scatter back.
     /// Returns the sum of what `work` returned, added in block order whatever the threads.
-    fn column_blocks(&self, spec: &mut [Complex64], work: &(dyn Fn(&mut [Complex64], usize, usize, &mut [Complex64]) -> f64 + Sync)) -> f64 {
+    fn column_blocks(
+        &self,
+        spec: &mut [Complex64],
+        work: &(dyn Fn(&mut [Complex64], usize, usize, &mut [Complex64]) -> f64 + Sync),
+    ) -> f64 {
         let (ny, nkx) = (self.ny, self.nkx);
         assert_eq!(spec.len(), ny * nkx);
         let base = Columns(spec.as_mut_ptr());
         let blocks = nkx.div_ceil(COLUMN_BLOCK);
-        let scratch_len = self.col_fwd.get_inplace_scratch_len().max(self.col_inv.get_inplace_scratch_len());
+        let scratch_len =
+            self.col_fwd.get_inplace_scratch_len().max(self.col_inv.get_inplace_scratch_len());
         let parts: Vec<f64> = (0..blocks)
             .into_par_iter()
             .map_init(
-                || (vec![Complex64::new(0.0, 0.0); COLUMN_BLOCK * ny], vec![Complex64::new(0.0, 0.0); scratch_len]),
+                || {
+                    (
+                        vec![Complex64::new(0.0, 0.0); COLUMN_BLOCK * ny],
+                        vec![Complex64::new(0.0, 0.0); scratch_len],
+                    )
+                },
                 |(buf, scratch), b| {
                     let base = base;
                     let c0 = b * COLUMN_BLOCK;
@@ -232,7 +242,13 @@ enum Weight<'a> {
 
 impl Convolver {
     /// `kernel(kx_index, ky_signed_index)` on the transform grid of shape (ny_fft, nx_fft).
-    pub fn new(ny: usize, nx: usize, ny_fft: usize, nx_fft: usize, kernel: impl Fn(usize, i64) -> f64 + Sync) -> Self {
+    pub fn new(
+        ny: usize,
+        nx: usize,
+        ny_fft: usize,
+        nx_fft: usize,
+        kernel: impl Fn(usize, i64) -> f64 + Sync,
+    ) -> Self {
         assert!(ny_fft >= ny && nx_fft >= nx);
         let fft = Fft2::cached(ny_fft, nx_fft);
         let norm = 1.0 / (ny_fft * nx_fft) as f64;
@@ -272,7 +288,11 @@ impl Convolver {
     /// The first third of an application, for callers that make the input as it is
     /// transformed: `fill(y, aux_row, input_row)` writes row y of the input (and may update
     /// row y of `aux`, a field of the same shape). Returns what the calls returned, in row order.
-    pub fn forward_rows<R: Send>(&mut self, aux: &mut [f64], fill: impl Fn(usize, &mut [f64], &mut [f64]) -> R + Sync) -> Vec<R> {
+    pub fn forward_rows<R: Send>(
+        &mut self,
+        aux: &mut [f64],
+        fill: impl Fn(usize, &mut [f64], &mut [f64]) -> R + Sync,
+    ) -> Vec<R> {
         assert_eq!(aux.len(), self.ny * self.nx);
         let nx = self.nx;
         self.forward_rows_with(aux.par_chunks_mut(nx), fill)
@@ -370,7 +390,10 @@ impl Convolver {
         let nx = self.nx;
         assert_eq!(a.len(), self.ny * nx);
         assert_eq!(b.len(), self.ny * nx);
-        self.inverse_rows_with(a.par_chunks_mut(nx).zip(b.par_chunks_mut(nx)), |y, (a_row, b_row), row| take(y, a_row, b_row, row))
+        self.inverse_rows_with(
+            a.par_chunks_mut(nx).zip(b.par_chunks_mut(nx)),
+            |y, (a_row, b_row), row| take(y, a_row, b_row, row),
+        )
     }
 
     /// `inverse_rows` with any per-row items: `take(y, item_y, result_row)`; `items` must yield
@@ -402,7 +425,14 @@ impl Convolver {
 /// Σ K |f̃|² over a block of `width` transformed columns from column c0 (with the weights of
 /// the columns a half spectrum stands for; K the kernel `weight` applies, or the convolver's
 /// own where it applies none), and the block multiplied by that kernel.
-fn weigh_columns(fft: &Fft2, kernel_t: &[f64], buf: &mut [Complex64], c0: usize, width: usize, weight: Weight) -> f64 {
+fn weigh_columns(
+    fft: &Fft2,
+    kernel_t: &[f64],
+    buf: &mut [Complex64],
+    c0: usize,
+    width: usize,
+    weight: Weight,
+) -> f64 {
     let ny = fft.ny;
     let mut energy = 0.0;
     for c in 0..width {

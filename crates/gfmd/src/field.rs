@@ -138,12 +138,16 @@ pub fn read_sidecar(npy: &Path) -> Result<Sidecar> {
     if !side.exists() {
         return Ok(Sidecar::default());
     }
-    let text = std::fs::read_to_string(&side).map_err(|e| Error::io("cannot read sidecar", &side, e))?;
+    let text =
+        std::fs::read_to_string(&side).map_err(|e| Error::io("cannot read sidecar", &side, e))?;
     let meta: Sidecar = serde_json::from_str(&text)
         .map_err(|e| Error::input_at(format!("sidecar is not valid JSON metadata: {e}"), &side))?;
     if !(meta.dx.is_finite() && meta.dx > 0.0 && meta.dy.is_finite() && meta.dy > 0.0) {
         return Err(Error::input_at(
-            format!("pixel size must be positive and finite, got dx = {}, dy = {}", meta.dx, meta.dy),
+            format!(
+                "pixel size must be positive and finite, got dx = {}, dy = {}",
+                meta.dx, meta.dy
+            ),
             &side,
         ));
     }
@@ -174,7 +178,9 @@ fn check_shape(meta: &Sidecar, ny: usize, nx: usize, npy: &Path) -> Result<()> {
 fn open_input(path: &Path) -> Result<Box<dyn ReadSeek>> {
     let mut r: Box<dyn ReadSeek> = if is_stdio(path) {
         let mut bytes = Vec::new();
-        std::io::stdin().read_to_end(&mut bytes).map_err(|e| Error::io("cannot read standard input", path, e))?;
+        std::io::stdin()
+            .read_to_end(&mut bytes)
+            .map_err(|e| Error::io("cannot read standard input", path, e))?;
         Box::new(std::io::Cursor::new(bytes))
     } else {
         let mut file = File::open(path).map_err(|e| Error::io("cannot open", path, e))?;
@@ -209,7 +215,10 @@ fn check_npy_size(r: &mut Box<dyn ReadSeek>, path: &Path) -> Result<()> {
         _ => return Ok(()),
     };
     if len > 1 << 20 || start + len > total {
-        return Err(Error::input_at(format!("truncated .npy: its header claims {len} bytes, the file has {total}"), path));
+        return Err(Error::input_at(
+            format!("truncated .npy: its header claims {len} bytes, the file has {total}"),
+            path,
+        ));
     }
     r.seek(SeekFrom::Start(start)).map_err(|e| Error::io("cannot read", path, e))?;
     let mut text = vec![0u8; len as usize];
@@ -237,7 +246,12 @@ fn npy_shape(header: &str) -> Option<Vec<u64>> {
     let rest = &header[at..];
     let open = rest.find('(')?;
     let close = rest[open..].find(')')? + open;
-    rest[open + 1..close].split(',').map(str::trim).filter(|t| !t.is_empty()).map(|t| t.parse::<u64>().ok()).collect()
+    rest[open + 1..close]
+        .split(',')
+        .map(str::trim)
+        .filter(|t| !t.is_empty())
+        .map(|t| t.parse::<u64>().ok())
+        .collect()
 }
 
 fn npy_item_size(header: &str) -> Option<u64> {
@@ -281,7 +295,10 @@ pub fn read_array_f64(path: &Path) -> Result<Array2<f64>> {
     attempt!(u8, |a: Array2<u8>| Ok(a.mapv(f64::from)));
     let lossless = |a: Array2<i64>| {
         if a.iter().any(|v| v.unsigned_abs() > (1u64 << 53)) {
-            Err(Error::input_at("int64 values beyond 2^53 cannot be converted to float64 without loss", path))
+            Err(Error::input_at(
+                "int64 values beyond 2^53 cannot be converted to float64 without loss",
+                path,
+            ))
         } else {
             Ok(a.mapv(|v| v as f64))
         }
@@ -289,7 +306,10 @@ pub fn read_array_f64(path: &Path) -> Result<Array2<f64>> {
     attempt!(i64, lossless);
     let lossless_u = |a: Array2<u64>| {
         if a.iter().any(|v| *v > (1u64 << 53)) {
-            Err(Error::input_at("uint64 values beyond 2^53 cannot be converted to float64 without loss", path))
+            Err(Error::input_at(
+                "uint64 values beyond 2^53 cannot be converted to float64 without loss",
+                path,
+            ))
         } else {
             Ok(a.mapv(|v| v as f64))
         }
@@ -349,18 +369,29 @@ pub fn read_labels(path: &Path) -> Result<(Array2<u32>, Sidecar)> {
     attempt!(i64);
     attempt!(u16);
     attempt!(u8);
-    Err(Error::input_at("labels must be an integer .npy array (uint32); this one holds another dtype", path))
+    Err(Error::input_at(
+        "labels must be an integer .npy array (uint32); this one holds another dtype",
+        path,
+    ))
 }
 
 /// Stage an array and its sidecar in `commit` (on standard output, the array alone).
-fn stage_with_sidecar(commit: &mut Commit, path: &Path, meta: &Sidecar, write_npy: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
+fn stage_with_sidecar(
+    commit: &mut Commit,
+    path: &Path,
+    meta: &Sidecar,
+    write_npy: impl FnOnce(&mut dyn Write) -> Result<()>,
+) -> Result<()> {
     commit.stage(path, write_npy)?;
     if is_stdio(path) {
         return Ok(());
     }
     let side = sidecar_path(path);
-    let json = serde_json::to_string_pretty(meta).map_err(|e| Error::Failed(format!("cannot encode sidecar: {e}")))?;
-    commit.stage(&side, |w| w.write_all(json.as_bytes()).map_err(|e| Error::io("cannot write", &side, e)))
+    let json = serde_json::to_string_pretty(meta)
+        .map_err(|e| Error::Failed(format!("cannot encode sidecar: {e}")))?;
+    commit.stage(&side, |w| {
+        w.write_all(json.as_bytes()).map_err(|e| Error::io("cannot write", &side, e))
+    })
 }
 
 /// Stage a float64 field and its sidecar in `commit`.
@@ -369,7 +400,10 @@ pub fn stage_field(commit: &mut Commit, path: &Path, field: &Field) -> Result<()
     meta.ny = Some(field.ny());
     meta.nx = Some(field.nx());
     stage_with_sidecar(commit, path, &meta, |w| {
-        field.data.write_npy(w).map_err(|e| Error::Failed(format!("cannot write {}: {e}", path.display())))
+        field
+            .data
+            .write_npy(w)
+            .map_err(|e| Error::Failed(format!("cannot write {}: {e}", path.display())))
     })
 }
 
@@ -387,7 +421,9 @@ pub fn write_labels(path: &Path, labels: &Array2<u32>, meta: &Sidecar) -> Result
     meta.nx = Some(labels.ncols());
     let mut commit = Commit::new();
     stage_with_sidecar(&mut commit, path, &meta, |w| {
-        labels.write_npy(w).map_err(|e| Error::Failed(format!("cannot write {}: {e}", path.display())))
+        labels
+            .write_npy(w)
+            .map_err(|e| Error::Failed(format!("cannot write {}: {e}", path.display())))
     })?;
     commit.finish()
 }
@@ -399,13 +435,16 @@ pub fn csv_table<T: serde::Serialize>(rows: &[T]) -> Result<String> {
     for r in rows {
         w.serialize(r).map_err(|e| Error::Failed(format!("cannot write a CSV row: {e}")))?;
     }
-    let bytes = w.into_inner().map_err(|e| Error::Failed(format!("cannot write a CSV table: {e}")))?;
+    let bytes =
+        w.into_inner().map_err(|e| Error::Failed(format!("cannot write a CSV table: {e}")))?;
     String::from_utf8(bytes).map_err(|e| Error::Failed(format!("CSV table is not UTF-8: {e}")))
 }
 
 /// Write text atomically.
 pub fn write_text(path: &Path, text: &str) -> Result<()> {
-    atomic_write(path, |w| w.write_all(text.as_bytes()).map_err(|e| Error::io("cannot write", path, e)))
+    atomic_write(path, |w| {
+        w.write_all(text.as_bytes()).map_err(|e| Error::io("cannot write", path, e))
+    })
 }
 
 /// The band (q_l, q_s) that generated a field, found anywhere in its provenance (gen-surface
@@ -413,7 +452,9 @@ pub fn write_text(path: &Path, text: &str) -> Result<()> {
 pub fn find_band(meta: &Sidecar) -> Option<(f64, f64)> {
     fn search(v: &Value) -> Option<(f64, f64)> {
         let obj = v.as_object()?;
-        if let (Some(ql), Some(qs)) = (obj.get("ql").and_then(Value::as_f64), obj.get("qs").and_then(Value::as_f64)) {
+        if let (Some(ql), Some(qs)) =
+            (obj.get("ql").and_then(Value::as_f64), obj.get("qs").and_then(Value::as_f64))
+        {
             return Some((ql, qs));
         }
         obj.values().find_map(search)

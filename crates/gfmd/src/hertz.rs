@@ -99,7 +99,12 @@ fn fit_two_laws(pts: &[(f64, f64)], m: usize) -> Option<TwoLaws> {
         }
     }
     let (sse, k) = best?;
-    Some(TwoLaws { ln_alpha: (s3[k].0 - s3[0].0) / k as f64, ln_beta: (s1[n].0 - s1[k].0) / (n - k) as f64, k, sse })
+    Some(TwoLaws {
+        ln_alpha: (s3[k].0 - s3[0].0) / k as f64,
+        ln_beta: (s1[n].0 - s1[k].0) / (n - k) as f64,
+        k,
+        sse,
+    })
 }
 
 fn free_exponent(range: &[(f64, f64)]) -> f64 {
@@ -139,7 +144,13 @@ fn binned_points(pts: &[(f64, f64)]) -> Vec<(f64, f64)> {
 
 /// Fit the small-cluster law L = α A^{3/2} and the large-cluster law L = β A, by `estimator`.
 /// `min_per_side`: the fewest clusters (cluster, split) or bins (binned, at least 2) on each side.
-pub fn hertz_split_by(areas: &[f64], loads: &[f64], a_real: f64, min_per_side: usize, estimator: Estimator) -> Option<HertzSplit> {
+pub fn hertz_split_by(
+    areas: &[f64],
+    loads: &[f64],
+    a_real: f64,
+    min_per_side: usize,
+    estimator: Estimator,
+) -> Option<HertzSplit> {
     let pts = log_points(areas, loads);
     let m = min_per_side.max(2);
     let (fit, fitted_points) = match estimator {
@@ -177,14 +188,20 @@ pub fn hertz_split_by(areas: &[f64], loads: &[f64], a_real: f64, min_per_side: u
 }
 
 /// The per-cluster fit (estimator `cluster`).
-pub fn hertz_split(areas: &[f64], loads: &[f64], a_real: f64, min_per_side: usize) -> Option<HertzSplit> {
+pub fn hertz_split(
+    areas: &[f64],
+    loads: &[f64],
+    a_real: f64,
+    min_per_side: usize,
+) -> Option<HertzSplit> {
     hertz_split_by(areas, loads, a_real, min_per_side, Estimator::Cluster)
 }
 
 /// Whether a fit resolves the Hertzian branch: the clusters below A* span at least a decade of
 /// area and their free exponent lies within 1.5 ± 0.15.
 pub fn resolved(fit: &HertzSplit, areas: &[f64], loads: &[f64]) -> bool {
-    let pts: Vec<(f64, f64)> = log_points(areas, loads).into_iter().filter(|p| p.0.exp() < fit.a_star).collect();
+    let pts: Vec<(f64, f64)> =
+        log_points(areas, loads).into_iter().filter(|p| p.0.exp() < fit.a_star).collect();
     if pts.len() < 2 {
         return false;
     }

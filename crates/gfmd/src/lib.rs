@@ -7,18 +7,18 @@
 
 pub mod error;
 pub mod fft;
-pub mod grid;
 pub mod field;
-pub mod output;
+pub mod grid;
 pub mod memory;
+pub mod output;
 pub mod stats;
 pub mod surface;
 
 pub use error::{Error, Result};
+pub mod asperity;
+pub mod clusters;
 pub mod contact;
 pub mod elastic;
-pub mod clusters;
 pub mod hertz;
-pub mod study;
 pub mod import;
-pub mod asperity;
+pub mod study;

@@ -36,7 +36,9 @@ pub fn require(bytes: f64, what: &str) -> Result<()> {
 
 /// nx·ny as a node count, refusing an overflow.
 pub fn nodes(nx: usize, ny: usize) -> Result<usize> {
-    nx.checked_mul(ny).ok_or_else(|| Error::input(format!("a {nx}x{ny} grid has more nodes than this machine can count")))
+    nx.checked_mul(ny).ok_or_else(|| {
+        Error::input(format!("a {nx}x{ny} grid has more nodes than this machine can count"))
+    })
 }
 
 /// n zeros, written rather than only allocated, for a vector that is read before it is first

@@ -27,7 +27,10 @@ pub fn note_input(path: &Path) {
 fn refuse_input(dest: &Path, shown: &Path) -> Result<()> {
     let Ok(canonical) = std::fs::canonicalize(dest) else { return Ok(()) };
     if INPUTS.lock().unwrap_or_else(|e| e.into_inner()).contains(&canonical) {
-        return Err(Error::input_at("the output is one of this run's inputs: refusing to write over it", shown));
+        return Err(Error::input_at(
+            "the output is one of this run's inputs: refusing to write over it",
+            shown,
+        ));
     }
     Ok(())
 }
@@ -78,7 +81,8 @@ fn destination(path: &Path) -> Result<Destination> {
         let target = match std::fs::canonicalize(path) {
             Ok(t) => t,
             Err(_) => {
-                let link = std::fs::read_link(path).map_err(|e| Error::io("cannot read symlink", path, e))?;
+                let link = std::fs::read_link(path)
+                    .map_err(|e| Error::io("cannot read symlink", path, e))?;
                 path.parent().unwrap_or(Path::new(".")).join(link)
             }
         };
@@ -95,7 +99,8 @@ fn destination(path: &Path) -> Result<Destination> {
 }
 
 fn is_input_stream(path: &Path) -> bool {
-    std::fs::canonicalize(path).is_ok_and(|c| INPUTS.lock().unwrap_or_else(|e| e.into_inner()).contains(&c))
+    std::fs::canonicalize(path)
+        .is_ok_and(|c| INPUTS.lock().unwrap_or_else(|e| e.into_inner()).contains(&c))
 }
 
 fn temp_path(path: &Path) -> PathBuf {
@@ -133,19 +138,31 @@ impl Commit {
 
     /// Write one file of the result (to its temporary; `-` goes straight to standard output,
     /// a FIFO or device straight through).
-    pub fn stage(&mut self, path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
+    pub fn stage(
+        &mut self,
+        path: &Path,
+        fill: impl FnOnce(&mut dyn Write) -> Result<()>,
+    ) -> Result<()> {
         if is_stdio(path) {
             let stdout = std::io::stdout();
             let mut lock = BufWriter::new(stdout.lock());
             fill(&mut lock)?;
-            return lock.flush().map_err(|e| Error::Failed(format!("cannot write to standard output: {e}")));
+            return lock
+                .flush()
+                .map_err(|e| Error::Failed(format!("cannot write to standard output: {e}")));
         }
         let dest = match destination(path)? {
             Destination::Through if is_input_stream(path) => {
-                return Err(Error::input_at("the output is one of this run's inputs: refusing to write over it", path))
+                return Err(Error::input_at(
+                    "the output is one of this run's inputs: refusing to write over it",
+                    path,
+                ))
             }
             Destination::Through => {
-                let file = OpenOptions::new().write(true).open(path).map_err(|e| Error::io("cannot open output", path, e))?;
+                let file = OpenOptions::new()
+                    .write(true)
+                    .open(path)
+                    .map_err(|e| Error::io("cannot open output", path, e))?;
                 let mut w = BufWriter::new(file);
                 fill(&mut w)?;
                 return w.flush().map_err(|e| Error::io("cannot write output", path, e));
@@ -158,7 +175,8 @@ impl Commit {
         self.staged.push((tmp, dest));
         let mut w = BufWriter::new(file);
         fill(&mut w)?;
-        let file = w.into_inner().map_err(|e| Error::io("cannot write output", path, e.into_error()))?;
+        let file =
+            w.into_inner().map_err(|e| Error::io("cannot write output", path, e.into_error()))?;
         file.sync_all().ok();
         Ok(())
     }
@@ -167,7 +185,10 @@ impl Commit {
     /// hand it. Destinations that are not regular files are refused here.
     pub fn stage_path(&mut self, path: &Path) -> Result<PathBuf> {
         match destination(path)? {
-            Destination::Through => Err(Error::input_at("this output must be a regular file (it is written by name)", path)),
+            Destination::Through => Err(Error::input_at(
+                "this output must be a regular file (it is written by name)",
+                path,
+            )),
             Destination::Replace(dest) => {
                 refuse_input(&dest, path)?;
                 let (tmp, _file) = create_temporary(&dest)?;

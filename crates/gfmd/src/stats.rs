@@ -21,7 +21,8 @@ pub struct Moments {
 
 pub fn moments<'a>(values: impl IntoIterator<Item = &'a f64> + Clone) -> Moments {
     // Sums of values near f64::MAX overflow: work in units of the largest magnitude.
-    let scale = values.clone().into_iter().filter(|v| v.is_finite()).fold(0.0f64, |m, v| m.max(v.abs()));
+    let scale =
+        values.clone().into_iter().filter(|v| v.is_finite()).fold(0.0f64, |m, v| m.max(v.abs()));
     let scale = if scale > 0.0 { scale } else { 1.0 };
     let scaled: Vec<f64> = values.into_iter().map(|v| v / scale).collect();
     let mut m = moments_unscaled(&scaled);
@@ -41,7 +42,14 @@ fn moments_unscaled(values: &[f64]) -> Moments {
         }
     }
     if n == 0 {
-        return Moments { undefined, mean: f64::NAN, rms: f64::NAN, skewness: f64::NAN, excess_kurtosis: f64::NAN, count: 0 };
+        return Moments {
+            undefined,
+            mean: f64::NAN,
+            rms: f64::NAN,
+            skewness: f64::NAN,
+            excess_kurtosis: f64::NAN,
+            count: 0,
+        };
     }
     let mean = sum / n as f64;
     let (mut m2, mut m3, mut m4) = (0.0, 0.0, 0.0);
@@ -85,8 +93,9 @@ pub fn mean_and_standard_error(values: &[f64]) -> (Option<f64>, Option<f64>) {
 /// Cornish–Fisher expansion in 1/dof about the normal quantile 1.959964 (error below 1e-4).
 pub fn student_t_975(dof: usize) -> Option<f64> {
     const TABLE: [f64; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131, 2.120,
-        2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
     ];
     match dof {
         0 => None,
@@ -185,7 +194,10 @@ pub fn radial_psd(field: &Field, bins_per_decade: usize) -> Option<Vec<PsdBin>> 
     if !field.meta.periodic {
         let wx: Vec<f64> = (0..nx).map(|i| hann(i, nx)).collect();
         let wy: Vec<f64> = (0..ny).map(|i| hann(i, ny)).collect();
-        let norm = (wx.iter().map(|w| w * w).sum::<f64>() / nx as f64 * wy.iter().map(|w| w * w).sum::<f64>() / ny as f64).sqrt();
+        let norm = (wx.iter().map(|w| w * w).sum::<f64>() / nx as f64
+            * wy.iter().map(|w| w * w).sum::<f64>()
+            / ny as f64)
+            .sqrt();
         for (y, row) in work.chunks_mut(nx).enumerate() {
             for (x, v) in row.iter_mut().enumerate() {
                 *v *= wx[x] * wy[y] / norm;
@@ -230,7 +242,13 @@ pub fn radial_psd(field: &Field, bins_per_decade: usize) -> Option<Vec<PsdBin>> 
             .filter(|b| b.2 > 0)
             .map(|(qs, ps, n, lq, lp)| {
                 let nf = n as f64;
-                PsdBin { q: qs / nf, psd: ps / nf, modes: n, mean_ln_q: lq / nf, mean_ln_psd: lp / nf }
+                PsdBin {
+                    q: qs / nf,
+                    psd: ps / nf,
+                    modes: n,
+                    mean_ln_q: lq / nf,
+                    mean_ln_psd: lp / nf,
+                }
             })
             .collect(),
     )
@@ -342,7 +360,12 @@ impl SurfaceStats {
             let unit = 2.0 * std::f64::consts::PI / (nx as f64 * dx);
             (ql * unit * (1.0 - 1e-9), qs * unit * (1.0 + 1e-9))
         });
-        let in_band: Option<Vec<PsdBin>> = psd.map(|bins| bins.iter().filter(|b| band.is_none_or(|(lo, hi)| b.q >= lo && b.q <= hi)).cloned().collect());
+        let in_band: Option<Vec<PsdBin>> = psd.map(|bins| {
+            bins.iter()
+                .filter(|b| band.is_none_or(|(lo, hi)| b.q >= lo && b.q <= hi))
+                .cloned()
+                .collect()
+        });
         let fit = in_band.as_deref().and_then(hurst_from_psd);
         let (mut hurst, mut hurst_warning) = (fit.map(|f| f.0), None);
         if let Some(h) = hurst.filter(|h| !(-0.05..=1.05).contains(h)) {
@@ -392,7 +415,6 @@ impl SurfaceStats {
             hurst_fit_q_max: self.fit_q_max,
         }
     }
-
 }
 
 /// A histogram bin: [lo, hi), count and density (count / (total · width)).
@@ -469,7 +491,12 @@ pub fn density_standard_errors<R: AsRef<[f64]>>(bins: &[Bin], runs: &[R]) -> Vec
         .map(|values| {
             let mut counts = vec![0usize; bins.len()];
             let mut total = 0usize;
-            for v in values.as_ref().iter().copied().filter(|v| v.is_finite() && *v >= first.lo && *v <= last.hi) {
+            for v in values
+                .as_ref()
+                .iter()
+                .copied()
+                .filter(|v| v.is_finite() && *v >= first.lo && *v <= last.hi)
+            {
                 let k = bins.partition_point(|b| b.lo <= v).saturating_sub(1);
                 counts[k] += 1;
                 total += 1;
@@ -477,14 +504,26 @@ pub fn density_standard_errors<R: AsRef<[f64]>>(bins: &[Bin], runs: &[R]) -> Vec
             counts
                 .iter()
                 .zip(bins)
-                .map(|(&c, b)| if total > 0 { c as f64 / (total as f64 * (b.hi - b.lo)) } else { 0.0 })
+                .map(
+                    |(&c, b)| {
+                        if total > 0 {
+                            c as f64 / (total as f64 * (b.hi - b.lo))
+                        } else {
+                            0.0
+                        }
+                    },
+                )
                 .collect()
         })
         .collect();
     (0..bins.len())
         .map(|k| {
             let densities: Vec<f64> = per_run.iter().map(|d| d[k]).collect();
-            if densities.len() < 2 { None } else { mean_and_standard_error(&densities).1 }
+            if densities.len() < 2 {
+                None
+            } else {
+                mean_and_standard_error(&densities).1
+            }
         })
         .collect()
 }
@@ -501,8 +540,16 @@ pub fn gaussian_fit(values: &[f64]) -> (f64, f64) {
 /// holding none). Edges lie halfway between node counts, from half a node on (the same for
 /// every table); `density` is count / (total · width),
 /// and each bin's `mean` is the mean area of its clusters (the geometric centre when empty).
-pub fn whole_node_log_histogram(areas: &[f64], bins_per_decade: usize, node_area: f64) -> Vec<(Bin, f64)> {
-    let nodes: Vec<f64> = areas.iter().filter(|a| **a > 0.0 && a.is_finite()).map(|a| (a / node_area).round().max(1.0)).collect();
+pub fn whole_node_log_histogram(
+    areas: &[f64],
+    bins_per_decade: usize,
+    node_area: f64,
+) -> Vec<(Bin, f64)> {
+    let nodes: Vec<f64> = areas
+        .iter()
+        .filter(|a| **a > 0.0 && a.is_finite())
+        .map(|a| (a / node_area).round().max(1.0))
+        .collect();
     if nodes.is_empty() || !(node_area > 0.0) {
         return Vec::new();
     }

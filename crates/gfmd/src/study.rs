@@ -1,20 +1,35 @@
 //! Studies of the solvers themselves: error against run time, and stability on stiff and
 //! extreme cases. Each returns table rows; the binaries write and plot them.
 
-use crate::stats::linear_histogram;
 use crate::contact::{solve, Control, Options, Problem, Solution, Solver};
 use crate::elastic::{self, Grid};
 use crate::error::Result;
+use crate::stats::linear_histogram;
 use crate::surface::{generate, Normalisation, SurfaceSpec};
 
 const E_LATTICE: f64 = 8.0 / 3.0;
 
 fn surface(n: usize, ny: usize, hurst: f64, qs: f64, slope: f64, seed: u64) -> Result<Vec<f64>> {
-    let spec = SurfaceSpec { nx: n, ny, hurst, ql: 1.0, qs, normalisation: Normalisation::RmsSlope(slope), seed };
+    let spec = SurfaceSpec {
+        nx: n,
+        ny,
+        hurst,
+        ql: 1.0,
+        qs,
+        normalisation: Normalisation::RmsSlope(slope),
+        seed,
+    };
     Ok(generate(&spec)?.into_raw_vec_and_offset().0)
 }
 
-fn periodic(heights: &[f64], nx: usize, ny: usize, d: f64, modulus: f64, control: Control) -> Problem<'_> {
+fn periodic(
+    heights: &[f64],
+    nx: usize,
+    ny: usize,
+    d: f64,
+    modulus: f64,
+    control: Control,
+) -> Problem<'_> {
     Problem { heights, grid: Grid { nx, ny, dx: d, dy: d, periodic: true }, modulus, control }
 }
 
@@ -38,17 +53,23 @@ pub struct ErrorRow {
 
 /// Every solver on one self-affine problem (H = 0.3, q_s = n/64, p̄ = 0.002), run to each of
 /// `tolerances`, against a reference solved by `cg` to 1e-13.
-pub fn solver_convergence(n: usize, tolerances: &[f64], solvers: &[Solver]) -> Result<Vec<ErrorRow>> {
+pub fn solver_convergence(
+    n: usize,
+    tolerances: &[f64],
+    solvers: &[Solver],
+) -> Result<Vec<ErrorRow>> {
     let qs = (n as f64 / 64.0).max(4.0);
     let h = surface(n, n, 0.3, qs, 0.031, 1)?;
     let problem = periodic(&h, n, n, 1.0, E_LATTICE, Control::Pressure(0.002));
-    let reference = solve(&problem, &Options { tol: 1e-13, max_iter: 20_000, ..Default::default() })?;
+    let reference =
+        solve(&problem, &Options { tol: 1e-13, max_iter: 20_000, ..Default::default() })?;
     let norm = l2(&reference.pressure);
     let mut rows = Vec::new();
     for &solver in solvers {
         for &tol in tolerances {
             let sol = solve(&problem, &Options { solver, tol, ..Default::default() })?;
-            let diff: Vec<f64> = sol.pressure.iter().zip(&reference.pressure).map(|(a, b)| a - b).collect();
+            let diff: Vec<f64> =
+                sol.pressure.iter().zip(&reference.pressure).map(|(a, b)| a - b).collect();
             rows.push(ErrorRow {
                 kind: "convergence",
                 solver: solver.name(),
@@ -69,7 +90,12 @@ pub fn solver_convergence(n: usize, tolerances: &[f64], solvers: &[Solver]) -> R
 /// One physical surface (band q_l = 1 … q_s in units of 2π/L) sampled on grids n_max/k for each
 /// k in `coarsening` (exact for a band-limited surface while q_s < n_max/(2k)), solved by `cg`
 /// at `tol`; errors against the finest grid.
-pub fn discretisation(n_max: usize, qs: f64, coarsening: &[usize], tol: f64) -> Result<Vec<ErrorRow>> {
+pub fn discretisation(
+    n_max: usize,
+    qs: f64,
+    coarsening: &[usize],
+    tol: f64,
+) -> Result<Vec<ErrorRow>> {
     let fine = surface(n_max, n_max, 0.3, qs, 0.031, 1)?;
     let p_mean = 0.002;
     let mut solved: Vec<(usize, Solution)> = Vec::new();
@@ -86,7 +112,8 @@ pub fn discretisation(n_max: usize, qs: f64, coarsening: &[usize], tol: f64) -> 
     let reference = &solved[0].1;
     let p_max = reference.pressure.iter().cloned().fold(0.0, f64::max) / p_mean;
     let histogram = |s: &Solution| {
-        let contact: Vec<f64> = s.pressure.iter().filter(|p| **p > 0.0).map(|p| p / p_mean).collect();
+        let contact: Vec<f64> =
+            s.pressure.iter().filter(|p| **p > 0.0).map(|p| p / p_mean).collect();
         linear_histogram(&contact, 40, 0.0, p_max)
     };
     let ref_hist = histogram(reference);
@@ -94,7 +121,11 @@ pub fn discretisation(n_max: usize, qs: f64, coarsening: &[usize], tol: f64) -> 
         .iter()
         .map(|(k, s)| {
             let hist = histogram(s);
-            let distance: f64 = hist.iter().zip(&ref_hist).map(|(a, b)| (a.density - b.density).abs() * (a.hi - a.lo)).sum();
+            let distance: f64 = hist
+                .iter()
+                .zip(&ref_hist)
+                .map(|(a, b)| (a.density - b.density).abs() * (a.hi - a.lo))
+                .sum();
             let n = n_max / k;
             ErrorRow {
                 kind: "discretisation",
@@ -149,7 +180,14 @@ fn pass_fail<S: serde::Serializer>(v: &bool, s: S) -> std::result::Result<S::Ok,
 }
 
 /// The outcome of one solve, judged.
-fn judged(case: &str, solver: Solver, problem: &Problem, opts: &Options, check: &str, extra: impl Fn(&Solution) -> bool) -> StabilityRow {
+fn judged(
+    case: &str,
+    solver: Solver,
+    problem: &Problem,
+    opts: &Options,
+    check: &str,
+    extra: impl Fn(&Solution) -> bool,
+) -> StabilityRow {
     let g = problem.grid;
     let base = StabilityRow {
         case: case.to_string(),
@@ -167,7 +205,8 @@ fn judged(case: &str, solver: Solver, problem: &Problem, opts: &Options, check: 
     match solve(problem, opts) {
         Err(e) => StabilityRow { check: format!("{check}; refused: {e}"), ..base },
         Ok(s) => {
-            let finite = s.pressure.iter().all(|p| p.is_finite() && *p >= 0.0) && s.residual.is_finite();
+            let finite =
+                s.pressure.iter().all(|p| p.is_finite() && *p >= 0.0) && s.residual.is_finite();
             let passed = finite && s.converged && extra(&s);
             StabilityRow {
                 converged: s.converged,
@@ -205,7 +244,14 @@ pub fn stability(n: usize, solvers: &[Solver]) -> Result<Vec<StabilityRow>> {
     for &hurst in &[0.0, 0.05, 0.95, 1.0] {
         let h = surface(n, n, hurst, qs, 0.031, 3)?;
         for &s in solvers {
-            rows.push(judged(&format!("hurst {hurst}"), s, &periodic(&h, n, n, 1.0, E_LATTICE, load), &opts(s), converged, |_| true));
+            rows.push(judged(
+                &format!("hurst {hurst}"),
+                s,
+                &periodic(&h, n, n, 1.0, E_LATTICE, load),
+                &opts(s),
+                converged,
+                |_| true,
+            ));
         }
     }
     for &slope in &[1e-4, 0.5] {
@@ -213,21 +259,41 @@ pub fn stability(n: usize, solvers: &[Solver]) -> Result<Vec<StabilityRow>> {
         // The same area fraction needs a pressure proportional to the slope.
         let p = Control::Pressure(0.002 * slope / 0.031);
         for &s in solvers {
-            rows.push(judged(&format!("rms slope {slope}"), s, &periodic(&h, n, n, 1.0, E_LATTICE, p), &opts(s), converged, |_| true));
+            rows.push(judged(
+                &format!("rms slope {slope}"),
+                s,
+                &periodic(&h, n, n, 1.0, E_LATTICE, p),
+                &opts(s),
+                converged,
+                |_| true,
+            ));
         }
     }
     let flat = vec![0.0; n * n];
     for &s in solvers {
-        rows.push(judged("flat surface", s, &periodic(&flat, n, n, 1.0, E_LATTICE, load), &opts(s), "full contact, uniform pressure", |sol| {
-            sol.contact_nodes == n * n && sol.pressure.iter().all(|p| (p / 0.002 - 1.0).abs() < 1e-12)
-        }));
+        rows.push(judged(
+            "flat surface",
+            s,
+            &periodic(&flat, n, n, 1.0, E_LATTICE, load),
+            &opts(s),
+            "full contact, uniform pressure",
+            |sol| {
+                sol.contact_nodes == n * n
+                    && sol.pressure.iter().all(|p| (p / 0.002 - 1.0).abs() < 1e-12)
+            },
+        ));
     }
     let mut spike = vec![0.0; n * n];
     spike[(n / 2) * n + n / 3] = 1.0;
     for &s in solvers {
-        rows.push(judged("single spike", s, &periodic(&spike, n, n, 1.0, E_LATTICE, Control::Pressure(1e-6)), &opts(s), "one node carries the load", |sol| {
-            sol.contact_nodes == 1
-        }));
+        rows.push(judged(
+            "single spike",
+            s,
+            &periodic(&spike, n, n, 1.0, E_LATTICE, Control::Pressure(1e-6)),
+            &opts(s),
+            "one node carries the load",
+            |sol| sol.contact_nodes == 1,
+        ));
     }
     // First contact at one node: a rough surface with its highest node raised, the smallest load.
     let mut single = surface(n, n, 0.5, qs, 0.031, 4)?;
@@ -236,9 +302,14 @@ pub fn stability(n: usize, solvers: &[Solver]) -> Result<Vec<StabilityRow>> {
     let grid = Grid::lattice(n, n);
     let p_full = full_contact_pressure(&single, grid, E_LATTICE);
     for &s in solvers {
-        rows.push(judged("first contact at one node", s, &periodic(&single, n, n, 1.0, E_LATTICE, Control::Pressure(1e-6 * p_full)), &opts(s), "one node in contact, no NaN", |sol| {
-            sol.contact_nodes == 1
-        }));
+        rows.push(judged(
+            "first contact at one node",
+            s,
+            &periodic(&single, n, n, 1.0, E_LATTICE, Control::Pressure(1e-6 * p_full)),
+            &opts(s),
+            "one node in contact, no NaN",
+            |sol| sol.contact_nodes == 1,
+        ));
     }
     // Loads from 1e-6 of the full-contact pressure to full contact.
     let rough = surface(n, n, 0.5, qs, 0.031, 5)?;
@@ -246,19 +317,32 @@ pub fn stability(n: usize, solvers: &[Solver]) -> Result<Vec<StabilityRow>> {
     for &f in &[1e-6, 1e-3, 0.1, 0.5, 1.001] {
         for &s in solvers {
             let check = if f > 1.0 { "full contact: A/A0 = 1" } else { converged };
-            rows.push(judged(&format!("load {f} of full contact"), s, &periodic(&rough, n, n, 1.0, E_LATTICE, Control::Pressure(f * p_full)), &opts(s), check, |sol| {
-                f < 1.0 || sol.contact_nodes == n * n
-            }));
+            rows.push(judged(
+                &format!("load {f} of full contact"),
+                s,
+                &periodic(&rough, n, n, 1.0, E_LATTICE, Control::Pressure(f * p_full)),
+                &opts(s),
+                check,
+                |sol| f < 1.0 || sol.contact_nodes == n * n,
+            ));
         }
     }
     // E' from 1e-6 to 1e9 with the load scaled alike: the same contact area.
-    let base = solve(&periodic(&rough, n, n, 1.0, E_LATTICE, load), &Options { tol: 1e-10, ..Default::default() })?;
+    let base = solve(
+        &periodic(&rough, n, n, 1.0, E_LATTICE, load),
+        &Options { tol: 1e-10, ..Default::default() },
+    )?;
     for &e in &[1e-6, 1e9] {
         let p = Control::Pressure(0.002 * e / E_LATTICE);
         for &s in solvers {
-            rows.push(judged(&format!("modulus {e:e}"), s, &periodic(&rough, n, n, 1.0, e, p), &opts(s), "same area as E' = 8/3 (to 1e-9)", |sol| {
-                (sol.area_fraction - base.area_fraction).abs() <= 1e-9 * base.area_fraction
-            }));
+            rows.push(judged(
+                &format!("modulus {e:e}"),
+                s,
+                &periodic(&rough, n, n, 1.0, e, p),
+                &opts(s),
+                "same area as E' = 8/3 (to 1e-9)",
+                |sol| (sol.area_fraction - base.area_fraction).abs() <= 1e-9 * base.area_fraction,
+            ));
         }
     }
     // Heights of magnitude 1e-12 and 1e6 (load scaled alike): the same contact area.
@@ -266,9 +350,14 @@ pub fn stability(n: usize, solvers: &[Solver]) -> Result<Vec<StabilityRow>> {
         let hs: Vec<f64> = rough.iter().map(|v| v * scale).collect();
         for &s in solvers {
             let p = Control::Pressure(0.002 * scale);
-            rows.push(judged(&format!("heights x{scale:e}"), s, &periodic(&hs, n, n, 1.0, E_LATTICE, p), &opts(s), "same area as unscaled (to 1e-9)", |sol| {
-                (sol.area_fraction - base.area_fraction).abs() <= 1e-9 * base.area_fraction
-            }));
+            rows.push(judged(
+                &format!("heights x{scale:e}"),
+                s,
+                &periodic(&hs, n, n, 1.0, E_LATTICE, p),
+                &opts(s),
+                "same area as unscaled (to 1e-9)",
+                |sol| (sol.area_fraction - base.area_fraction).abs() <= 1e-9 * base.area_fraction,
+            ));
         }
     }
     // Awkward grid sizes: even non-power-of-two, odd, rectangular. From n = 128 on these are
@@ -283,21 +372,36 @@ pub fn stability(n: usize, solvers: &[Solver]) -> Result<Vec<StabilityRow>> {
         let qsg = (nx.min(ny * nx / nx.max(1)) as f64 / 8.0).max(2.0).min(ny as f64 / 2.0);
         let h = surface(nx, ny, 0.5, qsg, 0.031, 6)?;
         for &s in solvers {
-            rows.push(judged(&format!("grid {nx}x{ny}"), s, &periodic(&h, nx, ny, 1.0, E_LATTICE, load), &opts(s), converged, |_| true));
+            rows.push(judged(
+                &format!("grid {nx}x{ny}"),
+                s,
+                &periodic(&h, nx, ny, 1.0, E_LATTICE, load),
+                &opts(s),
+                converged,
+                |_| true,
+            ));
         }
     }
     // A tolerance at the edge of double precision: reached, or a clean failure.
     for &s in solvers {
         let problem = periodic(&rough, n, n, 1.0, E_LATTICE, load);
         let o = Options { solver: s, tol: 1e-14, max_iter: 20_000, ..Default::default() };
-        let mut row = judged("tol 1e-14", s, &problem, &o, "reached, or stopped with a finite residual", |_| true);
+        let mut row = judged(
+            "tol 1e-14",
+            s,
+            &problem,
+            &o,
+            "reached, or stopped with a finite residual",
+            |_| true,
+        );
         row.passed = row.passed || (!row.converged && row.residual.is_finite());
         rows.push(row);
     }
     // The time step of the damped dynamics: the default is stable, twice it diverges (and says so).
     let problem = periodic(&rough, n, n, 1.0, E_LATTICE, load);
     if solvers.contains(&Solver::Gfmd) {
-        let o = Options { solver: Solver::Gfmd, tol, max_iter, step_factor: 2.0, ..Default::default() };
+        let o =
+            Options { solver: Solver::Gfmd, tol, max_iter, step_factor: 2.0, ..Default::default() };
         let sol = solve(&problem, &o)?;
         rows.push(StabilityRow {
             case: "gfmd with twice the time step".into(),
@@ -310,7 +414,8 @@ pub fn stability(n: usize, solvers: &[Solver]) -> Result<Vec<StabilityRow>> {
             seconds: sol.seconds,
             time_step: sol.time_step,
             check: "diverges and reports it".into(),
-            passed: !sol.converged && sol.failure.as_deref().is_some_and(|f| f.contains("diverged")),
+            passed: !sol.converged
+                && sol.failure.as_deref().is_some_and(|f| f.contains("diverged")),
         });
     }
     Ok(rows)

@@ -46,22 +46,35 @@ impl SurfaceSpec {
     pub fn validate(&self) -> Result<()> {
         let n = self.nx.min(self.ny);
         if n < 4 {
-            return Err(Error::input(format!("grid must be at least 4x4, got {}x{}", self.nx, self.ny)));
+            return Err(Error::input(format!(
+                "grid must be at least 4x4, got {}x{}",
+                self.nx, self.ny
+            )));
         }
         // Noise, its spectrum and the surface: about 40 bytes per node.
         let nodes = crate::memory::nodes(self.nx, self.ny)?;
         crate::memory::require(nodes as f64 * 40.0, &format!("a {}x{} surface", self.nx, self.ny))?;
         if !(0.0..=1.0).contains(&self.hurst) {
-            return Err(Error::input(format!("Hurst exponent must lie in [0, 1], got {}", self.hurst)));
+            return Err(Error::input(format!(
+                "Hurst exponent must lie in [0, 1], got {}",
+                self.hurst
+            )));
         }
         if !(self.ql >= 1.0) {
-            return Err(Error::input(format!("--ql must be at least 1 (the box's longest wavelength), got {}", self.ql)));
+            return Err(Error::input(format!(
+                "--ql must be at least 1 (the box's longest wavelength), got {}",
+                self.ql
+            )));
         }
         if !(self.qs > self.ql) {
-            return Err(Error::input(format!("--qs must exceed --ql, got ql = {}, qs = {}", self.ql, self.qs)));
+            return Err(Error::input(format!(
+                "--qs must exceed --ql, got ql = {}, qs = {}",
+                self.ql, self.qs
+            )));
         }
         // q in units of 2π/Lx; along y the mode number m corresponds to m·Lx/Ly.
-        let q_nyquist = (self.nx as f64 / 2.0).min(self.ny as f64 / 2.0 * self.nx as f64 / self.ny as f64);
+        let q_nyquist =
+            (self.nx as f64 / 2.0).min(self.ny as f64 / 2.0 * self.nx as f64 / self.ny as f64);
         if self.qs > q_nyquist {
             return Err(Error::input(format!(
                 "--qs = {} exceeds the Nyquist mode N/2 = {} of this grid",
@@ -69,8 +82,12 @@ impl SurfaceSpec {
             )));
         }
         match self.normalisation {
-            Normalisation::RmsSlope(g) | Normalisation::RmsHeight(g) if !(g > 0.0 && g.is_finite()) => {
-                Err(Error::input(format!("the rms slope or height must be positive and finite, got {g}")))
+            Normalisation::RmsSlope(g) | Normalisation::RmsHeight(g)
+                if !(g > 0.0 && g.is_finite()) =>
+            {
+                Err(Error::input(format!(
+                    "the rms slope or height must be positive and finite, got {g}"
+                )))
             }
             _ => Ok(()),
         }
@@ -148,12 +165,19 @@ pub fn generate(spec: &SurfaceSpec) -> Result<Array2<f64>> {
         }
     });
     let scale = match spec.normalisation {
-        Normalisation::RmsSlope(g) => g / spectral_mean_square_gradient(&fft, &h_q, 1.0, 1.0).sqrt(),
+        Normalisation::RmsSlope(g) => {
+            g / spectral_mean_square_gradient(&fft, &h_q, 1.0, 1.0).sqrt()
+        }
         Normalisation::RmsHeight(hr) => {
             let n = (nx * ny) as f64;
             let ms: f64 = h_q
                 .chunks(fft.nkx)
-                .map(|row| row.iter().enumerate().map(|(kx, z)| fft.hermitian_weight(kx) * z.norm_sqr()).sum::<f64>())
+                .map(|row| {
+                    row.iter()
+                        .enumerate()
+                        .map(|(kx, z)| fft.hermitian_weight(kx) * z.norm_sqr())
+                        .sum::<f64>()
+                })
                 .sum::<f64>()
                 / (n * n);
             hr / ms.sqrt()

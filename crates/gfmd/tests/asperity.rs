@@ -1,7 +1,10 @@
 //! Asperity models and Persson's theory against closed forms, and the spectral moments they are
 //! computed from against analytic values.
 
-use gfmd::asperity::{bgt_small_load, normal_partial_moment, persson, persson_pressure_density, SpectralMoments, SummitHeights, Summits};
+use gfmd::asperity::{
+    bgt_small_load, normal_partial_moment, persson, persson_pressure_density, SpectralMoments,
+    SummitHeights, Summits,
+};
 use gfmd::field::{Field, Sidecar};
 use gfmd::stats::radial_psd;
 use gfmd::surface::{generate, mode_magnitude, Normalisation, SurfaceSpec};
@@ -14,7 +17,9 @@ fn rel(a: f64, b: f64) -> f64 {
 
 fn sinusoid(n: usize, dx: f64, kx: f64, ky: f64, amplitude: f64, periodic: bool) -> Field {
     let l = n as f64 * dx;
-    let h = Array2::from_shape_fn((n, n), |(y, x)| amplitude * (2.0 * PI * (kx * x as f64 * dx + ky * y as f64 * dx) / l + 0.3).cos());
+    let h = Array2::from_shape_fn((n, n), |(y, x)| {
+        amplitude * (2.0 * PI * (kx * x as f64 * dx + ky * y as f64 * dx) / l + 0.3).cos()
+    });
     Field::new(h, Sidecar { dx, dy: dx, periodic, ..Default::default() })
 }
 
@@ -49,7 +54,16 @@ fn moments_of_a_single_sinusoid() {
 }
 
 fn surface(n: usize, hurst: f64, ql: f64, qs: f64, seed: u64) -> Field {
-    let h = generate(&SurfaceSpec { nx: n, ny: n, hurst, ql, qs, normalisation: Normalisation::RmsSlope(0.031), seed }).unwrap();
+    let h = generate(&SurfaceSpec {
+        nx: n,
+        ny: n,
+        hurst,
+        ql,
+        qs,
+        normalisation: Normalisation::RmsSlope(0.031),
+        seed,
+    })
+    .unwrap();
     Field::new(h, Sidecar::default())
 }
 
@@ -93,15 +107,21 @@ fn moments_of_a_generated_surface() {
                 if q < ql || q > qs || kx == n / 2 || y == n / 2 {
                     continue;
                 }
-                let w = if kx == 0 { 1.0 } else { 2.0 } * (qs / q).powf(2.0 * hurst + 2.0) * (q * to_rad).powi(2);
+                let w = if kx == 0 { 1.0 } else { 2.0 }
+                    * (qs / q).powf(2.0 * hurst + 2.0)
+                    * (q * to_rad).powi(2);
                 s2 += w;
                 s4 += w * (q * to_rad).powi(2);
             }
         }
         let expected = 0.75 * s4 / s2;
-        let continuum = 0.75 * band_integral(4.0, hurst, ql * to_rad, qs * to_rad) / band_integral(2.0, hurst, ql * to_rad, qs * to_rad);
+        let continuum = 0.75 * band_integral(4.0, hurst, ql * to_rad, qs * to_rad)
+            / band_integral(2.0, hurst, ql * to_rad, qs * to_rad);
         for r in &ratios {
-            assert!(rel(*r, expected) < 0.04, "H = {hurst}: m4/m2 = {r}, modes {expected}, continuum {continuum}");
+            assert!(
+                rel(*r, expected) < 0.04,
+                "H = {hurst}: m4/m2 = {r}, modes {expected}, continuum {continuum}"
+            );
         }
         let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
         assert!(rel(mean, expected) < 0.025, "H = {hurst}: mean m4/m2 = {mean}, modes {expected}");
@@ -191,7 +211,8 @@ fn gw_with_nayak_summits_is_consistent() {
         assert!(g.mean_contact_area.unwrap() > 0.0);
     }
     // A bandwidth below 1.5 is no Gaussian random surface.
-    let narrow = gfmd::asperity::SpectralMoments { m0: 1.0, m2: 1.0, m4: 1.0, m2_x: 1.0, m2_y: 1.0 };
+    let narrow =
+        gfmd::asperity::SpectralMoments { m0: 1.0, m2: 1.0, m4: 1.0, m2_x: 1.0, m2_y: 1.0 };
     assert!(Summits::nayak(&narrow).is_err());
     assert!(s.at_pressure(-1.0, modulus).is_err() && s.at_pressure(1e-3, f64::NAN).is_err());
 }
@@ -201,7 +222,9 @@ fn bgt_and_persson_limits() {
     let (modulus, slope) = (8.0 / 3.0, 0.031);
     for &x in &[1e-8, 1e-3, 0.1] {
         let p = x * modulus * slope;
-        assert!(rel(bgt_small_load(p, modulus, slope).kappa(modulus, slope), (2.0 * PI).sqrt()) < 1e-12);
+        assert!(
+            rel(bgt_small_load(p, modulus, slope).kappa(modulus, slope), (2.0 * PI).sqrt()) < 1e-12
+        );
     }
     // Persson: κ → √(8/π) at small load (the error is O(x²)), A/A0 → 1 at large load.
     let small = persson(1e-6 * modulus * slope, modulus, slope);
@@ -232,8 +255,12 @@ fn models_scale_with_all_lengths() {
     // area fraction and κ do not change, contacts per area go as λ⁻², their mean area as λ².
     let f = surface(128, 0.5, 2.0, 32.0, 5);
     let lambda = 2.5e-6;
-    let scaled = Field::new(f.data.mapv(|h| h * lambda), Sidecar { dx: lambda, dy: lambda, unit: "m".into(), ..Default::default() });
-    let (m, ms) = (SpectralMoments::of_field(&f).unwrap(), SpectralMoments::of_field(&scaled).unwrap());
+    let scaled = Field::new(
+        f.data.mapv(|h| h * lambda),
+        Sidecar { dx: lambda, dy: lambda, unit: "m".into(), ..Default::default() },
+    );
+    let (m, ms) =
+        (SpectralMoments::of_field(&f).unwrap(), SpectralMoments::of_field(&scaled).unwrap());
     assert!(rel(ms.m0, m.m0 * lambda * lambda) < 1e-10);
     assert!(rel(ms.m2, m.m2) < 1e-10);
     assert!(rel(ms.m4, m.m4 / (lambda * lambda)) < 1e-10);
@@ -241,14 +268,28 @@ fn models_scale_with_all_lengths() {
     for &p in &[1e-4, 3e-3] {
         let (g, gs) = (s.at_pressure(p, 8.0 / 3.0).unwrap(), ss.at_pressure(p, 8.0 / 3.0).unwrap());
         assert!(rel(gs.area_fraction, g.area_fraction) < 1e-9);
-        assert!(rel(gs.contacts_per_area.unwrap(), g.contacts_per_area.unwrap() / (lambda * lambda)) < 1e-9);
-        assert!(rel(gs.mean_contact_area.unwrap(), g.mean_contact_area.unwrap() * lambda * lambda) < 1e-9);
+        assert!(
+            rel(gs.contacts_per_area.unwrap(), g.contacts_per_area.unwrap() / (lambda * lambda))
+                < 1e-9
+        );
+        assert!(
+            rel(gs.mean_contact_area.unwrap(), g.mean_contact_area.unwrap() * lambda * lambda)
+                < 1e-9
+        );
     }
     // And the modulus: p̄ and E' times μ leave every dimensionless prediction unchanged.
     let mu = 7.0e9;
-    let (g, gm) = (s.at_pressure(1e-3, 8.0 / 3.0).unwrap(), s.at_pressure(1e-3 * mu, 8.0 / 3.0 * mu).unwrap());
+    let (g, gm) = (
+        s.at_pressure(1e-3, 8.0 / 3.0).unwrap(),
+        s.at_pressure(1e-3 * mu, 8.0 / 3.0 * mu).unwrap(),
+    );
     assert!(rel(gm.area_fraction, g.area_fraction) < 1e-9);
-    assert!(rel(persson(1e-3 * mu, 8.0 / 3.0 * mu, 0.031).area_fraction, persson(1e-3, 8.0 / 3.0, 0.031).area_fraction) < 1e-12);
+    assert!(
+        rel(
+            persson(1e-3 * mu, 8.0 / 3.0 * mu, 0.031).area_fraction,
+            persson(1e-3, 8.0 / 3.0, 0.031).area_fraction
+        ) < 1e-12
+    );
 }
 
 #[test]

@@ -2,14 +2,16 @@
 
 use gfmd::clusters::{cluster_table, flood_fill, hoshen_kopelman, ClusterInput};
 use gfmd::grid::Grid;
-use gfmd::stats::{log_histogram, whole_node_log_histogram};
 use gfmd::hertz::hertz_split;
+use gfmd::stats::{log_histogram, whole_node_log_histogram};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 fn random_map(nx: usize, ny: usize, density: f64, seed: u64) -> Vec<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    (0..nx * ny).map(|_| if rng.random::<f64>() < density { rng.random::<f64>() + 1e-3 } else { 0.0 }).collect()
+    (0..nx * ny)
+        .map(|_| if rng.random::<f64>() < density { rng.random::<f64>() + 1e-3 } else { 0.0 })
+        .collect()
 }
 
 fn check(values: &[f64], nx: usize, ny: usize, periodic: bool) {
@@ -41,7 +43,9 @@ fn clusters_wrap_around_one_or_both_edges() {
     let mut v = vec![0.0; nx * ny];
     // A cluster across the left/right edge of row 2, another across top/bottom of column 3,
     // and one on all four corners.
-    for &i in &[2 * nx, 2 * nx + nx - 1, 3, (ny - 1) * nx + 3, 0, nx - 1, (ny - 1) * nx, ny * nx - 1] {
+    for &i in
+        &[2 * nx, 2 * nx + nx - 1, 3, (ny - 1) * nx + 3, 0, nx - 1, (ny - 1) * nx, ny * nx - 1]
+    {
         v[i] = 1.0;
     }
     let (_, open) = hoshen_kopelman(&v, Grid::lattice(nx, ny).with_periodic(false), 0.0);
@@ -71,7 +75,12 @@ fn table_sums_are_exact() {
     let h: Vec<f64> = (0..nx * ny).map(|i| (i as f64).sin()).collect();
     for periodic in [false, true] {
         let (labels, k) = hoshen_kopelman(&p, Grid::lattice(nx, ny).with_periodic(periodic), 0.0);
-        let t = cluster_table(&ClusterInput { labels: &labels, pressure: &p, heights: Some(&h), grid: Grid { nx, ny, dx: 0.5, dy: 2.0, periodic } });
+        let t = cluster_table(&ClusterInput {
+            labels: &labels,
+            pressure: &p,
+            heights: Some(&h),
+            grid: Grid { nx, ny, dx: 0.5, dy: 2.0, periodic },
+        });
         assert_eq!(t.len(), k);
         let contact = p.iter().filter(|v| **v > 0.0).count();
         assert_eq!(t.iter().map(|c| c.nodes).sum::<usize>(), contact);
@@ -91,7 +100,12 @@ fn centroid_of_a_cluster_across_the_edge_sits_on_the_edge() {
     p[nx] = 1.0; // row 1, columns 9 and 0: centre at x = 9.5
     let (labels, k) = hoshen_kopelman(&p, Grid::lattice(nx, ny), 0.0);
     assert_eq!(k, 1);
-    let t = cluster_table(&ClusterInput { labels: &labels, pressure: &p, heights: None, grid: Grid::lattice(nx, ny) });
+    let t = cluster_table(&ClusterInput {
+        labels: &labels,
+        pressure: &p,
+        heights: None,
+        grid: Grid::lattice(nx, ny),
+    });
     assert!((t[0].centroid_x - 9.5).abs() < 1e-9, "{}", t[0].centroid_x);
     assert!((t[0].centroid_y - 1.0).abs() < 1e-9);
     assert_eq!(t[0].perimeter, 6);
@@ -137,7 +151,8 @@ fn whole_node_bins_hold_whole_node_counts() {
     // Areas of 1 … 3000 nodes (node area 0.25): bins are contiguous, one node count each while a
     // log bin would be narrower than a node, never narrower than a node, and a density.
     let mut rng = ChaCha8Rng::seed_from_u64(4);
-    let areas: Vec<f64> = (0..5000).map(|_| 0.25 * (10f64.powf(rng.random_range(0.0..3.5))).round()).collect();
+    let areas: Vec<f64> =
+        (0..5000).map(|_| 0.25 * (10f64.powf(rng.random_range(0.0..3.5))).round()).collect();
     let bins = whole_node_log_histogram(&areas, 5, 0.25);
     let integral: f64 = bins.iter().map(|(b, _)| b.density * (b.hi - b.lo)).sum();
     assert!((integral - 1.0).abs() < 1e-12);
@@ -147,12 +162,18 @@ fn whole_node_bins_hold_whole_node_counts() {
     }
     for (b, mean) in &bins {
         let width_nodes = (b.hi - b.lo) / 0.25;
-        assert!((width_nodes - width_nodes.round()).abs() < 1e-9 && width_nodes >= 1.0 - 1e-9, "{b:?}");
+        assert!(
+            (width_nodes - width_nodes.round()).abs() < 1e-9 && width_nodes >= 1.0 - 1e-9,
+            "{b:?}"
+        );
         assert!(b.count == 0 || (*mean >= b.lo && *mean < b.hi));
     }
     // The first bins are single node counts: 1, 2, 3, … nodes.
     assert_eq!(((bins[0].0.hi - bins[0].0.lo) / 0.25).round(), 1.0);
-    assert!(bins.iter().take(5).all(|(b, _)| b.count > 0), "no empty bins among the smallest areas");
+    assert!(
+        bins.iter().take(5).all(|(b, _)| b.count > 0),
+        "no empty bins among the smallest areas"
+    );
 }
 
 #[test]
@@ -196,10 +217,23 @@ fn hertz_estimators_and_their_intervals() {
         // The split lies between neighbouring clusters on either side of A*: within the gap
         // between two clusters near 625, a few per cent here.
         assert!((fit.a_star / a_star - 1.0).abs() < 0.1, "{}: A* = {}", e.name(), fit.a_star);
-        let ((s_lo, s_hi), (f_lo, f_hi)) = bootstrap_interval(&areas, &loads, a_real, 5, e, 200, 9).unwrap();
-        assert!(s_lo <= fit.a_star && fit.a_star <= s_hi, "{}: A* {} outside [{s_lo}, {s_hi}]", e.name(), fit.a_star);
-        assert!(f_lo <= truth && truth <= f_hi, "{}: share {truth} outside [{f_lo}, {f_hi}]", e.name());
-        assert_eq!(bootstrap_interval(&areas, &loads, a_real, 5, e, 200, 9), bootstrap_interval(&areas, &loads, a_real, 5, e, 200, 9));
+        let ((s_lo, s_hi), (f_lo, f_hi)) =
+            bootstrap_interval(&areas, &loads, a_real, 5, e, 200, 9).unwrap();
+        assert!(
+            s_lo <= fit.a_star && fit.a_star <= s_hi,
+            "{}: A* {} outside [{s_lo}, {s_hi}]",
+            e.name(),
+            fit.a_star
+        );
+        assert!(
+            f_lo <= truth && truth <= f_hi,
+            "{}: share {truth} outside [{f_lo}, {f_hi}]",
+            e.name()
+        );
+        assert_eq!(
+            bootstrap_interval(&areas, &loads, a_real, 5, e, 200, 9),
+            bootstrap_interval(&areas, &loads, a_real, 5, e, 200, 9)
+        );
         assert!(resolved(&fit, &areas, &loads), "{}", e.name());
     }
     // The split estimator reads the share below the split itself.

@@ -11,7 +11,14 @@ fn grid(nx: usize, ny: usize) -> Grid {
     Grid::lattice(nx, ny)
 }
 
-fn run(heights: &[f64], g: Grid, modulus: f64, control: Control, solver: Solver, tol: f64) -> Solution {
+fn run(
+    heights: &[f64],
+    g: Grid,
+    modulus: f64,
+    control: Control,
+    solver: Solver,
+    tol: f64,
+) -> Solution {
     let problem = Problem { heights, grid: g, modulus, control };
     let sol = solve(&problem, &Options { solver, tol, ..Default::default() }).unwrap();
     assert!(sol.converged, "{} did not converge: {:e}", solver.name(), sol.residual);
@@ -52,10 +59,19 @@ fn hertz_area_and_peak_pressure_converge_with_resolution() {
         let (area32, peak32) = hertz_errors(32.0, solver);
         let (area8, peak8) = hertz_errors(8.0, solver);
         let name = solver.name();
-        assert!(area16 < 0.02 && peak16 < 0.01, "{name}, 16 nodes per radius: area {area16}, peak {peak16}");
-        assert!(area32 < 0.02 && peak32 < 0.01, "{name}, 32 nodes per radius: area {area32}, peak {peak32}");
+        assert!(
+            area16 < 0.02 && peak16 < 0.01,
+            "{name}, 16 nodes per radius: area {area16}, peak {peak16}"
+        );
+        assert!(
+            area32 < 0.02 && peak32 < 0.01,
+            "{name}, 32 nodes per radius: area {area32}, peak {peak32}"
+        );
         // The error shrinks as resolution grows.
-        assert!(area32 < area8 && peak32 < peak8, "{name}, 8: {area8} {peak8}; 32: {area32} {peak32}");
+        assert!(
+            area32 < area8 && peak32 < peak8,
+            "{name}, 8: {area8} {peak8}; 32: {area32} {peak32}"
+        );
     }
 }
 
@@ -64,7 +80,8 @@ fn sinusoid_in_full_contact_has_the_analytic_pressure() {
     // h = h0 cos(2π x/λ): full contact beyond p* = π E' h0 / λ, then p = p̄ + p* cos(2π x/λ).
     let (nx, ny) = (64, 8);
     let (h0, lambda) = (0.1, 32.0);
-    let h: Vec<f64> = (0..nx * ny).map(|i| h0 * (2.0 * PI * (i % nx) as f64 / lambda).cos()).collect();
+    let h: Vec<f64> =
+        (0..nx * ny).map(|i| h0 * (2.0 * PI * (i % nx) as f64 / lambda).cos()).collect();
     let p_star = PI * E * h0 / lambda;
     for solver in Solver::ALL {
         let sol = run(&h, grid(nx, ny), E, Control::Pressure(2.0 * p_star), solver, 1e-11);
@@ -77,7 +94,15 @@ fn sinusoid_in_full_contact_has_the_analytic_pressure() {
 }
 
 fn rough(n: usize, seed: u64) -> Vec<f64> {
-    let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.5, ql: 1.0, qs: 16.0, normalisation: Normalisation::RmsSlope(0.031), seed };
+    let spec = SurfaceSpec {
+        nx: n,
+        ny: n,
+        hurst: 0.5,
+        ql: 1.0,
+        qs: 16.0,
+        normalisation: Normalisation::RmsSlope(0.031),
+        seed,
+    };
     generate(&spec).unwrap().into_raw_vec_and_offset().0
 }
 
@@ -88,7 +113,11 @@ fn force_balance_is_exact_for_every_solver() {
     for solver in Solver::ALL {
         let sol = run(&h, grid(n, n), E, Control::Pressure(0.003), solver, 1e-8);
         let total: f64 = sol.pressure.iter().sum();
-        assert!((total / (0.003 * (n * n) as f64) - 1.0).abs() < 1e-12, "{}: {total}", solver.name());
+        assert!(
+            (total / (0.003 * (n * n) as f64) - 1.0).abs() < 1e-12,
+            "{}: {total}",
+            solver.name()
+        );
         assert!(sol.pressure.iter().all(|p| *p >= 0.0));
     }
 }
@@ -98,11 +127,15 @@ fn three_solvers_agree_on_a_self_affine_surface() {
     let n = 128;
     let h = rough(n, 5);
     let tol = 1e-10;
-    let sols: Vec<Solution> = Solver::ALL.iter().map(|s| run(&h, grid(n, n), E, Control::Pressure(0.002), *s, tol)).collect();
+    let sols: Vec<Solution> = Solver::ALL
+        .iter()
+        .map(|s| run(&h, grid(n, n), E, Control::Pressure(0.002), *s, tol))
+        .collect();
     let reference = &sols[2].pressure;
     let norm: f64 = reference.iter().map(|p| p * p).sum::<f64>().sqrt();
     for sol in &sols {
-        let diff: f64 = sol.pressure.iter().zip(reference).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+        let diff: f64 =
+            sol.pressure.iter().zip(reference).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
         // Two solutions within residual 1e-10 each: pressure differences of the same order,
         // amplified by the conditioning of the contact edge (measured: ~1e-9).
         assert!(diff / norm < 1e-7, "L2 difference {}", diff / norm);
@@ -120,12 +153,27 @@ fn invariant_under_scaling_modulus_with_pressure_and_all_lengths() {
         let stiff = run(&h, grid(n, n), E * 1e6, Control::Pressure(0.002 * 1e6), solver, 1e-10);
         // All lengths (heights and spacing) scaled by 1e-3: the same pressure.
         let hs: Vec<f64> = h.iter().map(|v| v * 1e-3).collect();
-        let small = run(&hs, Grid { nx: n, ny: n, dx: 1e-3, dy: 1e-3, periodic: true }, E, Control::Pressure(0.002), solver, 1e-10);
+        let small = run(
+            &hs,
+            Grid { nx: n, ny: n, dx: 1e-3, dy: 1e-3, periodic: true },
+            E,
+            Control::Pressure(0.002),
+            solver,
+            1e-10,
+        );
         assert_eq!(stiff.contact_nodes, base.contact_nodes);
         assert_eq!(small.contact_nodes, base.contact_nodes);
         for i in 0..n * n {
-            assert!((stiff.pressure[i] / 1e6 - base.pressure[i]).abs() < 1e-8 * 0.002, "{}", solver.name());
-            assert!((small.pressure[i] - base.pressure[i]).abs() < 1e-8 * 0.002, "{}", solver.name());
+            assert!(
+                (stiff.pressure[i] / 1e6 - base.pressure[i]).abs() < 1e-8 * 0.002,
+                "{}",
+                solver.name()
+            );
+            assert!(
+                (small.pressure[i] - base.pressure[i]).abs() < 1e-8 * 0.002,
+                "{}",
+                solver.name()
+            );
         }
     }
 }
@@ -136,9 +184,18 @@ fn reported_residual_is_recomputable_from_the_pressure() {
     let h = rough(n, 2);
     for solver in Solver::ALL {
         let sol = run(&h, grid(n, n), E, Control::Pressure(0.002), solver, 1e-9);
-        let problem = Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(0.002) };
+        let problem = Problem {
+            heights: &h,
+            grid: grid(n, n),
+            modulus: E,
+            control: Control::Pressure(0.002),
+        };
         let eval = evaluate(&problem, &sol.pressure);
-        assert!((eval.residual - sol.residual).abs() <= 1e-12 + 1e-6 * sol.residual, "{}", solver.name());
+        assert!(
+            (eval.residual - sol.residual).abs() <= 1e-12 + 1e-6 * sol.residual,
+            "{}",
+            solver.name()
+        );
         assert!(eval.gap.iter().all(|g| *g >= -1e-15));
     }
 }
@@ -148,13 +205,19 @@ fn displacement_control_matches_load_control() {
     let n = 64;
     let h = rough(n, 4);
     let load = run(&h, grid(n, n), E, Control::Pressure(0.002), Solver::Cg, 1e-11);
-    let problem = Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(0.002) };
+    let problem =
+        Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(0.002) };
     let eval = evaluate(&problem, &load.pressure);
     let top = h.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let approach = top - eval.rigid_position;
     for solver in [Solver::Cg, Solver::Bccg] {
         let disp = run(&h, grid(n, n), E, Control::Approach(approach), solver, 1e-11);
-        assert!((disp.mean_pressure / 0.002 - 1.0).abs() < 1e-6, "{}: mean pressure {}", solver.name(), disp.mean_pressure);
+        assert!(
+            (disp.mean_pressure / 0.002 - 1.0).abs() < 1e-6,
+            "{}: mean pressure {}",
+            solver.name(),
+            disp.mean_pressure
+        );
         assert_eq!(disp.contact_nodes, load.contact_nodes, "{}", solver.name());
     }
 }
@@ -168,14 +231,23 @@ fn free_boundary_hertz() {
     let force = 4.0 * E * a.powi(3) / (3.0 * radius);
     let p0 = 3.0 * force / (2.0 * PI * a * a);
     let h = paraboloid(n, radius, 48.3, 47.6);
-    let problem = Problem { heights: &h, grid: grid(n, n).with_periodic(false), modulus: E, control: Control::Pressure(force / (n * n) as f64) };
+    let problem = Problem {
+        heights: &h,
+        grid: grid(n, n).with_periodic(false),
+        modulus: E,
+        control: Control::Pressure(force / (n * n) as f64),
+    };
     for solver in [Solver::Cg, Solver::Bccg] {
         let sol = solve(&problem, &Options { solver, tol: 1e-10, ..Default::default() }).unwrap();
         assert!(sol.converged, "{}", solver.name());
         let area = sol.contact_nodes as f64 / (PI * a * a);
         let peak = sol.pressure.iter().cloned().fold(0.0, f64::max) / p0;
         // No periodic images: Hertz up to discretisation (12 nodes per radius).
-        assert!((area - 1.0).abs() < 0.03 && (peak - 1.0).abs() < 0.015, "{}: area {area}, peak {peak}", solver.name());
+        assert!(
+            (area - 1.0).abs() < 0.03 && (peak - 1.0).abs() < 0.015,
+            "{}: area {area}, peak {peak}",
+            solver.name()
+        );
     }
 }
 
@@ -211,7 +283,11 @@ fn point_responses_are_the_green_function_applied_to_point_loads() {
         let scale = expected.iter().map(|v| v.abs()).fold(0.0, f64::max);
         for i in 0..g.len() {
             let got = u[i] - start[i];
-            assert!((got - expected[i]).abs() < 1e-12 * scale, "periodic {periodic}, node {i}: {got} vs {}", expected[i]);
+            assert!(
+                (got - expected[i]).abs() < 1e-12 * scale,
+                "periodic {periodic}, node {i}: {got} vs {}",
+                expected[i]
+            );
         }
     }
 }
@@ -240,7 +316,10 @@ fn block_compliances_are_the_green_function_summed_over_blocks() {
         let got = block_compliance(g, 2.0, b);
         assert!((got / own - 1.0).abs() < 1e-12, "periodic {periodic}: {got} vs {own}");
         let single = block_compliance(g, 2.0, 1);
-        assert!((single / self_compliance(g, 2.0) - 1.0).abs() < 1e-12, "periodic {periodic}: {single}");
+        assert!(
+            (single / self_compliance(g, 2.0) - 1.0).abs() < 1e-12,
+            "periodic {periodic}: {single}"
+        );
     }
     let g = Grid { nx: 32, ny: 24, dx: 0.7, dy: 1.3, periodic: true };
     let (cx, cy) = (g.nx / b, g.ny / b);
@@ -261,9 +340,16 @@ fn block_compliances_are_the_green_function_summed_over_blocks() {
     let scale = mean.iter().map(|v| v.abs()).fold(0.0, f64::max);
     for iy in 0..cy {
         for ix in 0..cx {
-            let sum: f64 = (iy * b..(iy + 1) * b).flat_map(|y| (ix * b..(ix + 1) * b).map(move |x| (y, x))).map(|(y, x)| u[y * g.nx + x]).sum();
+            let sum: f64 = (iy * b..(iy + 1) * b)
+                .flat_map(|y| (ix * b..(ix + 1) * b).map(move |x| (y, x)))
+                .map(|(y, x)| u[y * g.nx + x])
+                .sum();
             let expected = sum / (b * b * b * b) as f64;
-            assert!((mean[iy * cx + ix] - expected).abs() < 1e-12 * scale, "block ({iy}, {ix}): {} vs {expected}", mean[iy * cx + ix]);
+            assert!(
+                (mean[iy * cx + ix] - expected).abs() < 1e-12 * scale,
+                "block ({iy}, {ix}): {} vs {expected}",
+                mean[iy * cx + ix]
+            );
         }
     }
 }
@@ -277,7 +363,8 @@ fn cg_does_not_depend_on_the_thread_count() {
         let g = grid(n, n);
         let h = rough(n, 3);
         for solver in solvers {
-            let problem = Problem { heights: &h, grid: g, modulus: 2.0, control: Control::Pressure(0.01) };
+            let problem =
+                Problem { heights: &h, grid: g, modulus: 2.0, control: Control::Pressure(0.01) };
             let solve_on = |threads: usize| {
                 let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
                 pool.install(|| {
@@ -288,9 +375,23 @@ fn cg_does_not_depend_on_the_thread_count() {
             };
             let ((one, r1), (two, r2)) = (solve_on(1), solve_on(2));
             assert_eq!(one.iterations, two.iterations, "{}", solver.name());
-            assert!(one.pressure == two.pressure, "{}: pressures differ between 1 and 2 threads", solver.name());
-            assert_eq!(one.mean_pressure.to_bits(), two.mean_pressure.to_bits(), "{}: mean pressure", solver.name());
-            assert_eq!(r1.to_bits(), r2.to_bits(), "{}: recomputed residual {r1:e} vs {r2:e}", solver.name());
+            assert!(
+                one.pressure == two.pressure,
+                "{}: pressures differ between 1 and 2 threads",
+                solver.name()
+            );
+            assert_eq!(
+                one.mean_pressure.to_bits(),
+                two.mean_pressure.to_bits(),
+                "{}: mean pressure",
+                solver.name()
+            );
+            assert_eq!(
+                r1.to_bits(),
+                r2.to_bits(),
+                "{}: recomputed residual {r1:e} vs {r2:e}",
+                solver.name()
+            );
         }
     }
 }
@@ -301,7 +402,15 @@ fn cg_does_not_depend_on_the_thread_count() {
 #[test]
 fn bccg_needs_few_applications_and_they_grow_slowly() {
     let apps = |n: usize, solver: Solver| {
-        let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n / 64).max(2) as f64, normalisation: Normalisation::RmsSlope(0.031), seed: 1 };
+        let spec = SurfaceSpec {
+            nx: n,
+            ny: n,
+            hurst: 0.3,
+            ql: 1.0,
+            qs: (n / 64).max(2) as f64,
+            normalisation: Normalisation::RmsSlope(0.031),
+            seed: 1,
+        };
         let h = generate(&spec).unwrap().into_raw_vec_and_offset().0;
         let sol = run(&h, grid(n, n), E, Control::Pressure(0.006), solver, 1e-8);
         sol.operator_applications + sol.cascade_applications + sol.point_updates as f64
@@ -319,7 +428,15 @@ fn bccg_needs_few_applications_and_they_grow_slowly() {
 #[test]
 fn bccg_on_islands_of_single_nodes_grows_slowly_and_agrees_with_cg() {
     let surface = |n: usize| {
-        let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n / 2) as f64, normalisation: Normalisation::RmsSlope(0.031), seed: 1 };
+        let spec = SurfaceSpec {
+            nx: n,
+            ny: n,
+            hurst: 0.3,
+            ql: 1.0,
+            qs: (n / 2) as f64,
+            normalisation: Normalisation::RmsSlope(0.031),
+            seed: 1,
+        };
         generate(&spec).unwrap().into_raw_vec_and_offset().0
     };
     let apps = |n: usize| {
@@ -329,10 +446,14 @@ fn bccg_on_islands_of_single_nodes_grows_slowly_and_agrees_with_cg() {
     let (small, large) = (apps(64), apps(512));
     assert!(large < 1.85 * small, "{small} applications at 64², {large} at 512²");
     let h = surface(256);
-    let (b, c) = (run(&h, grid(256, 256), E, Control::Pressure(0.002), Solver::Bccg, 1e-10), run(&h, grid(256, 256), E, Control::Pressure(0.002), Solver::Cg, 1e-10));
+    let (b, c) = (
+        run(&h, grid(256, 256), E, Control::Pressure(0.002), Solver::Bccg, 1e-10),
+        run(&h, grid(256, 256), E, Control::Pressure(0.002), Solver::Cg, 1e-10),
+    );
     assert_eq!(b.contact_nodes, c.contact_nodes);
     let norm: f64 = c.pressure.iter().map(|p| p * p).sum::<f64>().sqrt();
-    let diff: f64 = b.pressure.iter().zip(&c.pressure).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+    let diff: f64 =
+        b.pressure.iter().zip(&c.pressure).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
     assert!(diff / norm < 1e-7, "L2 difference {}", diff / norm);
 }
 
@@ -344,7 +465,15 @@ fn bccg_on_islands_of_single_nodes_grows_slowly_and_agrees_with_cg() {
 #[test]
 fn history_counts_the_applications_each_iteration_makes() {
     let n = 256;
-    let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n / 2) as f64, normalisation: Normalisation::RmsSlope(0.031), seed: 1 };
+    let spec = SurfaceSpec {
+        nx: n,
+        ny: n,
+        hurst: 0.3,
+        ql: 1.0,
+        qs: (n / 2) as f64,
+        normalisation: Normalisation::RmsSlope(0.031),
+        seed: 1,
+    };
     let h = generate(&spec).unwrap().into_raw_vec_and_offset().0;
     for solver in [Solver::Bccg, Solver::Cg] {
         let sol = run(&h, grid(n, n), E, Control::Pressure(0.002), solver, 1e-8);
@@ -355,10 +484,17 @@ fn history_counts_the_applications_each_iteration_makes() {
         match solver {
             Solver::Bccg => {
                 // Fine-grid steps come in halves; the coarse grid's in 1/64.
-                assert!(apps.windows(2).any(|w| ((w[1] - w[0]) * 2.0).fract() != 0.0), "the coarse correction was not used: {apps:?}");
+                assert!(
+                    apps.windows(2).any(|w| ((w[1] - w[0]) * 2.0).fract() != 0.0),
+                    "the coarse correction was not used: {apps:?}"
+                );
                 assert_eq!(last, sol.operator_applications);
             }
-            _ => assert!(last <= sol.operator_applications && last >= sol.operator_applications - 2.0, "{last} of {}", sol.operator_applications),
+            _ => assert!(
+                last <= sol.operator_applications && last >= sol.operator_applications - 2.0,
+                "{last} of {}",
+                sol.operator_applications
+            ),
         }
     }
 }
@@ -368,20 +504,44 @@ fn history_counts_the_applications_each_iteration_makes() {
 #[test]
 fn bccg_starts_from_a_given_pressure_only_without_a_coarse_start() {
     for (n, used) in [(63usize, true), (256, false)] {
-        let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: 4.0, normalisation: Normalisation::RmsSlope(0.031), seed: 2 };
+        let spec = SurfaceSpec {
+            nx: n,
+            ny: n,
+            hurst: 0.3,
+            ql: 1.0,
+            qs: 4.0,
+            normalisation: Normalisation::RmsSlope(0.031),
+            seed: 2,
+        };
         let h = generate(&spec).unwrap().into_raw_vec_and_offset().0;
-        let problem = Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(0.004) };
+        let problem = Problem {
+            heights: &h,
+            grid: grid(n, n),
+            modulus: E,
+            control: Control::Pressure(0.004),
+        };
         let cold = solve(&problem, &Options { tol: 1e-9, ..Default::default() }).unwrap();
         // The solution at another load: rescaled to this one, it is a start close to the answer.
         let shifted: Vec<f64> = cold.pressure.iter().map(|p| 3.0 * p).collect();
-        let warm = solve(&problem, &Options { tol: 1e-9, start: Some(&shifted), ..Default::default() }).unwrap();
+        let warm =
+            solve(&problem, &Options { tol: 1e-9, start: Some(&shifted), ..Default::default() })
+                .unwrap();
         assert!(cold.converged && warm.converged);
         if used {
-            assert!(warm.iterations <= 1, "{n}²: {} iterations from the solution itself", warm.iterations);
+            assert!(
+                warm.iterations <= 1,
+                "{n}²: {} iterations from the solution itself",
+                warm.iterations
+            );
         } else {
             assert_eq!(warm.iterations, cold.iterations, "{n}²: the coarse start should win");
         }
-        let worst = cold.pressure.iter().zip(&warm.pressure).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let worst = cold
+            .pressure
+            .iter()
+            .zip(&warm.pressure)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         assert!(worst < 1e-6 * 0.004, "{n}²: pressures differ by {worst:e}");
     }
 }
@@ -393,8 +553,22 @@ fn bccg_starts_from_a_given_pressure_only_without_a_coarse_start() {
 fn bccg_stops_on_stagnation() {
     let n = 64;
     let h = rough(n, 6);
-    let problem = Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(1e5 * E * 0.031) };
-    let sol = solve(&problem, &Options { solver: Solver::Bccg, tol: 1e-15, max_iter: 100_000, ..Default::default() }).unwrap();
+    let problem = Problem {
+        heights: &h,
+        grid: grid(n, n),
+        modulus: E,
+        control: Control::Pressure(1e5 * E * 0.031),
+    };
+    let sol = solve(
+        &problem,
+        &Options { solver: Solver::Bccg, tol: 1e-15, max_iter: 100_000, ..Default::default() },
+    )
+    .unwrap();
     assert!(sol.iterations < 1000, "{} iterations", sol.iterations);
-    assert!(sol.converged || sol.failure.as_deref().is_some_and(|f| f.contains("stagnated")), "{:?} {:e}", sol.failure, sol.residual);
+    assert!(
+        sol.converged || sol.failure.as_deref().is_some_and(|f| f.contains("stagnated")),
+        "{:?} {:e}",
+        sol.failure,
+        sol.residual
+    );
 }

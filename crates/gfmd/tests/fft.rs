@@ -6,7 +6,9 @@ use std::f64::consts::PI;
 
 fn field(ny: usize, nx: usize) -> Vec<f64> {
     // Deterministic, irregular values (no symmetry a wrong transform could hide behind).
-    (0..ny * nx).map(|i| ((i as f64 * 0.7543).sin() * 3.1 + (i as f64 * 0.0131).cos()).powi(3)).collect()
+    (0..ny * nx)
+        .map(|i| ((i as f64 * 0.7543).sin() * 3.1 + (i as f64 * 0.0131).cos()).powi(3))
+        .collect()
 }
 
 fn naive_dft(f: &[f64], ny: usize, nx: usize, kx: usize, ky: usize) -> Complex64 {
@@ -33,7 +35,10 @@ fn forward_matches_naive_dft_on_even_odd_and_prime_sizes() {
                 let want = naive_dft(&f, ny, nx, kx, ky);
                 let got = spec[ky * fft.nkx + kx];
                 // Round-off of an O(N log N) transform: a few ulps of the L1 norm.
-                assert!((got - want).norm() <= 1e-13 * scale, "{ny}x{nx} mode ({ky},{kx}): {got} vs {want}");
+                assert!(
+                    (got - want).norm() <= 1e-13 * scale,
+                    "{ny}x{nx} mode ({ky},{kx}): {got} vs {want}"
+                );
             }
         }
     }
@@ -72,7 +77,8 @@ fn periodic_convolution_matches_naive_circular_convolution() {
                 for kx in 0..nx {
                     let kxs = if kx <= nx / 2 { kx } else { nx - kx };
                     let kys = gfmd::fft::signed_mode(ky, ny);
-                    let phase = 2.0 * PI * ((kx * x) as f64 / nx as f64 + (ky * y) as f64 / ny as f64);
+                    let phase =
+                        2.0 * PI * ((kx * x) as f64 / nx as f64 + (ky * y) as f64 / ny as f64);
                     s += kernel(kxs, kys) * phase.cos();
                 }
             }
@@ -110,7 +116,9 @@ fn padded_convolution_is_linear_convolution() {
     let mut gs = vec![Complex64::new(0.0, 0.0); fft.spectrum_len()];
     fft.forward(&gr, &mut gs);
     let nkx = fft.nkx;
-    let mut conv = Convolver::new(ny, nx, my, mx, |kx, ky| gs[(ky.rem_euclid(my as i64) as usize) * nkx + kx].re);
+    let mut conv = Convolver::new(ny, nx, my, mx, |kx, ky| {
+        gs[(ky.rem_euclid(my as i64) as usize) * nkx + kx].re
+    });
     let mut out = vec![0.0; ny * nx];
     conv.apply(&f, &mut out);
     for y in 0..ny {
@@ -143,7 +151,10 @@ fn split_application_and_its_spectral_energy_match_the_direct_sums() {
             y
         });
         assert_eq!(rows, (0..ny).collect::<Vec<_>>(), "rows come back in order");
-        assert!(aux.iter().enumerate().all(|(i, v)| *v == (i / nx) as f64), "aux rows were handed over");
+        assert!(
+            aux.iter().enumerate().all(|(i, v)| *v == (i / nx) as f64),
+            "aux rows were handed over"
+        );
         let energy = conv.convolve_columns();
         let (mut a, mut b) = (vec![0.0; ny * nx], vec![0.0; ny * nx]);
         conv.inverse_rows(&mut a, &mut b, |_, a_row, b_row, result| {
@@ -155,15 +166,24 @@ fn split_application_and_its_spectral_energy_match_the_direct_sums() {
             assert!((x - y).abs() <= 1e-14 * scale, "{ny}x{nx} on {my}x{mx}: {x} vs {y}");
         }
         let sum: f64 = f.iter().zip(&direct).map(|(f, u)| f * u).sum();
-        assert!((energy - sum).abs() <= 1e-12 * sum.abs(), "{ny}x{nx} on {my}x{mx}: energy {energy} vs {sum}");
+        assert!(
+            (energy - sum).abs() <= 1e-12 * sum.abs(),
+            "{ny}x{nx} on {my}x{mx}: energy {energy} vs {sum}"
+        );
         // The column pass in two halves: the energy first, the kernel and inverse after.
         conv.forward_rows(&mut aux, |y, _, input| input.copy_from_slice(&f[y * nx..(y + 1) * nx]));
         let early = conv.forward_columns_energy();
-        assert!((early - sum).abs() <= 1e-12 * sum.abs(), "{ny}x{nx} on {my}x{mx}: energy {early} vs {sum}");
+        assert!(
+            (early - sum).abs() <= 1e-12 * sum.abs(),
+            "{ny}x{nx} on {my}x{mx}: energy {early} vs {sum}"
+        );
         conv.finish_columns();
         conv.inverse_rows(&mut a, &mut b, |_, a_row, _, result| a_row.copy_from_slice(result));
         for (x, y) in a.iter().zip(&direct) {
-            assert!((x - y).abs() <= 1e-14 * scale, "split columns, {ny}x{nx} on {my}x{mx}: {x} vs {y}");
+            assert!(
+                (x - y).abs() <= 1e-14 * scale,
+                "split columns, {ny}x{nx} on {my}x{mx}: {x} vs {y}"
+            );
         }
     }
 }
@@ -180,15 +200,25 @@ fn the_stiffness_through_the_green_function_is_the_stiffness() {
         let mut expected = vec![0.0; ny * nx];
         let expected_energy = stiffness(g, 2.5).apply_energy(&f, &mut expected);
         let mut through = green(g, 2.5);
-        through.forward_rows(&mut vec![0.0; ny * nx], |y, _, input| input.copy_from_slice(&f[y * nx..][..nx]));
+        through.forward_rows(&mut vec![0.0; ny * nx], |y, _, input| {
+            input.copy_from_slice(&f[y * nx..][..nx])
+        });
         let energy = through.convolve_columns_reweighed(&stiffness_over_green(g, 2.5));
         let mut got = vec![0.0; ny * nx];
         through.inverse_into(&mut got);
         let scale = expected.iter().map(|v| v.abs()).fold(0.0, f64::max);
         assert!(scale > 1.0, "a test that cannot fail: the stiffness of this field is {scale}");
         for i in 0..ny * nx {
-            assert!((got[i] - expected[i]).abs() < 1e-12 * scale, "{ny}×{nx}, node {i}: {} vs {}", got[i], expected[i]);
+            assert!(
+                (got[i] - expected[i]).abs() < 1e-12 * scale,
+                "{ny}×{nx}, node {i}: {} vs {}",
+                got[i],
+                expected[i]
+            );
         }
-        assert!((energy - expected_energy).abs() < 1e-12 * expected_energy.abs(), "{energy} vs {expected_energy}");
+        assert!(
+            (energy - expected_energy).abs() < 1e-12 * expected_energy.abs(),
+            "{energy} vs {expected_energy}"
+        );
     }
 }

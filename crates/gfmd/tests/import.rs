@@ -2,8 +2,8 @@
 //! reference.json): grid, physical size, undefined points, mean and rms height, rms gradient and,
 //! where given, the heights at three corners, all to 1e-6 relative; every format has a fixture.
 
-use gfmd::import::{read, Hints, FORMATS};
 use gfmd::grid::Grid;
+use gfmd::import::{read, Hints, FORMATS};
 use gfmd::stats::{moments, rms_slope_fd};
 use serde_json::Value;
 use std::path::PathBuf;
@@ -14,7 +14,8 @@ fn fixtures() -> PathBuf {
 }
 
 fn reference() -> serde_json::Map<String, Value> {
-    let text = std::fs::read_to_string(fixtures().join("reference.json")).expect("tests/fixtures/measured/reference.json");
+    let text = std::fs::read_to_string(fixtures().join("reference.json"))
+        .expect("tests/fixtures/measured/reference.json");
     serde_json::from_str::<Value>(&text).unwrap().as_object().unwrap().clone()
 }
 
@@ -36,20 +37,39 @@ fn fixtures_agree_with_the_reference_reader() {
         formats_seen.insert(m.format);
         let c = &m.channels[gfmd::import::default_channel(&m)];
         let names: Vec<&str> = m.channels.iter().map(|c| c.name.as_str()).collect();
-        let want_names: Vec<&str> = want["channels"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+        let want_names: Vec<&str> =
+            want["channels"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
         assert_eq!(names, want_names, "{name} channels");
         let (ny, nx) = c.heights.dim();
         assert_eq!(nx as u64, want["nx"].as_u64().unwrap(), "{name} nx");
         assert_eq!(ny as u64, want["ny"].as_u64().unwrap(), "{name} ny");
-        assert!(close(nx as f64 * c.dx, want["size_x_m"].as_f64().unwrap()), "{name} size x {}", nx as f64 * c.dx);
-        assert!(close(ny as f64 * c.dy, want["size_y_m"].as_f64().unwrap()), "{name} size y {}", ny as f64 * c.dy);
+        assert!(
+            close(nx as f64 * c.dx, want["size_x_m"].as_f64().unwrap()),
+            "{name} size x {}",
+            nx as f64 * c.dx
+        );
+        assert!(
+            close(ny as f64 * c.dy, want["size_y_m"].as_f64().unwrap()),
+            "{name} size y {}",
+            ny as f64 * c.dy
+        );
         let mo = moments(c.heights.iter());
-        assert_eq!(mo.undefined as u64, want["undefined_points"].as_u64().unwrap(), "{name} undefined");
+        assert_eq!(
+            mo.undefined as u64,
+            want["undefined_points"].as_u64().unwrap(),
+            "{name} undefined"
+        );
         assert!(close(mo.rms, want["rms_height_m"].as_f64().unwrap()), "{name} rms {}", mo.rms);
-        let mean = want["overrides"]["mean_height_m"]["value"].as_f64().or(want["mean_height_m"].as_f64()).unwrap();
+        let mean = want["overrides"]["mean_height_m"]["value"]
+            .as_f64()
+            .or(want["mean_height_m"].as_f64())
+            .unwrap();
         assert!(close(mo.mean, mean), "{name} mean {} vs {mean}", mo.mean);
         if let Some(g) = want["rms_gradient"].as_f64() {
-            let got = rms_slope_fd(c.heights.as_slice().unwrap(), Grid { nx, ny, dx: c.dx, dy: c.dy, periodic: false });
+            let got = rms_slope_fd(
+                c.heights.as_slice().unwrap(),
+                Grid { nx, ny, dx: c.dx, dy: c.dy, periodic: false },
+            );
             assert!(close(got, g), "{name} rms gradient {got} vs {g}");
         }
         if let Some(corners) = want["corner_heights_m"].as_array() {
@@ -60,7 +80,11 @@ fn fixtures_agree_with_the_reference_reader() {
         }
     }
     for f in FORMATS {
-        assert!(formats_seen.contains(f.name), "format {} has no fixture in reference.json", f.name);
+        assert!(
+            formats_seen.contains(f.name),
+            "format {} has no fixture in reference.json",
+            f.name
+        );
     }
 }
 
@@ -99,7 +123,9 @@ fn readers_survive_corrupted_inputs() {
                     b.splice(i..i, std::iter::repeat_n(b'9', rng.random_range(1..8)));
                 }
             }
-            let result = std::panic::catch_unwind(|| gfmd::import::read_bytes(&b, &path, &Hints::default()).map(|m| m.channels.len()));
+            let result = std::panic::catch_unwind(|| {
+                gfmd::import::read_bytes(&b, &path, &Hints::default()).map(|m| m.channels.len())
+            });
             assert!(result.is_ok(), "{name}: trial {trial} panicked");
             runs += 1;
         }
@@ -148,8 +174,16 @@ fn text_headers_are_read_or_refused_by_line() {
     // An unknown header line: the error names the line and the way out.
     let odd = "Sample: steel\nmagnification=50x\n1 2\n3 4\n";
     let e = read(odd, &Hints::default()).unwrap_err().to_string();
-    assert!(e.contains("line 2") && e.contains("magnification") && e.contains("--skip-header"), "{e}");
-    let skip = Hints { skip_header: Some(2), pixel_size: Some(1.0), unit: Some("µm".into()), ..Hints::default() };
+    assert!(
+        e.contains("line 2") && e.contains("magnification") && e.contains("--skip-header"),
+        "{e}"
+    );
+    let skip = Hints {
+        skip_header: Some(2),
+        pixel_size: Some(1.0),
+        unit: Some("µm".into()),
+        ..Hints::default()
+    };
     let m = read(odd, &skip).unwrap();
     assert_eq!((m.channels[0].heights[[1, 0]], m.channels[0].dx), (3e-6, 1e-6));
     // Gwyddion style with units on the sizes.
@@ -169,7 +203,13 @@ fn format_override_and_registry() {
     let forced = Hints { format: Some("text".into()), pixel_size: Some(1.0), ..Hints::default() };
     let m = gfmd::import::read_bytes(rows.as_bytes(), p, &forced).unwrap();
     assert_eq!((m.format, m.channels[0].heights.dim()), ("text", (4, 3)));
-    let e = gfmd::import::read_bytes(rows.as_bytes(), p, &Hints { format: Some("tiff".into()), ..Hints::default() }).unwrap_err().to_string();
+    let e = gfmd::import::read_bytes(
+        rows.as_bytes(),
+        p,
+        &Hints { format: Some("tiff".into()), ..Hints::default() },
+    )
+    .unwrap_err()
+    .to_string();
     for f in FORMATS {
         assert!(e.contains(f.name), "{e}");
     }

@@ -9,7 +9,17 @@ use rand_chacha::ChaCha8Rng;
 #[test]
 fn student_t_quantiles() {
     // Reference quantiles t(0.975, ν) to 4 decimals (any statistics table; scipy.stats.t.ppf).
-    for (dof, t) in [(1, 12.7062), (2, 4.3027), (9, 2.2622), (30, 2.0423), (31, 2.0395), (40, 2.0211), (60, 2.0003), (120, 1.9799), (1000, 1.9623)] {
+    for (dof, t) in [
+        (1, 12.7062),
+        (2, 4.3027),
+        (9, 2.2622),
+        (30, 2.0423),
+        (31, 2.0395),
+        (40, 2.0211),
+        (60, 2.0003),
+        (120, 1.9799),
+        (1000, 1.9623),
+    ] {
         let got = student_t_975(dof).unwrap();
         assert!((got - t).abs() < 6e-4, "t(0.975, {dof}) = {got}, expected {t}");
     }
@@ -60,7 +70,17 @@ fn density_spread_over_runs() {
 }
 
 fn cluster(area: f64, load: f64) -> Cluster {
-    Cluster { label: 1, nodes: area as usize, area, load, max_pressure: load, perimeter: 4, centroid_x: 0.0, centroid_y: 0.0, mean_height: f64::NAN }
+    Cluster {
+        label: 1,
+        nodes: area as usize,
+        area,
+        load,
+        max_pressure: load,
+        perimeter: 4,
+        centroid_x: 0.0,
+        centroid_y: 0.0,
+        mean_height: f64::NAN,
+    }
 }
 
 /// Pooling normalises each run by its own A_real and L: a run whose areas and loads are all
@@ -79,7 +99,9 @@ fn pooled_load_area_normalises_each_run() {
     for (k, (s, p)) in single.iter().zip(&pooled).enumerate() {
         assert!((s.area_norm - (k + 1) as f64 / a_real * ratio2).abs() < 1e-12);
         assert!((s.load_norm - ((k + 1) as f64).powf(1.5) / total * ratio2).abs() < 1e-12);
-        assert!((p.area_norm - s.area_norm).abs() < 1e-12 && (p.load_norm - s.load_norm).abs() < 1e-12);
+        assert!(
+            (p.area_norm - s.area_norm).abs() < 1e-12 && (p.load_norm - s.load_norm).abs() < 1e-12
+        );
         assert!(p.load_norm_se.unwrap() < 1e-12 && p.clusters == 2);
         // The raw columns are the mean of the two copies.
         assert!((p.area - 1.5 * s.area).abs() < 1e-12);

@@ -3,7 +3,9 @@
 use gfmd::fft::Fft2;
 use gfmd::field::{Field, Sidecar};
 use gfmd::stats::{hurst_from_psd, moments, radial_psd};
-use gfmd::surface::{generate, mode_magnitude, spectral_mean_square_gradient, Normalisation, SurfaceSpec};
+use gfmd::surface::{
+    generate, mode_magnitude, spectral_mean_square_gradient, Normalisation, SurfaceSpec,
+};
 use rand::SeedableRng;
 use rustfft::num_complex::Complex64;
 
@@ -72,14 +74,26 @@ fn heights_are_gaussian() {
     let m = moments(h.iter());
     let modes = std::f64::consts::PI * (64.0f64.powi(2) - 8.0f64.powi(2)) / 2.0;
     assert!(m.skewness.abs() < 4.0 * (6.0 / modes).sqrt(), "skewness {}", m.skewness);
-    assert!(m.excess_kurtosis.abs() < 4.0 * (24.0 / modes).sqrt(), "kurtosis {}", m.excess_kurtosis);
+    assert!(
+        m.excess_kurtosis.abs() < 4.0 * (24.0 / modes).sqrt(),
+        "kurtosis {}",
+        m.excess_kurtosis
+    );
 }
 
 #[test]
 fn deterministic_across_thread_counts() {
     let sp = spec(128, 0.3, 1.0, 32.0, 42);
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| generate(&sp).unwrap());
-    let three = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap().install(|| generate(&sp).unwrap());
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| generate(&sp).unwrap());
+    let three = rayon::ThreadPoolBuilder::new()
+        .num_threads(3)
+        .build()
+        .unwrap()
+        .install(|| generate(&sp).unwrap());
     assert!(one.iter().zip(three.iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
     let other = generate(&spec(128, 0.3, 1.0, 32.0, 43)).unwrap();
     assert!(one.iter().zip(other.iter()).any(|(a, b)| a != b));
@@ -137,7 +151,11 @@ fn hurst_fit_ignores_noise_floors_and_heights_do_not_overflow() {
     // H far outside [0, 1] (4–5 measured), which is refused with a warning.
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
     let rms = (h.iter().map(|v| v * v).sum::<f64>() / h.len() as f64).sqrt();
-    let noisy = h.mapv(|v| v + 1e-9 * rms * rand_distr::Distribution::<f64>::sample(&rand_distr::StandardNormal, &mut rng));
+    let noisy = h.mapv(|v| {
+        v + 1e-9
+            * rms
+            * rand_distr::Distribution::<f64>::sample(&rand_distr::StandardNormal, &mut rng)
+    });
     let unbanded = stats(&noisy, &Sidecar::default());
     assert!(unbanded.hurst.is_none() && unbanded.hurst_warning.is_some(), "{:?}", unbanded.hurst);
     assert!((stats(&noisy, &with_band).hurst.unwrap() - 0.3).abs() < 0.05);

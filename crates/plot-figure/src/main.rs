@@ -13,7 +13,11 @@ use std::path::{Path, PathBuf};
 static FONT: &[u8] = include_bytes!("../../../data/DejaVuSans.ttf");
 
 #[derive(Parser)]
-#[command(name = "plot-figure", version, about = "Figures from gfmd-tools tables: PREFIX.png, PREFIX.svg and PREFIX.csv")]
+#[command(
+    name = "plot-figure",
+    version,
+    about = "Figures from gfmd-tools tables: PREFIX.png, PREFIX.svg and PREFIX.csv"
+)]
 struct Args {
     #[command(subcommand)]
     kind: Kind,
@@ -143,7 +147,9 @@ fn ok(v: f64, log: bool) -> bool {
 }
 
 fn read_series(a: &Lines, spec: &str, curve: bool) -> gfmd::Result<Vec<Series>> {
-    let (label, file) = spec.rsplit_once('=').ok_or_else(|| Error::input(format!("--input and --curve want LABEL=FILE, got '{spec}'")))?;
+    let (label, file) = spec.rsplit_once('=').ok_or_else(|| {
+        Error::input(format!("--input and --curve want LABEL=FILE, got '{spec}'"))
+    })?;
     let path = Path::new(file);
     gfmd::output::note_input(path);
     // '-' reads the table from standard input (one series can come from a pipe).
@@ -155,23 +161,31 @@ fn read_series(a: &Lines, spec: &str, curve: bool) -> gfmd::Result<Vec<Series>> 
     let mut rdr = csv::Reader::from_reader(source);
     let headers = rdr.headers().map_err(|e| Error::input_at(e.to_string(), path))?.clone();
     let find = |name: &str| headers.iter().position(|h| h == name);
-    let col = |name: &str| find(name).ok_or_else(|| Error::input_at(format!("no column '{name}'"), path));
+    let col =
+        |name: &str| find(name).ok_or_else(|| Error::input_at(format!("no column '{name}'"), path));
     let ix = col(&a.x)?;
     let iy = a.y.iter().map(|y| col(y)).collect::<gfmd::Result<Vec<_>>>()?;
     let mut ierr = vec![None; a.y.len()];
     for e in &a.errors {
-        let (y, c) = e.split_once('=').ok_or_else(|| Error::input(format!("--err wants Y=COLUMN, got '{e}'")))?;
-        let k = a.y.iter().position(|v| v == y).ok_or_else(|| Error::input(format!("--err {e}: '{y}' is not one of the --y columns")))?;
+        let (y, c) = e
+            .split_once('=')
+            .ok_or_else(|| Error::input(format!("--err wants Y=COLUMN, got '{e}'")))?;
+        let k = a.y.iter().position(|v| v == y).ok_or_else(|| {
+            Error::input(format!("--err {e}: '{y}' is not one of the --y columns"))
+        })?;
         ierr[k] = find(c);
     }
     let ifit = if curve { None } else { a.fit.as_deref().map(col).transpose()? };
     let iseeds = find("seeds").or_else(|| find("runs"));
-    let igroup: Vec<(String, usize)> = a.group.iter().filter_map(|g| find(g).map(|i| (g.clone(), i))).collect();
+    let igroup: Vec<(String, usize)> =
+        a.group.iter().filter_map(|g| find(g).map(|i| (g.clone(), i))).collect();
     let filters = a
         .filters
         .iter()
         .map(|f| {
-            let (c, v) = f.split_once('=').ok_or_else(|| Error::input(format!("--where wants COLUMN=VALUE, got '{f}'")))?;
+            let (c, v) = f
+                .split_once('=')
+                .ok_or_else(|| Error::input(format!("--where wants COLUMN=VALUE, got '{f}'")))?;
             Ok((col(c)?, v.to_string()))
         })
         .collect::<gfmd::Result<Vec<_>>>()?;
@@ -193,7 +207,11 @@ fn read_series(a: &Lines, spec: &str, curve: bool) -> gfmd::Result<Vec<Series>> 
                 out.len() - 1
             }
         };
-        let get = |i: Option<usize>| i.and_then(|i| rec.get(i)).and_then(|v| v.trim().parse::<f64>().ok()).unwrap_or(f64::NAN);
+        let get = |i: Option<usize>| {
+            i.and_then(|i| rec.get(i))
+                .and_then(|v| v.trim().parse::<f64>().ok())
+                .unwrap_or(f64::NAN)
+        };
         let x = get(Some(ix));
         if ok(x, a.log_x) {
             out[k].points.push(Point {
@@ -240,12 +258,18 @@ fn tick(v: f64, log: bool) -> String {
     }
     let decade = v.abs().log10().floor();
     let mantissa = v.abs() / 10f64.powf(decade);
-    let (mantissa, decade) = if mantissa >= 9.999_999 { (1.0, decade + 1.0) } else { (mantissa, decade) };
+    let (mantissa, decade) =
+        if mantissa >= 9.999_999 { (1.0, decade + 1.0) } else { (mantissa, decade) };
     if (-3.0..5.0).contains(&decade) {
         // Enough decimals for the first significant digits, none trailing.
-        let decimals = if log { (-decade).max(0.0) as usize } else { (2.0 - decade).max(0.0) as usize };
+        let decimals =
+            if log { (-decade).max(0.0) as usize } else { (2.0 - decade).max(0.0) as usize };
         let s = format!("{v:.decimals$}");
-        if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
     } else if log {
         let sign = if v < 0.0 { "-" } else { "" };
         format!("{sign}{mantissa:.0}e{decade:.0}")
@@ -300,7 +324,12 @@ fn panel_values(series: &[Series], k: usize, log: bool) -> Vec<f64> {
     v
 }
 
-fn draw_lines<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, a: &Lines, series: &[Series], k: usize) -> Result<(), String>
+fn draw_lines<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    a: &Lines,
+    series: &[Series],
+    k: usize,
+) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
@@ -308,7 +337,11 @@ where
     let (y0, y1) = range(panel_values(series, k, a.log_y).into_iter(), a.log_y);
     let mut builder = ChartBuilder::on(root);
     let caption = if k == 0 { a.title.as_str() } else { "" };
-    builder.caption(caption, ("sans-serif", 24)).margin(16).x_label_area_size(48).y_label_area_size(80);
+    builder
+        .caption(caption, ("sans-serif", 24))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(80);
     let y_label = a.y_label.get(k).cloned().unwrap_or_else(|| a.y[k].clone());
     macro_rules! body {
         ($chart:expr) => {{
@@ -334,15 +367,28 @@ where
                         .draw_series(LineSeries::new(pts, color.stroke_width(2)))
                         .map_err(|e| e.to_string())?
                         .label(&s.label)
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                        });
                     continue;
                 }
                 // Error bars: a vertical line from y − e to y + e (clipped to positive values on
                 // a log axis).
-                let bars = s.points.iter().filter(|p| ok(p.y[k], a.log_y) && p.err[k].is_finite() && p.err[k] > 0.0).map(|p| {
-                    let lo = if a.log_y && p.y[k] - p.err[k] <= 1e-3 * p.y[k] { y0 } else { p.y[k] - p.err[k] };
-                    PathElement::new(vec![(p.x, lo.max(y0)), (p.x, (p.y[k] + p.err[k]).min(y1))], color.stroke_width(2))
-                });
+                let bars = s
+                    .points
+                    .iter()
+                    .filter(|p| ok(p.y[k], a.log_y) && p.err[k].is_finite() && p.err[k] > 0.0)
+                    .map(|p| {
+                        let lo = if a.log_y && p.y[k] - p.err[k] <= 1e-3 * p.y[k] {
+                            y0
+                        } else {
+                            p.y[k] - p.err[k]
+                        };
+                        PathElement::new(
+                            vec![(p.x, lo.max(y0)), (p.x, (p.y[k] + p.err[k]).min(y1))],
+                            color.stroke_width(2),
+                        )
+                    });
                 chart.draw_series(bars).map_err(|e| e.to_string())?;
                 chart
                     .draw_series(pts.iter().map(|p| Circle::new(*p, 4, color.filled())))
@@ -350,11 +396,20 @@ where
                     .label(&s.label)
                     .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
                 if a.join {
-                    chart.draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(1))).map_err(|e| e.to_string())?;
+                    chart
+                        .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(1)))
+                        .map_err(|e| e.to_string())?;
                 }
-                let fit: Vec<(f64, f64)> = s.points.iter().filter(|p| k == 0 && ok(p.fit, a.log_y)).map(|p| (p.x, p.fit)).collect();
+                let fit: Vec<(f64, f64)> = s
+                    .points
+                    .iter()
+                    .filter(|p| k == 0 && ok(p.fit, a.log_y))
+                    .map(|p| (p.x, p.fit))
+                    .collect();
                 if !fit.is_empty() {
-                    chart.draw_series(LineSeries::new(fit, BLACK.stroke_width(2))).map_err(|e| e.to_string())?;
+                    chart
+                        .draw_series(LineSeries::new(fit, BLACK.stroke_width(2)))
+                        .map_err(|e| e.to_string())?;
                 }
             }
             // Reference power laws through the geometric middle of the data.
@@ -366,7 +421,11 @@ where
                     .map(|x| (x, f(x)))
                     .filter(|p| p.1 >= y0 && p.1 <= y1)
                     .collect();
-                let style = if n % 2 == 0 { BLACK.stroke_width(2) } else { RGBColor(90, 90, 90).stroke_width(2) };
+                let style = if n % 2 == 0 {
+                    BLACK.stroke_width(2)
+                } else {
+                    RGBColor(90, 90, 90).stroke_width(2)
+                };
                 chart
                     .draw_series(DashedLineSeries::new(pts, 8, 5, style))
                     .map_err(|e| e.to_string())?
@@ -392,16 +451,28 @@ where
     let log_x = || (x0..x1).log_scale().with_key_points(xb.clone()).with_light_points(xl.clone());
     let log_y = || (y0..y1).log_scale().with_key_points(yb.clone()).with_light_points(yl.clone());
     match (a.log_x, a.log_y) {
-        (true, true) => body!(builder.build_cartesian_2d(log_x(), log_y()).map_err(|e| e.to_string())?),
-        (true, false) => body!(builder.build_cartesian_2d(log_x(), y0..y1).map_err(|e| e.to_string())?),
-        (false, true) => body!(builder.build_cartesian_2d(x0..x1, log_y()).map_err(|e| e.to_string())?),
-        (false, false) => body!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(|e| e.to_string())?),
+        (true, true) => {
+            body!(builder.build_cartesian_2d(log_x(), log_y()).map_err(|e| e.to_string())?)
+        }
+        (true, false) => {
+            body!(builder.build_cartesian_2d(log_x(), y0..y1).map_err(|e| e.to_string())?)
+        }
+        (false, true) => {
+            body!(builder.build_cartesian_2d(x0..x1, log_y()).map_err(|e| e.to_string())?)
+        }
+        (false, false) => {
+            body!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(|e| e.to_string())?)
+        }
     }
     Ok(())
 }
 
 /// All panels, side by side.
-fn draw_panels<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, a: &Lines, series: &[Series]) -> Result<(), String>
+fn draw_panels<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    a: &Lines,
+    series: &[Series],
+) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
@@ -433,7 +504,11 @@ fn lines(a: &Lines) -> gfmd::Result<()> {
         }
     }
     if (0..a.y.len()).all(|k| series.iter().all(|s| s.xy(k, a.log_y).next().is_none())) {
-        return Err(Error::input(format!("nothing to plot: no row has a drawable {} and {}", a.x, a.y.join(" or "))));
+        return Err(Error::input(format!(
+            "nothing to plot: no row has a drawable {} and {}",
+            a.x,
+            a.y.join(" or ")
+        )));
     }
     // Columns in a fixed order (the map would sort them): y's, then errors, then the fit.
     let mut w = csv::Writer::from_writer(Vec::new());
@@ -456,7 +531,11 @@ fn lines(a: &Lines) -> gfmd::Result<()> {
     let cell = |v: f64| if v.is_finite() { format!("{v:e}") } else { String::new() };
     for s in &series {
         for p in &s.points {
-            let mut row = vec![s.label.clone(), if s.curve { "curve" } else { "points" }.to_string(), cell(p.x)];
+            let mut row = vec![
+                s.label.clone(),
+                if s.curve { "curve" } else { "points" }.to_string(),
+                cell(p.x),
+            ];
             for (k, y) in a.y.iter().enumerate() {
                 row.push(cell(p.y[k]));
                 if a.errors.iter().any(|e| e.split_once('=').map(|p| p.0) == Some(y)) {
@@ -472,22 +551,34 @@ fn lines(a: &Lines) -> gfmd::Result<()> {
             w.write_record(&row).map_err(csv_fail)?;
         }
     }
-    let csv = String::from_utf8(w.into_inner().map_err(|e| Error::Failed(e.to_string()))?).map_err(|e| Error::Failed(e.to_string()))?;
+    let csv = String::from_utf8(w.into_inner().map_err(|e| Error::Failed(e.to_string()))?)
+        .map_err(|e| Error::Failed(e.to_string()))?;
     // The three files are drawn to temporaries and moved into place together.
     let mut commit = Commit::new();
     let size = (900 * a.y.len() as u32, 650);
     let png = with_ext(&a.output, "png");
     let tmp = commit.stage_path(&png)?;
-    draw_panels(BitMapBackend::new(&tmp, size).into_drawing_area(), a, &series).map_err(|e| fail(&png, e))?;
+    draw_panels(BitMapBackend::new(&tmp, size).into_drawing_area(), a, &series)
+        .map_err(|e| fail(&png, e))?;
     let svg = with_ext(&a.output, "svg");
     let tmp = commit.stage_path(&svg)?;
-    draw_panels(SVGBackend::new(&tmp, size).into_drawing_area(), a, &series).map_err(|e| fail(&svg, e))?;
+    draw_panels(SVGBackend::new(&tmp, size).into_drawing_area(), a, &series)
+        .map_err(|e| fail(&svg, e))?;
     let data = a.data.clone().unwrap_or_else(|| with_ext(&a.output, "csv"));
-    commit.stage(&data, |w| w.write_all(csv.as_bytes()).map_err(|e| Error::io("cannot write", &data, e)))?;
+    commit.stage(&data, |w| {
+        w.write_all(csv.as_bytes()).map_err(|e| Error::io("cannot write", &data, e))
+    })?;
     commit.finish()
 }
 
-fn draw_map<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str, cells: &[(usize, usize, f64, bool)], step: usize, side: (usize, usize), hr: (f64, f64)) -> Result<(), String>
+fn draw_map<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    cells: &[(usize, usize, f64, bool)],
+    step: usize,
+    side: (usize, usize),
+    hr: (f64, f64),
+) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
@@ -499,7 +590,14 @@ where
         .y_label_area_size(48)
         .build_cartesian_2d(0..side.0, 0..side.1)
         .map_err(|e| e.to_string())?;
-    chart.configure_mesh().disable_mesh().label_style(("sans-serif", 14)).x_desc("x (nodes)").y_desc("y (nodes)").draw().map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .label_style(("sans-serif", 14))
+        .x_desc("x (nodes)")
+        .y_desc("y (nodes)")
+        .draw()
+        .map_err(|e| e.to_string())?;
     chart
         .draw_series(cells.iter().map(|&(x, y, h, contact)| {
             let t = ((h - hr.0) / (hr.1 - hr.0)).clamp(0.0, 1.0);
@@ -509,7 +607,10 @@ where
                 let v = (30.0 + 170.0 * t) as u8;
                 RGBColor(v / 3, v / 2, v)
             };
-            Rectangle::new([(x, y), ((x + step).min(side.0), (y + step).min(side.1))], color.filled())
+            Rectangle::new(
+                [(x, y), ((x + step).min(side.0), (y + step).min(side.1))],
+                color.filled(),
+            )
         }))
         .map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())
@@ -522,7 +623,11 @@ fn map(a: &Map) -> gfmd::Result<()> {
     let h = read_field(&a.heights)?;
     let (labels, _) = read_labels(&a.labels)?;
     if labels.dim() != h.data.dim() {
-        return Err(Error::input(format!("heights are {:?} but labels are {:?}", h.data.dim(), labels.dim())));
+        return Err(Error::input(format!(
+            "heights are {:?} but labels are {:?}",
+            h.data.dim(),
+            labels.dim()
+        )));
     }
     let (ny, nx) = h.data.dim();
     let cells_for = |pixels: usize| {
@@ -531,30 +636,54 @@ fn map(a: &Map) -> gfmd::Result<()> {
         for y in (0..ny).step_by(step) {
             for x in (0..nx).step_by(step) {
                 // A coarse cell is in contact if any of its nodes is.
-                let contact = (y..(y + step).min(ny)).any(|yy| (x..(x + step).min(nx)).any(|xx| labels[[yy, xx]] != 0));
+                let contact = (y..(y + step).min(ny))
+                    .any(|yy| (x..(x + step).min(nx)).any(|xx| labels[[yy, xx]] != 0));
                 cells.push((x, y, h.data[[y, x]], contact));
             }
         }
         (cells, step)
     };
-    let hr = (h.data.iter().copied().fold(f64::INFINITY, f64::min), h.data.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    let hr = (
+        h.data.iter().copied().fold(f64::INFINITY, f64::min),
+        h.data.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    );
     if !(hr.0.is_finite() && hr.1.is_finite()) {
-        return Err(Error::input_at("the heights have undefined or infinite values (fill them first)", &a.heights));
+        return Err(Error::input_at(
+            "the heights have undefined or infinite values (fill them first)",
+            &a.heights,
+        ));
     }
     let (cells, step) = cells_for(a.pixels);
     let mut commit = Commit::new();
     let png = with_ext(&a.output, "png");
     let tmp = commit.stage_path(&png)?;
-    draw_map(BitMapBackend::new(&tmp, (760, 760)).into_drawing_area(), &a.title, &cells, step, (nx, ny), hr).map_err(|e| fail(&png, e))?;
+    draw_map(
+        BitMapBackend::new(&tmp, (760, 760)).into_drawing_area(),
+        &a.title,
+        &cells,
+        step,
+        (nx, ny),
+        hr,
+    )
+    .map_err(|e| fail(&png, e))?;
     // The SVG holds one rectangle per cell: a coarser map keeps it small.
     let (svg_cells, svg_step) = cells_for(a.pixels.min(128));
     let svg = with_ext(&a.output, "svg");
     let tmp = commit.stage_path(&svg)?;
-    draw_map(SVGBackend::new(&tmp, (760, 760)).into_drawing_area(), &a.title, &svg_cells, svg_step, (nx, ny), hr).map_err(|e| fail(&svg, e))?;
+    draw_map(
+        SVGBackend::new(&tmp, (760, 760)).into_drawing_area(),
+        &a.title,
+        &svg_cells,
+        svg_step,
+        (nx, ny),
+        hr,
+    )
+    .map_err(|e| fail(&svg, e))?;
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(["x", "y", "height", "contact"]).map_err(csv_fail)?;
     for (x, y, hv, c) in &cells {
-        w.write_record([x.to_string(), y.to_string(), format!("{hv:e}"), (*c as u8).to_string()]).map_err(csv_fail)?;
+        w.write_record([x.to_string(), y.to_string(), format!("{hv:e}"), (*c as u8).to_string()])
+            .map_err(csv_fail)?;
     }
     let csv = w.into_inner().map_err(|e| Error::Failed(e.to_string()))?;
     let data = with_ext(&a.output, "csv");

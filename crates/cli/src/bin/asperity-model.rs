@@ -1,7 +1,10 @@
 //! asperity-model: Greenwood–Williamson, Bush–Gibson–Thomas and Persson predictions for a surface.
 
 use clap::Parser;
-use gfmd::asperity::{bgt_small_load, hertz_crossover_area, persson, persson_pressure_density, Prediction, SpectralMoments, SummitHeights, Summits};
+use gfmd::asperity::{
+    bgt_small_load, hertz_crossover_area, persson, persson_pressure_density, Prediction,
+    SpectralMoments, SummitHeights, Summits,
+};
 use gfmd::field::{check_writable, csv_table, read_field, write_text};
 use gfmd::Error;
 use std::path::{Path, PathBuf};
@@ -112,17 +115,22 @@ struct DensityRow {
 fn moments(input: &Path) -> gfmd::Result<SpectralMoments> {
     if input.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
         gfmd::output::note_input(input);
-        let mut rdr = csv::Reader::from_path(input).map_err(|e| Error::input_at(format!("cannot read the PSD table: {e}"), input))?;
+        let mut rdr = csv::Reader::from_path(input)
+            .map_err(|e| Error::input_at(format!("cannot read the PSD table: {e}"), input))?;
         let headers = rdr.headers().map_err(|e| Error::input_at(e.to_string(), input))?.clone();
         let col = |name: &str| {
-            headers.iter().position(|h| h == name).ok_or_else(|| Error::input_at(format!("a PSD table needs a column '{name}'"), input))
+            headers.iter().position(|h| h == name).ok_or_else(|| {
+                Error::input_at(format!("a PSD table needs a column '{name}'"), input)
+            })
         };
         let (iq, ic) = (col("q")?, col("psd")?);
         let (mut q, mut c) = (Vec::new(), Vec::new());
         for (i, rec) in rdr.records().enumerate() {
             let rec = rec.map_err(|e| Error::input_at(e.to_string(), input))?;
             let num = |k: usize, what: &str| {
-                rec.get(k).and_then(|v| v.trim().parse::<f64>().ok()).ok_or_else(|| Error::input_at(format!("row {}: {what} is not a number", i + 2), input))
+                rec.get(k).and_then(|v| v.trim().parse::<f64>().ok()).ok_or_else(|| {
+                    Error::input_at(format!("row {}: {what} is not a number", i + 2), input)
+                })
             };
             q.push(num(iq, "q")?);
             c.push(num(ic, "psd")?);
@@ -140,13 +148,19 @@ fn main() -> std::process::ExitCode {
         let a = gfmd_cli::parse::<Args>();
         let modulus = a.modulus.unwrap_or(8.0 / 3.0);
         if !(modulus > 0.0 && modulus.is_finite()) {
-            return Err(Error::input(format!("--modulus must be positive and finite, got {modulus}")));
+            return Err(Error::input(format!(
+                "--modulus must be positive and finite, got {modulus}"
+            )));
         }
         if let Some(p) = a.pressure.iter().find(|p| !(**p > 0.0 && p.is_finite())) {
-            return Err(Error::input(format!("--pressure values must be positive and finite, got {p}")));
+            return Err(Error::input(format!(
+                "--pressure values must be positive and finite, got {p}"
+            )));
         }
         if let Some(v) = a.pressure_max.filter(|v| !(*v > 0.0 && v.is_finite())) {
-            return Err(Error::input(format!("--pressure-max must be positive and finite, got {v}")));
+            return Err(Error::input(format!(
+                "--pressure-max must be positive and finite, got {v}"
+            )));
         }
         if !(1..=10_000_000).contains(&a.bins) {
             return Err(Error::input(format!("--bins must lie in 1 ..= 10000000, got {}", a.bins)));
@@ -186,7 +200,8 @@ fn main() -> std::process::ExitCode {
                     summit_height_mean: mean,
                     summit_height_sd: sd,
                     alpha: summits.map(|_| m.bandwidth()),
-                    hertz_crossover_area: nayak_radius.map(|r| hertz_crossover_area(r, p / pred.area_fraction, modulus)),
+                    hertz_crossover_area: nayak_radius
+                        .map(|r| hertz_crossover_area(r, p / pred.area_fraction, modulus)),
                     m0: m.m0,
                     m2: m.m2,
                     m4: m.m4,
@@ -211,7 +226,11 @@ fn main() -> std::process::ExitCode {
                 let width = top / a.bins as f64;
                 for k in 0..a.bins {
                     let centre = (k as f64 + 0.5) * width;
-                    dist.push(DensityRow { mean_pressure: p, p: centre, density_nominal: persson_pressure_density(centre, p, modulus, g) });
+                    dist.push(DensityRow {
+                        mean_pressure: p,
+                        p: centre,
+                        density_nominal: persson_pressure_density(centre, p, modulus, g),
+                    });
                 }
             }
             write_text(path, &csv_table(&dist)?)?;

@@ -2,8 +2,10 @@
 
 use clap::Parser;
 use gfmd::clusters::{cluster_table, load_area_groups, Cluster, ClusterInput};
-use gfmd::stats::{density_standard_errors, gaussian_fit, linear_histogram, whole_node_log_histogram, Bin};
 use gfmd::field::{csv_table, find_band, read_field, read_labels, write_text};
+use gfmd::stats::{
+    density_standard_errors, gaussian_fit, linear_histogram, whole_node_log_histogram, Bin,
+};
 use gfmd::Error;
 use std::path::{Path, PathBuf};
 
@@ -85,21 +87,36 @@ struct Run {
     node_area: f64,
 }
 
-fn read_run(a: &Args, labels_path: &Path, pressure_path: &Path, heights_path: Option<&PathBuf>) -> gfmd::Result<Run> {
+fn read_run(
+    a: &Args,
+    labels_path: &Path,
+    pressure_path: &Path,
+    heights_path: Option<&PathBuf>,
+) -> gfmd::Result<Run> {
     let (labels, lmeta) = read_labels(labels_path)?;
     let pressure = read_field(pressure_path)?;
     pressure.require_finite(pressure_path)?;
     if labels.dim() != pressure.data.dim() {
         return Err(Error::input(format!(
             "labels {} are {:?} but pressure {} is {:?} (rows, columns)",
-            labels_path.display(), labels.dim(), pressure_path.display(), pressure.data.dim()
+            labels_path.display(),
+            labels.dim(),
+            pressure_path.display(),
+            pressure.data.dim()
         )));
     }
     let heights = match heights_path {
         Some(p) => {
             let h = read_field(p)?;
             if h.data.dim() != pressure.data.dim() {
-                return Err(Error::input_at(format!("heights are {:?}, pressure is {:?}", h.data.dim(), pressure.data.dim()), p));
+                return Err(Error::input_at(
+                    format!(
+                        "heights are {:?}, pressure is {:?}",
+                        h.data.dim(),
+                        pressure.data.dim()
+                    ),
+                    p,
+                ));
             }
             Some(h)
         }
@@ -117,7 +134,9 @@ fn read_run(a: &Args, labels_path: &Path, pressure_path: &Path, heights_path: Op
         _ => find_band(&pressure.meta),
     };
     if let Some((l, s)) = band.filter(|(l, s)| !(*l > 0.0 && s > l && s.is_finite())) {
-        return Err(Error::input(format!("the band must have 0 < q_l < q_s, got q_l = {l}, q_s = {s}")));
+        return Err(Error::input(format!(
+            "the band must have 0 < q_l < q_s, got q_l = {l}, q_s = {s}"
+        )));
     }
     let contact: Vec<usize> = (0..lab.len()).filter(|i| lab[*i] != 0).collect();
     Ok(Run {
@@ -143,10 +162,16 @@ fn main() -> std::process::ExitCode {
         }
         let pairs: Vec<(&PathBuf, &PathBuf)> = a.runs.chunks(2).map(|c| (&c[0], &c[1])).collect();
         if !a.heights.is_empty() && a.heights.len() != pairs.len() {
-            return Err(Error::input(format!("give one --heights per run: {} run(s), {} --heights", pairs.len(), a.heights.len())));
+            return Err(Error::input(format!(
+                "give one --heights per run: {} run(s), {} --heights",
+                pairs.len(),
+                a.heights.len()
+            )));
         }
         if pairs.len() > 1 && (a.output.is_some() || a.summary.is_some()) {
-            return Err(Error::input("-o and --summary are per-run tables: give one LABELS PRESSURE pair for them"));
+            return Err(Error::input(
+                "-o and --summary are per-run tables: give one LABELS PRESSURE pair for them",
+            ));
         }
         if a.height_dist.is_some() && a.heights.is_empty() {
             return Err(Error::input("--height-dist needs --heights"));
@@ -156,13 +181,24 @@ fn main() -> std::process::ExitCode {
         }
         // A histogram is a table to read, not a field: ten million bins is far past any use.
         if a.bins > 10_000_000 || a.bins_per_decade > 10_000_000 {
-            return Err(Error::input(format!("--bins and --bins-per-decade must be at most 10000000, got {} and {}", a.bins, a.bins_per_decade)));
+            return Err(Error::input(format!(
+                "--bins and --bins-per-decade must be at most 10000000, got {} and {}",
+                a.bins, a.bins_per_decade
+            )));
         }
-        if a.output.is_none() && a.load_area.is_none() && a.area_dist.is_none() && a.height_dist.is_none() && a.pressure_dist.is_none() && a.summary.is_none() {
+        if a.output.is_none()
+            && a.load_area.is_none()
+            && a.area_dist.is_none()
+            && a.height_dist.is_none()
+            && a.pressure_dist.is_none()
+            && a.summary.is_none()
+        {
             return Err(Error::input("nothing to write: give -o and/or one of --load-area, --area-dist, --height-dist, --pressure-dist, --summary"));
         }
         if let Some(m) = a.pressure_max.filter(|m| !(*m > 0.0 && m.is_finite())) {
-            return Err(Error::input(format!("--pressure-max must be positive and finite, got {m}")));
+            return Err(Error::input(format!(
+                "--pressure-max must be positive and finite, got {m}"
+            )));
         }
         let runs = pairs
             .iter()
@@ -188,10 +224,12 @@ fn main() -> std::process::ExitCode {
                 .collect();
             write_text(out, &csv_table(&rows)?)?;
         }
-        let mean_over_runs = |f: &dyn Fn(&Run) -> f64| runs.iter().map(f).sum::<f64>() / count as f64;
+        let mean_over_runs =
+            |f: &dyn Fn(&Run) -> f64| runs.iter().map(f).sum::<f64>() / count as f64;
         if let Some(path) = &a.load_area {
             let known = runs.iter().all(|r| r.ratio2.is_some());
-            let ratios: Vec<(&[Cluster], f64)> = runs.iter().map(|r| (r.clusters.as_slice(), r.ratio2.unwrap_or(1.0))).collect();
+            let ratios: Vec<(&[Cluster], f64)> =
+                runs.iter().map(|r| (r.clusters.as_slice(), r.ratio2.unwrap_or(1.0))).collect();
             let same_ratio = runs.windows(2).all(|w| w[0].ratio2 == w[1].ratio2);
             let a_real = mean_over_runs(&|r| r.clusters.iter().map(|c| c.area).sum());
             let total_load = mean_over_runs(&|r| r.clusters.iter().map(|c| c.load).sum());
@@ -215,9 +253,16 @@ fn main() -> std::process::ExitCode {
         if let Some(path) = &a.area_dist {
             let node_area = runs[0].node_area;
             if runs.iter().any(|r| r.node_area != node_area) {
-                return Err(Error::input("--area-dist pools whole nodes: the runs must have the same dx·dy"));
+                return Err(Error::input(
+                    "--area-dist pools whole nodes: the runs must have the same dx·dy",
+                ));
             }
-            let per_run: Vec<Vec<f64>> = runs.iter().map(|r| r.clusters.iter().map(|c| (c.area / node_area).round() * node_area).collect()).collect();
+            let per_run: Vec<Vec<f64>> = runs
+                .iter()
+                .map(|r| {
+                    r.clusters.iter().map(|c| (c.area / node_area).round() * node_area).collect()
+                })
+                .collect();
             let pooled: Vec<f64> = per_run.concat();
             let hist = whole_node_log_histogram(&pooled, a.bins_per_decade, node_area);
             let bins: Vec<Bin> = hist.iter().map(|(b, _)| *b).collect();
@@ -225,7 +270,15 @@ fn main() -> std::process::ExitCode {
             let rows: Vec<AreaBin> = hist
                 .iter()
                 .zip(spread)
-                .map(|((b, mean), se)| AreaBin { area_lo: b.lo, area_hi: b.hi, area: *mean, count: b.count, density: b.density, density_se: se, runs: count })
+                .map(|((b, mean), se)| AreaBin {
+                    area_lo: b.lo,
+                    area_hi: b.hi,
+                    area: *mean,
+                    count: b.count,
+                    density: b.density,
+                    density_se: se,
+                    runs: count,
+                })
                 .collect();
             write_text(path, &csv_table(&rows)?)?;
         }
@@ -234,12 +287,14 @@ fn main() -> std::process::ExitCode {
             write_text(path, &csv_table(&height_distribution(&per_run, a.bins))?)?;
         }
         if let Some(path) = &a.pressure_dist {
-            let per_run: Vec<&[f64]> = runs.iter().map(|r| r.contact_pressures.as_slice()).collect();
+            let per_run: Vec<&[f64]> =
+                runs.iter().map(|r| r.contact_pressures.as_slice()).collect();
             let pooled: Vec<f64> = per_run.concat();
             let top = a.pressure_max.unwrap_or_else(|| pooled.iter().copied().fold(0.0, f64::max));
             let inside = |v: &f64| a.pressure_max.is_none() || *v < top;
             let kept: Vec<f64> = pooled.iter().copied().filter(inside).collect();
-            let kept_per_run: Vec<Vec<f64>> = per_run.iter().map(|v| v.iter().copied().filter(inside).collect()).collect();
+            let kept_per_run: Vec<Vec<f64>> =
+                per_run.iter().map(|v| v.iter().copied().filter(inside).collect()).collect();
             let width = top / a.bins as f64;
             let all_nodes: usize = runs.iter().map(|r| r.nodes).sum();
             let rows: Vec<PressureBin> = if kept.is_empty() || !(width > 0.0) {
@@ -386,10 +441,19 @@ fn height_distribution(per_run: &[&[f64]], bins: usize) -> Vec<HeightBin> {
         .zip(spread)
         .map(|(b, density_se)| {
             let h = 0.5 * (b.lo + b.hi);
-            let gauss_density = (-(h - mean).powi(2) / (2.0 * sd * sd)).exp() / (sd * (2.0 * std::f64::consts::PI).sqrt());
+            let gauss_density = (-(h - mean).powi(2) / (2.0 * sd * sd)).exp()
+                / (sd * (2.0 * std::f64::consts::PI).sqrt());
             HeightBin {
-                h_lo: b.lo, h_hi: b.hi, h, count: b.count, density: b.density, density_se, runs: per_run.len(),
-                gauss_density, gauss_mean: mean, gauss_sd: sd,
+                h_lo: b.lo,
+                h_hi: b.hi,
+                h,
+                count: b.count,
+                density: b.density,
+                density_se,
+                runs: per_run.len(),
+                gauss_density,
+                gauss_mean: mean,
+                gauss_sd: sd,
             }
         })
         .collect()

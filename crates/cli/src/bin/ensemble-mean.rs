@@ -64,19 +64,30 @@ fn main() -> std::process::ExitCode {
         for spec in &a.tables {
             let (key, path) = match spec.split_once('=') {
                 Some((k, f)) => (k.to_string(), std::path::Path::new(f)),
-                None if keyed => return Err(Error::input(format!("give every table as KEY=FILE or none: '{spec}' has no key"))),
+                None if keyed => {
+                    return Err(Error::input(format!(
+                        "give every table as KEY=FILE or none: '{spec}' has no key"
+                    )))
+                }
                 None => (String::new(), std::path::Path::new(spec.as_str())),
             };
             gfmd::output::note_input(path);
-            let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::input_at(format!("cannot read CSV: {e}"), path))?;
+            let mut rdr = csv::Reader::from_path(path)
+                .map_err(|e| Error::input_at(format!("cannot read CSV: {e}"), path))?;
             let headers = rdr.headers().map_err(|e| Error::input_at(e.to_string(), path))?.clone();
-            let col = |name: &String| headers.iter().position(|h| h == name).ok_or_else(|| Error::input_at(format!("no column '{name}'"), path));
+            let col = |name: &String| {
+                headers
+                    .iter()
+                    .position(|h| h == name)
+                    .ok_or_else(|| Error::input_at(format!("no column '{name}'"), path))
+            };
             let by = a.by.iter().map(col).collect::<gfmd::Result<Vec<_>>>()?;
             let values = a.values.iter().map(col).collect::<gfmd::Result<Vec<_>>>()?;
             for rec in rdr.records() {
                 let rec = rec.map_err(|e| Error::input_at(e.to_string(), path))?;
-                let key: Vec<String> =
-                    std::iter::once(key.clone()).chain(by.iter().map(|&i| rec.get(i).unwrap_or("").trim().to_string())).collect();
+                let key: Vec<String> = std::iter::once(key.clone())
+                    .chain(by.iter().map(|&i| rec.get(i).unwrap_or("").trim().to_string()))
+                    .collect();
                 let k = match groups.iter().position(|g| g.key == key) {
                     Some(k) => k,
                     None => {
@@ -86,7 +97,8 @@ fn main() -> std::process::ExitCode {
                 };
                 groups[k].rows += 1;
                 for (slot, &i) in values.iter().enumerate() {
-                    if let Some(v) = rec.get(i).and_then(number_or_truth).filter(|v| v.is_finite()) {
+                    if let Some(v) = rec.get(i).and_then(number_or_truth).filter(|v| v.is_finite())
+                    {
                         groups[k].values[slot].push(v);
                     }
                 }
@@ -94,7 +106,9 @@ fn main() -> std::process::ExitCode {
         }
         for z in &a.zero_missing {
             if !a.values.contains(z) {
-                return Err(Error::input(format!("--zero-missing {z} is not one of the --value columns")));
+                return Err(Error::input(format!(
+                    "--zero-missing {z} is not one of the --value columns"
+                )));
             }
         }
         let tables = a.tables.len();
@@ -118,7 +132,8 @@ fn main() -> std::process::ExitCode {
         let fail = |e: csv::Error| Error::Failed(format!("cannot write a CSV row: {e}"));
         w.write_record(&header).map_err(fail)?;
         for g in &groups {
-            let mut row: Vec<String> = g.key.iter().skip(if keyed { 0 } else { 1 }).cloned().collect();
+            let mut row: Vec<String> =
+                g.key.iter().skip(if keyed { 0 } else { 1 }).cloned().collect();
             row.push(g.rows.to_string());
             for v in &g.values {
                 let (mean, se) = mean_and_standard_error(v);
@@ -130,7 +145,8 @@ fn main() -> std::process::ExitCode {
             }
             w.write_record(&row).map_err(fail)?;
         }
-        let bytes = w.into_inner().map_err(|e| Error::Failed(format!("cannot write a CSV table: {e}")))?;
+        let bytes =
+            w.into_inner().map_err(|e| Error::Failed(format!("cannot write a CSV table: {e}")))?;
         if a.output.as_os_str() == "-" {
             gfmd_cli::print_bytes(&bytes)
         } else {

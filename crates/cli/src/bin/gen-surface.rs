@@ -59,7 +59,8 @@ fn main() -> std::process::ExitCode {
             (None, Some(h)) => Normalisation::RmsHeight(h),
             (None, None) => return Err(gfmd::Error::input("give --rms-slope or --rms-height")),
         };
-        let spec = SurfaceSpec { nx, ny, hurst: a.hurst, ql: a.ql, qs: a.qs, normalisation, seed: a.seed };
+        let spec =
+            SurfaceSpec { nx, ny, hurst: a.hurst, ql: a.ql, qs: a.qs, normalisation, seed: a.seed };
         spec.validate()?;
         check_writable(&a.output)?;
         let h = generate(&spec)?;

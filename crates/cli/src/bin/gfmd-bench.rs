@@ -61,7 +61,9 @@ fn application_seconds(n: usize, repeat: usize) -> f64 {
     let input: Vec<f64> = (0..n * n).map(|i| (i as f64 * 0.37).sin()).collect();
     let mut out = vec![0.0; n * n];
     green.apply(&input, &mut out);
-    (0..repeat.max(1)).map(|_| mean_seconds(5, &mut || green.apply(&input, &mut out))).fold(f64::INFINITY, f64::min)
+    (0..repeat.max(1))
+        .map(|_| mean_seconds(5, &mut || green.apply(&input, &mut out)))
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Operator applications (each a forward and an inverse FFT; cg's point-response updates, a
@@ -74,12 +76,21 @@ fn scaling_table(max: usize, repeat: usize, solvers: &[Solver]) -> gfmd::Result<
     gfmd_cli::outln!("n,mean_pressure,area_fraction,solver,iterations,applications,coarse_applications,point_updates,seconds,ms_per_iteration,solve_over_its_ffts,iterations_over_their_ffts,from_third_over_its_ffts");
     let mut n = 256;
     while n <= max {
-        let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n / 64) as f64, normalisation: Normalisation::RmsSlope(0.031), seed: 1 };
+        let spec = SurfaceSpec {
+            nx: n,
+            ny: n,
+            hurst: 0.3,
+            ql: 1.0,
+            qs: (n / 64) as f64,
+            normalisation: Normalisation::RmsSlope(0.031),
+            seed: 1,
+        };
         let h = generate(&spec)?;
         let heights = h.as_slice().unwrap_or(&[]);
         let grid = Grid::lattice(n, n);
         for load in [0.002, 0.006] {
-            let problem = Problem { heights, grid, modulus: 8.0 / 3.0, control: Control::Pressure(load) };
+            let problem =
+                Problem { heights, grid, modulus: 8.0 / 3.0, control: Control::Pressure(load) };
             for &solver in solvers {
                 let rounds = if solver == Solver::Bccg { repeat } else { 1 };
                 let (mut best, mut ratios, mut last) = (f64::INFINITY, vec![], None);
@@ -87,9 +98,12 @@ fn scaling_table(max: usize, repeat: usize, solvers: &[Solver]) -> gfmd::Result<
                 for _ in 0..rounds {
                     let t_app = application_seconds(n, 1);
                     let t0 = Instant::now();
-                    let sol = solve(&problem, &Options { solver, tol: 1e-8, ..Default::default() })?;
+                    let sol =
+                        solve(&problem, &Options { solver, tol: 1e-8, ..Default::default() })?;
                     let secs = t0.elapsed().as_secs_f64();
-                    ratios.push(secs / ((sol.operator_applications + sol.cascade_applications) * t_app));
+                    ratios.push(
+                        secs / ((sol.operator_applications + sol.cascade_applications) * t_app),
+                    );
                     loop_ratios.push(iterations_over_their_ffts(&sol.history, 0, t_app));
                     steady_ratios.push(iterations_over_their_ffts(&sol.history, 2, t_app));
                     best = best.min(secs);
@@ -99,8 +113,16 @@ fn scaling_table(max: usize, repeat: usize, solvers: &[Solver]) -> gfmd::Result<
                 let its = sol.iterations.max(1) as f64;
                 gfmd_cli::outln!(
                     "{n},{load},{:.4},{},{},{},{:.1},{},{best:.3},{:.2},{:.2},{:.2},{:.2}",
-                    sol.area_fraction, solver.name(), sol.iterations, sol.operator_applications, sol.cascade_applications,
-                    sol.point_updates, best / its * 1e3, median(&mut ratios), median(&mut loop_ratios), median(&mut steady_ratios)
+                    sol.area_fraction,
+                    solver.name(),
+                    sol.iterations,
+                    sol.operator_applications,
+                    sol.cascade_applications,
+                    sol.point_updates,
+                    best / its * 1e3,
+                    median(&mut ratios),
+                    median(&mut loop_ratios),
+                    median(&mut steady_ratios)
                 );
             }
         }
@@ -114,9 +136,15 @@ fn scaling_table(max: usize, repeat: usize, solvers: &[Solver]) -> gfmd::Result<
 /// it leaves out the set-up (kernels, the cascade start, the first transform); from the third,
 /// also the first writes of the work vectors, which on this machine cost 1.5–50 µs a 4 KiB page
 /// (`gfmd-bench --fresh-memory`).
-fn iterations_over_their_ffts(history: &[gfmd::contact::HistoryRow], from: usize, t_app: f64) -> f64 {
+fn iterations_over_their_ffts(
+    history: &[gfmd::contact::HistoryRow],
+    from: usize,
+    t_app: f64,
+) -> f64 {
     match (history.get(from), history.last()) {
-        (Some(a), Some(b)) if b.applications > a.applications => (b.seconds - a.seconds) / ((b.applications - a.applications) * t_app),
+        (Some(a), Some(b)) if b.applications > a.applications => {
+            (b.seconds - a.seconds) / ((b.applications - a.applications) * t_app)
+        }
         _ => f64::NAN,
     }
 }
@@ -135,7 +163,9 @@ struct FreshMemoryRound {
 /// First writes of fresh memory against second ones, per 4 KiB page, on one thread.
 fn fresh_memory(mib: usize, repeat: usize) -> gfmd::Result<()> {
     let Some(bytes) = mib.checked_mul(1 << 20).filter(|_| mib > 0) else {
-        return Err(gfmd::Error::input("--fresh-memory needs at least 1 MiB, and a size that can be addressed"));
+        return Err(gfmd::Error::input(
+            "--fresh-memory needs at least 1 MiB, and a size that can be addressed",
+        ));
     };
     gfmd::memory::require(bytes as f64, &format!("--fresh-memory {mib}"))?;
     let pages = (bytes / 4096) as f64;
@@ -204,7 +234,16 @@ fn application_parts(n: usize, repeat: usize) -> gfmd::Result<()> {
         });
         let inverse_rows_ms = ms(&mut || green.inverse_into(&mut out));
         let split_over_columns = columns_split_ms / columns_ms;
-        rounds.push(ApplicationParts { round, n, application_ms, forward_rows_ms, columns_ms, columns_split_ms, inverse_rows_ms, split_over_columns });
+        rounds.push(ApplicationParts {
+            round,
+            n,
+            application_ms,
+            forward_rows_ms,
+            columns_ms,
+            columns_split_ms,
+            inverse_rows_ms,
+            split_over_columns,
+        });
     }
     gfmd_cli::print_bytes(gfmd::field::csv_table(&rounds)?.as_bytes())?;
     Ok(())
@@ -249,7 +288,8 @@ fn main() -> std::process::ExitCode {
             return application_parts(n, a.repeat);
         }
         if a.table {
-            let solvers: Vec<Solver> = if a.table_bccg_only { vec![Solver::Bccg] } else { vec![Solver::Bccg, Solver::Cg] };
+            let solvers: Vec<Solver> =
+                if a.table_bccg_only { vec![Solver::Bccg] } else { vec![Solver::Bccg, Solver::Cg] };
             return scaling_table(a.table_max, a.repeat, &solvers);
         }
         let n = a.n;
@@ -263,14 +303,26 @@ fn main() -> std::process::ExitCode {
         green.apply(&input, &mut out);
         let mut time_application = || mean_seconds(10, &mut || green.apply(&input, &mut out));
         let t_conv = (0..a.repeat).map(|_| time_application()).fold(f64::INFINITY, f64::min);
-        gfmd_cli::outln!("green_apply n={n}: {:.3} ms (one r2c+c2c forward and c2c+c2r inverse)", t_conv * 1e3);
+        gfmd_cli::outln!(
+            "green_apply n={n}: {:.3} ms (one r2c+c2c forward and c2c+c2r inverse)",
+            t_conv * 1e3
+        );
 
         // The issue-3 problem: H = 0.3, ql = 1, qs = 16, rms slope 0.031, p = 0.002.
-        let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n as f64 / 64.0).max(4.0), normalisation: Normalisation::RmsSlope(0.031), seed: 1 };
+        let spec = SurfaceSpec {
+            nx: n,
+            ny: n,
+            hurst: 0.3,
+            ql: 1.0,
+            qs: (n as f64 / 64.0).max(4.0),
+            normalisation: Normalisation::RmsSlope(0.031),
+            seed: 1,
+        };
         let h = generate(&spec)?;
         let heights = h.as_slice().unwrap_or(&[]);
         let problem = Problem { heights, grid, modulus: e, control: Control::Pressure(0.002) };
-        let solvers: Vec<Solver> = if a.all_solvers { Solver::ALL.to_vec() } else { vec![Solver::Bccg, Solver::Cg] };
+        let solvers: Vec<Solver> =
+            if a.all_solvers { Solver::ALL.to_vec() } else { vec![Solver::Bccg, Solver::Cg] };
         // The floor of an iteration: the applications it made (bccg's on the coarser grids
         // too, since their time is in the solve's), each timed just before the solve (so a
         // change in the machine's load between rounds does not bias the ratio); the median
@@ -279,7 +331,8 @@ fn main() -> std::process::ExitCode {
         for solver in solvers {
             let opts = Options { solver, tol: 1e-8, ..Default::default() };
             let rounds = if matches!(solver, Solver::Cg | Solver::Bccg) { a.repeat } else { 1 };
-            let (mut best, mut ratios, mut ratios_one, mut last) = (f64::INFINITY, vec![], vec![], None);
+            let (mut best, mut ratios, mut ratios_one, mut last) =
+                (f64::INFINITY, vec![], vec![], None);
             for _ in 0..rounds {
                 let t_app = time_application();
                 let t0 = Instant::now();
@@ -296,14 +349,29 @@ fn main() -> std::process::ExitCode {
             let per_it = best / sol.iterations.max(1) as f64;
             gfmd_cli::outln!(
                 "{},{n},{},{},{},{:.3},{:.2e},{:.5},{:.3},{:.2},{:.2}",
-                solver.name(), sol.iterations, sol.operator_applications, sol.point_updates, best, sol.residual, sol.area_fraction,
-                per_it * 1e3, median(&mut ratios), median(&mut ratios_one)
+                solver.name(),
+                sol.iterations,
+                sol.operator_applications,
+                sol.point_updates,
+                best,
+                sol.residual,
+                sol.area_fraction,
+                per_it * 1e3,
+                median(&mut ratios),
+                median(&mut ratios_one)
             );
         }
         if let Some(path) = &a.label_map {
             let f = gfmd::field::read_field(path)?;
             let p = f.data.as_slice().unwrap_or(&[]);
-            time_labellers(p, f.nx(), f.ny(), 0.0, a.repeat, &format!("relaxed pressure {}", path.display()))?;
+            time_labellers(
+                p,
+                f.nx(),
+                f.ny(),
+                0.0,
+                a.repeat,
+                &format!("relaxed pressure {}", path.display()),
+            )?;
         } else if a.label_n > 0 {
             label_bench(a.label_n, a.repeat)?;
         }
@@ -315,7 +383,15 @@ fn main() -> std::process::ExitCode {
 /// surface (H = 0.3, q_s = N/64) above the height that leaves 10 % of them, a bearing-area
 /// map with the cluster shapes of a contact at that area fraction.
 fn label_bench(n: usize, repeat: usize) -> gfmd::Result<()> {
-    let spec = SurfaceSpec { nx: n, ny: n, hurst: 0.3, ql: 1.0, qs: (n as f64 / 64.0).max(4.0), normalisation: Normalisation::RmsSlope(0.031), seed: 2 };
+    let spec = SurfaceSpec {
+        nx: n,
+        ny: n,
+        hurst: 0.3,
+        ql: 1.0,
+        qs: (n as f64 / 64.0).max(4.0),
+        normalisation: Normalisation::RmsSlope(0.031),
+        seed: 2,
+    };
     let h = generate(&spec)?.into_raw_vec_and_offset().0;
     let mut sorted = h.clone();
     sorted.sort_by(f64::total_cmp);
@@ -324,9 +400,19 @@ fn label_bench(n: usize, repeat: usize) -> gfmd::Result<()> {
     Ok(())
 }
 
-fn time_labellers(values: &[f64], nx: usize, ny: usize, threshold: f64, repeat: usize, what: &str) -> gfmd::Result<()> {
-    let (t_hk, (_, k)) = best_of(repeat, || gfmd::clusters::hoshen_kopelman(values, Grid::lattice(nx, ny), threshold));
-    let (t_ff, (_, k2)) = best_of(1, || gfmd::clusters::flood_fill(values, Grid::lattice(nx, ny), threshold));
+fn time_labellers(
+    values: &[f64],
+    nx: usize,
+    ny: usize,
+    threshold: f64,
+    repeat: usize,
+    what: &str,
+) -> gfmd::Result<()> {
+    let (t_hk, (_, k)) = best_of(repeat, || {
+        gfmd::clusters::hoshen_kopelman(values, Grid::lattice(nx, ny), threshold)
+    });
+    let (t_ff, (_, k2)) =
+        best_of(1, || gfmd::clusters::flood_fill(values, Grid::lattice(nx, ny), threshold));
     let nodes = (nx * ny) as f64;
     gfmd_cli::outln!(
         "labelling {nx}x{ny} {what} ({k} clusters; flood fill {k2}): hoshen_kopelman {:.1} Mnodes/s, flood_fill {:.1} Mnodes/s",

@@ -42,7 +42,12 @@ struct Args {
     surface: PathBuf,
     /// Mean pressure p̄ (load control). A comma-separated list solves each load in this one
     /// process and writes RUN/p<P>/ per load (P as written), the same files in each.
-    #[arg(long, required_unless_present = "approach", conflicts_with = "approach", value_delimiter = ',')]
+    #[arg(
+        long,
+        required_unless_present = "approach",
+        conflicts_with = "approach",
+        value_delimiter = ','
+    )]
     pressure: Vec<String>,
     /// Approach d (displacement control; bccg and cg): the sheet's rigid position is max(h) − d.
     #[arg(long)]
@@ -90,7 +95,9 @@ fn run() -> gfmd::Result<()> {
     let a = gfmd_cli::parse::<Args>();
     for f in &a.fields {
         if f != "displacement" && f != "gap" {
-            return Err(Error::input(format!("unknown field '{f}' in --fields (known: displacement, gap)")));
+            return Err(Error::input(format!(
+                "unknown field '{f}' in --fields (known: displacement, gap)"
+            )));
         }
     }
     let surf = read_field(&a.surface)?;
@@ -99,13 +106,21 @@ fn run() -> gfmd::Result<()> {
     let loads: Vec<(String, f64)> = a
         .pressure
         .iter()
-        .map(|t| t.trim().parse::<f64>().map(|p| (t.trim().to_string(), p)).map_err(|_| Error::input(format!("--pressure: '{t}' is not a number"))))
+        .map(|t| {
+            t.trim()
+                .parse::<f64>()
+                .map(|p| (t.trim().to_string(), p))
+                .map_err(|_| Error::input(format!("--pressure: '{t}' is not a number")))
+        })
         .collect::<gfmd::Result<_>>()?;
     let runs: Vec<(Control, PathBuf)> = match (loads.len(), a.approach) {
         (0, Some(d)) => vec![(Control::Approach(d), a.output.clone())],
         (0, None) => return Err(Error::input("give --pressure or --approach")),
         (1, _) => vec![(Control::Pressure(loads[0].1), a.output.clone())],
-        _ => loads.iter().map(|(t, p)| (Control::Pressure(*p), a.output.join(format!("p{t}")))).collect(),
+        _ => loads
+            .iter()
+            .map(|(t, p)| (Control::Pressure(*p), a.output.join(format!("p{t}"))))
+            .collect(),
     };
     let solver = match a.solver {
         SolverArg::Gfmd => Solver::Gfmd,
@@ -125,10 +140,13 @@ fn run() -> gfmd::Result<()> {
             &a.surface,
         ));
     }
-    let heights = surf.data.as_slice().ok_or_else(|| Error::Failed("heights not contiguous".into()))?;
+    let heights =
+        surf.data.as_slice().ok_or_else(|| Error::Failed("heights not contiguous".into()))?;
     // Every load is checked before the first is solved.
     for (control, _) in &runs {
-        Problem { heights, grid, modulus, control: *control }.validate().map_err(|e| e.at(&a.surface))?;
+        Problem { heights, grid, modulus, control: *control }
+            .validate()
+            .map_err(|e| e.at(&a.surface))?;
     }
     // ḡ for κ = (A/A0) E' ḡ / p̄ in the summary (none for a flat surface).
     let rms_slope = gfmd::asperity::SpectralMoments::of_field(&surf).ok().map(|m| m.rms_slope());
@@ -138,8 +156,12 @@ fn run() -> gfmd::Result<()> {
     for (control, dir) in runs {
         let problem = Problem { heights, grid, modulus, control };
         // (The same for every load of the list: it depends on the surface, grid and tolerance.)
-        let keep = gfmd::contact::uses_given_start(&problem, &Options { solver, tol: a.tol, ..Default::default() });
-        let solution = relax_one(&a, &surf, &problem, solver, rms_slope, &dir, previous.as_deref())?;
+        let keep = gfmd::contact::uses_given_start(
+            &problem,
+            &Options { solver, tol: a.tol, ..Default::default() },
+        );
+        let solution =
+            relax_one(&a, &surf, &problem, solver, rms_slope, &dir, previous.as_deref())?;
         previous = keep.then_some(solution);
     }
     Ok(())
@@ -147,9 +169,18 @@ fn run() -> gfmd::Result<()> {
 
 /// Solve one problem and write its folder.
 #[allow(clippy::too_many_arguments)]
-fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, rms_slope: Option<f64>, output: &std::path::Path, start: Option<&[f64]>) -> gfmd::Result<Vec<f64>> {
+fn relax_one(
+    a: &Args,
+    surf: &Field,
+    problem: &Problem,
+    solver: Solver,
+    rms_slope: Option<f64>,
+    output: &std::path::Path,
+    start: Option<&[f64]>,
+) -> gfmd::Result<Vec<f64>> {
     let (grid, modulus, control) = (problem.grid, problem.modulus, problem.control);
-    std::fs::create_dir_all(output).map_err(|e| Error::io("cannot create output folder", output, e))?;
+    std::fs::create_dir_all(output)
+        .map_err(|e| Error::io("cannot create output folder", output, e))?;
     let pressure_path = output.join("pressure.npy");
     // Every file of the run, before the solve: a folder in the way is found now, not after it.
     for name in ["pressure.npy", "pressure.json", "summary.csv"] {
@@ -163,14 +194,24 @@ fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, rms_slop
     }
 
     let bar = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
-    bar.set_style(ProgressStyle::with_template("{spinner} {elapsed} {msg}").unwrap_or_else(|_| ProgressStyle::default_spinner()));
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {elapsed} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+    );
     let progress = |it: usize, r: f64| {
         if it % 10 == 0 {
             bar.set_message(format!("iteration {it}, residual {r:.3e}"));
             bar.tick();
         }
     };
-    let opts = Options { solver, tol: a.tol, max_iter: a.max_iter, step_factor: a.step_factor, progress: Some(&progress), start };
+    let opts = Options {
+        solver,
+        tol: a.tol,
+        max_iter: a.max_iter,
+        step_factor: a.step_factor,
+        progress: Some(&progress),
+        start,
+    };
     let sol = solve(problem, &opts)?;
     bar.finish_and_clear();
 
@@ -179,7 +220,9 @@ fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, rms_slop
         write_text(path, &text)?;
     }
     if !sol.converged {
-        let why = sol.failure.clone().unwrap_or_else(|| format!("did not reach --tol {:e} within --max-iter {}", a.tol, a.max_iter));
+        let why = sol.failure.clone().unwrap_or_else(|| {
+            format!("did not reach --tol {:e} within --max-iter {}", a.tol, a.max_iter)
+        });
         return Err(Error::Failed(format!(
             "{why}: residual {:e} after {} iterations ({:.2} s); no result written",
             sol.residual, sol.iterations, sol.seconds
@@ -188,7 +231,10 @@ fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, rms_slop
 
     let mut meta = surf.meta.clone();
     let surface_provenance = std::mem::take(&mut meta.provenance);
-    meta.provenance.insert("surface".into(), json!({ "file": a.surface.display().to_string(), "provenance": surface_provenance }));
+    meta.provenance.insert(
+        "surface".into(),
+        json!({ "file": a.surface.display().to_string(), "provenance": surface_provenance }),
+    );
     let control_json = match control {
         Control::Pressure(p) => json!({ "pressure": p }),
         Control::Approach(d) => json!({ "approach": d }),
@@ -203,7 +249,10 @@ fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, rms_slop
     );
     let shape = (grid.ny, grid.nx);
     let to_field = |v: Vec<f64>| -> gfmd::Result<Field> {
-        Ok(Field::new(Array2::from_shape_vec(shape, v).map_err(|e| Error::Failed(e.to_string()))?, meta.clone()))
+        Ok(Field::new(
+            Array2::from_shape_vec(shape, v).map_err(|e| Error::Failed(e.to_string()))?,
+            meta.clone(),
+        ))
     };
     // The run's files are staged and moved into place together, or none of them.
     let mut commit = Commit::new();
@@ -246,7 +295,9 @@ fn relax_one(a: &Args, surf: &Field, problem: &Problem, solver: Solver, rms_slop
     }])?;
     stage_field(&mut commit, &pressure_path, &to_field(sol.pressure.clone())?)?;
     let summary_path = output.join("summary.csv");
-    commit.stage(&summary_path, |w| w.write_all(summary.as_bytes()).map_err(|e| Error::io("cannot write", &summary_path, e)))?;
+    commit.stage(&summary_path, |w| {
+        w.write_all(summary.as_bytes()).map_err(|e| Error::io("cannot write", &summary_path, e))
+    })?;
     commit.finish()?;
     if !a.quiet {
         eprintln!(
@@ -287,6 +338,9 @@ struct Summary {
 }
 
 fn boundary_name(grid: gfmd::grid::Grid) -> &'static str {
-    if grid.periodic { "periodic" } else { "free" }
+    if grid.periodic {
+        "periodic"
+    } else {
+        "free"
+    }
 }
-

@@ -8,7 +8,11 @@ use gfmd::study::{discretisation, solver_convergence, stability, ErrorRow};
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(name = "gfmd-study", version, about = "Solver studies: error against run time, stability on stiff and extreme cases")]
+#[command(
+    name = "gfmd-study",
+    version,
+    about = "Solver studies: error against run time, stability on stiff and extreme cases"
+)]
 struct Args {
     #[command(subcommand)]
     study: Study,
@@ -51,7 +55,8 @@ fn main() -> std::process::ExitCode {
             for &size in &n {
                 rows.extend(solver_convergence(size, &tolerances, &Solver::ALL)?);
             }
-            let ks: Vec<usize> = [1, 2, 4, 8, 16].into_iter().filter(|k| finest / k >= 32).collect();
+            let ks: Vec<usize> =
+                [1, 2, 4, 8, 16].into_iter().filter(|k| finest / k >= 32).collect();
             rows.extend(discretisation(finest, 16.0, &ks, 1e-8)?);
             write_text(&output, &csv_table(&rows)?)
         }
@@ -65,7 +70,10 @@ fn main() -> std::process::ExitCode {
             write_text(&output, &text)?;
             let failed = rows.iter().filter(|r| !r.passed).count();
             if failed > 0 {
-                return Err(gfmd::Error::Failed(format!("{failed} of {} stability cases failed", rows.len())));
+                return Err(gfmd::Error::Failed(format!(
+                    "{failed} of {} stability cases failed",
+                    rows.len()
+                )));
             }
             Ok(())
         }

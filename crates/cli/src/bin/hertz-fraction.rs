@@ -2,8 +2,8 @@
 //! of the real contact area in Hertzian clusters (paper Eqs. 3–5, Fig. 7).
 
 use clap::Parser;
-use gfmd::hertz::{bootstrap_interval, hertz_split_by, resolved, Estimator};
 use gfmd::field::{csv_table, write_text};
+use gfmd::hertz::{bootstrap_interval, hertz_split_by, resolved, Estimator};
 use gfmd::Error;
 use std::path::PathBuf;
 
@@ -62,28 +62,39 @@ fn main() -> std::process::ExitCode {
         let a = gfmd_cli::parse::<Args>();
         if let Some(r) = a.roughness_ratio {
             if !(r.is_finite() && r >= 1.0) {
-                return Err(Error::input(format!("--roughness-ratio is q_s/q_l and must be finite and at least 1, got {r}")));
+                return Err(Error::input(format!(
+                    "--roughness-ratio is q_s/q_l and must be finite and at least 1, got {r}"
+                )));
             }
         }
         if let Some(l) = a.lambda_s.filter(|l| !(*l > 0.0 && l.is_finite())) {
             return Err(Error::input(format!("--lambda-s must be positive and finite, got {l}")));
         }
         if a.bootstrap > 100_000 {
-            return Err(Error::input(format!("--bootstrap must be at most 100000, got {}", a.bootstrap)));
+            return Err(Error::input(format!(
+                "--bootstrap must be at most 100000, got {}",
+                a.bootstrap
+            )));
         }
         let (areas, loads) = read_table(&a.clusters)?;
         let table_area: f64 = areas.iter().sum();
         let a_real = a.a_real.unwrap_or(table_area);
         if !(a_real > 0.0 && a_real.is_finite()) {
-            return Err(Error::input_at("the real contact area must be positive and finite", &a.clusters));
+            return Err(Error::input_at(
+                "the real contact area must be positive and finite",
+                &a.clusters,
+            ));
         }
         // A_real holds every cluster (and may hold more, e.g. clusters left out of the table).
         if a_real < table_area * (1.0 - 1e-12) {
-            return Err(Error::input(format!("--a-real {a_real} is smaller than the clusters' total area {table_area}")));
+            return Err(Error::input(format!(
+                "--a-real {a_real} is smaller than the clusters' total area {table_area}"
+            )));
         }
         let mut rows = Vec::new();
         for estimator in Estimator::ALL {
-            let Some(fit) = hertz_split_by(&areas, &loads, a_real, a.min_clusters, estimator) else {
+            let Some(fit) = hertz_split_by(&areas, &loads, a_real, a.min_clusters, estimator)
+            else {
                 if estimator == Estimator::Cluster {
                     let why = format!(
                         "{} clusters with positive area and load: too few to fit two regimes (need {} or more)",
@@ -93,12 +104,23 @@ fn main() -> std::process::ExitCode {
                     if !a.allow_too_few {
                         return Err(Error::input_at(why, &a.clusters));
                     }
-                    eprintln!("hertz-fraction: warning: {why} ({}); the header only is written", a.clusters.display());
+                    eprintln!(
+                        "hertz-fraction: warning: {why} ({}); the header only is written",
+                        a.clusters.display()
+                    );
                     break;
                 }
                 continue;
             };
-            let ci = bootstrap_interval(&areas, &loads, a_real, a.min_clusters, estimator, a.bootstrap, a.seed);
+            let ci = bootstrap_interval(
+                &areas,
+                &loads,
+                a_real,
+                a.min_clusters,
+                estimator,
+                a.bootstrap,
+                a.seed,
+            );
             let finite = |v: f64| v.is_finite().then_some(v);
             rows.push(Row {
                 estimator: estimator.name(),
@@ -124,7 +146,11 @@ fn main() -> std::process::ExitCode {
         }
         // No fit: the header alone (taken from a blank row), so that the columns are still named.
         let text = match rows.is_empty() {
-            true => csv_table(&[Row::default()])?.lines().next().map(|h| format!("{h}\n")).unwrap_or_default(),
+            true => csv_table(&[Row::default()])?
+                .lines()
+                .next()
+                .map(|h| format!("{h}\n"))
+                .unwrap_or_default(),
             false => csv_table(&rows)?,
         };
         match &a.output {
@@ -166,9 +192,13 @@ fn read_table(path: &PathBuf) -> gfmd::Result<(Vec<f64>, Vec<f64>)> {
         Box::new(std::fs::File::open(path).map_err(|e| Error::io("cannot open", path, e))?)
     };
     let mut rdr = csv::Reader::from_reader(reader);
-    let headers = rdr.headers().map_err(|e| Error::input_at(format!("not a CSV table: {e}"), path))?.clone();
+    let headers =
+        rdr.headers().map_err(|e| Error::input_at(format!("not a CSV table: {e}"), path))?.clone();
     let col = |name: &str| {
-        headers.iter().position(|h| h.trim() == name).ok_or_else(|| Error::input_at(format!("no '{name}' column"), path))
+        headers
+            .iter()
+            .position(|h| h.trim() == name)
+            .ok_or_else(|| Error::input_at(format!("no '{name}' column"), path))
     };
     let (ia, il) = (col("area")?, col("load")?);
     let (mut areas, mut loads) = (Vec::new(), Vec::new());
@@ -176,7 +206,10 @@ fn read_table(path: &PathBuf) -> gfmd::Result<(Vec<f64>, Vec<f64>)> {
         let rec = rec.map_err(|e| Error::input_at(format!("row {}: {e}", line + 2), path))?;
         let num = |i: usize| {
             rec.get(i).and_then(|s| s.trim().parse::<f64>().ok()).ok_or_else(|| {
-                Error::input_at(format!("row {}: '{}' is not a number", line + 2, rec.get(i).unwrap_or("")), path)
+                Error::input_at(
+                    format!("row {}: '{}' is not a number", line + 2, rec.get(i).unwrap_or("")),
+                    path,
+                )
             })
         };
         let (area, load) = (num(ia)?, num(il)?);

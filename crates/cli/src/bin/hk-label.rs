@@ -41,7 +41,8 @@ fn main() -> std::process::ExitCode {
         check_writable(&a.output)?;
         let periodic = field.meta.periodic && !a.open;
         let values = field.data.as_slice().unwrap_or(&[]);
-        let (labels, k) = hoshen_kopelman(values, field.grid().with_periodic(periodic), a.threshold);
+        let (labels, k) =
+            hoshen_kopelman(values, field.grid().with_periodic(periodic), a.threshold);
         if k > u32::MAX as usize {
             return Err(gfmd::Error::Failed("more clusters than uint32 labels can number".into()));
         }

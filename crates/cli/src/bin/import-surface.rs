@@ -1,12 +1,12 @@
 //! import-surface: a measured topography file → heights in metres as .npy with a sidecar.
 
 use clap::{Parser, ValueEnum};
-use std::io::Read;
 use gfmd::field::{check_writable, write_field, Field, Sidecar};
 use gfmd::import::prepare::{crop, detrend, fill_harmonic, resample, Trend};
 use gfmd::import::{default_channel, formats_table, read, read_bytes, Hints};
 use gfmd::Error;
 use serde_json::{json, Value};
+use std::io::Read;
 use std::path::PathBuf;
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -80,10 +80,17 @@ fn run() -> gfmd::Result<()> {
         return Ok(());
     }
     let input = a.input.clone().ok_or_else(|| Error::input("give the measured FILE"))?;
-    let hints = Hints { pixel_size: a.pixel_size, unit: a.unit.clone(), skip_header: a.skip_header, format: a.format.clone() };
+    let hints = Hints {
+        pixel_size: a.pixel_size,
+        unit: a.unit.clone(),
+        skip_header: a.skip_header,
+        format: a.format.clone(),
+    };
     let measured = if input.as_os_str() == "-" {
         let mut bytes = Vec::new();
-        std::io::stdin().read_to_end(&mut bytes).map_err(|e| Error::io("cannot read", &input, e))?;
+        std::io::stdin()
+            .read_to_end(&mut bytes)
+            .map_err(|e| Error::io("cannot read", &input, e))?;
         read_bytes(&bytes, &input, &hints).map_err(|e| e.at(&input))?
     } else {
         read(&input, &hints)?
@@ -91,7 +98,16 @@ fn run() -> gfmd::Result<()> {
     if a.list {
         gfmd_cli::outln!("channel,name,nx,ny,dx,dy,unit,format");
         for (i, c) in measured.channels.iter().enumerate() {
-            gfmd_cli::outln!("{i},{},{},{},{:e},{:e},{},{}", c.name, c.heights.ncols(), c.heights.nrows(), c.dx, c.dy, c.unit, measured.format);
+            gfmd_cli::outln!(
+                "{i},{},{},{},{:e},{:e},{},{}",
+                c.name,
+                c.heights.ncols(),
+                c.heights.nrows(),
+                c.dx,
+                c.dy,
+                c.unit,
+                measured.format
+            );
         }
         return Ok(());
     }
@@ -105,7 +121,10 @@ fn run() -> gfmd::Result<()> {
             .or_else(|| c.parse::<usize>().ok().filter(|i| *i < measured.channels.len()))
             .ok_or_else(|| {
                 let names: Vec<&str> = measured.channels.iter().map(|c| c.name.as_str()).collect();
-                Error::input_at(format!("no channel '{c}'; the file has {}", names.join(", ")), &input)
+                Error::input_at(
+                    format!("no channel '{c}'; the file has {}", names.join(", ")),
+                    &input,
+                )
             })?,
         None => default_channel(&measured),
     };
@@ -113,25 +132,33 @@ fn run() -> gfmd::Result<()> {
     let (mut h, mut dx, mut dy) = (ch.heights.clone(), ch.dx, ch.dy);
     if let Some(c) = &a.crop {
         if c.len() != 4 {
-            return Err(Error::input(format!("--crop wants X0,Y0,WIDTH,HEIGHT, got {} values", c.len())));
+            return Err(Error::input(format!(
+                "--crop wants X0,Y0,WIDTH,HEIGHT, got {} values",
+                c.len()
+            )));
         }
         h = crop(&h, c[0], c[1], c[2], c[3])?;
     }
     let undefined = h.iter().filter(|v| !v.is_finite()).count();
     let filled = if a.fill { fill_harmonic(&mut h)? } else { 0 };
     if let Some(t) = a.detrend {
-        detrend(&mut h, match t {
-            TrendArg::Mean => Trend::Mean,
-            TrendArg::Plane => Trend::Plane,
-            TrendArg::Curvature => Trend::Curvature,
-        })?;
+        detrend(
+            &mut h,
+            match t {
+                TrendArg::Mean => Trend::Mean,
+                TrendArg::Plane => Trend::Plane,
+                TrendArg::Curvature => Trend::Curvature,
+            },
+        )?;
     }
     if let Some(r) = &a.resample {
         let (nx2, ny2) = match r.split_once('x') {
             Some((x, y)) => (x.parse().ok(), y.parse().ok()),
             None => (r.parse().ok(), r.parse().ok()),
         };
-        let (nx2, ny2) = nx2.zip(ny2).ok_or_else(|| Error::input(format!("--resample wants N or NXxNY, got '{r}'")))?;
+        let (nx2, ny2) = nx2
+            .zip(ny2)
+            .ok_or_else(|| Error::input(format!("--resample wants N or NXxNY, got '{r}'")))?;
         (h, dx, dy) = resample(&h, dx, dy, nx2, ny2)?;
     }
     if undefined > 0 && !a.fill {

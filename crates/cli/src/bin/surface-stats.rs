@@ -44,25 +44,42 @@ fn main() -> std::process::ExitCode {
     gfmd_cli::run("surface-stats", || {
         let a = gfmd_cli::parse::<Args>();
         if !(1..=1000).contains(&a.bins_per_decade) {
-            return Err(gfmd::Error::input(format!("--bins-per-decade must lie in 1 ..= 1000, got {}", a.bins_per_decade)));
+            return Err(gfmd::Error::input(format!(
+                "--bins-per-decade must lie in 1 ..= 1000, got {}",
+                a.bins_per_decade
+            )));
         }
         let field = read_field(&a.input)?;
         let psd = radial_psd(&field, a.bins_per_decade);
         let stats = SurfaceStats::compute(&field, psd.as_deref());
         if let Some(path) = &a.psd {
             let bins = psd.as_ref().ok_or_else(|| {
-                gfmd::Error::input_at("the PSD needs a field without undefined points (fill them first)", &a.input)
+                gfmd::Error::input_at(
+                    "the PSD needs a field without undefined points (fill them first)",
+                    &a.input,
+                )
             })?;
             let lx = field.nx() as f64 * field.meta.dx;
-            let rows: Vec<PsdRow> =
-                bins.iter().map(|b| PsdRow { q: b.q, q_mode: b.q * lx / (2.0 * std::f64::consts::PI), psd: b.psd, modes: b.modes }).collect();
+            let rows: Vec<PsdRow> = bins
+                .iter()
+                .map(|b| PsdRow {
+                    q: b.q,
+                    q_mode: b.q * lx / (2.0 * std::f64::consts::PI),
+                    psd: b.psd,
+                    modes: b.modes,
+                })
+                .collect();
             write_text(path, &csv_table(&rows)?)?;
         }
         if let Some(w) = &stats.hurst_warning {
             eprintln!("surface-stats: warning: {w}");
         }
         let table = csv_table(&[stats.row()])?;
-        let text = if a.no_header { table.split_once('\n').map_or("", |(_, rest)| rest) } else { table.as_str() };
+        let text = if a.no_header {
+            table.split_once('\n').map_or("", |(_, rest)| rest)
+        } else {
+            table.as_str()
+        };
         gfmd_cli::print_bytes(text.as_bytes())
     })
 }

@@ -66,17 +66,31 @@ fn resolved_on_half_the_nodes(h: &[f64], g: elastic::Grid) -> bool {
     let (nx, ny) = (g.nx, g.ny);
     let diff = |y: usize, x: usize, k: usize| -> [f64; 2] {
         let i = y * nx + x;
-        let right = if x + k < nx { Some(i + k) } else if g.periodic { Some(y * nx + (x + k) % nx) } else { None };
-        let up = if y + k < ny { Some(i + k * nx) } else if g.periodic { Some(((y + k) % ny) * nx + x) } else { None };
+        let right = if x + k < nx {
+            Some(i + k)
+        } else if g.periodic {
+            Some(y * nx + (x + k) % nx)
+        } else {
+            None
+        };
+        let up = if y + k < ny {
+            Some(i + k * nx)
+        } else if g.periodic {
+            Some(((y + k) % ny) * nx + x)
+        } else {
+            None
+        };
         let sq = |j: Option<usize>, d: f64| j.map_or(0.0, |j| ((h[j] - h[i]) / d).powi(2));
         [sq(right, k as f64 * g.dx), sq(up, k as f64 * g.dy)]
     };
     let sums = (0..ny)
         .into_par_iter()
-        .map(|y| (0..nx).fold([0.0; 2], |s, x| {
-            let (a, b) = (diff(y, x, 1), diff(y, x, 2));
-            [s[0] + a[0] + a[1], s[1] + b[0] + b[1]]
-        }))
+        .map(|y| {
+            (0..nx).fold([0.0; 2], |s, x| {
+                let (a, b) = (diff(y, x, 1), diff(y, x, 2));
+                [s[0] + a[0] + a[1], s[1] + b[0] + b[1]]
+            })
+        })
         .collect::<Vec<_>>()
         .into_iter()
         .fold([0.0; 2], |a, b| [a[0] + b[0], a[1] + b[1]]);
@@ -108,9 +122,18 @@ fn coarse_start(problem: &Problem, opts: &Options) -> Result<Option<(Vec<f64>, f
     }
     let (cx, cy) = (g.nx / 2, g.ny / 2);
     let h = problem.heights;
-    let coarse_h: Vec<f64> = (0..cy).flat_map(|y| (0..cx).map(move |x| h[2 * y * g.nx + 2 * x])).collect();
-    let coarse = Problem { heights: &coarse_h, grid: elastic::Grid { nx: cx, ny: cy, dx: 2.0 * g.dx, dy: 2.0 * g.dy, ..g }, ..*problem };
-    let sol = solve(&coarse, &Options { tol: CASCADE_TOL, progress: None, start: None, ..*opts }, Instant::now())?;
+    let coarse_h: Vec<f64> =
+        (0..cy).flat_map(|y| (0..cx).map(move |x| h[2 * y * g.nx + 2 * x])).collect();
+    let coarse = Problem {
+        heights: &coarse_h,
+        grid: elastic::Grid { nx: cx, ny: cy, dx: 2.0 * g.dx, dy: 2.0 * g.dy, ..g },
+        ..*problem
+    };
+    let sol = solve(
+        &coarse,
+        &Options { tol: CASCADE_TOL, progress: None, start: None, ..*opts },
+        Instant::now(),
+    )?;
     if !sol.converged {
         return Ok(None);
     }
@@ -120,7 +143,15 @@ fn coarse_start(problem: &Problem, opts: &Options) -> Result<Option<(Vec<f64>, f
     // Coarse node (I, J) sits on fine node (2I, 2J); fine nodes between take the mean of their
     // coarse neighbours (wrapping on a periodic grid, the edge value on a free one).
     let at = |y: usize, x: usize| {
-        let wrap = |i: usize, n: usize| if i < n { i } else if periodic { 0 } else { n - 1 };
+        let wrap = |i: usize, n: usize| {
+            if i < n {
+                i
+            } else if periodic {
+                0
+            } else {
+                n - 1
+            }
+        };
         pc[wrap(y, cy) * cx + wrap(x, cx)]
     };
     let mut p = vec![0.0; g.len()];
@@ -128,7 +159,8 @@ fn coarse_start(problem: &Problem, opts: &Options) -> Result<Option<(Vec<f64>, f
         let (y0, fy) = (y / 2, (y % 2) as f64 * 0.5);
         for (x, v) in row.iter_mut().enumerate() {
             let (x0, fx) = (x / 2, (x % 2) as f64 * 0.5);
-            *v = (1.0 - fy) * ((1.0 - fx) * at(y0, x0) + fx * at(y0, x0 + 1)) + fy * ((1.0 - fx) * at(y0 + 1, x0) + fx * at(y0 + 1, x0 + 1));
+            *v = (1.0 - fy) * ((1.0 - fx) * at(y0, x0) + fx * at(y0, x0 + 1))
+                + fy * ((1.0 - fx) * at(y0 + 1, x0) + fx * at(y0 + 1, x0 + 1));
         }
     });
     let total: f64 = p.iter().sum();
@@ -159,14 +191,18 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     // Start from the coarser grid's solution, else from uniform pressure (load control) or from
     // the pressure that would cancel each node's penetration by itself (displacement control).
     let given = || {
-        opts.start.filter(|p0| p0.len() == n && p0.iter().all(|v| v.is_finite() && *v >= 0.0)).and_then(|p0| {
-            let total: f64 = p0.iter().sum();
-            match target {
-                Some(pm) if total > 0.0 => Some((p0.iter().map(|v| v * pm * nf / total).collect::<Vec<f64>>(), 0.0)),
-                Some(_) => None,
-                None => Some((p0.to_vec(), 0.0)),
-            }
-        })
+        opts.start
+            .filter(|p0| p0.len() == n && p0.iter().all(|v| v.is_finite() && *v >= 0.0))
+            .and_then(|p0| {
+                let total: f64 = p0.iter().sum();
+                match target {
+                    Some(pm) if total > 0.0 => {
+                        Some((p0.iter().map(|v| v * pm * nf / total).collect::<Vec<f64>>(), 0.0))
+                    }
+                    Some(_) => None,
+                    None => Some((p0.to_vec(), 0.0)),
+                }
+            })
     };
     // A given start (a neighbouring load's solution) is used only where the multi-resolution
     // start does not apply: at 2048² (q_a/q_s = 64 and 16, loads 0.001 … 0.006 in either order)
@@ -203,7 +239,8 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
     let mut u_exact = true;
     // The rigid position that defines the free set: the last iteration's (initially the one
     // that removes all penetration).
-    let mut c_prev = fixed_position.unwrap_or_else(|| hu.par_iter().copied().reduce(|| f64::NEG_INFINITY, f64::max));
+    let mut c_prev = fixed_position
+        .unwrap_or_else(|| hu.par_iter().copied().reduce(|| f64::NEG_INFINITY, f64::max));
     // The free-set sums of the current p and hu, when the last pass took them.
     let mut sums: Option<RowSums> = None;
     let mut history = Vec::new();
@@ -228,7 +265,10 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             None => a.max_hu,
         };
         let mean_p = a.sum_p / nf;
-        let s = Scales { pressure: target.unwrap_or(if mean_p > 0.0 { mean_p } else { fallback_pressure }), length };
+        let s = Scales {
+            pressure: target.unwrap_or(if mean_p > 0.0 { mean_p } else { fallback_pressure }),
+            length,
+        };
         let c_res = fixed_position.unwrap_or(a.max_hu);
         let (pr, hr) = (&p, &hu);
         let (inv_p, inv_l) = (1.0 / s.pressure, 1.0 / s.length);
@@ -261,7 +301,14 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             residual = f64::NAN;
         }
         iterations = it;
-        opts.record(&mut history, it, clock, residual, a.contact / nf, applications + two_level.as_ref().map_or(0.0, |c| c.cost()));
+        opts.record(
+            &mut history,
+            it,
+            clock,
+            residual,
+            a.contact / nf,
+            applications + two_level.as_ref().map_or(0.0, |c| c.cost()),
+        );
         if !residual.is_finite() {
             break;
         }
@@ -309,7 +356,9 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         let coarse_on = match two_level.as_mut() {
             Some(coarse) => match coarse.observe(&free) {
                 Fragmentation::Islands => settled && coarse.gather(&hu, c, &free, true),
-                Fragmentation::Patches => clipped <= CHURNING * a.count && coarse.gather(&hu, c, &free, false),
+                Fragmentation::Patches => {
+                    clipped <= CHURNING * a.count && coarse.gather(&hu, c, &free, false)
+                }
                 Fragmentation::Resolved => false,
             },
             None => false,
@@ -331,30 +380,33 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         // write must then replace (a second fault and a TLB flush on every core: 6 % of a
         // 2048² run's samples, in `do_wp_page`).
         let (tr, fr, hr, old) = (&t, &free, &hu, have_old);
-        let mut d = rows::<6>(stiffness.convolver(&mut green).inverse_rows_with(z.par_chunks_mut(nx), |y, z_row, kz| {
-            let (f, t, hu) = (&fr[y * nx..][..nx], &tr[y * nx..][..nx], &hr[y * nx..][..nx]);
-            let mut s = [0.0; 6];
-            for x in 0..nx {
-                if f[x] != 0 {
-                    let g = c - hu[x];
-                    if old {
-                        let zo = z_row[x];
-                        s[1] += t[x];
-                        if zo != 0.0 {
-                            s[3] += g * (zo - mz_old);
+        let mut d = rows::<6>(stiffness.convolver(&mut green).inverse_rows_with(
+            z.par_chunks_mut(nx),
+            |y, z_row, kz| {
+                let (f, t, hu) = (&fr[y * nx..][..nx], &tr[y * nx..][..nx], &hr[y * nx..][..nx]);
+                let mut s = [0.0; 6];
+                for x in 0..nx {
+                    if f[x] != 0 {
+                        let g = c - hu[x];
+                        if old {
+                            let zo = z_row[x];
+                            s[1] += t[x];
+                            if zo != 0.0 {
+                                s[3] += g * (zo - mz_old);
+                            }
+                            s[4] += g * t[x];
                         }
-                        s[4] += g * t[x];
+                        z_row[x] = kz[x];
+                        s[0] += kz[x];
+                        s[2] += g * kz[x];
+                        s[5] += g;
+                    } else {
+                        z_row[x] = 0.0;
                     }
-                    z_row[x] = kz[x];
-                    s[0] += kz[x];
-                    s[2] += g * kz[x];
-                    s[5] += g;
-                } else {
-                    z_row[x] = 0.0;
                 }
-            }
-            s
-        }));
+                s
+            },
+        ));
         applications += 1.0;
         if let (Some(coarse), true) = (two_level.as_mut(), coarse_on) {
             let (sum_z, sum_gz) = coarse.shift(&z, &free);
@@ -362,38 +414,46 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             d[2] += sum_gz;
         }
         let load_control = fixed_position.is_none();
-        let (mz, mt) = if load_control && a.count > 0.0 { (d[0] / a.count, d[1] / a.count) } else { (0.0, 0.0) };
+        let (mz, mt) = if load_control && a.count > 0.0 {
+            (d[0] / a.count, d[1] / a.count)
+        } else {
+            (0.0, 0.0)
+        };
         // ⟨g, t⟩ for t = (z − mz) + β (t_old − mt) on F; where that is not a descent
         // direction, β = 0.
         let gt_of = |beta: f64| (d[2] - mz * d[5]) + beta * (d[4] - mt * d[5]);
-        let mut beta = if have_old && gz_old > 0.0 { ((d[2] - d[3]) / gz_old).max(0.0) } else { 0.0 };
+        let mut beta =
+            if have_old && gz_old > 0.0 { ((d[2] - d[3]) / gz_old).max(0.0) } else { 0.0 };
         if !(gt_of(beta) > 0.0) {
             beta = 0.0;
         }
         let (gt, gz) = (gt_of(beta), d[2]);
         // G's forward rows read the new direction as it is made.
         let coarse = two_level.as_ref().filter(|_| coarse_on);
-        green.forward_rows_with(t.par_chunks_mut(nx).zip(z.par_chunks_mut(nx)), |y, (t_row, z), input| {
-            let f = &fr[y * nx..][..nx];
-            if let Some(coarse) = coarse {
-                // The coarse correction completes z (kept for the next β).
-                let shifts = coarse.row_shifts(y);
-                for x in 0..nx {
-                    if f[x] != 0 {
-                        z[x] += shifts[x / B];
+        green.forward_rows_with(
+            t.par_chunks_mut(nx).zip(z.par_chunks_mut(nx)),
+            |y, (t_row, z), input| {
+                let f = &fr[y * nx..][..nx];
+                if let Some(coarse) = coarse {
+                    // The coarse correction completes z (kept for the next β).
+                    let shifts = coarse.row_shifts(y);
+                    for x in 0..nx {
+                        if f[x] != 0 {
+                            z[x] += shifts[x / B];
+                        }
                     }
                 }
-            }
-            // With β = 0, t_old is not read (see the sums above: its pages may be unmapped).
-            for x in 0..nx {
-                t_row[x] = match (f[x] != 0, beta != 0.0) {
-                    (true, true) => z[x] - mz + beta * (t_row[x] - mt),
-                    (true, false) => z[x] - mz,
-                    (false, _) => 0.0,
-                };
-                input[x] = t_row[x];
-            }
-        });
+                // With β = 0, t_old is not read (see the sums above: its pages may be unmapped).
+                for x in 0..nx {
+                    t_row[x] = match (f[x] != 0, beta != 0.0) {
+                        (true, true) => z[x] - mz + beta * (t_row[x] - mt),
+                        (true, false) => z[x] - mz,
+                        (false, _) => 0.0,
+                    };
+                    input[x] = t_row[x];
+                }
+            },
+        );
         (mz_old, gz_old, have_old) = (mz, gz, true);
         // tᵀGt from the spectrum of t; then the step p ← max(0, p − τt), taken by one of two
         // routes chosen before τ is known, each of which finds the nodes the step clips as it
@@ -439,7 +499,9 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         // Nothing clipped leaves the load as it was (t is mean-free on F), so it is not rescaled.
         let scale = match target {
             Some(_) if clip.count == 0 => 1.0,
-            Some(pm) if clip.total > 0.0 && (pm * nf / clip.total).is_finite() => pm * nf / clip.total,
+            Some(pm) if clip.total > 0.0 && (pm * nf / clip.total).is_finite() => {
+                pm * nf / clip.total
+            }
             Some(_) => f64::NAN,
             None => 1.0,
         };
@@ -464,7 +526,8 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             let next = green
                 .inverse_rows(&mut p, &mut hu, |y, p_row, hu_row, u_row| {
                     let mut s = RowSums::default();
-                    let (h, p_row, hu_row) = (&h[y * nx..][..nx], &mut p_row[..nx], &mut hu_row[..nx]);
+                    let (h, p_row, hu_row) =
+                        (&h[y * nx..][..nx], &mut p_row[..nx], &mut hu_row[..nx]);
                     for x in 0..nx {
                         p_row[x] *= scale;
                         hu_row[x] = h[x] - scale * u_row[x];
@@ -486,19 +549,22 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
                 sums = stepped_sums;
             } else {
                 if scale != 1.0 {
-                    p.par_chunks_mut(nx).zip(hu.par_chunks_mut(nx)).zip(h.par_chunks(nx)).for_each(|((p, hu), h)| {
-                        for x in 0..nx {
-                            p[x] *= scale;
-                            hu[x] = scale * hu[x] + (1.0 - scale) * h[x];
-                        }
-                    });
+                    p.par_chunks_mut(nx).zip(hu.par_chunks_mut(nx)).zip(h.par_chunks(nx)).for_each(
+                        |((p, hu), h)| {
+                            for x in 0..nx {
+                                p[x] *= scale;
+                                hu[x] = scale * hu[x] + (1.0 - scale) * h[x];
+                            }
+                        },
+                    );
                 }
                 let response = point_response.get_or_insert_with(|| {
                     applications += 1.0;
                     elastic::PointResponse::from_green(&mut green, problem.grid, problem.modulus)
                 });
                 // The sheet rises under the pressure given back, so hu falls.
-                let given_back: Vec<(usize, f64)> = clip.points[..clip.count].iter().map(|&(i, d)| (i, -scale * d)).collect();
+                let given_back: Vec<(usize, f64)> =
+                    clip.points[..clip.count].iter().map(|&(i, d)| (i, -scale * d)).collect();
                 response.add(&mut hu, &given_back);
                 point_updates += 1;
             }
@@ -532,7 +598,10 @@ impl Stiffness {
     }
 
     /// The convolver whose row transforms K's rows go through.
-    fn convolver<'a>(&'a mut self, green: &'a mut crate::fft::Convolver) -> &'a mut crate::fft::Convolver {
+    fn convolver<'a>(
+        &'a mut self,
+        green: &'a mut crate::fft::Convolver,
+    ) -> &'a mut crate::fft::Convolver {
         match self {
             Stiffness::ThroughGreen(_) => green,
             Stiffness::Own(k) => k,
@@ -681,6 +750,12 @@ impl RowSums {
     }
 
     fn merge(a: RowSums, b: RowSums) -> RowSums {
-        RowSums { count: a.count + b.count, contact: a.contact + b.contact, sum_hu: a.sum_hu + b.sum_hu, sum_p: a.sum_p + b.sum_p, max_hu: a.max_hu.max(b.max_hu) }
+        RowSums {
+            count: a.count + b.count,
+            contact: a.contact + b.contact,
+            sum_hu: a.sum_hu + b.sum_hu,
+            sum_p: a.sum_p + b.sum_p,
+            max_hu: a.max_hu.max(b.max_hu),
+        }
     }
 }

@@ -7,13 +7,13 @@ use crate::error::{Error, Result};
 use rayon::prelude::*;
 use std::time::Instant;
 
-
 /// `gfmd` and `fire`: relaxation of the sheet's positions under the elastic force, the
 /// external pressure and the hard wall.
 pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result<Solution> {
     let h = problem.heights;
     let n = h.len();
-    let p_mean = problem.target_pressure().ok_or_else(|| Error::input("dynamics needs load control"))?;
+    let p_mean =
+        problem.target_pressure().ok_or_else(|| Error::input("dynamics needs load control"))?;
     let grid = problem.grid;
     let e = problem.modulus;
     let scales = problem.scales(p_mean);
@@ -53,7 +53,12 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         let (residual, touching) = p
             .par_iter()
             .zip(u.par_iter().zip(h.par_iter()))
-            .map(|(p, (u, h))| ((p / scales.pressure).min((u - h) / scales.length).abs(), (*u <= *h && *p > 0.0) as usize))
+            .map(|(p, (u, h))| {
+                (
+                    (p / scales.pressure).min((u - h) / scales.length).abs(),
+                    (*u <= *h && *p > 0.0) as usize,
+                )
+            })
             .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
         let area = touching as f64 / n as f64;
         opts.record(&mut history, it, clock, residual, area, applications as f64);
@@ -95,20 +100,25 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         // Force per node (m = 1), projected at the wall for the mass-weighted solver so that
         // the non-local masses do not turn a wall reaction into motion elsewhere.
         if let Some(pre) = preconditioner.as_mut() {
-            projected.par_iter_mut().zip(p.par_iter().zip(u.par_iter().zip(h.par_iter()))).for_each(|(a, (p, (u, h)))| {
-                let f = -p;
-                *a = if *u <= *h && f < 0.0 { 0.0 } else { f };
-            });
+            projected
+                .par_iter_mut()
+                .zip(p.par_iter().zip(u.par_iter().zip(h.par_iter())))
+                .for_each(|(a, (p, (u, h)))| {
+                    let f = -p;
+                    *a = if *u <= *h && f < 0.0 { 0.0 } else { f };
+                });
             pre.apply(&projected, &mut a);
             applications += 1;
             // A node pressed into the wall by its own force stays on it: the non-local masses
             // must not lift it off because its neighbours move. With this projection a fixed
             // point has zero projected force (the true solution), since M is positive definite.
-            a.par_iter_mut().zip(p.par_iter().zip(u.par_iter().zip(h.par_iter()))).for_each(|(a, (p, (u, h)))| {
-                if *u <= *h && *p > 0.0 && *a > 0.0 {
-                    *a = 0.0;
-                }
-            });
+            a.par_iter_mut().zip(p.par_iter().zip(u.par_iter().zip(h.par_iter()))).for_each(
+                |(a, (p, (u, h)))| {
+                    if *u <= *h && *p > 0.0 && *a > 0.0 {
+                        *a = 0.0;
+                    }
+                },
+            );
             let (power, vv, aa) = v
                 .par_iter()
                 .zip(a.par_iter())
@@ -116,7 +126,9 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
                 .reduce(|| (0.0, 0.0, 0.0), |x, y| (x.0 + y.0, x.1 + y.1, x.2 + y.2));
             if power > 0.0 {
                 let mix = if aa > 0.0 { alpha * (vv / aa).sqrt() } else { 0.0 };
-                v.par_iter_mut().zip(a.par_iter()).for_each(|(v, a)| *v = (1.0 - alpha) * *v + mix * a);
+                v.par_iter_mut()
+                    .zip(a.par_iter())
+                    .for_each(|(v, a)| *v = (1.0 - alpha) * *v + mix * a);
                 since_negative += 1;
                 if since_negative > n_min {
                     dt = (dt * f_inc).min(dt_max);
@@ -159,8 +171,11 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
 /// Pressure where the sheet touches the wall and is pushed into it, zero elsewhere, scaled to
 /// the exact load.
 fn clean_pressure(p: &[f64], u: &[f64], h: &[f64], p_mean: f64) -> Vec<f64> {
-    let mut out: Vec<f64> =
-        p.par_iter().zip(u.par_iter().zip(h.par_iter())).map(|(p, (u, h))| if u <= h { p.max(0.0) } else { 0.0 }).collect();
+    let mut out: Vec<f64> = p
+        .par_iter()
+        .zip(u.par_iter().zip(h.par_iter()))
+        .map(|(p, (u, h))| if u <= h { p.max(0.0) } else { 0.0 })
+        .collect();
     let total = super::ordered_sum(&out);
     let n = out.len() as f64;
     if total > 0.0 {
@@ -169,7 +184,6 @@ fn clean_pressure(p: &[f64], u: &[f64], h: &[f64], p_mean: f64) -> Vec<f64> {
     }
     out
 }
-
 
 /// Iterations without the residual halving after which gfmd and fire stop as stagnated (damped
 /// dynamics halves it every hundred or so: 2053 iterations to 1e-8 at 1024²).

@@ -28,9 +28,9 @@ mod polonsky_keer;
 mod two_level;
 
 use crate::elastic;
-pub use crate::grid::Grid;
 use crate::error::{Error, Result};
 use crate::fft::Convolver;
+pub use crate::grid::Grid;
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -89,7 +89,14 @@ pub struct Options<'a> {
 
 impl Default for Options<'_> {
     fn default() -> Self {
-        Options { solver: Solver::Bccg, tol: 1e-8, max_iter: 100_000, step_factor: 1.0, progress: None, start: None }
+        Options {
+            solver: Solver::Bccg,
+            tol: 1e-8,
+            max_iter: 100_000,
+            step_factor: 1.0,
+            progress: None,
+            start: None,
+        }
     }
 }
 
@@ -135,8 +142,22 @@ pub struct Solution {
 
 impl Options<'_> {
     /// Log one iteration: a history row and the progress callback.
-    pub(crate) fn record(&self, history: &mut Vec<HistoryRow>, iteration: usize, clock: Instant, residual: f64, area_fraction: f64, applications: f64) {
-        history.push(HistoryRow { iteration, seconds: clock.elapsed().as_secs_f64(), residual, area_fraction, applications });
+    pub(crate) fn record(
+        &self,
+        history: &mut Vec<HistoryRow>,
+        iteration: usize,
+        clock: Instant,
+        residual: f64,
+        area_fraction: f64,
+        applications: f64,
+    ) {
+        history.push(HistoryRow {
+            iteration,
+            seconds: clock.elapsed().as_secs_f64(),
+            residual,
+            area_fraction,
+            applications,
+        });
         if let Some(cb) = self.progress {
             cb(iteration, residual);
         }
@@ -159,7 +180,8 @@ pub(crate) fn ordered_sum(values: &[f64]) -> f64 {
 
 /// Σ f(v) over values, added as `ordered_sum` adds.
 pub(crate) fn ordered_sum_of(values: &[f64], f: impl Fn(f64) -> f64 + Sync) -> f64 {
-    let chunks: Vec<f64> = values.par_chunks(4096).map(|c| c.iter().map(|v| f(*v)).sum::<f64>()).collect();
+    let chunks: Vec<f64> =
+        values.par_chunks(4096).map(|c| c.iter().map(|v| f(*v)).sum::<f64>()).collect();
     chunks.iter().sum()
 }
 
@@ -184,7 +206,10 @@ impl Problem<'_> {
         // is kept for cg and the other solvers; the free boundary transforms a grid four times
         // larger.
         let per_node = if !self.grid.periodic { 400.0 } else { 90.0 };
-        crate::memory::require(self.grid.len() as f64 * per_node, &format!("relaxing a {}x{} grid", self.grid.nx, self.grid.ny))?;
+        crate::memory::require(
+            self.grid.len() as f64 * per_node,
+            &format!("relaxing a {}x{} grid", self.grid.nx, self.grid.ny),
+        )?;
         if let Some(i) = self.heights.iter().position(|v| !v.is_finite()) {
             let count = self.heights.iter().filter(|v| !v.is_finite()).count();
             return Err(Error::input(format!(
@@ -194,7 +219,10 @@ impl Problem<'_> {
             )));
         }
         if !(self.modulus > 0.0 && self.modulus.is_finite()) {
-            return Err(Error::input(format!("the modulus must be positive and finite, got {}", self.modulus)));
+            return Err(Error::input(format!(
+                "the modulus must be positive and finite, got {}",
+                self.modulus
+            )));
         }
         match self.control {
             Control::Pressure(p) if !(p > 0.0 && p.is_finite()) => {
@@ -222,7 +250,8 @@ impl Problem<'_> {
     /// Scales of the residual: the target mean pressure (or, in displacement control, the
     /// given one) and the rms height; a flat surface borrows the length p̄ L / E'.
     pub fn scales(&self, mean_pressure: f64) -> Scales {
-        let l = ((self.grid.nx as f64 * self.grid.dx) * (self.grid.ny as f64 * self.grid.dy)).sqrt();
+        let l =
+            ((self.grid.nx as f64 * self.grid.dx) * (self.grid.ny as f64 * self.grid.dy)).sqrt();
         let pressure = match self.control {
             Control::Pressure(p) => p,
             Control::Approach(_) => mean_pressure,
@@ -317,7 +346,11 @@ pub fn evaluate(problem: &Problem, pressure: &[f64]) -> Evaluation {
     evaluate_with(problem, pressure, &mut green)
 }
 
-pub(crate) fn evaluate_with(problem: &Problem, pressure: &[f64], green: &mut Convolver) -> Evaluation {
+pub(crate) fn evaluate_with(
+    problem: &Problem,
+    pressure: &[f64],
+    green: &mut Convolver,
+) -> Evaluation {
     let h = problem.heights;
     let mut sheet = vec![0.0; h.len()];
     green.apply(pressure, &mut sheet);
@@ -326,7 +359,8 @@ pub(crate) fn evaluate_with(problem: &Problem, pressure: &[f64], green: &mut Con
     let gap: Vec<f64> = sheet.par_iter().zip(h.par_iter()).map(|(z, h)| z - h).collect();
     let mean_p = ordered_sum(pressure) / pressure.len() as f64;
     let s = problem.scales(mean_p);
-    let residual = natural_residual(pressure, &gap, s).max(load_error(pressure, problem.target_pressure()));
+    let residual =
+        natural_residual(pressure, &gap, s).max(load_error(pressure, problem.target_pressure()));
     Evaluation { residual, sheet, gap, rigid_position: c }
 }
 
@@ -334,7 +368,11 @@ pub(crate) fn evaluate_with(problem: &Problem, pressure: &[f64], green: &mut Con
 /// displacement control max(h) − d.
 fn rigid_position(problem: &Problem, h: &[f64], u: &[f64]) -> f64 {
     match problem.control {
-        Control::Pressure(_) => h.par_iter().zip(u.par_iter()).map(|(h, u)| h - u).reduce(|| f64::NEG_INFINITY, f64::max),
+        Control::Pressure(_) => h
+            .par_iter()
+            .zip(u.par_iter())
+            .map(|(h, u)| h - u)
+            .reduce(|| f64::NEG_INFINITY, f64::max),
         Control::Approach(d) => max_of(h) - d,
     }
 }
@@ -390,7 +428,13 @@ pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
     Ok(sol)
 }
 
-pub(crate) fn finish(pressure: Vec<f64>, residual: f64, iterations: usize, history: Vec<HistoryRow>, tol: f64) -> Solution {
+pub(crate) fn finish(
+    pressure: Vec<f64>,
+    residual: f64,
+    iterations: usize,
+    history: Vec<HistoryRow>,
+    tol: f64,
+) -> Solution {
     let n = pressure.len();
     let contact_nodes = pressure.par_iter().filter(|p| **p > 0.0).count();
     let mean_pressure = ordered_sum(&pressure) / n as f64;
@@ -429,4 +473,3 @@ impl Solution {
 pub(crate) fn area_fraction(p: &[f64]) -> f64 {
     p.par_iter().filter(|p| **p > 0.0).count() as f64 / p.len() as f64
 }
-

@@ -30,7 +30,14 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         let dir = cg.direction();
         residual = dir.residual;
         iterations = it;
-        opts.record(&mut history, it, clock, residual, dir.contact / cg.nodes(), cg.applications as f64);
+        opts.record(
+            &mut history,
+            it,
+            clock,
+            residual,
+            dir.contact / cg.nodes(),
+            cg.applications as f64,
+        );
         if !residual.is_finite() {
             break;
         }
@@ -171,19 +178,35 @@ impl<'a> PolonskyKeer<'a> {
         let h = self.problem.heights;
         if self.gap_state == Gap::Stale {
             let load_scale = match self.target {
-                Some(pm) if self.total > 0.0 && (pm * nf / self.total).is_finite() => pm * nf / self.total,
+                Some(pm) if self.total > 0.0 && (pm * nf / self.total).is_finite() => {
+                    pm * nf / self.total
+                }
                 _ => 1.0,
             };
-            self.sums = Some(recompute_gap(&mut self.green, &mut self.p, &mut self.gap, h, &self.t, self.shift_ref, load_scale));
+            self.sums = Some(recompute_gap(
+                &mut self.green,
+                &mut self.p,
+                &mut self.gap,
+                h,
+                &self.t,
+                self.shift_ref,
+                load_scale,
+            ));
             self.applications += 1;
             self.gap_state = Gap::Exact;
         }
         // Pass A (only after the gap changed other than by a plain step).
-        let a = self.sums.take().unwrap_or_else(|| contact_sums(&self.p, &self.gap, &self.t, self.shift_ref));
+        let a = self
+            .sums
+            .take()
+            .unwrap_or_else(|| contact_sums(&self.p, &self.gap, &self.t, self.shift_ref));
         let c = self.fixed_position.unwrap_or(a.max_pen);
         let mean_p = a.sum_p / nf;
         let base = self.problem.scales(0.0);
-        let s = Scales { pressure: self.target.unwrap_or(if mean_p > 0.0 { mean_p } else { base.pressure }), length: base.length };
+        let s = Scales {
+            pressure: self.target.unwrap_or(if mean_p > 0.0 { mean_p } else { base.pressure }),
+            length: base.length,
+        };
         // Gap measured from the mean gap of the contact set (load control: the rigid position
         // is whatever makes that mean zero) or from the fixed position.
         let shift = match self.fixed_position {
@@ -198,9 +221,19 @@ impl<'a> PolonskyKeer<'a> {
         // The gap has zero sum on the contact set; the old direction, cut to the new set, may not.
         let load_control = self.fixed_position.is_none();
         let mean_old = if load_control && a.count > 0.0 { beta * a.sum_t / a.count } else { 0.0 };
-        let dir = Direction { shift, beta, mean_old, c, load_control, inv_p: 1.0 / s.pressure, inv_l: 1.0 / s.length };
+        let dir = Direction {
+            shift,
+            beta,
+            mean_old,
+            c,
+            load_control,
+            inv_p: 1.0 / s.pressure,
+            inv_l: 1.0 / s.length,
+        };
         let (p, gap) = (&self.p, &self.gap);
-        let rows = self.green.forward_rows(&mut self.t, |y, t_row, input| dir.row(&p[y * nx..][..nx], &gap[y * nx..][..nx], t_row, input));
+        let rows = self.green.forward_rows(&mut self.t, |y, t_row, input| {
+            dir.row(&p[y * nx..][..nx], &gap[y * nx..][..nx], t_row, input)
+        });
         let res_nodes = rows.iter().map(|r| r.0).fold(0.0, f64::max);
         let sum_gt: f64 = rows.iter().map(|r| r.1).sum();
         let mut residual = res_nodes.max(self.target.map_or(0.0, |t| (mean_p / t - 1.0).abs()));
@@ -218,12 +251,19 @@ impl<'a> PolonskyKeer<'a> {
         let h = self.problem.heights;
         let t_g_t = self.green.convolve_columns();
         self.applications += 1;
-        let tau = if t_g_t > 0.0 && (it.sum_gt / t_g_t).is_finite() { it.sum_gt / t_g_t } else { 0.0 };
+        let tau =
+            if t_g_t > 0.0 && (it.sum_gt / t_g_t).is_finite() { it.sum_gt / t_g_t } else { 0.0 };
         // The step keeps the load; the rescale removes the load error that jumps left.
         // A load error below 1e-14 (the round-off of a few hundred steps) is left alone, so
         // that a plain step needs no heights.
         let scale = match self.target {
-            Some(pm) if it.load > 0.0 && (pm * nf / it.load).is_finite() && (pm * nf / it.load - 1.0).abs() > 1e-14 => pm * nf / it.load,
+            Some(pm)
+                if it.load > 0.0
+                    && (pm * nf / it.load).is_finite()
+                    && (pm * nf / it.load - 1.0).abs() > 1e-14 =>
+            {
+                pm * nf / it.load
+            }
             _ => 1.0,
         };
         // Nodes that penetrate without pressure get pressure directly (a step of the
@@ -231,10 +271,13 @@ impl<'a> PolonskyKeer<'a> {
         let tau_overlap = if tau > 0.0 { tau } else { 1.0 / self.self_compliance() };
         let step = Step { tau, tau_overlap, scale, shift: it.shift };
         let t = &self.t;
-        let rows = self.green.inverse_rows(&mut self.p, &mut self.gap, |y, p_row, gap_row, r_row| {
-            step.row(y * nx, p_row, gap_row, &t[y * nx..][..nx], r_row, &h[y * nx..][..nx])
+        let rows =
+            self.green.inverse_rows(&mut self.p, &mut self.gap, |y, p_row, gap_row, r_row| {
+                step.row(y * nx, p_row, gap_row, &t[y * nx..][..nx], r_row, &h[y * nx..][..nx])
+            });
+        let (jumps, next) = rows.iter().fold((Jumps::default(), ContactSums::EMPTY), |a, b| {
+            (a.0.merge(&b.0), a.1.merge(&b.1))
         });
-        let (jumps, next) = rows.iter().fold((Jumps::default(), ContactSums::EMPTY), |a, b| (a.0.merge(&b.0), a.1.merge(&b.1)));
         self.conjugate_to = (jumps.overlaps == 0).then_some(it.g_norm);
         self.total = next.sum_p;
         if let (Some(pm), false) = (self.target, next.sum_p > 0.0) {
@@ -245,7 +288,8 @@ impl<'a> PolonskyKeer<'a> {
             self.sums = Some(next);
         } else if tau > 0.0 && jumps.count <= Jumps::MAX {
             let (grid, modulus) = (self.problem.grid, self.problem.modulus);
-            let response = self.point_response.get_or_insert_with(|| PointResponse::new(grid, modulus));
+            let response =
+                self.point_response.get_or_insert_with(|| PointResponse::new(grid, modulus));
             response.add(&mut self.gap, &jumps.points[..jumps.count]);
             self.point_updates += 1;
             self.gap_state = Gap::Stepped;
@@ -261,7 +305,15 @@ const STALL_CG: usize = 2000;
 
 /// p ← s p, gap ← G·p − h, and pass A on it as the rows appear.
 #[allow(clippy::too_many_arguments)]
-fn recompute_gap(green: &mut Convolver, p: &mut [f64], gap: &mut [f64], h: &[f64], t: &[f64], shift_ref: f64, s: f64) -> ContactSums {
+fn recompute_gap(
+    green: &mut Convolver,
+    p: &mut [f64],
+    gap: &mut [f64],
+    h: &[f64],
+    t: &[f64],
+    shift_ref: f64,
+    s: f64,
+) -> ContactSums {
     let nx = green.nx;
     green.forward_rows(p, |_, p_row, input| {
         for (p, x) in p_row.iter_mut().zip(input.iter_mut()) {
@@ -333,7 +385,14 @@ struct ContactSums {
 }
 
 impl ContactSums {
-    const EMPTY: ContactSums = ContactSums { sum_p: 0.0, count: 0.0, sum_d: 0.0, sum_d2: 0.0, sum_t: 0.0, max_pen: f64::NEG_INFINITY };
+    const EMPTY: ContactSums = ContactSums {
+        sum_p: 0.0,
+        count: 0.0,
+        sum_d: 0.0,
+        sum_d2: 0.0,
+        sum_t: 0.0,
+        max_pen: f64::NEG_INFINITY,
+    };
     fn merge(self, b: &ContactSums) -> ContactSums {
         ContactSums {
             sum_p: self.sum_p + b.sum_p,
@@ -476,7 +535,15 @@ struct Step {
 impl Step {
     /// One row (its first node is `start`) with r = G·t; returns the jumps off the linear
     /// step and the row's part of the sums that start the next iteration.
-    fn row(&self, start: usize, p: &mut [f64], gap: &mut [f64], t: &[f64], r: &[f64], h: &[f64]) -> (Jumps, ContactSums) {
+    fn row(
+        &self,
+        start: usize,
+        p: &mut [f64],
+        gap: &mut [f64],
+        t: &[f64],
+        r: &[f64],
+        h: &[f64],
+    ) -> (Jumps, ContactSums) {
         // Without a rescale the heights are not needed.
         if self.scale == 1.0 {
             self.row_with::<false>(start, p, gap, t, r, h)
@@ -505,7 +572,15 @@ impl Step {
         }
     }
 
-    fn row_with<const RESCALE: bool>(&self, start: usize, p: &mut [f64], gap: &mut [f64], t: &[f64], r: &[f64], h: &[f64]) -> (Jumps, ContactSums) {
+    fn row_with<const RESCALE: bool>(
+        &self,
+        start: usize,
+        p: &mut [f64],
+        gap: &mut [f64],
+        t: &[f64],
+        r: &[f64],
+        h: &[f64],
+    ) -> (Jumps, ContactSums) {
         let Step { tau, tau_overlap, scale, shift } = *self;
         let mut jumps = Jumps::default();
         let mut acc = ContactLanes::new();
@@ -521,7 +596,13 @@ impl Step {
                     });
                     continue;
                 }
-            } else if (k..end).all(|i| if p[i] > 0.0 { scale * (p[i] - tau * t[i]) >= 0.0 } else { self.rescaled::<RESCALE>(gap[i], h, i) + shift >= 0.0 }) {
+            } else if (k..end).all(|i| {
+                if p[i] > 0.0 {
+                    scale * (p[i] - tau * t[i]) >= 0.0
+                } else {
+                    self.rescaled::<RESCALE>(gap[i], h, i) + shift >= 0.0
+                }
+            }) {
                 in_group(k, end, |i, l| {
                     p[i] = if p[i] > 0.0 { scale * (p[i] - tau * t[i]) } else { 0.0 };
                     gap[i] = self.stepped::<RESCALE>(gap[i], r[i], h, i);

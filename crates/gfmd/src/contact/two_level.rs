@@ -100,7 +100,13 @@ struct Coarse {
 
 impl Coarse {
     fn new(grid: elastic::Grid, modulus: f64) -> Coarse {
-        let coarse = elastic::Grid { nx: grid.nx / B, ny: grid.ny / B, dx: grid.dx * B as f64, dy: grid.dy * B as f64, ..grid };
+        let coarse = elastic::Grid {
+            nx: grid.nx / B,
+            ny: grid.ny / B,
+            dx: grid.dx * B as f64,
+            dy: grid.dy * B as f64,
+            ..grid
+        };
         let b2 = (B * B) as f64;
         // A block of n free nodes: n g₀ + n(n − 1) ḡ, less the n² S/B⁴ of the coarse
         // convolution's diagonal (S: the compliance of the full block, so that ḡ makes it
@@ -123,7 +129,12 @@ impl TwoLevel {
     /// On periodic grids that divide into blocks, at least 8 blocks a side. Cheap: the coarse
     /// operator is made when a solve first asks for it.
     pub(super) fn new(grid: elastic::Grid, modulus: f64) -> Option<TwoLevel> {
-        if !grid.periodic || grid.nx % B != 0 || grid.ny % B != 0 || grid.nx / B < 8 || grid.ny / B < 8 {
+        if !grid.periodic
+            || grid.nx % B != 0
+            || grid.ny % B != 0
+            || grid.nx / B < 8
+            || grid.ny / B < 8
+        {
             return None;
         }
         let m = grid.len() / (B * B);
@@ -150,40 +161,60 @@ impl TwoLevel {
     }
 
     /// Block sums of `value(field)` over the free nodes of the blocks the coarse solve takes.
-    fn block_sums(&self, field: &[f64], free: &[u8], value: impl Fn(f64) -> f64 + Sync, out: &mut [f64]) {
+    fn block_sums(
+        &self,
+        field: &[f64],
+        free: &[u8],
+        value: impl Fn(f64) -> f64 + Sync,
+        out: &mut [f64],
+    ) {
         let (nx, cx) = (self.nx, self.cx);
-        out.par_chunks_mut(cx).zip(self.count.par_chunks(cx)).enumerate().for_each(|(by, (sums, n))| {
-            sums.fill(0.0);
-            for y in by * B..(by + 1) * B {
-                let (f, v) = (&free[y * nx..][..nx], &field[y * nx..][..nx]);
-                for (bx, (f, v)) in f.chunks_exact(B).zip(v.chunks_exact(B)).enumerate() {
-                    if n[bx] > 0.0 {
-                        sums[bx] += f.iter().zip(v).filter(|(f, _)| **f != 0).map(|(_, v)| value(*v)).sum::<f64>();
+        out.par_chunks_mut(cx).zip(self.count.par_chunks(cx)).enumerate().for_each(
+            |(by, (sums, n))| {
+                sums.fill(0.0);
+                for y in by * B..(by + 1) * B {
+                    let (f, v) = (&free[y * nx..][..nx], &field[y * nx..][..nx]);
+                    for (bx, (f, v)) in f.chunks_exact(B).zip(v.chunks_exact(B)).enumerate() {
+                        if n[bx] > 0.0 {
+                            sums[bx] += f
+                                .iter()
+                                .zip(v)
+                                .filter(|(f, _)| **f != 0)
+                                .map(|(_, v)| value(*v))
+                                .sum::<f64>();
+                        }
                     }
                 }
-            }
-        });
+            },
+        );
     }
 
     /// Reads the free set's pattern in each block (one byte a node) and says how fragmented it
     /// is, by the mean number of free nodes in the blocks that have any.
     pub(super) fn observe(&mut self, free: &[u8]) -> Fragmentation {
         let (nx, cx) = (self.nx, self.cx);
-        self.pattern.par_chunks_mut(cx).zip(self.unchanged.par_chunks_mut(cx)).enumerate().for_each(|(by, (pattern, unchanged))| {
-            let mut next = vec![0u64; cx];
-            for r in 0..B {
-                let f = &free[(by * B + r) * nx..][..nx];
-                for (bits, f) in next.iter_mut().zip(f.chunks_exact(B)) {
-                    for (c, f) in f.iter().enumerate() {
-                        *bits |= ((*f != 0) as u64) << (B * r + c);
+        self.pattern
+            .par_chunks_mut(cx)
+            .zip(self.unchanged.par_chunks_mut(cx))
+            .enumerate()
+            .for_each(|(by, (pattern, unchanged))| {
+                let mut next = vec![0u64; cx];
+                for r in 0..B {
+                    let f = &free[(by * B + r) * nx..][..nx];
+                    for (bits, f) in next.iter_mut().zip(f.chunks_exact(B)) {
+                        for (c, f) in f.iter().enumerate() {
+                            *bits |= ((*f != 0) as u64) << (B * r + c);
+                        }
                     }
                 }
-            }
-            for ((p, u), q) in pattern.iter_mut().zip(unchanged.iter_mut()).zip(next) {
-                (*u, *p) = (*p == q, q);
-            }
-        });
-        let (nodes, blocks) = self.pattern.iter().fold((0u64, 0u64), |(s, k), p| (s + p.count_ones() as u64, k + (*p != 0) as u64));
+                for ((p, u), q) in pattern.iter_mut().zip(unchanged.iter_mut()).zip(next) {
+                    (*u, *p) = (*p == q, q);
+                }
+            });
+        let (nodes, blocks) = self
+            .pattern
+            .iter()
+            .fold((0u64, 0u64), |(s, k), p| (s + p.count_ones() as u64, k + (*p != 0) as u64));
         let fill = if blocks > 0 { nodes as f64 / blocks as f64 } else { 0.0 };
         if fill < FRAGMENTED {
             Fragmentation::Islands
@@ -234,7 +265,11 @@ impl TwoLevel {
 
     /// The coarse stiffness on the blocks with free nodes, scaled by their counts.
     fn preconditioner(c: &mut Coarse, count: &[f64], r: &[f64], out: &mut [f64]) {
-        c.scratch.iter_mut().zip(r).zip(count).for_each(|((s, r), n)| *s = if *n > 0.0 { r / n } else { 0.0 });
+        c.scratch
+            .iter_mut()
+            .zip(r)
+            .zip(count)
+            .for_each(|((s, r), n)| *s = if *n > 0.0 { r / n } else { 0.0 });
         c.stiffness.apply(&c.scratch, out);
         for (o, n) in out.iter_mut().zip(count) {
             *o = if *n > 0.0 { *o / n } else { 0.0 };
@@ -316,7 +351,8 @@ mod tests {
     use super::*;
 
     fn two_level(n: usize) -> TwoLevel {
-        TwoLevel::new(elastic::Grid::lattice(n, n), 8.0 / 3.0).expect("a periodic grid that 8 divides")
+        TwoLevel::new(elastic::Grid::lattice(n, n), 8.0 / 3.0)
+            .expect("a periodic grid that 8 divides")
     }
 
     /// A free set with `per_block` nodes in the top rows of every occupied block, every other

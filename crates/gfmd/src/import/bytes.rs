@@ -15,7 +15,11 @@ impl<'a> Bytes<'a> {
     }
     pub(crate) fn take(&mut self, n: usize) -> Result<&'a [u8]> {
         let end = self.pos.checked_add(n).filter(|e| *e <= self.data.len()).ok_or_else(|| {
-            Error::input(format!("truncated: needs {n} bytes at offset {}, the file has {}", self.pos, self.data.len()))
+            Error::input(format!(
+                "truncated: needs {n} bytes at offset {}, the file has {}",
+                self.pos,
+                self.data.len()
+            ))
         })?;
         let s = &self.data[self.pos..end];
         self.pos = end;
@@ -40,19 +44,27 @@ impl<'a> Bytes<'a> {
         Ok(f64::from_le_bytes(self.take(8)?.try_into().unwrap_or_default()))
     }
     pub(crate) fn text(&mut self, n: usize) -> Result<String> {
-        Ok(String::from_utf8_lossy(self.take(n)?).trim_matches(|c: char| c == '\0' || c.is_whitespace()).to_string())
+        Ok(String::from_utf8_lossy(self.take(n)?)
+            .trim_matches(|c: char| c == '\0' || c.is_whitespace())
+            .to_string())
     }
 }
 
 /// `count` values of a stored type, little-endian, with the type's "undefined" marker → NaN.
-pub(crate) fn values(b: &mut Bytes, count: usize, kind: char, invalid_int: Option<i64>) -> Result<Vec<f64>> {
+pub(crate) fn values(
+    b: &mut Bytes,
+    count: usize,
+    kind: char,
+    invalid_int: Option<i64>,
+) -> Result<Vec<f64>> {
     let size = match kind {
         'I' => 2,
         'L' | 'F' => 4,
         'D' => 8,
         _ => return Err(Error::input(format!("unsupported data type '{kind}'"))),
     };
-    let raw = b.take(count.checked_mul(size).ok_or_else(|| Error::input("grid size overflows"))?)?;
+    let raw =
+        b.take(count.checked_mul(size).ok_or_else(|| Error::input("grid size overflows"))?)?;
     Ok(raw
         .chunks_exact(size)
         .map(|c| {
@@ -78,17 +90,24 @@ pub(crate) fn values(b: &mut Bytes, count: usize, kind: char, invalid_int: Optio
 }
 
 pub(crate) fn be_u16(b: &[u8], at: usize) -> Result<u16> {
-    b.get(at..at + 2).map(|s| u16::from_be_bytes([s[0], s[1]])).ok_or_else(|| Error::input("truncated MetroPro header"))
+    b.get(at..at + 2)
+        .map(|s| u16::from_be_bytes([s[0], s[1]]))
+        .ok_or_else(|| Error::input("truncated MetroPro header"))
 }
 pub(crate) fn be_u32(b: &[u8], at: usize) -> Result<u32> {
-    b.get(at..at + 4).map(|s| u32::from_be_bytes([s[0], s[1], s[2], s[3]])).ok_or_else(|| Error::input("truncated MetroPro header"))
+    b.get(at..at + 4)
+        .map(|s| u32::from_be_bytes([s[0], s[1], s[2], s[3]]))
+        .ok_or_else(|| Error::input("truncated MetroPro header"))
 }
 pub(crate) fn be_f32(b: &[u8], at: usize) -> Result<f64> {
     be_u32(b, at).map(|v| f32::from_bits(v) as f64)
 }
 
 /// A grid size read from a header, checked before anything is allocated for it.
-pub(crate) fn dims<T: TryInto<i64> + Copy + std::fmt::Display>(nx: T, ny: T) -> Result<(usize, usize)> {
+pub(crate) fn dims<T: TryInto<i64> + Copy + std::fmt::Display>(
+    nx: T,
+    ny: T,
+) -> Result<(usize, usize)> {
     let ok = |v: T| v.try_into().ok().filter(|v| (1..=1 << 20).contains(v));
     match (ok(nx), ok(ny)) {
         (Some(x), Some(y)) => Ok((x as usize, y as usize)),

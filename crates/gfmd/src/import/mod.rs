@@ -97,7 +97,14 @@ pub fn format_names() -> String {
 pub fn formats_table() -> String {
     FORMATS
         .iter()
-        .map(|f| format!("{:<10} {:<20} {}", f.name, f.extensions.iter().map(|e| format!(".{e}")).collect::<Vec<_>>().join(" "), f.description))
+        .map(|f| {
+            format!(
+                "{:<10} {:<20} {}",
+                f.name,
+                f.extensions.iter().map(|e| format!(".{e}")).collect::<Vec<_>>().join(" "),
+                f.description
+            )
+        })
         .collect::<Vec<_>>()
         .join("\n")
 }
@@ -152,7 +159,8 @@ pub fn default_channel(m: &Measured) -> usize {
 }
 
 pub(crate) fn grid(values: Vec<f64>, ny: usize, nx: usize) -> Result<Array2<f64>> {
-    Array2::from_shape_vec((ny, nx), values).map_err(|_| Error::input(format!("the data do not fill a {ny}x{nx} grid")))
+    Array2::from_shape_vec((ny, nx), values)
+        .map_err(|_| Error::input(format!("the data do not fill a {ny}x{nx} grid")))
 }
 
 pub(crate) fn positive(v: f64, what: &str) -> Result<f64> {

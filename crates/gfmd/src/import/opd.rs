@@ -31,7 +31,8 @@ pub fn opd(bytes: &[u8]) -> Result<Measured> {
     if dir != "Directory" || dir_len <= 0 || dir_len % 24 != 0 {
         return Err(Error::input("OPD file without a valid directory block"));
     }
-    let blocks: Vec<(String, i64)> = (1..dir_len / 24).map(|_| block(&mut b)).collect::<Result<_>>()?;
+    let blocks: Vec<(String, i64)> =
+        (1..dir_len / 24).map(|_| block(&mut b)).collect::<Result<_>>()?;
     let (mut wavelength, mut mult, mut aspect, mut pixel) = (None, 1.0, 1.0, 1.0);
     let mut raw: Vec<(String, usize, usize, usize, usize)> = Vec::new();
     for (name, len) in &blocks {
@@ -44,7 +45,9 @@ pub fn opd(bytes: &[u8]) -> Result<Measured> {
                 let (nx, ny, el) = (b.u16()? as usize, b.u16()? as usize, b.u16()? as usize);
                 let (nx, ny) = dims(nx, ny)?;
                 if el != 2 && el != 4 {
-                    return Err(Error::input(format!("OPD elements of {el} bytes are not read (2 and 4 are)")));
+                    return Err(Error::input(format!(
+                        "OPD elements of {el} bytes are not read (2 and 4 are)"
+                    )));
                 }
                 raw.push((name.clone(), nx, ny, el, b.pos));
                 b.skip(nx * ny * el)?;
@@ -72,10 +75,23 @@ pub fn opd(bytes: &[u8]) -> Result<Measured> {
         let value = |k: usize| -> f64 {
             if el == 2 {
                 let v = i16::from_le_bytes([data[2 * k], data[2 * k + 1]]) as f64;
-                if v >= 32766.0 { f64::NAN } else { v }
+                if v >= 32766.0 {
+                    f64::NAN
+                } else {
+                    v
+                }
             } else {
-                let v = f32::from_le_bytes([data[4 * k], data[4 * k + 1], data[4 * k + 2], data[4 * k + 3]]) as f64;
-                if !v.is_finite() || v >= 1e38 { f64::NAN } else { v }
+                let v = f32::from_le_bytes([
+                    data[4 * k],
+                    data[4 * k + 1],
+                    data[4 * k + 2],
+                    data[4 * k + 3],
+                ]) as f64;
+                if !v.is_finite() || v >= 1e38 {
+                    f64::NAN
+                } else {
+                    v
+                }
             }
         };
         let mut h = Vec::with_capacity(nx * ny);
@@ -84,7 +100,13 @@ pub fn opd(bytes: &[u8]) -> Result<Measured> {
                 h.push(value(x * ny + (ny - 1 - y)) * z);
             }
         }
-        channels.push(Channel { name, heights: grid(h, ny, nx)?, dx: pixel, dy: pixel * aspect, unit: "m".into() });
+        channels.push(Channel {
+            name,
+            heights: grid(h, ny, nx)?,
+            dx: pixel,
+            dy: pixel * aspect,
+            unit: "m".into(),
+        });
     }
     let mut meta = Map::new();
     meta.insert("wavelength_nm".into(), Value::from(wavelength));

@@ -28,7 +28,8 @@ pub fn plu(bytes: &[u8]) -> Result<Measured> {
     b.skip(1)?;
     let layers = b.take(1)?[0] as usize;
     b.skip(6 + 4)?;
-    let (dx, dy) = (positive(mx, "µm per pixel in x")? * 1e-6, positive(my, "µm per pixel in y")? * 1e-6);
+    let (dx, dy) =
+        (positive(mx, "µm per pixel in x")? * 1e-6, positive(my, "µm per pixel in y")? * 1e-6);
     let mut channels = Vec::new();
     for i in 0..layers.max(1) {
         let (ny, nx) = (b.u32()? as usize, b.u32()? as usize);
@@ -38,11 +39,21 @@ pub fn plu(bytes: &[u8]) -> Result<Measured> {
             .chunks_exact(4)
             .map(|c| {
                 let v = f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
-                if v == 1_000_001.0 || !v.is_finite() { f64::NAN } else { v as f64 * 1e-6 }
+                if v == 1_000_001.0 || !v.is_finite() {
+                    f64::NAN
+                } else {
+                    v as f64 * 1e-6
+                }
             })
             .collect();
         b.skip(8)?;
-        channels.push(Channel { name: format!("layer{i}"), heights: grid(h, ny, nx)?, dx, dy, unit: "m".into() });
+        channels.push(Channel {
+            name: format!("layer{i}"),
+            heights: grid(h, ny, nx)?,
+            dx,
+            dy,
+            unit: "m".into(),
+        });
     }
     let mut meta = Map::new();
     meta.insert("date".into(), Value::String(date));

@@ -8,7 +8,8 @@ use ndarray::{s, Array2};
 /// Gauss–Seidel sweeps over the undefined points only. Returns the number filled.
 pub fn fill_harmonic(h: &mut Array2<f64>) -> Result<usize> {
     let (ny, nx) = h.dim();
-    let holes: Vec<(usize, usize)> = h.indexed_iter().filter(|(_, v)| !v.is_finite()).map(|(i, _)| i).collect();
+    let holes: Vec<(usize, usize)> =
+        h.indexed_iter().filter(|(_, v)| !v.is_finite()).map(|(i, _)| i).collect();
     if holes.is_empty() {
         return Ok(0);
     }
@@ -27,10 +28,22 @@ pub fn fill_harmonic(h: &mut Array2<f64>) -> Result<usize> {
         for &(y, x) in &holes {
             let mut sum = 0.0;
             let mut k = 0;
-            if x > 0 { sum += h[[y, x - 1]]; k += 1; }
-            if x + 1 < nx { sum += h[[y, x + 1]]; k += 1; }
-            if y > 0 { sum += h[[y - 1, x]]; k += 1; }
-            if y + 1 < ny { sum += h[[y + 1, x]]; k += 1; }
+            if x > 0 {
+                sum += h[[y, x - 1]];
+                k += 1;
+            }
+            if x + 1 < nx {
+                sum += h[[y, x + 1]];
+                k += 1;
+            }
+            if y > 0 {
+                sum += h[[y - 1, x]];
+                k += 1;
+            }
+            if y + 1 < ny {
+                sum += h[[y + 1, x]];
+                k += 1;
+            }
             if k == 0 {
                 continue;
             }
@@ -80,7 +93,8 @@ pub fn detrend(h: &mut Array2<f64>, trend: Trend) -> Result<()> {
             a[i][m] += b[i] * v;
         }
     }
-    let coef = solve_dense(a).ok_or_else(|| Error::input(format!("too few defined points to fit a {trend:?} trend")))?;
+    let coef = solve_dense(a)
+        .ok_or_else(|| Error::input(format!("too few defined points to fit a {trend:?} trend")))?;
     for ((y, x), v) in h.indexed_iter_mut() {
         let b = basis(cx(x), cy(y));
         *v -= b.iter().zip(&coef).map(|(p, c)| p * c).sum::<f64>();
@@ -112,16 +126,25 @@ fn solve_dense(mut a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
 /// Crop to columns x0..x0+w and rows y0..y0+h.
 pub fn crop(h: &Array2<f64>, x0: usize, y0: usize, w: usize, hgt: usize) -> Result<Array2<f64>> {
     let (ny, nx) = h.dim();
-    let fits = |start: usize, len: usize, n: usize| start.checked_add(len).is_some_and(|end| end <= n);
+    let fits =
+        |start: usize, len: usize, n: usize| start.checked_add(len).is_some_and(|end| end <= n);
     if w == 0 || hgt == 0 || !fits(x0, w, nx) || !fits(y0, hgt, ny) {
-        return Err(Error::input(format!("crop {x0},{y0},{w},{hgt} does not fit in the {nx}x{ny} map")));
+        return Err(Error::input(format!(
+            "crop {x0},{y0},{w},{hgt} does not fit in the {nx}x{ny} map"
+        )));
     }
     Ok(h.slice(s![y0..y0 + hgt, x0..x0 + w]).to_owned())
 }
 
 /// Bilinear resampling onto nx × ny nodes spanning the same extent (first to last node).
 /// Returns the new map and its spacings.
-pub fn resample(h: &Array2<f64>, dx: f64, dy: f64, nx2: usize, ny2: usize) -> Result<(Array2<f64>, f64, f64)> {
+pub fn resample(
+    h: &Array2<f64>,
+    dx: f64,
+    dy: f64,
+    nx2: usize,
+    ny2: usize,
+) -> Result<(Array2<f64>, f64, f64)> {
     let (ny, nx) = h.dim();
     if nx2 < 2 || ny2 < 2 || nx < 2 || ny < 2 {
         return Err(Error::input("resampling needs at least 2x2 nodes before and after"));
@@ -135,7 +158,8 @@ pub fn resample(h: &Array2<f64>, dx: f64, dy: f64, nx2: usize, ny2: usize) -> Re
         let (x0, y0) = ((x.floor() as usize).min(nx - 2), (y.floor() as usize).min(ny - 2));
         let (fx, fy) = (x - x0 as f64, y - y0 as f64);
         let v = |yy: usize, xx: usize| h[[yy, xx]];
-        (1.0 - fy) * ((1.0 - fx) * v(y0, x0) + fx * v(y0, x0 + 1)) + fy * ((1.0 - fx) * v(y0 + 1, x0) + fx * v(y0 + 1, x0 + 1))
+        (1.0 - fy) * ((1.0 - fx) * v(y0, x0) + fx * v(y0, x0 + 1))
+            + fy * ((1.0 - fx) * v(y0 + 1, x0) + fx * v(y0 + 1, x0 + 1))
     });
     Ok((out, dx * sx, dy * sy))
 }

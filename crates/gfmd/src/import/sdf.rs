@@ -1,10 +1,10 @@
 //! ISO 25178-71 surface data files (SDF), ASCII and binary.
 
 use super::bytes::{dims, values, Bytes};
+use super::text::{number, split};
 use super::{grid, positive, Channel, Format, Measured};
 use crate::error::{Error, Result};
 use serde_json::{Map, Value};
-use super::text::{number, split};
 
 pub(super) const FORMAT: Format = Format {
     name: "sdf",
@@ -17,7 +17,8 @@ pub(super) const FORMAT: Format = Format {
 /// ISO 25178-71 ASCII: `aISO-1.0`, `Key = value` lines up to `*`, NumPoints·NumProfiles values
 /// up to the next `*`, then optional trailer.
 pub fn sdf_ascii(bytes: &[u8]) -> Result<Measured> {
-    let s = std::str::from_utf8(bytes).map_err(|_| Error::input("ASCII SDF with non-text bytes"))?;
+    let s =
+        std::str::from_utf8(bytes).map_err(|_| Error::input("ASCII SDF with non-text bytes"))?;
     let mut sections = s.splitn(3, '*');
     let header = sections.next().unwrap_or("");
     let data = sections.next().ok_or_else(|| Error::input("SDF header has no closing '*'"))?;
@@ -28,16 +29,34 @@ pub fn sdf_ascii(bytes: &[u8]) -> Result<Measured> {
         }
     }
     let key = |k: &str| -> Result<f64> {
-        meta.get(k).and_then(Value::as_str).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| Error::input(format!("SDF header lacks {k}")))
+        meta.get(k)
+            .and_then(Value::as_str)
+            .and_then(|v| v.parse::<f64>().ok())
+            .ok_or_else(|| Error::input(format!("SDF header lacks {k}")))
     };
     let (nx, ny) = (key("NumPoints")? as usize, key("NumProfiles")? as usize);
-    let (sx, sy, sz) = (positive(key("Xscale")?, "Xscale")?, positive(key("Yscale")?, "Yscale")?, key("Zscale")?);
+    let (sx, sy, sz) =
+        (positive(key("Xscale")?, "Xscale")?, positive(key("Yscale")?, "Yscale")?, key("Zscale")?);
     let values: Vec<f64> = split(data).map(number).collect::<Result<_>>()?;
     if values.len() != nx * ny {
-        return Err(Error::input(format!("SDF header promises {nx}x{ny} = {} values, the data section holds {}", nx * ny, values.len())));
+        return Err(Error::input(format!(
+            "SDF header promises {nx}x{ny} = {} values, the data section holds {}",
+            nx * ny,
+            values.len()
+        )));
     }
     let heights = grid(values.into_iter().map(|v| v * sz).collect(), ny, nx)?;
-    Ok(Measured { format: "sdf", channels: vec![Channel { name: "Default".into(), heights, dx: sx, dy: sy, unit: "m".into() }], metadata: meta })
+    Ok(Measured {
+        format: "sdf",
+        channels: vec![Channel {
+            name: "Default".into(),
+            heights,
+            dx: sx,
+            dy: sy,
+            unit: "m".into(),
+        }],
+        metadata: meta,
+    })
 }
 
 /// ISO 25178-71 binary SDF: an 81-byte header, then the points (profiles of NumPoints).
@@ -54,7 +73,9 @@ pub fn sdf_binary(bytes: &[u8]) -> Result<Measured> {
         5 => ('I', Some(i16::MIN as i64)),
         6 => ('L', Some(i32::MIN as i64)),
         7 => ('D', None),
-        t => return Err(Error::input(format!("unsupported SDF DataType {t} (5, 6 and 7 are read)"))),
+        t => {
+            return Err(Error::input(format!("unsupported SDF DataType {t} (5, 6 and 7 are read)")))
+        }
     };
     b.skip(1)?;
     let v = values(&mut b, nx * ny, kind, invalid)?;
@@ -62,5 +83,15 @@ pub fn sdf_binary(bytes: &[u8]) -> Result<Measured> {
     let mut meta = Map::new();
     meta.insert("ManufacID".into(), Value::String(manufacturer));
     meta.insert("CreateDate".into(), Value::String(created));
-    Ok(Measured { format: "sdf", channels: vec![Channel { name: "Default".into(), heights, dx: sx, dy: sy, unit: "m".into() }], metadata: meta })
+    Ok(Measured {
+        format: "sdf",
+        channels: vec![Channel {
+            name: "Default".into(),
+            heights,
+            dx: sx,
+            dy: sy,
+            unit: "m".into(),
+        }],
+        metadata: meta,
+    })
 }

@@ -16,7 +16,12 @@ pub(super) const FORMAT: Format = Format {
 /// Text of a header field: SUR files are written in a single-byte code page (old ones spell µ as
 /// 0xE6, newer ones 0xB5), so each byte is one character.
 fn latin1(b: &mut Bytes, n: usize) -> Result<String> {
-    Ok(b.take(n)?.iter().map(|&c| c as char).collect::<String>().trim_matches(|c: char| c == '\0' || c.is_whitespace()).to_string())
+    Ok(b.take(n)?
+        .iter()
+        .map(|&c| c as char)
+        .collect::<String>()
+        .trim_matches(|c: char| c == '\0' || c.is_whitespace())
+        .to_string())
 }
 
 /// Digital Surf SUR, as the format's description gives it: a 512-byte header, comment and private
@@ -40,7 +45,10 @@ pub fn sur(bytes: &[u8]) -> Result<Measured> {
     let (nx, ny) = dims(b.i32()?, b.i32()?)?;
     let points = b.u32()? as usize;
     if points != nx * ny {
-        return Err(Error::input(format!("header says {points} points but {nx}x{ny} = {}", nx * ny)));
+        return Err(Error::input(format!(
+            "header says {points} points but {nx}x{ny} = {}",
+            nx * ny
+        )));
     }
     let (dx, dy) = (positive(b.f32()?, "x spacing")?, positive(b.f32()?, "y spacing")?);
     let z_spacing = b.f32()?;
@@ -62,18 +70,30 @@ pub fn sur(bytes: &[u8]) -> Result<Measured> {
     let kind = match item_bits {
         16 => 'I',
         32 => 'L',
-        other => return Err(Error::input(format!("SUR points of {other} bits are not read (16 and 32 are)"))),
+        other => {
+            return Err(Error::input(format!(
+                "SUR points of {other} bits are not read (16 and 32 are)"
+            )))
+        }
     };
     let raw = values(&mut b, nx * ny, kind, None)?;
-    let unit = |u: &str| metres_per(u).ok_or_else(|| Error::input(format!("unknown SUR unit '{u}'")));
+    let unit =
+        |u: &str| metres_per(u).ok_or_else(|| Error::input(format!("unknown SUR unit '{u}'")));
     let (fx, fy, fz) = (unit(&ux)?, unit(&uy)?, unit(&uz)?);
     // A ratio of 0 (some writers leave it so) means none.
-    let z_scale = if z_ratio.is_finite() && z_ratio != 0.0 { z_spacing / z_ratio } else { z_spacing };
+    let z_scale =
+        if z_ratio.is_finite() && z_ratio != 0.0 { z_spacing / z_ratio } else { z_spacing };
     let sign = if (1..=3).contains(&inversion) { -1.0 } else { 1.0 };
     let undefined = (special_points == 1).then(|| z_min as f64 - 2.0);
     let mut heights = grid(
         raw.into_iter()
-            .map(|v| if Some(v) == undefined { f64::NAN } else { sign * ((v - z_min as f64) * z_scale + z_offset) * fz })
+            .map(|v| {
+                if Some(v) == undefined {
+                    f64::NAN
+                } else {
+                    sign * ((v - z_min as f64) * z_scale + z_offset) * fz
+                }
+            })
             .collect(),
         ny,
         nx,
@@ -95,7 +115,20 @@ pub fn sur(bytes: &[u8]) -> Result<Measured> {
     meta.insert("inversion".into(), Value::from(inversion));
     meta.insert(
         "acquired".into(),
-        Value::String(format!("{:04}-{:02}-{:02}T{:02}:{:02}:{:02}", date[5], date[4], date[3], date[2], date[1], date[0])),
+        Value::String(format!(
+            "{:04}-{:02}-{:02}T{:02}:{:02}:{:02}",
+            date[5], date[4], date[3], date[2], date[1], date[0]
+        )),
     );
-    Ok(Measured { format: "sur", channels: vec![Channel { name: "Default".into(), heights, dx: dx * fx, dy: dy * fy, unit: "m".into() }], metadata: meta })
+    Ok(Measured {
+        format: "sur",
+        channels: vec![Channel {
+            name: "Default".into(),
+            heights,
+            dx: dx * fx,
+            dy: dy * fy,
+            unit: "m".into(),
+        }],
+        metadata: meta,
+    })
 }

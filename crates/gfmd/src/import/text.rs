@@ -40,7 +40,11 @@ fn decimal_commas(line: &str) -> bool {
     let one_decimal_comma = |t: &str| {
         let t = t.trim_start_matches(['-', '+']);
         t.split_once(',').is_some_and(|(a, b)| {
-            !a.is_empty() && !b.is_empty() && a.bytes().all(|c| c.is_ascii_digit()) && b.bytes().all(|c| c.is_ascii_digit() || b"eE+-".contains(&c)) && !b.contains(',')
+            !a.is_empty()
+                && !b.is_empty()
+                && a.bytes().all(|c| c.is_ascii_digit())
+                && b.bytes().all(|c| c.is_ascii_digit() || b"eE+-".contains(&c))
+                && !b.contains(',')
         })
     };
     tokens.len() >= 2 && tokens.iter().all(|t| one_decimal_comma(t))
@@ -139,7 +143,8 @@ fn pairs(line: &str) -> Option<Vec<(String, String)>> {
     let mut key = parts[0].trim().to_string();
     for (i, part) in parts[1..].iter().enumerate() {
         let last = i == parts.len() - 2;
-        let (value, next) = if last { (part.trim(), "") } else { part.trim().rsplit_once(char::is_whitespace)? };
+        let (value, next) =
+            if last { (part.trim(), "") } else { part.trim().rsplit_once(char::is_whitespace)? };
         out.push((key, value.trim().to_string()));
         key = next.trim().to_string();
     }
@@ -190,11 +195,17 @@ impl Header {
                 KEYS.iter().map(|(k, _)| *k).collect::<Vec<_>>().join(", ")
             ))
         };
-        let pairs = pairs(stripped).ok_or_else(|| not_understood("is not `key=value` or `key: value`"))?;
+        let pairs =
+            pairs(stripped).ok_or_else(|| not_understood("is not `key=value` or `key: value`"))?;
         for (key, value) in pairs {
-            let which = key_of(&key).ok_or_else(|| not_understood(&format!("has the unknown key '{key}'")))?;
+            let which = key_of(&key)
+                .ok_or_else(|| not_understood(&format!("has the unknown key '{key}'")))?;
             let bad = |e: Error| Error::input(format!("line {number_of_line}: {key}: {e}"));
-            let count = |v: &str| v.trim().parse::<usize>().map_err(|_| bad(Error::input(format!("'{v}' is not a whole number"))));
+            let count = |v: &str| {
+                v.trim()
+                    .parse::<usize>()
+                    .map_err(|_| bad(Error::input(format!("'{v}' is not a whole number"))))
+            };
             match which {
                 Key::Columns => self.columns = Some(count(&value)?),
                 Key::Rows => self.rows = Some(count(&value)?),
@@ -205,7 +216,10 @@ impl Header {
                 Key::LateralUnit => self.lateral_unit = Some(value.clone()),
                 Key::ValueUnit => self.value_unit = Some(value.clone()),
                 Key::HeightFactor => {
-                    let unit = key.split_once("->").map(|(_, u)| u.trim_end_matches(')').trim().to_string()).unwrap_or_else(|| "m".into());
+                    let unit = key
+                        .split_once("->")
+                        .map(|(_, u)| u.trim_end_matches(')').trim().to_string())
+                        .unwrap_or_else(|| "m".into());
                     self.height_factor = Some((number(&value).map_err(bad)?, unit));
                 }
                 Key::ZScale => self.z_scale = Some(number(&value).map_err(bad)?),
@@ -220,11 +234,19 @@ impl Header {
     /// Metres per lateral length as given (its own unit, else the header's lateral unit, else
     /// --unit, else the value unit if it is a length).
     fn lateral(&self, q: &(f64, Option<String>), hints: &Hints, what: &str) -> Result<f64> {
-        let unit = q.1.clone().or_else(|| self.lateral_unit.clone()).or_else(|| hints.unit.clone()).or_else(|| self.value_unit.clone());
+        let unit =
+            q.1.clone()
+                .or_else(|| self.lateral_unit.clone())
+                .or_else(|| hints.unit.clone())
+                .or_else(|| self.value_unit.clone());
         let f = match unit {
             Some(u) => length_factor(&u, what)?,
             None if self.gwyddion => 1.0,
-            None => return Err(Error::input(format!("the header gives {what} without a unit: give --unit"))),
+            None => {
+                return Err(Error::input(format!(
+                    "the header gives {what} without a unit: give --unit"
+                )))
+            }
         };
         Ok(positive(q.0, what)? * f)
     }
@@ -250,7 +272,8 @@ impl Header {
 }
 
 fn read(bytes: &[u8], hints: &Hints) -> Result<Measured> {
-    let s = std::str::from_utf8(bytes).map_err(|_| Error::input("not text (bytes that are not UTF-8)"))?;
+    let s = std::str::from_utf8(bytes)
+        .map_err(|_| Error::input("not text (bytes that are not UTF-8)"))?;
     let mut header = Header::default();
     let mut rows: Vec<Vec<f64>> = Vec::new();
     for (i, line) in s.lines().enumerate().skip(hints.skip_header.unwrap_or(0)) {
@@ -268,13 +291,19 @@ fn read(bytes: &[u8], hints: &Hints) -> Result<Measured> {
             if let Some(v) = numbers(line) {
                 rows.push(v);
             } else if hints.skip_header.is_some() {
-                return Err(Error::input(format!("line {}: '{line}' is not a row of numbers (after --skip-header)", i + 1)));
+                return Err(Error::input(format!(
+                    "line {}: '{line}' is not a row of numbers (after --skip-header)",
+                    i + 1
+                )));
             } else {
                 header.take(i + 1, line)?;
             }
             continue;
         }
-        let row = split(line).map(number).collect::<Result<Vec<_>>>().map_err(|e| Error::input(format!("line {}: {e}", i + 1)))?;
+        let row = split(line)
+            .map(number)
+            .collect::<Result<Vec<_>>>()
+            .map_err(|e| Error::input(format!("line {}: {e}", i + 1)))?;
         rows.push(row);
     }
     let (ny, nx) = (rows.len(), rows.first().map_or(0, Vec::len));
@@ -282,25 +311,46 @@ fn read(bytes: &[u8], hints: &Hints) -> Result<Measured> {
         return Err(Error::input("the file holds no rows of numbers"));
     }
     if let Some(r) = rows.iter().position(|r| r.len() != nx) {
-        return Err(Error::input(format!("matrix rows differ in length: row {} has {} values, the first {nx}", r + 1, rows[r].len())));
+        return Err(Error::input(format!(
+            "matrix rows differ in length: row {} has {} values, the first {nx}",
+            r + 1,
+            rows[r].len()
+        )));
     }
     for (what, want, got) in [("columns", header.columns, nx), ("rows", header.rows, ny)] {
         if want.is_some_and(|w| w != got) {
-            return Err(Error::input(format!("the header promises {} {what}, the data have {got}", want.unwrap_or(0))));
+            return Err(Error::input(format!(
+                "the header promises {} {what}, the data have {got}",
+                want.unwrap_or(0)
+            )));
         }
     }
     let z = header.height_scale(hints)?;
     let (dx, dy) = if let Some(d) = hints.pixel_size {
-        let f = hints.unit.as_deref().map(|u| length_factor(u, "--unit")).transpose()?.unwrap_or(1.0);
+        let f =
+            hints.unit.as_deref().map(|u| length_factor(u, "--unit")).transpose()?.unwrap_or(1.0);
         let d = positive(d, "--pixel-size")? * f;
         (d, d)
     } else if let Some(p) = &header.pixel {
         let dx = header.lateral(p, hints, "the pixel size")?;
-        (dx, header.pixel_y.as_ref().map(|q| header.lateral(q, hints, "the y pixel size")).transpose()?.unwrap_or(dx))
+        (
+            dx,
+            header
+                .pixel_y
+                .as_ref()
+                .map(|q| header.lateral(q, hints, "the y pixel size"))
+                .transpose()?
+                .unwrap_or(dx),
+        )
     } else if let (Some(w), Some(h)) = (&header.width, &header.height) {
-        (header.lateral(w, hints, "Width")? / nx as f64, header.lateral(h, hints, "Height")? / ny as f64)
+        (
+            header.lateral(w, hints, "Width")? / nx as f64,
+            header.lateral(h, hints, "Height")? / ny as f64,
+        )
     } else {
-        return Err(Error::input("the file carries no pixel size (no header with one): give --pixel-size and --unit"));
+        return Err(Error::input(
+            "the file carries no pixel size (no header with one): give --pixel-size and --unit",
+        ));
     };
     let (scale, unit) = match z {
         Some(f) => (f, "m"),
@@ -308,5 +358,9 @@ fn read(bytes: &[u8], hints: &Hints) -> Result<Measured> {
     };
     let heights = grid(rows.into_iter().flatten().map(|v| v * scale).collect(), ny, nx)?;
     let name = header.channel.clone().unwrap_or_else(|| "Default".into());
-    Ok(Measured { format: "text", channels: vec![Channel { name, heights, dx, dy, unit: unit.into() }], metadata: header.metadata })
+    Ok(Measured {
+        format: "text",
+        channels: vec![Channel { name, heights, dx, dy, unit: unit.into() }],
+        metadata: header.metadata,
+    })
 }

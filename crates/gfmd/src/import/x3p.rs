@@ -17,7 +17,8 @@ pub(super) const FORMAT: Format = Format {
 
 /// ISO 25178-72 X3P: main.xml describes axes and matrix size, the points are in a binary entry.
 pub fn x3p(bytes: &[u8]) -> Result<Measured> {
-    let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes)).map_err(|e| Error::input(format!("not a readable zip (X3P) archive: {e}")))?;
+    let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes))
+        .map_err(|e| Error::input(format!("not a readable zip (X3P) archive: {e}")))?;
     let mut xml = String::new();
     zip.by_name("main.xml")
         .map_err(|_| Error::input("X3P archive has no main.xml"))?
@@ -25,17 +26,29 @@ pub fn x3p(bytes: &[u8]) -> Result<Measured> {
         .map_err(|e| Error::input(format!("cannot read main.xml: {e}")))?;
     let fields = xml_fields(&xml)?;
     let get = |k: &str| fields.get(k).map(String::as_str);
-    let num = |k: &str| -> Result<f64> { get(k).and_then(|v| v.trim().parse().ok()).ok_or_else(|| Error::input(format!("main.xml lacks {k}"))) };
+    let num = |k: &str| -> Result<f64> {
+        get(k)
+            .and_then(|v| v.trim().parse().ok())
+            .ok_or_else(|| Error::input(format!("main.xml lacks {k}")))
+    };
     if get("Record1/FeatureType") != Some("SUR") {
-        return Err(Error::input(format!("X3P feature type {:?}: only areal surfaces (SUR) are read", get("Record1/FeatureType"))));
+        return Err(Error::input(format!(
+            "X3P feature type {:?}: only areal surfaces (SUR) are read",
+            get("Record1/FeatureType")
+        )));
     }
-    let (nx, ny) = dims(num("Record3/MatrixDimension/SizeX")? as i64, num("Record3/MatrixDimension/SizeY")? as i64)?;
+    let (nx, ny) = dims(
+        num("Record3/MatrixDimension/SizeX")? as i64,
+        num("Record3/MatrixDimension/SizeY")? as i64,
+    )?;
     let dx = positive(num("Record1/Axes/CX/Increment")?, "CX increment")?;
     let dy = positive(num("Record1/Axes/CY/Increment")?, "CY increment")?;
     let kind = get("Record1/Axes/CZ/DataType").and_then(|s| s.trim().chars().next()).unwrap_or('D');
     let z_scale = num("Record1/Axes/CZ/Increment").unwrap_or(1.0);
     let z_offset = num("Record1/Axes/CZ/Offset").unwrap_or(0.0);
-    let link = get("Record3/DataLink/PointDataLink").ok_or_else(|| Error::input("X3P main.xml has no PointDataLink (inline data lists are not read)"))?;
+    let link = get("Record3/DataLink/PointDataLink").ok_or_else(|| {
+        Error::input("X3P main.xml has no PointDataLink (inline data lists are not read)")
+    })?;
     let mut raw = Vec::new();
     zip.by_name(link.trim())
         .map_err(|_| Error::input(format!("X3P archive lacks the point data {link}")))?
@@ -45,12 +58,25 @@ pub fn x3p(bytes: &[u8]) -> Result<Measured> {
     let v = values(&mut b, nx * ny, kind, None)?;
     let heights = grid(v.into_iter().map(|v| v * z_scale + z_offset).collect(), ny, nx)?;
     let mut meta = Map::new();
-    for key in ["Record2/Date", "Record2/Instrument/Manufacturer", "Record2/Instrument/Model", "Record2/Instrument/Version", "Record2/Comment"] {
+    for key in [
+        "Record2/Date",
+        "Record2/Instrument/Manufacturer",
+        "Record2/Instrument/Model",
+        "Record2/Instrument/Version",
+        "Record2/Comment",
+    ] {
         if let Some(v) = get(key) {
-            meta.insert(key.rsplit('/').next().unwrap_or(key).to_string(), Value::String(v.to_string()));
+            meta.insert(
+                key.rsplit('/').next().unwrap_or(key).to_string(),
+                Value::String(v.to_string()),
+            );
         }
     }
-    Ok(Measured { format: "x3p", channels: vec![Channel { name: "Default".into(), heights, dx, dy, unit: "m".into() }], metadata: meta })
+    Ok(Measured {
+        format: "x3p",
+        channels: vec![Channel { name: "Default".into(), heights, dx, dy, unit: "m".into() }],
+        metadata: meta,
+    })
 }
 
 /// Element paths below the root (namespace prefixes dropped) → their text.
