@@ -32,22 +32,12 @@
 //! byte a node) to the others, which make the gap on F again from the sheet. Sums go in row
 //! order, so the result does not depend on the thread count.
 
-use super::two_level::{Fragmentation, TwoLevel, B};
-use super::{finish, Options, Problem, Scales, Solution};
+use super::two_level::{Blocks, Fragmentation, TwoLevel, B};
+use super::{finish, HistoryRow, Options, Problem, Scales, Solution};
 use crate::elastic;
 use crate::error::Result;
 use rayon::prelude::*;
 use std::time::Instant;
-
-/// Per-row partial results of a pass, added in row order.
-fn rows<const K: usize>(parts: Vec<[f64; K]>) -> [f64; K] {
-    parts.iter().fold([0.0; K], |mut a, b| {
-        for (x, y) in a.iter_mut().zip(b) {
-            *x += y;
-        }
-        a
-    })
-}
 
 /// Grids at least this large (and even) in load control start from the solution on the grid
 /// coarsened by two, solved to `CASCADE_TOL` and interpolated bilinearly: a multi-resolution
@@ -173,114 +163,294 @@ fn coarse_start(problem: &Problem, opts: &Options) -> Result<Option<(Vec<f64>, f
 }
 
 pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result<Solution> {
-    let h = problem.heights;
-    let (n, nx) = (h.len(), problem.grid.nx);
-    let nf = n as f64;
-    let mut green = elastic::green(problem.grid, problem.modulus);
-    let mut stiffness = Stiffness::new(problem.grid, problem.modulus);
-    // The coarse half of the preconditioner, where the grid divides into its blocks.
-    let mut two_level = TwoLevel::new(problem.grid, problem.modulus);
-    let target = problem.target_pressure();
-    let fixed_position = problem.fixed_position();
-    let length = problem.scales(0.0).length;
-    let fallback_pressure = problem.scales(0.0).pressure;
-    let mut applications = 0.0;
-    let mut point_response = None;
-    let mut point_updates = 0;
+    let mut bccg = Bccg::new(problem, opts, clock)?;
+    let (residual, iterations) = bccg.iterate();
+    Ok(bccg.finish(residual, iterations))
+}
 
-    // Start from the coarser grid's solution, else from uniform pressure (load control) or from
-    // the pressure that would cancel each node's penetration by itself (displacement control).
-    let given = || {
-        opts.start
-            .filter(|p0| p0.len() == n && p0.iter().all(|v| v.is_finite() && *v >= 0.0))
-            .and_then(|p0| {
-                let total: f64 = p0.iter().sum();
-                match target {
-                    Some(pm) if total > 0.0 => {
-                        Some((p0.iter().map(|v| v * pm * nf / total).collect::<Vec<f64>>(), 0.0))
-                    }
-                    Some(_) => None,
-                    None => Some((p0.to_vec(), 0.0)),
-                }
-            })
-    };
-    // A given start (a neighbouring load's solution) is used only where the multi-resolution
-    // start does not apply: at 2048² (q_a/q_s = 64 and 16, loads 0.001 … 0.006 in either order)
-    // it needed 0–40 % more applications than the coarse start, on a 2001² grid, which has no
-    // coarse start, 4–9 % fewer than the uniform start.
-    let start = match coarse_start(problem, opts)? {
-        Some(s) => Some(s),
-        None => given(),
-    };
-    let cascade_applications = start.as_ref().map_or(0.0, |s| s.1);
-    let mut p: Vec<f64> = match (start, target, fixed_position) {
-        (Some((p, _)), _, _) => p,
-        (None, Some(pm), _) => vec![pm; n],
-        (None, None, Some(c)) => {
-            let k = 1.0 / elastic::self_compliance(problem.grid, problem.modulus);
-            h.par_iter().map(|h| (h - c).max(0.0) * k).collect()
+/// Whether the displacement held in `Bccg::hu` is G p of the pressure held, or was stepped
+/// along with it (linearly, with point responses), and so carries the steps' round-off.
+#[derive(Clone, Copy, PartialEq)]
+enum Displacement {
+    Exact,
+    Stepped,
+}
+
+/// What the residual of an iteration decides.
+enum Verdict {
+    /// Take another step.
+    Iterate,
+    /// Make the displacement afresh from the pressure and judge again (a stall or a stop met
+    /// on a stepped displacement).
+    Recompute,
+    /// Stop here.
+    Stop,
+}
+
+/// How a step updates the displacement, chosen before the step length is known.
+#[derive(Clone, Copy, PartialEq)]
+enum StepRoute {
+    /// G·t is finished in the column pass of tᵀGt, and the displacement follows the step
+    /// linearly (plus the point responses of the few clipped nodes).
+    AlongGt,
+    /// The displacement is made afresh from the clipped pressure, whose forward rows take the
+    /// step.
+    Afresh,
+}
+
+/// What the last direction leaves to the next: its mean on F (before it was removed) and
+/// ⟨g, z⟩, the Polak–Ribière denominator.
+#[derive(Clone, Copy)]
+struct Previous {
+    mean_z: f64,
+    gz: f64,
+}
+
+/// The stagnation test: the residual has not halved its best value for `STALL` iterations
+/// (round-off floors of extreme problems: loads far past full contact, moduli near underflow).
+struct Stall {
+    best: f64,
+    since: usize,
+    /// A stall was met once and the displacement recomputed; a second stall without a
+    /// halving between ends the run.
+    rechecked: bool,
+}
+
+/// When the coarse correction is on. It takes the whole step on smooth changes, which, while
+/// many nodes still enter and leave, makes the step clip more and the free set oscillate
+/// (2048², q_s = N/2: stagnated at residual 4 with it on from the start). On islands it takes
+/// every block once the free set has nearly settled: from `EARLY`, and if the clipping then
+/// grows, from `SETTLED`. On patches it takes the blocks whose pattern held over the last step,
+/// once the step clips at most `CHURNING` of F.
+struct CoarseSchedule {
+    /// Nodes the last step clipped, and the step before it (`usize::MAX` before any step).
+    last_clipped: usize,
+    prev_clipped: usize,
+    /// The islands' threshold in force.
+    threshold: Threshold,
+    /// Whether the last iteration used the coarse correction.
+    on: bool,
+}
+
+/// The share of F a step may clip on islands before the coarse correction is used.
+#[derive(Clone, Copy, PartialEq)]
+enum Threshold {
+    Early,
+    Settled,
+}
+
+/// Sums over F from K's inverse rows, from which ⟨g, t⟩ of the new direction follows for any β.
+#[derive(Clone, Copy, Default)]
+struct GradientSums {
+    /// Σ z.
+    z: f64,
+    /// Σ t_old (taken only with an old direction).
+    t_old: f64,
+    /// g·z.
+    gz: f64,
+    /// g·z_old, z_old mean-free on its own set (with an old direction).
+    gz_old: f64,
+    /// g·t_old (with an old direction).
+    gt_old: f64,
+    /// Σ g.
+    g: f64,
+}
+
+impl GradientSums {
+    fn merge(a: GradientSums, b: GradientSums) -> GradientSums {
+        GradientSums {
+            z: a.z + b.z,
+            t_old: a.t_old + b.t_old,
+            gz: a.gz + b.gz,
+            gz_old: a.gz_old + b.gz_old,
+            gt_old: a.gt_old + b.gt_old,
+            g: a.g + b.g,
         }
-        _ => unreachable!("a problem is in load or displacement control"),
-    };
-    // hu = h − u: the rigid surface over the displaced sheet, so that the gap is c − hu and
-    // the passes need not read h as well.
-    let mut hu = vec![0.0; n];
-    over_sheet(&mut green, &p, h, &mut hu);
-    applications += 1.0;
-    // z: the preconditioned gradient χ_F K(χ_F g) as the transform gives it (its mean on F is
-    // removed where it is used), zero off F; until K's inverse rows overwrite it, the last
-    // iteration's, a non-zero entry marking a node of that iteration's F (one vector for both:
-    // 8 B a node less to hold and to stream); t: the direction, zero off F and mean-free on it.
-    let (mut z, mut t) = (vec![0.0; n], vec![0.0; n]);
-    // The free set of the iteration, 1 for its nodes.
-    let mut free = vec![0u8; n];
-    let (mut mz_old, mut gz_old) = (0.0, 0.0);
-    let mut have_old = false;
-    let mut u_exact = true;
-    // The rigid position that defines the free set: the last iteration's (initially the one
-    // that removes all penetration).
-    let mut c_prev = fixed_position
-        .unwrap_or_else(|| hu.par_iter().copied().reduce(|| f64::NEG_INFINITY, f64::max));
-    // The free-set sums of the current p and hu, when the last pass took them.
-    let mut sums: Option<RowSums> = None;
-    let mut history = Vec::new();
-    let mut it = 0;
-    let (mut last_clipped, mut coarse_was_on) = (usize::MAX, false);
-    let (mut prev_clipped, mut backed_off) = (usize::MAX, false);
-    let (mut residual, mut iterations);
-    // Stagnation: the residual has not halved its best value for STALL iterations (round-off
-    // floors of extreme problems: loads far past full contact, moduli near underflow).
-    let (mut best_mark, mut mark_it, mut stalled) = (f64::INFINITY, 0usize, None);
-    // Set when a stall was met once and u recomputed; a second stall without a halving between
-    // ends the run.
-    let mut rechecked = false;
-    loop {
-        let a = match sums.take() {
-            Some(a) => a,
-            None => free_set_sums(&p, &hu, nx, c_prev),
+    }
+}
+
+/// The state of one bccg solve: the operators, the iterate and what the iteration carries
+/// from one step to the next.
+struct Bccg<'a> {
+    problem: &'a Problem<'a>,
+    opts: &'a Options<'a>,
+    clock: Instant,
+    nx: usize,
+    green: crate::fft::Convolver,
+    stiffness: Stiffness,
+    /// The coarse half of the preconditioner, where the grid divides into its blocks.
+    two_level: Option<TwoLevel>,
+    target: Option<f64>,
+    fixed_position: Option<f64>,
+    /// The residual's length scale (rms height), and its pressure scale where the mean
+    /// pressure is zero.
+    length: f64,
+    fallback_pressure: f64,
+    /// Operator applications so far on this grid, and those of the coarse start.
+    applications: f64,
+    cascade_applications: f64,
+    /// G's response to a unit pressure at one node, made the first time a step clips a few.
+    point_response: Option<elastic::PointResponse>,
+    point_updates: usize,
+    /// The pressure.
+    p: Vec<f64>,
+    /// hu = h − u: the rigid surface over the displaced sheet, so that the gap is c − hu and
+    /// the passes need not read h as well.
+    hu: Vec<f64>,
+    displacement: Displacement,
+    /// The preconditioned gradient χ_F K(χ_F g) as the transform gives it (its mean on F is
+    /// removed where it is used), zero off F; until K's inverse rows overwrite it, the last
+    /// iteration's, a non-zero entry marking a node of that iteration's F (one vector for
+    /// both: 8 B a node less to hold and to stream).
+    z: Vec<f64>,
+    /// The direction, zero off F and mean-free on it.
+    t: Vec<f64>,
+    /// The free set of the iteration, 1 for its nodes.
+    free: Vec<u8>,
+    previous: Option<Previous>,
+    /// The rigid position that defines the free set: the last iteration's (initially the one
+    /// that removes all penetration).
+    c_prev: f64,
+    /// The free-set sums of the current p and hu, when the last pass took them.
+    sums: Option<RowSums>,
+    history: Vec<HistoryRow>,
+    stall: Stall,
+    stalled: Option<String>,
+    coarse: CoarseSchedule,
+}
+
+impl<'a> Bccg<'a> {
+    /// The operators and the start: the coarser grid's solution where the multi-resolution
+    /// start applies, else a given start, else uniform pressure (load control) or the pressure
+    /// that would cancel each node's penetration by itself (displacement control).
+    fn new(problem: &'a Problem<'a>, opts: &'a Options<'a>, clock: Instant) -> Result<Self> {
+        let h = problem.heights;
+        let n = h.len();
+        let mut green = elastic::green(problem.grid, problem.modulus);
+        let stiffness = Stiffness::new(problem.grid, problem.modulus);
+        let two_level = TwoLevel::new(problem.grid, problem.modulus);
+        let target = problem.target_pressure();
+        let fixed_position = problem.fixed_position();
+        // A given start (a neighbouring load's solution) is used only where the
+        // multi-resolution start does not apply: at 2048² (q_a/q_s = 64 and 16, loads
+        // 0.001 … 0.006 in either order) it needs 0–40 % more applications than the coarse
+        // start, and on a 2001² grid, which has no coarse start, 4–9 % fewer than the uniform
+        // start.
+        let start = match coarse_start(problem, opts)? {
+            Some(s) => Some(s),
+            None => given_start(opts.start, n, target),
         };
-        let c = match fixed_position {
-            Some(c) => c,
-            None if a.count > 0.0 => a.sum_hu / a.count,
-            None => a.max_hu,
+        let cascade_applications = start.as_ref().map_or(0.0, |s| s.1);
+        let p: Vec<f64> = match (start, target, fixed_position) {
+            (Some((p, _)), _, _) => p,
+            (None, Some(pm), _) => vec![pm; n],
+            (None, None, Some(c)) => {
+                let k = 1.0 / elastic::self_compliance(problem.grid, problem.modulus);
+                h.par_iter().map(|h| (h - c).max(0.0) * k).collect()
+            }
+            _ => unreachable!("a problem is in load or displacement control"),
         };
-        let mean_p = a.sum_p / nf;
-        let s = Scales {
-            pressure: target.unwrap_or(if mean_p > 0.0 { mean_p } else { fallback_pressure }),
-            length,
-        };
-        let c_res = fixed_position.unwrap_or(a.max_hu);
-        let (pr, hr) = (&p, &hu);
+        let mut hu = vec![0.0; n];
+        over_sheet(&mut green, &p, h, &mut hu);
+        let c_prev = fixed_position
+            .unwrap_or_else(|| hu.par_iter().copied().reduce(|| f64::NEG_INFINITY, f64::max));
+        Ok(Bccg {
+            problem,
+            opts,
+            clock,
+            nx: problem.grid.nx,
+            green,
+            stiffness,
+            two_level,
+            target,
+            fixed_position,
+            length: problem.scales(0.0).length,
+            fallback_pressure: problem.scales(0.0).pressure,
+            applications: 1.0,
+            cascade_applications,
+            point_response: None,
+            point_updates: 0,
+            p,
+            hu,
+            displacement: Displacement::Exact,
+            z: vec![0.0; n],
+            t: vec![0.0; n],
+            free: vec![0u8; n],
+            previous: None,
+            c_prev,
+            sums: None,
+            history: Vec::new(),
+            stall: Stall { best: f64::INFINITY, since: 0, rechecked: false },
+            stalled: None,
+            coarse: CoarseSchedule {
+                last_clipped: usize::MAX,
+                prev_clipped: usize::MAX,
+                threshold: Threshold::Early,
+                on: false,
+            },
+        })
+    }
+
+    fn nodes(&self) -> f64 {
+        self.p.len() as f64
+    }
+
+    /// Iterate until the residual decides to stop: the last residual and the iterations taken.
+    fn iterate(&mut self) -> (f64, usize) {
+        let mut it = 0;
+        loop {
+            let a = match self.sums.take() {
+                Some(a) => a,
+                None => free_set_sums(&self.p, &self.hu, self.nx, self.c_prev),
+            };
+            let c = match self.fixed_position {
+                Some(c) => c,
+                None if a.count > 0.0 => a.sum_hu / a.count,
+                None => a.max_hu,
+            };
+            let residual = self.free_set_and_residual(&a, c);
+            let coarse_cost = self.two_level.as_ref().map_or(0.0, |c| c.cost());
+            let area = a.contact / self.nodes();
+            let applications = self.applications + coarse_cost;
+            self.opts.record(&mut self.history, it, self.clock, residual, area, applications);
+            match self.verdict(residual, it) {
+                Verdict::Stop => return (residual, it),
+                Verdict::Recompute => {
+                    self.recompute_displacement();
+                    self.history.pop();
+                    continue;
+                }
+                Verdict::Iterate => {}
+            }
+            let coarse_on = self.coarse_correction(&a, c);
+            let d = self.precondition(c, coarse_on);
+            let (gt, previous) = self.direction(&a, &d, coarse_on);
+            self.previous = Some(previous);
+            self.c_prev = c;
+            self.step(gt, c);
+            it += 1;
+        }
+    }
+
+    /// K's forward rows read χ_F g as it is made, with the free set F going to `free`, so
+    /// that the passes after this one need not read p; the residual (gap from the position
+    /// that removes all penetration, or the fixed one) is taken on the way. The gap on F is
+    /// made again (c − hu) where it is wanted: storing it costs a write and a read of 8 B a
+    /// node.
+    fn free_set_and_residual(&mut self, a: &RowSums, c: f64) -> f64 {
+        let nx = self.nx;
+        let mean_p = a.sum_p / self.nodes();
+        let pressure =
+            self.target.unwrap_or(if mean_p > 0.0 { mean_p } else { self.fallback_pressure });
+        let s = Scales { pressure, length: self.length };
+        let c_res = self.fixed_position.unwrap_or(a.max_hu);
+        let c_prev = self.c_prev;
+        let (pr, hr) = (&self.p, &self.hu);
         let (inv_p, inv_l) = (1.0 / s.pressure, 1.0 / s.length);
-        // K's forward rows read χ_F g as it is made, with the free set F going to `free`, so
-        // that the passes after this one need not read p; the residual (gap from the position
-        // that removes all penetration, or the fixed one) is taken on the way. The gap on F is
-        // made again (c − hu) where it is wanted: storing it cost more (a write and a read of
-        // 8 B a node; 1024², 5 and 15 % contact: solves 2–4 % slower, medians of five rounds
-        // alternated, twice).
-        let node_residual = stiffness
-            .convolver(&mut green)
-            .forward_rows_with(free.par_chunks_mut(nx), |y, f_row, input| {
+        let node_residual = self
+            .stiffness
+            .convolver(&mut self.green)
+            .forward_rows_with(self.free.par_chunks_mut(nx), |y, f_row, input| {
                 let (p, hu) = (&pr[y * nx..][..nx], &hr[y * nx..][..nx]);
                 // Four running maxima, so that the comparisons do not wait on each other.
                 let mut r = [0.0f64; 4];
@@ -296,142 +466,165 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             })
             .into_iter()
             .fold(0.0, f64::max);
-        residual = node_residual.max(target.map_or(0.0, |t| (mean_p / t - 1.0).abs()));
-        if !(a.sum_p.is_finite() && residual.is_finite()) {
-            residual = f64::NAN;
+        let residual = node_residual.max(self.target.map_or(0.0, |t| (mean_p / t - 1.0).abs()));
+        if a.sum_p.is_finite() && residual.is_finite() {
+            residual
+        } else {
+            f64::NAN
         }
-        iterations = it;
-        opts.record(
-            &mut history,
-            it,
-            clock,
-            residual,
-            a.contact / nf,
-            applications + two_level.as_ref().map_or(0.0, |c| c.cost()),
-        );
+    }
+
+    /// Whether to stop, step on, or judge again on a displacement made afresh.
+    fn verdict(&mut self, residual: f64, it: usize) -> Verdict {
         if !residual.is_finite() {
-            break;
+            return Verdict::Stop;
         }
-        if residual < 0.5 * best_mark {
-            (best_mark, mark_it, rechecked) = (residual, it, false);
+        let tol = self.opts.tol;
+        if residual < 0.5 * self.stall.best {
+            self.stall = Stall { best: residual, since: it, rechecked: false };
         }
-        if residual > opts.tol && it >= mark_it + STALL {
-            if u_exact || rechecked {
-                stalled = Some(format!("stagnated: the residual has not halved in {STALL} iterations; this problem's round-off floor is above --tol"));
-                break;
+        if residual > tol && it >= self.stall.since + STALL {
+            if self.displacement == Displacement::Exact || self.stall.rechecked {
+                self.stalled = Some(format!(
+                    "stagnated: the residual has not halved in {STALL} iterations; this \
+                     problem's round-off floor is above --tol"
+                ));
+                return Verdict::Stop;
             }
-            // Judge on a displacement recomputed from the pressure, not one stepped since.
-            over_sheet(&mut green, &p, h, &mut hu);
-            applications += 1.0;
-            (u_exact, have_old, mark_it, rechecked) = (true, false, it, true);
-            history.pop();
-            continue;
+            (self.stall.since, self.stall.rechecked) = (it, true);
+            return Verdict::Recompute;
         }
-        if residual <= opts.tol || it >= opts.max_iter {
-            if u_exact {
-                break;
-            }
-            // Confirm on a displacement recomputed from the pressure itself.
-            over_sheet(&mut green, &p, h, &mut hu);
-            applications += 1.0;
-            u_exact = true;
-            have_old = false;
-            history.pop();
-            continue;
+        if residual <= tol || it >= self.opts.max_iter {
+            return match self.displacement {
+                Displacement::Exact => Verdict::Stop,
+                Displacement::Stepped => Verdict::Recompute,
+            };
         }
-        // The coarse correction takes the whole step on smooth changes, which, while many nodes
-        // still enter and leave, makes the step clip more and the free set oscillate (2048²,
-        // q_s = N/2: stagnated at residual 4 when on from the start). On islands it takes every
-        // block once the free set has nearly settled: tried from EARLY, and if the clipping then
-        // grows, from SETTLED. On patches it takes the blocks whose pattern held over the last
-        // step, once the step clips at most CHURNING of F.
-        let clipped = last_clipped as f64;
-        if coarse_was_on && last_clipped > prev_clipped && clipped > SETTLED * a.count {
-            backed_off = true;
+        Verdict::Iterate
+    }
+
+    /// u = G p afresh, and a new start of the conjugate directions.
+    fn recompute_displacement(&mut self) {
+        over_sheet(&mut self.green, &self.p, self.problem.heights, &mut self.hu);
+        self.applications += 1.0;
+        (self.displacement, self.previous) = (Displacement::Exact, None);
+    }
+
+    /// Whether this iteration uses the coarse correction (see `CoarseSchedule`), with its
+    /// coarse solve done if so.
+    fn coarse_correction(&mut self, a: &RowSums, c: f64) -> bool {
+        let schedule = &mut self.coarse;
+        let clipped = schedule.last_clipped as f64;
+        if schedule.on
+            && schedule.last_clipped > schedule.prev_clipped
+            && clipped > SETTLED * a.count
+        {
+            schedule.threshold = Threshold::Settled;
         }
         if clipped <= SETTLED * a.count {
-            backed_off = false;
+            schedule.threshold = Threshold::Early;
         }
-        let settled = clipped <= if backed_off { SETTLED } else { EARLY } * a.count;
-        let coarse_on = match two_level.as_mut() {
-            Some(coarse) => match coarse.observe(&free) {
-                Fragmentation::Islands => settled && coarse.gather(&hu, c, &free, true),
+        let share = match schedule.threshold {
+            Threshold::Early => EARLY,
+            Threshold::Settled => SETTLED,
+        };
+        let settled = clipped <= share * a.count;
+        let coarse_on = match self.two_level.as_mut() {
+            Some(coarse) => match coarse.observe(&self.free) {
+                Fragmentation::Islands => {
+                    settled && coarse.gather(&self.hu, c, &self.free, Blocks::Every)
+                }
                 Fragmentation::Patches => {
-                    clipped <= CHURNING * a.count && coarse.gather(&hu, c, &free, false)
+                    clipped <= CHURNING * a.count
+                        && coarse.gather(&self.hu, c, &self.free, Blocks::Held)
                 }
                 Fragmentation::Resolved => false,
             },
             None => false,
         };
-        if coarse_on != coarse_was_on {
-            // β from the other preconditioner would mix two metrics (kept across the switch:
-            // 103 → 123 and 106 → 147 applications at 2048², q_s = 1024 and 128).
-            (have_old, coarse_was_on) = (false, coarse_on);
+        if coarse_on != schedule.on {
+            // β from the other preconditioner would mix two metrics (kept across the switch,
+            // 2048² solves at q_s = 1024 and 128 take 20 and 40 more applications).
+            (self.previous, schedule.on) = (None, coarse_on);
         }
-        if let (Some(coarse), true) = (two_level.as_mut(), coarse_on) {
+        if let (Some(coarse), true) = (self.two_level.as_mut(), coarse_on) {
             coarse.solve();
         }
-        stiffness.convolve_columns(&mut green);
-        // K's inverse rows give z in place of the old one; over F: Σ z, Σ t_old, g·z, g·z_old
-        // (z_old mean-free on its own set), g·t_old and Σ g, from which ⟨g, t⟩ of the new
-        // direction follows for any β. Without an old direction (β = 0) the sums of t_old and
-        // z_old are not wanted, and not reading them matters: in the first iteration their
-        // pages are still unmapped, and a read maps the shared zero page, which the first
-        // write must then replace (a second fault and a TLB flush on every core: 6 % of a
-        // 2048² run's samples, in `do_wp_page`).
-        let (tr, fr, hr, old) = (&t, &free, &hu, have_old);
-        let mut d = rows::<6>(stiffness.convolver(&mut green).inverse_rows_with(
-            z.par_chunks_mut(nx),
-            |y, z_row, kz| {
+        coarse_on
+    }
+
+    /// K's column pass and inverse rows give z in place of the old one, with the sums over F
+    /// that the direction needs. Without an old direction (β = 0) the sums of t_old and z_old
+    /// are not wanted, and not reading them matters: in the first iteration their pages are
+    /// still unmapped, and a read maps the shared zero page, which the first write must then
+    /// replace (a second fault and a TLB flush on every core).
+    fn precondition(&mut self, c: f64, coarse_on: bool) -> GradientSums {
+        let nx = self.nx;
+        self.stiffness.convolve_columns(&mut self.green);
+        let (tr, fr, hr) = (&self.t, &self.free, &self.hu);
+        let previous = self.previous;
+        let mut d = self
+            .stiffness
+            .convolver(&mut self.green)
+            .inverse_rows_with(self.z.par_chunks_mut(nx), |y, z_row, kz| {
                 let (f, t, hu) = (&fr[y * nx..][..nx], &tr[y * nx..][..nx], &hr[y * nx..][..nx]);
-                let mut s = [0.0; 6];
+                let mut s = GradientSums::default();
                 for x in 0..nx {
                     if f[x] != 0 {
                         let g = c - hu[x];
-                        if old {
+                        if let Some(old) = previous {
                             let zo = z_row[x];
-                            s[1] += t[x];
+                            s.t_old += t[x];
                             if zo != 0.0 {
-                                s[3] += g * (zo - mz_old);
+                                s.gz_old += g * (zo - old.mean_z);
                             }
-                            s[4] += g * t[x];
+                            s.gt_old += g * t[x];
                         }
                         z_row[x] = kz[x];
-                        s[0] += kz[x];
-                        s[2] += g * kz[x];
-                        s[5] += g;
+                        s.z += kz[x];
+                        s.gz += g * kz[x];
+                        s.g += g;
                     } else {
                         z_row[x] = 0.0;
                     }
                 }
                 s
-            },
-        ));
-        applications += 1.0;
-        if let (Some(coarse), true) = (two_level.as_mut(), coarse_on) {
-            let (sum_z, sum_gz) = coarse.shift(&z, &free);
-            d[0] += sum_z;
-            d[2] += sum_gz;
+            })
+            .into_iter()
+            .fold(GradientSums::default(), GradientSums::merge);
+        self.applications += 1.0;
+        if let (Some(coarse), true) = (self.two_level.as_mut(), coarse_on) {
+            let (sum_z, sum_gz) = coarse.shift(&self.z, &self.free);
+            d.z += sum_z;
+            d.gz += sum_gz;
         }
-        let load_control = fixed_position.is_none();
+        d
+    }
+
+    /// The new direction t = (z − mz) + β (t_old − mt) on F, β by Polak–Ribière clipped at
+    /// zero and reset where t would not descend; G's forward rows read it as it is made.
+    /// Returns ⟨g, t⟩ and what the next direction needs of this one.
+    fn direction(&mut self, a: &RowSums, d: &GradientSums, coarse_on: bool) -> (f64, Previous) {
+        let nx = self.nx;
+        let load_control = self.fixed_position.is_none();
         let (mz, mt) = if load_control && a.count > 0.0 {
-            (d[0] / a.count, d[1] / a.count)
+            (d.z / a.count, d.t_old / a.count)
         } else {
             (0.0, 0.0)
         };
-        // ⟨g, t⟩ for t = (z − mz) + β (t_old − mt) on F; where that is not a descent
-        // direction, β = 0.
-        let gt_of = |beta: f64| (d[2] - mz * d[5]) + beta * (d[4] - mt * d[5]);
-        let mut beta =
-            if have_old && gz_old > 0.0 { ((d[2] - d[3]) / gz_old).max(0.0) } else { 0.0 };
+        let gt_of = |beta: f64| (d.gz - mz * d.g) + beta * (d.gt_old - mt * d.g);
+        let mut beta = match self.previous {
+            Some(old) if old.gz > 0.0 => ((d.gz - d.gz_old) / old.gz).max(0.0),
+            _ => 0.0,
+        };
         if !(gt_of(beta) > 0.0) {
             beta = 0.0;
         }
-        let (gt, gz) = (gt_of(beta), d[2]);
-        // G's forward rows read the new direction as it is made.
-        let coarse = two_level.as_ref().filter(|_| coarse_on);
-        green.forward_rows_with(
-            t.par_chunks_mut(nx).zip(z.par_chunks_mut(nx)),
+        let gt = gt_of(beta);
+        let fr = &self.free;
+        let coarse = self.two_level.as_ref().filter(|_| coarse_on);
+        self.green.forward_rows_with(
+            self.t.par_chunks_mut(nx).zip(self.z.par_chunks_mut(nx)),
             |y, (t_row, z), input| {
                 let f = &fr[y * nx..][..nx];
                 if let Some(coarse) = coarse {
@@ -443,7 +636,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
                         }
                     }
                 }
-                // With β = 0, t_old is not read (see the sums above: its pages may be unmapped).
+                // With β = 0, t_old is not read (see `precondition`: its pages may be unmapped).
                 for x in 0..nx {
                     t_row[x] = match (f[x] != 0, beta != 0.0) {
                         (true, true) => z[x] - mz + beta * (t_row[x] - mt),
@@ -454,50 +647,74 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
                 }
             },
         );
-        (mz_old, gz_old, have_old) = (mz, gz, true);
-        // tᵀGt from the spectrum of t; then the step p ← max(0, p − τt), taken by one of two
-        // routes chosen before τ is known, each of which finds the nodes the step clips as it
-        // goes (a pass of its own made solves 8 % slower at 1024² and 2048²):
-        // - where the last step clipped few nodes, this one likely will too: G·t is finished in
-        //   the same column pass (a second pass over the spectrum costs a quarter of an
-        //   application: 17.1 against 11.2 ms at 2048², `gfmd-bench --parts 2048`), and its
-        //   inverse rows take the step and hu ← hu + τ G·t, with the free-set sums of the
-        //   result for the next iteration;
-        // - otherwise the displacement is made afresh from the clipped pressure, whose forward
-        //   rows take the step.
-        // Where the guess fails, the work done in vain is counted.
-        let stepping = last_clipped <= Clip::POINTS;
-        let tgt = if stepping { green.convolve_columns() } else { green.forward_columns_energy() };
-        let tau = if tgt > 0.0 && (gt / tgt).is_finite() { gt / tgt } else { 0.0 };
-        c_prev = c;
-        let tr = &t;
-        let (clip, stepped_sums) = if stepping {
-            let rows = green.inverse_rows(&mut p, &mut hu, |y, p_row, hu_row, gt_row| {
-                let clip = Clip::step_row(y, p_row, &tr[y * nx..][..nx], tau);
-                let mut s = RowSums::default();
-                for x in 0..nx {
-                    hu_row[x] += tau * gt_row[x];
-                    s.add(p_row[x], hu_row[x], c);
-                }
-                (clip, s)
-            });
-            let sums = rows.iter().fold(RowSums::default(), |a, r| RowSums::merge(a, r.1));
-            (Clip::merge(rows.into_iter().map(|r| r.0)), Some(sums))
+        (gt, Previous { mean_z: mz, gz: d.gz })
+    }
+
+    /// tᵀGt from the spectrum of t; then the step p ← max(0, p − τt), taken by the route
+    /// `StepRoute` names, each of which finds the nodes the step clips as it goes (a pass of
+    /// its own costs a streaming pass over p and t). Where the last step clipped few nodes,
+    /// this one likely will too: G·t is finished in the same column pass (a second pass over
+    /// the spectrum costs a quarter of an application, `gfmd-bench --parts 2048`). Where the
+    /// guess fails, the work done in vain is counted.
+    fn step(&mut self, gt: f64, c: f64) {
+        let nx = self.nx;
+        let route = if self.coarse.last_clipped <= Clip::POINTS {
+            StepRoute::AlongGt
         } else {
-            let rows = green.forward_rows(&mut p, |y, p_row, input| {
-                let clip = Clip::step_row(y, p_row, &tr[y * nx..][..nx], tau);
-                input.copy_from_slice(p_row);
-                clip
-            });
-            (Clip::merge(rows.into_iter()), None)
+            StepRoute::Afresh
         };
-        // So far G's forward half and, stepping, its inverse half; otherwise the forward rows
-        // of the clipped pressure.
-        applications += if stepping { 1.0 } else { 0.75 };
-        prev_clipped = last_clipped;
-        last_clipped = clip.count;
+        let tgt = match route {
+            StepRoute::AlongGt => self.green.convolve_columns(),
+            StepRoute::Afresh => self.green.forward_columns_energy(),
+        };
+        let tau = if tgt > 0.0 && (gt / tgt).is_finite() { gt / tgt } else { 0.0 };
+        let tr = &self.t;
+        let (clip, stepped_sums) = match route {
+            StepRoute::AlongGt => {
+                // G·t's inverse rows take the step and hu ← hu + τ G·t, with the free-set
+                // sums of the result for the next iteration.
+                let rows = self.green.inverse_rows(
+                    &mut self.p,
+                    &mut self.hu,
+                    |y, p_row, hu_row, gt_row| {
+                        let clip = Clip::step_row(y, p_row, &tr[y * nx..][..nx], tau);
+                        let mut s = RowSums::default();
+                        for x in 0..nx {
+                            hu_row[x] += tau * gt_row[x];
+                            s.add(p_row[x], hu_row[x], c);
+                        }
+                        (clip, s)
+                    },
+                );
+                let sums = rows.iter().fold(RowSums::default(), |a, r| RowSums::merge(a, r.1));
+                (Clip::merge(rows.into_iter().map(|r| r.0)), Some(sums))
+            }
+            StepRoute::Afresh => {
+                let rows = self.green.forward_rows(&mut self.p, |y, p_row, input| {
+                    let clip = Clip::step_row(y, p_row, &tr[y * nx..][..nx], tau);
+                    input.copy_from_slice(p_row);
+                    clip
+                });
+                (Clip::merge(rows.into_iter()), None)
+            }
+        };
+        // So far G's forward half and, along G·t, its inverse half; otherwise the forward
+        // rows of the clipped pressure.
+        self.applications += match route {
+            StepRoute::AlongGt => 1.0,
+            StepRoute::Afresh => 0.75,
+        };
+        self.coarse.prev_clipped = self.coarse.last_clipped;
+        self.coarse.last_clipped = clip.count;
+        self.after_step(&clip, route, stepped_sums, c);
+    }
+
+    /// The load rescaled after a step that clipped nodes, and the displacement brought to the
+    /// stepped pressure.
+    fn after_step(&mut self, clip: &Clip, route: StepRoute, stepped_sums: Option<RowSums>, c: f64) {
+        let nf = self.nodes();
         // Nothing clipped leaves the load as it was (t is mean-free on F), so it is not rescaled.
-        let scale = match target {
+        let scale = match self.target {
             Some(_) if clip.count == 0 => 1.0,
             Some(pm) if clip.total > 0.0 && (pm * nf / clip.total).is_finite() => {
                 pm * nf / clip.total
@@ -507,76 +724,105 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         };
         if scale.is_nan() {
             // Every node would lose its pressure: start again from uniform pressure.
-            let pm = target.unwrap_or(0.0);
-            p.par_iter_mut().for_each(|p| *p = pm);
-            over_sheet(&mut green, &p, h, &mut hu);
-            applications += 1.0;
-            (u_exact, have_old) = (true, false);
-        } else if !stepping || clip.count > Clip::POINTS {
-            // Many nodes leave the free set (or were expected to): G·t would not give the
-            // displacement of the clipped pressure, so make it directly from the clipped
-            // pressure (its forward rows already transformed where not stepping), rescaled,
-            // with the sums of the next iteration as its rows appear. The transform is
-            // linear, so the load's scale is applied to its result.
-            if stepping {
-                green.forward_rows(&mut p, |_, p_row, input| input.copy_from_slice(p_row));
-                applications += 0.25;
-            }
-            green.convolve_columns();
-            let next = green
-                .inverse_rows(&mut p, &mut hu, |y, p_row, hu_row, u_row| {
-                    let mut s = RowSums::default();
-                    let (h, p_row, hu_row) =
-                        (&h[y * nx..][..nx], &mut p_row[..nx], &mut hu_row[..nx]);
-                    for x in 0..nx {
-                        p_row[x] *= scale;
-                        hu_row[x] = h[x] - scale * u_row[x];
-                        s.add(p_row[x], hu_row[x], c);
-                    }
-                    s
-                })
-                .into_iter()
-                .fold(RowSums::default(), RowSums::merge);
-            applications += 0.75;
-            sums = Some(next);
-            u_exact = true;
+            let pm = self.target.unwrap_or(0.0);
+            self.p.par_iter_mut().for_each(|p| *p = pm);
+            self.recompute_displacement();
+        } else if route == StepRoute::Afresh || clip.count > Clip::POINTS {
+            self.displacement_afresh(route, scale, c);
+        } else if clip.count == 0 {
+            self.displacement = Displacement::Stepped;
+            self.sums = stepped_sums;
         } else {
-            // Stepped with G·t. In load control, s = pm/Σ p rescales the step: p ← s·p and
-            // u ← s·u, so hu ← s·hu + (1 − s) h; the few clipped nodes then add the point
-            // responses of the pressure they were given back (the sums are taken afresh).
-            u_exact = false;
-            if clip.count == 0 {
-                sums = stepped_sums;
-            } else {
-                if scale != 1.0 {
-                    p.par_chunks_mut(nx).zip(hu.par_chunks_mut(nx)).zip(h.par_chunks(nx)).for_each(
-                        |((p, hu), h)| {
-                            for x in 0..nx {
-                                p[x] *= scale;
-                                hu[x] = scale * hu[x] + (1.0 - scale) * h[x];
-                            }
-                        },
-                    );
-                }
-                let response = point_response.get_or_insert_with(|| {
-                    applications += 1.0;
-                    elastic::PointResponse::from_green(&mut green, problem.grid, problem.modulus)
-                });
-                // The sheet rises under the pressure given back, so hu falls.
-                let given_back: Vec<(usize, f64)> =
-                    clip.points[..clip.count].iter().map(|&(i, d)| (i, -scale * d)).collect();
-                response.add(&mut hu, &given_back);
-                point_updates += 1;
-            }
+            self.displacement = Displacement::Stepped;
+            self.give_back_clipped(clip, scale);
         }
-        it += 1;
     }
-    let mut sol = finish(p, residual, iterations, history, opts.tol);
-    sol.operator_applications = applications + two_level.map_or(0.0, |c| c.cost());
-    sol.cascade_applications = cascade_applications;
-    sol.point_updates = point_updates;
-    sol.fail_on(stalled);
-    Ok(sol)
+
+    /// Many nodes left the free set (or were expected to): G·t would not give the
+    /// displacement of the clipped pressure, so it is made directly from the clipped pressure
+    /// (its forward rows already transformed on the `Afresh` route), rescaled, with the sums of
+    /// the next iteration as its rows appear. The transform is linear, so the load's scale is
+    /// applied to its result.
+    fn displacement_afresh(&mut self, route: StepRoute, scale: f64, c: f64) {
+        let nx = self.nx;
+        if route == StepRoute::AlongGt {
+            self.green.forward_rows(&mut self.p, |_, p_row, input| input.copy_from_slice(p_row));
+            self.applications += 0.25;
+        }
+        self.green.convolve_columns();
+        let h = self.problem.heights;
+        let next = self
+            .green
+            .inverse_rows(&mut self.p, &mut self.hu, |y, p_row, hu_row, u_row| {
+                let mut s = RowSums::default();
+                let (h, p_row, hu_row) = (&h[y * nx..][..nx], &mut p_row[..nx], &mut hu_row[..nx]);
+                for x in 0..nx {
+                    p_row[x] *= scale;
+                    hu_row[x] = h[x] - scale * u_row[x];
+                    s.add(p_row[x], hu_row[x], c);
+                }
+                s
+            })
+            .into_iter()
+            .fold(RowSums::default(), RowSums::merge);
+        self.applications += 0.75;
+        self.sums = Some(next);
+        self.displacement = Displacement::Exact;
+    }
+
+    /// Stepped along G·t with a few nodes clipped. In load control, s = pm/Σ p rescales the
+    /// step: p ← s·p and u ← s·u, so hu ← s·hu + (1 − s) h; the clipped nodes then add the
+    /// point responses of the pressure they were given back (the sums are taken afresh).
+    fn give_back_clipped(&mut self, clip: &Clip, scale: f64) {
+        let nx = self.nx;
+        let h = self.problem.heights;
+        if scale != 1.0 {
+            self.p
+                .par_chunks_mut(nx)
+                .zip(self.hu.par_chunks_mut(nx))
+                .zip(h.par_chunks(nx))
+                .for_each(|((p, hu), h)| {
+                    for x in 0..nx {
+                        p[x] *= scale;
+                        hu[x] = scale * hu[x] + (1.0 - scale) * h[x];
+                    }
+                });
+        }
+        let (grid, modulus) = (self.problem.grid, self.problem.modulus);
+        let (green, applications) = (&mut self.green, &mut self.applications);
+        let response = self.point_response.get_or_insert_with(|| {
+            *applications += 1.0;
+            elastic::PointResponse::from_green(green, grid, modulus)
+        });
+        // The sheet rises under the pressure given back, so hu falls.
+        let given_back: Vec<(usize, f64)> =
+            clip.points[..clip.count].iter().map(|&(i, d)| (i, -scale * d)).collect();
+        response.add(&mut self.hu, &given_back);
+        self.point_updates += 1;
+    }
+
+    fn finish(self, residual: f64, iterations: usize) -> Solution {
+        let mut sol = finish(self.p, residual, iterations, self.history, self.opts.tol);
+        sol.operator_applications = self.applications + self.two_level.map_or(0.0, |c| c.cost());
+        sol.cascade_applications = self.cascade_applications;
+        sol.point_updates = self.point_updates;
+        sol.fail_on(self.stalled);
+        sol
+    }
+}
+
+/// A start the caller gave (a neighbouring load's solution), if it fits: n non-negative
+/// finite values, rescaled to the target load in load control.
+fn given_start(start: Option<&[f64]>, n: usize, target: Option<f64>) -> Option<(Vec<f64>, f64)> {
+    let p0 = start.filter(|p0| p0.len() == n && p0.iter().all(|v| v.is_finite() && *v >= 0.0))?;
+    let total: f64 = p0.iter().sum();
+    match target {
+        Some(pm) if total > 0.0 => {
+            Some((p0.iter().map(|v| v * pm * n as f64 / total).collect::<Vec<f64>>(), 0.0))
+        }
+        Some(_) => None,
+        None => Some((p0.to_vec(), 0.0)),
+    }
 }
 
 /// K = E'|q|/2, the preconditioner. On a periodic grid it goes through G's own transforms,
@@ -731,8 +977,7 @@ impl RowSums {
     /// penetrates. Branches rather than arithmetic on every node: the sums skip the nodes
     /// without pressure (adding their zeros changes no sum), and the maximum is a comparison
     /// that is rarely true, so that no chain of dependent additions or maxima runs through
-    /// the whole grid (the same results; 1024², 5 and 15 % contact: solves 6 % faster, median
-    /// of five alternated rounds; 2048²: 3 %, of three).
+    /// the whole grid.
     #[inline(always)]
     fn add(&mut self, p: f64, hu: f64, c: f64) {
         if p > 0.0 {

@@ -5,8 +5,8 @@
 //! of the restricted compliance G_FF for pressure changes that are smooth over many patches.
 //! The eigenvalues of K_FF G_FF lie in [1, λ_max], and λ_max grows with the grid: measured on
 //! the free sets of converged solves (H = 0.3, q_s = N/2, 7 % contact, ARPACK on the operator)
-//! λ_max = 8.9, 14, 24, 43 at 256², 512², 1024², 2048², so that the iterations grew with the
-//! grid (69 at 2048², 119 at 4096²).
+//! λ_max = 8.9, 14, 24, 43 at 256², 512², 1024², 2048², so that with the stiffness alone the
+//! iterations grow with the grid.
 //!
 //! What: with Z the free nodes of each block (one column a block), Π = Z (ZᵀZ)⁻¹ Zᵀ the block
 //! means over F, and Ẽ ≈ Zᵀ G Z the compliance between blocks,
@@ -18,14 +18,13 @@
 //! full block: n g₀ + n(n − 1) ḡ, exact for n = 1 and n = B², so that Ẽ is exact where blocks
 //! are in full contact and positive definite. It is solved by a conjugate gradient
 //! preconditioned with the coarse stiffness, to a tenth of the start's residual (five to seven
-//! iterations; a hundredth changed the outer iterations by none and cost 2–4 % more
-//! applications, a quarter cost 3 more of 152 at 4096², q_s = 2048; the outer iteration takes
-//! Polak–Ribière's β, which tolerates a preconditioner that changes a little between
-//! iterations). bccg uses it on free sets of islands once they have nearly settled (`SETTLED`
-//! there), on free sets of patches over the blocks whose free pattern held over the last step
-//! (`CHURNING` there): those it leaves out keep one level. The coarse operator is made the
-//! first time a solve asks for it, so that solves on resolved surfaces pay only one pass
-//! over the free set (one byte a node) an iteration for it.
+//! iterations: tighter saves no outer iterations and costs applications, looser costs outer
+//! iterations; the outer iteration takes Polak–Ribière's β, which tolerates a preconditioner
+//! that changes a little between iterations). bccg uses it on free sets of islands once they
+//! have nearly settled (`SETTLED` there), on free sets of patches over the blocks whose free
+//! pattern held over the last step (`CHURNING` there): those it leaves out keep one level. The
+//! coarse operator is made the first time a solve asks for it, so that solves on resolved
+//! surfaces pay only one pass over the free set (one byte a node) an iteration for it.
 //!
 //! Measured on the same fixed free sets (a conjugate gradient on G_FF to 1e-8 from a random
 //! right-hand side, numpy): 23 → 17 iterations at 256², 38 → 16 at 1024², 50 → 18 at 2048²,
@@ -53,6 +52,15 @@ const INNER_MAX: usize = 20;
 const FRAGMENTED: f64 = 12.0;
 const FRAGMENTED_LARGE: f64 = 32.0;
 const LARGE: usize = 256;
+
+/// Which blocks with free nodes a coarse solve takes.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub(super) enum Blocks {
+    /// Every block with free nodes.
+    Every,
+    /// Only the blocks whose free pattern held over the last step.
+    Held,
+}
 
 /// How the free set fills the blocks (`FRAGMENTED`), which decides how the coarse solve is used.
 #[derive(Clone, Copy, PartialEq, Debug)]
@@ -227,15 +235,15 @@ impl TwoLevel {
 
     /// From the rigid surface over the sheet (hu, the gap on F being c − hu) and the free set:
     /// Zᵀg over the blocks the coarse solve takes, those whose pattern `observe` found
-    /// unchanged (all of them if `all`). False if there are none.
-    pub(super) fn gather(&mut self, hu: &[f64], c: f64, free: &[u8], all: bool) -> bool {
+    /// unchanged (`Blocks::Held`) or all of them (`Blocks::Every`). False if there are none.
+    pub(super) fn gather(&mut self, hu: &[f64], c: f64, free: &[u8], blocks: Blocks) -> bool {
         // The block vectors are made here, so that solves that never ask keep none.
         let m = self.pattern.len();
         for v in [&mut self.count, &mut self.rhs, &mut self.solution, &mut self.shift] {
             v.resize(m, 0.0);
         }
         for ((n, p), u) in self.count.iter_mut().zip(&self.pattern).zip(&self.unchanged) {
-            *n = if all || *u { p.count_ones() as f64 } else { 0.0 };
+            *n = if blocks == Blocks::Every || *u { p.count_ones() as f64 } else { 0.0 };
         }
         if self.count.iter().all(|n| *n == 0.0) {
             return false;
@@ -330,11 +338,11 @@ impl TwoLevel {
         self.block_sums(kz, free, |kz| kz, &mut means);
         let usable = self.solution.iter().all(|v| v.is_finite());
         let (mut sum_z, mut sum_gz) = (0.0, 0.0);
-        for i in 0..means.len() {
-            let n = self.count[i];
-            means[i] = if n > 0.0 && usable { self.solution[i] - means[i] / n } else { 0.0 };
-            sum_z += n * means[i];
-            sum_gz += self.rhs[i] * means[i];
+        let blocks = self.count.iter().zip(&self.solution).zip(&self.rhs);
+        for (m, ((&n, &solution), &rhs)) in means.iter_mut().zip(blocks) {
+            *m = if n > 0.0 && usable { solution - *m / n } else { 0.0 };
+            sum_z += n * *m;
+            sum_gz += rhs * *m;
         }
         self.shift = means;
         (sum_z, sum_gz)
@@ -351,7 +359,7 @@ mod tests {
     use super::*;
 
     fn two_level(n: usize) -> TwoLevel {
-        TwoLevel::new(elastic::Grid::lattice(n, n), 8.0 / 3.0)
+        TwoLevel::new(elastic::Grid::lattice(n, n), elastic::LATTICE_MODULUS)
             .expect("a periodic grid that 8 divides")
     }
 
@@ -378,7 +386,7 @@ mod tests {
         assert_eq!(two_level(LARGE * B).observe(&free_set(LARGE * B, 40)), Fragmentation::Resolved);
     }
 
-    /// With `all` false the coarse solve takes only the blocks whose pattern did not change
+    /// With `Blocks::Held` the coarse solve takes only the blocks whose pattern did not change
     /// between the last two observations, and their Zᵀg.
     #[test]
     fn gather_takes_the_blocks_whose_pattern_held() {
@@ -389,11 +397,11 @@ mod tests {
         let hu: Vec<f64> = (0..n * n).map(|i| -(i as f64)).collect();
         coarse.observe(&free);
         // First sight: nothing has held yet.
-        assert!(!coarse.gather(&hu, 0.0, &free, false));
+        assert!(!coarse.gather(&hu, 0.0, &free, Blocks::Held));
         // One node of block (0, 0) leaves; the other occupied blocks hold.
         free[0] = 0;
         coarse.observe(&free);
-        assert!(coarse.gather(&hu, 0.0, &free, false));
+        assert!(coarse.gather(&hu, 0.0, &free, Blocks::Held));
         let occupied = coarse.pattern.iter().filter(|p| **p != 0).count();
         let taken = coarse.count.iter().filter(|c| **c > 0.0).count();
         assert_eq!((coarse.count[0], taken), (0.0, occupied - 1));
@@ -401,7 +409,7 @@ mod tests {
         let expected: f64 = (0..20).map(|k| (k / B * n + 2 * B + k % B) as f64).sum();
         assert_eq!((coarse.count[2], coarse.rhs[2]), (20.0, expected));
         // All blocks with free nodes when asked.
-        assert!(coarse.gather(&hu, 0.0, &free, true));
+        assert!(coarse.gather(&hu, 0.0, &free, Blocks::Every));
         assert_eq!(coarse.count[0], 19.0);
     }
 }
