@@ -5,7 +5,7 @@ use gfmd::elastic::{block_compliance, block_green, green, self_compliance, Grid,
 use gfmd::surface::{generate, Normalisation, SurfaceSpec};
 use std::f64::consts::PI;
 
-const E: f64 = 8.0 / 3.0;
+const E: f64 = gfmd::elastic::LATTICE_MODULUS;
 
 fn grid(nx: usize, ny: usize) -> Grid {
     Grid::lattice(nx, ny)
@@ -354,12 +354,13 @@ fn block_compliances_are_the_green_function_summed_over_blocks() {
     }
 }
 
-/// cg and bccg add their sums in row order: the same pressure, bit for bit, on 1 and 2 threads;
-/// and so are the numbers reported from it (the mean pressure, the residual recomputed from the
-/// pressure), on a grid large enough (512²) that the threads split the sums differently.
+/// Every solver adds its sums in a fixed order: the same pressure, bit for bit, on 1 and 2
+/// threads; and so are the numbers reported from it (the mean pressure, the residual recomputed
+/// from the pressure), on a grid large enough (512²) that the threads split the sums
+/// differently.
 #[test]
-fn cg_does_not_depend_on_the_thread_count() {
-    for (n, solvers) in [(128, vec![Solver::Cg, Solver::Bccg]), (512, vec![Solver::Bccg])] {
+fn solvers_do_not_depend_on_the_thread_count() {
+    for (n, solvers) in [(128, Solver::ALL.to_vec()), (512, vec![Solver::Bccg, Solver::Fire])] {
         let g = grid(n, n);
         let h = rough(n, 3);
         for solver in solvers {
@@ -422,9 +423,9 @@ fn bccg_needs_few_applications_and_they_grow_slowly() {
 }
 
 /// On surfaces rough down to two nodes (q_s = N/2, 7 % contact in islands of one or two nodes)
-/// the coarse correction keeps bccg's work from growing with the grid as the stiffness alone
-/// let it (applications 43.3, 53.3, 63, 73.9 at 64² … 512² with it; 46, 59.5, 72, 95
-/// without: 1.71× against 2.07× from 64² to 512²), and the solution is cg's.
+/// the coarse correction keeps bccg's work from growing with the grid as it does with the
+/// stiffness alone (from 64² to 512² its applications grow by less than 1.85×), and the
+/// solution is cg's.
 #[test]
 fn bccg_on_islands_of_single_nodes_grows_slowly_and_agrees_with_cg() {
     let surface = |n: usize| {
