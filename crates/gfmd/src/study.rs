@@ -38,12 +38,19 @@ fn periodic(
 pub struct ErrorRow {
     /// "convergence" (one grid, solvers to increasing tolerance) or "discretisation".
     pub kind: &'static str,
+    /// Solver name ([`Solver::name`]); the discretisation rows are all labelled "cg".
     pub solver: &'static str,
+    /// Grid side N (N × N nodes).
     pub n: usize,
+    /// Discretization ratio q_a/q_s = N/q_s (q_s in units of 2π/L).
     pub qa_over_qs: f64,
+    /// Tolerance the solve was run to (on the residual of [`crate::contact`]).
     pub tol: f64,
+    /// Iterations the solve took.
     pub iterations: usize,
+    /// Wall-clock time of the solve, in seconds.
     pub seconds: f64,
+    /// Residual the solve reached ([`crate::contact::evaluate`]).
     pub residual: f64,
     /// |A − A_ref| / A_ref.
     pub area_error: f64,
@@ -52,7 +59,7 @@ pub struct ErrorRow {
 }
 
 /// Every solver on one self-affine problem (H = 0.3, q_s = n/64, p̄ = 0.002), run to each of
-/// `tolerances`, against a reference solved by `cg` to 1e-13.
+/// `tolerances`, against a reference solved to 1e-13 by the default solver (bccg).
 pub fn solver_convergence(
     n: usize,
     tolerances: &[f64],
@@ -88,8 +95,8 @@ pub fn solver_convergence(
 }
 
 /// One physical surface (band q_l = 1 … q_s in units of 2π/L) sampled on grids n_max/k for each
-/// k in `coarsening` (exact for a band-limited surface while q_s < n_max/(2k)), solved by `cg`
-/// at `tol`; errors against the finest grid.
+/// k in `coarsening` (exact for a band-limited surface while q_s < n_max/(2k)), solved by the
+/// default solver (bccg) at `tol`; errors against the finest grid.
 pub fn discretisation(
     n_max: usize,
     qs: f64,
@@ -155,20 +162,42 @@ fn rel(a: f64, b: f64) -> f64 {
 /// is empty for the solvers that have none).
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct StabilityRow {
+    /// What is tested, e.g. "hurst 0.05", "single spike", "grid 1023x1023".
     pub case: String,
+    /// Solver name ([`Solver::name`]).
     pub solver: &'static str,
+    /// Grid columns.
     pub nx: usize,
+    /// Grid rows.
     pub ny: usize,
+    /// Whether the solve reached its tolerance (written "yes"/"no"); false if it was refused.
     #[serde(serialize_with = "yes_no")]
     pub converged: bool,
+    /// Iterations the solve took (0 if refused).
     pub iterations: usize,
+    /// Residual reached ([`crate::contact::evaluate`]); NaN if the solve was refused.
     pub residual: f64,
+    /// Wall-clock time of the solve, in seconds.
     pub seconds: f64,
+    /// Time step of `gfmd` and `fire` ([`Solution::time_step`]); empty for `cg` and `bccg`.
     pub time_step: Option<f64>,
     /// What makes the case pass.
     pub check: String,
+    /// Whether the case met `check` (written "pass"/"FAIL").
     #[serde(serialize_with = "pass_fail")]
     pub passed: bool,
+    /// FNV-1a (64 bit) of the pressure field's bytes, to tell two builds' results apart
+    /// without keeping the fields; empty where the solve was refused.
+    pub pressure_checksum: String,
+}
+
+/// FNV-1a over the little-endian bytes of the values.
+fn checksum(values: &[f64]) -> String {
+    let hash = values
+        .iter()
+        .flat_map(|v| v.to_le_bytes())
+        .fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3));
+    format!("{hash:016x}")
 }
 
 fn yes_no<S: serde::Serializer>(v: &bool, s: S) -> std::result::Result<S::Ok, S::Error> {
@@ -201,6 +230,7 @@ fn judged(
         time_step: None,
         check: check.to_string(),
         passed: false,
+        pressure_checksum: String::new(),
     };
     match solve(problem, opts) {
         Err(e) => StabilityRow { check: format!("{check}; refused: {e}"), ..base },
@@ -215,6 +245,7 @@ fn judged(
                 seconds: s.seconds,
                 time_step: s.time_step,
                 passed,
+                pressure_checksum: checksum(&s.pressure),
                 ..base
             }
         }
@@ -234,189 +265,226 @@ pub fn full_contact_pressure(h: &[f64], grid: Grid, modulus: f64) -> f64 {
 /// sizes are the full 1000², 1023², 1024×256 from n = 128 on.
 pub fn stability(n: usize, solvers: &[Solver]) -> Result<Vec<StabilityRow>> {
     let qs = (n as f64 / 8.0).max(2.0);
-    let tol = 1e-8;
-    let max_iter = 200_000;
-    let mut rows = Vec::new();
-    let opts = |solver| Options { solver, tol, max_iter, ..Default::default() };
-    let load = Control::Pressure(0.002);
-    let converged = "converged, finite, p >= 0";
+    let mut cases = StabilityCases { n, qs, solvers, rows: Vec::new() };
+    cases.roughness()?;
+    cases.single_contacts()?;
+    let rough = surface(n, n, 0.5, qs, 0.031, 5)?;
+    cases.loads(&rough);
+    cases.scalings(&rough)?;
+    cases.grid_sizes()?;
+    cases.limits(&rough)?;
+    Ok(cases.rows)
+}
 
-    for &hurst in &[0.0, 0.05, 0.95, 1.0] {
-        let h = surface(n, n, hurst, qs, 0.031, 3)?;
-        for &s in solvers {
-            rows.push(judged(
-                &format!("hurst {hurst}"),
-                s,
-                &periodic(&h, n, n, 1.0, E_LATTICE, load),
-                &opts(s),
-                converged,
-                |_| true,
-            ));
+/// Tolerance of the stability cases (except "tol 1e-14").
+const STABILITY_TOL: f64 = 1e-8;
+/// Iteration limit of the stability cases (except "tol 1e-14").
+const STABILITY_MAX_ITER: usize = 200_000;
+/// The load of the cases that do not choose their own.
+const STABILITY_LOAD: Control = Control::Pressure(0.002);
+/// The check of the cases that only need to converge.
+const CONVERGED: &str = "converged, finite, p >= 0";
+
+/// The stability cases on grids of about n², one family a method, and the rows so far (in
+/// table order: case by case, each with every solver in turn).
+struct StabilityCases<'a> {
+    n: usize,
+    /// Short-wavelength cut-off of the rough surfaces, in units of 2π/L.
+    qs: f64,
+    solvers: &'a [Solver],
+    rows: Vec<StabilityRow>,
+}
+
+impl StabilityCases<'_> {
+    /// The options of every case but "tol 1e-14".
+    fn opts(solver: Solver) -> Options<'static> {
+        Options { solver, tol: STABILITY_TOL, max_iter: STABILITY_MAX_ITER, ..Default::default() }
+    }
+
+    /// One case with every solver: a row each, judged by `check` and `extra`.
+    fn each_solver(
+        &mut self,
+        case: &str,
+        problem: &Problem,
+        check: &str,
+        extra: impl Fn(&Solution) -> bool,
+    ) {
+        for &s in self.solvers {
+            self.rows.push(judged(case, s, problem, &Self::opts(s), check, &extra));
         }
     }
-    for &slope in &[1e-4, 0.5] {
-        let h = surface(n, n, 0.5, qs, slope, 3)?;
-        // The same area fraction needs a pressure proportional to the slope.
-        let p = Control::Pressure(0.002 * slope / 0.031);
-        for &s in solvers {
-            rows.push(judged(
-                &format!("rms slope {slope}"),
-                s,
-                &periodic(&h, n, n, 1.0, E_LATTICE, p),
-                &opts(s),
-                converged,
-                |_| true,
-            ));
+
+    /// Hurst exponents at and near the ends of [0, 1], and rms slopes far from the paper's.
+    fn roughness(&mut self) -> Result<()> {
+        let (n, qs) = (self.n, self.qs);
+        for &hurst in &[0.0, 0.05, 0.95, 1.0] {
+            let h = surface(n, n, hurst, qs, 0.031, 3)?;
+            let problem = periodic(&h, n, n, 1.0, E_LATTICE, STABILITY_LOAD);
+            self.each_solver(&format!("hurst {hurst}"), &problem, CONVERGED, |_| true);
         }
+        for &slope in &[1e-4, 0.5] {
+            let h = surface(n, n, 0.5, qs, slope, 3)?;
+            // The same area fraction needs a pressure proportional to the slope.
+            let p = Control::Pressure(0.002 * slope / 0.031);
+            let problem = periodic(&h, n, n, 1.0, E_LATTICE, p);
+            self.each_solver(&format!("rms slope {slope}"), &problem, CONVERGED, |_| true);
+        }
+        Ok(())
     }
-    let flat = vec![0.0; n * n];
-    for &s in solvers {
-        rows.push(judged(
+
+    /// Contact sets known in advance: a flat surface (full contact), a single spike and a
+    /// rough surface whose highest node is raised (one node in contact).
+    fn single_contacts(&mut self) -> Result<()> {
+        let (n, qs) = (self.n, self.qs);
+        let flat = vec![0.0; n * n];
+        self.each_solver(
             "flat surface",
-            s,
-            &periodic(&flat, n, n, 1.0, E_LATTICE, load),
-            &opts(s),
+            &periodic(&flat, n, n, 1.0, E_LATTICE, STABILITY_LOAD),
             "full contact, uniform pressure",
             |sol| {
                 sol.contact_nodes == n * n
                     && sol.pressure.iter().all(|p| (p / 0.002 - 1.0).abs() < 1e-12)
             },
-        ));
-    }
-    let mut spike = vec![0.0; n * n];
-    spike[(n / 2) * n + n / 3] = 1.0;
-    for &s in solvers {
-        rows.push(judged(
+        );
+        let mut spike = vec![0.0; n * n];
+        spike[(n / 2) * n + n / 3] = 1.0;
+        self.each_solver(
             "single spike",
-            s,
             &periodic(&spike, n, n, 1.0, E_LATTICE, Control::Pressure(1e-6)),
-            &opts(s),
             "one node carries the load",
             |sol| sol.contact_nodes == 1,
-        ));
-    }
-    // First contact at one node: a rough surface with its highest node raised, the smallest load.
-    let mut single = surface(n, n, 0.5, qs, 0.031, 4)?;
-    let top = single.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    single[n + 1] = top + 1.0;
-    let grid = Grid::lattice(n, n);
-    let p_full = full_contact_pressure(&single, grid, E_LATTICE);
-    for &s in solvers {
-        rows.push(judged(
+        );
+        // First contact at one node: a rough surface with its highest node raised, the smallest
+        // load.
+        let mut single = surface(n, n, 0.5, qs, 0.031, 4)?;
+        let top = single.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        single[n + 1] = top + 1.0;
+        let grid = Grid::lattice(n, n);
+        let p_full = full_contact_pressure(&single, grid, E_LATTICE);
+        self.each_solver(
             "first contact at one node",
-            s,
             &periodic(&single, n, n, 1.0, E_LATTICE, Control::Pressure(1e-6 * p_full)),
-            &opts(s),
             "one node in contact, no NaN",
             |sol| sol.contact_nodes == 1,
-        ));
+        );
+        Ok(())
     }
-    // Loads from 1e-6 of the full-contact pressure to full contact.
-    let rough = surface(n, n, 0.5, qs, 0.031, 5)?;
-    let p_full = full_contact_pressure(&rough, grid, E_LATTICE);
-    for &f in &[1e-6, 1e-3, 0.1, 0.5, 1.001] {
-        for &s in solvers {
-            let check = if f > 1.0 { "full contact: A/A0 = 1" } else { converged };
-            rows.push(judged(
+
+    /// Loads from 1e-6 of the full-contact pressure to full contact, on the rough surface.
+    fn loads(&mut self, rough: &[f64]) {
+        let n = self.n;
+        let grid = Grid::lattice(n, n);
+        let p_full = full_contact_pressure(rough, grid, E_LATTICE);
+        for &f in &[1e-6, 1e-3, 0.1, 0.5, 1.001] {
+            let check = if f > 1.0 { "full contact: A/A0 = 1" } else { CONVERGED };
+            self.each_solver(
                 &format!("load {f} of full contact"),
-                s,
-                &periodic(&rough, n, n, 1.0, E_LATTICE, Control::Pressure(f * p_full)),
-                &opts(s),
+                &periodic(rough, n, n, 1.0, E_LATTICE, Control::Pressure(f * p_full)),
                 check,
                 |sol| f < 1.0 || sol.contact_nodes == n * n,
-            ));
+            );
         }
     }
-    // E' from 1e-6 to 1e9 with the load scaled alike: the same contact area.
-    let base = solve(
-        &periodic(&rough, n, n, 1.0, E_LATTICE, load),
-        &Options { tol: 1e-10, ..Default::default() },
-    )?;
-    for &e in &[1e-6, 1e9] {
-        let p = Control::Pressure(0.002 * e / E_LATTICE);
-        for &s in solvers {
-            rows.push(judged(
+
+    /// E' from 1e-6 to 1e9, and heights of magnitude 1e-12 and 1e6, with the load scaled
+    /// alike: the same contact area as the rough surface at E' = 8/3 (solved to 1e-10).
+    fn scalings(&mut self, rough: &[f64]) -> Result<()> {
+        let n = self.n;
+        let base = solve(
+            &periodic(rough, n, n, 1.0, E_LATTICE, STABILITY_LOAD),
+            &Options { tol: 1e-10, ..Default::default() },
+        )?;
+        let same_area = |sol: &Solution| {
+            (sol.area_fraction - base.area_fraction).abs() <= 1e-9 * base.area_fraction
+        };
+        for &e in &[1e-6, 1e9] {
+            let p = Control::Pressure(0.002 * e / E_LATTICE);
+            self.each_solver(
                 &format!("modulus {e:e}"),
-                s,
-                &periodic(&rough, n, n, 1.0, e, p),
-                &opts(s),
+                &periodic(rough, n, n, 1.0, e, p),
                 "same area as E' = 8/3 (to 1e-9)",
-                |sol| (sol.area_fraction - base.area_fraction).abs() <= 1e-9 * base.area_fraction,
-            ));
+                same_area,
+            );
         }
-    }
-    // Heights of magnitude 1e-12 and 1e6 (load scaled alike): the same contact area.
-    for &scale in &[1e-12 / 0.1, 1e6 / 0.1] {
-        let hs: Vec<f64> = rough.iter().map(|v| v * scale).collect();
-        for &s in solvers {
+        for &scale in &[1e-12 / 0.1, 1e6 / 0.1] {
+            let hs: Vec<f64> = rough.iter().map(|v| v * scale).collect();
             let p = Control::Pressure(0.002 * scale);
-            rows.push(judged(
+            self.each_solver(
                 &format!("heights x{scale:e}"),
-                s,
                 &periodic(&hs, n, n, 1.0, E_LATTICE, p),
-                &opts(s),
                 "same area as unscaled (to 1e-9)",
-                |sol| (sol.area_fraction - base.area_fraction).abs() <= 1e-9 * base.area_fraction,
-            ));
+                same_area,
+            );
         }
+        Ok(())
     }
-    // Awkward grid sizes: even non-power-of-two, odd, rectangular. From n = 128 on these are
-    // the full 1000², 1023² and 1024×256; below, the same shapes scaled to n.
-    let sizes = if n >= 128 {
-        [(1000, 1000), (1023, 1023), (1024, 256)]
-    } else {
-        let even = (n * 1000 / 1024).max(8) & !1;
-        [(even, even), (n - 1, n - 1), (n, n / 4)]
-    };
-    for &(nx, ny) in &sizes {
-        let qsg = (nx.min(ny * nx / nx.max(1)) as f64 / 8.0).max(2.0).min(ny as f64 / 2.0);
-        let h = surface(nx, ny, 0.5, qsg, 0.031, 6)?;
-        for &s in solvers {
-            rows.push(judged(
-                &format!("grid {nx}x{ny}"),
+
+    /// Awkward grid sizes: even non-power-of-two, odd, rectangular. From n = 128 on these are
+    /// the full 1000², 1023² and 1024×256; below, the same shapes scaled to n.
+    fn grid_sizes(&mut self) -> Result<()> {
+        let n = self.n;
+        let sizes = if n >= 128 {
+            [(1000, 1000), (1023, 1023), (1024, 256)]
+        } else {
+            let even = (n * 1000 / 1024).max(8) & !1;
+            [(even, even), (n - 1, n - 1), (n, n / 4)]
+        };
+        for &(nx, ny) in &sizes {
+            let qsg = (nx.min(ny * nx / nx.max(1)) as f64 / 8.0).max(2.0).min(ny as f64 / 2.0);
+            let h = surface(nx, ny, 0.5, qsg, 0.031, 6)?;
+            let problem = periodic(&h, nx, ny, 1.0, E_LATTICE, STABILITY_LOAD);
+            self.each_solver(&format!("grid {nx}x{ny}"), &problem, CONVERGED, |_| true);
+        }
+        Ok(())
+    }
+
+    /// The limits of the solvers on the rough surface: a tolerance at the edge of double
+    /// precision (reached, or a clean failure), and gfmd with twice its default time step
+    /// (which diverges, and says so).
+    fn limits(&mut self, rough: &[f64]) -> Result<()> {
+        let n = self.n;
+        for &s in self.solvers {
+            let problem = periodic(rough, n, n, 1.0, E_LATTICE, STABILITY_LOAD);
+            let o = Options { solver: s, tol: 1e-14, max_iter: 20_000, ..Default::default() };
+            let mut row = judged(
+                "tol 1e-14",
                 s,
-                &periodic(&h, nx, ny, 1.0, E_LATTICE, load),
-                &opts(s),
-                converged,
+                &problem,
+                &o,
+                "reached, or stopped with a finite residual",
                 |_| true,
-            ));
+            );
+            row.passed = row.passed || (!row.converged && row.residual.is_finite());
+            self.rows.push(row);
         }
+        // The time step of the damped dynamics: the default is stable, twice it diverges (and
+        // says so).
+        let problem = periodic(rough, n, n, 1.0, E_LATTICE, STABILITY_LOAD);
+        if self.solvers.contains(&Solver::Gfmd) {
+            let o = Options {
+                solver: Solver::Gfmd,
+                tol: STABILITY_TOL,
+                max_iter: STABILITY_MAX_ITER,
+                step_factor: 2.0,
+                ..Default::default()
+            };
+            let sol = solve(&problem, &o)?;
+            self.rows.push(StabilityRow {
+                case: "gfmd with twice the time step".into(),
+                solver: "gfmd",
+                nx: n,
+                ny: n,
+                converged: sol.converged,
+                iterations: sol.iterations,
+                residual: sol.residual,
+                seconds: sol.seconds,
+                time_step: sol.time_step,
+                check: "diverges and reports it".into(),
+                passed: !sol.converged
+                    && sol.failure.as_deref().is_some_and(|f| f.contains("diverged")),
+                pressure_checksum: checksum(&sol.pressure),
+            });
+        }
+        Ok(())
     }
-    // A tolerance at the edge of double precision: reached, or a clean failure.
-    for &s in solvers {
-        let problem = periodic(&rough, n, n, 1.0, E_LATTICE, load);
-        let o = Options { solver: s, tol: 1e-14, max_iter: 20_000, ..Default::default() };
-        let mut row = judged(
-            "tol 1e-14",
-            s,
-            &problem,
-            &o,
-            "reached, or stopped with a finite residual",
-            |_| true,
-        );
-        row.passed = row.passed || (!row.converged && row.residual.is_finite());
-        rows.push(row);
-    }
-    // The time step of the damped dynamics: the default is stable, twice it diverges (and says so).
-    let problem = periodic(&rough, n, n, 1.0, E_LATTICE, load);
-    if solvers.contains(&Solver::Gfmd) {
-        let o =
-            Options { solver: Solver::Gfmd, tol, max_iter, step_factor: 2.0, ..Default::default() };
-        let sol = solve(&problem, &o)?;
-        rows.push(StabilityRow {
-            case: "gfmd with twice the time step".into(),
-            solver: "gfmd",
-            nx: n,
-            ny: n,
-            converged: sol.converged,
-            iterations: sol.iterations,
-            residual: sol.residual,
-            seconds: sol.seconds,
-            time_step: sol.time_step,
-            check: "diverges and reports it".into(),
-            passed: !sol.converged
-                && sol.failure.as_deref().is_some_and(|f| f.contains("diverged")),
-        });
-    }
-    Ok(rows)
 }
