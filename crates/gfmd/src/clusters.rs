@@ -194,65 +194,121 @@ pub fn flood_fill(values: &[f64], grid: Grid, threshold: f64) -> (Vec<u32>, usiz
 /// load = Σ p dx dy).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Cluster {
+    /// The cluster's label in the label map (non-zero; 1..K from `hk-label`).
     pub label: u32,
+    /// Number of grid nodes in the cluster.
     pub nodes: usize,
+    /// A_c = nodes · dx · dy (grid unit²).
     pub area: f64,
+    /// L_c = Σ p dx dy over the cluster's nodes (pressure unit × grid unit²).
     pub load: f64,
+    /// Largest pressure on any node of the cluster.
     pub max_pressure: f64,
     /// Edges from a cluster node to a non-contact node (edges at an open boundary not counted).
     pub perimeter: usize,
+    /// x of the centroid (grid unit, in [0, nx dx)); the circular mean on a periodic grid.
     pub centroid_x: f64,
+    /// y of the centroid (grid unit, in [0, ny dy)); the circular mean on a periodic grid.
     pub centroid_y: f64,
     /// Mean height of the surface under the cluster (NaN without heights).
     pub mean_height: f64,
 }
 
+/// The fields [`cluster_table`] reads, all row-major (ny, nx) on `grid`.
 pub struct ClusterInput<'a> {
+    /// Cluster labels: 0 = no contact, any other value names a cluster.
     pub labels: &'a [u32],
+    /// Contact pressure at every node (the relaxed field, e.g. `pressure.npy`).
     pub pressure: &'a [f64],
+    /// Surface heights, for each cluster's mean height; `None` leaves `mean_height` NaN.
     pub heights: Option<&'a [f64]>,
+    /// Size, spacing and periodicity (wrap-around of the perimeter and the centroids).
     pub grid: Grid,
 }
 
 /// Per-cluster table, ordered by label. The centroid on a periodic grid is the circular mean
 /// along each axis, so a cluster that crosses an edge is placed where it is, not in the middle.
 pub fn cluster_table(input: &ClusterInput) -> Vec<Cluster> {
-    let (nx, ny) = (input.grid.nx, input.grid.ny);
-    let k = input.labels.iter().copied().max().unwrap_or(0) as usize;
-    // Labels of hk-label run 1..K with K at most the number of nodes; a map from elsewhere may
-    // use any labels (one of 4294967295): then they are ranked, so memory goes by their count.
-    let ranked: Option<Vec<u32>> = (k > input.labels.len()).then(|| {
-        let mut u: Vec<u32> = input.labels.iter().copied().filter(|l| *l != 0).collect();
-        u.sort_unstable();
-        u.dedup();
-        u
-    });
-    let slot = |l: u32| -> usize {
-        match &ranked {
+    let slots = LabelSlots::new(input.labels);
+    cluster_sums(input, &slots)
+        .iter()
+        .enumerate()
+        .skip(1)
+        .filter(|(_, s)| s.nodes > 0)
+        .map(|(l, s)| s.cluster(slots.label(l), input))
+        .collect()
+}
+
+/// Where each label's sums go. Labels of hk-label run 1..K with K at most the number of nodes
+/// and are their own slots; a map from elsewhere may use any labels (one of 4294967295): then
+/// they are ranked, so memory goes by their count.
+struct LabelSlots {
+    /// The distinct non-zero labels in ascending order, when they are ranked.
+    ranked: Option<Vec<u32>>,
+    /// The largest slot (slot 0 collects nothing).
+    count: usize,
+}
+
+impl LabelSlots {
+    fn new(labels: &[u32]) -> Self {
+        let k = labels.iter().copied().max().unwrap_or(0) as usize;
+        let ranked: Option<Vec<u32>> = (k > labels.len()).then(|| {
+            let mut u: Vec<u32> = labels.iter().copied().filter(|l| *l != 0).collect();
+            u.sort_unstable();
+            u.dedup();
+            u
+        });
+        let count = ranked.as_ref().map_or(k, |u| u.len());
+        LabelSlots { ranked, count }
+    }
+
+    /// The slot of label `l`.
+    fn slot(&self, l: u32) -> usize {
+        match &self.ranked {
             Some(u) => u.binary_search(&l).map_or(0, |r| r + 1),
             None => l as usize,
         }
-    };
-    let k = ranked.as_ref().map_or(k, |u| u.len());
-    #[derive(Clone, Default)]
-    struct Acc {
-        nodes: usize,
-        load: f64,
-        pmax: f64,
-        perimeter: usize,
-        sx: (f64, f64),
-        sy: (f64, f64),
-        height: f64,
     }
-    let mut acc = vec![Acc::default(); k + 1];
-    let (tx, ty) = (2.0 * std::f64::consts::PI / nx as f64, 2.0 * std::f64::consts::PI / ny as f64);
+
+    /// The label whose sums are in `slot` (≥ 1).
+    fn label(&self, slot: usize) -> u32 {
+        self.ranked.as_ref().map_or(slot as u32, |u| u[slot - 1])
+    }
+}
+
+/// The running sums of one cluster over its nodes, in raster order.
+#[derive(Clone, Default)]
+struct ClusterSums {
+    nodes: usize,
+    /// Σ p (times dx dy only at the end).
+    load: f64,
+    pmax: f64,
+    perimeter: usize,
+    /// Σ (cos, sin) of the node's angle along x on a periodic grid, else (Σ x, 0).
+    sx: (f64, f64),
+    /// The same along y.
+    sy: (f64, f64),
+    /// Σ h.
+    height: f64,
+}
+
+/// The angle of one node step along x and along y on a periodic grid: 2π/nx, 2π/ny.
+fn angle_steps(grid: &Grid) -> (f64, f64) {
+    (2.0 * std::f64::consts::PI / grid.nx as f64, 2.0 * std::f64::consts::PI / grid.ny as f64)
+}
+
+/// The sums of every cluster, indexed by slot, over all nodes in raster order.
+fn cluster_sums(input: &ClusterInput, slots: &LabelSlots) -> Vec<ClusterSums> {
+    let (nx, ny) = (input.grid.nx, input.grid.ny);
+    let mut acc = vec![ClusterSums::default(); slots.count + 1];
+    let (tx, ty) = angle_steps(&input.grid);
     for y in 0..ny {
         for x in 0..nx {
             let i = y * nx + x;
             if input.labels[i] == 0 {
                 continue;
             }
-            let a = &mut acc[slot(input.labels[i])];
+            let a = &mut acc[slots.slot(input.labels[i])];
             a.nodes += 1;
             let p = input.pressure[i];
             a.load += p;
@@ -269,85 +325,99 @@ pub fn cluster_table(input: &ClusterInput) -> Vec<Cluster> {
             if let Some(h) = input.heights {
                 a.height += h[i];
             }
-            let mut edge = |j: Option<usize>| {
-                if let Some(j) = j {
-                    if input.labels[j] == 0 {
-                        a.perimeter += 1;
-                    }
-                }
-            };
-            let wrap = input.grid.periodic;
-            edge(if x > 0 {
-                Some(i - 1)
-            } else if wrap {
-                Some(i + nx - 1)
-            } else {
-                None
-            });
-            edge(if x + 1 < nx {
-                Some(i + 1)
-            } else if wrap {
-                Some(i + 1 - nx)
-            } else {
-                None
-            });
-            edge(if y > 0 {
-                Some(i - nx)
-            } else if wrap {
-                Some(i + (ny - 1) * nx)
-            } else {
-                None
-            });
-            edge(if y + 1 < ny {
-                Some(i + nx)
-            } else if wrap {
-                Some(x)
-            } else {
-                None
-            });
+            a.perimeter += open_edges(input, x, y);
         }
     }
-    let cell = input.grid.node_area();
-    let circular = |s: (f64, f64), step: f64, n: usize| {
-        let angle = s.1.atan2(s.0).rem_euclid(2.0 * std::f64::consts::PI);
-        (angle / step).rem_euclid(n as f64)
-    };
-    acc.iter()
-        .enumerate()
-        .skip(1)
-        .filter(|(_, a)| a.nodes > 0)
-        .map(|(l, a)| {
-            let nf = a.nodes as f64;
-            let (cx, cy) = if input.grid.periodic {
-                (circular(a.sx, tx, nx), circular(a.sy, ty, ny))
-            } else {
-                (a.sx.0 / nf, a.sy.0 / nf)
-            };
-            Cluster {
-                label: ranked.as_ref().map_or(l as u32, |u| u[l - 1]),
-                nodes: a.nodes,
-                area: nf * cell,
-                load: a.load * cell,
-                max_pressure: a.pmax,
-                perimeter: a.perimeter,
-                centroid_x: cx * input.grid.dx,
-                centroid_y: cy * input.grid.dy,
-                mean_height: if input.heights.is_some() { a.height / nf } else { f64::NAN },
-            }
-        })
-        .collect()
+    acc
+}
+
+/// Edges from node (x, y) to a non-contact node: its four neighbours, wrapping around on a
+/// periodic grid, none beyond an open edge.
+fn open_edges(input: &ClusterInput, x: usize, y: usize) -> usize {
+    let (nx, ny) = (input.grid.nx, input.grid.ny);
+    let i = y * nx + x;
+    let wrap = input.grid.periodic;
+    let neighbours = [
+        if x > 0 {
+            Some(i - 1)
+        } else if wrap {
+            Some(i + nx - 1)
+        } else {
+            None
+        },
+        if x + 1 < nx {
+            Some(i + 1)
+        } else if wrap {
+            Some(i + 1 - nx)
+        } else {
+            None
+        },
+        if y > 0 {
+            Some(i - nx)
+        } else if wrap {
+            Some(i + (ny - 1) * nx)
+        } else {
+            None
+        },
+        if y + 1 < ny {
+            Some(i + nx)
+        } else if wrap {
+            Some(x)
+        } else {
+            None
+        },
+    ];
+    neighbours.iter().flatten().filter(|j| input.labels[**j] == 0).count()
+}
+
+/// The position in [0, n) nodes of the circular mean of angles with these sums of (cos, sin),
+/// `step` the angle of one node.
+fn circular_position(s: (f64, f64), step: f64, n: usize) -> f64 {
+    let angle = s.1.atan2(s.0).rem_euclid(2.0 * std::f64::consts::PI);
+    (angle / step).rem_euclid(n as f64)
+}
+
+impl ClusterSums {
+    /// The table row of the cluster `label` with these sums.
+    fn cluster(&self, label: u32, input: &ClusterInput) -> Cluster {
+        let (nx, ny) = (input.grid.nx, input.grid.ny);
+        let (tx, ty) = angle_steps(&input.grid);
+        let cell = input.grid.node_area();
+        let nf = self.nodes as f64;
+        let (cx, cy) = if input.grid.periodic {
+            (circular_position(self.sx, tx, nx), circular_position(self.sy, ty, ny))
+        } else {
+            (self.sx.0 / nf, self.sy.0 / nf)
+        };
+        Cluster {
+            label,
+            nodes: self.nodes,
+            area: nf * cell,
+            load: self.load * cell,
+            max_pressure: self.pmax,
+            perimeter: self.perimeter,
+            centroid_x: cx * input.grid.dx,
+            centroid_y: cy * input.grid.dy,
+            mean_height: if input.heights.is_some() { self.height / nf } else { f64::NAN },
+        }
+    }
 }
 
 /// One group of the load–area plot: means over `clusters` clusters consecutive in area.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoadAreaGroup {
+    /// Mean A_c of the group's clusters (grid unit²).
     pub area: f64,
+    /// Mean L_c of the group's clusters (pressure unit × grid unit²).
     pub load: f64,
-    /// A_c/A_real and L_c/L times (q_s/q_l)², each cluster normalised by its own run.
+    /// Mean of (A_c/A_real)(q_s/q_l)², each cluster normalised by its own run (the sort key).
     pub area_norm: f64,
+    /// Mean of (L_c/L)(q_s/q_l)², each cluster normalised by its own run's total load L.
     pub load_norm: f64,
-    /// Standard error of the group's mean normalised load (the scatter of its clusters).
+    /// Standard error of the group's mean normalised load (the scatter of its clusters);
+    /// `None` for a group of one.
     pub load_norm_se: Option<f64>,
+    /// Number of clusters averaged (`group`, fewer in the last group).
     pub clusters: usize,
 }
 

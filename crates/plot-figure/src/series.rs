@@ -1,0 +1,117 @@
+//! Reading the series of the `lines` figure from CSV tables.
+
+use crate::args::Lines;
+use gfmd::Error;
+use std::path::Path;
+
+/// One row of an input table, as drawn.
+pub struct Point {
+    pub x: f64,
+    /// One value per panel (NaN where the row has none) and its error bar (NaN: none).
+    pub y: Vec<f64>,
+    pub err: Vec<f64>,
+    pub fit: f64,
+    /// How many seeds the point is a mean over (the input's `seeds` or `runs`; NaN: not said).
+    pub seeds: f64,
+}
+
+/// The points of one --input (or one group of it) or one --curve.
+pub struct Series {
+    pub label: String,
+    pub curve: bool,
+    pub points: Vec<Point>,
+}
+
+impl Series {
+    /// The (x, y) of panel k that can be drawn on these axes.
+    pub fn xy(&self, k: usize, log_y: bool) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.points.iter().filter(move |p| ok(p.y[k], log_y)).map(move |p| (p.x, p.y[k]))
+    }
+}
+
+/// Whether a value can be drawn on a linear (any finite value) or a log axis (positive ones).
+pub fn ok(v: f64, log: bool) -> bool {
+    v.is_finite() && (!log || v > 0.0)
+}
+
+/// The series of one LABEL=FILE (several with --group), the rows that --where keeps and that
+/// have a drawable x.
+pub fn read_series(a: &Lines, spec: &str, curve: bool) -> gfmd::Result<Vec<Series>> {
+    let (label, file) = spec.rsplit_once('=').ok_or_else(|| {
+        Error::input(format!("--input and --curve want LABEL=FILE, got '{spec}'"))
+    })?;
+    let path = Path::new(file);
+    gfmd::output::note_input(path);
+    // '-' reads the table from standard input (one series can come from a pipe).
+    let source: Box<dyn std::io::Read> = if file == "-" {
+        Box::new(std::io::stdin())
+    } else {
+        Box::new(std::fs::File::open(path).map_err(|e| Error::io("cannot read CSV", path, e))?)
+    };
+    let mut rdr = csv::Reader::from_reader(source);
+    let headers = rdr.headers().map_err(|e| Error::input_at(e.to_string(), path))?.clone();
+    let find = |name: &str| headers.iter().position(|h| h == name);
+    let col =
+        |name: &str| find(name).ok_or_else(|| Error::input_at(format!("no column '{name}'"), path));
+    let ix = col(&a.x)?;
+    let iy = a.y.iter().map(|y| col(y)).collect::<gfmd::Result<Vec<_>>>()?;
+    let mut ierr = vec![None; a.y.len()];
+    for e in &a.errors {
+        let (y, c) = e
+            .split_once('=')
+            .ok_or_else(|| Error::input(format!("--err wants Y=COLUMN, got '{e}'")))?;
+        let k = a.y.iter().position(|v| v == y).ok_or_else(|| {
+            Error::input(format!("--err {e}: '{y}' is not one of the --y columns"))
+        })?;
+        ierr[k] = find(c);
+    }
+    let ifit = if curve { None } else { a.fit.as_deref().map(col).transpose()? };
+    let iseeds = find("seeds").or_else(|| find("runs"));
+    let igroup: Vec<(String, usize)> =
+        a.group.iter().filter_map(|g| find(g).map(|i| (g.clone(), i))).collect();
+    let filters = a
+        .filters
+        .iter()
+        .map(|f| {
+            let (c, v) = f
+                .split_once('=')
+                .ok_or_else(|| Error::input(format!("--where wants COLUMN=VALUE, got '{f}'")))?;
+            Ok((col(c)?, v.to_string()))
+        })
+        .collect::<gfmd::Result<Vec<_>>>()?;
+    let mut out: Vec<Series> = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| Error::input_at(e.to_string(), path))?;
+        if filters.iter().any(|(c, v)| rec.get(*c) != Some(v.as_str())) {
+            continue;
+        }
+        let mut name = label.to_string();
+        for (g, i) in &igroup {
+            name = format!("{name} {g}={}", rec.get(*i).unwrap_or(""));
+        }
+        let name = name.trim().to_string();
+        let k = match out.iter().position(|s| s.label == name) {
+            Some(k) => k,
+            None => {
+                out.push(Series { label: name, curve, points: Vec::new() });
+                out.len() - 1
+            }
+        };
+        let get = |i: Option<usize>| {
+            i.and_then(|i| rec.get(i))
+                .and_then(|v| v.trim().parse::<f64>().ok())
+                .unwrap_or(f64::NAN)
+        };
+        let x = get(Some(ix));
+        if ok(x, a.log_x) {
+            out[k].points.push(Point {
+                x,
+                y: iy.iter().map(|i| get(Some(*i))).collect(),
+                err: ierr.iter().map(|i| get(*i)).collect(),
+                fit: get(ifit),
+                seeds: get(iseeds),
+            });
+        }
+    }
+    Ok(out)
+}
