@@ -54,6 +54,9 @@ pub fn parse_with<T: clap::Parser>(edit: impl FnOnce(clap::Command) -> clap::Com
         .mut_subcommands(negatives)
     }
     let cmd = negatives(edit(T::command()));
+    if let Some(dir) = std::env::var_os("GFMD_MAN_DIR") {
+        write_man_pages(cmd, std::path::Path::new(&dir));
+    }
     let name = cmd.get_name().to_string();
     let parsed = cmd.try_get_matches().and_then(|m| T::from_arg_matches(&m));
     match parsed {
@@ -78,6 +81,20 @@ pub fn parse_with<T: clap::Parser>(edit: impl FnOnce(clap::Command) -> clap::Com
             }
             eprintln!("{name}: {}", out.trim_end());
             std::process::exit(2);
+        }
+    }
+}
+
+/// `make man` runs each tool with `GFMD_MAN_DIR=DIR`: the tool writes `DIR/TOOL.1` (and
+/// `DIR/TOOL-SUBCOMMAND.1` for each subcommand) from the same definition `--help` prints, and
+/// exits 0 without running.
+fn write_man_pages(cmd: clap::Command, dir: &std::path::Path) -> ! {
+    let name = cmd.get_name().to_string();
+    match clap_mangen::generate_to(cmd, dir) {
+        Ok(()) => std::process::exit(0),
+        Err(e) => {
+            eprintln!("{name}: error: cannot write the man pages ({}: {e})", dir.display());
+            std::process::exit(1)
         }
     }
 }

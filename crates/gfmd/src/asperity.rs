@@ -33,11 +33,15 @@ use std::f64::consts::PI;
 /// Direction-averaged profile moments of a surface (see the module notes), in the field's unit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpectralMoments {
+    /// m0 = ⟨h²⟩ about the mean height: the squared rms height (unit²).
     pub m0: f64,
+    /// m2 = ⟨(∂h/∂s)²⟩ = ⟨|∇h|²⟩/2, dimensionless; the rms slope ḡ is √(2 m2).
     pub m2: f64,
+    /// m4 = ⟨(∂²h/∂s²)²⟩ = (3/8)⟨(∇²h)²⟩ (1/unit²): sets the summit density and radius.
     pub m4: f64,
     /// ⟨(∂h/∂x)²⟩ and ⟨(∂h/∂y)²⟩: their ratio says how anisotropic the surface is.
     pub m2_x: f64,
+    /// ⟨(∂h/∂y)²⟩, the y counterpart of `m2_x`; m2 = (m2_x + m2_y)/2.
     pub m2_y: f64,
 }
 
@@ -102,8 +106,10 @@ impl SpectralMoments {
     }
 
     fn check(self) -> Result<SpectralMoments> {
-        if !(self.m0 > 0.0 && self.m2 > 0.0 && self.m4 > 0.0)
-            || ![self.m0, self.m2, self.m4].iter().all(|v| v.is_finite())
+        if !(self.m0 > 0.0
+            && self.m2 > 0.0
+            && self.m4 > 0.0
+            && [self.m0, self.m2, self.m4].iter().all(|v| v.is_finite()))
         {
             return Err(Error::input(format!(
                 "the surface's moments are m0 = {:e}, m2 = {:e}, m4 = {:e}: a rough surface needs all three positive and finite",
@@ -191,8 +197,11 @@ fn finite_difference_moments(field: &Field) -> SpectralMoments {
 /// How the summit heights of a GW model are distributed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SummitHeights {
+    /// A Gaussian φ(z) (Nayak's summits: mean 4 √(m0/(π α)), variance (1 − 0.8968/α) m0).
     Gaussian {
+        /// Mean summit height above the mean plane of the surface (field unit).
         mean: f64,
+        /// Standard deviation of the summit heights (field unit), positive.
         sd: f64,
     },
     /// Every summit at the same height (a regular array of spheres: GW is then exactly Hertz).
@@ -204,17 +213,23 @@ pub enum SummitHeights {
 pub struct Summits {
     /// Summits per unit area.
     pub density: f64,
+    /// Radius of curvature R of every summit (field unit); Nayak's R = (3/8) √(π/m4).
     pub radius: f64,
+    /// The distribution φ(z) of the summit heights about the surface's mean plane.
     pub heights: SummitHeights,
 }
 
 /// What an asperity model predicts at one load (per unit nominal area).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Prediction {
+    /// Mean pressure p̄, load over nominal area (in the unit of the modulus E' given).
     pub mean_pressure: f64,
+    /// A_real/A0, the real contact area over the nominal one, in [0, 1].
     pub area_fraction: f64,
-    /// Number of contacts per unit area and their mean area, where the model resolves contacts.
+    /// Number of contacts per unit nominal area, where the model resolves contacts (GW only).
     pub contacts_per_area: Option<f64>,
+    /// Mean area of one contact (field unit²): A_real over the number of contacts; GW only,
+    /// `None` without contacts.
     pub mean_contact_area: Option<f64>,
     /// GW: separation of the flat from the mean plane of the heights.
     pub separation: Option<f64>,

@@ -15,6 +15,10 @@ use std::f64::consts::PI;
 
 pub use crate::grid::Grid;
 
+/// E' in lattice units, the default `--modulus`: Lamé λ = μ = 1 give E = 5/2 and ν = 1/4, so
+/// E' = E/(1 − ν²) = 8/3.
+pub const LATTICE_MODULUS: f64 = 8.0 / 3.0;
+
 /// Pressure → displacement (the grid says periodic or free).
 pub fn green(grid: Grid, modulus: f64) -> Convolver {
     match grid.periodic {
@@ -205,6 +209,8 @@ pub struct PointResponse {
 }
 
 impl PointResponse {
+    /// The table for this grid and contact modulus E': periodic from the grid's Green's
+    /// function, free from the closed-form response of a uniformly loaded rectangular pixel.
     pub fn new(grid: Grid, modulus: f64) -> Self {
         if grid.periodic {
             return PointResponse::from_green(&mut green(grid, modulus), grid, modulus);

@@ -3,16 +3,25 @@
 
 use std::path::{Path, PathBuf};
 
+/// Everything that can go wrong in the library; [`Error::exit_code`] maps it to the exit code.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// The input (a file, a parameter) is not acceptable: exit code 2.
     #[error("{what}{}", where_suffix(.path))]
-    Input { what: String, path: Option<PathBuf> },
+    Input {
+        /// What is wrong, as a sentence fragment for `TOOL: error: WHAT`.
+        what: String,
+        /// The file it concerns, printed as ` (WHERE)`; `None` for a parameter.
+        path: Option<PathBuf>,
+    },
     /// Reading or writing a file failed at the operating-system level: exit code 2.
     #[error("{what}: {source}{}", where_suffix(.path))]
     Io {
+        /// What was being done (e.g. "cannot create"), followed by the system's message.
         what: String,
+        /// The file the operation was on.
         path: Option<PathBuf>,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
@@ -29,12 +38,15 @@ fn where_suffix(path: &Option<PathBuf>) -> String {
 }
 
 impl Error {
+    /// Bad input with no file to name (a parameter, a value inside a field).
     pub fn input(what: impl Into<String>) -> Self {
         Error::Input { what: what.into(), path: None }
     }
+    /// Bad input in the file at `path`.
     pub fn input_at(what: impl Into<String>, path: &Path) -> Self {
         Error::Input { what: what.into(), path: Some(path.to_path_buf()) }
     }
+    /// A failed system call on `path`; `what` says what was being done.
     pub fn io(what: impl Into<String>, path: &Path, source: std::io::Error) -> Self {
         Error::Io { what: what.into(), path: Some(path.to_path_buf()), source }
     }
@@ -59,4 +71,5 @@ impl Error {
     }
 }
 
+/// `std::result::Result` with the library's [`Error`].
 pub type Result<T> = std::result::Result<T, Error>;

@@ -23,7 +23,9 @@ pub const COLUMN_BLOCK: usize = 16;
 
 /// Cached plans for one grid shape.
 pub struct Fft2 {
+    /// Rows of the real grid and of its half spectrum.
     pub ny: usize,
+    /// Columns of the real grid (the length of each row transform).
     pub nx: usize,
     /// nx/2 + 1: the number of non-negative x wavenumbers kept.
     pub nkx: usize,
@@ -38,6 +40,21 @@ pub struct Fft2 {
 struct Columns(*mut Complex64);
 unsafe impl Send for Columns {}
 unsafe impl Sync for Columns {}
+
+impl Columns {
+    /// The pointer, read through a method so that a closure captures the whole (shareable)
+    /// `Columns`, not its raw-pointer field.
+    fn ptr(self) -> *mut Complex64 {
+        self.0
+    }
+}
+
+/// The plans made so far, one entry per grid shape (ny, nx).
+type PlanCache = Mutex<HashMap<(usize, usize), Arc<Fft2>>>;
+
+/// What [`Fft2::column_blocks`] does to one gathered block: (block, first column, width,
+/// scratch) → its share of a sum.
+type ColumnWork<'a> = dyn Fn(&mut [Complex64], usize, usize, &mut [Complex64]) -> f64 + Sync + 'a;
 
 impl Fft2 {
     fn new(ny: usize, nx: usize) -> Self {
@@ -56,19 +73,15 @@ impl Fft2 {
 
     /// Plans for a shape, built once per process and shared.
     pub fn cached(ny: usize, nx: usize) -> Arc<Fft2> {
-        static CACHE: OnceLock<Mutex<HashMap<(usize, usize), Arc<Fft2>>>> = OnceLock::new();
+        static CACHE: OnceLock<PlanCache> = OnceLock::new();
         let cache = CACHE.get_or_init(|| Mutex::new(HashMap::new()));
         let mut map = cache.lock().unwrap_or_else(|p| p.into_inner());
         map.entry((ny, nx)).or_insert_with(|| Arc::new(Fft2::new(ny, nx))).clone()
     }
 
+    /// Length of the half spectrum, ny · (nx/2 + 1) complex values, row-major.
     pub fn spectrum_len(&self) -> usize {
         self.ny * self.nkx
-    }
-
-    /// Signed wavenumber index of spectrum row `y` (the y mode number).
-    pub fn ky_index(&self, y: usize) -> i64 {
-        signed_mode(y, self.ny)
     }
 
     /// Weight of column `kx` in sums over the full spectrum: the columns that stand for a
@@ -120,11 +133,7 @@ impl Fft2 {
     /// Visit every block of columns: gather, call `work` on the gathered block (columns stored
     /// one after another, each of length ny, `first_column` and width given), scatter back.
     /// Returns the sum of what `work` returned, added in block order whatever the threads.
-    fn column_blocks(
-        &self,
-        spec: &mut [Complex64],
-        work: &(dyn Fn(&mut [Complex64], usize, usize, &mut [Complex64]) -> f64 + Sync),
-    ) -> f64 {
+    fn column_blocks(&self, spec: &mut [Complex64], work: &ColumnWork<'_>) -> f64 {
         let (ny, nkx) = (self.ny, self.nkx);
         assert_eq!(spec.len(), ny * nkx);
         let base = Columns(spec.as_mut_ptr());
@@ -141,7 +150,6 @@ impl Fft2 {
                     )
                 },
                 |(buf, scratch), b| {
-                    let base = base;
                     let c0 = b * COLUMN_BLOCK;
                     let width = COLUMN_BLOCK.min(nkx - c0);
                     let buf = &mut buf[..width * ny];
@@ -149,7 +157,7 @@ impl Fft2 {
                     // no other block touches, and `spec` outlives the parallel loop.
                     unsafe {
                         for y in 0..ny {
-                            let row = base.0.add(y * nkx + c0);
+                            let row = base.ptr().add(y * nkx + c0);
                             for c in 0..width {
                                 buf[c * ny + y] = *row.add(c);
                             }
@@ -158,7 +166,7 @@ impl Fft2 {
                     let part = work(buf, c0, width, scratch);
                     unsafe {
                         for y in 0..ny {
-                            let row = base.0.add(y * nkx + c0);
+                            let row = base.ptr().add(y * nkx + c0);
                             for c in 0..width {
                                 *row.add(c) = buf[c * ny + y];
                             }
@@ -215,6 +223,7 @@ pub struct Convolver {
     fft: Arc<Fft2>,
     /// Field shape (rows, columns); the transform grid may be larger.
     pub ny: usize,
+    /// Columns of the field (its rows' length); a free boundary's transform grid has 2 nx.
     pub nx: usize,
     /// Kernel in column-block order: kernel_t[kx * ny_fft + y], with the 1/(nx ny) of the
     /// inverse transform folded in.
@@ -222,12 +231,14 @@ pub struct Convolver {
     spec: Vec<Complex64>,
 }
 
-/// A second kernel made from a convolver's own one, K₂ = K · (by_column[kx] + by_row[y]) on
-/// its transform grid (y the row of the spectrum), applied by
+/// A second kernel made from a convolver's own one, K₂ = K · (by_column\[kx\] + by_row\[y\])
+/// on its transform grid (y the row of the spectrum), applied by
 /// [`Convolver::convolve_columns_reweighed`]: where K₂ is such a product (the elastic stiffness
 /// E'|q|/2 = G̃ · (E'²/4)(q_x² + q_y²)), one spectrum and one kernel table serve both.
 pub struct SeparableFactor {
+    /// The term of spectrum column kx (0..=nx/2), e.g. (E'²/4) q_x².
     pub by_column: Vec<f64>,
+    /// The term of spectrum row y (0..ny, y the row's signed mode number), e.g. (E'²/4) q_y².
     pub by_row: Vec<f64>,
 }
 
@@ -262,6 +273,7 @@ impl Convolver {
         Convolver { fft, ny, nx, kernel_t, spec }
     }
 
+    /// The plans of the transform grid (the padded one for a free boundary).
     pub fn fft(&self) -> &Fft2 {
         &self.fft
     }

@@ -17,23 +17,29 @@ use std::path::{Path, PathBuf};
 /// Metadata that travels with a field. Unknown keys are kept and passed on.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 pub struct Sidecar {
+    /// Node spacing along x, in `unit`; default 1 (lattice units, a = 1).
     #[serde(default = "one")]
     pub dx: f64,
+    /// Node spacing along y, in `unit`; default 1.
     #[serde(default = "one")]
     pub dy: f64,
     /// Unit of dx, dy and of the heights: "a" (lattice units) or a length unit such as "m".
     #[serde(default = "lattice_unit")]
     pub unit: String,
+    /// Whether the field wraps around (a generated surface); false for a measured patch with
+    /// open edges, solved with a free boundary. Default true.
     #[serde(default = "yes")]
     pub periodic: bool,
     /// Grid size as written; checked against the array on reading.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub nx: Option<usize>,
+    /// Number of rows as written; checked against the array on reading, like `nx`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ny: Option<usize>,
     /// One entry per tool that produced or transformed the field, keyed by tool name.
     #[serde(default, skip_serializing_if = "Map::is_empty")]
     pub provenance: Map<String, Value>,
+    /// Every other key of the sidecar, kept as read and written back unchanged.
     #[serde(flatten)]
     pub extra: Map<String, Value>,
 }
@@ -64,6 +70,7 @@ impl Default for Sidecar {
 }
 
 impl Sidecar {
+    /// The sidecar of an nx × ny field in lattice units: a = 1, periodic, no provenance.
     pub fn lattice(nx: usize, ny: usize) -> Self {
         Sidecar { nx: Some(nx), ny: Some(ny), ..Default::default() }
     }
@@ -71,24 +78,25 @@ impl Sidecar {
     pub fn record(&mut self, tool: &str, what: Value) {
         self.provenance.insert(tool.to_string(), what);
     }
-    pub fn is_lattice(&self) -> bool {
-        self.unit == "a"
-    }
 }
 
 /// A 2D float64 field, shape (ny, nx), row = y, with its metadata.
 #[derive(Clone, Debug)]
 pub struct Field {
+    /// The values (heights, pressures…), shape (ny, nx), row = y.
     pub data: Array2<f64>,
+    /// The sidecar: spacing, unit, periodicity, provenance.
     pub meta: Sidecar,
 }
 
 impl Field {
+    /// A field of these values; the sidecar's `nx`, `ny` are set from the array's shape.
     pub fn new(data: Array2<f64>, mut meta: Sidecar) -> Self {
         meta.ny = Some(data.nrows());
         meta.nx = Some(data.ncols());
         Field { data, meta }
     }
+    /// Number of columns (nodes along x).
     pub fn nx(&self) -> usize {
         self.data.ncols()
     }
@@ -96,6 +104,7 @@ impl Field {
     pub fn grid(&self) -> crate::grid::Grid {
         crate::grid::Grid::of(&self.meta, self.nx(), self.ny())
     }
+    /// Number of rows (nodes along y).
     pub fn ny(&self) -> usize {
         self.data.nrows()
     }

@@ -6,11 +6,16 @@
 use crate::field::Sidecar;
 use std::f64::consts::PI;
 
+/// A rectangular grid of nodes: its size, spacing and boundary.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Grid {
+    /// Nodes along x (columns of a row-major (ny, nx) field).
     pub nx: usize,
+    /// Nodes along y (rows).
     pub ny: usize,
+    /// Spacing along x: 1 in lattice units (a = 1), else the sidecar's `dx` (e.g. metres).
     pub dx: f64,
+    /// Spacing along y, in the unit of `dx`.
     pub dy: f64,
     /// Periodic in both directions; false for open edges (free boundary, no wrap-around).
     pub periodic: bool,
@@ -25,12 +30,15 @@ impl Grid {
     pub fn of(meta: &Sidecar, nx: usize, ny: usize) -> Self {
         Grid { nx, ny, dx: meta.dx, dy: meta.dy, periodic: meta.periodic }
     }
+    /// The same grid with the boundary replaced: periodic, or open edges.
     pub fn with_periodic(self, periodic: bool) -> Self {
         Grid { periodic, ..self }
     }
+    /// Number of nodes, nx · ny.
     pub fn len(&self) -> usize {
         self.nx * self.ny
     }
+    /// Whether the grid has no nodes (nx or ny zero).
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }

@@ -24,12 +24,17 @@ pub struct HertzSplit {
     pub a_star: f64,
     /// The area that separates the two fitted ranges (chosen to minimise the squared log error).
     pub a_split: f64,
-    /// Clusters below and above the split.
+    /// Clusters below the split (A_c < `a_split`), where the 3/2 law is fitted.
     pub n_small: usize,
+    /// Clusters at or above the split (positive finite area and load only).
     pub n_large: usize,
-    /// Free power-law exponents fitted on the same two ranges.
+    /// Free exponent of L_c ∝ A_c^x on the clusters below the split (3/2 for Hertz; NaN with
+    /// fewer than two clusters there).
     pub small_exponent: f64,
+    /// Free exponent of L_c ∝ A_c^x on the clusters above the split (1 for the linear law;
+    /// NaN with fewer than two clusters there).
     pub large_exponent: f64,
+    /// The real contact area A_real the share is taken of, as given (or rescaled by a bootstrap).
     pub a_real: f64,
     /// Σ_{A_c < A*} A_c / A_real.
     pub hertz_fraction: f64,
@@ -40,13 +45,18 @@ pub struct HertzSplit {
 /// How A* and the share are read off the clusters.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Estimator {
+    /// The two laws fitted on one point per cluster; A* = (β/α)².
     Cluster,
+    /// The two laws fitted on one point per logarithmic area bin ([`BINS_PER_DECADE`]).
     Binned,
+    /// A* is the split of the cluster fit itself, not the laws' intersection.
     Split,
 }
 
 impl Estimator {
+    /// Every estimator, in the order `hertz-fraction` writes its rows.
     pub const ALL: [Estimator; 3] = [Estimator::Cluster, Estimator::Binned, Estimator::Split];
+    /// The name in the `estimator` column of `hertz-fraction` (`cluster`, `binned`, `split`).
     pub fn name(self) -> &'static str {
         match self {
             Estimator::Cluster => "cluster",

@@ -132,6 +132,7 @@ pub struct Commit {
 }
 
 impl Commit {
+    /// Nothing staged yet; files are added with `stage` and moved into place by `finish`.
     pub fn new() -> Self {
         Commit::default()
     }

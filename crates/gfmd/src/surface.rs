@@ -28,16 +28,23 @@ pub enum Normalisation {
     RmsHeight(f64),
 }
 
+/// The arguments that define a generated surface (lattice units, a = 1, periodic): the same
+/// spec gives the same surface bit for bit.
 #[derive(Clone, Debug)]
 pub struct SurfaceSpec {
+    /// Columns N_x (at least 4); L_x = N_x a.
     pub nx: usize,
+    /// Rows N_y (at least 4).
     pub ny: usize,
+    /// Hurst (roughness) exponent H in [0, 1] of the spectrum (q_s/q)^{2H+2}.
     pub hurst: f64,
     /// Long-wavelength cut-off q_l as a mode number in units of 2π/L_x.
     pub ql: f64,
     /// Short-wavelength cut-off q_s as a mode number in units of 2π/L_x.
     pub qs: f64,
+    /// The rms gradient or rms height the surface is scaled to (paper: rms slope 0.031).
     pub normalisation: Normalisation,
+    /// Seed of the ChaCha20 noise (`gen-surface --seed`, default 1).
     pub seed: u64,
 }
 

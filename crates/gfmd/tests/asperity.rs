@@ -5,6 +5,7 @@ use gfmd::asperity::{
     bgt_small_load, normal_partial_moment, persson, persson_pressure_density, SpectralMoments,
     SummitHeights, Summits,
 };
+use gfmd::elastic::LATTICE_MODULUS as E;
 use gfmd::field::{Field, Sidecar};
 use gfmd::stats::radial_psd;
 use gfmd::surface::{generate, mode_magnitude, Normalisation, SurfaceSpec};
@@ -159,7 +160,7 @@ fn normal_partial_moments_against_closed_forms() {
         assert!(rel(normal_partial_moment(3.0, t), j3) < 1e-7, "J3({t})");
     }
     // J_{3/2}(0) = 2^{1/4} Γ(5/4) / √(2π), Γ(5/4) = 0.9064024770554771.
-    let j = 2f64.powf(0.25) * 0.906_402_477_055_477_1 / (2.0 * PI).sqrt();
+    let j = 2f64.powf(0.25) * 0.906_402_477_055_477 / (2.0 * PI).sqrt();
     assert!(rel(normal_partial_moment(1.5, 0.0), j) < 1e-9);
 }
 
@@ -172,7 +173,7 @@ fn libm_erfc(x: f64) -> f64 {
 fn gw_on_identical_summits_is_hertz() {
     // η spheres of radius R per area, all at height z0: δ = (3 p̄ / (4 η E' √R))^{2/3}, each
     // contact π R δ, one contact per summit.
-    let (eta, r, z0, modulus) = (0.01, 25.0, 0.3, 8.0 / 3.0);
+    let (eta, r, z0, modulus) = (0.01, 25.0, 0.3, E);
     let s = Summits { density: eta, radius: r, heights: SummitHeights::Identical(z0) };
     for &p in &[1e-6, 1e-4, 1e-2] {
         let g = s.at_pressure(p, modulus).unwrap();
@@ -198,7 +199,7 @@ fn gw_with_nayak_summits_is_consistent() {
         }
         _ => panic!("Nayak's summits are Gaussian"),
     }
-    let modulus = 8.0 / 3.0;
+    let modulus = E;
     let mut last = (0.0, 0.0);
     for &p in &[1e-5, 1e-4, 1e-3, 3e-3] {
         let g = s.at_pressure(p, modulus).unwrap();
@@ -219,7 +220,7 @@ fn gw_with_nayak_summits_is_consistent() {
 
 #[test]
 fn bgt_and_persson_limits() {
-    let (modulus, slope) = (8.0 / 3.0, 0.031);
+    let (modulus, slope) = (E, 0.031);
     for &x in &[1e-8, 1e-3, 0.1] {
         let p = x * modulus * slope;
         assert!(
@@ -266,7 +267,7 @@ fn models_scale_with_all_lengths() {
     assert!(rel(ms.m4, m.m4 / (lambda * lambda)) < 1e-10);
     let (s, ss) = (Summits::nayak(&m).unwrap(), Summits::nayak(&ms).unwrap());
     for &p in &[1e-4, 3e-3] {
-        let (g, gs) = (s.at_pressure(p, 8.0 / 3.0).unwrap(), ss.at_pressure(p, 8.0 / 3.0).unwrap());
+        let (g, gs) = (s.at_pressure(p, E).unwrap(), ss.at_pressure(p, E).unwrap());
         assert!(rel(gs.area_fraction, g.area_fraction) < 1e-9);
         assert!(
             rel(gs.contacts_per_area.unwrap(), g.contacts_per_area.unwrap() / (lambda * lambda))
@@ -279,16 +280,11 @@ fn models_scale_with_all_lengths() {
     }
     // And the modulus: p̄ and E' times μ leave every dimensionless prediction unchanged.
     let mu = 7.0e9;
-    let (g, gm) = (
-        s.at_pressure(1e-3, 8.0 / 3.0).unwrap(),
-        s.at_pressure(1e-3 * mu, 8.0 / 3.0 * mu).unwrap(),
-    );
+    let (g, gm) = (s.at_pressure(1e-3, E).unwrap(), s.at_pressure(1e-3 * mu, E * mu).unwrap());
     assert!(rel(gm.area_fraction, g.area_fraction) < 1e-9);
     assert!(
-        rel(
-            persson(1e-3 * mu, 8.0 / 3.0 * mu, 0.031).area_fraction,
-            persson(1e-3, 8.0 / 3.0, 0.031).area_fraction
-        ) < 1e-12
+        rel(persson(1e-3 * mu, E * mu, 0.031).area_fraction, persson(1e-3, E, 0.031).area_fraction)
+            < 1e-12
     );
 }
 
@@ -296,7 +292,7 @@ fn models_scale_with_all_lengths() {
 fn hertz_crossover_area_is_the_hertz_contact_at_that_mean_pressure() {
     // One sphere per unit area: GW on identical summits is a single Hertz contact; its area at
     // load p̄ has mean pressure p̄ / A, and hertz_crossover_area must give that area back.
-    let (r, modulus) = (40.0, 8.0 / 3.0);
+    let (r, modulus) = (40.0, E);
     let s = Summits { density: 1.0, radius: r, heights: SummitHeights::Identical(0.0) };
     for &p in &[1e-4, 1e-2, 1.0] {
         let g = s.at_pressure(p, modulus).unwrap();

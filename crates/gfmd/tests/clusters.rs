@@ -54,8 +54,8 @@ fn clusters_wrap_around_one_or_both_edges() {
     assert_eq!(wrapped, 3);
     check(&v, nx, ny, true);
     // A full map is one cluster, an empty one none; single nodes are clusters of one.
-    assert_eq!(hoshen_kopelman(&vec![1.0; 12], Grid::lattice(4, 3), 0.0).1, 1);
-    assert_eq!(hoshen_kopelman(&vec![0.0; 12], Grid::lattice(4, 3), 0.0).1, 0);
+    assert_eq!(hoshen_kopelman(&[1.0; 12], Grid::lattice(4, 3), 0.0).1, 1);
+    assert_eq!(hoshen_kopelman(&[0.0; 12], Grid::lattice(4, 3), 0.0).1, 0);
     let checker: Vec<f64> = (0..16).map(|i| ((i % 4 + i / 4) % 2) as f64).collect();
     assert_eq!(hoshen_kopelman(&checker, Grid::lattice(4, 4), 0.0).1, 8);
 }

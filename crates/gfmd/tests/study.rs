@@ -1,4 +1,5 @@
-//! The stability table at a reduced size (the issue asks for it in CI), and the error studies.
+//! The stability table at a reduced size (small enough to run with every test run), and the
+//! error studies.
 
 use gfmd::contact::Solver;
 use gfmd::study::{discretisation, solver_convergence, stability};

@@ -29,7 +29,7 @@ fn psd_slope_recovers_hurst_exponent() {
             let bins = radial_psd(&f, 10).unwrap();
             let (fitted, _, _) = hurst_from_psd(&bins).unwrap();
             let slope_error = 2.0 * (fitted - hurst);
-            // The bound: PSD slope −2(H+1) within ±0.1.
+            // The PSD slope −2(H+1) is recovered within ±0.1.
             assert!(slope_error.abs() < 0.1, "H = {hurst}, seed {seed}: fitted {fitted}");
         }
     }

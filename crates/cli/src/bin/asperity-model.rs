@@ -146,7 +146,7 @@ fn moments(input: &Path) -> gfmd::Result<SpectralMoments> {
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("asperity-model", || {
         let a = gfmd_cli::parse::<Args>();
-        let modulus = a.modulus.unwrap_or(8.0 / 3.0);
+        let modulus = a.modulus.unwrap_or(gfmd::elastic::LATTICE_MODULUS);
         if !(modulus > 0.0 && modulus.is_finite()) {
             return Err(Error::input(format!(
                 "--modulus must be positive and finite, got {modulus}"

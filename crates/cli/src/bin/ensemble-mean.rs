@@ -115,7 +115,7 @@ fn main() -> std::process::ExitCode {
         for g in &mut groups {
             for (v, name) in g.values.iter_mut().zip(&a.values) {
                 if a.zero_missing.contains(name) && g.rows < tables {
-                    v.extend(std::iter::repeat(0.0).take(tables - g.rows));
+                    v.extend(std::iter::repeat_n(0.0, tables - g.rows));
                 }
             }
         }

@@ -17,7 +17,7 @@ use std::time::Instant;
 #[derive(Parser)]
 #[command(name = "gfmd-bench", version, about, long_about)]
 struct Args {
-    /// Grid size of the solver benchmark (issue 3: 1024).
+    /// Grid size N of the solver benchmark (N² nodes).
     #[arg(long, default_value_t = 1024)]
     n: usize,
     /// Repetitions of each timing; the best is reported.
@@ -57,7 +57,7 @@ struct Args {
 /// Time one Green's function application on an n² periodic grid (best of `repeat` means of 5).
 fn application_seconds(n: usize, repeat: usize) -> f64 {
     let grid = Grid::lattice(n, n);
-    let mut green = elastic::green(grid, 8.0 / 3.0);
+    let mut green = elastic::green(grid, elastic::LATTICE_MODULUS);
     let input: Vec<f64> = (0..n * n).map(|i| (i as f64 * 0.37).sin()).collect();
     let mut out = vec![0.0; n * n];
     green.apply(&input, &mut out);
@@ -89,8 +89,12 @@ fn scaling_table(max: usize, repeat: usize, solvers: &[Solver]) -> gfmd::Result<
         let heights = h.as_slice().unwrap_or(&[]);
         let grid = Grid::lattice(n, n);
         for load in [0.002, 0.006] {
-            let problem =
-                Problem { heights, grid, modulus: 8.0 / 3.0, control: Control::Pressure(load) };
+            let problem = Problem {
+                heights,
+                grid,
+                modulus: elastic::LATTICE_MODULUS,
+                control: Control::Pressure(load),
+            };
             for &solver in solvers {
                 let rounds = if solver == Solver::Bccg { repeat } else { 1 };
                 let (mut best, mut ratios, mut last) = (f64::INFINITY, vec![], None);
@@ -214,7 +218,7 @@ fn application_parts(n: usize, repeat: usize) -> gfmd::Result<()> {
     }
     let nodes = gfmd::memory::nodes(n, n)?;
     gfmd::memory::require(nodes as f64 * 56.0, &format!("--parts {n}"))?;
-    let mut green = elastic::green(Grid::lattice(n, n), 8.0 / 3.0);
+    let mut green = elastic::green(Grid::lattice(n, n), elastic::LATTICE_MODULUS);
     let input: Vec<f64> = (0..nodes).map(|i| (i as f64 * 0.37).sin()).collect();
     let (mut out, mut aux) = (vec![0.0; nodes], vec![0.0; nodes]);
     green.apply(&input, &mut out);
@@ -294,7 +298,7 @@ fn main() -> std::process::ExitCode {
         }
         let n = a.n;
         let grid = Grid::lattice(n, n);
-        let e = 8.0 / 3.0;
+        let e = elastic::LATTICE_MODULUS;
         gfmd_cli::outln!("threads: {}", rayon::current_num_threads());
         // Floor: one Green's function application.
         let mut green = elastic::green(grid, e);
@@ -308,7 +312,8 @@ fn main() -> std::process::ExitCode {
             t_conv * 1e3
         );
 
-        // The issue-3 problem: H = 0.3, ql = 1, qs = 16, rms slope 0.031, p = 0.002.
+        // The benchmark problem: H = 0.3, ql = 1, qs = N/64 (at least 4), rms slope 0.031,
+        // p̄ = 0.002.
         let spec = SurfaceSpec {
             nx: n,
             ny: n,

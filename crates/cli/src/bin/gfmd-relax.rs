@@ -102,7 +102,7 @@ fn run() -> gfmd::Result<()> {
     }
     let surf = read_field(&a.surface)?;
     surf.require_finite(&a.surface)?;
-    let modulus = a.modulus.unwrap_or(8.0 / 3.0);
+    let modulus = a.modulus.unwrap_or(gfmd::elastic::LATTICE_MODULUS);
     let loads: Vec<(String, f64)> = a
         .pressure
         .iter()

@@ -1,5 +1,5 @@
 //! Frictionless, non-adhesive contact of an elastic half-space with a rigid rough surface
-//! (hard wall), solved three ways that all stop on the same residual.
+//! (hard wall), solved four ways that all stop on the same residual.
 //!
 //! Conventions: the rigid surface has heights h(r); the elastic sheet sits at z(r) = u(r) + c,
 //! where u = G * p is the displacement caused by the contact pressure p (zero-mean on a
@@ -16,11 +16,14 @@
 //! just removes all penetration, so the reported residual can be recomputed from the output by
 //! anyone ([`evaluate`]).
 //!
-//! Solvers: `cg`, the constrained conjugate gradient of Polonsky & Keer (Wear 231, 206, 1999);
-//! `fire`, FIRE (Bitzek et al., PRL 97, 170201, 2006) on the sheet's equations of motion with
-//! Fourier-space masses that give every elastic mode the same frequency; `gfmd`, the damped
-//! dynamics of the paper (unit masses, time step from the stiffest mode, damping critical for
-//! the softest one).
+//! Solvers: `bccg` (the default), a bound-constrained conjugate gradient on the pressure
+//! preconditioned by the elastic stiffness; `cg`, the constrained conjugate gradient of
+//! Polonsky & Keer (Wear 231, 206, 1999); `fire`, FIRE (Bitzek et al., PRL 97, 170201, 2006)
+//! on the sheet's equations of motion with Fourier-space masses that give every elastic mode
+//! the same frequency; `gfmd`, the damped dynamics of the paper (unit masses, time step from
+//! the stiffest mode, damping critical for the softest one). `bccg` and `cg` also solve
+//! displacement control and free boundaries; `fire` and `gfmd` take load control on periodic
+//! grids.
 
 mod bccg;
 mod dynamics;
@@ -34,15 +37,24 @@ pub use crate::grid::Grid;
 use rayon::prelude::*;
 use std::time::Instant;
 
+/// Which algorithm solves the contact problem (`gfmd-relax --solver`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Solver {
+    /// The paper's damped dynamics of the sheet: unit masses, time step from the stiffest
+    /// mode, damping critical for the softest one. Load control, periodic grids.
     Gfmd,
+    /// FIRE (Bitzek et al. 2006) on the same equations of motion, Fourier-space masses. Load
+    /// control, periodic grids.
     Fire,
+    /// The constrained conjugate gradient of Polonsky & Keer (1999).
     Cg,
+    /// Bound-constrained conjugate gradient on the pressure, preconditioned by the stiffness
+    /// E'|q|/2 on the free set (two-level on fragmented contact); the default.
     Bccg,
 }
 
 impl Solver {
+    /// The name `--solver` takes and `summary.csv` records: `gfmd`, `fire`, `cg`, `bccg`.
     pub fn name(self) -> &'static str {
         match self {
             Solver::Gfmd => "gfmd",
@@ -51,9 +63,11 @@ impl Solver {
             Solver::Bccg => "bccg",
         }
     }
+    /// Every solver, in the order the studies run them.
     pub const ALL: [Solver; 4] = [Solver::Gfmd, Solver::Fire, Solver::Cg, Solver::Bccg];
 }
 
+/// What is held fixed: the load (mean pressure) or the sheet's position (approach).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Control {
     /// Mean pressure p̄ (load per area).
@@ -65,16 +79,25 @@ pub enum Control {
 /// One contact problem. Heights are row-major (ny, nx).
 #[derive(Clone, Copy, Debug)]
 pub struct Problem<'a> {
+    /// Heights h of the rigid surface, one per node, in the grid's length unit; finite.
     pub heights: &'a [f64],
+    /// Size, spacing and boundary: periodic, or free (zero padding to 2N, Hockney).
     pub grid: Grid,
     /// Effective modulus E' = E/(1 − ν²).
     pub modulus: f64,
+    /// Load control (mean pressure p̄) or displacement control (approach d).
     pub control: Control,
 }
 
+/// How to solve: the solver, when to stop, and what to report on the way.
 pub struct Options<'a> {
+    /// The algorithm; default [`Solver::Bccg`].
     pub solver: Solver,
+    /// Stop when the residual (module docs) is at most this; default 1e-8, accepted in
+    /// [`MIN_TOL`, 1).
     pub tol: f64,
+    /// Iterations after which a solve that has not reached `tol` stops, not converged; default
+    /// 100 000.
     pub max_iter: usize,
     /// Multiplies the default time step of `gfmd` (1.4/ω_max) or the maximum step of `fire`
     /// (1/ω in mass-weighted units). 1 is the default; ≥ 2/1.4 makes `gfmd` unstable.
@@ -103,9 +126,13 @@ impl Default for Options<'_> {
 /// One row of `history.csv`.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct HistoryRow {
+    /// Iteration number, from 0 (the start).
     pub iteration: usize,
+    /// Wall-clock seconds since the solve started.
     pub seconds: f64,
+    /// The solver's residual at this iteration, in the form of the stopping rule.
     pub residual: f64,
+    /// Fraction of the nodes in contact, A_real/A0, at this iteration.
     pub area_fraction: f64,
     /// Green's function applications (forward + inverse transform pairs, fine-grid equivalents)
     /// the solve has made so far, a cascade start's before the first row not counted: with
@@ -113,17 +140,26 @@ pub struct HistoryRow {
     pub applications: f64,
 }
 
+/// The result of a solve, converged or not (`converged` says which).
 #[derive(Clone, Debug)]
 pub struct Solution {
+    /// Contact pressure p ≥ 0 at every node, row-major (ny, nx), in the unit of E'.
     pub pressure: Vec<f64>,
+    /// p̄, the mean of `pressure` over all nodes (the load per nominal area).
     pub mean_pressure: f64,
+    /// Nodes with p > 0.
     pub contact_nodes: usize,
+    /// A_real/A0 = `contact_nodes` over the number of nodes.
     pub area_fraction: f64,
+    /// Iterations the solver made.
     pub iterations: usize,
     /// [`evaluate`] of `pressure`.
     pub residual: f64,
+    /// Whether `residual` ≤ the tolerance and the solver did not stop early (`failure`).
     pub converged: bool,
+    /// Wall-clock seconds of the whole solve.
     pub seconds: f64,
+    /// One row per logged iteration (`history.csv`).
     pub history: Vec<HistoryRow>,
     /// Time step of the dynamics solvers (the largest one reached, for `fire`).
     pub time_step: Option<f64>,
@@ -167,7 +203,9 @@ impl Options<'_> {
 /// Pressure and length scales of the residual.
 #[derive(Clone, Copy, Debug)]
 pub struct Scales {
+    /// P: the target mean pressure p̄ (or, in displacement control, the field's own mean).
     pub pressure: f64,
+    /// ℓ: the rms height of the surface (a flat one borrows p̄ L / E').
     pub length: f64,
 }
 
@@ -196,15 +234,16 @@ pub(crate) fn max_of(values: &[f64]) -> f64 {
 }
 
 impl Problem<'_> {
+    /// Refuse a problem no solver can take: heights that do not match the grid or are not
+    /// finite, a grid too large for memory, a modulus or load that is not positive and finite,
+    /// a load beyond [`MAX_DIMENSIONLESS_LOAD`], a periodic approach at or past full contact.
     pub fn validate(&self) -> Result<()> {
         if self.heights.len() != self.grid.len() || self.grid.is_empty() {
             return Err(Error::input("heights do not match the grid"));
         }
-        // Measured: 55.7 bytes per node at 4096² (periodic, bccg, its coarse grids, the point
-        // responses and the surface the tool read included; 81.5 before session 9, 63.7
-        // before session 11); the margin
-        // is kept for cg and the other solvers; the free boundary transforms a grid four times
-        // larger.
+        // bccg peaks at 55.7 bytes per node at 4096² (periodic; its coarse grids, the point
+        // responses and the surface the tool read included); the margin is kept for cg and the
+        // other solvers, and a free boundary transforms a grid four times larger.
         let per_node = if !self.grid.periodic { 400.0 } else { 90.0 };
         crate::memory::require(
             self.grid.len() as f64 * per_node,
@@ -333,10 +372,14 @@ fn load_error(p: &[f64], target: Option<f64>) -> f64 {
 
 /// The elastic state of a pressure field: displacement u = G * p, rigid position c, gap.
 pub struct Evaluation {
+    /// The residual of the module docs: max |min(p/P, g/ℓ)|, and the load error in load control.
     pub residual: f64,
     /// Sheet position z = u + c.
     pub sheet: Vec<f64>,
+    /// Gap g = z − h at every node (negative where the sheet penetrates the surface).
     pub gap: Vec<f64>,
+    /// c: in load control the position that just removes all penetration, max(h − u); in
+    /// displacement control max(h) − d.
     pub rigid_position: f64,
 }
 
@@ -384,13 +427,15 @@ pub const MAX_DIMENSIONLESS_LOAD: f64 = 1e6;
 /// The smallest tolerance a solve accepts.
 pub const MIN_TOL: f64 = 1e-15;
 
-/// Solve the contact problem.
 /// Whether `opts.start` would be used by this solve: bccg, where its multi-resolution start
 /// does not apply. A load sweep keeps the last solution only then.
 pub fn uses_given_start(problem: &Problem, opts: &Options) -> bool {
     opts.solver == Solver::Bccg && !bccg::coarse_start_applies(problem, opts)
 }
 
+/// Solve the contact problem with `opts.solver`. Bad input (see [`Problem::validate`], a
+/// tolerance outside [`MIN_TOL`, 1), a free boundary or an approach given to `gfmd` or `fire`)
+/// is an error; a run that stops short of the tolerance is a [`Solution`] with `converged` false.
 pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
     problem.validate()?;
     // Below about 1e-15 the residual is round-off (it is relative to p̄ and the rms height);
@@ -407,13 +452,13 @@ pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
     if matches!(opts.solver, Solver::Gfmd | Solver::Fire) {
         if !problem.grid.periodic {
             return Err(Error::input(format!(
-                "--boundary free is solved by --solver cg only (the {} solver works on periodic grids)",
+                "--boundary free is solved by --solver bccg or cg (the {} solver works on periodic grids only)",
                 opts.solver.name()
             )));
         }
         if matches!(problem.control, Control::Approach(_)) {
             return Err(Error::input(format!(
-                "--approach (displacement control) is solved by --solver cg only, not {}",
+                "--approach (displacement control) is solved by --solver bccg or cg, not {}",
                 opts.solver.name()
             )));
         }

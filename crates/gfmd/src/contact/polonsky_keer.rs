@@ -500,8 +500,8 @@ impl Direction {
                 }
                 input[k..end].fill(0.0);
                 if !self.load_control {
-                    for i in k..end {
-                        res[0] = larger(-(gap[i] + self.c) * self.inv_l, res[0]);
+                    for g in &gap[k..end] {
+                        res[0] = larger(-(g + self.c) * self.inv_l, res[0]);
                     }
                 }
                 continue;

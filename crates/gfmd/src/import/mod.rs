@@ -29,18 +29,25 @@ use std::path::Path;
 /// One channel of a measured file.
 #[derive(Clone, Debug)]
 pub struct Channel {
+    /// The channel's name as the file gives it (e.g. "Height"), or a placeholder where it has
+    /// none; `import-surface --channel` selects by it.
     pub name: String,
     /// Heights, shape (ny, nx), in `unit`; NaN where undefined.
     pub heights: Array2<f64>,
+    /// Pixel spacing along x, in `unit` (metres when the file says its lengths).
     pub dx: f64,
+    /// Pixel spacing along y, in `unit`.
     pub dy: f64,
     /// "m" when the file says what its lengths are; otherwise "unknown" (values as stored).
     pub unit: String,
 }
 
+/// What a reader found in a measured file.
 #[derive(Clone, Debug)]
 pub struct Measured {
+    /// Name of the format that read it (a [`Format::name`]).
     pub format: &'static str,
+    /// Every channel the file holds, in file order (see [`default_channel`]).
     pub channels: Vec<Channel>,
     /// Metadata the file carries (instrument, dates, ...), as found.
     pub metadata: Map<String, Value>,
@@ -50,7 +57,11 @@ pub struct Measured {
 /// number of header lines to pass over, and a format named by the user.
 #[derive(Clone, Debug, Default)]
 pub struct Hints {
+    /// Pixel size for files that carry none (a .npy, a text matrix without one in its header),
+    /// in `unit` (`--pixel-size`); such a file is refused without it. Text: overrides the header.
     pub pixel_size: Option<f64>,
+    /// Length unit of such a file's values and pixel size (m, mm, µm, nm, …; `--unit`);
+    /// where neither it nor the file gives one, the values stay as stored, unit "unknown".
     pub unit: Option<String>,
     /// Text files: pass over this many lines (a header that is not understood) before the data.
     pub skip_header: Option<usize>,
@@ -63,12 +74,15 @@ pub struct Hints {
 pub struct Format {
     /// The name `--format` takes and the sidecar records.
     pub name: &'static str,
+    /// One line on what the format is (instrument, standard), for `--formats` and `--help`.
     pub description: &'static str,
     /// Extensions (lower case, no dot) the format is usually found under; a hint only, except
     /// for formats without a signature.
     pub extensions: &'static [&'static str],
     /// Whether the content (and, for formats without a signature, the extension) is this format.
     pub detect: fn(&[u8], &str) -> bool,
+    /// Read the file's bytes into its channels, heights converted to metres where it says its
+    /// unit.
     pub read: fn(&[u8], &Hints) -> Result<Measured>,
 }
 
@@ -125,6 +139,7 @@ pub fn metres_per(unit: &str) -> Option<f64> {
     })
 }
 
+/// Read the measured file at `path` (format as in [`read_bytes`]); errors name the file.
 pub fn read(path: &Path, hints: &Hints) -> Result<Measured> {
     crate::output::note_input(path);
     let bytes = std::fs::read(path).map_err(|e| Error::io("cannot read", path, e))?;

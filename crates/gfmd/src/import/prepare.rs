@@ -59,10 +59,14 @@ pub fn fill_harmonic(h: &mut Array2<f64>) -> Result<usize> {
     Err(Error::Failed("harmonic fill did not converge".into()))
 }
 
+/// The least-squares surface [`detrend`] subtracts from a measured map.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Trend {
+    /// The mean height only.
     Mean,
+    /// A tilted plane a + b x + c y (the sample's tilt).
     Plane,
+    /// A quadric in x and y (tilt and a bow or curvature of the sample).
     Curvature,
 }
 
@@ -111,11 +115,12 @@ fn solve_dense(mut a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
             return None;
         }
         a.swap(col, piv);
-        for row in 0..m {
+        let pivot = a[col].clone();
+        for (row, r) in a.iter_mut().enumerate() {
             if row != col {
-                let f = a[row][col] / a[col][col];
-                for k in col..=m {
-                    a[row][k] -= f * a[col][k];
+                let f = r[col] / pivot[col];
+                for (x, p) in r[col..=m].iter_mut().zip(&pivot[col..=m]) {
+                    *x -= f * p;
                 }
             }
         }
