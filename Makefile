@@ -43,16 +43,50 @@ BIN ?= target/release
 FIG ?= figures
 # How the tools are built; the pipeline test sets it to true (the binaries are already built).
 CARGO_BUILD ?= cargo build --release --workspace --quiet
-TOOLS := $(addprefix $(BIN)/,gen-surface surface-stats gfmd-relax hk-label cluster-stats hertz-fraction plot-figure gfmd-bench gfmd-study \
-  asperity-model ensemble-mean)
+TOOLS := $(addprefix $(BIN)/,gen-surface import-surface surface-stats gfmd-relax hk-label cluster-stats hertz-fraction \
+  asperity-model ensemble-mean plot-figure gfmd-study gfmd-bench)
 
-.PHONY: all figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 paper-check error-vs-time stability measured test bench tools clean
+.PHONY: all help figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 paper-check error-vs-time stability measured \
+  test lint docs man bench tools clean
+
+# The default goal: every figure at the scale SCALE.
+all: figures
+figures: fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9
+
+# `make help`: every target, one line each.
+define HELP
+Figures (SCALE=quick|paper|tiny, SEEDS="1 2 …", FIG=figures, BUILD=build):
+  figures        Figs. 1–9 (figN.png, .svg and the plotted data .csv in $(FIG))
+  fig1           map of the contact clusters on the surface
+  fig2           load per cluster against its area, at several loads; crossover fits
+  fig3           the same at several roughness ratios q_s/q_l; crossover fits
+  fig4           cluster-size distribution, H = 0.3 and 0.8
+  fig5           cluster-size distribution at several q_s/q_l
+  fig6           heights of the contact nodes, with Gaussian fits
+  fig7           Hertzian share of the real area against q_a/q_s
+  fig8           A/A0 and κ: GFMD beside the asperity models (GW, BGT, Persson)
+  fig9           contacts per area, mean contact area, P(p): GFMD beside the models
+  paper-check    the paper's numbers beside ours (prints paper-check.csv, model-check.csv)
+Studies:
+  error-vs-time  every solver's error against run time, and the discretisation error
+  stability      every solver on stiff and extreme cases (exit 1 if one fails)
+  measured       a measured file through the whole chain: FILE=scan.x3p [PRESSURE= MODULUS= IMPORT_FLAGS=]
+  bench          solver timings against the FFT floor
+Development:
+  tools          build the tools (release) into $(BIN)
+  test           the whole suite: lint, docs tables, unit, CLI and pipeline tests
+  lint           cargo fmt --check, clippy -D warnings (missing docs included), rustdoc -D warnings
+  docs           rewrite the tables in docs/ from the committed CSVs they name
+  man            a man page per tool in man/ (man ./man/gfmd-relax.1)
+  clean          remove $(BUILD) and $(FIG)
+endef
+export HELP
+help:
+	@echo "$$HELP"
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
 
-all: figures
-figures: fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9
 
 tools: $(TOOLS)
 $(TOOLS) &: $(shell find crates -name '*.rs' -o -name Cargo.toml) Cargo.toml
@@ -163,47 +197,54 @@ $(1): $$(foreach s,$$(SEEDS),$$(foreach r,$(3),$$(subst -s$$(SEED)/,-s$$(s)/,$$(
 	  --value a_star,a_star_over_lambda_s2,c,hertz_fraction,small_exponent,large_exponent,resolved -o $$@
 endef
 
+# A load–area figure (Figs. 2 and 3): the pooled L_c(A_c) of every ensemble in $(1)_ENS, the
+# series named by $(1)_series of the ensemble, and its crossover fits against the column $(2).
+define load_area_figure
+$(FIG)/$(1).png: $(addsuffix /load-area.csv,$($(1)_ENS)) $(BUILD)/$(1)/crossover.csv | $(TOOLS)
+	@mkdir -p $$(@D)
+	$(BIN)/plot-figure lines $(foreach r,$($(1)_ENS),--input "$(call $(1)_series,$(r))=$(r)/load-area.csv") \
+	  --x area_norm --y load_norm --err load_norm=load_norm_se --log-x --log-y --slope 1.5 --slope 1 -o $(FIG)/$(1) \
+	  --title "$($(1)_title)" --x-label "(A_c / A_real) (q_s/q_l)²" --y-label "(L_c / L) (q_s/q_l)²"
+	$(BIN)/plot-figure lines --input "=$(BUILD)/$(1)/crossover.csv" --group estimator --x $(2) --y a_star_over_lambda_s2 --y c \
+	  --err a_star_over_lambda_s2=a_star_over_lambda_s2_se --err c=c_se --log-x --join --legend upper-right -o $(FIG)/$(1)-crossover \
+	  --title "$($(1)_fit_title)" --x-label "$($(1)_fit_x)" --y-label "A* / λ_s²" --y-label "c of Eq. 4"
+endef
+# A cluster-size figure (Figs. 4 and 5): the pooled P(A_c) of every ensemble in $(1)_ENS.
+define area_dist_figure
+$(FIG)/$(1).png: $(addsuffix /area-dist.csv,$($(1)_ENS)) | $(TOOLS)
+	@mkdir -p $$(@D)
+	$(BIN)/plot-figure lines $(foreach r,$($(1)_ENS),--input "$(call $(1)_series,$(r))=$(r)/area-dist.csv") \
+	  --x area --y density --err density=density_se --log-x --log-y --join -o $(FIG)/$(1) \
+	  --title "$($(1)_title)" --x-label "A_c / a²" --y-label "P(A_c)"
+endef
+
 FIG2_RUNS := $(foreach p,$(LOADS),$(call run,0.3,$(N),$(QS),$(p)))
-FIG2_ENS := $(foreach p,$(LOADS),$(call ens,0.3,$(N),$(QS),$(p)))
+fig2_ENS := $(foreach p,$(LOADS),$(call ens,0.3,$(N),$(QS),$(p)))
+fig2_series = p=$(call load_of,$(1))
+fig2_title := Fig. 2: load per cluster, H = 0.3, qs/ql = $(QS), $(words $(SEEDS)) seeds pooled
+fig2_fit_title := Fig. 2 (fits): crossover against load, H = 0.3, qs/ql = $(QS), $(words $(SEEDS)) seeds ± s.e.
+fig2_fit_x := p̄ (E' = 8/3)
 $(eval $(call crossover_table,$(BUILD)/fig2/crossover.csv,load,$(foreach r,$(FIG2_RUNS),$(call load_of,$(r))=$(r))))
-$(FIG)/fig2.png: $(addsuffix /load-area.csv,$(FIG2_ENS)) $(BUILD)/fig2/crossover.csv | $(TOOLS)
-	@mkdir -p $(@D)
-	$(BIN)/plot-figure lines $(foreach r,$(FIG2_ENS),--input "p=$(call load_of,$(r))=$(r)/load-area.csv") \
-	  --x area_norm --y load_norm --err load_norm=load_norm_se --log-x --log-y --slope 1.5 --slope 1 -o $(FIG)/fig2 \
-	  --title "Fig. 2: load per cluster, H = 0.3, qs/ql = $(QS), $(words $(SEEDS)) seeds pooled" \
-	  --x-label "(A_c / A_real) (q_s/q_l)²" --y-label "(L_c / L) (q_s/q_l)²"
-	$(BIN)/plot-figure lines --input "=$(BUILD)/fig2/crossover.csv" --group estimator --x load --y a_star_over_lambda_s2 --y c \
-	  --err a_star_over_lambda_s2=a_star_over_lambda_s2_se --err c=c_se --log-x --join --legend upper-right -o $(FIG)/fig2-crossover \
-	  --title "Fig. 2 (fits): crossover against load, H = 0.3, qs/ql = $(QS), $(words $(SEEDS)) seeds ± s.e." \
-	  --x-label "p̄ (E' = 8/3)" --y-label "A* / λ_s²" --y-label "c of Eq. 4"
+$(eval $(call load_area_figure,fig2,load))
 
 FIG3_RUNS := $(foreach q,$(QS_SWEEP),$(call run,0.3,$(N),$(q),$(P_FIG3)))
-FIG3_ENS := $(foreach q,$(QS_SWEEP),$(call ens,0.3,$(N),$(q),$(P_FIG3)))
+fig3_ENS := $(foreach q,$(QS_SWEEP),$(call ens,0.3,$(N),$(q),$(P_FIG3)))
+fig3_series = qs/ql=$(call qs_of,$(1))
+fig3_title := Fig. 3: load per cluster, H = 0.3, qa/ql = $(N), p = $(P_FIG3), $(words $(SEEDS)) seeds pooled
+fig3_fit_title := Fig. 3 (fits): crossover against q_s/q_l, H = 0.3, p = $(P_FIG3), $(words $(SEEDS)) seeds ± s.e.
+fig3_fit_x := q_s / q_l
 $(eval $(call crossover_table,$(BUILD)/fig3/crossover.csv,qs_over_ql,$(foreach r,$(FIG3_RUNS),$(call qs_of,$(r))=$(r))))
-$(FIG)/fig3.png: $(addsuffix /load-area.csv,$(FIG3_ENS)) $(BUILD)/fig3/crossover.csv | $(TOOLS)
-	@mkdir -p $(@D)
-	$(BIN)/plot-figure lines $(foreach r,$(FIG3_ENS),--input "qs/ql=$(call qs_of,$(r))=$(r)/load-area.csv") \
-	  --x area_norm --y load_norm --err load_norm=load_norm_se --log-x --log-y --slope 1.5 --slope 1 -o $(FIG)/fig3 \
-	  --title "Fig. 3: load per cluster, H = 0.3, qa/ql = $(N), p = $(P_FIG3), $(words $(SEEDS)) seeds pooled" \
-	  --x-label "(A_c / A_real) (q_s/q_l)²" --y-label "(L_c / L) (q_s/q_l)²"
-	$(BIN)/plot-figure lines --input "=$(BUILD)/fig3/crossover.csv" --group estimator --x qs_over_ql --y a_star_over_lambda_s2 --y c \
-	  --err a_star_over_lambda_s2=a_star_over_lambda_s2_se --err c=c_se --log-x --join --legend upper-right -o $(FIG)/fig3-crossover \
-	  --title "Fig. 3 (fits): crossover against q_s/q_l, H = 0.3, p = $(P_FIG3), $(words $(SEEDS)) seeds ± s.e." \
-	  --x-label "q_s / q_l" --y-label "A* / λ_s²" --y-label "c of Eq. 4"
+$(eval $(call load_area_figure,fig3,qs_over_ql))
 
-FIG4_ENS := $(foreach h,0.3 0.8,$(call ens,$(h),$(N),$(QS),$(P1)))
-$(FIG)/fig4.png: $(addsuffix /area-dist.csv,$(FIG4_ENS)) | $(TOOLS)
-	@mkdir -p $(@D)
-	$(BIN)/plot-figure lines $(foreach r,$(FIG4_ENS),--input "H=$(call h_of,$(r))=$(r)/area-dist.csv") \
-	  --x area --y density --err density=density_se --log-x --log-y --join -o $(FIG)/fig4 \
-	  --title "Fig. 4: cluster sizes, qs/ql = $(QS), p = $(P1), $(words $(SEEDS)) seeds ± s.e." --x-label "A_c / a²" --y-label "P(A_c)"
+fig4_ENS := $(foreach h,0.3 0.8,$(call ens,$(h),$(N),$(QS),$(P1)))
+fig4_series = H=$(call h_of,$(1))
+fig4_title := Fig. 4: cluster sizes, qs/ql = $(QS), p = $(P1), $(words $(SEEDS)) seeds ± s.e.
+$(eval $(call area_dist_figure,fig4))
 
-FIG5_ENS := $(foreach q,$(QS_SWEEP),$(call ens,0.3,$(N),$(q),$(P_FIG3)))
-$(FIG)/fig5.png: $(addsuffix /area-dist.csv,$(FIG5_ENS)) | $(TOOLS)
-	@mkdir -p $(@D)
-	$(BIN)/plot-figure lines $(foreach r,$(FIG5_ENS),--input "qs/ql=$(call qs_of,$(r))=$(r)/area-dist.csv") \
-	  --x area --y density --err density=density_se --log-x --log-y --join -o $(FIG)/fig5 \
-	  --title "Fig. 5: cluster sizes, H = 0.3, p = $(P_FIG3), $(words $(SEEDS)) seeds ± s.e." --x-label "A_c / a²" --y-label "P(A_c)"
+fig5_ENS := $(foreach q,$(QS_SWEEP),$(call ens,0.3,$(N),$(q),$(P_FIG3)))
+fig5_series = qs/ql=$(call qs_of,$(1))
+fig5_title := Fig. 5: cluster sizes, H = 0.3, p = $(P_FIG3), $(words $(SEEDS)) seeds ± s.e.
+$(eval $(call area_dist_figure,fig5))
 
 FIG6_RUNS := $(foreach h,0.3 0.8,$(foreach q,$(QS_FIG6),$(call run,$(h),$(N),$(q),$(P_FIG3))))
 FIG6_ENS := $(foreach h,0.3 0.8,$(foreach q,$(QS_FIG6),$(call ens,$(h),$(N),$(q),$(P_FIG3))))
@@ -382,13 +423,35 @@ $(FIG)/measured-$(MNAME).png: $(MRUN)/clusters.csv | $(TOOLS)
 	$(BIN)/plot-figure map --heights $(MDIR)/surf.npy --labels $(MRUN)/labels.npy -o $(FIG)/measured-$(MNAME) \
 	  --title "$(notdir $(FILE)): contact at $(PRESSURE) Pa, E' = $(MODULUS) Pa"
 
-# --- tests and benchmarks -------------------------------------------------------------------
-# The last line tallies every test binary's result line, so that the total is the closing line.
-test:
-	cargo build --release --workspace
+# --- tests, gates, manual -----------------------------------------------------------------
+# `make test` builds with the `fast` profile (full optimisation, no LTO: a cold build in a
+# fraction of the release profile's time). The last line tallies every test binary's result
+# line, so that the total is the closing line.
+TEST_PROFILE ?= fast
+test: lint
+	cargo build --profile $(TEST_PROFILE) --workspace --quiet
 	@mkdir -p $(BUILD)
-	@set -o pipefail; cargo test --release --workspace 2>&1 | tee $(BUILD)/test.log
+	@set -o pipefail; cargo test --profile $(TEST_PROFILE) --workspace --no-fail-fast 2>&1 | tee $(BUILD)/test.log
 	@awk '/^test result:/ {p += $$4; f += $$6} END {printf "tests: %d passed, %d failed\n", p, f}' $(BUILD)/test.log
+
+# The gates: formatting, clippy with every warning an error (missing docs of the library
+# included), and the library's rustdoc with broken links an error.
+lint:
+	cargo fmt --all --check
+	cargo clippy --workspace --all-targets --quiet -- -D warnings
+	RUSTDOCFLAGS="-D warnings" cargo doc -p gfmd --no-deps --quiet
+
+# The tables in docs/ marked `<!-- table: FILE … -->` remade from their CSVs (`make test`
+# fails while one differs).
+docs:
+	GFMD_UPDATE_DOCS=1 cargo test --profile $(TEST_PROFILE) -p gfmd-cli --test docs --quiet
+
+# A man page per tool (and per subcommand) from its command-line definition.
+MAN ?= man
+man: $(TOOLS)
+	@mkdir -p $(MAN)
+	@for t in $(TOOLS); do GFMD_MAN_DIR=$(MAN) $$t || exit 1; done
+	@ls $(MAN)
 
 # The solver table (bccg and cg, 256² … BENCH_MAX², 5 % and 15 % contact), then every solver on the
 # 1024² problem with the FFT floor, and the labelling throughput.
@@ -400,4 +463,4 @@ bench: $(TOOLS)
 	$(BIN)/gfmd-bench --fresh-memory 512 --repeat 3
 
 clean:
-	rm -rf build $(FIG)
+	rm -rf $(BUILD) $(FIG)

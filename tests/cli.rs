@@ -632,7 +632,7 @@ fn plot_figure_panels_errors_and_curves() {
     assert_refused(&o, 2);
 }
 
-/// Issue 12: sizes from headers and arguments are checked before anything is allocated.
+/// Sizes from headers and arguments are checked before anything is allocated.
 #[test]
 fn hostile_sizes_are_refused_before_allocating() {
     let d = tmp("sizes");
@@ -770,7 +770,7 @@ fn file_type(p: &Path) -> std::fs::FileType {
     std::fs::symlink_metadata(p).unwrap().file_type()
 }
 
-/// Issue 12: an output that is a FIFO or a device is written through, a symlink keeps pointing
+/// An output that is a FIFO or a device is written through, a symlink keeps pointing
 /// at its (replaced) target, a directory is refused.
 #[test]
 fn outputs_that_are_not_regular_files_are_respected() {
@@ -835,7 +835,7 @@ fn outputs_that_are_not_regular_files_are_respected() {
     assert_eq!(before, std::fs::read(&s).unwrap());
 }
 
-/// Issue 12: the files of one result are written together or not at all.
+/// The files of one result are written together or not at all.
 #[test]
 fn multi_file_outputs_commit_together() {
     let d = tmp("commit");
@@ -883,7 +883,7 @@ fn multi_file_outputs_commit_together() {
     );
 }
 
-/// Issue 12: an interrupt removes the temporaries; a result is either whole or absent.
+/// An interrupt removes the temporaries; a result is either whole or absent.
 #[test]
 fn interrupts_leave_no_temporaries() {
     let d = tmp("interrupt");
@@ -920,7 +920,7 @@ fn interrupts_leave_no_temporaries() {
     assert!(temps.is_empty(), "temporaries left: {temps:?}");
 }
 
-/// Issue 12: values that cannot be right get a message and exit 2 instead of a result.
+/// Values that cannot be right get a message and exit 2 instead of a result.
 #[test]
 fn bad_values_are_refused() {
     let d = tmp("values");
@@ -1034,7 +1034,7 @@ fn bad_values_are_refused() {
     assert!(!d.join("f.png").exists() && !d.join("i.npy.tmp").exists());
 }
 
-/// Issue 12: usage errors carry the tool's prefix, negative numbers reach the tool, a failed
+/// Usage errors carry the tool's prefix, negative numbers reach the tool, a failed
 /// write to standard output is a failed run (exit 1) in every tool.
 #[test]
 fn messages_and_exit_codes_are_uniform() {
@@ -1085,7 +1085,7 @@ const TOOLS: [&str; 12] = [
     "plot-figure",
 ];
 
-/// Issue 12: every option of every tool says what it is in --help.
+/// Every option of every tool says what it is in --help.
 #[test]
 fn every_option_is_described_in_help() {
     let mut missing = Vec::new();
@@ -1129,7 +1129,7 @@ fn every_option_is_described_in_help() {
     assert!(missing.is_empty(), "options without a description:\n{}", missing.join("\n"));
 }
 
-/// Issue 12: random command lines never make a tool panic or abort (a fuzz over the arguments:
+/// Random command lines never make a tool panic or abort (a fuzz over the arguments:
 /// flags of every tool, numbers at the edges, files that are not what they claim).
 #[test]
 fn fuzz_command_lines() {
@@ -1296,7 +1296,7 @@ fn fuzz_command_lines() {
     assert_eq!(runs, 16 * TOOLS.len());
 }
 
-/// Issue 12: a tolerance at the round-off floor ends as stagnated (exit 1, nothing written) in a
+/// A tolerance at the round-off floor ends as stagnated (exit 1, nothing written) in a
 /// few hundred iterations, not at --max-iter.
 #[test]
 fn stagnation_ends_a_run_early() {
@@ -1330,7 +1330,7 @@ fn stagnation_ends_a_run_early() {
     }
 }
 
-/// Issue 14: several LABELS PRESSURE pairs pool their clusters. Two seeds pooled hold every
+/// Several LABELS PRESSURE pairs pool their clusters. Two seeds pooled hold every
 /// cluster of both (counts add up), a seed twice over gives its own normalised load–area points
 /// with no scatter between the copies, and per-run tables refuse an ensemble.
 #[test]

@@ -7,7 +7,7 @@ P_FIG3 := 0.006
 QS_FIG6 := 64 256
 N_FIG7 := 512 1024 2048 4096
 QS_FIG7 := 64 128 256 512 1024 2048
-# Fig. 7 at one load here (P_FIG7="0.002 0.006" adds ten 4096² relaxations, about 8 minutes).
+# Fig. 7 at one load (P_FIG7="0.002 0.006" adds ten 4096² relaxations).
 P_FIG7 := 0.002
 P1 := 0.004
 

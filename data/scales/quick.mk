@@ -1,8 +1,7 @@
-# Quick scale: about 75 s on 2 cores (Figs. 7–9 over 4 seeds). The paper's discretisation ratio q_a/q_s = 64 is kept
-# (N = 1024, q_s = 16); the roughness ratio q_s/q_l is 16 instead of 64, so one solve takes
-# about a second and each run has tens of clusters instead of hundreds. Sweeps keep the paper's
-# factors where they fit on the grid. (2048² with q_s = 32 takes about 15 minutes: 200–430 cg
-# iterations per solve.)
+# Quick scale, the default: every figure in minutes on 2 cores. The paper's discretisation ratio
+# q_a/q_s = 64 is kept (N = 1024, q_s = 16); the roughness ratio q_s/q_l is 16 instead of 64, so
+# each run has tens of clusters instead of hundreds. Sweeps keep the paper's factors where they
+# fit on the grid.
 N := 1024
 QS := 16
 # Fig. 1, 4: one load. Fig. 2: loads up to A_real/A0 of about 14 %.

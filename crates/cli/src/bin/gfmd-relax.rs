@@ -28,12 +28,13 @@ enum BoundaryArg {
 ///
 /// Writes RUN/pressure.npy (contact pressure, float64, zero off contact, exactly the mean
 /// pressure asked) and RUN/summary.csv (n, nx, ny, mean_pressure, area_fraction, contact_nodes,
-/// iterations, residual, tol, seconds, solver, ..., rms_slope ḡ, reduced_pressure p̄/(E'ḡ), kappa). Units: those of the surface (lattice units
-/// a = 1 by default, where E' = 8/3 from λ = μ = 1; for a surface in metres give --modulus and
-/// --pressure in Pa).
+/// iterations, residual, tol, seconds, solver, ..., rms_slope ḡ, reduced_pressure p̄/(E'ḡ),
+/// kappa). Units: those of the surface (lattice units a = 1 by default, where E' = 8/3 from
+/// λ = μ = 1; for a surface in metres give --modulus and --pressure in Pa).
 ///
 /// Residual (the same for every solver): r = max over nodes of |min(p/p̄, g/h_rms)|, with the
-/// gap g from u = G*p and the rigid position that removes all penetration, plus |mean p/p̄ − 1|.
+/// gap g from u = G*p and the rigid position that removes all penetration, or |mean p/p̄ − 1|
+/// where that is larger (load control).
 /// A run that does not reach --tol exits 1 and writes no result.
 #[derive(Parser)]
 #[command(name = "gfmd-relax", version, about, long_about)]
