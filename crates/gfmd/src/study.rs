@@ -7,7 +7,7 @@ use crate::error::Result;
 use crate::stats::linear_histogram;
 use crate::surface::{generate, Normalisation, SurfaceSpec};
 
-const E_LATTICE: f64 = 8.0 / 3.0;
+const E_LATTICE: f64 = elastic::LATTICE_MODULUS;
 
 fn surface(n: usize, ny: usize, hurst: f64, qs: f64, slope: f64, seed: u64) -> Result<Vec<f64>> {
     let spec = SurfaceSpec {
@@ -136,7 +136,7 @@ pub fn discretisation(
             let n = n_max / k;
             ErrorRow {
                 kind: "discretisation",
-                solver: "cg",
+                solver: Options::default().solver.name(),
                 n,
                 qa_over_qs: n as f64 / qs,
                 tol,
