@@ -396,8 +396,10 @@ stability: | $(TOOLS)
 # --- a measured surface through the whole chain ---------------------------------------------
 # make measured FILE=scan.x3p [PRESSURE=Pa] [MODULUS=Pa] [DETREND=plane] [IMPORT_FLAGS="--format text
 # --skip-header 3 --pixel-size 0.5 --unit um"]: import (undefined points
-# filled, trend removed), relax on a free boundary, label without wrap-around, cluster table,
-# Hertz fraction (printed; too few clusters is reported, not fatal), and a map of the clusters.
+# filled, trend removed; scan lines aligned only if IMPORT_FLAGS says so, e.g. "--align-rows
+# median", which import-surface's warning on scan-line offsets names), relax on a free boundary,
+# label without wrap-around, cluster table, Hertz fraction (printed; too few clusters is
+# reported, not fatal), and a map of the clusters in the file's length unit with a colour bar.
 PRESSURE ?= 1e6
 MODULUS ?= 1e11
 DETREND ?= plane

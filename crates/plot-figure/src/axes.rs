@@ -1,4 +1,4 @@
-//! Axis ranges and tick labels of the `lines` figure.
+//! Axis ranges, tick labels and units of the figures.
 
 /// The range of an axis over these values, padded (a factor 1.5 on a log axis, 5 % on a linear
 /// one); 1 to 10 without values.
@@ -64,4 +64,12 @@ pub fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
         bold = at(&digits);
     }
     (bold, at(&digits))
+}
+
+/// The length unit a map's axes or heights are drawn in: the SI prefix of metres that puts
+/// `span` (in metres) between 1 and 1000, as (metres per unit, its name); metres beyond.
+pub fn length_unit(span: f64) -> (f64, &'static str) {
+    const UNITS: [(f64, &str); 5] =
+        [(1.0, "m"), (1e-3, "mm"), (1e-6, "µm"), (1e-9, "nm"), (1e-12, "pm")];
+    UNITS.into_iter().find(|(f, _)| span.abs() / f >= 1.0).unwrap_or(UNITS[4])
 }

@@ -1,57 +1,181 @@
-//! The `map` figure: a height map with the contact clusters marked (paper Fig. 1).
+//! The `map` figure: a height map with the contact clusters marked (paper Fig. 1), its axes in
+//! the sidecar's length unit (nodes without one), a colour bar of the heights and a legend.
 
 use crate::args::Map;
+use crate::axes::{length_unit, tick};
 use crate::output::{csv_fail, fail, with_ext};
-use gfmd::field::{read_field, read_labels, Commit};
+use gfmd::field::{read_field, read_labels, Commit, Sidecar};
+use gfmd::import::metres_per;
 use gfmd::Error;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-/// The map on one backend: each cell a rectangle of `step` nodes, yellow in contact, else blue
-/// shaded by height over `hr`.
-fn draw_map<DB: DrawingBackend>(
-    root: DrawingArea<DB, Shift>,
-    title: &str,
-    cells: &[(usize, usize, f64, bool)],
+/// The colour of the contact overlay.
+const CONTACT: RGBColor = RGBColor(255, 220, 40);
+
+/// The colour of a node out of contact: blue, lighter the higher, `t` the height on [0, 1].
+fn shade(t: f64) -> RGBColor {
+    let v = (30.0 + 170.0 * t.clamp(0.0, 1.0)) as u8;
+    RGBColor(v / 3, v / 2, v)
+}
+
+/// The units a map is drawn in: node spacings and heights in the sidecar's length unit, scaled
+/// to an SI prefix that gives readable ticks (µm, nm, …), or nodes and the field's own height
+/// unit where the sidecar has no length unit.
+struct Scale {
+    /// Drawn length of one node step along x and y.
+    node: (f64, f64),
+    /// Name of the axes' unit ("µm", "nodes").
+    axis_unit: String,
+    /// Drawn height per unit of the field's heights.
+    height: f64,
+    /// Name of the heights' unit ("nm", "a").
+    height_unit: String,
+}
+
+impl Scale {
+    fn of(meta: &Sidecar, side: (usize, usize), hr: (f64, f64)) -> Scale {
+        match metres_per(&meta.unit) {
+            Some(m) => {
+                let extent = (side.0 as f64 * meta.dx).max(side.1 as f64 * meta.dy) * m;
+                let (f, axis_unit) = length_unit(extent);
+                let (g, height_unit) = length_unit((hr.1 - hr.0) * m);
+                Scale {
+                    node: (meta.dx * m / f, meta.dy * m / f),
+                    axis_unit: axis_unit.into(),
+                    height: m / g,
+                    height_unit: height_unit.into(),
+                }
+            }
+            None => Scale {
+                node: (1.0, 1.0),
+                axis_unit: "nodes".into(),
+                height: 1.0,
+                height_unit: match meta.unit.as_str() {
+                    "unknown" => "as stored".into(),
+                    u => u.into(),
+                },
+            },
+        }
+    }
+}
+
+/// What one drawing of the map holds: cells of `step` nodes (x, y, height, in contact) over a
+/// field of `side` nodes, the height range `hr` the shading spans, and the units.
+struct Plot<'a> {
+    title: &'a str,
+    cells: &'a [(usize, usize, f64, bool)],
     step: usize,
     side: (usize, usize),
     hr: (f64, f64),
-) -> Result<(), String>
-where
-    DB::ErrorType: 'static,
-{
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(36)
-        .y_label_area_size(48)
-        .build_cartesian_2d(0..side.0, 0..side.1)
-        .map_err(|e| e.to_string())?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .label_style(("sans-serif", 14))
-        .x_desc("x (nodes)")
-        .y_desc("y (nodes)")
-        .draw()
-        .map_err(|e| e.to_string())?;
-    chart
-        .draw_series(cells.iter().map(|&(x, y, h, contact)| {
-            let t = ((h - hr.0) / (hr.1 - hr.0)).clamp(0.0, 1.0);
-            let color = if contact {
-                RGBColor(255, 220, 40)
-            } else {
-                let v = (30.0 + 170.0 * t) as u8;
-                RGBColor(v / 3, v / 2, v)
-            };
-            Rectangle::new(
-                [(x, y), ((x + step).min(side.0), (y + step).min(side.1))],
-                color.filled(),
-            )
-        }))
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+    scale: &'a Scale,
+}
+
+impl Plot<'_> {
+    /// Width of the map's panel and of the colour bar's beside it, and the height, in pixels.
+    const SIZE: (u32, u32, u32) = (760, 190, 760);
+
+    /// The map, and beside it the colour bar and the legend, on one backend.
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (map, side) = root.split_horizontally(Self::SIZE.0);
+        self.map(&map)?;
+        let (bar, legend) = side.split_vertically(Self::SIZE.2 - 150);
+        self.colour_bar(&bar)?;
+        self.legend(&legend)?;
+        root.present().map_err(|e| e.to_string())
+    }
+
+    /// The height map with the contact overlay, axes in the drawing unit.
+    fn map<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let (sx, sy) = self.scale.node;
+        let extent = (self.side.0 as f64 * sx, self.side.1 as f64 * sy);
+        let mut chart = ChartBuilder::on(area)
+            .caption(self.title, ("sans-serif", 22))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0.0..extent.0, 0.0..extent.1)
+            .map_err(|e| e.to_string())?;
+        let unit = &self.scale.axis_unit;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .label_style(("sans-serif", 14))
+            .x_label_formatter(&|v| tick(*v, false))
+            .y_label_formatter(&|v| tick(*v, false))
+            .x_desc(format!("x ({unit})"))
+            .y_desc(format!("y ({unit})"))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let (w, hr) = (self.hr.1 - self.hr.0, self.hr);
+        chart
+            .draw_series(self.cells.iter().map(|&(x, y, h, contact)| {
+                let color = if contact { CONTACT } else { shade((h - hr.0) / w) };
+                let (x1, y1) = ((x + self.step).min(self.side.0), (y + self.step).min(self.side.1));
+                Rectangle::new(
+                    [(x as f64 * sx, y as f64 * sy), (x1 as f64 * sx, y1 as f64 * sy)],
+                    color.filled(),
+                )
+            }))
+            .map_err(|e| e.to_string())?;
+        Ok(())
+    }
+
+    /// The colour bar of the heights out of contact, in the heights' drawing unit.
+    fn colour_bar<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let (lo, hi) = (self.hr.0 * self.scale.height, self.hr.1 * self.scale.height);
+        let mut chart = ChartBuilder::on(area)
+            .margin_top(46)
+            .margin_bottom(52)
+            .margin_left(6)
+            .margin_right(24)
+            .right_y_label_area_size(110)
+            .build_cartesian_2d(0.0..1.0, lo..hi)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .label_style(("sans-serif", 14))
+            .y_label_formatter(&|v| tick(*v, false))
+            .y_desc(format!("height ({})", self.scale.height_unit))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        const STEPS: usize = 64;
+        chart
+            .draw_series((0..STEPS).map(|k| {
+                let (a, b) = (k as f64 / STEPS as f64, (k + 1) as f64 / STEPS as f64);
+                let at = |t: f64| lo + t * (hi - lo);
+                Rectangle::new([(0.0, at(a)), (1.0, at(b))], shade((a + b) / 2.0).filled())
+            }))
+            .map_err(|e| e.to_string())?;
+        Ok(())
+    }
+
+    /// The legend: what the yellow overlay is.
+    fn legend<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let font = ("sans-serif", 14).into_font();
+        area.draw(&Rectangle::new([(14, 20), (32, 38)], CONTACT.filled()))
+            .map_err(|e| e.to_string())?;
+        area.draw(&Rectangle::new([(14, 20), (32, 38)], BLACK.stroke_width(1)))
+            .map_err(|e| e.to_string())?;
+        area.draw(&Text::new("contact", (40, 22), font.clone())).map_err(|e| e.to_string())?;
+        area.draw(&Text::new("(p > 0)", (40, 40), font)).map_err(|e| e.to_string())?;
+        Ok(())
+    }
 }
 
 /// The `map` figure: PREFIX.png, PREFIX.svg (coarser) and PREFIX.csv, moved into place
@@ -93,32 +217,24 @@ pub fn map(a: &Map) -> gfmd::Result<()> {
             &a.heights,
         ));
     }
+    // A flat map is shaded as one colour over a range around its height.
+    let pad = if hr.0 == 0.0 { 1.0 } else { 0.5 * hr.0.abs() };
+    let hr = if hr.1 > hr.0 { hr } else { (hr.0 - pad, hr.0 + pad) };
+    let scale = Scale::of(&h.meta, (nx, ny), hr);
     let (cells, step) = cells_for(a.pixels);
+    let size = (Plot::SIZE.0 + Plot::SIZE.1, Plot::SIZE.2);
+    let plot = Plot { title: &a.title, cells: &cells, step, side: (nx, ny), hr, scale: &scale };
     let mut commit = Commit::new();
     let png = with_ext(&a.output, "png");
     let tmp = commit.stage_path(&png)?;
-    draw_map(
-        BitMapBackend::new(&tmp, (760, 760)).into_drawing_area(),
-        &a.title,
-        &cells,
-        step,
-        (nx, ny),
-        hr,
-    )
-    .map_err(|e| fail(&png, e))?;
+    plot.draw(BitMapBackend::new(&tmp, size).into_drawing_area()).map_err(|e| fail(&png, e))?;
     // The SVG holds one rectangle per cell: a coarser map keeps it small.
     let (svg_cells, svg_step) = cells_for(a.pixels.min(128));
     let svg = with_ext(&a.output, "svg");
     let tmp = commit.stage_path(&svg)?;
-    draw_map(
-        SVGBackend::new(&tmp, (760, 760)).into_drawing_area(),
-        &a.title,
-        &svg_cells,
-        svg_step,
-        (nx, ny),
-        hr,
-    )
-    .map_err(|e| fail(&svg, e))?;
+    Plot { cells: &svg_cells, step: svg_step, ..plot }
+        .draw(SVGBackend::new(&tmp, size).into_drawing_area())
+        .map_err(|e| fail(&svg, e))?;
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(["x", "y", "height", "contact"]).map_err(csv_fail)?;
     for (x, y, hv, c) in &cells {

@@ -2,6 +2,8 @@
 
 use clap::{Parser, ValueEnum};
 use gfmd::field::{check_writable, write_field, Field, Sidecar};
+use gfmd::import::align::{align_rows, fast_axis_of, line_offset_ratio, offset_warning};
+use gfmd::import::align::{RowAlign, ScanAxis};
 use gfmd::import::prepare::{crop, detrend, fill_harmonic, resample, Trend};
 use gfmd::import::{default_channel, formats_table, read, read_bytes, Hints};
 use gfmd::Error;
@@ -16,15 +18,30 @@ enum TrendArg {
     Curvature,
 }
 
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum AlignArg {
+    Median,
+    Mean,
+    Poly,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum AxisArg {
+    X,
+    Y,
+}
+
 /// Read a measured surface (format from the content, or --format) and write its heights in
 /// metres as float64 .npy, shape (ny, nx), with a sidecar: dx, dy in metres, unit, periodic:
 /// false, the source file, format, channel and the metadata the file carries.
 ///
 /// Undefined points stay NaN unless --fill; gfmd-relax refuses a map with NaN and says how many
-/// and where. Order of the preparation steps: crop, fill, detrend, resample. The formats are
-/// listed below and by --formats.
+/// and where. Order of the preparation steps: crop, align rows, fill, detrend, resample. Without
+/// --align-rows, a map whose scan lines are offset from each other (the 95th percentile of the
+/// line-to-line median steps above 5 times the median step within a line) gets a warning that
+/// names the ratio and the flag. The formats are listed below and by --formats.
 #[derive(Parser)]
-#[command(name = "import-surface", version, about, long_about)]
+#[command(name = "import-surface", version)]
 struct Args {
     /// Measured file (- for standard input).
     #[arg(required_unless_present = "formats")]
@@ -60,6 +77,19 @@ struct Args {
     /// Remove a least-squares trend.
     #[arg(long, value_enum)]
     detrend: Option<TrendArg>,
+    /// Remove scan-line offsets: median (shift each line by the median of its differences to
+    /// the line before, accumulated; Gwyddion's median alignment), mean (the same with the
+    /// mean), poly (each line's least-squares polynomial of --align-degree). The map's mean is
+    /// kept.
+    #[arg(long, value_enum, value_name = "METHOD")]
+    align_rows: Option<AlignArg>,
+    /// Degree of the polynomial --align-rows poly removes from each line (0 ..= 5).
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    align_degree: usize,
+    /// The fast scan axis, along which a scan line runs (x: the rows) [default: the file's, where
+    /// its format says it (Nanoscope: x); else x].
+    #[arg(long, value_enum)]
+    scan_axis: Option<AxisArg>,
     /// Crop: X0,Y0,WIDTH,HEIGHT in nodes (or the four separated by spaces).
     #[arg(long, value_delimiter = ',', num_args = 1..=4)]
     crop: Option<Vec<usize>>,
@@ -139,7 +169,33 @@ fn run() -> gfmd::Result<()> {
         }
         h = crop(&h, c[0], c[1], c[2], c[3])?;
     }
+    let (axis, axis_from) = match a.scan_axis {
+        Some(AxisArg::X) => (ScanAxis::X, "flag"),
+        Some(AxisArg::Y) => (ScanAxis::Y, "flag"),
+        None => match fast_axis_of(measured.format, &measured.metadata) {
+            Some(axis) => (axis, "file"),
+            None => (ScanAxis::X, "default"),
+        },
+    };
     let undefined = h.iter().filter(|v| !v.is_finite()).count();
+    let method = a.align_rows.map(|m| match m {
+        AlignArg::Median => RowAlign::Median,
+        AlignArg::Mean => RowAlign::Mean,
+        AlignArg::Poly => RowAlign::Poly(a.align_degree),
+    });
+    let aligned = match method {
+        Some(m) => {
+            let ratio_before = line_offset_ratio(&h, axis);
+            let offsets = align_rows(&mut h, axis, m)?;
+            let rms = (offsets.iter().map(|c| c * c).sum::<f64>() / offsets.len() as f64).sqrt();
+            json!({
+                "method": m.describe(), "scan_axis": axis.name(), "scan_axis_from": axis_from,
+                "offset_rms": rms, "offset_ratio_before": ratio_before,
+                "offset_ratio_after": line_offset_ratio(&h, axis),
+            })
+        }
+        None => Value::Null,
+    };
     let filled = if a.fill { fill_harmonic(&mut h)? } else { 0 };
     if let Some(t) = a.detrend {
         detrend(
@@ -150,6 +206,13 @@ fn run() -> gfmd::Result<()> {
                 TrendArg::Curvature => Trend::Curvature,
             },
         )?;
+    }
+    // Scan-line offsets left in the prepared map (before resampling, which blurs the lines).
+    let ratio = line_offset_ratio(&h, axis);
+    if method.is_none() {
+        if let Some(w) = offset_warning(&h, axis) {
+            eprintln!("import-surface: warning: {w}");
+        }
     }
     if let Some(r) = &a.resample {
         let (nx2, ny2) = match r.split_once('x') {
@@ -174,6 +237,7 @@ fn run() -> gfmd::Result<()> {
             "source": input.display().to_string(), "format": measured.format, "channel": ch.name,
             "undefined_points": undefined, "filled": filled,
             "detrend": a.detrend.map(|t| match t { TrendArg::Mean => "mean", TrendArg::Plane => "plane", TrendArg::Curvature => "curvature" }),
+            "align_rows": aligned, "scan_axis": axis.name(), "line_offset_ratio": ratio,
             "crop": a.crop, "resample": a.resample, "metadata": Value::Object(measured.metadata.clone()),
             "command": gfmd_cli::command_line(),
         }),

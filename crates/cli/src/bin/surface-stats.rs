@@ -2,6 +2,7 @@
 
 use clap::Parser;
 use gfmd::field::{csv_table, read_field, write_text};
+use gfmd::import::align::{line_offset_ratio, offset_warning, ScanAxis};
 use gfmd::stats::{radial_psd, SurfaceStats};
 use std::path::PathBuf;
 
@@ -13,9 +14,11 @@ use std::path::PathBuf;
 /// (from the log-log slope −2(H+1) of the radially averaged PSD over the populated band, or over
 /// q_l..q_s when the provenance says which band generated the surface; empty, with a warning,
 /// when the slope gives H outside [0, 1]) and the q range of that fit (radians per unit length).
-/// Lengths are in the field's unit; fields that cannot be computed are empty.
+/// Lengths are in the field's unit; fields that cannot be computed are empty. A warning names
+/// scan-line offsets (rows or columns offset from each other by more than 5 times the median
+/// step within a line, at the 95th percentile) and the import-surface flag that removes them.
 #[derive(Parser)]
-#[command(name = "surface-stats", version, about, long_about)]
+#[command(name = "surface-stats", version)]
 struct Args {
     /// Height field (.npy, with optional sidecar); '-' reads standard input.
     input: PathBuf,
@@ -70,6 +73,15 @@ fn main() -> std::process::ExitCode {
                 })
                 .collect();
             write_text(path, &csv_table(&rows)?)?;
+        }
+        // Scan-line offsets along either axis, the larger one named.
+        let warning = [ScanAxis::X, ScanAxis::Y]
+            .into_iter()
+            .filter_map(|axis| Some((line_offset_ratio(&field.data, axis)?, axis)))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .and_then(|(_, axis)| offset_warning(&field.data, axis));
+        if let Some(w) = warning {
+            eprintln!("surface-stats: warning: {w}");
         }
         if let Some(w) = &stats.hurst_warning {
             eprintln!("surface-stats: warning: {w}");

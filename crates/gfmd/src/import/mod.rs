@@ -8,6 +8,7 @@
 //! and from the documented behaviour of public readers; the code here is our own.
 
 mod al3d;
+pub mod align;
 mod bytes;
 mod metropro;
 mod nanoscope;

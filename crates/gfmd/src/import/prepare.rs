@@ -107,7 +107,7 @@ pub fn detrend(h: &mut Array2<f64>, trend: Trend) -> Result<()> {
 }
 
 /// Gaussian elimination with partial pivoting on an augmented matrix.
-fn solve_dense(mut a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
+pub(crate) fn solve_dense(mut a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
     let m = a.len();
     for col in 0..m {
         let piv = (col..m).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
