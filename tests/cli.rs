@@ -1129,6 +1129,35 @@ fn every_option_is_described_in_help() {
     assert!(missing.is_empty(), "options without a description:\n{}", missing.join("\n"));
 }
 
+/// `-h` starts with what the tool does, and `GFMD_MAN_DIR` (what `make man` sets) writes a man
+/// page per tool and subcommand whose NAME line says the same, then exits 0 without running.
+#[test]
+fn short_help_and_man_pages_say_what_each_tool_does() {
+    let dir = tmp("man");
+    for t in TOOLS {
+        let o = run(tool(t).arg("-h"));
+        let about = String::from_utf8_lossy(&o.stdout).lines().next().unwrap_or("").to_string();
+        assert!(
+            about.len() > 20 && !about.contains("front ends") && !about.starts_with("Usage"),
+            "{t} -h begins {about:?}"
+        );
+        let o = run(tool(t).env("GFMD_MAN_DIR", &dir));
+        assert!(o.status.success(), "{t}: {}", String::from_utf8_lossy(&o.stderr));
+        // roff writes a hyphen as `\-`.
+        let page = std::fs::read_to_string(dir.join(format!("{t}.1"))).unwrap().replace("\\-", "-");
+        let first_words: String = about.split_whitespace().take(3).collect::<Vec<_>>().join(" ");
+        assert!(
+            page.contains(".SH NAME") && page.contains(&first_words),
+            "{t}.1: no {first_words:?}"
+        );
+    }
+    for sub in
+        ["gfmd-study-stability", "gfmd-study-error-vs-time", "plot-figure-lines", "plot-figure-map"]
+    {
+        assert!(dir.join(format!("{sub}.1")).exists(), "{sub}.1 missing");
+    }
+}
+
 /// Random command lines never make a tool panic or abort (a fuzz over the arguments:
 /// flags of every tool, numbers at the edges, files that are not what they claim).
 #[test]

@@ -7,11 +7,11 @@ use crate::error::{Error, Result};
 use crate::output::is_stdio;
 pub use crate::output::{atomic_write, check_writable, Commit};
 use ndarray::Array2;
-use ndarray_npy::{ReadNpyError, ReadNpyExt, WriteNpyExt};
+use ndarray_npy::WriteNpyExt;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 use std::fs::File;
-use std::io::{BufReader, Read, Seek, SeekFrom, Write};
+use std::io::{BufReader, Read, Write};
 use std::path::{Path, PathBuf};
 
 /// Metadata that travels with a field. Unknown keys are kept and passed on.
@@ -151,16 +151,25 @@ pub fn read_sidecar(npy: &Path) -> Result<Sidecar> {
         std::fs::read_to_string(&side).map_err(|e| Error::io("cannot read sidecar", &side, e))?;
     let meta: Sidecar = serde_json::from_str(&text)
         .map_err(|e| Error::input_at(format!("sidecar is not valid JSON metadata: {e}"), &side))?;
-    if !(meta.dx.is_finite() && meta.dx > 0.0 && meta.dy.is_finite() && meta.dy > 0.0) {
-        return Err(Error::input_at(
-            format!(
-                "pixel size must be positive and finite, got dx = {}, dy = {}",
-                meta.dx, meta.dy
-            ),
-            &side,
-        ));
-    }
+    check_spacing(&meta).map_err(|e| e.at(&side))?;
     Ok(meta)
+}
+
+/// The node spacings a field may have: squares and inverse squares of dx and dy (in spectra,
+/// slopes, areas) stay finite and normal within this range.
+pub const SPACING_RANGE: (f64, f64) = (1e-100, 1e100);
+
+/// Refuse a sidecar whose dx or dy is not within [`SPACING_RANGE`].
+pub fn check_spacing(meta: &Sidecar) -> Result<()> {
+    let (low, high) = SPACING_RANGE;
+    let ok = |d: f64| (low..=high).contains(&d);
+    if ok(meta.dx) && ok(meta.dy) {
+        return Ok(());
+    }
+    Err(Error::input(format!(
+        "pixel size must lie in {low:e} ..= {high:e} (in its unit), got dx = {:e}, dy = {:e}",
+        meta.dx, meta.dy
+    )))
 }
 
 fn check_shape(meta: &Sidecar, ny: usize, nx: usize, npy: &Path) -> Result<()> {
@@ -181,153 +190,28 @@ fn check_shape(meta: &Sidecar, ny: usize, nx: usize, npy: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Open an input for reading with rewinds (several dtypes are tried). Standard input, named
-/// pipes and process substitutions cannot seek: they are read once into memory. The size the
-/// .npy header declares is checked against the bytes present before anything is allocated.
-fn open_input(path: &Path) -> Result<Box<dyn ReadSeek>> {
-    let mut r: Box<dyn ReadSeek> = if is_stdio(path) {
-        let mut bytes = Vec::new();
-        std::io::stdin()
-            .read_to_end(&mut bytes)
-            .map_err(|e| Error::io("cannot read standard input", path, e))?;
-        Box::new(std::io::Cursor::new(bytes))
-    } else {
-        let mut file = File::open(path).map_err(|e| Error::io("cannot open", path, e))?;
-        crate::output::note_input(path);
-        let regular = file.metadata().map(|m| m.is_file()).unwrap_or(false);
-        if regular {
-            Box::new(BufReader::new(file))
-        } else {
-            let mut bytes = Vec::new();
-            file.read_to_end(&mut bytes).map_err(|e| Error::io("cannot read", path, e))?;
-            Box::new(std::io::Cursor::new(bytes))
-        }
-    };
-    check_npy_size(&mut r, path)?;
-    r.seek(SeekFrom::Start(0)).map_err(|e| Error::io("cannot rewind", path, e))?;
-    Ok(r)
-}
-
-/// Refuse a .npy whose header declares more data than the file holds (a header claiming
-/// 1e6 x 1e6 in front of 800 bytes would otherwise be allocated before the read fails).
-/// Headers this cannot parse are left to the .npy reader's own messages.
-fn check_npy_size(r: &mut Box<dyn ReadSeek>, path: &Path) -> Result<()> {
-    let total = r.seek(SeekFrom::End(0)).map_err(|e| Error::io("cannot read", path, e))?;
-    r.seek(SeekFrom::Start(0)).map_err(|e| Error::io("cannot rewind", path, e))?;
-    let mut head = vec![0u8; 12];
-    if r.read_exact(&mut head).is_err() || &head[..6] != b"\x93NUMPY" {
-        return Ok(());
+/// Open an input: the reader and, for a regular file, its size (against which the `.npy`
+/// header's declared size is checked before anything is allocated). Standard input, named pipes
+/// and process substitutions are read once, as the data arrive.
+fn open_input(path: &Path) -> Result<(Box<dyn Read>, Option<u64>)> {
+    if is_stdio(path) {
+        return Ok((Box::new(BufReader::new(std::io::stdin())), None));
     }
-    let (len, start) = match head[6] {
-        1 => (u16::from_le_bytes([head[8], head[9]]) as u64, 10u64),
-        2 | 3 => (u32::from_le_bytes([head[8], head[9], head[10], head[11]]) as u64, 12u64),
-        _ => return Ok(()),
-    };
-    if len > 1 << 20 || start + len > total {
-        return Err(Error::input_at(
-            format!("truncated .npy: its header claims {len} bytes, the file has {total}"),
-            path,
-        ));
+    let file = File::open(path).map_err(|e| Error::io("cannot open", path, e))?;
+    crate::output::note_input(path);
+    crate::output::note_input(&sidecar_path(path));
+    let meta = file.metadata().map_err(|e| Error::io("cannot read", path, e))?;
+    if meta.is_dir() {
+        return Err(Error::input_at("the input is a directory", path));
     }
-    r.seek(SeekFrom::Start(start)).map_err(|e| Error::io("cannot read", path, e))?;
-    let mut text = vec![0u8; len as usize];
-    r.read_exact(&mut text).map_err(|e| Error::io("cannot read", path, e))?;
-    let text = String::from_utf8_lossy(&text);
-    let Some(shape) = npy_shape(&text) else { return Ok(()) };
-    let Some(item) = npy_item_size(&text) else { return Ok(()) };
-    let need = shape.iter().try_fold(item, |acc, &d| acc.checked_mul(d));
-    let have = total - start - len;
-    match need {
-        Some(n) if n <= have => Ok(()),
-        _ => Err(Error::input_at(
-            format!(
-                "truncated or corrupt .npy: its header declares shape {:?} of {item}-byte values ({}), but only {have} bytes of data follow",
-                shape,
-                need.map_or("more than 2^64 bytes".to_string(), |n| format!("{n} bytes")),
-            ),
-            path,
-        )),
-    }
-}
-
-fn npy_shape(header: &str) -> Option<Vec<u64>> {
-    let at = header.find("'shape'")?;
-    let rest = &header[at..];
-    let open = rest.find('(')?;
-    let close = rest[open..].find(')')? + open;
-    rest[open + 1..close]
-        .split(',')
-        .map(str::trim)
-        .filter(|t| !t.is_empty())
-        .map(|t| t.parse::<u64>().ok())
-        .collect()
-}
-
-fn npy_item_size(header: &str) -> Option<u64> {
-    let at = header.find("'descr'")?;
-    let rest = &header[at + 7..];
-    let q = rest.find('\'')?;
-    let descr = &rest[q + 1..];
-    let end = descr.find('\'')?;
-    let digits: String = descr[..end].chars().filter(|c| c.is_ascii_digit()).collect();
-    digits.parse().ok()
-}
-
-trait ReadSeek: Read + Seek {}
-impl<T: Read + Seek> ReadSeek for T {}
-
-fn npy_error(e: ReadNpyError, path: &Path) -> Error {
-    Error::input_at(format!("not a readable 2D .npy array: {e}"), path)
+    let total = meta.is_file().then_some(meta.len());
+    Ok((Box::new(BufReader::new(file)), total))
 }
 
 /// Read a 2D array as float64. float32 and integer arrays are converted when that is lossless.
 pub fn read_array_f64(path: &Path) -> Result<Array2<f64>> {
-    let mut r = open_input(path)?;
-    macro_rules! attempt {
-        ($t:ty, $conv:expr) => {
-            r.seek(SeekFrom::Start(0)).map_err(|e| Error::io("cannot rewind", path, e))?;
-            match Array2::<$t>::read_npy(&mut r) {
-                Ok(a) => return $conv(a),
-                Err(ReadNpyError::WrongDescriptor(_)) => {}
-                Err(e) => return Err(npy_error(e, path)),
-            }
-        };
-    }
-    let exact = |a: Array2<f64>| Ok(a);
-    attempt!(f64, exact);
-    attempt!(f32, |a: Array2<f32>| Ok(a.mapv(f64::from)));
-    attempt!(i32, |a: Array2<i32>| Ok(a.mapv(f64::from)));
-    attempt!(u32, |a: Array2<u32>| Ok(a.mapv(f64::from)));
-    attempt!(i16, |a: Array2<i16>| Ok(a.mapv(f64::from)));
-    attempt!(u16, |a: Array2<u16>| Ok(a.mapv(f64::from)));
-    attempt!(i8, |a: Array2<i8>| Ok(a.mapv(f64::from)));
-    attempt!(u8, |a: Array2<u8>| Ok(a.mapv(f64::from)));
-    let lossless = |a: Array2<i64>| {
-        if a.iter().any(|v| v.unsigned_abs() > (1u64 << 53)) {
-            Err(Error::input_at(
-                "int64 values beyond 2^53 cannot be converted to float64 without loss",
-                path,
-            ))
-        } else {
-            Ok(a.mapv(|v| v as f64))
-        }
-    };
-    attempt!(i64, lossless);
-    let lossless_u = |a: Array2<u64>| {
-        if a.iter().any(|v| *v > (1u64 << 53)) {
-            Err(Error::input_at(
-                "uint64 values beyond 2^53 cannot be converted to float64 without loss",
-                path,
-            ))
-        } else {
-            Ok(a.mapv(|v| v as f64))
-        }
-    };
-    attempt!(u64, lossless_u);
-    Err(Error::input_at(
-        "unsupported .npy dtype: expected a 2D float64 array (float32 and integers are converted)",
-        path,
-    ))
+    let (r, total) = open_input(path)?;
+    crate::npy::read_f64(r, total).map_err(|e| e.at(path))
 }
 
 /// Read a float64 field and its sidecar, checking that the two agree.
@@ -351,37 +235,11 @@ fn standard_layout<T: Clone>(a: Array2<T>) -> Array2<T> {
 /// Read a cluster label map: uint32 (other unsigned or signed integer types are converted when
 /// every value fits; a float array is refused).
 pub fn read_labels(path: &Path) -> Result<(Array2<u32>, Sidecar)> {
-    let mut r = open_input(path)?;
+    let (r, total) = open_input(path)?;
+    let labels = crate::npy::read_u32(r, total).map_err(|e| e.at(path))?;
     let meta = read_sidecar(path)?;
-    macro_rules! attempt {
-        ($t:ty) => {
-            r.seek(SeekFrom::Start(0)).map_err(|e| Error::io("cannot rewind", path, e))?;
-            match Array2::<$t>::read_npy(&mut r) {
-                Ok(a) => {
-                    let mut out = Array2::<u32>::zeros(a.raw_dim());
-                    for (o, v) in out.iter_mut().zip(a.iter()) {
-                        *o = u32::try_from(*v).map_err(|_| {
-                            Error::input_at(format!("label {v} does not fit in uint32"), path)
-                        })?;
-                    }
-                    check_shape(&meta, out.nrows(), out.ncols(), path)?;
-                    return Ok((standard_layout(out), meta));
-                }
-                Err(ReadNpyError::WrongDescriptor(_)) => {}
-                Err(e) => return Err(npy_error(e, path)),
-            }
-        };
-    }
-    attempt!(u32);
-    attempt!(i32);
-    attempt!(u64);
-    attempt!(i64);
-    attempt!(u16);
-    attempt!(u8);
-    Err(Error::input_at(
-        "labels must be an integer .npy array (uint32); this one holds another dtype",
-        path,
-    ))
+    check_shape(&meta, labels.nrows(), labels.ncols(), path)?;
+    Ok((standard_layout(labels), meta))
 }
 
 /// Stage an array and its sidecar in `commit` (on standard output, the array alone).
@@ -391,6 +249,7 @@ fn stage_with_sidecar(
     meta: &Sidecar,
     write_npy: impl FnOnce(&mut dyn Write) -> Result<()>,
 ) -> Result<()> {
+    check_spacing(meta).map_err(|e| e.at(path))?;
     commit.stage(path, write_npy)?;
     if is_stdio(path) {
         return Ok(());
@@ -409,10 +268,7 @@ pub fn stage_field(commit: &mut Commit, path: &Path, field: &Field) -> Result<()
     meta.ny = Some(field.ny());
     meta.nx = Some(field.nx());
     stage_with_sidecar(commit, path, &meta, |w| {
-        field
-            .data
-            .write_npy(w)
-            .map_err(|e| Error::Failed(format!("cannot write {}: {e}", path.display())))
+        field.data.write_npy(w).map_err(|e| npy_write_error(e, path))
     })
 }
 
@@ -430,9 +286,7 @@ pub fn write_labels(path: &Path, labels: &Array2<u32>, meta: &Sidecar) -> Result
     meta.nx = Some(labels.ncols());
     let mut commit = Commit::new();
     stage_with_sidecar(&mut commit, path, &meta, |w| {
-        labels
-            .write_npy(w)
-            .map_err(|e| Error::Failed(format!("cannot write {}: {e}", path.display())))
+        labels.write_npy(w).map_err(|e| npy_write_error(e, path))
     })?;
     commit.finish()
 }
@@ -447,6 +301,20 @@ pub fn csv_table<T: serde::Serialize>(rows: &[T]) -> Result<String> {
     let bytes =
         w.into_inner().map_err(|e| Error::Failed(format!("cannot write a CSV table: {e}")))?;
     String::from_utf8(bytes).map_err(|e| Error::Failed(format!("CSV table is not UTF-8: {e}")))
+}
+
+fn npy_write_error(e: ndarray_npy::WriteNpyError, path: &Path) -> Error {
+    match e {
+        ndarray_npy::WriteNpyError::Io(e) => Error::io("cannot write", path, e),
+        other => Error::Failed(format!("cannot write {}: {other}", path.display())),
+    }
+}
+
+/// Stage text in `commit`, to be moved into place with the rest of the result.
+pub fn stage_text(commit: &mut Commit, path: &Path, text: &str) -> Result<()> {
+    commit.stage(path, |w| {
+        w.write_all(text.as_bytes()).map_err(|e| Error::io("cannot write", path, e))
+    })
 }
 
 /// Write text atomically.

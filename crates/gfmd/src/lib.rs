@@ -7,7 +7,7 @@
 //! elastic half-space ([`elastic`]) and the FFTs under it ([`fft`]), the contact solvers
 //! ([`contact`]) and studies of them ([`study`]), contact clusters ([`clusters`]) and the
 //! Hertzian share of the contact area ([`hertz`]), the asperity models beside them
-//! ([`asperity`]), and the file formats ([`field`], [`import`], [`output`]), with the memory
+//! ([`asperity`]), and the file formats ([`field`], [`npy`], [`import`], [`output`]), with the memory
 //! check ([`memory`]) and the error type ([`error`]) they share.
 //! Nothing here parses command lines; the binaries in `gfmd-cli` are thin wrappers.
 //!
@@ -53,6 +53,7 @@ pub mod fft;
 pub mod field;
 pub mod grid;
 pub mod memory;
+pub mod npy;
 pub mod output;
 pub mod stats;
 pub mod surface;

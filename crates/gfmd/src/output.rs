@@ -14,21 +14,37 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-/// The files this process has read, so that no output is written over one of them.
+/// The files this process has read, and the sidecars of its `.npy` inputs (whether or not they
+/// exist), so that no output is written over one of them.
 static INPUTS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
-/// Record that `path` is an input of this run (readers call this).
-pub fn note_input(path: &Path) {
+/// What a path names, for comparing an output with the inputs: the canonical path of a file
+/// that exists, else its folder's canonical path and its name.
+fn identity(path: &Path) -> Option<PathBuf> {
     if let Ok(p) = std::fs::canonicalize(path) {
+        return Some(p);
+    }
+    let name = path.file_name()?;
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    std::fs::canonicalize(parent).ok().map(|p| p.join(name))
+}
+
+/// Record that `path` is an input of this run (readers call this; the field readers also for
+/// the sidecar they look for).
+pub fn note_input(path: &Path) {
+    if let Some(p) = identity(path) {
         INPUTS.lock().unwrap_or_else(|e| e.into_inner()).push(p);
     }
 }
 
 fn refuse_input(dest: &Path, shown: &Path) -> Result<()> {
-    let Ok(canonical) = std::fs::canonicalize(dest) else { return Ok(()) };
-    if INPUTS.lock().unwrap_or_else(|e| e.into_inner()).contains(&canonical) {
+    let Some(id) = identity(dest) else { return Ok(()) };
+    if INPUTS.lock().unwrap_or_else(|e| e.into_inner()).contains(&id) {
         return Err(Error::input_at(
-            "the output is one of this run's inputs: refusing to write over it",
+            "the output is one of this run's inputs or an input's sidecar: refusing to write over it",
             shown,
         ));
     }
@@ -70,7 +86,14 @@ enum Destination {
     Through,
 }
 
+/// Symlinks followed before an output is refused as a loop (the kernel's own limit).
+const MAX_LINKS: usize = 40;
+
 fn destination(path: &Path) -> Result<Destination> {
+    destination_within(path, path, MAX_LINKS)
+}
+
+fn destination_within(path: &Path, shown: &Path, links: usize) -> Result<Destination> {
     let meta = match std::fs::symlink_metadata(path) {
         Ok(m) => m,
         Err(_) => return Ok(Destination::Replace(path.to_path_buf())),
@@ -86,7 +109,13 @@ fn destination(path: &Path) -> Result<Destination> {
                 path.parent().unwrap_or(Path::new(".")).join(link)
             }
         };
-        return destination(&target);
+        if links == 0 {
+            return Err(Error::input_at(
+                format!("the output is a symlink loop (or a chain of more than {MAX_LINKS} links)"),
+                shown,
+            ));
+        }
+        return destination_within(&target, shown, links - 1);
     }
     if meta.is_dir() {
         return Err(Error::input_at("the output is a directory", path));
@@ -125,10 +154,13 @@ pub fn create_temporary(dest: &Path) -> Result<(PathBuf, File)> {
     Ok((tmp, file))
 }
 
-/// Files staged to be moved into place together.
+/// Files staged to be moved into place together. What goes to standard output, a FIFO or a
+/// device cannot be renamed: it is kept in memory and written first by [`Commit::finish`], so
+/// that a device that refuses it (a full disk, `/dev/full`) leaves no file of the result in place.
 #[derive(Default)]
 pub struct Commit {
     staged: Vec<(PathBuf, PathBuf)>,
+    through: Vec<(PathBuf, Vec<u8>)>,
 }
 
 impl Commit {
@@ -145,12 +177,10 @@ impl Commit {
         fill: impl FnOnce(&mut dyn Write) -> Result<()>,
     ) -> Result<()> {
         if is_stdio(path) {
-            let stdout = std::io::stdout();
-            let mut lock = BufWriter::new(stdout.lock());
-            fill(&mut lock)?;
-            return lock
-                .flush()
-                .map_err(|e| Error::Failed(format!("cannot write to standard output: {e}")));
+            let mut bytes = Vec::new();
+            fill(&mut bytes)?;
+            self.through.push((path.to_path_buf(), bytes));
+            return Ok(());
         }
         let dest = match destination(path)? {
             Destination::Through if is_input_stream(path) => {
@@ -160,13 +190,15 @@ impl Commit {
                 ))
             }
             Destination::Through => {
-                let file = OpenOptions::new()
+                // Opened now, so that a device that cannot be opened is found before the work.
+                OpenOptions::new()
                     .write(true)
                     .open(path)
                     .map_err(|e| Error::io("cannot open output", path, e))?;
-                let mut w = BufWriter::new(file);
-                fill(&mut w)?;
-                return w.flush().map_err(|e| Error::io("cannot write output", path, e));
+                let mut bytes = Vec::new();
+                fill(&mut bytes)?;
+                self.through.push((path.to_path_buf(), bytes));
+                return Ok(());
             }
             Destination::Replace(dest) => dest,
         };
@@ -202,6 +234,9 @@ impl Commit {
     /// Move every staged file into place. The registry stays locked meanwhile, so an interrupt
     /// waits for the renames to end: a result is in place whole or not at all.
     pub fn finish(mut self) -> Result<()> {
+        for (path, bytes) in std::mem::take(&mut self.through) {
+            write_through(&path, &bytes)?;
+        }
         let staged = std::mem::take(&mut self.staged);
         let mut temps = registry();
         let mut result = Ok(());
@@ -218,6 +253,24 @@ impl Commit {
         }
         result
     }
+}
+
+/// Write `bytes` to standard output (`-`) or to the FIFO or device at `path`.
+fn write_through(path: &Path, bytes: &[u8]) -> Result<()> {
+    if is_stdio(path) {
+        let mut out = std::io::stdout().lock();
+        return out
+            .write_all(bytes)
+            .and_then(|()| out.flush())
+            .map_err(|e| Error::Failed(format!("cannot write to standard output: {e}")));
+    }
+    let mut file = OpenOptions::new()
+        .write(true)
+        .open(path)
+        .map_err(|e| Error::io("cannot open output", path, e))?;
+    file.write_all(bytes)
+        .and_then(|()| file.flush())
+        .map_err(|e| Error::io("cannot write output", path, e))
 }
 
 impl Drop for Commit {

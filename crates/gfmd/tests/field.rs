@@ -1,5 +1,7 @@
-//! The .npy readers under corruption: random byte flips, truncations and header edits never
-//! panic or abort (a declared shape is checked against the bytes present before allocating).
+//! The .npy readers under corruption: random byte flips, truncations, header edits and header
+//! rewrites (keys twice or reordered, both quote styles, structured and odd `descr`, lying
+//! header lengths) never panic or abort (a declared shape is checked against the bytes present
+//! before allocating).
 
 use gfmd::field::{read_array_f64, read_labels, write_field, Field, Sidecar};
 use ndarray::Array2;
@@ -38,11 +40,12 @@ fn fuzz_npy_readers() {
         "()",
         "(6 5)",
     ];
+    let rewrites = header_rewrites();
     let path = dir.join("case.npy");
     let (mut ok, mut refused) = (0, 0);
-    for case in 0..3000 {
+    for case in 0..4800 {
         let mut b = bytes.clone();
-        match case % 4 {
+        match case % 6 {
             0 => {
                 for _ in 0..rng.random_range(1..4) {
                     let i = rng.random_range(0..b.len());
@@ -67,9 +70,20 @@ fn fuzz_npy_readers() {
                 out.extend(&bytes[header_end..]);
                 b = out;
             }
-            _ => {
+            3 => {
                 let at = rng.random_range(8..12);
                 b[at] = rng.random();
+            }
+            4 => {
+                b = with_header(
+                    &rewrites[rng.random_range(0..rewrites.len())],
+                    &bytes[header_end..],
+                )
+            }
+            _ => {
+                // A lying header length: the dict stays, the length says otherwise.
+                let len = rng.random_range(0..(bytes.len() as u16 + 200));
+                b[8..10].copy_from_slice(&len.to_le_bytes());
             }
         }
         std::fs::write(&path, &b).unwrap();
@@ -90,5 +104,108 @@ fn fuzz_npy_readers() {
     }
     // Most corruptions are refused; flips in the data bytes read as other numbers.
     assert!(refused > 1000 && ok > 100, "ok {ok}, refused {refused}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Header dicts in the shapes a writer may produce or a hostile file may hold, all declaring a
+/// 6 x 5 array (or a huge one where a duplicate key could hide it).
+fn header_rewrites() -> Vec<String> {
+    let keys = [("descr", "'<f8'"), ("fortran_order", "False"), ("shape", "(6, 5)")];
+    let mut out = Vec::new();
+    for order in [[0, 1, 2], [2, 1, 0], [1, 2, 0]] {
+        for q in ['\'', '"'] {
+            let items: Vec<String> = order
+                .iter()
+                .map(|&i| {
+                    let (k, v) = keys[i];
+                    let v = if q == '"' { v.replace('\'', "\"") } else { v.to_string() };
+                    format!("{q}{k}{q}: {v}")
+                })
+                .collect();
+            out.push(format!("{{{}, }}", items.join(", ")));
+            out.push(format!("{{{}}}", items.join(", ")));
+        }
+    }
+    for extra in [
+        "'shape': (100000, 100000)",
+        "'shape': (6, 5)",
+        "'descr': '<f4'",
+        "'fortran_order': True",
+        "'other': 1",
+    ] {
+        out.push(format!("{{'descr': '<f8', 'fortran_order': False, 'shape': (6, 5), {extra}, }}"));
+        out.push(format!("{{{extra}, 'descr': '<f8', 'fortran_order': False, 'shape': (6, 5), }}"));
+    }
+    for descr in [
+        "[('a', '<f8')]",
+        "[('a', '<f8'), ('b', '<i4')]",
+        "'<U8'",
+        "'|S8'",
+        "'|b1'",
+        "'<f2'",
+        "'<i3'",
+        "'f8'",
+        "'=f8'",
+        "'<f8",
+        "<f8",
+        "''",
+        "'<f8\\'",
+    ] {
+        out.push(format!("{{'descr': {descr}, 'fortran_order': False, 'shape': (6, 5), }}"));
+    }
+    for broken in [
+        "{'descr': '<f8', 'fortran_order': False, 'shape': (6, 5), } trailing",
+        "{'descr': '<f8', 'fortran_order': False, 'shape': (6, 5)",
+        "'descr': '<f8', 'fortran_order': False, 'shape': (6, 5)}",
+        "{'descr': '<f8' 'fortran_order': False, 'shape': (6, 5)}",
+        "{'descr': '<f8', 'fortran_order': false, 'shape': (6, 5)}",
+        "{'descr': '<f8', 'fortran_order': False, 'shape': (6L, 5L)}",
+        "{'descr': '<f8', 'fortran_order': False, 'shape': [6, 5]}",
+        "{}",
+        "",
+    ] {
+        out.push(broken.to_string());
+    }
+    out
+}
+
+/// A version 1 .npy with this header dict, padded as numpy pads it, and these data bytes.
+fn with_header(dict: &str, data: &[u8]) -> Vec<u8> {
+    let mut h = dict.to_string();
+    while (10 + h.len() + 1) % 64 != 0 {
+        h.push(' ');
+    }
+    h.push('\n');
+    let mut out = b"\x93NUMPY\x01\x00".to_vec();
+    out.extend((h.len() as u16).to_le_bytes());
+    out.extend(h.as_bytes());
+    out.extend(data);
+    out
+}
+
+#[test]
+fn npy_header_rewrites_read_the_same_values_or_are_refused() {
+    let dir = std::env::temp_dir().join(format!("gfmd-npy-rewrite-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let values = Array2::from_shape_fn((6, 5), |(y, x)| (x * 7 + y) as f64);
+    let data: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let path = dir.join("case.npy");
+    let mut read = 0;
+    for dict in header_rewrites() {
+        std::fs::write(&path, with_header(&dict, &data)).unwrap();
+        match read_array_f64(&path) {
+            Ok(a) => {
+                assert_eq!(a, values, "{dict}");
+                read += 1;
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                assert_eq!(msg.lines().count(), 1, "{dict}: {msg}");
+            }
+        }
+    }
+    // Every order of the three keys, in both quote styles, with and without a trailing comma;
+    // 'f8', '=f8', and Python 2's 6L.
+    assert_eq!(read, 12 + 3, "read {read}");
     let _ = std::fs::remove_dir_all(&dir);
 }

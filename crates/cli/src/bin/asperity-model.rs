@@ -5,7 +5,7 @@ use gfmd::asperity::{
     bgt_small_load, hertz_crossover_area, persson, persson_pressure_density, Prediction,
     SpectralMoments, SummitHeights, Summits,
 };
-use gfmd::field::{check_writable, csv_table, read_field, write_text};
+use gfmd::field::{check_writable, csv_table, read_field, stage_text, Commit};
 use gfmd::Error;
 use std::path::{Path, PathBuf};
 
@@ -45,7 +45,7 @@ use std::path::{Path, PathBuf};
 /// L², densities per area in 1/L²; m0 in L², m2 dimensionless, m4 in 1/L²; A/A0, κ and α
 /// dimensionless.
 #[derive(Parser)]
-#[command(name = "asperity-model", version, about, long_about)]
+#[command(name = "asperity-model", version)]
 struct Args {
     /// Surface (.npy) or PSD table (.csv); '-' reads a .npy from standard input.
     input: PathBuf,
@@ -165,10 +165,12 @@ fn main() -> std::process::ExitCode {
         if !(1..=10_000_000).contains(&a.bins) {
             return Err(Error::input(format!("--bins must lie in 1 ..= 10000000, got {}", a.bins)));
         }
-        if a.output.as_os_str() != "-" {
-            check_writable(&a.output)?;
-        }
+        // After the input is read, so that its sidecar is known.
         let m = moments(&a.input)?;
+        check_writable(&a.output)?;
+        if let Some(path) = &a.pressure_dist {
+            check_writable(path)?;
+        }
         let g = m.rms_slope();
         // GW needs a bandwidth the random-process summit statistics hold for; without one the
         // other two models are still written.
@@ -219,6 +221,8 @@ fn main() -> std::process::ExitCode {
                 push("persson", persson(p, modulus, g), None);
             }
         }
+        // The tables are written together, or neither.
+        let mut commit = Commit::new();
         if let Some(path) = &a.pressure_dist {
             let mut dist = Vec::new();
             for &p in &a.pressure {
@@ -233,13 +237,9 @@ fn main() -> std::process::ExitCode {
                     });
                 }
             }
-            write_text(path, &csv_table(&dist)?)?;
+            stage_text(&mut commit, path, &csv_table(&dist)?)?;
         }
-        let table = csv_table(&rows)?;
-        if a.output.as_os_str() == "-" {
-            gfmd_cli::print_bytes(table.as_bytes())
-        } else {
-            write_text(&a.output, &table)
-        }
+        stage_text(&mut commit, &a.output, &csv_table(&rows)?)?;
+        commit.finish()
     })
 }

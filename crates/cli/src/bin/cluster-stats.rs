@@ -5,7 +5,7 @@ use gfmd::cluster_tables::{
     area_distribution, cluster_rows, height_distribution, load_area_table, pressure_distribution,
     read_runs, totals,
 };
-use gfmd::field::{csv_table, write_text};
+use gfmd::field::{csv_table, stage_text, Commit};
 use gfmd::Error;
 use std::path::{Path, PathBuf};
 
@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 /// over the runs (`density_se`: each run's own density in the pooled bins; `load_norm_se`: the
 /// scatter of the group's clusters) and `runs`.
 #[derive(Parser)]
-#[command(name = "cluster-stats", version, about, long_about)]
+#[command(name = "cluster-stats", version)]
 struct Args {
     /// Cluster labels from hk-label (.npy, uint32) and the pressure field they were made from;
     /// several LABELS PRESSURE pairs pool their runs.
@@ -151,9 +151,11 @@ fn main() -> std::process::ExitCode {
         if let Some(path) = &a.summary {
             tables.push((path, csv_table(&[totals(&runs[0])])?));
         }
+        // Written together: a table that cannot be written leaves none of the others.
+        let mut commit = Commit::new();
         for (path, text) in &tables {
-            write_text(path, text)?;
+            stage_text(&mut commit, path, text)?;
         }
-        Ok(())
+        commit.finish()
     })
 }

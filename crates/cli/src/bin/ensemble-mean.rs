@@ -17,7 +17,7 @@ use std::path::PathBuf;
 /// (--zero-missing counts a missing row as 0 for the columns named, as for the bins of a
 /// histogram). Groups keep the order in which they first appear.
 #[derive(Parser)]
-#[command(name = "ensemble-mean", version, about, long_about)]
+#[command(name = "ensemble-mean", version)]
 struct Args {
     /// Tables, one per seed, as FILE or KEY=FILE.
     #[arg(required = true)]
@@ -60,6 +60,9 @@ fn main() -> std::process::ExitCode {
     gfmd_cli::run("ensemble-mean", || {
         let a = gfmd_cli::parse::<Args>();
         let mut groups: Vec<Group> = Vec::new();
+        // Where each key's group is in `groups` (which keeps the order of first appearance).
+        let mut index: std::collections::HashMap<Vec<String>, usize> =
+            std::collections::HashMap::new();
         let keyed = a.tables.iter().any(|t| t.contains('='));
         for spec in &a.tables {
             let (key, path) = match spec.split_once('=') {
@@ -88,9 +91,10 @@ fn main() -> std::process::ExitCode {
                 let key: Vec<String> = std::iter::once(key.clone())
                     .chain(by.iter().map(|&i| rec.get(i).unwrap_or("").trim().to_string()))
                     .collect();
-                let k = match groups.iter().position(|g| g.key == key) {
-                    Some(k) => k,
+                let k = match index.get(&key) {
+                    Some(&k) => k,
                     None => {
+                        index.insert(key.clone(), groups.len());
                         groups.push(Group { key, rows: 0, values: vec![Vec::new(); values.len()] });
                         groups.len() - 1
                     }
@@ -136,12 +140,16 @@ fn main() -> std::process::ExitCode {
                 g.key.iter().skip(if keyed { 0 } else { 1 }).cloned().collect();
             row.push(g.rows.to_string());
             for v in &g.values {
+                // A statistic that overflows (values near f64::MAX) is left empty, never inf.
+                let cell = |x: Option<f64>| {
+                    x.filter(|x| x.is_finite()).map_or(String::new(), |x| x.to_string())
+                };
                 let (mean, se) = mean_and_standard_error(v);
-                row.push(mean.map_or(String::new(), |m| m.to_string()));
-                row.push(se.map_or(String::new(), |s| s.to_string()));
+                row.push(cell(mean));
+                row.push(cell(se));
                 let interval = mean_interval_95(v);
-                row.push(interval.map_or(String::new(), |i| i.0.to_string()));
-                row.push(interval.map_or(String::new(), |i| i.1.to_string()));
+                row.push(cell(interval.map(|i| i.0)));
+                row.push(cell(interval.map(|i| i.1)));
             }
             w.write_record(&row).map_err(fail)?;
         }

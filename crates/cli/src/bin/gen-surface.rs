@@ -15,7 +15,7 @@ use std::path::PathBuf;
 /// forward-difference value). Modes on the Nyquist lines are left empty. Writes OUT.npy
 /// (float64, shape (ny, nx)) and OUT.json with every parameter.
 #[derive(Parser)]
-#[command(name = "gen-surface", version, about, long_about)]
+#[command(name = "gen-surface", version)]
 struct Args {
     /// Grid size N (square N×N); see --nx/--ny for rectangles.
     #[arg(long, required_unless_present_all = ["nx", "ny"])]

@@ -15,7 +15,7 @@ use std::time::Instant;
 /// the FFTs it needs: one Green's function application (forward and inverse real 2D FFT),
 /// timed just before each solve.
 #[derive(Parser)]
-#[command(name = "gfmd-bench", version, about, long_about)]
+#[command(name = "gfmd-bench", version)]
 struct Args {
     /// Grid size N of the solver benchmark (N² nodes).
     #[arg(long, default_value_t = 1024)]

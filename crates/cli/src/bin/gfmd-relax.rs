@@ -7,7 +7,7 @@ use gfmd::Error;
 use indicatif::{ProgressBar, ProgressStyle};
 use ndarray::Array2;
 use serde_json::json;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Clone, Copy, ValueEnum)]
 enum SolverArg {
@@ -37,7 +37,7 @@ enum BoundaryArg {
 /// where that is larger (load control).
 /// A run that does not reach --tol exits 1 and writes no result.
 #[derive(Parser)]
-#[command(name = "gfmd-relax", version, about, long_about)]
+#[command(name = "gfmd-relax", version)]
 struct Args {
     /// Surface heights (.npy with optional sidecar).
     surface: PathBuf,
@@ -153,6 +153,9 @@ fn run() -> gfmd::Result<()> {
     let rms_slope = gfmd::asperity::SpectralMoments::of_field(&surf).ok().map(|m| m.rms_slope());
     // Each load of a list starts from the one before where that pays (see Options::start); the
     // last solution is kept only then (at 4096² it is 134 MB beside the solve).
+    let mut folders = prepare_folders(&a, &runs)?;
+    // Every load's files are staged here and moved into place together after the last solve.
+    let mut commit = Commit::new();
     let mut previous: Option<Vec<f64>> = None;
     for (control, dir) in runs {
         let problem = Problem { heights, grid, modulus, control };
@@ -161,38 +164,79 @@ fn run() -> gfmd::Result<()> {
             &problem,
             &Options { solver, tol: a.tol, ..Default::default() },
         );
-        let solution =
-            relax_one(&a, &surf, &problem, solver, rms_slope, &dir, previous.as_deref())?;
+        let solution = relax_one(
+            &a,
+            &surf,
+            &problem,
+            (solver, rms_slope),
+            &dir,
+            previous.as_deref(),
+            &mut commit,
+        )?;
         previous = keep.then_some(solution);
     }
+    commit.finish()?;
+    folders.keep = true;
     Ok(())
 }
 
-/// Solve one problem and write its folder.
-#[allow(clippy::too_many_arguments)]
-fn relax_one(
-    a: &Args,
-    surf: &Field,
-    problem: &Problem,
-    solver: Solver,
-    rms_slope: Option<f64>,
-    output: &std::path::Path,
-    start: Option<&[f64]>,
-) -> gfmd::Result<Vec<f64>> {
-    let (grid, modulus, control) = (problem.grid, problem.modulus, problem.control);
-    std::fs::create_dir_all(output)
-        .map_err(|e| Error::io("cannot create output folder", output, e))?;
-    let pressure_path = output.join("pressure.npy");
-    // Every file of the run, before the solve: a folder in the way is found now, not after it.
-    for name in ["pressure.npy", "pressure.json", "summary.csv"] {
-        check_writable(&output.join(name))?;
+/// The folders of a run, made before the first solve; those this run made are removed again
+/// (when empty) unless it succeeds, so that a refused or failed run leaves no empty `RUN/`.
+struct Folders {
+    made: Vec<PathBuf>,
+    keep: bool,
+}
+
+impl Drop for Folders {
+    fn drop(&mut self) {
+        if !self.keep {
+            for d in self.made.iter().rev() {
+                let _ = std::fs::remove_dir(d);
+            }
+        }
     }
-    for f in &a.fields {
-        check_writable(&output.join(format!("{f}.npy")))?;
+}
+
+/// Make every load's folder and check every file of the run, before the first solve: a folder
+/// or file in the way, a name too long, a folder not writable is found now.
+fn prepare_folders(a: &Args, runs: &[(Control, PathBuf)]) -> gfmd::Result<Folders> {
+    let mut folders = Folders { made: Vec::new(), keep: false };
+    for (_, dir) in runs {
+        let mut missing = Vec::new();
+        let mut p = dir.as_path();
+        while !p.as_os_str().is_empty() && std::fs::symlink_metadata(p).is_err() {
+            missing.push(p.to_path_buf());
+            p = p.parent().unwrap_or(Path::new(""));
+        }
+        folders.made.extend(missing.into_iter().rev());
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Error::io("cannot create output folder", dir, e))?;
+        for name in ["pressure.npy", "pressure.json", "summary.csv"] {
+            check_writable(&dir.join(name))?;
+        }
+        for f in &a.fields {
+            check_writable(&dir.join(format!("{f}.npy")))?;
+        }
     }
     if let Some(h) = &a.history {
         check_writable(h)?;
     }
+    Ok(folders)
+}
+
+/// Solve one problem and stage its folder's files in `commit`; `(solver, rms_slope)` are the
+/// solver and the surface's ḡ.
+fn relax_one(
+    a: &Args,
+    surf: &Field,
+    problem: &Problem,
+    (solver, rms_slope): (Solver, Option<f64>),
+    output: &Path,
+    start: Option<&[f64]>,
+    commit: &mut Commit,
+) -> gfmd::Result<Vec<f64>> {
+    let (grid, modulus, control) = (problem.grid, problem.modulus, problem.control);
+    let pressure_path = output.join("pressure.npy");
 
     let bar = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
     bar.set_style(
@@ -255,15 +299,13 @@ fn relax_one(
             meta.clone(),
         ))
     };
-    // The run's files are staged and moved into place together, or none of them.
-    let mut commit = Commit::new();
     if !a.fields.is_empty() {
         let eval = evaluate(problem, &sol.pressure);
         if a.fields.iter().any(|f| f == "displacement") {
-            stage_field(&mut commit, &output.join("displacement.npy"), &to_field(eval.sheet)?)?;
+            stage_field(commit, &output.join("displacement.npy"), &to_field(eval.sheet)?)?;
         }
         if a.fields.iter().any(|f| f == "gap") {
-            stage_field(&mut commit, &output.join("gap.npy"), &to_field(eval.gap)?)?;
+            stage_field(commit, &output.join("gap.npy"), &to_field(eval.gap)?)?;
         }
     }
     let (approach, mean_pressure) = match control {
@@ -294,12 +336,11 @@ fn relax_one(
         reduced_pressure,
         kappa: reduced_pressure.filter(|x| *x > 0.0).map(|x| sol.area_fraction / x),
     }])?;
-    stage_field(&mut commit, &pressure_path, &to_field(sol.pressure.clone())?)?;
+    stage_field(commit, &pressure_path, &to_field(sol.pressure.clone())?)?;
     let summary_path = output.join("summary.csv");
     commit.stage(&summary_path, |w| {
         w.write_all(summary.as_bytes()).map_err(|e| Error::io("cannot write", &summary_path, e))
     })?;
-    commit.finish()?;
     if !a.quiet {
         eprintln!(
             "gfmd-relax: {} converged in {} iterations, {:.3} s: residual {:.2e}, area fraction {:.5}",

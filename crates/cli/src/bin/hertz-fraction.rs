@@ -26,7 +26,7 @@ use std::path::PathBuf;
 /// `resolved`: true when the clusters below A_c* span a decade of area and their free exponent
 /// lies within 1.5 ± 0.15. Free exponents fitted on the two ranges are reported too.
 #[derive(Parser)]
-#[command(name = "hertz-fraction", version, about, long_about)]
+#[command(name = "hertz-fraction", version)]
 struct Args {
     /// Cluster table with columns area and load (cluster-stats output); '-' reads stdin.
     clusters: PathBuf,

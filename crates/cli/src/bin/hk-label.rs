@@ -11,7 +11,7 @@ use std::path::PathBuf;
 /// crosses an edge is one cluster. Writes uint32 labels, 0 = no contact, 1..K numbered in raster
 /// order of each cluster's first node.
 #[derive(Parser)]
-#[command(name = "hk-label", version, about, long_about)]
+#[command(name = "hk-label", version)]
 struct Args {
     /// Pressure field (.npy); '-' reads standard input.
     pressure: PathBuf,

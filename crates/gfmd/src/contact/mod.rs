@@ -257,6 +257,23 @@ impl Problem<'_> {
                 i % self.grid.nx
             )));
         }
+        let (low, high) = self
+            .heights
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
+        let peak = low.abs().max(high.abs());
+        if peak > MAX_HEIGHT || (high > low && high - low < MIN_HEIGHT_SPAN) {
+            return Err(Error::input(format!(
+                "heights from {low:e} to {high:e} are outside the supported range (|h| ≤ {MAX_HEIGHT:e}, max(h) − min(h) ≥ {MIN_HEIGHT_SPAN:e}): rescale the surface, and its load with it \
+                 (the solution is scale-free)"
+            )));
+        }
+        let (Control::Pressure(p) | Control::Approach(p)) = self.control;
+        if p.abs() > MAX_HEIGHT {
+            return Err(Error::input(format!(
+                "a load of {p:e} is outside the supported range (at most {MAX_HEIGHT:e}): rescale the problem"
+            )));
+        }
         if !(self.modulus > 0.0 && self.modulus.is_finite()) {
             return Err(Error::input(format!(
                 "the modulus must be positive and finite, got {}",
@@ -419,6 +436,14 @@ fn rigid_position(problem: &Problem, h: &[f64], u: &[f64]) -> f64 {
         Control::Approach(d) => max_of(h) - d,
     }
 }
+
+/// The largest |height| and load a solve accepts: the solvers square heights and pressures and
+/// sum them over the grid, which stays finite below 1e100 at any grid the machine can hold.
+pub const MAX_HEIGHT: f64 = 1e100;
+
+/// The smallest height range (max − min) of a surface that is not flat a solve accepts: below
+/// it the squares the solvers sum underflow.
+pub const MIN_HEIGHT_SPAN: f64 = 1e-100;
 
 /// The largest p̄/(E' ḡ) a solve accepts: full contact comes near 1, and at 1e10 the residual's
 /// round-off floor is 1e-4 (measured, 128²).

@@ -14,14 +14,10 @@ pub(super) const FORMAT: Format = Format {
 
 /// A .npy array of heights; the pixel size comes from --pixel-size.
 pub fn npy(bytes: &[u8], hints: &Hints) -> Result<Measured> {
-    use ndarray::Array2;
-    use ndarray_npy::ReadNpyExt;
-    let read = |b: &[u8]| -> Option<Array2<f64>> {
-        Array2::<f64>::read_npy(std::io::Cursor::new(b)).ok().or_else(|| {
-            Array2::<f32>::read_npy(std::io::Cursor::new(b)).ok().map(|a| a.mapv(f64::from))
-        })
-    };
-    let a = read(bytes).ok_or_else(|| Error::input("not a 2D float64 or float32 .npy array"))?;
+    let a = crate::npy::read_f64(bytes, Some(bytes.len() as u64))?;
+    if a.is_empty() {
+        return Err(Error::input(format!("the array is empty ({}x{})", a.nrows(), a.ncols())));
+    }
     let d = hints.pixel_size.ok_or_else(|| {
         Error::input("a .npy carries no pixel size: give --pixel-size (and --unit)")
     })?;

@@ -226,20 +226,21 @@ pub struct SurfaceStatsRow<'a> {
     pub unit: &'a str,
     /// Whether the field is periodic.
     pub periodic: bool,
-    /// rms height ℓ about the mean, in `unit` ([`Moments::rms`]).
-    pub rms_height: f64,
-    /// Mean height, in `unit`.
-    pub mean_height: f64,
+    /// rms height ℓ about the mean, in `unit` ([`Moments::rms`]); empty where not finite
+    /// (every point undefined).
+    pub rms_height: Option<f64>,
+    /// Mean height, in `unit`; empty where not finite.
+    pub mean_height: Option<f64>,
     /// rms gradient ḡ ([`SurfaceStats::rms_slope`]); empty where not finite.
     pub rms_slope: Option<f64>,
     /// Spectral ḡ; empty where not finite (undefined heights).
     pub rms_slope_spectral: Option<f64>,
     /// Finite-difference ḡ; empty where not finite.
     pub rms_slope_fd: Option<f64>,
-    /// Skewness of the heights (dimensionless).
-    pub skewness: f64,
-    /// Excess kurtosis of the heights (0 for a Gaussian).
-    pub excess_kurtosis: f64,
+    /// Skewness of the heights (dimensionless); empty where not finite.
+    pub skewness: Option<f64>,
+    /// Excess kurtosis of the heights (0 for a Gaussian); empty where not finite.
+    pub excess_kurtosis: Option<f64>,
     /// Number of undefined (non-finite) heights.
     pub undefined_points: usize,
     /// Hurst exponent H; empty when the fit is not meaningful.
@@ -324,13 +325,13 @@ impl SurfaceStats {
             dy: self.dy,
             unit: &self.unit,
             periodic: self.periodic,
-            rms_height: m.rms,
-            mean_height: m.mean,
+            rms_height: finite(m.rms),
+            mean_height: finite(m.mean),
             rms_slope: finite(self.rms_slope),
             rms_slope_spectral: finite(self.rms_slope_spectral),
             rms_slope_fd: finite(self.rms_slope_fd),
-            skewness: m.skewness,
-            excess_kurtosis: m.excess_kurtosis,
+            skewness: finite(m.skewness),
+            excess_kurtosis: finite(m.excess_kurtosis),
             undefined_points: m.undefined,
             hurst: self.hurst,
             hurst_fit_q_min: self.fit_q_min,

@@ -1,0 +1,510 @@
+//! Hostile inputs and outputs from the outside: `.npy` headers that lie, outputs that would
+//! land on an input or its sidecar, outputs that cannot all be written, values out of range.
+//! Every case runs the binary as a user would, on files made here in a temporary folder.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn tool(name: &str) -> Command {
+    let dir = Path::new(env!("CARGO_BIN_EXE_gfmd-relax")).parent().unwrap();
+    Command::new(dir.join(name))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("gfmd-hostile-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(cmd: &mut Command) -> Output {
+    cmd.output().expect("tool runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Exit `code` with one `TOOL: error: …` line and no panic or abort.
+fn assert_refused(out: &Output, code: i32) {
+    let err = stderr(out);
+    assert_eq!(out.status.code(), Some(code), "{err}");
+    assert!(err.contains("error:"), "{err}");
+    assert!(!err.contains("panicked") && !err.contains("memory allocation"), "{err}");
+}
+
+fn assert_ok(out: &Output) {
+    assert!(out.status.success(), "{}", stderr(out));
+}
+
+/// A .npy file with this header dict (padded as numpy pads it) and these data bytes.
+fn npy_with_header(dict: &str, data: &[u8]) -> Vec<u8> {
+    let mut h = dict.to_string();
+    while (10 + h.len() + 1) % 64 != 0 {
+        h.push(' ');
+    }
+    h.push('\n');
+    let mut b = b"\x93NUMPY\x01\x00".to_vec();
+    b.extend((h.len() as u16).to_le_bytes());
+    b.extend(h.as_bytes());
+    b.extend(data);
+    b
+}
+
+fn f64_bytes(values: &[f64]) -> Vec<u8> {
+    values.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+fn surface(path: &Path, n: &str) {
+    assert_ok(&run(tool("gen-surface")
+        .args(["--n", n, "--hurst", "0.3", "--qs", "4", "--rms-slope", "0.031", "-o"])
+        .arg(path)));
+}
+
+/// A pressure field, its labels, and the surface they came from, in `d`.
+fn contact(d: &Path) -> (PathBuf, PathBuf, PathBuf) {
+    let s = d.join("s.npy");
+    surface(&s, "32");
+    let run_dir = d.join("run");
+    assert_ok(&run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.01", "-o"]).arg(&run_dir)));
+    let p = run_dir.join("pressure.npy");
+    let l = d.join("labels.npy");
+    assert_ok(&run(tool("hk-label").arg(&p).arg("-o").arg(&l)));
+    (s, p, l)
+}
+
+/// The command lines that read one `.npy` field given as FIELD (labels where a tool wants them).
+fn npy_readers(field: &Path, d: &Path) -> Vec<Command> {
+    let mut cmds = Vec::new();
+    let mut c = tool("hk-label");
+    c.arg(field).arg("-o").arg(d.join("l.npy"));
+    cmds.push(c);
+    let mut c = tool("gfmd-relax");
+    c.arg(field).args(["--pressure", "0.01", "-o"]).arg(d.join("r"));
+    cmds.push(c);
+    let mut c = tool("surface-stats");
+    c.arg(field);
+    cmds.push(c);
+    let mut c = tool("asperity-model");
+    c.arg(field).args(["--pressure", "0.01", "-o"]).arg(d.join("a.csv"));
+    cmds.push(c);
+    let mut c = tool("cluster-stats");
+    c.arg(field).arg(field).arg("-o").arg(d.join("c.csv"));
+    cmds.push(c);
+    let mut c = tool("plot-figure");
+    c.args(["map", "--heights"]).arg(field).arg("--labels").arg(field).arg("-o").arg(d.join("f"));
+    cmds.push(c);
+    let mut c = tool("import-surface");
+    c.arg(field).args(["--pixel-size", "1", "--unit", "um", "-o"]).arg(d.join("i.npy"));
+    cmds.push(c);
+    cmds
+}
+
+#[test]
+fn npy_headers_that_lie_are_refused_in_one_line_by_every_reader() {
+    let d = tmp("npy-headers");
+    let data = f64_bytes(&[1.0; 4]);
+    let cases: &[(&str, &str, &[u8])] = &[
+        ("dup-shape", "{'descr': '<f8', 'fortran_order': False, 'shape': (2, 2), 'shape': (100000, 100000), }", &data),
+        ("dup-descr", "{'descr': '<f8', 'descr': '<f4', 'fortran_order': False, 'shape': (2, 2), }", &data),
+        ("double-quoted-huge", "{\"descr\": \"<f8\", \"fortran_order\": False, \"shape\": (100000, 100000), }", &data),
+        ("structured", "{'descr': [('a', '<f8'), ('b', '<f8')], 'fortran_order': False, 'shape': (100000, 100000), }", &data),
+        ("huge-declared", "{'descr': '<f8', 'fortran_order': False, 'shape': (100000, 100000), }", &data),
+        ("unknown-key", "{'descr': '<f8', 'fortran_order': False, 'shape': (2, 2), 'x': 1, }", &data),
+        ("missing-key", "{'descr': '<f8', 'shape': (2, 2), }", &data),
+        ("odd-descr", "{'descr': '<U8', 'fortran_order': False, 'shape': (2, 2), }", &data),
+        ("trailing-text", "{'descr': '<f8', 'fortran_order': False, 'shape': (2, 2), } x", &data),
+        ("extra-data", "{'descr': '<f8', 'fortran_order': False, 'shape': (1, 2), }", &data),
+        ("one-axis", "{'descr': '<f8', 'fortran_order': False, 'shape': (4,), }", &data),
+    ];
+    for (name, dict, bytes) in cases {
+        let f = d.join(format!("{name}.npy"));
+        std::fs::write(&f, npy_with_header(dict, bytes)).unwrap();
+        for mut cmd in npy_readers(&f, &d) {
+            let o = run(&mut cmd);
+            assert_refused(&o, 2);
+            assert_eq!(stderr(&o).lines().count(), 1, "{name}: {cmd:?}: {}", stderr(&o));
+        }
+        // The same from standard input.
+        let mut child = tool("hk-label")
+            .args(["-", "-o"])
+            .arg(d.join("l.npy"))
+            .stdin(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let _ = std::io::Write::write_all(
+            &mut child.stdin.take().unwrap(),
+            &npy_with_header(dict, bytes),
+        );
+        assert_refused(&child.wait_with_output().unwrap(), 2);
+        assert!(!d.join("l.npy").exists(), "{name}");
+    }
+    // gfmd-bench reads a pressure field to label.
+    let f = d.join("dup-shape.npy");
+    let o = run(tool("gfmd-bench").args(["--n", "16", "--label-n", "0", "--label-map"]).arg(&f));
+    assert_refused(&o, 2);
+    // A lying header length: longer than the file, and shorter than the dict.
+    let mut long =
+        npy_with_header("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 2), }", &data);
+    long[8..10].copy_from_slice(&60000u16.to_le_bytes());
+    let mut short = long.clone();
+    short[8..10].copy_from_slice(&20u16.to_le_bytes());
+    for (name, b) in [("long", long), ("short", short)] {
+        let f = d.join(format!("{name}-len.npy"));
+        std::fs::write(&f, b).unwrap();
+        let o = run(tool("hk-label").arg(&f).arg("-o").arg(d.join("l.npy")));
+        assert_refused(&o, 2);
+        assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+    }
+}
+
+#[test]
+fn npy_headers_numpy_may_write_are_read() {
+    let d = tmp("npy-good");
+    let data = f64_bytes(&[0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8]);
+    let dicts = [
+        "{'descr': '<f8', 'fortran_order': False, 'shape': (3, 3), }",
+        "{\"descr\": \"<f8\", \"fortran_order\": False, \"shape\": (3, 3)}",
+        "{'shape': (3, 3), 'fortran_order': False, 'descr': '<f8'}",
+    ];
+    let mut first = None;
+    for dict in dicts {
+        let f = d.join("ok.npy");
+        std::fs::write(&f, npy_with_header(dict, &data)).unwrap();
+        let o = run(tool("surface-stats").arg(&f));
+        assert_ok(&o);
+        let out = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert_eq!(first.get_or_insert_with(|| out.clone()), &out, "{dict}");
+    }
+}
+
+#[test]
+fn outputs_never_land_on_an_input_or_its_sidecar() {
+    let d = tmp("sidecars");
+    let (s, p, l) = contact(&d);
+    let side = |f: &Path| f.with_extension("json");
+    let before: Vec<(PathBuf, Vec<u8>)> = [&s, &p, &l]
+        .iter()
+        .flat_map(|f| [f.to_path_buf(), side(f)])
+        .map(|f| {
+            let b = std::fs::read(&f).unwrap();
+            (f, b)
+        })
+        .collect();
+    let cases: Vec<Command> = vec![
+        {
+            let mut c = tool("gfmd-relax");
+            c.arg(&s).args(["--pressure", "0.002", "--history"]).arg(side(&s));
+            c.arg("-o").arg(d.join("run2"));
+            c
+        },
+        {
+            let mut c = tool("asperity-model");
+            c.arg(&s).args(["--pressure", "0.01", "-o"]).arg(side(&s));
+            c
+        },
+        {
+            let mut c = tool("surface-stats");
+            c.arg(&s).arg("--psd").arg(side(&s));
+            c
+        },
+        {
+            let mut c = tool("cluster-stats");
+            c.arg(&l).arg(&p).arg("-o").arg(side(&l));
+            c
+        },
+        {
+            let mut c = tool("cluster-stats");
+            c.arg(&l).arg(&p).arg("-o").arg(d.join("c.csv")).arg("--summary").arg(side(&p));
+            c
+        },
+        {
+            let mut c = tool("hk-label");
+            c.arg(&p).arg("-o").arg(side(&p));
+            c
+        },
+        {
+            let mut c = tool("hk-label");
+            c.arg(&p).arg("-o").arg(&p);
+            c
+        },
+    ];
+    for mut cmd in cases {
+        let o = run(&mut cmd);
+        assert_refused(&o, 2);
+        assert!(stderr(&o).contains("input"), "{cmd:?}: {}", stderr(&o));
+        for (f, b) in &before {
+            assert_eq!(&std::fs::read(f).unwrap(), b, "{cmd:?} changed {}", f.display());
+        }
+    }
+    assert!(!d.join("run2").exists(), "a refused gfmd-relax left its folder");
+    assert!(!d.join("c.csv").exists(), "a refused cluster-stats left a table");
+    // A sidecar that does not exist yet is refused too: it would be read with the field next time.
+    let bare = d.join("bare.npy");
+    std::fs::copy(&s, &bare).unwrap();
+    let o = run(tool("hk-label").arg(&bare).arg("-o").arg(side(&bare)));
+    assert_refused(&o, 2);
+    assert!(!side(&bare).exists());
+}
+
+#[test]
+fn refused_or_failed_runs_write_no_result() {
+    let d = tmp("no-result");
+    let (s, p, l) = contact(&d);
+    // A table that cannot be written leaves none of the others.
+    let c = d.join("c.csv");
+    let o = run(tool("cluster-stats")
+        .arg(&l)
+        .arg(&p)
+        .arg("-o")
+        .arg(&c)
+        .args(["--summary", "/dev/full"]));
+    assert_refused(&o, 2);
+    assert!(!c.exists(), "c.csv written by a failed run");
+    let la = d.join("la.csv");
+    let o = run(tool("asperity-model")
+        .arg(&s)
+        .args(["--pressure", "0.01", "--pressure-dist"])
+        .arg(&la)
+        .args(["-o", "/dev/full"]));
+    assert_refused(&o, 2);
+    assert!(!la.exists(), "--pressure-dist written by a failed run");
+    // A load sweep whose second folder is in the way writes no load and leaves no folder.
+    let r = d.join("sweep");
+    std::fs::create_dir(&r).unwrap();
+    std::fs::write(r.join("p0.003"), "in the way").unwrap();
+    let o = run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.002,0.003", "-o"]).arg(&r));
+    assert_refused(&o, 2);
+    assert!(!r.join("p0.002").exists(), "the first load was written");
+    // A name too long for the file system: refused before the first solve, no empty RUN/.
+    let r = d.join("fresh");
+    let long = format!("0.00{}1", "0".repeat(300));
+    let o = run(tool("gfmd-relax")
+        .arg(&s)
+        .args(["--pressure", &format!("0.002,{long}"), "-o"])
+        .arg(&r));
+    assert_refused(&o, 2);
+    assert!(!r.exists(), "a refused run left its folder");
+    // A run that does not converge leaves no empty folder either.
+    let r = d.join("unconverged");
+    let o = run(tool("gfmd-relax")
+        .arg(&s)
+        .args(["--pressure", "0.01", "--max-iter", "1", "-o"])
+        .arg(&r));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(!r.exists(), "an unconverged run left its folder");
+    // Several loads are written together after the last solve.
+    let r = d.join("both");
+    assert_ok(&run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.002,0.003", "-o"]).arg(&r)));
+    for load in ["p0.002", "p0.003"] {
+        for f in ["pressure.npy", "pressure.json", "summary.csv"] {
+            assert!(r.join(load).join(f).exists(), "{load}/{f}");
+        }
+    }
+}
+
+#[test]
+fn an_output_that_is_a_symlink_loop_is_refused() {
+    let d = tmp("loop");
+    let (s, p, l) = contact(&d);
+    let (la, lb) = (d.join("la"), d.join("lb"));
+    std::os::unix::fs::symlink(&lb, &la).unwrap();
+    std::os::unix::fs::symlink(&la, &lb).unwrap();
+    // plot-figure's -o is a prefix: its PNG is the loop.
+    std::os::unix::fs::symlink(d.join("lb.png"), d.join("la.png")).unwrap();
+    std::os::unix::fs::symlink(d.join("la.png"), d.join("lb.png")).unwrap();
+    let clusters = d.join("clusters.csv");
+    assert_ok(&run(tool("cluster-stats").arg(&l).arg(&p).arg("-o").arg(&clusters)));
+    let table = d.join("t.csv");
+    std::fs::write(&table, "x,v\n1,2\n").unwrap();
+    let cases: Vec<Vec<std::ffi::OsString>> = vec![
+        vec!["hk-label".into(), p.clone().into(), "-o".into(), la.clone().into()],
+        vec![
+            "gen-surface".into(),
+            "--n".into(),
+            "16".into(),
+            "--hurst".into(),
+            "0.5".into(),
+            "--qs".into(),
+            "4".into(),
+            "--rms-slope".into(),
+            "0.03".into(),
+            "-o".into(),
+            la.clone().into(),
+        ],
+        vec![
+            "cluster-stats".into(),
+            l.clone().into(),
+            p.clone().into(),
+            "-o".into(),
+            la.clone().into(),
+        ],
+        vec![
+            "asperity-model".into(),
+            s.clone().into(),
+            "--pressure".into(),
+            "0.01".into(),
+            "-o".into(),
+            la.clone().into(),
+        ],
+        vec![
+            "ensemble-mean".into(),
+            table.clone().into(),
+            "--by".into(),
+            "x".into(),
+            "--value".into(),
+            "v".into(),
+            "-o".into(),
+            la.clone().into(),
+        ],
+        vec!["hertz-fraction".into(), clusters.clone().into(), "-o".into(), la.clone().into()],
+        vec!["surface-stats".into(), s.clone().into(), "--psd".into(), la.clone().into()],
+        vec![
+            "gfmd-relax".into(),
+            s.clone().into(),
+            "--pressure".into(),
+            "0.01".into(),
+            "--history".into(),
+            la.clone().into(),
+            "-o".into(),
+            d.join("r").into(),
+        ],
+        vec![
+            "plot-figure".into(),
+            "map".into(),
+            "--heights".into(),
+            s.clone().into(),
+            "--labels".into(),
+            l.clone().into(),
+            "-o".into(),
+            la.clone().into(),
+        ],
+    ];
+    for args in cases {
+        let o = run(tool(args[0].to_str().unwrap()).args(&args[1..]));
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert_refused(&o, 2);
+        assert!(!d.join("r").exists());
+    }
+}
+
+fn summary_column(run_dir: &Path, col: &str) -> f64 {
+    let text = std::fs::read_to_string(run_dir.join("summary.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let row: Vec<&str> = lines.next().unwrap().split(',').collect();
+    row[header.iter().position(|h| *h == col).unwrap()].parse().unwrap()
+}
+
+#[test]
+fn heights_and_pixel_sizes_beyond_the_supported_range_are_refused() {
+    let d = tmp("range");
+    // Within the range the answer is scale-free: the same area fraction at rms height 1 and 1e90.
+    let mut fractions = Vec::new();
+    for (rms, p) in [("1", "0.05"), ("1e90", "5e88"), ("1e-90", "5e-92")] {
+        let h = d.join(format!("h{rms}.npy"));
+        assert_ok(&run(tool("gen-surface")
+            .args(["--n", "64", "--hurst", "0.3", "--qs", "16", "--rms-height", rms, "-o"])
+            .arg(&h)));
+        let r = d.join(format!("r{rms}"));
+        assert_ok(&run(tool("gfmd-relax").arg(&h).args(["--pressure", p, "-q", "-o"]).arg(&r)));
+        fractions.push(summary_column(&r, "area_fraction"));
+    }
+    assert!(fractions.iter().all(|f| *f == fractions[0] && *f > 0.1 && *f < 0.15), "{fractions:?}");
+    // Beyond it, every solver refuses instead of reporting a wrong contact.
+    let h = d.join("big.npy");
+    assert_ok(&run(tool("gen-surface")
+        .args(["--n", "64", "--hurst", "0.3", "--qs", "16", "--rms-height", "1e153", "-o"])
+        .arg(&h)));
+    for solver in ["bccg", "gfmd", "cg", "fire"] {
+        let r = d.join(format!("big-{solver}"));
+        let o = run(tool("gfmd-relax")
+            .arg(&h)
+            .args(["--pressure", "5e151", "--solver", solver, "-o"])
+            .arg(&r));
+        assert_refused(&o, 2);
+        assert!(stderr(&o).contains("supported range"), "{}", stderr(&o));
+        assert!(!r.exists());
+    }
+    let extreme: Vec<f64> = (0..64).map(|i| if i % 2 == 0 { 1.7e308 } else { -1.7e308 }).collect();
+    let e = d.join("extreme.npy");
+    std::fs::write(
+        &e,
+        npy_with_header(
+            "{'descr': '<f8', 'fortran_order': False, 'shape': (8, 8), }",
+            &f64_bytes(&extreme),
+        ),
+    )
+    .unwrap();
+    let r = d.join("extreme");
+    let o =
+        run(tool("gfmd-relax").arg(&e).args(["--pressure", "1", "--fields", "gap", "-o"]).arg(&r));
+    assert_refused(&o, 2);
+    assert!(!r.exists());
+    // Pixel sizes whose squares underflow: refused on reading and on writing.
+    let tiny = d.join("tiny.npy");
+    std::fs::copy(d.join("h1.npy"), &tiny).unwrap();
+    std::fs::write(
+        d.join("tiny.json"),
+        r#"{"dx": 1e-155, "dy": 1e-155, "unit": "m", "periodic": true}"#,
+    )
+    .unwrap();
+    let o = run(tool("surface-stats").arg(&tiny));
+    assert_refused(&o, 2);
+    assert!(stderr(&o).contains("pixel size"), "{}", stderr(&o));
+    let o = run(tool("import-surface")
+        .arg(d.join("h1.npy"))
+        .args(["--pixel-size", "1e-150", "--unit", "um", "-o"])
+        .arg(d.join("i.npy")));
+    assert_refused(&o, 2);
+    assert!(!d.join("i.npy").exists() && !d.join("i.json").exists());
+}
+
+#[test]
+fn tables_hold_no_nan_or_inf() {
+    let d = tmp("non-finite");
+    let e = d.join("e.csv");
+    std::fs::write(&e, "x,v\n1,1e308\n").unwrap();
+    let o = run(tool("ensemble-mean").arg(&e).arg(&e).args(["--by", "x", "--value", "v"]));
+    assert_ok(&o);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert_eq!(out, "x,seeds,v,v_se,v_ci_low,v_ci_high\n1,2,,,,\n");
+    let nan = d.join("nan.npy");
+    std::fs::write(
+        &nan,
+        npy_with_header(
+            "{'descr': '<f8', 'fortran_order': False, 'shape': (4, 4), }",
+            &f64_bytes(&[f64::NAN; 16]),
+        ),
+    )
+    .unwrap();
+    let o = run(tool("surface-stats").arg(&nan));
+    assert_ok(&o);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    for bad in ["NaN", "inf"] {
+        assert!(!out.contains(bad), "{out}");
+    }
+    assert!(out.ends_with(",16,,,\n"), "{out}");
+}
+
+#[test]
+fn ensemble_mean_groups_many_rows_in_linear_time() {
+    let d = tmp("many-rows");
+    let t = d.join("t.csv");
+    let mut text = String::from("x,v\n");
+    for i in 0..200_000 {
+        text.push_str(&format!("{i},{}\n", i % 7));
+    }
+    std::fs::write(&t, text).unwrap();
+    let start = std::time::Instant::now();
+    let o = run(tool("ensemble-mean")
+        .arg(&t)
+        .arg(&t)
+        .args(["--by", "x", "--value", "v", "-o"])
+        .arg(d.join("m.csv")));
+    assert_ok(&o);
+    assert!(start.elapsed().as_secs_f64() < 20.0, "{:?}", start.elapsed());
+    let rows = std::fs::read_to_string(d.join("m.csv")).unwrap().lines().count();
+    assert_eq!(rows, 200_001);
+}
