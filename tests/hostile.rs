@@ -508,3 +508,317 @@ fn ensemble_mean_groups_many_rows_in_linear_time() {
     let rows = std::fs::read_to_string(d.join("m.csv")).unwrap().lines().count();
     assert_eq!(rows, 200_001);
 }
+
+/// The names in `d` that look like a temporary (`.NAME.tmpPID…`).
+fn temporaries(d: &Path) -> Vec<String> {
+    std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp"))
+        .collect()
+}
+
+fn npy_f64(path: &Path, (ny, nx): (usize, usize), values: &[f64]) {
+    let dict = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({ny}, {nx}), }}");
+    std::fs::write(path, npy_with_header(&dict, &f64_bytes(values))).unwrap();
+}
+
+#[test]
+fn figures_of_non_finite_or_overflowing_values_are_refused_without_leftovers() {
+    let d = tmp("plot-extreme");
+    let labels = d.join("l.npy");
+    std::fs::write(
+        &labels,
+        npy_with_header("{'descr': '<u4', 'fortran_order': False, 'shape': (4, 4), }", &[0; 64]),
+    )
+    .unwrap();
+    let mut nan = vec![0.5; 16];
+    nan[5] = f64::NAN;
+    let mut inf = vec![0.5; 16];
+    inf[0] = f64::INFINITY;
+    let wide: Vec<f64> = (0..16).map(|i| if i % 2 == 0 { 1.7e308 } else { -1.7e308 }).collect();
+    for (name, values) in [("nan", nan), ("inf", inf), ("wide", wide), ("flat", vec![1.7e308; 16])]
+    {
+        let h = d.join(format!("{name}.npy"));
+        npy_f64(&h, (4, 4), &values);
+        let start = std::time::Instant::now();
+        let o = run(tool("plot-figure")
+            .args(["map", "--heights"])
+            .arg(&h)
+            .arg("--labels")
+            .arg(&labels)
+            .arg("-o")
+            .arg(d.join(name)));
+        assert_refused(&o, 2);
+        assert!(start.elapsed().as_secs_f64() < 10.0, "{name}: {:?}", start.elapsed());
+        for ext in ["png", "svg", "csv"] {
+            assert!(!d.join(format!("{name}.{ext}")).exists(), "{name}.{ext}");
+        }
+    }
+    let tables = [
+        ("wide", "x,y\n1,1.7e308\n2,-1.7e308\n", false),
+        ("wide-x", "x,y\n1.7e308,1\n-1.7e308,2\n", false),
+        ("top", "x,y\n1,1e308\n2,1.79e308\n", false),
+        ("log-top", "x,y\n1,1e300\n2,1.7e308\n", true),
+    ];
+    for (name, text, log) in tables {
+        let t = d.join(format!("{name}.csv"));
+        std::fs::write(&t, text).unwrap();
+        let start = std::time::Instant::now();
+        let mut cmd = tool("plot-figure");
+        cmd.args(["lines", "--input"]).arg(format!("a={}", t.display()));
+        cmd.args(["--x", "x", "--y", "y", "-o"]).arg(d.join(format!("fig-{name}")));
+        if log {
+            cmd.arg("--log-y");
+        }
+        let o = run(&mut cmd);
+        assert_refused(&o, 2);
+        assert!(stderr(&o).contains("not finite"), "{name}: {}", stderr(&o));
+        assert!(start.elapsed().as_secs_f64() < 10.0, "{name}: {:?}", start.elapsed());
+        assert!(!d.join(format!("fig-{name}.png")).exists(), "{name}");
+    }
+    assert_eq!(temporaries(&d), Vec::<String>::new());
+    // Ordinary values near the top of the range are still drawn.
+    let t = d.join("high.csv");
+    std::fs::write(&t, "x,y\n1,1e300\n2,2e300\n").unwrap();
+    let o = run(tool("plot-figure")
+        .args(["lines", "--input"])
+        .arg(format!("a={}", t.display()))
+        .args(["--x", "x", "--y", "y", "-o"])
+        .arg(d.join("fig-high")));
+    assert_ok(&o);
+}
+
+#[test]
+fn a_figure_prefix_naming_a_device_or_a_directory_is_refused() {
+    let d = tmp("plot-prefix");
+    let t = d.join("t.csv");
+    std::fs::write(&t, "x,y\n1,2\n2,3\n").unwrap();
+    let folder = d.join("folder");
+    std::fs::create_dir(&folder).unwrap();
+    for prefix in [Path::new("/dev/full"), Path::new("/dev/null"), folder.as_path()] {
+        let o = run(tool("plot-figure")
+            .args(["lines", "--input"])
+            .arg(format!("a={}", t.display()))
+            .args(["--x", "x", "--y", "y", "-o"])
+            .arg(prefix));
+        assert_refused(&o, 2);
+        assert!(stderr(&o).contains("prefix"), "{}", stderr(&o));
+        for ext in ["png", "svg", "csv"] {
+            assert!(!Path::new(&format!("{}.{ext}", prefix.display())).exists(), "{ext}");
+        }
+    }
+    let s = d.join("s.npy");
+    surface(&s, "16");
+    let o = run(tool("plot-figure")
+        .args(["map", "--heights"])
+        .arg(&s)
+        .arg("--labels")
+        .arg(&s)
+        .args(["-o", "/dev/full"]));
+    assert_refused(&o, 2);
+    assert!(stderr(&o).contains("prefix"), "{}", stderr(&o));
+    assert!(!Path::new("/dev/full.png").exists());
+}
+
+#[test]
+fn negative_numbers_in_every_form_reach_the_tool() {
+    let d = tmp("negatives");
+    let s = d.join("s.npy");
+    surface(&s, "16");
+    let (_, p, _) = contact(&d);
+    // A negative threshold is a valid one; infinite and undefined ones are refused by hk-label.
+    for (v, recorded) in [("-1e-3", "-0.001"), ("-.5", "-0.5")] {
+        let l = d.join("l2.npy");
+        assert_ok(&run(tool("hk-label").arg(&p).args(["--threshold", v, "-o"]).arg(&l)));
+        let side = std::fs::read_to_string(l.with_extension("json")).unwrap();
+        assert!(side.contains(&format!("\"threshold\": {recorded}")), "{v}: {side}");
+    }
+    for v in ["-inf", "-nan", "-Infinity"] {
+        let o = run(tool("hk-label").arg(&p).args(["--threshold", v, "-o"]).arg(d.join("l3.npy")));
+        assert_refused(&o, 2);
+        let err = stderr(&o);
+        assert!(err.contains("--threshold must be finite"), "{v}: {err}");
+        assert_eq!(err.lines().count(), 1, "{v}: {err}");
+    }
+    for v in ["-nan", "-inf", "-.5", "-1e-3", "0.002,-nan"] {
+        let o = run(tool("gfmd-relax").arg(&s).args(["--pressure", v, "-o"]).arg(d.join("r")));
+        assert_refused(&o, 2);
+        let err = stderr(&o);
+        assert!(!err.contains("unexpected argument"), "{v}: {err}");
+        assert_eq!(err.lines().count(), 1, "{v}: {err}");
+        assert!(!d.join("r").exists());
+    }
+    // Other usage errors stay usage errors, with the usage.
+    let o = run(tool("gfmd-relax").arg(&s).args(["--bogus", "-.5", "-o"]).arg(d.join("r")));
+    assert_refused(&o, 2);
+    assert!(stderr(&o).contains("unexpected argument '--bogus'"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("Usage:"), "{}", stderr(&o));
+    let o = run(tool("gfmd-relax").arg(&s).args(["-o"]).arg(d.join("r")).arg("--pressure"));
+    assert_refused(&o, 2);
+    assert!(stderr(&o).contains("a value is required"), "{}", stderr(&o));
+}
+
+#[test]
+fn tables_without_rows_keep_their_header_and_hertz_fraction_reads_them_as_no_clusters() {
+    let d = tmp("empty-tables");
+    let labels = d.join("l.npy");
+    std::fs::write(
+        &labels,
+        npy_with_header("{'descr': '<u4', 'fortran_order': False, 'shape': (4, 4), }", &[0; 64]),
+    )
+    .unwrap();
+    let p = d.join("p.npy");
+    npy_f64(&p, (4, 4), &[0.0; 16]);
+    let (c, la) = (d.join("c.csv"), d.join("la.csv"));
+    assert_ok(&run(tool("cluster-stats")
+        .arg(&labels)
+        .arg(&p)
+        .arg("-o")
+        .arg(&c)
+        .arg("--load-area")
+        .arg(&la)));
+    let text = std::fs::read_to_string(&c).unwrap();
+    assert!(text.starts_with("cluster,nodes,area,load,") && text.lines().count() == 1, "{text}");
+    let text = std::fs::read_to_string(&la).unwrap();
+    assert!(text.starts_with("area,load,") && text.lines().count() == 1, "{text}");
+    let h = d.join("h.csv");
+    let o = run(tool("hertz-fraction").arg(&c).arg("--allow-too-few").arg("-o").arg(&h));
+    assert_ok(&o);
+    assert!(stderr(&o).contains("warning: 0 clusters"), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&h).unwrap();
+    assert!(text.starts_with("estimator,a_star,") && text.lines().count() == 1, "{text}");
+    let o = run(tool("hertz-fraction").arg(&c));
+    assert_refused(&o, 2);
+    assert!(stderr(&o).contains("0 clusters"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_solve_whose_residual_meets_the_tolerance_is_converged_whatever_the_stagnation_test_says() {
+    let d = tmp("stagnated-below-tol");
+    let s = d.join("s.npy");
+    surface(&s, "64");
+    // gfmd's raw iterate stalls above a tightened internal tolerance while the written
+    // (cleaned) pressure is already below --tol.
+    let r = d.join("r");
+    let o = run(tool("gfmd-relax")
+        .arg(&s)
+        .args(["--pressure", "0.002", "--solver", "gfmd", "--tol", "1e-13", "-q", "-o"])
+        .arg(&r));
+    assert_ok(&o);
+    assert!(!stderr(&o).contains("stagnated"), "{}", stderr(&o));
+    assert!(summary_column(&r, "residual") <= 1e-13);
+    assert!(r.join("pressure.npy").exists());
+}
+
+#[test]
+fn history_of_several_loads_holds_every_loads_rows() {
+    let d = tmp("history-loads");
+    let s = d.join("s.npy");
+    surface(&s, "32");
+    let h = d.join("h.csv");
+    let r = d.join("r");
+    let o = run(tool("gfmd-relax")
+        .arg(&s)
+        .args(["--pressure", "0.002,0.004", "-q", "--history"])
+        .arg(&h)
+        .arg("-o")
+        .arg(&r));
+    assert_ok(&o);
+    let text = std::fs::read_to_string(&h).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[..4], ["iteration", "seconds", "residual", "area_fraction"]);
+    let col = header.iter().position(|c| *c == "mean_pressure").expect("mean_pressure column");
+    let loads: Vec<&str> = lines.map(|l| l.split(',').nth(col).unwrap()).collect();
+    let first = loads.iter().filter(|l| **l == "0.002").count();
+    let second = loads.iter().filter(|l| **l == "0.004").count();
+    assert!(first > 1 && second > 1 && first + second == loads.len(), "{text}");
+    // The rows of each load are together, in the order of the loads, each from iteration 0.
+    assert!(loads[..first].iter().all(|l| *l == "0.002"), "{text}");
+    for (load, iterations) in [("p0.002", first), ("p0.004", second)] {
+        assert_eq!(summary_column(&r.join(load), "iterations") as usize + 1, iterations, "{load}");
+    }
+}
+
+#[test]
+fn help_and_version_that_cannot_be_written_fail() {
+    let tools = [
+        "gen-surface",
+        "import-surface",
+        "surface-stats",
+        "gfmd-relax",
+        "hk-label",
+        "cluster-stats",
+        "hertz-fraction",
+        "asperity-model",
+        "ensemble-mean",
+        "plot-figure",
+        "gfmd-study",
+        "gfmd-bench",
+    ];
+    for name in tools {
+        for flag in ["--help", "-h", "--version"] {
+            let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+            let o = run(tool(name).arg(flag).stdout(full));
+            assert_eq!(o.status.code(), Some(1), "{name} {flag}: {}", stderr(&o));
+            let err = stderr(&o);
+            assert!(err.starts_with(&format!("{name}: error: cannot write")), "{name}: {err}");
+            assert_eq!(err.lines().count(), 1, "{err}");
+        }
+        assert_ok(&run(tool(name).arg("--help")));
+    }
+}
+
+#[test]
+fn imported_pixel_sizes_outside_the_supported_range_are_refused_naming_the_file() {
+    let d = tmp("import-spacing");
+    for (name, step, unit) in [("subnormal", 5e-324, None), ("underflow", 1e-300, Some("um"))] {
+        let f = d.join(format!("{name}.xyz"));
+        let mut text = String::new();
+        for j in 0..3 {
+            for i in 0..3 {
+                text.push_str(&format!("{:e} {:e} {}\n", i as f64 * step, j as f64 * step, i + j));
+            }
+        }
+        std::fs::write(&f, text).unwrap();
+        let out = d.join(format!("{name}.npy"));
+        let mut cmd = tool("import-surface");
+        cmd.arg(&f).arg("-o").arg(&out);
+        if let Some(u) = unit {
+            cmd.args(["--unit", u]);
+        }
+        let o = run(&mut cmd);
+        assert_refused(&o, 2);
+        let err = stderr(&o);
+        assert!(
+            err.contains("pixel size must lie in") && err.contains(&format!("{name}.xyz")),
+            "{err}"
+        );
+        assert!(!out.exists() && !out.with_extension("json").exists());
+    }
+}
+
+#[test]
+fn benchmark_and_resampled_grids_beyond_memory_are_refused_before_allocating() {
+    let d = tmp("bench-memory");
+    for args in [
+        &["--n", "100000"][..],
+        &["--n", "16", "--label-n", "100000000"],
+        &["--table", "--table-max", "1000000"],
+    ] {
+        let o = run(tool("gfmd-bench").args(args));
+        assert_refused(&o, 2);
+        assert!(stderr(&o).contains("would need about"), "{args:?}: {}", stderr(&o));
+    }
+    let s = d.join("s.npy");
+    surface(&s, "16");
+    let out = d.join("r.npy");
+    let o = run(tool("import-surface")
+        .arg(&s)
+        .args(["--pixel-size", "1", "--unit", "um", "--resample", "100000", "-o"])
+        .arg(&out));
+    assert_refused(&o, 2);
+    assert!(stderr(&o).contains("available"), "{}", stderr(&o));
+    assert!(!out.exists());
+}

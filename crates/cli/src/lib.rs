@@ -38,9 +38,11 @@ pub fn command_line() -> String {
 }
 
 /// Parse the command line. Usage errors are printed as `TOOL: error: …` with the usage and exit
-/// 2; `--help` and `--version` print to standard output and exit 0. Negative numbers are taken
-/// as values (`--pressure -0.002` reaches the tool, which says why it refuses it), so clap's
-/// hint to write `-- -0.002`, which these tools do not accept, never appears.
+/// 2; `--help` and `--version` print to standard output and exit 0 (1 where standard output
+/// cannot be written). Negative numbers are taken
+/// as values in every form `f64` parses (`--pressure -0.002`, `--threshold -.5`, `--tol -inf`
+/// reach the tool, which says why it refuses them), so clap's hint to write `-- -0.002`, which
+/// these tools do not accept, never appears.
 pub fn parse<T: clap::Parser>() -> T {
     parse_with::<T>(|c| c)
 }
@@ -58,13 +60,21 @@ pub fn parse_with<T: clap::Parser>(edit: impl FnOnce(clap::Command) -> clap::Com
         write_man_pages(cmd, std::path::Path::new(&dir));
     }
     let name = cmd.get_name().to_string();
-    let parsed = cmd.try_get_matches().and_then(|m| T::from_arg_matches(&m));
+    let mut built = cmd.clone();
+    built.build();
+    let argv = values_attached(&built, std::env::args_os().collect());
+    let parsed = cmd.try_get_matches_from(argv).and_then(|m| T::from_arg_matches(&m));
     match parsed {
         Ok(args) => args,
         Err(e) => {
             use clap::error::ErrorKind;
             if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
-                let _ = e.print();
+                // Help that cannot be written (a full disk, a closed descriptor) is a failed run.
+                use std::io::Write;
+                if let Err(err) = e.print().and_then(|()| std::io::stdout().flush()) {
+                    eprintln!("{name}: error: cannot write to standard output: {err}");
+                    std::process::exit(1);
+                }
                 std::process::exit(0);
             }
             let text = e.render().to_string();
@@ -83,6 +93,75 @@ pub fn parse_with<T: clap::Parser>(edit: impl FnOnce(clap::Command) -> clap::Com
             std::process::exit(2);
         }
     }
+}
+
+/// Whether a word after a flag that takes a value is a negative number (or a list of numbers,
+/// `-0.002,0.004`) in any form `f64` parses: `-1e-3`, `-.5`, `-inf`, `-nan`.
+fn negative_number(word: &str) -> bool {
+    word.starts_with('-') && word.split(',').all(|v| v.trim().parse::<f64>().is_ok())
+}
+
+/// The command line with every negative number that follows a flag taking a value attached to
+/// it (`--threshold -.5` becomes `--threshold=-.5`), so that clap takes it as the value rather
+/// than as a flag; everything else, `--` and what follows it included, is left as it is.
+fn values_attached(cmd: &clap::Command, argv: Vec<std::ffi::OsString>) -> Vec<std::ffi::OsString> {
+    let takes_value = |cmd: &clap::Command, word: &str| {
+        cmd.get_arguments().any(|a| {
+            let named = match word.strip_prefix("--") {
+                Some(long) => {
+                    a.get_long() == Some(long)
+                        || a.get_all_aliases().is_some_and(|v| v.contains(&long))
+                }
+                None => {
+                    let mut c = word.chars().skip(1);
+                    match (c.next(), c.next()) {
+                        (Some(short), None) => {
+                            a.get_short() == Some(short)
+                                || a.get_all_short_aliases().is_some_and(|v| v.contains(&short))
+                        }
+                        _ => false,
+                    }
+                }
+            };
+            named && a.get_action().takes_values()
+        })
+    };
+    let mut out: Vec<std::ffi::OsString> = Vec::with_capacity(argv.len());
+    let mut current = cmd;
+    let mut flag: Option<String> = None;
+    let mut rest = false;
+    for (i, word) in argv.into_iter().enumerate() {
+        let text = word.to_str().map(str::to_string);
+        if i == 0 || rest {
+            out.push(word);
+            continue;
+        }
+        if let Some(f) = flag.take() {
+            // The word after a flag that takes a value is that value.
+            match text {
+                Some(v) if negative_number(&v) => {
+                    out.pop();
+                    out.push(format!("{f}={v}").into());
+                }
+                _ => out.push(word),
+            }
+            continue;
+        }
+        match text.as_deref() {
+            Some("--") => rest = true,
+            Some(w) if w.starts_with('-') && !w.contains('=') && takes_value(current, w) => {
+                flag = Some(w.to_string())
+            }
+            Some(w) if !w.starts_with('-') => {
+                if let Some(sub) = current.find_subcommand(w) {
+                    current = sub;
+                }
+            }
+            _ => {}
+        }
+        out.push(word);
+    }
+    out
 }
 
 /// `make man` runs each tool with `GFMD_MAN_DIR=DIR`: the tool writes `DIR/TOOL.1` (and

@@ -115,7 +115,7 @@ fn mean_over_runs(runs: &[ClusterRun], f: impl Fn(&ClusterRun) -> f64) -> f64 {
 }
 
 /// One row of the per-cluster table ([`Cluster`] as written).
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct ClusterRow {
     /// The cluster's label.
     pub cluster: u32,
@@ -157,7 +157,7 @@ pub fn cluster_rows(run: &ClusterRun) -> Vec<ClusterRow> {
 
 /// One group of the load–area table; the normalised columns are empty when the band is
 /// unknown.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct LoadAreaRow {
     /// Mean A_c of the group's clusters.
     pub area: f64,
@@ -208,7 +208,7 @@ pub fn load_area_table(runs: &[ClusterRun], group: usize) -> Vec<LoadAreaRow> {
 }
 
 /// One bin of P(A_c).
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct AreaBin {
     /// Lower edge of the bin (area).
     pub area_lo: f64,
@@ -259,7 +259,7 @@ pub fn area_distribution(runs: &[ClusterRun], bins_per_decade: usize) -> Result<
 }
 
 /// One bin of P(h), with the Gaussian fit beside it.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct HeightBin {
     /// Lower edge of the bin.
     pub h_lo: f64,
@@ -320,7 +320,7 @@ pub fn height_distribution(runs: &[ClusterRun], bins: usize) -> Vec<HeightBin> {
 }
 
 /// One bin of P(p).
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct PressureBin {
     /// Lower edge of the bin.
     pub p_lo: f64,
@@ -378,7 +378,7 @@ pub fn pressure_distribution(
 }
 
 /// One run's totals (a contact is a cluster).
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct Totals {
     /// Nodes along x.
     pub nx: usize,

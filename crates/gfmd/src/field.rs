@@ -292,15 +292,27 @@ pub fn write_labels(path: &Path, labels: &Array2<u32>, meta: &Sidecar) -> Result
 }
 
 /// A table as CSV text, through `csv::Writer`: the header from the row type's field names (one
-/// definition for both), `None` fields left empty, text quoted where it has to be.
-pub fn csv_table<T: serde::Serialize>(rows: &[T]) -> Result<String> {
+/// definition for both), `None` fields left empty, text quoted where it has to be. A table
+/// without rows is its header alone (taken from a default row, which is not written).
+pub fn csv_table<T: serde::Serialize + Default>(rows: &[T]) -> Result<String> {
+    let fail = |e: csv::Error| Error::Failed(format!("cannot write a CSV row: {e}"));
     let mut w = csv::Writer::from_writer(Vec::new());
+    if rows.is_empty() {
+        w.serialize(T::default()).map_err(fail)?;
+    }
     for r in rows {
-        w.serialize(r).map_err(|e| Error::Failed(format!("cannot write a CSV row: {e}")))?;
+        w.serialize(r).map_err(fail)?;
     }
     let bytes =
         w.into_inner().map_err(|e| Error::Failed(format!("cannot write a CSV table: {e}")))?;
-    String::from_utf8(bytes).map_err(|e| Error::Failed(format!("CSV table is not UTF-8: {e}")))
+    let mut text = String::from_utf8(bytes)
+        .map_err(|e| Error::Failed(format!("CSV table is not UTF-8: {e}")))?;
+    if rows.is_empty() {
+        // The header's names are field names, without line breaks: it ends at the first one.
+        let end = text.find('\n').map_or(text.len(), |i| i + 1);
+        text.truncate(end);
+    }
+    Ok(text)
 }
 
 fn npy_write_error(e: ndarray_npy::WriteNpyError, path: &Path) -> Error {

@@ -4,12 +4,23 @@
 
 use crate::error::{Error, Result};
 
-/// Physical memory of this machine in bytes (Linux: MemTotal of /proc/meminfo).
-pub fn machine_bytes() -> Option<f64> {
+/// One line of /proc/meminfo (`MemTotal`, `MemAvailable`) in bytes.
+fn meminfo(key: &str) -> Option<f64> {
     let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let line = text.lines().find(|l| l.split(':').next() == Some(key))?;
     let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb * 1024.0)
+}
+
+/// Physical memory of this machine in bytes (Linux: MemTotal of /proc/meminfo).
+pub fn machine_bytes() -> Option<f64> {
+    meminfo("MemTotal")
+}
+
+/// Memory a computation can have now, in bytes: MemAvailable of /proc/meminfo where the kernel
+/// gives it (what can be allocated without swapping), else the machine's total.
+pub fn available_bytes() -> Option<f64> {
+    meminfo("MemAvailable").or_else(machine_bytes)
 }
 
 fn human(bytes: f64) -> String {
@@ -29,6 +40,18 @@ pub fn require(bytes: f64, what: &str) -> Result<()> {
             "{what} would need about {} of memory; this machine has {}",
             human(bytes),
             human(total)
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// Refuse `what` if it needs more memory than is available now ([`available_bytes`]).
+pub fn require_available(bytes: f64, what: &str) -> Result<()> {
+    match available_bytes() {
+        Some(free) if bytes > free => Err(Error::input(format!(
+            "{what} would need about {} of memory; {} is available",
+            human(bytes),
+            human(free)
         ))),
         _ => Ok(()),
     }

@@ -34,7 +34,7 @@ fn periodic(
 }
 
 /// One row of `figures/error-vs-time.csv` (written with [`crate::field::csv_table`]).
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct ErrorRow {
     /// "convergence" (one grid, solvers to increasing tolerance) or "discretisation".
     pub kind: &'static str,
@@ -160,7 +160,7 @@ fn rel(a: f64, b: f64) -> f64 {
 
 /// One row of `figures/stability.csv` (written with [`crate::field::csv_table`]; `time_step`
 /// is empty for the solvers that have none).
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct StabilityRow {
     /// What is tested, e.g. "hurst 0.05", "single spike", "grid 1023x1023".
     pub case: String,

@@ -1,22 +1,26 @@
 //! Axis ranges, tick labels and units of the figures.
 
-/// The range of an axis over these values, padded (a factor 1.5 on a log axis, 5 % on a linear
-/// one); 1 to 10 without values.
-pub fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
+/// The range of an axis over these (finite) values, padded (a factor 1.5 on a log axis, 5 % on a
+/// linear one); 1 to 10 without values. `None` where the padded range or its width is not a
+/// finite number (values near ±1.8e308), or a log axis would reach down to zero: such an axis
+/// cannot be drawn.
+pub fn range(values: impl Iterator<Item = f64>, log: bool) -> Option<(f64, f64)> {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values {
         lo = lo.min(v);
         hi = hi.max(v);
     }
     if !lo.is_finite() {
-        return (1.0, 10.0);
+        return Some((1.0, 10.0));
     }
-    if log {
+    let (lo, hi) = if log {
         (lo / 1.5, hi * 1.5)
     } else {
         let pad = ((hi - lo) * 0.05).max(1e-12 * hi.abs().max(1.0));
         (lo - pad, hi + pad)
-    }
+    };
+    let drawable = lo.is_finite() && hi.is_finite() && (hi - lo).is_finite() && (!log || lo > 0.0);
+    drawable.then_some((lo, hi))
 }
 
 /// Tick labels: plain numbers (0.002, 20, 500) from 10⁻³ to 10⁵, powers of ten beyond.

@@ -3,7 +3,7 @@
 
 use crate::args::{Corner, Lines};
 use crate::axes::{log_ticks, range, tick};
-use crate::output::{csv_fail, fail, with_ext};
+use crate::output::{check_prefix, csv_fail, fail, with_ext};
 use crate::series::{ok, read_series, Series};
 use gfmd::field::Commit;
 use gfmd::Error;
@@ -37,6 +37,22 @@ fn panel_values(series: &[Series], k: usize, log: bool) -> Vec<f64> {
     v
 }
 
+/// The lowest and highest value an axis shows.
+type Span = (f64, f64);
+
+fn too_wide(column: &str) -> String {
+    format!("cannot draw an axis over column '{column}': the range of its values is not finite")
+}
+
+/// The x and y ranges of panel k, or which of its axes cannot be drawn.
+fn panel_ranges(a: &Lines, series: &[Series], k: usize) -> Result<(Span, Span), String> {
+    let x = range(series.iter().flat_map(|s| s.xy(k, a.log_y).map(|p| p.0)), a.log_x)
+        .ok_or_else(|| too_wide(&a.x))?;
+    let y = range(panel_values(series, k, a.log_y).into_iter(), a.log_y)
+        .ok_or_else(|| too_wide(&a.y[k]))?;
+    Ok((x, y))
+}
+
 /// Panel k of the figure, on its own axes.
 fn draw_lines<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
@@ -47,8 +63,7 @@ fn draw_lines<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let (x0, x1) = range(series.iter().flat_map(|s| s.xy(k, a.log_y).map(|p| p.0)), a.log_x);
-    let (y0, y1) = range(panel_values(series, k, a.log_y).into_iter(), a.log_y);
+    let ((x0, x1), (y0, y1)) = panel_ranges(a, series, k)?;
     let mut builder = ChartBuilder::on(root);
     let caption = if k == 0 { a.title.as_str() } else { "" };
     builder
@@ -252,6 +267,7 @@ where
 /// The `lines` figure: PREFIX.png, PREFIX.svg and the plotted data (PREFIX.csv or --data),
 /// moved into place together.
 pub fn lines(a: &Lines) -> gfmd::Result<()> {
+    check_prefix(&a.output)?;
     if a.inputs.is_empty() && a.curves.is_empty() {
         return Err(Error::input("give at least one --input or --curve"));
     }
@@ -275,6 +291,10 @@ pub fn lines(a: &Lines) -> gfmd::Result<()> {
             a.x,
             a.y.join(" or ")
         )));
+    }
+    // Axes over values near ±1.8e308 have no finite width: refused before anything is drawn.
+    for k in 0..a.y.len() {
+        panel_ranges(a, &series, k).map_err(Error::input)?;
     }
     let csv = plotted_data(a, &series)?;
     // The three files are drawn to temporaries and moved into place together.

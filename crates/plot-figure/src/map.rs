@@ -3,7 +3,7 @@
 
 use crate::args::Map;
 use crate::axes::{length_unit, tick};
-use crate::output::{csv_fail, fail, with_ext};
+use crate::output::{check_prefix, csv_fail, fail, with_ext};
 use gfmd::field::{read_field, read_labels, Commit, Sidecar};
 use gfmd::import::metres_per;
 use gfmd::Error;
@@ -181,6 +181,7 @@ impl Plot<'_> {
 /// The `map` figure: PREFIX.png, PREFIX.svg (coarser) and PREFIX.csv, moved into place
 /// together.
 pub fn map(a: &Map) -> gfmd::Result<()> {
+    check_prefix(&a.output)?;
     if !(16..=8192).contains(&a.pixels) {
         return Err(Error::input(format!("--pixels must lie in 16 ..= 8192, got {}", a.pixels)));
     }
@@ -211,7 +212,7 @@ pub fn map(a: &Map) -> gfmd::Result<()> {
         h.data.iter().copied().fold(f64::INFINITY, f64::min),
         h.data.iter().copied().fold(f64::NEG_INFINITY, f64::max),
     );
-    if !(hr.0.is_finite() && hr.1.is_finite()) {
+    if h.data.iter().any(|v| !v.is_finite()) {
         return Err(Error::input_at(
             "the heights have undefined or infinite values (fill them first)",
             &a.heights,
@@ -221,6 +222,13 @@ pub fn map(a: &Map) -> gfmd::Result<()> {
     let pad = if hr.0 == 0.0 { 1.0 } else { 0.5 * hr.0.abs() };
     let hr = if hr.1 > hr.0 { hr } else { (hr.0 - pad, hr.0 + pad) };
     let scale = Scale::of(&h.meta, (nx, ny), hr);
+    let drawn = (hr.0 * scale.height, hr.1 * scale.height);
+    if ![hr.1 - hr.0, drawn.0, drawn.1, drawn.1 - drawn.0].iter().all(|v| v.is_finite()) {
+        return Err(Error::input_at(
+            "the range of the heights is not finite: the colour bar cannot be drawn",
+            &a.heights,
+        ));
+    }
     let (cells, step) = cells_for(a.pixels);
     let size = (Plot::SIZE.0 + Plot::SIZE.1, Plot::SIZE.2);
     let plot = Plot { title: &a.title, cells: &cells, step, side: (nx, ny), hr, scale: &scale };

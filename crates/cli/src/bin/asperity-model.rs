@@ -82,7 +82,7 @@ enum ModelArg {
     Persson,
 }
 
-#[derive(serde::Serialize)]
+#[derive(Default, serde::Serialize)]
 struct Row {
     model: &'static str,
     mean_pressure: f64,
@@ -105,7 +105,7 @@ struct Row {
     modulus: f64,
 }
 
-#[derive(serde::Serialize)]
+#[derive(Default, serde::Serialize)]
 struct DensityRow {
     mean_pressure: f64,
     p: f64,

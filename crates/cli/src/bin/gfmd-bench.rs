@@ -154,7 +154,7 @@ fn iterations_over_their_ffts(
 }
 
 /// One round of `--fresh-memory`.
-#[derive(serde::Serialize)]
+#[derive(Default, serde::Serialize)]
 struct FreshMemoryRound {
     round: usize,
     mib: usize,
@@ -199,7 +199,7 @@ fn fresh_memory(mib: usize, repeat: usize) -> gfmd::Result<()> {
 }
 
 /// One round of `--parts`: milliseconds of each part of an application.
-#[derive(serde::Serialize)]
+#[derive(Default, serde::Serialize)]
 struct ApplicationParts {
     round: usize,
     n: usize,
@@ -290,6 +290,15 @@ fn main() -> std::process::ExitCode {
         }
         if let Some(n) = a.parts {
             return application_parts(n, a.repeat);
+        }
+        // Every grid made from the arguments is checked against the machine's memory first: the
+        // solve's 90 B a node (see gfmd-relax), the surface, the transform's input and output
+        // and its Green's function; labelling a surface, its copy and the labels.
+        if a.table {
+            bench_grid(a.table_max, 200.0, "--table-max")?;
+        } else {
+            bench_grid(a.n, 200.0, "--n")?;
+            bench_grid(a.label_n, 40.0, "--label-n")?;
         }
         if a.table {
             let solvers: Vec<Solver> =
@@ -382,6 +391,12 @@ fn main() -> std::process::ExitCode {
         }
         Ok(())
     })
+}
+
+/// Refuse a benchmark grid of n² nodes at `per_node` bytes a node that the machine cannot hold.
+fn bench_grid(n: usize, per_node: f64, flag: &str) -> gfmd::Result<()> {
+    let nodes = gfmd::memory::nodes(n, n)?;
+    gfmd::memory::require(nodes as f64 * per_node, &format!("{flag} {n} (a {n}x{n} grid)"))
 }
 
 /// Hoshen–Kopelman against the flood fill on a contact-like map: the nodes of a self-affine

@@ -74,7 +74,8 @@ struct Args {
     #[arg(long, value_enum)]
     boundary: Option<BoundaryArg>,
     /// One CSV row per iteration: iteration, seconds, residual, area_fraction, applications (Green's
-    /// function applications so far, fine-grid equivalents).
+    /// function applications so far, fine-grid equivalents), mean_pressure (the load the row's
+    /// solve is at; empty under --approach). With several loads, every load's rows, in order.
     #[arg(long)]
     history: Option<PathBuf>,
     /// Extra fields to write, comma separated: displacement (sheet position), gap.
@@ -157,6 +158,7 @@ fn run() -> gfmd::Result<()> {
     // Every load's files are staged here and moved into place together after the last solve.
     let mut commit = Commit::new();
     let mut previous: Option<Vec<f64>> = None;
+    let mut history = Vec::new();
     for (control, dir) in runs {
         let problem = Problem { heights, grid, modulus, control };
         // (The same for every load of the list: it depends on the surface, grid and tolerance.)
@@ -171,7 +173,7 @@ fn run() -> gfmd::Result<()> {
             (solver, rms_slope),
             &dir,
             previous.as_deref(),
-            &mut commit,
+            (&mut commit, &mut history),
         )?;
         previous = keep.then_some(solution);
     }
@@ -233,7 +235,7 @@ fn relax_one(
     (solver, rms_slope): (Solver, Option<f64>),
     output: &Path,
     start: Option<&[f64]>,
-    commit: &mut Commit,
+    (commit, history): (&mut Commit, &mut Vec<LoadHistoryRow>),
 ) -> gfmd::Result<Vec<f64>> {
     let (grid, modulus, control) = (problem.grid, problem.modulus, problem.control);
     let pressure_path = output.join("pressure.npy");
@@ -261,8 +263,20 @@ fn relax_one(
     bar.finish_and_clear();
 
     if let Some(path) = &a.history {
-        let text = csv_table(&sol.history)?;
-        write_text(path, &text)?;
+        // Every load's rows so far: a load that fails leaves those of the loads before it too.
+        let load = match control {
+            Control::Pressure(p) => Some(p),
+            Control::Approach(_) => None,
+        };
+        history.extend(sol.history.iter().map(|r| LoadHistoryRow {
+            iteration: r.iteration,
+            seconds: r.seconds,
+            residual: r.residual,
+            area_fraction: r.area_fraction,
+            applications: r.applications,
+            mean_pressure: load,
+        }));
+        write_text(path, &csv_table(history)?)?;
     }
     if !sol.converged {
         let why = sol.failure.clone().unwrap_or_else(|| {
@@ -350,9 +364,21 @@ fn relax_one(
     Ok(sol.pressure)
 }
 
+/// One row of --history: the solver's row and the load of the solve it belongs to.
+#[derive(Default, serde::Serialize)]
+struct LoadHistoryRow {
+    iteration: usize,
+    seconds: f64,
+    residual: f64,
+    area_fraction: f64,
+    applications: f64,
+    /// The load (--pressure) of the row's solve; empty under --approach.
+    mean_pressure: Option<f64>,
+}
+
 /// RUN/summary.csv (contract: n, mean_pressure, area_fraction, iterations, residual, seconds,
 /// solver); `approach` is empty in load control, `time_step` for the solvers that have none.
-#[derive(serde::Serialize)]
+#[derive(Default, serde::Serialize)]
 struct Summary {
     n: usize,
     nx: usize,

@@ -28,7 +28,8 @@ use std::path::PathBuf;
 #[derive(Parser)]
 #[command(name = "hertz-fraction", version)]
 struct Args {
-    /// Cluster table with columns area and load (cluster-stats output); '-' reads stdin.
+    /// Cluster table with columns area and load (cluster-stats output); '-' reads stdin. A
+    /// table of its header alone holds no cluster.
     clusters: PathBuf,
     /// Output CSV ('-' or absent: standard output).
     #[arg(short, long)]
@@ -79,7 +80,9 @@ fn main() -> std::process::ExitCode {
         let (areas, loads) = read_table(&a.clusters)?;
         let table_area: f64 = areas.iter().sum();
         let a_real = a.a_real.unwrap_or(table_area);
-        if !(a_real > 0.0 && a_real.is_finite()) {
+        // A table of no clusters (its header alone) has no area: it is too few to fit, below.
+        let no_clusters = areas.is_empty() && a.a_real.is_none();
+        if !(no_clusters || a_real > 0.0 && a_real.is_finite()) {
             return Err(Error::input_at(
                 "the real contact area must be positive and finite",
                 &a.clusters,
@@ -144,15 +147,8 @@ fn main() -> std::process::ExitCode {
                 rms_log_error: fit.rms_log_error,
             });
         }
-        // No fit: the header alone (taken from a blank row), so that the columns are still named.
-        let text = match rows.is_empty() {
-            true => csv_table(&[Row::default()])?
-                .lines()
-                .next()
-                .map(|h| format!("{h}\n"))
-                .unwrap_or_default(),
-            false => csv_table(&rows)?,
-        };
+        // No fit: the header alone, so that the columns are still named.
+        let text = csv_table(&rows)?;
         match &a.output {
             Some(p) if p.as_os_str() != "-" => write_text(p, &text),
             _ => gfmd_cli::print_bytes(text.as_bytes()),
@@ -223,9 +219,6 @@ fn read_table(path: &PathBuf) -> gfmd::Result<(Vec<f64>, Vec<f64>)> {
         }
         areas.push(area);
         loads.push(load);
-    }
-    if areas.is_empty() {
-        return Err(Error::input_at("the cluster table is empty", path));
     }
     Ok((areas, loads))
 }

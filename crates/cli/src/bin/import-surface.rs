@@ -1,7 +1,7 @@
 //! import-surface: a measured topography file → heights in metres as .npy with a sidecar.
 
 use clap::{Parser, ValueEnum};
-use gfmd::field::{check_writable, write_field, Field, Sidecar};
+use gfmd::field::{check_spacing, check_writable, write_field, Field, Sidecar};
 use gfmd::import::align::{align_rows, fast_axis_of, line_offset_ratio, offset_warning};
 use gfmd::import::align::{RowAlign, ScanAxis};
 use gfmd::import::prepare::{crop, detrend, fill_harmonic, resample, Trend};
@@ -159,6 +159,10 @@ fn run() -> gfmd::Result<()> {
         None => default_channel(&measured),
     };
     let ch = &measured.channels[index];
+    // The file's pixel size (after the unit's conversion to metres) must be one a field can
+    // have: refused here, before any preparation, naming the file.
+    check_spacing(&Sidecar { dx: ch.dx, dy: ch.dy, ..Default::default() })
+        .map_err(|e| e.at(&input))?;
     let (mut h, mut dx, mut dy) = (ch.heights.clone(), ch.dx, ch.dy);
     if let Some(c) = &a.crop {
         if c.len() != 4 {

@@ -35,7 +35,7 @@ struct Args {
 
 /// One row of the --psd table: |q|, |q| in mode numbers 2π/L_x, the radially averaged PSD, and
 /// how many modes the bin averages.
-#[derive(serde::Serialize)]
+#[derive(Default, serde::Serialize)]
 struct PsdRow {
     q: f64,
     q_mode: f64,

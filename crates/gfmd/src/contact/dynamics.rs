@@ -271,12 +271,13 @@ impl<'a> Dynamics<'a> {
     }
 
     /// The solution at the last iterate, failed with `failure` (or if its residual is not
-    /// finite).
+    /// finite), unless its cleaned pressure meets the tolerance: a solve whose residual is at or
+    /// below `tol` is converged, whatever the test that stopped it said of the raw iterate.
     fn stop(mut self, failure: Option<String>) -> Solution {
         let clean = clean_pressure(&self.p, &self.u, self.h, self.p_mean);
         let eval = evaluate_with(self.problem, &clean, &mut self.green);
         let mut sol = self.solution(clean, eval.residual, self.applications + 1);
-        if failure.is_some() || !eval.residual.is_finite() {
+        if (failure.is_some() && !sol.converged) || !eval.residual.is_finite() {
             sol.converged = false;
             sol.failure = failure.or(Some("the residual became non-finite".into()));
         }

@@ -124,7 +124,7 @@ impl Default for Options<'_> {
 }
 
 /// One row of `history.csv`.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct HistoryRow {
     /// Iteration number, from 0 (the start).
     pub iteration: usize,
@@ -527,13 +527,13 @@ pub(crate) fn finish(
 }
 
 impl Solution {
-    /// A run that ended on a non-finite residual or stopped as stagnated is not converged,
-    /// whatever residual it reached.
+    /// A run that ended on a non-finite residual is not converged; one stopped as stagnated is
+    /// not converged unless its residual is at or below the tolerance.
     pub(crate) fn fail_on(&mut self, stalled: Option<String>) {
         if !self.residual.is_finite() {
             self.failure = Some("the residual became non-finite".into());
             self.converged = false;
-        } else if stalled.is_some() {
+        } else if stalled.is_some() && !self.converged {
             self.failure = stalled;
             self.converged = false;
         }

@@ -156,7 +156,7 @@ pub fn resample(
     }
     // The resampled field, and what the tools after it will hold of it (a field, its spectrum).
     let nodes = crate::memory::nodes(nx2, ny2)?;
-    crate::memory::require(nodes as f64 * 24.0, &format!("--resample {nx2}x{ny2}"))?;
+    crate::memory::require_available(nodes as f64 * 24.0, &format!("--resample {nx2}x{ny2}"))?;
     let (sx, sy) = ((nx - 1) as f64 / (nx2 - 1) as f64, (ny - 1) as f64 / (ny2 - 1) as f64);
     let out = Array2::from_shape_fn((ny2, nx2), |(j, i)| {
         let (x, y) = (i as f64 * sx, j as f64 * sy);

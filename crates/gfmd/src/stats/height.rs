@@ -212,7 +212,7 @@ pub struct SurfaceStats {
 
 /// One `surface-stats` row (contract columns first): [`SurfaceStats`] flattened, with the
 /// non-finite slopes empty.
-#[derive(serde::Serialize)]
+#[derive(Default, serde::Serialize)]
 pub struct SurfaceStatsRow<'a> {
     /// Grid columns ([`SurfaceStats::nx`]).
     pub nx: usize,
