@@ -4,16 +4,11 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn tool(name: &str) -> Command {
-    let dir = Path::new(env!("CARGO_BIN_EXE_gfmd-relax")).parent().unwrap();
-    Command::new(dir.join(name))
-}
+mod common;
+use common::{stderr, tool};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gfmd-align-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::temp_folder("align", name)
 }
 
 fn fixture(name: &str) -> PathBuf {
@@ -24,10 +19,6 @@ fn ok(cmd: &mut Command) -> Output {
     let out = cmd.output().expect("tool runs");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     out
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
 fn provenance(npy: &Path) -> serde_json::Value {

@@ -3,20 +3,11 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn tool(name: &str) -> Command {
-    let dir = Path::new(env!("CARGO_BIN_EXE_gfmd-relax")).parent().unwrap();
-    Command::new(dir.join(name))
-}
+mod common;
+use common::{run, tool};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gfmd-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run(cmd: &mut Command) -> Output {
-    cmd.output().expect("tool runs")
+    common::temp_folder("cli", name)
 }
 
 fn assert_refused(out: &Output, code: i32) {

@@ -5,24 +5,11 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
-fn tool(name: &str) -> Command {
-    let dir = Path::new(env!("CARGO_BIN_EXE_gfmd-relax")).parent().unwrap();
-    Command::new(dir.join(name))
-}
+mod common;
+use common::{run, stderr, tool};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gfmd-hostile-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run(cmd: &mut Command) -> Output {
-    cmd.output().expect("tool runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
+    common::temp_folder("hostile", name)
 }
 
 /// Exit `code` with one `TOOL: error: …` line and no panic or abort.
@@ -821,4 +808,16 @@ fn benchmark_and_resampled_grids_beyond_memory_are_refused_before_allocating() {
     assert_refused(&o, 2);
     assert!(stderr(&o).contains("available"), "{}", stderr(&o));
     assert!(!out.exists());
+}
+
+/// `hertz-fraction --bootstrap` is capped where its run time stays within a minute on a large
+/// table (10 000 resamples of 20 000 clusters); above the cap it refuses before reading.
+#[test]
+fn a_bootstrap_beyond_its_cap_is_refused() {
+    let d = tmp("bootstrap");
+    let table = d.join("c.csv");
+    std::fs::write(&table, "cluster,area,load\n1,1,1\n").unwrap();
+    let out = run(tool("hertz-fraction").arg(&table).args(["--bootstrap", "10001"]));
+    assert_refused(&out, 2);
+    assert!(stderr(&out).contains("at most 10000"), "{}", stderr(&out));
 }

@@ -7,6 +7,9 @@ use gfmd::hertz::{bootstrap_interval, hertz_split_by, resolved, Estimator};
 use gfmd::Error;
 use std::path::PathBuf;
 
+/// The largest --bootstrap: its run time grows with resamples × clusters (see --help).
+const MAX_BOOTSTRAP: usize = 10_000;
+
 /// Fit L_c = α A_c^{3/2} on the small clusters and L_c = β A_c on the large ones, and report
 /// the crossover A_c* and the Hertzian share Σ_{A_c < A_c*} A_c / A_real by three estimators,
 /// one CSV row each (column `estimator`):
@@ -46,7 +49,9 @@ struct Args {
     /// Fewest clusters on each side of the split (cluster and split estimators).
     #[arg(long, default_value_t = 5)]
     min_clusters: usize,
-    /// Bootstrap resamples for the intervals (0: no intervals).
+    /// Bootstrap resamples for the intervals (0: no intervals; at most 10000). Each resample
+    /// refits the table: on 20 000 clusters about 4 ms a resample on 2 cores, so 10000 take
+    /// about 45 s.
     #[arg(long, default_value_t = 200)]
     bootstrap: usize,
     /// Seed of the bootstrap.
@@ -71,9 +76,9 @@ fn main() -> std::process::ExitCode {
         if let Some(l) = a.lambda_s.filter(|l| !(*l > 0.0 && l.is_finite())) {
             return Err(Error::input(format!("--lambda-s must be positive and finite, got {l}")));
         }
-        if a.bootstrap > 100_000 {
+        if a.bootstrap > MAX_BOOTSTRAP {
             return Err(Error::input(format!(
-                "--bootstrap must be at most 100000, got {}",
+                "--bootstrap must be at most {MAX_BOOTSTRAP}, got {}",
                 a.bootstrap
             )));
         }
