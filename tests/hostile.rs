@@ -821,3 +821,131 @@ fn a_bootstrap_beyond_its_cap_is_refused() {
     assert_refused(&out, 2);
     assert!(stderr(&out).contains("at most 10000"), "{}", stderr(&out));
 }
+
+/// An X3P archive for a 2×2 map of float64 points whose data entry holds `data`, its declared
+/// (uncompressed) size patched to `declared` in the local and central headers where given.
+fn x3p_archive(data: &[u8], declared: Option<u32>) -> Vec<u8> {
+    use std::io::Write;
+    let xml = "<?xml version=\"1.0\"?><p:ISO5436_2 xmlns:p=\"http://www.opengps.eu/2008/ISO5436_2\">\
+        <Record1><Revision>ISO5436 - 2000</Revision><FeatureType>SUR</FeatureType><Axes>\
+        <CX><AxisType>I</AxisType><DataType>D</DataType><Increment>1e-6</Increment><Offset>0</Offset></CX>\
+        <CY><AxisType>I</AxisType><DataType>D</DataType><Increment>1e-6</Increment><Offset>0</Offset></CY>\
+        <CZ><AxisType>A</AxisType><DataType>D</DataType><Increment>1</Increment><Offset>0</Offset></CZ>\
+        </Axes></Record1><Record3><MatrixDimension><SizeX>2</SizeX><SizeY>2</SizeY><SizeZ>1</SizeZ>\
+        </MatrixDimension><DataLink><PointDataLink>bindata/data.bin</PointDataLink></DataLink></Record3>\
+        </p:ISO5436_2>";
+    let mut w = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    w.start_file("main.xml", opts).unwrap();
+    w.write_all(xml.as_bytes()).unwrap();
+    w.start_file("bindata/data.bin", opts).unwrap();
+    w.write_all(data).unwrap();
+    let mut b = w.finish().unwrap().into_inner();
+    if let Some(size) = declared {
+        let name = b"bindata/data.bin";
+        for (sig, at, name_at) in [(&b"PK\x03\x04"[..], 22, 30), (&b"PK\x01\x02"[..], 24, 46)] {
+            let h = (0..b.len() - name_at)
+                .find(|&i| b[i..].starts_with(sig) && b[i + name_at..].starts_with(name))
+                .unwrap();
+            b[h + at..h + at + 4].copy_from_slice(&size.to_le_bytes());
+        }
+    }
+    b
+}
+
+/// An X3P whose point data inflates far beyond the 2×2 grid its main.xml declares (64 MB of
+/// zeros, deflated to about 64 kB) is refused in one line, whether the entry declares its true
+/// size or lies that it holds the 32 bytes the grid needs, and no more than the grid is
+/// inflated: the peak memory stays far below the inflated size.
+#[test]
+fn an_x3p_whose_point_data_inflates_beyond_its_grid_is_refused_without_inflating_it() {
+    let d = tmp("x3p-bomb");
+    let good = d.join("good.x3p");
+    std::fs::write(&good, x3p_archive(&f64_bytes(&[1e-9, 2e-9, 3e-9, 4e-9]), None)).unwrap();
+    assert_ok(&run(tool("import-surface").arg(&good).arg("-o").arg(d.join("good.npy"))));
+    let zeros = vec![0u8; 64 << 20];
+    for (name, declared, says) in [
+        ("honest", None, "declares 67108864 bytes"),
+        ("lying", Some(32), "inflates beyond the 32 bytes"),
+    ] {
+        let f = d.join(format!("{name}.x3p"));
+        let archive = x3p_archive(&zeros, declared);
+        assert!(archive.len() < 1 << 20, "{}", archive.len());
+        std::fs::write(&f, archive).unwrap();
+        let out = d.join(format!("{name}.npy"));
+        let peak = d.join(format!("{name}.peak"));
+        let timed = Path::new("/usr/bin/time").exists();
+        let mut cmd = if timed {
+            let mut c = Command::new("/usr/bin/time");
+            c.args(["-f", "%M", "-o"]).arg(&peak).arg(tool("import-surface").get_program());
+            c
+        } else {
+            tool("import-surface")
+        };
+        let o = run(cmd.arg(&f).arg("-o").arg(&out));
+        assert_refused(&o, 2);
+        let err = stderr(&o);
+        assert!(
+            err.contains(says) && err.contains("2x2") && err.contains(&format!("{name}.x3p")),
+            "{err}"
+        );
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(!out.exists() && !out.with_extension("json").exists());
+        if timed {
+            let kb: u64 = std::fs::read_to_string(&peak)
+                .unwrap()
+                .lines()
+                .last()
+                .unwrap()
+                .trim()
+                .parse()
+                .unwrap();
+            assert!(kb < 32 << 10, "{name}: peak {kb} kB");
+        }
+    }
+}
+
+/// `import-surface` run with an address-space limit of 512 MiB (`ulimit -v`), so that it reads
+/// at most 256 MiB of one input.
+fn import_surface_in_512_mib() -> Command {
+    let mut c = Command::new("sh");
+    c.args(["-c", "ulimit -v 524288 && exec \"$0\" \"$@\""])
+        .arg(tool("import-surface").get_program());
+    c
+}
+
+/// An endless stream (`/dev/zero` named, or as standard input) given to a format that reads the
+/// whole input is refused once it passes the input limit, before memory runs out; a regular file
+/// beyond the limit is refused before it is read. The limit is made small here by an
+/// address-space limit.
+#[test]
+fn endless_or_oversized_inputs_are_refused_at_the_input_limit() {
+    let d = tmp("endless");
+    let out = d.join("z.npy");
+    for format in ["text", "xyz"] {
+        let o = run(import_surface_in_512_mib()
+            .args(["/dev/zero", "--format", format, "-o"])
+            .arg(&out));
+        assert_refused(&o, 2);
+        let err = stderr(&o);
+        assert!(err.contains("the input exceeds") && err.contains("(/dev/zero)"), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        let o = run(import_surface_in_512_mib()
+            .args(["-", "--format", format, "-o"])
+            .arg(&out)
+            .stdin(std::fs::File::open("/dev/zero").unwrap()));
+        assert_refused(&o, 2);
+        assert!(stderr(&o).contains("the input exceeds"), "{}", stderr(&o));
+    }
+    let big = d.join("big.txt");
+    std::fs::File::create(&big).unwrap().set_len(1 << 30).unwrap();
+    let o = run(import_surface_in_512_mib().arg(&big).arg("-o").arg(&out));
+    assert_refused(&o, 2);
+    let err = stderr(&o);
+    assert!(
+        err.contains("the file has 1073741824 bytes, more than") && err.contains("big.txt"),
+        "{err}"
+    );
+    assert!(!out.exists() && !out.with_extension("json").exists());
+}

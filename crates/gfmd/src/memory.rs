@@ -23,7 +23,14 @@ pub fn available_bytes() -> Option<f64> {
     meminfo("MemAvailable").or_else(machine_bytes)
 }
 
-fn human(bytes: f64) -> String {
+/// The process's address-space limit in bytes (RLIMIT_AS, `ulimit -v`), where one is set.
+pub fn address_space_limit() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/self/limits").ok()?;
+    let line = text.lines().find(|l| l.starts_with("Max address space"))?;
+    line["Max address space".len()..].split_whitespace().next()?.parse().ok()
+}
+
+pub(crate) fn human(bytes: f64) -> String {
     if bytes >= 1e12 {
         format!("{:.1} TB", bytes / 1e12)
     } else if bytes >= 1e9 {

@@ -5,10 +5,9 @@ use gfmd::field::{check_spacing, check_writable, write_field, Field, Sidecar};
 use gfmd::import::align::{align_rows, fast_axis_of, line_offset_ratio, offset_warning};
 use gfmd::import::align::{RowAlign, ScanAxis};
 use gfmd::import::prepare::{crop, detrend, fill_harmonic, resample, Trend};
-use gfmd::import::{default_channel, formats_table, read, read_bytes, Hints};
+use gfmd::import::{default_channel, formats_table, read, read_bytes, read_input, Hints};
 use gfmd::Error;
 use serde_json::{json, Value};
-use std::io::Read;
 use std::path::PathBuf;
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -117,10 +116,7 @@ fn run() -> gfmd::Result<()> {
         format: a.format.clone(),
     };
     let measured = if input.as_os_str() == "-" {
-        let mut bytes = Vec::new();
-        std::io::stdin()
-            .read_to_end(&mut bytes)
-            .map_err(|e| Error::io("cannot read", &input, e))?;
+        let bytes = read_input(std::io::stdin().lock(), &input)?;
         read_bytes(&bytes, &input, &hints).map_err(|e| e.at(&input))?
     } else {
         read(&input, &hints)?

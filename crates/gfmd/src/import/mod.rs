@@ -140,10 +140,73 @@ pub fn metres_per(unit: &str) -> Option<f64> {
     })
 }
 
-/// Read the measured file at `path` (format as in [`read_bytes`]); errors name the file.
+/// The most bytes of one measured file that are read: 4 GiB, or half the memory available now
+/// ([`crate::memory::available_bytes`]) or half the process's address-space limit where that
+/// is less. A file beyond is refused: before reading where its size is known, else (a pipe, a
+/// device, standard input) as soon as the stream passes the limit.
+pub fn input_limit() -> u64 {
+    let mut limit = 4.0 * (1u64 << 30) as f64;
+    for cap in [crate::memory::available_bytes(), crate::memory::address_space_limit()]
+        .into_iter()
+        .flatten()
+    {
+        limit = limit.min(cap / 2.0);
+    }
+    limit.max(0.0) as u64
+}
+
+/// The whole of `input` (named `path` in errors), at most [`input_limit`] bytes; a stream that
+/// goes on beyond is refused without reading further.
+pub fn read_input(mut input: impl std::io::Read, path: &Path) -> Result<Vec<u8>> {
+    let limit = input_limit();
+    let beyond = || {
+        Error::input_at(
+            format!(
+                "the input exceeds {} ({limit} bytes), the most read of one file (4 GiB, or half the \
+                 memory available now or of the address-space limit)",
+                crate::memory::human(limit as f64)
+            ),
+            path,
+        )
+    };
+    let mut bytes: Vec<u8> = Vec::new();
+    let mut chunk = vec![0u8; 1 << 20];
+    loop {
+        let n = match input.read(&mut chunk) {
+            Ok(0) => return Ok(bytes),
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(Error::io("cannot read", path, e)),
+        };
+        if (bytes.len() + n) as u64 > limit {
+            return Err(beyond());
+        }
+        if bytes.len() + n > bytes.capacity() {
+            let want = (bytes.capacity() * 2).max(1 << 20).min(limit as usize) - bytes.len();
+            bytes.try_reserve_exact(want.max(n)).map_err(|_| beyond())?;
+        }
+        bytes.extend_from_slice(&chunk[..n]);
+    }
+}
+
+/// Read the measured file at `path` (format as in [`read_bytes`]), at most [`input_limit`]
+/// bytes of it; errors name the file.
 pub fn read(path: &Path, hints: &Hints) -> Result<Measured> {
     crate::output::note_input(path);
-    let bytes = std::fs::read(path).map_err(|e| Error::io("cannot read", path, e))?;
+    let file = std::fs::File::open(path).map_err(|e| Error::io("cannot read", path, e))?;
+    let meta = file.metadata().map_err(|e| Error::io("cannot read", path, e))?;
+    let limit = input_limit();
+    if meta.is_file() && meta.len() > limit {
+        return Err(Error::input_at(
+            format!(
+                "the file has {} bytes, more than the {limit} read of one file (4 GiB, or half the \
+                 memory available now or of the address-space limit)",
+                meta.len()
+            ),
+            path,
+        ));
+    }
+    let bytes = read_input(file, path)?;
     read_bytes(&bytes, path, hints).map_err(|e| e.at(path))
 }
 

@@ -15,15 +15,30 @@ pub(super) const FORMAT: Format = Format {
     read: |b, _| x3p(b),
 };
 
+/// Bytes of main.xml read at most (a real one is a few kB).
+const MAX_XML: u64 = 16 << 20;
+
 /// ISO 25178-72 X3P: main.xml describes axes and matrix size, the points are in a binary entry.
 pub fn x3p(bytes: &[u8]) -> Result<Measured> {
     let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes))
         .map_err(|e| Error::input(format!("not a readable zip (X3P) archive: {e}")))?;
+    let entry = zip.by_name("main.xml").map_err(|_| Error::input("X3P archive has no main.xml"))?;
+    if entry.size() > MAX_XML {
+        return Err(Error::input(format!(
+            "X3P main.xml declares {} bytes, more than the {MAX_XML} bytes read of it",
+            entry.size()
+        )));
+    }
     let mut xml = String::new();
-    zip.by_name("main.xml")
-        .map_err(|_| Error::input("X3P archive has no main.xml"))?
+    entry
+        .take(MAX_XML + 1)
         .read_to_string(&mut xml)
         .map_err(|e| Error::input(format!("cannot read main.xml: {e}")))?;
+    if xml.len() as u64 > MAX_XML {
+        return Err(Error::input(format!(
+            "X3P main.xml inflates beyond the {MAX_XML} bytes read of it"
+        )));
+    }
     let fields = xml_fields(&xml)?;
     let get = |k: &str| fields.get(k).map(String::as_str);
     let num = |k: &str| -> Result<f64> {
@@ -49,11 +64,36 @@ pub fn x3p(bytes: &[u8]) -> Result<Measured> {
     let link = get("Record3/DataLink/PointDataLink").ok_or_else(|| {
         Error::input("X3P main.xml has no PointDataLink (inline data lists are not read)")
     })?;
+    let link = link.trim();
+    let size = match kind {
+        'I' => 2u64,
+        'L' | 'F' => 4,
+        'D' => 8,
+        _ => return Err(Error::input(format!("unsupported data type '{kind}'"))),
+    };
+    // What the grid needs, and no byte more is inflated: a data entry may declare, or inflate
+    // to, far more than its compressed size.
+    let need = (nx as u64) * (ny as u64) * size;
+    crate::memory::require(need as f64 + (nx * ny) as f64 * 8.0, &format!("a {nx}x{ny} X3P map"))?;
+    let entry = zip
+        .by_name(link)
+        .map_err(|_| Error::input(format!("X3P archive lacks the point data {link}")))?;
+    if entry.size() > need {
+        return Err(Error::input(format!(
+            "X3P point data {link} declares {} bytes; the {nx}x{ny} grid of main.xml needs {need}",
+            entry.size()
+        )));
+    }
     let mut raw = Vec::new();
-    zip.by_name(link.trim())
-        .map_err(|_| Error::input(format!("X3P archive lacks the point data {link}")))?
+    entry
+        .take(need + 1)
         .read_to_end(&mut raw)
         .map_err(|e| Error::input(format!("cannot read {link}: {e}")))?;
+    if raw.len() as u64 > need {
+        return Err(Error::input(format!(
+            "X3P point data {link} inflates beyond the {need} bytes the {nx}x{ny} grid of main.xml needs"
+        )));
+    }
     let mut b = Bytes::new(&raw);
     let v = values(&mut b, nx * ny, kind, None)?;
     let heights = grid(v.into_iter().map(|v| v * z_scale + z_offset).collect(), ny, nx)?;
