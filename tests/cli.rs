@@ -290,20 +290,7 @@ fn tools_behave_in_pipes() {
         std::fs::read(&file).unwrap(),
         "stdout carried more than the labels ({k} clusters)"
     );
-    for name in [
-        "gen-surface",
-        "surface-stats",
-        "gfmd-relax",
-        "hk-label",
-        "cluster-stats",
-        "hertz-fraction",
-        "import-surface",
-        "gfmd-study",
-        "gfmd-bench",
-        "plot-figure",
-        "asperity-model",
-        "ensemble-mean",
-    ] {
+    for name in TOOLS {
         let o = run(tool(name).arg("--version"));
         let v = String::from_utf8_lossy(&o.stdout);
         assert!(v.starts_with(&format!("{name} ")), "{name} --version says {v}");

@@ -54,6 +54,19 @@ struct Args {
     table_bccg_only: bool,
 }
 
+/// The benchmark surfaces: H = 0.3, q_l = 1, q_s = N/64 (at least 4), rms slope 0.031.
+fn benchmark_surface(n: usize, seed: u64) -> SurfaceSpec {
+    SurfaceSpec {
+        nx: n,
+        ny: n,
+        hurst: 0.3,
+        ql: 1.0,
+        qs: (n as f64 / 64.0).max(4.0),
+        normalisation: Normalisation::RmsSlope(0.031),
+        seed,
+    }
+}
+
 /// Time one Green's function application on an n² periodic grid (best of `repeat` means of 5).
 fn application_seconds(n: usize, repeat: usize) -> f64 {
     let grid = Grid::lattice(n, n);
@@ -76,15 +89,7 @@ fn scaling_table(max: usize, repeat: usize, solvers: &[Solver]) -> gfmd::Result<
     gfmd_cli::outln!("n,mean_pressure,area_fraction,solver,iterations,applications,coarse_applications,point_updates,seconds,ms_per_iteration,solve_over_its_ffts,iterations_over_their_ffts,from_third_over_its_ffts");
     let mut n = 256;
     while n <= max {
-        let spec = SurfaceSpec {
-            nx: n,
-            ny: n,
-            hurst: 0.3,
-            ql: 1.0,
-            qs: (n / 64) as f64,
-            normalisation: Normalisation::RmsSlope(0.031),
-            seed: 1,
-        };
+        let spec = benchmark_surface(n, 1);
         let h = generate(&spec)?;
         let heights = h.as_slice().unwrap_or(&[]);
         let grid = Grid::lattice(n, n);
@@ -323,15 +328,7 @@ fn main() -> std::process::ExitCode {
 
         // The benchmark problem: H = 0.3, ql = 1, qs = N/64 (at least 4), rms slope 0.031,
         // p̄ = 0.002.
-        let spec = SurfaceSpec {
-            nx: n,
-            ny: n,
-            hurst: 0.3,
-            ql: 1.0,
-            qs: (n as f64 / 64.0).max(4.0),
-            normalisation: Normalisation::RmsSlope(0.031),
-            seed: 1,
-        };
+        let spec = benchmark_surface(n, 1);
         let h = generate(&spec)?;
         let heights = h.as_slice().unwrap_or(&[]);
         let problem = Problem { heights, grid, modulus: e, control: Control::Pressure(0.002) };
@@ -403,15 +400,7 @@ fn bench_grid(n: usize, per_node: f64, flag: &str) -> gfmd::Result<()> {
 /// surface (H = 0.3, q_s = N/64) above the height that leaves 10 % of them, a bearing-area
 /// map with the cluster shapes of a contact at that area fraction.
 fn label_bench(n: usize, repeat: usize) -> gfmd::Result<()> {
-    let spec = SurfaceSpec {
-        nx: n,
-        ny: n,
-        hurst: 0.3,
-        ql: 1.0,
-        qs: (n as f64 / 64.0).max(4.0),
-        normalisation: Normalisation::RmsSlope(0.031),
-        seed: 2,
-    };
+    let spec = benchmark_surface(n, 2);
     let h = generate(&spec)?.into_raw_vec_and_offset().0;
     let mut sorted = h.clone();
     sorted.sort_by(f64::total_cmp);
