@@ -160,7 +160,10 @@ pub fn create_temporary(dest: &Path) -> Result<(PathBuf, File)> {
 #[derive(Default)]
 pub struct Commit {
     staged: Vec<(PathBuf, PathBuf)>,
-    through: Vec<(PathBuf, Vec<u8>)>,
+    /// Outputs written straight through at `finish`: standard output (no file), or a FIFO or
+    /// device held open from `stage` on, so that it is opened once (a FIFO opened twice gives
+    /// its reader an end of file between the two, and the second open then waits forever).
+    through: Vec<(PathBuf, Option<File>, Vec<u8>)>,
 }
 
 impl Commit {
@@ -179,7 +182,7 @@ impl Commit {
         if is_stdio(path) {
             let mut bytes = Vec::new();
             fill(&mut bytes)?;
-            self.through.push((path.to_path_buf(), bytes));
+            self.through.push((path.to_path_buf(), None, bytes));
             return Ok(());
         }
         let dest = match destination(path)? {
@@ -191,13 +194,13 @@ impl Commit {
             }
             Destination::Through => {
                 // Opened now, so that a device that cannot be opened is found before the work.
-                OpenOptions::new()
+                let file = OpenOptions::new()
                     .write(true)
                     .open(path)
                     .map_err(|e| Error::io("cannot open output", path, e))?;
                 let mut bytes = Vec::new();
                 fill(&mut bytes)?;
-                self.through.push((path.to_path_buf(), bytes));
+                self.through.push((path.to_path_buf(), Some(file), bytes));
                 return Ok(());
             }
             Destination::Replace(dest) => dest,
@@ -234,8 +237,8 @@ impl Commit {
     /// Move every staged file into place. The registry stays locked meanwhile, so an interrupt
     /// waits for the renames to end: a result is in place whole or not at all.
     pub fn finish(mut self) -> Result<()> {
-        for (path, bytes) in std::mem::take(&mut self.through) {
-            write_through(&path, &bytes)?;
+        for (path, file, bytes) in std::mem::take(&mut self.through) {
+            write_through(&path, file, &bytes)?;
         }
         let staged = std::mem::take(&mut self.staged);
         let mut temps = registry();
@@ -255,19 +258,15 @@ impl Commit {
     }
 }
 
-/// Write `bytes` to standard output (`-`) or to the FIFO or device at `path`.
-fn write_through(path: &Path, bytes: &[u8]) -> Result<()> {
-    if is_stdio(path) {
+/// Write `bytes` to standard output (no file) or to the FIFO or device `file` opened at `path`.
+fn write_through(path: &Path, file: Option<File>, bytes: &[u8]) -> Result<()> {
+    let Some(mut file) = file else {
         let mut out = std::io::stdout().lock();
         return out
             .write_all(bytes)
             .and_then(|()| out.flush())
             .map_err(|e| Error::Failed(format!("cannot write to standard output: {e}")));
-    }
-    let mut file = OpenOptions::new()
-        .write(true)
-        .open(path)
-        .map_err(|e| Error::io("cannot open output", path, e))?;
+    };
     file.write_all(bytes)
         .and_then(|()| file.flush())
         .map_err(|e| Error::io("cannot write output", path, e))
