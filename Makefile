@@ -44,9 +44,10 @@ FIG ?= figures
 # How the tools are built; the pipeline test sets it to true (the binaries are already built).
 CARGO_BUILD ?= cargo build --release --workspace --quiet
 TOOLS := $(addprefix $(BIN)/,gen-surface import-surface surface-stats gfmd-relax hk-label cluster-stats hertz-fraction \
-  asperity-model ensemble-mean plot-figure gfmd-study gfmd-bench)
+  asperity-model ensemble-mean plot-figure gfmd-study gfmd-bench convergence-table)
 
-.PHONY: all help figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 paper-check error-vs-time stability measured \
+.PHONY: all help figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 paper-check convergence decades \
+  error-vs-time stability measured \
   test lint docs man bench tools clean
 
 # The default goal: every figure at the scale SCALE.
@@ -67,6 +68,8 @@ Figures (SCALE=quick|paper|tiny, SEEDS="1 2 …", FIG=figures, BUILD=build):
   fig8           A/A0 and κ: GFMD beside the asperity models (GW, BGT, Persson)
   fig9           contacts per area, mean contact area, P(p): GFMD beside the models
   paper-check    the paper's numbers beside ours (prints paper-check.csv, model-check.csv)
+  convergence    Fig. 10: one surface per seed refined, q_a/q_s = 2 … (A/A0, κ, clusters, P(p))
+  decades        Fig. 11: three decades of roughness at q_a/q_s = 2 … (the Hertzian share)
 Studies:
   error-vs-time  every solver's error against run time, and the discretisation error
   stability      every solver on stiff and extreme cases (exit 1 if one fails)
@@ -292,7 +295,7 @@ FIG7_TABLES := $(foreach p,$(P_FIG7),$(BUILD)/fig7/resolution-$(ESTIMATOR)-p$(p)
 $(FIG)/fig7.png: $(FIG7_TABLES) $(ESTIMATOR_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(BIN)/plot-figure lines \
-	  $(foreach p,$(P_FIG7),--input "q_a/q_l varied (q_s/q_l = $(QS)) p=$(p)=$(BUILD)/fig7/resolution-$(ESTIMATOR)-p$(p).csv" \
+	  $(foreach p,$(P_FIG7),--input "q_a/q_l varied: one surface refined (q_s/q_l = $(QS)) p=$(p)=$(BUILD)/fig7/resolution-$(ESTIMATOR)-p$(p).csv" \
 	    --input "q_s/q_l varied (q_a/q_l = $(N)) p=$(p)=$(BUILD)/fig7/roughness-$(ESTIMATOR)-p$(p).csv") \
 	  --x qa_over_qs --y hertz_fraction --err hertz_fraction=hertz_fraction_se --log-x --join --legend upper-right -o $(FIG)/fig7 \
 	  --title "Fig. 7: Hertzian share ($(ESTIMATOR) estimator), $(words $(SEEDS)) seeds, ± s.e." --x-label "q_a / q_s" --y-label "A_Hertzian / A_real"
@@ -362,6 +365,84 @@ paper-check: $(BUILD)/fig2/crossover.csv $(BUILD)/fig3/crossover.csv $(BUILD)/fi
 	  $(BUILD)/fig8/gfmd-H0.3.csv $(BUILD)/models/H$(call MODEL_TAG,0.3).csv $(BUILD)/fig6/widths.csv \
 	  $(foreach p,$(P_FIG7),$(p)=$(BUILD)/fig7/estimators-p$(p).csv)
 	@scripts/model-check.sh $(BUILD)/fig8 $(BUILD)/fig9 $(BUILD)/models $(call MODEL_TAG,0.3) $(call MODEL_TAG,0.8)
+
+# --- one surface refined (Figs. 10 and 11, not in the paper: its criterion and its prediction)
+# The same surface (nested generation: a seed is one surface at every resolution) solved at
+# q_a/q_s = CONV_RATIOS over SEEDS and at CONV_FINE_RATIOS over CONV_FINE_SEEDS, q_s/q_l =
+# CONV_QS, for H = 0.3 and 0.8 at the loads CONV_LOADS. Per run: summary, totals, Hertz fraction
+# and P(p) in units of its mean contact pressure p_c in bins of CONV_PMAX/CONV_BINS p_c; per H and
+# load, convergence-table's tables (mean and 95 % interval over the seeds, per-seed rows, P(p),
+# where each quantity settles). Fig. 11 is the same for H = 0.3 at q_s/q_l = DECADES_QS.
+CONV_LOADS ?= 0.002 0.006
+CONV_FINE_RATIOS ?=
+CONV_FINE_SEEDS ?= $(firstword $(SEEDS))
+CONV_BINS ?= 250
+CONV_PMAX ?= 5
+DECADES_LOAD ?= 0.002
+DECADES_FINE_RATIOS ?=
+DECADES_FINE_SEEDS ?= $(firstword $(SEEDS))
+DECADES_SEEDS ?= $(SEEDS)
+$(BUILD)/run/%/pressure-dist-pc.csv: $(BUILD)/run/%/labels.npy | $(TOOLS)
+	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --pressure-dist $@ --pressure-unit contact \
+	  --bins $(CONV_BINS) --pressure-max $(CONV_PMAX)
+# RATIO:SEED=RUN of H $(1), load $(2), q_s/q_l $(3), ratios $(4), seeds $(5).
+refined_runs = $(foreach r,$(4),$(foreach s,$(5),$(r):$(s)=$(call run_s,$(1),$(shell echo $$(($(r)*$(3)))),$(3),$(2),$(s))))
+refined_files = $(foreach x,$(1),$(addprefix $(lastword $(subst =, ,$(x)))/,summary.csv totals.csv hertz.csv pressure-dist-pc.csv))
+# $(1) table prefix, $(2) H, $(3) load, $(4) q_s/q_l, $(5) ratios, $(6) seeds, $(7) fine ratios, $(8) fine seeds.
+define refined_table
+$(1)_RUNS := $(call refined_runs,$(2),$(3),$(4),$(5),$(6)) $(call refined_runs,$(2),$(3),$(4),$(7),$(8))
+$(1).csv $(1)-per-seed.csv $(1)-pressure-dist.csv $(1)-settled.csv &: $$(call refined_files,$$($(1)_RUNS)) $(SEEDS_STAMP) | $(TOOLS)
+	@mkdir -p $$(@D)
+	$(BIN)/convergence-table $$($(1)_RUNS) -o $(1).csv --per-seed $(1)-per-seed.csv \
+	  --pressure-dist $(1)-pressure-dist.csv --settled $(1)-settled.csv
+endef
+$(foreach h,0.3 0.8,$(foreach p,$(CONV_LOADS),$(eval $(call refined_table,$(BUILD)/fig10/H$(h)-p$(p),$(h),$(p),$(CONV_QS),$(CONV_RATIOS),$(SEEDS),$(CONV_FINE_RATIOS),$(CONV_FINE_SEEDS)))))
+$(eval $(call refined_table,$(BUILD)/fig11/H0.3-p$(DECADES_LOAD),0.3,$(DECADES_LOAD),$(DECADES_QS),$(DECADES_RATIOS),$(DECADES_SEEDS),$(DECADES_FINE_RATIOS),$(DECADES_FINE_SEEDS)))
+
+FIG10_TABLES := $(foreach h,0.3 0.8,$(foreach p,$(CONV_LOADS),$(BUILD)/fig10/H$(h)-p$(p).csv))
+fig10_inputs = $(foreach h,0.3 0.8,$(foreach p,$(CONV_LOADS),--input "H=$(h) p=$(p)=$(BUILD)/fig10/H$(h)-p$(p).csv"))
+fig10_title = $(1), one surface per seed refined, q_s/q_l = $(CONV_QS), $(words $(SEEDS)) seeds ± s.e.$(if $(CONV_FINE_RATIOS), ($(words $(CONV_FINE_SEEDS)) at q_a/q_s = $(CONV_FINE_RATIOS)))
+$(FIG)/fig10.png: $(FIG10_TABLES) | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/plot-figure lines $(fig10_inputs) --x qa_over_qs --y area_fraction --y kappa --y contacts_per_area \
+	  --err area_fraction=area_fraction_se --err kappa=kappa_se --err contacts_per_area=contacts_per_area_se \
+	  --log-x --join --legend upper-right -o $(FIG)/fig10 --title "$(call fig10_title,Fig. 10: area and contacts)" \
+	  --x-label "q_a / q_s" --y-label "A_real / A0" --y-label "κ = (A/A0) E'ḡ / p̄" --y-label "contacts per area (1/a²)"
+	$(BIN)/plot-figure lines $(fig10_inputs) --x qa_over_qs --y hertz_fraction_cluster --y hertz_fraction_binned \
+	  --y hertz_fraction_split --err hertz_fraction_cluster=hertz_fraction_cluster_se \
+	  --err hertz_fraction_binned=hertz_fraction_binned_se --err hertz_fraction_split=hertz_fraction_split_se \
+	  --log-x --join --legend upper-right -o $(FIG)/fig10-hertz --title "$(call fig10_title,Fig. 10b: Hertzian share)" \
+	  --x-label "q_a / q_s" --y-label "cluster estimator" --y-label "binned estimator" --y-label "split estimator"
+	$(BIN)/plot-figure lines $(fig10_inputs) --x qa_over_qs --y p_density_at_zero --y area_share_below --y l1_to_coarser \
+	  --err p_density_at_zero=p_density_at_zero_se --err area_share_below=area_share_below_se --err l1_to_coarser=l1_to_coarser_se \
+	  --log-x --join --legend upper-right -o $(FIG)/fig10-small-p --title "$(call fig10_title,Fig. 10c: the small-p end of P(p))" \
+	  --x-label "q_a / q_s" --y-label "P(0) p_c (line fitted below 0.2 p_c)" --y-label "share of A_real below 0.1 p_c" \
+	  --y-label "∫|P − P(q_a/2)| dp"
+	$(foreach h,0.3 0.8,$(BIN)/plot-figure lines --input "=$(BUILD)/fig10/H$(h)-p$(firstword $(CONV_LOADS))-pressure-dist.csv" \
+	  --group qa_over_qs --x p --y density --join --legend upper-right -o $(FIG)/fig10-pressure-H$(h) \
+	  --title "$(call fig10_title,Fig. 10d: P(p) at H = $(h)$(comma) p̄ = $(firstword $(CONV_LOADS)))" \
+	  --x-label "p / p_c" --y-label "P(p) p_c over the real area" &&) true
+	$(foreach t,$(FIG10_TABLES),cp $(t) $(FIG)/fig10-$(notdir $(t)) && cp $(t:.csv=-settled.csv) $(FIG)/fig10-$(notdir $(t:.csv=-settled.csv)) &&) true
+fig10 convergence: $(FIG)/fig10.png
+
+FIG11_TABLE := $(BUILD)/fig11/H0.3-p$(DECADES_LOAD)
+fig11_title = $(1), H = 0.3, q_s/q_l = $(DECADES_QS), p̄ = $(DECADES_LOAD), $(words $(DECADES_SEEDS)) seeds ± s.e.$(if $(DECADES_FINE_RATIOS), ($(words $(DECADES_FINE_SEEDS)) at q_a/q_s = $(DECADES_FINE_RATIOS)))
+$(FIG)/fig11.png: $(FIG11_TABLE).csv | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/plot-figure lines --input "=$<" --x qa_over_qs --y hertz_fraction_cluster --y hertz_fraction_binned --y hertz_fraction_split \
+	  --err hertz_fraction_cluster=hertz_fraction_cluster_se --err hertz_fraction_binned=hertz_fraction_binned_se \
+	  --err hertz_fraction_split=hertz_fraction_split_se --log-x --join -o $(FIG)/fig11 \
+	  --title "$(call fig11_title,Fig. 11: Hertzian share at three decades)" --x-label "q_a / q_s" \
+	  --y-label "cluster estimator" --y-label "binned estimator" --y-label "split estimator"
+	$(BIN)/plot-figure lines --input "=$<" --x qa_over_qs --y area_fraction --y p_density_at_zero --y area_share_below \
+	  --err area_fraction=area_fraction_se --err p_density_at_zero=p_density_at_zero_se --err area_share_below=area_share_below_se \
+	  --log-x --join -o $(FIG)/fig11-area --title "$(call fig11_title,Fig. 11b: area and the small-p end of P(p))" \
+	  --x-label "q_a / q_s" --y-label "A_real / A0" --y-label "P(0) p_c (line fitted below 0.2 p_c)" --y-label "share of A_real below 0.1 p_c"
+	$(BIN)/plot-figure lines --input "=$(FIG11_TABLE)-pressure-dist.csv" --group qa_over_qs --x p --y density --join \
+	  --legend upper-right -o $(FIG)/fig11-pressure --title "$(call fig11_title,Fig. 11c: P(p))" \
+	  --x-label "p / p_c" --y-label "P(p) p_c over the real area"
+	cp $< $(FIG)/fig11-table.csv && cp $(FIG11_TABLE)-settled.csv $(FIG)/fig11-settled.csv
+fig11 decades: $(FIG)/fig11.png
 
 # --- solver studies ------------------------------------------------------------------------
 # Error against run time: every solver to tolerances 1e-2 … 1e-10 on the ERROR_N grids against a

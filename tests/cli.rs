@@ -1048,7 +1048,7 @@ fn messages_and_exit_codes_are_uniform() {
     assert!(String::from_utf8_lossy(&o.stdout).starts_with("nx,ny,dx,dy,unit,periodic,rms_height"));
 }
 
-const TOOLS: [&str; 12] = [
+const TOOLS: [&str; 13] = [
     "gen-surface",
     "surface-stats",
     "gfmd-relax",
@@ -1060,6 +1060,7 @@ const TOOLS: [&str; 12] = [
     "gfmd-bench",
     "asperity-model",
     "ensemble-mean",
+    "convergence-table",
     "plot-figure",
 ];
 
@@ -1446,4 +1447,75 @@ fn cluster_stats_pools_runs() {
         String::from_utf8_lossy(&o.stdout).starts_with("estimator,a_star,")
             && String::from_utf8_lossy(&o.stdout).lines().count() == 1
     );
+}
+
+/// One run through the chain into a folder convergence-table reads; P(p) in units of p_c.
+fn refined_run(d: &Path, n: &str) -> PathBuf {
+    let s = d.join(format!("s{n}.npy"));
+    surface(&s, n, "8");
+    let r = d.join(format!("r{n}"));
+    let ok = |o: Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(run(tool("gfmd-relax").arg(&s).args(["--pressure", "0.01", "-q", "-o"]).arg(&r)));
+    ok(run(tool("hk-label").arg(r.join("pressure.npy")).arg("-o").arg(r.join("labels.npy"))));
+    ok(run(tool("cluster-stats")
+        .arg(r.join("labels.npy"))
+        .arg(r.join("pressure.npy"))
+        .arg("-o")
+        .arg(r.join("clusters.csv"))
+        .arg("--summary")
+        .arg(r.join("totals.csv"))
+        .args(["--pressure-unit", "contact", "--bins", "50", "--pressure-max", "5"])
+        .arg("--pressure-dist")
+        .arg(r.join("pressure-dist-pc.csv"))));
+    ok(run(tool("hertz-fraction")
+        .arg(r.join("clusters.csv"))
+        .args(["--allow-too-few", "-o"])
+        .arg(r.join("hertz.csv"))));
+    r
+}
+
+/// convergence-table on two resolutions of one surface; P(p) per p_c integrates to one over
+/// the real area; bad run names, a missing table and an output that is an input are refused
+/// before anything is written.
+#[test]
+fn convergence_table_reads_runs_and_refuses_bad_ones() {
+    let d = tmp("convergence");
+    let (r32, r64) = (refined_run(&d, "32"), refined_run(&d, "64"));
+    let pd = csv_rows(&r64.join("pressure-dist-pc.csv"));
+    let integral: f64 =
+        pd.iter().map(|b| num(b, "density") * (num(b, "p_hi") - num(b, "p_lo"))).sum();
+    // Pressures above 5 p_c are left out: at most a few nodes in a thousand here.
+    assert!(integral <= 1.0 + 1e-12 && integral > 0.99, "∫P dp = {integral}");
+    let out = d.join("c.csv");
+    let pair = |ratio: &str, r: &Path| format!("{ratio}:1={}", r.display());
+    let o = run(tool("convergence-table")
+        .args([pair("4", &r32), pair("8", &r64)])
+        .arg("-o")
+        .arg(&out)
+        .arg("--settled")
+        .arg(d.join("settled.csv")));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = csv_rows(&out);
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[1]["qa_over_qs"], "8");
+    assert_eq!(rows[1]["seeds"], "1");
+    // One seed: a mean without an interval, so nothing can be said to have settled.
+    assert_eq!(rows[1]["area_fraction_ci_low"], "");
+    let settled = csv_rows(&d.join("settled.csv"));
+    assert!(settled.iter().all(|r| r["settled_from_qa_over_qs"].is_empty()));
+    let summary = r32.join("summary.csv");
+    let before = std::fs::read(&summary).unwrap();
+    for bad in [
+        vec!["4=x".to_string()],
+        vec![format!("four:1={}", r32.display())],
+        vec![format!("4:1={}", d.join("nowhere").display())],
+    ] {
+        assert_refused(
+            &run(tool("convergence-table").args(&bad).arg("-o").arg(d.join("bad.csv"))),
+            2,
+        );
+        assert!(!d.join("bad.csv").exists());
+    }
+    assert_refused(&run(tool("convergence-table").arg(pair("4", &r32)).arg("-o").arg(&summary)), 2);
+    assert_eq!(std::fs::read(&summary).unwrap(), before);
 }

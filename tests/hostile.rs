@@ -740,6 +740,7 @@ fn help_and_version_that_cannot_be_written_fail() {
         "hertz-fraction",
         "asperity-model",
         "ensemble-mean",
+        "convergence-table",
         "plot-figure",
         "gfmd-study",
         "gfmd-bench",

@@ -29,7 +29,15 @@ fn make_figures_at_tiny_scale() {
     // `make test` builds every binary (plot-figure included) before the tests run.
     assert!(bin_dir().join("plot-figure").exists(), "plot-figure is not built: run `make test`");
     let out = make(&build, &figs)
-        .args(["figures", "paper-check", "error-vs-time", "stability", "-j2"])
+        .args([
+            "figures",
+            "paper-check",
+            "error-vs-time",
+            "stability",
+            "convergence",
+            "decades",
+            "-j2",
+        ])
         .output()
         .expect("make runs");
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -122,6 +130,51 @@ fn make_figures_at_tiny_scale() {
         fig8.contains("H=0.3 model=persson,curve") && fig8.contains("GFMD H=0.8,points"),
         "{fig8}"
     );
+    // One surface refined (Figs. 10 and 11): every figure and table, each resolution over both
+    // seeds, the L1 distance only where a coarser resolution of the seed exists, and the
+    // surfaces nested (the 64² surface at every other node is the 32² one, doubled).
+    for name in [
+        "fig10",
+        "fig10-hertz",
+        "fig10-small-p",
+        "fig10-pressure-H0.3",
+        "fig11",
+        "fig11-area",
+        "fig11-pressure",
+    ] {
+        for ext in ["png", "svg", "csv"] {
+            let f = figs.join(format!("{name}.{ext}"));
+            assert!(
+                std::fs::metadata(&f).map(|m| m.len()).unwrap_or(0) > 100,
+                "{} missing",
+                f.display()
+            );
+        }
+    }
+    let table = std::fs::read_to_string(figs.join("fig10-H0.3-p0.002.csv")).unwrap();
+    assert!(
+        table.starts_with("qa_over_qs,seeds,area_fraction,area_fraction_se,area_fraction_ci_low"),
+        "{table}"
+    );
+    let ratios: Vec<&str> = table.lines().skip(1).map(|l| l.split(',').next().unwrap()).collect();
+    assert_eq!(ratios, ["2", "4", "8"], "{table}");
+    assert!(table.lines().skip(1).all(|l| l.split(',').nth(1) == Some("2")), "{table}");
+    let per_seed = std::fs::read_to_string(build.join("fig10/H0.3-p0.002-per-seed.csv")).unwrap();
+    assert_eq!(per_seed.lines().count(), 1 + 3 * 2, "{per_seed}");
+    assert!(per_seed.lines().next().unwrap().ends_with(",l1_to_coarser"), "{per_seed}");
+    for line in per_seed.lines().skip(1) {
+        let coarsest = line.starts_with("2,");
+        assert_eq!(line.ends_with(','), coarsest, "{line}");
+    }
+    let settled = std::fs::read_to_string(figs.join("fig11-settled.csv")).unwrap();
+    assert!(settled.starts_with("quantity,settled_from_qa_over_qs,last_change,last_half_interval,resolutions\narea_fraction,"), "{settled}");
+    let coarse = gfmd::field::read_field(&build.join("surf/H0.3-N32-qs16-s1.npy")).unwrap().data;
+    let fine = gfmd::field::read_field(&build.join("surf/H0.3-N64-qs16-s1.npy")).unwrap().data;
+    let rms = (coarse.iter().map(|h| h * h).sum::<f64>() / coarse.len() as f64).sqrt();
+    for ((i, j), h) in coarse.indexed_iter() {
+        let d = fine[[2 * i, 2 * j]] / 2.0 - h;
+        assert!(d.abs() < 1e-12 * rms, "node ({i}, {j}): {d:e}");
+    }
     // Measured maps through the whole chain: an AFM text matrix, a `key=value` text header
     // (Koala), a SUR with a z offset and undefined points (filled).
     let fixtures = repo().join("tests/fixtures/measured");

@@ -18,3 +18,16 @@ ERROR_FINEST := 4096
 STABILITY_N := 128
 # Fig. 8 and 9: one surface per H (add seeds with SEEDS="1 2 3").
 SEEDS ?= 1
+
+# make convergence (Fig. 10): q_s/q_l = 64 refined from q_a/q_s = 2 (128²) to 64 (4096², the
+# figures' runs) over SEEDS, and to 128 (8192²) for one seed. make decades (Fig. 11): q_s/q_l =
+# 1024 at q_a/q_s = 2, 4, 8 (2048² … 8192²) over two seeds and 16 (16384², 17 GB) for one.
+CONV_QS := 64
+CONV_RATIOS := 2 4 8 16 32 64
+CONV_FINE_RATIOS := 128
+CONV_FINE_SEEDS := 1
+DECADES_QS := 1024
+DECADES_RATIOS := 2 4 8
+DECADES_SEEDS := 1 2
+DECADES_FINE_RATIOS := 16
+DECADES_FINE_SEEDS := 1

@@ -21,3 +21,16 @@ P_FIG7 := 0.002 0.006
 ERROR_N := 256 1024
 ERROR_FINEST := 1024
 STABILITY_N := 128
+
+# make convergence (Fig. 10): q_s/q_l = 16 refined from q_a/q_s = 2 (32²) to 128 (2048²) over
+# SEEDS, and to 256 (4096²) for two seeds. make decades (Fig. 11): three decades, q_s/q_l =
+# 1024, at q_a/q_s = 2 (2048²) and 4 (4096²) over four seeds and 8 (8192²) for one.
+CONV_QS := 16
+CONV_RATIOS := 2 4 8 16 32 64 128
+CONV_FINE_RATIOS := 256
+CONV_FINE_SEEDS := 1 2
+DECADES_QS := 1024
+DECADES_RATIOS := 2 4
+DECADES_SEEDS := 1 2 3 4
+DECADES_FINE_RATIOS := 8
+DECADES_FINE_SEEDS := 1

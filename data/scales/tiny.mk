@@ -16,3 +16,9 @@ ERROR_N := 32 64
 ERROR_FINEST := 128
 STABILITY_N := 32
 SEEDS ?= 1 2
+
+# make convergence and make decades: a few resolutions in seconds.
+CONV_QS := 16
+CONV_RATIOS := 2 4 8
+DECADES_QS := 32
+DECADES_RATIOS := 2 4

@@ -48,7 +48,7 @@ pub struct SpectralMoments {
 impl SpectralMoments {
     /// Moments of a height field. Periodic fields: from the Fourier spectrum, exact for a
     /// band-limited surface (the Nyquist lines, where a derivative of a real field is undefined,
-    /// are left out of m2 and m4, as the generator leaves them empty). Non-periodic (measured)
+    /// are left out of m2 and m4; the generator's band never reaches them). Non-periodic (measured)
     /// fields: from finite differences over the interior, forward differences for the gradient
     /// and the five-point Laplacian for m4, so that the edges do not count as steps.
     pub fn of_field(field: &Field) -> Result<SpectralMoments> {

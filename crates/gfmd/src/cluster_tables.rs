@@ -340,15 +340,37 @@ pub struct PressureBin {
     pub runs: usize,
 }
 
+/// The unit of the pressures in [`pressure_distribution`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PressureUnit {
+    /// The unit of the pressure field.
+    Field,
+    /// Each run's mean contact pressure p_c = L / A_real (the mean over its contact nodes), so
+    /// that runs of different loads and resolutions line up; the densities are then per p_c.
+    MeanContact,
+}
+
 /// P(p) of the pooled contact pressures in `bins` linear bins over [0, `pressure_max`)
-/// (pressures beyond left out), or up to the largest pressure when `pressure_max` is `None`.
-/// Empty when no pressure is kept or the bins have no width.
+/// (pressures beyond left out), or up to the largest pressure when `pressure_max` is `None`,
+/// pressures and `pressure_max` in `unit`. Empty when no pressure is kept or the bins have no
+/// width.
 pub fn pressure_distribution(
     runs: &[ClusterRun],
     bins: usize,
     pressure_max: Option<f64>,
+    unit: PressureUnit,
 ) -> Vec<PressureBin> {
-    let per_run: Vec<&[f64]> = runs.iter().map(|r| r.contact_pressures.as_slice()).collect();
+    let in_unit = |r: &ClusterRun| -> Vec<f64> {
+        let p = &r.contact_pressures;
+        match unit {
+            PressureUnit::Field => p.clone(),
+            PressureUnit::MeanContact => {
+                let mean = p.iter().sum::<f64>() / p.len() as f64;
+                p.iter().map(|v| v / mean).collect()
+            }
+        }
+    };
+    let per_run: Vec<Vec<f64>> = runs.iter().map(in_unit).collect();
     let pooled: Vec<f64> = per_run.concat();
     let top = pressure_max.unwrap_or_else(|| pooled.iter().copied().fold(0.0, f64::max));
     let inside = |v: &f64| pressure_max.is_none() || *v < top;

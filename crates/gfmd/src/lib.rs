@@ -66,4 +66,5 @@ pub mod contact;
 pub mod elastic;
 pub mod hertz;
 pub mod import;
+pub mod refinement;
 pub mod study;

@@ -1,30 +1,46 @@
 //! Self-affine random surfaces by Fourier filtering (paper Eq. 2).
 //!
-//! White Gaussian noise is drawn in real space, transformed, multiplied by the square root of the
-//! target spectrum ⟨|h̃(q)|²⟩ ∝ (q_s/q)^{2H+2} for q_l ≤ |q| ≤ q_s (zero elsewhere) and
-//! transformed back. This gives complex Gaussian amplitudes with Hermitian symmetry (a real field)
-//! and exactly zero power outside the band. The field is then scaled so that its spectral rms
-//! gradient (the gradient of the Fourier interpolant, which is exact for a band-limited field) or
-//! its rms height takes the asked value.
+//! The surface is a Fourier series h(r) = Σ_q c_q e^{iq·r} over the modes of the band
+//! q_l ≤ |q| < q_s (mode numbers in units of 2π/L_x), with c_q = z_q (q_s/|q|)^{H+1}: the
+//! spectrum ⟨|c_q|²⟩ ∝ (q_s/q)^{2H+2}, exactly zero outside the band. Every complex Gaussian
+//! amplitude z_q is drawn from the seed and the mode's own wavevector alone, one draw per mode
+//! of the half plane (m_x > 0, or m_x = 0 and m_y > 0), its partner −q the complex conjugate
+//! (a real field). The series does not depend on the grid it is sampled on:
 //!
-//! Noise row y is drawn from ChaCha20 seeded with the seed, stream y: the same seed gives the
-//! same surface bit for bit whatever the number of threads.
+//! - the same arguments on N_x × N_y and on kN_x × kN_y give one surface, sampled at two
+//!   resolutions: at the shared nodes the heights agree to rounding, in units of L (in lattice
+//!   units the finer grid's heights are k times larger, its box being k times longer);
+//! - any band of rows is made without the rest of the grid ([`generate_rows`]);
+//! - the result is the same bytes on any number of threads.
+//!
+//! The band is half open so that its modes all lie strictly inside the Nyquist limit of every
+//! grid that holds it (q_s ≤ N_x/2): a mode on a Nyquist line would be a cosine on one grid and
+//! a full complex mode on a finer one. The series is then scaled so that its rms gradient (of the
+//! series itself, exact for a band-limited field) or its rms height takes the asked value.
+//!
+//! The draw of mode (m_x, m_y): ChaCha20 seeded with the seed, stream m_x, at word position
+//! 4·zigzag(m_y) (zigzag: 0, −1, 1, −2, … → 0, 1, 2, 3, …); its two 64-bit words u, v give
+//! z = √(−ln u) e^{2πiv} (Box–Muller, E|z|² = 1).
 
 use crate::error::{Error, Result};
 use crate::fft::{signed_mode, Fft2};
 use ndarray::Array2;
+use rand::RngCore;
 use rand::SeedableRng;
 use rand_chacha::ChaCha20Rng;
-use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
+use realfft::RealFftPlanner;
 use rustfft::num_complex::Complex64;
+use rustfft::FftPlanner;
+use std::ops::Range;
 
 /// How to fix the amplitude of the surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Normalisation {
     /// rms of |∇h| (spectral gradient), dimensionless.
     RmsSlope(f64),
-    /// rms height, in the unit of the grid spacing.
+    /// rms height, in the unit of the grid spacing (the same arguments on a k times finer grid
+    /// then give the same surface scaled by 1/k in units of L).
     RmsHeight(f64),
 }
 
@@ -58,9 +74,9 @@ impl SurfaceSpec {
                 self.nx, self.ny
             )));
         }
-        // Noise, its spectrum and the surface: about 40 bytes per node.
+        // The surface and the column transforms of the band: at most 24 bytes per node.
         let nodes = crate::memory::nodes(self.nx, self.ny)?;
-        crate::memory::require(nodes as f64 * 40.0, &format!("a {}x{} surface", self.nx, self.ny))?;
+        crate::memory::require(nodes as f64 * 24.0, &format!("a {}x{} surface", self.nx, self.ny))?;
         if !(0.0..=1.0).contains(&self.hurst) {
             return Err(Error::input(format!(
                 "Hurst exponent must lie in [0, 1], got {}",
@@ -107,31 +123,12 @@ pub fn mode_magnitude(kx: usize, y: usize, nx: usize, ny: usize) -> f64 {
     ((kx * kx) as f64 + my * my).sqrt()
 }
 
-/// Whether (y, kx) lies on a Nyquist line, where the spectral derivative of a real field is not
-/// defined; such modes are left empty.
-fn on_nyquist_line(kx: usize, y: usize, nx: usize, ny: usize) -> bool {
-    (nx % 2 == 0 && kx == nx / 2) || (ny % 2 == 0 && y == ny / 2)
-}
-
-/// Real-space white noise, row y from ChaCha20 stream y.
-fn white_noise(nx: usize, ny: usize, seed: u64) -> Vec<f64> {
-    let mut noise = vec![0.0; nx * ny];
-    noise.par_chunks_mut(nx).enumerate().for_each(|(y, row)| {
-        let mut rng = ChaCha20Rng::seed_from_u64(seed);
-        rng.set_stream(y as u64);
-        for v in row.iter_mut() {
-            *v = StandardNormal.sample(&mut rng);
-        }
-    });
-    noise
-}
-
 /// Mean of |∇h|² over the grid from a half spectrum of h (unnormalised DFT), grid spacing
 /// (dx, dy). Parseval: Σ_r |∇h|² = (1/N) Σ_q |q|²|H_q|².
 pub fn spectral_mean_square_gradient(fft: &Fft2, spec: &[Complex64], dx: f64, dy: f64) -> f64 {
     let (nx, ny, nkx) = (fft.nx, fft.ny, fft.nkx);
     let (lx, ly) = (nx as f64 * dx, ny as f64 * dy);
-    let sum: f64 = spec
+    let rows: Vec<f64> = spec
         .par_chunks(nkx)
         .enumerate()
         .map(|(y, row)| {
@@ -148,53 +145,152 @@ pub fn spectral_mean_square_gradient(fft: &Fft2, spec: &[Complex64], dx: f64, dy
                 })
                 .sum::<f64>()
         })
-        .sum();
+        .collect();
     let n = (nx * ny) as f64;
-    sum / (n * n)
+    rows.iter().sum::<f64>() / (n * n)
+}
+
+/// Position of the signed mode number m in the order 0, −1, 1, −2, 2, … of the draws.
+fn zigzag(m: i64) -> u64 {
+    if m >= 0 {
+        2 * m as u64
+    } else {
+        (-2 * m - 1) as u64
+    }
+}
+
+/// A standard complex Gaussian (E|z|² = 1) from two uniform 64-bit words (Box–Muller).
+fn complex_gaussian(u: u64, v: u64) -> Complex64 {
+    let unit = 1.0 / (1u64 << 53) as f64;
+    // u in (0, 1], so that its logarithm is finite.
+    let u = ((u >> 11) as f64 + 1.0) * unit;
+    let phase = 2.0 * std::f64::consts::PI * (v >> 11) as f64 * unit;
+    Complex64::from_polar((-u.ln()).sqrt(), phase)
+}
+
+/// The band's modes of one column m_x ≥ 0 of the half plane: (m_y, c_q) before normalisation.
+/// `aspect` is L_x/L_y, so that q = (m_x, m_y·aspect) in units of 2π/L_x. Column 0 holds
+/// only m_y > 0; its m_y < 0 are the conjugates.
+struct BandColumn {
+    modes: Vec<(i64, Complex64)>,
+}
+
+impl BandColumn {
+    fn draw(spec: &SurfaceSpec, mx: usize, aspect: f64) -> BandColumn {
+        let mut rng = ChaCha20Rng::seed_from_u64(spec.seed);
+        rng.set_stream(mx as u64);
+        let mut modes = Vec::new();
+        let qx2 = (mx * mx) as f64;
+        // The draws of m_y = 0, −1, 1, −2, … follow one another in the stream, so reading them
+        // in that order needs no seeking; |m_y| grows along it, so the band ends the loop.
+        for z in 0u64.. {
+            let my = if z % 2 == 0 { (z / 2) as i64 } else { -(z.div_ceil(2) as i64) };
+            debug_assert_eq!(zigzag(my), z);
+            let (u, v) = (rng.next_u64(), rng.next_u64());
+            let qy = my as f64 * aspect;
+            if qy.abs() >= spec.qs {
+                break;
+            }
+            let q = (qx2 + qy * qy).sqrt();
+            let representative = mx > 0 || my > 0;
+            if representative && q >= spec.ql && q < spec.qs {
+                let filter = (spec.qs / q).powf(spec.hurst + 1.0);
+                modes.push((my, complex_gaussian(u, v) * filter));
+            }
+        }
+        BandColumn { modes }
+    }
+
+    /// Σ |c|² and Σ |q|²|c|² over the column's modes and their conjugates.
+    fn power(&self, mx: usize, aspect: f64) -> (f64, f64) {
+        self.modes.iter().fold((0.0, 0.0), |(h2, g2), &(my, c)| {
+            let qy = my as f64 * aspect;
+            let q2 = (mx * mx) as f64 + qy * qy;
+            (h2 + 2.0 * c.norm_sqr(), g2 + 2.0 * q2 * c.norm_sqr())
+        })
+    }
+
+    /// The column's inverse transform over y, Σ_{m_y} c e^{2πi m_y y/N_y}, at the rows asked.
+    fn rows(
+        &self,
+        mx: usize,
+        ny: usize,
+        rows: &Range<usize>,
+        fft: &dyn rustfft::Fft<f64>,
+    ) -> Vec<Complex64> {
+        let mut column = vec![Complex64::new(0.0, 0.0); ny];
+        let slot = |my: i64| my.rem_euclid(ny as i64) as usize;
+        for &(my, c) in &self.modes {
+            column[slot(my)] = c;
+            if mx == 0 {
+                column[slot(-my)] = c.conj();
+            }
+        }
+        fft.process(&mut column);
+        column[rows.clone()].to_vec()
+    }
 }
 
 /// Generate the surface, in lattice units (a = 1), shape (ny, nx).
 pub fn generate(spec: &SurfaceSpec) -> Result<Array2<f64>> {
+    generate_rows(spec, 0..spec.ny)
+}
+
+/// Rows `rows` of the surface [`generate`] makes, shape (rows.len(), nx), the same bytes as
+/// those rows of the whole surface; only the rows asked are held.
+pub fn generate_rows(spec: &SurfaceSpec, rows: Range<usize>) -> Result<Array2<f64>> {
     spec.validate()?;
     let (nx, ny) = (spec.nx, spec.ny);
-    let fft = Fft2::cached(ny, nx);
-    let noise = white_noise(nx, ny, spec.seed);
-    let mut h_q = vec![Complex64::new(0.0, 0.0); fft.spectrum_len()];
-    fft.forward(&noise, &mut h_q);
-    drop(noise);
-    let exponent = spec.hurst + 1.0;
-    let (ql, qs) = (spec.ql, spec.qs);
-    h_q.par_chunks_mut(fft.nkx).enumerate().for_each(|(y, row)| {
-        for (kx, z) in row.iter_mut().enumerate() {
-            let q = mode_magnitude(kx, y, nx, ny);
-            let inside = q >= ql && q <= qs && !on_nyquist_line(kx, y, nx, ny);
-            *z *= if inside { (qs / q).powf(exponent) } else { 0.0 };
-        }
-    });
+    if rows.start >= rows.end || rows.end > ny {
+        return Err(Error::input(format!(
+            "rows {}..{} are not a band of the {ny} rows",
+            rows.start, rows.end
+        )));
+    }
+    let aspect = nx as f64 / ny as f64;
+    // Columns m_x < q_s hold the band; q_s ≤ N_x/2 keeps them below the Nyquist column.
+    let columns = (0..nx / 2).take_while(|&mx| (mx as f64) < spec.qs).count();
+    let band: Vec<BandColumn> =
+        (0..columns).into_par_iter().map(|mx| BandColumn::draw(spec, mx, aspect)).collect();
+    // Summed column by column in order, whatever the threads and the grid.
+    let (h2, g2) = band
+        .iter()
+        .enumerate()
+        .map(|(mx, col)| col.power(mx, aspect))
+        .fold((0.0, 0.0), |(a, b), (h, g)| (a + h, b + g));
+    // Heights in lattice units are N_x times those in units of L_x; the gradient is the same in
+    // both.
+    let two_pi = 2.0 * std::f64::consts::PI;
     let scale = match spec.normalisation {
-        Normalisation::RmsSlope(g) => {
-            g / spectral_mean_square_gradient(&fft, &h_q, 1.0, 1.0).sqrt()
-        }
-        Normalisation::RmsHeight(hr) => {
-            let n = (nx * ny) as f64;
-            let ms: f64 = h_q
-                .chunks(fft.nkx)
-                .map(|row| {
-                    row.iter()
-                        .enumerate()
-                        .map(|(kx, z)| fft.hermitian_weight(kx) * z.norm_sqr())
-                        .sum::<f64>()
-                })
-                .sum::<f64>()
-                / (n * n);
-            hr / ms.sqrt()
-        }
+        Normalisation::RmsSlope(g) => nx as f64 * g / (two_pi * g2.sqrt()),
+        Normalisation::RmsHeight(hr) => hr / h2.sqrt(),
     };
-    if !scale.is_finite() {
+    if !(scale.is_finite() && h2 > 0.0) {
         return Err(Error::input("the band ql..qs holds no Fourier mode on this grid; widen it"));
     }
-    h_q.par_iter_mut().for_each(|z| *z *= scale);
-    let mut h = vec![0.0; nx * ny];
-    fft.inverse(&mut h_q, &mut h);
-    Array2::from_shape_vec((ny, nx), h).map_err(|e| Error::Failed(e.to_string()))
+    let column_fft = FftPlanner::<f64>::new().plan_fft_inverse(ny);
+    let slab_columns: Vec<Vec<Complex64>> = band
+        .par_iter()
+        .enumerate()
+        .map(|(mx, col)| col.rows(mx, ny, &rows, column_fft.as_ref()))
+        .collect();
+    drop(band);
+    let c2r = RealFftPlanner::<f64>::new().plan_fft_inverse(nx);
+    let mut h = Array2::<f64>::zeros((rows.len(), nx));
+    let out = h.as_slice_mut().ok_or_else(|| Error::Failed("surface not contiguous".into()))?;
+    out.par_chunks_mut(nx).enumerate().for_each_init(
+        || (c2r.make_input_vec(), c2r.make_scratch_vec()),
+        |(spectrum, scratch), (i, row)| {
+            spectrum.fill(Complex64::new(0.0, 0.0));
+            for (mx, col) in slab_columns.iter().enumerate() {
+                spectrum[mx] = col[i];
+            }
+            // Column 0 is real by its conjugate pairs; what is left is round-off.
+            spectrum[0].im = 0.0;
+            // Lengths are right by construction, so realfft cannot fail here.
+            let _ = c2r.process_with_scratch(spectrum, row, scratch);
+            row.iter_mut().for_each(|v| *v *= scale);
+        },
+    );
+    Ok(h)
 }

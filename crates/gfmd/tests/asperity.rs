@@ -96,7 +96,7 @@ fn moments_of_a_generated_surface() {
             assert!(rel(m.m2_x, m.m2_y) < 0.1, "{m:?}");
         }
         // m4/m2 against the generator's spectrum: E|h̃(q)|² ∝ (q_s/q)^{2H+2} on the modes of the
-        // band (Nyquist lines empty), so E[m4]/E[m2] = (3/4) Σ q⁴ C / Σ q² C over those modes.
+        // band q_l ≤ q < q_s, so E[m4]/E[m2] = (3/4) Σ q⁴ C / Σ q² C over those modes.
         // One surface's ratio scatters by 1.3 % (sd over seeds 1–6, both H) and the six sit 1–1.5 %
         // low on average (a ratio of random sums is biased toward the heavy modes): each within
         // 4 %, their mean within 2.5 %. The continuum integral of the same spectrum is printed
@@ -105,7 +105,7 @@ fn moments_of_a_generated_surface() {
         for y in 0..n {
             for kx in 0..=n / 2 {
                 let q = mode_magnitude(kx, y, n, n);
-                if q < ql || q > qs || kx == n / 2 || y == n / 2 {
+                if q < ql || q >= qs {
                     continue;
                 }
                 let w = if kx == 0 { 1.0 } else { 2.0 }

@@ -4,7 +4,8 @@ use gfmd::fft::Fft2;
 use gfmd::field::{Field, Sidecar};
 use gfmd::stats::{hurst_from_psd, moments, radial_psd};
 use gfmd::surface::{
-    generate, mode_magnitude, spectral_mean_square_gradient, Normalisation, SurfaceSpec,
+    generate, generate_rows, mode_magnitude, spectral_mean_square_gradient, Normalisation,
+    SurfaceSpec,
 };
 use rand::SeedableRng;
 use rustfft::num_complex::Complex64;
@@ -46,7 +47,7 @@ fn rms_slope_is_exact_and_no_power_outside_band() {
         for (y, row) in s.chunks(fft.nkx).enumerate() {
             for (kx, z) in row.iter().enumerate() {
                 let q = mode_magnitude(kx, y, n, n);
-                if q < ql || q > qs {
+                if q < ql || q >= qs {
                     // Round-off of the transforms only.
                     assert!(z.norm_sqr() < 1e-26 * max_power, "power at q = {q}");
                 }
@@ -164,4 +165,75 @@ fn hurst_fit_ignores_noise_floors_and_heights_do_not_overflow() {
     let small = stats(&h, &with_band);
     assert!((big.moments.rms / 1e300 / small.moments.rms - 1.0).abs() < 1e-12);
     assert!((big.rms_slope / 1e300 / small.rms_slope - 1.0).abs() < 1e-12);
+}
+
+fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(f)
+}
+
+/// The same arguments on N_x × N_y and on kN_x × kN_y are one surface: at the shared nodes the
+/// finer grid's heights are k times the coarser one's (lattice units; the same in units of L)
+/// to rounding, on square and non-square boxes, at q_a/q_s = 2 (q_s on the coarsest grid's
+/// Nyquist limit) and beyond, and the same bytes on one and two threads.
+#[test]
+fn one_surface_at_every_resolution() {
+    for &(nx, ny, ql, qs) in
+        &[(128usize, 128usize, 1.0, 32.0), (64, 32, 1.0, 32.0), (96, 48, 2.0, 20.5)]
+    {
+        let at = |k: usize, threads: usize| {
+            let mut sp = spec(0, 0.3, ql, qs, 9);
+            (sp.nx, sp.ny) = (k * nx, k * ny);
+            on_threads(threads, || generate(&sp).unwrap())
+        };
+        let coarse = at(1, 1);
+        let rms = moments(coarse.iter()).rms;
+        for k in [2usize, 4] {
+            let fine = at(k, 2);
+            assert_eq!(fine.dim(), (k * ny, k * nx));
+            let worst = coarse
+                .indexed_iter()
+                .map(|((i, j), &h)| (fine[[k * i, k * j]] / k as f64 - h).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                worst < 1e-12 * rms,
+                "{nx}x{ny} and k = {k}: worst difference {worst:e}, rms {rms:e}"
+            );
+            let one = at(k, 1);
+            assert!(fine.iter().zip(one.iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
+        }
+    }
+}
+
+/// A band of rows made alone is the same bytes as those rows of the whole surface.
+#[test]
+fn a_band_of_rows_is_made_alone() {
+    let mut sp = spec(0, 0.8, 1.0, 24.0, 3);
+    (sp.nx, sp.ny) = (96, 80);
+    let whole = generate(&sp).unwrap();
+    for rows in [0..1, 7..30, 79..80, 0..80] {
+        let band = generate_rows(&sp, rows.clone()).unwrap();
+        let expected = whole.slice(ndarray::s![rows.clone(), ..]);
+        assert_eq!(band.dim(), expected.dim());
+        assert!(
+            band.iter().zip(expected.iter()).all(|(a, b)| a.to_bits() == b.to_bits()),
+            "{rows:?}"
+        );
+    }
+    assert!(generate_rows(&sp, 5..5).is_err());
+    assert!(generate_rows(&sp, 70..81).is_err());
+}
+
+/// Two seeds, and two modes of one seed, are independent draws: the field of seed 1 and of
+/// seed 2 do not correlate beyond the scatter of the band's independent modes.
+#[test]
+fn seeds_are_independent() {
+    let a = generate(&spec(256, 0.3, 1.0, 64.0, 1)).unwrap();
+    let b = generate(&spec(256, 0.3, 1.0, 64.0, 2)).unwrap();
+    let dot: f64 = a.iter().zip(b.iter()).map(|(x, y)| x * y).sum();
+    let corr =
+        dot / (a.iter().map(|x| x * x).sum::<f64>() * b.iter().map(|x| x * x).sum::<f64>()).sqrt();
+    // H = 0.3 puts most of the power in the few longest modes, so two independent surfaces
+    // correlate by chance: over the seed pairs (1, 2) … (20, 21) of this grid the correlation
+    // has a standard deviation of 0.15 and reaches 0.31; 0.5 is 3.3 standard deviations.
+    assert!(corr.abs() < 0.5, "correlation {corr}");
 }

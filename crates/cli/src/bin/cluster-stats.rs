@@ -3,7 +3,7 @@
 use clap::Parser;
 use gfmd::cluster_tables::{
     area_distribution, cluster_rows, height_distribution, load_area_table, pressure_distribution,
-    read_runs, totals,
+    read_runs, totals, PressureUnit,
 };
 use gfmd::field::{csv_table, stage_text, Commit};
 use gfmd::Error;
@@ -64,6 +64,11 @@ struct Args {
     /// largest pressure]: fixed bins make the tables of several seeds line up.
     #[arg(long)]
     pressure_max: Option<f64>,
+    /// Unit of the pressures of P(p) and of --pressure-max: `field` (the pressure field's), or
+    /// `contact`, each run's mean contact pressure p_c = L/A_real, which lines up runs of
+    /// different loads and resolutions (`density` is then per p_c).
+    #[arg(long, value_enum, default_value_t = Unit::Field)]
+    pressure_unit: Unit,
     /// Write one row of totals (one run only): nx, ny, clusters, contact_nodes, real_area,
     /// area_fraction, total_load, mean_pressure, contacts_per_area, mean_contact_area (a
     /// contact is a cluster).
@@ -72,6 +77,13 @@ struct Args {
     /// Linear bins of P(h) and P(p).
     #[arg(long, default_value_t = 40)]
     bins: usize,
+}
+
+/// `--pressure-unit`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Unit {
+    Field,
+    Contact,
 }
 
 /// The runs as (labels, pressure) pairs, once the arguments are known to make sense together:
@@ -145,7 +157,11 @@ fn main() -> std::process::ExitCode {
             tables.push((path, csv_table(&height_distribution(&runs, a.bins))?));
         }
         if let Some(path) = &a.pressure_dist {
-            let rows = pressure_distribution(&runs, a.bins, a.pressure_max);
+            let unit = match a.pressure_unit {
+                Unit::Field => PressureUnit::Field,
+                Unit::Contact => PressureUnit::MeanContact,
+            };
+            let rows = pressure_distribution(&runs, a.bins, a.pressure_max, unit);
             tables.push((path, csv_table(&rows)?));
         }
         if let Some(path) = &a.summary {

@@ -8,12 +8,14 @@ use std::path::PathBuf;
 
 /// Self-affine random surface by Fourier filtering, in lattice units (a = 1), periodic.
 ///
-/// Power spectrum ⟨|h(q)|²⟩ ∝ (qs/q)^(2H+2) for ql ≤ |q| ≤ qs, zero elsewhere, with Gaussian
-/// random amplitudes; wavenumbers are mode numbers in units of 2π/L (L = nx·a). The result is
-/// scaled so that its rms gradient is exactly --rms-slope, where the gradient is the spectral
-/// one (the exact derivative of the band-limited Fourier series; `surface-stats` also prints the
-/// forward-difference value). Modes on the Nyquist lines are left empty. Writes OUT.npy
-/// (float64, shape (ny, nx)) and OUT.json with every parameter.
+/// Power spectrum ⟨|h(q)|²⟩ ∝ (qs/q)^(2H+2) for ql ≤ |q| < qs, zero elsewhere, with Gaussian
+/// random amplitudes; wavenumbers are mode numbers in units of 2π/L (L = nx·a). Each mode's
+/// amplitude is drawn from the seed and the mode alone, so the same arguments on a grid k times
+/// finer give the same surface at k times the resolution: at the shared nodes its heights are k
+/// times larger in lattice units (the same in units of L). The result is scaled so that its rms
+/// gradient is exactly --rms-slope, where the gradient is the spectral one (the exact derivative
+/// of the band-limited Fourier series; `surface-stats` also prints the forward-difference
+/// value). Writes OUT.npy (float64, shape (ny, nx)) and OUT.json with every parameter.
 #[derive(Parser)]
 #[command(name = "gen-surface", version)]
 struct Args {
@@ -38,10 +40,12 @@ struct Args {
     /// rms gradient of the surface (paper: 0.031).
     #[arg(long, required_unless_present = "rms_height", conflicts_with = "rms_height")]
     rms_slope: Option<f64>,
-    /// rms height instead of rms slope, in lattice units.
+    /// rms height instead of rms slope, in lattice units (on a k times finer grid the same
+    /// surface, scaled by 1/k in units of L).
     #[arg(long)]
     rms_height: Option<f64>,
-    /// Random seed; the same seed gives the same surface on any number of threads.
+    /// Random seed; the same seed gives the same surface on any number of threads and, sampled
+    /// at its resolution, on any grid that holds the band.
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Output .npy file ('-' for standard output, without sidecar).
