@@ -46,7 +46,7 @@ CARGO_BUILD ?= cargo build --release --workspace --quiet
 TOOLS := $(addprefix $(BIN)/,gen-surface import-surface surface-stats gfmd-relax hk-label cluster-stats hertz-fraction \
   asperity-model ensemble-mean plot-figure gfmd-study gfmd-bench convergence-table)
 
-.PHONY: all help figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 paper-check convergence decades \
+.PHONY: all help figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 fig10 fig11 paper-check convergence decades \
   error-vs-time stability measured \
   test lint docs man bench tools clean
 
@@ -111,7 +111,10 @@ n_of = $(call param,$(call tag_of,$(1)),N)
 h_of = $(call param,$(call tag_of,$(1)),H)
 
 # --- steps ---------------------------------------------------------------------------------
-$(BUILD)/surf/%.npy: | $(TOOLS)
+# Surfaces are remade when the generator's draws change, so that a cache of other draws is not
+# taken for today's (the stamp names the draws: one per Fourier mode, from the seed and the mode).
+SURF_STAMP := $(call stamp,$(BUILD)/surf/generator,per-mode)
+$(BUILD)/surf/%.npy: $(SURF_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(RUN) $(BIN)/gen-surface --n $(call param,$*,N) --hurst $(call param,$*,H) --ql 1 --qs $(call param,$*,qs) \
 	  --rms-slope $(SLOPE) --seed $(call param,$*,s) -o $@
@@ -404,10 +407,10 @@ fig10_inputs = $(foreach h,0.3 0.8,$(foreach p,$(CONV_LOADS),--input "H=$(h) p=$
 fig10_title = $(1), one surface per seed refined, q_s/q_l = $(CONV_QS), $(words $(SEEDS)) seeds ± s.e.$(if $(CONV_FINE_RATIOS), ($(words $(CONV_FINE_SEEDS)) at q_a/q_s = $(CONV_FINE_RATIOS)))
 $(FIG)/fig10.png: $(FIG10_TABLES) | $(TOOLS)
 	@mkdir -p $(@D)
-	$(BIN)/plot-figure lines $(fig10_inputs) --x qa_over_qs --y area_fraction --y kappa --y contacts_per_area \
-	  --err area_fraction=area_fraction_se --err kappa=kappa_se --err contacts_per_area=contacts_per_area_se \
+	$(BIN)/plot-figure lines $(fig10_inputs) --x qa_over_qs --y area_fraction --y kappa --y clusters \
+	  --err area_fraction=area_fraction_se --err kappa=kappa_se --err clusters=clusters_se \
 	  --log-x --join --legend upper-right -o $(FIG)/fig10 --title "$(call fig10_title,Fig. 10: area and contacts)" \
-	  --x-label "q_a / q_s" --y-label "A_real / A0" --y-label "κ = (A/A0) E'ḡ / p̄" --y-label "contacts per area (1/a²)"
+	  --x-label "q_a / q_s" --y-label "A_real / A0" --y-label "κ = (A/A0) E'ḡ / p̄" --y-label "clusters in the box L²"
 	$(BIN)/plot-figure lines $(fig10_inputs) --x qa_over_qs --y hertz_fraction_cluster --y hertz_fraction_binned \
 	  --y hertz_fraction_split --err hertz_fraction_cluster=hertz_fraction_cluster_se \
 	  --err hertz_fraction_binned=hertz_fraction_binned_se --err hertz_fraction_split=hertz_fraction_split_se \

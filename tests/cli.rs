@@ -1482,10 +1482,14 @@ fn convergence_table_reads_runs_and_refuses_bad_ones() {
     let d = tmp("convergence");
     let (r32, r64) = (refined_run(&d, "32"), refined_run(&d, "64"));
     let pd = csv_rows(&r64.join("pressure-dist-pc.csv"));
-    let integral: f64 =
-        pd.iter().map(|b| num(b, "density") * (num(b, "p_hi") - num(b, "p_lo"))).sum();
+    let width = |b: &std::collections::HashMap<String, String>| num(b, "p_hi") - num(b, "p_lo");
+    let integral: f64 = pd.iter().map(|b| num(b, "density") * width(b)).sum();
     // Pressures above 5 p_c are left out: at most a few nodes in a thousand here.
     assert!(integral <= 1.0 + 1e-12 && integral > 0.99, "∫P dp = {integral}");
+    // In units of p_c the mean pressure is 1: Σ p·P·Δp over bins of 0.1 p_c, within half a
+    // bin of the midpoints and the nodes beyond 5 p_c.
+    let mean: f64 = pd.iter().map(|b| num(b, "p") * num(b, "density") * width(b)).sum();
+    assert!((mean - 1.0).abs() < 0.05, "mean p / p_c = {mean}");
     let out = d.join("c.csv");
     let pair = |ratio: &str, r: &Path| format!("{ratio}:1={}", r.display());
     let o = run(tool("convergence-table")

@@ -475,6 +475,63 @@ fn tables_hold_no_nan_or_inf() {
     assert!(out.ends_with(",16,,,\n"), "{out}");
 }
 
+/// Values near the largest double: a PSD (∝ h²) that overflows and loads Σ p·dx·dy that would
+/// are refused with nothing written; a P(h) of one contact node has no Gaussian to draw; empty
+/// bins of P(A_c) at dx = 1e100 have a finite middle.
+#[test]
+fn overflowing_tables_are_refused_and_degenerate_fits_left_empty() {
+    let d = tmp("overflow");
+    let huge = d.join("huge.npy");
+    let values: Vec<f64> =
+        (0..64).map(|i| if (i * 7) % 3 == 0 { 1.7e308 } else { -1.7e308 }).collect();
+    npy_f64(&huge, (8, 8), &values);
+    let o = run(tool("surface-stats").arg(&huge).arg("--psd").arg(d.join("psd.csv")));
+    assert_refused(&o, 2);
+    assert!(stderr(&o).contains("beyond the range of a double"), "{}", stderr(&o));
+    assert!(!d.join("psd.csv").exists());
+    // Pressures of 1e300 on nodes of 1e200: refused at the input.
+    let (p, l) = (d.join("p.npy"), d.join("l.npy"));
+    let mut field = vec![0.0; 64];
+    field[9] = 1e300;
+    field[10] = 1e300;
+    npy_f64(&p, (8, 8), &field);
+    std::fs::write(d.join("p.json"), r#"{"dx": 1e100, "dy": 1e100, "unit": "m"}"#).unwrap();
+    assert_ok(&run(tool("hk-label").arg(&p).arg("-o").arg(&l)));
+    let o = run(tool("cluster-stats").arg(&l).arg(&p).arg("-o").arg(d.join("c.csv")));
+    assert_refused(&o, 2);
+    assert!(stderr(&o).contains("1e300"), "{}", stderr(&o));
+    assert!(!d.join("c.csv").exists());
+    // The same nodes at a pressure of 1: every table finite, the single-height P(h) without a fit.
+    field[9] = 1.0;
+    field[10] = 1.0;
+    npy_f64(&p, (8, 8), &field);
+    npy_f64(&d.join("h.npy"), (8, 8), &[0.5; 64]);
+    std::fs::write(d.join("h.json"), r#"{"dx": 1e100, "dy": 1e100, "unit": "m"}"#).unwrap();
+    assert_ok(&run(tool("hk-label").arg(&p).arg("-o").arg(&l)));
+    let tables = ["c.csv", "s.csv", "area.csv", "pd.csv", "hd.csv"].map(|f| d.join(f));
+    assert_ok(&run(tool("cluster-stats")
+        .arg(&l)
+        .arg(&p)
+        .arg("--heights")
+        .arg(d.join("h.npy"))
+        .arg("-o")
+        .arg(&tables[0])
+        .arg("--summary")
+        .arg(&tables[1])
+        .arg("--area-dist")
+        .arg(&tables[2])
+        .arg("--pressure-dist")
+        .arg(&tables[3])
+        .arg("--height-dist")
+        .arg(&tables[4])));
+    for t in &tables {
+        let text = std::fs::read_to_string(t).unwrap();
+        assert!(!text.contains("NaN") && !text.contains("inf"), "{}: {text}", t.display());
+    }
+    let hd = std::fs::read_to_string(&tables[4]).unwrap();
+    assert!(hd.lines().nth(1).unwrap().contains(",,"), "{hd}");
+}
+
 #[test]
 fn ensemble_mean_groups_many_rows_in_linear_time() {
     let d = tmp("many-rows");

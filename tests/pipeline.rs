@@ -138,6 +138,7 @@ fn make_figures_at_tiny_scale() {
         "fig10-hertz",
         "fig10-small-p",
         "fig10-pressure-H0.3",
+        "fig10-pressure-H0.8",
         "fig11",
         "fig11-area",
         "fig11-pressure",
@@ -167,7 +168,7 @@ fn make_figures_at_tiny_scale() {
         assert_eq!(line.ends_with(','), coarsest, "{line}");
     }
     let settled = std::fs::read_to_string(figs.join("fig11-settled.csv")).unwrap();
-    assert!(settled.starts_with("quantity,settled_from_qa_over_qs,last_change,last_half_interval,resolutions\narea_fraction,"), "{settled}");
+    assert!(settled.starts_with("quantity,settled_from_qa_over_qs,last_change,last_change_seeds,last_half_interval,resolutions\narea_fraction,"), "{settled}");
     let coarse = gfmd::field::read_field(&build.join("surf/H0.3-N32-qs16-s1.npy")).unwrap().data;
     let fine = gfmd::field::read_field(&build.join("surf/H0.3-N64-qs16-s1.npy")).unwrap().data;
     let rms = (coarse.iter().map(|h| h * h).sum::<f64>() / coarse.len() as f64).sqrt();

@@ -69,6 +69,21 @@ impl ClusterRun {
                 "the band must have 0 < q_l < q_s, got q_l = {l}, q_s = {s}"
             )));
         }
+        // Loads are Σ p·dx·dy: with every node at the largest pressure they must stay finite,
+        // with room for the sums and moments of the tables.
+        let p_max = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let bound = p_max * grid.node_area() * lab.len() as f64;
+        if !(bound < 1e300) {
+            return Err(Error::input_at(
+                format!(
+                    "pressures up to {p_max:e} on nodes of {:e} (dx·dy) make loads beyond the \
+                     range of a double (p·dx·dy·nodes must stay below 1e300): give the pressure \
+                     or the pixel size in a larger unit",
+                    grid.node_area()
+                ),
+                pressure_path,
+            ));
+        }
         let contact: Vec<usize> = (0..lab.len()).filter(|i| lab[*i] != 0).collect();
         Ok(ClusterRun {
             clusters: cluster_table(&input),
@@ -275,8 +290,9 @@ pub struct HeightBin {
     pub density_se: Option<f64>,
     /// Runs pooled.
     pub runs: usize,
-    /// The fitted Gaussian's density at `h`.
-    pub gauss_density: f64,
+    /// The fitted Gaussian's density at `h` (empty when the heights have no spread: one node,
+    /// or all at one height).
+    pub gauss_density: Option<f64>,
     /// Mean of the fitted Gaussian.
     pub gauss_mean: f64,
     /// Standard deviation of the fitted Gaussian.
@@ -301,8 +317,11 @@ pub fn height_distribution(runs: &[ClusterRun], bins: usize) -> Vec<HeightBin> {
         .zip(spread)
         .map(|(b, density_se)| {
             let h = 0.5 * (b.lo + b.hi);
-            let gauss_density = (-(h - mean).powi(2) / (2.0 * sd * sd)).exp()
-                / (sd * (2.0 * std::f64::consts::PI).sqrt());
+            let gauss_density = Some(
+                (-(h - mean).powi(2) / (2.0 * sd * sd)).exp()
+                    / (sd * (2.0 * std::f64::consts::PI).sqrt()),
+            )
+            .filter(|d| d.is_finite());
             HeightBin {
                 h_lo: b.lo,
                 h_hi: b.hi,
@@ -365,8 +384,15 @@ pub fn pressure_distribution(
         match unit {
             PressureUnit::Field => p.clone(),
             PressureUnit::MeanContact => {
-                let mean = p.iter().sum::<f64>() / p.len() as f64;
-                p.iter().map(|v| v / mean).collect()
+                // Summed in units of the largest pressure, which cannot overflow.
+                let top = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let mean = p.iter().map(|v| v / top).sum::<f64>() / p.len() as f64 * top;
+                if mean > 0.0 && mean.is_finite() {
+                    p.iter().map(|v| v / mean).collect()
+                } else {
+                    // No contact, or contact nodes without load: nothing to scale by.
+                    Vec::new()
+                }
             }
         }
     };

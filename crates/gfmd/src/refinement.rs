@@ -9,6 +9,7 @@
 //! --summary), `hertz.csv` (hertz-fraction) and `pressure-dist-pc.csv` (cluster-stats
 //! --pressure-dist --pressure-unit contact, the same bins for every run).
 
+use crate::hertz::Estimator;
 use crate::stats::{linear_fit, mean_and_standard_error, mean_interval_95};
 use crate::{Error, Result};
 use std::fmt::Write as _;
@@ -61,9 +62,11 @@ impl Csv {
             .ok_or_else(|| Error::input(format!("{}: no column {name}", self.path.display())))
     }
 
-    /// The finite number in `row` under `name`; None for an empty or non-finite cell.
+    /// The finite number in `row` under `name`; None for an empty or non-finite cell, an error
+    /// for a missing column.
     fn number(&self, row: usize, name: &str) -> Result<Option<f64>> {
-        let cell = self.rows.get(row).and_then(|r| r.get(self.column(name).ok()?));
+        let k = self.column(name)?;
+        let cell = self.rows.get(row).and_then(|r| r.get(k));
         match cell.map(|c| c.trim()) {
             None | Some("") => Ok(None),
             Some(c) => c.parse::<f64>().map(|v| v.is_finite().then_some(v)).map_err(|_| {
@@ -74,8 +77,11 @@ impl Csv {
 
     fn only_row(&self) -> Result<usize> {
         match self.rows.len() {
-            0 => Err(Error::input(format!("{}: no rows", self.path.display()))),
-            n => Ok(n - 1),
+            1 => Ok(0),
+            n => Err(Error::input(format!(
+                "{}: {n} rows where one run's table has one",
+                self.path.display()
+            ))),
         }
     }
 }
@@ -115,9 +121,18 @@ fn pressure_bins(dir: &Path) -> Result<Vec<PressureBin>> {
 
 /// The small-p end of P(p): the density of the first bin, the share of the area below
 /// `small.below`, and P(0) and the slope of a straight line fitted to the bins below
-/// `small.fit_to` (None with fewer than two such bins).
-fn small_p(bins: &[PressureBin], small: SmallP) -> Vec<(String, Option<f64>)> {
+/// `small.fit_to` (None with fewer than two such bins). Both pressures must be bin edges.
+fn small_p(bins: &[PressureBin], small: SmallP, what: &Path) -> Result<Vec<(String, Option<f64>)>> {
     let tol = 1e-9;
+    for (name, edge) in [("--below", small.below), ("--fit-to", small.fit_to)] {
+        let on_edge = bins.iter().any(|b| (b.hi - edge).abs() <= tol * edge.max(1.0));
+        if !bins.is_empty() && !on_edge {
+            return Err(Error::input(format!(
+                "{}: {name} {edge} is not an edge of its P(p) bins",
+                what.display()
+            )));
+        }
+    }
     let below: f64 =
         bins.iter().filter(|b| b.hi <= small.below + tol).map(|b| b.density * (b.hi - b.lo)).sum();
     let fit: Vec<&PressureBin> = bins.iter().filter(|b| b.hi <= small.fit_to + tol).collect();
@@ -129,12 +144,12 @@ fn small_p(bins: &[PressureBin], small: SmallP) -> Vec<(String, Option<f64>)> {
     } else {
         (None, None)
     };
-    vec![
+    Ok(vec![
         ("p_density_first_bin".into(), bins.first().map(|b| b.density)),
         ("area_share_below".into(), (!bins.is_empty()).then_some(below)),
         ("p_density_at_zero".into(), at_zero),
         ("p_density_slope".into(), slope),
-    ]
+    ])
 }
 
 fn read_run(run: &RunDir) -> Result<RunRow> {
@@ -145,7 +160,8 @@ fn read_run(run: &RunDir) -> Result<RunRow> {
     let values = vec![
         ("area_fraction".to_string(), summary.number(s, "area_fraction")?),
         ("kappa".to_string(), summary.number(s, "kappa")?),
-        ("contacts_per_area".to_string(), totals.number(t, "contacts_per_area")?),
+        // Clusters in the whole box L² (per a² the count would shrink with the grid spacing).
+        ("clusters".to_string(), totals.number(t, "clusters")?),
     ];
     let est = hertz.column("estimator")?;
     let hertz = (0..hertz.rows.len())
@@ -155,32 +171,47 @@ fn read_run(run: &RunDir) -> Result<RunRow> {
     Ok(RunRow { run: run.clone(), values, hertz, bins })
 }
 
-/// ∫ |P_a(p) − P_b(p)| dp over bins that must be the same.
-fn l1_distance(a: &[PressureBin], b: &[PressureBin], what: &str) -> Result<f64> {
-    let same = a.len() == b.len()
-        && a.iter().zip(b).all(|(x, y)| (x.lo - y.lo).abs() < 1e-12 && (x.hi - y.hi).abs() < 1e-12);
-    if !same {
-        return Err(Error::input(format!(
-            "{what}: the P(p) tables have different bins; give every run the same \
-             --bins and --pressure-max"
-        )));
+/// Refuses two P(p) tables with different bins (a run without contact has none, which fits).
+fn same_bins(a: &[PressureBin], b: &[PressureBin], what: &Path) -> Result<()> {
+    let same = a.is_empty()
+        || b.is_empty()
+        || (a.len() == b.len()
+            && a.iter()
+                .zip(b)
+                .all(|(x, y)| (x.lo - y.lo).abs() < 1e-12 && (x.hi - y.hi).abs() < 1e-12));
+    if same {
+        return Ok(());
     }
-    Ok(a.iter().zip(b).map(|(x, y)| (x.density - y.density).abs() * (x.hi - x.lo)).sum())
+    Err(Error::input(format!(
+        "{}: its P(p) table has other bins than the others; give every run the same --bins \
+         and --pressure-max",
+        what.display()
+    )))
+}
+
+/// ∫ |P_a(p) − P_b(p)| dp over the same bins; None if either run has no contact.
+fn l1_distance(a: &[PressureBin], b: &[PressureBin]) -> Option<f64> {
+    if a.is_empty() || b.is_empty() {
+        return None;
+    }
+    Some(a.iter().zip(b).map(|(x, y)| (x.density - y.density).abs() * (x.hi - x.lo)).sum())
 }
 
 /// The study's tables, each as CSV text.
 pub struct RefinementTables {
     /// One row per run: q_a/q_s, seed and every quantity.
     pub per_seed: String,
-    /// One row per q_a/q_s: `seeds`, then for each quantity its mean, `_se`, `_ci_low`,
-    /// `_ci_high` over the seeds (the interval empty for one seed).
+    /// One row per q_a/q_s: `seeds` (runs), then for each quantity its mean, `_se`, `_ci_low`,
+    /// `_ci_high` over the seeds that have a value (the interval empty for one) and `_seeds`.
     pub ensemble: String,
     /// P(p) per q_a/q_s, the mean density over the seeds per bin: qa_over_qs, p_lo, p_hi, p,
     /// density, density_se, seeds.
     pub pressure_dist: String,
-    /// Per quantity, the q_a/q_s from which no refinement changes its mean by more than the
-    /// half-width of its 95 % interval at the finer resolution (empty if the last one does),
-    /// with the last change and interval.
+    /// Per quantity, the q_a/q_s from which no refinement changes it by more than the
+    /// half-width of its 95 % interval over the seeds at the finer resolution, the change being
+    /// the mean over the seeds solved at both of their paired differences (one surface per
+    /// seed); empty if the last refinement does. With the last change, its seeds and the
+    /// interval it is held against.
     pub settled: String,
 }
 
@@ -188,13 +219,30 @@ fn cell(v: Option<f64>) -> String {
     v.map(|v| v.to_string()).unwrap_or_default()
 }
 
-/// The rows of `runs` ordered by q_a/q_s then seed, with the L1 distance of each run's P(p)
-/// to the next coarser resolution of the same seed.
+/// The rows of `runs` ordered by q_a/q_s then seed, with every estimator's Hertzian share, the
+/// small-p end of P(p) and the L1 distance of each run's P(p) to the next coarser resolution of
+/// the same seed. Refuses a run given twice and P(p) tables of different bins.
 fn per_seed_rows(runs: &[RunDir], small: SmallP) -> Result<Vec<RunRow>> {
     let mut rows: Vec<RunRow> = runs.iter().map(read_run).collect::<Result<_>>()?;
     rows.sort_by(|a, b| a.run.ratio.total_cmp(&b.run.ratio).then(a.run.seed.cmp(&b.run.seed)));
-    // Every estimator any run fitted is a column; a run that fitted none leaves it empty.
-    let mut estimators: Vec<String> = Vec::new();
+    for w in rows.windows(2) {
+        if w[0].run.ratio == w[1].run.ratio && w[0].run.seed == w[1].run.seed {
+            return Err(Error::input(format!(
+                "q_a/q_s = {} and seed {} are given twice ({} and {})",
+                w[0].run.ratio,
+                w[0].run.seed,
+                w[0].run.dir.display(),
+                w[1].run.dir.display()
+            )));
+        }
+    }
+    if let Some(reference) = rows.iter().find(|r| !r.bins.is_empty()) {
+        for r in &rows {
+            same_bins(&reference.bins, &r.bins, &r.run.dir)?;
+        }
+    }
+    // hertz-fraction's estimators are always columns, and any other a table names.
+    let mut estimators: Vec<String> = Estimator::ALL.iter().map(|e| e.name().to_string()).collect();
     for (name, _) in rows.iter().flat_map(|r| &r.hertz) {
         if !estimators.contains(name) {
             estimators.push(name.clone());
@@ -205,41 +253,45 @@ fn per_seed_rows(runs: &[RunDir], small: SmallP) -> Result<Vec<RunRow>> {
             let share = r.hertz.iter().find(|(n, _)| n == e).and_then(|(_, v)| *v);
             r.values.push((format!("hertz_fraction_{e}"), share));
         }
-        let tail = small_p(&r.bins, small);
+        let tail = small_p(&r.bins, small, &r.run.dir)?;
         r.values.extend(tail);
     }
     for i in 0..rows.len() {
         let coarser = (0..i).rev().find(|&j| {
             rows[j].run.seed == rows[i].run.seed && rows[j].run.ratio < rows[i].run.ratio
         });
-        let d = match coarser {
-            Some(j) => Some(l1_distance(
-                &rows[j].bins,
-                &rows[i].bins,
-                &rows[i].run.dir.display().to_string(),
-            )?),
-            None => None,
-        };
-        rows[i].values.push(("l1_to_coarser".into(), d));
+        let d = coarser.and_then(|j| l1_distance(&rows[j].bins, &rows[i].bins));
+        rows[i].values.push((L1.into(), d));
     }
     Ok(rows)
 }
 
-/// Mean, standard error and 95 % interval of one quantity over the seeds.
+/// The column of the L1 distance: a distance, read as it is, not as a quantity that settles.
+const L1: &str = "l1_to_coarser";
+
+/// Mean, standard error and 95 % interval of one quantity over the seeds that have it.
 struct Spread {
     mean: Option<f64>,
     se: Option<f64>,
     interval: Option<(f64, f64)>,
+    seeds: usize,
 }
 
-/// Every quantity's spread at one resolution.
-struct Level {
+impl Spread {
+    fn of(v: &[f64]) -> Spread {
+        let (mean, se) = mean_and_standard_error(v);
+        Spread { mean, se, interval: mean_interval_95(v), seeds: v.len() }
+    }
+}
+
+/// One resolution: its runs and every quantity's spread.
+struct Level<'a> {
     ratio: f64,
-    seeds: usize,
+    runs: &'a [RunRow],
     stats: Vec<Spread>,
 }
 
-fn levels(rows: &[RunRow]) -> Vec<Level> {
+fn levels(rows: &[RunRow]) -> Vec<Level<'_>> {
     let mut out: Vec<Level> = Vec::new();
     let mut start = 0;
     while start < rows.len() {
@@ -247,52 +299,63 @@ fn levels(rows: &[RunRow]) -> Vec<Level> {
         let end = start + rows[start..].iter().take_while(|r| r.run.ratio == ratio).count();
         let group = &rows[start..end];
         let stats = (0..group[0].values.len())
-            .map(|q| {
-                let v: Vec<f64> = group.iter().filter_map(|r| r.values[q].1).collect();
-                let (mean, se) = mean_and_standard_error(&v);
-                Spread { mean, se, interval: mean_interval_95(&v) }
-            })
+            .map(|q| Spread::of(&group.iter().filter_map(|r| r.values[q].1).collect::<Vec<_>>()))
             .collect();
-        out.push(Level { ratio, seeds: group.len(), stats });
+        out.push(Level { ratio, runs: group, stats });
         start = end;
     }
     out
 }
 
-/// The q_a/q_s from which quantity `q` stays within its interval, the last change and the
-/// last interval's half-width.
-fn settled_from(levels: &[Level], q: usize) -> (Option<f64>, Option<f64>, Option<f64>) {
-    let step = |i: usize| -> Option<(f64, f64)> {
-        let (a, b) = (levels[i].stats[q].mean?, levels[i + 1].stats[q].mean?);
-        let (lo, hi) = levels[i + 1].stats[q].interval?;
-        Some(((b - a).abs(), 0.5 * (hi - lo)))
+/// The mean over the seeds of both levels of quantity `q`'s change from `a` to `b`, and the
+/// number of those seeds.
+fn paired_change(a: &Level, b: &Level, q: usize) -> Option<(f64, usize)> {
+    let diffs: Vec<f64> = b
+        .runs
+        .iter()
+        .filter_map(|fine| {
+            let coarse = a.runs.iter().find(|r| r.run.seed == fine.run.seed)?;
+            Some(fine.values[q].1? - coarse.values[q].1?)
+        })
+        .collect();
+    let n = diffs.len();
+    (n > 0).then(|| (diffs.iter().sum::<f64>() / n as f64, n))
+}
+
+/// Where quantity `q` settles: (q_a/q_s from which it does, the last change, its seeds, the
+/// last interval's half-width).
+fn settled_from(levels: &[Level], q: usize) -> (Option<f64>, Option<(f64, usize)>, Option<f64>) {
+    let step = |i: usize| -> (Option<(f64, usize)>, Option<f64>) {
+        let change = paired_change(&levels[i], &levels[i + 1], q);
+        let half = levels[i + 1].stats[q].interval.map(|(lo, hi)| 0.5 * (hi - lo));
+        (change, half)
     };
-    let steps: Vec<Option<(f64, f64)>> = (0..levels.len().saturating_sub(1)).map(step).collect();
-    let last = steps.last().copied().flatten();
+    let steps: Vec<_> = (0..levels.len().saturating_sub(1)).map(step).collect();
     let mut from = None;
     for (i, s) in steps.iter().enumerate().rev() {
         match s {
-            Some((change, half)) if change <= half => from = Some(levels[i].ratio),
+            (Some((change, _)), Some(half)) if change.abs() <= *half => {
+                from = Some(levels[i].ratio)
+            }
             _ => break,
         }
     }
-    (from, last.map(|s| s.0), last.map(|s| s.1))
+    let (change, half) = steps.last().copied().unwrap_or((None, None));
+    (from, change.map(|(c, n)| (c.abs(), n)), half)
 }
 
 fn pressure_table(rows: &[RunRow]) -> String {
     let mut out = String::from("qa_over_qs,p_lo,p_hi,p,density,density_se,seeds\n");
-    let mut start = 0;
-    while start < rows.len() {
-        let ratio = rows[start].run.ratio;
-        let end = start + rows[start..].iter().take_while(|r| r.run.ratio == ratio).count();
-        let group = &rows[start..end];
-        for (k, bin) in group[0].bins.iter().enumerate() {
+    for level in levels(rows) {
+        let Some(with_bins) = level.runs.iter().find(|r| !r.bins.is_empty()) else { continue };
+        for (k, bin) in with_bins.bins.iter().enumerate() {
             let v: Vec<f64> =
-                group.iter().filter_map(|r| r.bins.get(k)).map(|b| b.density).collect();
+                level.runs.iter().filter_map(|r| r.bins.get(k)).map(|b| b.density).collect();
             let (mean, se) = mean_and_standard_error(&v);
             let _ = writeln!(
                 out,
-                "{ratio},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{}",
+                level.ratio,
                 bin.lo,
                 bin.hi,
                 0.5 * (bin.lo + bin.hi),
@@ -301,7 +364,6 @@ fn pressure_table(rows: &[RunRow]) -> String {
                 v.len()
             );
         }
-        start = end;
     }
     out
 }
@@ -323,34 +385,36 @@ pub fn refinement_tables(runs: &[RunDir], small: SmallP) -> Result<RefinementTab
     let levels = levels(&rows);
     let mut ensemble = String::from("qa_over_qs,seeds");
     for n in &names {
-        let _ = write!(ensemble, ",{n},{n}_se,{n}_ci_low,{n}_ci_high");
+        let _ = write!(ensemble, ",{n},{n}_se,{n}_ci_low,{n}_ci_high,{n}_seeds");
     }
     ensemble.push('\n');
     for l in &levels {
-        let _ = write!(ensemble, "{},{}", l.ratio, l.seeds);
+        let _ = write!(ensemble, "{},{}", l.ratio, l.runs.len());
         for st in &l.stats {
             let _ = write!(
                 ensemble,
-                ",{},{},{},{}",
+                ",{},{},{},{},{}",
                 cell(st.mean),
                 cell(st.se),
                 cell(st.interval.map(|c| c.0)),
-                cell(st.interval.map(|c| c.1))
+                cell(st.interval.map(|c| c.1)),
+                st.seeds
             );
         }
         ensemble.push('\n');
     }
 
     let mut settled = String::from(
-        "quantity,settled_from_qa_over_qs,last_change,last_half_interval,resolutions\n",
+        "quantity,settled_from_qa_over_qs,last_change,last_change_seeds,last_half_interval,resolutions\n",
     );
-    for (q, n) in names.iter().enumerate() {
+    for (q, n) in names.iter().enumerate().filter(|(_, n)| *n != L1) {
         let (from, change, half) = settled_from(&levels, q);
         let _ = writeln!(
             settled,
-            "{n},{},{},{},{}",
+            "{n},{},{},{},{},{}",
             cell(from),
-            cell(change),
+            cell(change.map(|c| c.0)),
+            change.map(|c| c.1.to_string()).unwrap_or_default(),
             cell(half),
             levels.len()
         );

@@ -169,14 +169,14 @@ fn complex_gaussian(u: u64, v: u64) -> Complex64 {
 }
 
 /// The band's modes of one column m_x ≥ 0 of the half plane: (m_y, c_q) before normalisation.
-/// `aspect` is L_x/L_y, so that q = (m_x, m_y·aspect) in units of 2π/L_x. Column 0 holds
-/// only m_y > 0; its m_y < 0 are the conjugates.
+/// On an N_x × N_y grid q = (m_x, m_y·N_x/N_y) in units of 2π/L_x. Column 0 holds only
+/// m_y > 0; its m_y < 0 are the conjugates.
 struct BandColumn {
     modes: Vec<(i64, Complex64)>,
 }
 
 impl BandColumn {
-    fn draw(spec: &SurfaceSpec, mx: usize, aspect: f64) -> BandColumn {
+    fn draw(spec: &SurfaceSpec, mx: usize, (nx, ny): (usize, usize)) -> BandColumn {
         let mut rng = ChaCha20Rng::seed_from_u64(spec.seed);
         rng.set_stream(mx as u64);
         let mut modes = Vec::new();
@@ -187,8 +187,10 @@ impl BandColumn {
             let my = if z % 2 == 0 { (z / 2) as i64 } else { -(z.div_ceil(2) as i64) };
             debug_assert_eq!(zigzag(my), z);
             let (u, v) = (rng.next_u64(), rng.next_u64());
-            let qy = my as f64 * aspect;
-            if qy.abs() >= spec.qs {
+            // m_y·L_x/L_y rounded once, so that the same mode has the same q on every grid
+            // of the box's shape; the Nyquist row |m_y| = N_y/2 never enters.
+            let qy = (my * nx as i64) as f64 / ny as f64;
+            if qy.abs() >= spec.qs || 2 * my.unsigned_abs() as usize >= ny {
                 break;
             }
             let q = (qx2 + qy * qy).sqrt();
@@ -202,9 +204,9 @@ impl BandColumn {
     }
 
     /// Σ |c|² and Σ |q|²|c|² over the column's modes and their conjugates.
-    fn power(&self, mx: usize, aspect: f64) -> (f64, f64) {
+    fn power(&self, mx: usize, (nx, ny): (usize, usize)) -> (f64, f64) {
         self.modes.iter().fold((0.0, 0.0), |(h2, g2), &(my, c)| {
-            let qy = my as f64 * aspect;
+            let qy = (my * nx as i64) as f64 / ny as f64;
             let q2 = (mx * mx) as f64 + qy * qy;
             (h2 + 2.0 * c.norm_sqr(), g2 + 2.0 * q2 * c.norm_sqr())
         })
@@ -247,16 +249,16 @@ pub fn generate_rows(spec: &SurfaceSpec, rows: Range<usize>) -> Result<Array2<f6
             rows.start, rows.end
         )));
     }
-    let aspect = nx as f64 / ny as f64;
+    let shape = (nx, ny);
     // Columns m_x < q_s hold the band; q_s ≤ N_x/2 keeps them below the Nyquist column.
-    let columns = (0..nx / 2).take_while(|&mx| (mx as f64) < spec.qs).count();
+    let columns = (0..nx.div_ceil(2)).take_while(|&mx| (mx as f64) < spec.qs).count();
     let band: Vec<BandColumn> =
-        (0..columns).into_par_iter().map(|mx| BandColumn::draw(spec, mx, aspect)).collect();
+        (0..columns).into_par_iter().map(|mx| BandColumn::draw(spec, mx, shape)).collect();
     // Summed column by column in order, whatever the threads and the grid.
     let (h2, g2) = band
         .iter()
         .enumerate()
-        .map(|(mx, col)| col.power(mx, aspect))
+        .map(|(mx, col)| col.power(mx, shape))
         .fold((0.0, 0.0), |(a, b), (h, g)| (a + h, b + g));
     // Heights in lattice units are N_x times those in units of L_x; the gradient is the same in
     // both.

@@ -10,7 +10,7 @@ fn run(
     root: &Path,
     name: &str,
     area: f64,
-    contacts: f64,
+    clusters: f64,
     hertz: Option<f64>,
     density: fn(f64) -> f64,
 ) -> PathBuf {
@@ -18,7 +18,7 @@ fn run(
     std::fs::create_dir_all(&dir).unwrap();
     let w = |f: &str, t: String| std::fs::write(dir.join(f), t).unwrap();
     w("summary.csv", format!("n,area_fraction,kappa\n64,{area},{}\n", 2.0 * area));
-    w("totals.csv", format!("clusters,contacts_per_area\n3,{contacts}\n"));
+    w("totals.csv", format!("clusters,contacts_per_area\n{clusters},0.5\n"));
     let header = "estimator,a_star,hertz_fraction\n".to_string();
     w(
         "hertz.csv",
@@ -51,7 +51,7 @@ fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-12 * b.abs().max(1.0)
 }
 
-/// (q_a/q_s, seed, A/A0, contacts per area, Hertzian share, P(p)) of one synthetic run.
+/// (q_a/q_s, seed, A/A0, clusters, Hertzian share, P(p)) of one synthetic run.
 type Synthetic = (f64, &'static str, f64, f64, Option<f64>, fn(f64) -> f64);
 
 #[test]
@@ -60,7 +60,7 @@ fn tables_of_a_refinement_study() {
     let _ = std::fs::remove_dir_all(&root);
     let linear: fn(f64) -> f64 = |p| 2.0 * p; // ∫₀¹ 2p dp = 1
     let flat: fn(f64) -> f64 = |_| 1.0;
-    // (ratio, seed, A/A0, contacts per area, Hertzian share, P(p)); given out of order.
+    // (ratio, seed, A/A0, clusters, Hertzian share, P(p)); given out of order.
     let spec: [Synthetic; 6] = [
         (4.0, "1", 0.11, 2.0, Some(0.3), linear),
         (2.0, "1", 0.10, 1.0, Some(0.4), flat),
@@ -109,17 +109,22 @@ fn tables_of_a_refinement_study() {
     assert_eq!(column(&t.ensemble, "hertz_fraction_cluster")[0], "0.4");
     assert_eq!(column(&t.ensemble, "hertz_fraction_cluster_ci_low")[0], "");
 
-    // Settled: A/A0 changes by 0.01 and 0.001 against half-widths of 0.127, so from the
-    // coarsest resolution on; the contacts per area jump by 1 from 2 to 4 (half-width 0.0064),
-    // then move by 0.0005 (half-width 0.0064), so from 4; the Hertzian share of one seed at 2
-    // (0.4) moves to 0.25 ± 0.64 at 4, then by 0.05: from 2, the interval being the finer
-    // resolution's; P(p) in the first bin jumps from 1 to 0.02, then does not move (a zero
-    // change against a zero interval counts as settled): from 4.
+    // Settled, on the changes of each seed's own surface: A/A0 changes by 0.01 and 0.001
+    // against half-widths of 0.127, so from the coarsest resolution on; the clusters jump by 1
+    // from 2 to 4 (half-width 0.0064), then move by 0.0005 (half-width 0.0064), so from 4; the
+    // Hertzian share is paired on seed 1 alone from 2 to 4 (0.4 → 0.3, against 0.64 at 4), then
+    // moves by 0.05 on both seeds: from 2; P(p) in the first bin jumps from 1 to 0.02, then
+    // does not move (a zero change against a zero interval counts as settled): from 4.
     let settled = &t.settled;
     let row =
         |q: &str| settled.lines().find(|l| l.starts_with(&format!("{q},"))).unwrap().to_string();
     assert!(row("area_fraction").starts_with("area_fraction,2,"), "{settled}");
-    assert!(row("contacts_per_area").starts_with("contacts_per_area,4,"), "{settled}");
+    assert!(row("clusters").starts_with("clusters,4,"), "{settled}");
+    assert!(row("area_fraction").ends_with(",0.0010000000000000009,2,0.12706,3"), "{settled}");
+    assert!(!settled.contains("l1_to_coarser"), "{settled}");
+    // Every estimator of hertz-fraction is a column, even one no run names.
+    assert_eq!(column(&t.per_seed, "hertz_fraction_split"), ["", "", "", "", "", ""]);
+    assert_eq!(column(&t.ensemble, "hertz_fraction_cluster_seeds"), ["1", "2", "2"]);
     assert!(row("hertz_fraction_cluster").starts_with("hertz_fraction_cluster,2,"), "{settled}");
     assert!(row("p_density_first_bin").starts_with("p_density_first_bin,4,"), "{settled}");
 
@@ -135,6 +140,30 @@ fn tables_of_a_refinement_study() {
     let mut bad = runs.clone();
     bad.push(RunDir { ratio: 16.0, seed: "1".into(), dir: odd });
     let err = refinement_tables(&bad, SmallP { below: 0.1, fit_to: 0.2 }).err().unwrap();
-    assert!(err.to_string().contains("different bins"), "{err}");
+    assert!(err.to_string().contains("other bins"), "{err}");
+    // A run given twice, a pressure off the bin edges, a missing column, a table of two rows
+    // where one run has one, and a header-only P(p) (a run without contact: no distance).
+    let mut twice = runs.clone();
+    twice.push(runs[0].clone());
+    let err = refinement_tables(&twice, SmallP { below: 0.1, fit_to: 0.2 }).err().unwrap();
+    assert!(err.to_string().contains("given twice"), "{err}");
+    let err = refinement_tables(&runs, SmallP { below: 0.11, fit_to: 0.2 }).err().unwrap();
+    assert!(err.to_string().contains("not an edge"), "{err}");
+    let broken = run(&root, "broken", 0.1, 1.0, None, flat);
+    std::fs::write(broken.join("summary.csv"), "n,area_fraction\n64,0.1\n").unwrap();
+    let one = |dir: PathBuf| vec![RunDir { ratio: 2.0, seed: "1".into(), dir }];
+    let err = refinement_tables(&one(broken.clone()), SmallP { below: 0.1, fit_to: 0.2 });
+    assert!(err.err().unwrap().to_string().contains("no column kappa"));
+    std::fs::write(broken.join("summary.csv"), "n,area_fraction,kappa\n64,0.1,1\n64,0.2,1\n")
+        .unwrap();
+    let err = refinement_tables(&one(broken.clone()), SmallP { below: 0.1, fit_to: 0.2 });
+    assert!(err.err().unwrap().to_string().contains("2 rows"));
+    let empty = run(&root, "empty", 0.0, 0.0, None, flat);
+    std::fs::write(empty.join("pressure-dist-pc.csv"), "p_lo,p_hi,p,count,density\n").unwrap();
+    let mut no_contact = runs.clone();
+    no_contact.push(RunDir { ratio: 16.0, seed: "1".into(), dir: empty });
+    let t = refinement_tables(&no_contact, SmallP { below: 0.1, fit_to: 0.2 }).unwrap();
+    let last = t.per_seed.lines().last().unwrap().to_string();
+    assert!(last.starts_with("16,1,") && last.ends_with(",,,,,"), "{last}");
     let _ = std::fs::remove_dir_all(&root);
 }

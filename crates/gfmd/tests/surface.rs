@@ -177,9 +177,17 @@ fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
 /// Nyquist limit) and beyond, and the same bytes on one and two threads.
 #[test]
 fn one_surface_at_every_resolution() {
-    for &(nx, ny, ql, qs) in
-        &[(128usize, 128usize, 1.0, 32.0), (64, 32, 1.0, 32.0), (96, 48, 2.0, 20.5)]
-    {
+    // Square, wide, tall, odd (q_s at its Nyquist limit 7.5), and 64×98 at q_a/q_s = 2, whose
+    // aspect 64/98 rounded first would let the Nyquist row m_y = ±49 into the band.
+    let boxes = [
+        (128usize, 128usize, 1.0, 32.0),
+        (64, 32, 1.0, 32.0),
+        (32, 64, 1.0, 16.0),
+        (96, 48, 2.0, 20.5),
+        (15, 15, 1.0, 7.5),
+        (64, 98, 1.0, 32.0),
+    ];
+    for &(nx, ny, ql, qs) in &boxes {
         let at = |k: usize, threads: usize| {
             let mut sp = spec(0, 0.3, ql, qs, 9);
             (sp.nx, sp.ny) = (k * nx, k * ny);
@@ -194,6 +202,7 @@ fn one_surface_at_every_resolution() {
                 .indexed_iter()
                 .map(|((i, j), &h)| (fine[[k * i, k * j]] / k as f64 - h).abs())
                 .fold(0.0, f64::max);
+            assert!(fine.iter().all(|h| h.is_finite()) && rms > 0.0);
             assert!(
                 worst < 1e-12 * rms,
                 "{nx}x{ny} and k = {k}: worst difference {worst:e}, rms {rms:e}"
@@ -202,6 +211,23 @@ fn one_surface_at_every_resolution() {
             assert!(fine.iter().zip(one.iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
         }
     }
+}
+
+/// With --rms-height the finer grid's surface is the same shape, scaled to the asked rms in
+/// its own lattice units: one ratio between the two at every shared node.
+#[test]
+fn rms_height_surfaces_are_one_shape_at_every_resolution() {
+    let at = |n: usize| {
+        let mut sp = spec(n, 0.8, 1.0, 16.0, 4);
+        sp.normalisation = Normalisation::RmsHeight(1.5);
+        generate(&sp).unwrap()
+    };
+    let (coarse, fine) = (at(64), at(128));
+    let ratio = fine[[0, 0]] / coarse[[0, 0]];
+    for ((i, j), &h) in coarse.indexed_iter() {
+        assert!((fine[[2 * i, 2 * j]] - ratio * h).abs() < 1e-12 * 1.5, "({i}, {j})");
+    }
+    assert!((moments(fine.iter()).rms / 1.5 - 1.0).abs() < 1e-12);
 }
 
 /// A band of rows made alone is the same bytes as those rows of the whole surface.
@@ -223,8 +249,8 @@ fn a_band_of_rows_is_made_alone() {
     assert!(generate_rows(&sp, 70..81).is_err());
 }
 
-/// Two seeds, and two modes of one seed, are independent draws: the field of seed 1 and of
-/// seed 2 do not correlate beyond the scatter of the band's independent modes.
+/// Two seeds are independent draws: the fields of seeds 1 and 2 do not correlate beyond the
+/// scatter of the band's independent modes.
 #[test]
 fn seeds_are_independent() {
     let a = generate(&spec(256, 0.3, 1.0, 64.0, 1)).unwrap();

@@ -62,6 +62,16 @@ fn main() -> std::process::ExitCode {
                     &a.input,
                 )
             })?;
+            if let Some(b) = bins.iter().find(|b| !(b.psd.is_finite() && b.q.is_finite())) {
+                return Err(gfmd::Error::input_at(
+                    format!(
+                        "the PSD (∝ h²) of these heights is {} at q = {}, beyond the range of a \
+                         double: scale the heights down (e.g. import-surface --unit) to write it",
+                        b.psd, b.q
+                    ),
+                    &a.input,
+                ));
+            }
             let lx = field.nx() as f64 * field.meta.dx;
             let rows: Vec<PsdRow> = bins
                 .iter()

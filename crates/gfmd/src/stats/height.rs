@@ -88,8 +88,13 @@ pub fn radial_psd(field: &Field, bins_per_decade: usize) -> Option<Vec<PsdBin>> 
     if h.iter().any(|v| !v.is_finite()) || nx < 2 || ny < 2 {
         return None;
     }
-    let mean = h.iter().sum::<f64>() / h.len() as f64;
-    let mut work: Vec<f64> = h.iter().map(|v| v - mean).collect();
+    // Transformed in units of the largest |h|, so that heights near the largest double neither
+    // overflow the sum nor the transform; the log-PSD is then finite whatever the heights,
+    // while the PSD itself (∝ h²) may not be.
+    let top = h.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let unit = if top > 0.0 { top } else { 1.0 };
+    let mean = h.iter().map(|v| v / unit).sum::<f64>() / h.len() as f64;
+    let mut work: Vec<f64> = h.iter().map(|v| v / unit - mean).collect();
     if !field.meta.periodic {
         let wx: Vec<f64> = (0..nx).map(|i| hann(i, nx)).collect();
         let wy: Vec<f64> = (0..ny).map(|i| hann(i, ny)).collect();
@@ -109,6 +114,7 @@ pub fn radial_psd(field: &Field, bins_per_decade: usize) -> Option<Vec<PsdBin>> 
     let (dx, dy) = (field.meta.dx, field.meta.dy);
     let (lx, ly) = (nx as f64 * dx, ny as f64 * dy);
     let norm = dx * dy / (nx * ny) as f64;
+    let ln_unit2 = 2.0 * unit.ln();
     let power_max = spec.iter().map(|z| z.norm_sqr()).fold(0.0, f64::max);
     if power_max == 0.0 {
         return Some(Vec::new());
@@ -133,7 +139,7 @@ pub fn radial_psd(field: &Field, bins_per_decade: usize) -> Option<Vec<PsdBin>> 
             b.1 += w as f64 * p * norm;
             b.2 += w;
             b.3 += w as f64 * q.ln();
-            b.4 += w as f64 * (p * norm).ln();
+            b.4 += w as f64 * ((p * norm).ln() + ln_unit2);
         }
     }
     Some(
@@ -143,7 +149,7 @@ pub fn radial_psd(field: &Field, bins_per_decade: usize) -> Option<Vec<PsdBin>> 
                 let nf = n as f64;
                 PsdBin {
                     q: qs / nf,
-                    psd: ps / nf,
+                    psd: ps / nf * unit * unit,
                     modes: n,
                     mean_ln_q: lq / nf,
                     mean_ln_psd: lp / nf,

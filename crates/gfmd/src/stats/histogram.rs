@@ -166,7 +166,8 @@ pub fn whole_node_log_histogram(
         .zip(edges.windows(2))
         .map(|(&(c, sum), e)| {
             let (lo, hi) = (e[0] * node_area, e[1] * node_area);
-            let mean = if c > 0 { sum / c as f64 * node_area } else { (lo * hi).sqrt() };
+            // The geometric middle, taken root by root so that areas near 1e200 do not overflow.
+            let mean = if c > 0 { sum / c as f64 * node_area } else { lo.sqrt() * hi.sqrt() };
             (Bin { lo, hi, count: c, density: c as f64 / (total * (hi - lo)) }, mean)
         })
         .collect()
