@@ -208,7 +208,8 @@ pub struct RefinementTables {
     /// density, density_se, seeds.
     pub pressure_dist: String,
     /// Per quantity, the q_a/q_s from which no refinement changes it by more than the
-    /// half-width of its 95 % interval over the seeds at the finer resolution, the change being
+    /// half-width of its 95 % interval over the seeds (at whichever of the two resolutions has
+    /// more seeds with a value, the finer on a tie), the change being
     /// the mean over the seeds solved at both of their paired differences (one surface per
     /// seed); empty if the last refinement does. With the last change, its seeds and the
     /// interval it is held against.
@@ -327,7 +328,11 @@ fn paired_change(a: &Level, b: &Level, q: usize) -> Option<(f64, usize)> {
 fn settled_from(levels: &[Level], q: usize) -> (Option<f64>, Option<(f64, usize)>, Option<f64>) {
     let step = |i: usize| -> (Option<(f64, usize)>, Option<f64>) {
         let change = paired_change(&levels[i], &levels[i + 1], q);
-        let half = levels[i + 1].stats[q].interval.map(|(lo, hi)| 0.5 * (hi - lo));
+        // The spread over surfaces barely depends on the resolution: it is taken where more
+        // seeds measure it, the finer resolution on a tie.
+        let (coarse, fine) = (&levels[i].stats[q], &levels[i + 1].stats[q]);
+        let spread = if coarse.seeds > fine.seeds { coarse } else { fine };
+        let half = spread.interval.map(|(lo, hi)| 0.5 * (hi - lo));
         (change, half)
     };
     let steps: Vec<_> = (0..levels.len().saturating_sub(1)).map(step).collect();

@@ -167,3 +167,27 @@ fn tables_of_a_refinement_study() {
     assert!(last.starts_with("16,1,") && last.ends_with(",,,,,"), "{last}");
     let _ = std::fs::remove_dir_all(&root);
 }
+
+/// A finer resolution solved for one seed is judged against the spread over the three seeds of
+/// the coarser one: seeds 0.10, 0.12, 0.14 have a 95 % half-width of t(2)·0.02/√3 = 0.04968,
+/// and seed 1's change of 0.1 exceeds it.
+#[test]
+fn a_refinement_with_fewer_seeds_is_judged_against_the_wider_ensemble() {
+    let root = std::env::temp_dir().join(format!("gfmd-refinement-few-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let flat: fn(f64) -> f64 = |_| 1.0;
+    let mut runs = Vec::new();
+    for (ratio, seed, area) in
+        [(2.0, "1", 0.10), (2.0, "2", 0.12), (2.0, "3", 0.14), (4.0, "1", 0.20)]
+    {
+        let dir = run(&root, &format!("r{ratio}-s{seed}"), area, 5.0, None, flat);
+        runs.push(RunDir { ratio, seed: seed.into(), dir });
+    }
+    let t = refinement_tables(&runs, SmallP { below: 0.1, fit_to: 0.2 }).unwrap();
+    let row = t.settled.lines().find(|l| l.starts_with("area_fraction,")).unwrap().to_string();
+    let cells: Vec<&str> = row.split(',').collect();
+    assert_eq!(cells[1], "", "{row}");
+    assert!(close(cells[2].parse().unwrap(), 0.1) && cells[3] == "1", "{row}");
+    assert!((cells[4].parse::<f64>().unwrap() - 4.303 * 0.02 / 3f64.sqrt()).abs() < 1e-12, "{row}");
+    let _ = std::fs::remove_dir_all(&root);
+}
