@@ -404,12 +404,12 @@ $(eval $(call refined_table,$(BUILD)/fig11/H0.3-p$(DECADES_LOAD),0.3,$(DECADES_L
 
 FIG10_TABLES := $(foreach h,0.3 0.8,$(foreach p,$(CONV_LOADS),$(BUILD)/fig10/H$(h)-p$(p).csv))
 fig10_inputs = $(foreach h,0.3 0.8,$(foreach p,$(CONV_LOADS),--input "H=$(h) p=$(p)=$(BUILD)/fig10/H$(h)-p$(p).csv"))
-fig10_title = $(1), one surface per seed refined, q_s/q_l = $(CONV_QS), $(words $(SEEDS)) seeds ± s.e.$(if $(CONV_FINE_RATIOS), ($(words $(CONV_FINE_SEEDS)) at q_a/q_s = $(CONV_FINE_RATIOS)))
+fig10_title = $(1) (q_s/q_l = $(CONV_QS), $(words $(SEEDS)) seeds$(if $(CONV_FINE_RATIOS),$(comma) $(words $(CONV_FINE_SEEDS)) at $(CONV_FINE_RATIOS)))
 $(FIG)/fig10.png: $(FIG10_TABLES) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(BIN)/plot-figure lines $(fig10_inputs) --x qa_over_qs --y area_fraction --y kappa --y clusters \
 	  --err area_fraction=area_fraction_se --err kappa=kappa_se --err clusters=clusters_se \
-	  --log-x --join --legend upper-right -o $(FIG)/fig10 --title "$(call fig10_title,Fig. 10: area and contacts)" \
+	  --log-x --join --legend upper-right -o $(FIG)/fig10 --title "$(call fig10_title,Fig. 10: one surface per seed refined; ± s.e.)" \
 	  --x-label "q_a / q_s" --y-label "A_real / A0" --y-label "κ = (A/A0) E'ḡ / p̄" --y-label "clusters in the box L²"
 	$(BIN)/plot-figure lines $(fig10_inputs) --x qa_over_qs --y hertz_fraction_cluster --y hertz_fraction_binned \
 	  --y hertz_fraction_split --err hertz_fraction_cluster=hertz_fraction_cluster_se \
@@ -423,13 +423,13 @@ $(FIG)/fig10.png: $(FIG10_TABLES) | $(TOOLS)
 	  --y-label "∫|P − P(q_a/2)| dp"
 	$(foreach h,0.3 0.8,$(BIN)/plot-figure lines --input "=$(BUILD)/fig10/H$(h)-p$(firstword $(CONV_LOADS))-pressure-dist.csv" \
 	  --group qa_over_qs --x p --y density --join --legend upper-right -o $(FIG)/fig10-pressure-H$(h) \
-	  --title "$(call fig10_title,Fig. 10d: P(p) at H = $(h)$(comma) p̄ = $(firstword $(CONV_LOADS)))" \
+	  --title "$(call fig10_title,Fig. 10d: P(p)$(comma) H = $(h)$(comma) p̄ = $(firstword $(CONV_LOADS)))" \
 	  --x-label "p / p_c" --y-label "P(p) p_c over the real area" &&) true
 	$(foreach t,$(FIG10_TABLES),cp $(t) $(FIG)/fig10-$(notdir $(t)) && cp $(t:.csv=-settled.csv) $(FIG)/fig10-$(notdir $(t:.csv=-settled.csv)) &&) true
 fig10 convergence: $(FIG)/fig10.png
 
 FIG11_TABLE := $(BUILD)/fig11/H0.3-p$(DECADES_LOAD)
-fig11_title = $(1), H = 0.3, q_s/q_l = $(DECADES_QS), p̄ = $(DECADES_LOAD), $(words $(DECADES_SEEDS)) seeds ± s.e.$(if $(DECADES_FINE_RATIOS), ($(words $(DECADES_FINE_SEEDS)) at q_a/q_s = $(DECADES_FINE_RATIOS)))
+fig11_title = $(1) (H = 0.3, q_s/q_l = $(DECADES_QS), p̄ = $(DECADES_LOAD), $(words $(DECADES_SEEDS)) seeds$(if $(DECADES_FINE_RATIOS),$(comma) $(words $(DECADES_FINE_SEEDS)) at $(DECADES_FINE_RATIOS)))
 $(FIG)/fig11.png: $(FIG11_TABLE).csv | $(TOOLS)
 	@mkdir -p $(@D)
 	$(BIN)/plot-figure lines --input "=$<" --x qa_over_qs --y hertz_fraction_cluster --y hertz_fraction_binned --y hertz_fraction_split \
