@@ -39,6 +39,8 @@ struct Spec {
     csv: String,
     columns: Option<Vec<String>>,
     filter: Option<(String, String)>,
+    /// Numbers shown to this many significant digits (the CSV keeps every digit).
+    digits: Option<usize>,
 }
 
 fn parse_marker(line: &str) -> Result<Spec, String> {
@@ -49,10 +51,13 @@ fn parse_marker(line: &str) -> Result<Spec, String> {
         .ok_or_else(|| format!("malformed marker: {line}"))?;
     let mut words = body.split_whitespace();
     let csv = words.next().ok_or_else(|| format!("marker without a file: {line}"))?.to_string();
-    let mut spec = Spec { csv, columns: None, filter: None };
+    let mut spec = Spec { csv, columns: None, filter: None, digits: None };
     for w in words {
         if let Some(c) = w.strip_prefix("columns=") {
             spec.columns = Some(c.split(',').map(str::to_string).collect());
+        } else if let Some(d) = w.strip_prefix("digits=") {
+            let d: usize = d.parse().map_err(|_| format!("digits needs a count: {w}"))?;
+            spec.digits = Some(d.clamp(1, 17));
         } else if let Some(f) = w.strip_prefix("filter=") {
             let (k, v) = f.split_once('=').ok_or_else(|| format!("filter needs COL=VALUE: {w}"))?;
             spec.filter = Some((k.to_string(), v.to_string()));
@@ -65,6 +70,18 @@ fn parse_marker(line: &str) -> Result<Spec, String> {
 
 fn cell(s: &str) -> String {
     s.replace('|', "\\|")
+}
+
+/// A number to `digits` significant digits (through `{:.*e}`: 0.0556519 becomes 0.0557 and
+/// 76288 becomes 76300); other text as it is.
+fn rounded(s: &str, digits: Option<usize>) -> String {
+    match (digits, s.parse::<f64>()) {
+        (Some(d), Ok(v)) if v.is_finite() && !s.is_empty() => {
+            let r: f64 = format!("{v:.*e}", d - 1).parse().unwrap_or(v);
+            r.to_string()
+        }
+        _ => s.to_string(),
+    }
 }
 
 /// The markdown table a marker stands for, one line each.
@@ -98,8 +115,10 @@ fn table(spec: &Spec) -> Result<Vec<String>, String> {
         if filter.as_ref().is_some_and(|(k, v)| record.get(*k) != Some(v.as_str())) {
             continue;
         }
-        let cells: Vec<String> =
-            picked.iter().map(|&i| cell(record.get(i).unwrap_or(""))).collect();
+        let cells: Vec<String> = picked
+            .iter()
+            .map(|&i| cell(&rounded(record.get(i).unwrap_or(""), spec.digits)))
+            .collect();
         lines.push(format!("| {} |", cells.join(" | ")));
     }
     Ok(lines)
@@ -167,6 +186,11 @@ fn a_table_marker_reads_columns_and_filter() {
     assert_eq!(spec.columns.unwrap(), ["a", "b"]);
     assert_eq!(spec.filter.unwrap(), ("solver".to_string(), "bccg".to_string()));
     assert!(parse_marker("<!-- table: x.csv rows=3 -->").is_err());
+    assert_eq!(parse_marker("<!-- table: x.csv digits=3 -->").unwrap().digits, Some(3));
+    assert_eq!(rounded("0.05565187335", Some(3)), "0.0557");
+    assert_eq!(rounded("76288", Some(3)), "76300");
+    assert_eq!(rounded("cluster", Some(3)), "cluster");
+    assert_eq!(rounded("", Some(3)), "");
     let text = "a\n<!-- table: data/scales/none.csv -->\n| x |\n";
     assert!(remade(text).is_err(), "an unclosed marker is an error");
 }
