@@ -435,11 +435,11 @@ $(FIG)/fig11.png: $(FIG11_TABLE).csv | $(TOOLS)
 	$(BIN)/plot-figure lines --input "=$<" --x qa_over_qs --y hertz_fraction_cluster --y hertz_fraction_binned --y hertz_fraction_split \
 	  --err hertz_fraction_cluster=hertz_fraction_cluster_se --err hertz_fraction_binned=hertz_fraction_binned_se \
 	  --err hertz_fraction_split=hertz_fraction_split_se --log-x --join -o $(FIG)/fig11 \
-	  --title "$(call fig11_title,Fig. 11: Hertzian share at three decades)" --x-label "q_a / q_s" \
+	  --title "$(call fig11_title,Fig. 11: Hertzian share)" --x-label "q_a / q_s" \
 	  --y-label "cluster estimator" --y-label "binned estimator" --y-label "split estimator"
 	$(BIN)/plot-figure lines --input "=$<" --x qa_over_qs --y area_fraction --y p_density_at_zero --y area_share_below \
 	  --err area_fraction=area_fraction_se --err p_density_at_zero=p_density_at_zero_se --err area_share_below=area_share_below_se \
-	  --log-x --join -o $(FIG)/fig11-area --title "$(call fig11_title,Fig. 11b: area and the small-p end of P(p))" \
+	  --log-x --join -o $(FIG)/fig11-area --title "$(call fig11_title,Fig. 11b: area$(comma) small-p end of P(p))" \
 	  --x-label "q_a / q_s" --y-label "A_real / A0" --y-label "P(0) p_c (line fitted below 0.2 p_c)" --y-label "share of A_real below 0.1 p_c"
 	$(BIN)/plot-figure lines --input "=$(FIG11_TABLE)-pressure-dist.csv" --group qa_over_qs --x p --y density --join \
 	  --legend upper-right -o $(FIG)/fig11-pressure --title "$(call fig11_title,Fig. 11c: P(p))" \
