@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 mod common;
-use common::{stderr, tool};
+use common::{npy, stderr, tool};
 
 fn tmp(name: &str) -> PathBuf {
     common::temp_folder("align", name)
@@ -130,20 +130,13 @@ fn bad_alignment_options_are_refused() {
 
 /// A uint32 label field as .npy: 1 on the nodes `contact` picks, 0 elsewhere.
 fn write_labels(path: &Path, (ny, nx): (usize, usize), contact: impl Fn(usize, usize) -> bool) {
-    let mut header = format!("{{'descr': '<u4', 'fortran_order': False, 'shape': ({ny}, {nx}), }}");
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
-    bytes.extend((header.len() as u16).to_le_bytes());
-    bytes.extend(header.as_bytes());
+    let mut data = Vec::with_capacity(4 * ny * nx);
     for y in 0..ny {
         for x in 0..nx {
-            bytes.extend(u32::from(contact(y, x)).to_le_bytes());
+            data.extend(u32::from(contact(y, x)).to_le_bytes());
         }
     }
-    std::fs::write(path, bytes).unwrap();
+    std::fs::write(path, npy("<u4", &format!("({ny}, {nx})"), &data)).unwrap();
 }
 
 fn map_svg(heights: &Path, labels: &Path, prefix: &Path) -> String {

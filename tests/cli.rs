@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 mod common;
-use common::{run, tool};
+use common::{f64_bytes, npy, run, tool};
 
 fn tmp(name: &str) -> PathBuf {
     common::temp_folder("cli", name)
@@ -425,25 +425,9 @@ fn asperity_model_rows_limits_and_refusals() {
     }
 }
 
-/// A version-1 .npy: `descr` ('<f8', '<u4', …), the shape as written in the header ("(2, 2)"; it
-/// need not match the data, for hostile files), and the raw data bytes.
-fn npy(descr: &str, shape: &str, data: &[u8]) -> Vec<u8> {
-    let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut b = b"\x93NUMPY\x01\x00".to_vec();
-    b.extend((header.len() as u16).to_le_bytes());
-    b.extend(header.as_bytes());
-    b.extend(data);
-    b
-}
-
 /// A float64 .npy of shape (ny, nx).
 fn npy_f64(values: &[f64], ny: usize, nx: usize) -> Vec<u8> {
-    let data: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-    npy("<f8", &format!("({ny}, {nx})"), &data)
+    npy("<f8", &format!("({ny}, {nx})"), &f64_bytes(values))
 }
 
 /// ensemble-mean: means and standard errors by key, empty fields left out of a column's mean.

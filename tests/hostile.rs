@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
 mod common;
-use common::{run, stderr, tool};
+use common::{f64_bytes, npy, npy_with_header, run, stderr, tool};
 
 fn tmp(name: &str) -> PathBuf {
     common::temp_folder("hostile", name)
@@ -22,24 +22,6 @@ fn assert_refused(out: &Output, code: i32) {
 
 fn assert_ok(out: &Output) {
     assert!(out.status.success(), "{}", stderr(out));
-}
-
-/// A .npy file with this header dict (padded as numpy pads it) and these data bytes.
-fn npy_with_header(dict: &str, data: &[u8]) -> Vec<u8> {
-    let mut h = dict.to_string();
-    while (10 + h.len() + 1) % 64 != 0 {
-        h.push(' ');
-    }
-    h.push('\n');
-    let mut b = b"\x93NUMPY\x01\x00".to_vec();
-    b.extend((h.len() as u16).to_le_bytes());
-    b.extend(h.as_bytes());
-    b.extend(data);
-    b
-}
-
-fn f64_bytes(values: &[f64]) -> Vec<u8> {
-    values.iter().flat_map(|v| v.to_le_bytes()).collect()
 }
 
 fn surface(path: &Path, n: &str) {
@@ -563,19 +545,14 @@ fn temporaries(d: &Path) -> Vec<String> {
 }
 
 fn npy_f64(path: &Path, (ny, nx): (usize, usize), values: &[f64]) {
-    let dict = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({ny}, {nx}), }}");
-    std::fs::write(path, npy_with_header(&dict, &f64_bytes(values))).unwrap();
+    std::fs::write(path, npy("<f8", &format!("({ny}, {nx})"), &f64_bytes(values))).unwrap();
 }
 
 #[test]
 fn figures_of_non_finite_or_overflowing_values_are_refused_without_leftovers() {
     let d = tmp("plot-extreme");
     let labels = d.join("l.npy");
-    std::fs::write(
-        &labels,
-        npy_with_header("{'descr': '<u4', 'fortran_order': False, 'shape': (4, 4), }", &[0; 64]),
-    )
-    .unwrap();
+    std::fs::write(&labels, npy("<u4", "(4, 4)", &[0; 64])).unwrap();
     let mut nan = vec![0.5; 16];
     nan[5] = f64::NAN;
     let mut inf = vec![0.5; 16];
@@ -707,11 +684,7 @@ fn negative_numbers_in_every_form_reach_the_tool() {
 fn tables_without_rows_keep_their_header_and_hertz_fraction_reads_them_as_no_clusters() {
     let d = tmp("empty-tables");
     let labels = d.join("l.npy");
-    std::fs::write(
-        &labels,
-        npy_with_header("{'descr': '<u4', 'fortran_order': False, 'shape': (4, 4), }", &[0; 64]),
-    )
-    .unwrap();
+    std::fs::write(&labels, npy("<u4", "(4, 4)", &[0; 64])).unwrap();
     let p = d.join("p.npy");
     npy_f64(&p, (4, 4), &[0.0; 16]);
     let (c, la) = (d.join("c.csv"), d.join("la.csv"));

@@ -349,9 +349,9 @@ fn settled_from(levels: &[Level], q: usize) -> (Option<f64>, Option<(f64, usize)
     (from, change.map(|(c, n)| (c.abs(), n)), half)
 }
 
-fn pressure_table(rows: &[RunRow]) -> String {
+fn pressure_table(levels: &[Level]) -> String {
     let mut out = String::from("qa_over_qs,p_lo,p_hi,p,density,density_se,seeds\n");
-    for level in levels(rows) {
+    for level in levels {
         let Some(with_bins) = level.runs.iter().find(|r| !r.bins.is_empty()) else { continue };
         for (k, bin) in with_bins.bins.iter().enumerate() {
             let v: Vec<f64> =
@@ -425,5 +425,5 @@ pub fn refinement_tables(runs: &[RunDir], small: SmallP) -> Result<RefinementTab
         );
     }
 
-    Ok(RefinementTables { per_seed, ensemble, pressure_dist: pressure_table(&rows), settled })
+    Ok(RefinementTables { per_seed, ensemble, pressure_dist: pressure_table(&levels), settled })
 }

@@ -119,8 +119,14 @@ impl SurfaceSpec {
 
 /// |q| in units of 2π/L_x of spectrum entry (y, kx) on an (ny, nx) grid.
 pub fn mode_magnitude(kx: usize, y: usize, nx: usize, ny: usize) -> f64 {
-    let my = signed_mode(y, ny) as f64 * nx as f64 / ny as f64;
-    ((kx * kx) as f64 + my * my).sqrt()
+    let qy = mode_qy(signed_mode(y, ny), nx, ny);
+    ((kx * kx) as f64 + qy * qy).sqrt()
+}
+
+/// q_y = m_y·N_x/N_y in units of 2π/L_x, rounded once, so that a mode has the same q on every
+/// grid of the box's shape.
+fn mode_qy(my: i64, nx: usize, ny: usize) -> f64 {
+    (my * nx as i64) as f64 / ny as f64
 }
 
 /// Mean of |∇h|² over the grid from a half spectrum of h (unnormalised DFT), grid spacing
@@ -187,9 +193,8 @@ impl BandColumn {
             let my = if z % 2 == 0 { (z / 2) as i64 } else { -(z.div_ceil(2) as i64) };
             debug_assert_eq!(zigzag(my), z);
             let (u, v) = (rng.next_u64(), rng.next_u64());
-            // m_y·L_x/L_y rounded once, so that the same mode has the same q on every grid
-            // of the box's shape; the Nyquist row |m_y| = N_y/2 never enters.
-            let qy = (my * nx as i64) as f64 / ny as f64;
+            // The Nyquist row |m_y| = N_y/2 never enters.
+            let qy = mode_qy(my, nx, ny);
             if qy.abs() >= spec.qs || 2 * my.unsigned_abs() as usize >= ny {
                 break;
             }
@@ -206,7 +211,7 @@ impl BandColumn {
     /// Σ |c|² and Σ |q|²|c|² over the column's modes and their conjugates.
     fn power(&self, mx: usize, (nx, ny): (usize, usize)) -> (f64, f64) {
         self.modes.iter().fold((0.0, 0.0), |(h2, g2), &(my, c)| {
-            let qy = (my * nx as i64) as f64 / ny as f64;
+            let qy = mode_qy(my, nx, ny);
             let q2 = (mx * mx) as f64 + qy * qy;
             (h2 + 2.0 * c.norm_sqr(), g2 + 2.0 * q2 * c.norm_sqr())
         })
