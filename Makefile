@@ -48,7 +48,7 @@ TOOLS := $(addprefix $(BIN)/,gen-surface import-surface surface-stats gfmd-relax
 
 .PHONY: all help figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 fig10 fig11 paper-check convergence decades \
   error-vs-time stability measured \
-  test lint docs man bench tools clean
+  test lint docs man bench tools clean mpi test-mpi
 
 # The default goal: every figure at the scale SCALE.
 all: figures
@@ -77,6 +77,8 @@ Studies:
   bench          solver timings against the FFT floor
 Development:
   tools          build the tools (release) into $(BIN)
+  mpi            gfmd-relax and gen-surface for MPI jobs into $(MPI_BIN) (needs Open MPI and libclang)
+  test-mpi       the MPI tests: 2, 3 and 4 ranks against one process (needs mpirun)
   test           the whole suite: lint, docs tables, unit, CLI and pipeline tests
   lint           cargo fmt --check, clippy -D warnings (missing docs included), rustdoc -D warnings
   docs           rewrite the tables in docs/ from the committed CSVs they name
@@ -519,6 +521,20 @@ test: lint
 	@mkdir -p $(BUILD)
 	@set -o pipefail; cargo test --profile $(TEST_PROFILE) --workspace --no-fail-fast 2>&1 | tee $(BUILD)/test.log
 	@awk '/^test result:/ {p += $$4; f += $$6} END {printf "tests: %d passed, %d failed\n", p, f}' $(BUILD)/test.log
+
+# The MPI build: the same tools with `--features mpi`, in a target folder of their own so that
+# the default build never needs an MPI library. Run them with `mpirun -np R $(MPI_BIN)/gfmd-relax …`.
+MPI_TARGET ?= target/mpi
+MPI_BIN := $(MPI_TARGET)/release
+mpi:
+	cargo build --release -p gfmd-cli --features mpi --target-dir $(MPI_TARGET) --bin gfmd-relax --bin gen-surface
+	@echo "MPI tools: $(MPI_BIN)/gfmd-relax $(MPI_BIN)/gen-surface"
+
+# Open MPI refuses to run as root without the two variables (CI machines run as root).
+test-mpi:
+	cargo clippy -p gfmd-cli --all-targets --features mpi --target-dir $(MPI_TARGET) --quiet -- -D warnings
+	OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 \
+	  cargo test --profile $(TEST_PROFILE) -p gfmd-cli --features mpi --target-dir $(MPI_TARGET) --test mpi
 
 # The gates: formatting, clippy with every warning an error (missing docs of the library
 # included), and the library's rustdoc with broken links an error.

@@ -195,3 +195,48 @@ macro_rules! outln {
         $crate::print_bytes(format!("{}\n", format_args!($($arg)*)).as_bytes())?
     };
 }
+
+/// The ranks of this job when it was started by an MPI launcher (`mpirun -np R`, `srun`) with
+/// more than one rank and the tool was built with `--features mpi` (`make mpi`); `None`
+/// otherwise, and the tool runs in this one process. The launcher is recognised by the
+/// variables it sets, so a plain start never initialises MPI.
+pub fn ranks() -> gfmd::Result<Option<std::sync::Arc<dyn gfmd::slab::Comm>>> {
+    let launched =
+        ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "SLURM_NTASKS"].iter().any(|v| {
+            std::env::var(v).ok().and_then(|n| n.parse::<usize>().ok()).is_some_and(|n| n > 1)
+        });
+    if !launched {
+        return Ok(None);
+    }
+    ranks_of_launcher()
+}
+
+#[cfg(feature = "mpi")]
+fn ranks_of_launcher() -> gfmd::Result<Option<std::sync::Arc<dyn gfmd::slab::Comm>>> {
+    use gfmd::slab::Comm;
+    let world = gfmd::slab::mpi::MpiWorld::init()?;
+    // One rank: the world is dropped (MPI finalised) and the tool runs as in one process.
+    Ok((world.size() > 1).then(|| std::sync::Arc::new(world) as std::sync::Arc<dyn Comm>))
+}
+
+#[cfg(not(feature = "mpi"))]
+fn ranks_of_launcher() -> gfmd::Result<Option<std::sync::Arc<dyn gfmd::slab::Comm>>> {
+    Err(gfmd::Error::input(
+        "started by an MPI launcher with several ranks, but this build has no MPI: build it with `make mpi` \
+         and run the binaries it names, or run one process",
+    ))
+}
+
+/// On the ranks of an MPI job: an error of any rank is printed with its rank and ends every
+/// rank of the job with the tool's exit code (no rank is left waiting for it).
+pub fn on_ranks(
+    tool: &str,
+    comm: &dyn gfmd::slab::Comm,
+    body: impl FnOnce() -> gfmd::Result<()>,
+) -> gfmd::Result<()> {
+    if let Err(e) = body() {
+        eprintln!("{tool}: error (rank {} of {}): {e}", comm.rank(), comm.size());
+        comm.abort(e.exit_code());
+    }
+    Ok(())
+}

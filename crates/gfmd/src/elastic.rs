@@ -9,9 +9,11 @@
 //! transformed once (Hockney's zero padding), so that no periodic image interacts.
 
 use crate::fft::{signed_mode, Convolver, Fft2, SeparableFactor};
+use crate::slab::Slab;
 use rayon::prelude::*;
 use rustfft::num_complex::Complex64;
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 pub use crate::grid::Grid;
 
@@ -22,15 +24,26 @@ pub const LATTICE_MODULUS: f64 = 8.0 / 3.0;
 /// Pressure → displacement (the grid says periodic or free).
 pub fn green(grid: Grid, modulus: f64) -> Convolver {
     match grid.periodic {
-        true => Convolver::new(grid.ny, grid.nx, grid.ny, grid.nx, |kx, ky| {
-            let q = grid.q_abs(kx, ky, grid.nx, grid.ny);
-            if q == 0.0 {
-                0.0
-            } else {
-                2.0 / (modulus * q)
-            }
-        }),
+        true => Convolver::new(grid.ny, grid.nx, grid.ny, grid.nx, periodic_green(grid, modulus)),
         false => free_green(grid, modulus),
+    }
+}
+
+/// The periodic Green's function over the ranks of `slab` (this rank's rows in and out).
+pub fn green_on_slab(grid: Grid, modulus: f64, slab: Arc<Slab>) -> Convolver {
+    assert!(grid.periodic, "a slab-decomposed solve is periodic");
+    Convolver::on_slab(slab, periodic_green(grid, modulus))
+}
+
+/// ũ/p̃ = 2/(|q| E'), zero for the rigid mode q = 0.
+fn periodic_green(grid: Grid, modulus: f64) -> impl Fn(usize, i64) -> f64 + Sync {
+    move |kx, ky| {
+        let q = grid.q_abs(kx, ky, grid.nx, grid.ny);
+        if q == 0.0 {
+            0.0
+        } else {
+            2.0 / (modulus * q)
+        }
     }
 }
 
@@ -241,6 +254,9 @@ impl PointResponse {
         }
         let (nx, ny) = (grid.nx, grid.ny);
         let (width, rows) = (nx / 2 + 1, ny / 2 + 1);
+        if let Some(slab) = green.slab().cloned() {
+            return PointResponse::on_slab(green, &slab, grid);
+        }
         let mut table = vec![0.0; width * rows];
         green.forward_rows_with((0..ny).into_par_iter(), |y, _, input| {
             input.fill(0.0);
@@ -259,13 +275,59 @@ impl PointResponse {
         PointResponse { nx, ny, periodic: true, width, table }
     }
 
+    /// `from_green` on a slab-decomposed convolver: every rank computes the response on its
+    /// rows, and the folded quarter is gathered onto every rank (a quarter of the field each).
+    fn on_slab(green: &mut Convolver, slab: &Slab, grid: Grid) -> Self {
+        let (nx, ny) = (grid.nx, grid.ny);
+        let (width, rows) = (nx / 2 + 1, ny / 2 + 1);
+        let mine = slab.my_rows();
+        let local_rows = mine.len();
+        green.forward_rows_with((0..local_rows).into_par_iter(), |y, _, input| {
+            input.fill(0.0);
+            if mine.start + y == 0 {
+                input[0] = 1.0;
+            }
+        });
+        green.convolve_columns();
+        // Each rank's rows of the quarter (global rows below ny/2 + 1), padded to the longest
+        // band so that one gather of equal parts carries them.
+        let longest = slab.rows.iter().map(|r| r.len()).max().unwrap_or(0);
+        let mut part = vec![0.0; longest * width];
+        let kept = part.par_chunks_mut(width).take(local_rows).map(Some);
+        green.inverse_rows_with(kept, |y, row, response| {
+            if mine.start + y < rows {
+                if let Some(row) = row {
+                    row.copy_from_slice(&response[..width]);
+                }
+            }
+        });
+        let all = slab.comm().all_gather(&part);
+        let mut table = vec![0.0; width * rows];
+        for (band, got) in slab.rows.iter().zip(all.chunks_exact(longest * width)) {
+            for (y, row) in band.clone().zip(got.chunks_exact(width)) {
+                if y < rows {
+                    table[y * width..(y + 1) * width].copy_from_slice(row);
+                }
+            }
+        }
+        PointResponse { nx, ny, periodic: true, width, table }
+    }
+
     /// `u += Σ δ · (response to unit pressure on node j)` over `points` = (j, δ).
     pub fn add(&self, u: &mut [f64], points: &[(usize, f64)]) {
+        assert_eq!(u.len(), self.nx * self.ny);
+        self.add_to_rows(u, 0, points);
+    }
+
+    /// `add` on the rows from `first_row` on that `u` holds (a rank's band); `points` are
+    /// nodes of the whole grid.
+    pub fn add_to_rows(&self, u: &mut [f64], first_row: usize, points: &[(usize, f64)]) {
         let (nx, ny, width) = (self.nx, self.ny, self.width);
-        assert_eq!(u.len(), nx * ny);
+        assert!(u.len() % nx == 0 && first_row + u.len() / nx <= ny);
         u.par_chunks_mut(nx).enumerate().for_each_init(
             || vec![0.0; if self.periodic { nx } else { 0 }],
-            |ring, (iy, row)| {
+            |ring, (local_y, row)| {
+                let iy = first_row + local_y;
                 for &(j, delta) in points {
                     let (jy, jx) = (j / nx, j % nx);
                     let dy = match self.periodic {

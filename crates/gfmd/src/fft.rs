@@ -11,6 +11,7 @@
 //! (the kernel is applied while a column block is still in cache), which is the whole cost of
 //! applying the elastic Green's function once.
 
+use crate::slab::Slab;
 use rayon::prelude::*;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::num_complex::Complex64;
@@ -229,6 +230,19 @@ pub struct Convolver {
     /// inverse transform folded in.
     kernel_t: Vec<f64>,
     spec: Vec<Complex64>,
+    /// Over several ranks: the spectrum columns this rank transforms, and the exchange buffers.
+    slab: Option<SlabColumns>,
+}
+
+/// The column half of a slab-decomposed convolver: `spec` holds this rank's rows of the half
+/// spectrum; one all-to-all gathers every row of this rank's columns into `columns` (stored
+/// column after column, the layout the column transforms take) and one more sends them back.
+struct SlabColumns {
+    slab: Arc<Slab>,
+    /// This rank's columns c0..c1, all ny rows each: columns[(c − c0) · ny + y].
+    columns: Vec<Complex64>,
+    send: Vec<f64>,
+    recv: Vec<f64>,
 }
 
 /// A second kernel made from a convolver's own one, K₂ = K · (by_column\[kx\] + by_row\[y\])
@@ -270,7 +284,42 @@ impl Convolver {
             }
         });
         let spec = vec![Complex64::new(0.0, 0.0); fft.spectrum_len()];
-        Convolver { fft, ny, nx, kernel_t, spec }
+        Convolver { fft, ny, nx, kernel_t, spec, slab: None }
+    }
+
+    /// A periodic convolver over the ranks of `slab`: this rank's rows of the field in and out,
+    /// `kernel(kx_index, ky_signed_index)` on the whole grid. Each application costs two
+    /// all-to-alls and no gather.
+    pub fn on_slab(slab: Arc<Slab>, kernel: impl Fn(usize, i64) -> f64 + Sync) -> Self {
+        let (ny, nx) = (slab.ny, slab.nx);
+        let fft = Fft2::cached(ny, nx);
+        let norm = 1.0 / (ny * nx) as f64;
+        let (rows, cols) = (slab.my_rows(), slab.my_columns());
+        let mut kernel_t = vec![0.0; cols.len() * ny];
+        kernel_t.par_chunks_mut(ny).enumerate().for_each(|(c, col)| {
+            for (y, k) in col.iter_mut().enumerate() {
+                *k = kernel(cols.start + c, signed_mode(y, ny)) * norm;
+            }
+        });
+        let values = 2 * (rows.len() * fft.nkx).max(cols.len() * ny);
+        Convolver {
+            spec: vec![Complex64::new(0.0, 0.0); rows.len() * fft.nkx],
+            ny: rows.len(),
+            nx,
+            kernel_t,
+            slab: Some(SlabColumns {
+                columns: vec![Complex64::new(0.0, 0.0); cols.len() * ny],
+                send: vec![0.0; values],
+                recv: vec![0.0; values],
+                slab,
+            }),
+            fft,
+        }
+    }
+
+    /// The ranks this convolver is shared by, if more than this process.
+    pub fn slab(&self) -> Option<&Arc<Slab>> {
+        self.slab.as_ref().map(|s| &s.slab)
     }
 
     /// The plans of the transform grid (the padded one for a free boundary).
@@ -354,31 +403,36 @@ impl Convolver {
     }
 
     fn convolve_columns_by(&mut self, weight: Weight) -> f64 {
-        let (fft, kernel_t) = (&self.fft, &self.kernel_t);
-        fft.column_blocks(&mut self.spec, &|buf, c0, width, scratch| {
+        let (fft, kernel_t, k0) = (&self.fft, &self.kernel_t, self.kernel_first_column());
+        column_pass(fft, &mut self.spec, self.slab.as_mut(), &|buf, c0, width, scratch| {
             fft.col_fwd.process_with_scratch(buf, scratch);
-            let energy = weigh_columns(fft, kernel_t, buf, c0, width, weight);
+            let energy = weigh_columns(fft, kernel_t, k0, buf, c0, width, weight);
             fft.col_inv.process_with_scratch(buf, scratch);
             energy
         })
     }
 
+    /// The spectrum column that `kernel_t` starts at: this rank's first on a slab.
+    fn kernel_first_column(&self) -> usize {
+        self.slab.as_ref().map_or(0, |s| s.slab.my_columns().start)
+    }
+
     /// The middle third split in two, for callers that need Σ f·(K*f) before they know whether
     /// they want K*f at all: the column transforms and the energy (no kernel applied yet) ...
     pub fn forward_columns_energy(&mut self) -> f64 {
-        let (fft, kernel_t) = (&self.fft, &self.kernel_t);
-        fft.column_blocks(&mut self.spec, &|buf, c0, width, scratch| {
+        let (fft, kernel_t, k0) = (&self.fft, &self.kernel_t, self.kernel_first_column());
+        column_pass(fft, &mut self.spec, self.slab.as_mut(), &|buf, c0, width, scratch| {
             fft.col_fwd.process_with_scratch(buf, scratch);
-            weigh_columns(fft, kernel_t, buf, c0, width, Weight::EnergyOnly)
+            weigh_columns(fft, kernel_t, k0, buf, c0, width, Weight::EnergyOnly)
         })
     }
 
     /// ... and, after `forward_columns_energy`, the kernel and the inverse column transforms,
     /// so that `inverse_rows` gives K*f as after `convolve_columns`.
     pub fn finish_columns(&mut self) {
-        let (fft, kernel_t) = (&self.fft, &self.kernel_t);
-        fft.column_blocks(&mut self.spec, &|buf, c0, width, scratch| {
-            weigh_columns(fft, kernel_t, buf, c0, width, Weight::Kernel);
+        let (fft, kernel_t, k0) = (&self.fft, &self.kernel_t, self.kernel_first_column());
+        column_pass(fft, &mut self.spec, self.slab.as_mut(), &|buf, c0, width, scratch| {
+            weigh_columns(fft, kernel_t, k0, buf, c0, width, Weight::Kernel);
             fft.col_inv.process_with_scratch(buf, scratch);
             0.0
         });
@@ -434,12 +488,123 @@ impl Convolver {
     }
 }
 
+/// The column pass of an application: over the whole spectrum in one process, or, on a slab,
+/// over this rank's columns between the two all-to-alls; `work`'s sums are added in column
+/// order and then over the ranks in rank order.
+fn column_pass(
+    fft: &Fft2,
+    spec: &mut [Complex64],
+    slab: Option<&mut SlabColumns>,
+    work: &ColumnWork<'_>,
+) -> f64 {
+    let Some(s) = slab else {
+        return fft.column_blocks(spec, work);
+    };
+    s.rows_to_columns(spec);
+    let ny = fft.ny;
+    let c0 = s.slab.my_columns().start;
+    let scratch_len =
+        fft.col_fwd.get_inplace_scratch_len().max(fft.col_inv.get_inplace_scratch_len());
+    let parts: Vec<f64> = s
+        .columns
+        .par_chunks_mut(COLUMN_BLOCK * ny)
+        .enumerate()
+        .map_init(
+            || vec![Complex64::new(0.0, 0.0); scratch_len],
+            |scratch, (b, buf)| work(buf, c0 + b * COLUMN_BLOCK, buf.len() / ny, scratch),
+        )
+        .collect();
+    s.columns_to_rows(spec);
+    s.slab.gather_column_blocks(&parts).iter().sum()
+}
+
+impl SlabColumns {
+    /// This rank's rows of every column → every row of this rank's columns.
+    fn rows_to_columns(&mut self, spec: &[Complex64]) {
+        let slab = &self.slab;
+        let (me, ny, nkx) = (slab.rank(), slab.ny, slab.nx / 2 + 1);
+        let rows = slab.my_rows();
+        let mut send_counts = Vec::with_capacity(slab.size());
+        let mut at = 0;
+        for cols in &slab.columns {
+            for c in cols.clone() {
+                for y in 0..rows.len() {
+                    let z = spec[y * nkx + c];
+                    self.send[at] = z.re;
+                    self.send[at + 1] = z.im;
+                    at += 2;
+                }
+            }
+            send_counts.push(2 * cols.len() * rows.len());
+        }
+        let mine = slab.columns[me].len();
+        let recv_counts: Vec<usize> = slab.rows.iter().map(|r| 2 * mine * r.len()).collect();
+        let total: usize = recv_counts.iter().sum();
+        slab.comm().all_to_all(
+            &self.send[..at],
+            &send_counts,
+            &mut self.recv[..total],
+            &recv_counts,
+        );
+        let mut at = 0;
+        for from in &slab.rows {
+            for c in 0..mine {
+                for y in from.clone() {
+                    self.columns[c * ny + y] = Complex64::new(self.recv[at], self.recv[at + 1]);
+                    at += 2;
+                }
+            }
+        }
+    }
+
+    /// Every row of this rank's columns → this rank's rows of every column.
+    fn columns_to_rows(&mut self, spec: &mut [Complex64]) {
+        let slab = &self.slab;
+        let (me, ny, nkx) = (slab.rank(), slab.ny, slab.nx / 2 + 1);
+        let mine = slab.columns[me].len();
+        let mut send_counts = Vec::with_capacity(slab.size());
+        let mut at = 0;
+        for to in &slab.rows {
+            for c in 0..mine {
+                for y in to.clone() {
+                    let z = self.columns[c * ny + y];
+                    self.send[at] = z.re;
+                    self.send[at + 1] = z.im;
+                    at += 2;
+                }
+            }
+            send_counts.push(2 * mine * to.len());
+        }
+        let rows = slab.my_rows();
+        let recv_counts: Vec<usize> =
+            slab.columns.iter().map(|c| 2 * c.len() * rows.len()).collect();
+        let total: usize = recv_counts.iter().sum();
+        slab.comm().all_to_all(
+            &self.send[..at],
+            &send_counts,
+            &mut self.recv[..total],
+            &recv_counts,
+        );
+        let mut at = 0;
+        for cols in &slab.columns {
+            for c in cols.clone() {
+                for y in 0..rows.len() {
+                    spec[y * nkx + c] = Complex64::new(self.recv[at], self.recv[at + 1]);
+                    at += 2;
+                }
+            }
+        }
+    }
+}
+
 /// Σ K |f̃|² over a block of `width` transformed columns from column c0 (with the weights of
 /// the columns a half spectrum stands for; K the kernel `weight` applies, or the convolver's
-/// own where it applies none), and the block multiplied by that kernel.
+/// own where it applies none), and the block multiplied by that kernel. `kernel_t` holds the
+/// columns from `k0` on.
 fn weigh_columns(
     fft: &Fft2,
     kernel_t: &[f64],
+    k0: usize,
     buf: &mut [Complex64],
     c0: usize,
     width: usize,
@@ -449,7 +614,7 @@ fn weigh_columns(
     let mut energy = 0.0;
     for c in 0..width {
         let column = &mut buf[c * ny..(c + 1) * ny];
-        let k = &kernel_t[(c0 + c) * ny..(c0 + c + 1) * ny];
+        let k = &kernel_t[(c0 + c - k0) * ny..(c0 + c - k0 + 1) * ny];
         let mut column_energy = 0.0;
         match weight {
             Weight::EnergyOnly => {

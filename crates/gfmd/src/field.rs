@@ -172,7 +172,7 @@ pub fn check_spacing(meta: &Sidecar) -> Result<()> {
     )))
 }
 
-fn check_shape(meta: &Sidecar, ny: usize, nx: usize, npy: &Path) -> Result<()> {
+pub(crate) fn check_shape(meta: &Sidecar, ny: usize, nx: usize, npy: &Path) -> Result<()> {
     if meta.nx.is_some_and(|n| n != nx) || meta.ny.is_some_and(|n| n != ny) {
         return Err(Error::input_at(
             format!(
@@ -254,6 +254,12 @@ fn stage_with_sidecar(
     if is_stdio(path) {
         return Ok(());
     }
+    stage_sidecar(commit, path, meta)
+}
+
+/// Stage the sidecar of the field at `path` alone (its `.npy` is written another way).
+pub(crate) fn stage_sidecar(commit: &mut Commit, path: &Path, meta: &Sidecar) -> Result<()> {
+    check_spacing(meta).map_err(|e| e.at(path))?;
     let side = sidecar_path(path);
     let json = serde_json::to_string_pretty(meta)
         .map_err(|e| Error::Failed(format!("cannot encode sidecar: {e}")))?;

@@ -67,4 +67,5 @@ pub mod elastic;
 pub mod hertz;
 pub mod import;
 pub mod refinement;
+pub mod slab;
 pub mod study;

@@ -132,22 +132,23 @@ fn is_input_stream(path: &Path) -> bool {
         .is_ok_and(|c| INPUTS.lock().unwrap_or_else(|e| e.into_inner()).contains(&c))
 }
 
-fn temp_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp{}", std::process::id()))
+/// The name of the temporary that the process `id` writes `dest` to before moving it into
+/// place: beside `dest`, hidden, ending in `dest`'s extension (plot backends pick their format
+/// from it). The ranks of an MPI job write into rank 0's.
+pub fn temporary_name(dest: &Path, id: u32) -> PathBuf {
+    let name = dest.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let mut tmp = dest.with_file_name(format!(".{name}.tmp{id}")).into_os_string();
+    if let Some(ext) = dest.extension() {
+        tmp.push(".");
+        tmp.push(ext);
+    }
+    PathBuf::from(tmp)
 }
 
-/// A temporary beside `dest` whose name ends in `dest`'s extension (plot backends pick their
-/// format from it), created and registered under the registry's lock so that a signal handler
-/// either sees it or runs before it exists.
+/// A temporary ([`temporary_name`]) for `dest`, created and registered under the registry's
+/// lock so that a signal handler either sees it or runs before it exists.
 pub fn create_temporary(dest: &Path) -> Result<(PathBuf, File)> {
-    let mut tmp = temp_path(dest);
-    if let Some(ext) = dest.extension() {
-        let mut s = tmp.into_os_string();
-        s.push(".");
-        s.push(ext);
-        tmp = PathBuf::from(s);
-    }
+    let tmp = temporary_name(dest, std::process::id());
     let mut temps = registry();
     let file = File::create(&tmp).map_err(|e| Error::io("cannot create output", dest, e))?;
     temps.push(tmp.clone());

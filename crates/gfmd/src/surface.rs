@@ -74,9 +74,7 @@ impl SurfaceSpec {
                 self.nx, self.ny
             )));
         }
-        // The surface and the column transforms of the band: at most 24 bytes per node.
-        let nodes = crate::memory::nodes(self.nx, self.ny)?;
-        crate::memory::require(nodes as f64 * 24.0, &format!("a {}x{} surface", self.nx, self.ny))?;
+        crate::memory::nodes(self.nx, self.ny)?;
         if !(0.0..=1.0).contains(&self.hurst) {
             return Err(Error::input(format!(
                 "Hurst exponent must lie in [0, 1], got {}",
@@ -254,6 +252,15 @@ pub fn generate_rows(spec: &SurfaceSpec, rows: Range<usize>) -> Result<Array2<f6
             rows.start, rows.end
         )));
     }
+    // The rows and their transforms (at most 24 bytes a node), and the band's columns whole.
+    crate::memory::require(
+        (rows.len() * nx) as f64 * 24.0 + spec.qs.ceil() * ny as f64 * 32.0,
+        &if rows.len() == ny {
+            format!("a {nx}x{ny} surface")
+        } else {
+            format!("rows {}..{} of a {nx}x{ny} surface", rows.start, rows.end)
+        },
+    )?;
     let shape = (nx, ny);
     // Columns m_x < q_s hold the band; q_s ≤ N_x/2 keeps them below the Nyquist column.
     let columns = (0..nx.div_ceil(2)).take_while(|&mx| (mx as f64) < spec.qs).count();

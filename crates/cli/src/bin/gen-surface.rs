@@ -2,9 +2,13 @@
 
 use clap::Parser;
 use gfmd::field::{check_writable, write_field, Field, Sidecar};
-use gfmd::surface::{generate, Normalisation, SurfaceSpec};
+use gfmd::output::Commit;
+use gfmd::slab::files::stage_rows;
+use gfmd::slab::{Comm, Slab};
+use gfmd::surface::{generate, generate_rows, Normalisation, SurfaceSpec};
 use serde_json::json;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Self-affine random surface by Fourier filtering, in lattice units (a = 1), periodic.
 ///
@@ -65,9 +69,6 @@ fn main() -> std::process::ExitCode {
         };
         let spec =
             SurfaceSpec { nx, ny, hurst: a.hurst, ql: a.ql, qs: a.qs, normalisation, seed: a.seed };
-        spec.validate()?;
-        check_writable(&a.output)?;
-        let h = generate(&spec)?;
         let mut meta = Sidecar::lattice(nx, ny);
         meta.record(
             "gen-surface",
@@ -78,6 +79,39 @@ fn main() -> std::process::ExitCode {
                 "command": gfmd_cli::command_line(),
             }),
         );
-        write_field(&a.output, &Field::new(h, meta))
+        match gfmd_cli::ranks()? {
+            Some(comm) => gfmd_cli::on_ranks("gen-surface", comm.as_ref(), || {
+                generate_on_ranks(&spec, comm.clone(), &a.output, &meta)
+            }),
+            None => {
+                spec.validate()?;
+                check_writable(&a.output)?;
+                write_field(&a.output, &Field::new(generate(&spec)?, meta))
+            }
+        }
     })
+}
+
+/// Under MPI: each rank makes its band of rows alone (the per-mode draws need no other) and
+/// writes it into the one output file.
+fn generate_on_ranks(
+    spec: &SurfaceSpec,
+    comm: Arc<dyn Comm>,
+    output: &Path,
+    meta: &Sidecar,
+) -> gfmd::Result<()> {
+    let slab = Slab::new(comm, spec.ny, spec.nx)?;
+    if output == Path::new("-") {
+        return Err(gfmd::Error::input("under MPI the surface is written to a file, not to '-'"));
+    }
+    check_writable(output)?;
+    let rows = generate_rows(spec, slab.my_rows())?;
+    let rows = rows.as_slice().ok_or_else(|| gfmd::Error::Failed("rows not contiguous".into()))?;
+    let mut commit = Commit::new();
+    stage_rows(&slab, &mut commit, output, rows, meta)?;
+    slab.comm().barrier();
+    if slab.rank() == 0 {
+        commit.finish()?;
+    }
+    Ok(())
 }

@@ -3,11 +3,14 @@
 use clap::{Parser, ValueEnum};
 use gfmd::contact::{evaluate, solve, Control, Options, Problem, Solver};
 use gfmd::field::{check_writable, csv_table, read_field, stage_field, write_text, Commit, Field};
+use gfmd::slab::files::{field_shape, read_rows, stage_rows};
+use gfmd::slab::{Comm, Slab};
 use gfmd::Error;
 use indicatif::{ProgressBar, ProgressStyle};
 use ndarray::Array2;
 use serde_json::json;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 #[derive(Clone, Copy, ValueEnum)]
 enum SolverArg {
@@ -58,9 +61,9 @@ struct Args {
     output: PathBuf,
     /// bccg: bound-constrained conjugate gradient preconditioned by the stiffness on the free
     /// set; cg: Polonsky–Keer conjugate gradient; fire: mass-weighted FIRE; gfmd: the paper's
-    /// damped dynamics.
-    #[arg(long, value_enum, default_value = "bccg")]
-    solver: SolverArg,
+    /// damped dynamics [default: bccg; on the ranks of an MPI job, cg, the one shared by ranks].
+    #[arg(long, value_enum)]
+    solver: Option<SolverArg>,
     /// Residual to reach, in [1e-15, 1).
     #[arg(long, default_value = "1e-8")]
     tol: f64,
@@ -102,34 +105,17 @@ fn run() -> gfmd::Result<()> {
             )));
         }
     }
+    if let Some(comm) = gfmd_cli::ranks()? {
+        return gfmd_cli::on_ranks("gfmd-relax", comm.as_ref(), || {
+            relax_on_ranks(&a, comm.clone())
+        });
+    }
     let surf = read_field(&a.surface)?;
     surf.require_finite(&a.surface)?;
     let modulus = a.modulus.unwrap_or(gfmd::elastic::LATTICE_MODULUS);
-    let loads: Vec<(String, f64)> = a
-        .pressure
-        .iter()
-        .map(|t| {
-            t.trim()
-                .parse::<f64>()
-                .map(|p| (t.trim().to_string(), p))
-                .map_err(|_| Error::input(format!("--pressure: '{t}' is not a number")))
-        })
-        .collect::<gfmd::Result<_>>()?;
-    let runs: Vec<(Control, PathBuf)> = match (loads.len(), a.approach) {
-        (0, Some(d)) => vec![(Control::Approach(d), a.output.clone())],
-        (0, None) => return Err(Error::input("give --pressure or --approach")),
-        (1, _) => vec![(Control::Pressure(loads[0].1), a.output.clone())],
-        _ => loads
-            .iter()
-            .map(|(t, p)| (Control::Pressure(*p), a.output.join(format!("p{t}"))))
-            .collect(),
-    };
-    let solver = match a.solver {
-        SolverArg::Gfmd => Solver::Gfmd,
-        SolverArg::Fire => Solver::Fire,
-        SolverArg::Cg => Solver::Cg,
-        SolverArg::Bccg => Solver::Bccg,
-    };
+    let loads = loads_of(&a)?;
+    let runs = runs_of(&a, &loads)?;
+    let solver = solver_of(a.solver.unwrap_or(SolverArg::Bccg));
     // The surface's own periodicity unless --boundary says otherwise.
     let grid = surf.grid().with_periodic(match a.boundary {
         Some(BoundaryArg::Free) => false,
@@ -172,13 +158,105 @@ fn run() -> gfmd::Result<()> {
             &problem,
             (solver, rms_slope),
             &dir,
-            previous.as_deref(),
+            (previous.as_deref(), None),
             (&mut commit, &mut history),
         )?;
         previous = keep.then_some(solution);
     }
     commit.finish()?;
     folders.keep = true;
+    Ok(())
+}
+
+fn solver_of(s: SolverArg) -> Solver {
+    match s {
+        SolverArg::Gfmd => Solver::Gfmd,
+        SolverArg::Fire => Solver::Fire,
+        SolverArg::Cg => Solver::Cg,
+        SolverArg::Bccg => Solver::Bccg,
+    }
+}
+
+/// The loads of --pressure, each with its text as given (the folder name of a list).
+fn loads_of(a: &Args) -> gfmd::Result<Vec<(String, f64)>> {
+    a.pressure
+        .iter()
+        .map(|t| {
+            t.trim()
+                .parse::<f64>()
+                .map(|p| (t.trim().to_string(), p))
+                .map_err(|_| Error::input(format!("--pressure: '{t}' is not a number")))
+        })
+        .collect()
+}
+
+/// Each solve of the run and its folder.
+fn runs_of(a: &Args, loads: &[(String, f64)]) -> gfmd::Result<Vec<(Control, PathBuf)>> {
+    Ok(match (loads.len(), a.approach) {
+        (0, Some(d)) => vec![(Control::Approach(d), a.output.clone())],
+        (0, None) => return Err(Error::input("give --pressure or --approach")),
+        (1, _) => vec![(Control::Pressure(loads[0].1), a.output.clone())],
+        _ => loads
+            .iter()
+            .map(|(t, p)| (Control::Pressure(*p), a.output.join(format!("p{t}"))))
+            .collect(),
+    })
+}
+
+/// On the ranks of an MPI job: one periodic solve by cg, each rank reading, solving and writing
+/// its band of rows; rank 0 writes the sidecar, the summary and the history.
+fn relax_on_ranks(a: &Args, comm: Arc<dyn Comm>) -> gfmd::Result<()> {
+    let loads = loads_of(a)?;
+    let refuse = |what: &str| Err(Error::input(format!("on the ranks of an MPI job {what}")));
+    if loads.len() > 1 {
+        return refuse("one load is solved per run: give one --pressure");
+    }
+    if !a.fields.is_empty() {
+        return refuse("the pressure alone is written: leave out --fields");
+    }
+    if matches!(a.boundary, Some(BoundaryArg::Free)) {
+        return refuse("the grid is periodic: a free boundary is solved in one process");
+    }
+    let solver = solver_of(a.solver.unwrap_or(SolverArg::Cg));
+    if solver != Solver::Cg {
+        return refuse(&format!("the solver is cg: run --solver {} in one process", solver.name()));
+    }
+    let (ny, nx) = field_shape(&a.surface)?;
+    let slab = Arc::new(Slab::new(comm, ny, nx)?);
+    let (rows, meta) = read_rows(&a.surface, &slab)?;
+    if !meta.periodic && a.boundary.is_none() {
+        return refuse("the grid is periodic: the surface's sidecar says periodic: false; give --boundary periodic, or solve it in one process");
+    }
+    let grid = gfmd::grid::Grid { nx, ny, dx: meta.dx, dy: meta.dy, periodic: true };
+    let heights = rows.as_slice().ok_or_else(|| Error::Failed("heights not contiguous".into()))?;
+    let modulus = a.modulus.unwrap_or(gfmd::elastic::LATTICE_MODULUS);
+    let (control, dir) = runs_of(a, &loads)?.remove(0);
+    let folders = slab.agree(
+        if slab.rank() == 0 {
+            prepare_folders(a, &[(control, dir.clone())]).map(Some)
+        } else {
+            Ok(None)
+        },
+        "rank 0 could not make the output folder",
+    )?;
+    let surf = Field { data: rows.clone(), meta };
+    let problem = Problem { heights, grid, modulus, control };
+    let mut commit = Commit::new();
+    let mut history = Vec::new();
+    relax_one(
+        a,
+        &surf,
+        &problem,
+        (solver, None),
+        &dir,
+        (None, Some(&slab)),
+        (&mut commit, &mut history),
+    )?;
+    slab.comm().barrier();
+    if let Some(mut folders) = folders {
+        commit.finish()?;
+        folders.keep = true;
+    }
     Ok(())
 }
 
@@ -227,20 +305,23 @@ fn prepare_folders(a: &Args, runs: &[(Control, PathBuf)]) -> gfmd::Result<Folder
 }
 
 /// Solve one problem and stage its folder's files in `commit`; `(solver, rms_slope)` are the
-/// solver and the surface's ḡ.
+/// solver and the surface's ḡ, `(start, slab)` the pressure to start from and the ranks that
+/// share the field.
 fn relax_one(
     a: &Args,
     surf: &Field,
     problem: &Problem,
     (solver, rms_slope): (Solver, Option<f64>),
     output: &Path,
-    start: Option<&[f64]>,
+    (start, slab): (Option<&[f64]>, Option<&Arc<Slab>>),
     (commit, history): (&mut Commit, &mut Vec<LoadHistoryRow>),
 ) -> gfmd::Result<Vec<f64>> {
+    // On the ranks of an MPI job rank 0 reports and writes what is not the ranks' rows.
+    let lead = slab.is_none_or(|s| s.rank() == 0);
     let (grid, modulus, control) = (problem.grid, problem.modulus, problem.control);
     let pressure_path = output.join("pressure.npy");
 
-    let bar = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
+    let bar = if a.quiet || !lead { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
     bar.set_style(
         ProgressStyle::with_template("{spinner} {elapsed} {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_spinner()),
@@ -258,6 +339,7 @@ fn relax_one(
         step_factor: a.step_factor,
         progress: Some(&progress),
         start,
+        slab,
     };
     let sol = solve(problem, &opts)?;
     bar.finish_and_clear();
@@ -276,7 +358,9 @@ fn relax_one(
             applications: r.applications,
             mean_pressure: load,
         }));
-        write_text(path, &csv_table(history)?)?;
+        if lead {
+            write_text(path, &csv_table(history)?)?;
+        }
     }
     if !sol.converged {
         let why = sol.failure.clone().unwrap_or_else(|| {
@@ -350,12 +434,17 @@ fn relax_one(
         reduced_pressure,
         kappa: reduced_pressure.filter(|x| *x > 0.0).map(|x| sol.area_fraction / x),
     }])?;
-    stage_field(commit, &pressure_path, &to_field(sol.pressure.clone())?)?;
+    match slab {
+        Some(s) => stage_rows(s, commit, &pressure_path, &sol.pressure, &meta)?,
+        None => stage_field(commit, &pressure_path, &to_field(sol.pressure.clone())?)?,
+    }
     let summary_path = output.join("summary.csv");
-    commit.stage(&summary_path, |w| {
-        w.write_all(summary.as_bytes()).map_err(|e| Error::io("cannot write", &summary_path, e))
-    })?;
-    if !a.quiet {
+    if lead {
+        commit.stage(&summary_path, |w| {
+            w.write_all(summary.as_bytes()).map_err(|e| Error::io("cannot write", &summary_path, e))
+        })?;
+    }
+    if !a.quiet && lead {
         eprintln!(
             "gfmd-relax: {} converged in {} iterations, {:.3} s: residual {:.2e}, area fraction {:.5}",
             solver.name(), sol.iterations, sol.seconds, sol.residual, sol.area_fraction

@@ -34,7 +34,9 @@ use crate::elastic;
 use crate::error::{Error, Result};
 use crate::fft::Convolver;
 pub use crate::grid::Grid;
+use crate::slab::Slab;
 use rayon::prelude::*;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Which algorithm solves the contact problem (`gfmd-relax --solver`).
@@ -108,6 +110,10 @@ pub struct Options<'a> {
     /// multi-resolution start does not apply; the others ignore it), e.g. the solution at a
     /// neighbouring load; rescaled to the target load.
     pub start: Option<&'a [f64]>,
+    /// The ranks the field is shared by, if more than this process (`--features mpi`): the
+    /// heights are this rank's rows, and so is the solution's pressure. Solved by `cg` on a
+    /// periodic grid.
+    pub slab: Option<&'a Arc<Slab>>,
 }
 
 impl Default for Options<'_> {
@@ -119,6 +125,7 @@ impl Default for Options<'_> {
             step_factor: 1.0,
             progress: None,
             start: None,
+            slab: None,
         }
     }
 }
@@ -306,13 +313,17 @@ impl Problem<'_> {
     /// Scales of the residual: the target mean pressure (or, in displacement control, the
     /// given one) and the rms height; a flat surface borrows the length p̄ L / E'.
     pub fn scales(&self, mean_pressure: f64) -> Scales {
+        self.scales_with_rms(mean_pressure, rms(self.heights))
+    }
+
+    /// `scales` with the rms height given (on a slab, that of every rank's rows).
+    pub(crate) fn scales_with_rms(&self, mean_pressure: f64, h_rms: f64) -> Scales {
         let l =
             ((self.grid.nx as f64 * self.grid.dx) * (self.grid.ny as f64 * self.grid.dy)).sqrt();
         let pressure = match self.control {
             Control::Pressure(p) => p,
             Control::Approach(_) => mean_pressure,
         };
-        let h_rms = rms(self.heights);
         let length = if h_rms > 0.0 {
             h_rms
         } else if pressure > 0.0 {
@@ -437,6 +448,67 @@ fn rigid_position(problem: &Problem, h: &[f64], u: &[f64]) -> f64 {
     }
 }
 
+/// The checks of [`Problem::validate`] for a field shared by the ranks of `slab` (the
+/// heights are this rank's rows), and the limits of the slab-decomposed solve: `cg`, periodic.
+/// Every rank reaches the same verdict.
+fn validate_on_slab(problem: &Problem, opts: &Options, slab: &Slab) -> Result<()> {
+    let (grid, h) = (problem.grid, problem.heights);
+    if opts.solver != Solver::Cg || !grid.periodic {
+        return Err(Error::input(format!(
+            "a solve shared by {} ranks is periodic and solved by --solver cg; run --solver {} or a free boundary in one process",
+            slab.size(),
+            opts.solver.name()
+        )));
+    }
+    if slab.ny != grid.ny || slab.nx != grid.nx || h.len() != slab.my_rows().len() * grid.nx {
+        return Err(Error::input("heights do not match this rank's rows of the grid"));
+    }
+    let per_node = 90.0;
+    let local = crate::memory::require(
+        h.len() as f64 * per_node,
+        &format!("relaxing {} rows of a {}x{} grid", slab.my_rows().len(), grid.nx, grid.ny),
+    );
+    if slab.any(local.is_err()) {
+        return local.and(Err(Error::input("another rank has too little memory for its rows")));
+    }
+    let bad = h.iter().filter(|v| !v.is_finite()).count() as f64;
+    let [bad] = slab.sum([bad]);
+    if bad > 0.0 {
+        return Err(Error::input(format!(
+            "{bad} undefined (NaN or infinite) heights; fill them first"
+        )));
+    }
+    let [high, neg_low] = slab.max([max_of(h), max_of(&h.iter().map(|v| -v).collect::<Vec<_>>())]);
+    let low = -neg_low;
+    let peak = low.abs().max(high.abs());
+    if peak > MAX_HEIGHT || (high > low && high - low < MIN_HEIGHT_SPAN) {
+        return Err(Error::input(format!(
+            "heights from {low:e} to {high:e} are outside the supported range (|h| ≤ {MAX_HEIGHT:e}, max(h) − min(h) ≥ {MIN_HEIGHT_SPAN:e}): rescale the surface"
+        )));
+    }
+    if !(problem.modulus > 0.0 && problem.modulus.is_finite()) {
+        return Err(Error::input(format!(
+            "the modulus must be positive and finite, got {}",
+            problem.modulus
+        )));
+    }
+    let [sum] = slab.sum([ordered_sum(h)]);
+    match problem.control {
+        Control::Pressure(p) if !(p > 0.0 && p.is_finite() && p <= MAX_HEIGHT) => Err(Error::input(
+            format!("the mean pressure must be positive and finite (at most {MAX_HEIGHT:e}), got {p}"),
+        )),
+        Control::Approach(d) if !d.is_finite() || !(0.0..=MAX_HEIGHT).contains(&d) => Err(Error::input(
+            format!("the approach must be non-negative and finite (at most {MAX_HEIGHT:e}), got {d}"),
+        )),
+        Control::Approach(d) if d > 0.0 && d >= high - sum / grid.len() as f64 => Err(Error::input(format!(
+            "the approach {d} is at or beyond full contact (max(h) − mean(h) = {:e}): on a periodic grid the mean \
+             gap would be negative; give a smaller --approach, or --pressure",
+            high - sum / grid.len() as f64
+        ))),
+        _ => Ok(()),
+    }
+}
+
 /// The largest |height| and load a solve accepts: the solvers square heights and pressures and
 /// sum them over the grid, which stays finite below 1e100 at any grid the machine can hold.
 pub const MAX_HEIGHT: f64 = 1e100;
@@ -462,7 +534,10 @@ pub fn uses_given_start(problem: &Problem, opts: &Options) -> bool {
 /// tolerance outside [`MIN_TOL`, 1), a free boundary or an approach given to `gfmd` or `fire`)
 /// is an error; a run that stops short of the tolerance is a [`Solution`] with `converged` false.
 pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
-    problem.validate()?;
+    match opts.slab {
+        Some(slab) => validate_on_slab(problem, opts, slab)?,
+        None => problem.validate()?,
+    }
     // Below about 1e-15 the residual is round-off (it is relative to p̄ and the rms height);
     // at 1 and above every field would pass.
     if !(opts.tol >= MIN_TOL && opts.tol < 1.0) {

@@ -1,11 +1,13 @@
 //! `cg`: the constrained conjugate gradient of Polonsky & Keer (Wear 231, 206, 1999), with the
 //! streaming work fused into the transforms' row passes.
 
-use super::{finish, max_of, Control, Options, Problem, Scales, Solution};
+use super::{finish, max_of, ordered_sum, Control, Options, Problem, Scales, Solution};
 use crate::elastic::{self, PointResponse};
 use crate::error::Result;
 use crate::fft::Convolver;
+use crate::slab::Slab;
 use rayon::prelude::*;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Polonsky–Keer constrained conjugate gradient on the pressure.
@@ -20,7 +22,7 @@ use std::time::Instant;
 /// (clipped to zero, or given pressure for penetrating) add their point responses; only when
 /// many did, and before accepting convergence, is it recomputed from p.
 pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result<Solution> {
-    let mut cg = PolonskyKeer::new(problem);
+    let mut cg = PolonskyKeer::new(problem, opts.slab);
     let mut history = Vec::new();
     let (mut residual, mut iterations);
     let mut it = 0;
@@ -61,6 +63,14 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         it += 1;
     }
     let mut sol = finish(std::mem::take(&mut cg.p), residual, iterations, history, opts.tol);
+    if let Some(slab) = cg.slab {
+        // `finish` counted this rank's rows: the whole field's contact and load.
+        let local = sol.pressure.iter().filter(|p| **p > 0.0).count() as f64;
+        let [contact, load] = slab.sum([local, ordered_sum(&sol.pressure)]);
+        sol.contact_nodes = contact as usize;
+        sol.mean_pressure = load / cg.nodes();
+        sol.area_fraction = contact / cg.nodes();
+    }
     sol.operator_applications = cg.applications as f64;
     sol.point_updates = cg.point_updates;
     sol.fail_on(stalled);
@@ -81,6 +91,9 @@ enum Gap {
 /// The iterate of the conjugate gradient and what its next iteration needs.
 struct PolonskyKeer<'a> {
     problem: &'a Problem<'a>,
+    /// The ranks the field is shared by (each holds a band of rows of p, the gap and t), if
+    /// more than this process: every sum over the nodes is then added over the ranks.
+    slab: Option<&'a Arc<Slab>>,
     green: Convolver,
     /// The self-compliance costs an operator application: computed when first needed.
     compliance: Option<f64>,
@@ -116,17 +129,22 @@ struct Iterate {
 impl<'a> PolonskyKeer<'a> {
     /// Start from uniform pressure (load control) or from the pressure that would cancel each
     /// node's penetration by itself (displacement control).
-    fn new(problem: &'a Problem<'a>) -> Self {
+    fn new(problem: &'a Problem<'a>, slab: Option<&'a Arc<Slab>>) -> Self {
         let h = problem.heights;
         let n = h.len();
         let target = problem.target_pressure();
         let fixed_position = match problem.control {
-            Control::Approach(d) => Some(max_of(h) - d),
+            Control::Approach(d) => Some(all_max(slab, max_of(h)) - d),
             Control::Pressure(_) => None,
+        };
+        let green = match slab {
+            Some(s) => elastic::green_on_slab(problem.grid, problem.modulus, Arc::clone(s)),
+            None => elastic::green(problem.grid, problem.modulus),
         };
         let mut cg = PolonskyKeer {
             problem,
-            green: elastic::green(problem.grid, problem.modulus),
+            slab,
+            green,
             compliance: None,
             point_response: None,
             target,
@@ -138,7 +156,7 @@ impl<'a> PolonskyKeer<'a> {
             sums: None,
             conjugate_to: None,
             shift_ref: fixed_position.unwrap_or(0.0),
-            total: target.map_or(0.0, |pm| pm * n as f64),
+            total: target.map_or(0.0, |pm| pm * problem.grid.len() as f64),
             applications: 0,
             point_updates: 0,
         };
@@ -153,8 +171,41 @@ impl<'a> PolonskyKeer<'a> {
         cg
     }
 
+    /// Nodes of the whole grid (on a slab, of every rank).
     fn nodes(&self) -> f64 {
-        self.p.len() as f64
+        self.problem.grid.len() as f64
+    }
+
+    /// The contact-set sums of the rows, added in row order: on a slab, every rank's rows, so
+    /// that the sums are those of one process to the last bit.
+    fn in_row_order(&self, rows: impl Iterator<Item = ContactSums>) -> ContactSums {
+        let Some(slab) = self.slab else {
+            return rows.fold(ContactSums::EMPTY, |a, b| a.merge(&b));
+        };
+        let local: Vec<[f64; 6]> =
+            rows.map(|r| [r.sum_p, r.count, r.sum_d, r.sum_d2, r.sum_t, r.max_pen]).collect();
+        slab.gather_rows(&local).iter().fold(ContactSums::EMPTY, |a, r| {
+            a.merge(&ContactSums {
+                sum_p: r[0],
+                count: r[1],
+                sum_d: r[2],
+                sum_d2: r[3],
+                sum_t: r[4],
+                max_pen: r[5],
+            })
+        })
+    }
+
+    /// The residual's length scale (the rms height of the whole surface) and the pressure
+    /// scale without a load.
+    fn base_scales(&self) -> Scales {
+        let Some(slab) = self.slab else { return self.problem.scales(0.0) };
+        let h = self.problem.heights;
+        let n = self.nodes();
+        let [sum] = slab.sum([ordered_sum(h)]);
+        let mean = sum / n;
+        let [dev] = slab.sum([super::ordered_sum_of(h, |v| (v - mean) * (v - mean))]);
+        self.problem.scales_with_rms(0.0, (dev / n).sqrt())
     }
 
     fn self_compliance(&mut self) -> f64 {
@@ -183,7 +234,7 @@ impl<'a> PolonskyKeer<'a> {
                 }
                 _ => 1.0,
             };
-            self.sums = Some(recompute_gap(
+            let rows = recompute_gap(
                 &mut self.green,
                 &mut self.p,
                 &mut self.gap,
@@ -191,18 +242,21 @@ impl<'a> PolonskyKeer<'a> {
                 &self.t,
                 self.shift_ref,
                 load_scale,
-            ));
+            );
+            self.sums = Some(self.in_row_order(rows.into_iter()));
             self.applications += 1;
             self.gap_state = Gap::Exact;
         }
         // Pass A (only after the gap changed other than by a plain step).
-        let a = self
-            .sums
-            .take()
-            .unwrap_or_else(|| contact_sums(&self.p, &self.gap, &self.t, self.shift_ref));
+        let a = match self.sums.take() {
+            Some(a) => a,
+            None => self.in_row_order(
+                contact_sums(&self.p, &self.gap, &self.t, nx, self.shift_ref).into_iter(),
+            ),
+        };
         let c = self.fixed_position.unwrap_or(a.max_pen);
         let mean_p = a.sum_p / nf;
-        let base = self.problem.scales(0.0);
+        let base = self.base_scales();
         let s = Scales {
             pressure: self.target.unwrap_or(if mean_p > 0.0 { mean_p } else { base.pressure }),
             length: base.length,
@@ -234,8 +288,15 @@ impl<'a> PolonskyKeer<'a> {
         let rows = self.green.forward_rows(&mut self.t, |y, t_row, input| {
             dir.row(&p[y * nx..][..nx], &gap[y * nx..][..nx], t_row, input)
         });
-        let res_nodes = rows.iter().map(|r| r.0).fold(0.0, f64::max);
-        let sum_gt: f64 = rows.iter().map(|r| r.1).sum();
+        let mut res_nodes = rows.iter().map(|r| r.0).fold(0.0, f64::max);
+        let sum_gt: f64 = match self.slab {
+            Some(slab) => {
+                [res_nodes] = slab.max([res_nodes]);
+                let local: Vec<[f64; 1]> = rows.iter().map(|r| [r.1]).collect();
+                slab.gather_rows(&local).iter().map(|r| r[0]).sum()
+            }
+            None => rows.iter().map(|r| r.1).sum(),
+        };
         let mut residual = res_nodes.max(self.target.map_or(0.0, |t| (mean_p / t - 1.0).abs()));
         if !(a.sum_p.is_finite() && g_norm.is_finite()) {
             residual = f64::NAN;
@@ -275,9 +336,11 @@ impl<'a> PolonskyKeer<'a> {
             self.green.inverse_rows(&mut self.p, &mut self.gap, |y, p_row, gap_row, r_row| {
                 step.row(y * nx, p_row, gap_row, &t[y * nx..][..nx], r_row, &h[y * nx..][..nx])
             });
-        let (jumps, next) = rows.iter().fold((Jumps::default(), ContactSums::EMPTY), |a, b| {
-            (a.0.merge(&b.0), a.1.merge(&b.1))
-        });
+        let mut jumps = rows.iter().fold(Jumps::default(), |a, b| a.merge(&b.0));
+        let next = self.in_row_order(rows.iter().map(|r| r.1));
+        if let Some(slab) = self.slab {
+            jumps = jumps.over_ranks(slab, slab.my_rows().start * nx);
+        }
         self.conjugate_to = (jumps.overlaps == 0).then_some(it.g_norm);
         self.total = next.sum_p;
         if let (Some(pm), false) = (self.target, next.sum_p > 0.0) {
@@ -290,7 +353,8 @@ impl<'a> PolonskyKeer<'a> {
             let (grid, modulus) = (self.problem.grid, self.problem.modulus);
             let response =
                 self.point_response.get_or_insert_with(|| PointResponse::new(grid, modulus));
-            response.add(&mut self.gap, &jumps.points[..jumps.count]);
+            let first_row = self.slab.map_or(0, |s| s.my_rows().start);
+            response.add_to_rows(&mut self.gap, first_row, &jumps.points[..jumps.count]);
             self.point_updates += 1;
             self.gap_state = Gap::Stepped;
         } else {
@@ -303,7 +367,7 @@ impl<'a> PolonskyKeer<'a> {
 /// measured run, 2087 iterations at 4096², halves it every 77 on average).
 const STALL_CG: usize = 2000;
 
-/// p ← s p, gap ← G·p − h, and pass A on it as the rows appear.
+/// p ← s p, gap ← G·p − h, and pass A on it as the rows appear (one sum per row).
 #[allow(clippy::too_many_arguments)]
 fn recompute_gap(
     green: &mut Convolver,
@@ -313,7 +377,7 @@ fn recompute_gap(
     t: &[f64],
     shift_ref: f64,
     s: f64,
-) -> ContactSums {
+) -> Vec<ContactSums> {
     let nx = green.nx;
     green.forward_rows(p, |_, p_row, input| {
         for (p, x) in p_row.iter_mut().zip(input.iter_mut()) {
@@ -329,7 +393,7 @@ fn recompute_gap(
         }
         ContactLanes::of(p_row, gap_row, t, shift_ref)
     });
-    rows.iter().fold(ContactSums::EMPTY, ContactSums::merge)
+    rows
 }
 
 // The passes of the conjugate gradient run over rows in parallel (inside the transform, or on
@@ -458,15 +522,13 @@ impl ContactLanes {
     }
 }
 
-/// Pass A on its own (after point responses changed the gap).
-fn contact_sums(p: &[f64], gap: &[f64], t: &[f64], shift_ref: f64) -> ContactSums {
-    const BLOCK: usize = 4096;
-    let parts: Vec<ContactSums> = p
-        .par_chunks(BLOCK)
-        .zip(gap.par_chunks(BLOCK).zip(t.par_chunks(BLOCK)))
+/// Pass A on its own (after point responses changed the gap), one sum per row as the fused
+/// passes take them.
+fn contact_sums(p: &[f64], gap: &[f64], t: &[f64], nx: usize, shift_ref: f64) -> Vec<ContactSums> {
+    p.par_chunks(nx)
+        .zip(gap.par_chunks(nx).zip(t.par_chunks(nx)))
         .map(|(p, (gap, t))| ContactLanes::of(p, gap, t, shift_ref))
-        .collect();
-    parts.iter().fold(ContactSums::EMPTY, ContactSums::merge)
+        .collect()
 }
 
 /// Pass B: with g = gap + shift, t ← g + βt − mean_old on the contact set, 0 off it.
@@ -649,6 +711,28 @@ impl Jumps {
         }
         self.count += 1;
     }
+    /// Every rank's jumps, in rank order (which is row order, as `merge` takes them in one
+    /// process), with the nodes numbered on the whole grid (`first_node` is this rank's first).
+    fn over_ranks(&self, slab: &Slab, first_node: usize) -> Jumps {
+        let mut mine = vec![0.0; 2 + 2 * Self::MAX];
+        mine[0] = self.count as f64;
+        mine[1] = self.overlaps as f64;
+        for (k, &(j, d)) in self.points[..self.count.min(Self::MAX)].iter().enumerate() {
+            mine[2 + 2 * k] = (first_node + j) as f64;
+            mine[3 + 2 * k] = d;
+        }
+        let mut all = Jumps::default();
+        for part in slab.comm().all_gather(&mine).chunks_exact(mine.len()) {
+            let mut rank =
+                Jumps { count: part[0] as usize, overlaps: part[1] as usize, ..Jumps::default() };
+            for k in 0..rank.count.min(Self::MAX) {
+                rank.points[k] = (part[2 + 2 * k] as usize, part[3 + 2 * k]);
+            }
+            all = all.merge(&rank);
+        }
+        all
+    }
+
     fn merge(mut self, other: &Jumps) -> Jumps {
         for &(j, d) in &other.points[..other.count.min(Self::MAX)] {
             self.push(j, d);
@@ -658,4 +742,9 @@ impl Jumps {
         self.overlaps += other.overlaps;
         self
     }
+}
+
+/// The largest of `local` over the ranks of `slab` (`local` itself in one process).
+fn all_max(slab: Option<&Arc<Slab>>, local: f64) -> f64 {
+    slab.map_or(local, |s| s.max([local])[0])
 }

@@ -1,0 +1,210 @@
+//! The MPI build (`make test-mpi`, `--features mpi`) on 2, 3 and 4 ranks of this machine:
+//! `gen-surface` makes the one-process surface to the byte, and `gfmd-relax` the one-process cg
+//! pressure to the byte, in as many iterations (periodic, load and displacement control, bands
+//! that do not divide the rows, 64² to 2048²); a killed rank ends the job with no result and a
+//! grid with fewer rows than ranks is refused. Needs `mpirun` (Open MPI) on the PATH.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+mod common;
+use common::{run, stderr, tool};
+
+fn tmp(name: &str) -> PathBuf {
+    common::temp_folder("mpi", name)
+}
+
+/// `tool` on `ranks` ranks; Open MPI refuses root without the two variables, and more ranks
+/// than cores without --oversubscribe.
+fn mpirun(ranks: usize, tool_name: &str) -> Command {
+    let bin = Path::new(env!("CARGO_BIN_EXE_gfmd-relax")).parent().unwrap().join(tool_name);
+    let mut c = Command::new("mpirun");
+    c.args(["--oversubscribe", "-np", &ranks.to_string()])
+        .arg(bin)
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .env("OMPI_MCA_rmaps_base_oversubscribe", "1");
+    c
+}
+
+fn ok(out: &Output, what: &str) {
+    assert!(out.status.success(), "{what}: {}", stderr(out));
+}
+
+fn surface(args: &[&str], path: &Path) {
+    ok(&run(tool("gen-surface").args(args).arg("-o").arg(path)), "gen-surface");
+}
+
+fn sidecar_without_command(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path.with_extension("json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["provenance"]["gen-surface"]["command"] = serde_json::Value::Null;
+    v
+}
+
+#[test]
+fn gen_surface_on_ranks_is_the_one_process_surface() {
+    let d = tmp("gen");
+    for (nx, ny) in [("64", "50"), ("128", "97"), ("96", "96")] {
+        let args = ["--nx", nx, "--ny", ny, "--hurst", "0.3", "--qs", "16", "--rms-slope", "0.03"];
+        let one = d.join(format!("one-{nx}x{ny}.npy"));
+        surface(&args, &one);
+        for ranks in [2, 3, 4] {
+            let many = d.join(format!("r{ranks}-{nx}x{ny}.npy"));
+            ok(
+                &run(mpirun(ranks, "gen-surface").args(args).arg("-o").arg(&many)),
+                "mpirun gen-surface",
+            );
+            assert_eq!(
+                std::fs::read(&one).unwrap(),
+                std::fs::read(&many).unwrap(),
+                "{nx}x{ny} on {ranks} ranks"
+            );
+            assert_eq!(sidecar_without_command(&one), sidecar_without_command(&many));
+        }
+    }
+}
+
+fn summary(dir: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let row: Vec<&str> = lines.next().unwrap().split(',').collect();
+    ["contact_nodes", "iterations", "operator_applications", "point_updates"]
+        .iter()
+        .map(|k| row[head.iter().position(|h| h == k).unwrap()].to_string())
+        .collect()
+}
+
+/// The pressure on several ranks against one process: the same bytes, contact nodes,
+/// iterations and applications. Every sum of the solve is added in the order one process adds
+/// it (rows in row order, spectrum columns in blocks), so the ranks take the same path.
+#[test]
+fn relax_on_ranks_is_the_one_process_solve() {
+    let d = tmp("relax");
+    let cases: &[(&str, &str, &[&str], &[usize])] = &[
+        ("64", "64", &["--pressure", "0.01"], &[2, 3, 4]),
+        ("128", "97", &["--approach", "0.5"], &[2, 3, 4]),
+        ("128", "97", &["--pressure", "0.02"], &[3]),
+        ("256", "256", &["--pressure", "0.005"], &[2, 4]),
+        // The largest: 2048², to a looser tolerance so that the test stays short.
+        ("2048", "2048", &["--pressure", "0.002", "--tol", "1e-4"], &[2, 3]),
+    ];
+    for (k, (nx, ny, control, ranks)) in cases.iter().enumerate() {
+        let surf = d.join(format!("s{k}.npy"));
+        surface(
+            &["--nx", nx, "--ny", ny, "--hurst", "0.5", "--qs", "32", "--rms-slope", "0.05"],
+            &surf,
+        );
+        let one = d.join(format!("one{k}"));
+        ok(
+            &run(tool("gfmd-relax")
+                .arg(&surf)
+                .args(*control)
+                .args(["--solver", "cg", "-q", "-o"])
+                .arg(&one)),
+            "gfmd-relax",
+        );
+        let p1 = std::fs::read(one.join("pressure.npy")).unwrap();
+        for &r in *ranks {
+            let many = d.join(format!("r{r}-{k}"));
+            ok(
+                &run(mpirun(r, "gfmd-relax")
+                    .arg(&surf)
+                    .args(*control)
+                    .args(["-q", "-o"])
+                    .arg(&many)),
+                "mpirun gfmd-relax",
+            );
+            let pr = std::fs::read(many.join("pressure.npy")).unwrap();
+            assert!(p1 == pr, "{nx}x{ny} {control:?} on {r} ranks: the pressure differs");
+            assert_eq!(summary(&one), summary(&many), "{nx}x{ny} {control:?} on {r} ranks");
+        }
+    }
+}
+
+/// A rank killed in the middle of a solve ends the job: a non-zero exit, and nothing in the
+/// output folder that looks like a result.
+#[test]
+fn a_killed_rank_ends_the_job_without_a_result() {
+    let d = tmp("kill");
+    let surf = d.join("s.npy");
+    surface(&["--n", "1024", "--hurst", "0.3", "--qs", "64", "--rms-slope", "0.031"], &surf);
+    let out = d.join("run");
+    let mut job = mpirun(2, "gfmd-relax")
+        .arg(&surf)
+        .args(["--pressure", "0.002", "--tol", "1e-12", "-q", "-o"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait for both ranks to be solving, then kill one of them.
+    let pattern = format!("gfmd-relax {}", surf.display());
+    let start = Instant::now();
+    let victim = loop {
+        let pids = Command::new("pgrep").args(["-f", &pattern]).output().unwrap();
+        let pids: Vec<String> =
+            String::from_utf8_lossy(&pids.stdout).lines().map(str::to_string).collect();
+        // mpirun's own command line holds the pattern too: the ranks are the newest two.
+        if pids.len() >= 3 {
+            break pids.last().unwrap().clone();
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "the ranks did not start");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(Command::new("kill").args(["-9", &victim]).status().unwrap().success());
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let status = loop {
+        if let Some(s) = job.try_wait().unwrap() {
+            break s;
+        }
+        if Instant::now() > deadline {
+            let _ = job.kill();
+            panic!("the job did not end after a rank was killed");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(!status.success(), "the job reported success");
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .map(|r| r.flatten().map(|e| e.file_name()).collect())
+        .unwrap_or_default();
+    let results: Vec<_> = left.iter().filter(|n| !n.to_string_lossy().starts_with('.')).collect();
+    assert!(results.is_empty(), "left behind: {left:?}");
+}
+
+#[test]
+fn fewer_rows_than_ranks_is_refused() {
+    let d = tmp("rows");
+    let surf = d.join("s.npy");
+    surface(
+        &["--nx", "16", "--ny", "4", "--hurst", "0.3", "--qs", "2", "--rms-slope", "0.03"],
+        &surf,
+    );
+    let out = d.join("run");
+    let o =
+        run(mpirun(5, "gfmd-relax").arg(&surf).args(["--pressure", "0.01", "-q", "-o"]).arg(&out));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("cannot be shared by 5 ranks"), "{}", stderr(&o));
+    assert!(!out.join("pressure.npy").exists() && !out.join("summary.csv").exists());
+    let o = run(mpirun(5, "gen-surface")
+        .args([
+            "--nx",
+            "16",
+            "--ny",
+            "4",
+            "--hurst",
+            "0.3",
+            "--qs",
+            "2",
+            "--rms-slope",
+            "0.03",
+            "-o",
+        ])
+        .arg(d.join("g.npy")));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("cannot be shared by 5 ranks"), "{}", stderr(&o));
+    assert!(!d.join("g.npy").exists());
+}
