@@ -127,6 +127,12 @@ d = file_reader(str(out / "sur-2.sur"))[0]
 ref["sur-2.sur"]["overrides"] = {"mean_height_m": {
     "value": float(np.nanmean(d["data"])) * metres["mm"], "reader": "RosettaSciIO 0.15.0 digitalsurf",
     "why": "the format's description subtracts z_min (89120 here) from every point; SurfaceTopography does not"}}
+# sur-3.sur has a z offset of -3.414 mm, which the description adds to every point and
+# SurfaceTopography leaves out: again the mean alone differs.
+d = file_reader(str(out / "sur-3.sur"))[0]
+ref["sur-3.sur"]["overrides"] = {"mean_height_m": {
+    "value": float(np.nanmean(d["data"])) * metres["m"], "reader": "RosettaSciIO 0.15.0 digitalsurf",
+    "why": "the format's description adds the z offset (-3.414 mm here) to every point; SurfaceTopography does not"}}
 
 (out / "reference.json").write_text(json.dumps(ref, indent=1, ensure_ascii=False) + "\n")
 for k in ["koala-phase.txt", "sur-offset.sur", "sur-inverted.sur"]:

@@ -177,9 +177,17 @@ fn make_figures_at_tiny_scale() {
         assert!(d.abs() < 1e-12 * rms, "node ({i}, {j}): {d:e}");
     }
     // Measured maps through the whole chain: an AFM text matrix, a `key=value` text header
-    // (Koala), a SUR with a z offset and undefined points (filled).
+    // (Koala), a SUR with a z offset and undefined points (filled), an FRT (undefined points,
+    // nx != ny), a TMD and a BCRF.
     let fixtures = repo().join("tests/fixtures/measured");
-    for name in ["matrix-3.txt", "koala-phase.txt", "sur-offset.sur"] {
+    for name in [
+        "matrix-3.txt",
+        "koala-phase.txt",
+        "sur-offset.sur",
+        "frt-2.frt",
+        "tmd-1.tmd",
+        "bcrf-1.bcrf",
+    ] {
         let out = make(&build, &figs)
             .arg("measured")
             .arg(format!("FILE={}", fixtures.join(name).display()))

@@ -9,7 +9,9 @@
 
 mod al3d;
 pub mod align;
+mod bcr;
 mod bytes;
+mod frt;
 mod metropro;
 mod nanoscope;
 mod npy;
@@ -19,6 +21,7 @@ pub mod prepare;
 mod sdf;
 mod sur;
 mod text;
+mod tmd;
 mod x3p;
 mod xyz;
 
@@ -97,6 +100,9 @@ pub const FORMATS: &[Format] = &[
     nanoscope::FORMAT,
     metropro::FORMAT,
     al3d::FORMAT,
+    frt::FORMAT,
+    tmd::FORMAT,
+    bcr::FORMAT,
     npy::FORMAT,
     plu::FORMAT,
     xyz::FORMAT,
