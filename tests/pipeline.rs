@@ -178,7 +178,7 @@ fn make_figures_at_tiny_scale() {
     }
     // Measured maps through the whole chain: an AFM text matrix, a `key=value` text header
     // (Koala), a SUR with a z offset and undefined points (filled), an FRT (undefined points,
-    // nx != ny), a TMD and a BCRF.
+    // nx != ny), a TMD, a BCRF and a MountainsMap document.
     let fixtures = repo().join("tests/fixtures/measured");
     for name in [
         "matrix-3.txt",
@@ -187,6 +187,7 @@ fn make_figures_at_tiny_scale() {
         "frt-2.frt",
         "tmd-1.tmd",
         "bcrf-1.bcrf",
+        "mnt-1.mnt",
     ] {
         let out = make(&build, &figs)
             .arg("measured")

@@ -1,7 +1,8 @@
 //! Measured topographies in: instrument files → heights in metres on a regular grid.
 //!
 //! The format is recognised from the file's content (the extension decides only for Sensofar PLU,
-//! which has no signature, and between XYZ columns and a CSV matrix), or named with `--format`.
+//! which has no signature, between XYZ columns and a CSV matrix, and for a damaged OLE file
+//! under .mnt), or named with `--format`.
 //! One module per format; [`FORMATS`] lists them. Readers return every channel the file holds;
 //! undefined points are NaN.
 //! The layouts were read from the public specifications (ISO 25178-71 SDF, ISO 25178-72 X3P)
@@ -13,8 +14,10 @@ mod bcr;
 mod bytes;
 mod frt;
 mod metropro;
+mod mnt;
 mod nanoscope;
 mod npy;
+mod ole;
 mod opd;
 mod plu;
 pub mod prepare;
@@ -103,6 +106,7 @@ pub const FORMATS: &[Format] = &[
     frt::FORMAT,
     tmd::FORMAT,
     bcr::FORMAT,
+    mnt::FORMAT,
     npy::FORMAT,
     plu::FORMAT,
     xyz::FORMAT,
