@@ -1,7 +1,8 @@
 //! Measured topographies in: instrument files → heights in metres on a regular grid.
 //!
 //! The format is recognised from the file's content (the extension decides only for Sensofar PLU,
-//! which has no signature, and between XYZ columns and a CSV matrix), or named with `--format`.
+//! which has no signature, between XYZ columns and a CSV matrix, and for a damaged OLE file
+//! under .mnt), or named with `--format`.
 //! One module per format; [`FORMATS`] lists them. Readers return every channel the file holds;
 //! undefined points are NaN.
 //! The layouts were read from the public specifications (ISO 25178-71 SDF, ISO 25178-72 X3P)
@@ -9,16 +10,21 @@
 
 mod al3d;
 pub mod align;
+mod bcr;
 mod bytes;
+mod frt;
 mod metropro;
+mod mnt;
 mod nanoscope;
 mod npy;
+mod ole;
 mod opd;
 mod plu;
 pub mod prepare;
 mod sdf;
 mod sur;
 mod text;
+mod tmd;
 mod x3p;
 mod xyz;
 
@@ -97,6 +103,10 @@ pub const FORMATS: &[Format] = &[
     nanoscope::FORMAT,
     metropro::FORMAT,
     al3d::FORMAT,
+    frt::FORMAT,
+    tmd::FORMAT,
+    bcr::FORMAT,
+    mnt::FORMAT,
     npy::FORMAT,
     plu::FORMAT,
     xyz::FORMAT,
