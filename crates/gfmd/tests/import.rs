@@ -221,3 +221,45 @@ fn format_override_and_registry() {
     assert_eq!(names.len(), FORMATS.len());
     assert!(FORMATS.iter().all(|f| table.contains(f.name) && table.contains(f.description)));
 }
+
+/// Igor waves: a version 2 wave (1-D) and a 1-D version 5 wave are refused as line scans; a
+/// big-endian 2-D version 5 wave is read, its channel named after the wave.
+#[test]
+fn igor_waves_line_scans_and_byte_order() {
+    let p = std::path::Path::new("x.ibw");
+    let read = |b: &[u8]| gfmd::import::read_bytes(b, p, &Hints::default());
+    let mut v2 = vec![0u8; 16 + 110 + 40];
+    v2[0] = 2;
+    v2[16 + 42] = 10;
+    let e = read(&v2).unwrap_err().to_string();
+    assert!(e.contains("line scan of 10 points"), "{e}");
+    // Version 5, big-endian, 3 x 2 float64 points in nm, 0.5 um pixels.
+    let mut b = vec![0u8; 64 + 320];
+    b[..2].copy_from_slice(&5i16.to_be_bytes());
+    b[4..8].copy_from_slice(&(320 + 6 * 8i32).to_be_bytes());
+    let w = 64;
+    b[w + 12..w + 16].copy_from_slice(&6i32.to_be_bytes());
+    b[w + 16..w + 18].copy_from_slice(&4i16.to_be_bytes());
+    b[w + 28..w + 32].copy_from_slice(b"topo");
+    b[w + 68..w + 72].copy_from_slice(&3i32.to_be_bytes());
+    b[w + 72..w + 76].copy_from_slice(&2i32.to_be_bytes());
+    b[w + 84..w + 92].copy_from_slice(&0.5f64.to_be_bytes());
+    b[w + 92..w + 100].copy_from_slice(&0.25f64.to_be_bytes());
+    b[w + 148..w + 150].copy_from_slice(b"nm");
+    b[w + 152..w + 154].copy_from_slice(b"um");
+    b[w + 156..w + 158].copy_from_slice(b"um");
+    for v in 0..6 {
+        b.extend_from_slice(&(v as f64).to_be_bytes());
+    }
+    let m = read(&b).unwrap();
+    let c = &m.channels[0];
+    assert_eq!((m.format, c.name.as_str(), c.unit.as_str()), ("ibw", "topo", "m"));
+    assert_eq!((c.heights.dim(), c.dx, c.dy), ((2, 3), 0.5e-6, 0.25e-6));
+    // Row 0 is the wave's last column.
+    assert!(close(c.heights[[0, 0]], 3e-9) && close(c.heights[[1, 2]], 2e-9));
+    // The same wave as a line scan: the second dimension empty.
+    b[w + 72..w + 76].copy_from_slice(&0i32.to_be_bytes());
+    b[w + 12..w + 16].copy_from_slice(&3i32.to_be_bytes());
+    let e = read(&b).unwrap_err().to_string();
+    assert!(e.contains("line scan of 3 points"), "{e}");
+}

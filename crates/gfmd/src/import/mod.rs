@@ -10,6 +10,8 @@
 mod al3d;
 pub mod align;
 mod bytes;
+mod endian;
+mod ibw;
 mod metropro;
 mod nanoscope;
 mod npy;
@@ -97,6 +99,7 @@ pub const FORMATS: &[Format] = &[
     nanoscope::FORMAT,
     metropro::FORMAT,
     al3d::FORMAT,
+    ibw::FORMAT,
     npy::FORMAT,
     plu::FORMAT,
     xyz::FORMAT,
