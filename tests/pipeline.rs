@@ -179,7 +179,9 @@ fn make_figures_at_tiny_scale() {
     // Measured maps through the whole chain: an AFM text matrix, a `key=value` text header
     // (Koala), a SUR with a z offset and undefined points (filled).
     let fixtures = repo().join("tests/fixtures/measured");
-    for name in ["matrix-3.txt", "koala-phase.txt", "sur-offset.sur", "spot_1-1000nm.ibw"] {
+    for name in
+        ["matrix-3.txt", "koala-phase.txt", "sur-offset.sur", "spot_1-1000nm.ibw", "nc-1.nc"]
+    {
         let out = make(&build, &figs)
             .arg("measured")
             .arg(format!("FILE={}", fixtures.join(name).display()))

@@ -263,3 +263,144 @@ fn igor_waves_line_scans_and_byte_order() {
     let e = read(&b).unwrap_err().to_string();
     assert!(e.contains("line scan of 3 points"), "{e}");
 }
+
+/// A NetCDF classic file (version 1, 2 or 5): dimensions, and variables of doubles with text
+/// attributes and their values (record variables have the record dimension, length 0, first).
+fn netcdf(version: u8, numrecs: u64, dims: &[(&str, u64)], vars: &[NcVar]) -> Vec<u8> {
+    let wide = version == 5;
+    let mut b = b"CDF".to_vec();
+    b.push(version);
+    let non_neg = |b: &mut Vec<u8>, v: u64| {
+        if wide {
+            b.extend_from_slice(&v.to_be_bytes())
+        } else {
+            b.extend_from_slice(&(v as u32).to_be_bytes())
+        }
+    };
+    let name = |b: &mut Vec<u8>, s: &str| {
+        non_neg(b, s.len() as u64);
+        b.extend_from_slice(s.as_bytes());
+        b.resize(b.len().div_ceil(4) * 4, 0);
+    };
+    non_neg(&mut b, numrecs);
+    b.extend_from_slice(&10u32.to_be_bytes());
+    non_neg(&mut b, dims.len() as u64);
+    for (n, l) in dims {
+        name(&mut b, n);
+        non_neg(&mut b, *l);
+    }
+    b.extend_from_slice(&[0; 4]);
+    non_neg(&mut b, 0);
+    b.extend_from_slice(&11u32.to_be_bytes());
+    non_neg(&mut b, vars.len() as u64);
+    let mut begins = Vec::new();
+    for v in vars {
+        name(&mut b, v.name);
+        non_neg(&mut b, v.dims.len() as u64);
+        for d in &v.dims {
+            non_neg(&mut b, *d as u64);
+        }
+        b.extend_from_slice(&12u32.to_be_bytes());
+        non_neg(&mut b, v.attrs.len() as u64);
+        for (k, t) in &v.attrs {
+            name(&mut b, k);
+            b.extend_from_slice(&2u32.to_be_bytes());
+            name(&mut b, t);
+        }
+        b.extend_from_slice(&6u32.to_be_bytes());
+        non_neg(&mut b, v.record_slab.unwrap_or(v.values.len()) as u64 * 8);
+        begins.push(b.len());
+        if version == 1 {
+            b.extend_from_slice(&[0; 4]);
+        } else {
+            b.extend_from_slice(&[0; 8]);
+        }
+    }
+    // Fixed-size variables back to back, then the records (of one record variable).
+    for (v, at) in vars.iter().zip(&begins) {
+        let begin = b.len() as u64;
+        if version == 1 {
+            b[*at..*at + 4].copy_from_slice(&(begin as u32).to_be_bytes());
+        } else {
+            b[*at..*at + 8].copy_from_slice(&begin.to_be_bytes());
+        }
+        for x in &v.values {
+            b.extend_from_slice(&x.to_be_bytes());
+        }
+    }
+    b
+}
+
+struct NcVar {
+    name: &'static str,
+    dims: Vec<usize>,
+    attrs: Vec<(&'static str, &'static str)>,
+    values: Vec<f64>,
+    record_slab: Option<usize>,
+}
+
+/// NetCDF: CDF-5 and CDF-1 files with (y, x) and (x, y) dimension order, a record variable,
+/// units per axis and a mask; NetCDF-4 (HDF5) and line scans are refused with what to do.
+#[test]
+fn netcdf_versions_layouts_and_refusals() {
+    let p = std::path::Path::new("t.nc");
+    let read = |b: &[u8]| gfmd::import::read_bytes(b, p, &Hints::default());
+    let axis = |name: &'static str, dim: usize, n: usize, len: &'static str| NcVar {
+        name,
+        dims: vec![dim],
+        attrs: vec![("length", len), ("unit", "um")],
+        values: (0..n).map(|k| k as f64).collect(),
+        record_slab: None,
+    };
+    // heights(y, x): 2 rows of 3, in nm; x 3 um long, y 1 um.
+    let heights = NcVar {
+        name: "heights",
+        dims: vec![1, 0],
+        attrs: vec![("unit", "nm")],
+        values: vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
+        record_slab: None,
+    };
+    let mask = NcVar {
+        name: "mask",
+        dims: vec![1, 0],
+        attrs: vec![],
+        values: vec![0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        record_slab: None,
+    };
+    let vars = [axis("x", 0, 3, "3"), axis("y", 1, 2, "1"), heights, mask];
+    let file = netcdf(5, 0, &[("x", 3), ("y", 2)], &vars);
+    let m = read(&file).unwrap();
+    let c = &m.channels[0];
+    assert_eq!((m.format, c.heights.dim(), c.unit.as_str()), ("nc", (2, 3), "m"));
+    assert!(close(c.dx, 1e-6) && close(c.dy, 0.5e-6), "{} {}", c.dx, c.dy);
+    assert!(close(c.heights[[0, 2]], 3e-9) && close(c.heights[[1, 0]], 4e-9));
+    assert!(c.heights[[1, 2]].is_nan());
+    // heights(x, y) as a record variable in CDF-1: x is the record dimension.
+    let rec = NcVar {
+        name: "heights",
+        dims: vec![0, 1],
+        attrs: vec![("unit", "nm")],
+        values: vec![1.0, 4.0, 2.0, 5.0, 3.0, 6.0],
+        record_slab: Some(2),
+    };
+    let file = netcdf(1, 3, &[("x", 0), ("y", 2)], &[rec]);
+    let m = read(&file).unwrap_err().to_string();
+    assert!(m.contains("x:length"), "{m}");
+    let hints = Hints { pixel_size: Some(2.0), unit: Some("um".into()), ..Hints::default() };
+    let m = gfmd::import::read_bytes(&file, p, &hints).unwrap();
+    let c = &m.channels[0];
+    assert_eq!((c.heights.dim(), c.dx, c.unit.as_str()), ((2, 3), 2e-6, "m"));
+    assert!(close(c.heights[[0, 2]], 3e-9) && close(c.heights[[1, 0]], 4e-9));
+    // A line scan and a NetCDF-4 file.
+    let line = NcVar {
+        name: "heights",
+        dims: vec![0],
+        attrs: vec![],
+        values: vec![1.0, 2.0],
+        record_slab: None,
+    };
+    let e = read(&netcdf(2, 0, &[("x", 2)], &[line])).unwrap_err().to_string();
+    assert!(e.contains("line scan of 2 points"), "{e}");
+    let e = read(b"\x89HDF\r\n\x1a\n\0\0\0\0").unwrap_err().to_string();
+    assert!(e.contains("HDF5") && e.contains("nccopy -k classic"), "{e}");
+}

@@ -14,6 +14,7 @@ mod endian;
 mod ibw;
 mod metropro;
 mod nanoscope;
+mod nc;
 mod npy;
 mod opd;
 mod plu;
@@ -100,6 +101,7 @@ pub const FORMATS: &[Format] = &[
     metropro::FORMAT,
     al3d::FORMAT,
     ibw::FORMAT,
+    nc::FORMAT,
     npy::FORMAT,
     plu::FORMAT,
     xyz::FORMAT,
