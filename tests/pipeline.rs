@@ -180,7 +180,7 @@ fn make_figures_at_tiny_scale() {
     // (Koala), a SUR with a z offset and undefined points (filled).
     let fixtures = repo().join("tests/fixtures/measured");
     for name in
-        ["matrix-3.txt", "koala-phase.txt", "sur-offset.sur", "spot_1-1000nm.ibw", "nc-1.nc"]
+        ["matrix-3.txt", "koala-phase.txt", "sur-offset.sur", "spot_1-1000nm.ibw", "nc-1.nc", "mi-1.mi"]
     {
         let out = make(&build, &figs)
             .arg("measured")

@@ -404,3 +404,29 @@ fn netcdf_versions_layouts_and_refusals() {
     let e = read(b"\x89HDF\r\n\x1a\n\0\0\0\0").unwrap_err().to_string();
     assert!(e.contains("HDF5") && e.contains("nccopy -k classic"), "{e}");
 }
+
+/// MI: rows of xPixels points, the last row of the image first, count / 2^15 × bufferRange in
+/// bufferUnit; spectroscopy files and ASCII data are refused.
+#[test]
+fn mi_rows_scale_and_refusals() {
+    let p = std::path::Path::new("x.mi");
+    let read = |b: &[u8]| gfmd::import::read_bytes(b, p, &Hints::default());
+    let head = "fileType      Image\nxPixels       3\nyPixels       2\nxLength       3e-6\n\
+                yLength       1e-6\nbufferLabel   Topography\nbufferRange   2\nbufferUnit    nm\n\
+                data          BINARY\n";
+    let mut b = head.as_bytes().to_vec();
+    for v in [1i16, 2, 3, 4, 5, 16384] {
+        b.extend_from_slice(&v.to_le_bytes());
+    }
+    let m = read(&b).unwrap();
+    let c = &m.channels[0];
+    assert_eq!((c.name.as_str(), c.heights.dim(), c.unit.as_str()), ("Topography", (2, 3), "m"));
+    assert!(close(c.dx, 1e-6) && close(c.dy, 0.5e-6));
+    assert!(close(c.heights[[0, 2]], 1e-9) && close(c.heights[[1, 0]], 2.0 / 32768.0 * 1e-9));
+    let e = read(&b[..b.len() - 2]).unwrap_err().to_string();
+    assert!(e.contains("truncated"), "{e}");
+    let e = read(head.replace("BINARY", "ASCII").as_bytes()).unwrap_err().to_string();
+    assert!(e.contains("ASCII"), "{e}");
+    let e = read(b"fileType      Spectroscopy\ndata          BINARY\n").unwrap_err().to_string();
+    assert!(e.contains("spectroscopy"), "{e}");
+}

@@ -13,6 +13,7 @@ mod bytes;
 mod endian;
 mod ibw;
 mod metropro;
+mod mi;
 mod nanoscope;
 mod nc;
 mod npy;
@@ -102,6 +103,7 @@ pub const FORMATS: &[Format] = &[
     al3d::FORMAT,
     ibw::FORMAT,
     nc::FORMAT,
+    mi::FORMAT,
     npy::FORMAT,
     plu::FORMAT,
     xyz::FORMAT,
