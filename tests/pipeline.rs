@@ -177,11 +177,18 @@ fn make_figures_at_tiny_scale() {
         assert!(d.abs() < 1e-12 * rms, "node ({i}, {j}): {d:e}");
     }
     // Measured maps through the whole chain: an AFM text matrix, a `key=value` text header
-    // (Koala), a SUR with a z offset and undefined points (filled).
+    // (Koala), a SUR with a z offset and undefined points (filled), and one file of each of the
+    // IBW, NetCDF, MI and NID readers.
     let fixtures = repo().join("tests/fixtures/measured");
-    for name in
-        ["matrix-3.txt", "koala-phase.txt", "sur-offset.sur", "spot_1-1000nm.ibw", "nc-1.nc", "mi-1.mi"]
-    {
+    for name in [
+        "matrix-3.txt",
+        "koala-phase.txt",
+        "sur-offset.sur",
+        "spot_1-1000nm.ibw",
+        "nc-1.nc",
+        "mi-1.mi",
+        "nid-1.nid",
+    ] {
         let out = make(&build, &figs)
             .arg("measured")
             .arg(format!("FILE={}", fixtures.join(name).display()))

@@ -37,8 +37,13 @@ fn fixtures_agree_with_the_reference_reader() {
         formats_seen.insert(m.format);
         let c = &m.channels[gfmd::import::default_channel(&m)];
         let names: Vec<&str> = m.channels.iter().map(|c| c.name.as_str()).collect();
-        let want_names: Vec<&str> =
-            want["channels"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+        let want_names: Vec<&str> = want["overrides"]["channels"]["value"]
+            .as_array()
+            .or(want["channels"].as_array())
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap())
+            .collect();
         assert_eq!(names, want_names, "{name} channels");
         let (ny, nx) = c.heights.dim();
         assert_eq!(nx as u64, want["nx"].as_u64().unwrap(), "{name} nx");
@@ -429,4 +434,43 @@ fn mi_rows_scale_and_refusals() {
     assert!(e.contains("ASCII"), "{e}");
     let e = read(b"fileType      Spectroscopy\ndata          BINARY\n").unwrap_err().to_string();
     assert!(e.contains("spectroscopy"), "{e}");
+}
+
+/// Nanosurf NID: lines of `Points`, the last line first, `Dim2Min + (count - lowest) / 2^bits ·
+/// Dim2Range`; data sets without lateral lengths are passed over, a file of only those refused.
+#[test]
+fn nanosurf_grid_scale_and_refusals() {
+    let p = std::path::Path::new("x.nid");
+    let read = |b: &[u8]| gfmd::import::read_bytes(b, p, &Hints::default());
+    let set = |name: &str, d0: &str, points: u32| {
+        format!(
+            "[{name}]\r\nPoints={points}\r\nLines=2\r\nFrame=Scan forward\r\nDim0Unit={d0}\r\n\
+             Dim0Range=3e-6\r\nDim1Unit=m\r\nDim1Range=1e-6\r\nDim2Name=Z\r\nDim2Unit=nm\r\n\
+             Dim2Range=65536\r\nDim2Min=100\r\nSaveMode=Binary\r\nSaveBits=16\r\n\
+             SaveSign=Unsigned\r\nSaveOrder=Intel\r\n\r\n"
+        )
+    };
+    let head = format!(
+        "[DataSet]\r\nGroupCount=1\r\nGr0-Count=2\r\nGr0-Ch0=DataSet-0:0\r\nGr0-Ch1=DataSet-0:1\r\n\r\n{}{}#!",
+        set("DataSet-0:0", "s", 4),
+        set("DataSet-0:1", "m", 3)
+    );
+    let mut b = head.into_bytes();
+    for v in [9u16, 9, 9, 9, 9, 9, 9, 9, 1, 2, 3, 4, 5, 6] {
+        b.extend_from_slice(&v.to_le_bytes());
+    }
+    let m = read(&b).unwrap();
+    assert_eq!(m.channels.len(), 1);
+    let c = &m.channels[0];
+    assert_eq!(
+        (c.name.as_str(), c.heights.dim(), c.unit.as_str()),
+        ("Scan forward (Z)", (2, 3), "m")
+    );
+    assert!(close(c.dx, 1e-6) && close(c.dy, 0.5e-6));
+    assert!(close(c.heights[[0, 0]], 104e-9) && close(c.heights[[1, 2]], 103e-9));
+    let e = read(&b[..b.len() - 1]).unwrap_err().to_string();
+    assert!(e.contains("truncated"), "{e}");
+    let only_time = String::from_utf8_lossy(&b).replace("Dim0Unit=m", "Dim0Unit=s");
+    let e = read(only_time.as_bytes()).unwrap_err().to_string();
+    assert!(e.contains("no 2-D map"), "{e}");
 }

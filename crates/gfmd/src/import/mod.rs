@@ -16,6 +16,7 @@ mod metropro;
 mod mi;
 mod nanoscope;
 mod nc;
+mod nid;
 mod npy;
 mod opd;
 mod plu;
@@ -104,6 +105,7 @@ pub const FORMATS: &[Format] = &[
     ibw::FORMAT,
     nc::FORMAT,
     mi::FORMAT,
+    nid::FORMAT,
     npy::FORMAT,
     plu::FORMAT,
     xyz::FORMAT,
