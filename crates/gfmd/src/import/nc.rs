@@ -249,6 +249,12 @@ impl Header {
         };
         let recsize =
             usize::try_from(recsize).map_err(|_| Error::input("NetCDF record size overflows"))?;
+        if recsize < slab * kind.size() {
+            return Err(Error::input(format!(
+                "NetCDF records of {recsize} bytes cannot hold {}'s {slab} values",
+                v.name
+            )));
+        }
         // The last record's end bounds every read: check it before allocating.
         let last = (shape[0].max(1) - 1)
             .checked_mul(recsize)
