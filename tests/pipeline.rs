@@ -178,7 +178,8 @@ fn make_figures_at_tiny_scale() {
     }
     // Measured maps through the whole chain: an AFM text matrix, a `key=value` text header
     // (Koala), a SUR with a z offset and undefined points (filled), an FRT (undefined points,
-    // nx != ny), a TMD, a BCRF and a MountainsMap document.
+    // nx != ny), a TMD, a BCRF, a MountainsMap document, and one file of each of the IBW,
+    // NetCDF, MI and NID readers.
     let fixtures = repo().join("tests/fixtures/measured");
     for name in [
         "matrix-3.txt",
@@ -188,6 +189,10 @@ fn make_figures_at_tiny_scale() {
         "tmd-1.tmd",
         "bcrf-1.bcrf",
         "mnt-1.mnt",
+        "spot_1-1000nm.ibw",
+        "nc-1.nc",
+        "mi-1.mi",
+        "nid-1.nid",
     ] {
         let out = make(&build, &figs)
             .arg("measured")

@@ -37,8 +37,13 @@ fn fixtures_agree_with_the_reference_reader() {
         formats_seen.insert(m.format);
         let c = &m.channels[gfmd::import::default_channel(&m)];
         let names: Vec<&str> = m.channels.iter().map(|c| c.name.as_str()).collect();
-        let want_names: Vec<&str> =
-            want["channels"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+        let want_names: Vec<&str> = want["overrides"]["channels"]["value"]
+            .as_array()
+            .or(want["channels"].as_array())
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap())
+            .collect();
         assert_eq!(names, want_names, "{name} channels");
         let (ny, nx) = c.heights.dim();
         assert_eq!(nx as u64, want["nx"].as_u64().unwrap(), "{name} nx");
@@ -220,4 +225,252 @@ fn format_override_and_registry() {
     names.dedup();
     assert_eq!(names.len(), FORMATS.len());
     assert!(FORMATS.iter().all(|f| table.contains(f.name) && table.contains(f.description)));
+}
+
+/// Igor waves: a version 2 wave (1-D) and a 1-D version 5 wave are refused as line scans; a
+/// big-endian 2-D version 5 wave is read, its channel named after the wave.
+#[test]
+fn igor_waves_line_scans_and_byte_order() {
+    let p = std::path::Path::new("x.ibw");
+    let read = |b: &[u8]| gfmd::import::read_bytes(b, p, &Hints::default());
+    let mut v2 = vec![0u8; 16 + 110 + 40];
+    v2[0] = 2;
+    v2[16 + 42] = 10;
+    let e = read(&v2).unwrap_err().to_string();
+    assert!(e.contains("line scan of 10 points"), "{e}");
+    // Version 5, big-endian, 3 x 2 float64 points in nm, 0.5 um pixels.
+    let mut b = vec![0u8; 64 + 320];
+    b[..2].copy_from_slice(&5i16.to_be_bytes());
+    b[4..8].copy_from_slice(&(320 + 6 * 8i32).to_be_bytes());
+    let w = 64;
+    b[w + 12..w + 16].copy_from_slice(&6i32.to_be_bytes());
+    b[w + 16..w + 18].copy_from_slice(&4i16.to_be_bytes());
+    b[w + 28..w + 32].copy_from_slice(b"topo");
+    b[w + 68..w + 72].copy_from_slice(&3i32.to_be_bytes());
+    b[w + 72..w + 76].copy_from_slice(&2i32.to_be_bytes());
+    b[w + 84..w + 92].copy_from_slice(&0.5f64.to_be_bytes());
+    b[w + 92..w + 100].copy_from_slice(&0.25f64.to_be_bytes());
+    b[w + 148..w + 150].copy_from_slice(b"nm");
+    b[w + 152..w + 154].copy_from_slice(b"um");
+    b[w + 156..w + 158].copy_from_slice(b"um");
+    for v in 0..6 {
+        b.extend_from_slice(&(v as f64).to_be_bytes());
+    }
+    let m = read(&b).unwrap();
+    let c = &m.channels[0];
+    assert_eq!((m.format, c.name.as_str(), c.unit.as_str()), ("ibw", "topo", "m"));
+    assert_eq!((c.heights.dim(), c.dx, c.dy), ((2, 3), 0.5e-6, 0.25e-6));
+    // Row 0 is the wave's last column.
+    assert!(close(c.heights[[0, 0]], 3e-9) && close(c.heights[[1, 2]], 2e-9));
+    // The same wave as a line scan: the second dimension empty.
+    b[w + 72..w + 76].copy_from_slice(&0i32.to_be_bytes());
+    b[w + 12..w + 16].copy_from_slice(&3i32.to_be_bytes());
+    let e = read(&b).unwrap_err().to_string();
+    assert!(e.contains("line scan of 3 points"), "{e}");
+}
+
+/// A NetCDF classic file (version 1, 2 or 5): dimensions, and variables of doubles with text
+/// attributes and their values (record variables have the record dimension, length 0, first).
+fn netcdf(version: u8, numrecs: u64, dims: &[(&str, u64)], vars: &[NcVar]) -> Vec<u8> {
+    let wide = version == 5;
+    let mut b = b"CDF".to_vec();
+    b.push(version);
+    let non_neg = |b: &mut Vec<u8>, v: u64| {
+        if wide {
+            b.extend_from_slice(&v.to_be_bytes())
+        } else {
+            b.extend_from_slice(&(v as u32).to_be_bytes())
+        }
+    };
+    let name = |b: &mut Vec<u8>, s: &str| {
+        non_neg(b, s.len() as u64);
+        b.extend_from_slice(s.as_bytes());
+        b.resize(b.len().div_ceil(4) * 4, 0);
+    };
+    non_neg(&mut b, numrecs);
+    b.extend_from_slice(&10u32.to_be_bytes());
+    non_neg(&mut b, dims.len() as u64);
+    for (n, l) in dims {
+        name(&mut b, n);
+        non_neg(&mut b, *l);
+    }
+    b.extend_from_slice(&[0; 4]);
+    non_neg(&mut b, 0);
+    b.extend_from_slice(&11u32.to_be_bytes());
+    non_neg(&mut b, vars.len() as u64);
+    let mut begins = Vec::new();
+    for v in vars {
+        name(&mut b, v.name);
+        non_neg(&mut b, v.dims.len() as u64);
+        for d in &v.dims {
+            non_neg(&mut b, *d as u64);
+        }
+        b.extend_from_slice(&12u32.to_be_bytes());
+        non_neg(&mut b, v.attrs.len() as u64);
+        for (k, t) in &v.attrs {
+            name(&mut b, k);
+            b.extend_from_slice(&2u32.to_be_bytes());
+            name(&mut b, t);
+        }
+        b.extend_from_slice(&6u32.to_be_bytes());
+        non_neg(&mut b, v.record_slab.unwrap_or(v.values.len()) as u64 * 8);
+        begins.push(b.len());
+        if version == 1 {
+            b.extend_from_slice(&[0; 4]);
+        } else {
+            b.extend_from_slice(&[0; 8]);
+        }
+    }
+    // Fixed-size variables back to back, then the records (of one record variable).
+    for (v, at) in vars.iter().zip(&begins) {
+        let begin = b.len() as u64;
+        if version == 1 {
+            b[*at..*at + 4].copy_from_slice(&(begin as u32).to_be_bytes());
+        } else {
+            b[*at..*at + 8].copy_from_slice(&begin.to_be_bytes());
+        }
+        for x in &v.values {
+            b.extend_from_slice(&x.to_be_bytes());
+        }
+    }
+    b
+}
+
+struct NcVar {
+    name: &'static str,
+    dims: Vec<usize>,
+    attrs: Vec<(&'static str, &'static str)>,
+    values: Vec<f64>,
+    record_slab: Option<usize>,
+}
+
+/// NetCDF: CDF-5 and CDF-1 files with (y, x) and (x, y) dimension order, a record variable,
+/// units per axis and a mask; NetCDF-4 (HDF5) and line scans are refused with what to do.
+#[test]
+fn netcdf_versions_layouts_and_refusals() {
+    let p = std::path::Path::new("t.nc");
+    let read = |b: &[u8]| gfmd::import::read_bytes(b, p, &Hints::default());
+    let axis = |name: &'static str, dim: usize, n: usize, len: &'static str| NcVar {
+        name,
+        dims: vec![dim],
+        attrs: vec![("length", len), ("unit", "um")],
+        values: (0..n).map(|k| k as f64).collect(),
+        record_slab: None,
+    };
+    // heights(y, x): 2 rows of 3, in nm; x 3 um long, y 1 um.
+    let heights = NcVar {
+        name: "heights",
+        dims: vec![1, 0],
+        attrs: vec![("unit", "nm")],
+        values: vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
+        record_slab: None,
+    };
+    let mask = NcVar {
+        name: "mask",
+        dims: vec![1, 0],
+        attrs: vec![],
+        values: vec![0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        record_slab: None,
+    };
+    let vars = [axis("x", 0, 3, "3"), axis("y", 1, 2, "1"), heights, mask];
+    let file = netcdf(5, 0, &[("x", 3), ("y", 2)], &vars);
+    let m = read(&file).unwrap();
+    let c = &m.channels[0];
+    assert_eq!((m.format, c.heights.dim(), c.unit.as_str()), ("nc", (2, 3), "m"));
+    assert!(close(c.dx, 1e-6) && close(c.dy, 0.5e-6), "{} {}", c.dx, c.dy);
+    assert!(close(c.heights[[0, 2]], 3e-9) && close(c.heights[[1, 0]], 4e-9));
+    assert!(c.heights[[1, 2]].is_nan());
+    // heights(x, y) as a record variable in CDF-1: x is the record dimension.
+    let rec = NcVar {
+        name: "heights",
+        dims: vec![0, 1],
+        attrs: vec![("unit", "nm")],
+        values: vec![1.0, 4.0, 2.0, 5.0, 3.0, 6.0],
+        record_slab: Some(2),
+    };
+    let file = netcdf(1, 3, &[("x", 0), ("y", 2)], &[rec]);
+    let m = read(&file).unwrap_err().to_string();
+    assert!(m.contains("x:length"), "{m}");
+    let hints = Hints { pixel_size: Some(2.0), unit: Some("um".into()), ..Hints::default() };
+    let m = gfmd::import::read_bytes(&file, p, &hints).unwrap();
+    let c = &m.channels[0];
+    assert_eq!((c.heights.dim(), c.dx, c.unit.as_str()), ((2, 3), 2e-6, "m"));
+    assert!(close(c.heights[[0, 2]], 3e-9) && close(c.heights[[1, 0]], 4e-9));
+    // A line scan and a NetCDF-4 file.
+    let line = NcVar {
+        name: "heights",
+        dims: vec![0],
+        attrs: vec![],
+        values: vec![1.0, 2.0],
+        record_slab: None,
+    };
+    let e = read(&netcdf(2, 0, &[("x", 2)], &[line])).unwrap_err().to_string();
+    assert!(e.contains("line scan of 2 points"), "{e}");
+    let e = read(b"\x89HDF\r\n\x1a\n\0\0\0\0").unwrap_err().to_string();
+    assert!(e.contains("HDF5") && e.contains("nccopy -k classic"), "{e}");
+}
+
+/// MI: rows of xPixels points, the last row of the image first, count / 2^15 × bufferRange in
+/// bufferUnit; spectroscopy files and ASCII data are refused.
+#[test]
+fn mi_rows_scale_and_refusals() {
+    let p = std::path::Path::new("x.mi");
+    let read = |b: &[u8]| gfmd::import::read_bytes(b, p, &Hints::default());
+    let head = "fileType      Image\nxPixels       3\nyPixels       2\nxLength       3e-6\n\
+                yLength       1e-6\nbufferLabel   Topography\nbufferRange   2\nbufferUnit    nm\n\
+                data          BINARY\n";
+    let mut b = head.as_bytes().to_vec();
+    for v in [1i16, 2, 3, 4, 5, 16384] {
+        b.extend_from_slice(&v.to_le_bytes());
+    }
+    let m = read(&b).unwrap();
+    let c = &m.channels[0];
+    assert_eq!((c.name.as_str(), c.heights.dim(), c.unit.as_str()), ("Topography", (2, 3), "m"));
+    assert!(close(c.dx, 1e-6) && close(c.dy, 0.5e-6));
+    assert!(close(c.heights[[0, 2]], 1e-9) && close(c.heights[[1, 0]], 2.0 / 32768.0 * 1e-9));
+    let e = read(&b[..b.len() - 2]).unwrap_err().to_string();
+    assert!(e.contains("truncated"), "{e}");
+    let e = read(head.replace("BINARY", "ASCII").as_bytes()).unwrap_err().to_string();
+    assert!(e.contains("ASCII"), "{e}");
+    let e = read(b"fileType      Spectroscopy\ndata          BINARY\n").unwrap_err().to_string();
+    assert!(e.contains("spectroscopy"), "{e}");
+}
+
+/// Nanosurf NID: lines of `Points`, the last line first, `Dim2Min + (count - lowest) / 2^bits ·
+/// Dim2Range`; data sets without lateral lengths are passed over, a file of only those refused.
+#[test]
+fn nanosurf_grid_scale_and_refusals() {
+    let p = std::path::Path::new("x.nid");
+    let read = |b: &[u8]| gfmd::import::read_bytes(b, p, &Hints::default());
+    let set = |name: &str, d0: &str, points: u32| {
+        format!(
+            "[{name}]\r\nPoints={points}\r\nLines=2\r\nFrame=Scan forward\r\nDim0Unit={d0}\r\n\
+             Dim0Range=3e-6\r\nDim1Unit=m\r\nDim1Range=1e-6\r\nDim2Name=Z\r\nDim2Unit=nm\r\n\
+             Dim2Range=65536\r\nDim2Min=100\r\nSaveMode=Binary\r\nSaveBits=16\r\n\
+             SaveSign=Unsigned\r\nSaveOrder=Intel\r\n\r\n"
+        )
+    };
+    let head = format!(
+        "[DataSet]\r\nGroupCount=1\r\nGr0-Count=2\r\nGr0-Ch0=DataSet-0:0\r\nGr0-Ch1=DataSet-0:1\r\n\r\n{}{}#!",
+        set("DataSet-0:0", "s", 4),
+        set("DataSet-0:1", "m", 3)
+    );
+    let mut b = head.into_bytes();
+    for v in [9u16, 9, 9, 9, 9, 9, 9, 9, 1, 2, 3, 4, 5, 6] {
+        b.extend_from_slice(&v.to_le_bytes());
+    }
+    let m = read(&b).unwrap();
+    assert_eq!(m.channels.len(), 1);
+    let c = &m.channels[0];
+    assert_eq!(
+        (c.name.as_str(), c.heights.dim(), c.unit.as_str()),
+        ("Scan forward (Z)", (2, 3), "m")
+    );
+    assert!(close(c.dx, 1e-6) && close(c.dy, 0.5e-6));
+    assert!(close(c.heights[[0, 0]], 104e-9) && close(c.heights[[1, 2]], 103e-9));
+    let e = read(&b[..b.len() - 1]).unwrap_err().to_string();
+    assert!(e.contains("truncated"), "{e}");
+    let only_time = String::from_utf8_lossy(&b).replace("Dim0Unit=m", "Dim0Unit=s");
+    let e = read(only_time.as_bytes()).unwrap_err().to_string();
+    assert!(e.contains("no 2-D map"), "{e}");
 }

@@ -12,10 +12,15 @@ mod al3d;
 pub mod align;
 mod bcr;
 mod bytes;
+mod endian;
 mod frt;
+mod ibw;
 mod metropro;
+mod mi;
 mod mnt;
 mod nanoscope;
+mod nc;
+mod nid;
 mod npy;
 mod ole;
 mod opd;
@@ -107,6 +112,10 @@ pub const FORMATS: &[Format] = &[
     tmd::FORMAT,
     bcr::FORMAT,
     mnt::FORMAT,
+    ibw::FORMAT,
+    nc::FORMAT,
+    mi::FORMAT,
+    nid::FORMAT,
     npy::FORMAT,
     plu::FORMAT,
     xyz::FORMAT,
