@@ -19,6 +19,15 @@ fn reference() -> serde_json::Map<String, Value> {
     serde_json::from_str::<Value>(&text).unwrap().as_object().unwrap().clone()
 }
 
+/// A reference value: the `overrides` entry where the reference reader departs from the format's
+/// description (with the reason beside it; null where it is), else the reader's own.
+fn wanted(want: &Value, key: &str) -> Value {
+    match want["overrides"][key].get("value") {
+        Some(v) => v.clone(),
+        None => want[key].clone(),
+    }
+}
+
 fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-6 * b.abs().max(1e-300)
 }
@@ -28,13 +37,27 @@ fn fixtures_agree_with_the_reference_reader() {
     let dir = fixtures();
     let mut formats_seen = std::collections::BTreeSet::new();
     for (name, want) in reference() {
+        // A file the format holds but gfmd refuses (a line scan): the error must say why, both
+        // when the format is recognised and when it is named.
+        if let Some(why) = want["refused"].as_str() {
+            let format = want["format"].as_str().unwrap_or_else(|| panic!("{name}: format"));
+            for hints in
+                [Hints::default(), Hints { format: Some(format.into()), ..Hints::default() }]
+            {
+                let e = read(&dir.join(&name), &hints).err();
+                let e = e.unwrap_or_else(|| panic!("{name}: read, should be refused")).to_string();
+                assert!(e.contains(why), "{name}: {e}");
+            }
+            formats_seen.insert(format.to_string());
+            continue;
+        }
         let hints = Hints {
             pixel_size: want["hints"]["pixel_size"].as_f64(),
             unit: want["hints"]["unit"].as_str().map(str::to_string),
             ..Hints::default()
         };
         let m = read(&dir.join(&name), &hints).unwrap_or_else(|e| panic!("{name}: {e}"));
-        formats_seen.insert(m.format);
+        formats_seen.insert(m.format.to_string());
         let c = &m.channels[gfmd::import::default_channel(&m)];
         let names: Vec<&str> = m.channels.iter().map(|c| c.name.as_str()).collect();
         let want_names: Vec<&str> =
@@ -44,28 +67,29 @@ fn fixtures_agree_with_the_reference_reader() {
         assert_eq!(nx as u64, want["nx"].as_u64().unwrap(), "{name} nx");
         assert_eq!(ny as u64, want["ny"].as_u64().unwrap(), "{name} ny");
         assert!(
-            close(nx as f64 * c.dx, want["size_x_m"].as_f64().unwrap()),
+            close(nx as f64 * c.dx, wanted(&want, "size_x_m").as_f64().unwrap()),
             "{name} size x {}",
             nx as f64 * c.dx
         );
         assert!(
-            close(ny as f64 * c.dy, want["size_y_m"].as_f64().unwrap()),
+            close(ny as f64 * c.dy, wanted(&want, "size_y_m").as_f64().unwrap()),
             "{name} size y {}",
             ny as f64 * c.dy
         );
         let mo = moments(c.heights.iter());
         assert_eq!(
             mo.undefined as u64,
-            want["undefined_points"].as_u64().unwrap(),
+            wanted(&want, "undefined_points").as_u64().unwrap(),
             "{name} undefined"
         );
-        assert!(close(mo.rms, want["rms_height_m"].as_f64().unwrap()), "{name} rms {}", mo.rms);
-        let mean = want["overrides"]["mean_height_m"]["value"]
-            .as_f64()
-            .or(want["mean_height_m"].as_f64())
-            .unwrap();
+        assert!(
+            close(mo.rms, wanted(&want, "rms_height_m").as_f64().unwrap()),
+            "{name} rms {}",
+            mo.rms
+        );
+        let mean = wanted(&want, "mean_height_m").as_f64().unwrap();
         assert!(close(mo.mean, mean), "{name} mean {} vs {mean}", mo.mean);
-        if let Some(g) = want["rms_gradient"].as_f64() {
+        if let Some(g) = wanted(&want, "rms_gradient").as_f64() {
             let got = rms_slope_fd(
                 c.heights.as_slice().unwrap(),
                 Grid { nx, ny, dx: c.dx, dy: c.dy, periodic: false },

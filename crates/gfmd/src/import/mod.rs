@@ -14,6 +14,7 @@ mod metropro;
 mod nanoscope;
 mod npy;
 mod opd;
+mod opdx;
 mod plu;
 pub mod prepare;
 mod sdf;
@@ -97,6 +98,7 @@ pub const FORMATS: &[Format] = &[
     nanoscope::FORMAT,
     metropro::FORMAT,
     al3d::FORMAT,
+    opdx::FORMAT,
     npy::FORMAT,
     plu::FORMAT,
     xyz::FORMAT,
