@@ -172,6 +172,13 @@ fn bad_files_get_clear_errors() {
     let m = b"1 2\n3 4\n";
     assert!(err(m, &Hints::default()).contains("pixel size"));
     assert!(err(m, &Hints { pixel_size: Some(-1.0), ..Hints::default() }).contains("positive"));
+    // A TIFF without Park Systems' private tags: refused as what it is, not as unknown.
+    let mut tif = b"II*\0\x08\0\0\0\x01\0".to_vec();
+    tif.extend_from_slice(&[0x00, 0x01, 0x03, 0x00, 1, 0, 0, 0, 4, 0, 0, 0, 0, 0, 0, 0]);
+    let e = gfmd::import::read_bytes(&tif, std::path::Path::new("x.tif"), &Hints::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("TIFF without Park Systems"), "{e}");
     // Truncated binary: a SUR header cut short.
     let sur = std::fs::read(fixtures().join("sur-2.sur")).unwrap();
     assert!(err(&sur[..300], &Hints::default()).contains("truncated"));

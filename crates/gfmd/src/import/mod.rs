@@ -15,11 +15,13 @@ mod nanoscope;
 mod npy;
 mod opd;
 mod opdx;
+mod park;
 mod plu;
 pub mod prepare;
 mod sdf;
 mod sur;
 mod text;
+mod tiff;
 mod x3p;
 mod xyz;
 
@@ -99,6 +101,7 @@ pub const FORMATS: &[Format] = &[
     metropro::FORMAT,
     al3d::FORMAT,
     opdx::FORMAT,
+    park::FORMAT,
     npy::FORMAT,
     plu::FORMAT,
     xyz::FORMAT,
