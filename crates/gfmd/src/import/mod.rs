@@ -22,6 +22,7 @@ mod sdf;
 mod sur;
 mod text;
 mod tiff;
+mod wsxm;
 mod x3p;
 mod xyz;
 
@@ -101,6 +102,7 @@ pub const FORMATS: &[Format] = &[
     metropro::FORMAT,
     al3d::FORMAT,
     opdx::FORMAT,
+    wsxm::FORMAT,
     park::FORMAT,
     npy::FORMAT,
     plu::FORMAT,
