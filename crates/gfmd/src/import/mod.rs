@@ -12,6 +12,7 @@ pub mod align;
 mod bytes;
 mod metropro;
 mod nanoscope;
+mod nms;
 mod npy;
 mod opd;
 mod opdx;
@@ -106,6 +107,7 @@ pub const FORMATS: &[Format] = &[
     park::FORMAT,
     npy::FORMAT,
     plu::FORMAT,
+    nms::FORMAT,
     xyz::FORMAT,
     text::FORMAT,
 ];
