@@ -11,6 +11,7 @@ mod al3d;
 pub mod align;
 mod bytes;
 mod metropro;
+mod mitutoyo;
 mod nanoscope;
 mod nms;
 mod npy;
@@ -95,6 +96,7 @@ pub struct Format {
 /// Every format, in the order detection tries them: signatures first, then the extension-only
 /// format, then text (XYZ columns before matrices).
 pub const FORMATS: &[Format] = &[
+    mitutoyo::FORMAT,
     x3p::FORMAT,
     sdf::FORMAT,
     sur::FORMAT,
