@@ -20,6 +20,7 @@ mod opdx;
 mod park;
 mod plu;
 pub mod prepare;
+mod profile;
 mod sdf;
 mod sur;
 mod text;
@@ -110,6 +111,7 @@ pub const FORMATS: &[Format] = &[
     npy::FORMAT,
     plu::FORMAT,
     nms::FORMAT,
+    profile::FORMAT,
     xyz::FORMAT,
     text::FORMAT,
 ];
