@@ -177,9 +177,17 @@ fn make_figures_at_tiny_scale() {
         assert!(d.abs() < 1e-12 * rms, "node ({i}, {j}): {d:e}");
     }
     // Measured maps through the whole chain: an AFM text matrix, a `key=value` text header
-    // (Koala), a SUR with a z offset and undefined points (filled).
+    // (Koala), a SUR with a z offset and undefined points (filled), a WSxM image, a Park
+    // Systems TIFF and a NanoFocus NMS map.
     let fixtures = repo().join("tests/fixtures/measured");
-    for name in ["matrix-3.txt", "koala-phase.txt", "sur-offset.sur"] {
+    for name in [
+        "matrix-3.txt",
+        "koala-phase.txt",
+        "sur-offset.sur",
+        "top-1.top",
+        "example_ps.tiff",
+        "nms-1.nms",
+    ] {
         let out = make(&build, &figs)
             .arg("measured")
             .arg(format!("FILE={}", fixtures.join(name).display()))
