@@ -177,9 +177,9 @@ fn make_figures_at_tiny_scale() {
         assert!(d.abs() < 1e-12 * rms, "node ({i}, {j}): {d:e}");
     }
     // Measured maps through the whole chain: an AFM text matrix, a `key=value` text header
-    // (Koala), a SUR with a z offset and undefined points (filled), an FRT (undefined points,
-    // nx != ny), a TMD, a BCRF, a MountainsMap document, and one file of each of the IBW,
-    // NetCDF, MI and NID readers.
+    // (Koala), a SUR with a z offset and undefined points (filled), and one file of each of
+    // these readers: FRT (undefined points, nx != ny), TMD, BCRF, MountainsMap, IBW, NetCDF, MI,
+    // NID, WSxM, Park Systems TIFF and NanoFocus NMS.
     let fixtures = repo().join("tests/fixtures/measured");
     for name in [
         "matrix-3.txt",
@@ -193,6 +193,9 @@ fn make_figures_at_tiny_scale() {
         "nc-1.nc",
         "mi-1.mi",
         "nid-1.nid",
+        "top-1.top",
+        "example_ps.tiff",
+        "nms-1.nms",
     ] {
         let out = make(&build, &figs)
             .arg("measured")

@@ -17,19 +17,26 @@ mod frt;
 mod ibw;
 mod metropro;
 mod mi;
+mod mitutoyo;
 mod mnt;
 mod nanoscope;
 mod nc;
 mod nid;
+mod nms;
 mod npy;
 mod ole;
 mod opd;
+mod opdx;
+mod park;
 mod plu;
 pub mod prepare;
+mod profile;
 mod sdf;
 mod sur;
 mod text;
+mod tiff;
 mod tmd;
+mod wsxm;
 mod x3p;
 mod xyz;
 
@@ -101,6 +108,7 @@ pub struct Format {
 /// Every format, in the order detection tries them: signatures first, then the extension-only
 /// format, then text (XYZ columns before matrices).
 pub const FORMATS: &[Format] = &[
+    mitutoyo::FORMAT,
     x3p::FORMAT,
     sdf::FORMAT,
     sur::FORMAT,
@@ -116,8 +124,13 @@ pub const FORMATS: &[Format] = &[
     nc::FORMAT,
     mi::FORMAT,
     nid::FORMAT,
+    opdx::FORMAT,
+    wsxm::FORMAT,
+    park::FORMAT,
     npy::FORMAT,
     plu::FORMAT,
+    nms::FORMAT,
+    profile::FORMAT,
     xyz::FORMAT,
     text::FORMAT,
 ];
