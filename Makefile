@@ -79,7 +79,7 @@ Development:
   tools          build the tools (release) into $(BIN)
   mpi            gfmd-relax and gen-surface for MPI jobs into $(MPI_BIN) (needs Open MPI and libclang)
   test-mpi       the MPI tests: 2, 3 and 4 ranks against one process (needs mpirun)
-  test           the whole suite: lint, docs tables, unit, CLI and pipeline tests
+  test           the whole suite: lint, docs tables, unit, CLI and pipeline tests (and test-mpi where mpirun is)
   lint           cargo fmt --check, clippy -D warnings (missing docs included), rustdoc -D warnings
   docs           rewrite the tables in docs/ from the committed CSVs they name
   man            a man page per tool in man/ (man ./man/gfmd-relax.1)
@@ -520,6 +520,8 @@ test: lint
 	cargo build --profile $(TEST_PROFILE) --workspace --quiet
 	@mkdir -p $(BUILD)
 	@set -o pipefail; cargo test --profile $(TEST_PROFILE) --workspace --no-fail-fast 2>&1 | tee $(BUILD)/test.log
+	@if command -v mpirun >/dev/null; then $(MAKE) --no-print-directory test-mpi 2>&1 | tee -a $(BUILD)/test.log; \
+	  else echo "MPI tests skipped: no mpirun (apt-get install libopenmpi-dev openmpi-bin libclang-dev)"; fi
 	@awk '/^test result:/ {p += $$4; f += $$6} END {printf "tests: %d passed, %d failed\n", p, f}' $(BUILD)/test.log
 
 # The MPI build: the same tools with `--features mpi`, in a target folder of their own so that

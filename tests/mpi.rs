@@ -1,8 +1,9 @@
-//! The MPI build (`make test-mpi`, `--features mpi`) on 2, 3 and 4 ranks of this machine:
-//! `gen-surface` makes the one-process surface to the byte, and `gfmd-relax` the one-process cg
-//! pressure to the byte, in as many iterations (periodic, load and displacement control, bands
-//! that do not divide the rows, 64² to 2048²); a killed rank ends the job with no result and a
-//! grid with fewer rows than ranks is refused. Needs `mpirun` (Open MPI) on the PATH.
+//! The MPI build (`make test-mpi`, `--features mpi`) on 1, 2, 3 and 4 ranks of this machine
+//! (one rank runs as one process): `gen-surface` makes the one-process surface to the byte, and
+//! `gfmd-relax` the one-process cg pressure to the byte, in as many iterations (periodic, load
+//! and displacement control, bands that do not divide the rows, 64² to 2048²); a killed rank
+//! ends the job with no result and a grid with fewer rows than ranks is refused. Needs `mpirun`
+//! (Open MPI) on the PATH.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -50,7 +51,7 @@ fn gen_surface_on_ranks_is_the_one_process_surface() {
         let args = ["--nx", nx, "--ny", ny, "--hurst", "0.3", "--qs", "16", "--rms-slope", "0.03"];
         let one = d.join(format!("one-{nx}x{ny}.npy"));
         surface(&args, &one);
-        for ranks in [2, 3, 4] {
+        for ranks in [1, 2, 3, 4] {
             let many = d.join(format!("r{ranks}-{nx}x{ny}.npy"));
             ok(
                 &run(mpirun(ranks, "gen-surface").args(args).arg("-o").arg(&many)),
@@ -84,7 +85,7 @@ fn summary(dir: &Path) -> Vec<String> {
 fn relax_on_ranks_is_the_one_process_solve() {
     let d = tmp("relax");
     let cases: &[(&str, &str, &[&str], &[usize])] = &[
-        ("64", "64", &["--pressure", "0.01"], &[2, 3, 4]),
+        ("64", "64", &["--pressure", "0.01"], &[1, 2, 3, 4]),
         ("128", "97", &["--approach", "0.5"], &[2, 3, 4]),
         ("128", "97", &["--pressure", "0.02"], &[3]),
         ("256", "256", &["--pressure", "0.005"], &[2, 4]),
@@ -113,7 +114,7 @@ fn relax_on_ranks_is_the_one_process_solve() {
                 &run(mpirun(r, "gfmd-relax")
                     .arg(&surf)
                     .args(*control)
-                    .args(["-q", "-o"])
+                    .args(["--solver", "cg", "-q", "-o"])
                     .arg(&many)),
                 "mpirun gfmd-relax",
             );

@@ -243,6 +243,8 @@ struct SlabColumns {
     columns: Vec<Complex64>,
     send: Vec<f64>,
     recv: Vec<f64>,
+    /// Wall-clock seconds spent in the all-to-alls (packing and unpacking included).
+    exchange_seconds: f64,
 }
 
 /// A second kernel made from a convolver's own one, K₂ = K · (by_column\[kx\] + by_row\[y\])
@@ -311,10 +313,16 @@ impl Convolver {
                 columns: vec![Complex64::new(0.0, 0.0); cols.len() * ny],
                 send: vec![0.0; values],
                 recv: vec![0.0; values],
+                exchange_seconds: 0.0,
                 slab,
             }),
             fft,
         }
+    }
+
+    /// Seconds this rank has spent exchanging the spectrum with the others (0 in one process).
+    pub fn exchange_seconds(&self) -> f64 {
+        self.slab.as_ref().map_or(0.0, |s| s.exchange_seconds)
     }
 
     /// The ranks this convolver is shared by, if more than this process.
@@ -500,7 +508,9 @@ fn column_pass(
     let Some(s) = slab else {
         return fft.column_blocks(spec, work);
     };
+    let clock = std::time::Instant::now();
     s.rows_to_columns(spec);
+    s.exchange_seconds += clock.elapsed().as_secs_f64();
     let ny = fft.ny;
     let c0 = s.slab.my_columns().start;
     let scratch_len =
@@ -514,7 +524,9 @@ fn column_pass(
             |scratch, (b, buf)| work(buf, c0 + b * COLUMN_BLOCK, buf.len() / ny, scratch),
         )
         .collect();
+    let clock = std::time::Instant::now();
     s.columns_to_rows(spec);
+    s.exchange_seconds += clock.elapsed().as_secs_f64();
     s.slab.gather_column_blocks(&parts).iter().sum()
 }
 

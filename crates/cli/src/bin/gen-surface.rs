@@ -20,6 +20,9 @@ use std::sync::Arc;
 /// gradient is exactly --rms-slope, where the gradient is the spectral one (the exact derivative
 /// of the band-limited Fourier series; `surface-stats` also prints the forward-difference
 /// value). Writes OUT.npy (float64, shape (ny, nx)) and OUT.json with every parameter.
+///
+/// Built with `make mpi` and started by `mpirun -np R` or `srun`, each rank makes and writes its
+/// band of rows alone; the file is the one-process file, byte for byte.
 #[derive(Parser)]
 #[command(name = "gen-surface", version)]
 struct Args {

@@ -39,6 +39,11 @@ enum BoundaryArg {
 /// gap g from u = G*p and the rigid position that removes all penetration, or |mean p/p̄ − 1|
 /// where that is larger (load control).
 /// A run that does not reach --tol exits 1 and writes no result.
+///
+/// Built with `make mpi` and started by `mpirun -np R` or `srun`, the ranks share one periodic
+/// cg solve of one load, each reading, solving and writing its band of rows (bands that do not
+/// divide the rows are fine; fewer rows than ranks is refused); the pressure is the one-process
+/// pressure, byte for byte. rms_slope, reduced_pressure and kappa are left empty there.
 #[derive(Parser)]
 #[command(name = "gfmd-relax", version)]
 struct Args {
@@ -433,6 +438,8 @@ fn relax_one(
         rms_slope,
         reduced_pressure,
         kappa: reduced_pressure.filter(|x| *x > 0.0).map(|x| sol.area_fraction / x),
+        ranks: slab.map(|s| s.size()),
+        exchange_seconds: sol.exchange_seconds,
     }])?;
     match slab {
         Some(s) => stage_rows(s, commit, &pressure_path, &sol.pressure, &meta)?,
@@ -492,6 +499,10 @@ struct Summary {
     /// p̄ / (E' ḡ), and κ = (A/A0) / that (paper Eq. 3).
     reduced_pressure: Option<f64>,
     kappa: Option<f64>,
+    /// The ranks of an MPI job that shared the solve (empty in one process).
+    ranks: Option<usize>,
+    /// Seconds rank 0 spent in the all-to-alls of the transforms (empty in one process).
+    exchange_seconds: Option<f64>,
 }
 
 fn boundary_name(grid: gfmd::grid::Grid) -> &'static str {

@@ -181,6 +181,9 @@ pub struct Solution {
     /// How many displacement updates added point responses instead (cg: a few nodes whose
     /// pressure jumped off the step), each a streaming pass per node.
     pub point_updates: usize,
+    /// On the ranks of an MPI job: the seconds this rank spent in the all-to-alls of the
+    /// transforms (packing included); `None` in one process.
+    pub exchange_seconds: Option<f64>,
 }
 
 impl Options<'_> {
@@ -598,6 +601,7 @@ pub(crate) fn finish(
         operator_applications: 0.0,
         cascade_applications: 0.0,
         point_updates: 0,
+        exchange_seconds: None,
     }
 }
 

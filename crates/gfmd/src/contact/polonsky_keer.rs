@@ -70,6 +70,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         sol.contact_nodes = contact as usize;
         sol.mean_pressure = load / cg.nodes();
         sol.area_fraction = contact / cg.nodes();
+        sol.exchange_seconds = Some(cg.green.exchange_seconds());
     }
     sol.operator_applications = cg.applications as f64;
     sol.point_updates = cg.point_updates;
