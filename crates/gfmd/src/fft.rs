@@ -531,82 +531,94 @@ fn column_pass(
 }
 
 impl SlabColumns {
-    /// This rank's rows of every column → every row of this rank's columns.
+    /// This rank's rows of every column → every row of this rank's columns. The send buffer
+    /// holds column after column (rank d's columns are the d-th stretch of it), each column
+    /// this rank's rows as (re, im); the receive buffer rank after rank, each its rows of every
+    /// column of this rank.
     fn rows_to_columns(&mut self, spec: &[Complex64]) {
         let slab = &self.slab;
         let (me, ny, nkx) = (slab.rank(), slab.ny, slab.nx / 2 + 1);
-        let rows = slab.my_rows();
-        let mut send_counts = Vec::with_capacity(slab.size());
-        let mut at = 0;
-        for cols in &slab.columns {
-            for c in cols.clone() {
-                for y in 0..rows.len() {
-                    let z = spec[y * nkx + c];
-                    self.send[at] = z.re;
-                    self.send[at + 1] = z.im;
-                    at += 2;
-                }
+        let rows = slab.my_rows().len();
+        let sent = 2 * nkx * rows;
+        self.send[..sent].par_chunks_mut(2 * rows).enumerate().for_each(|(c, column)| {
+            for (y, v) in column.chunks_exact_mut(2).enumerate() {
+                let z = spec[y * nkx + c];
+                v[0] = z.re;
+                v[1] = z.im;
             }
-            send_counts.push(2 * cols.len() * rows.len());
-        }
+        });
+        let send_counts: Vec<usize> = slab.columns.iter().map(|c| 2 * c.len() * rows).collect();
         let mine = slab.columns[me].len();
         let recv_counts: Vec<usize> = slab.rows.iter().map(|r| 2 * mine * r.len()).collect();
         let total: usize = recv_counts.iter().sum();
         slab.comm().all_to_all(
-            &self.send[..at],
+            &self.send[..sent],
             &send_counts,
             &mut self.recv[..total],
             &recv_counts,
         );
-        let mut at = 0;
-        for from in &slab.rows {
-            for c in 0..mine {
-                for y in from.clone() {
-                    self.columns[c * ny + y] = Complex64::new(self.recv[at], self.recv[at + 1]);
-                    at += 2;
+        let recv = &self.recv;
+        let starts = offsets(&recv_counts);
+        self.columns.par_chunks_mut(ny).enumerate().for_each(|(c, column)| {
+            for (from, at) in slab.rows.iter().zip(&starts) {
+                let part = &recv[at + 2 * c * from.len()..][..2 * from.len()];
+                for (z, v) in column[from.clone()].iter_mut().zip(part.chunks_exact(2)) {
+                    *z = Complex64::new(v[0], v[1]);
                 }
             }
-        }
+        });
     }
 
-    /// Every row of this rank's columns → this rank's rows of every column.
+    /// Every row of this rank's columns → this rank's rows of every column (the inverse of
+    /// `rows_to_columns`).
     fn columns_to_rows(&mut self, spec: &mut [Complex64]) {
         let slab = &self.slab;
         let (me, ny, nkx) = (slab.rank(), slab.ny, slab.nx / 2 + 1);
         let mine = slab.columns[me].len();
-        let mut send_counts = Vec::with_capacity(slab.size());
-        let mut at = 0;
+        let send_counts: Vec<usize> = slab.rows.iter().map(|r| 2 * mine * r.len()).collect();
+        let columns = &self.columns;
+        let mut rest = &mut self.send[..];
         for to in &slab.rows {
-            for c in 0..mine {
-                for y in to.clone() {
-                    let z = self.columns[c * ny + y];
-                    self.send[at] = z.re;
-                    self.send[at + 1] = z.im;
-                    at += 2;
+            let (part, tail) = rest.split_at_mut(2 * mine * to.len());
+            part.par_chunks_mut(2 * to.len().max(1)).enumerate().for_each(|(c, v)| {
+                for (z, v) in columns[c * ny..][to.clone()].iter().zip(v.chunks_exact_mut(2)) {
+                    v[0] = z.re;
+                    v[1] = z.im;
                 }
-            }
-            send_counts.push(2 * mine * to.len());
+            });
+            rest = tail;
         }
-        let rows = slab.my_rows();
-        let recv_counts: Vec<usize> =
-            slab.columns.iter().map(|c| 2 * c.len() * rows.len()).collect();
-        let total: usize = recv_counts.iter().sum();
+        let rows = slab.my_rows().len();
+        let recv_counts: Vec<usize> = slab.columns.iter().map(|c| 2 * c.len() * rows).collect();
+        let (sent, total) = (send_counts.iter().sum(), recv_counts.iter().sum());
         slab.comm().all_to_all(
-            &self.send[..at],
+            &self.send[..sent],
             &send_counts,
             &mut self.recv[..total],
             &recv_counts,
         );
-        let mut at = 0;
-        for cols in &slab.columns {
-            for c in cols.clone() {
-                for y in 0..rows.len() {
-                    spec[y * nkx + c] = Complex64::new(self.recv[at], self.recv[at + 1]);
-                    at += 2;
-                }
+        // Rank s's part holds its columns one after another, each this rank's rows: together,
+        // every column in order, as `rows_to_columns` sent them.
+        let recv = &self.recv;
+        spec[..rows * nkx].par_chunks_mut(nkx).enumerate().for_each(|(y, row)| {
+            for (c, z) in row.iter_mut().enumerate() {
+                let at = 2 * (c * rows + y);
+                *z = Complex64::new(recv[at], recv[at + 1]);
             }
-        }
+        });
     }
+}
+
+/// Where each part starts in a buffer of parts of these lengths.
+fn offsets(counts: &[usize]) -> Vec<usize> {
+    counts
+        .iter()
+        .scan(0, |at, n| {
+            let start = *at;
+            *at += n;
+            Some(start)
+        })
+        .collect()
 }
 
 /// Σ K |f̃|² over a block of `width` transformed columns from column c0 (with the weights of
