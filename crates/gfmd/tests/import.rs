@@ -6,7 +6,82 @@ use gfmd::grid::Grid;
 use gfmd::import::{read, Hints, FORMATS};
 use gfmd::stats::{moments, rms_slope_fd};
 use serde_json::Value;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::path::PathBuf;
+
+/// The system allocator, counting what this thread asks of it: the largest single request
+/// (granted or not) and the peak of the bytes live, from [`Watch::start`] on.
+struct Counting;
+
+thread_local! {
+    static LIVE: Cell<isize> = const { Cell::new(0) };
+    static PEAK: Cell<isize> = const { Cell::new(0) };
+    static LARGEST: Cell<usize> = const { Cell::new(0) };
+}
+
+fn asked(size: usize) {
+    let _ = LARGEST.try_with(|l| l.set(l.get().max(size)));
+}
+
+fn moved(delta: isize) {
+    let _ = LIVE.try_with(|live| {
+        live.set(live.get() + delta);
+        let _ = PEAK.try_with(|p| p.set(p.get().max(live.get())));
+    });
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        asked(layout.size());
+        let p = unsafe { System.alloc(layout) };
+        if !p.is_null() {
+            moved(layout.size() as isize);
+        }
+        p
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        asked(layout.size());
+        let p = unsafe { System.alloc_zeroed(layout) };
+        if !p.is_null() {
+            moved(layout.size() as isize);
+        }
+        p
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) };
+        moved(-(layout.size() as isize));
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        asked(new_size);
+        let p = unsafe { System.realloc(ptr, layout, new_size) };
+        if !p.is_null() {
+            moved(new_size as isize - layout.size() as isize);
+        }
+        p
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// What this thread allocated between [`Watch::start`] and [`Watch::stop`].
+struct Watch {
+    live: isize,
+}
+
+impl Watch {
+    fn start() -> Watch {
+        let live = LIVE.with(Cell::get);
+        PEAK.with(|p| p.set(live));
+        LARGEST.with(|l| l.set(0));
+        Watch { live }
+    }
+    /// (largest single request, peak live bytes above the start) in bytes.
+    fn stop(self) -> (usize, usize) {
+        (LARGEST.with(Cell::get), (PEAK.with(Cell::get) - self.live).max(0) as usize)
+    }
+}
 
 /// The measured fixtures, kept in the repository.
 fn fixtures() -> PathBuf {
@@ -117,8 +192,21 @@ fn fixtures_agree_with_the_reference_reader() {
     }
 }
 
-/// Mutated fixtures (truncations, flipped and overwritten bytes, inflated header numbers) never
-/// make a reader panic: each gives a map or an error.
+/// The most a reader may allocate for an input of `len` bytes, in one request and live at once:
+/// 16 bytes per input byte and 1 MiB. On the intact fixtures the readers need at most 12.3 times
+/// the input (the Mitutoyo spreadsheets, whose XML inflates about elevenfold), the binary formats
+/// at most 7.2 times (mnt-2.mnt: int32 counts inflated from zlib, then as float64 heights) and 4
+/// times where 16-bit counts become float64 heights; the 1 MiB covers fixed buffers (up to 64 KiB)
+/// and the smallest files. A count from a corrupt header taken on trust asks for far more at once.
+/// Deflated data can hold about 1032 times its bytes; the readers cap that by the grid the header
+/// gives (X3P) and by that ratio (MNT), and the mutations here keep within 16 times.
+fn allocation_bound(len: usize) -> usize {
+    16 * len + (1 << 20)
+}
+
+/// Mutated fixtures (truncations, flipped and overwritten bytes, inserted digits, inflated binary
+/// header numbers) never make a reader panic, and no reader allocates more than
+/// [`allocation_bound`] of the bytes it is given: each gives a map or an error.
 #[test]
 fn readers_survive_corrupted_inputs() {
     use rand::{Rng, SeedableRng};
@@ -126,12 +214,29 @@ fn readers_survive_corrupted_inputs() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let mut runs = 0;
     let names: Vec<String> = reference().keys().cloned().collect();
+    // A read of `b` under the allocation bound; false where it panicked.
+    let bounded_read = |b: &[u8], path: &std::path::Path, what: &str| {
+        let watch = Watch::start();
+        let result = std::panic::catch_unwind(|| {
+            gfmd::import::read_bytes(b, path, &Hints::default()).map(|m| m.channels.len())
+        });
+        let (largest, peak) = watch.stop();
+        let bound = allocation_bound(b.len());
+        assert!(
+            largest <= bound && peak <= bound,
+            "{what}: {largest} bytes in one allocation, {peak} live, for {} bytes of input \
+             (bound {bound})",
+            b.len()
+        );
+        result.is_ok()
+    };
     for name in &names {
         let path = dir.join(name);
         let original = std::fs::read(&path).unwrap();
+        assert!(bounded_read(&original, &path, name), "{name} panicked");
         for trial in 0..300 {
             let mut b = original.clone();
-            match trial % 4 {
+            match trial % 5 {
                 0 => b.truncate(rng.random_range(0..b.len().max(1))),
                 1 => {
                     for _ in 0..rng.random_range(1..16) {
@@ -147,15 +252,27 @@ fn readers_survive_corrupted_inputs() {
                         b[i] = rng.random();
                     }
                 }
-                _ => {
+                3 => {
                     let i = rng.random_range(0..b.len());
                     b.splice(i..i, std::iter::repeat_n(b'9', rng.random_range(1..8)));
                 }
+                _ => {
+                    // A binary count or size in the header inflated: a 2-, 4- or 8-byte integer,
+                    // either byte order, set to a large power of two or all ones.
+                    let width = [2, 4, 8][rng.random_range(0..3)];
+                    let i = rng.random_range(0..b.len().min(600)) & !1;
+                    let bits = rng.random_range(4 * width..=8 * width);
+                    let v = if bits == 8 * width { u64::MAX } else { 1u64 << (bits - 1) };
+                    let mut field = v.to_le_bytes()[..width].to_vec();
+                    if rng.random() {
+                        field.reverse();
+                    }
+                    let end = (i + width).min(b.len());
+                    b[i..end].copy_from_slice(&field[..end - i]);
+                }
             }
-            let result = std::panic::catch_unwind(|| {
-                gfmd::import::read_bytes(&b, &path, &Hints::default()).map(|m| m.channels.len())
-            });
-            assert!(result.is_ok(), "{name}: trial {trial} panicked");
+            let what = format!("{name}: trial {trial}");
+            assert!(bounded_read(&b, &path, &what), "{what} panicked");
             runs += 1;
         }
     }
