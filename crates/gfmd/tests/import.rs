@@ -301,6 +301,21 @@ fn bad_files_get_clear_errors() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("TIFF without Park Systems"), "{e}");
+    // Containers of other files, and HDF5: refused, saying what they are.
+    let mut z = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let stored =
+        zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
+    z.start_file("heights.npy", stored).unwrap();
+    std::io::Write::write_all(&mut z, b"\x93NUMPY").unwrap();
+    let npz = z.finish().unwrap().into_inner();
+    let e = err(&npz, &Hints::default());
+    assert!(e.contains("not X3P") && e.contains(".npz"), "{e}");
+    let e = err(b"\x89HDF\r\n\x1a\n\0\0\0\0", &Hints::default());
+    assert!(e.contains("HDF5") && e.contains("not read"), "{e}");
+    let e = err(b"KPK0\x10\0\0\0BM", &Hints::default());
+    assert!(e.contains("Keyence") && e.contains("not read"), "{e}");
+    let e = err(b"MATLAB 5.0 MAT-file, Platform: GLNXA64\0\0", &Hints::default());
+    assert!(e.contains("MATLAB") && e.contains("not read"), "{e}");
     // Truncated binary: a SUR header cut short.
     let sur = std::fs::read(fixtures().join("sur-2.sur")).unwrap();
     assert!(err(&sur[..300], &Hints::default()).contains("truncated"));

@@ -254,13 +254,39 @@ pub fn read_bytes(bytes: &[u8], path: &Path, hints: &Hints) -> Result<Measured> 
             .iter()
             .find(|f| f.name.eq_ignore_ascii_case(name))
             .ok_or_else(|| Error::input(format!("unknown format '{name}'; the formats are {}", format_names())))?,
-        None => FORMATS.iter().find(|f| (f.detect)(bytes, &ext)).ok_or_else(|| {
-            Error::input(format!("unsupported format (not recognised from its content; --format NAME to say which): the formats are {}", format_names()))
-        })?,
+        // A container that is not read is refused as what it is, before the text formats can
+        // take it (a NetCDF-4 file, HDF5 under .nc, goes to the NetCDF reader, which says so).
+        None => match (FORMATS.iter().find(|f| (f.detect)(bytes, &ext)), container(bytes)) {
+            (Some(f), Some(_)) if f.name == "nc" => f,
+            (_, Some(what)) => {
+                return Err(Error::input(format!(
+                    "{what}; the formats are {}",
+                    format_names()
+                )))
+            }
+            (Some(f), None) => f,
+            (None, None) => return Err(Error::input(format!("unsupported format (not recognised from its content; --format NAME to say which): the formats are {}", format_names()))),
+        },
     };
     let mut m = (format.read)(bytes, hints)?;
     m.format = format.name;
     Ok(m)
+}
+
+/// What the file is, where its signature marks a container (or workspace) that is not read, for
+/// the error.
+fn container(bytes: &[u8]) -> Option<&'static str> {
+    if bytes.starts_with(b"\x89HDF\r\n\x1a\n") {
+        Some("an HDF5 file (Zygo DATX, NetCDF-4, generic .h5): not read, as HDF5 needs a library this build does not have")
+    } else if bytes.starts_with(b"MATLAB ") {
+        Some(
+            "a MATLAB workspace (.mat): not read; save the height map from MATLAB as a text matrix",
+        )
+    } else if bytes.starts_with(b"KPK0") || bytes.starts_with(b"KPK1") {
+        Some("a Keyence container (ZAG or ZON: a thumbnail and a zip of other files): not read")
+    } else {
+        None
+    }
 }
 
 /// The channel to use when none is asked for: the first one measured in lengths (a height

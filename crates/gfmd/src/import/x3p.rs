@@ -22,7 +22,13 @@ const MAX_XML: u64 = 16 << 20;
 pub fn x3p(bytes: &[u8]) -> Result<Measured> {
     let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes))
         .map_err(|e| Error::input(format!("not a readable zip (X3P) archive: {e}")))?;
-    let entry = zip.by_name("main.xml").map_err(|_| Error::input("X3P archive has no main.xml"))?;
+    let entry = zip.by_name("main.xml").map_err(|_| {
+        Error::input(
+            "a zip archive without main.xml, so not X3P: archives of other files (NumPy .npz, \
+             Sensofar PLUX, Olympus POIR, SIOS NMM, Mahr QEP, contact.engineering containers, …) \
+             are not read; unpack it and import the measurement inside",
+        )
+    })?;
     if entry.size() > MAX_XML {
         return Err(Error::input(format!(
             "X3P main.xml declares {} bytes, more than the {MAX_XML} bytes read of it",
