@@ -637,3 +637,54 @@ fn nanosurf_grid_scale_and_refusals() {
     let e = read(only_time.as_bytes()).unwrap_err().to_string();
     assert!(e.contains("no 2-D map"), "{e}");
 }
+
+/// The manual's format table (docs/measured-surfaces.md, "Formats") is the registry's, row for
+/// row, as `import-surface --formats` prints it. The coverage table of SurfaceTopography's
+/// formats names only `--format` names of the registry (in code marks, in its last column), and
+/// every one of them.
+#[test]
+fn the_manual_lists_the_formats_read() {
+    let page = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs/measured-surfaces.md"),
+    )
+    .unwrap();
+    // The body rows of the first table after `heading`, cell by cell.
+    let table = |heading: &str| -> Vec<Vec<String>> {
+        let at = page.find(heading).unwrap_or_else(|| panic!("no {heading:?} in the manual"));
+        page[at..]
+            .lines()
+            .skip_while(|l| !l.starts_with('|'))
+            .take_while(|l| l.starts_with('|'))
+            .skip(2)
+            .map(|l| {
+                let l = l.trim().trim_start_matches('|').trim_end_matches('|');
+                l.split(" | ").map(|c| c.trim().to_string()).collect()
+            })
+            .collect()
+    };
+    let plain = |row: &[String]| row.iter().map(|c| c.replace('`', "")).collect::<Vec<_>>();
+    let rows: Vec<Vec<String>> = table("\n## Formats\n").iter().map(|r| plain(r)).collect();
+    let want: Vec<Vec<String>> = FORMATS
+        .iter()
+        .map(|f| {
+            let ext = f.extensions.iter().map(|e| format!(".{e}")).collect::<Vec<_>>().join(" ");
+            vec![f.name.to_string(), ext, f.description.replace('`', "")]
+        })
+        .collect();
+    assert_eq!(rows, want, "the manual's format table differs from import-surface --formats");
+
+    let names: Vec<&str> = FORMATS.iter().map(|f| f.name).collect();
+    let mut named = std::collections::BTreeSet::new();
+    let coverage = table("\n## Coverage of SurfaceTopography's formats\n");
+    assert!(coverage.len() >= 40, "{} rows", coverage.len());
+    for row in &coverage {
+        let here = row.last().unwrap();
+        for code in here.split('`').skip(1).step_by(2) {
+            assert!(names.contains(&code), "coverage table: `{code}` is not a --format name");
+            named.insert(code);
+        }
+    }
+    for n in names {
+        assert!(named.contains(n), "coverage table: format {n} is not named");
+    }
+}
