@@ -1507,3 +1507,126 @@ fn convergence_table_reads_runs_and_refuses_bad_ones() {
     assert_refused(&run(tool("convergence-table").arg(pair("4", &r32)).arg("-o").arg(&summary)), 2);
     assert_eq!(std::fs::read(&summary).unwrap(), before);
 }
+
+/// hk-label and cluster-stats stream a little-endian float64 (uint32) file in C order row by
+/// row, and read standard input or any other layout whole: both give the same bytes, and the
+/// labels are the in-memory labeller's. Single rows and columns, odd sizes, no contact, all in
+/// contact, clusters across both edges, periodic and open.
+#[test]
+fn streamed_and_whole_inputs_give_the_same_bytes() {
+    use gfmd::clusters::hoshen_kopelman;
+    use gfmd::grid::Grid;
+    let d = tmp("stream");
+    let fortran = |v: &[f64], nx: usize, ny: usize| -> Vec<u8> {
+        let cols: Vec<f64> = (0..nx * ny).map(|i| v[(i % ny) * nx + i / ny]).collect();
+        common::npy_with_header(
+            &format!("{{'descr': '<f8', 'fortran_order': True, 'shape': ({ny}, {nx}), }}"),
+            &f64_bytes(&cols),
+        )
+    };
+    let tables = ["c.csv", "la.csv", "ad.csv", "hd.csv", "pd.csv", "s.csv"];
+    let mut case = 0;
+    for (nx, ny) in [(1, 1), (9, 1), (1, 9), (7, 5), (33, 31), (64, 64)] {
+        let tau = 2.0 * std::f64::consts::PI;
+        let wave = |i: usize| {
+            let (x, y) = ((i % nx) as f64 / nx as f64, (i / nx) as f64 / ny as f64);
+            (tau * x).cos() + (tau * y + 1.0).cos() + 0.1 * ((i * 7919) % 13) as f64
+        };
+        let kinds: [Box<dyn Fn(usize) -> f64>; 4] = [
+            Box::new(|_| 0.0),
+            Box::new(|i| 1.0 + (i % 3) as f64),
+            Box::new(|i| if (i * 2_654_435_761) % 10 < 6 { 0.5 + (i % 5) as f64 } else { 0.0 }),
+            Box::new(move |i| (wave(i) - 0.5).max(0.0)),
+        ];
+        for kind in &kinds {
+            for periodic in [false, true] {
+                case += 1;
+                let p: Vec<f64> = (0..nx * ny).map(kind).collect();
+                let h: Vec<f64> =
+                    (0..nx * ny).map(|i| ((i * 31) % 17) as f64 * 0.1 - 0.8).collect();
+                let side = format!(
+                    "{{\"dx\": 0.5, \"dy\": 2.0, \"periodic\": {periodic}, \"provenance\": {{\"gen-surface\": {{\"ql\": 1.0, \"qs\": 4.0}}}}}}"
+                );
+                // The same fields in C order (streamed) and in Fortran order (read whole), under
+                // the same names in two folders, so that the sidecars name the same source.
+                let (c, f) = (d.join(format!("c{case}")), d.join(format!("f{case}")));
+                for dir in [&c, &f] {
+                    std::fs::create_dir_all(dir).unwrap();
+                    std::fs::write(dir.join("p.json"), &side).unwrap();
+                }
+                std::fs::write(c.join("p.npy"), npy_f64(&p, ny, nx)).unwrap();
+                std::fs::write(c.join("h.npy"), npy_f64(&h, ny, nx)).unwrap();
+                std::fs::write(f.join("p.npy"), fortran(&p, nx, ny)).unwrap();
+                std::fs::write(f.join("h.npy"), fortran(&h, nx, ny)).unwrap();
+                let mut counts = Vec::new();
+                for dir in [&c, &f] {
+                    let o = run(tool("hk-label")
+                        .current_dir(dir)
+                        .args(["p.npy", "-o", "l.npy", "--count"]));
+                    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+                    counts.push(o.stdout);
+                }
+                assert_eq!(counts[0], counts[1]);
+                let labels = std::fs::read(c.join("l.npy")).unwrap();
+                assert!(labels == std::fs::read(f.join("l.npy")).unwrap(), "case {case}: labels");
+                let sidecar = std::fs::read(c.join("l.json")).unwrap();
+                assert_eq!(sidecar, std::fs::read(f.join("l.json")).unwrap(), "case {case}");
+                // From standard input (no sidecar: periodic unless --open).
+                let mut cmd = tool("hk-label");
+                cmd.args(["-", "-o"]).arg(d.join("stdin.npy"));
+                if !periodic {
+                    cmd.arg("--open");
+                }
+                let o = run(cmd.stdin(std::fs::File::open(c.join("p.npy")).unwrap()));
+                assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+                assert!(
+                    labels == std::fs::read(d.join("stdin.npy")).unwrap(),
+                    "case {case}: stdin"
+                );
+                // The in-memory labeller's labels.
+                let (want, _) =
+                    hoshen_kopelman(&p, Grid::lattice(nx, ny).with_periodic(periodic), 0.0);
+                let (got, _) = gfmd::field::read_labels(&c.join("l.npy")).unwrap();
+                assert_eq!(got.as_slice().unwrap(), &want[..], "case {case}");
+                // The labels as int64 beside the Fortran-order fields: all read whole.
+                let wide: Vec<u8> = want.iter().flat_map(|l| (*l as i64).to_le_bytes()).collect();
+                std::fs::write(f.join("l.npy"), npy("<i8", &format!("({ny}, {nx})"), &wide))
+                    .unwrap();
+                for dir in [&c, &f] {
+                    let mut cmd = tool("cluster-stats");
+                    cmd.current_dir(dir).args([
+                        "l.npy",
+                        "p.npy",
+                        "--heights",
+                        "h.npy",
+                        "--bins",
+                        "6",
+                    ]);
+                    for (opt, t) in [
+                        "-o",
+                        "--load-area",
+                        "--area-dist",
+                        "--height-dist",
+                        "--pressure-dist",
+                        "--summary",
+                    ]
+                    .iter()
+                    .zip(tables)
+                    {
+                        cmd.args([opt, t]);
+                    }
+                    if case % 2 == 0 {
+                        cmd.args(["--pressure-unit", "contact"]);
+                    }
+                    let o = run(&mut cmd);
+                    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+                }
+                for t in tables {
+                    let (a, b) =
+                        (std::fs::read(c.join(t)).unwrap(), std::fs::read(f.join(t)).unwrap());
+                    assert!(a == b, "case {case} ({nx}x{ny}, periodic {periodic}): {t} differs");
+                }
+            }
+        }
+    }
+}

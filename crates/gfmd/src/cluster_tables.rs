@@ -4,24 +4,28 @@
 //! of the contact pressures, and one row of totals. Each table is a list of rows that
 //! [`csv_table`](crate::field::csv_table) writes, one column per field in the order given.
 
-use crate::clusters::{cluster_table, load_area_groups, Cluster, ClusterInput};
-use crate::field::{find_band, read_field, read_labels, Field};
+use crate::clusters::{load_area_groups, Cluster, TableRows};
+use crate::field::{find_band, open_field_rows, open_label_rows, FieldRows, FiniteCheck};
+use crate::rows::Rows;
 use crate::stats::{
-    density_standard_errors, gaussian_fit, linear_histogram, whole_node_log_histogram, Bin,
+    density_spread, density_standard_errors, whole_node_log_histogram, Bin, LinearCounts,
+    RunDensity,
 };
 use crate::{Error, Result};
 use std::path::Path;
 
-/// What one run contributes: its clusters, and the heights and pressures of its contact nodes.
+/// What one run contributes: its clusters, and what the distributions need of its contact
+/// nodes. The fields are read row by row ([`Rows`]): what is held is the cluster table and a
+/// few rows, never a whole field (unless an input had to be read whole: standard input, or a
+/// dtype other than the tools' little-endian float64 and uint32). P(h) and P(p) sweep the
+/// fields again ([`contact_distributions`]) instead of holding the contact nodes' values.
 pub struct ClusterRun {
-    /// The run's cluster table ([`cluster_table`]), ordered by label.
+    /// The run's cluster table ([`crate::clusters::cluster_table`]), ordered by label.
     pub clusters: Vec<Cluster>,
     /// (q_s/q_l)² of the normalisation, if the band is known.
     pub ratio2: Option<f64>,
-    /// The pressure of every contact node (label ≠ 0), in raster order.
-    pub contact_pressures: Vec<f64>,
-    /// The height of every contact node, in raster order (empty without heights).
-    pub contact_heights: Vec<f64>,
+    /// Nodes in contact (label ≠ 0).
+    pub contact_nodes: usize,
     /// All nodes of the grid, contact or not.
     pub nodes: usize,
     /// Nodes along x.
@@ -30,49 +34,139 @@ pub struct ClusterRun {
     pub ny: usize,
     /// dx · dy of the pressure field's grid.
     pub node_area: f64,
+    /// The contact nodes' pressures and heights, in summary.
+    contact: ContactRange,
+    /// The fields, kept open for the sweeps of [`contact_distributions`].
+    sources: Option<RunSources>,
+}
+
+/// What the distributions need of one run's contact nodes before they sweep them again.
+#[derive(Clone, Debug)]
+struct ContactRange {
+    /// The largest pressure (-∞ without contact).
+    p_max: f64,
+    /// The largest pressure magnitude (0 without contact).
+    p_abs_max: f64,
+    /// Heights of contact nodes, all of them and the finite ones (0 without heights).
+    heights: usize,
+    finite_heights: usize,
+    /// The smallest and largest height (as `f64::min` and `f64::max` fold them from ±∞).
+    h_lo: f64,
+    h_hi: f64,
+    /// The largest finite height magnitude.
+    h_abs_max: f64,
+}
+
+impl Default for ContactRange {
+    fn default() -> Self {
+        ContactRange {
+            p_max: f64::NEG_INFINITY,
+            p_abs_max: 0.0,
+            heights: 0,
+            finite_heights: 0,
+            h_lo: f64::INFINITY,
+            h_hi: f64::NEG_INFINITY,
+            h_abs_max: 0.0,
+        }
+    }
+}
+
+/// A run's fields, open for another sweep.
+struct RunSources {
+    labels: Rows<u32>,
+    pressure: Rows<f64>,
+    heights: Option<Rows<f64>>,
+}
+
+/// The refusal `e`, unless the pressure field at `path` has undefined values: that refusal
+/// comes first (as when the field was read and checked whole before anything else).
+fn after_undefined(pressure: &mut Rows<f64>, path: &Path, e: Error) -> Error {
+    let mut check = FiniteCheck::default();
+    let scan = (|| -> Result<()> {
+        pressure.rewind()?;
+        for y in 0..pressure.ny() {
+            check.row(y, pressure.next_row()?);
+        }
+        Ok(())
+    })();
+    match scan.and_then(|()| check.result(path)) {
+        Err(undefined) => undefined,
+        Ok(()) => e,
+    }
 }
 
 impl ClusterRun {
     /// Read one run: the labels (from `hk-label`), the pressure field they were made from and,
-    /// if given, the surface heights, all of the same shape. `band` is (q_l, q_s) of the
-    /// normalisation; `None` takes it from the pressure field's provenance (and leaves the
-    /// normalisation unknown where that does not say). Refuses a band without 0 < q_l < q_s.
+    /// if given, the surface heights, all of the same shape, in one sweep over their rows.
+    /// `band` is (q_l, q_s) of the normalisation; `None` takes it from the pressure field's
+    /// provenance (and leaves the normalisation unknown where that does not say). Refuses a
+    /// band without 0 < q_l < q_s. `keep` keeps the fields open for [`contact_distributions`].
     pub fn read(
         labels_path: &Path,
         pressure_path: &Path,
         heights_path: Option<&Path>,
         band: Option<(f64, f64)>,
+        keep: bool,
     ) -> Result<Self> {
-        let (labels, lmeta) = read_labels(labels_path)?;
-        let pressure = read_field(pressure_path)?;
-        pressure.require_finite(pressure_path)?;
-        if labels.dim() != pressure.data.dim() {
-            return Err(Error::input(format!(
+        let (mut labels, lmeta) = open_label_rows(labels_path)?;
+        let FieldRows { rows: mut pressure, meta: pmeta } = open_field_rows(pressure_path)?;
+        let (nx, ny) = (pressure.nx(), pressure.ny());
+        if (labels.ny(), labels.nx()) != (ny, nx) {
+            let e = Error::input(format!(
                 "labels {} are {:?} but pressure {} is {:?} (rows, columns)",
                 labels_path.display(),
-                labels.dim(),
+                (labels.ny(), labels.nx()),
                 pressure_path.display(),
-                pressure.data.dim()
-            )));
+                (ny, nx)
+            ));
+            return Err(after_undefined(&mut pressure, pressure_path, e));
         }
-        let heights = heights_path.map(|p| read_heights(p, &pressure)).transpose()?;
-        let (nx, ny) = (pressure.nx(), pressure.ny());
-        let lab = labels.as_slice().unwrap_or(&[]);
-        let p = pressure.data.as_slice().unwrap_or(&[]);
-        let hs = heights.as_ref().and_then(|h| h.data.as_slice());
+        let mut heights = match heights_path.map(|p| open_heights(p, (ny, nx))).transpose() {
+            Ok(h) => h,
+            Err(e) => return Err(after_undefined(&mut pressure, pressure_path, e)),
+        };
         // The labels say whether clusters wrap around (hk-label --open), the pressure the spacing.
-        let grid = pressure.grid().with_periodic(lmeta.periodic);
-        let input = ClusterInput { labels: lab, pressure: p, heights: hs, grid };
-        let band = band.or_else(|| find_band(&pressure.meta));
+        let grid = crate::grid::Grid::of(&pmeta, nx, ny).with_periodic(lmeta.periodic);
+        let band = band.or_else(|| find_band(&pmeta));
         if let Some((l, s)) = band.filter(|(l, s)| !(*l > 0.0 && s > l && s.is_finite())) {
-            return Err(Error::input(format!(
-                "the band must have 0 < q_l < q_s, got q_l = {l}, q_s = {s}"
-            )));
+            let e =
+                Error::input(format!("the band must have 0 < q_l < q_s, got q_l = {l}, q_s = {s}"));
+            return Err(after_undefined(&mut pressure, pressure_path, e));
         }
+        let mut table = TableRows::new(grid, heights.is_some());
+        let mut finite = FiniteCheck::default();
+        let mut contact = ContactRange::default();
+        let (mut contact_nodes, mut p_max) = (0usize, 0.0f64);
+        for y in 0..ny {
+            let l = labels.next_row()?;
+            let p = pressure.next_row()?;
+            let h = match &mut heights {
+                Some(h) => Some(h.next_row()?),
+                None => None,
+            };
+            finite.row(y, p);
+            p_max = p.iter().fold(p_max, |m, v| m.max(v.abs()));
+            table.push_row(l, p, h);
+            for x in (0..nx).filter(|x| l[*x] != 0) {
+                contact_nodes += 1;
+                contact.p_max = contact.p_max.max(p[x]);
+                contact.p_abs_max = contact.p_abs_max.max(p[x].abs());
+                if let Some(h) = h {
+                    let v = h[x];
+                    contact.heights += 1;
+                    contact.h_lo = contact.h_lo.min(v);
+                    contact.h_hi = contact.h_hi.max(v);
+                    if v.is_finite() {
+                        contact.finite_heights += 1;
+                        contact.h_abs_max = contact.h_abs_max.max(v.abs());
+                    }
+                }
+            }
+        }
+        finite.result(pressure_path)?;
         // Loads are Σ p·dx·dy: with every node at the largest pressure they must stay finite,
         // with room for the sums and moments of the tables.
-        let p_max = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let bound = p_max * grid.node_area() * lab.len() as f64;
+        let bound = p_max * grid.node_area() * (nx * ny) as f64;
         if !(bound < 1e300) {
             return Err(Error::input_at(
                 format!(
@@ -84,26 +178,27 @@ impl ClusterRun {
                 pressure_path,
             ));
         }
-        let contact: Vec<usize> = (0..lab.len()).filter(|i| lab[*i] != 0).collect();
         Ok(ClusterRun {
-            clusters: cluster_table(&input),
+            clusters: table.finish(),
             ratio2: band.map(|(l, s)| (s / l).powi(2)),
-            contact_pressures: contact.iter().map(|i| p[*i]).collect(),
-            contact_heights: hs.map_or_else(Vec::new, |h| contact.iter().map(|i| h[*i]).collect()),
-            nodes: lab.len(),
+            contact_nodes,
+            nodes: nx * ny,
             nx,
             ny,
             node_area: grid.node_area(),
+            contact,
+            sources: keep.then_some(RunSources { labels, pressure, heights }),
         })
     }
 }
 
-/// The heights at `path`, refused unless of the pressure field's shape.
-fn read_heights(path: &Path, pressure: &Field) -> Result<Field> {
-    let h = read_field(path)?;
-    if h.data.dim() != pressure.data.dim() {
+/// The heights at `path` to be read row by row, refused unless of the pressure field's
+/// `shape` (rows, columns).
+fn open_heights(path: &Path, shape: (usize, usize)) -> Result<Rows<f64>> {
+    let h = open_field_rows(path)?.rows;
+    if (h.ny(), h.nx()) != shape {
         return Err(Error::input_at(
-            format!("heights are {:?}, pressure is {:?}", h.data.dim(), pressure.data.dim()),
+            format!("heights are {:?}, pressure is {:?}", (h.ny(), h.nx()), shape),
             path,
         ));
     }
@@ -111,16 +206,18 @@ fn read_heights(path: &Path, pressure: &Field) -> Result<Field> {
 }
 
 /// Read the runs of (labels, pressure) `pairs` in order, with `heights[k]` for run k where
-/// given (see [`ClusterRun::read`]); the first refusal stops.
+/// given (see [`ClusterRun::read`], `keep` the fields open for [`contact_distributions`]); the
+/// first refusal stops.
 pub fn read_runs(
     pairs: &[(&Path, &Path)],
     heights: &[impl AsRef<Path>],
     band: Option<(f64, f64)>,
+    keep: bool,
 ) -> Result<Vec<ClusterRun>> {
     pairs
         .iter()
         .enumerate()
-        .map(|(k, (l, p))| ClusterRun::read(l, p, heights.get(k).map(AsRef::as_ref), band))
+        .map(|(k, (l, p))| ClusterRun::read(l, p, heights.get(k).map(AsRef::as_ref), band, keep))
         .collect()
 }
 
@@ -299,45 +396,6 @@ pub struct HeightBin {
     pub gauss_sd: f64,
 }
 
-/// P(h) of the pooled contact-node heights in `bins` linear bins over their range, with the
-/// maximum-likelihood Gaussian of the pooled sample beside each bin and each bin's spread over
-/// the runs. Empty when no run has a contact node with a height.
-pub fn height_distribution(runs: &[ClusterRun], bins: usize) -> Vec<HeightBin> {
-    let per_run: Vec<&[f64]> = runs.iter().map(|r| r.contact_heights.as_slice()).collect();
-    let values: Vec<f64> = per_run.concat();
-    if values.is_empty() {
-        return Vec::new();
-    }
-    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let (mean, sd) = gaussian_fit(&values);
-    let hist = linear_histogram(&values, bins, lo, hi);
-    let spread = density_standard_errors(&hist, &per_run);
-    hist.iter()
-        .zip(spread)
-        .map(|(b, density_se)| {
-            let h = 0.5 * (b.lo + b.hi);
-            let gauss_density = Some(
-                (-(h - mean).powi(2) / (2.0 * sd * sd)).exp()
-                    / (sd * (2.0 * std::f64::consts::PI).sqrt()),
-            )
-            .filter(|d| d.is_finite());
-            HeightBin {
-                h_lo: b.lo,
-                h_hi: b.hi,
-                h,
-                count: b.count,
-                density: b.density,
-                density_se,
-                runs: per_run.len(),
-                gauss_density,
-                gauss_mean: mean,
-                gauss_sd: sd,
-            }
-        })
-        .collect()
-}
-
 /// One bin of P(p).
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct PressureBin {
@@ -359,7 +417,7 @@ pub struct PressureBin {
     pub runs: usize,
 }
 
-/// The unit of the pressures in [`pressure_distribution`].
+/// The unit of the pressures of P(p) ([`PressureBins`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PressureUnit {
     /// The unit of the pressure field.
@@ -369,60 +427,328 @@ pub enum PressureUnit {
     MeanContact,
 }
 
-/// P(p) of the pooled contact pressures in `bins` linear bins over [0, `pressure_max`)
+/// P(p) as [`contact_distributions`] makes it: `bins` linear bins over [0, `pressure_max`)
 /// (pressures beyond left out), or up to the largest pressure when `pressure_max` is `None`,
-/// pressures and `pressure_max` in `unit`. Empty when no pressure is kept or the bins have no
-/// width.
-pub fn pressure_distribution(
-    runs: &[ClusterRun],
-    bins: usize,
-    pressure_max: Option<f64>,
-    unit: PressureUnit,
-) -> Vec<PressureBin> {
-    let in_unit = |r: &ClusterRun| -> Vec<f64> {
-        let p = &r.contact_pressures;
-        match unit {
-            PressureUnit::Field => p.clone(),
-            PressureUnit::MeanContact => {
-                // Summed in units of the largest pressure, which cannot overflow.
-                let top = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                let mean = p.iter().map(|v| v / top).sum::<f64>() / p.len() as f64 * top;
-                if mean > 0.0 && mean.is_finite() {
-                    p.iter().map(|v| v / mean).collect()
-                } else {
-                    // No contact, or contact nodes without load: nothing to scale by.
-                    Vec::new()
-                }
+/// pressures and `pressure_max` in `unit`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PressureBins {
+    /// Linear bins.
+    pub bins: usize,
+    /// The upper end of the bins, in `unit`; `None` for the largest pressure.
+    pub pressure_max: Option<f64>,
+    /// The unit of the pressures.
+    pub unit: PressureUnit,
+}
+
+/// What [`contact_distributions`] makes, each table only if asked for.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ContactTables {
+    /// P(h).
+    pub heights: Option<Vec<HeightBin>>,
+    /// P(p).
+    pub pressures: Option<Vec<PressureBin>>,
+}
+
+/// The distributions of the pooled contact nodes, each made only if asked for:
+///
+/// - P(h) of the contact-node heights in `height_bins` linear bins over their range, with the
+///   maximum-likelihood Gaussian of the pooled sample beside each bin and each bin's spread over
+///   the runs; empty when no run has a contact node with a height.
+/// - P(p) of the contact pressures ([`PressureBins`]); empty when no pressure is kept or the
+///   bins have no width.
+///
+/// The runs must have been read with `keep` ([`read_runs`]). Their fields are swept once or
+/// twice more, run after run, whatever is asked (the Gaussian's mean, then the spread about it;
+/// each run's mean contact pressure, then the counts in its unit), so that every sum is taken
+/// over the pooled sample in the order it would have in memory: the same numbers as from the
+/// values held.
+pub fn contact_distributions(
+    runs: &mut [ClusterRun],
+    height_bins: Option<usize>,
+    pressure: Option<PressureBins>,
+) -> Result<ContactTables> {
+    let mut h = height_bins.map(|bins| HeightSweep::new(runs, bins));
+    let mut p = pressure.map(|bins| PressureSweep::new(runs, bins));
+    let first_h = h.as_ref().is_some_and(|h| h.total > 0);
+    let first_p = p.as_ref().is_some_and(|p| p.bins.unit == PressureUnit::MeanContact);
+    if first_h || first_p {
+        sweep(runs, first_p, first_h, |k, pv, hv| {
+            if let Some(h) = h.as_mut().filter(|_| first_h) {
+                h.first(k, hv);
+            }
+            if let Some(p) = p.as_mut().filter(|_| first_p) {
+                p.first(k, pv);
+            }
+        })?;
+    }
+    if let Some(p) = &mut p {
+        p.bin();
+    }
+    let second_h = h.as_ref().is_some_and(|h| h.finite > 0);
+    let second_p = p.as_ref().is_some_and(|p| p.hist.is_some());
+    if second_h || second_p {
+        let mean = h.as_ref().map_or(f64::NAN, |h| h.sum / h.finite as f64);
+        sweep(runs, second_p, second_h, |k, pv, hv| {
+            if let Some(h) = h.as_mut().filter(|_| second_h) {
+                h.second(hv, mean);
+            }
+            if let Some(p) = p.as_mut().filter(|_| second_p) {
+                p.second(k, pv);
+            }
+        })?;
+    }
+    Ok(ContactTables { heights: h.map(|h| h.table()), pressures: p.map(|p| p.table(runs)) })
+}
+
+/// Call `f(run, pressure, height)` at every contact node of every run, in run order and raster
+/// order, reading the pressures and heights only where asked (NaN where not read).
+fn sweep(
+    runs: &mut [ClusterRun],
+    pressure: bool,
+    heights: bool,
+    mut f: impl FnMut(usize, f64, f64),
+) -> Result<()> {
+    for (k, run) in runs.iter_mut().enumerate() {
+        let RunSources { labels, pressure: p_rows, heights: h_rows } =
+            run.sources.as_mut().ok_or_else(|| {
+                Error::Failed("the runs were read without keeping their fields".into())
+            })?;
+        let mut h_rows = h_rows.as_mut().filter(|_| heights);
+        if !pressure && h_rows.is_none() {
+            continue;
+        }
+        labels.rewind()?;
+        if pressure {
+            p_rows.rewind()?;
+        }
+        if let Some(h) = &mut h_rows {
+            h.rewind()?;
+        }
+        for _ in 0..labels.ny() {
+            let l = labels.next_row()?;
+            let p = if pressure { Some(p_rows.next_row()?) } else { None };
+            let h = match &mut h_rows {
+                Some(h) => Some(h.next_row()?),
+                None => None,
+            };
+            for x in (0..l.len()).filter(|x| l[*x] != 0) {
+                f(k, p.map_or(f64::NAN, |p| p[x]), h.map_or(f64::NAN, |h| h[x]));
             }
         }
-    };
-    let per_run: Vec<Vec<f64>> = runs.iter().map(in_unit).collect();
-    let pooled: Vec<f64> = per_run.concat();
-    let top = pressure_max.unwrap_or_else(|| pooled.iter().copied().fold(0.0, f64::max));
-    let inside = |v: &f64| pressure_max.is_none() || *v < top;
-    let kept: Vec<f64> = pooled.iter().copied().filter(inside).collect();
-    let kept_per_run: Vec<Vec<f64>> =
-        per_run.iter().map(|v| v.iter().copied().filter(inside).collect()).collect();
-    let width = top / bins as f64;
-    let all_nodes: usize = runs.iter().map(|r| r.nodes).sum();
-    if kept.is_empty() || !(width > 0.0) {
-        return Vec::new();
     }
-    let hist = linear_histogram(&kept, bins, 0.0, top);
-    let spread = density_standard_errors(&hist, &kept_per_run);
-    hist.iter()
-        .zip(spread)
-        .map(|(b, se)| PressureBin {
-            p_lo: b.lo,
-            p_hi: b.hi,
-            p: 0.5 * (b.lo + b.hi),
-            count: b.count,
-            density: b.count as f64 / (pooled.len() as f64 * width),
-            density_nominal: b.count as f64 / (all_nodes as f64 * width),
-            density_se: se,
-            runs: runs.len(),
-        })
-        .collect()
+    Ok(())
+}
+
+/// P(h) over the sweeps: the pooled sample as [`crate::stats::gaussian_fit`] takes it (in
+/// units of its largest finite magnitude: the mean of the first sweep, the spread about it of
+/// the second) and as [`crate::stats::linear_histogram`] and
+/// [`crate::stats::density_standard_errors`] count it (in the first).
+struct HeightSweep {
+    /// Contact heights, all and the finite ones.
+    total: usize,
+    finite: usize,
+    scale: f64,
+    hist: LinearCounts,
+    edges: Vec<Bin>,
+    per_run: Vec<RunDensity>,
+    /// Σ h/scale, then Σ (h/scale − mean)², over the finite heights.
+    sum: f64,
+    m2: f64,
+}
+
+impl HeightSweep {
+    fn new(runs: &[ClusterRun], bins: usize) -> Self {
+        let lo = runs.iter().fold(f64::INFINITY, |m, r| m.min(r.contact.h_lo));
+        let hi = runs.iter().fold(f64::NEG_INFINITY, |m, r| m.max(r.contact.h_hi));
+        let scale = runs.iter().fold(0.0f64, |m, r| m.max(r.contact.h_abs_max));
+        let hist = LinearCounts::new(bins, lo, hi);
+        let edges = hist.bins();
+        HeightSweep {
+            total: runs.iter().map(|r| r.contact.heights).sum(),
+            finite: runs.iter().map(|r| r.contact.finite_heights).sum(),
+            scale: if scale > 0.0 { scale } else { 1.0 },
+            per_run: runs.iter().map(|_| RunDensity::new(&edges)).collect(),
+            hist,
+            edges,
+            sum: 0.0,
+            m2: 0.0,
+        }
+    }
+
+    fn first(&mut self, run: usize, h: f64) {
+        let v = h / self.scale;
+        if v.is_finite() {
+            self.sum += v;
+        }
+        self.hist.add(h);
+        self.per_run[run].add(h, &self.edges);
+    }
+
+    fn second(&mut self, h: f64, mean: f64) {
+        let v = h / self.scale;
+        if v.is_finite() {
+            let d = v - mean;
+            self.m2 += d * d;
+        }
+    }
+
+    fn table(self) -> Vec<HeightBin> {
+        if self.total == 0 {
+            return Vec::new();
+        }
+        let n = self.finite as f64;
+        let (mean, sd) = (self.sum / n * self.scale, (self.m2 / n).sqrt() * self.scale);
+        let densities: Vec<Vec<f64>> =
+            self.per_run.iter().map(|d| d.densities(&self.edges)).collect();
+        let spread = density_spread(self.edges.len(), &densities);
+        let runs = self.per_run.len();
+        self.hist
+            .bins()
+            .iter()
+            .zip(spread)
+            .map(|(b, density_se)| {
+                let h = 0.5 * (b.lo + b.hi);
+                let gauss_density = Some(
+                    (-(h - mean).powi(2) / (2.0 * sd * sd)).exp()
+                        / (sd * (2.0 * std::f64::consts::PI).sqrt()),
+                )
+                .filter(|d| d.is_finite());
+                HeightBin {
+                    h_lo: b.lo,
+                    h_hi: b.hi,
+                    h,
+                    count: b.count,
+                    density: b.density,
+                    density_se,
+                    runs,
+                    gauss_density,
+                    gauss_mean: mean,
+                    gauss_sd: sd,
+                }
+            })
+            .collect()
+    }
+}
+
+/// How one run's pressures enter P(p).
+#[derive(Clone, Copy, Debug)]
+enum Scale {
+    /// As they are (the field's unit).
+    Same,
+    /// Divided by the run's mean contact pressure.
+    Divide(f64),
+    /// Left out (no contact, or no load on it: nothing to scale by).
+    Skip,
+}
+
+/// P(p) over the sweeps: in the contact unit, each run's mean contact pressure from the first
+/// sweep (in units of its largest magnitude); the counts in the second.
+struct PressureSweep {
+    bins: PressureBins,
+    /// Each run's contact nodes, largest pressure and largest magnitude.
+    contact: Vec<(usize, f64, f64)>,
+    /// Σ p/max|p| of each run (contact unit).
+    sums: Vec<f64>,
+    scales: Vec<Scale>,
+    /// The upper end of the bins, and the values there are in all.
+    top: f64,
+    pooled: usize,
+    /// The counts, once the bins are known and have a width.
+    hist: Option<LinearCounts>,
+    edges: Vec<Bin>,
+    per_run: Vec<RunDensity>,
+    kept: usize,
+}
+
+impl PressureSweep {
+    fn new(runs: &[ClusterRun], bins: PressureBins) -> Self {
+        let contact: Vec<(usize, f64, f64)> =
+            runs.iter().map(|r| (r.contact_nodes, r.contact.p_max, r.contact.p_abs_max)).collect();
+        PressureSweep {
+            bins,
+            sums: vec![0.0; contact.len()],
+            scales: vec![Scale::Same; contact.len()],
+            contact,
+            top: 0.0,
+            pooled: 0,
+            hist: None,
+            edges: Vec::new(),
+            per_run: Vec::new(),
+            kept: 0,
+        }
+    }
+
+    fn first(&mut self, run: usize, p: f64) {
+        self.sums[run] += p / self.contact[run].2;
+    }
+
+    /// The unit of each run, the extent of the bins and the bins themselves.
+    fn bin(&mut self) {
+        if self.bins.unit == PressureUnit::MeanContact {
+            for (k, &(n, _, abs_max)) in self.contact.iter().enumerate() {
+                let mean = self.sums[k] / n as f64 * abs_max;
+                self.scales[k] =
+                    if mean > 0.0 && mean.is_finite() { Scale::Divide(mean) } else { Scale::Skip };
+            }
+        }
+        // The largest value in the unit: division by a positive mean keeps the order, so the
+        // largest quotient is the quotient of the largest pressure.
+        let mut largest = 0.0f64;
+        for (&(n, max, _), scale) in self.contact.iter().zip(&self.scales) {
+            let max = match scale {
+                Scale::Same => max,
+                Scale::Divide(mean) => max / mean,
+                Scale::Skip => continue,
+            };
+            self.pooled += n;
+            largest = largest.max(max);
+        }
+        self.top = self.bins.pressure_max.unwrap_or(largest);
+        if self.top / self.bins.bins as f64 > 0.0 {
+            let hist = LinearCounts::new(self.bins.bins, 0.0, self.top);
+            self.edges = hist.bins();
+            self.per_run = self.contact.iter().map(|_| RunDensity::new(&self.edges)).collect();
+            self.hist = Some(hist);
+        }
+    }
+
+    fn second(&mut self, run: usize, p: f64) {
+        let v = match self.scales[run] {
+            Scale::Same => p,
+            Scale::Divide(mean) => p / mean,
+            Scale::Skip => return,
+        };
+        if self.bins.pressure_max.is_none() || v < self.top {
+            if let Some(h) = &mut self.hist {
+                h.add(v);
+                self.per_run[run].add(v, &self.edges);
+                self.kept += 1;
+            }
+        }
+    }
+
+    fn table(self, runs: &[ClusterRun]) -> Vec<PressureBin> {
+        let Some(hist) = self.hist.filter(|_| self.kept > 0) else { return Vec::new() };
+        let width = self.top / self.bins.bins as f64;
+        let all_nodes: usize = runs.iter().map(|r| r.nodes).sum();
+        let densities: Vec<Vec<f64>> =
+            self.per_run.iter().map(|d| d.densities(&self.edges)).collect();
+        let spread = density_spread(self.edges.len(), &densities);
+        hist.bins()
+            .iter()
+            .zip(spread)
+            .map(|(b, se)| PressureBin {
+                p_lo: b.lo,
+                p_hi: b.hi,
+                p: 0.5 * (b.lo + b.hi),
+                count: b.count,
+                density: b.count as f64 / (self.pooled as f64 * width),
+                density_nominal: b.count as f64 / (all_nodes as f64 * width),
+                density_se: se,
+                runs: runs.len(),
+            })
+            .collect()
+    }
 }
 
 /// One run's totals (a contact is a cluster).
@@ -460,7 +786,7 @@ pub fn totals(r: &ClusterRun) -> Totals {
         nx: r.nx,
         ny: r.ny,
         clusters,
-        contact_nodes: r.contact_pressures.len(),
+        contact_nodes: r.contact_nodes,
         real_area: a_real,
         area_fraction: a_real / nominal,
         total_load,

@@ -2,8 +2,9 @@
 //! per-cluster table, and the distributions of the paper's Figs. 2–7.
 
 use crate::grid::Grid;
+use crate::{Error, Result};
 use rayon::prelude::*;
-use std::collections::VecDeque;
+use std::collections::{BTreeMap, VecDeque};
 
 /// Label the nodes whose value exceeds `threshold`. Returns labels (0 = none, 1..=K numbered in
 /// raster order of each cluster's first node) and K. On a periodic grid a cluster that crosses
@@ -15,6 +16,7 @@ use std::collections::VecDeque;
 /// union-find forest. Unions always keep the smaller label as root, and provisional labels grow
 /// in raster order, so each cluster's root is its first node's label: ranking the roots gives
 /// the raster-order numbering directly, and the result does not depend on the stripe count.
+/// For a field read row by row (larger than memory), [`RowLabeller`] gives the same labels.
 pub fn hoshen_kopelman(values: &[f64], grid: Grid, threshold: f64) -> (Vec<u32>, usize) {
     let (nx, ny, periodic) = (grid.nx, grid.ny, grid.periodic);
     assert_eq!(values.len(), nx * ny);
@@ -143,6 +145,177 @@ fn scan_stripe(labels: &mut [u32], values: &[f64], nx: usize, threshold: f64) ->
     parent
 }
 
+/// The first pass of Hoshen–Kopelman over a field fed one row at a time (a field larger than
+/// memory, read from its file): provisional labels in raster order, their equivalences in a
+/// union–find forest, the wrap-around joins of a periodic grid; [`RowLabeller::finish`] then
+/// numbers the clusters as [`hoshen_kopelman`] does, and a second pass over the same rows
+/// ([`Numbering::relabel`]) gives every node its final label.
+///
+/// Memory: 4 bytes per provisional label (three times that for a moment while the forest
+/// doubles), and four rows of `nx` labels (16 bytes per node of a row). A provisional label is
+/// made where a contact node has no contact to its left or above: one per cluster and one per
+/// branch that joins a cluster further down, so at most half the nodes (a checkerboard) and
+/// for a contact map a small multiple of the clusters.
+pub struct RowLabeller {
+    nx: usize,
+    threshold: f64,
+    periodic: bool,
+    /// The union–find forest over provisional labels; `parent[0]` is unused (no contact).
+    parent: Vec<u32>,
+    /// The provisional labels of the row above, then of the current row.
+    up: Vec<u32>,
+    row: Vec<u32>,
+    /// The provisional labels of the first row, joined to the last at the end (periodic).
+    first: Vec<u32>,
+    rows: usize,
+}
+
+impl RowLabeller {
+    /// Label rows of `nx` nodes, a node in contact where its value exceeds `threshold`; on a
+    /// `periodic` grid the first and last columns (and rows) are neighbours.
+    pub fn new(nx: usize, threshold: f64, periodic: bool) -> Self {
+        RowLabeller {
+            nx,
+            threshold,
+            periodic,
+            parent: vec![0],
+            up: vec![0; nx],
+            row: vec![0; nx],
+            first: Vec::new(),
+            rows: 0,
+        }
+    }
+
+    /// The next row of values (`nx` of them). Refuses a field of more provisional labels than
+    /// uint32 can number.
+    pub fn push_row(&mut self, values: &[f64]) -> Result<()> {
+        assert_eq!(values.len(), self.nx);
+        std::mem::swap(&mut self.up, &mut self.row);
+        let above = self.rows > 0;
+        let (parent, up, row) = (&mut self.parent, &self.up, &mut self.row);
+        let mut left = 0u32;
+        for x in 0..self.nx {
+            if values[x] <= self.threshold {
+                row[x] = 0;
+                left = 0;
+                continue;
+            }
+            let u = if above { up[x] } else { 0 };
+            let l = match (left, u) {
+                (0, 0) => {
+                    let k = u32::try_from(parent.len()).map_err(|_| too_many_labels())?;
+                    parent.push(k);
+                    k
+                }
+                (l, 0) => l,
+                (0, u) => u,
+                (l, u) if l == u => l,
+                (l, u) => union(parent, l, u),
+            };
+            row[x] = l;
+            left = l;
+        }
+        if self.periodic && self.nx > 1 && row[0] != 0 && row[self.nx - 1] != 0 {
+            union(parent, row[0], row[self.nx - 1]);
+        }
+        if self.rows == 0 {
+            self.first = row.clone();
+        }
+        self.rows += 1;
+        Ok(())
+    }
+
+    /// After the last row: join the first and last rows of a periodic grid, and number the
+    /// clusters 1..K in raster order of their first node, as [`hoshen_kopelman`] does.
+    pub fn finish(mut self) -> Numbering {
+        if self.periodic && self.rows > 1 {
+            for x in 0..self.nx {
+                let (a, b) = (self.first[x], self.row[x]);
+                if a != 0 && b != 0 {
+                    union(&mut self.parent, a, b);
+                }
+            }
+        }
+        // Unions keep the smaller label as root, so parent[i] ≤ i: in one ascending pass every
+        // entry becomes its cluster's final number, a root the next number, any other label its
+        // parent's (already final) number. A root is its cluster's smallest label, made at the
+        // cluster's first node in raster order: the numbering is that of `hoshen_kopelman`.
+        let mut count = 0u32;
+        for i in 1..self.parent.len() {
+            let p = self.parent[i];
+            self.parent[i] = if p as usize == i {
+                count += 1;
+                count
+            } else {
+                self.parent[p as usize]
+            };
+        }
+        Numbering { finals: self.parent, count: count as usize, threshold: self.threshold }
+    }
+}
+
+fn too_many_labels() -> Error {
+    Error::Failed("more clusters than uint32 labels can number".into())
+}
+
+/// The clusters of a [`RowLabeller`]: the final number of every provisional label.
+pub struct Numbering {
+    /// The final label of each provisional one (index 0: no contact).
+    finals: Vec<u32>,
+    count: usize,
+    threshold: f64,
+}
+
+impl Numbering {
+    /// Number of clusters, K.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// The second pass: give the same rows again, in order, to [`Relabel::row`].
+    pub fn relabel(&self) -> Relabel<'_> {
+        Relabel { finals: &self.finals, next: 0, threshold: self.threshold, up: Vec::new() }
+    }
+}
+
+/// The second pass over the rows of a [`RowLabeller`]: each node's final label, 0 for no
+/// contact. A node takes its left neighbour's label, else the one above it, else it is where the
+/// first pass made its next provisional label: the same choices, so the same labels.
+pub struct Relabel<'a> {
+    finals: &'a [u32],
+    /// The last provisional label made.
+    next: u32,
+    threshold: f64,
+    /// The final labels of the row above (empty before the first row).
+    up: Vec<u32>,
+}
+
+impl Relabel<'_> {
+    /// The labels of the next row of `values` into `out` (both `nx` long).
+    pub fn row(&mut self, values: &[f64], out: &mut [u32]) {
+        let mut left = 0u32;
+        for x in 0..values.len() {
+            let l = if values[x] <= self.threshold {
+                0
+            } else if left != 0 {
+                left
+            } else {
+                match self.up.get(x) {
+                    Some(&u) if u != 0 => u,
+                    _ => {
+                        self.next += 1;
+                        self.finals[self.next as usize]
+                    }
+                }
+            };
+            out[x] = l;
+            left = l;
+        }
+        self.up.clear();
+        self.up.extend_from_slice(out);
+    }
+}
+
 /// Reference labeller: breadth-first flood fill, numbered the same way. Slow and obvious.
 pub fn flood_fill(values: &[f64], grid: Grid, threshold: f64) -> (Vec<u32>, usize) {
     let (nx, ny, periodic) = (grid.nx, grid.ny, grid.periodic);
@@ -228,55 +401,206 @@ pub struct ClusterInput<'a> {
 
 /// Per-cluster table, ordered by label. The centroid on a periodic grid is the circular mean
 /// along each axis, so a cluster that crosses an edge is placed where it is, not in the middle.
+/// The fields' rows go through [`TableRows`] one by one.
 pub fn cluster_table(input: &ClusterInput) -> Vec<Cluster> {
-    let slots = LabelSlots::new(input.labels);
-    cluster_sums(input, &slots)
-        .iter()
-        .enumerate()
-        .skip(1)
-        .filter(|(_, s)| s.nodes > 0)
-        .map(|(l, s)| s.cluster(slots.label(l), input))
-        .collect()
-}
-
-/// Where each label's sums go. Labels of hk-label run 1..K with K at most the number of nodes
-/// and are their own slots; a map from elsewhere may use any labels (one of 4294967295): then
-/// they are ranked, so memory goes by their count.
-struct LabelSlots {
-    /// The distinct non-zero labels in ascending order, when they are ranked.
-    ranked: Option<Vec<u32>>,
-    /// The largest slot (slot 0 collects nothing).
-    count: usize,
-}
-
-impl LabelSlots {
-    fn new(labels: &[u32]) -> Self {
-        let k = labels.iter().copied().max().unwrap_or(0) as usize;
-        let ranked: Option<Vec<u32>> = (k > labels.len()).then(|| {
-            let mut u: Vec<u32> = labels.iter().copied().filter(|l| *l != 0).collect();
-            u.sort_unstable();
-            u.dedup();
-            u
-        });
-        let count = ranked.as_ref().map_or(k, |u| u.len());
-        LabelSlots { ranked, count }
+    let (nx, ny) = (input.grid.nx, input.grid.ny);
+    let mut table = TableRows::new(input.grid, input.heights.is_some());
+    for y in 0..ny {
+        let r = y * nx..(y + 1) * nx;
+        let h = input.heights.map(|h| &h[r.clone()]);
+        table.push_row(&input.labels[r.clone()], &input.pressure[r], h);
     }
+    table.finish()
+}
 
-    /// The slot of label `l`.
-    fn slot(&self, l: u32) -> usize {
-        match &self.ranked {
-            Some(u) => u.binary_search(&l).map_or(0, |r| r + 1),
-            None => l as usize,
+/// The cluster table of fields given one row at a time (labels, pressure and heights of the
+/// same row together, first row to last): each cluster's sums over its nodes in raster order,
+/// the same numbers as over whole fields in memory.
+///
+/// Memory: the running sums of each cluster, 72 bytes, in a table of at most twice the
+/// clusters plus 65536 entries (three times that for a moment while it doubles), and the
+/// finished table, 72 bytes a cluster ([`Cluster`]); the labels of the first row and of the
+/// row above (8 bytes per node of a row), and on a periodic grid the cosine and sine of each
+/// column's angle (16 bytes per node of a row).
+pub struct TableRows {
+    grid: Grid,
+    heights: bool,
+    sums: ClusterSlots,
+    /// The labels of the row above.
+    up: Vec<u32>,
+    /// The labels of the first row (the row below the last on a periodic grid).
+    first: Vec<u32>,
+    /// The next row's index.
+    y: usize,
+    /// (cos, sin) of each column's angle on a periodic grid.
+    columns: Vec<(f64, f64)>,
+}
+
+impl TableRows {
+    /// An empty table on `grid`; `heights` says whether rows come with heights (else the mean
+    /// heights are NaN).
+    pub fn new(grid: Grid, heights: bool) -> Self {
+        let (tx, _) = angle_steps(&grid);
+        let columns = if grid.periodic {
+            (0..grid.nx).map(|x| ((tx * x as f64).cos(), (tx * x as f64).sin())).collect()
+        } else {
+            Vec::new()
+        };
+        TableRows {
+            grid,
+            heights,
+            sums: ClusterSlots::default(),
+            up: Vec::new(),
+            first: Vec::new(),
+            y: 0,
+            columns,
         }
     }
 
-    /// The label whose sums are in `slot` (≥ 1).
-    fn label(&self, slot: usize) -> u32 {
-        self.ranked.as_ref().map_or(slot as u32, |u| u[slot - 1])
+    /// The next row: its labels (0 = no contact), pressures and, if the table was made with
+    /// heights, heights, each `nx` long.
+    pub fn push_row(&mut self, labels: &[u32], pressure: &[f64], heights: Option<&[f64]>) {
+        let (nx, y, wrap) = (self.grid.nx, self.y, self.grid.periodic);
+        assert!(labels.len() == nx && pressure.len() == nx && y < self.grid.ny);
+        let heights = heights.filter(|_| self.heights);
+        let above = y > 0;
+        // The edges down from the row above: its contact nodes over no contact here.
+        if above {
+            for (u, l) in self.up.iter().zip(labels) {
+                if *u != 0 && *l == 0 {
+                    self.sums.get(*u).perimeter += 1;
+                }
+            }
+        }
+        let (_, ty) = angle_steps(&self.grid);
+        let (cy, sy) = ((ty * y as f64).cos(), (ty * y as f64).sin());
+        for x in 0..nx {
+            let l = labels[x];
+            if l == 0 {
+                continue;
+            }
+            // Edges to no contact left, right and up (up from the first row of a periodic grid
+            // is the last row: counted in `finish`); none beyond an open edge.
+            let left = if x > 0 { Some(labels[x - 1]) } else { wrap.then(|| labels[nx - 1]) };
+            let right = if x + 1 < nx { Some(labels[x + 1]) } else { wrap.then(|| labels[0]) };
+            let up = above.then(|| self.up[x]);
+            let open = [left, right, up].iter().filter(|n| **n == Some(0)).count();
+            let a = self.sums.node(l);
+            let p = pressure[x];
+            a.load += p;
+            a.pmax = a.pmax.max(p);
+            if wrap {
+                let (c, s) = self.columns[x];
+                a.sx.0 += c;
+                a.sx.1 += s;
+                a.sy.0 += cy;
+                a.sy.1 += sy;
+            } else {
+                a.sx.0 += x as f64;
+                a.sy.0 += y as f64;
+            }
+            if let Some(h) = heights {
+                a.height += h[x];
+            }
+            a.perimeter += open;
+        }
+        if y == 0 {
+            self.first = labels.to_vec();
+        }
+        self.up.clear();
+        self.up.extend_from_slice(labels);
+        self.y += 1;
+    }
+
+    /// The table, ordered by label, after the last row.
+    pub fn finish(mut self) -> Vec<Cluster> {
+        assert_eq!(self.y, self.grid.ny, "rows missing from the cluster table");
+        if self.grid.periodic {
+            // The first row is below the last: the edges up from the one, down from the other.
+            for (f, l) in self.first.iter().zip(&self.up) {
+                if *f != 0 && *l == 0 {
+                    self.sums.get(*f).perimeter += 1;
+                }
+                if *l != 0 && *f == 0 {
+                    self.sums.get(*l).perimeter += 1;
+                }
+            }
+        }
+        let (grid, heights) = (self.grid, self.heights);
+        self.sums.sorted().map(|(l, s)| s.cluster(l, &grid, heights)).collect()
     }
 }
 
-/// The running sums of one cluster over its nodes, in raster order.
+/// The sums of every cluster by label. Labels below about twice the clusters seen (hk-label's
+/// 1..K all are) index a table directly; others (a map from elsewhere may use any of 4294967295
+/// labels) go to a sorted map, so that memory goes by the number of clusters.
+#[derive(Default)]
+struct ClusterSlots {
+    /// Sums by label; entry 0 is unused.
+    dense: Vec<ClusterSums>,
+    /// Sums of labels at and beyond `dense.len()`.
+    sparse: BTreeMap<u32, ClusterSums>,
+    /// Clusters with a node so far.
+    clusters: usize,
+}
+
+/// Labels the direct table may reach beyond twice the clusters seen.
+const DENSE_SLACK: usize = 1 << 16;
+
+impl ClusterSlots {
+    /// The sums of label `l`, one node more.
+    #[inline]
+    fn node(&mut self, l: u32) -> &mut ClusterSums {
+        let i = l as usize;
+        if i >= self.dense.len() {
+            self.make_room(i);
+        }
+        let s = match self.dense.get_mut(i) {
+            Some(s) => s,
+            None => self.sparse.entry(l).or_default(),
+        };
+        if s.nodes == 0 {
+            self.clusters += 1;
+        }
+        s.nodes += 1;
+        s
+    }
+
+    /// The sums of label `l`.
+    #[inline]
+    fn get(&mut self, l: u32) -> &mut ClusterSums {
+        match self.dense.get_mut(l as usize) {
+            Some(s) => s,
+            None => self.sparse.entry(l).or_default(),
+        }
+    }
+
+    /// Grow the direct table to hold label `i` if that keeps it within twice the clusters seen
+    /// (and the slack), moving the sums of the labels it now holds out of the map.
+    fn make_room(&mut self, i: usize) {
+        let limit = 2 * self.clusters + DENSE_SLACK;
+        if i >= limit {
+            return;
+        }
+        let len = (2 * self.dense.len()).clamp(i + 1, limit);
+        self.dense.resize(len, ClusterSums::default());
+        let beyond = match u32::try_from(len) {
+            Ok(k) => self.sparse.split_off(&k),
+            Err(_) => BTreeMap::new(),
+        };
+        for (k, s) in std::mem::replace(&mut self.sparse, beyond) {
+            self.dense[k as usize] = s;
+        }
+    }
+
+    /// The clusters' sums in label order.
+    fn sorted(self) -> impl Iterator<Item = (u32, ClusterSums)> {
+        let dense = self.dense.into_iter().enumerate().map(|(l, s)| (l as u32, s));
+        dense.chain(self.sparse).filter(|(l, s)| *l != 0 && s.nodes > 0)
+    }
+}
+
+/// The running sums of one cluster over its nodes, in raster order: 72 bytes.
 #[derive(Clone, Default)]
 struct ClusterSums {
     nodes: usize,
@@ -297,79 +621,6 @@ fn angle_steps(grid: &Grid) -> (f64, f64) {
     (2.0 * std::f64::consts::PI / grid.nx as f64, 2.0 * std::f64::consts::PI / grid.ny as f64)
 }
 
-/// The sums of every cluster, indexed by slot, over all nodes in raster order.
-fn cluster_sums(input: &ClusterInput, slots: &LabelSlots) -> Vec<ClusterSums> {
-    let (nx, ny) = (input.grid.nx, input.grid.ny);
-    let mut acc = vec![ClusterSums::default(); slots.count + 1];
-    let (tx, ty) = angle_steps(&input.grid);
-    for y in 0..ny {
-        for x in 0..nx {
-            let i = y * nx + x;
-            if input.labels[i] == 0 {
-                continue;
-            }
-            let a = &mut acc[slots.slot(input.labels[i])];
-            a.nodes += 1;
-            let p = input.pressure[i];
-            a.load += p;
-            a.pmax = a.pmax.max(p);
-            if input.grid.periodic {
-                a.sx.0 += (tx * x as f64).cos();
-                a.sx.1 += (tx * x as f64).sin();
-                a.sy.0 += (ty * y as f64).cos();
-                a.sy.1 += (ty * y as f64).sin();
-            } else {
-                a.sx.0 += x as f64;
-                a.sy.0 += y as f64;
-            }
-            if let Some(h) = input.heights {
-                a.height += h[i];
-            }
-            a.perimeter += open_edges(input, x, y);
-        }
-    }
-    acc
-}
-
-/// Edges from node (x, y) to a non-contact node: its four neighbours, wrapping around on a
-/// periodic grid, none beyond an open edge.
-fn open_edges(input: &ClusterInput, x: usize, y: usize) -> usize {
-    let (nx, ny) = (input.grid.nx, input.grid.ny);
-    let i = y * nx + x;
-    let wrap = input.grid.periodic;
-    let neighbours = [
-        if x > 0 {
-            Some(i - 1)
-        } else if wrap {
-            Some(i + nx - 1)
-        } else {
-            None
-        },
-        if x + 1 < nx {
-            Some(i + 1)
-        } else if wrap {
-            Some(i + 1 - nx)
-        } else {
-            None
-        },
-        if y > 0 {
-            Some(i - nx)
-        } else if wrap {
-            Some(i + (ny - 1) * nx)
-        } else {
-            None
-        },
-        if y + 1 < ny {
-            Some(i + nx)
-        } else if wrap {
-            Some(x)
-        } else {
-            None
-        },
-    ];
-    neighbours.iter().flatten().filter(|j| input.labels[**j] == 0).count()
-}
-
 /// The position in [0, n) nodes of the circular mean of angles with these sums of (cos, sin),
 /// `step` the angle of one node.
 fn circular_position(s: (f64, f64), step: f64, n: usize) -> f64 {
@@ -378,13 +629,14 @@ fn circular_position(s: (f64, f64), step: f64, n: usize) -> f64 {
 }
 
 impl ClusterSums {
-    /// The table row of the cluster `label` with these sums.
-    fn cluster(&self, label: u32, input: &ClusterInput) -> Cluster {
-        let (nx, ny) = (input.grid.nx, input.grid.ny);
-        let (tx, ty) = angle_steps(&input.grid);
-        let cell = input.grid.node_area();
+    /// The table row of the cluster `label` with these sums on `grid` (`heights`: whether
+    /// heights were summed).
+    fn cluster(&self, label: u32, grid: &Grid, heights: bool) -> Cluster {
+        let (nx, ny) = (grid.nx, grid.ny);
+        let (tx, ty) = angle_steps(grid);
+        let cell = grid.node_area();
         let nf = self.nodes as f64;
-        let (cx, cy) = if input.grid.periodic {
+        let (cx, cy) = if grid.periodic {
             (circular_position(self.sx, tx, nx), circular_position(self.sy, ty, ny))
         } else {
             (self.sx.0 / nf, self.sy.0 / nf)
@@ -396,9 +648,9 @@ impl ClusterSums {
             load: self.load * cell,
             max_pressure: self.pmax,
             perimeter: self.perimeter,
-            centroid_x: cx * input.grid.dx,
-            centroid_y: cy * input.grid.dy,
-            mean_height: if input.heights.is_some() { self.height / nf } else { f64::NAN },
+            centroid_x: cx * grid.dx,
+            centroid_y: cy * grid.dy,
+            mean_height: if heights { self.height / nf } else { f64::NAN },
         }
     }
 }

@@ -6,12 +6,13 @@
 use crate::error::{Error, Result};
 use crate::output::is_stdio;
 pub use crate::output::{atomic_write, check_writable, Commit};
+use crate::rows::{RowValue, Rows};
 use ndarray::Array2;
 use ndarray_npy::WriteNpyExt;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 use std::fs::File;
-use std::io::{BufReader, Read, Write};
+use std::io::{BufReader, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 /// Metadata that travels with a field. Unknown keys are kept and passed on.
@@ -110,22 +111,53 @@ impl Field {
     }
     /// Refuse a field with NaN or infinite values, saying how many and where the first is.
     pub fn require_finite(&self, path: &Path) -> Result<()> {
-        let mut count = 0usize;
-        let mut first = None;
-        for ((y, x), v) in self.data.indexed_iter() {
-            if !v.is_finite() {
-                count += 1;
-                if first.is_none() {
-                    first = Some((y, x, *v));
-                }
+        let mut check = FiniteCheck::default();
+        for (y, row) in self.data.rows().into_iter().enumerate() {
+            match row.as_slice() {
+                Some(values) => check.row(y, values),
+                None => check.row(y, &row.to_vec()),
             }
         }
-        match first {
+        check.result(path)
+    }
+}
+
+/// The undefined (NaN or infinite) values of a field, counted row by row: the refusal of
+/// [`Field::require_finite`] for a field that is read one row at a time.
+#[derive(Clone, Debug, Default)]
+pub struct FiniteCheck {
+    count: usize,
+    /// (row, column, value) of the first.
+    first: Option<(usize, usize, f64)>,
+}
+
+impl FiniteCheck {
+    /// Count the undefined values of row `y`.
+    pub fn row(&mut self, y: usize, values: &[f64]) {
+        if values.iter().fold(true, |ok, v| ok & v.is_finite()) {
+            return;
+        }
+        for (x, v) in values.iter().enumerate().filter(|(_, v)| !v.is_finite()) {
+            self.count += 1;
+            self.first.get_or_insert((y, x, *v));
+        }
+    }
+
+    /// Whether an undefined value has been counted.
+    pub fn found(&self) -> bool {
+        self.first.is_some()
+    }
+
+    /// The refusal of the field at `path` if it has undefined values: how many, and where the
+    /// first is.
+    pub fn result(&self, path: &Path) -> Result<()> {
+        match self.first {
             None => Ok(()),
             Some((y, x, v)) => Err(Error::input_at(
                 format!(
-                    "{count} undefined (NaN or infinite) values, the first {v} at row {y}, column {x}; \
-                     fill them first (import-surface --fill)"
+                    "{} undefined (NaN or infinite) values, the first {v} at row {y}, column {x}; \
+                     fill them first (import-surface --fill)",
+                    self.count
                 ),
                 path,
             )),
@@ -197,6 +229,13 @@ fn open_input(path: &Path) -> Result<(Box<dyn Read>, Option<u64>)> {
     if is_stdio(path) {
         return Ok((Box::new(BufReader::new(std::io::stdin())), None));
     }
+    let (file, total) = open_file(path)?;
+    Ok((Box::new(BufReader::new(file)), total))
+}
+
+/// Open a named input (not standard input), noting it and its sidecar as inputs: the file and,
+/// for a regular file, its size.
+fn open_file(path: &Path) -> Result<(File, Option<u64>)> {
     let file = File::open(path).map_err(|e| Error::io("cannot open", path, e))?;
     crate::output::note_input(path);
     crate::output::note_input(&sidecar_path(path));
@@ -205,7 +244,75 @@ fn open_input(path: &Path) -> Result<(Box<dyn Read>, Option<u64>)> {
         return Err(Error::input_at("the input is a directory", path));
     }
     let total = meta.is_file().then_some(meta.len());
-    Ok((Box::new(BufReader::new(file)), total))
+    Ok((file, total))
+}
+
+/// The rows of the array at `path`: streamed from a regular file that holds little-endian
+/// values of type T in C order ([`Rows`]), else read whole by `whole` (the reader of
+/// [`crate::npy`] for T) from the same open file. Refuses what `whole` refuses, with the same
+/// words.
+fn open_rows<T: RowValue>(
+    path: &Path,
+    whole: impl FnOnce(Box<dyn Read>, Option<u64>) -> Result<Array2<T>>,
+) -> Result<Rows<T>> {
+    let (reader, total): (Box<dyn Read>, Option<u64>) = if is_stdio(path) {
+        (Box::new(BufReader::new(std::io::stdin())), None)
+    } else {
+        match open_file(path)? {
+            (file, Some(total)) => {
+                let mut r = BufReader::new(file);
+                let header =
+                    crate::npy::read_header(&mut r, Some(total)).map_err(|e| e.at(path))?;
+                let mut file = r.into_inner();
+                if Rows::<T>::streams(&header) {
+                    return Rows::streamed(file, &header, path);
+                }
+                file.seek(SeekFrom::Start(0)).map_err(|e| Error::io("cannot read", path, e))?;
+                (Box::new(BufReader::new(file)), Some(total))
+            }
+            (file, None) => (Box::new(BufReader::new(file)), None),
+        }
+    };
+    let a = whole(reader, total).map_err(|e| e.at(path))?;
+    Ok(Rows::in_memory(a, path))
+}
+
+/// A float64 field to be read row by row ([`open_field_rows`]), with its sidecar.
+pub struct FieldRows {
+    /// The values, row by row.
+    pub rows: Rows<f64>,
+    /// The sidecar, its `nx` and `ny` set from the array's shape.
+    pub meta: Sidecar,
+}
+
+impl FieldRows {
+    /// The grid of the field: its shape, the sidecar's spacing and periodicity.
+    pub fn grid(&self) -> crate::grid::Grid {
+        crate::grid::Grid::of(&self.meta, self.rows.nx(), self.rows.ny())
+    }
+}
+
+/// Open a float64 field to be read row by row: streamed from a regular file of little-endian
+/// float64 in C order (what the tools write), else read whole as [`read_field`] reads it. The
+/// same refusals as [`read_field`], in the same order; the values themselves (are they finite?)
+/// are for the reader of the rows to check ([`FiniteCheck`]).
+pub fn open_field_rows(path: &Path) -> Result<FieldRows> {
+    let rows = open_rows(path, crate::npy::read_f64)?;
+    let mut meta = read_sidecar(path)?;
+    check_shape(&meta, rows.ny(), rows.nx(), path)?;
+    meta.ny = Some(rows.ny());
+    meta.nx = Some(rows.nx());
+    Ok(FieldRows { rows, meta })
+}
+
+/// Open a cluster label map to be read row by row: streamed from a regular file of
+/// little-endian uint32 in C order (what `hk-label` writes), else read whole as [`read_labels`]
+/// reads it, with the same refusals.
+pub fn open_label_rows(path: &Path) -> Result<(Rows<u32>, Sidecar)> {
+    let rows = open_rows(path, crate::npy::read_u32)?;
+    let meta = read_sidecar(path)?;
+    check_shape(&meta, rows.ny(), rows.nx(), path)?;
+    Ok((rows, meta))
 }
 
 /// Read a 2D array as float64. float32 and integer arrays are converted when that is lossless.
@@ -285,14 +392,33 @@ pub fn write_field(path: &Path, field: &Field) -> Result<()> {
     commit.finish()
 }
 
-/// Write a uint32 label map and its sidecar, both or neither.
-pub fn write_labels(path: &Path, labels: &Array2<u32>, meta: &Sidecar) -> Result<()> {
+/// Write a uint32 label map of `ny` rows of `nx` labels and its sidecar, both or neither: the
+/// rows are filled in order by `fill_row` and written one by one (the bytes of one whole array
+/// written at once), so that only one row is held, except on standard output, a FIFO or a
+/// device ([`Commit`] holds what it cannot rename into place).
+pub fn write_label_rows(
+    path: &Path,
+    meta: &Sidecar,
+    (ny, nx): (usize, usize),
+    mut fill_row: impl FnMut(&mut [u32]) -> Result<()>,
+) -> Result<()> {
     let mut meta = meta.clone();
-    meta.ny = Some(labels.nrows());
-    meta.nx = Some(labels.ncols());
+    meta.ny = Some(ny);
+    meta.nx = Some(nx);
     let mut commit = Commit::new();
     stage_with_sidecar(&mut commit, path, &meta, |w| {
-        labels.write_npy(w).map_err(|e| npy_write_error(e, path))
+        let fail = |e| Error::io("cannot write", path, e);
+        crate::npy::write_header(w, "<u4", &[ny, nx]).map_err(fail)?;
+        let mut row = vec![0u32; nx];
+        let mut bytes = vec![0u8; 4 * nx];
+        for _ in 0..ny {
+            fill_row(&mut row)?;
+            for (b, l) in bytes.chunks_exact_mut(4).zip(&row) {
+                b.copy_from_slice(&l.to_le_bytes());
+            }
+            w.write_all(&bytes).map_err(fail)?;
+        }
+        Ok(())
     })?;
     commit.finish()
 }

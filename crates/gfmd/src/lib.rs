@@ -55,6 +55,7 @@ pub mod grid;
 pub mod memory;
 pub mod npy;
 pub mod output;
+pub mod rows;
 pub mod stats;
 pub mod surface;
 

@@ -429,3 +429,33 @@ pub fn read_u32(r: impl Read, total: Option<u64>) -> Result<Array2<u32>> {
         }
     })
 }
+
+/// Write the header of a C-order `.npy` of `descr` ('<u4', '<f8') and `shape`, byte for byte
+/// as `ndarray-npy` writes it (format 1.0, the dict padded with spaces to a multiple of 64
+/// bytes, a newline last), so that data written after it row by row make the same file as a
+/// whole array written at once.
+pub fn write_header(
+    w: &mut dyn std::io::Write,
+    descr: &str,
+    shape: &[usize],
+) -> std::io::Result<()> {
+    let dims: Vec<String> = shape.iter().map(usize::to_string).collect();
+    let shape = match dims.len() {
+        1 => format!("({},)", dims[0]),
+        _ => format!("({})", dims.join(", ")),
+    };
+    let dict = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}}}");
+    // Magic (6), version (2), length (2), the dict and the newline, padded up to the next
+    // multiple of 64 (64 more when it is one already, as ndarray-npy computes it).
+    let unpadded = 10 + dict.len() + 1;
+    let total = unpadded + (64 - unpadded % 64);
+    let len = u16::try_from(total - 10)
+        .map_err(|_| std::io::Error::other("a .npy header longer than format 1.0 holds"))?;
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&len.to_le_bytes());
+    out.extend_from_slice(dict.as_bytes());
+    out.resize(total - 1, b' ');
+    out.push(b'\n');
+    w.write_all(&out)
+}

@@ -9,7 +9,8 @@ pub mod sample;
 
 pub use height::{hurst_from_psd, radial_psd, rms_slope_fd, PsdBin, SurfaceStats, SurfaceStatsRow};
 pub use histogram::{
-    density_standard_errors, linear_histogram, log_histogram, whole_node_log_histogram, Bin,
+    density_spread, density_standard_errors, linear_histogram, log_histogram,
+    whole_node_log_histogram, Bin, LinearCounts, RunDensity,
 };
 pub use sample::{
     gaussian_fit, linear_fit, mean_and_standard_error, mean_interval_95, moments, student_t_975,

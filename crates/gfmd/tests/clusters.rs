@@ -1,11 +1,22 @@
-//! Cluster labelling against a brute-force flood fill; table invariants; the Hertz split.
+//! Cluster labelling against a brute-force flood fill; the streaming labeller, tables and
+//! distributions against the in-memory ones (byte for byte); table invariants; the Hertz split.
 
-use gfmd::clusters::{cluster_table, flood_fill, hoshen_kopelman, ClusterInput};
+mod reference;
+
+use gfmd::cluster_tables::{
+    cluster_rows, contact_distributions, read_runs, ClusterRow, PressureBins, PressureUnit,
+};
+use gfmd::clusters::{
+    cluster_table, flood_fill, hoshen_kopelman, Cluster, ClusterInput, RowLabeller,
+};
+use gfmd::field::{csv_table, open_label_rows, write_field, write_label_rows, Field, Sidecar};
 use gfmd::grid::Grid;
 use gfmd::hertz::hertz_split;
 use gfmd::stats::{log_histogram, whole_node_log_histogram};
+use ndarray::Array2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::path::{Path, PathBuf};
 
 fn random_map(nx: usize, ny: usize, density: f64, seed: u64) -> Vec<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -244,4 +255,312 @@ fn hertz_estimators_and_their_intervals() {
     let (a2, l2): (Vec<f64>, Vec<f64>) = keep.iter().map(|&i| (areas[i], loads[i])).unzip();
     let fit = hertz_split_by(&a2, &l2, a2.iter().sum(), 5, Estimator::Cluster).unwrap();
     assert!(!resolved(&fit, &a2, &l2), "A* {}", fit.a_star);
+}
+
+/// Label with the two streaming passes over the rows of `values`.
+fn stream_labels(values: &[f64], grid: Grid, threshold: f64) -> (Vec<u32>, usize) {
+    let mut labeller = RowLabeller::new(grid.nx, threshold, grid.periodic);
+    for row in values.chunks(grid.nx) {
+        labeller.push_row(row).unwrap();
+    }
+    let numbering = labeller.finish();
+    let mut labels = vec![0u32; values.len()];
+    let mut relabel = numbering.relabel();
+    for (row, out) in values.chunks(grid.nx).zip(labels.chunks_mut(grid.nx)) {
+        relabel.row(row, out);
+    }
+    (labels, numbering.count())
+}
+
+/// A smooth periodic field of a few waves: thresholded, clusters that cross both edges.
+fn waves(nx: usize, ny: usize, seed: u64) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let w: Vec<(f64, f64, f64)> = (0..4)
+        .map(|_| {
+            (
+                rng.random_range(0..3) as f64,
+                rng.random_range(0..3) as f64,
+                rng.random::<f64>() * 6.3,
+            )
+        })
+        .collect();
+    let tau = 2.0 * std::f64::consts::PI;
+    (0..nx * ny)
+        .map(|i| {
+            let (x, y) = ((i % nx) as f64 / nx as f64, (i / nx) as f64 / ny as f64);
+            w.iter().map(|(a, b, ph)| (tau * (a * x + b * y) + ph).cos()).sum::<f64>()
+                + 0.3 * rng.random::<f64>()
+        })
+        .collect()
+}
+
+/// Odd and even sizes, single rows and columns.
+const SHAPES: [(usize, usize); 12] = [
+    (1, 1),
+    (1, 17),
+    (17, 1),
+    (1, 64),
+    (64, 1),
+    (2, 2),
+    (7, 5),
+    (31, 33),
+    (64, 3),
+    (3, 64),
+    (40, 37),
+    (64, 64),
+];
+
+/// Fields of every kind on one shape: none in contact, all in contact, random nodes around the
+/// percolation threshold, and smooth clusters that wrap around (value, threshold).
+fn fields(nx: usize, ny: usize, seed: u64) -> Vec<(Vec<f64>, f64)> {
+    let mut out = vec![(vec![0.0; nx * ny], 0.0), (vec![1.0; nx * ny], 0.0)];
+    for (k, density) in [0.05, 0.55, 0.6, 0.9].iter().enumerate() {
+        out.push((random_map(nx, ny, *density, seed * 10 + k as u64), 0.0));
+    }
+    for (k, t) in [-1.0, 0.0, 1.5].iter().enumerate() {
+        out.push((waves(nx, ny, seed * 10 + 5 + k as u64), *t));
+    }
+    out
+}
+
+#[test]
+fn streaming_labels_are_the_in_memory_labels() {
+    let mut wrapped = 0;
+    for (s, &(nx, ny)) in SHAPES.iter().enumerate() {
+        for (v, t) in fields(nx, ny, s as u64) {
+            for periodic in [false, true] {
+                let grid = Grid::lattice(nx, ny).with_periodic(periodic);
+                let (want, k) = hoshen_kopelman(&v, grid, t);
+                let (got, k2) = stream_labels(&v, grid, t);
+                assert_eq!((k2, &got), (k, &want), "{nx}x{ny} periodic={periodic} t={t}");
+                if periodic && k < hoshen_kopelman(&v, grid.with_periodic(false), t).1 {
+                    wrapped += 1;
+                }
+            }
+        }
+    }
+    assert!(wrapped > 20, "only {wrapped} fields with clusters across an edge");
+}
+
+/// The per-cluster rows as cluster-stats writes them.
+fn rows_of(clusters: &[Cluster]) -> Vec<ClusterRow> {
+    clusters
+        .iter()
+        .map(|c| ClusterRow {
+            cluster: c.label,
+            nodes: c.nodes,
+            area: c.area,
+            load: c.load,
+            max_pressure: c.max_pressure,
+            perimeter: c.perimeter,
+            centroid_x: c.centroid_x,
+            centroid_y: c.centroid_y,
+            mean_height: c.mean_height.is_finite().then_some(c.mean_height),
+        })
+        .collect()
+}
+
+fn folder(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("gfmd-clusters-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn labels_written_row_by_row_are_the_array_written_whole() {
+    let d = folder("label-rows");
+    for (nx, ny) in [(1, 1), (1, 1000), (1000, 1), (7, 5), (3, 123_457), (100_001, 2)] {
+        let labels: Vec<u32> =
+            (0..nx * ny).map(|i| (i as u32).wrapping_mul(2_654_435_761)).collect();
+        let path = d.join("l.npy");
+        let mut rows = labels.chunks(nx);
+        write_label_rows(&path, &Sidecar::default(), (ny, nx), |out| {
+            out.copy_from_slice(rows.next().unwrap());
+            Ok(())
+        })
+        .unwrap();
+        let mut whole = Vec::new();
+        ndarray_npy::WriteNpyExt::write_npy(
+            &Array2::from_shape_vec((ny, nx), labels).unwrap(),
+            &mut whole,
+        )
+        .unwrap();
+        assert!(std::fs::read(&path).unwrap() == whole, "{ny}x{nx}");
+    }
+}
+
+/// One run written as files: pressure and heights (float64, with the sidecar's spacing and
+/// boundary) and its labels (hk-label's); and the same run in memory for the references.
+struct RunFiles {
+    labels: PathBuf,
+    pressure: PathBuf,
+    heights: PathBuf,
+    reference: reference::ClusterRun,
+    table: Vec<Cluster>,
+}
+
+fn run_files(d: &Path, name: &str, p: &[f64], h: &[f64], grid: Grid) -> RunFiles {
+    let (nx, ny) = (grid.nx, grid.ny);
+    let meta = Sidecar { dx: grid.dx, dy: grid.dy, periodic: grid.periodic, ..Sidecar::default() };
+    let field =
+        |v: &[f64]| Field::new(Array2::from_shape_vec((ny, nx), v.to_vec()).unwrap(), meta.clone());
+    let (pressure, heights, labels) = (
+        d.join(format!("{name}-p.npy")),
+        d.join(format!("{name}-h.npy")),
+        d.join(format!("{name}-l.npy")),
+    );
+    write_field(&pressure, &field(p)).unwrap();
+    write_field(&heights, &field(h)).unwrap();
+    let (lab, _) = hoshen_kopelman(p, grid, 0.0);
+    let mut rows = lab.chunks(nx);
+    write_label_rows(&labels, &meta, (ny, nx), |out| {
+        out.copy_from_slice(rows.next().unwrap());
+        Ok(())
+    })
+    .unwrap();
+    let contact: Vec<usize> = (0..nx * ny).filter(|i| lab[*i] != 0).collect();
+    let reference = reference::ClusterRun {
+        contact_pressures: contact.iter().map(|i| p[*i]).collect(),
+        contact_heights: contact.iter().map(|i| h[*i]).collect(),
+        nodes: nx * ny,
+    };
+    let table = reference::cluster_table(&ClusterInput {
+        labels: &lab,
+        pressure: p,
+        heights: Some(h),
+        grid,
+    });
+    RunFiles { labels, pressure, heights, reference, table }
+}
+
+/// Every request of P(p): both units, with and without an upper end.
+fn pressure_requests(bins: usize) -> Vec<PressureBins> {
+    let mut out = Vec::new();
+    for unit in [PressureUnit::Field, PressureUnit::MeanContact] {
+        for pressure_max in [None, Some(0.7), Some(1.5)] {
+            out.push(PressureBins { bins, pressure_max, unit });
+        }
+    }
+    out
+}
+
+/// The streamed tables of `runs` (pooled) against the references in memory, CSV byte for byte.
+fn check_streamed(runs: &[RunFiles], what: &str) {
+    let pairs: Vec<(&Path, &Path)> =
+        runs.iter().map(|r| (r.labels.as_path(), r.pressure.as_path())).collect();
+    let heights: Vec<&Path> = runs.iter().map(|r| r.heights.as_path()).collect();
+    let mut streamed = read_runs(&pairs, &heights, None, true).unwrap();
+    for (s, r) in streamed.iter().zip(runs) {
+        assert!(open_label_rows(&r.labels).unwrap().0.is_streamed());
+        assert_eq!(
+            csv_table(&cluster_rows(s)).unwrap(),
+            csv_table(&rows_of(&r.table)).unwrap(),
+            "{what}: cluster table"
+        );
+        assert_eq!(s.contact_nodes, r.reference.contact_pressures.len());
+    }
+    let refs: Vec<reference::ClusterRun> = runs
+        .iter()
+        .map(|r| reference::ClusterRun {
+            contact_pressures: r.reference.contact_pressures.clone(),
+            contact_heights: r.reference.contact_heights.clone(),
+            nodes: r.reference.nodes,
+        })
+        .collect();
+    for request in pressure_requests(7) {
+        let made = contact_distributions(&mut streamed, Some(9), Some(request)).unwrap();
+        let (h, p) = (made.heights, made.pressures);
+        let want_p = reference::pressure_distribution(&refs, 7, request.pressure_max, request.unit);
+        assert_eq!(
+            csv_table(&p.unwrap()).unwrap(),
+            csv_table(&want_p).unwrap(),
+            "{what}: P(p) {request:?}"
+        );
+        let want_h = reference::height_distribution(&refs, 9);
+        assert_eq!(csv_table(&h.unwrap()).unwrap(), csv_table(&want_h).unwrap(), "{what}: P(h)");
+        // Each alone too (the sweeps differ).
+        let p = contact_distributions(&mut streamed, None, Some(request)).unwrap().pressures;
+        assert_eq!(
+            csv_table(&p.unwrap()).unwrap(),
+            csv_table(&want_p).unwrap(),
+            "{what}: P(p) alone"
+        );
+    }
+    let h = contact_distributions(&mut streamed, Some(9), None).unwrap().heights;
+    let want_h = reference::height_distribution(&refs, 9);
+    assert_eq!(csv_table(&h.unwrap()).unwrap(), csv_table(&want_h).unwrap(), "{what}: P(h) alone");
+}
+
+#[test]
+fn streamed_tables_are_the_in_memory_tables() {
+    let d = folder("streamed-tables");
+    let mut pooled = Vec::new();
+    for (s, &(nx, ny)) in SHAPES.iter().enumerate() {
+        for (k, (v, t)) in fields(nx, ny, 100 + s as u64).into_iter().enumerate() {
+            // Pressures above the threshold, heights with an undefined value now and then.
+            let p: Vec<f64> = v.iter().map(|v| if *v > t { v - t + 0.01 } else { 0.0 }).collect();
+            let mut rng = ChaCha8Rng::seed_from_u64((s * 100 + k) as u64);
+            let mut h: Vec<f64> = (0..nx * ny).map(|_| rng.random::<f64>() - 0.5).collect();
+            if k % 3 == 0 {
+                h[nx * ny / 2] = f64::NAN;
+            }
+            for periodic in [false, true] {
+                let grid = Grid { nx, ny, dx: 0.5, dy: 2.0, periodic };
+                let name = format!("{s}-{k}-{periodic}");
+                let run = run_files(&d, &name, &p, &h, grid);
+                check_streamed(std::slice::from_ref(&run), &format!("{nx}x{ny} {name}"));
+                if (s + k) % 5 == 0 {
+                    pooled.push(run);
+                }
+            }
+        }
+    }
+    assert!(pooled.len() > 4);
+    check_streamed(&pooled, "pooled runs");
+}
+
+#[test]
+fn tables_of_labels_from_elsewhere() {
+    // Labels that are not hk-label's 1..K: larger than the nodes (the old code ranked them),
+    // sparse, in any order, one label on nodes far apart; and labels that go to the sorted map
+    // first and move into the direct table once enough clusters are seen.
+    let (nx, ny) = (40, 31);
+    let p = random_map(nx, ny, 0.3, 5);
+    let h: Vec<f64> = (0..nx * ny).map(|i| (i as f64).cos()).collect();
+    let (hk, _) = hoshen_kopelman(&p, Grid::lattice(nx, ny), 0.0);
+    let remaps: Vec<Box<dyn Fn(u32, usize) -> u32>> = vec![
+        Box::new(|l, _| l),
+        Box::new(|l, _| if l == 0 { 0 } else { 4_000_000_000 - l * 1000 }),
+        Box::new(|l, _| if l == 0 { 0 } else { (l * 7919) % 97 + 1 }),
+        Box::new(|l, i| {
+            if l == 0 {
+                0
+            } else if i % 2 == 0 {
+                66_000 + l % 200
+            } else {
+                l
+            }
+        }),
+        Box::new(|l, i| match (l, i) {
+            (0, _) => 0,
+            (_, i) if i < 40 => 66_000,
+            (_, i) if i < 900 => 1 + (i as u32 % 300),
+            (_, i) if i < 1000 => 65_800,
+            (_, i) if i < 1100 => 66_100,
+            _ => 66_000,
+        }),
+    ];
+    for (k, remap) in remaps.iter().enumerate() {
+        let labels: Vec<u32> = hk.iter().enumerate().map(|(i, l)| remap(*l, i)).collect();
+        for periodic in [false, true] {
+            let grid = Grid { nx, ny, dx: 1.5, dy: 0.25, periodic };
+            let input = ClusterInput { labels: &labels, pressure: &p, heights: Some(&h), grid };
+            assert_eq!(
+                csv_table(&rows_of(&cluster_table(&input))).unwrap(),
+                csv_table(&rows_of(&reference::cluster_table(&input))).unwrap(),
+                "remap {k} periodic={periodic}"
+            );
+        }
+    }
 }

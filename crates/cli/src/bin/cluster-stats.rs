@@ -2,8 +2,8 @@
 
 use clap::Parser;
 use gfmd::cluster_tables::{
-    area_distribution, cluster_rows, height_distribution, load_area_table, pressure_distribution,
-    read_runs, totals, PressureUnit,
+    area_distribution, cluster_rows, contact_distributions, load_area_table, read_runs, totals,
+    PressureBins, PressureUnit,
 };
 use gfmd::field::{csv_table, stage_text, Commit};
 use gfmd::Error;
@@ -141,7 +141,9 @@ fn main() -> std::process::ExitCode {
     gfmd_cli::run("cluster-stats", || {
         let a = gfmd_cli::parse::<Args>();
         let pairs = checked_pairs(&a)?;
-        let runs = read_runs(&pairs, &a.heights, a.ql.zip(a.qs))?;
+        // P(h) and P(p) sweep the fields again: only they keep them open.
+        let sweeps = a.height_dist.is_some() || a.pressure_dist.is_some();
+        let mut runs = read_runs(&pairs, &a.heights, a.ql.zip(a.qs), sweeps)?;
         // Every table is made (and every refusal made) before the first is written.
         let mut tables: Vec<(&Path, String)> = Vec::new();
         if let Some(path) = &a.output {
@@ -153,16 +155,24 @@ fn main() -> std::process::ExitCode {
         if let Some(path) = &a.area_dist {
             tables.push((path, csv_table(&area_distribution(&runs, a.bins_per_decade)?)?));
         }
-        if let Some(path) = &a.height_dist {
-            tables.push((path, csv_table(&height_distribution(&runs, a.bins))?));
-        }
-        if let Some(path) = &a.pressure_dist {
+        if sweeps {
             let unit = match a.pressure_unit {
                 Unit::Field => PressureUnit::Field,
                 Unit::Contact => PressureUnit::MeanContact,
             };
-            let rows = pressure_distribution(&runs, a.bins, a.pressure_max, unit);
-            tables.push((path, csv_table(&rows)?));
+            let pressure = a.pressure_dist.as_ref().map(|_| PressureBins {
+                bins: a.bins,
+                pressure_max: a.pressure_max,
+                unit,
+            });
+            let height_bins = a.height_dist.as_ref().map(|_| a.bins);
+            let made = contact_distributions(&mut runs, height_bins, pressure)?;
+            if let (Some(path), Some(rows)) = (&a.height_dist, made.heights) {
+                tables.push((path, csv_table(&rows)?));
+            }
+            if let (Some(path), Some(rows)) = (&a.pressure_dist, made.pressures) {
+                tables.push((path, csv_table(&rows)?));
+            }
         }
         if let Some(path) = &a.summary {
             tables.push((path, csv_table(&[totals(&runs[0])])?));

@@ -1,8 +1,8 @@
 //! hk-label: Hoshen–Kopelman labelling of the contact clusters of a pressure field.
 
 use clap::Parser;
-use gfmd::clusters::hoshen_kopelman;
-use gfmd::field::{check_writable, read_field, write_labels};
+use gfmd::clusters::RowLabeller;
+use gfmd::field::{check_writable, open_field_rows, write_label_rows, FiniteCheck};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -10,6 +10,12 @@ use std::path::PathBuf;
 /// nearest neighbours; on a periodic field (the sidecar's `periodic`, default) a cluster that
 /// crosses an edge is one cluster. Writes uint32 labels, 0 = no contact, 1..K numbered in raster
 /// order of each cluster's first node.
+///
+/// The field is read row by row, twice (provisional labels and their equivalences, then the
+/// final labels, written as they are made): memory goes by the width of a row and the number of
+/// clusters, not by the size of the field. Standard input, and a dtype other than little-endian
+/// float64 in C order, are read whole first; labels for standard output or a pipe are held
+/// until the end.
 #[derive(Parser)]
 #[command(name = "hk-label", version)]
 struct Args {
@@ -36,16 +42,23 @@ fn main() -> std::process::ExitCode {
         if !a.threshold.is_finite() {
             return Err(gfmd::Error::input("--threshold must be finite"));
         }
-        let field = read_field(&a.pressure)?;
-        field.require_finite(&a.pressure)?;
-        check_writable(&a.output)?;
+        let mut field = open_field_rows(&a.pressure)?;
+        let (nx, ny) = (field.rows.nx(), field.rows.ny());
         let periodic = field.meta.periodic && !a.open;
-        let values = field.data.as_slice().unwrap_or(&[]);
-        let (labels, k) =
-            hoshen_kopelman(values, field.grid().with_periodic(periodic), a.threshold);
-        if k > u32::MAX as usize {
-            return Err(gfmd::Error::Failed("more clusters than uint32 labels can number".into()));
+        // First pass: provisional labels, their equivalences, and the field's undefined values.
+        let mut labeller = RowLabeller::new(nx, a.threshold, periodic);
+        let mut finite = FiniteCheck::default();
+        for y in 0..ny {
+            let row = field.rows.next_row()?;
+            finite.row(y, row);
+            if !finite.found() {
+                labeller.push_row(row)?;
+            }
         }
+        finite.result(&a.pressure)?;
+        check_writable(&a.output)?;
+        let numbering = labeller.finish();
+        let k = numbering.count();
         let mut meta = field.meta.clone();
         meta.periodic = periodic;
         meta.record(
@@ -53,9 +66,13 @@ fn main() -> std::process::ExitCode {
             json!({ "source": a.pressure.display().to_string(), "threshold": a.threshold, "periodic": periodic,
                     "clusters": k, "connectivity": 4 }),
         );
-        let arr = ndarray::Array2::from_shape_vec((field.ny(), field.nx()), labels)
-            .map_err(|e| gfmd::Error::Failed(e.to_string()))?;
-        write_labels(&a.output, &arr, &meta)?;
+        // Second pass: the final labels, row by row into the output.
+        field.rows.rewind()?;
+        let mut relabel = numbering.relabel();
+        write_label_rows(&a.output, &meta, (ny, nx), |out| {
+            relabel.row(field.rows.next_row()?, out);
+            Ok(())
+        })?;
         if a.count && a.output.as_os_str() == "-" {
             eprintln!("{k}");
         } else if a.count {

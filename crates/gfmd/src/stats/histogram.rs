@@ -53,27 +53,57 @@ pub fn log_histogram(values: &[f64], bins_per_decade: usize) -> Vec<Bin> {
 /// density over the values it counts: non-finite values and values below `lo` are left out,
 /// values from `hi` on are counted in the last bin. Bins of width 1 from `lo` if hi ≤ lo.
 pub fn linear_histogram(values: &[f64], bins: usize, lo: f64, hi: f64) -> Vec<Bin> {
-    let bins = bins.max(1);
-    let width = if hi > lo { (hi - lo) / bins as f64 } else { 1.0 };
-    let mut counts = vec![0usize; bins];
-    let mut total = 0usize;
-    for v in values.iter().filter(|v| v.is_finite()) {
-        let b = ((v - lo) / width).floor();
+    let mut h = LinearCounts::new(bins, lo, hi);
+    for v in values {
+        h.add(*v);
+    }
+    h.bins()
+}
+
+/// A [`linear_histogram`] counted one value at a time (values that are not all in memory).
+#[derive(Clone, Debug)]
+pub struct LinearCounts {
+    lo: f64,
+    width: f64,
+    counts: Vec<usize>,
+    total: usize,
+}
+
+impl LinearCounts {
+    /// No values yet in `bins` bins over [lo, hi] (as [`linear_histogram`]).
+    pub fn new(bins: usize, lo: f64, hi: f64) -> Self {
+        let bins = bins.max(1);
+        let width = if hi > lo { (hi - lo) / bins as f64 } else { 1.0 };
+        LinearCounts { lo, width, counts: vec![0; bins], total: 0 }
+    }
+
+    /// Count one value (left out if not finite or below `lo`).
+    pub fn add(&mut self, v: f64) {
+        if !v.is_finite() {
+            return;
+        }
+        let b = ((v - self.lo) / self.width).floor();
         if b >= 0.0 {
-            counts[(b as usize).min(bins - 1)] += 1;
-            total += 1;
+            let last = self.counts.len() - 1;
+            self.counts[(b as usize).min(last)] += 1;
+            self.total += 1;
         }
     }
-    counts
-        .iter()
-        .enumerate()
-        .map(|(b, &c)| Bin {
-            lo: lo + b as f64 * width,
-            hi: lo + (b + 1) as f64 * width,
-            count: c,
-            density: if total > 0 { c as f64 / (total as f64 * width) } else { 0.0 },
-        })
-        .collect()
+
+    /// The bins with the counts so far (their edges do not depend on the counts).
+    pub fn bins(&self) -> Vec<Bin> {
+        let (lo, width, total) = (self.lo, self.width, self.total);
+        self.counts
+            .iter()
+            .enumerate()
+            .map(|(b, &c)| Bin {
+                lo: lo + b as f64 * width,
+                hi: lo + (b + 1) as f64 * width,
+                count: c,
+                density: if total > 0 { c as f64 / (total as f64 * width) } else { 0.0 },
+            })
+            .collect()
+    }
 }
 
 /// The standard error over runs of each bin's density: every run's sample is put in the same
@@ -81,38 +111,61 @@ pub fn linear_histogram(values: &[f64], bins: usize, lo: f64, hi: f64) -> Vec<Bi
 /// (count / (its values in range · width)); the spread of those densities over the runs, √n
 /// in the denominator. None with fewer than two runs.
 pub fn density_standard_errors<R: AsRef<[f64]>>(bins: &[Bin], runs: &[R]) -> Vec<Option<f64>> {
-    let (Some(first), Some(last)) = (bins.first(), bins.last()) else { return Vec::new() };
+    if bins.is_empty() {
+        return Vec::new();
+    }
     let per_run: Vec<Vec<f64>> = runs
         .iter()
         .map(|values| {
-            let mut counts = vec![0usize; bins.len()];
-            let mut total = 0usize;
-            for v in values
-                .as_ref()
-                .iter()
-                .copied()
-                .filter(|v| v.is_finite() && *v >= first.lo && *v <= last.hi)
-            {
-                let k = bins.partition_point(|b| b.lo <= v).saturating_sub(1);
-                counts[k] += 1;
-                total += 1;
+            let mut d = RunDensity::new(bins);
+            for v in values.as_ref() {
+                d.add(*v, bins);
             }
-            counts
-                .iter()
-                .zip(bins)
-                .map(
-                    |(&c, b)| {
-                        if total > 0 {
-                            c as f64 / (total as f64 * (b.hi - b.lo))
-                        } else {
-                            0.0
-                        }
-                    },
-                )
-                .collect()
+            d.densities(bins)
         })
         .collect();
-    (0..bins.len())
+    density_spread(bins.len(), &per_run)
+}
+
+/// One run's counts in the bins of a pooled histogram, one value at a time: what
+/// [`density_standard_errors`] takes of each run.
+#[derive(Clone, Debug)]
+pub struct RunDensity {
+    counts: Vec<usize>,
+    total: usize,
+}
+
+impl RunDensity {
+    /// No values yet in `bins` (non-empty, contiguous).
+    pub fn new(bins: &[Bin]) -> Self {
+        RunDensity { counts: vec![0; bins.len()], total: 0 }
+    }
+
+    /// Count one value (left out if not finite or outside the bins).
+    pub fn add(&mut self, v: f64, bins: &[Bin]) {
+        let (Some(first), Some(last)) = (bins.first(), bins.last()) else { return };
+        if v.is_finite() && v >= first.lo && v <= last.hi {
+            let k = bins.partition_point(|b| b.lo <= v).saturating_sub(1);
+            self.counts[k] += 1;
+            self.total += 1;
+        }
+    }
+
+    /// The run's density in each bin (0 where it has no value in range).
+    pub fn densities(&self, bins: &[Bin]) -> Vec<f64> {
+        let total = self.total;
+        self.counts
+            .iter()
+            .zip(bins)
+            .map(|(&c, b)| if total > 0 { c as f64 / (total as f64 * (b.hi - b.lo)) } else { 0.0 })
+            .collect()
+    }
+}
+
+/// The standard error over runs of the density in each of `bins` bins, from each run's
+/// densities ([`RunDensity::densities`]); None with fewer than two runs.
+pub fn density_spread(bins: usize, per_run: &[Vec<f64>]) -> Vec<Option<f64>> {
+    (0..bins)
         .map(|k| {
             let densities: Vec<f64> = per_run.iter().map(|d| d[k]).collect();
             if densities.len() < 2 {
