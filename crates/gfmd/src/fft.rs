@@ -540,13 +540,22 @@ impl SlabColumns {
         let (me, ny, nkx) = (slab.rank(), slab.ny, slab.nx / 2 + 1);
         let rows = slab.my_rows().len();
         let sent = 2 * nkx * rows;
-        self.send[..sent].par_chunks_mut(2 * rows).enumerate().for_each(|(c, column)| {
-            for (y, v) in column.chunks_exact_mut(2).enumerate() {
-                let z = spec[y * nkx + c];
-                v[0] = z.re;
-                v[1] = z.im;
-            }
-        });
+        // A block of COLUMN_BLOCK columns at a time, so that each row's stretch of the block is
+        // read whole (four cache lines) rather than one value per line.
+        self.send[..sent].par_chunks_mut(2 * rows * COLUMN_BLOCK).enumerate().for_each(
+            |(b, block)| {
+                let c0 = b * COLUMN_BLOCK;
+                let width = block.len() / (2 * rows);
+                for y in 0..rows {
+                    let row = &spec[y * nkx + c0..][..width];
+                    for (k, z) in row.iter().enumerate() {
+                        let at = 2 * (k * rows + y);
+                        block[at] = z.re;
+                        block[at + 1] = z.im;
+                    }
+                }
+            },
+        );
         let send_counts: Vec<usize> = slab.columns.iter().map(|c| 2 * c.len() * rows).collect();
         let mine = slab.columns[me].len();
         let recv_counts: Vec<usize> = slab.rows.iter().map(|r| 2 * mine * r.len()).collect();
@@ -599,11 +608,16 @@ impl SlabColumns {
         );
         // Rank s's part holds its columns one after another, each this rank's rows: together,
         // every column in order, as `rows_to_columns` sent them.
+        // COLUMN_BLOCK rows at a time, so that each column's stretch of them is read whole.
         let recv = &self.recv;
-        spec[..rows * nkx].par_chunks_mut(nkx).enumerate().for_each(|(y, row)| {
-            for (c, z) in row.iter_mut().enumerate() {
-                let at = 2 * (c * rows + y);
-                *z = Complex64::new(recv[at], recv[at + 1]);
+        spec[..rows * nkx].par_chunks_mut(nkx * COLUMN_BLOCK).enumerate().for_each(|(b, band)| {
+            let y0 = b * COLUMN_BLOCK;
+            let height = band.len() / nkx;
+            for c in 0..nkx {
+                let column = &recv[2 * (c * rows + y0)..][..2 * height];
+                for (dy, v) in column.chunks_exact(2).enumerate() {
+                    band[dy * nkx + c] = Complex64::new(v[0], v[1]);
+                }
             }
         });
     }
