@@ -201,8 +201,8 @@ fn make_figures_at_tiny_scale() {
             .arg("measured")
             .arg(format!("FILE={}", fixtures.join(name).display()))
             .args(["PRESSURE=5e8", "MODULUS=1e11"])
-            // nc-1.nc is a 5×10 ramp: with its plane removed nothing is left to press on.
-            .args((name == "nc-1.nc").then_some("DETREND=none"))
+            // nc-1.nc is a 5×10 ramp: with its plane removed nothing would be left to press on.
+            .args((name == "nc-1.nc").then_some("DETREND=mean"))
             .output()
             .unwrap();
         let stdout = String::from_utf8_lossy(&out.stdout);

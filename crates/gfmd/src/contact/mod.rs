@@ -271,25 +271,14 @@ impl Problem<'_> {
             .heights
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
-        let peak = low.abs().max(high.abs());
-        if peak > MAX_HEIGHT || (high > low && high - low < MIN_HEIGHT_SPAN) {
-            return Err(Error::input(format!(
-                "heights from {low:e} to {high:e} are outside the supported range (|h| ≤ {MAX_HEIGHT:e}, max(h) − min(h) ≥ {MIN_HEIGHT_SPAN:e}): rescale the surface, and its load with it \
-                 (the solution is scale-free)"
-            )));
-        }
+        check_height_range(low, high)?;
         let (Control::Pressure(p) | Control::Approach(p)) = self.control;
         if p.abs() > MAX_HEIGHT {
             return Err(Error::input(format!(
                 "a load of {p:e} is outside the supported range (at most {MAX_HEIGHT:e}): rescale the problem"
             )));
         }
-        if !(self.modulus > 0.0 && self.modulus.is_finite()) {
-            return Err(Error::input(format!(
-                "the modulus must be positive and finite, got {}",
-                self.modulus
-            )));
-        }
+        check_modulus(self.modulus)?;
         match self.control {
             Control::Pressure(p) if !(p > 0.0 && p.is_finite()) => {
                 Err(Error::input(format!("the mean pressure must be positive and finite, got {p}")))
@@ -481,20 +470,11 @@ fn validate_on_slab(problem: &Problem, opts: &Options, slab: &Slab) -> Result<()
             "{bad} undefined (NaN or infinite) heights; fill them first"
         )));
     }
-    let [high, neg_low] = slab.max([max_of(h), max_of(&h.iter().map(|v| -v).collect::<Vec<_>>())]);
-    let low = -neg_low;
-    let peak = low.abs().max(high.abs());
-    if peak > MAX_HEIGHT || (high > low && high - low < MIN_HEIGHT_SPAN) {
-        return Err(Error::input(format!(
-            "heights from {low:e} to {high:e} are outside the supported range (|h| ≤ {MAX_HEIGHT:e}, max(h) − min(h) ≥ {MIN_HEIGHT_SPAN:e}): rescale the surface"
-        )));
-    }
-    if !(problem.modulus > 0.0 && problem.modulus.is_finite()) {
-        return Err(Error::input(format!(
-            "the modulus must be positive and finite, got {}",
-            problem.modulus
-        )));
-    }
+    let (low, high) =
+        h.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
+    let [high, neg_low] = slab.max([high, -low]);
+    check_height_range(-neg_low, high)?;
+    check_modulus(problem.modulus)?;
     let [sum] = slab.sum([ordered_sum(h)]);
     match problem.control {
         Control::Pressure(p) if !(p > 0.0 && p.is_finite() && p <= MAX_HEIGHT) => Err(Error::input(
@@ -510,6 +490,28 @@ fn validate_on_slab(problem: &Problem, opts: &Options, slab: &Slab) -> Result<()
         ))),
         _ => Ok(()),
     }
+}
+
+/// Heights from `low` to `high` that the solvers can square and sum (see [`MAX_HEIGHT`],
+/// [`MIN_HEIGHT_SPAN`]).
+fn check_height_range(low: f64, high: f64) -> Result<()> {
+    let peak = low.abs().max(high.abs());
+    if peak > MAX_HEIGHT || (high > low && high - low < MIN_HEIGHT_SPAN) {
+        return Err(Error::input(format!(
+            "heights from {low:e} to {high:e} are outside the supported range (|h| ≤ {MAX_HEIGHT:e}, max(h) − min(h) ≥ {MIN_HEIGHT_SPAN:e}): rescale the surface, and its load with it \
+             (the solution is scale-free)"
+        )));
+    }
+    Ok(())
+}
+
+fn check_modulus(modulus: f64) -> Result<()> {
+    if !(modulus > 0.0 && modulus.is_finite()) {
+        return Err(Error::input(format!(
+            "the modulus must be positive and finite, got {modulus}"
+        )));
+    }
+    Ok(())
 }
 
 /// The largest |height| and load a solve accepts: the solvers square heights and pressures and
