@@ -1,7 +1,8 @@
 //! The MPI build (`make test-mpi`, `--features mpi`) on 1, 2, 3 and 4 ranks of this machine
 //! (one rank runs as one process): `gen-surface` makes the one-process surface to the byte, and
-//! `gfmd-relax` the one-process cg pressure to the byte, in as many iterations (periodic, load
-//! and displacement control, bands that do not divide the rows, 64² to 2048²); a killed rank
+//! `gfmd-relax` the one-process cg pressure (and displacement and gap) to the byte, in as many
+//! iterations (periodic, load and displacement control, bands that do not divide the rows, 64²
+//! to 2048²); a killed rank
 //! ends the job with no result and a grid with fewer rows than ranks is refused. Needs `mpirun`
 //! (Open MPI) on the PATH.
 
@@ -86,7 +87,7 @@ fn relax_on_ranks_is_the_one_process_solve() {
     let d = tmp("relax");
     let cases: &[(&str, &str, &[&str], &[usize])] = &[
         ("64", "64", &["--pressure", "0.01"], &[1, 2, 3, 4]),
-        ("128", "97", &["--approach", "0.5"], &[2, 3, 4]),
+        ("128", "97", &["--approach", "0.5", "--fields", "displacement,gap"], &[2, 3, 4]),
         ("128", "97", &["--pressure", "0.02"], &[3]),
         ("256", "256", &["--pressure", "0.005"], &[2, 4]),
         // The largest: 2048², to a looser tolerance so that the test stays short.
@@ -120,6 +121,13 @@ fn relax_on_ranks_is_the_one_process_solve() {
             );
             let pr = std::fs::read(many.join("pressure.npy")).unwrap();
             assert!(p1 == pr, "{nx}x{ny} {control:?} on {r} ranks: the pressure differs");
+            for field in
+                ["displacement.npy", "gap.npy"].iter().filter(|_| control.contains(&"--fields"))
+            {
+                let same = std::fs::read(one.join(field)).unwrap()
+                    == std::fs::read(many.join(field)).unwrap();
+                assert!(same, "{nx}x{ny} {control:?} on {r} ranks: {field} differs");
+            }
             assert_eq!(summary(&one), summary(&many), "{nx}x{ny} {control:?} on {r} ranks");
         }
     }

@@ -1,7 +1,7 @@
 //! gfmd-relax: press an elastic half-space onto a rigid rough surface and relax it.
 
 use clap::{Parser, ValueEnum};
-use gfmd::contact::{evaluate, solve, Control, Options, Problem, Solver};
+use gfmd::contact::{evaluate, sheet_on_slab, solve, Control, Options, Problem, Solver};
 use gfmd::field::{check_writable, csv_table, read_field, stage_field, write_text, Commit, Field};
 use gfmd::slab::files::{field_shape, read_rows, stage_rows};
 use gfmd::slab::{Comm, Slab};
@@ -42,8 +42,8 @@ enum BoundaryArg {
 ///
 /// Built with `make mpi` and started by `mpirun -np R` or `srun`, the ranks share one periodic
 /// cg solve of one load, each reading, solving and writing its band of rows (bands that do not
-/// divide the rows are fine; fewer rows than ranks is refused); the pressure is the one-process
-/// pressure, byte for byte. rms_slope, reduced_pressure and kappa are left empty there.
+/// divide the rows are fine; fewer rows than ranks is refused); the pressure and --fields are
+/// the one-process ones, byte for byte. rms_slope, reduced_pressure and kappa are left empty there.
 #[derive(Parser)]
 #[command(name = "gfmd-relax", version)]
 struct Args {
@@ -215,9 +215,6 @@ fn relax_on_ranks(a: &Args, comm: Arc<dyn Comm>) -> gfmd::Result<()> {
     let refuse = |what: &str| Err(Error::input(format!("on the ranks of an MPI job {what}")));
     if loads.len() > 1 {
         return refuse("one load is solved per run: give one --pressure");
-    }
-    if !a.fields.is_empty() {
-        return refuse("the pressure alone is written: leave out --fields");
     }
     if matches!(a.boundary, Some(BoundaryArg::Free)) {
         return refuse("the grid is periodic: a free boundary is solved in one process");
@@ -403,12 +400,21 @@ fn relax_one(
         ))
     };
     if !a.fields.is_empty() {
-        let eval = evaluate(problem, &sol.pressure);
-        if a.fields.iter().any(|f| f == "displacement") {
-            stage_field(commit, &output.join("displacement.npy"), &to_field(eval.sheet)?)?;
-        }
-        if a.fields.iter().any(|f| f == "gap") {
-            stage_field(commit, &output.join("gap.npy"), &to_field(eval.gap)?)?;
+        let (sheet, gap) = match slab {
+            Some(s) => sheet_on_slab(problem, &sol.pressure, s),
+            None => {
+                let eval = evaluate(problem, &sol.pressure);
+                (eval.sheet, eval.gap)
+            }
+        };
+        for (name, values) in [("displacement", sheet), ("gap", gap)] {
+            if a.fields.iter().any(|f| f == name) {
+                let path = output.join(format!("{name}.npy"));
+                match slab {
+                    Some(s) => stage_rows(s, commit, &path, &values, &meta)?,
+                    None => stage_field(commit, &path, &to_field(values)?)?,
+                }
+            }
         }
     }
     let (approach, mean_pressure) = match control {

@@ -427,6 +427,23 @@ pub(crate) fn evaluate_with(
     Evaluation { residual, sheet, gap, rigid_position: c }
 }
 
+/// The sheet position z = u + c and the gap z − h of a pressure field shared by the ranks of
+/// `slab` (this rank's rows of each), the same numbers as [`evaluate`]'s in one process.
+pub fn sheet_on_slab(
+    problem: &Problem,
+    pressure: &[f64],
+    slab: &Arc<Slab>,
+) -> (Vec<f64>, Vec<f64>) {
+    let h = problem.heights;
+    let mut green = elastic::green_on_slab(problem.grid, problem.modulus, Arc::clone(slab));
+    let mut sheet = vec![0.0; h.len()];
+    green.apply(pressure, &mut sheet);
+    let [c] = slab.max([rigid_position(problem, h, &sheet)]);
+    sheet.par_iter_mut().for_each(|z| *z += c);
+    let gap = sheet.par_iter().zip(h.par_iter()).map(|(z, h)| z - h).collect();
+    (sheet, gap)
+}
+
 /// In load control the position that just removes all penetration, max(h − u); in
 /// displacement control max(h) − d.
 fn rigid_position(problem: &Problem, h: &[f64], u: &[f64]) -> f64 {
