@@ -68,15 +68,25 @@ fn gen_surface_on_ranks_is_the_one_process_surface() {
     }
 }
 
-fn summary(dir: &Path) -> Vec<String> {
+/// The counts of `summary.csv` as written, and the spectral ḡ and κ as numbers.
+fn summary(dir: &Path) -> (Vec<String>, [f64; 2]) {
     let text = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
     let mut lines = text.lines();
-    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let head: Vec<String> = lines.next().unwrap().split(',').map(str::to_string).collect();
     let row: Vec<&str> = lines.next().unwrap().split(',').collect();
-    ["contact_nodes", "iterations", "operator_applications", "point_updates"]
-        .iter()
-        .map(|k| row[head.iter().position(|h| h == k).unwrap()].to_string())
-        .collect()
+    let column = |k: &str| row[head.iter().position(|h| h == k).unwrap()].to_string();
+    let counts = ["contact_nodes", "iterations", "operator_applications", "point_updates"];
+    let number = |k: &str| column(k).parse::<f64>().unwrap();
+    (counts.iter().map(|k| column(k)).collect(), [number("rms_slope"), number("kappa")])
+}
+
+/// Counts equal; ḡ and κ to 1e-12 (the ranks add the spectral ḡ in another order).
+fn same_summary(one: &Path, many: &Path, what: &str) {
+    let ((c1, g1), (cr, gr)) = (summary(one), summary(many));
+    assert_eq!(c1, cr, "{what}");
+    for (a, b) in g1.iter().zip(&gr) {
+        assert!((a - b).abs() <= 1e-12 * a.abs(), "{what}: {g1:?} against {gr:?}");
+    }
 }
 
 /// The pressure on several ranks against one process: the same bytes, contact nodes,
@@ -128,7 +138,7 @@ fn relax_on_ranks_is_the_one_process_solve() {
                     == std::fs::read(many.join(field)).unwrap();
                 assert!(same, "{nx}x{ny} {control:?} on {r} ranks: {field} differs");
             }
-            assert_eq!(summary(&one), summary(&many), "{nx}x{ny} {control:?} on {r} ranks");
+            same_summary(&one, &many, &format!("{nx}x{ny} {control:?} on {r} ranks"));
         }
     }
 }

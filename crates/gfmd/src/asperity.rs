@@ -28,6 +28,7 @@
 use crate::error::{Error, Result};
 use crate::fft::{signed_mode, Fft2};
 use crate::field::Field;
+use rayon::prelude::*;
 use std::f64::consts::PI;
 
 /// Direction-averaged profile moments of a surface (see the module notes), in the field's unit.
@@ -165,6 +166,33 @@ fn spectral_moments(field: &Field) -> SpectralMoments {
         }
     }
     SpectralMoments { m0: s0, m2: (sx + sy) / 2.0, m4: 3.0 / 8.0 * s4, m2_x: sx, m2_y: sy }
+}
+
+/// The spectral rms gradient ḡ = √(2 m2) of a periodic field shared by the ranks of `slab`
+/// (`rows`: this rank's rows; `dx`, `dy` the spacing), as [`SpectralMoments::of_field`] takes it
+/// in one process (Nyquist row and column left out), added in another order: the same to
+/// round-off.
+pub fn rms_slope_on_slab(
+    rows: &[f64],
+    dx: f64,
+    dy: f64,
+    slab: &std::sync::Arc<crate::slab::Slab>,
+) -> f64 {
+    let (ny, nx) = (slab.ny, slab.nx);
+    let (lx, ly) = (nx as f64 * dx, ny as f64 * dy);
+    // The kernel q² with the transform's 1/(nx ny) folded in: the energy Σ K |h̃|² / (nx ny) is
+    // then (nx ny) times Σ q² |h̃|² / (nx ny)², which is 2 m2.
+    let mut slope = crate::fft::Convolver::on_slab(std::sync::Arc::clone(slab), |kx, ky| {
+        let nyquist = (nx % 2 == 0 && kx == nx / 2) || (ny % 2 == 0 && ky == (ny / 2) as i64);
+        if nyquist {
+            return 0.0;
+        }
+        let (qx, qy) = (2.0 * PI * kx as f64 / lx, 2.0 * PI * ky as f64 / ly);
+        qx * qx + qy * qy
+    });
+    slope
+        .forward_rows_with(rows.par_chunks(nx), |_, row: &[f64], input| input.copy_from_slice(row));
+    (slope.forward_columns_energy() / (nx * ny) as f64).sqrt()
 }
 
 fn finite_difference_moments(field: &Field) -> SpectralMoments {

@@ -43,7 +43,7 @@ enum BoundaryArg {
 /// Built with `make mpi` and started by `mpirun -np R` or `srun`, the ranks share one periodic
 /// cg solve of one load, each reading, solving and writing its band of rows (bands that do not
 /// divide the rows are fine; fewer rows than ranks is refused); the pressure and --fields are
-/// the one-process ones, byte for byte. rms_slope, reduced_pressure and kappa are left empty there.
+/// the one-process ones, byte for byte.
 #[derive(Parser)]
 #[command(name = "gfmd-relax", version)]
 struct Args {
@@ -245,11 +245,12 @@ fn relax_on_ranks(a: &Args, comm: Arc<dyn Comm>) -> gfmd::Result<()> {
     let problem = Problem { heights, grid, modulus, control };
     let mut commit = Commit::new();
     let mut history = Vec::new();
+    let rms_slope = gfmd::asperity::rms_slope_on_slab(heights, grid.dx, grid.dy, &slab);
     relax_one(
         a,
         &surf,
         &problem,
-        (solver, None),
+        (solver, Some(rms_slope).filter(|g| *g > 0.0)),
         &dir,
         (None, Some(&slab)),
         (&mut commit, &mut history),
