@@ -559,13 +559,9 @@ impl SlabColumns {
         let send_counts: Vec<usize> = slab.columns.iter().map(|c| 2 * c.len() * rows).collect();
         let mine = slab.columns[me].len();
         let recv_counts: Vec<usize> = slab.rows.iter().map(|r| 2 * mine * r.len()).collect();
-        let total: usize = recv_counts.iter().sum();
-        slab.comm().all_to_all(
-            &self.send[..sent],
-            &send_counts,
-            &mut self.recv[..total],
-            &recv_counts,
-        );
+        debug_assert_eq!(sent, send_counts.iter().sum::<usize>());
+        self.exchange(&send_counts, &recv_counts);
+        let slab = &self.slab;
         let recv = &self.recv;
         let starts = offsets(&recv_counts);
         self.columns.par_chunks_mut(ny).enumerate().for_each(|(c, column)| {
@@ -599,16 +595,10 @@ impl SlabColumns {
         }
         let rows = slab.my_rows().len();
         let recv_counts: Vec<usize> = slab.columns.iter().map(|c| 2 * c.len() * rows).collect();
-        let (sent, total) = (send_counts.iter().sum(), recv_counts.iter().sum());
-        slab.comm().all_to_all(
-            &self.send[..sent],
-            &send_counts,
-            &mut self.recv[..total],
-            &recv_counts,
-        );
+        self.exchange(&send_counts, &recv_counts);
         // Rank s's part holds its columns one after another, each this rank's rows: together,
-        // every column in order, as `rows_to_columns` sent them.
-        // COLUMN_BLOCK rows at a time, so that each column's stretch of them is read whole.
+        // every column in order, as `rows_to_columns` sent them. They are unpacked COLUMN_BLOCK
+        // rows at a time, so that each column's stretch of them is read whole.
         let recv = &self.recv;
         spec[..rows * nkx].par_chunks_mut(nkx * COLUMN_BLOCK).enumerate().for_each(|(b, band)| {
             let y0 = b * COLUMN_BLOCK;
@@ -620,6 +610,18 @@ impl SlabColumns {
                 }
             }
         });
+    }
+
+    /// The all-to-all itself: the first Σ send_counts values of `send` out, Σ recv_counts
+    /// values into `recv`.
+    fn exchange(&mut self, send_counts: &[usize], recv_counts: &[usize]) {
+        let (sent, total): (usize, usize) = (send_counts.iter().sum(), recv_counts.iter().sum());
+        self.slab.comm().all_to_all(
+            &self.send[..sent],
+            send_counts,
+            &mut self.recv[..total],
+            recv_counts,
+        );
     }
 }
 
