@@ -251,7 +251,12 @@ pub struct ClusterRow {
 
 /// The per-cluster table of one run, one row per cluster in label order.
 pub fn cluster_rows(run: &ClusterRun) -> Vec<ClusterRow> {
-    run.clusters
+    rows_of_clusters(&run.clusters)
+}
+
+/// The rows `cluster-stats` writes for these clusters, in their order.
+pub fn rows_of_clusters(clusters: &[Cluster]) -> Vec<ClusterRow> {
+    clusters
         .iter()
         .map(|c| ClusterRow {
             cluster: c.label,

@@ -4,7 +4,7 @@
 mod reference;
 
 use gfmd::cluster_tables::{
-    cluster_rows, contact_distributions, read_runs, ClusterRow, PressureBins, PressureUnit,
+    cluster_rows, contact_distributions, read_runs, rows_of_clusters, PressureBins, PressureUnit,
 };
 use gfmd::clusters::{
     cluster_table, flood_fill, hoshen_kopelman, Cluster, ClusterInput, RowLabeller,
@@ -342,24 +342,6 @@ fn streaming_labels_are_the_in_memory_labels() {
     assert!(wrapped > 20, "only {wrapped} fields with clusters across an edge");
 }
 
-/// The per-cluster rows as cluster-stats writes them.
-fn rows_of(clusters: &[Cluster]) -> Vec<ClusterRow> {
-    clusters
-        .iter()
-        .map(|c| ClusterRow {
-            cluster: c.label,
-            nodes: c.nodes,
-            area: c.area,
-            load: c.load,
-            max_pressure: c.max_pressure,
-            perimeter: c.perimeter,
-            centroid_x: c.centroid_x,
-            centroid_y: c.centroid_y,
-            mean_height: c.mean_height.is_finite().then_some(c.mean_height),
-        })
-        .collect()
-}
-
 fn folder(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("gfmd-clusters-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -455,7 +437,7 @@ fn check_streamed(runs: &[RunFiles], what: &str) {
         assert!(open_label_rows(&r.labels).unwrap().0.is_streamed());
         assert_eq!(
             csv_table(&cluster_rows(s)).unwrap(),
-            csv_table(&rows_of(&r.table)).unwrap(),
+            csv_table(&rows_of_clusters(&r.table)).unwrap(),
             "{what}: cluster table"
         );
         assert_eq!(s.contact_nodes, r.reference.contact_pressures.len());
@@ -557,8 +539,8 @@ fn tables_of_labels_from_elsewhere() {
             let grid = Grid { nx, ny, dx: 1.5, dy: 0.25, periodic };
             let input = ClusterInput { labels: &labels, pressure: &p, heights: Some(&h), grid };
             assert_eq!(
-                csv_table(&rows_of(&cluster_table(&input))).unwrap(),
-                csv_table(&rows_of(&reference::cluster_table(&input))).unwrap(),
+                csv_table(&rows_of_clusters(&cluster_table(&input))).unwrap(),
+                csv_table(&rows_of_clusters(&reference::cluster_table(&input))).unwrap(),
                 "remap {k} periodic={periodic}"
             );
         }
