@@ -1,6 +1,6 @@
 //! The MPI build (`make test-mpi`, `--features mpi`) on 1, 2, 3 and 4 ranks of this machine
 //! (one rank runs as one process): `gen-surface` makes the one-process surface to the byte, and
-//! `gfmd-relax` the one-process cg pressure (and displacement and gap) to the byte, in as many
+//! `gfmd-relax` the one-process bccg and cg pressure (and displacement and gap) to the byte, in as many
 //! iterations (periodic, load and displacement control, bands that do not divide the rows, 64²
 //! to 2048²); a killed rank
 //! ends the job with no result and a grid with fewer rows than ranks is refused. Needs `mpirun`
@@ -89,56 +89,67 @@ fn same_summary(one: &Path, many: &Path, what: &str) {
     }
 }
 
-/// The pressure on several ranks against one process: the same bytes, contact nodes,
-/// iterations and applications. Every sum of the solve is added in the order one process adds
-/// it (rows in row order, spectrum columns in blocks), so the ranks take the same path.
+/// A solve of the test: columns, rows, the control's arguments, the rank counts, the solvers.
+type Case<'a> = (&'a str, &'a str, &'a [&'a str], &'a [usize], &'a [&'a str]);
+
+/// The pressure on several ranks against one process, for bccg and cg: the same bytes,
+/// contact nodes, iterations and applications. Every sum of the solve is added in the order
+/// one process adds it (rows in row order, spectrum columns in blocks, blocks of the two-level
+/// correction whole on one rank), so the ranks take the same path.
 #[test]
 fn relax_on_ranks_is_the_one_process_solve() {
     let d = tmp("relax");
-    let cases: &[(&str, &str, &[&str], &[usize])] = &[
-        ("64", "64", &["--pressure", "0.01"], &[1, 2, 3, 4]),
-        ("128", "97", &["--approach", "0.5", "--fields", "displacement,gap"], &[2, 3, 4]),
-        ("128", "97", &["--pressure", "0.02"], &[3]),
-        ("256", "256", &["--pressure", "0.005"], &[2, 4]),
+    let both: &[&str] = &["cg", "bccg"];
+    let cases: &[Case] = &[
+        ("64", "64", &["--pressure", "0.01"], &[1, 2, 3, 4], both),
+        ("128", "97", &["--approach", "0.5", "--fields", "displacement,gap"], &[2, 3, 4], both),
+        ("128", "97", &["--pressure", "0.02"], &[3], both),
+        ("256", "256", &["--pressure", "0.005"], &[2, 4], both),
         // The largest: 2048², to a looser tolerance so that the test stays short.
-        ("2048", "2048", &["--pressure", "0.002", "--tol", "1e-4"], &[2, 3]),
+        ("2048", "2048", &["--pressure", "0.002", "--tol", "1e-4"], &[2, 3], both),
+        // bccg's multi-resolution start: its 1024² level on the ranks, its 512² level
+        // gathered onto each.
+        ("2048", "2048", &["--pressure", "0.002", "--tol", "1e-6"], &[2, 3], &["bccg"]),
     ];
-    for (k, (nx, ny, control, ranks)) in cases.iter().enumerate() {
+    for (k, (nx, ny, control, ranks, solvers)) in cases.iter().enumerate() {
         let surf = d.join(format!("s{k}.npy"));
         surface(
             &["--nx", nx, "--ny", ny, "--hurst", "0.5", "--qs", "32", "--rms-slope", "0.05"],
             &surf,
         );
-        let one = d.join(format!("one{k}"));
-        ok(
-            &run(tool("gfmd-relax")
-                .arg(&surf)
-                .args(*control)
-                .args(["--solver", "cg", "-q", "-o"])
-                .arg(&one)),
-            "gfmd-relax",
-        );
-        let p1 = std::fs::read(one.join("pressure.npy")).unwrap();
-        for &r in *ranks {
-            let many = d.join(format!("r{r}-{k}"));
+        for solver in *solvers {
+            let what = format!("{nx}x{ny} {control:?} --solver {solver}");
+            let one = d.join(format!("one{k}-{solver}"));
             ok(
-                &run(mpirun(r, "gfmd-relax")
+                &run(tool("gfmd-relax")
                     .arg(&surf)
                     .args(*control)
-                    .args(["--solver", "cg", "-q", "-o"])
-                    .arg(&many)),
-                "mpirun gfmd-relax",
+                    .args(["--solver", solver, "-q", "-o"])
+                    .arg(&one)),
+                "gfmd-relax",
             );
-            let pr = std::fs::read(many.join("pressure.npy")).unwrap();
-            assert!(p1 == pr, "{nx}x{ny} {control:?} on {r} ranks: the pressure differs");
-            for field in
-                ["displacement.npy", "gap.npy"].iter().filter(|_| control.contains(&"--fields"))
-            {
-                let same = std::fs::read(one.join(field)).unwrap()
-                    == std::fs::read(many.join(field)).unwrap();
-                assert!(same, "{nx}x{ny} {control:?} on {r} ranks: {field} differs");
+            let p1 = std::fs::read(one.join("pressure.npy")).unwrap();
+            for &r in *ranks {
+                let many = d.join(format!("r{r}-{k}-{solver}"));
+                ok(
+                    &run(mpirun(r, "gfmd-relax")
+                        .arg(&surf)
+                        .args(*control)
+                        .args(["--solver", solver, "-q", "-o"])
+                        .arg(&many)),
+                    "mpirun gfmd-relax",
+                );
+                let pr = std::fs::read(many.join("pressure.npy")).unwrap();
+                assert!(p1 == pr, "{what} on {r} ranks: the pressure differs");
+                for field in
+                    ["displacement.npy", "gap.npy"].iter().filter(|_| control.contains(&"--fields"))
+                {
+                    let same = std::fs::read(one.join(field)).unwrap()
+                        == std::fs::read(many.join(field)).unwrap();
+                    assert!(same, "{what} on {r} ranks: {field} differs");
+                }
+                same_summary(&one, &many, &format!("{what} on {r} ranks"));
             }
-            same_summary(&one, &many, &format!("{nx}x{ny} {control:?} on {r} ranks"));
         }
     }
 }
@@ -226,4 +237,27 @@ fn fewer_rows_than_ranks_is_refused() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("cannot be shared by 5 ranks"), "{}", stderr(&o));
     assert!(!d.join("g.npy").exists());
+}
+
+/// A load list on ranks: every load's folder holds the one-process pressure to the byte (cg,
+/// and bccg where its multi-resolution start applies, which the one process then uses too
+/// instead of the load before).
+#[test]
+fn a_load_list_on_ranks_is_the_one_process_list() {
+    let d = tmp("list");
+    let surf = d.join("s.npy");
+    surface(&["--n", "256", "--hurst", "0.5", "--qs", "32", "--rms-slope", "0.05"], &surf);
+    let loads = ["--pressure", "0.002", "--pressure", "0.005", "--tol", "1e-6"];
+    for solver in ["cg", "bccg"] {
+        let one = d.join(format!("one-{solver}"));
+        let args = ["--solver", solver, "-q", "-o"];
+        ok(&run(tool("gfmd-relax").arg(&surf).args(loads).args(args).arg(&one)), "gfmd-relax");
+        let many = d.join(format!("r3-{solver}"));
+        ok(&run(mpirun(3, "gfmd-relax").arg(&surf).args(loads).args(args).arg(&many)), "mpirun");
+        for load in ["p0.002", "p0.005"] {
+            let read = |dir: &Path| std::fs::read(dir.join(load).join("pressure.npy")).unwrap();
+            assert!(read(&one) == read(&many), "--solver {solver} {load}: the pressure differs");
+            same_summary(&one.join(load), &many.join(load), &format!("{solver} {load}"));
+        }
+    }
 }

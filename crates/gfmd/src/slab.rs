@@ -93,14 +93,32 @@ impl Slab {
     /// The bands of a (ny, nx) field over the ranks of `comm`. A grid with fewer rows than ranks
     /// is refused: a rank without rows has nothing to solve.
     pub fn new(comm: Arc<dyn Comm>, ny: usize, nx: usize) -> Result<Slab> {
+        Slab::aligned(comm, ny, nx, 1)
+    }
+
+    /// `new` with every band a whole number of `align` rows (`align` divides `ny`), as bccg's
+    /// two-level correction needs for its blocks of rows. Refused where there are fewer
+    /// `align`-row stretches than ranks.
+    pub fn aligned(comm: Arc<dyn Comm>, ny: usize, nx: usize, align: usize) -> Result<Slab> {
         let size = comm.size();
         let nkx = nx / 2 + 1;
+        assert!(align > 0 && ny % align == 0, "bands of {align} rows must tile {ny} rows");
         if ny < size {
             return Err(Error::input(format!(
                 "{ny} rows cannot be shared by {size} ranks: every rank needs at least one; run on at most {ny} ranks"
             )));
         }
-        let rows = bands(ny, size);
+        if ny / align < size {
+            return Err(Error::input(format!(
+                "{ny} rows in bands of {align} (the blocks of bccg's two-level correction) cannot be shared by {size} ranks; \
+                 run on at most {} ranks, or with --solver cg",
+                ny / align
+            )));
+        }
+        let rows = bands(ny / align, size)
+            .into_iter()
+            .map(|b| b.start * align..b.end * align)
+            .collect::<Vec<_>>();
         let columns = bands(nkx.div_ceil(COLUMN_BLOCK), size)
             .into_iter()
             .map(|b| (b.start * COLUMN_BLOCK).min(nkx)..(b.end * COLUMN_BLOCK).min(nkx))
@@ -115,6 +133,12 @@ impl Slab {
             )));
         }
         Ok(Slab { rows, columns, ny, nx, comm })
+    }
+
+    /// A (ny, nx) field over the same ranks (a coarser grid of the same solve), in bands of
+    /// `align` rows.
+    pub fn coarse(&self, ny: usize, nx: usize, align: usize) -> Result<Slab> {
+        Slab::aligned(Arc::clone(&self.comm), ny, nx, align)
     }
 
     /// The whole field in one process.
@@ -197,6 +221,65 @@ impl Slab {
         out
     }
 
+    /// Rows of a field whose rows rank r holds in `held[r]` (this rank's are `local`, `width`
+    /// values a row), fetched into another layout: rank r gets the global rows `wanted(r)`,
+    /// in that order (repeats allowed), one all-to-all. Every rank must call it with the same
+    /// `held` and `wanted`.
+    pub fn fetch_rows(
+        &self,
+        held: &[Range<usize>],
+        local: &[f64],
+        width: usize,
+        wanted: impl Fn(usize) -> Vec<usize>,
+    ) -> Vec<f64> {
+        let (me, size) = (self.rank(), self.size());
+        let mine = held[me].clone();
+        assert_eq!(local.len(), mine.len() * width);
+        let owner = |y: usize| held.iter().position(|r| r.contains(&y));
+        let mut send = Vec::new();
+        let mut send_counts = vec![0; size];
+        for (d, count) in send_counts.iter_mut().enumerate() {
+            for y in wanted(d).into_iter().filter(|y| mine.contains(y)) {
+                send.extend_from_slice(&local[(y - mine.start) * width..][..width]);
+                *count += width;
+            }
+        }
+        let want = wanted(me);
+        let mut recv_counts = vec![0; size];
+        for &y in &want {
+            let r = owner(y).expect("every wanted row is held by a rank");
+            recv_counts[r] += width;
+        }
+        let mut recv = vec![0.0; recv_counts.iter().sum()];
+        if size == 1 {
+            recv.copy_from_slice(&send);
+        } else {
+            self.comm.all_to_all(&send, &send_counts, &mut recv, &recv_counts);
+        }
+        // From each rank the rows came in the order `want` lists them.
+        let mut next: Vec<usize> = recv_counts
+            .iter()
+            .scan(0, |at, c| {
+                let start = *at;
+                *at += c;
+                Some(start)
+            })
+            .collect();
+        let mut out = Vec::with_capacity(want.len() * width);
+        for &y in &want {
+            let r = owner(y).expect("every wanted row is held by a rank");
+            out.extend_from_slice(&recv[next[r]..][..width]);
+            next[r] += width;
+        }
+        out
+    }
+
+    /// Every rank's `local` values (`counts[r]` from rank r), in rank order on every rank.
+    pub fn gather_values(&self, local: &[f64], counts: &[usize]) -> Vec<f64> {
+        let parts: Vec<[f64; 1]> = local.iter().map(|v| [*v]).collect();
+        self.gather_parts(&parts, counts).into_iter().map(|[v]| v).collect()
+    }
+
     fn fold<const K: usize>(&self, local: [f64; K], op: impl Fn(f64, f64) -> f64) -> [f64; K] {
         if self.size() == 1 {
             return local;
@@ -228,3 +311,5 @@ impl Slab {
 pub mod files;
 #[cfg(feature = "mpi")]
 pub mod mpi;
+#[cfg(test)]
+pub(crate) mod threads;

@@ -49,8 +49,8 @@ enum BoundaryArg {
 struct Args {
     /// Surface heights (.npy with optional sidecar).
     surface: PathBuf,
-    /// Mean pressure p̄ (load control). A comma-separated list solves each load in this one
-    /// process and writes RUN/p<P>/ per load (P as written), the same files in each.
+    /// Mean pressure p̄ (load control). A comma-separated list solves each load in this run
+    /// and writes RUN/p<P>/ per load (P as written), the same files in each.
     #[arg(
         long,
         required_unless_present = "approach",
@@ -66,7 +66,7 @@ struct Args {
     output: PathBuf,
     /// bccg: bound-constrained conjugate gradient preconditioned by the stiffness on the free
     /// set; cg: Polonsky–Keer conjugate gradient; fire: mass-weighted FIRE; gfmd: the paper's
-    /// damped dynamics [default: bccg; on the ranks of an MPI job, cg, the one shared by ranks].
+    /// damped dynamics [default: bccg]. On the ranks of an MPI job: bccg or cg.
     #[arg(long, value_enum)]
     solver: Option<SolverArg>,
     /// Residual to reach, in [1e-15, 1).
@@ -208,23 +208,25 @@ fn runs_of(a: &Args, loads: &[(String, f64)]) -> gfmd::Result<Vec<(Control, Path
     })
 }
 
-/// On the ranks of an MPI job: one periodic solve by cg, each rank reading, solving and writing
-/// its band of rows; rank 0 writes the sidecar, the summary and the history.
+/// On the ranks of an MPI job: the periodic solves of the run by bccg or cg, each rank
+/// reading, solving and writing its band of rows; rank 0 writes the sidecars, the summaries and
+/// the history.
 fn relax_on_ranks(a: &Args, comm: Arc<dyn Comm>) -> gfmd::Result<()> {
     let loads = loads_of(a)?;
     let refuse = |what: &str| Err(Error::input(format!("on the ranks of an MPI job {what}")));
-    if loads.len() > 1 {
-        return refuse("one load is solved per run: give one --pressure");
-    }
     if matches!(a.boundary, Some(BoundaryArg::Free)) {
         return refuse("the grid is periodic: a free boundary is solved in one process");
     }
-    let solver = solver_of(a.solver.unwrap_or(SolverArg::Cg));
-    if solver != Solver::Cg {
-        return refuse(&format!("the solver is cg: run --solver {} in one process", solver.name()));
+    let solver = solver_of(a.solver.unwrap_or(SolverArg::Bccg));
+    if !matches!(solver, Solver::Bccg | Solver::Cg) {
+        return refuse(&format!(
+            "the solver is bccg or cg: run --solver {} in one process",
+            solver.name()
+        ));
     }
     let (ny, nx) = field_shape(&a.surface)?;
-    let slab = Arc::new(Slab::new(comm, ny, nx)?);
+    let shape = gfmd::grid::Grid::lattice(nx, ny);
+    let slab = Arc::new(Slab::aligned(comm, ny, nx, gfmd::contact::band_rows(solver, shape))?);
     let (rows, meta) = read_rows(&a.surface, &slab)?;
     if !meta.periodic && a.boundary.is_none() {
         return refuse("the grid is periodic: the surface's sidecar says periodic: false; give --boundary periodic, or solve it in one process");
@@ -232,29 +234,34 @@ fn relax_on_ranks(a: &Args, comm: Arc<dyn Comm>) -> gfmd::Result<()> {
     let grid = gfmd::grid::Grid { nx, ny, dx: meta.dx, dy: meta.dy, periodic: true };
     let heights = rows.as_slice().ok_or_else(|| Error::Failed("heights not contiguous".into()))?;
     let modulus = a.modulus.unwrap_or(gfmd::elastic::LATTICE_MODULUS);
-    let (control, dir) = runs_of(a, &loads)?.remove(0);
+    let runs = runs_of(a, &loads)?;
+    // Every load is checked before the first is solved.
+    let opts = Options { solver, tol: a.tol, slab: Some(&slab), ..Default::default() };
+    for (control, _) in &runs {
+        gfmd::contact::validate(&Problem { heights, grid, modulus, control: *control }, &opts)
+            .map_err(|e| e.at(&a.surface))?;
+    }
     let folders = slab.agree(
-        if slab.rank() == 0 {
-            prepare_folders(a, &[(control, dir.clone())]).map(Some)
-        } else {
-            Ok(None)
-        },
+        if slab.rank() == 0 { prepare_folders(a, &runs).map(Some) } else { Ok(None) },
         "rank 0 could not make the output folder",
     )?;
     let surf = Field { data: rows.clone(), meta };
-    let problem = Problem { heights, grid, modulus, control };
     let mut commit = Commit::new();
     let mut history = Vec::new();
     let rms_slope = gfmd::asperity::rms_slope_on_slab(heights, grid.dx, grid.dy, &slab);
-    relax_one(
-        a,
-        &surf,
-        &problem,
-        (solver, Some(rms_slope).filter(|g| *g > 0.0)),
-        &dir,
-        (None, Some(&slab)),
-        (&mut commit, &mut history),
-    )?;
+    // Each load of a list starts afresh: bccg's multi-resolution start, or uniform pressure.
+    for (control, dir) in &runs {
+        let problem = Problem { heights, grid, modulus, control: *control };
+        relax_one(
+            a,
+            &surf,
+            &problem,
+            (solver, Some(rms_slope).filter(|g| *g > 0.0)),
+            dir,
+            (None, Some(&slab)),
+            (&mut commit, &mut history),
+        )?;
+    }
     slab.comm().barrier();
     if let Some(mut folders) = folders {
         commit.finish()?;

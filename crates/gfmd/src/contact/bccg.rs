@@ -33,10 +33,12 @@
 //! order, so the result does not depend on the thread count.
 
 use super::two_level::{Blocks, Fragmentation, TwoLevel, B};
-use super::{finish, HistoryRow, Options, Problem, Scales, Solution};
+use super::{all_max, finish, max_of, Control, HistoryRow, Options, Problem, Scales, Solution};
 use crate::elastic;
 use crate::error::Result;
+use crate::slab::Slab;
 use rayon::prelude::*;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Grids at least this large (and even) in load control start from the solution on the grid
@@ -51,29 +53,38 @@ const CASCADE_TOL: f64 = 1e-4;
 /// 0.756 at q_a/q_s = 16, 8, 4 and 2. The coarse start paid at 16 and above (99.5 + 16.5
 /// against 148.5 applications at 15 % contact), was even at 8 and cost more below (213 against
 /// 188.5 at 4, 301 against 241 at 2): the coarse grid then holds an aliased surface.
-fn resolved_on_half_the_nodes(h: &[f64], g: elastic::Grid) -> bool {
+fn resolved_on_half_the_nodes(h: &[f64], g: elastic::Grid, slab: Option<&Arc<Slab>>) -> bool {
     const RATIO: f64 = 0.95;
-    let (nx, ny) = (g.nx, g.ny);
+    let nx = g.nx;
+    let rows = h.len() / nx;
+    // The two rows after this rank's (wrapping on a periodic grid), which the differences
+    // over one and two nodes reach.
+    let after: Vec<f64> = match slab {
+        Some(s) => s.fetch_rows(&s.rows, h, nx, |r| {
+            let end = s.rows[r].end;
+            vec![end % g.ny, (end + 1) % g.ny]
+        }),
+        None if g.periodic => (0..2).flat_map(|k| &h[(k % g.ny) * nx..][..nx]).copied().collect(),
+        None => Vec::new(),
+    };
+    let row = |j: usize| match j < rows {
+        true => Some(&h[j * nx..][..nx]),
+        false => after.get((j - rows) * nx..(j - rows + 1) * nx),
+    };
     let diff = |y: usize, x: usize, k: usize| -> [f64; 2] {
-        let i = y * nx + x;
+        let here = h[y * nx + x];
         let right = if x + k < nx {
-            Some(i + k)
+            Some(h[y * nx + x + k])
         } else if g.periodic {
-            Some(y * nx + (x + k) % nx)
+            Some(h[y * nx + (x + k) % nx])
         } else {
             None
         };
-        let up = if y + k < ny {
-            Some(i + k * nx)
-        } else if g.periodic {
-            Some(((y + k) % ny) * nx + x)
-        } else {
-            None
-        };
-        let sq = |j: Option<usize>, d: f64| j.map_or(0.0, |j| ((h[j] - h[i]) / d).powi(2));
+        let up = row(y + k).map(|r| r[x]);
+        let sq = |v: Option<f64>, d: f64| v.map_or(0.0, |v| ((v - here) / d).powi(2));
         [sq(right, k as f64 * g.dx), sq(up, k as f64 * g.dy)]
     };
-    let sums = (0..ny)
+    let per_row: Vec<[f64; 2]> = (0..rows)
         .into_par_iter()
         .map(|y| {
             (0..nx).fold([0.0; 2], |s, x| {
@@ -81,9 +92,12 @@ fn resolved_on_half_the_nodes(h: &[f64], g: elastic::Grid) -> bool {
                 [s[0] + a[0] + a[1], s[1] + b[0] + b[1]]
             })
         })
-        .collect::<Vec<_>>()
-        .into_iter()
-        .fold([0.0; 2], |a, b| [a[0] + b[0], a[1] + b[1]]);
+        .collect();
+    let per_row = match slab {
+        Some(s) => s.gather_rows(&per_row),
+        None => per_row,
+    };
+    let sums = per_row.into_iter().fold([0.0; 2], |a, b| [a[0] + b[0], a[1] + b[1]]);
     // Open edges leave out a few more pairs over two nodes than over one; at the sizes where a
     // coarse start is tried (128 nodes and more) that is below 1 %.
     sums[0] > 0.0 && (sums[1] / sums[0]).sqrt() >= RATIO
@@ -99,11 +113,51 @@ pub(super) fn coarse_start_applies(problem: &Problem, opts: &Options) -> bool {
         && g.ny % 2 == 0
         && g.nx.min(g.ny) >= CASCADE_MIN
         && opts.tol < CASCADE_TOL
-        && resolved_on_half_the_nodes(problem.heights, g)
+        && resolved_on_half_the_nodes(problem.heights, g, opts.slab)
+}
+
+/// Coarse grids of a slab-decomposed solve with at most this many nodes are gathered onto
+/// every rank and solved there in one process (with their own coarser grids); larger ones are
+/// solved on the ranks, in bands of their own. The one-process solve of a 512² level costs
+/// 1.3 MB a field on every rank; the size is chosen, not tuned.
+#[cfg(not(test))]
+const GATHERED_NODES: usize = 512 * 512;
+/// In the tests, small enough that a 512² solve has a level on the ranks.
+#[cfg(test)]
+const GATHERED_NODES: usize = 128 * 128;
+
+/// Where the coarser grid of a multi-resolution start is solved.
+enum CoarseLevel {
+    /// In this process, on the whole coarse grid (every rank of a slab solves it alike).
+    Here,
+    /// On the ranks, in these bands.
+    OnRanks(Arc<Slab>),
+}
+
+impl CoarseLevel {
+    fn of(grid: elastic::Grid, slab: Option<&Arc<Slab>>) -> CoarseLevel {
+        let Some(slab) = slab.filter(|_| grid.len() > GATHERED_NODES) else {
+            return CoarseLevel::Here;
+        };
+        // Too few block rows for the ranks: the level is solved in one process.
+        slab.coarse(grid.ny, grid.nx, band_rows(grid))
+            .map_or(CoarseLevel::Here, |s| CoarseLevel::OnRanks(Arc::new(s)))
+    }
+}
+
+/// The rows a band of a slab-decomposed bccg solve is made of: whole blocks of the two-level
+/// correction where the grid has one.
+pub(super) fn band_rows(grid: elastic::Grid) -> usize {
+    if TwoLevel::applies(grid) {
+        B
+    } else {
+        1
+    }
 }
 
 /// The start from the coarser grid, and its cost in applications on this grid (an application
-/// on a grid coarsened by two costs a quarter of one here).
+/// on a grid coarsened by two costs a quarter of one here). On a slab, every rank takes its
+/// rows of it.
 fn coarse_start(problem: &Problem, opts: &Options) -> Result<Option<(Vec<f64>, f64)>> {
     let g = problem.grid;
     let Some(pm) = problem.target_pressure() else { return Ok(None) };
@@ -112,40 +166,74 @@ fn coarse_start(problem: &Problem, opts: &Options) -> Result<Option<(Vec<f64>, f
     }
     let (cx, cy) = (g.nx / 2, g.ny / 2);
     let h = problem.heights;
-    let coarse_h: Vec<f64> =
-        (0..cy).flat_map(|y| (0..cx).map(move |x| h[2 * y * g.nx + 2 * x])).collect();
-    let coarse = Problem {
-        heights: &coarse_h,
-        grid: elastic::Grid { nx: cx, ny: cy, dx: 2.0 * g.dx, dy: 2.0 * g.dy, ..g },
-        ..*problem
+    let slab = opts.slab;
+    let fine_rows = |r: usize| slab.map_or(0..g.ny, |s| s.rows[r].clone());
+    let mine = fine_rows(slab.map_or(0, |s| s.rank()));
+    // The coarse rows (every other fine row, every other column) that fine band r holds.
+    let held_of = |r: usize| {
+        let f = fine_rows(r);
+        f.start.div_ceil(2)..f.end.div_ceil(2)
     };
+    let held: Vec<f64> = held_of(slab.map_or(0, |s| s.rank()))
+        .flat_map(|y| (0..cx).map(move |x| h[(2 * y - mine.start) * g.nx + 2 * x]))
+        .collect();
+    let coarse_grid = elastic::Grid { nx: cx, ny: cy, dx: 2.0 * g.dx, dy: 2.0 * g.dy, ..g };
+    let level = CoarseLevel::of(coarse_grid, slab);
+    let coarse_h = match (slab, &level) {
+        (None, _) => held,
+        (Some(s), level) => {
+            let bands: Vec<_> = (0..s.size()).map(held_of).collect();
+            s.fetch_rows(&bands, &held, cx, |r| match level {
+                CoarseLevel::Here => (0..cy).collect(),
+                CoarseLevel::OnRanks(c) => c.rows[r].clone().collect(),
+            })
+        }
+    };
+    let coarse_slab = match &level {
+        CoarseLevel::Here => None,
+        CoarseLevel::OnRanks(c) => Some(c),
+    };
+    let coarse = Problem { heights: &coarse_h, grid: coarse_grid, ..*problem };
     let sol = solve(
         &coarse,
-        &Options { tol: CASCADE_TOL, progress: None, start: None, ..*opts },
+        &Options { tol: CASCADE_TOL, progress: None, start: None, slab: coarse_slab, ..*opts },
         Instant::now(),
     )?;
     if !sol.converged {
         return Ok(None);
     }
     let cost = (sol.operator_applications + sol.cascade_applications) / 4.0;
-    let pc = &sol.pressure;
-    let periodic = g.periodic;
     // Coarse node (I, J) sits on fine node (2I, 2J); fine nodes between take the mean of their
-    // coarse neighbours (wrapping on a periodic grid, the edge value on a free one).
-    let at = |y: usize, x: usize| {
-        let wrap = |i: usize, n: usize| {
-            if i < n {
-                i
-            } else if periodic {
-                0
-            } else {
-                n - 1
-            }
-        };
-        pc[wrap(y, cy) * cx + wrap(x, cx)]
+    // coarse neighbours (wrapping on a periodic grid, the edge value on a free one). Fine band
+    // [a, b) reads coarse rows a/2 … (b − 1)/2 + 1.
+    let periodic = g.periodic;
+    let wrap = |i: usize, n: usize| {
+        if i < n {
+            i
+        } else if periodic {
+            0
+        } else {
+            n - 1
+        }
     };
-    let mut p = vec![0.0; g.len()];
-    p.par_chunks_mut(g.nx).enumerate().for_each(|(y, row)| {
+    let near_of = |r: usize| {
+        let f = fine_rows(r);
+        (f.start / 2..=(f.end - 1) / 2 + 1).map(|y| wrap(y, cy)).collect::<Vec<_>>()
+    };
+    let pc = &sol.pressure;
+    let near: Vec<f64> = match &level {
+        CoarseLevel::OnRanks(c) => c.fetch_rows(&c.rows, pc, cx, near_of),
+        CoarseLevel::Here => near_of(slab.map_or(0, |s| s.rank()))
+            .iter()
+            .flat_map(|&y| &pc[y * cx..][..cx])
+            .copied()
+            .collect(),
+    };
+    let base = mine.start / 2;
+    let at = |y: usize, x: usize| near[(y - base) * cx + wrap(x, cx)];
+    let mut p = vec![0.0; h.len()];
+    p.par_chunks_mut(g.nx).enumerate().for_each(|(local_y, row)| {
+        let y = mine.start + local_y;
         let (y0, fy) = (y / 2, (y % 2) as f64 * 0.5);
         for (x, v) in row.iter_mut().enumerate() {
             let (x0, fx) = (x / 2, (x % 2) as f64 * 0.5);
@@ -153,7 +241,12 @@ fn coarse_start(problem: &Problem, opts: &Options) -> Result<Option<(Vec<f64>, f
                 + fy * ((1.0 - fx) * at(y0 + 1, x0) + fx * at(y0 + 1, x0 + 1));
         }
     });
-    let total: f64 = p.iter().sum();
+    let row_totals = super::row_sums(&p, g.nx);
+    let row_totals = match slab {
+        Some(s) => s.gather_rows(&row_totals),
+        None => row_totals,
+    };
+    let total = row_totals.iter().fold(0.0, |a, [r]| a + r);
     if !(total > 0.0) {
         return Ok(None);
     }
@@ -267,6 +360,19 @@ impl GradientSums {
             g: a.g + b.g,
         }
     }
+
+    /// The rows' sums added in row order: on a slab, every rank's rows.
+    fn in_row_order(rows: Vec<GradientSums>, slab: Option<&Arc<Slab>>) -> GradientSums {
+        let Some(slab) = slab else {
+            return rows.into_iter().fold(GradientSums::default(), GradientSums::merge);
+        };
+        let local: Vec<[f64; 6]> =
+            rows.iter().map(|r| [r.z, r.t_old, r.gz, r.gz_old, r.gt_old, r.g]).collect();
+        slab.gather_rows(&local).iter().fold(GradientSums::default(), |a, r| {
+            let [z, t_old, gz, gz_old, gt_old, g] = *r;
+            GradientSums::merge(a, GradientSums { z, t_old, gz, gz_old, gt_old, g })
+        })
+    }
 }
 
 /// The state of one bccg solve: the operators, the iterate and what the iteration carries
@@ -276,6 +382,12 @@ struct Bccg<'a> {
     opts: &'a Options<'a>,
     clock: Instant,
     nx: usize,
+    /// The ranks the field is shared by (each holds a band of rows of every field here), if
+    /// more than this process: every sum over the nodes is then taken over the ranks, in row
+    /// order, so that every number is one process's to the last bit.
+    slab: Option<&'a Arc<Slab>>,
+    /// The first row of this rank's band (0 in one process).
+    first_row: usize,
     green: crate::fft::Convolver,
     stiffness: Stiffness,
     /// The coarse half of the preconditioner, where the grid divides into its blocks.
@@ -326,11 +438,18 @@ impl<'a> Bccg<'a> {
     fn new(problem: &'a Problem<'a>, opts: &'a Options<'a>, clock: Instant) -> Result<Self> {
         let h = problem.heights;
         let n = h.len();
-        let mut green = elastic::green(problem.grid, problem.modulus);
+        let slab = opts.slab;
+        let mut green = match slab {
+            Some(s) => elastic::green_on_slab(problem.grid, problem.modulus, Arc::clone(s)),
+            None => elastic::green(problem.grid, problem.modulus),
+        };
         let stiffness = Stiffness::new(problem.grid, problem.modulus);
-        let two_level = TwoLevel::new(problem.grid, problem.modulus);
+        let two_level = TwoLevel::new(problem.grid, problem.modulus, slab);
         let target = problem.target_pressure();
-        let fixed_position = problem.fixed_position();
+        let fixed_position = match problem.control {
+            Control::Approach(d) => Some(all_max(slab, max_of(h)) - d),
+            Control::Pressure(_) => None,
+        };
         // A given start (a neighbouring load's solution) is used only where the
         // multi-resolution start does not apply: at 2048² (q_a/q_s = 64 and 16, loads
         // 0.001 … 0.006 in either order) it needs 0–40 % more applications than the coarse
@@ -338,7 +457,8 @@ impl<'a> Bccg<'a> {
         // start.
         let start = match coarse_start(problem, opts)? {
             Some(s) => Some(s),
-            None => given_start(opts.start, n, target),
+            None if slab.is_none() => given_start(opts.start, n, target),
+            None => None,
         };
         let cascade_applications = start.as_ref().map_or(0.0, |s| s.1);
         let p: Vec<f64> = match (start, target, fixed_position) {
@@ -352,20 +472,22 @@ impl<'a> Bccg<'a> {
         };
         let mut hu = vec![0.0; n];
         over_sheet(&mut green, &p, h, &mut hu);
-        let c_prev = fixed_position
-            .unwrap_or_else(|| hu.par_iter().copied().reduce(|| f64::NEG_INFINITY, f64::max));
+        let c_prev = fixed_position.unwrap_or_else(|| all_max(slab, max_of(&hu)));
+        let scales = super::base_scales(problem, slab);
         Ok(Bccg {
             problem,
             opts,
             clock,
             nx: problem.grid.nx,
+            slab,
+            first_row: slab.map_or(0, |s| s.my_rows().start),
             green,
             stiffness,
             two_level,
             target,
             fixed_position,
-            length: problem.scales(0.0).length,
-            fallback_pressure: problem.scales(0.0).pressure,
+            length: scales.length,
+            fallback_pressure: scales.pressure,
             applications: 1.0,
             cascade_applications,
             point_response: None,
@@ -391,8 +513,9 @@ impl<'a> Bccg<'a> {
         })
     }
 
+    /// Nodes of the whole grid (on a slab, of every rank).
     fn nodes(&self) -> f64 {
-        self.p.len() as f64
+        self.problem.grid.len() as f64
     }
 
     /// Iterate until the residual decides to stop: the last residual and the iterations taken.
@@ -401,7 +524,10 @@ impl<'a> Bccg<'a> {
         loop {
             let a = match self.sums.take() {
                 Some(a) => a,
-                None => free_set_sums(&self.p, &self.hu, self.nx, self.c_prev),
+                None => RowSums::in_row_order(
+                    free_set_sums(&self.p, &self.hu, self.nx, self.c_prev),
+                    self.slab,
+                ),
             };
             let c = match self.fixed_position {
                 Some(c) => c,
@@ -447,7 +573,7 @@ impl<'a> Bccg<'a> {
         let c_prev = self.c_prev;
         let (pr, hr) = (&self.p, &self.hu);
         let (inv_p, inv_l) = (1.0 / s.pressure, 1.0 / s.length);
-        let node_residual = self
+        let local_residual = self
             .stiffness
             .convolver(&mut self.green)
             .forward_rows_with(self.free.par_chunks_mut(nx), |y, f_row, input| {
@@ -466,6 +592,7 @@ impl<'a> Bccg<'a> {
             })
             .into_iter()
             .fold(0.0, f64::max);
+        let node_residual = all_max(self.slab, local_residual);
         let residual = node_residual.max(self.target.map_or(0.0, |t| (mean_p / t - 1.0).abs()));
         if a.sum_p.is_finite() && residual.is_finite() {
             residual
@@ -563,10 +690,9 @@ impl<'a> Bccg<'a> {
         self.stiffness.convolve_columns(&mut self.green);
         let (tr, fr, hr) = (&self.t, &self.free, &self.hu);
         let previous = self.previous;
-        let mut d = self
-            .stiffness
-            .convolver(&mut self.green)
-            .inverse_rows_with(self.z.par_chunks_mut(nx), |y, z_row, kz| {
+        let rows = self.stiffness.convolver(&mut self.green).inverse_rows_with(
+            self.z.par_chunks_mut(nx),
+            |y, z_row, kz| {
                 let (f, t, hu) = (&fr[y * nx..][..nx], &tr[y * nx..][..nx], &hr[y * nx..][..nx]);
                 let mut s = GradientSums::default();
                 for x in 0..nx {
@@ -589,9 +715,9 @@ impl<'a> Bccg<'a> {
                     }
                 }
                 s
-            })
-            .into_iter()
-            .fold(GradientSums::default(), GradientSums::merge);
+            },
+        );
+        let mut d = GradientSums::in_row_order(rows, self.slab);
         self.applications += 1.0;
         if let (Some(coarse), true) = (self.two_level.as_mut(), coarse_on) {
             let (sum_z, sum_gz) = coarse.shift(&self.z, &self.free);
@@ -623,13 +749,14 @@ impl<'a> Bccg<'a> {
         let gt = gt_of(beta);
         let fr = &self.free;
         let coarse = self.two_level.as_ref().filter(|_| coarse_on);
+        let first_row = self.first_row;
         self.green.forward_rows_with(
             self.t.par_chunks_mut(nx).zip(self.z.par_chunks_mut(nx)),
             |y, (t_row, z), input| {
                 let f = &fr[y * nx..][..nx];
                 if let Some(coarse) = coarse {
                     // The coarse correction completes z (kept for the next β).
-                    let shifts = coarse.row_shifts(y);
+                    let shifts = coarse.row_shifts(first_row + y);
                     for x in 0..nx {
                         if f[x] != 0 {
                             z[x] += shifts[x / B];
@@ -668,7 +795,7 @@ impl<'a> Bccg<'a> {
             StepRoute::Afresh => self.green.forward_columns_energy(),
         };
         let tau = if tgt > 0.0 && (gt / tgt).is_finite() { gt / tgt } else { 0.0 };
-        let tr = &self.t;
+        let (tr, first_row, slab) = (&self.t, self.first_row, self.slab);
         let (clip, stepped_sums) = match route {
             StepRoute::AlongGt => {
                 // G·t's inverse rows take the step and hu ← hu + τ G·t, with the free-set
@@ -677,7 +804,7 @@ impl<'a> Bccg<'a> {
                     &mut self.p,
                     &mut self.hu,
                     |y, p_row, hu_row, gt_row| {
-                        let clip = Clip::step_row(y, p_row, &tr[y * nx..][..nx], tau);
+                        let clip = Clip::step_row(first_row + y, p_row, &tr[y * nx..][..nx], tau);
                         let mut s = RowSums::default();
                         for x in 0..nx {
                             hu_row[x] += tau * gt_row[x];
@@ -686,16 +813,16 @@ impl<'a> Bccg<'a> {
                         (clip, s)
                     },
                 );
-                let sums = rows.iter().fold(RowSums::default(), |a, r| RowSums::merge(a, r.1));
-                (Clip::merge(rows.into_iter().map(|r| r.0)), Some(sums))
+                let (clips, sums): (Vec<Clip>, Vec<RowSums>) = rows.into_iter().unzip();
+                (Clip::in_row_order(clips, slab), Some(RowSums::in_row_order(sums, slab)))
             }
             StepRoute::Afresh => {
                 let rows = self.green.forward_rows(&mut self.p, |y, p_row, input| {
-                    let clip = Clip::step_row(y, p_row, &tr[y * nx..][..nx], tau);
+                    let clip = Clip::step_row(first_row + y, p_row, &tr[y * nx..][..nx], tau);
                     input.copy_from_slice(p_row);
                     clip
                 });
-                (Clip::merge(rows.into_iter()), None)
+                (Clip::in_row_order(rows, slab), None)
             }
         };
         // So far G's forward half and, along G·t, its inverse half; otherwise the forward
@@ -751,22 +878,18 @@ impl<'a> Bccg<'a> {
         }
         self.green.convolve_columns();
         let h = self.problem.heights;
-        let next = self
-            .green
-            .inverse_rows(&mut self.p, &mut self.hu, |y, p_row, hu_row, u_row| {
-                let mut s = RowSums::default();
-                let (h, p_row, hu_row) = (&h[y * nx..][..nx], &mut p_row[..nx], &mut hu_row[..nx]);
-                for x in 0..nx {
-                    p_row[x] *= scale;
-                    hu_row[x] = h[x] - scale * u_row[x];
-                    s.add(p_row[x], hu_row[x], c);
-                }
-                s
-            })
-            .into_iter()
-            .fold(RowSums::default(), RowSums::merge);
+        let rows = self.green.inverse_rows(&mut self.p, &mut self.hu, |y, p_row, hu_row, u_row| {
+            let mut s = RowSums::default();
+            let (h, p_row, hu_row) = (&h[y * nx..][..nx], &mut p_row[..nx], &mut hu_row[..nx]);
+            for x in 0..nx {
+                p_row[x] *= scale;
+                hu_row[x] = h[x] - scale * u_row[x];
+                s.add(p_row[x], hu_row[x], c);
+            }
+            s
+        });
         self.applications += 0.75;
-        self.sums = Some(next);
+        self.sums = Some(RowSums::in_row_order(rows, self.slab));
         self.displacement = Displacement::Exact;
     }
 
@@ -797,12 +920,15 @@ impl<'a> Bccg<'a> {
         // The sheet rises under the pressure given back, so hu falls.
         let given_back: Vec<(usize, f64)> =
             clip.points[..clip.count].iter().map(|&(i, d)| (i, -scale * d)).collect();
-        response.add(&mut self.hu, &given_back);
+        response.add_to_rows(&mut self.hu, self.first_row, &given_back);
         self.point_updates += 1;
     }
 
     fn finish(self, residual: f64, iterations: usize) -> Solution {
-        let mut sol = finish(self.p, residual, iterations, self.history, self.opts.tol);
+        let mut sol = finish(self.p, self.nx, residual, iterations, self.history, self.opts.tol);
+        if let Some(slab) = self.slab {
+            sol.over_ranks(slab, &self.green);
+        }
         sol.operator_applications = self.applications + self.two_level.map_or(0.0, |c| c.cost());
         sol.cascade_applications = self.cascade_applications;
         sol.point_updates = self.point_updates;
@@ -896,6 +1022,37 @@ impl Clip {
         c
     }
 
+    /// The rows' clips, added in row order: on a slab, every rank's rows (the nodes given
+    /// back are nodes of the whole grid, the first `POINTS` of them in row order).
+    fn in_row_order(rows: Vec<Clip>, slab: Option<&Arc<Slab>>) -> Clip {
+        let Some(slab) = slab else { return Clip::merge(rows.into_iter()) };
+        let per_row: Vec<[f64; 2]> = rows.iter().map(|c| [c.count as f64, c.total]).collect();
+        let mine = Clip::merge(rows.into_iter());
+        // Each rank's first points, as (node, pressure given back), after how many they are.
+        let mut points = vec![0.0; 1 + 2 * Clip::POINTS];
+        points[0] = mine.count.min(Clip::POINTS) as f64;
+        for (slot, &(i, d)) in
+            points[1..].chunks_exact_mut(2).zip(&mine.points[..mine.count.min(Clip::POINTS)])
+        {
+            (slot[0], slot[1]) = (i as f64, d);
+        }
+        let mut all =
+            Clip::merge(slab.comm().all_gather(&points).chunks_exact(points.len()).map(|part| {
+                let mut c =
+                    Clip { count: part[0] as usize, points: [(0, 0.0); Clip::POINTS], total: 0.0 };
+                for (point, pair) in
+                    c.points.iter_mut().zip(part[1..].chunks_exact(2)).take(c.count)
+                {
+                    *point = (pair[0] as usize, pair[1]);
+                }
+                c
+            }));
+        let rows = slab.gather_rows(&per_row);
+        all.count = rows.iter().map(|r| r[0] as usize).sum();
+        all.total = rows.iter().fold(0.0, |a, r| a + r[1]);
+        all
+    }
+
     /// The rows' clips, added in row order.
     fn merge(rows: impl Iterator<Item = Clip>) -> Clip {
         rows.fold(Clip { count: 0, points: [(0, 0.0); Clip::POINTS], total: 0.0 }, |mut a, b| {
@@ -941,8 +1098,8 @@ fn over_sheet(green: &mut crate::fft::Convolver, p: &[f64], h: &[f64], hu: &mut 
     hu.par_iter_mut().zip(h).for_each(|(v, h)| *v = h - *v);
 }
 
-/// The sums that start an iteration, over the free set by the rigid position `c`.
-fn free_set_sums(p: &[f64], hu: &[f64], nx: usize, c: f64) -> RowSums {
+/// The sums that start an iteration, over the free set by the rigid position `c`, a row each.
+fn free_set_sums(p: &[f64], hu: &[f64], nx: usize, c: f64) -> Vec<RowSums> {
     p.par_chunks(nx)
         .zip(hu.par_chunks(nx))
         .map(|(p, hu)| {
@@ -952,9 +1109,7 @@ fn free_set_sums(p: &[f64], hu: &[f64], nx: usize, c: f64) -> RowSums {
             }
             s
         })
-        .collect::<Vec<_>>()
-        .into_iter()
-        .fold(RowSums::default(), RowSums::merge)
+        .collect()
 }
 
 #[derive(Clone, Copy)]
@@ -1001,6 +1156,108 @@ impl RowSums {
             sum_hu: a.sum_hu + b.sum_hu,
             sum_p: a.sum_p + b.sum_p,
             max_hu: a.max_hu.max(b.max_hu),
+        }
+    }
+
+    /// The rows' sums added in row order: on a slab, every rank's rows.
+    fn in_row_order(rows: Vec<RowSums>, slab: Option<&Arc<Slab>>) -> RowSums {
+        let Some(slab) = slab else {
+            return rows.into_iter().fold(RowSums::default(), RowSums::merge);
+        };
+        let local: Vec<[f64; 5]> =
+            rows.iter().map(|r| [r.count, r.contact, r.sum_hu, r.sum_p, r.max_hu]).collect();
+        slab.gather_rows(&local).iter().fold(RowSums::default(), |a, r| {
+            let [count, contact, sum_hu, sum_p, max_hu] = *r;
+            RowSums::merge(a, RowSums { count, contact, sum_hu, sum_p, max_hu })
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{band_rows, solve, Control, Options, Problem, Solution, Solver};
+    use crate::elastic::{Grid, LATTICE_MODULUS};
+    use crate::slab::{threads::on_threads, Slab};
+    use crate::surface::{generate, Normalisation, SurfaceSpec};
+    use std::sync::Arc;
+
+    fn surface(nx: usize, ny: usize, qs: f64) -> Vec<f64> {
+        let spec = SurfaceSpec {
+            nx,
+            ny,
+            hurst: 0.3,
+            ql: 1.0,
+            qs,
+            normalisation: Normalisation::RmsSlope(0.03),
+            seed: 3,
+        };
+        generate(&spec).expect("a valid surface").into_raw_vec_and_offset().0
+    }
+
+    /// The solve on `ranks` ranks (threads here), its pressure gathered in row order.
+    fn on_ranks(h: &[f64], grid: Grid, control: Control, tol: f64, ranks: usize) -> Solution {
+        let mut parts = on_threads(ranks, |comm| {
+            let align = band_rows(Solver::Bccg, grid);
+            let slab = Arc::new(Slab::aligned(comm, grid.ny, grid.nx, align).unwrap());
+            let rows = slab.my_rows();
+            let heights = &h[rows.start * grid.nx..rows.end * grid.nx];
+            let problem = Problem { heights, grid, modulus: LATTICE_MODULUS, control };
+            solve(&problem, &Options { tol, slab: Some(&slab), ..Options::default() }).unwrap()
+        });
+        let mut sol = parts.remove(0);
+        for part in parts {
+            sol.pressure.extend(part.pressure);
+        }
+        sol
+    }
+
+    /// bccg on 2, 3 and 4 ranks is the one-process solve to the byte, in as many iterations,
+    /// applications and point updates: rough and smooth surfaces (with and without the
+    /// two-level correction), both controls, bands that do not divide the rows, and
+    /// multi-resolution starts whose coarse level is gathered (256²) or solved on the ranks
+    /// (512²).
+    #[test]
+    fn bccg_on_ranks_is_the_one_process_solve() {
+        let cases = [
+            (128, 128, 64.0, Control::Pressure(0.002), 1e-8),
+            (128, 96, 8.0, Control::Approach(0.0), 1e-8),
+            (80, 72, 40.0, Control::Pressure(0.01), 1e-10),
+            (256, 256, 128.0, Control::Pressure(0.001), 1e-6),
+            (256, 256, 32.0, Control::Pressure(0.004), 1e-6),
+            (512, 512, 64.0, Control::Pressure(0.004), 1e-6),
+        ];
+        for (nx, ny, qs, control, tol) in cases {
+            let h = surface(nx, ny, qs);
+            let grid = Grid::lattice(nx, ny);
+            let control = match control {
+                // An approach that gives some contact: a tenth of the height range.
+                Control::Approach(_) => {
+                    let (lo, hi) =
+                        h.iter().fold((f64::MAX, f64::MIN), |(l, u), v| (l.min(*v), u.max(*v)));
+                    Control::Approach(0.1 * (hi - lo))
+                }
+                c => c,
+            };
+            let problem = Problem { heights: &h, grid, modulus: LATTICE_MODULUS, control };
+            let one = solve(&problem, &Options { tol, ..Options::default() }).unwrap();
+            assert!(one.converged, "{nx}x{ny}: {:?}", one.failure);
+            for ranks in [2, 3, 4] {
+                let many = on_ranks(&h, grid, control, tol, ranks);
+                let what = format!("{nx}x{ny} on {ranks} ranks");
+                assert_eq!(many.iterations, one.iterations, "{what}");
+                assert_eq!(many.operator_applications, one.operator_applications, "{what}");
+                assert_eq!(many.cascade_applications, one.cascade_applications, "{what}");
+                assert_eq!(many.point_updates, one.point_updates, "{what}");
+                assert_eq!(many.contact_nodes, one.contact_nodes, "{what}");
+                assert_eq!(many.mean_pressure.to_bits(), one.mean_pressure.to_bits(), "{what}");
+                let differ = many
+                    .pressure
+                    .iter()
+                    .zip(&one.pressure)
+                    .filter(|(a, b)| a.to_bits() != b.to_bits())
+                    .count();
+                assert_eq!(differ, 0, "{what}: {differ} nodes differ");
+            }
         }
     }
 }

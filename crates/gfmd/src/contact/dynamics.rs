@@ -287,7 +287,7 @@ impl<'a> Dynamics<'a> {
     /// The solution with pressure `clean`, its residual and the applications it cost.
     fn solution(&mut self, clean: Vec<f64>, residual: f64, applications: usize) -> Solution {
         let history = std::mem::take(&mut self.history);
-        let mut sol = finish(clean, residual, self.it, history, self.tol);
+        let mut sol = finish(clean, self.problem.grid.nx, residual, self.it, history, self.tol);
         sol.time_step = Some(self.dt_used);
         sol.operator_applications = applications as f64;
         sol

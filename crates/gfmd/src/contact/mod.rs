@@ -111,8 +111,8 @@ pub struct Options<'a> {
     /// neighbouring load; rescaled to the target load.
     pub start: Option<&'a [f64]>,
     /// The ranks the field is shared by, if more than this process (`--features mpi`): the
-    /// heights are this rank's rows, and so is the solution's pressure. Solved by `cg` on a
-    /// periodic grid.
+    /// heights are this rank's rows, and so is the solution's pressure. Solved by `bccg` or
+    /// `cg` on a periodic grid, in bands of [`band_rows`].
     pub slab: Option<&'a Arc<Slab>>,
 }
 
@@ -233,10 +233,32 @@ pub(crate) fn ordered_sum_of(values: &[f64], f: impl Fn(f64) -> f64 + Sync) -> f
     chunks.iter().sum()
 }
 
+/// Σ of each row of a field `nx` columns wide.
+pub(crate) fn row_sums(values: &[f64], nx: usize) -> Vec<[f64; 1]> {
+    values.par_chunks(nx).map(|r| [r.iter().sum::<f64>()]).collect()
+}
+
 pub(crate) fn rms(values: &[f64]) -> f64 {
     let n = values.len() as f64;
     let mean = ordered_sum(values) / n;
     (ordered_sum_of(values, |v| (v - mean) * (v - mean)) / n).sqrt()
+}
+
+/// The largest of `local` over the ranks of `slab` (`local` itself in one process).
+pub(crate) fn all_max(slab: Option<&Arc<Slab>>, local: f64) -> f64 {
+    slab.map_or(local, |s| s.max([local])[0])
+}
+
+/// The residual's scales without a load: the rms height of the whole surface (on a slab, of
+/// every rank's rows) and the pressure scale that goes with it.
+pub(crate) fn base_scales(problem: &Problem, slab: Option<&Arc<Slab>>) -> Scales {
+    let Some(slab) = slab else { return problem.scales(0.0) };
+    let h = problem.heights;
+    let n = problem.grid.len() as f64;
+    let [sum] = slab.sum([ordered_sum(h)]);
+    let mean = sum / n;
+    let [dev] = slab.sum([ordered_sum_of(h, |v| (v - mean) * (v - mean))]);
+    problem.scales_with_rms(0.0, (dev / n).sqrt())
 }
 
 pub(crate) fn max_of(values: &[f64]) -> f64 {
@@ -360,13 +382,6 @@ impl Problem<'_> {
     }
 
     /// The sheet's rigid position in displacement control: max(h) − d.
-    pub(crate) fn fixed_position(&self) -> Option<f64> {
-        match self.control {
-            Control::Approach(d) => Some(max_of(self.heights) - d),
-            Control::Pressure(_) => None,
-        }
-    }
-
     pub(crate) fn target_pressure(&self) -> Option<f64> {
         match self.control {
             Control::Pressure(p) => Some(p),
@@ -457,20 +472,36 @@ fn rigid_position(problem: &Problem, h: &[f64], u: &[f64]) -> f64 {
     }
 }
 
+/// The rows each band of a slab-decomposed solve by `solver` must be a whole number of (see
+/// [`Slab::aligned`]): bccg's two-level correction takes blocks of 8 rows.
+pub fn band_rows(solver: Solver, grid: Grid) -> usize {
+    match solver {
+        Solver::Bccg => bccg::band_rows(grid),
+        _ => 1,
+    }
+}
+
 /// The checks of [`Problem::validate`] for a field shared by the ranks of `slab` (the
-/// heights are this rank's rows), and the limits of the slab-decomposed solve: `cg`, periodic.
-/// Every rank reaches the same verdict.
+/// heights are this rank's rows), and the limits of the slab-decomposed solve: `bccg` or
+/// `cg`, periodic, in bands of [`band_rows`]. Every rank reaches the same verdict.
 fn validate_on_slab(problem: &Problem, opts: &Options, slab: &Slab) -> Result<()> {
     let (grid, h) = (problem.grid, problem.heights);
-    if opts.solver != Solver::Cg || !grid.periodic {
+    if !matches!(opts.solver, Solver::Bccg | Solver::Cg) || !grid.periodic {
         return Err(Error::input(format!(
-            "a solve shared by {} ranks is periodic and solved by --solver cg; run --solver {} or a free boundary in one process",
+            "a solve shared by {} ranks is periodic and solved by --solver bccg or cg; run --solver {} or a free boundary in one process",
             slab.size(),
             opts.solver.name()
         )));
     }
     if slab.ny != grid.ny || slab.nx != grid.nx || h.len() != slab.my_rows().len() * grid.nx {
         return Err(Error::input("heights do not match this rank's rows of the grid"));
+    }
+    let align = band_rows(opts.solver, grid);
+    if slab.rows.iter().any(|r| r.start % align != 0) {
+        return Err(Error::input(format!(
+            "the ranks' bands of rows are not whole blocks of {align} rows, which --solver {} needs on this grid",
+            opts.solver.name()
+        )));
     }
     let per_node = 90.0;
     let local = crate::memory::require(
@@ -552,14 +583,21 @@ pub fn uses_given_start(problem: &Problem, opts: &Options) -> bool {
     opts.solver == Solver::Bccg && !bccg::coarse_start_applies(problem, opts)
 }
 
+/// The checks of the problem that [`solve`] makes first: [`Problem::validate`], or on the ranks
+/// of `opts.slab` the same checks over every rank's rows and the limits of a slab-decomposed
+/// solve (bccg or cg, periodic, bands of [`band_rows`]). On a slab every rank must call it.
+pub fn validate(problem: &Problem, opts: &Options) -> Result<()> {
+    match opts.slab {
+        Some(slab) => validate_on_slab(problem, opts, slab),
+        None => problem.validate(),
+    }
+}
+
 /// Solve the contact problem with `opts.solver`. Bad input (see [`Problem::validate`], a
 /// tolerance outside [`MIN_TOL`, 1), a free boundary or an approach given to `gfmd` or `fire`)
 /// is an error; a run that stops short of the tolerance is a [`Solution`] with `converged` false.
 pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
-    match opts.slab {
-        Some(slab) => validate_on_slab(problem, opts, slab)?,
-        None => problem.validate()?,
-    }
+    validate(problem, opts)?;
     // Below about 1e-15 the residual is round-off (it is relative to p̄ and the rms height);
     // at 1 and above every field would pass.
     if !(opts.tol >= MIN_TOL && opts.tol < 1.0) {
@@ -595,8 +633,11 @@ pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
     Ok(sol)
 }
 
+/// The solution of a pressure field `nx` columns wide: its load is summed by rows, in row
+/// order, as [`Solution::over_ranks`] sums it over the ranks of a slab.
 pub(crate) fn finish(
     pressure: Vec<f64>,
+    nx: usize,
     residual: f64,
     iterations: usize,
     history: Vec<HistoryRow>,
@@ -604,7 +645,7 @@ pub(crate) fn finish(
 ) -> Solution {
     let n = pressure.len();
     let contact_nodes = pressure.par_iter().filter(|p| **p > 0.0).count();
-    let mean_pressure = ordered_sum(&pressure) / n as f64;
+    let mean_pressure = row_sums(&pressure, nx).iter().fold(0.0, |a, [r]| a + r) / n as f64;
     Solution {
         pressure,
         mean_pressure,
@@ -625,6 +666,20 @@ pub(crate) fn finish(
 }
 
 impl Solution {
+    /// After `finish` counted this rank's rows of a slab-decomposed solve: the whole field's
+    /// contact and load, and the time `green` spent exchanging.
+    pub(crate) fn over_ranks(&mut self, slab: &Slab, green: &Convolver) {
+        let nodes = (slab.ny * slab.nx) as f64;
+        let local = self.pressure.iter().filter(|p| **p > 0.0).count() as f64;
+        let [contact] = slab.sum([local]);
+        let rows = slab.gather_rows(&row_sums(&self.pressure, slab.nx));
+        let load = rows.iter().fold(0.0, |a, [r]| a + r);
+        self.contact_nodes = contact as usize;
+        self.mean_pressure = load / nodes;
+        self.area_fraction = contact / nodes;
+        self.exchange_seconds = Some(green.exchange_seconds());
+    }
+
     /// A run that ended on a non-finite residual is not converged; one stopped as stagnated is
     /// not converged unless its residual is at or below the tolerance.
     pub(crate) fn fail_on(&mut self, stalled: Option<String>) {

@@ -1,7 +1,7 @@
 //! `cg`: the constrained conjugate gradient of Polonsky & Keer (Wear 231, 206, 1999), with the
 //! streaming work fused into the transforms' row passes.
 
-use super::{finish, max_of, ordered_sum, Control, Options, Problem, Scales, Solution};
+use super::{all_max, finish, max_of, Control, Options, Problem, Scales, Solution};
 use crate::elastic::{self, PointResponse};
 use crate::error::Result;
 use crate::fft::Convolver;
@@ -62,15 +62,16 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
         cg.step(&dir);
         it += 1;
     }
-    let mut sol = finish(std::mem::take(&mut cg.p), residual, iterations, history, opts.tol);
+    let mut sol = finish(
+        std::mem::take(&mut cg.p),
+        cg.problem.grid.nx,
+        residual,
+        iterations,
+        history,
+        opts.tol,
+    );
     if let Some(slab) = cg.slab {
-        // `finish` counted this rank's rows: the whole field's contact and load.
-        let local = sol.pressure.iter().filter(|p| **p > 0.0).count() as f64;
-        let [contact, load] = slab.sum([local, ordered_sum(&sol.pressure)]);
-        sol.contact_nodes = contact as usize;
-        sol.mean_pressure = load / cg.nodes();
-        sol.area_fraction = contact / cg.nodes();
-        sol.exchange_seconds = Some(cg.green.exchange_seconds());
+        sol.over_ranks(slab, &cg.green);
     }
     sol.operator_applications = cg.applications as f64;
     sol.point_updates = cg.point_updates;
@@ -197,18 +198,6 @@ impl<'a> PolonskyKeer<'a> {
         })
     }
 
-    /// The residual's length scale (the rms height of the whole surface) and the pressure
-    /// scale without a load.
-    fn base_scales(&self) -> Scales {
-        let Some(slab) = self.slab else { return self.problem.scales(0.0) };
-        let h = self.problem.heights;
-        let n = self.nodes();
-        let [sum] = slab.sum([ordered_sum(h)]);
-        let mean = sum / n;
-        let [dev] = slab.sum([super::ordered_sum_of(h, |v| (v - mean) * (v - mean))]);
-        self.problem.scales_with_rms(0.0, (dev / n).sqrt())
-    }
-
     fn self_compliance(&mut self) -> f64 {
         let (grid, modulus) = (self.problem.grid, self.problem.modulus);
         *self.compliance.get_or_insert_with(|| elastic::self_compliance(grid, modulus))
@@ -257,7 +246,7 @@ impl<'a> PolonskyKeer<'a> {
         };
         let c = self.fixed_position.unwrap_or(a.max_pen);
         let mean_p = a.sum_p / nf;
-        let base = self.base_scales();
+        let base = super::base_scales(self.problem, self.slab);
         let s = Scales {
             pressure: self.target.unwrap_or(if mean_p > 0.0 { mean_p } else { base.pressure }),
             length: base.length,
@@ -743,9 +732,4 @@ impl Jumps {
         self.overlaps += other.overlaps;
         self
     }
-}
-
-/// The largest of `local` over the ranks of `slab` (`local` itself in one process).
-fn all_max(slab: Option<&Arc<Slab>>, local: f64) -> f64 {
-    slab.map_or(local, |s| s.max([local])[0])
 }

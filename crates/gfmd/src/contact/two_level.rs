@@ -33,7 +33,9 @@
 
 use crate::elastic;
 use crate::fft::Convolver;
+use crate::slab::Slab;
 use rayon::prelude::*;
+use std::sync::Arc;
 
 /// Block side, in nodes.
 pub(super) const B: usize = 8;
@@ -78,6 +80,13 @@ pub(super) struct TwoLevel {
     modulus: f64,
     nx: usize,
     cx: usize,
+    /// The ranks the fine field is shared by, in bands of whole block rows: each reads its own
+    /// block rows of the fine field, and every block vector (patterns, sums, the coarse
+    /// problem and its solution) is gathered onto every rank, which solves the coarse problem
+    /// itself (1/64 of the nodes).
+    slab: Option<Arc<Slab>>,
+    /// The block rows of this rank's band.
+    my_block_rows: std::ops::Range<usize>,
     /// The coarse operator and preconditioner, made the first time they are needed.
     coarse: Option<Coarse>,
     /// Each block's free nodes as a bit pattern (bit 8·row + column), from the last `observe`,
@@ -134,23 +143,36 @@ impl Coarse {
 }
 
 impl TwoLevel {
-    /// On periodic grids that divide into blocks, at least 8 blocks a side. Cheap: the coarse
-    /// operator is made when a solve first asks for it.
-    pub(super) fn new(grid: elastic::Grid, modulus: f64) -> Option<TwoLevel> {
-        if !grid.periodic
-            || grid.nx % B != 0
-            || grid.ny % B != 0
-            || grid.nx / B < 8
-            || grid.ny / B < 8
-        {
+    /// Whether a grid has a two-level correction: periodic, divided into blocks, at least 8
+    /// blocks a side.
+    pub(super) fn applies(grid: elastic::Grid) -> bool {
+        grid.periodic
+            && grid.nx % B == 0
+            && grid.ny % B == 0
+            && grid.nx / B >= 8
+            && grid.ny / B >= 8
+    }
+
+    /// On the grids where it `applies`, over the ranks of `slab` if given (whose bands must be
+    /// whole block rows). Cheap: the coarse operator is made when a solve first asks for it.
+    pub(super) fn new(
+        grid: elastic::Grid,
+        modulus: f64,
+        slab: Option<&Arc<Slab>>,
+    ) -> Option<TwoLevel> {
+        if !TwoLevel::applies(grid) {
             return None;
         }
         let m = grid.len() / (B * B);
+        let rows = slab.map_or(0..grid.ny, |s| s.my_rows());
+        assert!(rows.start % B == 0 && rows.end % B == 0, "a band of whole block rows");
         Some(TwoLevel {
             grid,
             modulus,
             nx: grid.nx,
             cx: grid.nx / B,
+            slab: slab.cloned(),
+            my_block_rows: rows.start / B..rows.end / B,
             coarse: None,
             pattern: vec![0; m],
             unchanged: vec![false; m],
@@ -168,7 +190,8 @@ impl TwoLevel {
         self.applications as f64 * self.cost_ratio
     }
 
-    /// Block sums of `value(field)` over the free nodes of the blocks the coarse solve takes.
+    /// Block sums of `value(field)` over the free nodes of the blocks the coarse solve takes
+    /// (`field` and `free`: this rank's rows; `out`: every block).
     fn block_sums(
         &self,
         field: &[f64],
@@ -177,48 +200,71 @@ impl TwoLevel {
         out: &mut [f64],
     ) {
         let (nx, cx) = (self.nx, self.cx);
-        out.par_chunks_mut(cx).zip(self.count.par_chunks(cx)).enumerate().for_each(
-            |(by, (sums, n))| {
-                sums.fill(0.0);
-                for y in by * B..(by + 1) * B {
-                    let (f, v) = (&free[y * nx..][..nx], &field[y * nx..][..nx]);
-                    for (bx, (f, v)) in f.chunks_exact(B).zip(v.chunks_exact(B)).enumerate() {
-                        if n[bx] > 0.0 {
-                            sums[bx] += f
-                                .iter()
-                                .zip(v)
-                                .filter(|(f, _)| **f != 0)
-                                .map(|(_, v)| value(*v))
-                                .sum::<f64>();
+        let mine = self.my_block_rows.start * cx..self.my_block_rows.end * cx;
+        let sum_into = |target: &mut [f64]| {
+            target
+                .par_chunks_mut(cx)
+                .zip(self.count[mine.clone()].par_chunks(cx))
+                .enumerate()
+                .for_each(|(by, (sums, n))| {
+                    sums.fill(0.0);
+                    for y in by * B..(by + 1) * B {
+                        let (f, v) = (&free[y * nx..][..nx], &field[y * nx..][..nx]);
+                        for (bx, (f, v)) in f.chunks_exact(B).zip(v.chunks_exact(B)).enumerate() {
+                            if n[bx] > 0.0 {
+                                sums[bx] += f
+                                    .iter()
+                                    .zip(v)
+                                    .filter(|(f, _)| **f != 0)
+                                    .map(|(_, v)| value(*v))
+                                    .sum::<f64>();
+                            }
                         }
                     }
-                }
-            },
-        );
+                })
+        };
+        match &self.slab {
+            None => sum_into(out),
+            Some(slab) => {
+                let mut part = vec![0.0; mine.len()];
+                sum_into(&mut part);
+                out.copy_from_slice(&slab.gather_values(&part, &self.block_counts(slab, 1)));
+            }
+        }
     }
 
-    /// Reads the free set's pattern in each block (one byte a node) and says how fragmented it
-    /// is, by the mean number of free nodes in the blocks that have any.
+    /// Values gathered per block from each rank: `per_block` for each of its blocks.
+    fn block_counts(&self, slab: &Slab, per_block: usize) -> Vec<usize> {
+        slab.rows.iter().map(|r| r.len() / B * self.cx * per_block).collect()
+    }
+
+    /// Reads the free set's pattern in each block (one byte a node; this rank's rows) and says
+    /// how fragmented it is, by the mean number of free nodes in the blocks that have any.
     pub(super) fn observe(&mut self, free: &[u8]) -> Fragmentation {
         let (nx, cx) = (self.nx, self.cx);
-        self.pattern
-            .par_chunks_mut(cx)
-            .zip(self.unchanged.par_chunks_mut(cx))
-            .enumerate()
-            .for_each(|(by, (pattern, unchanged))| {
-                let mut next = vec![0u64; cx];
-                for r in 0..B {
-                    let f = &free[(by * B + r) * nx..][..nx];
-                    for (bits, f) in next.iter_mut().zip(f.chunks_exact(B)) {
-                        for (c, f) in f.iter().enumerate() {
-                            *bits |= ((*f != 0) as u64) << (B * r + c);
-                        }
+        let mut next = vec![0u64; self.my_block_rows.len() * cx];
+        next.par_chunks_mut(cx).enumerate().for_each(|(by, next)| {
+            for r in 0..B {
+                let f = &free[(by * B + r) * nx..][..nx];
+                for (bits, f) in next.iter_mut().zip(f.chunks_exact(B)) {
+                    for (c, f) in f.iter().enumerate() {
+                        *bits |= ((*f != 0) as u64) << (B * r + c);
                     }
                 }
-                for ((p, u), q) in pattern.iter_mut().zip(unchanged.iter_mut()).zip(next) {
-                    (*u, *p) = (*p == q, q);
-                }
-            });
+            }
+        });
+        if let Some(slab) = &self.slab {
+            // A pattern goes as its two 32-bit halves, which a float64 holds exactly.
+            let halves: Vec<f64> =
+                next.iter().flat_map(|p| [(p >> 32) as f64, (p & 0xffff_ffff) as f64]).collect();
+            let all = slab.gather_values(&halves, &self.block_counts(slab, 2));
+            next = all.chunks_exact(2).map(|h| ((h[0] as u64) << 32) | h[1] as u64).collect();
+        }
+        self.pattern
+            .par_iter_mut()
+            .zip(self.unchanged.par_iter_mut())
+            .zip(next)
+            .for_each(|((p, u), q)| (*u, *p) = (*p == q, q));
         let (nodes, blocks) = self
             .pattern
             .iter()
@@ -233,7 +279,8 @@ impl TwoLevel {
         }
     }
 
-    /// From the rigid surface over the sheet (hu, the gap on F being c − hu) and the free set:
+    /// From the rigid surface over the sheet (hu, the gap on F being c − hu) and the free set
+    /// (this rank's rows of both):
     /// Zᵀg over the blocks the coarse solve takes, those whose pattern `observe` found
     /// unchanged (`Blocks::Held`) or all of them (`Blocks::Every`). False if there are none.
     pub(super) fn gather(&mut self, hu: &[f64], c: f64, free: &[u8], blocks: Blocks) -> bool {
@@ -331,7 +378,7 @@ impl TwoLevel {
         ok && self.solution.iter().all(|v| v.is_finite())
     }
 
-    /// After K(χ_F g) is on F in `kz`: the shift of each block (coarse solution − block mean
+    /// After K(χ_F g) is on F in `kz` (this rank's rows): the shift of each block (coarse solution − block mean
     /// of kz), and what it adds to Σ_F z and to Σ_F g z.
     pub(super) fn shift(&mut self, kz: &[f64], free: &[u8]) -> (f64, f64) {
         let mut means = std::mem::take(&mut self.shift);
@@ -348,7 +395,7 @@ impl TwoLevel {
         (sum_z, sum_gz)
     }
 
-    /// The shifts of the blocks that fine row y crosses, one a block.
+    /// The shifts of the blocks that fine row y (of the whole grid) crosses, one a block.
     pub(super) fn row_shifts(&self, y: usize) -> &[f64] {
         &self.shift[(y / B) * self.cx..][..self.cx]
     }
@@ -359,7 +406,7 @@ mod tests {
     use super::*;
 
     fn two_level(n: usize) -> TwoLevel {
-        TwoLevel::new(elastic::Grid::lattice(n, n), elastic::LATTICE_MODULUS)
+        TwoLevel::new(elastic::Grid::lattice(n, n), elastic::LATTICE_MODULUS, None)
             .expect("a periodic grid that 8 divides")
     }
 
