@@ -49,9 +49,16 @@ fn periodic_green(grid: Grid, modulus: f64) -> impl Fn(usize, i64) -> f64 + Sync
 
 /// Displacement → pressure on a periodic grid: p̃ = |q| E'/2 ũ (zero for q = 0).
 pub fn stiffness(grid: Grid, modulus: f64) -> Convolver {
-    Convolver::new(grid.ny, grid.nx, grid.ny, grid.nx, |kx, ky| {
-        0.5 * modulus * grid.q_abs(kx, ky, grid.nx, grid.ny)
-    })
+    Convolver::new(grid.ny, grid.nx, grid.ny, grid.nx, stiffness_kernel(grid, modulus))
+}
+
+/// `stiffness` over the ranks of `slab` (this rank's rows in and out).
+pub fn stiffness_on_slab(grid: Grid, modulus: f64, slab: Arc<Slab>) -> Convolver {
+    Convolver::on_slab(slab, stiffness_kernel(grid, modulus))
+}
+
+fn stiffness_kernel(grid: Grid, modulus: f64) -> impl Fn(usize, i64) -> f64 + Sync {
+    move |kx, ky| 0.5 * modulus * grid.q_abs(kx, ky, grid.nx, grid.ny)
 }
 
 /// The stiffness as a factor of the periodic Green's function: E'|q|/2 = G̃(q) · (E'²/4)(q_x² +
@@ -183,10 +190,21 @@ pub fn block_compliance(grid: Grid, modulus: f64, b: usize) -> f64 {
 /// alias, each weighted by both blocks' spectra), so that blocks of full contact interact
 /// exactly.
 pub fn block_green(grid: Grid, modulus: f64, b: usize) -> Convolver {
+    let (cx, cy) = (grid.nx / b, grid.ny / b);
+    Convolver::new(cy, cx, cy, cx, block_green_kernel(grid, modulus, b))
+}
+
+/// `block_green` over the ranks of `slab`, a slab of the grid of blocks.
+pub fn block_green_on_slab(grid: Grid, modulus: f64, b: usize, slab: Arc<Slab>) -> Convolver {
+    assert_eq!((slab.ny, slab.nx), (grid.ny / b, grid.nx / b), "a slab of the grid of blocks");
+    Convolver::on_slab(slab, block_green_kernel(grid, modulus, b))
+}
+
+fn block_green_kernel(grid: Grid, modulus: f64, b: usize) -> impl Fn(usize, i64) -> f64 + Sync {
     assert!(grid.periodic && grid.nx % b == 0 && grid.ny % b == 0);
     let (cx, cy) = (grid.nx / b, grid.ny / b);
     let norm = 1.0 / (b as f64).powi(6);
-    Convolver::new(cy, cx, cy, cx, |kx, ky| {
+    move |kx, ky| {
         let mut sum = 0.0;
         for my in 0..b as i64 {
             let fy =
@@ -203,7 +221,7 @@ pub fn block_green(grid: Grid, modulus: f64, b: usize) -> Convolver {
             }
         }
         sum * norm
-    })
+    }
 }
 
 /// The displacement field of unit pressure on one node, in real space, so that a change of

@@ -80,17 +80,15 @@ pub(super) struct TwoLevel {
     modulus: f64,
     nx: usize,
     cx: usize,
-    /// The ranks the fine field is shared by, in bands of whole block rows: each reads its own
-    /// block rows of the fine field, and every block vector (patterns, sums, the coarse
-    /// problem and its solution) is gathered onto every rank, which solves the coarse problem
-    /// itself (1/64 of the nodes).
+    /// The ranks the fine field is shared by, in bands of whole block rows, and the same ranks
+    /// over the grid of blocks, each holding the block rows of its band: every block vector
+    /// here and the coarse problem are shared as the fine field is (none if one process).
     slab: Option<Arc<Slab>>,
-    /// The block rows of this rank's band.
-    my_block_rows: std::ops::Range<usize>,
+    blocks: Option<Arc<Slab>>,
     /// The coarse operator and preconditioner, made the first time they are needed.
     coarse: Option<Coarse>,
     /// Each block's free nodes as a bit pattern (bit 8·row + column), from the last `observe`,
-    /// and whether it was the same in the observation before.
+    /// and whether it was the same in the observation before (this rank's blocks).
     pattern: Vec<u64>,
     unchanged: Vec<bool>,
     /// Free nodes of the blocks the coarse solve takes (n; zero for the others), Zᵀg, the
@@ -116,7 +114,9 @@ struct Coarse {
 }
 
 impl Coarse {
-    fn new(grid: elastic::Grid, modulus: f64) -> Coarse {
+    /// The operators of the grid of blocks, over the ranks of `blocks` if given (`m`: this
+    /// rank's blocks).
+    fn new(grid: elastic::Grid, modulus: f64, blocks: Option<&Arc<Slab>>, m: usize) -> Coarse {
         let coarse = elastic::Grid {
             nx: grid.nx / B,
             ny: grid.ny / B,
@@ -131,10 +131,16 @@ impl Coarse {
         let g0 = elastic::block_compliance(grid, modulus, 1);
         let pair = (elastic::block_compliance(grid, modulus, B) - b2 * g0) / (b2 * b2 - b2);
         let own = (0..=B * B).map(|n| n as f64).map(|n| n * (g0 - pair) * (1.0 - n / b2)).collect();
-        let m = coarse.len();
+        let (green, stiffness) = match blocks {
+            Some(s) => (
+                elastic::block_green_on_slab(grid, modulus, B, Arc::clone(s)),
+                elastic::stiffness_on_slab(coarse, modulus, Arc::clone(s)),
+            ),
+            None => (elastic::block_green(grid, modulus, B), elastic::stiffness(coarse, modulus)),
+        };
         Coarse {
-            green: elastic::block_green(grid, modulus, B),
-            stiffness: elastic::stiffness(coarse, modulus),
+            green,
+            stiffness,
             own,
             work: std::array::from_fn(|_| vec![0.0; m]),
             scratch: vec![0.0; m],
@@ -163,16 +169,30 @@ impl TwoLevel {
         if !TwoLevel::applies(grid) {
             return None;
         }
-        let m = grid.len() / (B * B);
-        let rows = slab.map_or(0..grid.ny, |s| s.my_rows());
-        assert!(rows.start % B == 0 && rows.end % B == 0, "a band of whole block rows");
+        let (cx, cy) = (grid.nx / B, grid.ny / B);
+        let blocks = match slab {
+            Some(s) => {
+                // Bands of whole block rows over the fine grid are the same bands over the
+                // grid of blocks.
+                let blocks = s.coarse(cy, cx, 1).ok()?;
+                let aligned = s
+                    .rows
+                    .iter()
+                    .zip(&blocks.rows)
+                    .all(|(f, b)| (f.start, f.end) == (b.start * B, b.end * B));
+                assert!(aligned, "the fine bands are whole block rows");
+                Some(Arc::new(blocks))
+            }
+            None => None,
+        };
+        let m = blocks.as_ref().map_or(cy, |b| b.my_rows().len()) * cx;
         Some(TwoLevel {
             grid,
             modulus,
             nx: grid.nx,
-            cx: grid.nx / B,
+            cx,
             slab: slab.cloned(),
-            my_block_rows: rows.start / B..rows.end / B,
+            blocks,
             coarse: None,
             pattern: vec![0; m],
             unchanged: vec![false; m],
@@ -191,7 +211,7 @@ impl TwoLevel {
     }
 
     /// Block sums of `value(field)` over the free nodes of the blocks the coarse solve takes
-    /// (`field` and `free`: this rank's rows; `out`: every block).
+    /// (this rank's rows and blocks).
     fn block_sums(
         &self,
         field: &[f64],
@@ -200,79 +220,76 @@ impl TwoLevel {
         out: &mut [f64],
     ) {
         let (nx, cx) = (self.nx, self.cx);
-        let mine = self.my_block_rows.start * cx..self.my_block_rows.end * cx;
-        let sum_into = |target: &mut [f64]| {
-            target
-                .par_chunks_mut(cx)
-                .zip(self.count[mine.clone()].par_chunks(cx))
-                .enumerate()
-                .for_each(|(by, (sums, n))| {
-                    sums.fill(0.0);
-                    for y in by * B..(by + 1) * B {
-                        let (f, v) = (&free[y * nx..][..nx], &field[y * nx..][..nx]);
-                        for (bx, (f, v)) in f.chunks_exact(B).zip(v.chunks_exact(B)).enumerate() {
-                            if n[bx] > 0.0 {
-                                sums[bx] += f
-                                    .iter()
-                                    .zip(v)
-                                    .filter(|(f, _)| **f != 0)
-                                    .map(|(_, v)| value(*v))
-                                    .sum::<f64>();
-                            }
+        out.par_chunks_mut(cx).zip(self.count.par_chunks(cx)).enumerate().for_each(
+            |(by, (sums, n))| {
+                sums.fill(0.0);
+                for y in by * B..(by + 1) * B {
+                    let (f, v) = (&free[y * nx..][..nx], &field[y * nx..][..nx]);
+                    for (bx, (f, v)) in f.chunks_exact(B).zip(v.chunks_exact(B)).enumerate() {
+                        if n[bx] > 0.0 {
+                            sums[bx] += f
+                                .iter()
+                                .zip(v)
+                                .filter(|(f, _)| **f != 0)
+                                .map(|(_, v)| value(*v))
+                                .sum::<f64>();
                         }
                     }
-                })
-        };
-        match &self.slab {
-            None => sum_into(out),
-            Some(slab) => {
-                let mut part = vec![0.0; mine.len()];
-                sum_into(&mut part);
-                out.copy_from_slice(&slab.gather_values(&part, &self.block_counts(slab, 1)));
-            }
-        }
+                }
+            },
+        );
     }
 
-    /// Values gathered per block from each rank: `per_block` for each of its blocks.
-    fn block_counts(&self, slab: &Slab, per_block: usize) -> Vec<usize> {
-        slab.rows.iter().map(|r| r.len() / B * self.cx * per_block).collect()
+    /// Σ over every block of `term(block)` (this rank's blocks), added by block rows in row
+    /// order, over the ranks too: the same number on every rank and in one process.
+    fn sum_over_blocks(&self, term: impl Fn(usize) -> f64 + Sync) -> f64 {
+        let cx = self.cx;
+        let rows: Vec<[f64; 1]> = (0..self.pattern.len() / cx)
+            .into_par_iter()
+            .map(|by| [(by * cx..(by + 1) * cx).map(&term).sum::<f64>()])
+            .collect();
+        let rows = match &self.blocks {
+            Some(b) => b.gather_rows(&rows),
+            None => rows,
+        };
+        rows.iter().fold(0.0, |a, [r]| a + r)
     }
 
     /// Reads the free set's pattern in each block (one byte a node; this rank's rows) and says
     /// how fragmented it is, by the mean number of free nodes in the blocks that have any.
     pub(super) fn observe(&mut self, free: &[u8]) -> Fragmentation {
         let (nx, cx) = (self.nx, self.cx);
-        let mut next = vec![0u64; self.my_block_rows.len() * cx];
-        next.par_chunks_mut(cx).enumerate().for_each(|(by, next)| {
-            for r in 0..B {
-                let f = &free[(by * B + r) * nx..][..nx];
-                for (bits, f) in next.iter_mut().zip(f.chunks_exact(B)) {
-                    for (c, f) in f.iter().enumerate() {
-                        *bits |= ((*f != 0) as u64) << (B * r + c);
+        self.pattern
+            .par_chunks_mut(cx)
+            .zip(self.unchanged.par_chunks_mut(cx))
+            .enumerate()
+            .for_each(|(by, (pattern, unchanged))| {
+                let mut next = vec![0u64; cx];
+                for r in 0..B {
+                    let f = &free[(by * B + r) * nx..][..nx];
+                    for (bits, f) in next.iter_mut().zip(f.chunks_exact(B)) {
+                        for (c, f) in f.iter().enumerate() {
+                            *bits |= ((*f != 0) as u64) << (B * r + c);
+                        }
                     }
                 }
-            }
-        });
-        if let Some(slab) = &self.slab {
-            // A pattern goes as its two 32-bit halves, which a float64 holds exactly.
-            let halves: Vec<f64> =
-                next.iter().flat_map(|p| [(p >> 32) as f64, (p & 0xffff_ffff) as f64]).collect();
-            let all = slab.gather_values(&halves, &self.block_counts(slab, 2));
-            next = all.chunks_exact(2).map(|h| ((h[0] as u64) << 32) | h[1] as u64).collect();
-        }
-        self.pattern
-            .par_iter_mut()
-            .zip(self.unchanged.par_iter_mut())
-            .zip(next)
-            .for_each(|((p, u), q)| (*u, *p) = (*p == q, q));
+                for ((p, u), q) in pattern.iter_mut().zip(unchanged.iter_mut()).zip(next) {
+                    (*u, *p) = (*p == q, q);
+                }
+            });
         let (nodes, blocks) = self
             .pattern
             .iter()
             .fold((0u64, 0u64), |(s, k), p| (s + p.count_ones() as u64, k + (*p != 0) as u64));
-        let fill = if blocks > 0 { nodes as f64 / blocks as f64 } else { 0.0 };
+        // Counts below 2^53: exact as float64, in any order.
+        let [nodes, blocks] = match &self.blocks {
+            Some(b) => b.sum([nodes as f64, blocks as f64]),
+            None => [nodes as f64, blocks as f64],
+        };
+        let fill = if blocks > 0.0 { nodes / blocks } else { 0.0 };
         if fill < FRAGMENTED {
             Fragmentation::Islands
-        } else if self.cx.min(self.pattern.len() / self.cx) >= LARGE && fill < FRAGMENTED_LARGE {
+        } else if self.cx.min(self.grid.ny / B) >= LARGE && fill < FRAGMENTED_LARGE {
             Fragmentation::Patches
         } else {
             Fragmentation::Resolved
@@ -280,9 +297,9 @@ impl TwoLevel {
     }
 
     /// From the rigid surface over the sheet (hu, the gap on F being c − hu) and the free set
-    /// (this rank's rows of both):
-    /// Zᵀg over the blocks the coarse solve takes, those whose pattern `observe` found
-    /// unchanged (`Blocks::Held`) or all of them (`Blocks::Every`). False if there are none.
+    /// (this rank's rows of both): Zᵀg over the blocks the coarse solve takes, those whose
+    /// pattern `observe` found unchanged (`Blocks::Held`) or all of them (`Blocks::Every`).
+    /// False if there are none (on any rank).
     pub(super) fn gather(&mut self, hu: &[f64], c: f64, free: &[u8], blocks: Blocks) -> bool {
         // The block vectors are made here, so that solves that never ask keep none.
         let m = self.pattern.len();
@@ -292,7 +309,12 @@ impl TwoLevel {
         for ((n, p), u) in self.count.iter_mut().zip(&self.pattern).zip(&self.unchanged) {
             *n = if blocks == Blocks::Every || *u { p.count_ones() as f64 } else { 0.0 };
         }
-        if self.count.iter().all(|n| *n == 0.0) {
+        let none_here = self.count.iter().all(|n| *n == 0.0);
+        let none = match &self.blocks {
+            Some(b) => !b.any(!none_here),
+            None => none_here,
+        };
+        if none {
             return false;
         }
         let mut rhs = std::mem::take(&mut self.rhs);
@@ -333,25 +355,28 @@ impl TwoLevel {
 
     /// Conjugate gradient on Ẽ x = Zᵀg from zero; false if Ẽ was not positive on a direction.
     fn coarse_cg(&mut self) -> bool {
-        let (grid, modulus) = (self.grid, self.modulus);
-        let c = self.coarse.get_or_insert_with(|| Coarse::new(grid, modulus));
-        let count = &self.count;
+        let (grid, modulus, m) = (self.grid, self.modulus, self.pattern.len());
+        let mut c = self
+            .coarse
+            .take()
+            .unwrap_or_else(|| Coarse::new(grid, modulus, self.blocks.as_ref(), m));
         let [mut r, mut z, mut t, mut et] = std::mem::take(&mut c.work);
-        let x = &mut self.solution;
+        let mut x = std::mem::take(&mut self.solution);
         x.fill(0.0);
         r.copy_from_slice(&self.rhs);
-        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(a, b)| a * b).sum::<f64>();
-        let r0 = dot(&r, &r).sqrt();
+        let count = std::mem::take(&mut self.count);
+        let dot = |s: &Self, a: &[f64], b: &[f64]| s.sum_over_blocks(|i| a[i] * b[i]);
+        let r0 = dot(self, &r, &r).sqrt();
         let mut ok = true;
         if r0 > 0.0 {
-            Self::preconditioner(c, count, &r, &mut z);
+            Self::preconditioner(&mut c, &count, &r, &mut z);
             self.applications += 1;
             t.copy_from_slice(&z);
-            let mut rz = dot(&r, &z);
+            let mut rz = dot(self, &r, &z);
             for _ in 0..INNER_MAX {
-                Self::operator(c, count, &t, &mut et);
+                Self::operator(&mut c, &count, &t, &mut et);
                 self.applications += 1;
-                let curvature = dot(&t, &et);
+                let curvature = dot(self, &t, &et);
                 if !(curvature > 0.0 && rz.is_finite()) {
                     ok = false;
                     break;
@@ -361,12 +386,12 @@ impl TwoLevel {
                     x[i] += alpha * t[i];
                     r[i] -= alpha * et[i];
                 }
-                if dot(&r, &r).sqrt() <= INNER_TOL * r0 {
+                if dot(self, &r, &r).sqrt() <= INNER_TOL * r0 {
                     break;
                 }
-                Self::preconditioner(c, count, &r, &mut z);
+                Self::preconditioner(&mut c, &count, &r, &mut z);
                 self.applications += 1;
-                let rz_next = dot(&r, &z);
+                let rz_next = dot(self, &r, &z);
                 let beta = rz_next / rz;
                 rz = rz_next;
                 for i in 0..t.len() {
@@ -375,29 +400,39 @@ impl TwoLevel {
             }
         }
         c.work = [r, z, t, et];
-        ok && self.solution.iter().all(|v| v.is_finite())
+        self.coarse = Some(c);
+        self.count = count;
+        let finite_here = x.iter().all(|v| v.is_finite());
+        self.solution = x;
+        let finite = match &self.blocks {
+            Some(b) => !b.any(!finite_here),
+            None => finite_here,
+        };
+        ok && finite
     }
 
-    /// After K(χ_F g) is on F in `kz` (this rank's rows): the shift of each block (coarse solution − block mean
-    /// of kz), and what it adds to Σ_F z and to Σ_F g z.
+    /// After K(χ_F g) is on F in `kz` (this rank's rows): the shift of each block (coarse
+    /// solution − block mean of kz), and what it adds to Σ_F z and to Σ_F g z.
     pub(super) fn shift(&mut self, kz: &[f64], free: &[u8]) -> (f64, f64) {
         let mut means = std::mem::take(&mut self.shift);
         self.block_sums(kz, free, |kz| kz, &mut means);
+        // `solve` leaves NaN on every rank where the coarse problem failed on any.
         let usable = self.solution.iter().all(|v| v.is_finite());
-        let (mut sum_z, mut sum_gz) = (0.0, 0.0);
-        let blocks = self.count.iter().zip(&self.solution).zip(&self.rhs);
-        for (m, ((&n, &solution), &rhs)) in means.iter_mut().zip(blocks) {
+        let blocks = self.count.iter().zip(&self.solution);
+        for (m, (&n, &solution)) in means.iter_mut().zip(blocks) {
             *m = if n > 0.0 && usable { solution - *m / n } else { 0.0 };
-            sum_z += n * *m;
-            sum_gz += rhs * *m;
         }
         self.shift = means;
+        let (shift, count, rhs) = (&self.shift, &self.count, &self.rhs);
+        let sum_z = self.sum_over_blocks(|i| count[i] * shift[i]);
+        let sum_gz = self.sum_over_blocks(|i| rhs[i] * shift[i]);
         (sum_z, sum_gz)
     }
 
     /// The shifts of the blocks that fine row y (of the whole grid) crosses, one a block.
     pub(super) fn row_shifts(&self, y: usize) -> &[f64] {
-        &self.shift[(y / B) * self.cx..][..self.cx]
+        let first = self.slab.as_ref().map_or(0, |s| s.my_rows().start);
+        &self.shift[((y - first) / B) * self.cx..][..self.cx]
     }
 }
 
