@@ -176,6 +176,22 @@ fn fixtures_agree_with_the_reference_reader() {
             );
             assert!(close(got, g), "{name} rms gradient {got} vs {g}");
         }
+        // Undefined points in edge rows or columns only: the gradient over the box without them.
+        if let Some(w) = want.get("rms_gradient_window") {
+            let span = |k: &str| {
+                let r = w[k].as_array().unwrap();
+                r[0].as_u64().unwrap() as usize..r[1].as_u64().unwrap() as usize
+            };
+            let (rows, cols) = (span("rows"), span("columns"));
+            let (wy, wx) = (rows.len(), cols.len());
+            let part = c.heights.slice(ndarray::s![rows, cols]).to_owned();
+            let got = rms_slope_fd(
+                part.as_slice().unwrap(),
+                Grid { nx: wx, ny: wy, dx: c.dx, dy: c.dy, periodic: false },
+            );
+            let g = w["value"].as_f64().unwrap();
+            assert!(close(got, g), "{name} rms gradient over {wx}x{wy} {got} vs {g}");
+        }
         if let Some(corners) = want["corner_heights_m"].as_array() {
             let got = [c.heights[[0, 0]], c.heights[[0, nx - 1]], c.heights[[ny - 1, 0]]];
             for (g, w) in got.iter().zip(corners) {
@@ -195,11 +211,13 @@ fn fixtures_agree_with_the_reference_reader() {
 /// The most a reader may allocate for an input of `len` bytes, in one request and live at once:
 /// 16 bytes per input byte and 1 MiB. On the intact fixtures the readers need at most 12.3 times
 /// the input (the Mitutoyo spreadsheets, whose XML inflates about elevenfold), the binary formats
-/// at most 7.2 times (mnt-2.mnt: int32 counts inflated from zlib, then as float64 heights) and 4
+/// at most 7.8 times (zon-1.zon: zstd layers decoded, then float64 heights and three colour
+/// channels; mnt-2.mnt 7.2: int32 counts inflated from zlib, then as float64 heights) and 4
 /// times where 16-bit counts become float64 heights; the 1 MiB covers fixed buffers (up to 64 KiB)
 /// and the smallest files. A count from a corrupt header taken on trust asks for far more at once.
 /// Deflated data can hold about 1032 times its bytes; the readers cap that by the grid the header
-/// gives (X3P) and by that ratio (MNT), and the mutations here keep within 16 times.
+/// gives (X3P) and by that ratio (MNT); zstd (ZON) keeps only the bytes a frame yields and
+/// refuses a window beyond 8 MiB and 4 times the file; the mutations here keep within 16 times.
 fn allocation_bound(len: usize) -> usize {
     16 * len + (1 << 20)
 }
@@ -313,7 +331,17 @@ fn bad_files_get_clear_errors() {
     let e = err(b"\x89HDF\r\n\x1a\n\0\0\0\0", &Hints::default());
     assert!(e.contains("HDF5") && e.contains("not read"), "{e}");
     let e = err(b"KPK0\x10\0\0\0BM", &Hints::default());
-    assert!(e.contains("Keyence") && e.contains("not read"), "{e}");
+    assert!(e.contains("Keyence") && e.contains("truncated"), "{e}");
+    // A Keyence ZAG: the ZON header, a thumbnail, and a zip of ZON measurements.
+    let mut z = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    for name in ["a.zon", "b.zon"] {
+        z.start_file(name, stored).unwrap();
+        std::io::Write::write_all(&mut z, b"KPK0\x02\0\0\0BM").unwrap();
+    }
+    let mut zag = b"KPK0\x02\0\0\0BM".to_vec();
+    zag.extend(z.finish().unwrap().into_inner());
+    let e = err(&zag, &Hints::default());
+    assert!(e.contains("ZAG container") && e.contains("2 ZON measurements"), "{e}");
     let e = err(b"MATLAB 5.0 MAT-file, Platform: GLNXA64\0\0", &Hints::default());
     assert!(e.contains("MATLAB") && e.contains("not read"), "{e}");
     // Truncated binary: a SUR header cut short.

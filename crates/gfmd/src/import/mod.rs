@@ -39,6 +39,7 @@ mod tmd;
 mod wsxm;
 mod x3p;
 mod xyz;
+mod zon;
 
 use crate::error::{Error, Result};
 use ndarray::Array2;
@@ -120,6 +121,7 @@ pub const FORMATS: &[Format] = &[
     tmd::FORMAT,
     bcr::FORMAT,
     mnt::FORMAT,
+    zon::FORMAT,
     ibw::FORMAT,
     nc::FORMAT,
     mi::FORMAT,
@@ -282,8 +284,6 @@ fn container(bytes: &[u8]) -> Option<&'static str> {
         Some(
             "a MATLAB workspace (.mat): not read; save the height map from MATLAB as a text matrix",
         )
-    } else if bytes.starts_with(b"KPK0") || bytes.starts_with(b"KPK1") {
-        Some("a Keyence container (ZAG or ZON: a thumbnail and a zip of other files): not read")
     } else {
         None
     }
