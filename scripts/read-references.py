@@ -6,7 +6,9 @@
 CHANNEL (an index, default 0) is the channel our reader picks by default (the first in length
 units); the entry records every channel's name, the grid, the physical size in metres, the
 undefined points, the mean and rms height in metres over the defined points and the rms gradient
-(null where points are undefined), with the reader's name and version. A file's `overrides`
+(null where points are undefined), the heights at three corners (row 0 first, then the last
+column of row 0, then the first of the last row: the orientation) where they are defined, with
+the reader's name and version. A file's `overrides`
 (values from another reader where SurfaceTopography departs from the format, with the reason)
 are kept. Needs SurfaceTopography, and zstandard for Keyence ZON files (pip install
 SurfaceTopography zstandard); the tests need only the JSON it writes.
@@ -47,6 +49,9 @@ def entry(path, channel):
         "rms_gradient": gradient,
         "channels": [c.name for c in reader.channels],
     }
+    corners = [float(h[0, 0]), float(h[0, -1]), float(h[-1, 0])]
+    if np.isfinite(corners).all():
+        out["corner_heights_m"] = corners
     window = defined_window(defined)
     if gradient is None and window is not None:
         (r0, r1), (c0, c1) = window

@@ -179,7 +179,8 @@ fn make_figures_at_tiny_scale() {
     // Measured maps through the whole chain: an AFM text matrix, a `key=value` text header
     // (Koala), a SUR with a z offset and undefined points (filled), and one file of each of
     // these readers: FRT (undefined points, nx != ny), TMD, BCRF, MountainsMap, IBW, NetCDF, MI,
-    // NID, WSxM, Park Systems TIFF, NanoFocus NMS and Keyence ZON (undefined rows).
+    // NID, WSxM, Park Systems TIFF, NanoFocus NMS, Keyence ZON (undefined rows) and
+    // Gwyddion GWY (unequal pixel sizes).
     let fixtures = repo().join("tests/fixtures/measured");
     for name in [
         "matrix-3.txt",
@@ -197,6 +198,7 @@ fn make_figures_at_tiny_scale() {
         "example_ps.tiff",
         "nms-1.nms",
         "zon-1.zon",
+        "topostats-landscape.gwy",
     ] {
         let out = make(&build, &figs)
             .arg("measured")

@@ -342,6 +342,8 @@ fn bad_files_get_clear_errors() {
     zag.extend(z.finish().unwrap().into_inner());
     let e = err(&zag, &Hints::default());
     assert!(e.contains("ZAG container") && e.contains("2 ZON measurements"), "{e}");
+    let e = err(b"GWYOGwyContainer\0", &Hints::default());
+    assert!(e.contains("Gwyddion 1") && e.contains("not read"), "{e}");
     let e = err(b"MATLAB 5.0 MAT-file, Platform: GLNXA64\0\0", &Hints::default());
     assert!(e.contains("MATLAB") && e.contains("not read"), "{e}");
     // Truncated binary: a SUR header cut short.

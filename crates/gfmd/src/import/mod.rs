@@ -14,6 +14,7 @@ mod bcr;
 mod bytes;
 mod endian;
 mod frt;
+mod gwy;
 mod ibw;
 mod metropro;
 mod mi;
@@ -122,6 +123,7 @@ pub const FORMATS: &[Format] = &[
     bcr::FORMAT,
     mnt::FORMAT,
     zon::FORMAT,
+    gwy::FORMAT,
     ibw::FORMAT,
     nc::FORMAT,
     mi::FORMAT,
