@@ -14,6 +14,7 @@ mod bcr;
 mod bytes;
 mod endian;
 mod frt;
+mod gwy;
 mod ibw;
 mod metropro;
 mod mi;
@@ -39,6 +40,7 @@ mod tmd;
 mod wsxm;
 mod x3p;
 mod xyz;
+mod zon;
 
 use crate::error::{Error, Result};
 use ndarray::Array2;
@@ -120,6 +122,8 @@ pub const FORMATS: &[Format] = &[
     tmd::FORMAT,
     bcr::FORMAT,
     mnt::FORMAT,
+    zon::FORMAT,
+    gwy::FORMAT,
     ibw::FORMAT,
     nc::FORMAT,
     mi::FORMAT,
@@ -282,8 +286,6 @@ fn container(bytes: &[u8]) -> Option<&'static str> {
         Some(
             "a MATLAB workspace (.mat): not read; save the height map from MATLAB as a text matrix",
         )
-    } else if bytes.starts_with(b"KPK0") || bytes.starts_with(b"KPK1") {
-        Some("a Keyence container (ZAG or ZON: a thumbnail and a zip of other files): not read")
     } else {
         None
     }
