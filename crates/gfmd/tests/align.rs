@@ -222,3 +222,14 @@ fn the_warning_fires_on_row_offsets_and_not_on_clean_surfaces() {
     // Too small a map to judge.
     assert!(line_offset_ratio(&Array2::zeros((8, 100)), ScanAxis::X).is_none());
 }
+
+/// Flat lines offset from each other (a quantised AFM map of a flat substrate): the ratio is
+/// infinite, and the warning says so in words rather than as "inf times".
+#[test]
+fn flat_offset_lines_are_warned_of_in_words() {
+    let offset = offsets(3);
+    let h = Array2::from_shape_fn((N, N), |(y, _)| offset[y]);
+    assert_eq!(line_offset_ratio(&h, ScanAxis::X), Some(f64::INFINITY));
+    let w = offset_warning(&h, ScanAxis::X).expect("a warning");
+    assert!(!w.contains("inf") && w.contains("median step within a line is"), "{w}");
+}

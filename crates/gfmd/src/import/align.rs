@@ -222,10 +222,16 @@ pub fn offset_warning(h: &Array2<f64>, axis: ScanAxis) -> Option<String> {
             ScanAxis::X => "--align-rows median".to_string(),
             ScanAxis::Y => "--align-rows median --scan-axis y".to_string(),
         };
+        let size = match r.is_finite() {
+            true => format!(
+                "is {r:.1} times the median step within a line (above {OFFSET_RATIO_LIMIT})"
+            ),
+            // A flat or quantised map: most steps within a line are exactly zero.
+            false => "is not zero, while the median step within a line is".to_string(),
+        };
         format!(
             "scan-line offsets along {}: the 95th percentile of the line-to-line median steps \
-             is {r:.1} times the median step within a line (above {OFFSET_RATIO_LIMIT}); \
-             import-surface {flag} removes them",
+             {size}; import-surface {flag} removes them",
             axis.name()
         )
     })
