@@ -68,19 +68,21 @@ fn gen_surface_on_ranks_is_the_one_process_surface() {
     }
 }
 
-/// The counts of `summary.csv` as written, and the spectral ḡ and κ as numbers.
+/// The counts and the residual of `summary.csv` as written, and the spectral ḡ and κ as numbers.
 fn summary(dir: &Path) -> (Vec<String>, [f64; 2]) {
     let text = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
     let mut lines = text.lines();
     let head: Vec<String> = lines.next().unwrap().split(',').map(str::to_string).collect();
     let row: Vec<&str> = lines.next().unwrap().split(',').collect();
     let column = |k: &str| row[head.iter().position(|h| h == k).unwrap()].to_string();
-    let counts = ["contact_nodes", "iterations", "operator_applications", "point_updates"];
+    let counts =
+        ["contact_nodes", "iterations", "operator_applications", "point_updates", "residual"];
     let number = |k: &str| column(k).parse::<f64>().unwrap();
     (counts.iter().map(|k| column(k)).collect(), [number("rms_slope"), number("kappa")])
 }
 
-/// Counts equal; ḡ and κ to 1e-12 (the ranks add the spectral ḡ in another order).
+/// Counts and the residual equal; ḡ and κ to 1e-12 (the ranks add the spectral ḡ in another
+/// order).
 fn same_summary(one: &Path, many: &Path, what: &str) {
     let ((c1, g1), (cr, gr)) = (summary(one), summary(many));
     assert_eq!(c1, cr, "{what}");

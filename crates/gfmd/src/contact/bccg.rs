@@ -1250,6 +1250,7 @@ mod tests {
                 assert_eq!(many.point_updates, one.point_updates, "{what}");
                 assert_eq!(many.contact_nodes, one.contact_nodes, "{what}");
                 assert_eq!(many.mean_pressure.to_bits(), one.mean_pressure.to_bits(), "{what}");
+                assert_eq!(many.residual.to_bits(), one.residual.to_bits(), "{what}");
                 let differ = many
                     .pressure
                     .iter()

@@ -238,10 +238,23 @@ pub(crate) fn row_sums(values: &[f64], nx: usize) -> Vec<[f64; 1]> {
     values.par_chunks(nx).map(|r| [r.iter().sum::<f64>()]).collect()
 }
 
-pub(crate) fn rms(values: &[f64]) -> f64 {
-    let n = values.len() as f64;
-    let mean = ordered_sum(values) / n;
-    (ordered_sum_of(values, |v| (v - mean) * (v - mean)) / n).sqrt()
+/// The rms of a field `nx` columns wide about its mean, summed by rows in row order (on a
+/// slab, over every rank's rows), so that one process and the ranks get the same number.
+pub(crate) fn rms_by_rows(values: &[f64], nx: usize, slab: Option<&Arc<Slab>>) -> f64 {
+    let total = |rows: Vec<[f64; 1]>| {
+        let rows = match slab {
+            Some(s) => s.gather_rows(&rows),
+            None => rows,
+        };
+        rows.iter().fold(0.0, |a, [r]| a + r)
+    };
+    let n = slab.map_or(values.len(), |s| s.ny * s.nx) as f64;
+    let mean = total(row_sums(values, nx)) / n;
+    let deviations: Vec<[f64; 1]> = values
+        .par_chunks(nx)
+        .map(|r| [r.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>()])
+        .collect();
+    (total(deviations) / n).sqrt()
 }
 
 /// The largest of `local` over the ranks of `slab` (`local` itself in one process).
@@ -252,13 +265,7 @@ pub(crate) fn all_max(slab: Option<&Arc<Slab>>, local: f64) -> f64 {
 /// The residual's scales without a load: the rms height of the whole surface (on a slab, of
 /// every rank's rows) and the pressure scale that goes with it.
 pub(crate) fn base_scales(problem: &Problem, slab: Option<&Arc<Slab>>) -> Scales {
-    let Some(slab) = slab else { return problem.scales(0.0) };
-    let h = problem.heights;
-    let n = problem.grid.len() as f64;
-    let [sum] = slab.sum([ordered_sum(h)]);
-    let mean = sum / n;
-    let [dev] = slab.sum([ordered_sum_of(h, |v| (v - mean) * (v - mean))]);
-    problem.scales_with_rms(0.0, (dev / n).sqrt())
+    problem.scales_with_rms(0.0, rms_by_rows(problem.heights, problem.grid.nx, slab))
 }
 
 pub(crate) fn max_of(values: &[f64]) -> f64 {
@@ -327,7 +334,7 @@ impl Problem<'_> {
     /// Scales of the residual: the target mean pressure (or, in displacement control, the
     /// given one) and the rms height; a flat surface borrows the length p̄ L / E'.
     pub fn scales(&self, mean_pressure: f64) -> Scales {
-        self.scales_with_rms(mean_pressure, rms(self.heights))
+        self.scales_with_rms(mean_pressure, rms_by_rows(self.heights, self.grid.nx, None))
     }
 
     /// `scales` with the rms height given (on a slab, that of every rank's rows).
