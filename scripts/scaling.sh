@@ -5,6 +5,7 @@
 #
 #   scripts/scaling.sh OUT.csv N1 N2 ...      (make mpi first; needs mpirun)
 #   SOLVER=bccg TOL=1e-6 scripts/scaling.sh OUT.csv N1 ...
+#   LAYOUTS=ranks scripts/scaling.sh OUT.csv N1 ...   (the two-rank runs only)
 #
 # Each grid's surface is H = 0.3, q_l = 1, q_s = 64, rms slope 0.031 (the paper's), solved at
 # p̄ = 0.002 in lattice units (E' = 8/3) by SOLVER (default cg) to TOL (default 1e-2: the time
@@ -15,6 +16,7 @@ B=${MPI_BIN:-target/mpi/release}
 work=${WORK:-build/scaling}
 solver=${SOLVER:-cg}
 tol=${TOL:-1e-2}
+layouts=${LAYOUTS:-threads ranks}
 mkdir -p "$work"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 echo "n,solver,tol,layout,ranks,threads,applications,seconds,seconds_per_application,exchange_share,peak_rss_mb_per_rank" > "$out"
@@ -31,7 +33,7 @@ column() { awk -F, -v k="$2" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == k) c
 for n in "$@"; do
   s="$work/s$n.npy"
   [ -f "$s" ] || "$B/gen-surface" --n "$n" --hurst 0.3 --qs 64 --rms-slope 0.031 --seed 1 -o "$s"
-  for layout in threads ranks; do
+  for layout in $layouts; do
     run="$work/$solver-$layout-$n"
     rm -rf "$run" "$run.rss"
     if [ $layout = threads ]; then

@@ -341,8 +341,12 @@ impl<'a> PolonskyKeer<'a> {
             self.sums = Some(next);
         } else if tau > 0.0 && jumps.count <= Jumps::MAX {
             let (grid, modulus) = (self.problem.grid, self.problem.modulus);
-            let response =
-                self.point_response.get_or_insert_with(|| PointResponse::new(grid, modulus));
+            // Made with G's own convolver (its spectrum is free after the step): no second
+            // whole-grid transform beside the solve, on one process or on a rank.
+            let green = &mut self.green;
+            let response = self
+                .point_response
+                .get_or_insert_with(|| PointResponse::from_green(green, grid, modulus));
             let first_row = self.slab.map_or(0, |s| s.my_rows().start);
             response.add_to_rows(&mut self.gap, first_row, &jumps.points[..jumps.count]);
             self.point_updates += 1;
