@@ -179,8 +179,8 @@ fn make_figures_at_tiny_scale() {
     // Measured maps through the whole chain: an AFM text matrix, a `key=value` text header
     // (Koala), a SUR with a z offset and undefined points (filled), and one file of each of
     // these readers: FRT (undefined points, nx != ny), TMD, BCRF, MountainsMap, IBW, NetCDF, MI,
-    // NID, WSxM, Park Systems TIFF, NanoFocus NMS, Keyence ZON (undefined rows) and
-    // Gwyddion GWY (unequal pixel sizes).
+    // NID, WSxM, Park Systems TIFF, NanoFocus NMS, Keyence ZON (undefined rows),
+    // Gwyddion GWY (unequal pixel sizes) and JPK (a big-endian TIFF, ten channels).
     let fixtures = repo().join("tests/fixtures/measured");
     for name in [
         "matrix-3.txt",
@@ -199,6 +199,7 @@ fn make_figures_at_tiny_scale() {
         "nms-1.nms",
         "zon-1.zon",
         "topostats-landscape.gwy",
+        "topostats.jpk",
     ] {
         let out = make(&build, &figs)
             .arg("measured")

@@ -319,6 +319,29 @@ fn bad_files_get_clear_errors() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("TIFF without Park Systems"), "{e}");
+    // A TIFF with JPK's file format version and grid tags is a JPK scan: without its v length
+    // it is refused saying so, and with the grid but no channel directory too.
+    let jpk = |tags: &[u16]| {
+        let n = 1 + tags.len();
+        let values = 8 + 2 + 12 * n + 4;
+        let mut b = b"II*\0\x08\0\0\0".to_vec();
+        b.extend_from_slice(&(n as u16).to_le_bytes());
+        b.extend_from_slice(&[0x00, 0x80, 2, 0, 4, 0, 0, 0, b'6', b'.', b'0', 0]);
+        for (i, tag) in tags.iter().enumerate() {
+            b.extend_from_slice(&tag.to_le_bytes());
+            b.extend_from_slice(&[12, 0, 1, 0, 0, 0]);
+            b.extend_from_slice(&((values + 8 * i) as u32).to_le_bytes());
+        }
+        b.extend_from_slice(&[0; 4]);
+        for _ in tags {
+            b.extend_from_slice(&1e-6f64.to_le_bytes());
+        }
+        err(&b, &Hints::default())
+    };
+    let e = jpk(&[0x8042]);
+    assert!(e.contains("JPK scan without its grid v length"), "{e}");
+    let e = jpk(&[0x8042, 0x8043]);
+    assert!(e.contains("JPK scan without channels"), "{e}");
     // Containers of other files, and HDF5: refused, saying what they are.
     let mut z = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     let stored =

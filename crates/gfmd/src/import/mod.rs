@@ -16,6 +16,7 @@ mod endian;
 mod frt;
 mod gwy;
 mod ibw;
+mod jpk;
 mod metropro;
 mod mi;
 mod mitutoyo;
@@ -130,6 +131,7 @@ pub const FORMATS: &[Format] = &[
     nid::FORMAT,
     opdx::FORMAT,
     wsxm::FORMAT,
+    jpk::FORMAT,
     park::FORMAT,
     npy::FORMAT,
     plu::FORMAT,

@@ -56,9 +56,10 @@ pub fn park(bytes: &[u8]) -> Result<Measured> {
     let t = Tiff::parse(bytes)?;
     if t.uint(0, TAG_MAGIC) != Some(MAGIC) {
         return Err(Error::input(
-            "a TIFF without Park Systems' private tags (50432-50435): an image, not a height map \
-             gfmd reads; export the heights from the instrument's software as a format of \
-             --formats (a text matrix, .npy with --pixel-size and --unit, ...)",
+            "a TIFF without Park Systems' private tags (50432-50435) or JPK's scan tags: an \
+             image, not a height map gfmd reads; export the heights from the instrument's \
+             software as a format of --formats (a text matrix, .npy with --pixel-size and \
+             --unit, ...)",
         ));
     }
     if t.ifds.len() > 1 {

@@ -109,6 +109,93 @@ impl<'a> Tiff<'a> {
         }
     }
 
+    /// The first value of an integer tag, signed or not (BYTE, SHORT, LONG, SBYTE, SSHORT,
+    /// SLONG).
+    pub(crate) fn int(&self, ifd: usize, tag: u16) -> Option<i64> {
+        let e = self.entry(ifd, tag)?;
+        if e.count == 0 {
+            return None;
+        }
+        match e.kind {
+            6 => Some(self.data[e.at] as i8 as i64),
+            8 => self.u16_at(e.at).ok().map(|v| v as i16 as i64),
+            9 => self.u32_at(e.at).ok().map(|v| v as i32 as i64),
+            _ => self.uint(ifd, tag).map(|v| v as i64),
+        }
+    }
+
+    /// Every value of an unsigned integer tag (SHORT or LONG), e.g. the strip offsets; the
+    /// count is bounded by the file, as the entry's bytes lie in it.
+    pub(crate) fn uints(&self, ifd: usize, tag: u16) -> Option<Vec<u64>> {
+        let e = self.entry(ifd, tag)?;
+        (0..e.count as usize)
+            .map(|i| match e.kind {
+                3 => self.u16_at(e.at + 2 * i).ok().map(u64::from),
+                4 | 13 => self.u32_at(e.at + 4 * i).ok().map(u64::from),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// The first value of a FLOAT or DOUBLE tag (or of an integer tag, as a number).
+    pub(crate) fn float(&self, ifd: usize, tag: u16) -> Option<f64> {
+        let e = self.entry(ifd, tag)?;
+        if e.count == 0 {
+            return None;
+        }
+        match e.kind {
+            11 => self.u32_at(e.at).ok().map(|v| f32::from_bits(v) as f64),
+            12 => {
+                let (hi, lo) = if self.big_endian { (e.at, e.at + 4) } else { (e.at + 4, e.at) };
+                let v = (u64::from(self.u32_at(hi).ok()?) << 32) | u64::from(self.u32_at(lo).ok()?);
+                Some(f64::from_bits(v))
+            }
+            _ => self.int(ifd, tag).map(|v| v as f64),
+        }
+    }
+
+    /// The whole file.
+    pub(crate) fn file(&self) -> &'a [u8] {
+        self.data
+    }
+
+    /// One point of 2 or 4 bytes in the file's byte order, by the TIFF sample format (1
+    /// unsigned, 2 signed, 3 float); NaN for a float that is not finite.
+    pub(crate) fn sample(&self, b: &[u8], format: u64) -> f64 {
+        let v = match *b {
+            [a, c] => {
+                let u = if self.big_endian {
+                    u16::from_be_bytes([a, c])
+                } else {
+                    u16::from_le_bytes([a, c])
+                };
+                if format == 2 {
+                    u as i16 as f64
+                } else {
+                    u as f64
+                }
+            }
+            [a, c, d, e] => {
+                let u = if self.big_endian {
+                    u32::from_be_bytes([a, c, d, e])
+                } else {
+                    u32::from_le_bytes([a, c, d, e])
+                };
+                match format {
+                    2 => u as i32 as f64,
+                    3 => f32::from_bits(u) as f64,
+                    _ => u as f64,
+                }
+            }
+            _ => f64::NAN,
+        };
+        if v.is_finite() {
+            v
+        } else {
+            f64::NAN
+        }
+    }
+
     /// An ASCII tag's text, up to its first NUL.
     pub(crate) fn ascii(&self, ifd: usize, tag: u16) -> Option<String> {
         let e = self.entry(ifd, tag).filter(|e| e.kind == 2)?;
