@@ -236,10 +236,7 @@ pub struct PointResponse {
     periodic: bool,
     /// Row length of the table: nx/2 + 1 periodic, nx free.
     width: usize,
-    /// The table, or on the ranks of a slab this rank's rows of it.
     table: Vec<f64>,
-    /// On the ranks of a slab: the ranks, and the table rows each holds (those of its band).
-    shared: Option<(Arc<Slab>, Vec<std::ops::Range<usize>>)>,
 }
 
 impl PointResponse {
@@ -262,7 +259,7 @@ impl PointResponse {
                 );
             }
         });
-        PointResponse { nx, ny: grid.ny, periodic: false, width: nx, table, shared: None }
+        PointResponse { nx, ny: grid.ny, periodic: false, width: nx, table }
     }
 
     /// The same table, made on a periodic grid with the Green's function convolver the caller
@@ -293,13 +290,12 @@ impl PointResponse {
                 row.copy_from_slice(&response[..width]);
             }
         });
-        PointResponse { nx, ny, periodic: true, width, table, shared: None }
+        PointResponse { nx, ny, periodic: true, width, table }
     }
 
     /// `from_green` on a slab-decomposed convolver: every rank computes the response on its
-    /// rows and keeps its rows of the folded quarter (those below ny/2 + 1), so that no rank
-    /// holds the whole table; `add_to_rows` fetches the rows it needs.
-    fn on_slab(green: &mut Convolver, slab: &Arc<Slab>, grid: Grid) -> Self {
+    /// rows, and the folded quarter is gathered onto every rank (a quarter of the field each).
+    fn on_slab(green: &mut Convolver, slab: &Slab, grid: Grid) -> Self {
         let (nx, ny) = (grid.nx, grid.ny);
         let (width, rows) = (nx / 2 + 1, ny / 2 + 1);
         let mine = slab.my_rows();
@@ -311,25 +307,28 @@ impl PointResponse {
             }
         });
         green.convolve_columns();
-        let held: Vec<_> = slab.rows.iter().map(|r| r.start.min(rows)..r.end.min(rows)).collect();
-        let mut table = vec![0.0; held[slab.rank()].len() * width];
-        let kept = table
-            .par_chunks_mut(width)
-            .map(Some)
-            .chain((held[slab.rank()].len()..local_rows).into_par_iter().map(|_| None));
-        green.inverse_rows_with(kept, |_, row, response| {
-            if let Some(row) = row {
-                row.copy_from_slice(&response[..width]);
+        // Each rank's rows of the quarter (global rows below ny/2 + 1), padded to the longest
+        // band so that one gather of equal parts carries them.
+        let longest = slab.rows.iter().map(|r| r.len()).max().unwrap_or(0);
+        let mut part = vec![0.0; longest * width];
+        let kept = part.par_chunks_mut(width).take(local_rows).map(Some);
+        green.inverse_rows_with(kept, |y, row, response| {
+            if mine.start + y < rows {
+                if let Some(row) = row {
+                    row.copy_from_slice(&response[..width]);
+                }
             }
         });
-        PointResponse {
-            nx,
-            ny,
-            periodic: true,
-            width,
-            table,
-            shared: Some((Arc::clone(slab), held)),
+        let all = slab.comm().all_gather(&part);
+        let mut table = vec![0.0; width * rows];
+        for (band, got) in slab.rows.iter().zip(all.chunks_exact(longest * width)) {
+            for (y, row) in band.clone().zip(got.chunks_exact(width)) {
+                if y < rows {
+                    table[y * width..(y + 1) * width].copy_from_slice(row);
+                }
+            }
         }
+        PointResponse { nx, ny, periodic: true, width, table }
     }
 
     /// `u += Σ δ · (response to unit pressure on node j)` over `points` = (j, δ).
@@ -339,44 +338,8 @@ impl PointResponse {
     }
 
     /// `add` on the rows from `first_row` on that `u` holds (a rank's band); `points` are
-    /// nodes of the whole grid. On the ranks of a slab every rank must call it with the same
-    /// points: each fetches, point by point, the table rows its band needs (at most one a row
-    /// of the band), so that the sums are added in the order one process adds them.
+    /// nodes of the whole grid.
     pub fn add_to_rows(&self, u: &mut [f64], first_row: usize, points: &[(usize, f64)]) {
-        let Some((slab, held)) = &self.shared else {
-            return self
-                .add_with(u, first_row, points, |dy| &self.table[dy * self.width..][..self.width]);
-        };
-        let (nx, ny, width) = (self.nx, self.ny, self.width);
-        for point in points {
-            let jy = point.0 / nx;
-            let distance = |iy: usize| {
-                let d = (iy + ny - jy) % ny;
-                d.min(ny - d)
-            };
-            let wanted = |r: usize| {
-                let mut d: Vec<usize> = slab.rows[r].clone().map(distance).collect();
-                d.sort_unstable();
-                d.dedup();
-                d
-            };
-            let rows = slab.fetch_rows(held, &self.table, width, wanted);
-            let mine = wanted(slab.rank());
-            self.add_with(u, first_row, std::slice::from_ref(point), |dy| {
-                let k = mine.binary_search(&dy).expect("the distances of this band were fetched");
-                &rows[k * width..][..width]
-            });
-        }
-    }
-
-    /// `add_to_rows` with the table row of each offset |Δy| from `row_at`.
-    fn add_with<'t>(
-        &self,
-        u: &mut [f64],
-        first_row: usize,
-        points: &[(usize, f64)],
-        row_at: impl Fn(usize) -> &'t [f64] + Sync,
-    ) {
         let (nx, ny, width) = (self.nx, self.ny, self.width);
         assert!(u.len() % nx == 0 && first_row + u.len() / nx <= ny);
         u.par_chunks_mut(nx).enumerate().for_each_init(
@@ -392,7 +355,7 @@ impl PointResponse {
                         }
                         false => iy.abs_diff(jy),
                     };
-                    let k = row_at(dy);
+                    let k = &self.table[dy * width..(dy + 1) * width];
                     // Columns at and right of jx see offsets 0, 1, …; those left of it see the
                     // wrapped offsets (periodic: the table row unfolded onto the ring) or the
                     // mirrored ones (free).
