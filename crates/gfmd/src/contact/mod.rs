@@ -388,7 +388,7 @@ impl Problem<'_> {
         max_of(self.heights) - ordered_sum(self.heights) / self.heights.len() as f64
     }
 
-    /// The sheet's rigid position in displacement control: max(h) − d.
+    /// The target mean pressure in load control.
     pub(crate) fn target_pressure(&self) -> Option<f64> {
         match self.control {
             Control::Pressure(p) => Some(p),
