@@ -543,7 +543,7 @@ test-mpi:
 lint:
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets --quiet -- -D warnings
-	RUSTDOCFLAGS="-D warnings" cargo doc -p gfmd --no-deps --quiet
+	RUSTDOCFLAGS="-D warnings" cargo doc -p gfmd -p gfmd-import --no-deps --quiet
 
 # The tables in docs/ marked `<!-- table: FILE … -->` remade from their CSVs (`make test`
 # fails while one differs).

@@ -7,9 +7,10 @@
 //! elastic half-space ([`elastic`]) and the FFTs under it ([`fft`]), the contact solvers
 //! ([`contact`]) and studies of them ([`study`]), contact clusters ([`clusters`]) and the
 //! Hertzian share of the contact area ([`hertz`]), the asperity models beside them
-//! ([`asperity`]), and the file formats ([`field`], [`npy`], [`import`], [`output`]), with the memory
-//! check ([`memory`]) and the error type ([`error`]) they share.
-//! Nothing here parses command lines; the binaries in `gfmd-cli` are thin wrappers.
+//! ([`asperity`]), and the files the tools exchange ([`field`], [`npy`], [`output`]), with the
+//! memory check ([`memory`]) and the error type ([`error`]) they share.
+//! Nothing here parses command lines or instrument formats: the readers of measured files are
+//! the crate `gfmd-import`, and the binaries in `gfmd-cli` are thin wrappers.
 //!
 //! # Example: a Hertz contact
 //!
@@ -66,7 +67,6 @@ pub mod clusters;
 pub mod contact;
 pub mod elastic;
 pub mod hertz;
-pub mod import;
 pub mod refinement;
 pub mod slab;
 pub mod study;

@@ -30,7 +30,8 @@ pub fn address_space_limit() -> Option<f64> {
     line["Max address space".len()..].split_whitespace().next()?.parse().ok()
 }
 
-pub(crate) fn human(bytes: f64) -> String {
+/// A byte count for messages: "1.5 GB", "820 MB".
+pub fn human(bytes: f64) -> String {
     if bytes >= 1e12 {
         format!("{:.1} TB", bytes / 1e12)
     } else if bytes >= 1e9 {

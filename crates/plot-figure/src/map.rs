@@ -5,8 +5,8 @@ use crate::args::Map;
 use crate::axes::{length_unit, tick};
 use crate::output::{check_prefix, csv_fail, fail, with_ext};
 use gfmd::field::{read_field, read_labels, Commit, Sidecar};
-use gfmd::import::metres_per;
 use gfmd::Error;
+use gfmd_import::metres_per;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

@@ -2,11 +2,11 @@
 
 use clap::{Parser, ValueEnum};
 use gfmd::field::{check_spacing, check_writable, write_field, Field, Sidecar};
-use gfmd::import::align::{align_rows, fast_axis_of, line_offset_ratio, offset_warning};
-use gfmd::import::align::{RowAlign, ScanAxis};
-use gfmd::import::prepare::{crop, detrend, fill_harmonic, resample, Trend};
-use gfmd::import::{default_channel, formats_table, read, read_bytes, read_input, Hints};
 use gfmd::Error;
+use gfmd_import::align::{align_rows, fast_axis_of, line_offset_ratio, offset_warning};
+use gfmd_import::align::{RowAlign, ScanAxis};
+use gfmd_import::prepare::{crop, detrend, fill_harmonic, resample, Trend};
+use gfmd_import::{default_channel, formats_table, read, read_bytes, read_input, Hints};
 use serde_json::{json, Value};
 use std::path::PathBuf;
 

@@ -2,8 +2,8 @@
 
 use clap::Parser;
 use gfmd::field::{csv_table, read_field, write_text};
-use gfmd::import::align::{line_offset_ratio, offset_warning, ScanAxis};
 use gfmd::stats::{radial_psd, SurfaceStats};
+use gfmd_import::align::{line_offset_ratio, offset_warning, ScanAxis};
 use std::path::PathBuf;
 
 /// Statistics of a height field (generated or imported), as CSV on standard output.

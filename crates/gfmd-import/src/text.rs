@@ -1,0 +1,366 @@
+//! Text matrices: one row of heights per line (row = y), with or without a header.
+//!
+//! A header is every line before the first line of numbers. Two styles are read, and a line in
+//! either may carry several pairs (`h=650 w=650`):
+//! - Gwyddion's export: `# Channel: …`, `# Width: 12.34 µm`, `# Height: 5.6 µm`, `# Value units: m`;
+//! - `key=value` lines, as Lyncée Tec Koala writes them: `h=650 w=650` (rows, columns),
+//!   `pixel size=3.69862e-007 m`, `data unit=rad`, `height conversion factor (-> m)=6.30079e-008`
+//!   (stored value × factor = height in the unit in brackets).
+//!
+//! Keys are matched without regard to case, and a leading `#`, `%` or `;` is dropped. A header
+//! line that is not understood is an error that names the line: such a header can be passed over
+//! with `--skip-header N`, and the grid then described with `--pixel-size` and `--unit`.
+
+use super::{grid, metres_per, positive, Channel, Format, Hints, Measured};
+use gfmd::error::{Error, Result};
+use serde_json::{Map, Value};
+
+pub(super) const FORMAT: Format = Format {
+    name: "text",
+    description: "text matrix, a row of heights per line (spaces, tabs, commas or semicolons), with a Gwyddion \
+                  `# Key: value` or a `key=value` header (Koala), or bare (give --pixel-size and --unit)",
+    extensions: &["txt", "asc", "csv", "dat"],
+    detect: |b, _| std::str::from_utf8(b).is_ok(),
+    read,
+};
+
+/// A value token: a number, or one of the markers instruments write for undefined points.
+pub(super) fn number(token: &str) -> Result<f64> {
+    let t = token.trim();
+    if ["nan", "na", "-", "bad", "inf", "infinite"].iter().any(|m| t.eq_ignore_ascii_case(m)) {
+        return Ok(f64::NAN);
+    }
+    t.parse::<f64>().map_err(|_| Error::input(format!("'{t}' is not a number")))
+}
+
+/// Whether a line is whitespace-separated numbers that each hold one comma between digits
+/// ("1,5 2,5"): decimal commas, not a comma-separated row.
+fn decimal_commas(line: &str) -> bool {
+    let tokens: Vec<&str> = line.split_whitespace().collect();
+    let one_decimal_comma = |t: &str| {
+        let t = t.trim_start_matches(['-', '+']);
+        t.split_once(',').is_some_and(|(a, b)| {
+            !a.is_empty()
+                && !b.is_empty()
+                && a.bytes().all(|c| c.is_ascii_digit())
+                && b.bytes().all(|c| c.is_ascii_digit() || b"eE+-".contains(&c))
+                && !b.contains(',')
+        })
+    };
+    tokens.len() >= 2 && tokens.iter().all(|t| one_decimal_comma(t))
+}
+
+pub(super) fn split(line: &str) -> impl Iterator<Item = &str> {
+    line.split(|c: char| c == ',' || c == ';' || c.is_whitespace()).filter(|t| !t.is_empty())
+}
+
+/// A line of numbers, or None if any token is not one.
+pub(super) fn numbers(line: &str) -> Option<Vec<f64>> {
+    let v: Vec<f64> = split(line).map(number).collect::<Result<_>>().ok()?;
+    (!v.is_empty()).then_some(v)
+}
+
+/// The keys a header may use, by what they say.
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Key {
+    Columns,
+    Rows,
+    Width,
+    Height,
+    PixelSize,
+    PixelSizeY,
+    LateralUnit,
+    ValueUnit,
+    /// `height conversion factor (-> UNIT)`: stored value × factor = height in UNIT.
+    HeightFactor,
+    ZScale,
+    Channel,
+    /// Descriptive only (kept in the metadata).
+    Note,
+}
+
+const KEYS: &[(&str, Key)] = &[
+    ("w", Key::Columns),
+    ("nx", Key::Columns),
+    ("x-pixels", Key::Columns),
+    ("columns", Key::Columns),
+    ("h", Key::Rows),
+    ("ny", Key::Rows),
+    ("y-pixels", Key::Rows),
+    ("rows", Key::Rows),
+    ("lines", Key::Rows),
+    ("width", Key::Width),
+    ("x-length", Key::Width),
+    ("height", Key::Height),
+    ("y-length", Key::Height),
+    ("pixel size", Key::PixelSize),
+    ("pixel spacing", Key::PixelSize),
+    ("dx", Key::PixelSize),
+    ("dy", Key::PixelSizeY),
+    ("x-unit", Key::LateralUnit),
+    ("xy-unit", Key::LateralUnit),
+    ("lateral unit", Key::LateralUnit),
+    ("unit x", Key::LateralUnit),
+    ("z-unit", Key::ValueUnit),
+    ("value units", Key::ValueUnit),
+    ("value unit", Key::ValueUnit),
+    ("data unit", Key::ValueUnit),
+    ("unit data", Key::ValueUnit),
+    ("z-scale", Key::ZScale),
+    ("channel", Key::Channel),
+    ("channel name", Key::Channel),
+    ("title", Key::Note),
+    ("comment", Key::Note),
+    ("date", Key::Note),
+    ("time", Key::Note),
+    ("instrument", Key::Note),
+    ("operator", Key::Note),
+    ("sample", Key::Note),
+    ("description", Key::Note),
+];
+
+fn key_of(key: &str) -> Option<Key> {
+    let k = key.split_whitespace().collect::<Vec<_>>().join(" ").to_lowercase();
+    if k.starts_with("height conversion factor") {
+        return Some(Key::HeightFactor);
+    }
+    KEYS.iter().find(|(name, _)| *name == k).map(|(_, key)| *key)
+}
+
+/// `key=value key=value` or `key: value`: the pairs of one header line. Where a line has several
+/// `=`, the text between two of them is the previous value and, after its last space, the next key.
+fn pairs(line: &str) -> Option<Vec<(String, String)>> {
+    let sep = if line.contains('=') { '=' } else { ':' };
+    let parts: Vec<&str> = line.split(sep).collect();
+    if parts.len() < 2 {
+        return None;
+    }
+    if sep == ':' {
+        let (k, v) = line.split_once(':')?;
+        return Some(vec![(k.trim().to_string(), v.trim().to_string())]);
+    }
+    let mut out = Vec::new();
+    let mut key = parts[0].trim().to_string();
+    for (i, part) in parts[1..].iter().enumerate() {
+        let last = i == parts.len() - 2;
+        let (value, next) =
+            if last { (part.trim(), "") } else { part.trim().rsplit_once(char::is_whitespace)? };
+        out.push((key, value.trim().to_string()));
+        key = next.trim().to_string();
+    }
+    Some(out)
+}
+
+/// A number with an optional unit after it: `3.69862e-007 m`, `12.34 µm`.
+fn quantity(value: &str) -> Result<(f64, Option<String>)> {
+    let mut parts = value.split_whitespace();
+    let v = number(parts.next().unwrap_or(""))?;
+    Ok((v, parts.next().map(str::to_string)))
+}
+
+fn length_factor(unit: &str, what: &str) -> Result<f64> {
+    metres_per(unit).ok_or_else(|| Error::input(format!("unknown length unit '{unit}' for {what}")))
+}
+
+#[derive(Default)]
+struct Header {
+    columns: Option<usize>,
+    rows: Option<usize>,
+    width: Option<(f64, Option<String>)>,
+    height: Option<(f64, Option<String>)>,
+    pixel: Option<(f64, Option<String>)>,
+    pixel_y: Option<(f64, Option<String>)>,
+    lateral_unit: Option<String>,
+    value_unit: Option<String>,
+    /// Factor and the unit it converts to.
+    height_factor: Option<(f64, String)>,
+    z_scale: Option<f64>,
+    channel: Option<String>,
+    /// Whether the header is Gwyddion's (`#` lines): its values are in metres unless it says.
+    gwyddion: bool,
+    metadata: Map<String, Value>,
+}
+
+impl Header {
+    fn take(&mut self, number_of_line: usize, line: &str) -> Result<()> {
+        let stripped = line.trim_start_matches(['#', '%', ';']).trim();
+        if stripped.is_empty() {
+            return Ok(());
+        }
+        self.gwyddion |= line.starts_with('#');
+        let not_understood = |why: &str| {
+            Error::input(format!(
+                "line {number_of_line}: header line '{line}' {why}; known keys: {}, height conversion factor (-> UNIT). \
+                 Pass over a header with --skip-header N and give --pixel-size and --unit",
+                KEYS.iter().map(|(k, _)| *k).collect::<Vec<_>>().join(", ")
+            ))
+        };
+        let pairs =
+            pairs(stripped).ok_or_else(|| not_understood("is not `key=value` or `key: value`"))?;
+        for (key, value) in pairs {
+            let which = key_of(&key)
+                .ok_or_else(|| not_understood(&format!("has the unknown key '{key}'")))?;
+            let bad = |e: Error| Error::input(format!("line {number_of_line}: {key}: {e}"));
+            let count = |v: &str| {
+                v.trim()
+                    .parse::<usize>()
+                    .map_err(|_| bad(Error::input(format!("'{v}' is not a whole number"))))
+            };
+            match which {
+                Key::Columns => self.columns = Some(count(&value)?),
+                Key::Rows => self.rows = Some(count(&value)?),
+                Key::Width => self.width = Some(quantity(&value).map_err(bad)?),
+                Key::Height => self.height = Some(quantity(&value).map_err(bad)?),
+                Key::PixelSize => self.pixel = Some(quantity(&value).map_err(bad)?),
+                Key::PixelSizeY => self.pixel_y = Some(quantity(&value).map_err(bad)?),
+                Key::LateralUnit => self.lateral_unit = Some(value.clone()),
+                Key::ValueUnit => self.value_unit = Some(value.clone()),
+                Key::HeightFactor => {
+                    let unit = key
+                        .split_once("->")
+                        .map(|(_, u)| u.trim_end_matches(')').trim().to_string())
+                        .unwrap_or_else(|| "m".into());
+                    self.height_factor = Some((number(&value).map_err(bad)?, unit));
+                }
+                Key::ZScale => self.z_scale = Some(number(&value).map_err(bad)?),
+                Key::Channel => self.channel = Some(value.clone()),
+                Key::Note => {}
+            }
+            self.metadata.insert(key, Value::String(value));
+        }
+        Ok(())
+    }
+
+    /// Metres per lateral length as given (its own unit, else the header's lateral unit, else
+    /// --unit, else the value unit if it is a length).
+    fn lateral(&self, q: &(f64, Option<String>), hints: &Hints, what: &str) -> Result<f64> {
+        let unit =
+            q.1.clone()
+                .or_else(|| self.lateral_unit.clone())
+                .or_else(|| hints.unit.clone())
+                .or_else(|| self.value_unit.clone());
+        let f = match unit {
+            Some(u) => length_factor(&u, what)?,
+            None if self.gwyddion => 1.0,
+            None => {
+                return Err(Error::input(format!(
+                    "the header gives {what} without a unit: give --unit"
+                )))
+            }
+        };
+        Ok(positive(q.0, what)? * f)
+    }
+
+    /// Metres per stored value, or None when the values are in no known length unit.
+    fn height_scale(&self, hints: &Hints) -> Result<Option<f64>> {
+        if let Some((f, unit)) = &self.height_factor {
+            return Ok(Some(f * length_factor(unit, "the height conversion factor")?));
+        }
+        let z = self.z_scale.unwrap_or(1.0);
+        match (&self.value_unit, &hints.unit) {
+            (_, Some(u)) => Ok(Some(z * length_factor(u, "--unit")?)),
+            (Some(u), None) => match metres_per(u) {
+                Some(f) => Ok(Some(z * f)),
+                None => Err(Error::input(format!(
+                    "the values are in '{u}', not a length, and the header has no height conversion factor: give --unit if they are lengths"
+                ))),
+            },
+            (None, None) if self.gwyddion => Ok(Some(z)),
+            (None, None) => Ok(None),
+        }
+    }
+}
+
+fn read(bytes: &[u8], hints: &Hints) -> Result<Measured> {
+    let s = std::str::from_utf8(bytes)
+        .map_err(|_| Error::input("not text (bytes that are not UTF-8)"))?;
+    let mut header = Header::default();
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    for (i, line) in s.lines().enumerate().skip(hints.skip_header.unwrap_or(0)) {
+        let line = line.trim();
+        if line.is_empty() {
+            continue;
+        }
+        if decimal_commas(line) {
+            return Err(Error::input(format!(
+                "line {}: '{line}' looks like numbers with decimal commas, which would be read as separators: write decimal points (e.g. tr , .)",
+                i + 1
+            )));
+        }
+        if rows.is_empty() {
+            if let Some(v) = numbers(line) {
+                rows.push(v);
+            } else if hints.skip_header.is_some() {
+                return Err(Error::input(format!(
+                    "line {}: '{line}' is not a row of numbers (after --skip-header)",
+                    i + 1
+                )));
+            } else {
+                header.take(i + 1, line)?;
+            }
+            continue;
+        }
+        let row = split(line)
+            .map(number)
+            .collect::<Result<Vec<_>>>()
+            .map_err(|e| Error::input(format!("line {}: {e}", i + 1)))?;
+        rows.push(row);
+    }
+    let (ny, nx) = (rows.len(), rows.first().map_or(0, Vec::len));
+    if ny == 0 {
+        return Err(Error::input("the file holds no rows of numbers"));
+    }
+    if let Some(r) = rows.iter().position(|r| r.len() != nx) {
+        return Err(Error::input(format!(
+            "matrix rows differ in length: row {} has {} values, the first {nx}",
+            r + 1,
+            rows[r].len()
+        )));
+    }
+    for (what, want, got) in [("columns", header.columns, nx), ("rows", header.rows, ny)] {
+        if want.is_some_and(|w| w != got) {
+            return Err(Error::input(format!(
+                "the header promises {} {what}, the data have {got}",
+                want.unwrap_or(0)
+            )));
+        }
+    }
+    let z = header.height_scale(hints)?;
+    let (dx, dy) = if let Some(d) = hints.pixel_size {
+        let f =
+            hints.unit.as_deref().map(|u| length_factor(u, "--unit")).transpose()?.unwrap_or(1.0);
+        let d = positive(d, "--pixel-size")? * f;
+        (d, d)
+    } else if let Some(p) = &header.pixel {
+        let dx = header.lateral(p, hints, "the pixel size")?;
+        (
+            dx,
+            header
+                .pixel_y
+                .as_ref()
+                .map(|q| header.lateral(q, hints, "the y pixel size"))
+                .transpose()?
+                .unwrap_or(dx),
+        )
+    } else if let (Some(w), Some(h)) = (&header.width, &header.height) {
+        (
+            header.lateral(w, hints, "Width")? / nx as f64,
+            header.lateral(h, hints, "Height")? / ny as f64,
+        )
+    } else {
+        return Err(Error::input(
+            "the file carries no pixel size (no header with one): give --pixel-size and --unit",
+        ));
+    };
+    let (scale, unit) = match z {
+        Some(f) => (f, "m"),
+        None => (1.0, "unknown"),
+    };
+    let heights = grid(rows.into_iter().flatten().map(|v| v * scale).collect(), ny, nx)?;
+    let name = header.channel.clone().unwrap_or_else(|| "Default".into());
+    Ok(Measured {
+        format: "text",
+        channels: vec![Channel { name, heights, dx, dy, unit: unit.into() }],
+        metadata: header.metadata,
+    })
+}
