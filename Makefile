@@ -512,38 +512,59 @@ $(FIG)/measured-$(MNAME).png: $(MRUN)/clusters.csv | $(TOOLS)
 	  --title "$(notdir $(FILE)): contact at $(PRESSURE) Pa, E' = $(MODULUS) Pa"
 
 # --- tests, gates, manual -----------------------------------------------------------------
-# `make test` builds with the `fast` profile (full optimisation, no LTO: a cold build in a
-# fraction of the release profile's time). The last line tallies every test binary's result
-# line, so that the total is the closing line.
+# `make test`: the gates, then every test of the workspace, the MPI tests where `mpirun` is on
+# the PATH and the Python module's tests where python3 can make a venv. Everything compiles
+# once, in the `fast` profile (full optimisation, no LTO): the MPI build shares the compiled
+# dependencies through cargo's build folder, and the Python module compiles only pyo3, numpy
+# and itself on top. The last line tallies every suite's result lines, so that the total is
+# the closing line. One test file after an edit: docs/pipeline.md#tests.
 TEST_PROFILE ?= fast
+TARGET_DIR := $(or $(CARGO_TARGET_DIR),$(CURDIR)/target)
+# cargo-nextest runs the tests of every binary side by side, so that the long ones (the pipeline,
+# the readers' fuzzing, the stability study) share the cores instead of queueing; the
+# documentation's example runs beside it. Without nextest, `cargo test` runs them all.
+NEXTEST := $(shell cargo nextest --version >/dev/null 2>&1 && echo yes)
+ifeq ($(NEXTEST),yes)
+RUN_TESTS = cargo nextest run --cargo-profile $(TEST_PROFILE) --workspace --no-fail-fast \
+  && cargo test --profile $(TEST_PROFILE) --workspace --doc
+else
+RUN_TESTS = cargo test --profile $(TEST_PROFILE) --workspace --no-fail-fast
+endif
+# .ci/run installs Open MPI while the rest compiles and runs, and holds this file until it is done.
+MPI_PENDING := $(BUILD)/mpi-install.pending
 test: lint
 	cargo build --profile $(TEST_PROFILE) --workspace --quiet
 	@mkdir -p $(BUILD)
-	@set -o pipefail; cargo test --profile $(TEST_PROFILE) --workspace --no-fail-fast 2>&1 | tee $(BUILD)/test.log
-	@if command -v mpirun >/dev/null; then $(MAKE) --no-print-directory test-mpi 2>&1 | tee -a $(BUILD)/test.log; \
+	@set -o pipefail; ( $(RUN_TESTS) ) 2>&1 | tee $(BUILD)/test.log
+	@while [ -e $(MPI_PENDING) ]; do sleep 2; done
+	@if command -v mpirun >/dev/null; then set -o pipefail; $(MAKE) --no-print-directory test-mpi 2>&1 | tee -a $(BUILD)/test.log; \
 	  else echo "MPI tests skipped: no mpirun (apt-get install libopenmpi-dev openmpi-bin libclang-dev)"; fi
-	@awk '/^test result:/ {p += $$4; f += $$6} END {printf "tests: %d passed, %d failed\n", p, f}' $(BUILD)/test.log
+	@awk -f scripts/test-tally.awk $(BUILD)/test.log
 
 # The MPI build: the same tools with `--features mpi`, in a target folder of their own so that
-# the default build never needs an MPI library. Run them with `mpirun -np R $(MPI_BIN)/gfmd-relax …`.
+# the default build never needs an MPI library and the two builds' binaries never replace each
+# other; the dependencies they share compile once, in the default target's build folder. Run
+# them with `mpirun -np R $(MPI_BIN)/gfmd-relax …`.
 MPI_TARGET ?= target/mpi
 MPI_BIN := $(MPI_TARGET)/release
+SHARED_BUILD := --config 'build.build-dir="$(TARGET_DIR)"' --target-dir $(MPI_TARGET)
 mpi:
-	cargo build --release -p gfmd-cli --features mpi --target-dir $(MPI_TARGET) --bin gfmd-relax --bin gen-surface
+	cargo build --release -p gfmd-cli --features mpi $(SHARED_BUILD) --bin gfmd-relax --bin gen-surface
 	@echo "MPI tools: $(MPI_BIN)/gfmd-relax $(MPI_BIN)/gen-surface"
 
 # Open MPI refuses to run as root without the two variables (CI machines run as root).
 test-mpi:
-	cargo clippy -p gfmd-cli --all-targets --features mpi --target-dir $(MPI_TARGET) --quiet -- -D warnings
+	cargo clippy --profile $(TEST_PROFILE) -p gfmd-cli --all-targets --features mpi --quiet -- -D warnings
 	OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 \
-	  cargo test --profile $(TEST_PROFILE) -p gfmd-cli --features mpi --target-dir $(MPI_TARGET) --test mpi
+	  cargo test --profile $(TEST_PROFILE) -p gfmd-cli --features mpi $(SHARED_BUILD) --test mpi
 
-# The gates: formatting, clippy with every warning an error (missing docs of the library
-# included), and the library's rustdoc with broken links an error.
+# The gates: formatting, clippy with every warning an error (missing docs of the libraries
+# included), and the libraries' rustdoc with broken links an error; in the tests' profile, so
+# that the build scripts and procedural macros they compile serve the tests' build too.
 lint:
 	cargo fmt --all --check
-	cargo clippy --workspace --all-targets --quiet -- -D warnings
-	RUSTDOCFLAGS="-D warnings" cargo doc -p gfmd -p gfmd-import --no-deps --quiet
+	cargo clippy --profile $(TEST_PROFILE) --workspace --all-targets --quiet -- -D warnings
+	RUSTDOCFLAGS="-D warnings" cargo doc --profile $(TEST_PROFILE) -p gfmd -p gfmd-import --no-deps --quiet
 
 # The tables in docs/ marked `<!-- table: FILE … -->` remade from their CSVs (`make test`
 # fails while one differs).
