@@ -3,12 +3,30 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 //! gfmd: the physics and numerics of gfmd-tools.
 //!
-//! Surfaces ([`surface`]), their statistics ([`stats`]), the grid they live on ([`grid`]), the
-//! elastic half-space ([`elastic`]) and the FFTs under it ([`fft`]), the contact solvers
-//! ([`contact`]) and studies of them ([`study`]), contact clusters ([`clusters`]) and the
-//! Hertzian share of the contact area ([`hertz`]), the asperity models beside them
-//! ([`asperity`]), and the file formats ([`field`], [`npy`], [`import`], [`output`]), with the memory
-//! check ([`memory`]) and the error type ([`error`]) they share.
+//! The modules, in the order they are declared:
+//!
+//! - [`asperity`]: the asperity models and Persson's theory the simulations are compared with.
+//! - [`cluster_tables`]: the tables of the labelled clusters: the per-cluster table (one
+//!   [`cluster_tables::Cluster`] a cluster), load against area, P(A_c), P(h), P(p) and totals.
+//! - [`clusters`]: Hoshen–Kopelman labelling of the contact clusters.
+//! - [`contact`]: the contact solvers, and what they return.
+//! - [`elastic`]: the elastic half-space in Fourier space (Green's function, stiffness).
+//! - [`error`]: the one error type, shared by every module.
+//! - [`fft`]: the two-dimensional real FFTs under the elastic half-space.
+//! - [`field`]: fields on disk (`.npy` with a JSON sidecar) and CSV tables.
+//! - [`grid`]: the grid every field lives on (size, spacing, periodicity).
+//! - [`hertz`]: the Hertzian share of the contact area and its crossover A*.
+//! - [`import`]: measured topographies from instrument files.
+//! - [`memory`]: the memory a computation needs, checked before it allocates.
+//! - [`npy`]: the `.npy` reader every tool uses.
+//! - [`output`]: outputs through a temporary file and a rename.
+//! - [`refinement`]: one surface solved at several resolutions, and what each run gives.
+//! - [`rows`]: fields read one row at a time, for the sweeps over rows.
+//! - [`slab`]: one field over several processes, each holding a band of rows.
+//! - [`stats`]: statistics of height fields and samples, and histograms.
+//! - [`study`]: studies of the solvers themselves (error against run time, stability).
+//! - [`surface`]: self-affine random surfaces by Fourier filtering.
+//!
 //! Nothing here parses command lines; the binaries in `gfmd-cli` are thin wrappers.
 //!
 //! # Example: a Hertz contact
@@ -48,25 +66,25 @@
 //! # Ok::<(), gfmd::Error>(())
 //! ```
 
-pub mod error;
-pub mod fft;
-pub mod field;
-pub mod grid;
-pub mod memory;
-pub mod npy;
-pub mod output;
-pub mod rows;
-pub mod stats;
-pub mod surface;
-
-pub use error::{Error, Result};
 pub mod asperity;
 pub mod cluster_tables;
 pub mod clusters;
 pub mod contact;
 pub mod elastic;
+pub mod error;
+pub mod fft;
+pub mod field;
+pub mod grid;
 pub mod hertz;
 pub mod import;
+pub mod memory;
+pub mod npy;
+pub mod output;
 pub mod refinement;
+pub mod rows;
 pub mod slab;
+pub mod stats;
 pub mod study;
+pub mod surface;
+
+pub use error::{Error, Result};

@@ -190,6 +190,13 @@ impl Slab {
         self.gather_parts(local, &counts)
     }
 
+    /// The sums over every row of the field of the per-row values `local` (one entry per row
+    /// of this rank), added in row order: the same numbers, to the last bit, on every rank and
+    /// as one process adds its rows ([`sum_rows`]).
+    pub fn sum_rows<const K: usize>(&self, local: &[[f64; K]]) -> [f64; K] {
+        add_in_order(&self.gather_rows(local))
+    }
+
     /// Every rank's per-block values of the column pass (one per [`COLUMN_BLOCK`] of its
     /// columns), in block order.
     pub fn gather_column_blocks(&self, local: &[f64]) -> Vec<f64> {
@@ -313,3 +320,24 @@ pub mod files;
 pub mod mpi;
 #[cfg(test)]
 pub(crate) mod threads;
+
+/// The per-row values `rows` (one entry per row this process holds, in row order) summed over
+/// every row of the field in row order: on a slab over every rank's rows ([`Slab::sum_rows`]),
+/// else over `rows` alone. Sums over rows go through here so that one process and any number
+/// of ranks add the same numbers in the same order.
+pub fn sum_rows<const K: usize>(slab: Option<&Slab>, rows: &[[f64; K]]) -> [f64; K] {
+    match slab {
+        Some(s) => s.sum_rows(rows),
+        None => add_in_order(rows),
+    }
+}
+
+/// Σ of each of the K columns of `rows`, added from the first row to the last.
+fn add_in_order<const K: usize>(rows: &[[f64; K]]) -> [f64; K] {
+    rows.iter().fold([0.0; K], |mut total, row| {
+        for (t, v) in total.iter_mut().zip(row) {
+            *t += v;
+        }
+        total
+    })
+}

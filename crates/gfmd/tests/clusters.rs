@@ -4,11 +4,10 @@
 mod reference;
 
 use gfmd::cluster_tables::{
-    cluster_rows, contact_distributions, read_runs, rows_of_clusters, PressureBins, PressureUnit,
+    cluster_rows, cluster_table, contact_distributions, read_runs, Cluster, ClusterInput,
+    PressureBins, PressureUnit,
 };
-use gfmd::clusters::{
-    cluster_table, flood_fill, hoshen_kopelman, Cluster, ClusterInput, RowLabeller,
-};
+use gfmd::clusters::{flood_fill, hoshen_kopelman, RowLabeller};
 use gfmd::field::{csv_table, open_label_rows, write_field, write_label_rows, Field, Sidecar};
 use gfmd::grid::Grid;
 use gfmd::hertz::hertz_split;
@@ -100,6 +99,62 @@ fn table_sums_are_exact() {
         let loads: f64 = t.iter().map(|c| c.load).sum();
         assert!((loads - total).abs() < 1e-12 * total);
         assert!((t.iter().map(|c| c.area).sum::<f64>() - contact as f64).abs() < 1e-9);
+    }
+}
+
+/// The per-cluster table as `cluster-stats -o` writes it: its columns, in order, and the mean
+/// height of a cluster without heights written as an empty field.
+#[test]
+fn cluster_table_csv_has_the_documented_columns() {
+    let (nx, ny) = (6, 2);
+    let p = [0.0, 2.0, 2.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+    let (labels, k) = hoshen_kopelman(&p, Grid::lattice(nx, ny).with_periodic(false), 0.0);
+    assert_eq!(k, 2);
+    let input = |heights| ClusterInput {
+        labels: &labels,
+        pressure: &p,
+        heights,
+        grid: Grid::lattice(nx, ny).with_periodic(false),
+    };
+    let h: Vec<f64> = (0..nx * ny).map(|i| i as f64).collect();
+    let header =
+        "cluster,nodes,area,load,max_pressure,perimeter,centroid_x,centroid_y,mean_height\n";
+    assert_eq!(
+        csv_table(&cluster_table(&input(Some(&h)))).unwrap(),
+        format!("{header}1,2,2.0,4.0,2.0,4,1.5,0.0,1.5\n2,2,2.0,2.0,1.0,2,5.0,0.5,8.0\n")
+    );
+    assert_eq!(
+        csv_table(&cluster_table(&input(None))).unwrap(),
+        format!("{header}1,2,2.0,4.0,2.0,4,1.5,0.0,\n2,2,2.0,2.0,1.0,2,5.0,0.5,\n")
+    );
+    assert_eq!(csv_table::<Cluster>(&[]).unwrap(), header);
+}
+
+/// A cluster table read back from its CSV is the table written, an empty mean height read as
+/// NaN.
+#[test]
+fn cluster_table_csv_reads_back_as_the_table() {
+    let (nx, ny) = (40, 30);
+    let p = random_map(nx, ny, 0.5, 7);
+    let h: Vec<f64> = (0..nx * ny).map(|i| (i as f64 * 0.37).cos()).collect();
+    let grid = Grid { nx, ny, dx: 0.5, dy: 2.0, periodic: true };
+    let (labels, _) = hoshen_kopelman(&p, grid, 0.0);
+    for heights in [Some(h.as_slice()), None] {
+        let table = cluster_table(&ClusterInput { labels: &labels, pressure: &p, heights, grid });
+        let text = csv_table(&table).unwrap();
+        let back: Vec<Cluster> = csv::Reader::from_reader(text.as_bytes())
+            .deserialize()
+            .collect::<Result<_, _>>()
+            .unwrap();
+        assert_eq!(back.len(), table.len());
+        for (b, t) in back.iter().zip(&table) {
+            let heightless = |c: &Cluster| Cluster { mean_height: 0.0, ..c.clone() };
+            assert_eq!(heightless(b), heightless(t));
+            match heights {
+                Some(_) => assert_eq!(b.mean_height, t.mean_height),
+                None => assert!(b.mean_height.is_nan() && t.mean_height.is_nan()),
+            }
+        }
     }
 }
 
@@ -436,8 +491,8 @@ fn check_streamed(runs: &[RunFiles], what: &str) {
     for (s, r) in streamed.iter().zip(runs) {
         assert!(open_label_rows(&r.labels).unwrap().0.is_streamed());
         assert_eq!(
-            csv_table(&cluster_rows(s)).unwrap(),
-            csv_table(&rows_of_clusters(&r.table)).unwrap(),
+            csv_table(cluster_rows(s)).unwrap(),
+            csv_table(&r.table).unwrap(),
             "{what}: cluster table"
         );
         assert_eq!(s.contact_nodes, r.reference.contact_pressures.len());
@@ -539,8 +594,8 @@ fn tables_of_labels_from_elsewhere() {
             let grid = Grid { nx, ny, dx: 1.5, dy: 0.25, periodic };
             let input = ClusterInput { labels: &labels, pressure: &p, heights: Some(&h), grid };
             assert_eq!(
-                csv_table(&rows_of_clusters(&cluster_table(&input))).unwrap(),
-                csv_table(&rows_of_clusters(&reference::cluster_table(&input))).unwrap(),
+                csv_table(&cluster_table(&input)).unwrap(),
+                csv_table(&reference::cluster_table(&input)).unwrap(),
                 "remap {k} periodic={periodic}"
             );
         }

@@ -1,7 +1,7 @@
 //! Intervals over seeds and the spread of pooled histograms, against known quantiles,
 //! a Monte Carlo coverage count and hand-worked cases.
 
-use gfmd::clusters::{load_area_groups, Cluster};
+use gfmd::cluster_tables::{load_area_groups, Cluster};
 use gfmd::stats::{density_standard_errors, linear_histogram, mean_interval_95, student_t_975};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

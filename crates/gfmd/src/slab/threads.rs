@@ -123,6 +123,35 @@ mod tests {
         }
     }
 
+    /// Row sums over 3 ranks add the rows in the order one process adds them: on values whose
+    /// sum depends on the order of the additions (1e16 in the first row swallows every 1 added
+    /// after it one at a time, not the ranks' partial sums of them), the same bits as the sum in
+    /// row order of all the rows, on every rank.
+    #[test]
+    fn sum_rows_adds_every_rank_s_rows_in_row_order() {
+        let ny = 10;
+        let row = |y: usize| [if y == 0 { 1e16 } else { 1.0 }, -(y as f64) * 0.1];
+        let all: Vec<[f64; 2]> = (0..ny).map(row).collect();
+        let mut want = [0.0; 2];
+        for r in &all {
+            want[0] += r[0];
+            want[1] += r[1];
+        }
+        assert_eq!(crate::slab::sum_rows(None, &all), want);
+        let got = on_threads(3, |comm| {
+            let slab = Slab::new(comm, ny, 4).unwrap();
+            let local: Vec<[f64; 2]> = slab.my_rows().map(row).collect();
+            crate::slab::sum_rows(Some(&slab), &local)
+        });
+        for sums in got {
+            assert_eq!(sums.map(f64::to_bits), want.map(f64::to_bits));
+        }
+        // The order matters for these values: the ranks' partial sums added up differ.
+        let partials = [0..4, 4..7, 7..10].map(|r| all[r].iter().fold(0.0, |a, v| a + v[0]));
+        assert_eq!(want[0], 1e16);
+        assert_ne!(partials.iter().sum::<f64>(), want[0]);
+    }
+
     /// Bands of whole block rows: 64 rows make 8 blocks of 8, which 8 ranks share and 9 do not.
     #[test]
     fn bands_of_whole_blocks_are_refused_beyond_one_block_a_rank() {

@@ -4,8 +4,7 @@
 
 #![allow(dead_code, clippy::neg_cmp_op_on_partial_ord)] // verbatim, as it was
 
-use gfmd::cluster_tables::{HeightBin, PressureBin, PressureUnit};
-use gfmd::clusters::{Cluster, ClusterInput};
+use gfmd::cluster_tables::{Cluster, ClusterInput, HeightBin, PressureBin, PressureUnit};
 use gfmd::grid::Grid;
 use gfmd::stats::{density_standard_errors, gaussian_fit, linear_histogram};
 

@@ -3,15 +3,19 @@
 //! P(A_c) (Figs. 4–5), P(h) of the contact nodes' heights with its Gaussian fit (Fig. 6), P(p)
 //! of the contact pressures, and one row of totals. Each table is a list of rows that
 //! [`csv_table`](crate::field::csv_table) writes, one column per field in the order given.
+//! The per-cluster table's row, [`Cluster`], is the one type of that table in memory and on
+//! file.
 
-use crate::clusters::{load_area_groups, Cluster, TableRows};
+mod per_cluster;
+
 use crate::field::{find_band, open_field_rows, open_label_rows, FieldRows, FiniteCheck};
 use crate::rows::Rows;
 use crate::stats::{
-    density_spread, density_standard_errors, whole_node_log_histogram, Bin, LinearCounts,
-    RunDensity,
+    density_spread, density_standard_errors, mean_and_standard_error, whole_node_log_histogram,
+    Bin, LinearCounts, RunDensity,
 };
 use crate::{Error, Result};
+pub use per_cluster::{cluster_table, Cluster, ClusterInput, TableRows};
 use std::path::Path;
 
 /// What one run contributes: its clusters, and what the distributions need of its contact
@@ -20,7 +24,7 @@ use std::path::Path;
 /// dtype other than the tools' little-endian float64 and uint32). P(h) and P(p) sweep the
 /// fields again ([`contact_distributions`]) instead of holding the contact nodes' values.
 pub struct ClusterRun {
-    /// The run's cluster table ([`crate::clusters::cluster_table`]), ordered by label.
+    /// The run's cluster table ([`cluster_table`]), ordered by label.
     pub clusters: Vec<Cluster>,
     /// (q_s/q_l)² of the normalisation, if the band is known.
     pub ratio2: Option<f64>,
@@ -108,76 +112,27 @@ impl ClusterRun {
         band: Option<(f64, f64)>,
         keep: bool,
     ) -> Result<Self> {
-        let (mut labels, lmeta) = open_label_rows(labels_path)?;
-        let FieldRows { rows: mut pressure, meta: pmeta } = open_field_rows(pressure_path)?;
-        let (nx, ny) = (pressure.nx(), pressure.ny());
-        if (labels.ny(), labels.nx()) != (ny, nx) {
-            let e = Error::input(format!(
-                "labels {} are {:?} but pressure {} is {:?} (rows, columns)",
-                labels_path.display(),
-                (labels.ny(), labels.nx()),
-                pressure_path.display(),
-                (ny, nx)
-            ));
-            return Err(after_undefined(&mut pressure, pressure_path, e));
-        }
-        let mut heights = match heights_path.map(|p| open_heights(p, (ny, nx))).transpose() {
-            Ok(h) => h,
-            Err(e) => return Err(after_undefined(&mut pressure, pressure_path, e)),
-        };
-        // The labels say whether clusters wrap around (hk-label --open), the pressure the spacing.
-        let grid = crate::grid::Grid::of(&pmeta, nx, ny).with_periodic(lmeta.periodic);
-        let band = band.or_else(|| find_band(&pmeta));
-        if let Some((l, s)) = band.filter(|(l, s)| !(*l > 0.0 && s > l && s.is_finite())) {
-            let e =
-                Error::input(format!("the band must have 0 < q_l < q_s, got q_l = {l}, q_s = {s}"));
-            return Err(after_undefined(&mut pressure, pressure_path, e));
-        }
-        let mut table = TableRows::new(grid, heights.is_some());
+        let mut run = OpenRun::open(labels_path, pressure_path, heights_path, band)?;
+        let (nx, ny, grid) = (run.pressure.nx(), run.pressure.ny(), run.grid);
+        let mut table = TableRows::new(grid, run.heights.is_some());
         let mut finite = FiniteCheck::default();
         let mut contact = ContactRange::default();
         let (mut contact_nodes, mut p_max) = (0usize, 0.0f64);
         for y in 0..ny {
-            let l = labels.next_row()?;
-            let p = pressure.next_row()?;
-            let h = match &mut heights {
+            let l = run.labels.next_row()?;
+            let p = run.pressure.next_row()?;
+            let h = match &mut run.heights {
                 Some(h) => Some(h.next_row()?),
                 None => None,
             };
             finite.row(y, p);
             p_max = p.iter().fold(p_max, |m, v| m.max(v.abs()));
             table.push_row(l, p, h);
-            for x in (0..nx).filter(|x| l[*x] != 0) {
-                contact_nodes += 1;
-                contact.p_max = contact.p_max.max(p[x]);
-                contact.p_abs_max = contact.p_abs_max.max(p[x].abs());
-                if let Some(h) = h {
-                    let v = h[x];
-                    contact.heights += 1;
-                    contact.h_lo = contact.h_lo.min(v);
-                    contact.h_hi = contact.h_hi.max(v);
-                    if v.is_finite() {
-                        contact.finite_heights += 1;
-                        contact.h_abs_max = contact.h_abs_max.max(v.abs());
-                    }
-                }
-            }
+            contact_nodes += contact.add_row(l, p, h);
         }
         finite.result(pressure_path)?;
-        // Loads are Σ p·dx·dy: with every node at the largest pressure they must stay finite,
-        // with room for the sums and moments of the tables.
-        let bound = p_max * grid.node_area() * (nx * ny) as f64;
-        if !(bound < 1e300) {
-            return Err(Error::input_at(
-                format!(
-                    "pressures up to {p_max:e} on nodes of {:e} (dx·dy) make loads beyond the \
-                     range of a double (p·dx·dy·nodes must stay below 1e300): give the pressure \
-                     or the pixel size in a larger unit",
-                    grid.node_area()
-                ),
-                pressure_path,
-            ));
-        }
+        check_load_range(p_max, &grid, pressure_path)?;
+        let OpenRun { labels, pressure, heights, band, .. } = run;
         Ok(ClusterRun {
             clusters: table.finish(),
             ratio2: band.map(|(l, s)| (s / l).powi(2)),
@@ -190,6 +145,97 @@ impl ClusterRun {
             sources: keep.then_some(RunSources { labels, pressure, heights }),
         })
     }
+}
+
+/// One run's fields open at their first row, checked to agree, with the grid and band they
+/// give.
+struct OpenRun {
+    labels: Rows<u32>,
+    pressure: Rows<f64>,
+    heights: Option<Rows<f64>>,
+    grid: crate::grid::Grid,
+    band: Option<(f64, f64)>,
+}
+
+impl OpenRun {
+    /// Open the fields of [`ClusterRun::read`]; refuses labels or heights of another shape than
+    /// the pressure, and a band without 0 < q_l < q_s (after undefined pressures, if any).
+    fn open(
+        labels_path: &Path,
+        pressure_path: &Path,
+        heights_path: Option<&Path>,
+        band: Option<(f64, f64)>,
+    ) -> Result<Self> {
+        let (labels, lmeta) = open_label_rows(labels_path)?;
+        let FieldRows { rows: mut pressure, meta: pmeta } = open_field_rows(pressure_path)?;
+        let (nx, ny) = (pressure.nx(), pressure.ny());
+        if (labels.ny(), labels.nx()) != (ny, nx) {
+            let e = Error::input(format!(
+                "labels {} are {:?} but pressure {} is {:?} (rows, columns)",
+                labels_path.display(),
+                (labels.ny(), labels.nx()),
+                pressure_path.display(),
+                (ny, nx)
+            ));
+            return Err(after_undefined(&mut pressure, pressure_path, e));
+        }
+        let heights = match heights_path.map(|p| open_heights(p, (ny, nx))).transpose() {
+            Ok(h) => h,
+            Err(e) => return Err(after_undefined(&mut pressure, pressure_path, e)),
+        };
+        // The labels say whether clusters wrap around (hk-label --open), the pressure the spacing.
+        let grid = crate::grid::Grid::of(&pmeta, nx, ny).with_periodic(lmeta.periodic);
+        let band = band.or_else(|| find_band(&pmeta));
+        if let Some((l, s)) = band.filter(|(l, s)| !(*l > 0.0 && s > l && s.is_finite())) {
+            let e =
+                Error::input(format!("the band must have 0 < q_l < q_s, got q_l = {l}, q_s = {s}"));
+            return Err(after_undefined(&mut pressure, pressure_path, e));
+        }
+        Ok(OpenRun { labels, pressure, heights, grid, band })
+    }
+}
+
+impl ContactRange {
+    /// Take in the contact nodes (label ≠ 0) of one row of labels, pressures and heights (if
+    /// any); returns how many there are.
+    fn add_row(&mut self, l: &[u32], p: &[f64], h: Option<&[f64]>) -> usize {
+        let mut nodes = 0;
+        for x in (0..l.len()).filter(|x| l[*x] != 0) {
+            nodes += 1;
+            self.p_max = self.p_max.max(p[x]);
+            self.p_abs_max = self.p_abs_max.max(p[x].abs());
+            if let Some(h) = h {
+                let v = h[x];
+                self.heights += 1;
+                self.h_lo = self.h_lo.min(v);
+                self.h_hi = self.h_hi.max(v);
+                if v.is_finite() {
+                    self.finite_heights += 1;
+                    self.h_abs_max = self.h_abs_max.max(v.abs());
+                }
+            }
+        }
+        nodes
+    }
+}
+
+/// Loads are Σ p·dx·dy: with every node at the largest pressure magnitude `p_max` they must
+/// stay finite, with room for the sums and moments of the tables. Refuses a field (at
+/// `path`) whose loads could leave the range of a double.
+fn check_load_range(p_max: f64, grid: &crate::grid::Grid, path: &Path) -> Result<()> {
+    let bound = p_max * grid.node_area() * grid.len() as f64;
+    if bound < 1e300 {
+        return Ok(());
+    }
+    Err(Error::input_at(
+        format!(
+            "pressures up to {p_max:e} on nodes of {:e} (dx·dy) make loads beyond the range of a \
+             double (p·dx·dy·nodes must stay below 1e300): give the pressure or the pixel size \
+             in a larger unit",
+            grid.node_area()
+        ),
+        path,
+    ))
 }
 
 /// The heights at `path` to be read row by row, refused unless of the pressure field's
@@ -226,48 +272,58 @@ fn mean_over_runs(runs: &[ClusterRun], f: impl Fn(&ClusterRun) -> f64) -> f64 {
     runs.iter().map(f).sum::<f64>() / runs.len() as f64
 }
 
-/// One row of the per-cluster table ([`Cluster`] as written).
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
-pub struct ClusterRow {
-    /// The cluster's label.
-    pub cluster: u32,
-    /// Grid nodes in the cluster.
-    pub nodes: usize,
-    /// A_c = nodes · dx · dy.
-    pub area: f64,
-    /// L_c = Σ p dx dy.
-    pub load: f64,
-    /// Largest pressure on the cluster.
-    pub max_pressure: f64,
-    /// Edges to non-contact nodes.
-    pub perimeter: usize,
-    /// x of the centroid.
-    pub centroid_x: f64,
-    /// y of the centroid.
-    pub centroid_y: f64,
-    /// Mean height under the cluster; empty without heights.
-    pub mean_height: Option<f64>,
-}
-
 /// The per-cluster table of one run, one row per cluster in label order.
-pub fn cluster_rows(run: &ClusterRun) -> Vec<ClusterRow> {
-    rows_of_clusters(&run.clusters)
+pub fn cluster_rows(run: &ClusterRun) -> &[Cluster] {
+    &run.clusters
 }
 
-/// The rows `cluster-stats` writes for these clusters, in their order.
-pub fn rows_of_clusters(clusters: &[Cluster]) -> Vec<ClusterRow> {
-    clusters
-        .iter()
-        .map(|c| ClusterRow {
-            cluster: c.label,
-            nodes: c.nodes,
-            area: c.area,
-            load: c.load,
-            max_pressure: c.max_pressure,
-            perimeter: c.perimeter,
-            centroid_x: c.centroid_x,
-            centroid_y: c.centroid_y,
-            mean_height: c.mean_height.is_finite().then_some(c.mean_height),
+/// One group of the load–area plot: means over `clusters` clusters consecutive in area.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadAreaGroup {
+    /// Mean A_c of the group's clusters (grid unit²).
+    pub area: f64,
+    /// Mean L_c of the group's clusters (pressure unit × grid unit²).
+    pub load: f64,
+    /// Mean of (A_c/A_real)(q_s/q_l)², each cluster normalised by its own run (the sort key).
+    pub area_norm: f64,
+    /// Mean of (L_c/L)(q_s/q_l)², each cluster normalised by its own run's total load L.
+    pub load_norm: f64,
+    /// Standard error of the group's mean normalised load (the scatter of its clusters);
+    /// `None` for a group of one.
+    pub load_norm_se: Option<f64>,
+    /// Number of clusters averaged (`group`, fewer in the last group).
+    pub clusters: usize,
+}
+
+/// Load against area (paper Fig. 2) over one run or several pooled (an ensemble of seeds):
+/// every cluster in the paper's normalisation by its own run (A_c/A_real and L_c/L, times
+/// `ratio2` = (q_s/q_l)² of that run), all sorted by normalised area and averaged over
+/// consecutive groups of `group`.
+pub fn load_area_groups(runs: &[(&[Cluster], f64)], group: usize) -> Vec<LoadAreaGroup> {
+    let mut points: Vec<[f64; 4]> = Vec::new();
+    for (clusters, ratio2) in runs {
+        let a_real: f64 = clusters.iter().map(|c| c.area).sum();
+        let total: f64 = clusters.iter().map(|c| c.load).sum();
+        points.extend(
+            clusters
+                .iter()
+                .map(|c| [c.area / a_real * ratio2, c.load / total * ratio2, c.area, c.load]),
+        );
+    }
+    points.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    points
+        .chunks(group.max(1))
+        .map(|g| {
+            let mean = |k: usize| g.iter().map(|p| p[k]).sum::<f64>() / g.len() as f64;
+            let loads: Vec<f64> = g.iter().map(|p| p[1]).collect();
+            LoadAreaGroup {
+                area: mean(2),
+                load: mean(3),
+                area_norm: mean(0),
+                load_norm: mean(1),
+                load_norm_se: mean_and_standard_error(&loads).1,
+                clusters: g.len(),
+            }
         })
         .collect()
 }
