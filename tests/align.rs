@@ -30,7 +30,7 @@ fn provenance(npy: &Path) -> serde_json::Value {
 const OFFSETS: &str = "align/di-3-offsets.di";
 
 #[test]
-fn import_warns_on_scan_line_offsets_and_align_rows_removes_them() {
+fn align_rows_removes_the_scan_line_offsets_import_warns_of() {
     let d = tmp("import");
     let raw = d.join("raw.npy");
     let out = ok(tool("import-surface")
@@ -153,7 +153,7 @@ fn map_svg(heights: &Path, labels: &Path, prefix: &Path) -> String {
 }
 
 #[test]
-fn the_map_has_physical_axes_a_colour_bar_and_a_legend() {
+fn the_map_is_labelled_in_physical_units() {
     let d = tmp("map");
     let s = d.join("s.npy");
     ok(tool("import-surface")

@@ -180,7 +180,7 @@ fn docs_tables_match_their_csvs() {
 }
 
 #[test]
-fn a_table_marker_reads_columns_and_filter() {
+fn a_table_marker_is_parsed_whole() {
     let spec = parse_marker("<!-- table: x.csv columns=a,b filter=solver=bccg -->").unwrap();
     assert_eq!(spec.csv, "x.csv");
     assert_eq!(spec.columns.unwrap(), ["a", "b"]);

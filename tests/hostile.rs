@@ -367,7 +367,7 @@ fn summary_column(run_dir: &Path, col: &str) -> f64 {
 }
 
 #[test]
-fn heights_and_pixel_sizes_beyond_the_supported_range_are_refused() {
+fn values_beyond_the_supported_range_are_refused() {
     let d = tmp("range");
     // Within the range the answer is scale-free: the same area fraction at rms height 1 and 1e90.
     let mut fractions = Vec::new();
@@ -461,7 +461,7 @@ fn tables_hold_no_nan_or_inf() {
 /// are refused with nothing written; a P(h) of one contact node has no Gaussian to draw; empty
 /// bins of P(A_c) at dx = 1e100 have a finite middle.
 #[test]
-fn overflowing_tables_are_refused_and_degenerate_fits_left_empty() {
+fn values_near_the_largest_double_give_no_non_finite_table() {
     let d = tmp("overflow");
     let huge = d.join("huge.npy");
     let values: Vec<f64> =
@@ -681,7 +681,7 @@ fn negative_numbers_in_every_form_reach_the_tool() {
 }
 
 #[test]
-fn tables_without_rows_keep_their_header_and_hertz_fraction_reads_them_as_no_clusters() {
+fn tables_without_rows_read_back_as_no_clusters() {
     let d = tmp("empty-tables");
     let labels = d.join("l.npy");
     std::fs::write(&labels, npy("<u4", "(4, 4)", &[0; 64])).unwrap();
@@ -759,7 +759,7 @@ fn history_of_several_loads_holds_every_loads_rows() {
 }
 
 #[test]
-fn help_and_version_that_cannot_be_written_fail() {
+fn help_text_that_cannot_be_written_fails() {
     let tools = [
         "gen-surface",
         "import-surface",
@@ -818,7 +818,7 @@ fn imported_pixel_sizes_outside_the_supported_range_are_refused_naming_the_file(
 }
 
 #[test]
-fn benchmark_and_resampled_grids_beyond_memory_are_refused_before_allocating() {
+fn grids_beyond_memory_are_refused_before_allocating() {
     let d = tmp("bench-memory");
     for args in [
         &["--n", "100000"][..],

@@ -58,3 +58,61 @@ pub fn npy(descr: &str, shape: &str, data: &[u8]) -> Vec<u8> {
 pub fn f64_bytes(values: &[f64]) -> Vec<u8> {
     values.iter().flat_map(|v| v.to_le_bytes()).collect()
 }
+
+/// A refusal: exit `code`, a message with `error:`, no panic.
+pub fn assert_refused(out: &Output, code: i32) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(code), "{err}");
+    assert!(err.contains("error:"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+/// A generated surface (H = 0.3, rms slope 0.031) of `n` nodes a side and q_s `qs` at `path`.
+pub fn surface(path: &Path, n: &str, qs: &str) {
+    let o = run(tool("gen-surface")
+        .args(["--n", n, "--hurst", "0.3", "--qs", qs, "--rms-slope", "0.031", "-o"])
+        .arg(path));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// The rows of a CSV table, each by column name.
+pub fn csv_rows(path: &Path) -> Vec<std::collections::HashMap<String, String>> {
+    let mut rdr = csv::Reader::from_path(path).unwrap();
+    let headers = rdr.headers().unwrap().clone();
+    rdr.records()
+        .map(|r| {
+            headers
+                .iter()
+                .zip(r.unwrap().iter())
+                .map(|(h, v)| (h.to_string(), v.to_string()))
+                .collect()
+        })
+        .collect()
+}
+
+/// The number in column `col` of a row of [`csv_rows`].
+pub fn num(row: &std::collections::HashMap<String, String>, col: &str) -> f64 {
+    row[col].parse().unwrap_or_else(|_| panic!("{col} = '{}'", row[col]))
+}
+
+/// Every tool of the workspace.
+pub const TOOLS: [&str; 13] = [
+    "gen-surface",
+    "surface-stats",
+    "gfmd-relax",
+    "hk-label",
+    "cluster-stats",
+    "hertz-fraction",
+    "import-surface",
+    "gfmd-study",
+    "gfmd-bench",
+    "asperity-model",
+    "ensemble-mean",
+    "convergence-table",
+    "plot-figure",
+];
+
+/// A float64 .npy of shape (ny, nx).
+pub fn npy_f64(values: &[f64], ny: usize, nx: usize) -> Vec<u8> {
+    npy("<f8", &format!("({ny}, {nx})"), &f64_bytes(values))
+}

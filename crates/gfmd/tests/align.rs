@@ -75,7 +75,7 @@ fn mean(a: &Array2<f64>) -> f64 {
 }
 
 #[test]
-fn the_test_surface_is_aligned_in_median_and_two_dimensional() {
+fn the_test_surface_is_aligned_by_every_method() {
     let s = median_aligned();
     for k in 1..N {
         let mut d: Vec<f64> = (0..N).map(|i| s[[k, i]] - s[[k - 1, i]]).collect();
@@ -117,7 +117,7 @@ fn a_surface_without_offsets_is_unchanged_to_rounding() {
 }
 
 #[test]
-fn on_any_surface_alignment_removes_the_offsets_and_only_them() {
+fn on_any_surface_alignment_removes_exactly_the_offsets() {
     // The surface's own row-to-row medians are removed too, whether offsets were added or not:
     // aligning s + offsets gives what aligning s gives, up to a constant.
     for seed in 1..4 {
@@ -137,7 +137,7 @@ fn on_any_surface_alignment_removes_the_offsets_and_only_them() {
 }
 
 #[test]
-fn polynomial_alignment_removes_per_line_tilts_and_keeps_the_mean() {
+fn polynomial_alignment_removes_only_per_line_tilts() {
     let s = rough(5);
     let mut rng = ChaCha8Rng::seed_from_u64(9);
     let tilts: Vec<(f64, f64)> =
@@ -155,7 +155,7 @@ fn polynomial_alignment_removes_per_line_tilts_and_keeps_the_mean() {
 }
 
 #[test]
-fn undefined_points_take_no_part_and_stay_undefined() {
+fn undefined_points_are_left_out_of_alignment() {
     let s = median_aligned();
     let o = offsets(4);
     let mut h = with_offsets(&s, &o, ScanAxis::X);
@@ -194,7 +194,7 @@ fn undefined_points_take_no_part_and_stay_undefined() {
 }
 
 #[test]
-fn the_warning_fires_on_row_offsets_and_not_on_clean_surfaces() {
+fn the_warning_fires_only_on_row_offsets() {
     let s = median_aligned();
     let h = with_offsets(&s, &offsets(3), ScanAxis::X);
     let r = line_offset_ratio(&h, ScanAxis::X).unwrap();

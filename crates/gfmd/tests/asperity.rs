@@ -219,7 +219,7 @@ fn gw_with_nayak_summits_is_consistent() {
 }
 
 #[test]
-fn bgt_and_persson_limits() {
+fn asperity_models_meet_their_closed_form_limits() {
     let (modulus, slope) = (E, 0.031);
     for &x in &[1e-8, 1e-3, 0.1] {
         let p = x * modulus * slope;

@@ -263,7 +263,7 @@ fn labels_do_not_depend_on_the_number_of_stripes() {
 /// find A*; the bootstrap interval holds the true share and is reproducible; `resolved` says
 /// whether the small branch spans a decade with exponent 1.5.
 #[test]
-fn hertz_estimators_and_their_intervals() {
+fn hertz_estimators_find_the_crossover() {
     use gfmd::hertz::{bootstrap_interval, hertz_split_by, resolved, Estimator};
     let (alpha, beta): (f64, f64) = (0.02, 0.5);
     let a_star: f64 = (beta / alpha).powi(2); // 625
@@ -491,7 +491,7 @@ fn check_streamed(runs: &[RunFiles], what: &str) {
     for (s, r) in streamed.iter().zip(runs) {
         assert!(open_label_rows(&r.labels).unwrap().0.is_streamed());
         assert_eq!(
-            csv_table(cluster_rows(s)).unwrap(),
+            csv_table(&cluster_rows(s)).unwrap(),
             csv_table(&r.table).unwrap(),
             "{what}: cluster table"
         );

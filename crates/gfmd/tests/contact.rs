@@ -53,7 +53,7 @@ fn hertz_errors(a: f64, solver: Solver) -> (f64, f64) {
 }
 
 #[test]
-fn hertz_area_and_peak_pressure_converge_with_resolution() {
+fn hertz_contact_converges_with_resolution() {
     for solver in [Solver::Cg, Solver::Bccg] {
         let (area16, peak16) = hertz_errors(16.0, solver);
         let (area32, peak32) = hertz_errors(32.0, solver);
@@ -144,7 +144,7 @@ fn three_solvers_agree_on_a_self_affine_surface() {
 }
 
 #[test]
-fn invariant_under_scaling_modulus_with_pressure_and_all_lengths() {
+fn invariant_under_scaling() {
     let n = 64;
     let h = rough(n, 9);
     for solver in [Solver::Cg, Solver::Bccg] {
@@ -401,7 +401,7 @@ fn solvers_do_not_depend_on_the_thread_count() {
 /// 15 % contact it needs far fewer operator applications than cg, and no more than 1.6 times as
 /// many at 256² as at 64² (measured: see the README's solver table).
 #[test]
-fn bccg_needs_few_applications_and_they_grow_slowly() {
+fn bccg_work_grows_slowly_with_the_grid() {
     let apps = |n: usize, solver: Solver| {
         let spec = SurfaceSpec {
             nx: n,
@@ -427,7 +427,7 @@ fn bccg_needs_few_applications_and_they_grow_slowly() {
 /// stiffness alone (from 64² to 512² its applications grow by less than 1.85×), and the
 /// solution is cg's.
 #[test]
-fn bccg_on_islands_of_single_nodes_grows_slowly_and_agrees_with_cg() {
+fn bccg_on_islands_of_single_nodes_grows_slowly() {
     let surface = |n: usize| {
         let spec = SurfaceSpec {
             nx: n,

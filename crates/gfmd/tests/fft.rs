@@ -23,7 +23,7 @@ fn naive_dft(f: &[f64], ny: usize, nx: usize, kx: usize, ky: usize) -> Complex64
 }
 
 #[test]
-fn forward_matches_naive_dft_on_even_odd_and_prime_sizes() {
+fn forward_matches_naive_dft_on_any_size() {
     for &(ny, nx) in &[(8, 8), (6, 10), (9, 15), (7, 13), (17, 4), (1, 5), (5, 1), (32, 31)] {
         let f = field(ny, nx);
         let fft = Fft2::cached(ny, nx);
@@ -137,7 +137,7 @@ fn padded_convolution_is_linear_convolution() {
 /// The three row-wise thirds of an application give what `apply` gives, and the column pass's
 /// Σ f·(K*f), taken from the spectrum, is the sum over the grid (periodic and zero-padded).
 #[test]
-fn split_application_and_its_spectral_energy_match_the_direct_sums() {
+fn split_application_matches_the_direct_sums() {
     for &(ny, nx, my, mx) in &[(8, 8, 8, 8), (9, 15, 9, 15), (6, 10, 12, 20), (7, 13, 14, 26)] {
         let f = field(ny, nx);
         let kernel = |kx: usize, ky: i64| 1.0 / (1.0 + (kx * kx) as f64 + 0.5 * (ky * ky) as f64);

@@ -37,7 +37,7 @@ fn psd_slope_recovers_hurst_exponent() {
 }
 
 #[test]
-fn rms_slope_is_exact_and_no_power_outside_band() {
+fn generated_spectrum_is_the_one_asked_for() {
     for &(n, ql, qs) in &[(128usize, 1.0, 16.0), (96, 3.0, 40.0), (64, 1.0, 32.0)] {
         let h = generate(&spec(n, 0.5, ql, qs, 7)).unwrap();
         let (fft, s) = spectrum(&h);
@@ -134,7 +134,7 @@ fn impossible_parameters_are_refused() {
 /// band when the provenance gives it, refused (None, with a warning) when the slope says H
 /// outside [0, 1]; and heights near f64::MAX do not overflow the moments.
 #[test]
-fn hurst_fit_ignores_noise_floors_and_heights_do_not_overflow() {
+fn statistics_of_hostile_surfaces_stay_right() {
     use gfmd::stats::SurfaceStats;
     let h = generate(&spec(256, 0.3, 1.0, 32.0, 4)).unwrap();
     let mut with_band = Sidecar::default();

@@ -272,9 +272,10 @@ fn mean_over_runs(runs: &[ClusterRun], f: impl Fn(&ClusterRun) -> f64) -> f64 {
     runs.iter().map(f).sum::<f64>() / runs.len() as f64
 }
 
-/// The per-cluster table of one run, one row per cluster in label order.
-pub fn cluster_rows(run: &ClusterRun) -> &[Cluster] {
-    &run.clusters
+/// The per-cluster table of one run, one row per cluster in label order (a copy of
+/// [`ClusterRun::clusters`], the rows `cluster-stats -o` writes).
+pub fn cluster_rows(run: &ClusterRun) -> Vec<Cluster> {
+    run.clusters.clone()
 }
 
 /// One group of the load–area plot: means over `clusters` clusters consecutive in area.
