@@ -7,7 +7,7 @@ P_FIG3 := 0.006
 QS_FIG6 := 64 256
 N_FIG7 := 512 1024 2048 4096
 QS_FIG7 := 64 128 256 512 1024 2048
-# Fig. 7 at one load (P_FIG7="0.002 0.006" adds ten 4096² relaxations).
+# Fig. 7 at one load (P_FIG7="0.002 0.006" adds six relaxations a seed, three of them 4096²).
 P_FIG7 := 0.002
 P1 := 0.004
 
@@ -21,7 +21,7 @@ SEEDS ?= 1
 
 # make convergence (Fig. 10): q_s/q_l = 64 refined from q_a/q_s = 2 (128²) to 64 (4096², the
 # figures' runs) over SEEDS, and to 128 (8192²) for one seed. make decades (Fig. 11): q_s/q_l =
-# 1024 at q_a/q_s = 2, 4, 8 (2048² … 8192²) over two seeds and 16 (16384², 17 GB) for one.
+# 1024 at q_a/q_s = 2, 4, 8 (2048² … 8192²) over two seeds and 16 (16384², 14.9 GB peak) for one.
 CONV_QS := 64
 CONV_RATIOS := 2 4 8 16 32 64
 CONV_FINE_RATIOS := 128

@@ -4,7 +4,7 @@
 use std::process::ExitCode;
 
 /// Run a tool's body; print `TOOL: error: WHAT (WHERE)` on failure and map the error to the exit
-/// code of DESIGN.md (2 bad input, 1 failed run).
+/// code of docs/conventions.md, "Exit codes" (2 bad input, 1 failed run).
 ///
 /// A closed standard output (`tool | head`) ends the tool quietly, as in coreutils: SIGPIPE gets
 /// its default action back (Rust ignores it, and a print would then panic). An interrupt

@@ -62,7 +62,8 @@ impl Error {
             other => other,
         }
     }
-    /// The process exit code this error maps to (see DESIGN.md: 2 bad input, 1 failed run).
+    /// The process exit code this error maps to (docs/conventions.md, "Exit codes": 2 bad
+    /// input, 1 failed run).
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Failed(_) => 1,
