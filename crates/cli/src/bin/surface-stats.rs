@@ -2,7 +2,7 @@
 
 use clap::Parser;
 use gfmd::field::{csv_table, read_field, write_text};
-use gfmd::stats::{radial_psd, SurfaceStats};
+use gfmd::stats::{radial_psd, reliability_cutoff, Reliability, SurfaceStats};
 use gfmd_import::align::{line_offset_ratio, offset_warning, ScanAxis};
 use std::path::PathBuf;
 
@@ -17,6 +17,13 @@ use std::path::PathBuf;
 /// Lengths are in the field's unit; fields that cannot be computed are empty. A warning names
 /// scan-line offsets (rows or columns offset from each other by more than 5 times the median
 /// step within a line, at the 95th percentile) and the import-surface flag that removes them.
+///
+/// With --tip-radius R two more columns: tip_radius and reliability_cutoff, the scanning-probe
+/// reliability cutoff (Sanner et al., Appl. Surf. Sci. Adv. 7, 100190 (2022), as
+/// SurfaceTopography computes it): the stencil length λ at which the smallest scale-dependent
+/// curvature along x, [h(x+λ/2) − 2h(x) + h(x−λ/2)]/(λ/2)², equals −1/(2R). Below it the map
+/// shows the tip's shape. Empty where the tip resolves every scale; the map's size, with a
+/// warning, where it resolves none.
 #[derive(Parser)]
 #[command(name = "surface-stats", version)]
 struct Args {
@@ -28,6 +35,10 @@ struct Args {
     /// Logarithmic PSD bins per decade of q.
     #[arg(long, default_value_t = 10)]
     bins_per_decade: usize,
+    /// Tip radius of the scanning probe that measured the map, in the field's length unit:
+    /// adds the columns tip_radius and reliability_cutoff.
+    #[arg(long, value_name = "R")]
+    tip_radius: Option<f64>,
     /// Omit the header row.
     #[arg(long)]
     no_header: bool,
@@ -43,6 +54,13 @@ struct PsdRow {
     modes: usize,
 }
 
+/// A one-row CSV table (header and row) with more columns appended.
+fn append_columns(table: &str, names: &[&str], values: &[String]) -> String {
+    let mut lines = table.lines();
+    let (head, row) = (lines.next().unwrap_or(""), lines.next().unwrap_or(""));
+    format!("{head},{}\n{row},{}\n", names.join(","), values.join(","))
+}
+
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("surface-stats", || {
         let a = gfmd_cli::parse::<Args>();
@@ -52,7 +70,18 @@ fn main() -> std::process::ExitCode {
                 a.bins_per_decade
             )));
         }
+        if let Some(r) = a.tip_radius {
+            if !(r > 0.0 && r.is_finite()) {
+                return Err(gfmd::Error::input(format!(
+                    "--tip-radius must be positive and finite, got {r}"
+                )));
+            }
+        }
         let field = read_field(&a.input)?;
+        let cutoff = a
+            .tip_radius
+            .map(|r| reliability_cutoff(&field, r).map_err(|e| e.at(&a.input)))
+            .transpose()?;
         let psd = radial_psd(&field, a.bins_per_decade);
         let stats = SurfaceStats::compute(&field, psd.as_deref());
         if let Some(path) = &a.psd {
@@ -96,7 +125,22 @@ fn main() -> std::process::ExitCode {
         if let Some(w) = &stats.hurst_warning {
             eprintln!("surface-stats: warning: {w}");
         }
-        let table = csv_table(&[stats.row()])?;
+        if let (Some(Reliability::NoScale(size)), Some(r)) = (cutoff, a.tip_radius) {
+            eprintln!(
+                "surface-stats: warning: no scale of this map is reliable for a tip of radius {r}: \
+                 even at half its size ({}) it is curved more sharply than −1/(2R)",
+                size / 2.0
+            );
+        }
+        let mut table = csv_table(&[stats.row()])?;
+        if let Some(r) = a.tip_radius {
+            let length = cutoff.and_then(Reliability::length);
+            table = append_columns(
+                &table,
+                &["tip_radius", "reliability_cutoff"],
+                &[format!("{r:e}"), length.map_or(String::new(), |l| format!("{l:e}"))],
+            );
+        }
         let text = if a.no_header {
             table.split_once('\n').map_or("", |(_, rest)| rest)
         } else {
