@@ -3,7 +3,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 //! gfmd: the physics and numerics of gfmd-tools.
 //!
-//! Surfaces ([`surface`]), their statistics ([`stats`]), the grid they live on ([`grid`]), the
+//! Surfaces ([`surface`]), their statistics ([`stats`]) and low-pass filter ([`filter`]), the grid they live on ([`grid`]), the
 //! elastic half-space ([`elastic`]) and the FFTs under it ([`fft`]), the contact solvers
 //! ([`contact`]) and studies of them ([`study`]), contact clusters ([`clusters`]) and the
 //! Hertzian share of the contact area ([`hertz`]), the asperity models beside them
@@ -52,6 +52,7 @@
 pub mod error;
 pub mod fft;
 pub mod field;
+pub mod filter;
 pub mod grid;
 pub mod memory;
 pub mod npy;

@@ -2,6 +2,8 @@
 
 use clap::{Parser, ValueEnum};
 use gfmd::field::{check_spacing, check_writable, write_field, Field, Sidecar};
+use gfmd::filter::{lowpass, wavelength_range, Extension};
+use gfmd::stats::{reliability_cutoff, Reliability};
 use gfmd::Error;
 use gfmd_import::align::{align_rows, fast_axis_of, line_offset_ratio, offset_warning};
 use gfmd_import::align::{RowAlign, ScanAxis};
@@ -39,6 +41,13 @@ enum AxisArg {
 /// --align-rows, a map whose scan lines are offset from each other (the 95th percentile of the
 /// line-to-line median steps above 5 times the median step within a line) gets a warning that
 /// names the ratio and the flag. The formats are listed below and by --formats.
+///
+/// --lowpass LAMBDA removes every wavelength below λ (in the map's length unit, metres where the
+/// file gives its unit) after the detrend: a sharp cut in Fourier space, the map mirrored about
+/// its edges (a cosine transform), so that the band above λ is kept unchanged. --tip-radius R
+/// records the scanning-probe reliability cutoff of the prepared map (surface-stats
+/// --tip-radius computes the same); with --reliable-only the map is filtered at it. The sidecar
+/// records the filter, λ and R. Without these flags the output is what it is without them.
 #[derive(Parser)]
 #[command(name = "import-surface", version)]
 struct Args {
@@ -95,6 +104,112 @@ struct Args {
     /// Resample bilinearly to N (N×N) or NXxNY nodes spanning the same extent.
     #[arg(long)]
     resample: Option<String>,
+    /// Remove the wavelengths below LAMBDA (map's length unit; from two pixels to the map's
+    /// size): a sharp low-pass filter, after the detrend.
+    #[arg(long, value_name = "LAMBDA")]
+    lowpass: Option<f64>,
+    /// Tip radius of the scanning probe, in the map's length unit: the sidecar records the
+    /// reliability cutoff (see surface-stats --tip-radius).
+    #[arg(long, value_name = "R")]
+    tip_radius: Option<f64>,
+    /// Filter at the reliability cutoff of --tip-radius: remove the scales the tip cannot
+    /// resolve.
+    #[arg(long)]
+    reliable_only: bool,
+}
+
+/// The filter the flags ask for, checked before anything is read.
+enum FilterAsk {
+    None,
+    Lowpass(f64),
+    /// The tip radius, and whether the map is filtered at its cutoff.
+    Tip(f64, TipUse),
+}
+
+/// What a given tip radius is used for.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum TipUse {
+    Record,
+    Filter,
+}
+
+impl FilterAsk {
+    fn of(a: &Args) -> gfmd::Result<FilterAsk> {
+        if let Some(r) = a.tip_radius.filter(|r| !(*r > 0.0 && r.is_finite())) {
+            return Err(Error::input(format!("--tip-radius must be positive and finite, got {r}")));
+        }
+        if let Some(l) = a.lowpass.filter(|l| !(*l > 0.0 && l.is_finite())) {
+            return Err(Error::input(format!("--lowpass must be positive and finite, got {l}")));
+        }
+        match (a.lowpass, a.tip_radius, a.reliable_only) {
+            (_, None, true) => Err(Error::input("--reliable-only needs --tip-radius R")),
+            (Some(_), Some(_), true) => Err(Error::input(
+                "--lowpass and --reliable-only both set the filter's wavelength: give one",
+            )),
+            (Some(l), _, false) => Ok(FilterAsk::Lowpass(l)),
+            (None, Some(r), reliable) => {
+                Ok(FilterAsk::Tip(r, if reliable { TipUse::Filter } else { TipUse::Record }))
+            }
+            (None, None, false) => Ok(FilterAsk::None),
+        }
+    }
+}
+
+/// Apply the filter asked for to the prepared map `h` (non-periodic), returning its record for
+/// the provenance (None without a filter flag).
+fn apply_filter(
+    ask: &FilterAsk,
+    h: &mut ndarray::Array2<f64>,
+    dx: f64,
+    dy: f64,
+    tip_radius: Option<f64>,
+) -> gfmd::Result<Option<Value>> {
+    let (ny, nx) = h.dim();
+    let (wavelength, cutoff) = match *ask {
+        FilterAsk::None => return Ok(None),
+        FilterAsk::Lowpass(l) => (Some(l), None),
+        FilterAsk::Tip(r, using) => {
+            let field =
+                Field::new(h.clone(), Sidecar { dx, dy, periodic: false, ..Default::default() });
+            let c = reliability_cutoff(&field, r)?;
+            match (c, using) {
+                (Reliability::NoScale(_), TipUse::Filter) => {
+                    return Err(Error::input(format!(
+                        "no scale of this map is reliable for a tip of radius {r:e}: even at \
+                         half the map's size it is curved more sharply than -1/(2R)"
+                    )))
+                }
+                (Reliability::EveryScale, TipUse::Filter) => {
+                    eprintln!("import-surface: note: a tip of radius {r:e} resolves every scale of this map: nothing to filter");
+                    (None, Some(c))
+                }
+                (Reliability::Cutoff(l), TipUse::Filter) => (Some(l), Some(c)),
+                (_, TipUse::Record) => (None, Some(c)),
+            }
+        }
+    };
+    if let Some(l) = wavelength {
+        let (lo, hi) = wavelength_range(nx, ny, dx, dy);
+        if !(l >= lo && l <= hi) {
+            return Err(Error::input(format!(
+                "--lowpass {l:e} must lie between two pixels ({lo:e}) and the map's size ({hi:e})"
+            )));
+        }
+        lowpass(h, dx, dy, Extension::Mirror, l)?;
+    }
+    let reliability = cutoff.map(|c| match c {
+        Reliability::EveryScale => "every scale",
+        Reliability::Cutoff(_) => "cutoff",
+        Reliability::NoScale(_) => "no scale",
+    });
+    Ok(Some(json!({
+        "lowpass": wavelength.map(|l| json!({
+            "wavelength": l, "shape": "sharp", "extension": Extension::Mirror.name(),
+        })),
+        "tip_radius": tip_radius,
+        "reliability": reliability,
+        "reliability_cutoff": cutoff.and_then(Reliability::length),
+    })))
 }
 
 fn main() -> std::process::ExitCode {
@@ -109,6 +224,7 @@ fn run() -> gfmd::Result<()> {
         return Ok(());
     }
     let input = a.input.clone().ok_or_else(|| Error::input("give the measured FILE"))?;
+    let filter_ask = FilterAsk::of(&a)?;
     let hints = Hints {
         pixel_size: a.pixel_size,
         unit: a.unit.clone(),
@@ -214,6 +330,8 @@ fn run() -> gfmd::Result<()> {
             eprintln!("import-surface: warning: {w}");
         }
     }
+    // Filtered after the warnings, which judge the lines as measured.
+    let filter = apply_filter(&filter_ask, &mut h, dx, dy, a.tip_radius)?;
     if let Some(r) = &a.resample {
         let (nx2, ny2) = match r.split_once('x') {
             Some((x, y)) => (x.parse().ok(), y.parse().ok()),
@@ -231,16 +349,17 @@ fn run() -> gfmd::Result<()> {
         eprintln!("import-surface: warning: the file gives no length unit; values are as stored (--unit to say)");
     }
     let mut meta = Sidecar { dx, dy, unit: ch.unit.clone(), periodic: false, ..Default::default() };
-    meta.record(
-        "import-surface",
-        json!({
+    let mut record = json!({
             "source": input.display().to_string(), "format": measured.format, "channel": ch.name,
             "undefined_points": undefined, "filled": filled,
             "detrend": a.detrend.map(|t| match t { TrendArg::Mean => "mean", TrendArg::Plane => "plane", TrendArg::Curvature => "curvature" }),
             "align_rows": aligned, "scan_axis": axis.name(), "line_offset_ratio": ratio,
             "crop": a.crop, "resample": a.resample, "metadata": Value::Object(measured.metadata.clone()),
             "command": gfmd_cli::command_line(),
-        }),
-    );
+    });
+    if let (Some(f), Some(map)) = (filter, record.as_object_mut()) {
+        map.insert("filter".into(), f);
+    }
+    meta.record("import-surface", record);
     write_field(&output, &Field::new(h, meta))
 }
