@@ -13,6 +13,7 @@
 //! - [`elastic`]: the elastic half-space in Fourier space (Green's function, stiffness).
 //! - [`error`]: the one error type, shared by every module.
 //! - [`fft`]: the two-dimensional real FFTs under the elastic half-space.
+//! - [`filter`]: low-pass filtering of height maps in Fourier space.
 //! - [`field`]: fields on disk (`.npy` with a JSON sidecar) and CSV tables.
 //! - [`grid`]: the grid every field lives on (size, spacing, periodicity).
 //! - [`hertz`]: the Hertzian share of the contact area and its crossover A*.
@@ -74,6 +75,7 @@ pub mod elastic;
 pub mod error;
 pub mod fft;
 pub mod field;
+pub mod filter;
 pub mod grid;
 pub mod hertz;
 pub mod memory;
