@@ -11,6 +11,7 @@
 //! rows top first. A `/N/mask` data field marks the points of channel N above 0.5.
 
 use super::bytes::dims;
+use super::limits;
 use super::{grid, metres_per, positive, Channel, Format, Measured};
 use gfmd::error::{Error, Result};
 use serde_json::{Map, Value};
@@ -23,59 +24,24 @@ pub(super) const FORMAT: Format = Format {
     read: |b, _| gwy(b),
 };
 
-/// How deep objects may nest (a data field inside a container inside the file is 2 deep; a
-/// damaged size must not recurse without end).
-const MAX_DEPTH: usize = 32;
+/// Metadata entries kept at most (real files hold a few hundred): a file of millions of tiny
+/// strings must not become millions of entries.
+const MAX_META: usize = 10_000;
 
-/// A component's value; arrays other than doubles are passed over.
+/// A component's value, borrowed from the file. An object is kept as its type name and its
+/// serialised body, read only where it is looked into; arrays other than doubles are passed
+/// over.
+#[derive(Clone, Copy)]
 enum Item<'a> {
     Int(i64),
     Double(f64),
-    Text(String),
-    Object(Object<'a>),
+    /// A NUL-terminated string, without its NUL.
+    Text(&'a [u8]),
+    /// An object's type name and body.
+    Object(&'a [u8], &'a [u8]),
     /// Little-endian doubles, 8 bytes each.
     Doubles(&'a [u8]),
     Other,
-}
-
-/// An object: its type name and its components in file order.
-struct Object<'a> {
-    kind: String,
-    items: Vec<(String, Item<'a>)>,
-}
-
-impl<'a> Object<'a> {
-    fn get(&self, name: &str) -> Option<&Item<'a>> {
-        self.items.iter().find(|(n, _)| n == name).map(|(_, v)| v)
-    }
-    fn int(&self, name: &str) -> Option<i64> {
-        match self.get(name)? {
-            Item::Int(v) => Some(*v),
-            _ => None,
-        }
-    }
-    fn double(&self, name: &str) -> Option<f64> {
-        match self.get(name)? {
-            Item::Double(v) => Some(*v),
-            _ => None,
-        }
-    }
-    fn text(&self, name: &str) -> Option<&str> {
-        match self.get(name)? {
-            Item::Text(v) => Some(v),
-            _ => None,
-        }
-    }
-    fn object(&self, name: &str) -> Option<&Object<'a>> {
-        match self.get(name)? {
-            Item::Object(v) => Some(v),
-            _ => None,
-        }
-    }
-    /// The unit string of a `GwySIUnit` component ("" where it has none).
-    fn unit(&self, name: &str) -> String {
-        self.object(name).and_then(|u| u.text("unitstr")).unwrap_or("").trim().to_string()
-    }
 }
 
 /// A reader over the serialised bytes that reports truncation instead of panicking.
@@ -101,40 +67,28 @@ impl<'a> Cursor<'a> {
         let b = self.take(4)?;
         Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
     }
-    fn string(&mut self) -> Result<String> {
+    fn string(&mut self) -> Result<&'a [u8]> {
         let rest = &self.data[self.pos..];
         let end = rest
             .iter()
             .position(|&c| c == 0)
             .ok_or_else(|| Error::input("truncated GWY data: a string without its end"))?;
-        let s = String::from_utf8_lossy(&rest[..end]).into_owned();
         self.pos += end + 1;
-        Ok(s)
+        Ok(&rest[..end])
     }
     /// `count` items of `size` bytes, as one slice.
     fn array(&mut self, size: usize) -> Result<&'a [u8]> {
         let count = self.u32()? as usize;
         self.take(count.checked_mul(size).ok_or_else(|| Error::input("GWY array overflows"))?)
     }
-
-    fn object(&mut self, depth: usize) -> Result<Object<'a>> {
-        if depth > MAX_DEPTH {
-            return Err(Error::input("GWY objects nest deeper than 32: corrupt file"));
-        }
+    /// An object: its type name and body.
+    fn object(&mut self) -> Result<(&'a [u8], &'a [u8])> {
         let kind = self.string()?;
         let size = self.u32()? as usize;
-        let body = self.take(size)?;
-        let mut inner = Cursor { data: body, pos: 0 };
-        let mut items = Vec::new();
-        while inner.pos < body.len() {
-            let name = inner.string()?;
-            let item = inner.item(depth)?;
-            items.push((name, item));
-        }
-        Ok(Object { kind, items })
+        Ok((kind, self.take(size)?))
     }
 
-    fn item(&mut self, depth: usize) -> Result<Item<'a>> {
+    fn item(&mut self) -> Result<Item<'a>> {
         let kind = self.take(1)?[0];
         Ok(match kind {
             b'b' | b'c' => Item::Int(i64::from(self.take(1)?[0])),
@@ -145,7 +99,10 @@ impl<'a> Cursor<'a> {
             b'q' => Item::Int(i64::from_le_bytes(self.take(8)?.try_into().unwrap_or_default())),
             b'd' => Item::Double(f64::from_le_bytes(self.take(8)?.try_into().unwrap_or_default())),
             b's' => Item::Text(self.string()?),
-            b'o' => Item::Object(self.object(depth + 1)?),
+            b'o' => {
+                let (kind, body) = self.object()?;
+                Item::Object(kind, body)
+            }
             b'B' | b'C' => self.array(1).map(|_| Item::Other)?,
             b'I' => self.array(4).map(|_| Item::Other)?,
             b'Q' => self.array(8).map(|_| Item::Other)?,
@@ -158,7 +115,7 @@ impl<'a> Cursor<'a> {
             }
             b'O' => {
                 for _ in 0..self.u32()? {
-                    self.object(depth + 1)?;
+                    self.object()?;
                 }
                 Item::Other
             }
@@ -173,6 +130,73 @@ impl<'a> Cursor<'a> {
     }
 }
 
+/// Every component of an object's body, in file order, to `each` (name, value); nothing is
+/// stored here, so a body of millions of components costs no memory of its own.
+fn components<'a>(
+    body: &'a [u8],
+    mut each: impl FnMut(&'a [u8], Item<'a>) -> Result<()>,
+) -> Result<()> {
+    let mut c = Cursor { data: body, pos: 0 };
+    while c.pos < body.len() {
+        let name = c.string()?;
+        let item = c.item()?;
+        each(name, item)?;
+    }
+    Ok(())
+}
+
+/// The first component named `name` of each of `names`, in that order (None where absent).
+fn lookup<'a, const N: usize>(body: &'a [u8], names: [&str; N]) -> Result<[Option<Item<'a>>; N]> {
+    let mut found = [None; N];
+    components(body, |name, item| {
+        if let Some(k) = names.iter().position(|n| n.as_bytes() == name) {
+            found[k].get_or_insert(item);
+        }
+        Ok(())
+    })?;
+    Ok(found)
+}
+
+/// Text lossily, trimmed.
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).trim().to_string()
+}
+
+/// The parts of a channel N that the container holds: `/N/data`, `/N/data/title`, `/N/mask`
+/// and `/N/meta`, each the first of its name.
+#[derive(Default)]
+struct Parts<'a> {
+    data: Option<&'a [u8]>,
+    title: Option<&'a [u8]>,
+    mask: Option<&'a [u8]>,
+    meta: Option<&'a [u8]>,
+}
+
+/// The container's channel parts by N, in the order of N. Only the components of those names
+/// are kept (as slices of the file); every other one is passed over.
+fn channel_parts(top: &[u8]) -> Result<std::collections::BTreeMap<u64, Parts<'_>>> {
+    let mut parts = std::collections::BTreeMap::<u64, Parts>::new();
+    components(top, |name, item| {
+        let Some(key) = std::str::from_utf8(name).ok() else { return Ok(()) };
+        let field = |item| match item {
+            Item::Object(kind, body) if kind == b"GwyDataField" => Some(body),
+            _ => None,
+        };
+        if let (Some(id), Some(body)) = (channel_id(key, "data"), field(item)) {
+            parts.entry(id).or_default().data.get_or_insert(body);
+        } else if let (Some(id), Some(body)) = (channel_id(key, "mask"), field(item)) {
+            parts.entry(id).or_default().mask.get_or_insert(body);
+        } else if let (Some(id), Item::Text(t)) = (channel_id(key, "data/title"), item) {
+            parts.entry(id).or_default().title.get_or_insert(t);
+        } else if let (Some(id), Item::Object(_, body)) = (channel_id(key, "meta"), item) {
+            parts.entry(id).or_default().meta.get_or_insert(body);
+        }
+        Ok(())
+    })?;
+    parts.retain(|_, p| p.data.is_some());
+    Ok(parts)
+}
+
 /// Every `/N/data` channel in the order of N, undefined where `/N/mask` marks it, with the
 /// channel's metadata (`/N/meta`) and titles in the sidecar's metadata.
 pub fn gwy(bytes: &[u8]) -> Result<Measured> {
@@ -181,30 +205,19 @@ pub fn gwy(bytes: &[u8]) -> Result<Measured> {
             "a Gwyddion 1 file (GWYO): not read; open it in Gwyddion 2 and save it again",
         ));
     }
-    let mut c = Cursor { data: bytes, pos: 4 };
-    let top = c.object(0)?;
-    if top.kind != "GwyContainer" {
-        return Err(Error::input(format!("a GWY file of a {}, not a GwyContainer", top.kind)));
+    let (kind, top) = Cursor { data: bytes, pos: 4 }.object()?;
+    if kind != b"GwyContainer" {
+        return Err(Error::input(format!("a GWY file of a {}, not a GwyContainer", text(kind))));
     }
-    let mut ids: Vec<u64> = top
-        .items
-        .iter()
-        .filter_map(|(name, item)| match item {
-            Item::Object(o) if o.kind == "GwyDataField" => channel_id(name, "data"),
-            _ => None,
-        })
-        .collect();
-    ids.sort_unstable();
     let mut channels = Vec::new();
     let mut meta = Map::new();
-    for id in ids {
-        let field =
-            top.object(&format!("/{id}/data")).ok_or_else(|| Error::input("GWY channel list"))?;
-        let name = top.text(&format!("/{id}/data/title")).map(str::to_string);
-        let name = name.unwrap_or_else(|| format!("Channel {id}"));
-        let mut channel = data_field(field, &name)?;
-        if let Some(mask) = top.object(&format!("/{id}/mask")) {
-            let mask = data_field(mask, "mask")?;
+    let (mut held, mut dropped) = (0.0, 0usize);
+    for (id, parts) in channel_parts(top)? {
+        let name = parts.title.map(text).unwrap_or_else(|| format!("Channel {id}"));
+        let Some(data) = parts.data else { continue };
+        let mut channel = data_field(data, &name, &mut held)?;
+        if let Some(mask) = parts.mask {
+            let mask = data_field(mask, "mask", &mut held)?;
             if mask.heights.dim() != channel.heights.dim() {
                 return Err(Error::input(format!(
                     "the mask of GWY channel '{name}' is {:?}, the channel {:?}: corrupt file",
@@ -218,17 +231,25 @@ pub fn gwy(bytes: &[u8]) -> Result<Measured> {
                 }
             });
         }
-        if let Some(m) = top.object(&format!("/{id}/meta")) {
-            for (key, item) in &m.items {
+        if let Some(m) = parts.meta {
+            components(m, |key, item| {
                 if let Item::Text(v) = item {
-                    meta.insert(format!("{name}: {key}"), Value::String(v.clone()));
+                    if meta.len() < MAX_META {
+                        meta.insert(format!("{name}: {}", text(key)), Value::String(text(v)));
+                    } else {
+                        dropped += 1;
+                    }
                 }
-            }
+                Ok(())
+            })?;
         }
         channels.push(channel);
     }
     if channels.is_empty() {
         return Err(Error::input("the GWY file holds no image channel (/N/data)"));
+    }
+    if dropped > 0 {
+        meta.insert("metadata_entries_not_kept".into(), Value::from(dropped));
     }
     Ok(Measured { format: "gwy", channels, metadata: meta })
 }
@@ -239,33 +260,46 @@ fn channel_id(key: &str, what: &str) -> Option<u64> {
     rest.parse().ok()
 }
 
+/// The unit string of a `GwySIUnit` object's body ("" where it has none).
+fn unit(item: Option<Item>) -> Result<String> {
+    let Some(Item::Object(_, body)) = item else { return Ok(String::new()) };
+    Ok(match lookup(body, ["unitstr"])? {
+        [Some(Item::Text(t))] => text(t),
+        _ => String::new(),
+    })
+}
+
 /// A `GwyDataField` as a channel: lengths in metres where its lateral unit is a length, heights
-/// in metres where its value unit is one too, else as stored.
-fn data_field(field: &Object, name: &str) -> Result<Channel> {
-    let need = |k: &str| {
-        field.int(k).ok_or_else(|| Error::input(format!("GWY channel '{name}' lacks its {k}")))
+/// in metres where its value unit is one too, else as stored. `held` counts the bytes of the
+/// channels made so far, checked with this one's against the memory there is.
+fn data_field(body: &[u8], name: &str, held: &mut f64) -> Result<Channel> {
+    let [xres, yres, xreal, yreal, xy, z, data] =
+        lookup(body, ["xres", "yres", "xreal", "yreal", "si_unit_xy", "si_unit_z", "data"])?;
+    let lacks = |k: &str| Error::input(format!("GWY channel '{name}' lacks its {k}"));
+    let int = |v: Option<Item>, k: &str| match v {
+        Some(Item::Int(v)) => Ok(v),
+        _ => Err(lacks(k)),
     };
-    let (nx, ny) = dims(need("xres")?, need("yres")?)?;
-    let real = |k: &str| {
-        let v = field.double(k);
-        v.ok_or_else(|| Error::input(format!("GWY channel '{name}' lacks its {k}")))
+    let double = |v: Option<Item>, k: &str| match v {
+        Some(Item::Double(v)) => Ok(v),
+        _ => Err(lacks(k)),
     };
-    let (xreal, yreal) = (real("xreal")?, real("yreal")?);
-    let data = match field.get("data") {
-        Some(Item::Doubles(d)) => *d,
-        _ => return Err(Error::input(format!("GWY channel '{name}' lacks its data"))),
-    };
+    let (nx, ny) = dims(int(xres, "xres")?, int(yres, "yres")?)?;
+    let (xreal, yreal) = (double(xreal, "xreal")?, double(yreal, "yreal")?);
+    let Some(Item::Doubles(data)) = data else { return Err(lacks("data")) };
     if data.len() != nx * ny * 8 {
         return Err(Error::input(format!(
             "GWY channel '{name}' holds {} values for its {nx}x{ny} grid: corrupt file",
             data.len() / 8
         )));
     }
+    *held += limits::grid_bytes(nx, ny, 8);
+    limits::require(*held, &format!("the GWY channels up to '{name}' ({nx}x{ny})"))?;
     let values = data
         .chunks_exact(8)
         .map(|b| f64::from_le_bytes(b.try_into().unwrap_or_default()))
         .collect();
-    let (xy, z) = (field.unit("si_unit_xy"), field.unit("si_unit_z"));
+    let (xy, z) = (unit(xy)?, unit(z)?);
     let lateral = metres_per(&xy).is_some();
     let unit = match (lateral, metres_per(&z).is_some()) {
         (true, true) => "m".to_string(),

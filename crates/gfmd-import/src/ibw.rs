@@ -2,6 +2,7 @@
 
 use super::bytes::dims;
 use super::endian::{Endian, Number};
+use super::limits;
 use super::{grid, metres_per, positive, Channel, Format, Measured};
 use gfmd::error::{Error, Result};
 use serde_json::{Map, Value};
@@ -46,45 +47,30 @@ fn latin1(b: &[u8]) -> String {
     b.iter().take_while(|&&c| c != 0).map(|&c| c as char).collect::<String>().trim().to_string()
 }
 
-/// Igor binary wave, as Igor's technical note TN003 describes it: versions 1 to 3 hold 1-D waves
-/// (refused: a line scan); version 5 a 64-byte binary header of section sizes, a 320-byte wave
-/// header (type, dimensions, scale per dimension, units), the points (first dimension fastest),
-/// then the formula, the note, extended units and dimension labels. An Asylum Research map is
-/// a 3-D wave whose layers are the channels, named by the labels of the third dimension.
-pub fn ibw(bytes: &[u8]) -> Result<Measured> {
-    let (big, version) = order(bytes).ok_or_else(|| {
-        Error::input("not an Igor binary wave: the version at offset 0 is none of 1, 2, 3, 5, 7")
-    })?;
-    let e = Endian { data: bytes, big };
-    if version <= 3 {
-        let header = [0, 8, 16, 20][version as usize];
-        let npnts = e.i32(header + 42)?;
-        return Err(Error::input(format!(
-            "holds a version {version} Igor wave, which is one-dimensional: a line scan of \
-             {npnts} points, not a 2-D map; save the map from Igor Pro 3 or later (version 5)"
-        )));
-    }
-    let size = |at: usize, what: &str| -> Result<usize> {
-        let v = e.i32(at)?;
-        usize::try_from(v)
-            .map_err(|_| Error::input(format!("IBW header: the {what} size is negative ({v})")))
-    };
-    let wfm = size(4, "wave")?;
-    let formula = size(8, "formula")?;
-    let note = size(12, "note")?;
-    let data_eunits = size(16, "data units")?;
-    let dim_eunits: Vec<usize> =
-        (0..4).map(|d| size(20 + 4 * d, "dimension units")).collect::<Result<_>>()?;
-    let dim_labels: Vec<usize> =
-        (0..4).map(|d| size(36 + 4 * d, "dimension labels")).collect::<Result<_>>()?;
+/// What the version 5 headers say: the section sizes, the wave's type, grid and scales.
+struct Wave {
+    /// Bytes of the wave section (its header and the points), the formula, the note, the
+    /// extended data units, and per dimension the extended units and the labels.
+    wfm: usize,
+    formula: usize,
+    note: usize,
+    data_eunits: usize,
+    dim_eunits: [usize; 4],
+    dim_labels: [usize; 4],
+    name: String,
+    number: Number,
+    /// Points of the four dimensions as the header gives them (0 where unused).
+    n: [i32; 4],
+    /// Step per point of the first two dimensions.
+    sfa: [f64; 2],
+    nx: usize,
+    ny: usize,
+    layers: usize,
+}
 
-    let w = BIN5;
-    let npnts = e.i32(w + 12)?;
-    let kind = e.i16(w + 16)?;
-    let wave_name = latin1(e.slice(w + 28, 32)?);
-    let n: Vec<i32> = (0..4).map(|d| e.i32(w + 68 + 4 * d)).collect::<Result<_>>()?;
-    let sfa: Vec<f64> = (0..4).map(|d| e.f64(w + 84 + 8 * d)).collect::<Result<_>>()?;
-    let number = match kind {
+/// The stored number type of a wave type code, refusing text and complex waves.
+fn number_type(kind: i16) -> Result<Number> {
+    Ok(match kind {
         0 => return Err(Error::input("holds a text wave, not a map of numbers")),
         k if k & 1 == 1 => return Err(Error::input("holds a complex wave, not a map of heights")),
         2 => Number::F32,
@@ -98,7 +84,29 @@ pub fn ibw(bytes: &[u8]) -> Result<Measured> {
         0x60 => Number::U32,
         0xc0 => Number::U64,
         k => return Err(Error::input(format!("IBW number type {k:#x} is not known"))),
+    })
+}
+
+/// The version 5 binary and wave headers, checked against each other: a 2-D map or a stack of
+/// channel maps whose points fill the wave section.
+fn wave(e: &Endian) -> Result<Wave> {
+    let size = |at: usize, what: &str| -> Result<usize> {
+        let v = e.i32(at)?;
+        usize::try_from(v)
+            .map_err(|_| Error::input(format!("IBW header: the {what} size is negative ({v})")))
     };
+    let sizes = |from: usize, what: &str| -> Result<[usize; 4]> {
+        Ok([
+            size(from, what)?,
+            size(from + 4, what)?,
+            size(from + 8, what)?,
+            size(from + 12, what)?,
+        ])
+    };
+    let w = BIN5;
+    let npnts = e.i32(w + 12)?;
+    let n = [e.i32(w + 68)?, e.i32(w + 72)?, e.i32(w + 76)?, e.i32(w + 80)?];
+    let number = number_type(e.i16(w + 16)?)?;
     if n[0] > 0 && n[1] <= 0 {
         return Err(Error::input(format!(
             "holds a 1-D wave: a line scan of {} points, not a 2-D map",
@@ -122,6 +130,7 @@ pub fn ibw(bytes: &[u8]) -> Result<Measured> {
             "IBW header: {npnts} points, but the dimensions {nx}x{ny}x{layers} make {count}"
         )));
     }
+    let wfm = size(4, "wave")?;
     let data_bytes = count.saturating_mul(number.size());
     if wfm.checked_sub(WAVE5) != Some(data_bytes) {
         return Err(Error::input(format!(
@@ -130,65 +139,86 @@ pub fn ibw(bytes: &[u8]) -> Result<Measured> {
             data_bytes
         )));
     }
-    let data = e.numbers(BIN5 + WAVE5, count, number)?;
+    Ok(Wave {
+        wfm,
+        formula: size(8, "formula")?,
+        note: size(12, "note")?,
+        data_eunits: size(16, "data units")?,
+        dim_eunits: sizes(20, "dimension units")?,
+        dim_labels: sizes(36, "dimension labels")?,
+        name: latin1(e.slice(w + 28, 32)?),
+        number,
+        n,
+        sfa: [e.f64(w + 84)?, e.f64(w + 92)?],
+        nx,
+        ny,
+        layers,
+    })
+}
 
-    // The sections after the points, in order: formula, note, extended data units, extended
-    // units of each dimension, labels of each dimension.
-    let mut at = BIN5 + wfm;
-    let mut section = |len: usize| -> Result<&[u8]> {
+/// The sections after the points, in order: formula, note, extended data units, extended units
+/// of each dimension, labels of each dimension.
+struct Sections<'a> {
+    note: &'a [u8],
+    data_unit_ext: &'a [u8],
+    dim_unit_ext: Vec<&'a [u8]>,
+    labels: Vec<&'a [u8]>,
+}
+
+fn sections<'a>(e: &Endian<'a>, w: &Wave) -> Result<Sections<'a>> {
+    let mut at = BIN5 + w.wfm;
+    let mut section = |len: usize| -> Result<&'a [u8]> {
         let s = e.slice(at, len)?;
         at += len;
         Ok(s)
     };
-    section(formula)?;
-    let note = section(note)?;
-    let data_unit_ext = section(data_eunits)?;
-    let dim_unit_ext: Vec<&[u8]> = dim_eunits.iter().map(|&l| section(l)).collect::<Result<_>>()?;
-    let labels: Vec<&[u8]> = dim_labels.iter().map(|&l| section(l)).collect::<Result<_>>()?;
+    section(w.formula)?;
+    let note = section(w.note)?;
+    let data_unit_ext = section(w.data_eunits)?;
+    let dim_unit_ext = w.dim_eunits.iter().map(|&l| section(l)).collect::<Result<_>>()?;
+    let labels = w.dim_labels.iter().map(|&l| section(l)).collect::<Result<_>>()?;
+    Ok(Sections { note, data_unit_ext, dim_unit_ext, labels })
+}
 
+/// Igor binary wave, as Igor's technical note TN003 describes it: versions 1 to 3 hold 1-D waves
+/// (refused: a line scan); version 5 a 64-byte binary header of section sizes, a 320-byte wave
+/// header (type, dimensions, scale per dimension, units), the points (first dimension fastest),
+/// then the formula, the note, extended units and dimension labels. An Asylum Research map is
+/// a 3-D wave whose layers are the channels, named by the labels of the third dimension.
+/// Stored ±inf, like NaN, is undefined (NaN).
+pub fn ibw(bytes: &[u8]) -> Result<Measured> {
+    let (big, version) = order(bytes).ok_or_else(|| {
+        Error::input("not an Igor binary wave: the version at offset 0 is none of 1, 2, 3, 5, 7")
+    })?;
+    let e = Endian { data: bytes, big };
+    if version <= 3 {
+        let header = [0, 8, 16, 20][version as usize];
+        let npnts = e.i32(header + 42)?;
+        return Err(Error::input(format!(
+            "holds a version {version} Igor wave, which is one-dimensional: a line scan of \
+             {npnts} points, not a 2-D map; save the map from Igor Pro 3 or later (version 5)"
+        )));
+    }
+    let w = wave(&e)?;
+    let s = sections(&e, &w)?;
     let unit_of = |ext: &[u8], short: usize| -> Result<String> {
         Ok(if ext.is_empty() { latin1(e.slice(short, 4)?) } else { latin1(ext) })
     };
-    let data_unit = unit_of(data_unit_ext, w + 148)?;
-    let x_unit = unit_of(dim_unit_ext[0], w + 152)?;
-    let y_unit = unit_of(dim_unit_ext[1], w + 156)?;
+    let data_unit = unit_of(s.data_unit_ext, BIN5 + 148)?;
+    let x_unit = unit_of(s.dim_unit_ext[0], BIN5 + 152)?;
+    let y_unit = unit_of(s.dim_unit_ext[1], BIN5 + 156)?;
     let (fx, fy) = (metres_per(&x_unit), metres_per(&y_unit));
-    let lateral_known = fx.is_some() && fy.is_some();
-    let dx = positive(sfa[0], "the x scale (sfA[0])")? * fx.unwrap_or(1.0);
-    let dy = positive(sfa[1], "the y scale (sfA[1])")? * fy.unwrap_or(1.0);
-
-    // Labels are 32-byte NUL-terminated fields: the dimension's own, then one per layer.
-    let layer_names: Vec<String> = labels[2].chunks(32).skip(1).map(latin1).take(layers).collect();
-    let mut unnamed = 0;
-    let mut channels = Vec::with_capacity(layers);
-    let plane = nx * ny;
-    for k in 0..layers {
-        let name = match layer_names.get(k) {
-            Some(s) if !s.is_empty() => s.clone(),
-            _ if n[2] <= 0 && !wave_name.is_empty() => wave_name.clone(),
-            _ => {
-                unnamed += 1;
-                format!("no name ({unnamed})")
-            }
-        };
-        let (factor, unit) = channel_unit(&name, &data_unit, lateral_known);
-        let layer = &data[k * plane..(k + 1) * plane];
-        // Row 0 is the wave's last column: the file's y runs from the bottom of the image.
-        let mut h = Vec::with_capacity(plane);
-        for y in 0..ny {
-            let col = &layer[(ny - 1 - y) * nx..(ny - y) * nx];
-            h.extend(col.iter().map(|v| v * factor));
-        }
-        channels.push(Channel { name, heights: grid(h, ny, nx)?, dx, dy, unit });
-    }
-
+    let dx = positive(w.sfa[0], "the x scale (sfA[0])")? * fx.unwrap_or(1.0);
+    let dy = positive(w.sfa[1], "the y scale (sfA[1])")? * fy.unwrap_or(1.0);
+    let units = Units { data: &data_unit, lateral_known: fx.is_some() && fy.is_some(), dx, dy };
+    let channels = channels(&e, &w, s.labels[2], &units)?;
     let mut meta = Map::new();
     meta.insert("igor_version".into(), Value::from(version));
-    meta.insert("wave_name".into(), Value::String(wave_name));
+    meta.insert("wave_name".into(), Value::String(w.name));
     meta.insert("data_unit".into(), Value::String(data_unit));
     meta.insert("x_unit".into(), Value::String(x_unit));
     meta.insert("y_unit".into(), Value::String(y_unit));
-    let text: String = note.iter().map(|&c| c as char).collect();
+    let text: String = s.note.iter().map(|&c| c as char).collect();
     for line in text.split(['\r', '\n']).take(100_000) {
         if let Some((k, v)) = line.split_once(':') {
             let k = k.trim();
@@ -198,6 +228,56 @@ pub fn ibw(bytes: &[u8]) -> Result<Measured> {
         }
     }
     Ok(Measured { format: "ibw", channels, metadata: meta })
+}
+
+/// The wave's data unit, whether its lateral units are known lengths, and the pixel size.
+struct Units<'a> {
+    data: &'a str,
+    lateral_known: bool,
+    dx: f64,
+    dy: f64,
+}
+
+/// One channel a layer, named by the labels of the third dimension (32-byte NUL-terminated
+/// fields: the dimension's own, then one per layer), rows from the top of the image.
+fn channels(e: &Endian, w: &Wave, labels: &[u8], units: &Units) -> Result<Vec<Channel>> {
+    let (nx, ny, layers) = (w.nx, w.ny, w.layers);
+    // The points as float64, then each layer as a channel.
+    limits::require(
+        limits::grid_bytes(nx, ny * layers, 16),
+        &format!("a {nx}x{ny}x{layers} IBW wave"),
+    )?;
+    let data = e.numbers(BIN5 + WAVE5, nx * ny * layers, w.number)?;
+    let layer_names: Vec<String> = labels.chunks(32).skip(1).map(latin1).take(layers).collect();
+    let mut unnamed = 0;
+    let mut channels = Vec::with_capacity(layers);
+    let plane = nx * ny;
+    for k in 0..layers {
+        let name = match layer_names.get(k) {
+            Some(s) if !s.is_empty() => s.clone(),
+            _ if w.n[2] <= 0 && !w.name.is_empty() => w.name.clone(),
+            _ => {
+                unnamed += 1;
+                format!("no name ({unnamed})")
+            }
+        };
+        let (factor, unit) = channel_unit(&name, units.data, units.lateral_known);
+        let layer = &data[k * plane..(k + 1) * plane];
+        // Row 0 is the wave's last column: the file's y runs from the bottom of the image.
+        let mut h = Vec::with_capacity(plane);
+        for y in 0..ny {
+            let col = &layer[(ny - 1 - y) * nx..(ny - y) * nx];
+            h.extend(col.iter().map(|v| if v.is_finite() { v * factor } else { f64::NAN }));
+        }
+        channels.push(Channel {
+            name,
+            heights: grid(h, ny, nx)?,
+            dx: units.dx,
+            dy: units.dy,
+            unit,
+        });
+    }
+    Ok(channels)
 }
 
 /// Factor to the channel's unit and the unit's name. Asylum Research gives the whole wave one

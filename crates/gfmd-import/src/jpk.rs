@@ -15,6 +15,7 @@
 //! the bottom of the image unless `GridReflect` (0x8045) is set.
 
 use super::bytes::dims;
+use super::limits;
 use super::tiff::{is_tiff, Tiff};
 use super::{grid, metres_per, positive, Channel, Format, Measured};
 use gfmd::error::{Error, Result};
@@ -148,6 +149,11 @@ pub fn jpk(bytes: &[u8]) -> Result<Measured> {
                 bytes.len()
             )));
         }
+        // The channels so far and this one's points before they are scaled, as float64.
+        limits::require(
+            points as f64 * 8.0 + limits::grid_bytes(nx, ny, 8),
+            &format!("the JPK channels up to '{name}' ({nx}x{ny})"),
+        )?;
         let (scale, offset, unit, slot_name) = calibration(&t, ifd, &name)?;
         let raw = points_of(&t, ifd, nx, ny, bits as usize, &name)?;
         let reflect = t.int(ifd, GRID_REFLECT).or_else(|| t.int(0, GRID_REFLECT)).unwrap_or(0);

@@ -20,6 +20,7 @@ mod frt;
 mod gwy;
 mod ibw;
 mod jpk;
+mod limits;
 mod metropro;
 mod mi;
 mod mitutoyo;

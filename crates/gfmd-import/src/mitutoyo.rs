@@ -5,7 +5,6 @@ use super::{Format, Measured};
 use gfmd::error::{Error, Result};
 use quick_xml::events::Event;
 use std::collections::HashMap;
-use std::io::Read;
 
 pub(super) const FORMAT: Format = Format {
     name: "mitutoyo",
@@ -28,15 +27,7 @@ fn part(zip: &mut zip::ZipArchive<std::io::Cursor<&[u8]>>, name: &str) -> Result
     let entry = zip
         .by_name(name)
         .map_err(|_| Error::input(format!("the spreadsheet lacks its part {name}")))?;
-    let mut out = Vec::new();
-    entry
-        .take(MAX_PART + 1)
-        .read_to_end(&mut out)
-        .map_err(|e| Error::input(format!("cannot inflate {name}: {e}")))?;
-    if out.len() as u64 > MAX_PART {
-        return Err(Error::input(format!("{name} inflates beyond {MAX_PART} bytes")));
-    }
-    Ok(out)
+    super::limits::read_at_most(entry, MAX_PART, &format!("the spreadsheet's part {name}"))
 }
 
 /// Attribute `key` (qualified name as written, e.g. "r:id") of an element.

@@ -141,6 +141,7 @@ fn block_array(data: &[u8], count: usize) -> Result<(Vec<u8>, usize)> {
     }
     let total = total as usize;
     let element = total / count;
+    super::limits::require(total as f64 + count as f64 * 8.0, "an MNT data array")?;
     let mut out = vec![0u8; total];
     let (mut pos, mut filled) = (8usize, 0usize);
     while pos < data.len() {

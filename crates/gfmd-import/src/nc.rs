@@ -2,6 +2,7 @@
 
 use super::bytes::dims;
 use super::endian::{Endian, Number};
+use super::limits;
 use super::{grid, metres_per, positive, Channel, Format, Hints, Measured};
 use gfmd::error::{Error, Result};
 use serde_json::{Map, Value};
@@ -25,20 +26,26 @@ const HDF5: &[u8] = b"\x89HDF\r\n\x1a\n";
 enum Attr {
     Text(String),
     Numbers(Vec<f64>),
+    /// More than [`MAX_ATTR_NUMBERS`] numbers: only their count is kept.
+    Many(usize),
 }
+
+/// Numbers of one attribute kept at most: an attribute of bytes costs 8 times its size as
+/// float64s, so a long one is recorded by its count.
+const MAX_ATTR_NUMBERS: usize = 4096;
 
 impl Attr {
     fn text(&self) -> Option<&str> {
         match self {
             Attr::Text(s) => Some(s),
-            Attr::Numbers(_) => None,
+            Attr::Numbers(_) | Attr::Many(_) => None,
         }
     }
     fn number(&self) -> Option<f64> {
         match self {
             Attr::Numbers(v) if v.len() == 1 => Some(v[0]),
             Attr::Text(s) => s.trim().parse().ok(),
-            Attr::Numbers(_) => None,
+            Attr::Numbers(_) | Attr::Many(_) => None,
         }
     }
     fn json(&self) -> Value {
@@ -46,6 +53,7 @@ impl Attr {
             Attr::Text(s) => Value::String(s.clone()),
             Attr::Numbers(v) if v.len() == 1 => Value::from(v[0]),
             Attr::Numbers(v) => Value::from(v.clone()),
+            Attr::Many(n) => Value::String(format!("{n} numbers (not kept)")),
         }
     }
 }
@@ -68,6 +76,8 @@ impl Var {
 
 /// The header of a classic file, read in order from offset 4.
 struct Header {
+    /// Where the header ends: every variable's data lie at or after it.
+    end: usize,
     numrecs: u64,
     dims: Vec<(String, u64)>,
     attrs: Vec<(String, Attr)>,
@@ -152,7 +162,11 @@ impl Cursor<'_> {
                     .ok_or_else(|| Error::input("NetCDF attribute size overflows"))?;
                 let at = self.pos;
                 self.padded(bytes)?;
-                Attr::Numbers(self.e.numbers(at, count, kind)?)
+                if count > MAX_ATTR_NUMBERS {
+                    Attr::Many(count)
+                } else {
+                    Attr::Numbers(self.e.numbers(at, count, kind)?)
+                }
             };
             out.push((name, value));
         }
@@ -192,7 +206,7 @@ impl Cursor<'_> {
                 .map_err(|_| Error::input(format!("NetCDF variable {name}: negative offset")))?;
             vars.push(Var { name, dims: ids, attrs, kind, vsize, begin });
         }
-        Ok(Header { numrecs, dims, attrs, vars })
+        Ok(Header { end: self.pos, numrecs, dims, attrs, vars })
     }
 }
 
@@ -236,6 +250,13 @@ impl Header {
         let count = count.ok_or_else(|| Error::input("NetCDF variable size overflows"))?;
         let begin =
             usize::try_from(v.begin).map_err(|_| Error::input("NetCDF offset beyond the file"))?;
+        if begin < self.end {
+            return Err(Error::input(format!(
+                "NetCDF variable {}: its data offset {begin} lies in the header, which ends at \
+                 {}: corrupt file",
+                v.name, self.end
+            )));
+        }
         if !self.is_record(v) {
             return e.numbers(begin, count, kind);
         }
@@ -307,38 +328,56 @@ pub fn nc(bytes: &[u8], hints: &Hints) -> Result<Measured> {
             names()
         ))
     })?;
-    let shape = head.shape(h);
-    let (n0, n1) = match shape.as_slice() {
-        [a, b] => (*a, *b),
-        [n] => {
-            return Err(Error::input(format!(
-                "holds a line scan of {n} points ('heights' has one dimension), not a 2-D map"
-            )))
-        }
-        s => {
-            return Err(Error::input(format!(
-                "'heights' has {} dimensions {s:?}, not the two of a map",
-                s.len()
-            )))
-        }
-    };
-    let (d0, d1) = dims(n0, n1)?;
-    let values = head.values(e, h, &[d0, d1])?;
-    let mask = match head.var("mask") {
-        Some(m) if head.shape(m) == shape => Some(head.values(e, m, &[d0, d1])?),
-        Some(_) => return Err(Error::input("NetCDF 'mask' does not have the shape of 'heights'")),
-        None => None,
-    };
-
+    let (d0, d1) = map_dims(&head.shape(h))?;
     // Dimensions named (y, x): the first index is y; else, as SurfaceTopography writes them,
     // the first index is x.
     let dim_name = |k: usize| head.dims[h.dims[k]].0.as_str();
     let y_first = dim_name(0) == "y" && dim_name(1) == "x";
     let (nx, ny) = if y_first { (d1, d0) } else { (d0, d1) };
+    let s = scales(&head, h, (nx, ny), hints)?;
+    let heights = heights(&head, e, h, (d0, d1), y_first, &s)?;
+    let meta = metadata(&head, version, &s);
+    Ok(Measured {
+        format: "nc",
+        channels: vec![Channel {
+            name: "Default".into(),
+            heights: grid(heights, ny, nx)?,
+            dx: s.dx,
+            dy: s.dy,
+            unit: s.unit,
+        }],
+        metadata: meta,
+    })
+}
 
-    let fill = h.attr(&["_FillValue", "missing_value"]).and_then(Attr::number);
-    let scale = h.attr(&["scale_factor"]).and_then(Attr::number).unwrap_or(1.0);
-    let offset = h.attr(&["add_offset"]).and_then(Attr::number).unwrap_or(0.0);
+/// The grid of a 2-D `heights`; a line scan or more dimensions are refused.
+fn map_dims(shape: &[u64]) -> Result<(usize, usize)> {
+    match shape {
+        [a, b] => dims(*a, *b),
+        [n] => Err(Error::input(format!(
+            "holds a line scan of {n} points ('heights' has one dimension), not a 2-D map"
+        ))),
+        s => Err(Error::input(format!(
+            "'heights' has {} dimensions {s:?}, not the two of a map",
+            s.len()
+        ))),
+    }
+}
+
+/// The pixel size and height factor to metres (where every unit is a length), and the units as
+/// the file gives them.
+struct Scales {
+    dx: f64,
+    dy: f64,
+    /// Factor from stored (scaled, offset) heights to `unit`.
+    fz: f64,
+    unit: String,
+    x_unit: Option<String>,
+    y_unit: Option<String>,
+    z_unit: Option<String>,
+}
+
+fn scales(head: &Header, h: &Var, (nx, ny): (usize, usize), hints: &Hints) -> Result<Scales> {
     let unit_of = |v: Option<&Var>| {
         v.and_then(|v| v.attr(&["unit", "units", "length_unit"]))
             .and_then(Attr::text)
@@ -363,22 +402,53 @@ pub fn nc(bytes: &[u8], hints: &Hints) -> Result<Measured> {
     };
     let (dx, dy) = (length(xv, nx, "x")?, length(yv, ny, "y")?);
     let f = |u: &Option<String>| u.as_deref().and_then(metres_per);
-    let (fx, fy, fz) = (f(&x_unit), f(&y_unit), f(&z_unit));
-    let (dx, dy, fz, unit) = match (fx, fy, fz) {
+    let (dx, dy, fz, unit) = match (f(&x_unit), f(&y_unit), f(&z_unit)) {
         (Some(fx), Some(fy), Some(fz)) => (dx * fx, dy * fy, fz, "m".to_string()),
         _ => (dx, dy, 1.0, z_unit.clone().unwrap_or_else(|| "unknown".into())),
     };
+    Ok(Scales { dx, dy, fz, unit, x_unit, y_unit, z_unit })
+}
 
+/// The heights in rows of x, undefined where `mask` is non-zero or a value is the fill value
+/// (or not finite), `scale_factor` and `add_offset` applied.
+fn heights(
+    head: &Header,
+    e: Endian,
+    h: &Var,
+    (d0, d1): (usize, usize),
+    y_first: bool,
+    s: &Scales,
+) -> Result<Vec<f64>> {
+    let mask = head.var("mask");
+    if mask.is_some_and(|m| head.shape(m) != head.shape(h)) {
+        return Err(Error::input("NetCDF 'mask' does not have the shape of 'heights'"));
+    }
+    let copies = if mask.is_some() { 3 } else { 2 };
+    limits::require(limits::grid_bytes(d0, d1, 8 * copies), &format!("a {d0}x{d1} NetCDF map"))?;
+    let values = head.values(e, h, &[d0, d1])?;
+    let mask = mask.map(|m| head.values(e, m, &[d0, d1])).transpose()?;
+    let fill = h.attr(&["_FillValue", "missing_value"]).and_then(Attr::number);
+    let scale = h.attr(&["scale_factor"]).and_then(Attr::number).unwrap_or(1.0);
+    let offset = h.attr(&["add_offset"]).and_then(Attr::number).unwrap_or(0.0);
+    let (nx, ny) = if y_first { (d1, d0) } else { (d0, d1) };
     let mut out = Vec::with_capacity(nx * ny);
     for y in 0..ny {
         for x in 0..nx {
             let k = if y_first { y * nx + x } else { x * ny + y };
             let v = values[k];
             let masked = mask.as_ref().is_some_and(|m| m[k] != 0.0);
-            out.push(if masked || Some(v) == fill { f64::NAN } else { (v * scale + offset) * fz });
+            out.push(if masked || Some(v) == fill {
+                f64::NAN
+            } else {
+                (v * scale + offset) * s.fz
+            });
         }
     }
+    Ok(out)
+}
 
+/// The global attributes (those of the `json` attribute merged in), periodicity and units.
+fn metadata(head: &Header, version: u8, s: &Scales) -> Map<String, Value> {
     let mut meta = Map::new();
     meta.insert("netcdf_version".into(), Value::from(version));
     for (k, a) in &head.attrs {
@@ -390,23 +460,13 @@ pub fn nc(bytes: &[u8], hints: &Hints) -> Result<Measured> {
         }
         meta.insert(k.clone(), a.json());
     }
-    if let Some(p) = xv.and_then(|v| v.attr(&["periodic"])).and_then(Attr::number) {
+    if let Some(p) = head.var("x").and_then(|v| v.attr(&["periodic"])).and_then(Attr::number) {
         meta.insert("periodic".into(), Value::Bool(p != 0.0));
     }
-    for (k, u) in [("x_unit", &x_unit), ("y_unit", &y_unit), ("height_unit", &z_unit)] {
+    for (k, u) in [("x_unit", &s.x_unit), ("y_unit", &s.y_unit), ("height_unit", &s.z_unit)] {
         if let Some(u) = u {
             meta.insert(k.into(), Value::String(u.clone()));
         }
     }
-    Ok(Measured {
-        format: "nc",
-        channels: vec![Channel {
-            name: "Default".into(),
-            heights: grid(out, ny, nx)?,
-            dx,
-            dy,
-            unit,
-        }],
-        metadata: meta,
-    })
+    meta
 }

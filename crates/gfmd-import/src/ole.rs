@@ -86,6 +86,9 @@ impl<'a> Ole<'a> {
             difat = u32_at(s, 4 * (per - 1))?;
             difat_count -= 1;
         }
+        // No more FAT sectors than the file has: a list that names one sector again and again
+        // must not make a table many times the file's size.
+        let fat_sectors = fat_sectors.min(data.len() / ole.sector);
         for &id in fat_ids.iter().filter(|&&id| id != FREE).take(fat_sectors) {
             let s = ole.sector_data(id)?;
             ole.fat.extend(s.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])));

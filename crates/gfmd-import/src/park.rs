@@ -3,6 +3,7 @@
 //! Park's tags is refused with what it is.
 
 use super::bytes::dims;
+use super::limits;
 use super::tiff::{is_tiff, Tiff};
 use super::{grid, metres_per, positive, Channel, Format, Measured};
 use gfmd::error::{Error, Result};
@@ -46,6 +47,20 @@ impl Header<'_> {
     }
 }
 
+/// What the header says of the map: grid, scan size (µm), height scale and data type.
+struct Map2d {
+    nx: usize,
+    ny: usize,
+    sx: f64,
+    sy: f64,
+    gain: f64,
+    scale: f64,
+    offset: f64,
+    unit: String,
+    /// 0 int16, 1 int32, 2 float32.
+    data_type: u32,
+}
+
 /// Park Systems TIFF: tag 50432 holds the magic 0x0E031301, 50433 the version (1 or 2), 50435 a
 /// header (image type, source name, grid, scan size in µm, data gain, scale, offset and unit,
 /// in v2 the data type), 50434 the points: int16 (v1), int16, int32 or float32 (v2), rows of
@@ -69,6 +84,25 @@ pub fn park(bytes: &[u8]) -> Result<Measured> {
         )));
     }
     let version = t.uint(0, TAG_VERSION).unwrap_or(0);
+    let h = header(&t, version)?;
+    let m = map(&h, version)?;
+    let heights = heights(&t, &m)?;
+    let (nx, ny) = (m.nx, m.ny);
+    Ok(Measured {
+        format: "park",
+        channels: vec![Channel {
+            name: h.text(4, 32),
+            heights: grid(heights, ny, nx)?,
+            dx: positive(m.sx, "scan size x (µm)")? * 1e-6 / nx as f64,
+            dy: positive(m.sy, "scan size y (µm)")? * 1e-6 / ny as f64,
+            unit: "m".into(),
+        }],
+        metadata: metadata(&t, &h, &m, version),
+    })
+}
+
+/// The header block of tag 50435, as long as its version needs.
+fn header<'a>(t: &Tiff<'a>, version: u64) -> Result<Header<'a>> {
     let header = t
         .entry(0, TAG_HEADER)
         .map(|e| t.bytes(e))
@@ -89,7 +123,11 @@ pub fn park(bytes: &[u8]) -> Result<Measured> {
             version & 0xff
         )));
     }
-    let h = Header(header);
+    Ok(Header(header))
+}
+
+/// The map the header describes; a line profile or data of an unknown kind is refused.
+fn map(h: &Header, version: u64) -> Result<Map2d> {
     let image_type = h.u32(0);
     if image_type != 0 && image_type != 2 {
         let what = match image_type {
@@ -101,26 +139,41 @@ pub fn park(bytes: &[u8]) -> Result<Measured> {
         )));
     }
     let (nx, ny) = dims(h.u32(100), h.u32(104))?;
-    let (sx, sy) = (h.f64(140), h.f64(148));
-    let (gain, scale, offset) = (h.f64(220), h.f64(228), h.f64(236));
-    let scale = if scale == 0.0 { 1.0 } else { scale };
+    let scale = h.f64(228);
     let unit = match h.text(244, 8) {
         u if u.is_empty() => "um".to_string(),
         u => u,
     };
     let data_type = if version == 0x100_0002 { h.u32(348) } else { 0 };
-    let size = match data_type {
-        0 => 2,
-        1 | 2 => 4,
-        d => return Err(Error::input(format!("Park Systems data type {d} is not read"))),
-    };
-    let metres = metres_per(&unit).ok_or_else(|| {
+    if data_type > 2 {
+        return Err(Error::input(format!("Park Systems data type {data_type} is not read")));
+    }
+    Ok(Map2d {
+        nx,
+        ny,
+        sx: h.f64(140),
+        sy: h.f64(148),
+        gain: h.f64(220),
+        scale: if scale == 0.0 { 1.0 } else { scale },
+        offset: h.f64(236),
+        unit,
+        data_type,
+    })
+}
+
+/// The heights in metres, rows from the top of the image; a stored value that is not finite
+/// is undefined (NaN).
+fn heights(t: &Tiff, m: &Map2d) -> Result<Vec<f64>> {
+    let (nx, ny, unit) = (m.nx, m.ny, &m.unit);
+    let size = if m.data_type == 0 { 2 } else { 4 };
+    let metres = metres_per(unit).ok_or_else(|| {
         Error::input(format!("Park Systems data unit '{unit}' is not a length: not a height map"))
     })?;
-    let (z, z0) = (metres * gain * scale, metres * gain * offset);
+    let (z, z0) = (metres * m.gain * m.scale, metres * m.gain * m.offset);
     if !z.is_finite() || z == 0.0 || !z0.is_finite() {
         return Err(Error::input(format!(
-            "Park Systems height scale (gain {gain} × scale {scale}) is not usable"
+            "Park Systems height scale (gain {} × scale {}) is not usable",
+            m.gain, m.scale
         )));
     }
     let data = t
@@ -135,12 +188,13 @@ pub fn park(bytes: &[u8]) -> Result<Measured> {
             n * size
         ))
     })?;
-    let heights: Vec<f64> = data
+    limits::require(limits::grid_bytes(nx, ny, 8), &format!("a {nx}x{ny} Park Systems map"))?;
+    Ok(data
         .chunks_exact(size * nx)
         .rev()
         .flat_map(|row| row.chunks_exact(size))
         .map(|c| {
-            let v = match data_type {
+            let v = match m.data_type {
                 0 => i16::from_le_bytes([c[0], c[1]]) as f64,
                 1 => i32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64,
                 _ => f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64,
@@ -151,7 +205,11 @@ pub fn park(bytes: &[u8]) -> Result<Measured> {
                 f64::NAN
             }
         })
-        .collect();
+        .collect())
+}
+
+/// The header's description of the scan, and the TIFF's software and date.
+fn metadata(t: &Tiff, h: &Header, m: &Map2d, version: u64) -> Map<String, Value> {
     let mut meta = Map::new();
     let mut put = |k: &str, v: Value| {
         meta.insert(k.to_string(), v);
@@ -162,10 +220,10 @@ pub fn park(bytes: &[u8]) -> Result<Measured> {
     put("set_point", format!("{} {}", h.f64(180), h.text(188, 8)).into());
     put("tip_bias_v", h.f64(204).into());
     put("sample_bias_v", h.f64(212).into());
-    put("data_gain", gain.into());
-    put("data_scale_factor", scale.into());
-    put("data_offset", offset.into());
-    put("data_unit", unit.clone().into());
+    put("data_gain", m.gain.into());
+    put("data_scale_factor", m.scale.into());
+    put("data_offset", m.offset.into());
+    put("data_unit", m.unit.clone().into());
     put("forward", (h.u32(128) != 0).into());
     put("scan_up", (h.u32(132) != 0).into());
     put("swap_xy", (h.u32(136) != 0).into());
@@ -184,15 +242,5 @@ pub fn park(bytes: &[u8]) -> Result<Measured> {
             put(key, s.into());
         }
     }
-    Ok(Measured {
-        format: "park",
-        channels: vec![Channel {
-            name: h.text(4, 32),
-            heights: grid(heights, ny, nx)?,
-            dx: positive(sx, "scan size x (µm)")? * 1e-6 / nx as f64,
-            dy: positive(sy, "scan size y (µm)")? * 1e-6 / ny as f64,
-            unit: "m".into(),
-        }],
-        metadata: meta,
-    })
+    meta
 }

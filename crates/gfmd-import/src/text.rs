@@ -2,7 +2,10 @@
 //!
 //! A header is every line before the first line of numbers. Two styles are read, and a line in
 //! either may carry several pairs (`h=650 w=650`):
-//! - Gwyddion's export: `# Channel: …`, `# Width: 12.34 µm`, `# Height: 5.6 µm`, `# Value units: m`;
+//! - Gwyddion's export: `# Channel: …`, `# Width: 12.34 µm`, `# Height: 5.6 µm`, `# Value units: m`,
+//!   in English or German (`# Kanal:`, `# Breite:`, `# Höhe:`, `# Einheiten:` or `# Wert-Einheiten:`); the sizes
+//!   and the data may have decimal commas where Gwyddion runs in a language that writes them,
+//!   which it then separates by tabs (so a comma in a number of such a file is a decimal comma);
 //! - `key=value` lines, as Lyncée Tec Koala writes them: `h=650 w=650` (rows, columns),
 //!   `pixel size=3.69862e-007 m`, `data unit=rad`, `height conversion factor (-> m)=6.30079e-008`
 //!   (stored value × factor = height in the unit in brackets).
@@ -108,6 +111,12 @@ const KEYS: &[(&str, Key)] = &[
     ("unit data", Key::ValueUnit),
     ("z-scale", Key::ZScale),
     ("channel", Key::Channel),
+    // Gwyddion's export writes its keys in the language it runs in; these are German.
+    ("kanal", Key::Channel),
+    ("breite", Key::Width),
+    ("höhe", Key::Height),
+    ("einheiten", Key::ValueUnit),
+    ("wert-einheiten", Key::ValueUnit),
     ("channel name", Key::Channel),
     ("title", Key::Note),
     ("comment", Key::Note),
@@ -149,6 +158,17 @@ fn pairs(line: &str) -> Option<Vec<(String, String)>> {
         key = next.trim().to_string();
     }
     Some(out)
+}
+
+/// `value` with the decimal comma of its leading number ("5,000 µm") made a point; a value
+/// whose number has a point, or more than one comma, is left as it is.
+fn decimal_point(value: &str) -> String {
+    let first = value.split_whitespace().next().unwrap_or("");
+    if first.matches(',').count() == 1 && !first.contains('.') {
+        value.replacen(',', ".", 1)
+    } else {
+        value.to_string()
+    }
 }
 
 /// A number with an optional unit after it: `3.69862e-007 m`, `12.34 µm`.
@@ -198,6 +218,8 @@ impl Header {
         let pairs =
             pairs(stripped).ok_or_else(|| not_understood("is not `key=value` or `key: value`"))?;
         for (key, value) in pairs {
+            // Gwyddion writes the sizes with the decimal separator of its language.
+            let size = if line.starts_with('#') { decimal_point(&value) } else { value.clone() };
             let which = key_of(&key)
                 .ok_or_else(|| not_understood(&format!("has the unknown key '{key}'")))?;
             let bad = |e: Error| Error::input(format!("line {number_of_line}: {key}: {e}"));
@@ -209,10 +231,10 @@ impl Header {
             match which {
                 Key::Columns => self.columns = Some(count(&value)?),
                 Key::Rows => self.rows = Some(count(&value)?),
-                Key::Width => self.width = Some(quantity(&value).map_err(bad)?),
-                Key::Height => self.height = Some(quantity(&value).map_err(bad)?),
-                Key::PixelSize => self.pixel = Some(quantity(&value).map_err(bad)?),
-                Key::PixelSizeY => self.pixel_y = Some(quantity(&value).map_err(bad)?),
+                Key::Width => self.width = Some(quantity(&size).map_err(bad)?),
+                Key::Height => self.height = Some(quantity(&size).map_err(bad)?),
+                Key::PixelSize => self.pixel = Some(quantity(&size).map_err(bad)?),
+                Key::PixelSizeY => self.pixel_y = Some(quantity(&size).map_err(bad)?),
                 Key::LateralUnit => self.lateral_unit = Some(value.clone()),
                 Key::ValueUnit => self.value_unit = Some(value.clone()),
                 Key::HeightFactor => {
@@ -251,6 +273,34 @@ impl Header {
         Ok(positive(q.0, what)? * f)
     }
 
+    /// The pixel size along x and y: --pixel-size (in --unit), else the header's pixel size,
+    /// else its width and height over the grid.
+    fn pixel_size(&self, hints: &Hints, nx: usize, ny: usize) -> Result<(f64, f64)> {
+        if let Some(d) = hints.pixel_size {
+            let f = hints
+                .unit
+                .as_deref()
+                .map(|u| length_factor(u, "--unit"))
+                .transpose()?
+                .unwrap_or(1.0);
+            let d = positive(d, "--pixel-size")? * f;
+            Ok((d, d))
+        } else if let Some(p) = &self.pixel {
+            let dx = self.lateral(p, hints, "the pixel size")?;
+            let dy = self.pixel_y.as_ref().map(|q| self.lateral(q, hints, "the y pixel size"));
+            Ok((dx, dy.transpose()?.unwrap_or(dx)))
+        } else if let (Some(w), Some(h)) = (&self.width, &self.height) {
+            Ok((
+                self.lateral(w, hints, "Width")? / nx as f64,
+                self.lateral(h, hints, "Height")? / ny as f64,
+            ))
+        } else {
+            Err(Error::input(
+                "the file carries no pixel size (no header with one): give --pixel-size and --unit",
+            ))
+        }
+    }
+
     /// Metres per stored value, or None when the values are in no known length unit.
     fn height_scale(&self, hints: &Hints) -> Result<Option<f64>> {
         if let Some((f, unit)) = &self.height_factor {
@@ -271,53 +321,91 @@ impl Header {
     }
 }
 
-fn read(bytes: &[u8], hints: &Hints) -> Result<Measured> {
-    let s = std::str::from_utf8(bytes)
-        .map_err(|_| Error::input("not text (bytes that are not UTF-8)"))?;
+/// The rows of numbers, kept as one vector (row after row) with their width: a row of one
+/// short number costs no vector of its own.
+struct Rows {
+    values: Vec<f64>,
+    nx: usize,
+    ny: usize,
+}
+
+/// How the data's numbers are written: decimal points, with commas as separators where they
+/// appear, or decimal commas (Gwyddion's export in a locale that writes them, such as German,
+/// with "Use dot as decimal separator" off), the numbers then separated by whitespace only.
+#[derive(Clone, Copy, PartialEq)]
+enum Decimal {
+    Point,
+    Comma,
+}
+
+impl Rows {
+    /// Append one line of numbers; a line of another width than the first is refused.
+    fn push(&mut self, line: &str, decimal: Decimal, number_of_line: usize) -> Result<()> {
+        let before = self.values.len();
+        let at = |e: Error| Error::input(format!("line {number_of_line}: {e}"));
+        match decimal {
+            Decimal::Point => {
+                for t in split(line) {
+                    self.values.push(number(t).map_err(at)?);
+                }
+            }
+            Decimal::Comma => {
+                for t in line.split_whitespace() {
+                    self.values.push(number(&t.replacen(',', ".", 1)).map_err(at)?);
+                }
+            }
+        }
+        let n = self.values.len() - before;
+        if self.ny == 0 {
+            self.nx = n;
+        } else if n != self.nx {
+            return Err(Error::input(format!(
+                "matrix rows differ in length: row {} has {n} values, the first {}",
+                self.ny + 1,
+                self.nx
+            )));
+        }
+        self.ny += 1;
+        Ok(())
+    }
+}
+
+/// The header and the rows of numbers of a text matrix.
+fn parse(s: &str, hints: &Hints) -> Result<(Header, Rows)> {
     let mut header = Header::default();
-    let mut rows: Vec<Vec<f64>> = Vec::new();
+    let mut rows = Rows { values: Vec::new(), nx: 0, ny: 0 };
+    let mut decimal = Decimal::Point;
     for (i, line) in s.lines().enumerate().skip(hints.skip_header.unwrap_or(0)) {
         let line = line.trim();
         if line.is_empty() {
             continue;
         }
-        if decimal_commas(line) {
+        let commas = decimal_commas(line);
+        if rows.ny == 0 && commas && header.gwyddion {
+            decimal = Decimal::Comma;
+        } else if commas && decimal == Decimal::Point {
             return Err(Error::input(format!(
                 "line {}: '{line}' looks like numbers with decimal commas, which would be read as separators: write decimal points (e.g. tr , .)",
                 i + 1
             )));
         }
-        if rows.is_empty() {
-            if let Some(v) = numbers(line) {
-                rows.push(v);
-            } else if hints.skip_header.is_some() {
+        if rows.ny == 0 && decimal == Decimal::Point && numbers(line).is_none() {
+            if hints.skip_header.is_some() {
                 return Err(Error::input(format!(
                     "line {}: '{line}' is not a row of numbers (after --skip-header)",
                     i + 1
                 )));
-            } else {
-                header.take(i + 1, line)?;
             }
+            header.take(i + 1, line)?;
             continue;
         }
-        let row = split(line)
-            .map(number)
-            .collect::<Result<Vec<_>>>()
-            .map_err(|e| Error::input(format!("line {}: {e}", i + 1)))?;
-        rows.push(row);
+        rows.push(line, decimal, i + 1)?;
     }
-    let (ny, nx) = (rows.len(), rows.first().map_or(0, Vec::len));
-    if ny == 0 {
+    if rows.ny == 0 {
         return Err(Error::input("the file holds no rows of numbers"));
     }
-    if let Some(r) = rows.iter().position(|r| r.len() != nx) {
-        return Err(Error::input(format!(
-            "matrix rows differ in length: row {} has {} values, the first {nx}",
-            r + 1,
-            rows[r].len()
-        )));
-    }
-    for (what, want, got) in [("columns", header.columns, nx), ("rows", header.rows, ny)] {
+    for (what, want, got) in [("columns", header.columns, rows.nx), ("rows", header.rows, rows.ny)]
+    {
         if want.is_some_and(|w| w != got) {
             return Err(Error::input(format!(
                 "the header promises {} {what}, the data have {got}",
@@ -325,38 +413,22 @@ fn read(bytes: &[u8], hints: &Hints) -> Result<Measured> {
             )));
         }
     }
+    Ok((header, rows))
+}
+
+fn read(bytes: &[u8], hints: &Hints) -> Result<Measured> {
+    let s = std::str::from_utf8(bytes)
+        .map_err(|_| Error::input("not text (bytes that are not UTF-8)"))?;
+    let (header, mut rows) = parse(s, hints)?;
+    let (nx, ny) = (rows.nx, rows.ny);
     let z = header.height_scale(hints)?;
-    let (dx, dy) = if let Some(d) = hints.pixel_size {
-        let f =
-            hints.unit.as_deref().map(|u| length_factor(u, "--unit")).transpose()?.unwrap_or(1.0);
-        let d = positive(d, "--pixel-size")? * f;
-        (d, d)
-    } else if let Some(p) = &header.pixel {
-        let dx = header.lateral(p, hints, "the pixel size")?;
-        (
-            dx,
-            header
-                .pixel_y
-                .as_ref()
-                .map(|q| header.lateral(q, hints, "the y pixel size"))
-                .transpose()?
-                .unwrap_or(dx),
-        )
-    } else if let (Some(w), Some(h)) = (&header.width, &header.height) {
-        (
-            header.lateral(w, hints, "Width")? / nx as f64,
-            header.lateral(h, hints, "Height")? / ny as f64,
-        )
-    } else {
-        return Err(Error::input(
-            "the file carries no pixel size (no header with one): give --pixel-size and --unit",
-        ));
-    };
+    let (dx, dy) = header.pixel_size(hints, nx, ny)?;
     let (scale, unit) = match z {
         Some(f) => (f, "m"),
         None => (1.0, "unknown"),
     };
-    let heights = grid(rows.into_iter().flatten().map(|v| v * scale).collect(), ny, nx)?;
+    rows.values.iter_mut().for_each(|v| *v *= scale);
+    let heights = grid(rows.values, ny, nx)?;
     let name = header.channel.clone().unwrap_or_else(|| "Default".into());
     Ok(Measured {
         format: "text",

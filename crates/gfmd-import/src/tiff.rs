@@ -4,7 +4,7 @@
 
 use gfmd::error::{Error, Result};
 
-/// At most this many IFDs are followed (a loop or a corrupt chain stops there).
+/// At most this many IFDs are followed (a corrupt chain stops there).
 const MAX_IFDS: usize = 4096;
 
 /// Whether `b` starts like a classic TIFF ("II*\0" or "MM\0*").
@@ -55,13 +55,34 @@ impl<'a> Tiff<'a> {
         }
         let mut t = Tiff { data, big_endian: data[0] == b'M', ifds: Vec::new() };
         let mut next = t.u32_at(4)? as usize;
-        let mut seen = std::collections::HashSet::new();
+        // Where each directory lies (start → end): directories that overlap, or a chain that
+        // comes back, would let a small file list the same bytes as entries again and again.
+        let mut extents = std::collections::BTreeMap::new();
         while next != 0 {
-            if !seen.insert(next) || t.ifds.len() >= MAX_IFDS {
-                return Err(Error::input("TIFF directories form a loop: corrupt file"));
+            if t.ifds.len() >= MAX_IFDS {
+                return Err(Error::input(format!(
+                    "a TIFF of more than {MAX_IFDS} directories: corrupt file"
+                )));
             }
             let n = t.u16_at(next)? as usize;
-            let mut entries = Vec::with_capacity(n.min(data.len() / 12));
+            let end = next + 2 + 12 * n + 4;
+            if end > data.len() {
+                return Err(Error::input(format!(
+                    "truncated: the TIFF directory at offset {next} of {n} entries ends beyond the \
+                     file's {} bytes",
+                    data.len()
+                )));
+            }
+            let before = extents.range(..=next).next_back().filter(|(_, &e)| e > next);
+            let after = extents.range(next..end).next();
+            if let Some((&at, _)) = before.or(after) {
+                return Err(Error::input(format!(
+                    "the TIFF directory at offset {next} overlaps the one at {at} (a loop or \
+                     overlapping directories): corrupt file"
+                )));
+            }
+            extents.insert(next, end);
+            let mut entries = Vec::with_capacity(n);
             for i in 0..n {
                 let e = next + 2 + 12 * i;
                 let (tag, kind, count) = (t.u16_at(e)?, t.u16_at(e + 2)?, t.u32_at(e + 4)?);

@@ -80,7 +80,7 @@ pub fn x3p(bytes: &[u8]) -> Result<Measured> {
     // What the grid needs, and no byte more is inflated: a data entry may declare, or inflate
     // to, far more than its compressed size.
     let need = (nx as u64) * (ny as u64) * size;
-    gfmd::memory::require(need as f64 + (nx * ny) as f64 * 8.0, &format!("a {nx}x{ny} X3P map"))?;
+    super::limits::require(need as f64 + (nx * ny) as f64 * 8.0, &format!("a {nx}x{ny} X3P map"))?;
     let entry = zip
         .by_name(link)
         .map_err(|_| Error::input(format!("X3P archive lacks the point data {link}")))?;

@@ -8,6 +8,7 @@
 //! A Keyence ZAG file, which holds several ZON measurements, has the same header; it is refused.
 
 use super::bytes::dims;
+use super::limits;
 use super::{grid, positive, Channel, Format, Measured};
 use gfmd::error::{Error, Result};
 use serde_json::{Map, Value};
@@ -170,6 +171,7 @@ fn archive_start(bytes: &[u8]) -> Result<usize> {
 /// Every member of the archive: XML text, layers, and how many are KPK files themselves.
 fn contents(zip: &mut zip::ZipArchive<Cursor<&[u8]>>, input: usize) -> Result<Contents> {
     let mut out = Contents::default();
+    let mut held = 0.0;
     for i in 0..zip.len() {
         let entry = zip.by_index(i).map_err(|e| Error::input(format!("ZON archive: {e}")))?;
         let name = entry.name().to_string();
@@ -187,9 +189,14 @@ fn contents(zip: &mut zip::ZipArchive<Cursor<&[u8]>>, input: usize) -> Result<Co
             out.measurements += 1;
         } else if let Some((nx, ny, size, stride)) = layer_header(&head)? {
             let need = stride.checked_mul(ny).ok_or_else(|| Error::input("ZON layer overflows"))?;
-            // Only what arrives is stored: a header's claim reserves nothing.
-            let mut raw = Vec::new();
-            content.take(need as u64).read_to_end(&mut raw).map_err(fail)?;
+            // What the layers declared so far will take, raw and as float64 channels, is
+            // checked before this one is inflated: a frame of a few bytes may declare gigabytes.
+            held += need as f64 + limits::grid_bytes(nx, ny, 8 * [0, 0, 0, 3, 1][size]);
+            limits::require(held, &format!("the ZON layers up to {name} ({nx}x{ny})"))?;
+            // Only what arrives is stored (a header's claim reserves nothing), and no byte
+            // beyond what the layer's grid needs.
+            let what = format!("ZON layer {name} ({nx}x{ny}, {size} bytes a point)");
+            let raw = limits::read_at_most(content, need as u64, &what)?;
             if raw.len() < need {
                 return Err(Error::input(format!(
                     "truncated: ZON layer {name} ({nx}x{ny}, {size} bytes a point) has {} of its \
