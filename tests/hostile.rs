@@ -980,3 +980,189 @@ fn endless_or_oversized_inputs_are_refused_at_the_input_limit() {
     );
     assert!(!out.exists() && !out.with_extension("json").exists());
 }
+
+// Inflation bombs in the readers (issue 40.3)
+
+/// `import-surface` with an address-space limit of 2 GiB (`ulimit -v`), peak resident memory
+/// written to `peak` (kB) where /usr/bin/time exists.
+fn import_surface_in_2_gib(peak: &Path) -> Command {
+    let mut c = Command::new("sh");
+    let timed = Path::new("/usr/bin/time").exists();
+    let script = if timed {
+        "ulimit -v 2097152 && exec /usr/bin/time -f %M -o \"$0\" \"$@\""
+    } else {
+        "ulimit -v 2097152 && exec \"$@\""
+    };
+    c.args(["-c", script]).arg(peak).arg(tool("import-surface").get_program());
+    c
+}
+
+/// The peak resident memory in bytes a run of [`import_surface_in_2_gib`] wrote, if measured.
+fn peak_bytes(peak: &Path) -> Option<u64> {
+    let text = std::fs::read_to_string(peak).ok()?;
+    text.lines().last()?.trim().parse::<u64>().ok().map(|kb| kb << 10)
+}
+
+/// A hostile `file` (bytes `b`, under `name` in `d`) read under a 2 GiB address-space limit is
+/// refused with exit 2 and one line holding `says`, within `seconds`, with no output left and a
+/// peak resident memory below `most` bytes where it is measured.
+fn assert_bomb_refused(d: &Path, name: &str, b: &[u8], says: &str, seconds: u64, most: u64) {
+    let f = d.join(name);
+    std::fs::write(&f, b).unwrap();
+    let (out, peak) = (d.join(format!("{name}.npy")), d.join(format!("{name}.peak")));
+    let start = std::time::Instant::now();
+    let o = run(import_surface_in_2_gib(&peak).arg(&f).arg("-o").arg(&out));
+    let took = start.elapsed().as_secs_f64();
+    assert_refused(&o, 2);
+    let err = stderr(&o);
+    assert!(err.contains(says) && err.contains(name), "{name}: {err}");
+    assert_eq!(err.lines().count(), 1, "{name}: {err}");
+    assert!(took < seconds as f64, "{name}: {took:.1} s");
+    assert!(!out.exists() && !out.with_extension("json").exists(), "{name}");
+    if let Some(p) = peak_bytes(&peak) {
+        assert!(p < most, "{name}: peak {p} bytes");
+    }
+}
+
+/// A zstd frame (8 MiB window, no checksum) of `head` as a raw block, then RLE blocks of 128 KiB
+/// of zeros, `rle` of them.
+fn zstd_rle_frame(head: &[u8], rle: usize) -> Vec<u8> {
+    let mut f = vec![0x28, 0xb5, 0x2f, 0xfd, 0x00, 13 << 3];
+    let block = |last: bool, kind: u32, size: u32| {
+        let h = u32::from(last) | (kind << 1) | (size << 3);
+        h.to_le_bytes()[..3].to_vec()
+    };
+    f.extend(block(rle == 0, 0, head.len() as u32));
+    f.extend_from_slice(head);
+    for k in 0..rle {
+        f.extend(block(k + 1 == rle, 1, 128 << 10));
+        f.push(0);
+    }
+    f
+}
+
+/// A Keyence ZON (KPK1, no thumbnail) whose height member is `member`, deflated in the zip.
+fn zon_file(member: &[u8]) -> Vec<u8> {
+    use std::io::Write;
+    let mut w = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    w.start_file("4cdb0c75-5706-48cc-a9a1-adf395d609ae", opts).unwrap();
+    w.write_all(member).unwrap();
+    let mut b = b"KPK1\0\0\0\0".to_vec();
+    b.extend(w.finish().unwrap().into_inner());
+    b
+}
+
+/// The 16-byte header of a ZON layer of int32 heights.
+fn zon_layer_header(nx: u32, ny: u32) -> Vec<u8> {
+    [nx, ny, 4, 4 * nx].iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+/// A ZON whose height layer, a zstd frame of RLE blocks, declares 32768 × 16384 points in a few
+/// hundred bytes is refused before it is inflated (the layer and its heights need more than the
+/// 2 GiB there are); one that declares 64 × 64 points and inflates to 64 MiB is refused once it
+/// passes the 16 KiB its grid needs, without holding the rest.
+#[test]
+fn zon_layers_that_inflate_beyond_memory_or_their_grid_are_refused() {
+    let d = tmp("zon-bomb");
+    let big = zon_file(&zstd_rle_frame(&zon_layer_header(32768, 16384), 16384));
+    assert!(big.len() < 64 << 10, "{}", big.len());
+    assert_bomb_refused(&d, "big.zon", &big, "would need about", 30, 256 << 20);
+    let long = zon_file(&zstd_rle_frame(&zon_layer_header(64, 64), 512));
+    let says = "inflates beyond the 16384 bytes";
+    assert_bomb_refused(&d, "long.zon", &long, says, 30, 256 << 20);
+}
+
+/// A TIFF of 4096 chained directories of 65 535 entries each, every one 12 bytes after the last
+/// (835 kB in all), is refused at the second directory, which overlaps the first: no entry is
+/// listed twice, so neither the JPK nor the Park reader holds more than the file's entries.
+#[test]
+fn tiff_directories_that_overlap_are_refused() {
+    let d = tmp("tiff-bomb");
+    let (n, count) = (65_535usize, 4096usize);
+    let size = 2 + 12 * n + 4;
+    let mut b = b"II*\0".to_vec();
+    b.extend(8u32.to_le_bytes());
+    b.resize(8 + 12 * count + size, 0);
+    // Every 12 bytes from offset 10 an entry (ImageWidth, one SHORT), then each directory's
+    // count and the offset of the next one over them.
+    for p in (10..b.len() - 12).step_by(12) {
+        b[p..p + 8].copy_from_slice(&[0, 1, 3, 0, 1, 0, 0, 0]);
+    }
+    for k in 0..count {
+        let at = 8 + 12 * k;
+        b[at..at + 2].copy_from_slice(&(n as u16).to_le_bytes());
+        let next = if k + 1 == count { 0 } else { at as u32 + 12 };
+        b[at + 2 + 12 * n..at + 6 + 12 * n].copy_from_slice(&next.to_le_bytes());
+    }
+    assert!(b.len() < 900_000, "{}", b.len());
+    assert_bomb_refused(&d, "chain.tiff", &b, "overlaps the one at 8", 10, 128 << 20);
+}
+
+/// A GWY container of 12 million one-byte components (48 MB) is read in a small multiple of
+/// its size (each component was kept at about 27 times it): it holds no channel, which is
+/// what is said.
+#[test]
+fn gwy_containers_of_millions_of_components_cost_no_more_than_the_file() {
+    let d = tmp("gwy-bomb");
+    let n = 12_000_000usize;
+    let mut body = Vec::with_capacity(4 * n);
+    for _ in 0..n {
+        body.extend_from_slice(b"a\0b\x01");
+    }
+    let mut b = b"GWYPGwyContainer\0".to_vec();
+    b.extend((body.len() as u32).to_le_bytes());
+    b.extend(body);
+    let says = "holds no image channel";
+    assert_bomb_refused(&d, "many.gwy", &b, says, 60, 4 * b.len() as u64);
+}
+
+/// An OLE file (a .mnt) whose DIFAT lists one sector as every FAT sector, 4 million times in
+/// 17 MB, makes a FAT no larger than the file (it was 2 GB); the directory then says it is not
+/// a document.
+#[test]
+fn ole_fat_sectors_repeated_cost_no_more_than_the_file() {
+    let d = tmp("ole-bomb");
+    let (sector, difat) = (512usize, 33_000usize);
+    let mut b = vec![0u8; sector * (2 + difat)];
+    b[..8].copy_from_slice(b"\xd0\xcf\x11\xe0\xa1\xb1\x1a\xe1");
+    b[0x1e..0x20].copy_from_slice(&9u16.to_le_bytes());
+    b[0x20..0x22].copy_from_slice(&6u16.to_le_bytes());
+    let word = |b: &mut Vec<u8>, at: usize, v: u32| b[at..at + 4].copy_from_slice(&v.to_le_bytes());
+    word(&mut b, 0x2c, u32::MAX);
+    word(&mut b, 0x38, 4096);
+    word(&mut b, 0x3c, 0xffff_fffe);
+    word(&mut b, 0x44, 1);
+    word(&mut b, 0x48, difat as u32);
+    // Sector 0 (the FAT, every entry end of chain, and the directory); sectors 1… the DIFAT.
+    for at in (sector..2 * sector).step_by(4) {
+        word(&mut b, at, 0xffff_fffe);
+    }
+    for k in 0..difat {
+        let at = sector * (2 + k);
+        let next = if k + 1 == difat { 0xffff_fffe } else { k as u32 + 2 };
+        word(&mut b, at + sector - 4, next);
+    }
+    let says = "without its root entry";
+    assert_bomb_refused(&d, "fat.mnt", &b, says, 30, 4 * b.len() as u64);
+}
+
+/// A NetCDF header with a global attribute of 64 million bytes (64 MB) keeps their count, not
+/// 64 million float64s (512 MB); the file has no `heights`, which is what is said.
+#[test]
+fn netcdf_attributes_of_millions_of_numbers_cost_no_more_than_the_file() {
+    let d = tmp("nc-bomb");
+    let n = 64usize << 20;
+    let mut b = b"CDF\x01".to_vec();
+    for v in [0u32, 0, 0, 12, 1, 1] {
+        b.extend(v.to_be_bytes());
+    }
+    b.extend(b"a\0\0\0");
+    b.extend(1u32.to_be_bytes());
+    b.extend((n as u32).to_be_bytes());
+    b.resize(b.len() + n, 7);
+    b.extend([0u8; 8]);
+    let says = "without a variable 'heights'";
+    assert_bomb_refused(&d, "attr.nc", &b, says, 30, 3 * b.len() as u64);
+}

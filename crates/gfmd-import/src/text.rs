@@ -53,6 +53,17 @@ fn decimal_commas(line: &str) -> bool {
     tokens.len() >= 2 && tokens.iter().all(|t| one_decimal_comma(t))
 }
 
+/// Whether a line is Gwyddion's tab-separated numbers with decimal commas: every field a number
+/// once its one comma (if any) is a point, and at least one with a comma.
+fn gwyddion_commas(line: &str) -> bool {
+    let fields: Vec<&str> = line.split('\t').map(str::trim).collect();
+    let number_with =
+        |t: &str| t.matches(',').count() <= 1 && number(&t.replacen(',', ".", 1)).is_ok();
+    fields.len() >= 2
+        && fields.iter().any(|t| t.contains(','))
+        && fields.iter().all(|t| number_with(t))
+}
+
 pub(super) fn split(line: &str) -> impl Iterator<Item = &str> {
     line.split(|c: char| c == ',' || c == ';' || c.is_whitespace()).filter(|t| !t.is_empty())
 }
@@ -380,10 +391,9 @@ fn parse(s: &str, hints: &Hints) -> Result<(Header, Rows)> {
         if line.is_empty() {
             continue;
         }
-        let commas = decimal_commas(line);
-        if rows.ny == 0 && commas && header.gwyddion {
+        if header.gwyddion && decimal == Decimal::Point && gwyddion_commas(line) {
             decimal = Decimal::Comma;
-        } else if commas && decimal == Decimal::Point {
+        } else if decimal == Decimal::Point && decimal_commas(line) {
             return Err(Error::input(format!(
                 "line {}: '{line}' looks like numbers with decimal commas, which would be read as separators: write decimal points (e.g. tr , .)",
                 i + 1

@@ -132,8 +132,9 @@ fn gwyddion_german_exports_are_read() {
     assert_eq!(seen[0], seen[1]);
 }
 
-/// Decimal commas are read only under a Gwyddion (`#`) header, whose data are tab-separated;
-/// elsewhere "1,5 2,5" is ambiguous and stays refused with the way out.
+/// Decimal commas are read only under a Gwyddion (`#`) header in tab-separated data, as
+/// Gwyddion writes them; elsewhere "1,5 2,5" is ambiguous and stays refused with the way out,
+/// and a `#` header over comma-separated columns keeps them columns.
 #[test]
 fn decimal_commas_without_a_gwyddion_header_stay_refused() {
     let p = Path::new("x.txt");
@@ -143,7 +144,7 @@ fn decimal_commas_without_a_gwyddion_header_stay_refused() {
     let gwy =
         "# Kanal: Z\n# Breite: 2,0 µm\n# Höhe: 1,0 µm\n# Einheiten: nm\n1,5\t2,5\n3,5\t-4,5e1\n";
     let c = &gfmd_import::read_bytes(gwy.as_bytes(), p, &Hints::default()).unwrap().channels[0];
-    assert_eq!((c.heights.dim(), c.dx, c.dy), ((2, 2), 1e-6, 1e-6));
+    assert_eq!((c.heights.dim(), c.dx, c.dy), ((2, 2), 1e-6, 0.5e-6));
     assert!(
         (c.heights[[1, 1]] + 45e-9).abs() < 1e-22 && (c.heights[[0, 0]] - 1.5e-9).abs() < 1e-22
     );
