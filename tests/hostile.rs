@@ -1062,7 +1062,8 @@ fn zon_layer_header(nx: u32, ny: u32) -> Vec<u8> {
 /// A ZON whose height layer, a zstd frame of RLE blocks, declares 32768 × 16384 points in a few
 /// hundred bytes is refused before it is inflated (the layer and its heights need more than the
 /// 2 GiB there are); one that declares 64 × 64 points and inflates to 64 MiB is refused once it
-/// passes the 16 KiB its grid needs, without holding the rest.
+/// passes the 16 KiB its grid needs, without holding the rest; XML members that inflate to
+/// more than 16 MiB in all are refused.
 #[test]
 fn zon_layers_that_inflate_beyond_memory_or_their_grid_are_refused() {
     let d = tmp("zon-bomb");
@@ -1072,6 +1073,22 @@ fn zon_layers_that_inflate_beyond_memory_or_their_grid_are_refused() {
     let long = zon_file(&zstd_rle_frame(&zon_layer_header(64, 64), 512));
     let says = "inflates beyond the 16384 bytes";
     assert_bomb_refused(&d, "long.zon", &long, says, 30, 256 << 20);
+    // 64 XML members of 1 MiB each, about 1 kB each deflated: no more than 16 MiB is kept.
+    let mut w = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    let mut xml = b"<Calibration>".to_vec();
+    xml.resize(1 << 20, b' ');
+    for k in 0..64 {
+        use std::io::Write;
+        w.start_file(format!("x{k}"), opts).unwrap();
+        w.write_all(&xml).unwrap();
+    }
+    let mut b = b"KPK1\0\0\0\0".to_vec();
+    b.extend(w.finish().unwrap().into_inner());
+    assert!(b.len() < 1 << 20, "{}", b.len());
+    let says = "XML descriptions inflate beyond 16777216 bytes";
+    assert_bomb_refused(&d, "xml.zon", &b, says, 30, 256 << 20);
 }
 
 /// A TIFF of 4096 chained directories of 65 535 entries each, every one 12 bytes after the last

@@ -173,27 +173,43 @@ struct Parts<'a> {
 }
 
 /// The container's channel parts by N, in the order of N. Only the components of those names
-/// are kept (as slices of the file); every other one is passed over.
+/// are kept (as slices of the file), and titles, masks and metadata only of the channels whose
+/// data come first, so that what is kept is a small part of what the file holds; every other
+/// component is passed over.
 fn channel_parts(top: &[u8]) -> Result<std::collections::BTreeMap<u64, Parts<'_>>> {
+    let field = |item| match item {
+        Item::Object(kind, body) if kind == b"GwyDataField" => Some(body),
+        _ => None,
+    };
     let mut parts = std::collections::BTreeMap::<u64, Parts>::new();
     components(top, |name, item| {
-        let Some(key) = std::str::from_utf8(name).ok() else { return Ok(()) };
-        let field = |item| match item {
-            Item::Object(kind, body) if kind == b"GwyDataField" => Some(body),
-            _ => None,
-        };
-        if let (Some(id), Some(body)) = (channel_id(key, "data"), field(item)) {
+        if let (Some(id), Some(body)) =
+            (std::str::from_utf8(name).ok().and_then(|k| channel_id(k, "data")), field(item))
+        {
             parts.entry(id).or_default().data.get_or_insert(body);
-        } else if let (Some(id), Some(body)) = (channel_id(key, "mask"), field(item)) {
-            parts.entry(id).or_default().mask.get_or_insert(body);
-        } else if let (Some(id), Item::Text(t)) = (channel_id(key, "data/title"), item) {
-            parts.entry(id).or_default().title.get_or_insert(t);
-        } else if let (Some(id), Item::Object(_, body)) = (channel_id(key, "meta"), item) {
-            parts.entry(id).or_default().meta.get_or_insert(body);
         }
         Ok(())
     })?;
-    parts.retain(|_, p| p.data.is_some());
+    components(top, |name, item| {
+        let Some(key) = std::str::from_utf8(name).ok() else { return Ok(()) };
+        let id = |what| channel_id(key, what);
+        let (slot, value) = match (item, field(item)) {
+            (_, Some(body)) if id("mask").is_some() => {
+                (id("mask").and_then(|n| parts.get_mut(&n)).map(|p| &mut p.mask), body)
+            }
+            (Item::Text(t), _) => {
+                (id("data/title").and_then(|n| parts.get_mut(&n)).map(|p| &mut p.title), t)
+            }
+            (Item::Object(_, body), _) => {
+                (id("meta").and_then(|n| parts.get_mut(&n)).map(|p| &mut p.meta), body)
+            }
+            _ => (None, &[][..]),
+        };
+        if let Some(slot) = slot {
+            slot.get_or_insert(value);
+        }
+        Ok(())
+    })?;
     Ok(parts)
 }
 

@@ -35,6 +35,10 @@ const NOT_MEASURED: u8 = 0x02;
 /// Bytes of one XML member read at most (the largest in a real file is 20 kB).
 const MAX_XML: u64 = 1 << 20;
 
+/// Bytes of all XML members kept at most (a real file has about 100 kB of them): a file of many
+/// small members that each inflate to [`MAX_XML`] must not keep them all.
+const MAX_XML_TOTAL: usize = 16 << 20;
+
 /// How far past the thumbnail the archive may start (8 bytes in the files seen).
 const MAX_GAP: usize = 1024;
 
@@ -171,7 +175,7 @@ fn archive_start(bytes: &[u8]) -> Result<usize> {
 /// Every member of the archive: XML text, layers, and how many are KPK files themselves.
 fn contents(zip: &mut zip::ZipArchive<Cursor<&[u8]>>, input: usize) -> Result<Contents> {
     let mut out = Contents::default();
-    let mut held = 0.0;
+    let (mut held, mut xml_bytes) = (0.0, 0usize);
     for i in 0..zip.len() {
         let entry = zip.by_index(i).map_err(|e| Error::input(format!("ZON archive: {e}")))?;
         let name = entry.name().to_string();
@@ -184,6 +188,12 @@ fn contents(zip: &mut zip::ZipArchive<Cursor<&[u8]>>, input: usize) -> Result<Co
         if text.first() == Some(&b'<') {
             let mut xml = head.clone();
             content.take(MAX_XML).read_to_end(&mut xml).map_err(fail)?;
+            xml_bytes += xml.len();
+            if xml_bytes > MAX_XML_TOTAL {
+                return Err(Error::input(format!(
+                    "the ZON file's XML descriptions inflate beyond {MAX_XML_TOTAL} bytes: corrupt file"
+                )));
+            }
             out.xml.push((name, String::from_utf8_lossy(&xml).into_owned()));
         } else if head.starts_with(b"KPK") {
             out.measurements += 1;
