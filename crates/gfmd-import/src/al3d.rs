@@ -1,7 +1,7 @@
 //! Alicona AL3D.
 
-use super::bytes::{dims, Bytes};
-use super::{grid, positive, Channel, Format, Measured};
+use super::bytes::{dims, Bytes, Number};
+use super::{grid, positive, Format, Measured, UNNAMED};
 use gfmd::error::{Error, Result};
 use serde_json::{Map, Value};
 
@@ -59,23 +59,11 @@ pub fn al3d(bytes: &[u8]) -> Result<Measured> {
         .ok_or_else(|| Error::input("truncated: the depth image does not fit the file"))?;
     let mut h = Vec::with_capacity(nx * ny);
     for y in 0..ny {
-        for x in 0..nx {
-            let k = y * stride + 4 * x;
-            let v = f32::from_le_bytes([data[k], data[k + 1], data[k + 2], data[k + 3]]) as f64;
+        for v in Bytes::new(data).at(y * stride).numbers(nx, Number::F32)? {
             let bad =
                 v.is_nan() || (invalid.is_finite() && (v - invalid).abs() < 1.5e-7 * invalid.abs());
             h.push(if bad { f64::NAN } else { v });
         }
     }
-    Ok(Measured {
-        format: "al3d",
-        channels: vec![Channel {
-            name: "Default".into(),
-            heights: grid(h, ny, nx)?,
-            dx,
-            dy,
-            unit: "m".into(),
-        }],
-        metadata: tags,
-    })
+    Ok(Measured::single("al3d", UNNAMED, grid(h, ny, nx)?, (dx, dy), "m", tags))
 }

@@ -1,7 +1,7 @@
 //! Image Metrology BCR-STM and BCRF (text header, then 16-bit integers or float32).
 
-use super::bytes::dims;
-use super::{grid, metres_per, positive, Channel, Format, Measured};
+use super::bytes::{dims, Bytes, Number, Order};
+use super::{grid, metres_per, positive, Format, Measured, UNNAMED};
 use gfmd::error::{Error, Result};
 use serde_json::{Map, Value};
 
@@ -49,13 +49,9 @@ fn decode(b: &[u8], text: Text) -> String {
     match text {
         Text::Latin1 => b.iter().map(|&c| c as char).collect(),
         Text::Utf16Le | Text::Utf16Be => {
-            let units = b.chunks_exact(2).map(|c| {
-                if text == Text::Utf16Le {
-                    u16::from_le_bytes([c[0], c[1]])
-                } else {
-                    u16::from_be_bytes([c[0], c[1]])
-                }
-            });
+            let order = if text == Text::Utf16Le { Order::Little } else { Order::Big };
+            let mut r = Bytes::with_order(b, order);
+            let units = (0..b.len() / 2).map_while(|_| r.u16().ok());
             char::decode_utf16(units).map(|c| c.unwrap_or('\u{fffd}')).collect()
         }
     }
@@ -82,6 +78,62 @@ fn parse_header(text: &str) -> Map<String, Value> {
 /// `zunit`) or float32 in `zunit` (bcrf), little-endian unless `intelmode = 0`. The type's
 /// maximum (32767, above 1.7e38 for floats) marks an undefined point. Units default to nm.
 pub fn bcr(bytes: &[u8]) -> Result<Measured> {
+    let (keys, header_end) = header(bytes)?;
+    let get = |k: &str| keys.get(k).and_then(Value::as_str);
+    let fileformat = get("fileformat").unwrap_or("").to_lowercase();
+    let number = match fileformat.as_str() {
+        "bcrstm" | "bcrstm_unicode" => Number::I16,
+        "bcrf" | "bcrf_unicode" => Number::F32,
+        other => {
+            return Err(Error::input(format!(
+                "BCR fileformat '{other}' is not read (bcrstm, bcrf and their _unicode forms are)"
+            )))
+        }
+    };
+    let (nx, ny) = dims(count(&keys, "xpixels")?, count(&keys, "ypixels")?)?;
+    let (fx, fy, fz) = (unit(&keys, "xunit")?, unit(&keys, "yunit")?, unit(&keys, "zunit")?);
+    let (lx, ly) = (
+        positive(real(&keys, "xlength")?, "BCR xlength")?,
+        positive(real(&keys, "ylength")?, "BCR ylength")?,
+    );
+    let order = match get("intelmode") {
+        None => Order::Little,
+        Some(v) => {
+            match v.parse::<i64>().map_err(|_| Error::input(format!("BCR intelmode '{v}'")))? {
+                0 => Order::Big,
+                _ => Order::Little,
+            }
+        }
+    };
+    let scale = match (number, get("bit2nm")) {
+        (Number::I16, Some(_)) => real(&keys, "bit2nm")?,
+        _ => 1.0,
+    } * fz;
+    let size = number.size();
+    let raw = nx
+        .checked_mul(ny)
+        .ok_or_else(|| Error::input("grid size overflows"))
+        .and_then(|n| Bytes::with_order(bytes, order).at(header_end).numbers(n, number))
+        .map_err(|_| {
+            Error::input(format!(
+                "truncated: {nx}x{ny} points of {size} bytes after the {header_end}-byte header \
+                 do not fit the file of {} bytes",
+                bytes.len()
+            ))
+        })?;
+    // The type's maximum marks an undefined point.
+    let undefined = |v: f64| match number {
+        Number::I16 => v == i16::MAX as f64,
+        _ => v.is_nan() || v > 1.7e38,
+    };
+    let h = raw.into_iter().map(|v| if undefined(v) { f64::NAN } else { v * scale }).collect();
+    let spacing = (lx * fx / nx as f64, ly * fy / ny as f64);
+    Ok(Measured::single("bcr", UNNAMED, grid(h, ny, nx)?, spacing, "m", keys))
+}
+
+/// The header's keys, and the offset of the first point: the header holds 2048 characters, or
+/// as many as its `headersize` says.
+fn header(bytes: &[u8]) -> Result<(Map<String, Value>, usize)> {
     let (text, bom) = encoding(bytes).ok_or_else(|| {
         Error::input("not a BCR-STM/BCRF file: it does not begin with 'fileformat = bcr...'")
     })?;
@@ -105,98 +157,29 @@ pub fn bcr(bytes: &[u8]) -> Result<Measured> {
                 bytes.len()
             ))
         })?;
-    let keys = parse_header(&decode(&bytes[bom..header_end], text));
-    let get = |k: &str| keys.get(k).and_then(Value::as_str);
-    let fileformat = get("fileformat").unwrap_or("").to_lowercase();
-    let integer = match fileformat.as_str() {
-        "bcrstm" | "bcrstm_unicode" => true,
-        "bcrf" | "bcrf_unicode" => false,
-        other => {
-            return Err(Error::input(format!(
-                "BCR fileformat '{other}' is not read (bcrstm, bcrf and their _unicode forms are)"
-            )))
-        }
-    };
-    let number = |k: &str| -> Result<f64> {
-        let v = get(k).ok_or_else(|| Error::input(format!("BCR header lacks {k}")))?;
-        v.parse().map_err(|_| Error::input(format!("BCR {k} '{v}' is not a number")))
-    };
-    let count = |k: &str| -> Result<i64> {
-        let v = get(k).ok_or_else(|| Error::input(format!("BCR header lacks {k}")))?;
-        v.parse().map_err(|_| Error::input(format!("BCR {k} '{v}' is not a whole number")))
-    };
-    let (nx, ny) = dims(count("xpixels")?, count("ypixels")?)?;
-    let unit = |k: &str| -> Result<f64> {
-        let u = get(k).unwrap_or("nm");
-        metres_per(u).ok_or_else(|| {
-            Error::input(format!(
-                "BCR {k} '{u}' is not a length: the file holds no topography (heights in lengths)"
-            ))
-        })
-    };
-    let (fx, fy, fz) = (unit("xunit")?, unit("yunit")?, unit("zunit")?);
-    let (lx, ly) = (
-        positive(number("xlength")?, "BCR xlength")?,
-        positive(number("ylength")?, "BCR ylength")?,
-    );
-    let little = match get("intelmode") {
-        None => true,
-        Some(v) => v.parse::<i64>().map_err(|_| Error::input(format!("BCR intelmode '{v}'")))? != 0,
-    };
-    let scale = if integer {
-        match get("bit2nm") {
-            Some(_) => number("bit2nm")?,
-            None => 1.0,
-        }
-    } else {
-        1.0
-    } * fz;
-    let size = if integer { 2 } else { 4 };
-    let data = nx
-        .checked_mul(ny)
-        .and_then(|n| n.checked_mul(size))
-        .and_then(|n| bytes.get(header_end..header_end.checked_add(n)?))
-        .ok_or_else(|| {
-            Error::input(format!(
-                "truncated: {nx}x{ny} points of {size} bytes after the {header_end}-byte header \
-                 do not fit the file of {} bytes",
-                bytes.len()
-            ))
-        })?;
-    let h: Vec<f64> = data
-        .chunks_exact(size)
-        .map(|c| {
-            if integer {
-                let v = if little {
-                    i16::from_le_bytes([c[0], c[1]])
-                } else {
-                    i16::from_be_bytes([c[0], c[1]])
-                };
-                if v == i16::MAX {
-                    f64::NAN
-                } else {
-                    v as f64 * scale
-                }
-            } else {
-                let q = [c[0], c[1], c[2], c[3]];
-                let v = if little { f32::from_le_bytes(q) } else { f32::from_be_bytes(q) } as f64;
-                if v.is_nan() || v > 1.7e38 {
-                    f64::NAN
-                } else {
-                    v * scale
-                }
-            }
-        })
-        .collect();
-    Ok(Measured {
-        format: "bcr",
-        channels: vec![Channel {
-            name: "Default".into(),
-            heights: grid(h, ny, nx)?,
-            dx: lx * fx / nx as f64,
-            dy: ly * fy / ny as f64,
-            unit: "m".into(),
-        }],
-        metadata: keys,
+    Ok((parse_header(&decode(&bytes[bom..header_end], text)), header_end))
+}
+
+fn text<'a>(keys: &'a Map<String, Value>, k: &str) -> Result<&'a str> {
+    keys.get(k).and_then(Value::as_str).ok_or_else(|| Error::input(format!("BCR header lacks {k}")))
+}
+
+fn real(keys: &Map<String, Value>, k: &str) -> Result<f64> {
+    let v = text(keys, k)?;
+    v.parse().map_err(|_| Error::input(format!("BCR {k} '{v}' is not a number")))
+}
+
+fn count(keys: &Map<String, Value>, k: &str) -> Result<i64> {
+    let v = text(keys, k)?;
+    v.parse().map_err(|_| Error::input(format!("BCR {k} '{v}' is not a whole number")))
+}
+
+/// Metres per unit of the length unit `k` (nm where the header gives none).
+fn unit(keys: &Map<String, Value>, k: &str) -> Result<f64> {
+    let u = keys.get(k).and_then(Value::as_str).unwrap_or("nm");
+    metres_per(u).ok_or_else(|| {
+        Error::input(format!(
+            "BCR {k} '{u}' is not a length: the file holds no topography (heights in lengths)"
+        ))
     })
 }

@@ -15,7 +15,11 @@ mod al3d;
 pub mod align;
 mod bcr;
 mod bytes;
-mod endian;
+/// The positioned byte-order view that ibw.rs and nc.rs read through; it lives in bytes.rs
+/// beside `bytes::Bytes`, the reader every other binary format uses.
+mod endian {
+    pub(crate) use super::bytes::{Endian, Number};
+}
 mod frt;
 mod gwy;
 mod ibw;
@@ -76,6 +80,26 @@ pub struct Measured {
     pub channels: Vec<Channel>,
     /// Metadata the file carries (instrument, dates, ...), as found.
     pub metadata: Map<String, Value>,
+}
+
+/// The name of a channel whose file gives it none.
+pub(crate) const UNNAMED: &str = "Default";
+
+impl Measured {
+    /// What a reader of a file with one channel returns: that channel, named `name`, heights in
+    /// `unit` on pixels of `spacing` (dx, dy), and the file's `metadata`.
+    pub(crate) fn single(
+        format: &'static str,
+        name: &str,
+        heights: Array2<f64>,
+        spacing: (f64, f64),
+        unit: &str,
+        metadata: Map<String, Value>,
+    ) -> Measured {
+        let (dx, dy) = spacing;
+        let channel = Channel { name: name.into(), heights, dx, dy, unit: unit.into() };
+        Measured { format, channels: vec![channel], metadata }
+    }
 }
 
 /// What a reader needs besides the bytes: a pixel size and unit for formats that carry none, a
@@ -299,6 +323,22 @@ fn container(bytes: &[u8]) -> Option<&'static str> {
 /// channel; on an AFM the closed-loop height sensor comes before the piezo height), else the first.
 pub fn default_channel(m: &Measured) -> usize {
     m.channels.iter().position(|c| c.unit == "m").unwrap_or(0)
+}
+
+/// A value unit as a file spells it: (metres per unit, "m") for a length; else (1, the unit),
+/// "unknown" where the file gives none, as the values stay as stored.
+pub(crate) fn value_unit(unit: &str) -> (f64, String) {
+    match metres_per(unit) {
+        Some(f) => (f, "m".to_string()),
+        None if unit.is_empty() => (1.0, "unknown".to_string()),
+        None => (1.0, unit.to_string()),
+    }
+}
+
+/// Rows of `nx` points stored last one first, in the order of the grid (first row first),
+/// each point mapped by `scale`.
+pub(crate) fn rows_reversed(raw: &[f64], nx: usize, scale: impl Fn(f64) -> f64) -> Vec<f64> {
+    raw.chunks_exact(nx.max(1)).rev().flatten().map(|&v| scale(v)).collect()
 }
 
 pub(crate) fn grid(values: Vec<f64>, ny: usize, nx: usize) -> Result<Array2<f64>> {

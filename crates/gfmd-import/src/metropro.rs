@@ -1,8 +1,7 @@
 //! Zygo MetroPro DAT.
 
-use super::bytes::dims;
-use super::bytes::{be_f32, be_u16, be_u32};
-use super::{grid, positive, Channel, Format, Measured};
+use super::bytes::{dims, Bytes, Number, Order};
+use super::{grid, positive, Format, Measured, UNNAMED};
 use gfmd::error::{Error, Result};
 use serde_json::{Map, Value};
 
@@ -22,14 +21,16 @@ pub(super) const FORMAT: Format = Format {
 /// intensity buckets, then 32-bit phase values; heights = phase · S · O · λ / R, where S is the
 /// interferometric scale factor, O the obliquity, λ the wavelength and R the phase resolution.
 pub fn metropro(bytes: &[u8]) -> Result<Measured> {
-    let header_size = be_u32(bytes, 6)? as usize;
-    let (ac_w, ac_h, buckets) =
-        (be_u16(bytes, 52)? as usize, be_u16(bytes, 54)? as usize, be_u16(bytes, 56)? as usize);
-    let (nx, ny) = dims(be_u16(bytes, 68)? as usize, be_u16(bytes, 70)? as usize)?;
-    let (scale, wavelength, obliquity) =
-        (be_f32(bytes, 164)?, be_f32(bytes, 168)?, be_f32(bytes, 176)?);
-    let lateral = positive(be_f32(bytes, 184)?, "lateral resolution")?;
-    let resolution = match be_u16(bytes, 218)? {
+    let b = Bytes::with_order(bytes, Order::Big);
+    let truncated = |_| Error::input("truncated MetroPro header");
+    let u16_at = |at: usize| b.at(at).u16().map_err(truncated);
+    let f32_at = |at: usize| b.at(at).f32().map_err(truncated);
+    let header_size = b.at(6).u32().map_err(truncated)? as usize;
+    let (ac_w, ac_h, buckets) = (u16_at(52)? as usize, u16_at(54)? as usize, u16_at(56)? as usize);
+    let (nx, ny) = dims(u16_at(68)? as usize, u16_at(70)? as usize)?;
+    let (scale, wavelength, obliquity) = (f32_at(164)?, f32_at(168)?, f32_at(176)?);
+    let lateral = positive(f32_at(184)?, "lateral resolution")?;
+    let resolution = match u16_at(218)? {
         0 => 4096.0,
         1 => 32768.0,
         2 => 131072.0,
@@ -39,34 +40,16 @@ pub fn metropro(bytes: &[u8]) -> Result<Measured> {
             )))
         }
     };
-    let sign = if be_u16(bytes, 232)? != 0 { -1.0 } else { 1.0 };
+    let sign = if u16_at(232)? != 0 { -1.0 } else { 1.0 };
     let z = sign * scale * obliquity * wavelength / resolution;
     let start = header_size + 2 * buckets * ac_h * ac_w;
-    let data = bytes.get(start..start + 4 * nx * ny).ok_or_else(|| {
+    let phase = b.at(start).numbers(nx * ny, Number::I32).map_err(|_| {
         Error::input(format!("truncated: the phase data of {nx}x{ny} points does not fit the file"))
     })?;
-    let h: Vec<f64> = data
-        .chunks_exact(4)
-        .map(|c| {
-            let v = i32::from_be_bytes([c[0], c[1], c[2], c[3]]);
-            if v >= 2_147_483_640 {
-                f64::NAN
-            } else {
-                v as f64 * z
-            }
-        })
-        .collect();
+    // Counts from 2^31 - 8 up mark the points not measured.
+    let h =
+        phase.into_iter().map(|v| if v >= 2_147_483_640.0 { f64::NAN } else { v * z }).collect();
     let mut meta = Map::new();
     meta.insert("wavelength_m".into(), Value::from(wavelength));
-    Ok(Measured {
-        format: "metropro",
-        channels: vec![Channel {
-            name: "Default".into(),
-            heights: grid(h, ny, nx)?,
-            dx: lateral,
-            dy: lateral,
-            unit: "m".into(),
-        }],
-        metadata: meta,
-    })
+    Ok(Measured::single("metropro", UNNAMED, grid(h, ny, nx)?, (lateral, lateral), "m", meta))
 }

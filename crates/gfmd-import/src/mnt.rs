@@ -1,8 +1,8 @@
 //! Digital Surf MountainsMap documents (.mnt).
 
-use super::bytes::dims;
+use super::bytes::{dims, Bytes, Number};
 use super::ole::{Ole, SIGNATURE};
-use super::{grid, metres_per, positive, Channel, Format, Measured};
+use super::{grid, metres_per, positive, Channel, Format, Measured, UNNAMED};
 use gfmd::error::{Error, Result};
 use serde_json::{Map, Value};
 
@@ -38,9 +38,8 @@ fn entries(data: &[u8], prefixed: bool) -> Vec<(u16, &[u8])> {
         if prefixed {
             pos += 8;
         }
-        let Some(head) = data.get(pos..pos + 10) else { break };
-        let tag = u16::from_le_bytes([head[0], head[1]]);
-        let size = u64::from_le_bytes(head[2..10].try_into().unwrap_or_default());
+        let mut head = Bytes::new(data).at(pos);
+        let (Ok(tag), Ok(size)) = (head.u16(), head.u64()) else { break };
         pos += 10;
         let Some(body) = usize::try_from(size)
             .ok()
@@ -65,16 +64,21 @@ fn path<'a>(data: &'a [u8], tags: &[u16]) -> Option<&'a [u8]> {
     tags.iter().try_fold(data, |d, &t| child(d, t))
 }
 
+/// The one number of `kind` that an entry's data `d` hold, if they hold exactly one.
+fn number_of(d: Option<&[u8]>, kind: Number) -> Option<f64> {
+    d.filter(|d| d.len() == kind.size()).and_then(|d| Bytes::new(d).number(kind).ok())
+}
+
 fn u32_of(d: Option<&[u8]>) -> Option<u32> {
-    d.and_then(|d| <[u8; 4]>::try_from(d).ok()).map(u32::from_le_bytes)
+    number_of(d, Number::U32).map(|v| v as u32)
 }
 
 fn i32_of(d: Option<&[u8]>) -> Option<i32> {
-    d.and_then(|d| <[u8; 4]>::try_from(d).ok()).map(i32::from_le_bytes)
+    number_of(d, Number::I32).map(|v| v as i32)
 }
 
 fn f64_of(d: Option<&[u8]>) -> Option<f64> {
-    d.and_then(|d| <[u8; 8]>::try_from(d).ok()).map(f64::from_le_bytes)
+    number_of(d, Number::F64)
 }
 
 /// Text: a marker byte 0x04, then UTF-16 LE characters.
@@ -83,7 +87,8 @@ fn text_of(d: Option<&[u8]>) -> Option<String> {
     if d.first() != Some(&4) || (d.len() - 1) % 2 != 0 {
         return None;
     }
-    let units = d[1..].chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]]));
+    let mut b = Bytes::new(&d[1..]);
+    let units = (0..(d.len() - 1) / 2).map_while(|_| b.u16().ok());
     let s: String = char::decode_utf16(units).collect::<std::result::Result<_, _>>().ok()?;
     Some(s.trim_end_matches('\0').to_string())
 }
@@ -124,10 +129,7 @@ fn metres(unit: &str, what: &str) -> Result<f64> {
 /// element offset (u64), an element count (u32), a compressed size (u32) and the zlib stream.
 /// Returns the bytes and the element size.
 fn block_array(data: &[u8], count: usize) -> Result<(Vec<u8>, usize)> {
-    let total = data
-        .get(..8)
-        .map(|s| u64::from_le_bytes(s.try_into().unwrap_or_default()))
-        .ok_or_else(|| Error::input("truncated MNT data array"))?;
+    let total = Bytes::new(data).u64().map_err(|_| Error::input("truncated MNT data array"))?;
     // Deflate expands at most about 1032 times: an array larger than that is not in the file.
     if count == 0
         || total % count as u64 != 0
@@ -144,12 +146,11 @@ fn block_array(data: &[u8], count: usize) -> Result<(Vec<u8>, usize)> {
     let mut out = vec![0u8; total];
     let (mut pos, mut filled) = (8usize, 0usize);
     while pos < data.len() {
-        let head = data
-            .get(pos..pos + 16)
-            .ok_or_else(|| Error::input("truncated block header in an MNT data array"))?;
-        let offset = u64::from_le_bytes(head[..8].try_into().unwrap_or_default());
-        let n = u32::from_le_bytes(head[8..12].try_into().unwrap_or_default()) as usize;
-        let packed = u32::from_le_bytes(head[12..16].try_into().unwrap_or_default()) as usize;
+        let mut head = Bytes::new(
+            data.get(pos..pos + 16)
+                .ok_or_else(|| Error::input("truncated block header in an MNT data array"))?,
+        );
+        let (offset, n, packed) = (head.u64()?, head.u32()? as usize, head.u32()? as usize);
         pos += 16;
         let stream = data
             .get(pos..pos.saturating_add(packed))
@@ -193,22 +194,39 @@ fn array_of(d: Option<&[u8]>, class: u32) -> Option<(u32, &[u8])> {
     Some((u32_of(child(inner, 1))?, child(inner, 2)?))
 }
 
+/// The parts of a measured surface: its title, its measurement's geometry entry, the x, y and
+/// height axes, and the heights' count and stored array.
+struct Parts<'a> {
+    title: Option<String>,
+    geometry: &'a [u8],
+    axes: [&'a [u8]; 3],
+    count: u32,
+    raw: &'a [u8],
+}
+
+impl<'a> Parts<'a> {
+    /// The parts of a class-9012 object's `body`, or None where it holds no height map.
+    fn find(body: &'a [u8]) -> Option<Parts<'a>> {
+        let title = text_of(path(body, &[0xffff, 4]));
+        let measurement = child(body, 1)?;
+        let (class, Some(data)) = object(measurement) else { return None };
+        if class != Some(SURFACE_DATA) {
+            return None;
+        }
+        let m = child(data, 0xffff)?;
+        let g = child(m, 0xffff).unwrap_or(&[]);
+        let (xa, ya, za) = (path(g, &[1, 0xffff])?, path(g, &[2, 0xffff])?, child(m, 2)?);
+        let (count, raw) = array_of(child(m, 1), HEIGHTS)?;
+        Some(Parts { title, geometry: g, axes: [xa, ya, za], count, raw })
+    }
+}
+
 /// One measured surface (a class-9012 object), or None where it holds no height map.
 fn surface(body: &[u8], meta: &mut Map<String, Value>) -> Result<Option<Channel>> {
-    let title = text_of(path(body, &[0xffff, 4]));
-    let Some(measurement) = child(body, 1) else { return Ok(None) };
-    let (class, Some(data)) = object(measurement) else { return Ok(None) };
-    if class != Some(SURFACE_DATA) {
-        return Ok(None);
-    }
-    let Some(m) = child(data, 0xffff) else { return Ok(None) };
-    let g = child(m, 0xffff).unwrap_or(&[]);
-    let (Some(xa), Some(ya), Some(za)) =
-        (path(g, &[1, 0xffff]), path(g, &[2, 0xffff]), child(m, 2))
+    let Some(Parts { title, geometry: g, axes: [xa, ya, za], count, raw }) = Parts::find(body)
     else {
         return Ok(None);
     };
-    let Some((count, raw)) = array_of(child(m, 1), HEIGHTS) else { return Ok(None) };
     let (xs, ys, zs) = (
         scale(child(xa, 0xffff), "x")?,
         scale(child(ya, 0xffff), "y")?,
@@ -233,51 +251,70 @@ fn surface(body: &[u8], meta: &mut Map<String, Value>) -> Result<Option<Channel>
     let dy = positive(ys.step * metres(&ys.unit, "y")?, "MNT y step")?;
     let z_step = zs.step * metres(&zs.unit, "z")?;
     let z_origin = zs.origin * fshown;
-    let (bytes, element) = block_array(raw, count as usize)?;
-    let mut h: Vec<f64> = match element {
-        2 => bytes.chunks_exact(2).map(|c| i16::from_le_bytes([c[0], c[1]]) as f64).collect(),
-        4 => bytes
-            .chunks_exact(4)
-            .map(|c| i32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64)
-            .collect(),
+    let mut h: Vec<f64> =
+        counts(raw, count as usize)?.into_iter().map(|v| v * z_step + z_origin).collect();
+    if let Some(mask) = child(g, 3) {
+        apply_mask(mask, nx, ny, &mut h)?;
+    }
+    let name = text_of(path(g, &[0xffff, 0xffff, 1])).filter(|n| !n.is_empty());
+    let name = name.or(title.clone()).unwrap_or_else(|| UNNAMED.into());
+    let mut entry = Map::new();
+    if let Some(t) = title {
+        entry.insert("title".into(), Value::String(t));
+    }
+    entry.insert("axes".into(), Value::Object(axes_metadata([&xs, &ys, &zs], za)));
+    meta.insert(format!("surface {name}"), Value::Object(entry));
+    Ok(Some(Channel { name, heights: grid(h, ny, nx)?, dx, dy, unit: "m".into() }))
+}
+
+/// The `count` height counts of a stored array, int16 or int32.
+fn counts(raw: &[u8], count: usize) -> Result<Vec<f64>> {
+    let (bytes, element) = block_array(raw, count)?;
+    let kind = match element {
+        2 => Number::I16,
+        4 => Number::I32,
         e => {
             return Err(Error::input(format!(
                 "MNT heights of {e} bytes are not read (2 and 4 are)"
             )))
         }
     };
-    for v in &mut h {
-        *v = *v * z_step + z_origin;
+    Bytes::new(&bytes).numbers(count, kind)
+}
+
+/// Undefine the heights that a mask object (class 9056, with a border of one point) does not
+/// mark measured; another class of object is no mask and changes nothing.
+fn apply_mask(mask: &[u8], nx: usize, ny: usize, h: &mut [f64]) -> Result<()> {
+    if object(mask).0 != Some(MASK) {
+        return Ok(());
     }
-    if let Some(mask) = child(g, 3) {
-        if object(mask).0 == Some(MASK) {
-            let inner = child(mask, 2).unwrap_or(&[]);
-            let (w, hh) = (u32_of(child(inner, 1)), u32_of(child(inner, 2)));
-            let array = array_of(child(inner, 5), MASK_ARRAY);
-            let fits = (w, hh) == (Some(nx as u32), Some(ny as u32));
-            let Some((mcount, mraw)) =
-                array.filter(|(c, _)| fits && *c as usize == (nx + 2) * (ny + 2))
-            else {
-                return Err(Error::input("the MNT mask does not match its surface: corrupt file"));
-            };
-            let (mbytes, _) = block_array(mraw, mcount as usize)?;
-            // The mask has a border of one point.
-            if mbytes.len() != (nx + 2) * (ny + 2) {
-                return Err(Error::input("the MNT mask does not match its surface: corrupt file"));
-            }
-            for y in 0..ny {
-                for x in 0..nx {
-                    if mbytes[(y + 1) * (nx + 2) + x + 1] != MEASURED {
-                        h[y * nx + x] = f64::NAN;
-                    }
-                }
+    let inner = child(mask, 2).unwrap_or(&[]);
+    let (w, hh) = (u32_of(child(inner, 1)), u32_of(child(inner, 2)));
+    let array = array_of(child(inner, 5), MASK_ARRAY);
+    let fits = (w, hh) == (Some(nx as u32), Some(ny as u32));
+    let Some((mcount, mraw)) = array.filter(|(c, _)| fits && *c as usize == (nx + 2) * (ny + 2))
+    else {
+        return Err(Error::input("the MNT mask does not match its surface: corrupt file"));
+    };
+    let (mbytes, _) = block_array(mraw, mcount as usize)?;
+    if mbytes.len() != (nx + 2) * (ny + 2) {
+        return Err(Error::input("the MNT mask does not match its surface: corrupt file"));
+    }
+    for y in 0..ny {
+        for x in 0..nx {
+            if mbytes[(y + 1) * (nx + 2) + x + 1] != MEASURED {
+                h[y * nx + x] = f64::NAN;
             }
         }
     }
-    let name = text_of(path(g, &[0xffff, 0xffff, 1])).filter(|n| !n.is_empty());
-    let name = name.or(title.clone()).unwrap_or_else(|| "Default".into());
+    Ok(())
+}
+
+/// The x, y and z scales as the metadata records them, with the height axis `za`'s range of
+/// counts.
+fn axes_metadata(scales: [&Scale; 3], za: &[u8]) -> Map<String, Value> {
     let mut axes = Map::new();
-    for (k, s) in [("x", &xs), ("y", &ys), ("z", &zs)] {
+    for (k, s) in ["x", "y", "z"].into_iter().zip(scales) {
         let mut a = Map::new();
         a.insert("step".into(), Value::from(s.step));
         a.insert("unit".into(), Value::String(s.unit.clone()));
@@ -292,13 +329,7 @@ fn surface(body: &[u8], meta: &mut Map<String, Value>) -> Result<Option<Channel>
             z.insert(k.into(), Value::from(v));
         }
     }
-    let mut entry = Map::new();
-    if let Some(t) = title {
-        entry.insert("title".into(), Value::String(t));
-    }
-    entry.insert("axes".into(), Value::Object(axes));
-    meta.insert(format!("surface {name}"), Value::Object(entry));
-    Ok(Some(Channel { name, heights: grid(h, ny, nx)?, dx, dy, unit: "m".into() }))
+    axes
 }
 
 /// A MountainsMap document, as SurfaceTopography's reader describes it: an OLE file whose

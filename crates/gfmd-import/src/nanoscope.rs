@@ -1,7 +1,7 @@
 //! Bruker / Digital Instruments Nanoscope.
 
-use super::bytes::dims;
-use super::{grid, metres_per, Channel, Format, Measured};
+use super::bytes::{dims, Bytes, Number};
+use super::{grid, metres_per, rows_reversed, Channel, Format, Measured};
 use gfmd::error::{Error, Result};
 use serde_json::{Map, Value};
 
@@ -120,7 +120,7 @@ impl Image<'_> {
         let data = &bytes[offset..offset + nx * ny * el];
         Ok(Channel {
             name: channel,
-            heights: grid(heights(data, nx, ny, el, z), ny, nx)?,
+            heights: grid(heights(data, nx, el, z)?, ny, nx)?,
             dx: sx * fxy / nx as f64,
             dy: sy * fxy / ny as f64,
             unit,
@@ -182,22 +182,10 @@ impl Image<'_> {
     }
 }
 
-/// The nx × ny counts of `el` bytes (2 or 4, little-endian, signed) times `z`, top row first.
-fn heights(data: &[u8], nx: usize, ny: usize, el: usize, z: f64) -> Vec<f64> {
-    let mut h = Vec::with_capacity(nx * ny);
-    // Rows are stored last line first.
-    for y in 0..ny {
-        let row = ny - 1 - y;
-        for x in 0..nx {
-            let k = row * nx + x;
-            let v = if el == 2 {
-                i16::from_le_bytes([data[2 * k], data[2 * k + 1]]) as f64
-            } else {
-                i32::from_le_bytes([data[4 * k], data[4 * k + 1], data[4 * k + 2], data[4 * k + 3]])
-                    as f64
-            };
-            h.push(v * z);
-        }
-    }
-    h
+/// The rows of `nx` counts of `el` bytes (2 or 4, little-endian, signed) in `data`, times `z`,
+/// top row first (rows are stored last line first).
+fn heights(data: &[u8], nx: usize, el: usize, z: f64) -> Result<Vec<f64>> {
+    let kind = if el == 2 { Number::I16 } else { Number::I32 };
+    let raw = Bytes::new(data).numbers(data.len() / el, kind)?;
+    Ok(rows_reversed(&raw, nx, |v| v * z))
 }

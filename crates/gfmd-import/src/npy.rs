@@ -1,6 +1,6 @@
 //! A .npy array of heights (no pixel size in the file).
 
-use super::{metres_per, positive, Channel, Format, Hints, Measured};
+use super::{metres_per, positive, Format, Hints, Measured, UNNAMED};
 use gfmd::error::{Error, Result};
 use serde_json::Map;
 
@@ -30,9 +30,5 @@ pub fn npy(bytes: &[u8], hints: &Hints) -> Result<Measured> {
     };
     let d = positive(d, "--pixel-size")? * f;
     let heights = a.as_standard_layout().mapv(|v| v * f);
-    Ok(Measured {
-        format: "npy",
-        channels: vec![Channel { name: "Default".into(), heights, dx: d, dy: d, unit }],
-        metadata: Map::new(),
-    })
+    Ok(Measured::single("npy", UNNAMED, heights, (d, d), &unit, Map::new()))
 }

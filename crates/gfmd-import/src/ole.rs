@@ -4,6 +4,7 @@
 //! 512 or 4096 bytes chained by a file allocation table (FAT), a directory of 128-byte entries,
 //! and a mini stream of 64-byte sectors (chained by the mini FAT) for streams below the cutoff.
 
+use super::bytes::Bytes;
 use gfmd::error::{Error, Result};
 
 /// The signature an OLE file begins with.
@@ -33,15 +34,17 @@ pub(crate) struct Ole<'a> {
 }
 
 fn u32_at(b: &[u8], at: usize) -> Result<u32> {
-    b.get(at..at + 4)
-        .map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
-        .ok_or_else(|| Error::input("truncated OLE header"))
+    Bytes::new(b).at(at).u32().map_err(|_| Error::input("truncated OLE header"))
 }
 
 fn u16_at(b: &[u8], at: usize) -> Result<u16> {
-    b.get(at..at + 2)
-        .map(|s| u16::from_le_bytes([s[0], s[1]]))
-        .ok_or_else(|| Error::input("truncated OLE header"))
+    Bytes::new(b).at(at).u16().map_err(|_| Error::input("truncated OLE header"))
+}
+
+/// The little-endian u32s that fill `b` (a trailing part of one left out).
+fn u32s(b: &[u8]) -> impl Iterator<Item = u32> + '_ {
+    let mut r = Bytes::new(b);
+    (0..b.len() / 4).map_while(move |_| r.u32().ok())
 }
 
 impl<'a> Ole<'a> {
@@ -88,18 +91,18 @@ impl<'a> Ole<'a> {
         }
         for &id in fat_ids.iter().filter(|&&id| id != FREE).take(fat_sectors) {
             let s = ole.sector_data(id)?;
-            ole.fat.extend(s.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])));
+            ole.fat.extend(u32s(s));
         }
         let dir = ole.chain_bytes(u32_at(data, 0x30)?, None)?;
         for e in dir.chunks_exact(128) {
-            let len = (u16::from_le_bytes([e[64], e[65]]) as usize).min(64);
-            let units = e[..len].chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]]));
+            let mut b = Bytes::new(e);
+            let len = (u16_at(e, 64)? as usize).min(64);
+            let units = (0..len / 2).map_while(|_| b.u16().ok());
             let name: String = char::decode_utf16(units)
                 .map(|c| c.unwrap_or('\u{fffd}'))
                 .take_while(|&c| c != '\0')
                 .collect();
-            let start = u32::from_le_bytes([e[116], e[117], e[118], e[119]]);
-            let mut size = u64::from_le_bytes(e[120..128].try_into().unwrap_or_default());
+            let (start, mut size) = (u32_at(e, 116)?, b.at(120).u64()?);
             if shift == 9 {
                 // Version 3 files keep only the low 32 bits.
                 size &= 0xffff_ffff;
@@ -117,10 +120,7 @@ impl<'a> Ole<'a> {
         let mini_fat_start = u32_at(data, 0x3c)?;
         if mini_fat_start != END_OF_CHAIN && mini_fat_start != FREE {
             let bytes = ole.chain_bytes(mini_fat_start, None)?;
-            ole.mini_fat = bytes
-                .chunks_exact(4)
-                .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-                .collect();
+            ole.mini_fat = u32s(&bytes).collect();
         }
         Ok(ole)
     }

@@ -1,7 +1,7 @@
 //! Bruker Dektak OPDx ("VCA DATA" files of the Dektak XT stylus profilers).
 
-use super::bytes::{dims, Bytes};
-use super::{grid, metres_per, positive, Channel, Format, Measured};
+use super::bytes::{dims, Bytes, Number};
+use super::{grid, metres_per, positive, Format, Measured};
 use gfmd::error::{Error, Result};
 use serde_json::{Map, Value};
 use std::collections::HashMap;
@@ -119,18 +119,24 @@ fn map(bytes: &[u8], items: &HashMap<String, Item>) -> Result<Measured> {
              header describes"
         )));
     }
-    let raw = bytes.get(at..at + len).ok_or_else(|| Error::input("truncated OPDx matrix"))?;
-    let h: Vec<f64> = raw
-        .chunks_exact(4)
-        .map(|c| {
-            let v = f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64;
-            if v.is_finite() {
-                v * scale
-            } else {
-                f64::NAN
-            }
-        })
-        .collect();
+    let raw = Bytes::new(bytes)
+        .at(at)
+        .numbers(len / 4, Number::F32)
+        .map_err(|_| Error::input("truncated OPDx matrix"))?;
+    let h = raw.into_iter().map(|v| if v.is_finite() { v * scale } else { f64::NAN }).collect();
+    let name = match items.get(&format!("{p}/DataKind")) {
+        Some(Item::Text(s)) => s.clone(),
+        _ => primary.clone(),
+    };
+    let spacing = (
+        positive(sx, "Dimension2Extent")? / nx as f64,
+        positive(sy, "Dimension1Extent")? / ny as f64,
+    );
+    Ok(Measured::single("opdx", &name, grid(h, ny, nx)?, spacing, "m", metadata(items)))
+}
+
+/// The items under /MetaData/ that are numbers, texts or quantities.
+fn metadata(items: &HashMap<String, Item>) -> Map<String, Value> {
     let mut meta = Map::new();
     for (k, v) in items {
         if let Some(key) = k.strip_prefix("/MetaData/") {
@@ -143,20 +149,7 @@ fn map(bytes: &[u8], items: &HashMap<String, Item>) -> Result<Measured> {
             meta.insert(key.to_string(), v);
         }
     }
-    Ok(Measured {
-        format: "opdx",
-        channels: vec![Channel {
-            name: match items.get(&format!("{p}/DataKind")) {
-                Some(Item::Text(s)) => s.clone(),
-                _ => primary.clone(),
-            },
-            heights: grid(h, ny, nx)?,
-            dx: positive(sx, "Dimension2Extent")? / nx as f64,
-            dy: positive(sy, "Dimension1Extent")? / ny as f64,
-            unit: "m".into(),
-        }],
-        metadata: meta,
-    })
+    meta
 }
 
 /// A name: u32 length, UTF-8 bytes.
@@ -183,17 +176,6 @@ fn end_of(b: &Bytes, len: usize, total: usize) -> Result<usize> {
             b.pos
         ))
     })
-}
-
-fn int(raw: &[u8], signed: bool) -> f64 {
-    let mut a = [0u8; 8];
-    a[..raw.len()].copy_from_slice(raw);
-    if signed {
-        let shift = 64 - 8 * raw.len() as u32;
-        ((i64::from_le_bytes(a) << shift) >> shift) as f64
-    } else {
-        u64::from_le_bytes(a) as f64
-    }
 }
 
 /// Read the next item below `prefix` into `items`; false at a terminator.
@@ -225,93 +207,27 @@ fn read_item(
             }
             return Ok(true);
         }
-        0x7c => {
-            name(b)?;
-            let len = varlen(b)?;
-            let end = end_of(b, len, total)?;
-            b.pos = end;
-            Item::Other
-        }
-        0x00 => {
-            name(b)?;
-            b.skip(4)?;
-            name(b)?;
-            let len = varlen(b)?;
-            let end = end_of(b, len, total)?;
-            let (ny, nx) = (b.u32()? as u64, b.u32()? as u64);
-            let at = b.pos;
-            if end < at {
-                return Err(Error::input(format!("OPDx matrix {path} shorter than its header")));
-            }
-            b.pos = end;
-            Item::Matrix { at, len: end - at, nx, ny }
-        }
-        0x01 => Item::Number(b.take(1)?[0] as f64),
-        0x04 => Item::Number(int(b.take(2)?, true)),
-        0x05 => Item::Number(int(b.take(2)?, false)),
-        0x06 => Item::Number(int(b.take(4)?, true)),
-        0x07 => Item::Number(int(b.take(4)?, false)),
-        0x0a => Item::Number(int(b.take(8)?, true)),
-        0x0b => Item::Number(int(b.take(8)?, false)),
+        0x00 => matrix(b, total, &path)?,
+        0x01 => Item::Number(b.number(Number::U8)?),
+        0x04 => Item::Number(b.number(Number::I16)?),
+        0x05 => Item::Number(b.number(Number::U16)?),
+        0x06 => Item::Number(b.number(Number::I32)?),
+        0x07 => Item::Number(b.number(Number::U32)?),
+        0x0a => Item::Number(b.number(Number::I64)?),
+        0x0b => Item::Number(b.number(Number::U64)?),
         0x0c => Item::Number(b.f32()?),
         0x0d => Item::Number(b.f64()?),
-        0x0e => {
-            name(b)?;
-            let len = varlen(b)?;
-            b.skip(len)?;
-            Item::Other
-        }
         0x12 => {
             let len = varlen(b)?;
             Item::Text(String::from_utf8_lossy(b.take(len)?).into_owned())
         }
-        0x13 => {
-            let len = varlen(b)?;
-            let end = end_of(b, len, total)?;
-            let v = b.f64()?;
-            name(b)?;
-            let unit = name(b)?;
-            if b.pos > end {
-                return Err(Error::input(format!("OPDx quantity {path} overruns its block")));
-            }
-            b.pos = end;
-            Item::Quantity(v, unit)
-        }
+        0x13 => quantity(b, total, &path)?,
         0x15 => {
             b.skip(9)?;
             Item::Other
         }
-        0x18 => {
-            let len = varlen(b)?;
-            let end = end_of(b, len, total)?;
-            name(b)?;
-            let unit = name(b)?;
-            let v = b.f64()?;
-            b.skip(12)?;
-            if b.pos != end {
-                return Err(Error::input(format!("OPDx unit {path} does not fill its block")));
-            }
-            Item::Quantity(v, unit)
-        }
-        0x40 => {
-            name(b)?;
-            let len = varlen(b)?;
-            b.skip(len)?;
-            Item::Other
-        }
-        0x42 => {
-            name(b)?;
-            let len = varlen(b)?;
-            let end = end_of(b, len, total)?;
-            let mut v = Vec::new();
-            while b.pos < end {
-                v.push(name(b)?);
-            }
-            if b.pos != end {
-                return Err(Error::input(format!("OPDx string list {path} overruns its block")));
-            }
-            Item::Texts(v)
-        }
+        0x18 => unit(b, total, &path)?,
+        0x0e | 0x40 | 0x7c | 0x42 => named_block(b, total, &path, type_id)?,
         t => {
             return Err(Error::input(format!(
                 "OPDx item {path} has type {t:#04x}, which is not known: corrupt file or a newer \
@@ -321,4 +237,72 @@ fn read_item(
     };
     items.insert(path, item);
     Ok(true)
+}
+
+/// A matrix item: type name, 4 bytes, element name, block of rows, columns and the values.
+fn matrix(b: &mut Bytes, total: usize, path: &str) -> Result<Item> {
+    name(b)?;
+    b.skip(4)?;
+    name(b)?;
+    let len = varlen(b)?;
+    let end = end_of(b, len, total)?;
+    let (ny, nx) = (b.u32()? as u64, b.u32()? as u64);
+    let at = b.pos;
+    if end < at {
+        return Err(Error::input(format!("OPDx matrix {path} shorter than its header")));
+    }
+    b.pos = end;
+    Ok(Item::Matrix { at, len: end - at, nx, ny })
+}
+
+/// A quantity item: a block of a value, a name and a unit symbol.
+fn quantity(b: &mut Bytes, total: usize, path: &str) -> Result<Item> {
+    let len = varlen(b)?;
+    let end = end_of(b, len, total)?;
+    let v = b.f64()?;
+    name(b)?;
+    let unit = name(b)?;
+    if b.pos > end {
+        return Err(Error::input(format!("OPDx quantity {path} overruns its block")));
+    }
+    b.pos = end;
+    Ok(Item::Quantity(v, unit))
+}
+
+/// A unit item: a block of a name, a unit symbol, a value and 12 bytes.
+fn unit(b: &mut Bytes, total: usize, path: &str) -> Result<Item> {
+    let len = varlen(b)?;
+    let end = end_of(b, len, total)?;
+    name(b)?;
+    let unit = name(b)?;
+    let v = b.f64()?;
+    b.skip(12)?;
+    if b.pos != end {
+        return Err(Error::input(format!("OPDx unit {path} does not fill its block")));
+    }
+    Ok(Item::Quantity(v, unit))
+}
+
+/// An item of a type name and a block: a list of strings (0x42), else one not read.
+fn named_block(b: &mut Bytes, total: usize, path: &str, type_id: u8) -> Result<Item> {
+    name(b)?;
+    let len = varlen(b)?;
+    match type_id {
+        0x42 => {
+            let end = end_of(b, len, total)?;
+            let mut v = Vec::new();
+            while b.pos < end {
+                v.push(name(b)?);
+            }
+            if b.pos != end {
+                return Err(Error::input(format!("OPDx string list {path} overruns its block")));
+            }
+            Ok(Item::Texts(v))
+        }
+        0x7c => {
+            b.pos = end_of(b, len, total)?;
+            Ok(Item::Other)
+        }
+        _ => b.skip(len).map(|_| Item::Other),
+    }
 }

@@ -1,6 +1,6 @@
 //! Sensofar PLU.
 
-use super::bytes::{dims, Bytes};
+use super::bytes::{dims, Bytes, Number};
 use super::{grid, positive, Channel, Format, Measured};
 use gfmd::error::Result;
 use serde_json::{Map, Value};
@@ -34,17 +34,10 @@ pub fn plu(bytes: &[u8]) -> Result<Measured> {
     for i in 0..layers.max(1) {
         let (ny, nx) = (b.u32()? as usize, b.u32()? as usize);
         let (nx, ny) = dims(nx, ny)?;
-        let raw = b.take(nx * ny * 4)?;
+        let raw = b.numbers(nx * ny, Number::F32)?;
         let h: Vec<f64> = raw
-            .chunks_exact(4)
-            .map(|c| {
-                let v = f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
-                if v == 1_000_001.0 || !v.is_finite() {
-                    f64::NAN
-                } else {
-                    v as f64 * 1e-6
-                }
-            })
+            .into_iter()
+            .map(|v| if v == 1_000_001.0 || !v.is_finite() { f64::NAN } else { v * 1e-6 })
             .collect();
         b.skip(8)?;
         channels.push(Channel {

@@ -2,7 +2,7 @@
 
 use super::bytes::{dims, values, Bytes};
 use super::text::{number, split};
-use super::{grid, positive, Channel, Format, Measured};
+use super::{grid, positive, Format, Measured, UNNAMED};
 use gfmd::error::{Error, Result};
 use serde_json::{Map, Value};
 
@@ -46,17 +46,7 @@ pub fn sdf_ascii(bytes: &[u8]) -> Result<Measured> {
         )));
     }
     let heights = grid(values.into_iter().map(|v| v * sz).collect(), ny, nx)?;
-    Ok(Measured {
-        format: "sdf",
-        channels: vec![Channel {
-            name: "Default".into(),
-            heights,
-            dx: sx,
-            dy: sy,
-            unit: "m".into(),
-        }],
-        metadata: meta,
-    })
+    Ok(Measured::single("sdf", UNNAMED, heights, (sx, sy), "m", meta))
 }
 
 /// ISO 25178-71 binary SDF: an 81-byte header, then the points (profiles of NumPoints).
@@ -83,15 +73,5 @@ pub fn sdf_binary(bytes: &[u8]) -> Result<Measured> {
     let mut meta = Map::new();
     meta.insert("ManufacID".into(), Value::String(manufacturer));
     meta.insert("CreateDate".into(), Value::String(created));
-    Ok(Measured {
-        format: "sdf",
-        channels: vec![Channel {
-            name: "Default".into(),
-            heights,
-            dx: sx,
-            dy: sy,
-            unit: "m".into(),
-        }],
-        metadata: meta,
-    })
+    Ok(Measured::single("sdf", UNNAMED, heights, (sx, sy), "m", meta))
 }

@@ -1,7 +1,7 @@
 //! Digital Surf / MountainsMap SUR.
 
 use super::bytes::{dims, values, Bytes};
-use super::{grid, metres_per, positive, Channel, Format, Measured};
+use super::{grid, metres_per, positive, Format, Measured, UNNAMED};
 use gfmd::error::{Error, Result};
 use serde_json::{Map, Value};
 
@@ -49,17 +49,8 @@ pub fn sur(bytes: &[u8]) -> Result<Measured> {
     let (fx, fy, fz) = (unit(&head.ux)?, unit(&head.uy)?, unit(&head.uz)?);
     let heights = head.heights(raw, fz)?;
     let (dx, dy) = (head.dx, head.dy);
-    Ok(Measured {
-        format: "sur",
-        channels: vec![Channel {
-            name: "Default".into(),
-            heights,
-            dx: dx * fx,
-            dy: dy * fy,
-            unit: "m".into(),
-        }],
-        metadata: head.metadata(fx, fy, fz),
-    })
+    let meta = head.metadata(fx, fy, fz);
+    Ok(Measured::single("sur", UNNAMED, heights, (dx * fx, dy * fy), "m", meta))
 }
 
 /// What the reader takes from the header, the comment zone and past the private zone; lengths

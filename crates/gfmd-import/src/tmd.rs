@@ -1,7 +1,7 @@
 //! TrueMap TMD (TrueGage TrueMap).
 
 use super::bytes::{dims, values, Bytes};
-use super::{grid, positive, Channel, Format, Measured};
+use super::{grid, positive, Format, Measured, UNNAMED};
 use gfmd::error::{Error, Result};
 use serde_json::{Map, Value};
 
@@ -53,15 +53,6 @@ pub fn tmd(bytes: &[u8]) -> Result<Measured> {
     meta.insert("comment".into(), Value::String(comment.trim().to_string()));
     meta.insert("x_offset_m".into(), Value::from(ox * mm));
     meta.insert("y_offset_m".into(), Value::from(oy * mm));
-    Ok(Measured {
-        format: "tmd",
-        channels: vec![Channel {
-            name: "Default".into(),
-            heights: grid(h, ny, nx)?,
-            dx: lx * mm / nx as f64,
-            dy: ly * mm / ny as f64,
-            unit: "m".into(),
-        }],
-        metadata: meta,
-    })
+    let spacing = (lx * mm / nx as f64, ly * mm / ny as f64);
+    Ok(Measured::single("tmd", UNNAMED, grid(h, ny, nx)?, spacing, "m", meta))
 }

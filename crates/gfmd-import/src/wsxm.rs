@@ -1,7 +1,7 @@
 //! Nanotec WSxM images (.stp, .top, …).
 
-use super::bytes::dims;
-use super::{grid, metres_per, positive, Channel, Format, Measured};
+use super::bytes::{dims, Bytes, Number};
+use super::{grid, metres_per, positive, Format, Measured, UNNAMED};
 use gfmd::error::{Error, Result};
 use serde_json::{Map, Value};
 use std::collections::HashMap;
@@ -32,6 +32,87 @@ pub(super) const FORMAT: Format = Format {
 /// columns`, stored rotated by 180° (the last point is our first). Floating-point points are
 /// heights in the unit of `Z Amplitude`; integer points span it from `Minimum` to `Maximum`.
 pub fn wsxm(bytes: &[u8]) -> Result<Measured> {
+    let (head, meta, start) = header(bytes)?;
+    let (nx, ny) = dims(
+        head.int("General Info", "Number of columns")?,
+        head.int("General Info", "Number of rows")?,
+    )?;
+    let kind = head.get("General Info", "Image Data Type")?;
+    let number = match kind {
+        "short" | "integer" => Number::I16,
+        "float" => Number::F32,
+        "double" => Number::F64,
+        k => return Err(Error::input(format!("WSxM image data type '{k}' is not read"))),
+    };
+    let x_amp = head.get("Control", "X Amplitude")?;
+    let (sx, fx) = amount(x_amp, "X Amplitude")?;
+    let (sy, fy) = amount(head.get("Control", "Y Amplitude").unwrap_or(x_amp), "Y Amplitude")?;
+    let z = head.z_scale(number)?;
+    let n = nx * ny;
+    let left = bytes.len().saturating_sub(start);
+    let raw = Bytes::new(bytes).at(start).numbers(n, number).map_err(|_| {
+        Error::input(format!(
+            "truncated: a {nx}x{ny} WSxM image of {kind} needs {} bytes after the header, the file \
+             has {left}",
+            n * number.size(),
+        ))
+    })?;
+    // Rotated by 180°: the last point stored is the first of the grid.
+    let h = raw.into_iter().rev().map(|v| if v.is_finite() { v * z } else { f64::NAN }).collect();
+    let spacing = (
+        positive(sx * fx, "X Amplitude")? / nx as f64,
+        positive(sy * fy, "Y Amplitude")? / ny as f64,
+    );
+    Ok(Measured::single("wsxm", UNNAMED, grid(h, ny, nx)?, spacing, "m", meta))
+}
+
+/// The header's sections (name → key → value).
+struct Header(HashMap<String, HashMap<String, String>>);
+
+impl Header {
+    fn get(&self, s: &str, k: &str) -> Result<&str> {
+        self.0
+            .get(s)
+            .and_then(|m| m.get(k))
+            .map(String::as_str)
+            .ok_or_else(|| Error::input(format!("WSxM header lacks [{s}] {k}")))
+    }
+    fn int(&self, s: &str, k: &str) -> Result<i64> {
+        self.get(s, k)?.parse().map_err(|_| Error::input(format!("WSxM [{s}] {k} is not a number")))
+    }
+    /// Metres per stored value: floating-point values are in the unit of `Z Amplitude`;
+    /// integers span it from `Minimum` to `Maximum`.
+    fn z_scale(&self, number: Number) -> Result<f64> {
+        let (z_amp, fz) = amount(self.get("General Info", "Z Amplitude")?, "Z Amplitude")?;
+        if number != Number::I16 {
+            return Ok(fz);
+        }
+        let num = |k: &str| -> Result<f64> {
+            self.get("Miscellaneous", k)?
+                .parse()
+                .map_err(|_| Error::input(format!("WSxM [Miscellaneous] {k} is not a number")))
+        };
+        let range = num("Maximum")? - num("Minimum")?;
+        Ok(if range > 0.0 { z_amp / range * fz } else { fz })
+    }
+}
+
+/// "600 nm" → (600, metres per nm).
+fn amount(v: &str, what: &str) -> Result<(f64, f64)> {
+    let mut it = v.split_whitespace();
+    let x: f64 = it
+        .next()
+        .and_then(|x| x.parse().ok())
+        .ok_or_else(|| Error::input(format!("WSxM {what} '{v}' is not a number")))?;
+    let unit = it.next_back().unwrap_or("");
+    let f = metres_per(unit)
+        .ok_or_else(|| Error::input(format!("WSxM {what} '{v}': '{unit}' is not a length unit")))?;
+    Ok((x, f))
+}
+
+/// The three first lines, then the sections up to `[Header end]`: the header, the metadata
+/// (sections about the display left out) and the offset of the first point.
+fn header(bytes: &[u8]) -> Result<(Header, Map<String, Value>, usize)> {
     let mut lines = Lines { b: bytes, pos: 0 };
     let first = lines.next().unwrap_or_default();
     if !first.starts_with("WSxM file copyright") {
@@ -54,7 +135,7 @@ pub fn wsxm(bytes: &[u8]) -> Result<Measured> {
             .ok_or_else(|| Error::input("truncated: the WSxM header has no '[Header end]' line"))?;
         let line = line.trim();
         if line == "[Header end]" {
-            break;
+            return Ok((Header(sections), meta, lines.pos));
         }
         if line.is_empty() {
             continue;
@@ -77,94 +158,6 @@ pub fn wsxm(bytes: &[u8]) -> Result<Measured> {
         }
         sections.entry(s.clone()).or_default().insert(k, v);
     }
-    let get = |s: &str, k: &str| -> Result<&str> {
-        sections
-            .get(s)
-            .and_then(|m| m.get(k))
-            .map(String::as_str)
-            .ok_or_else(|| Error::input(format!("WSxM header lacks [{s}] {k}")))
-    };
-    let int = |s: &str, k: &str| -> Result<i64> {
-        get(s, k)?.parse().map_err(|_| Error::input(format!("WSxM [{s}] {k} is not a number")))
-    };
-    // "600 nm" → (600, metres per nm)
-    let amount = |v: &str, what: &str| -> Result<(f64, f64)> {
-        let mut it = v.split_whitespace();
-        let x: f64 = it
-            .next()
-            .and_then(|x| x.parse().ok())
-            .ok_or_else(|| Error::input(format!("WSxM {what} '{v}' is not a number")))?;
-        let unit = it.next_back().unwrap_or("");
-        let f = metres_per(unit).ok_or_else(|| {
-            Error::input(format!("WSxM {what} '{v}': '{unit}' is not a length unit"))
-        })?;
-        Ok((x, f))
-    };
-    let (nx, ny) =
-        dims(int("General Info", "Number of columns")?, int("General Info", "Number of rows")?)?;
-    let kind = get("General Info", "Image Data Type")?;
-    let size = match kind {
-        "short" | "integer" => 2,
-        "float" => 4,
-        "double" => 8,
-        k => return Err(Error::input(format!("WSxM image data type '{k}' is not read"))),
-    };
-    let x_amp = get("Control", "X Amplitude")?;
-    let (sx, fx) = amount(x_amp, "X Amplitude")?;
-    let (sy, fy) = amount(get("Control", "Y Amplitude").unwrap_or(x_amp), "Y Amplitude")?;
-    let (z_amp, fz) = amount(get("General Info", "Z Amplitude")?, "Z Amplitude")?;
-    let z = if size == 2 {
-        let num = |k: &str| -> Result<f64> {
-            get("Miscellaneous", k)?
-                .parse()
-                .map_err(|_| Error::input(format!("WSxM [Miscellaneous] {k} is not a number")))
-        };
-        let range = num("Maximum")? - num("Minimum")?;
-        if range > 0.0 {
-            z_amp / range * fz
-        } else {
-            fz
-        }
-    } else {
-        fz
-    };
-    let n = nx * ny;
-    let raw = bytes.get(lines.pos..).unwrap_or_default();
-    let raw = raw.get(..n * size).ok_or_else(|| {
-        Error::input(format!(
-            "truncated: a {nx}x{ny} WSxM image of {kind} needs {} bytes after the header, the file \
-             has {}",
-            n * size,
-            raw.len()
-        ))
-    })?;
-    let h: Vec<f64> = raw
-        .chunks_exact(size)
-        .rev()
-        .map(|c| {
-            let v = match size {
-                2 => i16::from_le_bytes([c[0], c[1]]) as f64,
-                4 => f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64,
-                _ => f64::from_le_bytes(c.try_into().unwrap_or_default()),
-            };
-            if v.is_finite() {
-                v * z
-            } else {
-                f64::NAN
-            }
-        })
-        .collect();
-    Ok(Measured {
-        format: "wsxm",
-        channels: vec![Channel {
-            name: "Default".into(),
-            heights: grid(h, ny, nx)?,
-            dx: positive(sx * fx, "X Amplitude")? / nx as f64,
-            dy: positive(sy * fy, "Y Amplitude")? / ny as f64,
-            unit: "m".into(),
-        }],
-        metadata: meta,
-    })
 }
 
 /// Lines of a Latin-1 header, each without its line end; `pos` is after the last one read.

@@ -1,7 +1,7 @@
 //! ISO 25178-72 X3P: a zip of main.xml (axes, matrix size) and a binary point matrix.
 
 use super::bytes::{dims, values, Bytes};
-use super::{grid, positive, Channel, Format, Measured};
+use super::{grid, positive, Format, Measured, UNNAMED};
 use gfmd::error::{Error, Result};
 use serde_json::{Map, Value};
 use std::collections::HashMap;
@@ -18,34 +18,14 @@ pub(super) const FORMAT: Format = Format {
 /// Bytes of main.xml read at most (a real one is a few kB).
 const MAX_XML: u64 = 16 << 20;
 
+/// The zip archive of an X3P file.
+type Zip<'a> = zip::ZipArchive<std::io::Cursor<&'a [u8]>>;
+
 /// ISO 25178-72 X3P: main.xml describes axes and matrix size, the points are in a binary entry.
 pub fn x3p(bytes: &[u8]) -> Result<Measured> {
     let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes))
         .map_err(|e| Error::input(format!("not a readable zip (X3P) archive: {e}")))?;
-    let entry = zip.by_name("main.xml").map_err(|_| {
-        Error::input(
-            "a zip archive without main.xml, so not X3P: archives of other files (NumPy .npz, \
-             Sensofar PLUX, Olympus POIR, SIOS NMM, Mahr QEP, contact.engineering containers, …) \
-             are not read; unpack it and import the measurement inside",
-        )
-    })?;
-    if entry.size() > MAX_XML {
-        return Err(Error::input(format!(
-            "X3P main.xml declares {} bytes, more than the {MAX_XML} bytes read of it",
-            entry.size()
-        )));
-    }
-    let mut xml = String::new();
-    entry
-        .take(MAX_XML + 1)
-        .read_to_string(&mut xml)
-        .map_err(|e| Error::input(format!("cannot read main.xml: {e}")))?;
-    if xml.len() as u64 > MAX_XML {
-        return Err(Error::input(format!(
-            "X3P main.xml inflates beyond the {MAX_XML} bytes read of it"
-        )));
-    }
-    let fields = xml_fields(&xml)?;
+    let fields = xml_fields(&main_xml(&mut zip)?)?;
     let get = |k: &str| fields.get(k).map(String::as_str);
     let num = |k: &str| -> Result<f64> {
         get(k)
@@ -70,15 +50,65 @@ pub fn x3p(bytes: &[u8]) -> Result<Measured> {
     let link = get("Record3/DataLink/PointDataLink").ok_or_else(|| {
         Error::input("X3P main.xml has no PointDataLink (inline data lists are not read)")
     })?;
-    let link = link.trim();
     let size = match kind {
         'I' => 2u64,
         'L' | 'F' => 4,
         'D' => 8,
         _ => return Err(Error::input(format!("unsupported data type '{kind}'"))),
     };
-    // What the grid needs, and no byte more is inflated: a data entry may declare, or inflate
-    // to, far more than its compressed size.
+    let raw = point_data(&mut zip, link.trim(), (nx, ny), size)?;
+    let v = values(&mut Bytes::new(&raw), nx * ny, kind, None)?;
+    let heights = grid(v.into_iter().map(|v| v * z_scale + z_offset).collect(), ny, nx)?;
+    let mut meta = Map::new();
+    for key in [
+        "Record2/Date",
+        "Record2/Instrument/Manufacturer",
+        "Record2/Instrument/Model",
+        "Record2/Instrument/Version",
+        "Record2/Comment",
+    ] {
+        if let Some(v) = get(key) {
+            meta.insert(
+                key.rsplit('/').next().unwrap_or(key).to_string(),
+                Value::String(v.to_string()),
+            );
+        }
+    }
+    Ok(Measured::single("x3p", UNNAMED, heights, (dx, dy), "m", meta))
+}
+
+/// The text of main.xml, at most [`MAX_XML`] bytes of it.
+fn main_xml(zip: &mut Zip) -> Result<String> {
+    let entry = zip.by_name("main.xml").map_err(|_| {
+        Error::input(
+            "a zip archive without main.xml, so not X3P: archives of other files (NumPy .npz, \
+             Sensofar PLUX, Olympus POIR, SIOS NMM, Mahr QEP, contact.engineering containers, …) \
+             are not read; unpack it and import the measurement inside",
+        )
+    })?;
+    if entry.size() > MAX_XML {
+        return Err(Error::input(format!(
+            "X3P main.xml declares {} bytes, more than the {MAX_XML} bytes read of it",
+            entry.size()
+        )));
+    }
+    let mut xml = String::new();
+    entry
+        .take(MAX_XML + 1)
+        .read_to_string(&mut xml)
+        .map_err(|e| Error::input(format!("cannot read main.xml: {e}")))?;
+    if xml.len() as u64 > MAX_XML {
+        return Err(Error::input(format!(
+            "X3P main.xml inflates beyond the {MAX_XML} bytes read of it"
+        )));
+    }
+    Ok(xml)
+}
+
+/// The bytes of the point data `link` for an nx × ny grid of `size`-byte points. What the grid
+/// needs, and no byte more, is inflated: a data entry may declare, or inflate to, far more than
+/// its compressed size.
+fn point_data(zip: &mut Zip, link: &str, (nx, ny): (usize, usize), size: u64) -> Result<Vec<u8>> {
     let need = (nx as u64) * (ny as u64) * size;
     gfmd::memory::require(need as f64 + (nx * ny) as f64 * 8.0, &format!("a {nx}x{ny} X3P map"))?;
     let entry = zip
@@ -100,29 +130,7 @@ pub fn x3p(bytes: &[u8]) -> Result<Measured> {
             "X3P point data {link} inflates beyond the {need} bytes the {nx}x{ny} grid of main.xml needs"
         )));
     }
-    let mut b = Bytes::new(&raw);
-    let v = values(&mut b, nx * ny, kind, None)?;
-    let heights = grid(v.into_iter().map(|v| v * z_scale + z_offset).collect(), ny, nx)?;
-    let mut meta = Map::new();
-    for key in [
-        "Record2/Date",
-        "Record2/Instrument/Manufacturer",
-        "Record2/Instrument/Model",
-        "Record2/Instrument/Version",
-        "Record2/Comment",
-    ] {
-        if let Some(v) = get(key) {
-            meta.insert(
-                key.rsplit('/').next().unwrap_or(key).to_string(),
-                Value::String(v.to_string()),
-            );
-        }
-    }
-    Ok(Measured {
-        format: "x3p",
-        channels: vec![Channel { name: "Default".into(), heights, dx, dy, unit: "m".into() }],
-        metadata: meta,
-    })
+    Ok(raw)
 }
 
 /// Element paths below the root (namespace prefixes dropped) → their text.

@@ -1,7 +1,7 @@
 //! x, y, z columns of points on a regular grid, in any order of the points.
 
 use super::text::numbers;
-use super::{grid, metres_per, Channel, Format, Hints, Measured};
+use super::{grid, metres_per, Format, Hints, Measured};
 use gfmd::error::{Error, Result};
 use serde_json::Map;
 
@@ -61,15 +61,5 @@ fn read(bytes: &[u8], hints: &Hints) -> Result<Measured> {
         None => (1.0, "unknown"),
     };
     let heights = grid(values.into_iter().map(|v| v * f).collect(), ny, nx)?;
-    Ok(Measured {
-        format: "xyz",
-        channels: vec![Channel {
-            name: "default".into(),
-            heights,
-            dx: dx * f,
-            dy: dy * f,
-            unit: unit.into(),
-        }],
-        metadata: Map::new(),
-    })
+    Ok(Measured::single("xyz", "default", heights, (dx * f, dy * f), unit, Map::new()))
 }
