@@ -980,3 +980,97 @@ fn endless_or_oversized_inputs_are_refused_at_the_input_limit() {
     );
     assert!(!out.exists() && !out.with_extension("json").exists());
 }
+
+// Alignment (issue 40.6)
+
+/// import-surface on a float64 .npy of `rows` (in nm, pixel size 1 nm) written in `d`, with
+/// `flags`; the output is `d/out.npy`.
+fn import_rows(d: &Path, rows: &[Vec<f64>], flags: &[&str]) -> Output {
+    let input = d.join("in.npy");
+    let values: Vec<f64> = rows.concat();
+    npy_f64(&input, (rows.len(), rows[0].len()), &values);
+    run(tool("import-surface")
+        .arg(&input)
+        .args(["--pixel-size", "1", "--unit", "nm"])
+        .args(flags)
+        .arg("-o")
+        .arg(d.join("out.npy")))
+}
+
+/// Refused with exit 2 in one line that says `what`, and nothing written.
+fn assert_refused_alignment(out: &Output, d: &Path, what: &str) {
+    assert_refused(out, 2);
+    let err = stderr(out);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains(what), "{err}");
+    assert!(!d.join("out.npy").exists() && !d.join("out.json").exists(), "{err}");
+}
+
+#[test]
+fn polynomial_alignment_that_would_flatten_every_line_is_refused() {
+    let d = tmp("align-poly");
+    // Lines of 3 points: degree 2 goes through all three, degree 1 leaves a residual.
+    let rows: Vec<Vec<f64>> = (0..4).map(|y| vec![y as f64, 1.0 + 2.0 * y as f64, 0.5]).collect();
+    for degree in ["2", "3", "5"] {
+        let out = import_rows(&d, &rows, &["--align-rows", "poly", "--align-degree", degree]);
+        assert_refused_alignment(&out, &d, "constant");
+    }
+    assert_ok(&import_rows(&d, &rows, &["--align-rows", "poly", "--align-degree", "1"]));
+    // Along y the lines are the columns, of 4 points: degree 2 can be fitted there.
+    let flags = ["--align-rows", "poly", "--align-degree", "2", "--scan-axis", "y"];
+    assert_ok(&import_rows(&d, &rows, &flags));
+}
+
+#[test]
+fn alignment_of_lines_of_one_point_is_refused() {
+    let d = tmp("align-one-point");
+    let rows: Vec<Vec<f64>> = (0..5).map(|y| vec![(y * y) as f64]).collect();
+    for method in ["median", "mean", "poly"] {
+        let out = import_rows(&d, &rows, &["--align-rows", method]);
+        assert_refused_alignment(&out, &d, "one point");
+    }
+    // Scanned along y, the map is one line of 5 points, which median alignment leaves as is.
+    assert_ok(&import_rows(&d, &rows, &["--align-rows", "median", "--scan-axis", "y"]));
+}
+
+#[test]
+fn an_align_degree_without_polynomial_alignment_is_refused() {
+    let d = tmp("align-degree");
+    let rows: Vec<Vec<f64>> = (0..4).map(|y| (0..4).map(|x| (x * y) as f64).collect()).collect();
+    for flags in [&["--align-degree", "2"][..], &["--align-rows", "median", "--align-degree", "1"]]
+    {
+        let out = import_rows(&d, &rows, flags);
+        assert_refused_alignment(&out, &d, "--align-degree has no effect");
+    }
+}
+
+#[test]
+fn an_undefined_line_between_offset_blocks_is_aligned_and_the_provenance_says_so() {
+    let d = tmp("align-bridge");
+    // Two blocks of one profile, the second 10 nm higher, with an undefined line between.
+    let profile = [0.0, 3.0, 1.0, 4.0, 1.0, 5.0];
+    let offsets = [0.0, 0.0, 0.0, f64::NAN, 10.0, 10.0];
+    let rows: Vec<Vec<f64>> =
+        offsets.iter().map(|o| profile.iter().map(|p| p + o).collect()).collect();
+    for method in ["median", "mean"] {
+        assert_ok(&import_rows(&d, &rows, &["--align-rows", method]));
+        let f = gfmd::field::read_field(&d.join("out.npy")).unwrap();
+        // Every defined line is the profile plus the offsets' mean over the defined lines, 4 nm.
+        for (y, o) in offsets.iter().enumerate() {
+            for (x, p) in profile.iter().enumerate() {
+                let got = f.data[[y, x]];
+                if o.is_nan() {
+                    assert!(got.is_nan(), "{method}: line {y}");
+                } else {
+                    assert!((got - (p + 4.0) * 1e-9).abs() < 1e-21, "{method}: [{y}, {x}] {got}");
+                }
+            }
+        }
+        // The offsets removed: -4 nm on three lines, +6 nm on two, none on the undefined one.
+        let text = std::fs::read_to_string(d.join("out.json")).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let rms = v["provenance"]["import-surface"]["align_rows"]["offset_rms"].as_f64().unwrap();
+        let want = ((3.0 * 16.0 + 2.0 * 36.0) / 6.0f64).sqrt() * 1e-9;
+        assert!((rms - want).abs() < 1e-12 * want, "{method}: {rms:e}, want {want:e}");
+    }
+}

@@ -89,34 +89,34 @@ pub const MIN_LINES: usize = 16;
 /// Remove scan-line offsets (and per-line trends for [`RowAlign::Poly`]) along `axis`, keeping
 /// the mean of the defined points: line k is lowered by its offset c_k less the mean offset, so
 /// that a map made of a line-aligned surface plus line offsets gets that surface back plus the
-/// offsets' mean. Undefined (NaN) points stay undefined and take no part; a line with nothing to
-/// compare with the line before keeps that line's offset. Returns what was subtracted from each
-/// line (for `Poly`, the mean of its fit less the map's mean).
+/// offsets' mean. Undefined (NaN) points stay undefined and take no part. `Median` and `Mean`
+/// compare each line with the last line before it that has defined points, so that undefined
+/// lines are bridged; a line with no defined point in common with that line keeps its offset.
+/// Returns what was subtracted from each line (for `Poly`, the mean of its fit less the map's
+/// mean): zero for a line without defined points, which nothing changes.
+///
+/// Refuses what cannot be fitted, as it would flatten every line to a constant: lines of one
+/// point, and a polynomial of as many coefficients as a line has points (degree ≥ points − 1).
 pub fn align_rows(h: &mut Array2<f64>, axis: ScanAxis, method: RowAlign) -> Result<Vec<f64>> {
-    if let RowAlign::Poly(degree) = method {
-        if degree > 5 {
-            return Err(Error::input(format!(
-                "the polynomial degree of --align-rows poly must lie in 0 ..= 5, got {degree}"
-            )));
-        }
-    }
+    fittable(h, axis, method)?;
     let mut lines = axis.lines_mut(h);
     let mut offsets = Vec::with_capacity(lines.nrows());
     let mut fits: Vec<Vec<f64>> = Vec::new();
+    // The last line so far with a defined point: what the next line is compared with.
+    let mut last: Option<usize> = None;
     for k in 0..lines.nrows() {
         let line: Vec<f64> = lines.row(k).to_vec();
         match method {
-            RowAlign::Median | RowAlign::Mean if k > 0 => {
-                let mut d: Vec<f64> = line
-                    .iter()
-                    .zip(lines.row(k - 1))
-                    .map(|(a, b)| a - b)
-                    .filter(|v| v.is_finite())
-                    .collect();
-                let step = if method == RowAlign::Median { median(&mut d) } else { mean(&d) };
-                offsets.push(offsets[k - 1] + step.unwrap_or(0.0));
+            RowAlign::Median | RowAlign::Mean => {
+                let offset = match last {
+                    Some(j) => offsets[j] + step(&line, &lines.row(j).to_vec(), method),
+                    None => 0.0,
+                };
+                offsets.push(offset);
+                if line.iter().any(|v| v.is_finite()) {
+                    last = Some(k);
+                }
             }
-            RowAlign::Median | RowAlign::Mean => offsets.push(0.0),
             RowAlign::Poly(degree) => {
                 let fit = poly_fit(&line, degree);
                 let defined: Vec<f64> =
@@ -134,13 +134,60 @@ pub fn align_rows(h: &mut Array2<f64>, axis: ScanAxis, method: RowAlign) -> Resu
         count += k;
     }
     let keep = if count > 0 { sum / count as f64 } else { 0.0 };
+    let mut removed = Vec::with_capacity(offsets.len());
     for (k, mut line) in lines.rows_mut().into_iter().enumerate() {
+        if !line.iter().any(|v| v.is_finite()) {
+            removed.push(0.0);
+            continue;
+        }
         match fits.get(k) {
             Some(fit) => line.iter_mut().zip(fit).for_each(|(v, f)| *v += keep - f),
             None => line.mapv_inplace(|v| v - (offsets[k] - keep)),
         }
+        removed.push(offsets[k] - keep);
     }
-    Ok(offsets.iter().map(|c| c - keep).collect())
+    Ok(removed)
+}
+
+/// Refuse an alignment that would flatten each line to a constant: a degree outside 0 ..= 5,
+/// lines of one point (any method: a line's one point is its offset), or a polynomial with as
+/// many coefficients as a line has points.
+fn fittable(h: &Array2<f64>, axis: ScanAxis, method: RowAlign) -> Result<()> {
+    let (lines, points) = axis.lines(h).dim();
+    if let RowAlign::Poly(degree) = method {
+        if degree > 5 {
+            return Err(Error::input(format!(
+                "the polynomial degree of --align-rows poly must lie in 0 ..= 5, got {degree}"
+            )));
+        }
+    }
+    let poly = matches!(method, RowAlign::Poly(_));
+    if points == 1 && (lines > 1 || poly) {
+        return Err(Error::input(format!(
+            "the scan lines along {} have one point each: aligning them would flatten the map \
+             to a constant (--scan-axis names the fast axis)",
+            axis.name()
+        )));
+    }
+    match method {
+        RowAlign::Poly(degree) if degree + 1 >= points => Err(Error::input(format!(
+            "--align-rows poly of degree {degree} fits every point of a scan line along {} of \
+             {points} points, which would flatten the map to a constant: the degree must be at \
+             most {} for these lines",
+            axis.name(),
+            points.saturating_sub(2)
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// The step from line `before` to `line`: the median (or mean) of their differences where both
+/// are defined; zero where they have no defined point in common.
+fn step(line: &[f64], before: &[f64], method: RowAlign) -> f64 {
+    let mut d: Vec<f64> =
+        line.iter().zip(before).map(|(a, b)| a - b).filter(|v| v.is_finite()).collect();
+    let s = if method == RowAlign::Median { median(&mut d) } else { mean(&d) };
+    s.unwrap_or(0.0)
 }
 
 /// The least-squares polynomial of `degree` through the defined points of one line, at every

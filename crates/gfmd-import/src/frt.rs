@@ -97,8 +97,11 @@ pub fn frt(bytes: &[u8]) -> Result<Measured> {
     Ok(Measured { format: "frt", channels, metadata: meta })
 }
 
-/// The version and the blocks (tag, data) after the signature.
-fn parse_blocks(bytes: &[u8]) -> Result<(String, Vec<(u16, &[u8])>)> {
+/// A block of the file: its tag and data.
+type Block<'a> = (u16, &'a [u8]);
+
+/// The version and the blocks after the signature.
+fn parse_blocks(bytes: &[u8]) -> Result<(String, Vec<Block<'_>>)> {
     let mut b = Bytes::new(bytes);
     b.skip(12)?;
     let version = b.text(4)?;
@@ -110,7 +113,7 @@ fn parse_blocks(bytes: &[u8]) -> Result<(String, Vec<(u16, &[u8])>)> {
         }
     };
     let count = b.u16()?;
-    let mut blocks: Vec<(u16, &[u8])> = Vec::new();
+    let mut blocks: Vec<Block> = Vec::new();
     for _ in 0..count {
         let tag = b.u16()?;
         let size = if wide { b.u64()? } else { b.u32()? as u64 };

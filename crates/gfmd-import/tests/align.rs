@@ -158,9 +158,8 @@ fn polynomial_alignment_removes_per_line_tilts_and_keeps_the_mean() {
 fn undefined_points_take_no_part_and_stay_undefined() {
     let s = median_aligned();
     let o = offsets(4);
-    let mut h = with_offsets(&s, &o, ScanAxis::X);
     // Scattered points undefined: they stay so, and the offsets still go.
-    let mut scattered = h.clone();
+    let mut scattered = with_offsets(&s, &o, ScanAxis::X);
     for k in 0..200 {
         scattered[[(k * 37) % N, (k * 53) % N]] = f64::NAN;
     }
@@ -169,28 +168,88 @@ fn undefined_points_take_no_part_and_stay_undefined() {
     let nan_after: Vec<bool> = scattered.iter().map(|v| v.is_nan()).collect();
     assert_eq!(nan_before, nan_after);
     assert!(line_offset_ratio(&scattered, ScanAxis::X).unwrap() < 1.0);
-    // A whole row undefined.
-    for x in 0..N {
-        h[[40, x]] = f64::NAN;
-    }
-    align_rows(&mut h, ScanAxis::X, RowAlign::Median).unwrap();
-    // Rows after the undefined one cannot be linked to those before: each side is restored
-    // up to its own constant.
-    for part in [0..40, 41..N] {
-        let d: Vec<f64> = part
-            .clone()
-            .flat_map(|y| (0..N).map(move |x| (y, x)))
-            .filter(|&(y, x)| h[[y, x]].is_finite())
-            .map(|(y, x)| h[[y, x]] - s[[y, x]])
-            .collect();
-        let spread = d.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
-            - d.iter().fold(f64::INFINITY, |a, &b| a.min(b));
-        assert!(spread < 1e-12, "rows {part:?}: {spread:e}");
-    }
     // Nothing defined at all: nothing to do, no panic.
     let mut empty = Array2::from_elem((4, 4), f64::NAN);
     assert!(align_rows(&mut empty, ScanAxis::Y, RowAlign::Median).is_ok());
     assert!(line_offset_ratio(&empty, ScanAxis::X).is_none());
+}
+
+/// The spread (max − min) of `h − s` over the points where `h` is defined.
+fn spread_of_difference(h: &Array2<f64>, s: &Array2<f64>) -> f64 {
+    let d: Vec<f64> = h.iter().zip(s).filter(|(a, _)| a.is_finite()).map(|(a, b)| a - b).collect();
+    d.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
+        - d.iter().fold(f64::INFINITY, |a, &b| a.min(b))
+}
+
+#[test]
+fn undefined_lines_between_offset_blocks_are_bridged() {
+    // The surface's differences between any two rows have median zero (odd harmonics of x), so
+    // comparing a line with the last defined one restores the whole map up to one constant.
+    let s = median_aligned();
+    let o = offsets(4);
+    for undefined in [&[40][..], &[40, 41, 42], &[0, 1, 90]] {
+        for method in [RowAlign::Median, RowAlign::Mean] {
+            let mut h = with_offsets(&s, &o, ScanAxis::X);
+            for &y in undefined {
+                h.row_mut(y).fill(f64::NAN);
+            }
+            let removed = align_rows(&mut h, ScanAxis::X, method).unwrap();
+            let spread = spread_of_difference(&h, &s);
+            assert!(spread < 1e-12, "{undefined:?} {method:?}: {spread:e}");
+            // What is reported removed is what was: the offset, less the mean over the defined
+            // lines, on every defined line; nothing on an undefined one.
+            let defined: Vec<usize> = (0..N).filter(|y| !undefined.contains(y)).collect();
+            let o_mean = defined.iter().map(|&y| o[y]).sum::<f64>() / defined.len() as f64;
+            for y in 0..N {
+                let want = if undefined.contains(&y) { 0.0 } else { o[y] - o_mean };
+                assert!((removed[y] - want).abs() < 1e-12, "{undefined:?} {method:?} line {y}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_polynomial_with_a_coefficient_for_every_point_of_a_line_is_refused() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for points in 1..=8 {
+        for degree in 0..=5 {
+            let original = Array2::from_shape_fn((6, points), |_| rng.random_range(-1.0..1.0));
+            let mut h = original.clone();
+            let result = align_rows(&mut h, ScanAxis::X, RowAlign::Poly(degree));
+            if degree + 1 >= points {
+                let e = result.expect_err(&format!("degree {degree}, {points} points")).to_string();
+                assert!(e.contains("constant"), "{e}");
+                assert_eq!(h, original, "a refused alignment changes nothing");
+            } else {
+                result.unwrap();
+                // Something of each line is left beyond its fit.
+                for line in h.rows() {
+                    let spread = line.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
+                        - line.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+                    assert!(spread > 1e-6, "degree {degree}, {points} points: {spread:e}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn lines_of_one_point_are_refused_by_every_method() {
+    let column = Array2::from_shape_fn((N, 1), |(y, _)| (y as f64).sin());
+    for method in [RowAlign::Median, RowAlign::Mean, RowAlign::Poly(0)] {
+        let mut h = column.clone();
+        let e = align_rows(&mut h, ScanAxis::X, method).unwrap_err().to_string();
+        assert!(e.contains("one point"), "{method:?}: {e}");
+        assert_eq!(h, column);
+        // The same map scanned along y has one line of N points: median and mean leave it be.
+        let mut h = column.clone();
+        if method != RowAlign::Poly(0) {
+            align_rows(&mut h, ScanAxis::Y, method).unwrap();
+            assert_eq!(h, column, "{method:?}");
+        }
+        let mut row = column.t().to_owned();
+        assert!(align_rows(&mut row, ScanAxis::Y, method).is_err(), "{method:?}");
+    }
 }
 
 #[test]

@@ -82,9 +82,10 @@ struct Args {
     /// kept.
     #[arg(long, value_enum, value_name = "METHOD")]
     align_rows: Option<AlignArg>,
-    /// Degree of the polynomial --align-rows poly removes from each line (0 ..= 5).
-    #[arg(long, default_value_t = 1, value_name = "N")]
-    align_degree: usize,
+    /// Degree of the polynomial --align-rows poly removes from each line (0 ..= 5, less than
+    /// the points per line minus one) [default: 1]; refused without --align-rows poly.
+    #[arg(long, value_name = "N")]
+    align_degree: Option<usize>,
     /// The fast scan axis, along which a scan line runs (x: the rows) [default: the file's, where
     /// its format says it (Nanoscope: x); else x].
     #[arg(long, value_enum)]
@@ -107,6 +108,9 @@ fn run() -> gfmd::Result<()> {
     if a.formats {
         gfmd_cli::outln!("{}", formats_table());
         return Ok(());
+    }
+    if a.align_degree.is_some() && !matches!(a.align_rows, Some(AlignArg::Poly)) {
+        return Err(Error::input("--align-degree has no effect without --align-rows poly"));
     }
     let input = a.input.clone().ok_or_else(|| Error::input("give the measured FILE"))?;
     let hints = Hints {
@@ -181,7 +185,7 @@ fn run() -> gfmd::Result<()> {
     let method = a.align_rows.map(|m| match m {
         AlignArg::Median => RowAlign::Median,
         AlignArg::Mean => RowAlign::Mean,
-        AlignArg::Poly => RowAlign::Poly(a.align_degree),
+        AlignArg::Poly => RowAlign::Poly(a.align_degree.unwrap_or(1)),
     });
     let aligned = match method {
         Some(m) => {
