@@ -48,7 +48,7 @@ TOOLS := $(addprefix $(BIN)/,gen-surface import-surface surface-stats gfmd-relax
 
 .PHONY: all help figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 fig10 fig11 paper-check convergence decades \
   error-vs-time stability measured \
-  test lint docs man bench tools clean mpi test-mpi
+  test lint docs man bench tools clean mpi test-mpi test-python
 
 # The default goal: every figure at the scale SCALE.
 all: figures
@@ -79,6 +79,7 @@ Development:
   tools          build the tools (release) into $(BIN)
   mpi            gfmd-relax and gen-surface for MPI jobs into $(MPI_BIN) (needs Open MPI and libclang)
   test-mpi       the MPI tests: 2, 3 and 4 ranks against one process (needs mpirun)
+  test-python    the Python module built into $(BUILD)/venv and its pytest tests against the tools
   test           the whole suite: lint, docs tables, unit, CLI and pipeline tests (and test-mpi where mpirun is)
   lint           cargo fmt --check, clippy -D warnings (missing docs included), rustdoc -D warnings
   docs           rewrite the tables in docs/ from the committed CSVs they name
@@ -537,6 +538,20 @@ test-mpi:
 	cargo clippy -p gfmd-cli --all-targets --features mpi --target-dir $(MPI_TARGET) --quiet -- -D warnings
 	OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 \
 	  cargo test --profile $(TEST_PROFILE) -p gfmd-cli --features mpi --target-dir $(MPI_TARGET) --test mpi
+
+# The Python module: a venv of its own with maturin, pytest and numpy from PyPI, the module
+# built into it by `maturin develop` with the test profile and the workspace's target folder
+# (so only pyo3, numpy and the module itself are compiled beyond the tools), and pytest over
+# tests/python, which compares every function with the tools in $(GFMD_BIN).
+PY_VENV ?= $(BUILD)/venv
+PYTHON ?= python3
+GFMD_BIN ?= target/$(TEST_PROFILE)
+test-python:
+	cargo build --profile $(TEST_PROFILE) -p gfmd-cli --bins --quiet
+	test -x $(PY_VENV)/bin/python || $(PYTHON) -m venv $(PY_VENV)
+	$(PY_VENV)/bin/pip install --quiet --disable-pip-version-check maturin pytest numpy
+	VIRTUAL_ENV=$(abspath $(PY_VENV)) $(PY_VENV)/bin/maturin develop --profile $(TEST_PROFILE) --quiet
+	GFMD_BIN=$(abspath $(GFMD_BIN)) $(PY_VENV)/bin/python -m pytest -q tests/python
 
 # The gates: formatting, clippy with every warning an error (missing docs of the library
 # included), and the library's rustdoc with broken links an error.

@@ -432,3 +432,127 @@ pub fn persson_pressure_density(p: f64, pressure: f64, modulus: f64, rms_slope: 
     ((-(p - pressure).powi(2) / (4.0 * v)).exp() - (-(p + pressure).powi(2) / (4.0 * v)).exp())
         / (2.0 * (PI * v).sqrt())
 }
+
+/// The models of `asperity-model`, named as `--models` takes them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Model {
+    /// Greenwood–Williamson with Nayak's summits ([`Summits::nayak`]).
+    Gw,
+    /// Bush–Gibson–Thomas at small load ([`bgt_small_load`]).
+    Bgt,
+    /// Persson at full magnification ([`persson`]).
+    Persson,
+}
+
+impl Model {
+    /// Every model, in the order of the table's rows at one load.
+    pub const ALL: [Model; 3] = [Model::Gw, Model::Bgt, Model::Persson];
+    /// The name in `--models` and the `model` column: `gw`, `bgt`, `persson`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Gw => "gw",
+            Model::Bgt => "bgt",
+            Model::Persson => "persson",
+        }
+    }
+}
+
+/// One row of `asperity-model`: one model at one load (fields the model does not have are
+/// empty).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct ModelRow {
+    /// [`Model::name`].
+    pub model: &'static str,
+    /// p̄.
+    pub mean_pressure: f64,
+    /// A/A0.
+    pub area_fraction: f64,
+    /// κ = (A/A0) E'ḡ/p̄.
+    pub kappa: f64,
+    /// p̄/(E'ḡ).
+    pub reduced_pressure: f64,
+    /// Contacts per area (gw).
+    pub contacts_per_area: Option<f64>,
+    /// Mean contact area (gw).
+    pub mean_contact_area: Option<f64>,
+    /// The flat's separation from the mean plane (gw).
+    pub separation: Option<f64>,
+    /// Summits per area (gw).
+    pub summit_density: Option<f64>,
+    /// Summit radius (gw).
+    pub summit_radius: Option<f64>,
+    /// Mean summit height (gw).
+    pub summit_height_mean: Option<f64>,
+    /// Standard deviation of the summit heights (gw).
+    pub summit_height_sd: Option<f64>,
+    /// Bandwidth α (gw).
+    pub alpha: Option<f64>,
+    /// [`hertz_crossover_area`] of Nayak's radius at the model's mean contact pressure.
+    pub hertz_crossover_area: Option<f64>,
+    /// m0.
+    pub m0: f64,
+    /// m2.
+    pub m2: f64,
+    /// m4.
+    pub m4: f64,
+    /// ḡ = √(2 m2).
+    pub rms_slope: f64,
+    /// E'.
+    pub modulus: f64,
+}
+
+/// The rows of `asperity-model`: each of `models` at each load, load by load in
+/// [`Model::ALL`]'s order. Without summit statistics (a bandwidth they do not hold for) there
+/// are no gw rows, and the second value says why.
+pub fn model_rows(
+    m: &SpectralMoments,
+    pressures: &[f64],
+    modulus: f64,
+    models: &[Model],
+) -> Result<(Vec<ModelRow>, Option<Error>)> {
+    let g = m.rms_slope();
+    let summits = models.contains(&Model::Gw).then(|| Summits::nayak(m));
+    // Nayak's mean summit radius, for the Hertz crossover area of every model's row.
+    let nayak_radius = Summits::nayak(m).ok().map(|s| s.radius);
+    let mut rows = Vec::new();
+    for &p in pressures {
+        let mut push = |model: Model, pred: Prediction, summits: Option<&Summits>| {
+            let (mean, sd) = match summits.map(|s| s.heights) {
+                Some(SummitHeights::Gaussian { mean, sd }) => (Some(mean), Some(sd)),
+                _ => (None, None),
+            };
+            rows.push(ModelRow {
+                model: model.name(),
+                mean_pressure: p,
+                area_fraction: pred.area_fraction,
+                kappa: pred.kappa(modulus, g),
+                reduced_pressure: p / (modulus * g),
+                contacts_per_area: pred.contacts_per_area,
+                mean_contact_area: pred.mean_contact_area,
+                separation: pred.separation,
+                summit_density: summits.map(|s| s.density),
+                summit_radius: summits.map(|s| s.radius),
+                summit_height_mean: mean,
+                summit_height_sd: sd,
+                alpha: summits.map(|_| m.bandwidth()),
+                hertz_crossover_area: nayak_radius
+                    .map(|r| hertz_crossover_area(r, p / pred.area_fraction, modulus)),
+                m0: m.m0,
+                m2: m.m2,
+                m4: m.m4,
+                rms_slope: g,
+                modulus,
+            });
+        };
+        if let Some(Ok(s)) = &summits {
+            push(Model::Gw, s.at_pressure(p, modulus)?, Some(s));
+        }
+        if models.contains(&Model::Bgt) {
+            push(Model::Bgt, bgt_small_load(p, modulus, g), None);
+        }
+        if models.contains(&Model::Persson) {
+            push(Model::Persson, persson(p, modulus, g), None);
+        }
+    }
+    Ok((rows, summits.and_then(|s| s.err())))
+}

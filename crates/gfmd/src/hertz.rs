@@ -262,3 +262,169 @@ pub fn bootstrap_interval(
     };
     Some((percentiles(&mut stars), percentiles(&mut shares)))
 }
+
+/// The largest bootstrap `hertz-fraction` takes: its run time grows with resamples × clusters.
+pub const MAX_BOOTSTRAP: usize = 10_000;
+
+/// What `hertz-fraction` asks of the fits besides the clusters themselves.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TableOptions {
+    /// q_s/q_l, for c of Eq. 4 (at least 1).
+    pub roughness_ratio: Option<f64>,
+    /// λ_s = L/q_s in the table's length unit, for A*/λ_s².
+    pub lambda_s: Option<f64>,
+    /// Fewest clusters on each side of the split (cluster and split estimators).
+    pub min_clusters: usize,
+    /// Bootstrap resamples of the intervals (0: none; at most [`MAX_BOOTSTRAP`]).
+    pub bootstrap: usize,
+    /// Seed of the bootstrap.
+    pub seed: u64,
+}
+
+impl TableOptions {
+    /// Refuse a roughness ratio below 1 or not finite, a λ_s that is not positive and finite,
+    /// and a bootstrap beyond [`MAX_BOOTSTRAP`].
+    pub fn validate(&self) -> crate::Result<()> {
+        use crate::Error;
+        if let Some(r) = self.roughness_ratio.filter(|r| !(r.is_finite() && *r >= 1.0)) {
+            return Err(Error::input(format!(
+                "--roughness-ratio is q_s/q_l and must be finite and at least 1, got {r}"
+            )));
+        }
+        if let Some(l) = self.lambda_s.filter(|l| !(*l > 0.0 && l.is_finite())) {
+            return Err(Error::input(format!("--lambda-s must be positive and finite, got {l}")));
+        }
+        if self.bootstrap > MAX_BOOTSTRAP {
+            return Err(Error::input(format!(
+                "--bootstrap must be at most {MAX_BOOTSTRAP}, got {}",
+                self.bootstrap
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// The real contact area of a table of clusters: `given`, or the clusters' total area. Refused
+/// unless positive and finite (a table of no clusters without `given` has none, and is let
+/// through to be too few to fit), and when smaller than the clusters' total area.
+pub fn real_area(areas: &[f64], given: Option<f64>) -> crate::Result<f64> {
+    use crate::Error;
+    let table_area: f64 = areas.iter().sum();
+    let a_real = given.unwrap_or(table_area);
+    let no_clusters = areas.is_empty() && given.is_none();
+    if !(no_clusters || a_real > 0.0 && a_real.is_finite()) {
+        return Err(Error::input("the real contact area must be positive and finite"));
+    }
+    // A_real holds every cluster (and may hold more, e.g. clusters left out of the table).
+    if a_real < table_area * (1.0 - 1e-12) {
+        return Err(Error::input(format!(
+            "--a-real {a_real} is smaller than the clusters' total area {table_area}"
+        )));
+    }
+    Ok(a_real)
+}
+
+/// Whether a table row is a cluster the fits can take: a positive finite area and a
+/// non-negative finite load.
+pub fn is_cluster(area: f64, load: f64) -> bool {
+    area > 0.0 && area.is_finite() && load >= 0.0 && load.is_finite()
+}
+
+/// Why a table is too few to fit: the clusters with positive area and load, and how many are
+/// needed.
+pub fn too_few_message(areas: &[f64], loads: &[f64], min_clusters: usize) -> String {
+    format!(
+        "{} clusters with positive area and load: too few to fit two regimes (need {} or more)",
+        areas.iter().zip(loads).filter(|(x, y)| **x > 0.0 && **y > 0.0).count(),
+        2 * min_clusters.max(2)
+    )
+}
+
+/// One row of `hertz-fraction` per estimator (fields that do not apply are empty).
+#[derive(serde::Serialize, Default, Clone, Debug, PartialEq)]
+pub struct TableRow {
+    /// The estimator's name ([`Estimator::name`]).
+    pub estimator: &'static str,
+    /// The crossover A*.
+    pub a_star: f64,
+    /// 95 % bootstrap interval of A*, low end.
+    pub a_star_ci_low: Option<f64>,
+    /// 95 % bootstrap interval of A*, high end.
+    pub a_star_ci_high: Option<f64>,
+    /// A*/λ_s², with [`TableOptions::lambda_s`].
+    pub a_star_over_lambda_s2: Option<f64>,
+    /// Σ_{A_c < A*} A_c / A_real.
+    pub hertz_fraction: f64,
+    /// 95 % bootstrap interval of the share, low end.
+    pub ci_low: Option<f64>,
+    /// 95 % bootstrap interval of the share, high end.
+    pub ci_high: Option<f64>,
+    /// c = (A*/A_real)(q_s/q_l)² of Eq. 4, with [`TableOptions::roughness_ratio`].
+    pub c: Option<f64>,
+    /// [`resolved`].
+    pub resolved: bool,
+    /// α of L = α A^{3/2}.
+    pub alpha: f64,
+    /// β of L = β A.
+    pub beta: f64,
+    /// The fitted split.
+    pub a_split: f64,
+    /// Clusters below the split.
+    pub n_small: usize,
+    /// Clusters at or above the split.
+    pub n_large: usize,
+    /// Free exponent below the split; empty where not finite.
+    pub small_exponent: Option<f64>,
+    /// Free exponent above the split; empty where not finite.
+    pub large_exponent: Option<f64>,
+    /// The real contact area of the share.
+    pub a_real: f64,
+    /// Root mean squared log-residual of the two laws.
+    pub rms_log_error: f64,
+}
+
+/// The rows of `hertz-fraction`, one per estimator that can fit, in [`Estimator::ALL`]'s order;
+/// none when the cluster estimator cannot ([`too_few_message`] says why).
+pub fn table_rows(areas: &[f64], loads: &[f64], a_real: f64, o: &TableOptions) -> Vec<TableRow> {
+    let mut rows = Vec::new();
+    for estimator in Estimator::ALL {
+        let Some(fit) = hertz_split_by(areas, loads, a_real, o.min_clusters, estimator) else {
+            if estimator == Estimator::Cluster {
+                break;
+            }
+            continue;
+        };
+        let ci = bootstrap_interval(
+            areas,
+            loads,
+            a_real,
+            o.min_clusters,
+            estimator,
+            o.bootstrap,
+            o.seed,
+        );
+        let finite = |v: f64| v.is_finite().then_some(v);
+        rows.push(TableRow {
+            estimator: estimator.name(),
+            a_star: fit.a_star,
+            a_star_ci_low: ci.map(|c| c.0 .0),
+            a_star_ci_high: ci.map(|c| c.0 .1),
+            a_star_over_lambda_s2: o.lambda_s.map(|l| fit.a_star / (l * l)),
+            hertz_fraction: fit.hertz_fraction,
+            ci_low: ci.map(|c| c.1 .0),
+            ci_high: ci.map(|c| c.1 .1),
+            c: o.roughness_ratio.map(|r| fit.a_star / a_real * r * r),
+            resolved: resolved(&fit, areas, loads),
+            alpha: fit.alpha,
+            beta: fit.beta,
+            a_split: fit.a_split,
+            n_small: fit.n_small,
+            n_large: fit.n_large,
+            small_exponent: finite(fit.small_exponent),
+            large_exponent: finite(fit.large_exponent),
+            a_real,
+            rms_log_error: fit.rms_log_error,
+        });
+    }
+    rows
+}

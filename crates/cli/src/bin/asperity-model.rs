@@ -1,10 +1,7 @@
 //! asperity-model: Greenwood–Williamson, Bush–Gibson–Thomas and Persson predictions for a surface.
 
 use clap::Parser;
-use gfmd::asperity::{
-    bgt_small_load, hertz_crossover_area, persson, persson_pressure_density, Prediction,
-    SpectralMoments, SummitHeights, Summits,
-};
+use gfmd::asperity::{model_rows, persson_pressure_density, Model, SpectralMoments};
 use gfmd::field::{check_writable, csv_table, read_field, stage_text, Commit};
 use gfmd::Error;
 use std::path::{Path, PathBuf};
@@ -83,29 +80,6 @@ enum ModelArg {
 }
 
 #[derive(Default, serde::Serialize)]
-struct Row {
-    model: &'static str,
-    mean_pressure: f64,
-    area_fraction: f64,
-    kappa: f64,
-    reduced_pressure: f64,
-    contacts_per_area: Option<f64>,
-    mean_contact_area: Option<f64>,
-    separation: Option<f64>,
-    summit_density: Option<f64>,
-    summit_radius: Option<f64>,
-    summit_height_mean: Option<f64>,
-    summit_height_sd: Option<f64>,
-    alpha: Option<f64>,
-    hertz_crossover_area: Option<f64>,
-    m0: f64,
-    m2: f64,
-    m4: f64,
-    rms_slope: f64,
-    modulus: f64,
-}
-
-#[derive(Default, serde::Serialize)]
 struct DensityRow {
     mean_pressure: f64,
     p: f64,
@@ -174,52 +148,18 @@ fn main() -> std::process::ExitCode {
         let g = m.rms_slope();
         // GW needs a bandwidth the random-process summit statistics hold for; without one the
         // other two models are still written.
-        let wants = |m: ModelArg| a.models.contains(&m);
-        let summits = if wants(ModelArg::Gw) { Some(Summits::nayak(&m)) } else { None };
-        if let Some(Err(e)) = &summits {
+        let models: Vec<Model> = a
+            .models
+            .iter()
+            .map(|m| match m {
+                ModelArg::Gw => Model::Gw,
+                ModelArg::Bgt => Model::Bgt,
+                ModelArg::Persson => Model::Persson,
+            })
+            .collect();
+        let (rows, no_gw) = model_rows(&m, &a.pressure, modulus, &models)?;
+        if let Some(e) = no_gw {
             eprintln!("asperity-model: warning: no gw rows: {e}");
-        }
-        // Nayak's mean summit radius, for the Hertz crossover area of every model's row.
-        let nayak_radius = Summits::nayak(&m).ok().map(|s| s.radius);
-        let mut rows = Vec::new();
-        for &p in &a.pressure {
-            let mut push = |model: &'static str, pred: Prediction, summits: Option<&Summits>| {
-                let (mean, sd) = match summits.map(|s| s.heights) {
-                    Some(SummitHeights::Gaussian { mean, sd }) => (Some(mean), Some(sd)),
-                    _ => (None, None),
-                };
-                rows.push(Row {
-                    model,
-                    mean_pressure: p,
-                    area_fraction: pred.area_fraction,
-                    kappa: pred.kappa(modulus, g),
-                    reduced_pressure: p / (modulus * g),
-                    contacts_per_area: pred.contacts_per_area,
-                    mean_contact_area: pred.mean_contact_area,
-                    separation: pred.separation,
-                    summit_density: summits.map(|s| s.density),
-                    summit_radius: summits.map(|s| s.radius),
-                    summit_height_mean: mean,
-                    summit_height_sd: sd,
-                    alpha: summits.map(|_| m.bandwidth()),
-                    hertz_crossover_area: nayak_radius
-                        .map(|r| hertz_crossover_area(r, p / pred.area_fraction, modulus)),
-                    m0: m.m0,
-                    m2: m.m2,
-                    m4: m.m4,
-                    rms_slope: g,
-                    modulus,
-                });
-            };
-            if let Some(Ok(s)) = &summits {
-                push("gw", s.at_pressure(p, modulus)?, Some(s));
-            }
-            if wants(ModelArg::Bgt) {
-                push("bgt", bgt_small_load(p, modulus, g), None);
-            }
-            if wants(ModelArg::Persson) {
-                push("persson", persson(p, modulus, g), None);
-            }
         }
         // The tables are written together, or neither.
         let mut commit = Commit::new();

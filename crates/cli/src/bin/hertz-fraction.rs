@@ -3,12 +3,9 @@
 
 use clap::Parser;
 use gfmd::field::{csv_table, write_text};
-use gfmd::hertz::{bootstrap_interval, hertz_split_by, resolved, Estimator};
+use gfmd::hertz::{is_cluster, real_area, table_rows, too_few_message, TableOptions};
 use gfmd::Error;
 use std::path::PathBuf;
-
-/// The largest --bootstrap: its run time grows with resamples × clusters (see --help).
-const MAX_BOOTSTRAP: usize = 10_000;
 
 /// Fit L_c = α A_c^{3/2} on the small clusters and L_c = β A_c on the large ones, and report
 /// the crossover A_c* and the Hertzian share Σ_{A_c < A_c*} A_c / A_real by three estimators,
@@ -66,91 +63,26 @@ struct Args {
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("hertz-fraction", || {
         let a = gfmd_cli::parse::<Args>();
-        if let Some(r) = a.roughness_ratio {
-            if !(r.is_finite() && r >= 1.0) {
-                return Err(Error::input(format!(
-                    "--roughness-ratio is q_s/q_l and must be finite and at least 1, got {r}"
-                )));
-            }
-        }
-        if let Some(l) = a.lambda_s.filter(|l| !(*l > 0.0 && l.is_finite())) {
-            return Err(Error::input(format!("--lambda-s must be positive and finite, got {l}")));
-        }
-        if a.bootstrap > MAX_BOOTSTRAP {
-            return Err(Error::input(format!(
-                "--bootstrap must be at most {MAX_BOOTSTRAP}, got {}",
-                a.bootstrap
-            )));
-        }
+        let options = TableOptions {
+            roughness_ratio: a.roughness_ratio,
+            lambda_s: a.lambda_s,
+            min_clusters: a.min_clusters,
+            bootstrap: a.bootstrap,
+            seed: a.seed,
+        };
+        options.validate()?;
         let (areas, loads) = read_table(&a.clusters)?;
-        let table_area: f64 = areas.iter().sum();
-        let a_real = a.a_real.unwrap_or(table_area);
-        // A table of no clusters (its header alone) has no area: it is too few to fit, below.
-        let no_clusters = areas.is_empty() && a.a_real.is_none();
-        if !(no_clusters || a_real > 0.0 && a_real.is_finite()) {
-            return Err(Error::input_at(
-                "the real contact area must be positive and finite",
-                &a.clusters,
-            ));
-        }
-        // A_real holds every cluster (and may hold more, e.g. clusters left out of the table).
-        if a_real < table_area * (1.0 - 1e-12) {
-            return Err(Error::input(format!(
-                "--a-real {a_real} is smaller than the clusters' total area {table_area}"
-            )));
-        }
-        let mut rows = Vec::new();
-        for estimator in Estimator::ALL {
-            let Some(fit) = hertz_split_by(&areas, &loads, a_real, a.min_clusters, estimator)
-            else {
-                if estimator == Estimator::Cluster {
-                    let why = format!(
-                        "{} clusters with positive area and load: too few to fit two regimes (need {} or more)",
-                        areas.iter().zip(&loads).filter(|(x, y)| **x > 0.0 && **y > 0.0).count(),
-                        2 * a.min_clusters.max(2)
-                    );
-                    if !a.allow_too_few {
-                        return Err(Error::input_at(why, &a.clusters));
-                    }
-                    eprintln!(
-                        "hertz-fraction: warning: {why} ({}); the header only is written",
-                        a.clusters.display()
-                    );
-                    break;
-                }
-                continue;
-            };
-            let ci = bootstrap_interval(
-                &areas,
-                &loads,
-                a_real,
-                a.min_clusters,
-                estimator,
-                a.bootstrap,
-                a.seed,
+        let a_real = real_area(&areas, a.a_real).map_err(|e| e.at(&a.clusters))?;
+        let rows = table_rows(&areas, &loads, a_real, &options);
+        if rows.is_empty() {
+            let why = too_few_message(&areas, &loads, a.min_clusters);
+            if !a.allow_too_few {
+                return Err(Error::input_at(why, &a.clusters));
+            }
+            eprintln!(
+                "hertz-fraction: warning: {why} ({}); the header only is written",
+                a.clusters.display()
             );
-            let finite = |v: f64| v.is_finite().then_some(v);
-            rows.push(Row {
-                estimator: estimator.name(),
-                a_star: fit.a_star,
-                a_star_ci_low: ci.map(|c| c.0 .0),
-                a_star_ci_high: ci.map(|c| c.0 .1),
-                a_star_over_lambda_s2: a.lambda_s.map(|l| fit.a_star / (l * l)),
-                hertz_fraction: fit.hertz_fraction,
-                ci_low: ci.map(|c| c.1 .0),
-                ci_high: ci.map(|c| c.1 .1),
-                c: a.roughness_ratio.map(|r| fit.a_star / a_real * r * r),
-                resolved: resolved(&fit, &areas, &loads),
-                alpha: fit.alpha,
-                beta: fit.beta,
-                a_split: fit.a_split,
-                n_small: fit.n_small,
-                n_large: fit.n_large,
-                small_exponent: finite(fit.small_exponent),
-                large_exponent: finite(fit.large_exponent),
-                a_real,
-                rms_log_error: fit.rms_log_error,
-            });
         }
         // No fit: the header alone, so that the columns are still named.
         let text = csv_table(&rows)?;
@@ -159,30 +91,6 @@ fn main() -> std::process::ExitCode {
             _ => gfmd_cli::print_bytes(text.as_bytes()),
         }
     })
-}
-
-/// One row of the output per estimator (fields that do not apply are empty).
-#[derive(serde::Serialize, Default)]
-struct Row {
-    estimator: &'static str,
-    a_star: f64,
-    a_star_ci_low: Option<f64>,
-    a_star_ci_high: Option<f64>,
-    a_star_over_lambda_s2: Option<f64>,
-    hertz_fraction: f64,
-    ci_low: Option<f64>,
-    ci_high: Option<f64>,
-    c: Option<f64>,
-    resolved: bool,
-    alpha: f64,
-    beta: f64,
-    a_split: f64,
-    n_small: usize,
-    n_large: usize,
-    small_exponent: Option<f64>,
-    large_exponent: Option<f64>,
-    a_real: f64,
-    rms_log_error: f64,
 }
 
 fn read_table(path: &PathBuf) -> gfmd::Result<(Vec<f64>, Vec<f64>)> {
@@ -216,7 +124,7 @@ fn read_table(path: &PathBuf) -> gfmd::Result<(Vec<f64>, Vec<f64>)> {
         let (area, load) = (num(ia)?, num(il)?);
         // A cluster has a positive area and a non-negative load; anything else would be dropped
         // from the fit but kept in A_real.
-        if !(area > 0.0 && area.is_finite() && load >= 0.0 && load.is_finite()) {
+        if !is_cluster(area, load) {
             return Err(Error::input_at(
                 format!("row {}: a cluster needs a positive finite area and a non-negative finite load, got area {area}, load {load}", line + 2),
                 path,

@@ -1,0 +1,421 @@
+//! `relax`: gfmd-relax's solve of one surface at one or several loads, with the GIL released.
+
+use crate::arrays::{field_2d, to_numpy};
+use crate::surfaces::{choice, field_of};
+use crate::{guarded, to_py, ConvergenceError, Interrupted};
+use gfmd::contact::{
+    evaluate, solve, uses_given_start, Control, Options, Problem, Solution, Solver,
+};
+use gfmd::grid::Grid;
+use numpy::{PyArray2, PyArrayMethods};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
+use std::sync::{Arc, Mutex, OnceLock};
+use std::time::Instant;
+
+/// A result's displacement and gap.
+type Fields = (Py<PyArray2<f64>>, Py<PyArray2<f64>>);
+
+/// The solved contact at one load: gfmd-relax's pressure.npy and summary.csv, and on demand
+/// its --fields displacement and gap.
+#[pyclass(frozen, module = "gfmd", name = "RelaxResult")]
+pub(crate) struct RelaxResult {
+    /// Contact pressure, float64 (ny, nx): zero off contact, its mean exactly the load asked
+    /// (load control); in the modulus' unit.
+    #[pyo3(get)]
+    pressure: Py<PyArray2<f64>>,
+    /// Iterations the solver took.
+    #[pyo3(get)]
+    iterations: usize,
+    /// The residual reached (the same for every solver; see help(gfmd.relax)).
+    #[pyo3(get)]
+    residual: f64,
+    /// A/A0: contact nodes over all nodes.
+    #[pyo3(get)]
+    area_fraction: f64,
+    /// Seconds the solve took (wall clock).
+    #[pyo3(get)]
+    seconds: f64,
+    /// Mean pressure of the solution (the load asked, or the one the approach gives).
+    #[pyo3(get)]
+    mean_pressure: f64,
+    /// Nodes in contact (pressure > 0).
+    #[pyo3(get)]
+    contact_nodes: usize,
+    /// summary.csv's row as a dict, its columns in gfmd-relax's order (None where empty).
+    #[pyo3(get)]
+    summary: Py<PyDict>,
+    /// The problem, for the displacement and gap.
+    heights: Arc<Vec<f64>>,
+    grid: Grid,
+    modulus: f64,
+    control: Control,
+    /// (displacement, gap), made on first use.
+    fields: OnceLock<Fields>,
+}
+
+impl RelaxResult {
+    /// The sheet position and the gap of the pressure, as gfmd-relax --fields writes them:
+    /// one Green's function application, made the first time either is asked for.
+    fn fields(&self, py: Python<'_>) -> PyResult<&Fields> {
+        if let Some(f) = self.fields.get() {
+            return Ok(f);
+        }
+        let pressure: Vec<f64> =
+            self.pressure.bind(py).readonly().as_array().iter().copied().collect();
+        let problem = Problem {
+            heights: &self.heights,
+            grid: self.grid,
+            modulus: self.modulus,
+            control: self.control,
+        };
+        let eval = py.detach(|| guarded(|| Ok(evaluate(&problem, &pressure))))?;
+        let shape = (self.grid.ny, self.grid.nx);
+        let made = (to_numpy(py, eval.sheet, shape), to_numpy(py, eval.gap, shape));
+        Ok(self.fields.get_or_init(|| made))
+    }
+}
+
+#[pymethods]
+impl RelaxResult {
+    /// Sheet position z = u + c, float64 (ny, nx), in the heights' unit (gfmd-relax
+    /// --fields displacement).
+    #[getter]
+    fn displacement(&self, py: Python<'_>) -> PyResult<Py<PyArray2<f64>>> {
+        Ok(self.fields(py)?.0.clone_ref(py))
+    }
+    /// Gap g = z − h ≥ 0, float64 (ny, nx), in the heights' unit (gfmd-relax --fields gap).
+    #[getter]
+    fn gap(&self, py: Python<'_>) -> PyResult<Py<PyArray2<f64>>> {
+        Ok(self.fields(py)?.1.clone_ref(py))
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "RelaxResult(mean_pressure={:e}, area_fraction={}, iterations={}, residual={:e}, seconds={:.3})",
+            self.mean_pressure, self.area_fraction, self.iterations, self.residual, self.seconds
+        )
+    }
+}
+
+/// The loads of `pressure` (a number or a sequence of numbers) and whether it was a sequence.
+fn loads(pressure: &Bound<'_, PyAny>) -> PyResult<(Vec<f64>, bool)> {
+    if let Ok(p) = pressure.extract::<f64>() {
+        return Ok((vec![p], false));
+    }
+    match pressure.extract::<Vec<f64>>() {
+        Ok(v) if v.is_empty() => Err(PyValueError::new_err("pressure: an empty list of loads")),
+        Ok(v) => Ok((v, true)),
+        Err(_) => Err(PyTypeError::new_err(format!(
+            "pressure must be a number or a sequence of numbers, got {}",
+            pressure.get_type().name()?
+        ))),
+    }
+}
+
+/// Calls the progress callback (and checks for Ctrl-C) at most every `interval` seconds, with
+/// the GIL taken for the call; an exception stops the solve and is raised in its place.
+struct Progress {
+    callback: Option<Py<PyAny>>,
+    interval: f64,
+    last: Mutex<Instant>,
+    error: Mutex<Option<PyErr>>,
+}
+
+impl Progress {
+    fn report(&self, iteration: usize, residual: f64) {
+        let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
+        if last.elapsed().as_secs_f64() < self.interval {
+            return;
+        }
+        let outcome = Python::attach(|py| {
+            py.check_signals()?;
+            match &self.callback {
+                Some(cb) => cb.call1(py, (iteration, residual)).map(drop),
+                None => Ok(()),
+            }
+        });
+        *last = Instant::now();
+        if let Err(e) = outcome {
+            *self.error.lock().unwrap_or_else(|e| e.into_inner()) = Some(e);
+            drop(last);
+            // Unwinds out of the solver to `solve_released` (no panic message: not a panic hook).
+            resume_unwind(Box::new(Interrupted));
+        }
+    }
+}
+
+/// `solve` with the GIL released; the progress callback's exception, a Ctrl-C or a panic
+/// come back as the exception to raise.
+fn solve_released(
+    py: Python<'_>,
+    problem: &Problem,
+    opts: &Options,
+    progress: &Progress,
+) -> PyResult<Solution> {
+    let outcome = py.detach(|| catch_unwind(AssertUnwindSafe(|| solve(problem, opts))));
+    match outcome {
+        Ok(r) => r.map_err(to_py),
+        Err(payload) if payload.is::<Interrupted>() => Err(progress
+            .error
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take()
+            .unwrap_or_else(|| PyRuntimeError::new_err("the solve was interrupted"))),
+        Err(payload) => guarded(|| resume_unwind(payload)),
+    }
+}
+
+/// relax(heights, pressure=None, approach=None, solver="bccg", tol=1e-8, modulus=8/3, boundary="periodic", *, dx=1.0, dy=None, max_iter=200000, step_factor=1.0, progress=None, progress_interval=0.1)
+/// --
+///
+/// Press an elastic half-space (p(q) = |q| E'/2 u(q)) onto the rigid surface `heights` with a
+/// hard wall and relax it, at a mean pressure (load control) or an approach (displacement
+/// control), as gfmd-relax does: the same pressure, bit for bit, and the same summary.
+///
+/// Units are those of the heights: lattice units (a = 1, where E' = 8/3 from λ = μ = 1) for a
+/// generated surface; for heights in metres give modulus and pressure in Pa, dx in metres.
+///
+/// Residual (every solver stops on it): r = max over nodes of |min(p/p̄, g/h_rms)|, the gap g
+/// from u = G*p and the rigid position that removes all penetration, or |mean p/p̄ − 1| where
+/// that is larger (load control).
+///
+/// Args:
+///     heights: rigid surface, float64 (ny, nx), finite (float32, integers and any memory
+///         order are converted).
+///     pressure: mean pressure p̄ (> 0), or a sequence of them: one solve each, each starting
+///         from the one before where that pays, as gfmd-relax --pressure P1,P2,… does.
+///     approach: approach d ≥ 0 instead (bccg and cg): the sheet's rigid position is
+///         max(h) − d.
+///     solver: "bccg" (bound-constrained conjugate gradient, the default), "cg" (Polonsky &
+///         Keer), "fire" (FIRE) or "gfmd" (the paper's damped dynamics); fire and gfmd take
+///         load control on periodic grids.
+///     tol: residual to reach, in [1e-15, 1).
+///     modulus: effective modulus E' = E/(1 − ν²).
+///     boundary: "periodic", or "free" (zero padding to 2N: an open patch, a measured map).
+///     dx, dy: node spacing, in the heights' unit (dy defaults to dx).
+///     max_iter: iterations after which a solve short of tol fails.
+///     step_factor: scale of the time step of gfmd and fire.
+///     progress: called as progress(iteration, residual) at most every progress_interval
+///         seconds, with the GIL held; an exception it raises (and Ctrl-C) stops the solve
+///         and is raised from relax.
+///     progress_interval: seconds between progress calls (and checks for Ctrl-C).
+///
+/// Returns:
+///     RelaxResult (.pressure, .displacement, .gap, .iterations, .residual, .area_fraction,
+///     .seconds, .mean_pressure, .contact_nodes, .summary), or a list of them, one per load,
+///     when pressure is a sequence.
+///
+/// Raises:
+///     TypeError: heights not a 2-D real array; pressure not a number or a sequence.
+///     ValueError: NaN or infinite heights, a load that is negative, zero or not finite, an
+///         unknown solver or boundary, a tolerance out of range (gfmd-relax's message).
+///     ConvergenceError: tol not reached within max_iter (a RuntimeError).
+///
+/// The GIL is released while solving: other Python threads run meanwhile.
+#[pyfunction]
+#[pyo3(signature = (heights, pressure=None, approach=None, solver="bccg", tol=1e-8, modulus=gfmd::elastic::LATTICE_MODULUS, boundary="periodic", *, dx=1.0, dy=None, max_iter=200_000, step_factor=1.0, progress=None, progress_interval=0.1))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn relax(
+    py: Python<'_>,
+    heights: &Bound<'_, PyAny>,
+    pressure: Option<&Bound<'_, PyAny>>,
+    approach: Option<f64>,
+    solver: &str,
+    tol: f64,
+    modulus: f64,
+    boundary: &str,
+    dx: f64,
+    dy: Option<f64>,
+    max_iter: usize,
+    step_factor: f64,
+    progress: Option<Py<PyAny>>,
+    progress_interval: f64,
+) -> PyResult<Py<PyAny>> {
+    guarded(|| {
+        let solvers = Solver::ALL.map(|s| (s.name(), s));
+        let solver = choice("solver", solver, &solvers)?;
+        let periodic = choice("boundary", boundary, &[("periodic", true), ("free", false)])?;
+        let (controls, listed) = match (pressure, approach) {
+            (Some(_), Some(_)) => {
+                return Err(PyValueError::new_err("give pressure or approach, not both"))
+            }
+            (Some(p), None) => {
+                let (v, listed) = loads(p)?;
+                (v.into_iter().map(Control::Pressure).collect::<Vec<_>>(), listed)
+            }
+            (None, Some(d)) => (vec![Control::Approach(d)], false),
+            (None, None) => return Err(PyValueError::new_err("give pressure or approach")),
+        };
+        let surf = field_of(field_2d(py, heights, "heights")?, dx, dy, "a", periodic)?;
+        let grid = surf.grid();
+        if !grid.periodic && (grid.nx < 2 || grid.ny < 2) {
+            return Err(PyValueError::new_err(format!(
+                "a free boundary needs at least 2x2 nodes to pad, got {}x{}",
+                grid.ny, grid.nx
+            )));
+        }
+        let progress = Progress {
+            callback: progress,
+            interval: progress_interval,
+            last: Mutex::new(Instant::now()),
+            error: Mutex::new(None),
+        };
+        // ḡ for κ in the summary (none for a flat surface), before the heights move on.
+        let rms_slope =
+            gfmd::asperity::SpectralMoments::of_field(&surf).ok().map(|m| m.rms_slope());
+        // The one copy of the heights is field_2d's; the solves and the results share it.
+        let heights = Arc::new(surf.data.into_raw_vec_and_offset().0);
+        let setup = Setup { heights, grid, modulus, solver, tol, max_iter, step_factor };
+        let results = setup.run(py, rms_slope, &controls, &progress)?;
+        if listed {
+            Ok(PyList::new(py, results)?.into_any().unbind())
+        } else {
+            Ok(results.into_iter().next().expect("one load").into_pyobject(py)?.into_any().unbind())
+        }
+    })
+}
+
+/// One call's surface and solver settings, shared by its loads.
+struct Setup {
+    heights: Arc<Vec<f64>>,
+    grid: Grid,
+    modulus: f64,
+    solver: Solver,
+    tol: f64,
+    max_iter: usize,
+    step_factor: f64,
+}
+
+impl Setup {
+    fn problem(&self, control: Control) -> Problem<'_> {
+        Problem { heights: &self.heights, grid: self.grid, modulus: self.modulus, control }
+    }
+
+    /// Every load checked first, then solved in order, each from the one before where that
+    /// pays (gfmd-relax's order, so its bits).
+    fn run(
+        &self,
+        py: Python<'_>,
+        rms_slope: Option<f64>,
+        controls: &[Control],
+        progress: &Progress,
+    ) -> PyResult<Vec<RelaxResult>> {
+        for c in controls {
+            self.problem(*c).validate().map_err(to_py)?;
+        }
+        let report = |it: usize, r: f64| progress.report(it, r);
+        let mut previous: Option<Vec<f64>> = None;
+        let mut results = Vec::new();
+        for &control in controls {
+            let problem = self.problem(control);
+            let opts = Options {
+                solver: self.solver,
+                tol: self.tol,
+                max_iter: self.max_iter,
+                step_factor: self.step_factor,
+                progress: Some(&report),
+                start: previous.as_deref(),
+                slab: None,
+            };
+            let keep = uses_given_start(&problem, &opts);
+            let sol = solve_released(py, &problem, &opts, progress)?;
+            if !sol.converged {
+                let why = sol.failure.clone().unwrap_or_else(|| {
+                    format!(
+                        "did not reach --tol {:e} within --max-iter {}",
+                        self.tol, self.max_iter
+                    )
+                });
+                return Err(ConvergenceError::new_err(format!(
+                    "{why}: residual {:e} after {} iterations ({:.2} s); no result written",
+                    sol.residual, sol.iterations, sol.seconds
+                )));
+            }
+            previous = keep.then(|| sol.pressure.clone());
+            results.push(self.result(py, sol, control, rms_slope)?);
+        }
+        Ok(results)
+    }
+
+    /// The result of one solve, with summary.csv's row.
+    fn result(
+        &self,
+        py: Python<'_>,
+        sol: Solution,
+        control: Control,
+        rms_slope: Option<f64>,
+    ) -> PyResult<RelaxResult> {
+        let (grid, modulus) = (self.grid, self.modulus);
+        let reduced_pressure = rms_slope.map(|g| sol.mean_pressure / (modulus * g));
+        let approach = match control {
+            Control::Approach(d) => Some(d),
+            Control::Pressure(_) => None,
+        };
+        let summary = PyDict::new(py);
+        let row: [(&str, Py<PyAny>); 23] = [
+            ("n", grid.nx.into_pyobject(py)?.into_any().unbind()),
+            ("nx", grid.nx.into_pyobject(py)?.into_any().unbind()),
+            ("ny", grid.ny.into_pyobject(py)?.into_any().unbind()),
+            ("mean_pressure", sol.mean_pressure.into_pyobject(py)?.into_any().unbind()),
+            ("area_fraction", sol.area_fraction.into_pyobject(py)?.into_any().unbind()),
+            ("contact_nodes", sol.contact_nodes.into_pyobject(py)?.into_any().unbind()),
+            ("iterations", sol.iterations.into_pyobject(py)?.into_any().unbind()),
+            ("residual", sol.residual.into_pyobject(py)?.into_any().unbind()),
+            ("tol", self.tol.into_pyobject(py)?.into_any().unbind()),
+            ("seconds", sol.seconds.into_pyobject(py)?.into_any().unbind()),
+            ("solver", self.solver.name().into_pyobject(py)?.into_any().unbind()),
+            ("modulus", modulus.into_pyobject(py)?.into_any().unbind()),
+            (
+                "boundary",
+                if grid.periodic { "periodic" } else { "free" }
+                    .into_pyobject(py)?
+                    .into_any()
+                    .unbind(),
+            ),
+            ("approach", approach.into_pyobject(py)?.into_any().unbind()),
+            ("time_step", sol.time_step.into_pyobject(py)?.into_any().unbind()),
+            (
+                "operator_applications",
+                sol.operator_applications.into_pyobject(py)?.into_any().unbind(),
+            ),
+            ("point_updates", sol.point_updates.into_pyobject(py)?.into_any().unbind()),
+            (
+                "coarse_applications",
+                sol.cascade_applications.into_pyobject(py)?.into_any().unbind(),
+            ),
+            ("rms_slope", rms_slope.into_pyobject(py)?.into_any().unbind()),
+            ("reduced_pressure", reduced_pressure.into_pyobject(py)?.into_any().unbind()),
+            (
+                "kappa",
+                reduced_pressure
+                    .filter(|x| *x > 0.0)
+                    .map(|x| sol.area_fraction / x)
+                    .into_pyobject(py)?
+                    .into_any()
+                    .unbind(),
+            ),
+            ("ranks", py.None()),
+            ("exchange_seconds", sol.exchange_seconds.into_pyobject(py)?.into_any().unbind()),
+        ];
+        for (k, v) in row {
+            summary.set_item(k, v)?;
+        }
+        Ok(RelaxResult {
+            pressure: to_numpy(py, sol.pressure, (grid.ny, grid.nx)),
+            iterations: sol.iterations,
+            residual: sol.residual,
+            area_fraction: sol.area_fraction,
+            seconds: sol.seconds,
+            mean_pressure: sol.mean_pressure,
+            contact_nodes: sol.contact_nodes,
+            summary: summary.unbind(),
+            heights: self.heights.clone(),
+            grid,
+            modulus,
+            control,
+            fields: OnceLock::new(),
+        })
+    }
+}

@@ -1,0 +1,148 @@
+"""Every function of gfmd against the tool it stands for: the same bits for arrays, the same
+values for every CSV column (measured times aside)."""
+
+import json
+
+import numpy as np
+import pytest
+
+import gfmd
+from conftest import SURFACE, read_csv, run_tool, same_bits, same_value
+
+
+def test_surface_is_gen_surface_bit_for_bit(chain):
+    assert same_bits(gfmd.surface(**SURFACE), np.load(chain / "s.npy"))
+
+
+def test_rectangular_surface_by_rms_height_is_gen_surface(tmp_path):
+    run_tool("gen-surface", "--nx", 64, "--ny", 32, "--hurst", 0.8, "--ql", 2, "--qs", 8,
+             "--rms-height", 0.5, "--seed", 7, "-o", tmp_path / "r.npy")
+    mine = gfmd.surface(nx=64, ny=32, hurst=0.8, ql=2, qs=8, rms_height=0.5, seed=7)
+    assert same_bits(mine, np.load(tmp_path / "r.npy"))
+
+
+def test_stats_are_surface_stats_columns(chain):
+    row = read_csv(run_tool("surface-stats", chain / "s.npy").stdout, text=True)[0]
+    mine = gfmd.stats(np.load(chain / "s.npy"), band=(1, SURFACE["qs"]))
+    assert list(mine) == list(row)
+    for k, v in row.items():
+        assert same_value(mine[k], v), (k, mine[k], v)
+
+
+def test_relax_is_gfmd_relax_bit_for_bit(chain):
+    r = gfmd.relax(np.load(chain / "s.npy"), pressure=0.002)
+    run = chain / "run"
+    assert same_bits(r.pressure, np.load(run / "pressure.npy"))
+    assert same_bits(r.displacement, np.load(run / "displacement.npy"))
+    assert same_bits(r.gap, np.load(run / "gap.npy"))
+    row = read_csv(run / "summary.csv")[0]
+    assert list(r.summary) == list(row)
+    for k, v in row.items():
+        if k not in ("seconds",):
+            assert same_value(r.summary[k], v), (k, r.summary[k], v)
+    assert (r.iterations, r.residual, r.area_fraction) == (
+        int(row["iterations"]), float(row["residual"]), float(row["area_fraction"]))
+    assert r.seconds > 0
+
+
+@pytest.mark.parametrize("solver", ["bccg", "cg"])
+def test_a_list_of_loads_is_gfmd_relax_with_a_list(chain, tmp_path, solver):
+    # (bccg starts each load from the one before where its coarse start does not apply.)
+    run_tool("gfmd-relax", chain / "s.npy", "--pressure", "0.001,0.004", "--solver", solver,
+             "-o", tmp_path, "-q")
+    results = gfmd.relax(np.load(chain / "s.npy"), pressure=[0.001, 0.004], solver=solver)
+    assert isinstance(results, list) and len(results) == 2
+    for r, name in zip(results, ["p0.001", "p0.004"]):
+        assert same_bits(r.pressure, np.load(tmp_path / name / "pressure.npy"))
+        row = read_csv(tmp_path / name / "summary.csv")[0]
+        for k in ("mean_pressure", "iterations", "residual", "operator_applications"):
+            assert same_value(r.summary[k], row[k]), (k, r.summary[k], row[k])
+
+
+def test_approach_on_a_free_boundary_is_gfmd_relax(chain, tmp_path):
+    # A measured patch: a sidecar that says periodic false, and a pixel size.
+    h = np.load(chain / "s.npy")[:48, :64] * 1e-6
+    np.save(tmp_path / "m.npy", h)
+    (tmp_path / "m.json").write_text(json.dumps(
+        {"dx": 2e-6, "dy": 2e-6, "unit": "m", "periodic": False, "nx": 64, "ny": 48}))
+    run_tool("gfmd-relax", tmp_path / "m.npy", "--approach", 2e-7, "--modulus", 1e11,
+             "--fields", "gap", "-o", tmp_path / "run", "-q")
+    r = gfmd.relax(h, approach=2e-7, modulus=1e11, boundary="free", dx=2e-6)
+    assert same_bits(r.pressure, np.load(tmp_path / "run" / "pressure.npy"))
+    assert same_bits(r.gap, np.load(tmp_path / "run" / "gap.npy"))
+    row = read_csv(tmp_path / "run" / "summary.csv")[0]
+    for k in ("boundary", "approach", "mean_pressure", "rms_slope", "kappa", "iterations"):
+        assert same_value(r.summary[k], row[k]), (k, r.summary[k], row[k])
+
+
+def test_labels_are_hk_label_bit_for_bit(chain, tmp_path):
+    p = np.load(chain / "run" / "pressure.npy")
+    labels = gfmd.label(p)
+    assert labels.dtype == np.uint32
+    assert same_bits(labels, np.load(chain / "run" / "labels.npy"))
+    run_tool("hk-label", chain / "run" / "pressure.npy", "--open", "-o", tmp_path / "o.npy")
+    assert same_bits(gfmd.label(p, periodic=False), np.load(tmp_path / "o.npy"))
+    # A mask is the contact of the pressure field.
+    assert same_bits(gfmd.label(p > 0), labels)
+
+
+def test_clusters_are_cluster_stats_columns(chain):
+    run = chain / "run"
+    table = gfmd.clusters(np.load(run / "labels.npy"), np.load(run / "pressure.npy"),
+                          heights=np.load(chain / "s.npy"))
+    rows = read_csv(run / "clusters.csv")
+    assert list(table) == list(rows[0])
+    assert all(len(c) == len(rows) for c in table.values())
+    for k in rows[0]:
+        for i, row in enumerate(rows):
+            assert same_value(table[k][i], row[k]), (k, i, table[k][i], row[k])
+    without = gfmd.clusters(np.load(run / "labels.npy"), np.load(run / "pressure.npy"))
+    assert np.isnan(without["mean_height"]).all()
+
+
+def test_hertz_fraction_is_the_tools_table(chain, tmp_path):
+    out = run_tool("hertz-fraction", chain / "run" / "clusters.csv", "--roughness-ratio", 16,
+                   "--lambda-s", 8, "--bootstrap", 50)
+    rows = read_csv(out.stdout, text=True)
+    run = chain / "run"
+    table = gfmd.clusters(np.load(run / "labels.npy"), np.load(run / "pressure.npy"))
+    mine = gfmd.hertz_fraction(table, roughness_ratio=16, lambda_s=8, bootstrap=50)
+    assert list(mine) == list(rows[0]) and len(mine["estimator"]) == len(rows) == 3
+    for i, row in enumerate(rows):
+        for k, v in row.items():
+            assert same_value(mine[k][i], v), (k, i, mine[k][i], v)
+    # The areas and loads as two arrays are the same table.
+    again = gfmd.hertz_fraction(table["area"], table["load"], roughness_ratio=16,
+                                lambda_s=8, bootstrap=50)
+    assert all(np.array_equal(again[k], mine[k], equal_nan=k != "estimator") for k in mine)
+
+
+def test_asperity_model_is_the_tools_table(chain):
+    out = run_tool("asperity-model", chain / "s.npy", "--pressure", "0.001,0.004",
+                   "--modulus", 3)
+    rows = read_csv(out.stdout, text=True)
+    mine = gfmd.asperity_model(np.load(chain / "s.npy"), [0.001, 0.004], modulus=3)
+    assert list(mine) == list(rows[0]) and len(mine["model"]) == len(rows) == 6
+    for i, row in enumerate(rows):
+        for k, v in row.items():
+            assert same_value(mine[k][i], v), (k, i, mine[k][i], v)
+    just = gfmd.asperity_model(np.load(chain / "s.npy"), 0.001, modulus=3, models=["bgt"])
+    assert list(just["model"]) == ["bgt"] and just["kappa"][0] == float(rows[1]["kappa"])
+
+
+def test_read_surface_is_import_surface_bit_for_bit(chain, tmp_path):
+    # A "measured" map: the surface with undefined points and a tilt, in micrometres.
+    h = np.load(chain / "s.npy")[:40, :50].copy() + np.linspace(0, 3, 50)
+    h[5, 7] = h[20, 30] = np.nan
+    np.save(tmp_path / "scan.npy", h)
+    run_tool("import-surface", tmp_path / "scan.npy", "--pixel-size", 0.5, "--unit", "um",
+             "--fill", "--detrend", "plane", "--crop", "2,3,40,30", "-o", tmp_path / "i.npy")
+    heights, meta = gfmd.read_surface(tmp_path / "scan.npy", pixel_size=0.5, unit="um",
+                                      fill=True, detrend="plane", crop=(2, 3, 40, 30))
+    assert same_bits(heights, np.load(tmp_path / "i.npy"))
+    side = json.loads((tmp_path / "i.json").read_text())
+    for k in ("dx", "dy", "unit", "periodic"):
+        assert meta[k] == side[k], k
+    entry = meta["provenance"]["gfmd.read_surface"]
+    assert entry["filled"] == side["provenance"]["import-surface"]["filled"] == 2
+    assert entry["format"] == side["provenance"]["import-surface"]["format"]
