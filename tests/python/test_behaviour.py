@@ -1,6 +1,7 @@
 """What the module does beyond the numbers: conversions, refusals and their exceptions, the
 GIL released during a solve, the progress callback, the manual."""
 
+import inspect
 import math
 import threading
 import time
@@ -184,6 +185,7 @@ def test_help_is_the_manual():
     for f in (gfmd.surface, gfmd.read_surface, gfmd.stats, gfmd.relax, gfmd.label,
               gfmd.clusters, gfmd.hertz_fraction, gfmd.asperity_model):
         assert f.__doc__ and "Raises:" in f.__doc__, f.__name__
+        inspect.signature(f)  # every signature reads as Python's
     assert "modulus' unit" in gfmd.relax.__doc__ or "Pa" in gfmd.relax.__doc__
     assert gfmd.relax.__text_signature__.startswith("(heights, pressure=None")
 

@@ -167,9 +167,6 @@ fn solve_released(
     }
 }
 
-/// relax(heights, pressure=None, approach=None, solver="bccg", tol=1e-8, modulus=8/3, boundary="periodic", *, dx=1.0, dy=None, max_iter=200000, step_factor=1.0, progress=None, progress_interval=0.1)
-/// --
-///
 /// Press an elastic half-space (p(q) = |q| E'/2 u(q)) onto the rigid surface `heights` with a
 /// hard wall and relax it, at a mean pressure (load control) or an approach (displacement
 /// control), as gfmd-relax does: the same pressure, bit for bit, and the same summary.
@@ -192,7 +189,7 @@ fn solve_released(
 ///         Keer), "fire" (FIRE) or "gfmd" (the paper's damped dynamics); fire and gfmd take
 ///         load control on periodic grids.
 ///     tol: residual to reach, in [1e-15, 1).
-///     modulus: effective modulus E' = E/(1 − ν²).
+///     modulus: effective modulus E' = E/(1 − ν²); default 8/3, lattice units (λ = μ = 1).
 ///     boundary: "periodic", or "free" (zero padding to 2N: an open patch, a measured map).
 ///     dx, dy: node spacing, in the heights' unit (dy defaults to dx).
 ///     max_iter: iterations after which a solve short of tol fails.
@@ -215,6 +212,9 @@ fn solve_released(
 ///
 /// The GIL is released while solving: other Python threads run meanwhile.
 #[pyfunction]
+#[pyo3(
+    text_signature = "(heights, pressure=None, approach=None, solver='bccg', tol=1e-8, modulus=2.6666666666666665, boundary='periodic', *, dx=1.0, dy=None, max_iter=200000, step_factor=1.0, progress=None, progress_interval=0.1)"
+)]
 #[pyo3(signature = (heights, pressure=None, approach=None, solver="bccg", tol=1e-8, modulus=gfmd::elastic::LATTICE_MODULUS, boundary="periodic", *, dx=1.0, dy=None, max_iter=200_000, step_factor=1.0, progress=None, progress_interval=0.1))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn relax(

@@ -19,9 +19,6 @@ use pyo3::types::PyDict;
 use serde_json::{json, Value};
 use std::path::PathBuf;
 
-/// surface(n=None, hurst=None, qs=None, rms_slope=None, seed=1, ql=1.0, *, nx=None, ny=None, rms_height=None)
-/// --
-///
 /// A self-affine random surface by Fourier filtering (the paper's Eq. 2), as gen-surface
 /// makes it: the same arguments give the same float64 array, bit for bit.
 ///
@@ -235,9 +232,6 @@ fn preparation(
     })
 }
 
-/// read_surface(path, channel=None, align_rows=None, fill=False, detrend=None, *, format=None, pixel_size=None, unit=None, skip_header=None, align_degree=1, scan_axis=None, crop=None, resample=None)
-/// --
-///
 /// Read a measured topography (X3P, SDF, SUR, MountainsMap, OPD, OPDx, Nanoscope, Igor IBW,
 /// MI, NID, Park TIFF, JPK, WSxM, Keyence ZON, Gwyddion GWY, FRT, TMD, BCR, NMS, PLU, MetroPro,
 /// AL3D, NetCDF, text, XYZ, npy; the format from the content, or format=) and prepare it as
@@ -327,9 +321,6 @@ pub(crate) fn read_surface(
     })
 }
 
-/// stats(heights, *, dx=1.0, dy=None, unit="a", periodic=True, bins_per_decade=10, band=None)
-/// --
-///
 /// Statistics of a height field, as surface-stats prints them: a dict of its CSV columns, in
 /// its order (nx, ny, dx, dy, unit, periodic, rms_height, mean_height, rms_slope,
 /// rms_slope_spectral, rms_slope_fd, skewness, excess_kurtosis, undefined_points, hurst,

@@ -25,9 +25,6 @@ fn require_finite(values: &[f64], nx: usize, name: &str) -> PyResult<()> {
     check.result(Path::new(name)).map_err(to_py)
 }
 
-/// label(contact, periodic=True, *, threshold=0.0)
-/// --
-///
 /// Label the contact clusters by Hoshen–Kopelman, as hk-label does: nodes whose value exceeds
 /// threshold (a pressure field), or the True nodes of a boolean mask, joined to their four
 /// nearest neighbours; on a periodic field a cluster that crosses an edge is one cluster.
@@ -71,9 +68,6 @@ pub(crate) fn label(
     })
 }
 
-/// clusters(labels, pressure, heights=None, *, periodic=True, dx=1.0, dy=None)
-/// --
-///
 /// The per-cluster table of cluster-stats -o, as a dict of numpy columns named as in its CSV:
 /// cluster (label), nodes, area (nodes·dx·dy), load (Σ p·dx·dy), max_pressure, perimeter
 /// (edges to non-contact nodes), centroid_x, centroid_y (circular means on a periodic grid),
@@ -166,9 +160,6 @@ fn areas_and_loads(
     Ok((a, l))
 }
 
-/// hertz_fraction(clusters, load=None, *, a_real=None, roughness_ratio=None, lambda_s=None, min_clusters=5, bootstrap=200, seed=1, allow_too_few=False)
-/// --
-///
 /// The Hertzian and linear branches of L_c(A_c) and the Hertzian share of the real contact
 /// area (the paper's Eqs. 3–5), by three estimators, as hertz-fraction writes them: a dict of
 /// numpy columns named as in its CSV (estimator, a_star, a_star_ci_low, a_star_ci_high,
@@ -224,9 +215,6 @@ pub(crate) fn hertz_fraction(
     })
 }
 
-/// asperity_model(heights, pressure, modulus=8/3, *, models=("gw", "bgt", "persson"), dx=1.0, dy=None, periodic=True)
-/// --
-///
 /// Greenwood–Williamson, Bush–Gibson–Thomas and Persson predictions of the real contact area
 /// from the surface's spectral moments, as asperity-model writes them: a dict of numpy columns
 /// named as in its CSV (model, mean_pressure, area_fraction, kappa, reduced_pressure,
@@ -240,7 +228,7 @@ pub(crate) fn hertz_fraction(
 /// Args:
 ///     heights: the surface, float64 (ny, nx), finite, at least 3×3.
 ///     pressure: a mean pressure p̄ > 0, or a sequence of them.
-///     modulus: contact modulus E' = E/(1 − ν²).
+///     modulus: contact modulus E' = E/(1 − ν²); default 8/3, lattice units.
 ///     models: which of "gw", "bgt", "persson".
 ///     dx, dy: node spacing (dy defaults to dx).
 ///     periodic: moments from the Fourier spectrum (True) or finite differences (False).
@@ -253,6 +241,9 @@ pub(crate) fn hertz_fraction(
 ///     ValueError: a pressure or modulus that is not positive and finite, an unknown model,
 ///         NaN heights.
 #[pyfunction]
+#[pyo3(
+    text_signature = "(heights, pressure, modulus=2.6666666666666665, *, models=('gw', 'bgt', 'persson'), dx=1.0, dy=None, periodic=True)"
+)]
 #[pyo3(signature = (heights, pressure, modulus=gfmd::elastic::LATTICE_MODULUS, *, models=vec!["gw".to_string(), "bgt".to_string(), "persson".to_string()], dx=1.0, dy=None, periodic=true))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn asperity_model(
