@@ -199,3 +199,11 @@ def test_results_and_summary(heights):
     assert np.allclose(r.displacement - heights, r.gap)
     assert r.summary["contact_nodes"] == (r.pressure > 0).sum() == r.contact_nodes
     assert "RelaxResult(" in repr(r)
+
+
+def test_stats_warns_of_scan_line_offsets_as_surface_stats_does(heights):
+    # Each scan line (row) shifted by its own random offset, as an AFM's drift leaves them.
+    offsets = np.random.default_rng(1).normal(size=(64, 1)) * 10 * heights.std()
+    stepped = heights + offsets
+    with pytest.warns(UserWarning, match="align-rows"):
+        gfmd.stats(stepped)

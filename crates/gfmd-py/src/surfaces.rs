@@ -372,7 +372,13 @@ pub(crate) fn stats(
                 Ok(SurfaceStats::compute(&field, psd.as_deref()))
             })
         })?;
-        if let Some(w) = &s.hurst_warning {
+        // Scan-line offsets along either axis, the larger one named (surface-stats' warning).
+        let offsets = [ScanAxis::X, ScanAxis::Y]
+            .into_iter()
+            .filter_map(|axis| Some((line_offset_ratio(&field.data, axis)?, axis)))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .and_then(|(_, axis)| offset_warning(&field.data, axis));
+        for w in offsets.iter().chain(&s.hurst_warning) {
             PyErr::warn(
                 py,
                 &py.get_type::<PyUserWarning>(),
