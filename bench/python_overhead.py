@@ -5,7 +5,8 @@ beside the Python call, on one surface.
 
 Prints, for each repeat, the tool's wall time and its own `seconds` (the solve), the Python
 call's wall time and its `seconds`, and the overhead of the call: (wall − seconds) / seconds,
-the conversion in, the result out and the summary. The issue's budget is 2 %. Run it on a
+the conversion in, the result out and the summary (with ḡ's transform for κ, which the tool
+also spends outside its `seconds`). The issue's budget is 2 %. Run it on a
 quiet machine: on a shared one the numbers say little.
 """
 
