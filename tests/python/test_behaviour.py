@@ -120,6 +120,8 @@ def test_other_functions_refuse_bad_input(heights):
         gfmd.clusters(-np.ones((4, 4), dtype=np.int64), np.zeros((4, 4)))
     with pytest.raises(TypeError, match=r"labels are \(4, 4\) but pressure is \(4, 5\)"):
         gfmd.clusters(np.zeros((4, 4), np.uint32), np.zeros((4, 5)))
+    with pytest.raises(ValueError, match="make loads beyond the range of a double"):
+        gfmd.clusters(np.ones((4, 4), np.uint32), np.full((4, 4), 1e299))
     with pytest.raises(ValueError, match="too few to fit"):
         gfmd.hertz_fraction({"area": np.ones(3), "load": np.ones(3)})
     with pytest.warns(UserWarning, match="too few to fit"):

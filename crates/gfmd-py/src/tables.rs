@@ -5,7 +5,7 @@ use crate::arrays::{column_dict, field_2d, labels_2d};
 use crate::surfaces::{choice, field_of};
 use crate::{guarded, to_py};
 use gfmd::asperity::{model_rows, Model, SpectralMoments};
-use gfmd::cluster_tables::rows_of_clusters;
+use gfmd::cluster_tables::{check_load_range, rows_of_clusters};
 use gfmd::clusters::{cluster_table, hoshen_kopelman, ClusterInput};
 use gfmd::field::FiniteCheck;
 use gfmd::grid::Grid;
@@ -83,7 +83,8 @@ pub(crate) fn label(
 ///
 /// Raises:
 ///     TypeError: an argument not a 2-D array of its kind, or shapes that differ.
-///     ValueError: NaN or infinite pressures.
+///     ValueError: NaN or infinite pressures, or pressures whose loads leave the range of a
+///         double.
 #[pyfunction]
 #[pyo3(signature = (labels, pressure, heights=None, *, periodic=true, dx=1.0, dy=None))]
 pub(crate) fn clusters(
@@ -112,6 +113,9 @@ pub(crate) fn clusters(
         }
         let p = pressure.data.as_slice().expect("a standard-layout field");
         require_finite(p, shape.1, "pressure")?;
+        let p_max = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        check_load_range(p_max, pressure.grid().node_area(), p.len())
+            .map_err(|e| to_py(e.at(Path::new("pressure"))))?;
         let input = ClusterInput {
             labels: labels.as_slice().expect("a standard-layout field"),
             pressure: p,

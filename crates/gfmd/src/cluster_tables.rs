@@ -164,20 +164,7 @@ impl ClusterRun {
             }
         }
         finite.result(pressure_path)?;
-        // Loads are Σ p·dx·dy: with every node at the largest pressure they must stay finite,
-        // with room for the sums and moments of the tables.
-        let bound = p_max * grid.node_area() * (nx * ny) as f64;
-        if !(bound < 1e300) {
-            return Err(Error::input_at(
-                format!(
-                    "pressures up to {p_max:e} on nodes of {:e} (dx·dy) make loads beyond the \
-                     range of a double (p·dx·dy·nodes must stay below 1e300): give the pressure \
-                     or the pixel size in a larger unit",
-                    grid.node_area()
-                ),
-                pressure_path,
-            ));
-        }
+        check_load_range(p_max, grid.node_area(), nx * ny).map_err(|e| e.at(pressure_path))?;
         Ok(ClusterRun {
             clusters: table.finish(),
             ratio2: band.map(|(l, s)| (s / l).powi(2)),
@@ -190,6 +177,21 @@ impl ClusterRun {
             sources: keep.then_some(RunSources { labels, pressure, heights }),
         })
     }
+}
+
+/// Refuse pressures whose loads would leave the range of a double: loads are Σ p·dx·dy, and
+/// with every one of `nodes` nodes at the largest pressure magnitude `p_max` they must stay
+/// below 1e300, with room for the sums and moments of the tables.
+pub fn check_load_range(p_max: f64, node_area: f64, nodes: usize) -> Result<()> {
+    let bound = p_max * node_area * nodes as f64;
+    if !(bound < 1e300) {
+        return Err(Error::input(format!(
+            "pressures up to {p_max:e} on nodes of {node_area:e} (dx·dy) make loads beyond the \
+             range of a double (p·dx·dy·nodes must stay below 1e300): give the pressure or the \
+             pixel size in a larger unit"
+        )));
+    }
+    Ok(())
 }
 
 /// The heights at `path` to be read row by row, refused unless of the pressure field's
