@@ -131,7 +131,7 @@ impl ClusterRun {
             contact_nodes += contact.add_row(l, p, h);
         }
         finite.result(pressure_path)?;
-        check_load_range(p_max, &grid, pressure_path)?;
+        check_load_range(p_max, grid.node_area(), grid.len()).map_err(|e| e.at(pressure_path))?;
         let OpenRun { labels, pressure, heights, band, .. } = run;
         Ok(ClusterRun {
             clusters: table.finish(),
@@ -219,23 +219,19 @@ impl ContactRange {
     }
 }
 
-/// Loads are Σ p·dx·dy: with every node at the largest pressure magnitude `p_max` they must
-/// stay finite, with room for the sums and moments of the tables. Refuses a field (at
-/// `path`) whose loads could leave the range of a double.
-fn check_load_range(p_max: f64, grid: &crate::grid::Grid, path: &Path) -> Result<()> {
-    let bound = p_max * grid.node_area() * grid.len() as f64;
-    if bound < 1e300 {
-        return Ok(());
+/// Refuse pressures whose loads would leave the range of a double: loads are Σ p·dx·dy, and
+/// with every one of `nodes` nodes at the largest pressure magnitude `p_max` they must stay
+/// below 1e300, with room for the sums and moments of the tables.
+pub fn check_load_range(p_max: f64, node_area: f64, nodes: usize) -> Result<()> {
+    let bound = p_max * node_area * nodes as f64;
+    if !(bound < 1e300) {
+        return Err(Error::input(format!(
+            "pressures up to {p_max:e} on nodes of {node_area:e} (dx·dy) make loads beyond the \
+             range of a double (p·dx·dy·nodes must stay below 1e300): give the pressure or the \
+             pixel size in a larger unit"
+        )));
     }
-    Err(Error::input_at(
-        format!(
-            "pressures up to {p_max:e} on nodes of {:e} (dx·dy) make loads beyond the range of a \
-             double (p·dx·dy·nodes must stay below 1e300): give the pressure or the pixel size \
-             in a larger unit",
-            grid.node_area()
-        ),
-        path,
-    ))
+    Ok(())
 }
 
 /// The heights at `path` to be read row by row, refused unless of the pressure field's
