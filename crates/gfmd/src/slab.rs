@@ -322,10 +322,10 @@ pub mod mpi;
 pub(crate) mod threads;
 
 /// The per-row values `rows` (one entry per row this process holds, in row order) summed over
-/// every row of the field in row order: on a slab over every rank's rows ([`Slab::sum_rows`]),
-/// else over `rows` alone. Sums over rows go through here so that one process and any number
+/// every row of the field in row order: on a slab (as the solvers hold it) over every rank's
+/// rows ([`Slab::sum_rows`]), else over `rows` alone. Sums over rows go through here so that one process and any number
 /// of ranks add the same numbers in the same order.
-pub fn sum_rows<const K: usize>(slab: Option<&Slab>, rows: &[[f64; K]]) -> [f64; K] {
+pub fn sum_rows<const K: usize>(slab: Option<&Arc<Slab>>, rows: &[[f64; K]]) -> [f64; K] {
     match slab {
         Some(s) => s.sum_rows(rows),
         None => add_in_order(rows),

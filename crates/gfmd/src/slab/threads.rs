@@ -139,7 +139,7 @@ mod tests {
         }
         assert_eq!(crate::slab::sum_rows(None, &all), want);
         let got = on_threads(3, |comm| {
-            let slab = Slab::new(comm, ny, 4).unwrap();
+            let slab = Arc::new(Slab::new(comm, ny, 4).unwrap());
             let local: Vec<[f64; 2]> = slab.my_rows().map(row).collect();
             crate::slab::sum_rows(Some(&slab), &local)
         });
