@@ -7,8 +7,8 @@ use std::collections::BTreeMap;
 
 /// One row of the cluster table, in memory and as `cluster-stats -o` writes it: one CSV column
 /// per field, in this order, named by the field (or its `rename`). A new column is a field
-/// here and its value in [`ClusterSums`]. Areas and loads in physical units (area =
-/// nodes·dx·dy, load = Σ p dx dy).
+/// here and its value in `ClusterSums` (the running sums of [`TableRows`]). Areas and loads in
+/// physical units (area = nodes·dx·dy, load = Σ p dx dy).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Cluster {
     /// The cluster's label in the label map (non-zero; 1..K from `hk-label`); column `cluster`.
