@@ -526,20 +526,25 @@ TARGET_DIR := $(or $(CARGO_TARGET_DIR),$(CURDIR)/target)
 # documentation's example runs beside it. Without nextest, `cargo test` runs them all.
 NEXTEST := $(shell cargo nextest --version >/dev/null 2>&1 && echo yes)
 ifeq ($(NEXTEST),yes)
-RUN_TESTS = cargo nextest run --cargo-profile $(TEST_PROFILE) --workspace --no-fail-fast \
-  && cargo test --profile $(TEST_PROFILE) --workspace --doc
+RUN_TESTS = cargo nextest run --cargo-profile $(TEST_PROFILE) $(RUST_PACKAGES) --no-fail-fast \
+  && cargo test --profile $(TEST_PROFILE) $(RUST_PACKAGES) --doc
 else
-RUN_TESTS = cargo test --profile $(TEST_PROFILE) --workspace --no-fail-fast
+RUN_TESTS = cargo test --profile $(TEST_PROFILE) $(RUST_PACKAGES) --no-fail-fast
 endif
+# The Python module is built by maturin alone (test-python), with pyo3's extension-module
+# feature: built here too, pyo3 would compile twice.
+RUST_PACKAGES := --workspace --exclude gfmd-py
 # .ci/run installs Open MPI while the rest compiles and runs, and holds this file until it is done.
 MPI_PENDING := $(BUILD)/mpi-install.pending
 test: lint
-	cargo build --profile $(TEST_PROFILE) --workspace --quiet
+	cargo build --profile $(TEST_PROFILE) $(RUST_PACKAGES) --quiet
 	@mkdir -p $(BUILD)
 	@set -o pipefail; ( $(RUN_TESTS) ) 2>&1 | tee $(BUILD)/test.log
 	@while [ -e $(MPI_PENDING) ]; do sleep 2; done
 	@if command -v mpirun >/dev/null; then set -o pipefail; $(MAKE) --no-print-directory test-mpi 2>&1 | tee -a $(BUILD)/test.log; \
 	  else echo "MPI tests skipped: no mpirun (apt-get install libopenmpi-dev openmpi-bin libclang-dev)"; fi
+	@if $(PYTHON) -m venv --help >/dev/null 2>&1; then set -o pipefail; $(MAKE) --no-print-directory test-python 2>&1 | tee -a $(BUILD)/test.log; \
+	  else echo "Python tests skipped: $(PYTHON) cannot make a venv"; fi
 	@awk -f scripts/test-tally.awk $(BUILD)/test.log
 
 # The MPI build: the same tools with `--features mpi`, in a target folder of their own so that

@@ -7,7 +7,7 @@
     if ($(i + 1) ~ /^failed/) f += $i
   }
 }
-/^=+ .*(passed|failed).* in [0-9.]+s/ {
+/^(=+ )?[0-9]+ (passed|failed).* in [0-9.]+s/ {
   for (i = 1; i < NF; i++) {
     if ($(i + 1) ~ /^passed/) p += $i
     if ($(i + 1) ~ /^failed/) f += $i
