@@ -73,7 +73,7 @@ Figures (SCALE=quick|paper|tiny, SEEDS="1 2 …", FIG=figures, BUILD=build):
 Studies:
   error-vs-time  every solver's error against run time, and the discretisation error
   stability      every solver on stiff and extreme cases (exit 1 if one fails)
-  measured       a measured file through the whole chain: FILE=scan.x3p [PRESSURE= MODULUS= IMPORT_FLAGS=]
+  measured       a measured file through the whole chain: FILE=scan.x3p [PRESSURE= MODULUS= IMPORT_FLAGS= TIP_RADIUS= LOWPASS=]
   bench          solver timings against the FFT floor
 Development:
   tools          build the tools (release) into $(BIN)
@@ -480,36 +480,74 @@ stability: | $(TOOLS)
 	$(RUN) $(BIN)/gfmd-study stability --n $(STABILITY_N) -o $(FIG)/stability.csv
 
 # --- a measured surface through the whole chain ---------------------------------------------
-# make measured FILE=scan.x3p [PRESSURE=Pa] [MODULUS=Pa] [DETREND=plane] [IMPORT_FLAGS="--format text
-# --skip-header 3 --pixel-size 0.5 --unit um"]: import (undefined points
-# filled, trend removed; scan lines aligned only if IMPORT_FLAGS says so, e.g. "--align-rows
-# median", which import-surface's warning on scan-line offsets names), relax on a free boundary,
-# label without wrap-around, cluster table, Hertz fraction (printed; too few clusters is
-# reported, not fatal), and a map of the clusters in the file's length unit with a colour bar.
+# make measured FILE=scan.x3p [PRESSURE=Pa] [MODULUS=Pa] [DETREND=plane] [TIP_RADIUS=m] [LOWPASS=m]
+# [IMPORT_FLAGS="--format text --skip-header 3 --pixel-size 0.5 --unit um"]: import (undefined
+# points filled, trend removed; scan lines aligned only if IMPORT_FLAGS says so, e.g.
+# "--align-rows median", which import-surface's warning on scan-line offsets names; filtered at
+# the tip's reliability cutoff with TIP_RADIUS, or below LOWPASS), relax on a free boundary,
+# label without wrap-around, cluster table, Hertz fraction (too few clusters is reported, not
+# fatal), a map of the clusters, and a short table of the results and the band they rest on.
+# The user's values reach the recipes only through the environment ("$$MEASURED_FILE", …),
+# never as shell text, and a value make itself would expand ($) is refused. The build folder
+# and the figure are named by a hash of every value the result depends on.
 PRESSURE ?= 1e6
 MODULUS ?= 1e11
 DETREND ?= plane
 IMPORT_FLAGS ?=
-MNAME := $(basename $(notdir $(FILE)))
-MDIR := $(BUILD)/measured/$(MNAME)
-MRUN := $(MDIR)/p$(PRESSURE)-E$(MODULUS)
-measured: $(FIG)/measured-$(MNAME).png
-	@cat $(MRUN)/summary.csv
-	-@$(BIN)/hertz-fraction $(MRUN)/clusters.csv
+TIP_RADIUS ?=
+LOWPASS ?=
+# Formats of scanning-probe (AFM, STM) instruments, whose maps hold scales the tip cannot resolve.
+AFM_FORMATS := nanoscope ibw mi nid wsxm jpk park gwy bcr
+ifneq ($(filter measured,$(MAKECMDGOALS)),)
+lparen := (
+rparen := )
+$(foreach v,FILE PRESSURE MODULUS DETREND IMPORT_FLAGS TIP_RADIUS LOWPASS TOL,$(if $(findstring $$,$(value $(v))),\
+  $(error make measured: $(v) holds a '$$', which make would expand: refused)))
+$(if $(value FILE),,$(error make measured: give FILE=path/to/measurement))
+$(if $(filter-out 1,$(words $(value FILE))),$(error make measured: FILE holds a space, which make cannot take in a file name: rename or link the file))
+$(foreach c,: ; | $(lparen) $(rparen) * ? [ ] $(comma),$(if $(findstring $(c),$(value FILE)),\
+  $(error make measured: FILE holds '$(c)', which make cannot take in a file name: rename or link the file)))
+export MEASURED_FILE := $(value FILE)
+export MEASURED_PRESSURE := $(value PRESSURE)
+export MEASURED_MODULUS := $(value MODULUS)
+export MEASURED_DETREND := $(value DETREND)
+export MEASURED_FLAGS := $(value IMPORT_FLAGS)
+export MEASURED_TIP_RADIUS := $(value TIP_RADIUS)
+export MEASURED_LOWPASS := $(value LOWPASS)
+export MEASURED_TOL := $(value TOL)
+export MEASURED_AFM_FORMATS := $(AFM_FORMATS)
+export MEASURED_TITLE := $(notdir $(value FILE)): contact at $(value PRESSURE) Pa, E' = $(value MODULUS) Pa
+# The keys: written by make's own file function (no shell sees the values), then hashed.
+$(shell mkdir -p $(BUILD)/measured)
+$(file >$(BUILD)/measured/.import-key,file=$(abspath $(value FILE)) detrend=$(value DETREND) flags=$(value IMPORT_FLAGS) tip_radius=$(value TIP_RADIUS) lowpass=$(value LOWPASS))
+$(file >$(BUILD)/measured/.run-key,pressure=$(value PRESSURE) modulus=$(value MODULUS) tol=$(value TOL))
+$(file >$(BUILD)/measured/.name,$(basename $(notdir $(value FILE))))
+MKEY := $(shell sha256sum < $(BUILD)/measured/.import-key | cut -c1-12)
+RKEY := $(shell sha256sum < $(BUILD)/measured/.run-key | cut -c1-8)
+MNAME := $(shell tr -c '[:alnum:]._\n-' '_' < $(BUILD)/measured/.name)
+endif
+MDIR := $(BUILD)/measured/$(MNAME)-$(MKEY)
+MRUN := $(MDIR)/run-$(RKEY)
+MFIG := $(FIG)/measured-$(MNAME)-$(MKEY)-$(RKEY)
+measured: $(MFIG).png
+	@scripts/measured-summary.sh $(MDIR) $(MRUN) $(MFIG).png
 $(MDIR)/surf.npy: $(FILE) | $(TOOLS)
-	@test -n "$(FILE)" || { echo "make measured: give FILE=path/to/measurement" >&2; exit 2; }
 	@mkdir -p $(@D)
-	$(RUN) $(BIN)/import-surface $< -o $@ --fill --detrend $(DETREND) $(IMPORT_FLAGS)
+	set -f; $(RUN) $(BIN)/import-surface -o $@ --fill --detrend "$$MEASURED_DETREND" $$MEASURED_FLAGS \
+	  $(if $(value LOWPASS),--lowpass "$$MEASURED_LOWPASS") $(if $(value TIP_RADIUS),--tip-radius "$$MEASURED_TIP_RADIUS" --reliable-only) \
+	  -- "$$MEASURED_FILE"
 $(MRUN)/pressure.npy: $(MDIR)/surf.npy | $(TOOLS)
-	$(RUN) $(BIN)/gfmd-relax $< --boundary free --pressure $(PRESSURE) --modulus $(MODULUS) --tol $(TOL) -o $(@D) -q
+	$(RUN) $(BIN)/gfmd-relax $< --boundary free --pressure "$$MEASURED_PRESSURE" --modulus "$$MEASURED_MODULUS" \
+	  --tol "$$MEASURED_TOL" -o $(@D) -q
 $(MRUN)/labels.npy: $(MRUN)/pressure.npy | $(TOOLS)
 	$(RUN) $(BIN)/hk-label $< --open -o $@
 $(MRUN)/clusters.csv: $(MRUN)/labels.npy | $(TOOLS)
 	$(RUN) $(BIN)/cluster-stats $< $(MRUN)/pressure.npy --heights $(MDIR)/surf.npy -o $@
-$(FIG)/measured-$(MNAME).png: $(MRUN)/clusters.csv | $(TOOLS)
+$(MRUN)/hertz.csv: $(MRUN)/clusters.csv | $(TOOLS)
+	@$(BIN)/hertz-fraction $< -o $@ 2>$(@D)/hertz.log || : > $@
+$(MFIG).png: $(MRUN)/clusters.csv $(MRUN)/hertz.csv | $(TOOLS)
 	@mkdir -p $(@D)
-	$(BIN)/plot-figure map --heights $(MDIR)/surf.npy --labels $(MRUN)/labels.npy -o $(FIG)/measured-$(MNAME) \
-	  --title "$(notdir $(FILE)): contact at $(PRESSURE) Pa, E' = $(MODULUS) Pa"
+	$(BIN)/plot-figure map --heights $(MDIR)/surf.npy --labels $(MRUN)/labels.npy -o $(MFIG) --title "$$MEASURED_TITLE"
 
 # --- tests, gates, manual -----------------------------------------------------------------
 # `make test` builds with the `fast` profile (full optimisation, no LTO: a cold build in a

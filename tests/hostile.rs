@@ -980,3 +980,128 @@ fn endless_or_oversized_inputs_are_refused_at_the_input_limit() {
     );
     assert!(!out.exists() && !out.with_extension("json").exists());
 }
+
+// make measured (issue 40.1–2)
+
+/// `make measured` on `file` with the extra variables `vars`, building into `dir`.
+fn make_measured(dir: &Path, file: &Path, vars: &[&str]) -> Output {
+    let bins = Path::new(env!("CARGO_BIN_EXE_gfmd-relax")).parent().unwrap();
+    assert!(bins.join("plot-figure").exists(), "plot-figure is not built: run `make test`");
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut c = Command::new("make");
+    c.current_dir(&repo)
+        .args(["-s", "measured", "CARGO_BUILD=true"])
+        .arg(format!("BUILD={}", dir.join("build").display()))
+        .arg(format!("FIG={}", dir.join("figures").display()))
+        .arg(format!("BIN={}", bins.display()))
+        .arg(format!("FILE={}", file.display()))
+        .args(vars);
+    run(&mut c)
+}
+
+/// The measured maps `make measured` drew into `dir`, by name.
+fn measured_figures(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir.join("figures"))
+        .map(|r| r.flatten().map(|e| e.file_name().to_string_lossy().into_owned()).collect())
+        .unwrap_or_default();
+    names.retain(|n| n.ends_with(".png"));
+    names.sort();
+    names
+}
+
+/// A FILE whose folder holds a backquoted command, and flags and a pressure that hold shell
+/// syntax: nothing runs; the file is imported from its folder as it is named.
+#[test]
+fn make_measured_passes_no_value_to_a_shell() {
+    let dir = common::temp_folder("hostile", "measured-quoting");
+    let folder = dir.join("`>canary`$'x'");
+    std::fs::create_dir_all(&folder).unwrap();
+    let file = folder.join("scan.txt");
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/measured/matrix-3.txt"),
+        &file,
+    )
+    .unwrap();
+    // '$' is what make itself expands: refused before anything runs.
+    let out = make_measured(&dir, &file, &["PRESSURE=5e8"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("FILE holds a '$'"), "{}", stderr(&out));
+    let folder = dir.join("`>canary`'\"&<x>");
+    std::fs::create_dir_all(&folder).unwrap();
+    let file = folder.join("scan.txt");
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/measured/matrix-3.txt"),
+        &file,
+    )
+    .unwrap();
+    let out =
+        make_measured(&dir, &file, &["PRESSURE=5e8", "MODULUS=1e11", "TIP_RADIUS=`>canary2`"]);
+    // The tip radius reaches import-surface as one argument, which refuses it.
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("`>canary2`"), "{}", stderr(&out));
+    let out = make_measured(
+        &dir,
+        &file,
+        &["PRESSURE=5e8", "MODULUS=1e11", "IMPORT_FLAGS=--align-rows median"],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    for place in [&repo, &dir, &folder] {
+        for name in ["canary", "canary2", ">canary"] {
+            assert!(!place.join(name).exists(), "{} made", place.join(name).display());
+        }
+    }
+    for (var, value) in [("FILE", "a b.txt"), ("FILE", "a:b.txt"), ("FILE", "a(b).txt")] {
+        let out = make_measured(&dir, Path::new(value), &[]);
+        assert_eq!(out.status.code(), Some(2), "{var}={value}: {}", stderr(&out));
+        assert_eq!(stderr(&out).lines().count(), 1, "{}", stderr(&out));
+    }
+}
+
+/// A new PRESSURE, a new MODULUS and a file of the same name in another folder are each solved
+/// anew, each with a map of its own; the same values again are answered from the build.
+#[test]
+fn make_measured_keys_its_results_by_everything_they_depend_on() {
+    let dir = common::temp_folder("hostile", "measured-keys");
+    let source =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/measured/matrix-3.txt");
+    let (a, b) = (dir.join("a/scan.txt"), dir.join("b/scan.txt"));
+    for f in [&a, &b] {
+        std::fs::create_dir_all(f.parent().unwrap()).unwrap();
+    }
+    std::fs::copy(&source, &a).unwrap();
+    // The same name, other heights: the second file is the first shifted by a column.
+    let text = std::fs::read_to_string(&source).unwrap();
+    let shifted: String = text
+        .lines()
+        .map(|l| match l.starts_with('#') {
+            true => format!("{l}\n"),
+            false => {
+                let mut v: Vec<&str> = l.split_whitespace().collect();
+                v.rotate_left(1);
+                format!("{}\n", v.join(" "))
+            }
+        })
+        .collect();
+    std::fs::write(&b, shifted).unwrap();
+    let summary = |file: &Path, vars: &[&str]| {
+        let out = make_measured(&dir, file, vars);
+        assert!(out.status.success(), "{}", stderr(&out));
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let first = summary(&a, &["PRESSURE=1e6"]);
+    let again = summary(&a, &["PRESSURE=1e6"]);
+    assert_eq!(first, again);
+    assert_eq!(measured_figures(&dir).len(), 1);
+    let runs = [
+        summary(&a, &["PRESSURE=2e6"]),
+        summary(&a, &["PRESSURE=1e6", "MODULUS=2e11"]),
+        summary(&b, &["PRESSURE=1e6"]),
+    ];
+    assert_eq!(measured_figures(&dir).len(), 4, "{:?}", measured_figures(&dir));
+    for s in &runs {
+        // The contact area differs: a new solution, not the first one's.
+        assert_ne!(s.lines().nth(1), first.lines().nth(1), "answered from the cache:\n{s}");
+        assert!(s.contains("contact area") && s.contains("band"), "{s}");
+    }
+}

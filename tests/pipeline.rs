@@ -216,14 +216,18 @@ fn make_figures_at_tiny_scale() {
             String::from_utf8_lossy(&out.stderr)
         );
         let stem = name.rsplit_once('.').unwrap().0;
-        assert!(figs.join(format!("measured-{stem}.png")).exists(), "{name}: no map");
-        assert!(stdout.contains("mean_pressure,area_fraction"), "{name}: no summary\n{stdout}");
+        let drawn = std::fs::read_dir(&figs).unwrap().flatten().any(|e| {
+            let n = e.file_name().to_string_lossy().into_owned();
+            n.starts_with(&format!("measured-{stem}-")) && n.ends_with(".png")
+        });
+        assert!(drawn, "{name}: no map");
+        assert!(
+            stdout.contains("contact area") && stdout.contains("band"),
+            "{name}: no summary\n{stdout}"
+        );
         if name == "matrix-3.txt" {
             assert!(
-                stdout.contains("estimator,a_star,")
-                    && stdout.contains("\ncluster,")
-                    && stdout.contains("\nbinned,")
-                    && stdout.contains(",free,"),
+                stdout.contains("Hertzian share") && stdout.contains("95 % interval"),
                 "{stdout}"
             );
         }
