@@ -1,0 +1,194 @@
+//! The tip's reliability cutoff and the low-pass filter through the tools: surface-stats
+//! --tip-radius, import-surface --lowpass / --tip-radius / --reliable-only, and the line-noise
+//! warning.
+
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+
+mod common;
+use common::{f64_bytes, npy, run, stderr, temp_folder, tool};
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures").join(name)
+}
+
+/// The heights of a float64 .npy the tools wrote (the header is padded to a multiple of 64).
+fn read_heights(path: &Path) -> Vec<f64> {
+    let b = std::fs::read(path).unwrap();
+    let header = u16::from_le_bytes([b[8], b[9]]) as usize;
+    b[10 + header..].chunks(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect()
+}
+
+fn sidecar(path: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(path.with_extension("json")).unwrap()).unwrap()
+}
+
+/// Without a filter flag, import-surface writes what it wrote before the filter existed: the
+/// heights byte for byte, and the sidecar key for key but the command line (which names the
+/// binary). The reference was written by import-surface as of the commit before the filter.
+#[test]
+fn no_filter_leaves_the_output_unchanged() {
+    let dir = temp_folder("tip", "unchanged");
+    std::fs::copy(fixture("measured/di-3.di"), dir.join("di-3.di")).unwrap();
+    let out = run(tool("import-surface").current_dir(&dir).args([
+        "di-3.di",
+        "-o",
+        "tip-plain.npy",
+        "--fill",
+        "--detrend",
+        "plane",
+        "--crop",
+        "0,0,64,48",
+    ]));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let want = fixture("tip/tip-plain.npy");
+    assert_eq!(std::fs::read(dir.join("tip-plain.npy")).unwrap(), std::fs::read(&want).unwrap());
+    let strip = |mut v: serde_json::Value| {
+        v["provenance"]["import-surface"].as_object_mut().unwrap().remove("command");
+        v
+    };
+    assert_eq!(strip(sidecar(&dir.join("tip-plain.npy"))), strip(sidecar(&want)));
+}
+
+/// A map of cosine modes cos(πk(x+½)/n_x) cos(πm(y+½)/n_y), the modes of the mirrored map the
+/// filter works on, of wavelengths (2L_x/k, 2L_y/m combined) above and below λ = 8 nm: the
+/// filtered map is the sum of those above, to round-off.
+#[test]
+fn lowpass_keeps_the_longer_modes_exactly_and_removes_the_shorter() {
+    let dir = temp_folder("tip", "lowpass");
+    let (nx, ny) = (48usize, 40usize);
+    let modes = [(1, 0, 3.0), (2, 3, 1.0), (6, 1, 0.5), (13, 0, 0.4), (0, 17, 0.3), (20, 20, 0.2)];
+    // Pixels of 1 nm: a mode's wavelength is 1 / √((k/2L_x)² + (m/2L_y)²) nm.
+    let long = |k: usize, m: usize| {
+        let f = ((k as f64 / (2.0 * nx as f64)).powi(2) + (m as f64 / (2.0 * ny as f64)).powi(2))
+            .sqrt();
+        1.0 / f > 8.0
+    };
+    let map = |only_long: bool| -> Vec<f64> {
+        (0..ny * nx)
+            .map(|i| {
+                let (x, y) = ((i % nx) as f64 + 0.5, (i / nx) as f64 + 0.5);
+                modes
+                    .iter()
+                    .filter(|(k, m, _)| !only_long || long(*k, *m))
+                    .map(|(k, m, a)| {
+                        a * (PI * *k as f64 * x / nx as f64).cos()
+                            * (PI * *m as f64 * y / ny as f64).cos()
+                    })
+                    .sum()
+            })
+            .collect()
+    };
+    assert_eq!(modes.iter().filter(|(k, m, _)| long(*k, *m)).count(), 3);
+    std::fs::write(
+        dir.join("in.npy"),
+        npy("<f8", &format!("({ny}, {nx})"), &f64_bytes(&map(false))),
+    )
+    .unwrap();
+    let out = run(tool("import-surface").current_dir(&dir).args([
+        "in.npy",
+        "-o",
+        "out.npy",
+        "--pixel-size",
+        "1",
+        "--unit",
+        "nm",
+        "--lowpass",
+        "8e-9",
+    ]));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let got = read_heights(&dir.join("out.npy"));
+    let want = map(true);
+    let err = got.iter().zip(&want).map(|(g, w)| (g * 1e9 - w).abs()).fold(0.0, f64::max);
+    assert!(err < 1e-12, "largest difference {err} nm");
+    let filter = &sidecar(&dir.join("out.npy"))["provenance"]["import-surface"]["filter"];
+    assert_eq!(filter["lowpass"]["wavelength"], 8e-9);
+    assert_eq!(filter["lowpass"]["shape"], "sharp");
+    assert_eq!(filter["lowpass"]["extension"], "mirror");
+    assert!(filter["tip_radius"].is_null());
+}
+
+/// --tip-radius R --reliable-only filters at the cutoff surface-stats --tip-radius reports for
+/// the same map, and the sidecar records R and the cutoff.
+#[test]
+fn reliable_only_filters_at_the_cutoff_surface_stats_reports() {
+    let dir = temp_folder("tip", "reliable");
+    let di = fixture("measured/di-3.di");
+    let plain = dir.join("plain.npy");
+    let out = run(tool("import-surface").arg(&di).arg("-o").arg(&plain).args([
+        "--fill",
+        "--detrend",
+        "plane",
+    ]));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = run(tool("surface-stats").arg(&plain).args(["--tip-radius", "2e-8"]));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    let (head, row) = text.split_once('\n').unwrap();
+    let col = head.split(',').position(|c| c == "reliability_cutoff").unwrap();
+    let cutoff: f64 = row.trim().split(',').nth(col).unwrap().parse().unwrap();
+    // SurfaceTopography 1.27.1 gives 107.7 nm for this channel (docs/measured-surfaces.md).
+    assert!((cutoff / 1.077e-7 - 1.0).abs() < 1e-3, "{cutoff}");
+    let filtered = dir.join("filtered.npy");
+    let out = run(tool("import-surface").arg(&di).arg("-o").arg(&filtered).args([
+        "--fill",
+        "--detrend",
+        "plane",
+        "--tip-radius",
+        "2e-8",
+        "--reliable-only",
+    ]));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let filter = &sidecar(&filtered)["provenance"]["import-surface"]["filter"];
+    assert_eq!(filter["tip_radius"], 2e-8);
+    assert_eq!(filter["reliability_cutoff"].as_f64().unwrap(), cutoff);
+    assert_eq!(filter["lowpass"]["wavelength"].as_f64().unwrap(), cutoff);
+    // The filtered map is smoother: removing the short wavelengths lowers its rms slope.
+    let slope = |p: &Path| -> f64 {
+        let out = run(tool("surface-stats").arg(p));
+        let t = String::from_utf8_lossy(&out.stdout).into_owned();
+        let (h, r) = t.split_once('\n').unwrap();
+        let c = h.split(',').position(|c| c == "rms_slope").unwrap();
+        r.trim().split(',').nth(c).unwrap().parse().unwrap()
+    };
+    let (after, before) = (slope(&filtered), slope(&plain));
+    assert!(after < before, "rms slope {before} before, {after} after");
+}
+
+/// Each bad value exits 2 with one line and writes nothing.
+#[test]
+fn bad_radii_wavelengths_and_flags_are_refused() {
+    let dir = temp_folder("tip", "bad");
+    let di = fixture("measured/di-3.di");
+    let out_path = dir.join("out.npy");
+    // di-3.di: 256 pixels of 39 nm, 10 µm wide.
+    for args in [
+        vec!["--tip-radius", "0"],
+        vec!["--tip-radius", "-1e-8"],
+        vec!["--tip-radius", "inf"],
+        vec!["--tip-radius", "nan"],
+        vec!["--tip-radius", "0", "--reliable-only"],
+        vec!["--reliable-only"],
+        vec!["--lowpass", "7e-8"],
+        vec!["--lowpass", "1.1e-5"],
+        vec!["--lowpass", "0"],
+        vec!["--lowpass", "1e-7", "--tip-radius", "2e-8", "--reliable-only"],
+    ] {
+        let out =
+            run(tool("import-surface").arg(&di).arg("-o").arg(&out_path).arg("--fill").args(&args));
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+        assert_eq!(stderr(&out).lines().count(), 1, "{args:?}: {}", stderr(&out));
+        assert!(std::fs::read_dir(&dir).unwrap().next().is_none(), "{args:?} wrote something");
+    }
+    let map = dir.join("../gfmd-tip-bad-map.npy");
+    let out = run(tool("import-surface").arg(&di).arg("-o").arg(&map));
+    assert!(out.status.success());
+    for r in ["0", "-2", "inf", "nan"] {
+        let out = run(tool("surface-stats").arg(&map).args(["--tip-radius", r]));
+        assert_eq!(out.status.code(), Some(2), "{r}: {}", stderr(&out));
+        assert_eq!(stderr(&out).lines().count(), 1, "{r}: {}", stderr(&out));
+        assert!(out.stdout.is_empty());
+    }
+    let _ = std::fs::remove_file(&map);
+    let _ = std::fs::remove_file(map.with_extension("json"));
+}
