@@ -192,3 +192,104 @@ fn bad_radii_wavelengths_and_flags_are_refused() {
     let _ = std::fs::remove_file(&map);
     let _ = std::fs::remove_file(map.with_extension("json"));
 }
+
+/// di-3.di with line noise added: each scan line a noise of its own, smooth along it (a moving
+/// average of 25 uniform samples), of 8 times the map's median step between neighbours in rms.
+/// import-surface and surface-stats warn and name the filter; on the clean fixtures and on
+/// generated surfaces they do not.
+#[test]
+fn line_noise_is_named_on_noisy_scans_only() {
+    use rand::{Rng, SeedableRng};
+    let dir = temp_folder("tip", "noise");
+    let plain = dir.join("plain.npy");
+    let out = run(tool("import-surface")
+        .arg(fixture("measured/di-3.di"))
+        .arg("-o")
+        .arg(&plain)
+        .args(["--fill", "--detrend", "plane"]));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let mut h = read_heights(&plain);
+    let n = 256;
+    let mut steps: Vec<f64> =
+        h.chunks(n).flat_map(|r| r.windows(2).map(|w| (w[1] - w[0]).abs())).collect();
+    steps.sort_by(f64::total_cmp);
+    let step = steps[steps.len() / 2];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(41);
+    for line in h.chunks_mut(n) {
+        let white: Vec<f64> = (0..n + 24).map(|_| rng.random_range(-1.0..1.0)).collect();
+        // A moving average of 25 uniform samples of variance 1/3 has variance 1/75.
+        let scale = 8.0 * step * 75f64.sqrt();
+        for (i, v) in line.iter_mut().enumerate() {
+            *v += scale * white[i..i + 25].iter().sum::<f64>() / 25.0;
+        }
+    }
+    let noisy = dir.join("noisy.npy");
+    std::fs::write(
+        &noisy,
+        npy("<f8", "(256, 256)", &f64_bytes(&h.iter().map(|v| v * 1e9).collect::<Vec<_>>())),
+    )
+    .unwrap();
+    let out = run(tool("import-surface").arg(&noisy).arg("-o").arg(dir.join("n.npy")).args([
+        "--pixel-size",
+        "39.0625",
+        "--unit",
+        "nm",
+    ]));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(
+        err.contains("line noise along x") && err.contains("--tip-radius R --reliable-only"),
+        "{err}"
+    );
+    let out = run(tool("surface-stats").arg(dir.join("n.npy")));
+    assert!(stderr(&out).contains("line noise along x"), "{}", stderr(&out));
+    // Filtered at the reliability cutoff, the warning is not given.
+    let out = run(tool("import-surface").arg(&noisy).arg("-o").arg(dir.join("f.npy")).args([
+        "--pixel-size",
+        "39.0625",
+        "--unit",
+        "nm",
+        "--tip-radius",
+        "2e-8",
+        "--reliable-only",
+    ]));
+    assert!(out.status.success() && !stderr(&out).contains("line noise"), "{}", stderr(&out));
+    for name in [
+        "di-3.di",
+        "example_ps.tiff",
+        "topostats.jpk",
+        "spot_1-1000nm.ibw",
+        "stp-1.stp",
+        "x3p-2.x3p",
+        "mnt-1.mnt",
+    ] {
+        let out = run(tool("import-surface")
+            .arg(fixture(&format!("measured/{name}")))
+            .arg("-o")
+            .arg(dir.join("c.npy"))
+            .args(["--fill", "--detrend", "plane"]));
+        assert!(out.status.success(), "{name}: {}", stderr(&out));
+        assert!(!stderr(&out).contains("line noise"), "{name}: {}", stderr(&out));
+    }
+    for (hurst, qs) in [("0.3", "128"), ("0.8", "8"), ("0.8", "64")] {
+        let g = dir.join("g.npy");
+        let out = run(tool("gen-surface")
+            .args([
+                "--n",
+                "256",
+                "--hurst",
+                hurst,
+                "--ql",
+                "1",
+                "--qs",
+                qs,
+                "--rms-slope",
+                "0.031",
+                "-o",
+            ])
+            .arg(&g));
+        assert!(out.status.success(), "{}", stderr(&out));
+        let out = run(tool("surface-stats").arg(&g));
+        assert!(!stderr(&out).contains("line noise"), "H {hurst} q_s {qs}: {}", stderr(&out));
+    }
+}

@@ -20,6 +20,7 @@ mod frt;
 mod gwy;
 mod ibw;
 mod jpk;
+pub mod line_noise;
 mod metropro;
 mod mi;
 mod mitutoyo;

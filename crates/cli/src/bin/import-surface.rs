@@ -7,6 +7,7 @@ use gfmd::stats::{reliability_cutoff, Reliability};
 use gfmd::Error;
 use gfmd_import::align::{align_rows, fast_axis_of, line_offset_ratio, offset_warning};
 use gfmd_import::align::{RowAlign, ScanAxis};
+use gfmd_import::line_noise::line_noise_warning;
 use gfmd_import::prepare::{crop, detrend, fill_harmonic, resample, Trend};
 use gfmd_import::{default_channel, formats_table, read, read_bytes, read_input, Hints};
 use serde_json::{json, Value};
@@ -40,7 +41,9 @@ enum AxisArg {
 /// and where. Order of the preparation steps: crop, align rows, fill, detrend, resample. Without
 /// --align-rows, a map whose scan lines are offset from each other (the 95th percentile of the
 /// line-to-line median steps above 5 times the median step within a line) gets a warning that
-/// names the ratio and the flag. The formats are listed below and by --formats.
+/// names the ratio and the flag; without a filter, a map whose pixel-scale roughness across the
+/// scan lines exceeds 3 times that along them (noise between the lines, beyond their offsets)
+/// gets a warning that names the filter. The formats are listed below and by --formats.
 ///
 /// --lowpass LAMBDA removes every wavelength below λ (in the map's length unit, metres where the
 /// file gives its unit) after the detrend: a sharp cut in Fourier space, the map mirrored about
@@ -327,6 +330,12 @@ fn run() -> gfmd::Result<()> {
     let ratio = line_offset_ratio(&h, axis);
     if method.is_none() {
         if let Some(w) = offset_warning(&h, axis) {
+            eprintln!("import-surface: warning: {w}");
+        }
+    }
+    // Noise between the lines matters where no filter removes the pixel scale.
+    if matches!(filter_ask, FilterAsk::None | FilterAsk::Tip(_, TipUse::Record)) {
+        if let Some(w) = line_noise_warning(&h, axis, dx, dy) {
             eprintln!("import-surface: warning: {w}");
         }
     }

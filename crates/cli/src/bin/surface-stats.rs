@@ -4,6 +4,7 @@ use clap::Parser;
 use gfmd::field::{csv_table, read_field, write_text};
 use gfmd::stats::{radial_psd, reliability_cutoff, Reliability, SurfaceStats};
 use gfmd_import::align::{line_offset_ratio, offset_warning, ScanAxis};
+use gfmd_import::line_noise::{line_noise_ratio, line_noise_warning};
 use std::path::PathBuf;
 
 /// Statistics of a height field (generated or imported), as CSV on standard output.
@@ -16,7 +17,9 @@ use std::path::PathBuf;
 /// when the slope gives H outside [0, 1]) and the q range of that fit (radians per unit length).
 /// Lengths are in the field's unit; fields that cannot be computed are empty. A warning names
 /// scan-line offsets (rows or columns offset from each other by more than 5 times the median
-/// step within a line, at the 95th percentile) and the import-surface flag that removes them.
+/// step within a line, at the 95th percentile) and the import-surface flag that removes them,
+/// and another names line noise (the pixel-scale roughness across the lines more than 3 times
+/// that along them, beyond their offsets) and the filter that removes it.
 ///
 /// With --tip-radius R two more columns: tip_radius and reliability_cutoff, the scanning-probe
 /// reliability cutoff (Sanner et al., Appl. Surf. Sci. Adv. 7, 100190 (2022), as
@@ -120,6 +123,16 @@ fn main() -> std::process::ExitCode {
             .max_by(|a, b| a.0.total_cmp(&b.0))
             .and_then(|(_, axis)| offset_warning(&field.data, axis));
         if let Some(w) = warning {
+            eprintln!("surface-stats: warning: {w}");
+        }
+        // Line noise along either axis, the larger one named.
+        let (dx, dy) = (field.meta.dx, field.meta.dy);
+        let noise = [ScanAxis::X, ScanAxis::Y]
+            .into_iter()
+            .filter_map(|axis| Some((line_noise_ratio(&field.data, axis, dx, dy)?, axis)))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .and_then(|(_, axis)| line_noise_warning(&field.data, axis, dx, dy));
+        if let Some(w) = noise {
             eprintln!("surface-stats: warning: {w}");
         }
         if let Some(w) = &stats.hurst_warning {
