@@ -25,6 +25,7 @@ mod gwy;
 mod ibw;
 mod jpk;
 mod limits;
+pub mod line_noise;
 mod metropro;
 mod mi;
 mod mitutoyo;
