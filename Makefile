@@ -10,19 +10,61 @@
 #   make -j64 figures SCALE=paper RUN="srun -n1 -c8"
 
 SHELL := /bin/bash
+
+# --- variables from the command line ------------------------------------------------------
+# A value given on the command line or in the environment reaches the recipes' shells, so each
+# is checked, as written and before anything runs, against what it names: seeds and other
+# counts are integers, loads and tolerances numbers, folders one word of letters, digits and
+# . _ - + /, solvers and scales names, RUN and CARGO_BUILD commands of such words (= , : @
+# too). Anything a shell would act on (backquotes, $, quotes, globs, ;, |, &, <, >) is refused
+# with a message. (FILE, PRESSURE, MODULUS, DETREND and IMPORT_FLAGS are checked by `measured`.)
+lower := a b c d e f g h i j k l m n o p q r s t u v w x y z
+upper := A B C D E F G H I J K L M N O P Q R S T U V W X Y Z
+digits := 0 1 2 3 4 5 6 7 8 9
+name_chars := $(lower) $(upper) $(digits) _ -
+path_chars := $(name_chars) . + /
+command_chars := $(path_chars) = , : @
+number_chars := $(digits) . e E + -
+# $(2) without the characters of the list $(1).
+strip_chars = $(if $(1),$(call strip_chars,$(wordlist 2,$(words $(1)),$(1)),$(subst $(firstword $(1)),,$(2))),$(2))
+# Whether the text $(2) holds only characters of the list $(1) (and spaces).
+only = $(if $(strip $(call strip_chars,$(1),$(2))),,yes)
+refuse_value = $(error make: $(1)='$(2)' $(3))
+# The checks, each of the variable's name $(1) and its value as written $(2).
+check_integers = $(if $(and $(strip $(2)),$(call only,$(digits),$(2))),,$(call refuse_value,$(1),$(2),must be integers 0 1 2 … separated by spaces))
+check_seeds = $(call check_integers,$(1),$(2))$(if $(filter-out $(words $(2)),$(words $(sort $(2)))),$(call refuse_value,$(1),$(2),names a seed twice: each seed counts once))
+check_numbers = $(if $(and $(strip $(2)),$(call only,$(number_chars),$(2))),,$(call refuse_value,$(1),$(2),must be numbers such as 0.002 or 1e-8 separated by spaces))
+check_number = $(call check_numbers,$(1),$(2))$(if $(word 2,$(2)),$(call refuse_value,$(1),$(2),must be one number))
+check_name = $(if $(and $(call only,$(name_chars),$(2)),$(filter 1,$(words $(2)))),,$(call refuse_value,$(1),$(2),must be one name of letters$(comma) digits$(comma) _ and -))
+check_path = $(if $(and $(call only,$(path_chars),$(2)),$(filter 1,$(words $(2)))),,$(call refuse_value,$(1),$(2),must be one path of letters$(comma) digits and . _ - + / (no spaces or other characters)))
+check_command = $(if $(call only,$(command_chars),$(2)),,$(call refuse_value,$(1),$(2),must be a command of words of letters$(comma) digits and . _ - + / = $(comma) : @))
+comma := ,
+# Only what the user gave is checked: the scale files and the defaults below are the repository's.
+given = $(filter command environment override,$(origin $(1)))
+check = $(foreach v,$(2),$(if $(call given,$(v)),$(call check_$(1),$(v),$(value $(v)))))
+$(call check,name,SCALE SOLVER ESTIMATOR TEST_PROFILE)
+$(call check,path,BUILD FIG BIN MPI_TARGET MAN)
+$(call check,command,RUN CARGO_BUILD)
+$(call check,seeds,SEEDS SEED CONV_FINE_SEEDS DECADES_FINE_SEEDS DECADES_SEEDS \
+  CONV_RATIOS CONV_FINE_RATIOS DECADES_RATIOS DECADES_FINE_RATIOS QS_SWEEP QS_FIG6 N_FIG7 QS_FIG7 ERROR_N)
+$(call check,integers,N QS PDIST_BINS MIN_CLUSTERS CONV_BINS CONV_QS DECADES_QS ERROR_FINEST STABILITY_N BENCH_MAX)
+$(call check,numbers,LOADS FIG8_LOADS MODEL_LOADS P_FIG7 CONV_LOADS)
+$(call check,number,TOL SLOPE P1 P_FIG3 P_FIG9 PDIST_MAX CONV_PMAX DECADES_LOAD)
+
 SCALE ?= quick
+$(if $(wildcard data/scales/$(SCALE).mk),,$(error make: SCALE=$(SCALE) names no scale: data/scales/ has $(basename $(notdir $(wildcard data/scales/*.mk)))))
 include data/scales/$(SCALE).mk
 RUN ?=
 # The ensemble of surfaces every figure averages over (the scale file may set it); the maps
 # of Fig. 1 show seed SEED.
 SEEDS ?= 1 2 3 4 5 6 7 8
+$(call check_seeds,SEEDS,$(SEEDS))
 FIG8_LOADS ?= $(LOADS)
 # Loads the asperity models are drawn at (lattice units), and Fig. 9's P(p): its load and bins.
 MODEL_LOADS ?= 0.0005 0.0007 0.001 0.0014 0.002 0.003 0.004 0.006 0.008 0.011 0.016
 P_FIG9 ?= $(P1)
 PDIST_BINS ?= 50
 PDIST_MAX ?= 0.2
-comma := ,
 space := $(subst ,, )
 SOLVER ?= bccg
 TOL ?= 1e-8
@@ -269,7 +311,7 @@ $(BUILD)/fig6/widths-per-seed.csv: $$(foreach s,$$(SEEDS),$$(foreach r,$$(FIG6_R
 	scripts/collect.sh $@ H,qs_over_ql,seed,gauss_sd gauss_sd \
 	  $(foreach s,$(SEEDS),$(foreach r,$(FIG6_RUNS),$(call h_of,$(r)),$(call qs_of,$(r)),$(s)=$(subst -s$(SEED)/,-s$(s)/,$(r))/height-dist.csv))
 $(BUILD)/fig6/widths.csv: $(BUILD)/fig6/widths-per-seed.csv | $(TOOLS)
-	$(BIN)/ensemble-mean $< --by H,qs_over_ql --value gauss_sd -o $@
+	$(BIN)/ensemble-mean $< --by H,qs_over_ql --seed-column seed --value gauss_sd -o $@
 
 # One series of each kind per load of P_FIG7, each the mean ± standard error over SEEDS (a
 # per-seed table, then ensemble-mean); paper-check reads the runs of SEED.

@@ -435,7 +435,10 @@ fn tables_hold_no_nan_or_inf() {
     let d = tmp("non-finite");
     let e = d.join("e.csv");
     std::fs::write(&e, "x,v\n1,1e308\n").unwrap();
-    let o = run(tool("ensemble-mean").arg(&e).arg(&e).args(["--by", "x", "--value", "v"]));
+    // Two seeds of one value: each table counts once, so the second is a copy.
+    let e2 = d.join("e2.csv");
+    std::fs::copy(&e, &e2).unwrap();
+    let o = run(tool("ensemble-mean").arg(&e).arg(&e2).args(["--by", "x", "--value", "v"]));
     assert_ok(&o);
     let out = String::from_utf8_lossy(&o.stdout).into_owned();
     assert_eq!(out, "x,seeds,v,v_se,v_ci_low,v_ci_high\n1,2,,,,\n");
@@ -523,10 +526,12 @@ fn ensemble_mean_groups_many_rows_in_linear_time() {
         text.push_str(&format!("{i},{}\n", i % 7));
     }
     std::fs::write(&t, text).unwrap();
+    let t2 = d.join("t2.csv");
+    std::fs::copy(&t, &t2).unwrap();
     let start = std::time::Instant::now();
     let o = run(tool("ensemble-mean")
         .arg(&t)
-        .arg(&t)
+        .arg(&t2)
         .args(["--by", "x", "--value", "v", "-o"])
         .arg(d.join("m.csv")));
     assert_ok(&o);
@@ -979,4 +984,461 @@ fn endless_or_oversized_inputs_are_refused_at_the_input_limit() {
         "{err}"
     );
     assert!(!out.exists() && !out.with_extension("json").exists());
+}
+
+// Make variables (issue 40.1)
+
+/// The repository, where `make` runs.
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
+}
+
+/// `make ARGS` in the repository at the tiny scale, with the built tools and the folders in `d`
+/// (each of BUILD, FIG, BIN given unless `args` gives it).
+fn make_in(d: &Path, args: &[String]) -> Output {
+    let bin = Path::new(env!("CARGO_BIN_EXE_gfmd-relax")).parent().unwrap().to_path_buf();
+    let mut c = Command::new("make");
+    c.current_dir(repo()).args(["--no-print-directory", "SCALE=tiny", "CARGO_BUILD=true"]);
+    for (var, value) in [("BUILD", d.join("build")), ("FIG", d.join("figures")), ("BIN", bin)] {
+        if !args.iter().any(|a| a.starts_with(&format!("{var}="))) {
+            c.arg(format!("{var}={}", value.display()));
+        }
+    }
+    run(c.args(args))
+}
+
+/// A value that would run a command in a shell (a backquoted command, `$(…)`, `$'…'`, a glob,
+/// a space that splits a word) is refused by make itself with a message naming the variable,
+/// before any recipe or `$(shell …)` runs: the canary file never appears and no folder is made.
+#[test]
+fn make_variables_a_shell_would_act_on_are_refused_before_anything_runs() {
+    let d = tmp("make-hostile");
+    let canary = d.join("canary");
+    let c = canary.display().to_string();
+    let cases: Vec<(&str, String, &str)> = vec![
+        ("BUILD", format!("{}/x/`>{c}`", d.display()), "one path"),
+        ("FIG", format!("{}/`touch {c}`", d.display()), "one path"),
+        ("BIN", format!("`touch {c}`"), "one path"),
+        ("FIG", format!("{}/a b", d.display()), "one path"),
+        ("SEEDS", format!("1 `touch {c}`"), "integers"),
+        ("SEEDS", "1 1".into(), "twice"),
+        ("SEEDS", "1 2 1".into(), "twice"),
+        ("SEEDS", "1 x".into(), "integers"),
+        ("SEED", format!("$(shell touch {c})"), "integers"),
+        ("SCALE", "../tiny".into(), "one name"),
+        ("SCALE", "nowhere".into(), "names no scale"),
+        ("SOLVER", "$'bccg'".into(), "one name"),
+        ("ESTIMATOR", format!("cluster;touch {c}"), "one name"),
+        ("TOL", "1e-8 --max-iter 1".into(), "numbers"),
+        ("TOL", "1e-8 1e-9".into(), "one number"),
+        ("SLOPE", "*".into(), "numbers"),
+        ("P_FIG9", format!("$$(touch {c})"), "numbers"),
+        ("LOADS", "0.002 [0-9]".into(), "numbers"),
+        ("N", format!("256`touch {c}`"), "integers"),
+        ("RUN", format!("nice `touch {c}`"), "a command"),
+        ("RUN", format!("env X=1 > {c}"), "a command"),
+        ("CARGO_BUILD", format!("true | touch {c}"), "a command"),
+    ];
+    for (var, value, says) in cases {
+        for goal in ["fig1", "fig9"] {
+            let o = make_in(&d, &["-n".into(), goal.into(), format!("{var}={value}")]);
+            let err = stderr(&o);
+            assert_eq!(o.status.code(), Some(2), "{var}={value}: {err}");
+            assert!(err.contains(&format!("make: {var}=")) && err.contains(says), "{err}");
+            assert!(!canary.exists(), "{var}={value} ran a command");
+            assert!(!d.join("build").exists(), "{var}={value}: make made the build folder");
+        }
+    }
+    // From the environment as from the command line.
+    let o = run(Command::new("make")
+        .current_dir(repo())
+        .args(["-n", "fig1", "SCALE=tiny"])
+        .env("BUILD", format!("{}/`touch {c}`", d.display())));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(!canary.exists());
+}
+
+/// Values that are safe pass: a dry run plans the figure, and a real run of Fig. 1 at the tiny
+/// scale, in folders named with every character a path may have, through a RUN prefix, writes
+/// the figure's three files.
+#[test]
+fn make_runs_with_safe_variables_at_the_tiny_scale() {
+    let d = tmp("make-safe");
+    let o = make_in(&d, &["-n".into(), "fig9".into(), "SEEDS=1 2".into(), "TOL=1e-8".into()]);
+    assert_ok(&o);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("ensemble-mean"));
+    let (build, figs) = (d.join("b-1.x_y+z"), d.join("f/g-2"));
+    let o = make_in(
+        &d,
+        &[
+            "fig1".into(),
+            format!("BUILD={}", build.display()),
+            format!("FIG={}", figs.display()),
+            "RUN=env GFMD_UNUSED=1,2:3@4".into(),
+            "SEEDS=1".into(),
+            "SOLVER=bccg".into(),
+        ],
+    );
+    assert_ok(&o);
+    for ext in ["png", "svg", "csv"] {
+        assert!(figs.join(format!("fig1.{ext}")).exists(), "fig1.{ext}");
+    }
+}
+
+// Paths that are not UTF-8 (issue 40.4)
+
+/// Every tool given input and output paths that are not UTF-8 (a Latin-1 `ü`, a lone 0xff)
+/// either works, writing the file under that very name, or refuses with exit 2: never a panic.
+#[test]
+fn every_tool_takes_paths_that_are_not_utf8() {
+    use std::ffi::OsString;
+    use std::os::unix::ffi::OsStringExt;
+    let d = tmp("not-utf8");
+    let name = |s: &[u8]| d.join(OsString::from_vec(s.to_vec()));
+    let (s, p, l) = contact(&d);
+    let surf = name(b"Messung_\xfc.npy");
+    std::fs::copy(&s, &surf).unwrap();
+    std::fs::copy(s.with_extension("json"), surf.with_extension("json")).unwrap();
+    let clusters = name(b"c\xff.csv");
+    let mut cases: Vec<(Command, Option<PathBuf>)> = Vec::new();
+    let mut add = |name: &str, f: &dyn Fn(&mut Command), out: Option<PathBuf>| {
+        let mut c = tool(name);
+        f(&mut c);
+        cases.push((c, out));
+    };
+    let out = name(b"\xff.npy");
+    add(
+        "gen-surface",
+        &|c| {
+            c.args(["--n", "16", "--hurst", "0.5", "--qs", "4", "--rms-slope", "0.03", "-o"])
+                .arg(&out);
+        },
+        Some(out.clone()),
+    );
+    let imported = name(b"imp\xff.npy");
+    add(
+        "import-surface",
+        &|c| {
+            c.arg(&surf).args(["--pixel-size", "1", "--unit", "um", "-o"]).arg(&imported);
+        },
+        Some(imported.clone()),
+    );
+    let psd = name(b"psd\xfc.csv");
+    add(
+        "surface-stats",
+        &|c| {
+            c.arg(&surf).arg("--psd").arg(&psd);
+        },
+        Some(psd.clone()),
+    );
+    let r = name(b"run\xff");
+    let history = name(b"h\xfc.csv");
+    add(
+        "gfmd-relax",
+        &|c| {
+            c.arg(&surf).args(["--pressure", "0.01", "-q", "--history"]).arg(&history);
+            c.arg("-o").arg(&r);
+        },
+        Some(r.join("summary.csv")),
+    );
+    let labels = name(b"l\xff.npy");
+    add(
+        "hk-label",
+        &|c| {
+            c.arg(&p).arg("-o").arg(&labels);
+        },
+        Some(labels.clone()),
+    );
+    add(
+        "cluster-stats",
+        &|c| {
+            c.arg(&l).arg(&p).arg("-o").arg(&clusters);
+        },
+        Some(clusters.clone()),
+    );
+    let hertz = name(b"hz\xff.csv");
+    add(
+        "hertz-fraction",
+        &|c| {
+            c.arg(&clusters).arg("--allow-too-few").arg("-o").arg(&hertz);
+        },
+        Some(hertz.clone()),
+    );
+    let models = name(b"m\xfc.csv");
+    add(
+        "asperity-model",
+        &|c| {
+            c.arg(&surf).args(["--pressure", "0.01", "-o"]).arg(&models);
+        },
+        Some(models.clone()),
+    );
+    let mean = name(b"mean\xff.csv");
+    let mut keyed = OsString::from("0.01=");
+    keyed.push(&clusters);
+    add(
+        "ensemble-mean",
+        &|c| {
+            c.arg(&keyed)
+                .args(["--key", "load", "--value", "area", "--by", "cluster", "-o"])
+                .arg(&mean);
+        },
+        Some(mean.clone()),
+    );
+    let figure = name(b"fig\xff");
+    let mut labelled = OsString::from("a=");
+    labelled.push(&clusters);
+    add(
+        "plot-figure",
+        &|c| {
+            c.args(["lines", "--input"]).arg(&labelled).args(["--x", "area", "--y", "load", "-o"]);
+            c.arg(&figure);
+        },
+        Some(figure.with_extension("png")),
+    );
+    let map = name(b"map\xfc");
+    add(
+        "plot-figure",
+        &|c| {
+            c.args(["map", "--heights"]).arg(&s).arg("--labels").arg(&l).arg("-o").arg(&map);
+        },
+        Some(map.with_extension("png")),
+    );
+    // A run folder that is not there: refused, by its name.
+    let mut run_spec = OsString::from("2:1=");
+    run_spec.push(name(b"nowhere\xff"));
+    add(
+        "convergence-table",
+        &|c| {
+            c.arg(&run_spec).arg("-o").arg(name(b"t\xff.csv"));
+        },
+        None,
+    );
+    add(
+        "gfmd-bench",
+        &|c| {
+            c.args(["--n", "16", "--label-n", "0", "--label-map"]).arg(name(b"none\xff.npy"));
+        },
+        None,
+    );
+    add(
+        "gfmd-study",
+        &|c| {
+            c.args(["stability", "--n", "0", "-o"]).arg(name(b"st\xff.csv"));
+        },
+        None,
+    );
+    for (mut cmd, made) in cases {
+        let o = run(&mut cmd);
+        let err = stderr(&o);
+        assert!(!err.contains("panicked"), "{cmd:?}: {err}");
+        match made {
+            Some(f) => {
+                assert_ok(&o);
+                assert!(f.exists(), "{cmd:?} did not write {}", f.display());
+            }
+            None => assert_refused(&o, 2),
+        }
+    }
+    // The name is in the provenance, lossily.
+    let side = std::fs::read_to_string(imported.with_extension("json")).unwrap();
+    assert!(side.contains("Messung_\u{fffd}.npy"), "{side}");
+}
+
+// Outputs that clobber each other (issue 40.5)
+
+/// An output that is another output's sidecar (or the same file), a load given twice, and a
+/// history that is one of the run's files are refused before anything is solved or written.
+#[test]
+fn outputs_that_land_on_each_other_are_refused_before_anything_is_written() {
+    let d = tmp("clobber");
+    let (s, p, l) = contact(&d);
+    let json = d.join("a.json");
+    let run_dir = d.join("r");
+    let mut cases: Vec<(Command, &str)> = Vec::new();
+    let mut c = tool("gen-surface");
+    c.args(["--n", "16", "--hurst", "0.5", "--qs", "4", "--rms-slope", "0.03", "-o"]).arg(&json);
+    cases.push((c, "sidecar"));
+    let mut c = tool("hk-label");
+    c.arg(&p).arg("-o").arg(&json);
+    cases.push((c, "sidecar"));
+    let mut c = tool("import-surface");
+    c.arg(&s).args(["--pixel-size", "1", "--unit", "um", "-o"]).arg(&json);
+    cases.push((c, "sidecar"));
+    for loads in ["0.002,0.002", "0.002,0.004,2e-3"] {
+        let mut c = tool("gfmd-relax");
+        c.arg(&s).args(["--pressure", loads, "-q", "-o"]).arg(&run_dir);
+        cases.push((c, "twice"));
+    }
+    for (loads, history) in [
+        ("0.002", run_dir.join("summary.csv")),
+        ("0.002", run_dir.join("pressure.json")),
+        ("0.002,0.004", run_dir.join("p0.002/pressure.npy")),
+        ("0.002,0.004", run_dir.join("./p0.004/../p0.004/summary.csv")),
+    ] {
+        let mut c = tool("gfmd-relax");
+        c.arg(&s).args(["--pressure", loads, "-q", "--history"]).arg(history);
+        c.arg("-o").arg(&run_dir);
+        cases.push((c, "refusing to write one over the other"));
+    }
+    let table = d.join("t.csv");
+    let mut c = tool("cluster-stats");
+    c.arg(&l).arg(&p).arg("-o").arg(&table).arg("--summary").arg(d.join(".").join("t.csv"));
+    cases.push((c, "refusing to write one over the other"));
+    let mut c = tool("asperity-model");
+    c.arg(&s).args(["--pressure", "0.01", "-o"]).arg(&table).arg("--pressure-dist").arg(&table);
+    cases.push((c, "refusing to write one over the other"));
+    let clusters = d.join("clusters.csv");
+    assert_ok(&run(tool("cluster-stats").arg(&l).arg(&p).arg("-o").arg(&clusters)));
+    let mut c = tool("plot-figure");
+    c.arg("lines").arg("--input").arg(format!("a={}", clusters.display()));
+    c.args(["--x", "area", "--y", "load", "-o"]).arg(d.join("fig"));
+    c.arg("--data").arg(d.join("fig.png"));
+    cases.push((c, "refusing to write one over the other"));
+    let mut c = tool("convergence-table");
+    c.arg(format!("2:1={}", d.display())).arg("-o").arg(&table).arg("--settled").arg(&table);
+    cases.push((c, "refusing to write one over the other"));
+    for (mut cmd, says) in cases {
+        let start = std::time::Instant::now();
+        let o = run(&mut cmd);
+        assert_refused(&o, 2);
+        assert!(stderr(&o).contains(says), "{cmd:?}: {}", stderr(&o));
+        assert!(start.elapsed().as_secs_f64() < 5.0, "{cmd:?}: not refused at once");
+        assert!(!json.exists() && !table.exists(), "{cmd:?} wrote an output");
+        assert!(!run_dir.exists(), "{cmd:?} left its folder");
+        assert!(!d.join("fig.png").exists() && !d.join("fig.svg").exists());
+    }
+    // Two outputs that are devices are written through, not compared.
+    assert_ok(&run(tool("cluster-stats").arg(&l).arg(&p).args([
+        "-o",
+        "/dev/null",
+        "--summary",
+        "/dev/null",
+    ])));
+}
+
+// Ensembles that count seeds, not rows (issue 40.7)
+
+/// ensemble-mean counts each table once and each group once per table (and seed, with
+/// --seed-column), and refuses text in a value column; convergence-table refuses one run folder
+/// given as two runs.
+#[test]
+fn ensembles_count_each_seed_once() {
+    let d = tmp("ensemble-seeds");
+    let (a, b) = (d.join("a.csv"), d.join("b.csv"));
+    std::fs::write(&a, "x,v\n1,2\n2,3\n").unwrap();
+    std::fs::write(&b, "x,v\n1,4\n2,5\n").unwrap();
+    let mean = |args: &[std::ffi::OsString]| {
+        run(tool("ensemble-mean").args(args).args(["--by", "x", "--value", "v"]))
+    };
+    let os = |p: &Path| p.as_os_str().to_owned();
+    let dotted = d.join(".").join("a.csv");
+    let keyed = |k: &str, p: &Path| format!("{k}={}", p.display()).into();
+    for (args, says) in [
+        (vec![os(&a), os(&a)], "given twice"),
+        (vec![os(&a), os(&b), os(&dotted)], "given twice"),
+        (vec![keyed("k", &a), keyed("k", &a)], "given twice"),
+    ] {
+        let o = mean(&args);
+        assert_refused(&o, 2);
+        assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
+    }
+    // The same table under two keys is two groups, one seed each.
+    let o = mean(&[keyed("k1", &a), keyed("k2", &a)]);
+    assert_ok(&o);
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().nth(1).unwrap(), "k1,1,1,2,,,");
+    // A group twice in one table, and a cell that is not a number.
+    let twice = d.join("twice.csv");
+    std::fs::write(&twice, "x,v,seed\n1,2,1\n1,4,1\n").unwrap();
+    let o = mean(&[os(&twice)]);
+    assert_refused(&o, 2);
+    assert!(stderr(&o).contains("rows 2 and 3 are one group"), "{}", stderr(&o));
+    let o = run(tool("ensemble-mean").arg(&twice).args([
+        "--by",
+        "x",
+        "--value",
+        "v",
+        "--seed-column",
+        "seed",
+    ]));
+    assert_refused(&o, 2);
+    assert!(stderr(&o).contains("and seed \"1\""), "{}", stderr(&o));
+    let seeds = d.join("seeds.csv");
+    std::fs::write(&seeds, "x,v,seed\n1,2,1\n1,4,2\n").unwrap();
+    let o = run(tool("ensemble-mean").arg(&seeds).args([
+        "--by",
+        "x",
+        "--value",
+        "v",
+        "--seed-column",
+        "seed",
+    ]));
+    assert_ok(&o);
+    // Two seeds, 2 and 4: mean 3, standard error 1.
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .take(4)
+            .collect::<Vec<_>>(),
+        ["1", "2", "3", "1"]
+    );
+    let text = d.join("text.csv");
+    std::fs::write(&text, "x,v\n1,2\n2,abc\n").unwrap();
+    let o = mean(&[os(&a), os(&text)]);
+    assert_refused(&o, 2);
+    assert!(stderr(&o).contains("row 3: v = \"abc\" is not a number"), "{}", stderr(&o));
+    // Empty cells, flags and non-finite values stay as documented.
+    let flags = d.join("flags.csv");
+    std::fs::write(&flags, "x,v\n1,true\n2,\n").unwrap();
+    assert_ok(&mean(&[os(&a), os(&flags)]));
+    // convergence-table: one folder under two seeds is one run.
+    let o = run(tool("convergence-table")
+        .arg(format!("2:1={}", d.display()))
+        .arg(format!("2:2={}/.", d.display()))
+        .arg("-o")
+        .arg(d.join("t.csv")));
+    assert_refused(&o, 2);
+    assert!(stderr(&o).contains("given twice"), "{}", stderr(&o));
+}
+
+// Heights an import cannot pass on (issue 40.9)
+
+/// import-surface refuses heights beyond ±1e100 with the range gfmd-relax names, and a map
+/// without one defined point; nothing is written.
+#[test]
+fn imports_of_heights_beyond_the_range_or_without_a_defined_point_are_refused() {
+    let d = tmp("import-heights");
+    let out = d.join("o.npy");
+    let huge = d.join("huge.npy");
+    npy_f64(&huge, (2, 2), &[0.0, 1e-6, 2e-6, 3e200]);
+    let nan = d.join("nan.npy");
+    npy_f64(&nan, (2, 2), &[f64::NAN; 4]);
+    for (f, says) in [
+        (&huge, "outside the supported range (|h| ≤ 1e100"),
+        (&nan, "every point of the 2x2 map is undefined"),
+    ] {
+        let o = run(tool("import-surface")
+            .arg(f)
+            .args(["--pixel-size", "1", "--unit", "um", "-o"])
+            .arg(&out));
+        assert_refused(&o, 2);
+        let err = stderr(&o);
+        assert!(err.contains(says) && err.contains(&f.display().to_string()), "{err}");
+        assert!(!out.exists() && !out.with_extension("json").exists());
+    }
+    // gfmd-relax names the same range for the same heights.
+    let o = run(tool("gfmd-relax").arg(&huge).args(["--pressure", "0.01", "-o"]).arg(d.join("r")));
+    assert_refused(&o, 2);
+    assert!(stderr(&o).contains("outside the supported range (|h| ≤ 1e100"), "{}", stderr(&o));
+    // Within the range, and with one defined point, the import is written.
+    npy_f64(&huge, (2, 2), &[0.0, 1e-6, 2e-6, 1e99]);
+    npy_f64(&nan, (2, 2), &[f64::NAN, f64::NAN, 1e-6, f64::NAN]);
+    for f in [&huge, &nan] {
+        assert_ok(&run(tool("import-surface")
+            .arg(f)
+            .args(["--pixel-size", "1", "--unit", "um", "-o"])
+            .arg(&out)));
+    }
 }

@@ -1,6 +1,8 @@
 //! What every gfmd-tools binary shares: error reporting with the documented exit codes, and a
 //! few argument helpers. The physics lives in the `gfmd` crate.
 
+use std::ffi::OsStr;
+use std::path::{Component, Path, PathBuf};
 use std::process::ExitCode;
 
 /// Run a tool's body; print `TOOL: error: WHAT (WHERE)` on failure and map the error to the exit
@@ -32,9 +34,154 @@ pub fn run(tool: &str, body: impl FnOnce() -> gfmd::Result<()>) -> ExitCode {
     }
 }
 
-/// The command line as one string, for provenance records.
+/// The command line as one string, for provenance records; an argument that is not UTF-8 (a
+/// file name in Latin-1) is written lossily.
 pub fn command_line() -> String {
-    std::env::args().collect::<Vec<_>>().join(" ")
+    std::env::args_os().map(|a| a.to_string_lossy().into_owned()).collect::<Vec<_>>().join(" ")
+}
+
+/// Which `=` of a `KEY=PATH` argument ends the key.
+#[derive(Clone, Copy)]
+pub enum KeyEnd {
+    /// The first: the key has no `=`, the path may (`0.002=runs/a=b/summary.csv`).
+    First,
+    /// The last: the key may have `=` (a legend label `H=0.3=table.csv`), the path has none.
+    Last,
+}
+
+/// A `KEY=PATH` argument split at its `=` (`None` without one). The path is taken as the OS
+/// gave it, so a file name that is not UTF-8 still names its file; the key is text, lossily.
+pub fn key_and_path(spec: &OsStr, end: KeyEnd) -> Option<(String, PathBuf)> {
+    use std::os::unix::ffi::OsStrExt;
+    let bytes = spec.as_bytes();
+    let at = match end {
+        KeyEnd::First => bytes.iter().position(|&b| b == b'='),
+        KeyEnd::Last => bytes.iter().rposition(|&b| b == b'='),
+    }?;
+    let key = String::from_utf8_lossy(&bytes[..at]).into_owned();
+    Some((key, PathBuf::from(OsStr::from_bytes(&bytes[at + 1..]))))
+}
+
+/// A file a tool reads or writes, for [`check_outputs`].
+#[derive(Clone, Copy)]
+pub enum File<'a> {
+    /// A `.npy` field: the file and its sidecar `NAME.json` (whether or not that exists).
+    Field(&'a Path),
+    /// Any other file: a table, a figure.
+    Plain(&'a Path),
+    /// A file named by an option (`--history`, `--summary`), which messages name with it.
+    Flag(&'a str, &'a Path),
+}
+
+/// Refuse, before anything is computed or written, a run whose outputs would land on each
+/// other or on an input: two outputs that are one file, an output that is another output's
+/// sidecar (`-o a.json` for a field, whose sidecar is `a.json` itself), or an output that is an
+/// input or an input's sidecar. Paths are compared as the files they name (symlinks and `..`
+/// resolved, folders that do not exist yet as written); standard output (`-`) and outputs that
+/// are devices or FIFOs (`/dev/null` twice) are not compared.
+pub fn check_outputs(inputs: &[File], outputs: &[File]) -> gfmd::Result<()> {
+    let mut seen: Vec<(PathBuf, String)> = Vec::new();
+    for (role, files) in [(Role::Input, inputs), (Role::Output, outputs)] {
+        for file in files {
+            for (path, what) in files_of(file, role) {
+                if matches!(role, Role::Output) && !regular_or_absent(&path) {
+                    continue;
+                }
+                let Some(id) = identity(&path) else { continue };
+                if let (Role::Output, Some((_, other))) = (role, seen.iter().find(|s| s.0 == id)) {
+                    return Err(gfmd::Error::input(format!(
+                        "{what} is also {other}: refusing to write one over the other"
+                    )));
+                }
+                seen.push((id, what));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// What a file is to the run, for the messages of [`check_outputs`].
+#[derive(Clone, Copy)]
+enum Role {
+    Input,
+    Output,
+}
+
+/// The files `file` stands for (a field and its sidecar), each with how a message names it.
+fn files_of(file: &File, role: Role) -> Vec<(PathBuf, String)> {
+    let role = match role {
+        Role::Input => "input",
+        Role::Output => "output",
+    };
+    match *file {
+        // A field on standard input or output has no sidecar.
+        File::Field(p) | File::Plain(p) | File::Flag(_, p) if p.as_os_str() == "-" => Vec::new(),
+        File::Field(p) => vec![
+            (p.to_path_buf(), format!("the {role} {}", p.display())),
+            (gfmd::field::sidecar_path(p), format!("the sidecar of the {role} {}", p.display())),
+        ],
+        File::Plain(p) => vec![(p.to_path_buf(), format!("the {role} {}", p.display()))],
+        File::Flag(flag, p) => {
+            vec![(p.to_path_buf(), format!("the {role} of {flag} {}", p.display()))]
+        }
+    }
+}
+
+/// Whether `path` is a regular file (through symlinks) or nothing yet: the outputs that are
+/// replaced, as opposed to devices and FIFOs, which are written through.
+fn regular_or_absent(path: &Path) -> bool {
+    std::fs::metadata(path).map_or(true, |m| m.is_file())
+}
+
+/// The file `path` names: its longest existing ancestor resolved (symlinks followed), the rest
+/// of the path appended as written (`.` dropped, `..` going up).
+fn identity(path: &Path) -> Option<PathBuf> {
+    let abs = if path.is_absolute() {
+        path.to_path_buf()
+    } else {
+        std::env::current_dir().ok()?.join(path)
+    };
+    let parts: Vec<Component> = abs.components().collect();
+    for k in (1..=parts.len()).rev() {
+        let Ok(mut id) = std::fs::canonicalize(parts[..k].iter().collect::<PathBuf>()) else {
+            continue;
+        };
+        for c in &parts[k..] {
+            match c {
+                Component::ParentDir => {
+                    id.pop();
+                }
+                Component::Normal(n) => id.push(n),
+                _ => {}
+            }
+        }
+        return Some(id);
+    }
+    None
+}
+
+/// Refuse an input given twice (the same file under two names, or the same name twice), which
+/// an ensemble would count as two seeds: `what` names the inputs in the message ("table").
+pub fn refuse_repeated_inputs<'a>(
+    what: &str,
+    paths: impl IntoIterator<Item = &'a Path>,
+) -> gfmd::Result<()> {
+    let mut seen: Vec<(PathBuf, &Path)> = Vec::new();
+    for p in paths {
+        if p.as_os_str() == "-" {
+            continue;
+        }
+        let Some(id) = identity(p) else { continue };
+        if let Some((_, first)) = seen.iter().find(|(s, _)| *s == id) {
+            return Err(gfmd::Error::input(format!(
+                "the {what} {} is given twice (also as {}): each counts once",
+                p.display(),
+                first.display()
+            )));
+        }
+        seen.push((id, p));
+    }
+    Ok(())
 }
 
 /// Parse the command line. Usage errors are printed as `TOOL: error: …` with the usage and exit

@@ -26,10 +26,10 @@ pub enum Kind {
 pub struct Lines {
     /// A series of points: LABEL=FILE.csv (repeat for several; FILE '-' is standard input).
     #[arg(long = "input")]
-    pub inputs: Vec<String>,
+    pub inputs: Vec<std::ffi::OsString>,
     /// A series drawn as a line without markers (a model, a theory): LABEL=FILE.csv.
     #[arg(long = "curve")]
-    pub curves: Vec<String>,
+    pub curves: Vec<std::ffi::OsString>,
     /// Column for x.
     #[arg(long)]
     pub x: String,

@@ -7,6 +7,7 @@ use crate::output::{check_prefix, csv_fail, fail, with_ext};
 use crate::series::{ok, read_series, Series};
 use gfmd::field::Commit;
 use gfmd::Error;
+use gfmd_cli::{key_and_path, File, KeyEnd};
 use plotters::coord::ranged1d::{Ranged, ValueFormatter};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -268,6 +269,13 @@ where
 /// moved into place together.
 pub fn lines(a: &Lines) -> gfmd::Result<()> {
     check_prefix(&a.output)?;
+    let (png, svg) = (with_ext(&a.output, "png"), with_ext(&a.output, "svg"));
+    let data = a.data.clone().unwrap_or_else(|| with_ext(&a.output, "csv"));
+    let tables: Vec<_> =
+        a.inputs.iter().chain(&a.curves).filter_map(|s| key_and_path(s, KeyEnd::Last)).collect();
+    let tables: Vec<File> = tables.iter().map(|(_, p)| File::Plain(p)).collect();
+    let outputs = [File::Plain(&png), File::Plain(&svg), File::Flag("--data", &data)];
+    gfmd_cli::check_outputs(&tables, &outputs)?;
     if a.inputs.is_empty() && a.curves.is_empty() {
         return Err(Error::input("give at least one --input or --curve"));
     }
@@ -300,15 +308,12 @@ pub fn lines(a: &Lines) -> gfmd::Result<()> {
     // The three files are drawn to temporaries and moved into place together.
     let mut commit = Commit::new();
     let size = (900 * a.y.len() as u32, 650);
-    let png = with_ext(&a.output, "png");
     let tmp = commit.stage_path(&png)?;
     draw_panels(BitMapBackend::new(&tmp, size).into_drawing_area(), a, &series)
         .map_err(|e| fail(&png, e))?;
-    let svg = with_ext(&a.output, "svg");
     let tmp = commit.stage_path(&svg)?;
     draw_panels(SVGBackend::new(&tmp, size).into_drawing_area(), a, &series)
         .map_err(|e| fail(&svg, e))?;
-    let data = a.data.clone().unwrap_or_else(|| with_ext(&a.output, "csv"));
     commit.stage(&data, |w| {
         w.write_all(csv.as_bytes()).map_err(|e| Error::io("cannot write", &data, e))
     })?;

@@ -182,6 +182,12 @@ impl Plot<'_> {
 /// together.
 pub fn map(a: &Map) -> gfmd::Result<()> {
     check_prefix(&a.output)?;
+    use gfmd_cli::File::{Field, Plain};
+    let outputs = ["png", "svg", "csv"].map(|e| with_ext(&a.output, e));
+    gfmd_cli::check_outputs(
+        &[Field(&a.heights), Field(&a.labels)],
+        &outputs.each_ref().map(|p| Plain(p)),
+    )?;
     if !(16..=8192).contains(&a.pixels) {
         return Err(Error::input(format!("--pixels must lie in 16 ..= 8192, got {}", a.pixels)));
     }

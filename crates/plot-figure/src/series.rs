@@ -2,7 +2,8 @@
 
 use crate::args::Lines;
 use gfmd::Error;
-use std::path::Path;
+use gfmd_cli::{key_and_path, KeyEnd};
+use std::ffi::OsStr;
 
 /// One row of an input table, as drawn.
 pub struct Point {
@@ -36,14 +37,14 @@ pub fn ok(v: f64, log: bool) -> bool {
 
 /// The series of one LABEL=FILE (several with --group), the rows that --where keeps and that
 /// have a drawable x.
-pub fn read_series(a: &Lines, spec: &str, curve: bool) -> gfmd::Result<Vec<Series>> {
-    let (label, file) = spec.rsplit_once('=').ok_or_else(|| {
-        Error::input(format!("--input and --curve want LABEL=FILE, got '{spec}'"))
-    })?;
-    let path = Path::new(file);
+pub fn read_series(a: &Lines, spec: &OsStr, curve: bool) -> gfmd::Result<Vec<Series>> {
+    let lossy = spec.to_string_lossy();
+    let bad = || Error::input(format!("--input and --curve want LABEL=FILE, got '{lossy}'"));
+    let (label, file) = key_and_path(spec, KeyEnd::Last).ok_or_else(bad)?;
+    let path = file.as_path();
     gfmd::output::note_input(path);
     // '-' reads the table from standard input (one series can come from a pipe).
-    let source: Box<dyn std::io::Read> = if file == "-" {
+    let source: Box<dyn std::io::Read> = if path.as_os_str() == "-" {
         Box::new(std::io::stdin())
     } else {
         Box::new(std::fs::File::open(path).map_err(|e| Error::io("cannot read CSV", path, e))?)

@@ -7,6 +7,7 @@ use gfmd::asperity::{
 };
 use gfmd::field::{check_writable, csv_table, read_field, stage_text, Commit};
 use gfmd::Error;
+use gfmd_cli::File;
 use std::path::{Path, PathBuf};
 
 /// Asperity-model and Persson predictions of the real contact area for a rough surface, one CSV
@@ -146,100 +147,121 @@ fn moments(input: &Path) -> gfmd::Result<SpectralMoments> {
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("asperity-model", || {
         let a = gfmd_cli::parse::<Args>();
-        let modulus = a.modulus.unwrap_or(gfmd::elastic::LATTICE_MODULUS);
-        if !(modulus > 0.0 && modulus.is_finite()) {
-            return Err(Error::input(format!(
-                "--modulus must be positive and finite, got {modulus}"
-            )));
-        }
-        if let Some(p) = a.pressure.iter().find(|p| !(**p > 0.0 && p.is_finite())) {
-            return Err(Error::input(format!(
-                "--pressure values must be positive and finite, got {p}"
-            )));
-        }
-        if let Some(v) = a.pressure_max.filter(|v| !(*v > 0.0 && v.is_finite())) {
-            return Err(Error::input(format!(
-                "--pressure-max must be positive and finite, got {v}"
-            )));
-        }
-        if !(1..=10_000_000).contains(&a.bins) {
-            return Err(Error::input(format!("--bins must lie in 1 ..= 10000000, got {}", a.bins)));
-        }
+        let modulus = checked_modulus(&a)?;
         // After the input is read, so that its sidecar is known.
         let m = moments(&a.input)?;
         check_writable(&a.output)?;
         if let Some(path) = &a.pressure_dist {
             check_writable(path)?;
         }
-        let g = m.rms_slope();
-        // GW needs a bandwidth the random-process summit statistics hold for; without one the
-        // other two models are still written.
-        let wants = |m: ModelArg| a.models.contains(&m);
-        let summits = if wants(ModelArg::Gw) { Some(Summits::nayak(&m)) } else { None };
-        if let Some(Err(e)) = &summits {
-            eprintln!("asperity-model: warning: no gw rows: {e}");
-        }
-        // Nayak's mean summit radius, for the Hertz crossover area of every model's row.
-        let nayak_radius = Summits::nayak(&m).ok().map(|s| s.radius);
-        let mut rows = Vec::new();
-        for &p in &a.pressure {
-            let mut push = |model: &'static str, pred: Prediction, summits: Option<&Summits>| {
-                let (mean, sd) = match summits.map(|s| s.heights) {
-                    Some(SummitHeights::Gaussian { mean, sd }) => (Some(mean), Some(sd)),
-                    _ => (None, None),
-                };
-                rows.push(Row {
-                    model,
-                    mean_pressure: p,
-                    area_fraction: pred.area_fraction,
-                    kappa: pred.kappa(modulus, g),
-                    reduced_pressure: p / (modulus * g),
-                    contacts_per_area: pred.contacts_per_area,
-                    mean_contact_area: pred.mean_contact_area,
-                    separation: pred.separation,
-                    summit_density: summits.map(|s| s.density),
-                    summit_radius: summits.map(|s| s.radius),
-                    summit_height_mean: mean,
-                    summit_height_sd: sd,
-                    alpha: summits.map(|_| m.bandwidth()),
-                    hertz_crossover_area: nayak_radius
-                        .map(|r| hertz_crossover_area(r, p / pred.area_fraction, modulus)),
-                    m0: m.m0,
-                    m2: m.m2,
-                    m4: m.m4,
-                    rms_slope: g,
-                    modulus,
-                });
-            };
-            if let Some(Ok(s)) = &summits {
-                push("gw", s.at_pressure(p, modulus)?, Some(s));
-            }
-            if wants(ModelArg::Bgt) {
-                push("bgt", bgt_small_load(p, modulus, g), None);
-            }
-            if wants(ModelArg::Persson) {
-                push("persson", persson(p, modulus, g), None);
-            }
-        }
+        let rows = model_rows(&a, &m, modulus)?;
         // The tables are written together, or neither.
         let mut commit = Commit::new();
         if let Some(path) = &a.pressure_dist {
-            let mut dist = Vec::new();
-            for &p in &a.pressure {
-                let top = a.pressure_max.unwrap_or(p + 12.0 * modulus * g / 8f64.sqrt());
-                let width = top / a.bins as f64;
-                for k in 0..a.bins {
-                    let centre = (k as f64 + 0.5) * width;
-                    dist.push(DensityRow {
-                        mean_pressure: p,
-                        p: centre,
-                        density_nominal: persson_pressure_density(centre, p, modulus, g),
-                    });
-                }
-            }
+            let dist = persson_densities(&a, modulus, m.rms_slope());
             stage_text(&mut commit, path, &csv_table(&dist)?)?;
         }
         stage_text(&mut commit, &a.output, &csv_table(&rows)?)?;
         commit.finish()
     })
+}
+
+/// Every refusal of the command line, before the input is read; the modulus E'.
+fn checked_modulus(a: &Args) -> gfmd::Result<f64> {
+    let modulus = a.modulus.unwrap_or(gfmd::elastic::LATTICE_MODULUS);
+    if !(modulus > 0.0 && modulus.is_finite()) {
+        return Err(Error::input(format!("--modulus must be positive and finite, got {modulus}")));
+    }
+    if let Some(p) = a.pressure.iter().find(|p| !(**p > 0.0 && p.is_finite())) {
+        return Err(Error::input(format!(
+            "--pressure values must be positive and finite, got {p}"
+        )));
+    }
+    if let Some(v) = a.pressure_max.filter(|v| !(*v > 0.0 && v.is_finite())) {
+        return Err(Error::input(format!("--pressure-max must be positive and finite, got {v}")));
+    }
+    if !(1..=10_000_000).contains(&a.bins) {
+        return Err(Error::input(format!("--bins must lie in 1 ..= 10000000, got {}", a.bins)));
+    }
+    let dist = a.pressure_dist.iter().map(|p| File::Flag("--pressure-dist", p));
+    let outputs: Vec<File> = std::iter::once(File::Flag("-o", &a.output)).chain(dist).collect();
+    let input = match a.input.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+        true => File::Plain(&a.input),
+        false => File::Field(&a.input),
+    };
+    gfmd_cli::check_outputs(&[input], &outputs)?;
+    Ok(modulus)
+}
+
+/// One row per load and model asked for.
+fn model_rows(a: &Args, m: &SpectralMoments, modulus: f64) -> gfmd::Result<Vec<Row>> {
+    let g = m.rms_slope();
+    // GW needs a bandwidth the random-process summit statistics hold for; without one the
+    // other two models are still written.
+    let wants = |model: ModelArg| a.models.contains(&model);
+    let summits = if wants(ModelArg::Gw) { Some(Summits::nayak(m)) } else { None };
+    if let Some(Err(e)) = &summits {
+        eprintln!("asperity-model: warning: no gw rows: {e}");
+    }
+    // Nayak's mean summit radius, for the Hertz crossover area of every model's row.
+    let nayak_radius = Summits::nayak(m).ok().map(|s| s.radius);
+    let mut rows = Vec::new();
+    for &p in &a.pressure {
+        let mut push = |model: &'static str, pred: Prediction, summits: Option<&Summits>| {
+            let (mean, sd) = match summits.map(|s| s.heights) {
+                Some(SummitHeights::Gaussian { mean, sd }) => (Some(mean), Some(sd)),
+                _ => (None, None),
+            };
+            rows.push(Row {
+                model,
+                mean_pressure: p,
+                area_fraction: pred.area_fraction,
+                kappa: pred.kappa(modulus, g),
+                reduced_pressure: p / (modulus * g),
+                contacts_per_area: pred.contacts_per_area,
+                mean_contact_area: pred.mean_contact_area,
+                separation: pred.separation,
+                summit_density: summits.map(|s| s.density),
+                summit_radius: summits.map(|s| s.radius),
+                summit_height_mean: mean,
+                summit_height_sd: sd,
+                alpha: summits.map(|_| m.bandwidth()),
+                hertz_crossover_area: nayak_radius
+                    .map(|r| hertz_crossover_area(r, p / pred.area_fraction, modulus)),
+                m0: m.m0,
+                m2: m.m2,
+                m4: m.m4,
+                rms_slope: g,
+                modulus,
+            });
+        };
+        if let Some(Ok(s)) = &summits {
+            push("gw", s.at_pressure(p, modulus)?, Some(s));
+        }
+        if wants(ModelArg::Bgt) {
+            push("bgt", bgt_small_load(p, modulus, g), None);
+        }
+        if wants(ModelArg::Persson) {
+            push("persson", persson(p, modulus, g), None);
+        }
+    }
+    Ok(rows)
+}
+
+/// Persson's P(p) at every load, at the centres of the --bins bins.
+fn persson_densities(a: &Args, modulus: f64, g: f64) -> Vec<DensityRow> {
+    let mut dist = Vec::new();
+    for &p in &a.pressure {
+        let top = a.pressure_max.unwrap_or(p + 12.0 * modulus * g / 8f64.sqrt());
+        let width = top / a.bins as f64;
+        for k in 0..a.bins {
+            let centre = (k as f64 + 0.5) * width;
+            dist.push(DensityRow {
+                mean_pressure: p,
+                p: centre,
+                density_nominal: persson_pressure_density(centre, p, modulus, g),
+            });
+        }
+    }
+    dist
 }

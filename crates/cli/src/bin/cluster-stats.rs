@@ -7,6 +7,7 @@ use gfmd::cluster_tables::{
 };
 use gfmd::field::{csv_table, stage_text, Commit};
 use gfmd::Error;
+use gfmd_cli::File;
 use std::path::{Path, PathBuf};
 
 /// Per-cluster table (one row per cluster: cluster, nodes, area, load, max_pressure,
@@ -134,6 +135,18 @@ fn checked_pairs(a: &Args) -> gfmd::Result<Vec<(&Path, &Path)>> {
     if let Some(m) = a.pressure_max.filter(|m| !(*m > 0.0 && m.is_finite())) {
         return Err(Error::input(format!("--pressure-max must be positive and finite, got {m}")));
     }
+    let inputs: Vec<File> = a.runs.iter().chain(&a.heights).map(|p| File::Field(p)).collect();
+    let tables = [
+        ("-o", &a.output),
+        ("--load-area", &a.load_area),
+        ("--area-dist", &a.area_dist),
+        ("--height-dist", &a.height_dist),
+        ("--pressure-dist", &a.pressure_dist),
+        ("--summary", &a.summary),
+    ];
+    let outputs: Vec<File> =
+        tables.iter().filter_map(|(flag, p)| p.as_deref().map(|p| File::Flag(flag, p))).collect();
+    gfmd_cli::check_outputs(&inputs, &outputs)?;
     Ok(pairs)
 }
 

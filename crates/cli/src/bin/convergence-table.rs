@@ -4,6 +4,8 @@ use clap::Parser;
 use gfmd::field::{stage_text, Commit};
 use gfmd::refinement::{refinement_tables, RunDir, SmallP};
 use gfmd::Error;
+use gfmd_cli::{key_and_path, File, KeyEnd};
+use std::ffi::{OsStr, OsString};
 use std::path::PathBuf;
 
 /// Convergence under refinement: reads runs of one surface per seed solved at several
@@ -22,7 +24,7 @@ use std::path::PathBuf;
 struct Args {
     /// Runs as RATIO:SEED=RUN (RATIO = q_a/q_s).
     #[arg(required = true)]
-    runs: Vec<String>,
+    runs: Vec<OsString>,
     /// Share of the real area below this pressure, in units of the mean contact pressure p_c.
     #[arg(long, default_value_t = 0.1)]
     below: f64,
@@ -43,21 +45,33 @@ struct Args {
     settled: Option<PathBuf>,
 }
 
-fn run_dir(arg: &str) -> gfmd::Result<RunDir> {
-    let bad = || Error::input(format!("give runs as RATIO:SEED=RUN, got {arg:?}"));
-    let (key, dir) = arg.split_once('=').ok_or_else(bad)?;
+fn run_dir(arg: &OsStr) -> gfmd::Result<RunDir> {
+    let bad =
+        || Error::input(format!("give runs as RATIO:SEED=RUN, got {:?}", arg.to_string_lossy()));
+    let (key, dir) = key_and_path(arg, KeyEnd::First).ok_or_else(bad)?;
     let (ratio, seed) = key.split_once(':').ok_or_else(bad)?;
     let ratio: f64 = ratio.parse().map_err(|_| bad())?;
-    if !(ratio > 0.0 && ratio.is_finite()) || seed.is_empty() || dir.is_empty() {
+    if !(ratio > 0.0 && ratio.is_finite()) || seed.is_empty() || dir.as_os_str().is_empty() {
         return Err(bad());
     }
-    Ok(RunDir { ratio, seed: seed.to_string(), dir: PathBuf::from(dir) })
+    Ok(RunDir { ratio, seed: seed.to_string(), dir })
 }
 
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("convergence-table", || {
         let a = gfmd_cli::parse::<Args>();
         let runs: Vec<RunDir> = a.runs.iter().map(|r| run_dir(r)).collect::<gfmd::Result<_>>()?;
+        // One run folder under two seeds or resolutions would count as two runs.
+        gfmd_cli::refuse_repeated_inputs("run folder", runs.iter().map(|r| r.dir.as_path()))?;
+        let optional = [
+            ("--per-seed", &a.per_seed),
+            ("--pressure-dist", &a.pressure_dist),
+            ("--settled", &a.settled),
+        ];
+        let outputs: Vec<File> = std::iter::once(File::Flag("-o", &a.output))
+            .chain(optional.iter().filter_map(|(f, p)| p.as_deref().map(|p| File::Flag(f, p))))
+            .collect();
+        gfmd_cli::check_outputs(&[], &outputs)?;
         for (name, v) in [("--below", a.below), ("--fit-to", a.fit_to)] {
             if !(v > 0.0 && v.is_finite()) {
                 return Err(Error::input(format!("{name} must be positive and finite, got {v}")));

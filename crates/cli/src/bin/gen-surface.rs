@@ -63,6 +63,7 @@ struct Args {
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("gen-surface", || {
         let a = gfmd_cli::parse::<Args>();
+        gfmd_cli::check_outputs(&[], &[gfmd_cli::File::Field(&a.output)])?;
         let nx = a.nx.or(a.n).unwrap_or(0);
         let ny = a.ny.or(a.n).unwrap_or(0);
         let normalisation = match (a.rms_slope, a.rms_height) {

@@ -310,84 +310,84 @@ fn main() -> std::process::ExitCode {
                 if a.table_bccg_only { vec![Solver::Bccg] } else { vec![Solver::Bccg, Solver::Cg] };
             return scaling_table(a.table_max, a.repeat, &solvers);
         }
-        let n = a.n;
-        let grid = Grid::lattice(n, n);
-        let e = elastic::LATTICE_MODULUS;
-        gfmd_cli::outln!("threads: {}", rayon::current_num_threads());
-        // Floor: one Green's function application.
-        let mut green = elastic::green(grid, e);
-        let input: Vec<f64> = (0..n * n).map(|i| (i as f64 * 0.37).sin()).collect();
-        let mut out = vec![0.0; n * n];
-        green.apply(&input, &mut out);
-        let mut time_application = || mean_seconds(10, &mut || green.apply(&input, &mut out));
-        let t_conv = (0..a.repeat).map(|_| time_application()).fold(f64::INFINITY, f64::min);
-        gfmd_cli::outln!(
-            "green_apply n={n}: {:.3} ms (one r2c+c2c forward and c2c+c2r inverse)",
-            t_conv * 1e3
-        );
-
-        // The benchmark problem: H = 0.3, ql = 1, qs = N/64 (at least 4), rms slope 0.031,
-        // p̄ = 0.002.
-        let spec = benchmark_surface(n, 1);
-        let h = generate(&spec)?;
-        let heights = h.as_slice().unwrap_or(&[]);
-        let problem = Problem { heights, grid, modulus: e, control: Control::Pressure(0.002) };
-        let solvers: Vec<Solver> =
-            if a.all_solvers { Solver::ALL.to_vec() } else { vec![Solver::Bccg, Solver::Cg] };
-        // The floor of an iteration: the applications it made (bccg's on the coarser grids
-        // too, since their time is in the solve's), each timed just before the solve (so a
-        // change in the machine's load between rounds does not bias the ratio); the median
-        // ratio over the rounds is printed, with the fastest solve.
-        gfmd_cli::outln!("solver,n,iterations,operator_applications,point_updates,seconds,residual,area_fraction,ms_per_iteration,iteration_over_its_ffts,iteration_over_one_application");
-        for solver in solvers {
-            let opts = Options { solver, tol: 1e-8, ..Default::default() };
-            let rounds = if matches!(solver, Solver::Cg | Solver::Bccg) { a.repeat } else { 1 };
-            let (mut best, mut ratios, mut ratios_one, mut last) =
-                (f64::INFINITY, vec![], vec![], None);
-            for _ in 0..rounds {
-                let t_app = time_application();
-                let t0 = Instant::now();
-                let sol = solve(&problem, &opts)?;
-                let secs = t0.elapsed().as_secs_f64();
-                let per_it = secs / sol.iterations.max(1) as f64;
-                let applications = sol.operator_applications + sol.cascade_applications;
-                ratios.push(per_it / (applications / sol.iterations.max(1) as f64 * t_app));
-                ratios_one.push(per_it / t_app);
-                best = best.min(secs);
-                last = Some(sol);
-            }
-            let Some(sol) = last else { continue };
-            let per_it = best / sol.iterations.max(1) as f64;
-            gfmd_cli::outln!(
-                "{},{n},{},{},{},{:.3},{:.2e},{:.5},{:.3},{:.2},{:.2}",
-                solver.name(),
-                sol.iterations,
-                sol.operator_applications,
-                sol.point_updates,
-                best,
-                sol.residual,
-                sol.area_fraction,
-                per_it * 1e3,
-                median(&mut ratios),
-                median(&mut ratios_one)
-            );
-        }
+        solver_rows(&a)?;
         if let Some(path) = &a.label_map {
             let f = gfmd::field::read_field(path)?;
             let p = f.data.as_slice().unwrap_or(&[]);
-            time_labellers(
-                p,
-                f.nx(),
-                f.ny(),
-                0.0,
-                a.repeat,
-                &format!("relaxed pressure {}", path.display()),
-            )?;
+            let what = format!("relaxed pressure {}", path.display());
+            time_labellers(p, f.nx(), f.ny(), 0.0, a.repeat, &what)?;
         } else if a.label_n > 0 {
             label_bench(a.label_n, a.repeat)?;
         }
         Ok(())
     })
+}
+
+/// One Green's function application on the --n grid, timed, and a row per solver on the
+/// benchmark problem with its time per iteration over that floor.
+fn solver_rows(a: &Args) -> gfmd::Result<()> {
+    let n = a.n;
+    let grid = Grid::lattice(n, n);
+    let e = elastic::LATTICE_MODULUS;
+    gfmd_cli::outln!("threads: {}", rayon::current_num_threads());
+    // Floor: one Green's function application.
+    let mut green = elastic::green(grid, e);
+    let input: Vec<f64> = (0..n * n).map(|i| (i as f64 * 0.37).sin()).collect();
+    let mut out = vec![0.0; n * n];
+    green.apply(&input, &mut out);
+    let mut time_application = || mean_seconds(10, &mut || green.apply(&input, &mut out));
+    let t_conv = (0..a.repeat).map(|_| time_application()).fold(f64::INFINITY, f64::min);
+    gfmd_cli::outln!(
+        "green_apply n={n}: {:.3} ms (one r2c+c2c forward and c2c+c2r inverse)",
+        t_conv * 1e3
+    );
+    // The benchmark problem: H = 0.3, ql = 1, qs = N/64 (at least 4), rms slope 0.031,
+    // p̄ = 0.002.
+    let spec = benchmark_surface(n, 1);
+    let h = generate(&spec)?;
+    let heights = h.as_slice().unwrap_or(&[]);
+    let problem = Problem { heights, grid, modulus: e, control: Control::Pressure(0.002) };
+    let solvers: Vec<Solver> =
+        if a.all_solvers { Solver::ALL.to_vec() } else { vec![Solver::Bccg, Solver::Cg] };
+    // The floor of an iteration: the applications it made (bccg's on the coarser grids
+    // too, since their time is in the solve's), each timed just before the solve (so a
+    // change in the machine's load between rounds does not bias the ratio); the median
+    // ratio over the rounds is printed, with the fastest solve.
+    gfmd_cli::outln!("solver,n,iterations,operator_applications,point_updates,seconds,residual,area_fraction,ms_per_iteration,iteration_over_its_ffts,iteration_over_one_application");
+    for solver in solvers {
+        let opts = Options { solver, tol: 1e-8, ..Default::default() };
+        let rounds = if matches!(solver, Solver::Cg | Solver::Bccg) { a.repeat } else { 1 };
+        let (mut best, mut ratios, mut ratios_one, mut last) =
+            (f64::INFINITY, vec![], vec![], None);
+        for _ in 0..rounds {
+            let t_app = time_application();
+            let t0 = Instant::now();
+            let sol = solve(&problem, &opts)?;
+            let secs = t0.elapsed().as_secs_f64();
+            let per_it = secs / sol.iterations.max(1) as f64;
+            let applications = sol.operator_applications + sol.cascade_applications;
+            ratios.push(per_it / (applications / sol.iterations.max(1) as f64 * t_app));
+            ratios_one.push(per_it / t_app);
+            best = best.min(secs);
+            last = Some(sol);
+        }
+        let Some(sol) = last else { continue };
+        let per_it = best / sol.iterations.max(1) as f64;
+        gfmd_cli::outln!(
+            "{},{n},{},{},{},{:.3},{:.2e},{:.5},{:.3},{:.2},{:.2}",
+            solver.name(),
+            sol.iterations,
+            sol.operator_applications,
+            sol.point_updates,
+            best,
+            sol.residual,
+            sol.area_fraction,
+            per_it * 1e3,
+            median(&mut ratios),
+            median(&mut ratios_one)
+        );
+    }
+    Ok(())
 }
 
 /// Refuse a benchmark grid of n² nodes at `per_node` bytes a node that the machine cannot hold.

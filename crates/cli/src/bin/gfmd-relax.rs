@@ -182,9 +182,11 @@ fn solver_of(s: SolverArg) -> Solver {
     }
 }
 
-/// The loads of --pressure, each with its text as given (the folder name of a list).
+/// The loads of --pressure, each with its text as given (the folder name of a list); a load
+/// given twice (in any spelling) is refused, as its folder would be written twice.
 fn loads_of(a: &Args) -> gfmd::Result<Vec<(String, f64)>> {
-    a.pressure
+    let loads = a
+        .pressure
         .iter()
         .map(|t| {
             t.trim()
@@ -192,7 +194,15 @@ fn loads_of(a: &Args) -> gfmd::Result<Vec<(String, f64)>> {
                 .map(|p| (t.trim().to_string(), p))
                 .map_err(|_| Error::input(format!("--pressure: '{t}' is not a number")))
         })
-        .collect()
+        .collect::<gfmd::Result<Vec<_>>>()?;
+    for (i, (t, p)) in loads.iter().enumerate() {
+        if let Some((first, _)) = loads[..i].iter().find(|(_, q)| q == p) {
+            return Err(Error::input(format!(
+                "--pressure gives the load {first} twice (also as {t}): each load once"
+            )));
+        }
+    }
+    Ok(loads)
 }
 
 /// Each solve of the run and its folder.
@@ -290,6 +300,7 @@ impl Drop for Folders {
 /// Make every load's folder and check every file of the run, before the first solve: a folder
 /// or file in the way, a name too long, a folder not writable is found now.
 fn prepare_folders(a: &Args, runs: &[(Control, PathBuf)]) -> gfmd::Result<Folders> {
+    check_run_outputs(a, runs)?;
     let mut folders = Folders { made: Vec::new(), keep: false };
     for (_, dir) in runs {
         let mut missing = Vec::new();
@@ -312,6 +323,25 @@ fn prepare_folders(a: &Args, runs: &[(Control, PathBuf)]) -> gfmd::Result<Folder
         check_writable(h)?;
     }
     Ok(folders)
+}
+
+/// Refuse, before any folder is made, outputs of the run that land on each other or on the
+/// surface: a --history that is one of the run's files, a folder's file that is the surface.
+fn check_run_outputs(a: &Args, runs: &[(Control, PathBuf)]) -> gfmd::Result<()> {
+    let mut fields: Vec<PathBuf> = Vec::new();
+    let mut tables: Vec<PathBuf> = Vec::new();
+    for (_, dir) in runs {
+        fields.push(dir.join("pressure.npy"));
+        fields.extend(a.fields.iter().map(|f| dir.join(format!("{f}.npy"))));
+        tables.push(dir.join("summary.csv"));
+    }
+    let outputs: Vec<gfmd_cli::File> = fields
+        .iter()
+        .map(|p| gfmd_cli::File::Field(p))
+        .chain(tables.iter().map(|p| gfmd_cli::File::Plain(p)))
+        .chain(a.history.iter().map(|h| gfmd_cli::File::Flag("--history", h)))
+        .collect();
+    gfmd_cli::check_outputs(&[gfmd_cli::File::Field(&a.surface)], &outputs)
 }
 
 /// Solve one problem and stage its folder's files in `commit`; `(solver, rms_slope)` are the

@@ -3,7 +3,7 @@
 
 use clap::Parser;
 use gfmd::field::{csv_table, write_text};
-use gfmd::hertz::{bootstrap_interval, hertz_split_by, resolved, Estimator};
+use gfmd::hertz::{bootstrap_interval, hertz_split_by, resolved, Estimator, HertzSplit};
 use gfmd::Error;
 use std::path::PathBuf;
 
@@ -66,91 +66,20 @@ struct Args {
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("hertz-fraction", || {
         let a = gfmd_cli::parse::<Args>();
-        if let Some(r) = a.roughness_ratio {
-            if !(r.is_finite() && r >= 1.0) {
-                return Err(Error::input(format!(
-                    "--roughness-ratio is q_s/q_l and must be finite and at least 1, got {r}"
-                )));
-            }
-        }
-        if let Some(l) = a.lambda_s.filter(|l| !(*l > 0.0 && l.is_finite())) {
-            return Err(Error::input(format!("--lambda-s must be positive and finite, got {l}")));
-        }
-        if a.bootstrap > MAX_BOOTSTRAP {
-            return Err(Error::input(format!(
-                "--bootstrap must be at most {MAX_BOOTSTRAP}, got {}",
-                a.bootstrap
-            )));
-        }
+        check_args(&a)?;
         let (areas, loads) = read_table(&a.clusters)?;
-        let table_area: f64 = areas.iter().sum();
-        let a_real = a.a_real.unwrap_or(table_area);
-        // A table of no clusters (its header alone) has no area: it is too few to fit, below.
-        let no_clusters = areas.is_empty() && a.a_real.is_none();
-        if !(no_clusters || a_real > 0.0 && a_real.is_finite()) {
-            return Err(Error::input_at(
-                "the real contact area must be positive and finite",
-                &a.clusters,
-            ));
-        }
-        // A_real holds every cluster (and may hold more, e.g. clusters left out of the table).
-        if a_real < table_area * (1.0 - 1e-12) {
-            return Err(Error::input(format!(
-                "--a-real {a_real} is smaller than the clusters' total area {table_area}"
-            )));
-        }
+        let a_real = real_area(&a, &areas)?;
         let mut rows = Vec::new();
         for estimator in Estimator::ALL {
             let Some(fit) = hertz_split_by(&areas, &loads, a_real, a.min_clusters, estimator)
             else {
                 if estimator == Estimator::Cluster {
-                    let why = format!(
-                        "{} clusters with positive area and load: too few to fit two regimes (need {} or more)",
-                        areas.iter().zip(&loads).filter(|(x, y)| **x > 0.0 && **y > 0.0).count(),
-                        2 * a.min_clusters.max(2)
-                    );
-                    if !a.allow_too_few {
-                        return Err(Error::input_at(why, &a.clusters));
-                    }
-                    eprintln!(
-                        "hertz-fraction: warning: {why} ({}); the header only is written",
-                        a.clusters.display()
-                    );
+                    too_few(&a, &areas, &loads)?;
                     break;
                 }
                 continue;
             };
-            let ci = bootstrap_interval(
-                &areas,
-                &loads,
-                a_real,
-                a.min_clusters,
-                estimator,
-                a.bootstrap,
-                a.seed,
-            );
-            let finite = |v: f64| v.is_finite().then_some(v);
-            rows.push(Row {
-                estimator: estimator.name(),
-                a_star: fit.a_star,
-                a_star_ci_low: ci.map(|c| c.0 .0),
-                a_star_ci_high: ci.map(|c| c.0 .1),
-                a_star_over_lambda_s2: a.lambda_s.map(|l| fit.a_star / (l * l)),
-                hertz_fraction: fit.hertz_fraction,
-                ci_low: ci.map(|c| c.1 .0),
-                ci_high: ci.map(|c| c.1 .1),
-                c: a.roughness_ratio.map(|r| fit.a_star / a_real * r * r),
-                resolved: resolved(&fit, &areas, &loads),
-                alpha: fit.alpha,
-                beta: fit.beta,
-                a_split: fit.a_split,
-                n_small: fit.n_small,
-                n_large: fit.n_large,
-                small_exponent: finite(fit.small_exponent),
-                large_exponent: finite(fit.large_exponent),
-                a_real,
-                rms_log_error: fit.rms_log_error,
-            });
+            rows.push(row_of(&a, estimator, &fit, (&areas, &loads), a_real));
         }
         // No fit: the header alone, so that the columns are still named.
         let text = csv_table(&rows)?;
@@ -159,6 +88,102 @@ fn main() -> std::process::ExitCode {
             _ => gfmd_cli::print_bytes(text.as_bytes()),
         }
     })
+}
+
+/// Every refusal of the command line, before the table is read.
+fn check_args(a: &Args) -> gfmd::Result<()> {
+    let output: Vec<_> = a.output.iter().map(|p| gfmd_cli::File::Plain(p)).collect();
+    gfmd_cli::check_outputs(&[gfmd_cli::File::Plain(&a.clusters)], &output)?;
+    if let Some(r) = a.roughness_ratio {
+        if !(r.is_finite() && r >= 1.0) {
+            return Err(Error::input(format!(
+                "--roughness-ratio is q_s/q_l and must be finite and at least 1, got {r}"
+            )));
+        }
+    }
+    if let Some(l) = a.lambda_s.filter(|l| !(*l > 0.0 && l.is_finite())) {
+        return Err(Error::input(format!("--lambda-s must be positive and finite, got {l}")));
+    }
+    if a.bootstrap > MAX_BOOTSTRAP {
+        return Err(Error::input(format!(
+            "--bootstrap must be at most {MAX_BOOTSTRAP}, got {}",
+            a.bootstrap
+        )));
+    }
+    Ok(())
+}
+
+/// A_real: --a-real, or the clusters' total area; it holds every cluster (and may hold more,
+/// e.g. clusters left out of the table).
+fn real_area(a: &Args, areas: &[f64]) -> gfmd::Result<f64> {
+    let table_area: f64 = areas.iter().sum();
+    let a_real = a.a_real.unwrap_or(table_area);
+    // A table of no clusters (its header alone) has no area: it is too few to fit, later.
+    let no_clusters = areas.is_empty() && a.a_real.is_none();
+    if !(no_clusters || a_real > 0.0 && a_real.is_finite()) {
+        return Err(Error::input_at(
+            "the real contact area must be positive and finite",
+            &a.clusters,
+        ));
+    }
+    if a_real < table_area * (1.0 - 1e-12) {
+        return Err(Error::input(format!(
+            "--a-real {a_real} is smaller than the clusters' total area {table_area}"
+        )));
+    }
+    Ok(a_real)
+}
+
+/// Too few clusters for the cluster estimator: refused, or with --allow-too-few a warning (and
+/// the header alone is written).
+fn too_few(a: &Args, areas: &[f64], loads: &[f64]) -> gfmd::Result<()> {
+    let why = format!(
+        "{} clusters with positive area and load: too few to fit two regimes (need {} or more)",
+        areas.iter().zip(loads).filter(|(x, y)| **x > 0.0 && **y > 0.0).count(),
+        2 * a.min_clusters.max(2)
+    );
+    if !a.allow_too_few {
+        return Err(Error::input_at(why, &a.clusters));
+    }
+    eprintln!(
+        "hertz-fraction: warning: {why} ({}); the header only is written",
+        a.clusters.display()
+    );
+    Ok(())
+}
+
+/// The row of one estimator's fit, with its bootstrap intervals.
+fn row_of(
+    a: &Args,
+    estimator: Estimator,
+    fit: &HertzSplit,
+    (areas, loads): (&[f64], &[f64]),
+    a_real: f64,
+) -> Row {
+    let ci =
+        bootstrap_interval(areas, loads, a_real, a.min_clusters, estimator, a.bootstrap, a.seed);
+    let finite = |v: f64| v.is_finite().then_some(v);
+    Row {
+        estimator: estimator.name(),
+        a_star: fit.a_star,
+        a_star_ci_low: ci.map(|c| c.0 .0),
+        a_star_ci_high: ci.map(|c| c.0 .1),
+        a_star_over_lambda_s2: a.lambda_s.map(|l| fit.a_star / (l * l)),
+        hertz_fraction: fit.hertz_fraction,
+        ci_low: ci.map(|c| c.1 .0),
+        ci_high: ci.map(|c| c.1 .1),
+        c: a.roughness_ratio.map(|r| fit.a_star / a_real * r * r),
+        resolved: resolved(fit, areas, loads),
+        alpha: fit.alpha,
+        beta: fit.beta,
+        a_split: fit.a_split,
+        n_small: fit.n_small,
+        n_large: fit.n_large,
+        small_exponent: finite(fit.small_exponent),
+        large_exponent: finite(fit.large_exponent),
+        a_real,
+        rms_log_error: fit.rms_log_error,
+    }
 }
 
 /// One row of the output per estimator (fields that do not apply are empty).

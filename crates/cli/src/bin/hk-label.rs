@@ -39,6 +39,8 @@ struct Args {
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("hk-label", || {
         let a = gfmd_cli::parse::<Args>();
+        use gfmd_cli::File::Field;
+        gfmd_cli::check_outputs(&[Field(&a.pressure)], &[Field(&a.output)])?;
         if !a.threshold.is_finite() {
             return Err(gfmd::Error::input("--threshold must be finite"));
         }

@@ -1,14 +1,18 @@
 //! import-surface: a measured topography file → heights in metres as .npy with a sidecar.
 
 use clap::{Parser, ValueEnum};
+use gfmd::contact::check_height_range;
 use gfmd::field::{check_spacing, check_writable, write_field, Field, Sidecar};
 use gfmd::Error;
+use gfmd_cli::File;
 use gfmd_import::align::{align_rows, fast_axis_of, line_offset_ratio, offset_warning};
 use gfmd_import::align::{RowAlign, ScanAxis};
 use gfmd_import::prepare::{crop, detrend, fill_harmonic, resample, Trend};
 use gfmd_import::{default_channel, formats_table, read, read_bytes, read_input, Hints};
+use gfmd_import::{Channel, Measured};
+use ndarray::Array2;
 use serde_json::{json, Value};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Clone, Copy, ValueEnum)]
 enum TrendArg {
@@ -109,6 +113,13 @@ fn run() -> gfmd::Result<()> {
         return Ok(());
     }
     let input = a.input.clone().ok_or_else(|| Error::input("give the measured FILE"))?;
+    if let Some(output) = &a.output {
+        let read = match input.extension().is_some_and(|e| e.eq_ignore_ascii_case("npy")) {
+            true => File::Field(&input),
+            false => File::Plain(&input),
+        };
+        gfmd_cli::check_outputs(&[read], &[File::Field(output)])?;
+    }
     let hints = Hints {
         pixel_size: a.pixel_size,
         unit: a.unit.clone(),
@@ -122,43 +133,137 @@ fn run() -> gfmd::Result<()> {
         read(&input, &hints)?
     };
     if a.list {
-        gfmd_cli::outln!("channel,name,nx,ny,dx,dy,unit,format");
-        for (i, c) in measured.channels.iter().enumerate() {
-            gfmd_cli::outln!(
-                "{i},{},{},{},{:e},{:e},{},{}",
-                c.name,
-                c.heights.ncols(),
-                c.heights.nrows(),
-                c.dx,
-                c.dy,
-                c.unit,
-                measured.format
-            );
-        }
-        return Ok(());
+        return list_channels(&measured);
     }
     let output = a.output.clone().ok_or_else(|| Error::input("give -o OUTPUT.npy"))?;
     check_writable(&output)?;
-    let index = match &a.channel {
-        Some(c) => measured
-            .channels
-            .iter()
-            .position(|ch| &ch.name == c)
-            .or_else(|| c.parse::<usize>().ok().filter(|i| *i < measured.channels.len()))
-            .ok_or_else(|| {
-                let names: Vec<&str> = measured.channels.iter().map(|c| c.name.as_str()).collect();
-                Error::input_at(
-                    format!("no channel '{c}'; the file has {}", names.join(", ")),
-                    &input,
-                )
-            })?,
-        None => default_channel(&measured),
-    };
-    let ch = &measured.channels[index];
-    // The file's pixel size (after the unit's conversion to metres) must be one a field can
-    // have: refused here, before any preparation, naming the file.
+    let ch = &measured.channels[channel_index(&a, &measured, &input)?];
+    // The file's pixel size (after the unit's conversion to metres) and its heights must be
+    // ones a field can have: refused here, before any preparation, naming the file.
     check_spacing(&Sidecar { dx: ch.dx, dy: ch.dy, ..Default::default() })
         .map_err(|e| e.at(&input))?;
+    let finite = ch.heights.iter().filter(|v| v.is_finite());
+    let (low, high) =
+        finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+    if low <= high {
+        check_height_range(low, high).map_err(|e| e.at(&input))?;
+    }
+    let map = prepare(&a, &measured, ch, &input)?;
+    if map.undefined > 0 && !a.fill {
+        eprintln!(
+            "import-surface: warning: {} undefined points kept as NaN (--fill to interpolate them)",
+            map.undefined
+        );
+    }
+    if ch.unit != "m" {
+        eprintln!("import-surface: warning: the file gives no length unit; values are as stored (--unit to say)");
+    }
+    let mut meta = Sidecar {
+        dx: map.dx,
+        dy: map.dy,
+        unit: ch.unit.clone(),
+        periodic: false,
+        ..Default::default()
+    };
+    meta.record(
+        "import-surface",
+        json!({
+            "source": input.display().to_string(), "format": measured.format, "channel": ch.name,
+            "undefined_points": map.undefined, "filled": map.filled,
+            "detrend": a.detrend.map(|t| match t { TrendArg::Mean => "mean", TrendArg::Plane => "plane", TrendArg::Curvature => "curvature" }),
+            "align_rows": map.aligned, "scan_axis": map.axis.name(), "line_offset_ratio": map.ratio,
+            "crop": a.crop, "resample": a.resample, "metadata": Value::Object(measured.metadata.clone()),
+            "command": gfmd_cli::command_line(),
+        }),
+    );
+    write_field(&output, &Field::new(map.heights, meta))
+}
+
+/// `--list`: one line per channel of the file.
+fn list_channels(measured: &Measured) -> gfmd::Result<()> {
+    gfmd_cli::outln!("channel,name,nx,ny,dx,dy,unit,format");
+    for (i, c) in measured.channels.iter().enumerate() {
+        gfmd_cli::outln!(
+            "{i},{},{},{},{:e},{:e},{},{}",
+            c.name,
+            c.heights.ncols(),
+            c.heights.nrows(),
+            c.dx,
+            c.dy,
+            c.unit,
+            measured.format
+        );
+    }
+    Ok(())
+}
+
+/// The channel --channel names (by name or number), or the file's height channel.
+fn channel_index(a: &Args, measured: &Measured, input: &Path) -> gfmd::Result<usize> {
+    let Some(c) = &a.channel else { return Ok(default_channel(measured)) };
+    measured
+        .channels
+        .iter()
+        .position(|ch| &ch.name == c)
+        .or_else(|| c.parse::<usize>().ok().filter(|i| *i < measured.channels.len()))
+        .ok_or_else(|| {
+            let names: Vec<&str> = measured.channels.iter().map(|c| c.name.as_str()).collect();
+            Error::input_at(format!("no channel '{c}'; the file has {}", names.join(", ")), input)
+        })
+}
+
+/// The scan axis (--scan-axis, the file's, or x), and the scan lines aligned as
+/// --align-rows says, with what was done for the provenance.
+fn align(
+    a: &Args,
+    measured: &Measured,
+    h: &mut Array2<f64>,
+) -> gfmd::Result<(ScanAxis, Option<RowAlign>, Value)> {
+    let (axis, axis_from) = match a.scan_axis {
+        Some(AxisArg::X) => (ScanAxis::X, "flag"),
+        Some(AxisArg::Y) => (ScanAxis::Y, "flag"),
+        None => match fast_axis_of(measured.format, &measured.metadata) {
+            Some(axis) => (axis, "file"),
+            None => (ScanAxis::X, "default"),
+        },
+    };
+    let method = a.align_rows.map(|m| match m {
+        AlignArg::Median => RowAlign::Median,
+        AlignArg::Mean => RowAlign::Mean,
+        AlignArg::Poly => RowAlign::Poly(a.align_degree),
+    });
+    let aligned = match method {
+        Some(m) => {
+            let ratio_before = line_offset_ratio(h, axis);
+            let offsets = align_rows(h, axis, m)?;
+            let rms = (offsets.iter().map(|c| c * c).sum::<f64>() / offsets.len() as f64).sqrt();
+            json!({
+                "method": m.describe(), "scan_axis": axis.name(), "scan_axis_from": axis_from,
+                "offset_rms": rms, "offset_ratio_before": ratio_before,
+                "offset_ratio_after": line_offset_ratio(h, axis),
+            })
+        }
+        None => Value::Null,
+    };
+    Ok((axis, method, aligned))
+}
+
+/// The map as prepared for writing, and what the preparation did, for the provenance.
+struct Prepared {
+    heights: Array2<f64>,
+    dx: f64,
+    dy: f64,
+    /// Undefined points of the map as cropped, before --fill.
+    undefined: usize,
+    filled: usize,
+    aligned: Value,
+    axis: ScanAxis,
+    /// Scan-line offsets left in the prepared map, before resampling (which blurs the lines).
+    ratio: Option<f64>,
+}
+
+/// Crop, align the scan lines, fill, detrend and resample the channel, as the flags say. A map
+/// (as cropped) without one defined point is refused.
+fn prepare(a: &Args, measured: &Measured, ch: &Channel, input: &Path) -> gfmd::Result<Prepared> {
     let (mut h, mut dx, mut dy) = (ch.heights.clone(), ch.dx, ch.dy);
     if let Some(c) = &a.crop {
         if c.len() != 4 {
@@ -169,45 +274,27 @@ fn run() -> gfmd::Result<()> {
         }
         h = crop(&h, c[0], c[1], c[2], c[3])?;
     }
-    let (axis, axis_from) = match a.scan_axis {
-        Some(AxisArg::X) => (ScanAxis::X, "flag"),
-        Some(AxisArg::Y) => (ScanAxis::Y, "flag"),
-        None => match fast_axis_of(measured.format, &measured.metadata) {
-            Some(axis) => (axis, "file"),
-            None => (ScanAxis::X, "default"),
-        },
-    };
     let undefined = h.iter().filter(|v| !v.is_finite()).count();
-    let method = a.align_rows.map(|m| match m {
-        AlignArg::Median => RowAlign::Median,
-        AlignArg::Mean => RowAlign::Mean,
-        AlignArg::Poly => RowAlign::Poly(a.align_degree),
-    });
-    let aligned = match method {
-        Some(m) => {
-            let ratio_before = line_offset_ratio(&h, axis);
-            let offsets = align_rows(&mut h, axis, m)?;
-            let rms = (offsets.iter().map(|c| c * c).sum::<f64>() / offsets.len() as f64).sqrt();
-            json!({
-                "method": m.describe(), "scan_axis": axis.name(), "scan_axis_from": axis_from,
-                "offset_rms": rms, "offset_ratio_before": ratio_before,
-                "offset_ratio_after": line_offset_ratio(&h, axis),
-            })
-        }
-        None => Value::Null,
-    };
+    if undefined == h.len() {
+        return Err(Error::input_at(
+            format!(
+                "every point of the {}x{} map is undefined: no heights to write",
+                h.nrows(),
+                h.ncols()
+            ),
+            input,
+        ));
+    }
+    let (axis, method, aligned) = align(a, measured, &mut h)?;
     let filled = if a.fill { fill_harmonic(&mut h)? } else { 0 };
     if let Some(t) = a.detrend {
-        detrend(
-            &mut h,
-            match t {
-                TrendArg::Mean => Trend::Mean,
-                TrendArg::Plane => Trend::Plane,
-                TrendArg::Curvature => Trend::Curvature,
-            },
-        )?;
+        let trend = match t {
+            TrendArg::Mean => Trend::Mean,
+            TrendArg::Plane => Trend::Plane,
+            TrendArg::Curvature => Trend::Curvature,
+        };
+        detrend(&mut h, trend)?;
     }
-    // Scan-line offsets left in the prepared map (before resampling, which blurs the lines).
     let ratio = line_offset_ratio(&h, axis);
     if method.is_none() {
         if let Some(w) = offset_warning(&h, axis) {
@@ -224,23 +311,5 @@ fn run() -> gfmd::Result<()> {
             .ok_or_else(|| Error::input(format!("--resample wants N or NXxNY, got '{r}'")))?;
         (h, dx, dy) = resample(&h, dx, dy, nx2, ny2)?;
     }
-    if undefined > 0 && !a.fill {
-        eprintln!("import-surface: warning: {undefined} undefined points kept as NaN (--fill to interpolate them)");
-    }
-    if ch.unit != "m" {
-        eprintln!("import-surface: warning: the file gives no length unit; values are as stored (--unit to say)");
-    }
-    let mut meta = Sidecar { dx, dy, unit: ch.unit.clone(), periodic: false, ..Default::default() };
-    meta.record(
-        "import-surface",
-        json!({
-            "source": input.display().to_string(), "format": measured.format, "channel": ch.name,
-            "undefined_points": undefined, "filled": filled,
-            "detrend": a.detrend.map(|t| match t { TrendArg::Mean => "mean", TrendArg::Plane => "plane", TrendArg::Curvature => "curvature" }),
-            "align_rows": aligned, "scan_axis": axis.name(), "line_offset_ratio": ratio,
-            "crop": a.crop, "resample": a.resample, "metadata": Value::Object(measured.metadata.clone()),
-            "command": gfmd_cli::command_line(),
-        }),
-    );
-    write_field(&output, &Field::new(h, meta))
+    Ok(Prepared { heights: h, dx, dy, undefined, filled, aligned, axis, ratio })
 }

@@ -46,6 +46,8 @@ struct PsdRow {
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("surface-stats", || {
         let a = gfmd_cli::parse::<Args>();
+        let psd: Vec<_> = a.psd.iter().map(|p| gfmd_cli::File::Plain(p)).collect();
+        gfmd_cli::check_outputs(&[gfmd_cli::File::Field(&a.input)], &psd)?;
         if !(1..=1000).contains(&a.bins_per_decade) {
             return Err(gfmd::Error::input(format!(
                 "--bins-per-decade must lie in 1 ..= 1000, got {}",

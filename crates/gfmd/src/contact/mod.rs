@@ -549,7 +549,7 @@ fn validate_on_slab(problem: &Problem, opts: &Options, slab: &Slab) -> Result<()
 
 /// Heights from `low` to `high` that the solvers can square and sum (see [`MAX_HEIGHT`],
 /// [`MIN_HEIGHT_SPAN`]).
-fn check_height_range(low: f64, high: f64) -> Result<()> {
+pub fn check_height_range(low: f64, high: f64) -> Result<()> {
     let peak = low.abs().max(high.abs());
     if peak > MAX_HEIGHT || (high > low && high - low < MIN_HEIGHT_SPAN) {
         return Err(Error::input(format!(
