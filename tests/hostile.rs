@@ -1442,3 +1442,33 @@ fn imports_of_heights_beyond_the_range_or_without_a_defined_point_are_refused() 
             .arg(&out)));
     }
 }
+
+// Interrupted runs (issue 40.8)
+
+/// An interrupt during a load list's solves leaves no result and none of the folders the run
+/// made: the run's own folder, its load folders and its staged files are removed before exit 130.
+#[test]
+fn an_interrupted_load_list_leaves_no_folder() {
+    let d = tmp("interrupted");
+    let s = d.join("s.npy");
+    surface(&s, "1024");
+    let out = d.join("new/run");
+    let mut job = tool("gfmd-relax")
+        .arg(&s)
+        .args(["--pressure", "0.002,0.004,0.006", "--tol", "1e-12", "-q", "-o"])
+        .arg(&out)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while !out.join("p0.006").exists() {
+        assert!(start.elapsed().as_secs() < 60, "the run made no folder");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let pid = job.id().to_string();
+    assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+    let o = job.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert!(stderr(&o).contains("interrupted"), "{}", stderr(&o));
+    assert!(!d.join("new").exists(), "an interrupted run left its folders");
+}

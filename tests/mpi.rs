@@ -263,3 +263,69 @@ fn a_load_list_on_ranks_is_the_one_process_list() {
         }
     }
 }
+
+/// Every rank ends a failed run with one exit code: an output folder that cannot be made is
+/// bad input on every rank (exit 2 each time, never 1 from the ranks that only heard of it),
+/// and the job leaves nothing behind.
+#[test]
+fn a_failed_run_ends_every_rank_with_one_code() {
+    let d = tmp("codes");
+    let surf = d.join("s.npy");
+    surface(&["--n", "64", "--hurst", "0.3", "--qs", "8", "--rms-slope", "0.03"], &surf);
+    std::fs::write(d.join("file"), "in the way").unwrap();
+    for ranks in [2, 3] {
+        for _ in 0..4 {
+            let o = run(mpirun(ranks, "gfmd-relax")
+                .arg(&surf)
+                .args(["--pressure", "0.002,0.004", "-q", "-o"])
+                .arg(d.join("file/run")));
+            assert_eq!(o.status.code(), Some(2), "{ranks} ranks: {}", stderr(&o));
+            assert!(stderr(&o).contains("error"), "{}", stderr(&o));
+        }
+    }
+    let o = run(mpirun(2, "gfmd-relax")
+        .arg(&surf)
+        .args(["--pressure", "0.002", "--history", "/dev/full/h.csv", "-q", "-o"])
+        .arg(d.join("run")));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(!d.join("run").exists(), "a failed job left its folder");
+}
+
+/// An interrupt (mpirun passes SIGINT on to the ranks) ends the job with no folder of the run
+/// and no staged file left.
+#[test]
+fn an_interrupted_job_leaves_no_folder() {
+    let d = tmp("sigint");
+    let surf = d.join("s.npy");
+    surface(&["--n", "1024", "--hurst", "0.3", "--qs", "64", "--rms-slope", "0.031"], &surf);
+    let out = d.join("new/run");
+    let mut job = mpirun(2, "gfmd-relax")
+        .arg(&surf)
+        .args(["--pressure", "0.002,0.004", "--tol", "1e-12", "-q", "-o"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !out.join("p0.004").exists() {
+        assert!(start.elapsed() < Duration::from_secs(60), "the run made no folder");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    std::thread::sleep(Duration::from_millis(200));
+    let pid = job.id().to_string();
+    assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let status = loop {
+        if let Some(s) = job.try_wait().unwrap() {
+            break s;
+        }
+        if Instant::now() > deadline {
+            let _ = job.kill();
+            panic!("the job did not end after SIGINT");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(!status.success(), "the job reported success");
+    assert!(!d.join("new").exists(), "an interrupted job left its folders");
+}

@@ -374,8 +374,10 @@ fn ranks_of_launcher() -> gfmd::Result<Option<std::sync::Arc<dyn gfmd::slab::Com
     ))
 }
 
-/// On the ranks of an MPI job: an error of any rank is printed with its rank and ends every
-/// rank of the job with the tool's exit code (no rank is left waiting for it).
+/// On the ranks of an MPI job: an error of any rank is printed with its rank, the rank removes
+/// the temporaries and the empty folders it made, and the job ends on every rank with the
+/// tool's exit code (no rank is left waiting for it). The steps all ranks take together agree
+/// on that code first (`Slab::agree`), so every rank ends with the same one.
 pub fn on_ranks(
     tool: &str,
     comm: &dyn gfmd::slab::Comm,
@@ -383,6 +385,7 @@ pub fn on_ranks(
 ) -> gfmd::Result<()> {
     if let Err(e) = body() {
         eprintln!("{tool}: error (rank {} of {}): {e}", comm.rank(), comm.size());
+        gfmd::output::remove_temporaries();
         comm.abort(e.exit_code());
     }
     Ok(())

@@ -58,13 +58,33 @@ fn registry() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
     TEMPORARIES.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
 }
 
-/// Remove every temporary this process has not yet renamed into place. For signal handlers; it
-/// keeps the registry locked, so no new temporary can be created afterwards.
+/// Folders a run has made for its outputs and not yet kept, for removal on a signal.
+static FOLDERS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Record that this run made the folder `dir` for its outputs: an interrupt removes it again
+/// (if empty) until [`keep_folders`] says the run's outputs are in place.
+pub fn note_folder(dir: &Path) {
+    FOLDERS.lock().unwrap_or_else(|e| e.into_inner()).push(dir.to_path_buf());
+}
+
+/// The run's outputs are in place: its folders stay.
+pub fn keep_folders() {
+    FOLDERS.lock().unwrap_or_else(|e| e.into_inner()).clear();
+}
+
+/// Remove every temporary this process has not yet renamed into place, and the empty folders
+/// it made for outputs not yet in place (the last made first). For signal handlers; it keeps
+/// the registry locked, so no new temporary can be created afterwards.
 pub fn remove_temporaries() {
     let mut temps = registry();
     for t in temps.drain(..) {
         let _ = std::fs::remove_file(t);
     }
+    let folders = FOLDERS.lock().unwrap_or_else(|e| e.into_inner());
+    for d in folders.iter().rev() {
+        let _ = std::fs::remove_dir(d);
+    }
+    std::mem::forget(folders);
     // The guard is leaked on purpose: the process is about to exit, and a writer thread must not
     // create a temporary after the clean-up.
     std::mem::forget(temps);

@@ -293,11 +293,18 @@ impl Slab {
     }
 
     /// `outcome` on every rank if all succeeded; otherwise this rank's own error, or `other`
-    /// where it succeeded and another rank did not. Every rank must call it.
+    /// where it succeeded and another rank did not, each with the largest exit code of the
+    /// ranks' errors, so that every rank of the job exits with one code. Every rank must call it.
     pub fn agree<T>(&self, outcome: Result<T>, other: &str) -> Result<T> {
-        let failed = self.any(outcome.is_err());
+        let own = outcome.as_ref().err().map_or(0, Error::exit_code);
+        let code = self.max([f64::from(own)])[0] as i32;
+        let with_code = |what: String| match code {
+            1 => Error::Failed(what),
+            _ => Error::input(what),
+        };
         match outcome {
-            Ok(_) if failed => Err(Error::Failed(other.into())),
+            Ok(_) if code > 0 => Err(with_code(other.into())),
+            Err(e) if e.exit_code() != code => Err(with_code(e.to_string())),
             o => o,
         }
     }

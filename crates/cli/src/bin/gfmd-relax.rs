@@ -169,7 +169,7 @@ fn run() -> gfmd::Result<()> {
         previous = keep.then_some(solution);
     }
     commit.finish()?;
-    folders.keep = true;
+    folders.keep();
     Ok(())
 }
 
@@ -275,7 +275,7 @@ fn relax_on_ranks(a: &Args, comm: Arc<dyn Comm>) -> gfmd::Result<()> {
     slab.comm().barrier();
     if let Some(mut folders) = folders {
         commit.finish()?;
-        folders.keep = true;
+        folders.keep();
     }
     Ok(())
 }
@@ -285,6 +285,14 @@ fn relax_on_ranks(a: &Args, comm: Arc<dyn Comm>) -> gfmd::Result<()> {
 struct Folders {
     made: Vec<PathBuf>,
     keep: bool,
+}
+
+impl Folders {
+    /// The run's files are in place: its folders stay, on a signal too.
+    fn keep(&mut self) {
+        self.keep = true;
+        gfmd::output::keep_folders();
+    }
 }
 
 impl Drop for Folders {
@@ -309,6 +317,8 @@ fn prepare_folders(a: &Args, runs: &[(Control, PathBuf)]) -> gfmd::Result<Folder
             missing.push(p.to_path_buf());
             p = p.parent().unwrap_or(Path::new(""));
         }
+        // Registered too, so that an interrupt (which skips this run's destructors) removes them.
+        missing.iter().rev().for_each(|d| gfmd::output::note_folder(d));
         folders.made.extend(missing.into_iter().rev());
         std::fs::create_dir_all(dir)
             .map_err(|e| Error::io("cannot create output folder", dir, e))?;
