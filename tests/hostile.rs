@@ -1453,7 +1453,7 @@ fn an_interrupted_load_list_leaves_no_folder() {
     let s = d.join("s.npy");
     surface(&s, "1024");
     let out = d.join("new/run");
-    let mut job = tool("gfmd-relax")
+    let job = tool("gfmd-relax")
         .arg(&s)
         .args(["--pressure", "0.002,0.004,0.006", "--tol", "1e-12", "-q", "-o"])
         .arg(&out)

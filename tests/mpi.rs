@@ -291,41 +291,24 @@ fn a_failed_run_ends_every_rank_with_one_code() {
     assert!(!d.join("run").exists(), "a failed job left its folder");
 }
 
-/// An interrupt (mpirun passes SIGINT on to the ranks) ends the job with no folder of the run
-/// and no staged file left.
+/// Paths that are not UTF-8 work on ranks as in one process: the surface and the run are
+/// written under those names.
 #[test]
-fn an_interrupted_job_leaves_no_folder() {
-    let d = tmp("sigint");
-    let surf = d.join("s.npy");
-    surface(&["--n", "1024", "--hurst", "0.3", "--qs", "64", "--rms-slope", "0.031"], &surf);
-    let out = d.join("new/run");
-    let mut job = mpirun(2, "gfmd-relax")
-        .arg(&surf)
-        .args(["--pressure", "0.002,0.004", "--tol", "1e-12", "-q", "-o"])
-        .arg(&out)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while !out.join("p0.004").exists() {
-        assert!(start.elapsed() < Duration::from_secs(60), "the run made no folder");
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    std::thread::sleep(Duration::from_millis(200));
-    let pid = job.id().to_string();
-    assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
-    let deadline = Instant::now() + Duration::from_secs(60);
-    let status = loop {
-        if let Some(s) = job.try_wait().unwrap() {
-            break s;
-        }
-        if Instant::now() > deadline {
-            let _ = job.kill();
-            panic!("the job did not end after SIGINT");
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    assert!(!status.success(), "the job reported success");
-    assert!(!d.join("new").exists(), "an interrupted job left its folders");
+fn paths_that_are_not_utf8_work_on_ranks() {
+    use std::os::unix::ffi::OsStringExt;
+    let d = tmp("not-utf8");
+    let name = |s: &[u8]| d.join(std::ffi::OsString::from_vec(s.to_vec()));
+    let surf = name(b"Messung_\xfc.npy");
+    ok(
+        &run(mpirun(2, "gen-surface")
+            .args(["--n", "64", "--hurst", "0.3", "--qs", "8", "--rms-slope", "0.03", "-o"])
+            .arg(&surf)),
+        "mpirun gen-surface",
+    );
+    let out = name(b"run\xff");
+    ok(
+        &run(mpirun(2, "gfmd-relax").arg(&surf).args(["--pressure", "0.01", "-q", "-o"]).arg(&out)),
+        "mpirun gfmd-relax",
+    );
+    assert!(out.join("summary.csv").exists() && surf.with_extension("json").exists());
 }

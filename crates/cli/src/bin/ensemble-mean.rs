@@ -161,7 +161,7 @@ impl Groups {
         let by = a.by.iter().map(col).collect::<gfmd::Result<Vec<_>>>()?;
         let values = a.values.iter().map(col).collect::<gfmd::Result<Vec<_>>>()?;
         let seed = a.seed_column.as_ref().map(col).transpose()?;
-        // The row (1 the header) where each group, and seed, of this table was seen.
+        // The line (the header's is 1) where each group, and seed, of this table was seen.
         let mut here: HashMap<(usize, String), usize> = HashMap::new();
         for (r, rec) in rdr.records().enumerate() {
             let rec = rec.map_err(|e| Error::input_at(e.to_string(), path))?;
