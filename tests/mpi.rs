@@ -263,3 +263,52 @@ fn a_load_list_on_ranks_is_the_one_process_list() {
         }
     }
 }
+
+/// Every rank ends a failed run with one exit code: an output folder that cannot be made is
+/// bad input on every rank (exit 2 each time, never 1 from the ranks that only heard of it),
+/// and the job leaves nothing behind.
+#[test]
+fn a_failed_run_ends_every_rank_with_one_code() {
+    let d = tmp("codes");
+    let surf = d.join("s.npy");
+    surface(&["--n", "64", "--hurst", "0.3", "--qs", "8", "--rms-slope", "0.03"], &surf);
+    std::fs::write(d.join("file"), "in the way").unwrap();
+    for ranks in [2, 3] {
+        for _ in 0..4 {
+            let o = run(mpirun(ranks, "gfmd-relax")
+                .arg(&surf)
+                .args(["--pressure", "0.002,0.004", "-q", "-o"])
+                .arg(d.join("file/run")));
+            assert_eq!(o.status.code(), Some(2), "{ranks} ranks: {}", stderr(&o));
+            assert!(stderr(&o).contains("error"), "{}", stderr(&o));
+        }
+    }
+    let o = run(mpirun(2, "gfmd-relax")
+        .arg(&surf)
+        .args(["--pressure", "0.002", "--history", "/dev/full/h.csv", "-q", "-o"])
+        .arg(d.join("run")));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(!d.join("run").exists(), "a failed job left its folder");
+}
+
+/// Paths that are not UTF-8 work on ranks as in one process: the surface and the run are
+/// written under those names.
+#[test]
+fn paths_that_are_not_utf8_work_on_ranks() {
+    use std::os::unix::ffi::OsStringExt;
+    let d = tmp("not-utf8");
+    let name = |s: &[u8]| d.join(std::ffi::OsString::from_vec(s.to_vec()));
+    let surf = name(b"Messung_\xfc.npy");
+    ok(
+        &run(mpirun(2, "gen-surface")
+            .args(["--n", "64", "--hurst", "0.3", "--qs", "8", "--rms-slope", "0.03", "-o"])
+            .arg(&surf)),
+        "mpirun gen-surface",
+    );
+    let out = name(b"run\xff");
+    ok(
+        &run(mpirun(2, "gfmd-relax").arg(&surf).args(["--pressure", "0.01", "-q", "-o"]).arg(&out)),
+        "mpirun gfmd-relax",
+    );
+    assert!(out.join("summary.csv").exists() && surf.with_extension("json").exists());
+}

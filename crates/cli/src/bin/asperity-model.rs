@@ -1,9 +1,10 @@
 //! asperity-model: Greenwood–Williamson, Bush–Gibson–Thomas and Persson predictions for a surface.
 
 use clap::Parser;
-use gfmd::asperity::{model_rows, persson_pressure_density, Model, SpectralMoments};
+use gfmd::asperity::{model_rows, persson_pressure_density, Model, ModelRow, SpectralMoments};
 use gfmd::field::{check_writable, csv_table, read_field, stage_text, Commit};
 use gfmd::Error;
+use gfmd_cli::File;
 use std::path::{Path, PathBuf};
 
 /// Asperity-model and Persson predictions of the real contact area for a rough surface, one CSV
@@ -120,66 +121,85 @@ fn moments(input: &Path) -> gfmd::Result<SpectralMoments> {
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("asperity-model", || {
         let a = gfmd_cli::parse::<Args>();
-        let modulus = a.modulus.unwrap_or(gfmd::elastic::LATTICE_MODULUS);
-        if !(modulus > 0.0 && modulus.is_finite()) {
-            return Err(Error::input(format!(
-                "--modulus must be positive and finite, got {modulus}"
-            )));
-        }
-        if let Some(p) = a.pressure.iter().find(|p| !(**p > 0.0 && p.is_finite())) {
-            return Err(Error::input(format!(
-                "--pressure values must be positive and finite, got {p}"
-            )));
-        }
-        if let Some(v) = a.pressure_max.filter(|v| !(*v > 0.0 && v.is_finite())) {
-            return Err(Error::input(format!(
-                "--pressure-max must be positive and finite, got {v}"
-            )));
-        }
-        if !(1..=10_000_000).contains(&a.bins) {
-            return Err(Error::input(format!("--bins must lie in 1 ..= 10000000, got {}", a.bins)));
-        }
+        let modulus = checked_modulus(&a)?;
         // After the input is read, so that its sidecar is known.
         let m = moments(&a.input)?;
         check_writable(&a.output)?;
         if let Some(path) = &a.pressure_dist {
             check_writable(path)?;
         }
-        let g = m.rms_slope();
-        // GW needs a bandwidth the random-process summit statistics hold for; without one the
-        // other two models are still written.
-        let models: Vec<Model> = a
-            .models
-            .iter()
-            .map(|m| match m {
-                ModelArg::Gw => Model::Gw,
-                ModelArg::Bgt => Model::Bgt,
-                ModelArg::Persson => Model::Persson,
-            })
-            .collect();
-        let (rows, no_gw) = model_rows(&m, &a.pressure, modulus, &models)?;
-        if let Some(e) = no_gw {
-            eprintln!("asperity-model: warning: no gw rows: {e}");
-        }
+        let rows = models_at_loads(&a, &m, modulus)?;
         // The tables are written together, or neither.
         let mut commit = Commit::new();
         if let Some(path) = &a.pressure_dist {
-            let mut dist = Vec::new();
-            for &p in &a.pressure {
-                let top = a.pressure_max.unwrap_or(p + 12.0 * modulus * g / 8f64.sqrt());
-                let width = top / a.bins as f64;
-                for k in 0..a.bins {
-                    let centre = (k as f64 + 0.5) * width;
-                    dist.push(DensityRow {
-                        mean_pressure: p,
-                        p: centre,
-                        density_nominal: persson_pressure_density(centre, p, modulus, g),
-                    });
-                }
-            }
+            let dist = persson_densities(&a, modulus, m.rms_slope());
             stage_text(&mut commit, path, &csv_table(&dist)?)?;
         }
         stage_text(&mut commit, &a.output, &csv_table(&rows)?)?;
         commit.finish()
     })
+}
+
+/// Every refusal of the command line, before the input is read; the modulus E'.
+fn checked_modulus(a: &Args) -> gfmd::Result<f64> {
+    let modulus = a.modulus.unwrap_or(gfmd::elastic::LATTICE_MODULUS);
+    if !(modulus > 0.0 && modulus.is_finite()) {
+        return Err(Error::input(format!("--modulus must be positive and finite, got {modulus}")));
+    }
+    if let Some(p) = a.pressure.iter().find(|p| !(**p > 0.0 && p.is_finite())) {
+        return Err(Error::input(format!(
+            "--pressure values must be positive and finite, got {p}"
+        )));
+    }
+    if let Some(v) = a.pressure_max.filter(|v| !(*v > 0.0 && v.is_finite())) {
+        return Err(Error::input(format!("--pressure-max must be positive and finite, got {v}")));
+    }
+    if !(1..=10_000_000).contains(&a.bins) {
+        return Err(Error::input(format!("--bins must lie in 1 ..= 10000000, got {}", a.bins)));
+    }
+    let dist = a.pressure_dist.iter().map(|p| File::Flag("--pressure-dist", p));
+    let outputs: Vec<File> = std::iter::once(File::Flag("-o", &a.output)).chain(dist).collect();
+    let input = match a.input.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+        true => File::Plain(&a.input),
+        false => File::Field(&a.input),
+    };
+    gfmd_cli::check_outputs(&[input], &outputs)?;
+    Ok(modulus)
+}
+
+/// One row per load and model asked for (gfmd::asperity::model_rows); GW needs a bandwidth the
+/// random-process summit statistics hold for: without one the other two models are still written.
+fn models_at_loads(a: &Args, m: &SpectralMoments, modulus: f64) -> gfmd::Result<Vec<ModelRow>> {
+    let models: Vec<Model> = a
+        .models
+        .iter()
+        .map(|m| match m {
+            ModelArg::Gw => Model::Gw,
+            ModelArg::Bgt => Model::Bgt,
+            ModelArg::Persson => Model::Persson,
+        })
+        .collect();
+    let (rows, no_gw) = model_rows(m, &a.pressure, modulus, &models)?;
+    if let Some(e) = no_gw {
+        eprintln!("asperity-model: warning: no gw rows: {e}");
+    }
+    Ok(rows)
+}
+
+/// Persson's P(p) at every load, at the centres of the --bins bins.
+fn persson_densities(a: &Args, modulus: f64, g: f64) -> Vec<DensityRow> {
+    let mut dist = Vec::new();
+    for &p in &a.pressure {
+        let top = a.pressure_max.unwrap_or(p + 12.0 * modulus * g / 8f64.sqrt());
+        let width = top / a.bins as f64;
+        for k in 0..a.bins {
+            let centre = (k as f64 + 0.5) * width;
+            dist.push(DensityRow {
+                mean_pressure: p,
+                p: centre,
+                density_nominal: persson_pressure_density(centre, p, modulus, g),
+            });
+        }
+    }
+    dist
 }

@@ -71,6 +71,8 @@ fn main() -> std::process::ExitCode {
             seed: a.seed,
         };
         options.validate()?;
+        let output: Vec<_> = a.output.iter().map(|p| gfmd_cli::File::Plain(p)).collect();
+        gfmd_cli::check_outputs(&[gfmd_cli::File::Plain(&a.clusters)], &output)?;
         let (areas, loads) = read_table(&a.clusters)?;
         let a_real = real_area(&areas, a.a_real).map_err(|e| e.at(&a.clusters))?;
         let rows = table_rows(&areas, &loads, a_real, &options);
