@@ -1401,10 +1401,18 @@ fn make_measured_keys_its_results_by_everything_they_depend_on() {
         summary(&b, &["PRESSURE=1e6"]),
     ];
     assert_eq!(measured_figures(&dir).len(), 4, "{:?}", measured_figures(&dir));
+    // Each is solved in a folder of its own (its tables line names it), not answered from the
+    // first one's; a new load or modulus also gives another contact area (the shifted file
+    // may touch at as many nodes).
+    let tables =
+        |s: &str| s.lines().find(|l| l.trim_start().starts_with("tables")).map(String::from);
     for s in &runs {
-        // The contact area differs: a new solution, not the first one's.
-        assert_ne!(s.lines().nth(1), first.lines().nth(1), "answered from the cache:\n{s}");
         assert!(s.contains("contact area") && s.contains("band"), "{s}");
+        assert!(tables(s).is_some(), "{s}");
+        assert_ne!(tables(s), tables(&first), "answered from the cache:\n{s}");
+    }
+    for s in &runs[..2] {
+        assert_ne!(s.lines().nth(1), first.lines().nth(1), "the same solution:\n{s}");
     }
 }
 
