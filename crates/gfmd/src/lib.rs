@@ -18,7 +18,7 @@
 //! the solved contact area is πa² to within 5 %, and the peak pressure 3F/(2πa²) to 2 %.
 //!
 //! ```
-//! use gfmd::contact::{solve, Control, Options, Problem};
+//! use gfmd::contact::{solve, Control, Interface, Options, Problem};
 //! use gfmd::elastic::LATTICE_MODULUS as E;
 //! use gfmd::grid::Grid;
 //! use std::f64::consts::PI;
@@ -37,6 +37,7 @@
 //!     grid: Grid::lattice(n, n),
 //!     modulus: E,
 //!     control: Control::Pressure(force / (n * n) as f64),
+//!     interface: Interface::HardWall,
 //! };
 //! let sol = solve(&problem, &Options { tol: 1e-10, ..Default::default() })?;
 //! assert!(sol.converged);

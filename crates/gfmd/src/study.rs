@@ -1,7 +1,7 @@
 //! Studies of the solvers themselves: error against run time, and stability on stiff and
 //! extreme cases. Each returns table rows; the binaries write and plot them.
 
-use crate::contact::{solve, Control, Options, Problem, Solution, Solver};
+use crate::contact::{solve, Control, Interface, Options, Problem, Solution, Solver};
 use crate::elastic::{self, Grid};
 use crate::error::Result;
 use crate::stats::linear_histogram;
@@ -30,7 +30,13 @@ fn periodic(
     modulus: f64,
     control: Control,
 ) -> Problem<'_> {
-    Problem { heights, grid: Grid { nx, ny, dx: d, dy: d, periodic: true }, modulus, control }
+    Problem {
+        heights,
+        grid: Grid { nx, ny, dx: d, dy: d, periodic: true },
+        modulus,
+        control,
+        interface: Interface::HardWall,
+    }
 }
 
 /// One row of `figures/error-vs-time.csv` (written with [`crate::field::csv_table`]).

@@ -1,6 +1,6 @@
 //! The contact solvers against analytic solutions, invariants and each other.
 
-use gfmd::contact::{evaluate, solve, Control, Options, Problem, Solution, Solver};
+use gfmd::contact::{evaluate, solve, Control, Interface, Options, Problem, Solution, Solver};
 use gfmd::elastic::{block_compliance, block_green, green, self_compliance, Grid, PointResponse};
 use gfmd::surface::{generate, Normalisation, SurfaceSpec};
 use std::f64::consts::PI;
@@ -19,7 +19,7 @@ fn run(
     solver: Solver,
     tol: f64,
 ) -> Solution {
-    let problem = Problem { heights, grid: g, modulus, control };
+    let problem = Problem { heights, grid: g, modulus, control, interface: Interface::HardWall };
     let sol = solve(&problem, &Options { solver, tol, ..Default::default() }).unwrap();
     assert!(sol.converged, "{} did not converge: {:e}", solver.name(), sol.residual);
     sol
@@ -189,6 +189,7 @@ fn reported_residual_is_recomputable_from_the_pressure() {
             grid: grid(n, n),
             modulus: E,
             control: Control::Pressure(0.002),
+            interface: Interface::HardWall,
         };
         let eval = evaluate(&problem, &sol.pressure);
         assert!(
@@ -205,8 +206,13 @@ fn displacement_control_matches_load_control() {
     let n = 64;
     let h = rough(n, 4);
     let load = run(&h, grid(n, n), E, Control::Pressure(0.002), Solver::Cg, 1e-11);
-    let problem =
-        Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(0.002) };
+    let problem = Problem {
+        heights: &h,
+        grid: grid(n, n),
+        modulus: E,
+        control: Control::Pressure(0.002),
+        interface: Interface::HardWall,
+    };
     let eval = evaluate(&problem, &load.pressure);
     let top = h.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let approach = top - eval.rigid_position;
@@ -236,6 +242,7 @@ fn free_boundary_hertz() {
         grid: grid(n, n).with_periodic(false),
         modulus: E,
         control: Control::Pressure(force / (n * n) as f64),
+        interface: Interface::HardWall,
     };
     for solver in [Solver::Cg, Solver::Bccg] {
         let sol = solve(&problem, &Options { solver, tol: 1e-10, ..Default::default() }).unwrap();
@@ -255,7 +262,13 @@ fn free_boundary_hertz() {
 fn bad_input_is_refused() {
     let mut h = rough(32, 1);
     fn ok(h: &[f64], c: Control) -> Problem<'_> {
-        Problem { heights: h, grid: grid(32, 32), modulus: E, control: c }
+        Problem {
+            heights: h,
+            grid: grid(32, 32),
+            modulus: E,
+            control: c,
+            interface: Interface::HardWall,
+        }
     }
     assert!(solve(&ok(&h, Control::Pressure(-1.0)), &Options::default()).is_err());
     assert!(solve(&ok(&h, Control::Pressure(0.0)), &Options::default()).is_err());
@@ -364,8 +377,13 @@ fn solvers_do_not_depend_on_the_thread_count() {
         let g = grid(n, n);
         let h = rough(n, 3);
         for solver in solvers {
-            let problem =
-                Problem { heights: &h, grid: g, modulus: 2.0, control: Control::Pressure(0.01) };
+            let problem = Problem {
+                heights: &h,
+                grid: g,
+                modulus: 2.0,
+                control: Control::Pressure(0.01),
+                interface: Interface::HardWall,
+            };
             let solve_on = |threads: usize| {
                 let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
                 pool.install(|| {
@@ -520,6 +538,7 @@ fn bccg_starts_from_a_given_pressure_only_without_a_coarse_start() {
             grid: grid(n, n),
             modulus: E,
             control: Control::Pressure(0.004),
+            interface: Interface::HardWall,
         };
         let cold = solve(&problem, &Options { tol: 1e-9, ..Default::default() }).unwrap();
         // The solution at another load: rescaled to this one, it is a start close to the answer.
@@ -559,6 +578,7 @@ fn bccg_stops_on_stagnation() {
         grid: grid(n, n),
         modulus: E,
         control: Control::Pressure(1e5 * E * 0.031),
+        interface: Interface::HardWall,
     };
     let sol = solve(
         &problem,

@@ -6,7 +6,7 @@
 //! say how close to the applications it made, and to a single one, an iteration keeps.
 
 use clap::Parser;
-use gfmd::contact::{solve, Control, Options, Problem, Solver};
+use gfmd::contact::{solve, Control, Interface, Options, Problem, Solver};
 use gfmd::elastic::{self, Grid};
 use gfmd::surface::{generate, Normalisation, SurfaceSpec};
 use std::time::Instant;
@@ -99,6 +99,7 @@ fn scaling_table(max: usize, repeat: usize, solvers: &[Solver]) -> gfmd::Result<
                 grid,
                 modulus: elastic::LATTICE_MODULUS,
                 control: Control::Pressure(load),
+                interface: Interface::HardWall,
             };
             for &solver in solvers {
                 let rounds = if solver == Solver::Bccg { repeat } else { 1 };
@@ -331,7 +332,13 @@ fn main() -> std::process::ExitCode {
         let spec = benchmark_surface(n, 1);
         let h = generate(&spec)?;
         let heights = h.as_slice().unwrap_or(&[]);
-        let problem = Problem { heights, grid, modulus: e, control: Control::Pressure(0.002) };
+        let problem = Problem {
+            heights,
+            grid,
+            modulus: e,
+            control: Control::Pressure(0.002),
+            interface: Interface::HardWall,
+        };
         let solvers: Vec<Solver> =
             if a.all_solvers { Solver::ALL.to_vec() } else { vec![Solver::Bccg, Solver::Cg] };
         // The floor of an iteration: the applications it made (bccg's on the coarser grids

@@ -1,8 +1,13 @@
 //! gfmd-relax: press an elastic half-space onto a rigid rough surface and relax it.
 
 use clap::{Parser, ValueEnum};
-use gfmd::contact::{evaluate, sheet_on_slab, solve, Control, Options, Problem, Solver};
-use gfmd::field::{check_writable, csv_table, read_field, stage_field, write_text, Commit, Field};
+use gfmd::contact::{
+    evaluate, plastic_nodes, sheet_on_slab, solve, Control, Interface, Options, Problem, Solution,
+    Solver,
+};
+use gfmd::field::{
+    check_writable, csv_table, read_field, stage_field, write_text, Commit, Field, Sidecar,
+};
 use gfmd::slab::files::{field_shape, read_rows, stage_rows};
 use gfmd::slab::{Comm, Slab};
 use gfmd::Error;
@@ -27,17 +32,19 @@ enum BoundaryArg {
 }
 
 /// Relax an elastic sheet (half-space, p(q) = |q| E'/2 u(q)) against a rigid surface with a hard
-/// wall, at a given mean pressure or approach.
+/// wall (or, with --hardness, perfectly plastic asperities), at a given mean pressure or approach.
 ///
 /// Writes RUN/pressure.npy (contact pressure, float64, zero off contact, exactly the mean
 /// pressure asked) and RUN/summary.csv (n, nx, ny, mean_pressure, area_fraction, contact_nodes,
 /// iterations, residual, tol, seconds, solver, ..., rms_slope ḡ, reduced_pressure p̄/(E'ḡ),
-/// kappa). Units: those of the surface (lattice units a = 1 by default, where E' = 8/3 from
+/// kappa, hardness, plastic_fraction). Units: those of the surface (lattice units a = 1 by default, where E' = 8/3 from
 /// λ = μ = 1; for a surface in metres give --modulus and --pressure in Pa).
 ///
 /// Residual (the same for every solver): r = max over nodes of |min(p/p̄, g/h_rms)|, with the
 /// gap g from u = G*p and the rigid position that removes all penetration, or |mean p/p̄ − 1|
-/// where that is larger (load control).
+/// where that is larger (load control). With --hardness H the node term is the median of
+/// (p − H)/p̄, g/h_rms and p/p̄, and the rigid position removes the penetration of the nodes
+/// below H.
 /// A run that does not reach --tol exits 1 and writes no result.
 ///
 /// Built with `make mpi` and started by `mpirun -np R` or `srun`, the ranks share one periodic
@@ -86,7 +93,14 @@ struct Args {
     /// solve is at; empty under --approach). With several loads, every load's rows, in order.
     #[arg(long)]
     history: Option<PathBuf>,
-    /// Extra fields to write, comma separated: displacement (sheet position), gap.
+    /// Penetration hardness H, in the unit of the pressure (bccg and cg): perfectly plastic
+    /// nodes, 0 ≤ p ≤ H, where a node at H may overlap the rigid surface. At least the mean
+    /// pressure (--pressure H makes every node plastic).
+    #[arg(long)]
+    hardness: Option<f64>,
+    /// Extra fields to write, comma separated: displacement (sheet position), gap, plastic (1 at
+    /// the nodes at the hardness, else 0), plastic_displacement (how far the rigid surface is
+    /// flattened there: the overlap of the sheet and the surface, ≥ 0).
     #[arg(long, value_delimiter = ',')]
     fields: Vec<String>,
     /// Scale of the time step of gfmd and fire (stability studies).
@@ -104,15 +118,17 @@ fn main() -> std::process::ExitCode {
 fn run() -> gfmd::Result<()> {
     let a = gfmd_cli::parse::<Args>();
     for f in &a.fields {
-        if f != "displacement" && f != "gap" {
+        if !FIELDS.contains(&f.as_str()) {
             return Err(Error::input(format!(
-                "unknown field '{f}' in --fields (known: displacement, gap)"
+                "unknown field '{f}' in --fields (known: {})",
+                FIELDS.join(", ")
             )));
         }
     }
+    let interface = interface_of(&a);
     if let Some(comm) = gfmd_cli::ranks()? {
         return gfmd_cli::on_ranks("gfmd-relax", comm.as_ref(), || {
-            relax_on_ranks(&a, comm.clone())
+            relax_on_ranks(&a, comm.clone(), interface)
         });
     }
     let surf = read_field(&a.surface)?;
@@ -137,8 +153,10 @@ fn run() -> gfmd::Result<()> {
         surf.data.as_slice().ok_or_else(|| Error::Failed("heights not contiguous".into()))?;
     // Every load is checked before the first is solved.
     for (control, _) in &runs {
-        Problem { heights, grid, modulus, control: *control }
-            .validate()
+        let problem = Problem { heights, grid, modulus, control: *control, interface };
+        let opts = Options { solver, tol: a.tol, ..Default::default() };
+        gfmd::contact::validate(&problem, &opts)
+            .and_then(|()| gfmd::contact::serves(&problem, &opts))
             .map_err(|e| e.at(&a.surface))?;
     }
     // ḡ for κ = (A/A0) E' ḡ / p̄ in the summary (none for a flat surface).
@@ -151,7 +169,7 @@ fn run() -> gfmd::Result<()> {
     let mut previous: Option<Vec<f64>> = None;
     let mut history = Vec::new();
     for (control, dir) in runs {
-        let problem = Problem { heights, grid, modulus, control };
+        let problem = Problem { heights, grid, modulus, control, interface };
         // (The same for every load of the list: it depends on the surface, grid and tolerance.)
         let keep = gfmd::contact::uses_given_start(
             &problem,
@@ -171,6 +189,17 @@ fn run() -> gfmd::Result<()> {
     commit.finish()?;
     folders.keep = true;
     Ok(())
+}
+
+/// The fields --fields can name.
+const FIELDS: [&str; 4] = ["displacement", "gap", "plastic", "plastic_displacement"];
+
+/// The interface of --hardness: plastic at H, else the hard wall.
+fn interface_of(a: &Args) -> Interface {
+    match a.hardness {
+        None => Interface::HardWall,
+        Some(hardness) => Interface::Plastic { hardness },
+    }
 }
 
 fn solver_of(s: SolverArg) -> Solver {
@@ -211,7 +240,7 @@ fn runs_of(a: &Args, loads: &[(String, f64)]) -> gfmd::Result<Vec<(Control, Path
 /// On the ranks of an MPI job: the periodic solves of the run by bccg or cg, each rank
 /// reading, solving and writing its band of rows; rank 0 writes the sidecars, the summaries and
 /// the history.
-fn relax_on_ranks(a: &Args, comm: Arc<dyn Comm>) -> gfmd::Result<()> {
+fn relax_on_ranks(a: &Args, comm: Arc<dyn Comm>, interface: Interface) -> gfmd::Result<()> {
     let loads = loads_of(a)?;
     let refuse = |what: &str| Err(Error::input(format!("on the ranks of an MPI job {what}")));
     if matches!(a.boundary, Some(BoundaryArg::Free)) {
@@ -238,8 +267,8 @@ fn relax_on_ranks(a: &Args, comm: Arc<dyn Comm>) -> gfmd::Result<()> {
     // Every load is checked before the first is solved.
     let opts = Options { solver, tol: a.tol, slab: Some(&slab), ..Default::default() };
     for (control, _) in &runs {
-        gfmd::contact::validate(&Problem { heights, grid, modulus, control: *control }, &opts)
-            .map_err(|e| e.at(&a.surface))?;
+        let problem = Problem { heights, grid, modulus, control: *control, interface };
+        gfmd::contact::validate(&problem, &opts).map_err(|e| e.at(&a.surface))?;
     }
     let folders = slab.agree(
         if slab.rank() == 0 { prepare_folders(a, &runs).map(Some) } else { Ok(None) },
@@ -251,7 +280,7 @@ fn relax_on_ranks(a: &Args, comm: Arc<dyn Comm>) -> gfmd::Result<()> {
     let rms_slope = gfmd::asperity::rms_slope_on_slab(heights, grid.dx, grid.dy, &slab);
     // Each load of a list starts afresh: bccg's multi-resolution start, or uniform pressure.
     for (control, dir) in &runs {
-        let problem = Problem { heights, grid, modulus, control: *control };
+        let problem = Problem { heights, grid, modulus, control: *control, interface };
         relax_one(
             a,
             &surf,
@@ -328,9 +357,50 @@ fn relax_one(
 ) -> gfmd::Result<Vec<f64>> {
     // On the ranks of an MPI job rank 0 reports and writes what is not the ranks' rows.
     let lead = slab.is_none_or(|s| s.rank() == 0);
-    let (grid, modulus, control) = (problem.grid, problem.modulus, problem.control);
-    let pressure_path = output.join("pressure.npy");
+    let sol = solve_with_progress(a, problem, solver, (start, slab), lead)?;
+    if let Some(path) = &a.history {
+        extend_history(history, problem.control, &sol);
+        if lead {
+            write_text(path, &csv_table(history)?)?;
+        }
+    }
+    if !sol.converged {
+        let why = sol.failure.clone().unwrap_or_else(|| {
+            format!("did not reach --tol {:e} within --max-iter {}", a.tol, a.max_iter)
+        });
+        return Err(Error::Failed(format!(
+            "{why}: residual {:e} after {} iterations ({:.2} s); no result written",
+            sol.residual, sol.iterations, sol.seconds
+        )));
+    }
+    let out =
+        Staged { a, problem, output, slab, meta: result_meta(a, surf, problem, solver, &sol) };
+    out.fields(commit, &sol.pressure)?;
+    let summary = csv_table(&[summary_of(a, problem, (solver, rms_slope), &sol, slab)])?;
+    out.pressure(commit, &sol.pressure)?;
+    let summary_path = output.join("summary.csv");
+    if lead {
+        commit.stage(&summary_path, |w| {
+            w.write_all(summary.as_bytes()).map_err(|e| Error::io("cannot write", &summary_path, e))
+        })?;
+    }
+    if !a.quiet && lead {
+        eprintln!(
+            "gfmd-relax: {} converged in {} iterations, {:.3} s: residual {:.2e}, area fraction {:.5}",
+            solver.name(), sol.iterations, sol.seconds, sol.residual, sol.area_fraction
+        );
+    }
+    Ok(sol.pressure)
+}
 
+/// The solve, with a spinner on a terminal (rank 0 of an MPI job only).
+fn solve_with_progress(
+    a: &Args,
+    problem: &Problem,
+    solver: Solver,
+    (start, slab): (Option<&[f64]>, Option<&Arc<Slab>>),
+    lead: bool,
+) -> gfmd::Result<Solution> {
     let bar = if a.quiet || !lead { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
     bar.set_style(
         ProgressStyle::with_template("{spinner} {elapsed} {msg}")
@@ -353,88 +423,139 @@ fn relax_one(
     };
     let sol = solve(problem, &opts)?;
     bar.finish_and_clear();
+    Ok(sol)
+}
 
-    if let Some(path) = &a.history {
-        // Every load's rows so far: a load that fails leaves those of the loads before it too.
-        let load = match control {
-            Control::Pressure(p) => Some(p),
-            Control::Approach(_) => None,
-        };
-        history.extend(sol.history.iter().map(|r| LoadHistoryRow {
-            iteration: r.iteration,
-            seconds: r.seconds,
-            residual: r.residual,
-            area_fraction: r.area_fraction,
-            applications: r.applications,
-            mean_pressure: load,
-        }));
-        if lead {
-            write_text(path, &csv_table(history)?)?;
-        }
-    }
-    if !sol.converged {
-        let why = sol.failure.clone().unwrap_or_else(|| {
-            format!("did not reach --tol {:e} within --max-iter {}", a.tol, a.max_iter)
-        });
-        return Err(Error::Failed(format!(
-            "{why}: residual {:e} after {} iterations ({:.2} s); no result written",
-            sol.residual, sol.iterations, sol.seconds
-        )));
-    }
+/// Every load's rows so far: a load that fails leaves those of the loads before it too.
+fn extend_history(history: &mut Vec<LoadHistoryRow>, control: Control, sol: &Solution) {
+    let load = match control {
+        Control::Pressure(p) => Some(p),
+        Control::Approach(_) => None,
+    };
+    history.extend(sol.history.iter().map(|r| LoadHistoryRow {
+        iteration: r.iteration,
+        seconds: r.seconds,
+        residual: r.residual,
+        area_fraction: r.area_fraction,
+        applications: r.applications,
+        mean_pressure: load,
+    }));
+}
 
+/// The sidecar of the run's fields: the surface's, with the surface and this solve recorded.
+fn result_meta(
+    a: &Args,
+    surf: &Field,
+    problem: &Problem,
+    solver: Solver,
+    sol: &Solution,
+) -> Sidecar {
     let mut meta = surf.meta.clone();
     let surface_provenance = std::mem::take(&mut meta.provenance);
     meta.provenance.insert(
         "surface".into(),
         json!({ "file": a.surface.display().to_string(), "provenance": surface_provenance }),
     );
-    let control_json = match control {
+    let control_json = match problem.control {
         Control::Pressure(p) => json!({ "pressure": p }),
         Control::Approach(d) => json!({ "approach": d }),
     };
     meta.record(
         "gfmd-relax",
         json!({
-            "solver": solver.name(), "tol": a.tol, "modulus": modulus, "control": control_json,
-            "boundary": boundary_name(grid), "residual": sol.residual, "iterations": sol.iterations,
+            "solver": solver.name(), "tol": a.tol, "modulus": problem.modulus, "control": control_json,
+            "interface": problem.interface.name(), "hardness": problem.interface.hardness(),
+            "boundary": boundary_name(problem.grid), "residual": sol.residual, "iterations": sol.iterations,
             "quantity": "contact pressure", "version": env!("CARGO_PKG_VERSION"), "command": gfmd_cli::command_line(),
         }),
     );
-    let shape = (grid.ny, grid.nx);
-    let to_field = |v: Vec<f64>| -> gfmd::Result<Field> {
-        Ok(Field::new(
-            Array2::from_shape_vec(shape, v).map_err(|e| Error::Failed(e.to_string()))?,
-            meta.clone(),
-        ))
-    };
-    if !a.fields.is_empty() {
-        let (sheet, gap) = match slab {
-            Some(s) => sheet_on_slab(problem, &sol.pressure, s),
+    meta
+}
+
+/// Where and how one solve's fields are staged: in one process whole, on the ranks of an MPI
+/// job each rank's rows.
+struct Staged<'a> {
+    a: &'a Args,
+    problem: &'a Problem<'a>,
+    output: &'a Path,
+    slab: Option<&'a Arc<Slab>>,
+    meta: Sidecar,
+}
+
+impl Staged<'_> {
+    fn stage(&self, commit: &mut Commit, name: &str, values: Vec<f64>) -> gfmd::Result<()> {
+        let path = self.output.join(format!("{name}.npy"));
+        match self.slab {
+            Some(s) => stage_rows(s, commit, &path, &values, &self.meta),
             None => {
-                let eval = evaluate(problem, &sol.pressure);
-                (eval.sheet, eval.gap)
-            }
-        };
-        for (name, values) in [("displacement", sheet), ("gap", gap)] {
-            if a.fields.iter().any(|f| f == name) {
-                let path = output.join(format!("{name}.npy"));
-                match slab {
-                    Some(s) => stage_rows(s, commit, &path, &values, &meta)?,
-                    None => stage_field(commit, &path, &to_field(values)?)?,
-                }
+                let grid = self.problem.grid;
+                let data = Array2::from_shape_vec((grid.ny, grid.nx), values)
+                    .map_err(|e| Error::Failed(e.to_string()))?;
+                stage_field(commit, &path, &Field::new(data, self.meta.clone()))
             }
         }
     }
-    let (approach, mean_pressure) = match control {
-        Control::Approach(d) => (Some(d), sol.mean_pressure),
-        Control::Pressure(_) => (None, sol.mean_pressure),
+
+    fn pressure(&self, commit: &mut Commit, pressure: &[f64]) -> gfmd::Result<()> {
+        self.stage(commit, "pressure", pressure.to_vec())
+    }
+
+    /// The fields of --fields, from the sheet and the gap the pressure implies.
+    fn fields(&self, commit: &mut Commit, pressure: &[f64]) -> gfmd::Result<()> {
+        if self.a.fields.is_empty() {
+            return Ok(());
+        }
+        let problem = self.problem;
+        let (sheet, gap) = match self.slab {
+            Some(s) => sheet_on_slab(problem, pressure, s),
+            None => {
+                let eval = evaluate(problem, pressure);
+                (eval.sheet, eval.gap)
+            }
+        };
+        let interface = problem.interface;
+        let plastic = pressure.iter().map(|p| f64::from(u8::from(interface.is_plastic(*p))));
+        let flattened =
+            pressure.iter().zip(&gap).map(|(p, g)| interface.plastic_displacement(*p, *g));
+        let (plastic, flattened): (Vec<f64>, Vec<f64>) = (plastic.collect(), flattened.collect());
+        for (name, values) in [
+            ("displacement", sheet),
+            ("gap", gap),
+            ("plastic", plastic),
+            ("plastic_displacement", flattened),
+        ] {
+            if self.a.fields.iter().any(|f| f == name) {
+                self.stage(commit, name, values)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The row of RUN/summary.csv.
+fn summary_of(
+    a: &Args,
+    problem: &Problem,
+    (solver, rms_slope): (Solver, Option<f64>),
+    sol: &Solution,
+    slab: Option<&Arc<Slab>>,
+) -> Summary {
+    let (grid, modulus) = (problem.grid, problem.modulus);
+    let approach = match problem.control {
+        Control::Approach(d) => Some(d),
+        Control::Pressure(_) => None,
     };
-    let reduced_pressure = rms_slope.map(|g| mean_pressure / (modulus * g));
-    let summary = csv_table(&[Summary {
+    let reduced_pressure = rms_slope.map(|g| sol.mean_pressure / (modulus * g));
+    let nodes = (grid.nx * grid.ny) as f64;
+    let plastic_fraction = problem
+        .interface
+        .hardness()
+        .map(|_| plastic_nodes(problem.interface, &sol.pressure) as f64 / nodes);
+    Summary {
         n: grid.nx,
         nx: grid.nx,
         ny: grid.ny,
-        mean_pressure,
+        mean_pressure: sol.mean_pressure,
         area_fraction: sol.area_fraction,
         contact_nodes: sol.contact_nodes,
         iterations: sol.iterations,
@@ -454,24 +575,9 @@ fn relax_one(
         kappa: reduced_pressure.filter(|x| *x > 0.0).map(|x| sol.area_fraction / x),
         ranks: slab.map(|s| s.size()),
         exchange_seconds: sol.exchange_seconds,
-    }])?;
-    match slab {
-        Some(s) => stage_rows(s, commit, &pressure_path, &sol.pressure, &meta)?,
-        None => stage_field(commit, &pressure_path, &to_field(sol.pressure.clone())?)?,
+        hardness: problem.interface.hardness(),
+        plastic_fraction,
     }
-    let summary_path = output.join("summary.csv");
-    if lead {
-        commit.stage(&summary_path, |w| {
-            w.write_all(summary.as_bytes()).map_err(|e| Error::io("cannot write", &summary_path, e))
-        })?;
-    }
-    if !a.quiet && lead {
-        eprintln!(
-            "gfmd-relax: {} converged in {} iterations, {:.3} s: residual {:.2e}, area fraction {:.5}",
-            solver.name(), sol.iterations, sol.seconds, sol.residual, sol.area_fraction
-        );
-    }
-    Ok(sol.pressure)
 }
 
 /// One row of --history: the solver's row and the load of the solve it belongs to.
@@ -517,6 +623,10 @@ struct Summary {
     ranks: Option<usize>,
     /// Seconds rank 0 spent in the all-to-alls of the transforms (empty in one process).
     exchange_seconds: Option<f64>,
+    /// --hardness H (empty for the hard wall).
+    hardness: Option<f64>,
+    /// Nodes at the hardness over all nodes (empty for the hard wall).
+    plastic_fraction: Option<f64>,
 }
 
 fn boundary_name(grid: gfmd::grid::Grid) -> &'static str {

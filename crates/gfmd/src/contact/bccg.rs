@@ -33,7 +33,10 @@
 //! order, so the result does not depend on the thread count.
 
 use super::two_level::{Blocks, Fragmentation, TwoLevel, B};
-use super::{all_max, finish, max_of, Control, HistoryRow, Options, Problem, Scales, Solution};
+use super::{
+    all_max, finish, fit_under_cap, max_of, spread_at_cap, Control, HistoryRow, Options, Problem,
+    Scales, Solution,
+};
 use crate::elastic;
 use crate::error::Result;
 use crate::slab::Slab;
@@ -252,6 +255,10 @@ fn coarse_start(problem: &Problem, opts: &Options) -> Result<Option<(Vec<f64>, f
     }
     let scale = pm * g.len() as f64 / total;
     p.par_iter_mut().for_each(|v| *v *= scale);
+    let cap = problem.interface.cap();
+    if cap.is_finite() {
+        fit_under_cap(&mut p, cap, pm * g.len() as f64, g.nx);
+    }
     Ok(Some((p, cost)))
 }
 
@@ -394,6 +401,9 @@ struct Bccg<'a> {
     two_level: Option<TwoLevel>,
     target: Option<f64>,
     fixed_position: Option<f64>,
+    /// The interface's largest pressure (infinite on the hard wall): the step projects onto
+    /// [0, cap], and nodes at the cap that press into the surface are held there.
+    cap: f64,
     /// The residual's length scale (rms height), and its pressure scale where the mean
     /// pressure is zero.
     length: f64,
@@ -457,7 +467,7 @@ impl<'a> Bccg<'a> {
         // start.
         let start = match coarse_start(problem, opts)? {
             Some(s) => Some(s),
-            None if slab.is_none() => given_start(opts.start, n, target),
+            None if slab.is_none() => given_start(opts.start, problem, target),
             None => None,
         };
         let cascade_applications = start.as_ref().map_or(0.0, |s| s.1);
@@ -466,13 +476,15 @@ impl<'a> Bccg<'a> {
             (None, Some(pm), _) => vec![pm; n],
             (None, None, Some(c)) => {
                 let k = 1.0 / elastic::self_compliance(problem.grid, problem.modulus);
-                h.par_iter().map(|h| (h - c).max(0.0) * k).collect()
+                let cap = problem.interface.cap();
+                h.par_iter().map(|h| ((h - c).max(0.0) * k).min(cap)).collect()
             }
             _ => unreachable!("a problem is in load or displacement control"),
         };
         let mut hu = vec![0.0; n];
         over_sheet(&mut green, &p, h, &mut hu);
-        let c_prev = fixed_position.unwrap_or_else(|| all_max(slab, max_of(&hu)));
+        let c_prev = fixed_position
+            .unwrap_or_else(|| all_max(slab, max_below_cap(&p, &hu, problem.interface.cap())));
         let scales = super::base_scales(problem, slab);
         Ok(Bccg {
             problem,
@@ -486,6 +498,7 @@ impl<'a> Bccg<'a> {
             two_level,
             target,
             fixed_position,
+            cap: problem.interface.cap(),
             length: scales.length,
             fallback_pressure: scales.pressure,
             applications: 1.0,
@@ -525,7 +538,7 @@ impl<'a> Bccg<'a> {
             let a = match self.sums.take() {
                 Some(a) => a,
                 None => RowSums::in_row_order(
-                    free_set_sums(&self.p, &self.hu, self.nx, self.c_prev),
+                    free_set_sums(&self.p, &self.hu, self.nx, self.c_prev, self.cap),
                     self.slab,
                 ),
             };
@@ -570,7 +583,7 @@ impl<'a> Bccg<'a> {
             self.target.unwrap_or(if mean_p > 0.0 { mean_p } else { self.fallback_pressure });
         let s = Scales { pressure, length: self.length };
         let c_res = self.fixed_position.unwrap_or(a.max_hu);
-        let c_prev = self.c_prev;
+        let (c_prev, interface, cap) = (self.c_prev, self.problem.interface, self.cap);
         let (pr, hr) = (&self.p, &self.hu);
         let (inv_p, inv_l) = (1.0 / s.pressure, 1.0 / s.length);
         let local_residual = self
@@ -581,11 +594,11 @@ impl<'a> Bccg<'a> {
                 // Four running maxima, so that the comparisons do not wait on each other.
                 let mut r = [0.0f64; 4];
                 for x in 0..nx {
-                    let v = (p[x] * inv_p).min((c_res - hu[x]) * inv_l).abs();
+                    let v = interface.node_residual(p[x], c_res - hu[x], inv_p, inv_l);
                     if v > r[x % 4] {
                         r[x % 4] = v;
                     }
-                    let is_free = p[x] > 0.0 || c_prev - hu[x] < 0.0;
+                    let is_free = free_node(p[x], c_prev - hu[x], cap);
                     (f_row[x], input[x]) = (is_free as u8, if is_free { c - hu[x] } else { 0.0 });
                 }
                 r[0].max(r[1]).max(r[2].max(r[3]))
@@ -795,7 +808,7 @@ impl<'a> Bccg<'a> {
             StepRoute::Afresh => self.green.forward_columns_energy(),
         };
         let tau = if tgt > 0.0 && (gt / tgt).is_finite() { gt / tgt } else { 0.0 };
-        let (tr, first_row, slab) = (&self.t, self.first_row, self.slab);
+        let (tr, first_row, slab, cap) = (&self.t, self.first_row, self.slab, self.cap);
         let (clip, stepped_sums) = match route {
             StepRoute::AlongGt => {
                 // G·t's inverse rows take the step and hu ← hu + τ G·t, with the free-set
@@ -804,11 +817,12 @@ impl<'a> Bccg<'a> {
                     &mut self.p,
                     &mut self.hu,
                     |y, p_row, hu_row, gt_row| {
-                        let clip = Clip::step_row(first_row + y, p_row, &tr[y * nx..][..nx], tau);
+                        let t_row = &tr[y * nx..][..nx];
+                        let clip = Clip::step_row(first_row + y, p_row, t_row, tau, cap);
                         let mut s = RowSums::default();
                         for x in 0..nx {
                             hu_row[x] += tau * gt_row[x];
-                            s.add(p_row[x], hu_row[x], c);
+                            s.add(p_row[x], hu_row[x], c, cap);
                         }
                         (clip, s)
                     },
@@ -818,7 +832,7 @@ impl<'a> Bccg<'a> {
             }
             StepRoute::Afresh => {
                 let rows = self.green.forward_rows(&mut self.p, |y, p_row, input| {
-                    let clip = Clip::step_row(first_row + y, p_row, &tr[y * nx..][..nx], tau);
+                    let clip = Clip::step_row(first_row + y, p_row, &tr[y * nx..][..nx], tau, cap);
                     input.copy_from_slice(p_row);
                     clip
                 });
@@ -854,6 +868,16 @@ impl<'a> Bccg<'a> {
             let pm = self.target.unwrap_or(0.0);
             self.p.par_iter_mut().for_each(|p| *p = pm);
             self.recompute_displacement();
+        } else if scale != 1.0 && clip.at_cap > 0 {
+            // Scaled, the nodes at the cap would leave it (above: infeasible; below: elastic
+            // again though the surface pushes them up): the nodes below it take the load.
+            let short =
+                fit_under_cap(&mut self.p, self.cap, self.target.unwrap_or(0.0) * nf, self.nx);
+            let hu = &self.hu;
+            spread_at_cap(&mut self.p, |i| c - hu[i], self.cap, short);
+            over_sheet(&mut self.green, &self.p, self.problem.heights, &mut self.hu);
+            self.applications += 1.0;
+            self.displacement = Displacement::Exact;
         } else if route == StepRoute::Afresh || clip.count > Clip::POINTS {
             self.displacement_afresh(route, scale, c);
         } else if clip.count == 0 {
@@ -877,14 +901,14 @@ impl<'a> Bccg<'a> {
             self.applications += 0.25;
         }
         self.green.convolve_columns();
-        let h = self.problem.heights;
+        let (h, self_cap) = (self.problem.heights, self.cap);
         let rows = self.green.inverse_rows(&mut self.p, &mut self.hu, |y, p_row, hu_row, u_row| {
             let mut s = RowSums::default();
             let (h, p_row, hu_row) = (&h[y * nx..][..nx], &mut p_row[..nx], &mut hu_row[..nx]);
             for x in 0..nx {
                 p_row[x] *= scale;
                 hu_row[x] = h[x] - scale * u_row[x];
-                s.add(p_row[x], hu_row[x], c);
+                s.add(p_row[x], hu_row[x], c, self_cap);
             }
             s
         });
@@ -938,17 +962,26 @@ impl<'a> Bccg<'a> {
 }
 
 /// A start the caller gave (a neighbouring load's solution), if it fits: n non-negative
-/// finite values, rescaled to the target load in load control.
-fn given_start(start: Option<&[f64]>, n: usize, target: Option<f64>) -> Option<(Vec<f64>, f64)> {
+/// finite values, rescaled to the target load in load control (under the interface's cap).
+fn given_start(
+    start: Option<&[f64]>,
+    problem: &Problem,
+    target: Option<f64>,
+) -> Option<(Vec<f64>, f64)> {
+    let n = problem.heights.len();
     let p0 = start.filter(|p0| p0.len() == n && p0.iter().all(|v| v.is_finite() && *v >= 0.0))?;
     let total: f64 = p0.iter().sum();
-    match target {
-        Some(pm) if total > 0.0 => {
-            Some((p0.iter().map(|v| v * pm * n as f64 / total).collect::<Vec<f64>>(), 0.0))
-        }
-        Some(_) => None,
-        None => Some((p0.to_vec(), 0.0)),
+    let cap = problem.interface.cap();
+    let mut p = match target {
+        Some(pm) if total > 0.0 => p0.iter().map(|v| v * pm * n as f64 / total).collect(),
+        Some(_) => return None,
+        None => p0.to_vec(),
+    };
+    if cap.is_finite() {
+        let load = target.map_or(total.min(cap * n as f64), |pm| pm * n as f64);
+        fit_under_cap(&mut p, cap, load, problem.grid.nx);
     }
+    Some((p, 0.0))
 }
 
 /// K = E'|q|/2, the preconditioner. On a periodic grid it goes through G's own transforms,
@@ -988,12 +1021,15 @@ impl Stiffness {
     }
 }
 
-/// The nodes a step p − τt would take below zero: how many, the first `POINTS` of them with the
-/// pressure clipping gives back (τt − p), and the load that is left, Σ max(0, p − τt).
+/// The nodes a step p − τt would take out of [0, cap]: how many, the first `POINTS` of them with
+/// the pressure clipping gives back (the projected pressure less p − τt: positive at zero,
+/// negative at the cap), the load that is left, Σ of the projected pressures, and the nodes
+/// left at the cap.
 struct Clip {
     count: usize,
     points: [(usize, f64); Clip::POINTS],
     total: f64,
+    at_cap: usize,
 }
 
 impl Clip {
@@ -1001,22 +1037,28 @@ impl Clip {
     /// instead of making the displacement again (a transform pair).
     const POINTS: usize = 8;
 
-    /// Row y of the step: p ← max(0, p − τt), and the nodes it clips.
-    fn step_row(y: usize, p: &mut [f64], t: &[f64], tau: f64) -> Clip {
+    const EMPTY: Clip = Clip { count: 0, points: [(0, 0.0); Clip::POINTS], total: 0.0, at_cap: 0 };
+
+    /// Row y of the step: p ← min(cap, max(0, p − τt)), and the nodes it clips.
+    fn step_row(y: usize, p: &mut [f64], t: &[f64], tau: f64, cap: f64) -> Clip {
         let nx = p.len();
-        let mut c = Clip { count: 0, points: [(0, 0.0); Clip::POINTS], total: 0.0 };
+        let mut c = Clip::EMPTY;
         // Four partial sums, so that the additions do not wait on each other.
         let mut total = [0.0; 4];
         for x in 0..nx {
             let next = p[x] - tau * t[x];
-            total[x % 4] += next.max(0.0);
-            if next < 0.0 {
+            let projected = next.max(0.0).min(cap);
+            total[x % 4] += projected;
+            if next < 0.0 || next > cap {
                 if c.count < Clip::POINTS {
-                    c.points[c.count] = (y * nx + x, -next);
+                    c.points[c.count] = (y * nx + x, projected - next);
                 }
                 c.count += 1;
             }
-            p[x] = next.max(0.0);
+            if projected >= cap {
+                c.at_cap += 1;
+            }
+            p[x] = projected;
         }
         c.total = (total[0] + total[1]) + (total[2] + total[3]);
         c
@@ -1026,7 +1068,8 @@ impl Clip {
     /// back are nodes of the whole grid, the first `POINTS` of them in row order).
     fn in_row_order(rows: Vec<Clip>, slab: Option<&Arc<Slab>>) -> Clip {
         let Some(slab) = slab else { return Clip::merge(rows.into_iter()) };
-        let per_row: Vec<[f64; 2]> = rows.iter().map(|c| [c.count as f64, c.total]).collect();
+        let per_row: Vec<[f64; 3]> =
+            rows.iter().map(|c| [c.count as f64, c.total, c.at_cap as f64]).collect();
         let mine = Clip::merge(rows.into_iter());
         // Each rank's first points, as (node, pressure given back), after how many they are.
         let mut points = vec![0.0; 1 + 2 * Clip::POINTS];
@@ -1038,8 +1081,7 @@ impl Clip {
         }
         let mut all =
             Clip::merge(slab.comm().all_gather(&points).chunks_exact(points.len()).map(|part| {
-                let mut c =
-                    Clip { count: part[0] as usize, points: [(0, 0.0); Clip::POINTS], total: 0.0 };
+                let mut c = Clip { count: part[0] as usize, ..Clip::EMPTY };
                 for (point, pair) in
                     c.points.iter_mut().zip(part[1..].chunks_exact(2)).take(c.count)
                 {
@@ -1050,12 +1092,13 @@ impl Clip {
         let rows = slab.gather_rows(&per_row);
         all.count = rows.iter().map(|r| r[0] as usize).sum();
         all.total = rows.iter().fold(0.0, |a, r| a + r[1]);
+        all.at_cap = rows.iter().map(|r| r[2] as usize).sum();
         all
     }
 
     /// The rows' clips, added in row order.
     fn merge(rows: impl Iterator<Item = Clip>) -> Clip {
-        rows.fold(Clip { count: 0, points: [(0, 0.0); Clip::POINTS], total: 0.0 }, |mut a, b| {
+        rows.fold(Clip::EMPTY, |mut a, b| {
             for &point in &b.points[..b.count.min(Clip::POINTS)] {
                 if a.count < Clip::POINTS {
                     a.points[a.count] = point;
@@ -1064,6 +1107,7 @@ impl Clip {
             }
             a.count += b.count - b.count.min(Clip::POINTS);
             a.total += b.total;
+            a.at_cap += b.at_cap;
             a
         })
     }
@@ -1099,17 +1143,39 @@ fn over_sheet(green: &mut crate::fft::Convolver, p: &[f64], h: &[f64], hu: &mut 
 }
 
 /// The sums that start an iteration, over the free set by the rigid position `c`, a row each.
-fn free_set_sums(p: &[f64], hu: &[f64], nx: usize, c: f64) -> Vec<RowSums> {
+fn free_set_sums(p: &[f64], hu: &[f64], nx: usize, c: f64, cap: f64) -> Vec<RowSums> {
     p.par_chunks(nx)
         .zip(hu.par_chunks(nx))
         .map(|(p, hu)| {
             let mut s = RowSums::default();
             for i in 0..p.len() {
-                s.add(p[i], hu[i], c);
+                s.add(p[i], hu[i], c, cap);
             }
             s
         })
         .collect()
+}
+
+/// Whether a node with pressure p and gap g (by the rigid position of the free set) is free:
+/// between the bounds, or at one of them with the gradient g pointing inside (a node without
+/// pressure that penetrates, a node at the cap that lifts off).
+#[inline(always)]
+fn free_node(p: f64, g: f64, cap: f64) -> bool {
+    if p >= cap {
+        g > 0.0
+    } else {
+        p > 0.0 || g < 0.0
+    }
+}
+
+/// The largest hu = h − u over the nodes below the cap: the rigid position that just removes
+/// their penetration (−∞ where every node is at the cap).
+fn max_below_cap(p: &[f64], hu: &[f64], cap: f64) -> f64 {
+    p.par_iter()
+        .zip(hu.par_iter())
+        .filter(|(p, _)| **p < cap)
+        .map(|(_, hu)| *hu)
+        .reduce(|| f64::NEG_INFINITY, f64::max)
 }
 
 #[derive(Clone, Copy)]
@@ -1128,23 +1194,26 @@ impl Default for RowSums {
 }
 
 impl RowSums {
-    /// One node (hu = h − u): in the free set (by rigid position c) if it has pressure or
-    /// penetrates. Branches rather than arithmetic on every node: the sums skip the nodes
-    /// without pressure (adding their zeros changes no sum), and the maximum is a comparison
-    /// that is rarely true, so that no chain of dependent additions or maxima runs through
-    /// the whole grid.
+    /// One node (hu = h − u): in the free set (by rigid position c, see `free_node`) if it
+    /// has pressure below the cap, penetrates without pressure or lifts off at the cap; the
+    /// largest hu over the nodes below the cap. Branches rather than arithmetic on every node:
+    /// the sums skip the nodes without pressure (adding their zeros changes no sum), and the
+    /// maximum is a comparison that is rarely true, so that no chain of dependent additions or
+    /// maxima runs through the whole grid.
     #[inline(always)]
-    fn add(&mut self, p: f64, hu: f64, c: f64) {
+    fn add(&mut self, p: f64, hu: f64, c: f64, cap: f64) {
         if p > 0.0 {
-            self.count += 1.0;
-            self.sum_hu += hu;
+            if p < cap || c - hu > 0.0 {
+                self.count += 1.0;
+                self.sum_hu += hu;
+            }
             self.sum_p += p;
             self.contact += 1.0;
         } else if c - hu < 0.0 {
             self.count += 1.0;
             self.sum_hu += hu;
         }
-        if hu > self.max_hu {
+        if hu > self.max_hu && p < cap {
             self.max_hu = hu;
         }
     }
@@ -1175,7 +1244,7 @@ impl RowSums {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{band_rows, solve, Control, Options, Problem, Solution, Solver};
+    use super::super::{band_rows, solve, Control, Interface, Options, Problem, Solution, Solver};
     use crate::elastic::{Grid, LATTICE_MODULUS};
     use crate::slab::{threads::on_threads, Slab};
     use crate::surface::{generate, Normalisation, SurfaceSpec};
@@ -1201,7 +1270,13 @@ mod tests {
             let slab = Arc::new(Slab::aligned(comm, grid.ny, grid.nx, align).unwrap());
             let rows = slab.my_rows();
             let heights = &h[rows.start * grid.nx..rows.end * grid.nx];
-            let problem = Problem { heights, grid, modulus: LATTICE_MODULUS, control };
+            let problem = Problem {
+                heights,
+                grid,
+                modulus: LATTICE_MODULUS,
+                control,
+                interface: Interface::HardWall,
+            };
             solve(&problem, &Options { tol, slab: Some(&slab), ..Options::default() }).unwrap()
         });
         let mut sol = parts.remove(0);
@@ -1238,7 +1313,13 @@ mod tests {
                 }
                 c => c,
             };
-            let problem = Problem { heights: &h, grid, modulus: LATTICE_MODULUS, control };
+            let problem = Problem {
+                heights: &h,
+                grid,
+                modulus: LATTICE_MODULUS,
+                control,
+                interface: Interface::HardWall,
+            };
             let one = solve(&problem, &Options { tol, ..Options::default() }).unwrap();
             assert!(one.converged, "{nx}x{ny}: {:?}", one.failure);
             for ranks in [2, 3, 4] {

@@ -27,8 +27,11 @@
 
 mod bccg;
 mod dynamics;
+mod interface;
 mod polonsky_keer;
 mod two_level;
+
+pub use interface::Interface;
 
 use crate::elastic;
 use crate::error::{Error, Result};
@@ -89,6 +92,8 @@ pub struct Problem<'a> {
     pub modulus: f64,
     /// Load control (mean pressure p̄) or displacement control (approach d).
     pub control: Control,
+    /// The law at the interface: the hard wall, or plastic hardness (solved by `bccg` and `cg`).
+    pub interface: Interface,
 }
 
 /// How to solve: the solver, when to stop, and what to report on the way.
@@ -308,6 +313,7 @@ impl Problem<'_> {
             )));
         }
         check_modulus(self.modulus)?;
+        check_interface(self)?;
         match self.control {
             Control::Pressure(p) if !(p > 0.0 && p.is_finite()) => {
                 Err(Error::input(format!("the mean pressure must be positive and finite, got {p}")))
@@ -397,11 +403,13 @@ impl Problem<'_> {
     }
 }
 
-/// max |min(p/P, g/ℓ)| over all nodes.
-pub fn natural_residual(p: &[f64], g: &[f64], s: Scales) -> f64 {
+/// The largest residual of a node ([`Interface::node_residual`]) over all nodes: on the hard
+/// wall max |min(p/P, g/ℓ)|.
+pub fn natural_residual(p: &[f64], g: &[f64], s: Scales, interface: Interface) -> f64 {
+    let (inv_p, inv_l) = (1.0 / s.pressure, 1.0 / s.length);
     p.par_iter()
         .zip(g.par_iter())
-        .map(|(p, g)| (p / s.pressure).min(g / s.length).abs())
+        .map(|(p, g)| interface.node_residual(*p, *g, inv_p, inv_l))
         .reduce(|| 0.0, f64::max)
 }
 
@@ -439,13 +447,13 @@ pub(crate) fn evaluate_with(
     let h = problem.heights;
     let mut sheet = vec![0.0; h.len()];
     green.apply(pressure, &mut sheet);
-    let c = rigid_position(problem, h, &sheet);
+    let c = rigid_position(problem, pressure, &sheet);
     sheet.par_iter_mut().for_each(|z| *z += c);
     let gap: Vec<f64> = sheet.par_iter().zip(h.par_iter()).map(|(z, h)| z - h).collect();
     let mean_p = ordered_sum(pressure) / pressure.len() as f64;
     let s = problem.scales(mean_p);
-    let residual =
-        natural_residual(pressure, &gap, s).max(load_error(pressure, problem.target_pressure()));
+    let residual = natural_residual(pressure, &gap, s, problem.interface)
+        .max(load_error(pressure, problem.target_pressure()));
     Evaluation { residual, sheet, gap, rigid_position: c }
 }
 
@@ -460,23 +468,149 @@ pub fn sheet_on_slab(
     let mut green = elastic::green_on_slab(problem.grid, problem.modulus, Arc::clone(slab));
     let mut sheet = vec![0.0; h.len()];
     green.apply(pressure, &mut sheet);
-    let [c] = slab.max([rigid_position(problem, h, &sheet)]);
+    let [c] = slab.max([rigid_position(problem, pressure, &sheet)]);
     sheet.par_iter_mut().for_each(|z| *z += c);
     let gap = sheet.par_iter().zip(h.par_iter()).map(|(z, h)| z - h).collect();
     (sheet, gap)
 }
 
-/// In load control the position that just removes all penetration, max(h − u); in
+/// In load control the position that just removes all penetration of the nodes that are not
+/// plastic, max(h − u) over them (with every node plastic, min(h − u): no node lifts off); in
 /// displacement control max(h) − d.
-fn rigid_position(problem: &Problem, h: &[f64], u: &[f64]) -> f64 {
+fn rigid_position(problem: &Problem, p: &[f64], u: &[f64]) -> f64 {
+    let (h, interface) = (problem.heights, problem.interface);
     match problem.control {
-        Control::Pressure(_) => h
-            .par_iter()
-            .zip(u.par_iter())
-            .map(|(h, u)| h - u)
-            .reduce(|| f64::NEG_INFINITY, f64::max),
+        Control::Pressure(_) => {
+            let over = |plastic: bool, pick: fn(f64, f64) -> f64, none: f64| {
+                h.par_iter()
+                    .zip(u.par_iter().zip(p.par_iter()))
+                    .filter(|(_, (_, p))| interface.is_plastic(**p) == plastic)
+                    .map(|(h, (u, _))| h - u)
+                    .reduce(|| none, pick)
+            };
+            let c = over(false, f64::max, f64::NEG_INFINITY);
+            if c > f64::NEG_INFINITY {
+                c
+            } else {
+                over(true, f64::min, f64::INFINITY)
+            }
+        }
         Control::Approach(d) => max_of(h) - d,
     }
+}
+
+/// The interface's parameters: a hardness positive and finite, and in load control at least
+/// the mean pressure (p̄ = H is the full-plastic limit, every node at H).
+fn check_interface(problem: &Problem) -> Result<()> {
+    let Interface::Plastic { hardness } = problem.interface else { return Ok(()) };
+    if !(hardness > 0.0 && hardness.is_finite() && hardness <= MAX_HEIGHT) {
+        return Err(Error::input(format!(
+            "the hardness must be positive and finite (at most {MAX_HEIGHT:e}), got {hardness}"
+        )));
+    }
+    match problem.control {
+        Control::Pressure(p) if p > hardness => Err(Error::input(format!(
+            "the hardness {hardness} is below the mean pressure {p}: no node carries more than the hardness, \
+             so the mean pressure is at most the hardness (equal: every node plastic)"
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// Rounds of [`fit_under_cap`] before it gives up on an exact load (each a pass over p).
+const FIT_ROUNDS: usize = 16;
+
+/// p brought to the load `total` (Σ p) without a node above `cap`: nodes above it are set to
+/// it, the nodes below are scaled to carry the rest, and those the scale lifts above the cap
+/// are held there, round after round until none is; where the nodes at the cap alone carry
+/// more than the load, every node is scaled down. A multiplicative rescale of every node, the
+/// hard wall's load correction, would take the nodes at the cap above it. Returns the load the
+/// nodes with pressure cannot carry (0 where the load is met), for [`spread_at_cap`].
+pub(crate) fn fit_under_cap(p: &mut [f64], cap: f64, total: f64, nx: usize) -> f64 {
+    for _ in 0..FIT_ROUNDS {
+        let rows: Vec<[f64; 2]> = p
+            .par_chunks_mut(nx)
+            .map(|row| {
+                row.iter_mut().fold([0.0, 0.0], |[below, at], v| {
+                    // Within round-off of the cap is at the cap (else p̄ = H leaves a node a
+                    // few ulps below it).
+                    if *v >= cap * (1.0 - 4.0 * f64::EPSILON) {
+                        *v = cap;
+                        [below, at + 1.0]
+                    } else {
+                        [below + *v, at]
+                    }
+                })
+            })
+            .collect();
+        let [below, at] = rows.iter().fold([0.0, 0.0], |a, r| [a[0] + r[0], a[1] + r[1]]);
+        let rest = total - cap * at;
+        if !(rest > 0.0) {
+            let s = total / (below + cap * at);
+            if s.is_finite() && s > 0.0 {
+                p.par_iter_mut().for_each(|v| *v *= s);
+            }
+            return 0.0;
+        }
+        let s = rest / below;
+        if s == 1.0 {
+            return 0.0;
+        }
+        if !(s.is_finite() && s > 0.0) {
+            return rest - below;
+        }
+        let lifted: usize = p
+            .par_iter_mut()
+            .filter(|v| **v < cap)
+            .map(|v| {
+                *v *= s;
+                if *v >= cap * (1.0 - 4.0 * f64::EPSILON) {
+                    *v = cap;
+                }
+                usize::from(*v >= cap)
+            })
+            .sum();
+        if lifted == 0 {
+            return 0.0;
+        }
+    }
+    p.par_iter_mut().for_each(|v| *v = v.min(cap));
+    (total - ordered_sum(p)).max(0.0)
+}
+
+/// The load `missing` placed on the nodes without pressure with the smallest gap `gap(i)`, the
+/// cap each (the last the rest): where the nodes in contact are all at the cap, the load goes
+/// to the next highest summits, as plastic flow spreads to them (a bearing-area step). Without
+/// it the load can only be regained as fast as the iteration lets nodes enter one by one.
+pub(crate) fn spread_at_cap(
+    p: &mut [f64],
+    gap: impl Fn(usize) -> f64 + Sync,
+    cap: f64,
+    missing: f64,
+) {
+    if !(missing > 0.0 && cap.is_finite()) {
+        return;
+    }
+    let mut free: Vec<(f64, usize)> =
+        p.par_iter().enumerate().filter(|(_, p)| **p <= 0.0).map(|(i, _)| (gap(i), i)).collect();
+    let k = ((missing / cap).ceil() as usize).min(free.len());
+    if k == 0 {
+        return;
+    }
+    let by_gap = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+    if k < free.len() {
+        free.select_nth_unstable_by(k - 1, by_gap);
+    }
+    let chosen = &mut free[..k];
+    chosen.sort_unstable_by(by_gap);
+    for (j, &(_, i)) in chosen.iter().enumerate() {
+        p[i] = if j + 1 < k { cap } else { (missing - cap * (k - 1) as f64).min(cap) };
+    }
+}
+
+/// The plastic nodes of a pressure field (at the hardness); none on the hard wall.
+pub fn plastic_nodes(interface: Interface, pressure: &[f64]) -> usize {
+    pressure.par_iter().filter(|p| interface.is_plastic(**p)).count()
 }
 
 /// The rows each band of a slab-decomposed solve by `solver` must be a whole number of (see
@@ -530,6 +664,12 @@ fn validate_on_slab(problem: &Problem, opts: &Options, slab: &Slab) -> Result<()
     let [high, neg_low] = slab.max([high, -low]);
     check_height_range(-neg_low, high)?;
     check_modulus(problem.modulus)?;
+    if problem.interface != Interface::HardWall {
+        return Err(Error::input(format!(
+            "a solve shared by {} ranks has a hard wall: solve a plastic interface (--hardness) in one process",
+            slab.size()
+        )));
+    }
     let [sum] = slab.sum([ordered_sum(h)]);
     match problem.control {
         Control::Pressure(p) if !(p > 0.0 && p.is_finite() && p <= MAX_HEIGHT) => Err(Error::input(
@@ -601,8 +741,8 @@ pub fn validate(problem: &Problem, opts: &Options) -> Result<()> {
 }
 
 /// Solve the contact problem with `opts.solver`. Bad input (see [`Problem::validate`], a
-/// tolerance outside [`MIN_TOL`, 1), a free boundary or an approach given to `gfmd` or `fire`)
-/// is an error; a run that stops short of the tolerance is a [`Solution`] with `converged` false.
+/// tolerance outside [`MIN_TOL`, 1), a problem the solver does not serve, see [`serves`]) is an
+/// error; a run that stops short of the tolerance is a [`Solution`] with `converged` false.
 pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
     validate(problem, opts)?;
     // Below about 1e-15 the residual is round-off (it is relative to p̄ and the rms height);
@@ -616,6 +756,21 @@ pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
     if !(opts.step_factor > 0.0 && opts.step_factor.is_finite()) {
         return Err(Error::input("the step factor must be positive"));
     }
+    serves(problem, opts)?;
+    let clock = Instant::now();
+    let mut sol = match opts.solver {
+        Solver::Cg => polonsky_keer::solve(problem, opts, clock)?,
+        Solver::Bccg => bccg::solve(problem, opts, clock)?,
+        Solver::Gfmd | Solver::Fire => dynamics::solve(problem, opts, clock)?,
+    };
+    sol.seconds = clock.elapsed().as_secs_f64();
+    Ok(sol)
+}
+
+/// Whether `opts.solver` serves the problem: `gfmd` and `fire` take load control on a periodic
+/// grid with a hard wall; `bccg` and `cg` take every problem. [`solve`] checks it, and a tool
+/// can before its first solve.
+pub fn serves(problem: &Problem, opts: &Options) -> Result<()> {
     if matches!(opts.solver, Solver::Gfmd | Solver::Fire) {
         if !problem.grid.periodic {
             return Err(Error::input(format!(
@@ -629,15 +784,15 @@ pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
                 opts.solver.name()
             )));
         }
+        if problem.interface != Interface::HardWall {
+            return Err(Error::input(format!(
+                "a {} interface (--hardness) is solved by --solver bccg or cg, not {}",
+                problem.interface.name(),
+                opts.solver.name()
+            )));
+        }
     }
-    let clock = Instant::now();
-    let mut sol = match opts.solver {
-        Solver::Cg => polonsky_keer::solve(problem, opts, clock)?,
-        Solver::Bccg => bccg::solve(problem, opts, clock)?,
-        Solver::Gfmd | Solver::Fire => dynamics::solve(problem, opts, clock)?,
-    };
-    sol.seconds = clock.elapsed().as_secs_f64();
-    Ok(sol)
+    Ok(())
 }
 
 /// The solution of a pressure field `nx` columns wide: its load is summed by rows, in row
