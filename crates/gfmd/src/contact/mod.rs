@@ -92,7 +92,7 @@ pub struct Problem<'a> {
     pub modulus: f64,
     /// Load control (mean pressure p̄) or displacement control (approach d).
     pub control: Control,
-    /// The law at the interface: the hard wall, or plastic hardness (solved by `bccg` and `cg`).
+    /// The law at the interface: the hard wall, or plastic hardness (solved by `bccg`).
     pub interface: Interface,
 }
 
@@ -767,10 +767,21 @@ pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
     Ok(sol)
 }
 
-/// Whether `opts.solver` serves the problem: `gfmd` and `fire` take load control on a periodic
-/// grid with a hard wall; `bccg` and `cg` take every problem. [`solve`] checks it, and a tool
+/// Whether `opts.solver` serves the problem: a plastic interface is solved by `bccg`; `gfmd`
+/// and `fire` take load control on a periodic grid; `bccg` and `cg` take both controls and
+/// boundaries. [`solve`] checks it, and a tool
 /// can before its first solve.
 pub fn serves(problem: &Problem, opts: &Options) -> Result<()> {
+    if problem.interface != Interface::HardWall && opts.solver != Solver::Bccg {
+        // cg with the pressure clipped to [0, H] and the load fitted under the cap stagnated
+        // on 128² and 256² self-affine surfaces (residual 1e-2 after 2000 iterations at 2 %
+        // plastic nodes), where bccg converges in 12-21 iterations.
+        return Err(Error::input(format!(
+            "a {} interface (--hardness) is solved by --solver bccg, not {}",
+            problem.interface.name(),
+            opts.solver.name()
+        )));
+    }
     if matches!(opts.solver, Solver::Gfmd | Solver::Fire) {
         if !problem.grid.periodic {
             return Err(Error::input(format!(
@@ -781,13 +792,6 @@ pub fn serves(problem: &Problem, opts: &Options) -> Result<()> {
         if matches!(problem.control, Control::Approach(_)) {
             return Err(Error::input(format!(
                 "--approach (displacement control) is solved by --solver bccg or cg, not {}",
-                opts.solver.name()
-            )));
-        }
-        if problem.interface != Interface::HardWall {
-            return Err(Error::input(format!(
-                "a {} interface (--hardness) is solved by --solver bccg or cg, not {}",
-                problem.interface.name(),
                 opts.solver.name()
             )));
         }

@@ -1,9 +1,7 @@
 //! `cg`: the constrained conjugate gradient of Polonsky & Keer (Wear 231, 206, 1999), with the
 //! streaming work fused into the transforms' row passes.
 
-use super::{
-    all_max, finish, fit_under_cap, max_of, Control, Interface, Options, Problem, Scales, Solution,
-};
+use super::{all_max, finish, max_of, Control, Options, Problem, Scales, Solution};
 use crate::elastic::{self, PointResponse};
 use crate::error::Result;
 use crate::fft::Convolver;
@@ -104,8 +102,6 @@ struct PolonskyKeer<'a> {
     point_response: Option<PointResponse>,
     target: Option<f64>,
     fixed_position: Option<f64>,
-    /// The interface: its cap bounds the pressure (infinite on the hard wall).
-    interface: Interface,
     p: Vec<f64>,
     gap: Vec<f64>,
     t: Vec<f64>,
@@ -155,7 +151,6 @@ impl<'a> PolonskyKeer<'a> {
             point_response: None,
             target,
             fixed_position,
-            interface: problem.interface,
             p: Vec::new(),
             gap: vec![0.0; n],
             t: crate::memory::written_zeros(n),
@@ -170,8 +165,8 @@ impl<'a> PolonskyKeer<'a> {
         cg.p = match (target, fixed_position) {
             (Some(pm), _) => vec![pm; n],
             (None, Some(c)) => {
-                let (k, cap) = (1.0 / cg.self_compliance(), problem.interface.cap());
-                h.par_iter().map(|h| ((h - c).max(0.0) * k).min(cap)).collect()
+                let k = 1.0 / cg.self_compliance();
+                h.par_iter().map(|h| (h - c).max(0.0) * k).collect()
             }
             _ => unreachable!("a problem is in load or displacement control"),
         };
@@ -222,20 +217,13 @@ impl<'a> PolonskyKeer<'a> {
         let nf = self.nodes();
         let nx = self.problem.grid.nx;
         let h = self.problem.heights;
-        let cap = self.interface.cap();
         if self.gap_state == Gap::Stale {
-            let mut load_scale = match self.target {
+            let load_scale = match self.target {
                 Some(pm) if self.total > 0.0 && (pm * nf / self.total).is_finite() => {
                     pm * nf / self.total
                 }
                 _ => 1.0,
             };
-            if let (Some(pm), true) = (self.target, cap.is_finite() && load_scale != 1.0) {
-                // A plain rescale would take the nodes at the cap above it.
-                fit_under_cap(&mut self.p, cap, pm * nf, nx);
-                // The fit moves p off the conjugate directions: restart them.
-                (load_scale, self.conjugate_to) = (1.0, None);
-            }
             let rows = recompute_gap(
                 &mut self.green,
                 &mut self.p,
@@ -244,7 +232,6 @@ impl<'a> PolonskyKeer<'a> {
                 &self.t,
                 self.shift_ref,
                 load_scale,
-                cap,
             );
             self.sums = Some(self.in_row_order(rows.into_iter()));
             self.applications += 1;
@@ -254,7 +241,7 @@ impl<'a> PolonskyKeer<'a> {
         let a = match self.sums.take() {
             Some(a) => a,
             None => self.in_row_order(
-                contact_sums(&self.p, &self.gap, &self.t, nx, self.shift_ref, cap).into_iter(),
+                contact_sums(&self.p, &self.gap, &self.t, nx, self.shift_ref).into_iter(),
             ),
         };
         let c = self.fixed_position.unwrap_or(a.max_pen);
@@ -273,7 +260,6 @@ impl<'a> PolonskyKeer<'a> {
         };
         let ds = shift - self.shift_ref;
         let g_norm = a.sum_d2 + 2.0 * ds * a.sum_d + a.count * ds * ds;
-        let member_ref = self.shift_ref;
         self.shift_ref = shift;
         let beta = self.conjugate_to.map_or(0.0, |old| g_norm / old);
         // The gap has zero sum on the contact set; the old direction, cut to the new set, may not.
@@ -287,8 +273,6 @@ impl<'a> PolonskyKeer<'a> {
             load_control,
             inv_p: 1.0 / s.pressure,
             inv_l: 1.0 / s.length,
-            member_ref,
-            interface: self.interface,
         };
         let (p, gap) = (&self.p, &self.gap);
         let rows = self.green.forward_rows(&mut self.t, |y, t_row, input| {
@@ -336,7 +320,7 @@ impl<'a> PolonskyKeer<'a> {
         // Nodes that penetrate without pressure get pressure directly (a step of the
         // self-compliance where the conjugate step is not defined yet).
         let tau_overlap = if tau > 0.0 { tau } else { 1.0 / self.self_compliance() };
-        let step = Step { tau, tau_overlap, scale, shift: it.shift, cap: self.interface.cap() };
+        let step = Step { tau, tau_overlap, scale, shift: it.shift };
         let t = &self.t;
         let rows =
             self.green.inverse_rows(&mut self.p, &mut self.gap, |y, p_row, gap_row, r_row| {
@@ -387,7 +371,6 @@ fn recompute_gap(
     t: &[f64],
     shift_ref: f64,
     s: f64,
-    cap: f64,
 ) -> Vec<ContactSums> {
     let nx = green.nx;
     green.forward_rows(p, |_, p_row, input| {
@@ -402,7 +385,7 @@ fn recompute_gap(
         for (g, (u, h)) in gap_row.iter_mut().zip(u_row.iter().zip(h)) {
             *g = u - h;
         }
-        ContactLanes::of(p_row, gap_row, t, shift_ref, cap)
+        ContactLanes::of(p_row, gap_row, t, shift_ref)
     });
     rows
 }
@@ -445,11 +428,10 @@ fn larger(a: f64, b: f64) -> f64 {
     }
 }
 
-/// Sums that start an iteration: the load, and over the contact set (p > 0, and at the cap
-/// only where the gap opens, see `in_set`) its size, the gap taken about a rigid position close
-/// to the coming one, d = u − h + shift_ref (so that Σd² keeps its digits when the mean is
-/// removed from it), and the last direction t; and the largest penetration max(h − u) over
-/// the nodes below the cap.
+/// Sums over the contact set (p > 0) that start an iteration: load, size, the gap taken
+/// about a rigid position close to the coming one, d = u − h + shift_ref (so that Σd² keeps its
+/// digits when the mean is removed from it), and the last direction t; and the largest
+/// penetration max(h − u) over all nodes.
 #[derive(Clone, Copy)]
 struct ContactSums {
     sum_p: f64,
@@ -492,26 +474,26 @@ impl ContactLanes {
     }
     /// A node with pressure `p`, gap u − h and direction `t`.
     #[inline(always)]
-    fn add(&mut self, l: usize, p: f64, gap: f64, t: f64, shift_ref: f64, cap: f64) {
+    fn add(&mut self, l: usize, p: f64, gap: f64, t: f64, shift_ref: f64) {
         let s = &mut self.0;
-        let contact = in_set(p, gap + shift_ref, cap);
+        let contact = p > 0.0;
         let d = if contact { gap + shift_ref } else { 0.0 };
         s[0][l] += p;
         s[1][l] += if contact { 1.0 } else { 0.0 };
         s[2][l] += d;
         s[3][l] += d * d;
         s[4][l] += if contact { t } else { 0.0 };
-        s[5][l] = larger(if p < cap { -gap } else { f64::NEG_INFINITY }, s[5][l]);
+        s[5][l] = larger(-gap, s[5][l]);
     }
     /// The sums of a stretch of nodes.
-    fn of(p: &[f64], gap: &[f64], t: &[f64], shift_ref: f64, cap: f64) -> ContactSums {
+    fn of(p: &[f64], gap: &[f64], t: &[f64], shift_ref: f64) -> ContactSums {
         let mut acc = ContactLanes::new();
         for k in (0..p.len()).step_by(LANES) {
             let end = (k + LANES).min(p.len());
             if off_contact(&p[k..end]) {
                 in_group(k, end, |i, l| acc.add_off_contact(l, gap[i]));
             } else {
-                in_group(k, end, |i, l| acc.add(l, p[i], gap[i], t[i], shift_ref, cap));
+                in_group(k, end, |i, l| acc.add(l, p[i], gap[i], t[i], shift_ref));
             }
         }
         acc.total()
@@ -536,25 +518,11 @@ impl ContactLanes {
 
 /// Pass A on its own (after point responses changed the gap), one sum per row as the fused
 /// passes take them.
-fn contact_sums(
-    p: &[f64],
-    gap: &[f64],
-    t: &[f64],
-    nx: usize,
-    shift_ref: f64,
-    cap: f64,
-) -> Vec<ContactSums> {
+fn contact_sums(p: &[f64], gap: &[f64], t: &[f64], nx: usize, shift_ref: f64) -> Vec<ContactSums> {
     p.par_chunks(nx)
         .zip(gap.par_chunks(nx).zip(t.par_chunks(nx)))
-        .map(|(p, (gap, t))| ContactLanes::of(p, gap, t, shift_ref, cap))
+        .map(|(p, (gap, t))| ContactLanes::of(p, gap, t, shift_ref))
         .collect()
-}
-
-/// Whether a node with pressure p and gap g is in the conjugate-gradient set: it has pressure,
-/// and if it is at the cap, its gap opens (a plastic node that presses in stays at the cap).
-#[inline(always)]
-fn in_set(p: f64, g: f64, cap: f64) -> bool {
-    p > 0.0 && (p < cap || g > 0.0)
 }
 
 /// Pass B: with g = gap + shift, t ← g + βt − mean_old on the contact set, 0 off it.
@@ -569,9 +537,6 @@ struct Direction {
     load_control: bool,
     inv_p: f64,
     inv_l: f64,
-    /// The rigid position the contact set of the sums was taken about.
-    member_ref: f64,
-    interface: Interface,
 }
 
 impl Direction {
@@ -597,16 +562,15 @@ impl Direction {
                 }
                 continue;
             }
-            let cap = self.interface.cap();
             in_group(k, end, |i, l| {
                 let g = gap[i] + self.shift;
-                let member = in_set(p[i], gap[i] + self.member_ref, cap);
-                let next = if member { g + self.beta * t[i] - self.mean_old } else { 0.0 };
+                let next = if p[i] > 0.0 { g + self.beta * t[i] - self.mean_old } else { 0.0 };
                 t[i] = next;
                 input[i] = next;
                 gt[l] += g * next;
-                let r = self.interface.node_residual(p[i], gap[i] + self.c, self.inv_p, self.inv_l);
-                res[l] = larger(r, res[l]);
+                let (a, b) = (p[i] * self.inv_p, (gap[i] + self.c) * self.inv_l);
+                let m = if a < b { a } else { b };
+                res[l] = larger(m.abs(), res[l]);
             });
         }
         (res.iter().copied().fold(0.0, f64::max), gt.iter().sum())
@@ -622,8 +586,6 @@ struct Step {
     scale: f64,
     /// The rigid position just used, about which the next sums are taken.
     shift: f64,
-    /// The largest pressure the interface allows.
-    cap: f64,
 }
 
 impl Step {
@@ -675,7 +637,7 @@ impl Step {
         r: &[f64],
         h: &[f64],
     ) -> (Jumps, ContactSums) {
-        let Step { tau, tau_overlap, scale, shift, cap } = *self;
+        let Step { tau, tau_overlap, scale, shift } = *self;
         let mut jumps = Jumps::default();
         let mut acc = ContactLanes::new();
         for k in (0..p.len()).step_by(LANES) {
@@ -692,8 +654,7 @@ impl Step {
                 }
             } else if (k..end).all(|i| {
                 if p[i] > 0.0 {
-                    let next = scale * (p[i] - tau * t[i]);
-                    next >= 0.0 && next < cap
+                    scale * (p[i] - tau * t[i]) >= 0.0
                 } else {
                     self.rescaled::<RESCALE>(gap[i], h, i) + shift >= 0.0
                 }
@@ -701,27 +662,26 @@ impl Step {
                 in_group(k, end, |i, l| {
                     p[i] = if p[i] > 0.0 { scale * (p[i] - tau * t[i]) } else { 0.0 };
                     gap[i] = self.stepped::<RESCALE>(gap[i], r[i], h, i);
-                    acc.add(l, p[i], gap[i], t[i], shift, cap);
+                    acc.add(l, p[i], gap[i], t[i], shift);
                 });
                 continue;
             }
             for i in k..end {
                 if p[i] > 0.0 {
                     let next = scale * (p[i] - tau * t[i]);
-                    let projected = next.max(0.0).min(cap);
-                    if next < 0.0 || next > cap {
-                        jumps.push(start + i, projected - next);
+                    if next < 0.0 {
+                        jumps.push(start + i, -next);
                     }
-                    p[i] = projected;
+                    p[i] = next.max(0.0);
                 }
                 let g = self.rescaled::<RESCALE>(gap[i], h, i) + shift;
                 if p[i] == 0.0 && g < 0.0 {
-                    p[i] = (-tau_overlap * g).min(cap);
+                    p[i] = -tau_overlap * g;
                     jumps.push(start + i, p[i]);
                     jumps.overlaps += 1;
                 }
                 gap[i] = self.stepped::<RESCALE>(gap[i], r[i], h, i);
-                acc.add(i - k, p[i], gap[i], t[i], shift, cap);
+                acc.add(i - k, p[i], gap[i], t[i], shift);
             }
         }
         (jumps, acc.total())
