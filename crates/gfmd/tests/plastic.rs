@@ -73,7 +73,6 @@ fn every_node_meets_the_plastic_law() {
     let n = 128;
     let h = surface(n, 1);
     let tol = 1e-8;
-    let top = h.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let cases = [
         (true, Control::Pressure(0.002), 0.004, Solver::Bccg),
         (true, Control::Pressure(0.002), 0.02, Solver::Bccg),
@@ -93,7 +92,6 @@ fn every_node_meets_the_plastic_law() {
             assert!((sol.mean_pressure / pm - 1.0).abs() <= tol, "{what}");
         }
     }
-    assert!(top > 0.0);
 }
 
 /// A hardness a million times the mean pressure caps no node: the pressures are the hard
@@ -105,21 +103,16 @@ fn a_large_hardness_is_the_hard_wall() {
     let grid = Grid::lattice(n, n);
     let (pm, tol) = (0.002, 1e-9);
     let control = Control::Pressure(pm);
-    for solver in [Solver::Bccg] {
-        let wall = solved(&problem(&h, grid, control, Interface::HardWall), solver, tol);
-        let hard = Interface::Plastic { hardness: 1e6 * pm };
-        let plastic = solved(&problem(&h, grid, control, hard), solver, tol);
-        let peak = wall.pressure.iter().cloned().fold(0.0, f64::max);
-        let worst = wall
-            .pressure
-            .iter()
-            .zip(&plastic.pressure)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        assert!(worst <= 1e-7 * peak, "{}: {worst:e} of {peak:e}", solver.name());
-        assert_eq!(wall.contact_nodes, plastic.contact_nodes, "{}", solver.name());
-        assert_eq!(plastic_nodes(hard, &plastic.pressure), 0);
-    }
+    let solver = Solver::Bccg;
+    let wall = solved(&problem(&h, grid, control, Interface::HardWall), solver, tol);
+    let hard = Interface::Plastic { hardness: 1e6 * pm };
+    let plastic = solved(&problem(&h, grid, control, hard), solver, tol);
+    let peak = wall.pressure.iter().cloned().fold(0.0, f64::max);
+    let worst =
+        wall.pressure.iter().zip(&plastic.pressure).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(worst <= 1e-7 * peak, "{}: {worst:e} of {peak:e}", solver.name());
+    assert_eq!(wall.contact_nodes, plastic.contact_nodes, "{}", solver.name());
+    assert_eq!(plastic_nodes(hard, &plastic.pressure), 0);
 }
 
 /// p̄ = H leaves every node plastic; p̄ just below H almost every node, and p̄/H = 0.99
@@ -131,20 +124,15 @@ fn the_full_plastic_limit() {
     let grid = Grid::lattice(n, n);
     let hardness = 0.002;
     let interface = Interface::Plastic { hardness };
-    for solver in [Solver::Bccg] {
-        let full = solved(&problem(&h, grid, Control::Pressure(hardness), interface), solver, 1e-8);
-        assert_eq!(plastic_nodes(interface, &full.pressure), n * n, "{}", solver.name());
-        for (share, least) in [(0.999, 0.99), (0.99, 0.95)] {
-            let pr = problem(&h, grid, Control::Pressure(share * hardness), interface);
-            let sol = solved(&pr, solver, 1e-8);
-            let fraction = plastic_nodes(interface, &sol.pressure) as f64 / (n * n) as f64;
-            assert!(
-                fraction >= least && fraction < 1.0,
-                "{} at {share}: {fraction}",
-                solver.name()
-            );
-            check_conditions(&pr, &sol, 1e-8);
-        }
+    let solver = Solver::Bccg;
+    let full = solved(&problem(&h, grid, Control::Pressure(hardness), interface), solver, 1e-8);
+    assert_eq!(plastic_nodes(interface, &full.pressure), n * n, "{}", solver.name());
+    for (share, least) in [(0.999, 0.99), (0.99, 0.95)] {
+        let pr = problem(&h, grid, Control::Pressure(share * hardness), interface);
+        let sol = solved(&pr, solver, 1e-8);
+        let fraction = plastic_nodes(interface, &sol.pressure) as f64 / (n * n) as f64;
+        assert!(fraction >= least && fraction < 1.0, "{} at {share}: {fraction}", solver.name());
+        check_conditions(&pr, &sol, 1e-8);
     }
 }
 

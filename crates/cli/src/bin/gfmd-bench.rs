@@ -52,6 +52,12 @@ struct Args {
     /// The scaling table for bccg alone (cg's rows take most of its time).
     #[arg(long)]
     table_bccg_only: bool,
+    /// Instead of the solvers: bccg on the N² benchmark surface at p̄ = 0.002 with the hard
+    /// wall and with the hardness H = p̄/S for each share S of this list (e.g. 0.5,0.9,0.99),
+    /// in alternation, `repeat` rounds: the fastest of each, its iterations and applications,
+    /// and the ratio to the hard wall (`gfmd-bench --n 2048 --plastic 0.5,0.9,0.99`).
+    #[arg(long, value_delimiter = ',', value_name = "SHARES")]
+    plastic: Vec<f64>,
 }
 
 /// The benchmark surfaces: H = 0.3, q_l = 1, q_s = N/64 (at least 4), rms slope 0.031.
@@ -260,6 +266,60 @@ fn application_parts(n: usize, repeat: usize) -> gfmd::Result<()> {
 }
 
 /// The mean time of `reps` calls of `f`, in seconds.
+/// bccg with hardness against the hard wall at the same load (see `Args::plastic`): one row
+/// per interface, the fastest of `repeat` rounds, the interfaces alternated within a round so
+/// that a drift of the machine's speed touches them alike.
+fn plastic_against_wall(n: usize, repeat: usize, shares: &[f64]) -> gfmd::Result<()> {
+    let h = generate(&benchmark_surface(n, 1))?;
+    let heights = h.as_slice().unwrap_or(&[]);
+    let pm = 0.002;
+    let mut interfaces = vec![Interface::HardWall];
+    for &share in shares {
+        if !(share > 0.0 && share <= 1.0) {
+            return Err(gfmd::Error::input(format!(
+                "--plastic: shares are in (0, 1], got {share}"
+            )));
+        }
+        interfaces.push(Interface::Plastic { hardness: pm / share });
+    }
+    let mut best = vec![(f64::INFINITY, None); interfaces.len()];
+    for _ in 0..repeat {
+        for (k, &interface) in interfaces.iter().enumerate() {
+            let problem = Problem {
+                heights,
+                grid: Grid::lattice(n, n),
+                modulus: elastic::LATTICE_MODULUS,
+                control: Control::Pressure(pm),
+                interface,
+            };
+            let sol = solve(&problem, &Options { tol: 1e-8, ..Default::default() })?;
+            if !sol.converged {
+                return Err(gfmd::Error::Failed(format!("{interface:?} did not converge")));
+            }
+            if sol.seconds < best[k].0 {
+                best[k] = (sol.seconds, Some(sol));
+            }
+        }
+    }
+    gfmd_cli::outln!("n,mean_pressure,hardness,plastic_fraction,area_fraction,iterations,applications,coarse_applications,seconds,over_hard_wall");
+    let wall = best[0].0;
+    for (interface, (seconds, sol)) in interfaces.iter().zip(&best) {
+        let Some(sol) = sol else { continue };
+        let plastic = gfmd::contact::plastic_nodes(*interface, &sol.pressure) as f64;
+        gfmd_cli::outln!(
+            "{n},{pm},{},{},{},{},{},{},{seconds:.4},{:.3}",
+            interface.hardness().map_or(String::new(), |h| h.to_string()),
+            interface.hardness().map_or(String::new(), |_| (plastic / (n * n) as f64).to_string()),
+            sol.area_fraction,
+            sol.iterations,
+            sol.operator_applications,
+            sol.cascade_applications,
+            seconds / wall
+        );
+    }
+    Ok(())
+}
+
 fn mean_seconds(reps: usize, f: &mut dyn FnMut()) -> f64 {
     let t0 = Instant::now();
     for _ in 0..reps {
@@ -296,6 +356,10 @@ fn main() -> std::process::ExitCode {
         }
         if let Some(n) = a.parts {
             return application_parts(n, a.repeat);
+        }
+        if !a.plastic.is_empty() {
+            bench_grid(a.n, 200.0, "--n")?;
+            return plastic_against_wall(a.n, a.repeat, &a.plastic);
         }
         // Every grid made from the arguments is checked against the machine's memory first: the
         // solve's 90 B a node (see gfmd-relax), the surface, the transform's input and output

@@ -158,41 +158,127 @@ pub(super) fn band_rows(grid: elastic::Grid) -> usize {
     }
 }
 
+/// The rows of a multi-resolution start: the fine grid's bands (on a slab, every rank's), the
+/// coarse grid (every other node) and where it is solved.
+struct Cascade<'a> {
+    problem: &'a Problem<'a>,
+    slab: Option<&'a Arc<Slab>>,
+    coarse_grid: elastic::Grid,
+    level: CoarseLevel,
+}
+
+impl Cascade<'_> {
+    /// Fine band r's rows (the whole grid in one process).
+    fn fine_rows(&self, r: usize) -> std::ops::Range<usize> {
+        self.slab.map_or(0..self.problem.grid.ny, |s| s.rows[r].clone())
+    }
+
+    /// This rank's band of fine rows.
+    fn mine(&self) -> std::ops::Range<usize> {
+        self.fine_rows(self.slab.map_or(0, |s| s.rank()))
+    }
+
+    /// The coarse rows (every other fine row, every other column) that fine band r holds.
+    fn held_of(&self, r: usize) -> std::ops::Range<usize> {
+        let f = self.fine_rows(r);
+        f.start.div_ceil(2)..f.end.div_ceil(2)
+    }
+
+    /// The coarse heights where the coarse level is solved: all of them, or this rank's band.
+    fn coarse_heights(&self) -> Vec<f64> {
+        let (g, h) = (self.problem.grid, self.problem.heights);
+        let (cx, cy, mine) = (self.coarse_grid.nx, self.coarse_grid.ny, self.mine());
+        let held: Vec<f64> = self
+            .held_of(self.slab.map_or(0, |s| s.rank()))
+            .flat_map(|y| (0..cx).map(move |x| h[(2 * y - mine.start) * g.nx + 2 * x]))
+            .collect();
+        let Some(s) = self.slab else { return held };
+        let bands: Vec<_> = (0..s.size()).map(|r| self.held_of(r)).collect();
+        s.fetch_rows(&bands, &held, cx, |r| match &self.level {
+            CoarseLevel::Here => (0..cy).collect(),
+            CoarseLevel::OnRanks(c) => c.rows[r].clone().collect(),
+        })
+    }
+
+    /// The coarse pressure `pc` interpolated onto this rank's fine rows: coarse node (I, J)
+    /// sits on fine node (2I, 2J); fine nodes between take the mean of their coarse neighbours
+    /// (wrapping on a periodic grid, the edge value on a free one). Fine band [a, b) reads
+    /// coarse rows a/2 … (b − 1)/2 + 1.
+    fn interpolate(&self, pc: &[f64]) -> Vec<f64> {
+        let g = self.problem.grid;
+        let (cx, cy) = (self.coarse_grid.nx, self.coarse_grid.ny);
+        let wrap = |i: usize, n: usize| match (i < n, g.periodic) {
+            (true, _) => i,
+            (false, true) => 0,
+            (false, false) => n - 1,
+        };
+        let near_of = |r: usize| {
+            let f = self.fine_rows(r);
+            (f.start / 2..=(f.end - 1) / 2 + 1).map(|y| wrap(y, cy)).collect::<Vec<_>>()
+        };
+        let near: Vec<f64> = match &self.level {
+            CoarseLevel::OnRanks(c) => c.fetch_rows(&c.rows, pc, cx, near_of),
+            CoarseLevel::Here => near_of(self.slab.map_or(0, |s| s.rank()))
+                .iter()
+                .flat_map(|&y| &pc[y * cx..][..cx])
+                .copied()
+                .collect(),
+        };
+        let mine = self.mine();
+        let base = mine.start / 2;
+        let at = |y: usize, x: usize| near[(y - base) * cx + wrap(x, cx)];
+        let mut p = vec![0.0; self.problem.heights.len()];
+        p.par_chunks_mut(g.nx).enumerate().for_each(|(local_y, row)| {
+            let y = mine.start + local_y;
+            let (y0, fy) = (y / 2, (y % 2) as f64 * 0.5);
+            for (x, v) in row.iter_mut().enumerate() {
+                let (x0, fx) = (x / 2, (x % 2) as f64 * 0.5);
+                *v = (1.0 - fy) * ((1.0 - fx) * at(y0, x0) + fx * at(y0, x0 + 1))
+                    + fy * ((1.0 - fx) * at(y0 + 1, x0) + fx * at(y0 + 1, x0 + 1));
+            }
+        });
+        p
+    }
+
+    /// The interpolated pressure brought to the load pm (under the interface's cap); false
+    /// where it carries none.
+    fn to_load(&self, p: &mut [f64], pm: f64) -> bool {
+        let g = self.problem.grid;
+        let row_totals = super::row_sums(p, g.nx);
+        let row_totals = match self.slab {
+            Some(s) => s.gather_rows(&row_totals),
+            None => row_totals,
+        };
+        let total = row_totals.iter().fold(0.0, |a, [r]| a + r);
+        if !(total > 0.0) {
+            return false;
+        }
+        let scale = pm * g.len() as f64 / total;
+        p.par_iter_mut().for_each(|v| *v *= scale);
+        let cap = self.problem.interface.cap();
+        if cap.is_finite() {
+            fit_under_cap(p, cap, pm * g.len() as f64, g.nx);
+        }
+        true
+    }
+}
+
 /// The start from the coarser grid, and its cost in applications on this grid (an application
 /// on a grid coarsened by two costs a quarter of one here). On a slab, every rank takes its
-/// rows of it.
+/// rows of it. The coarse problem has the fine one's interface, so its pressure, and the
+/// interpolation between its nodes, stays within the cap.
 fn coarse_start(problem: &Problem, opts: &Options) -> Result<Option<(Vec<f64>, f64)>> {
     let g = problem.grid;
     let Some(pm) = problem.target_pressure() else { return Ok(None) };
     if !coarse_start_applies(problem, opts) {
         return Ok(None);
     }
-    let (cx, cy) = (g.nx / 2, g.ny / 2);
-    let h = problem.heights;
-    let slab = opts.slab;
-    let fine_rows = |r: usize| slab.map_or(0..g.ny, |s| s.rows[r].clone());
-    let mine = fine_rows(slab.map_or(0, |s| s.rank()));
-    // The coarse rows (every other fine row, every other column) that fine band r holds.
-    let held_of = |r: usize| {
-        let f = fine_rows(r);
-        f.start.div_ceil(2)..f.end.div_ceil(2)
-    };
-    let held: Vec<f64> = held_of(slab.map_or(0, |s| s.rank()))
-        .flat_map(|y| (0..cx).map(move |x| h[(2 * y - mine.start) * g.nx + 2 * x]))
-        .collect();
-    let coarse_grid = elastic::Grid { nx: cx, ny: cy, dx: 2.0 * g.dx, dy: 2.0 * g.dy, ..g };
-    let level = CoarseLevel::of(coarse_grid, slab);
-    let coarse_h = match (slab, &level) {
-        (None, _) => held,
-        (Some(s), level) => {
-            let bands: Vec<_> = (0..s.size()).map(held_of).collect();
-            s.fetch_rows(&bands, &held, cx, |r| match level {
-                CoarseLevel::Here => (0..cy).collect(),
-                CoarseLevel::OnRanks(c) => c.rows[r].clone().collect(),
-            })
-        }
-    };
-    let coarse_slab = match &level {
+    let coarse_grid =
+        elastic::Grid { nx: g.nx / 2, ny: g.ny / 2, dx: 2.0 * g.dx, dy: 2.0 * g.dy, ..g };
+    let level = CoarseLevel::of(coarse_grid, opts.slab);
+    let cascade = Cascade { problem, slab: opts.slab, coarse_grid, level };
+    let coarse_h = cascade.coarse_heights();
+    let coarse_slab = match &cascade.level {
         CoarseLevel::Here => None,
         CoarseLevel::OnRanks(c) => Some(c),
     };
@@ -206,60 +292,8 @@ fn coarse_start(problem: &Problem, opts: &Options) -> Result<Option<(Vec<f64>, f
         return Ok(None);
     }
     let cost = (sol.operator_applications + sol.cascade_applications) / 4.0;
-    // Coarse node (I, J) sits on fine node (2I, 2J); fine nodes between take the mean of their
-    // coarse neighbours (wrapping on a periodic grid, the edge value on a free one). Fine band
-    // [a, b) reads coarse rows a/2 … (b − 1)/2 + 1.
-    let periodic = g.periodic;
-    let wrap = |i: usize, n: usize| {
-        if i < n {
-            i
-        } else if periodic {
-            0
-        } else {
-            n - 1
-        }
-    };
-    let near_of = |r: usize| {
-        let f = fine_rows(r);
-        (f.start / 2..=(f.end - 1) / 2 + 1).map(|y| wrap(y, cy)).collect::<Vec<_>>()
-    };
-    let pc = &sol.pressure;
-    let near: Vec<f64> = match &level {
-        CoarseLevel::OnRanks(c) => c.fetch_rows(&c.rows, pc, cx, near_of),
-        CoarseLevel::Here => near_of(slab.map_or(0, |s| s.rank()))
-            .iter()
-            .flat_map(|&y| &pc[y * cx..][..cx])
-            .copied()
-            .collect(),
-    };
-    let base = mine.start / 2;
-    let at = |y: usize, x: usize| near[(y - base) * cx + wrap(x, cx)];
-    let mut p = vec![0.0; h.len()];
-    p.par_chunks_mut(g.nx).enumerate().for_each(|(local_y, row)| {
-        let y = mine.start + local_y;
-        let (y0, fy) = (y / 2, (y % 2) as f64 * 0.5);
-        for (x, v) in row.iter_mut().enumerate() {
-            let (x0, fx) = (x / 2, (x % 2) as f64 * 0.5);
-            *v = (1.0 - fy) * ((1.0 - fx) * at(y0, x0) + fx * at(y0, x0 + 1))
-                + fy * ((1.0 - fx) * at(y0 + 1, x0) + fx * at(y0 + 1, x0 + 1));
-        }
-    });
-    let row_totals = super::row_sums(&p, g.nx);
-    let row_totals = match slab {
-        Some(s) => s.gather_rows(&row_totals),
-        None => row_totals,
-    };
-    let total = row_totals.iter().fold(0.0, |a, [r]| a + r);
-    if !(total > 0.0) {
-        return Ok(None);
-    }
-    let scale = pm * g.len() as f64 / total;
-    p.par_iter_mut().for_each(|v| *v *= scale);
-    let cap = problem.interface.cap();
-    if cap.is_finite() {
-        fit_under_cap(&mut p, cap, pm * g.len() as f64, g.nx);
-    }
-    Ok(Some((p, cost)))
+    let mut p = cascade.interpolate(&sol.pressure);
+    Ok(cascade.to_load(&mut p, pm).then_some((p, cost)))
 }
 
 pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result<Solution> {

@@ -1,5 +1,6 @@
 //! Frictionless, non-adhesive contact of an elastic half-space with a rigid rough surface
-//! (hard wall), solved four ways that all stop on the same residual.
+//! (a hard wall, or perfectly plastic asperities of a given hardness: [`Interface`]), solved
+//! four ways that all stop on the same residual.
 //!
 //! Conventions: the rigid surface has heights h(r); the elastic sheet sits at z(r) = u(r) + c,
 //! where u = G * p is the displacement caused by the contact pressure p (zero-mean on a
@@ -11,7 +12,9 @@
 //! pressure scale P (the target mean pressure) and the length scale ℓ (rms height of the
 //! surface), r = max over nodes of |min(p/P, g/ℓ)|, and in load control also |mean(p)/p̄ − 1|.
 //! It is zero exactly at a solution, and it measures penetration (g < 0), tensile pressure
-//! (p < 0) and violated complementarity (p > 0 and g > 0) alike. For a pressure field alone
+//! (p < 0) and violated complementarity (p > 0 and g > 0) alike. With a hardness H the node
+//! term is |mid((p − H)/P, g/ℓ, p/P)| ([`Interface::node_residual`]), and the rigid position
+//! removes the penetration of the nodes below H. For a pressure field alone
 //! (what `gfmd-relax` writes), g is computed from u = G * p with the rigid position c that
 //! just removes all penetration, so the reported residual can be recomputed from the output by
 //! anyone ([`evaluate`]).
