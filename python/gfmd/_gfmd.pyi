@@ -113,6 +113,7 @@ def relax(
     step_factor: float = 1.0,
     progress: Optional[Callable[[int, float], object]] = None,
     progress_interval: float = 0.1,
+    hardness: Optional[float] = None,
 ) -> RelaxResult: ...
 @overload
 def relax(
@@ -130,6 +131,7 @@ def relax(
     step_factor: float = 1.0,
     progress: Optional[Callable[[int, float], object]] = None,
     progress_interval: float = 0.1,
+    hardness: Optional[float] = None,
 ) -> list[RelaxResult]: ...
 @overload
 def relax(
@@ -147,6 +149,7 @@ def relax(
     step_factor: float = 1.0,
     progress: Optional[Callable[[int, float], object]] = None,
     progress_interval: float = 0.1,
+    hardness: Optional[float] = None,
 ) -> RelaxResult: ...
 def label(
     contact: npt.ArrayLike, periodic: bool = True, *, threshold: float = 0.0

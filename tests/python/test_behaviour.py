@@ -74,6 +74,10 @@ def test_bad_heights_raise(heights, bad, exc, words):
     (dict(pressure=0.002, dx=0.0), ValueError, ""),
     (dict(approach=0.01, solver="gfmd"), ValueError, "is solved by --solver bccg or cg"),
     (dict(pressure=0.002, boundary="free", solver="fire"), ValueError, "periodic grids only"),
+    (dict(pressure=0.002, hardness=0.0), ValueError, "hardness"),
+    (dict(pressure=0.002, hardness=math.nan), ValueError, "hardness"),
+    (dict(pressure=0.002, hardness=0.001), ValueError, "hardness"),
+    (dict(pressure=0.002, hardness=0.004, solver="cg"), ValueError, "hardness"),
 ])
 def test_bad_loads_and_options_raise(heights, kwargs, exc, words):
     with pytest.raises(exc) as e:

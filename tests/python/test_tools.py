@@ -45,6 +45,21 @@ def test_relax_is_gfmd_relax_bit_for_bit(chain):
     assert r.seconds > 0
 
 
+def test_relax_with_hardness_is_gfmd_relax_with_hardness(chain, tmp_path):
+    out = tmp_path / "plastic"
+    run_tool("gfmd-relax", chain / "s.npy", "--pressure", "0.002", "--hardness", "0.004",
+             "-q", "-o", out)
+    r = gfmd.relax(np.load(chain / "s.npy"), pressure=0.002, hardness=0.004)
+    assert same_bits(r.pressure, np.load(out / "pressure.npy"))
+    row = read_csv(out / "summary.csv")[0]
+    assert list(r.summary) == list(row)
+    for k, v in row.items():
+        if k not in ("seconds",):
+            assert same_value(r.summary[k], v), (k, r.summary[k], v)
+    assert 0 < r.summary["plastic_fraction"] < 1
+    assert r.pressure.max() <= 0.004
+
+
 @pytest.mark.parametrize("solver", ["bccg", "cg"])
 def test_a_list_of_loads_is_gfmd_relax_with_a_list(chain, tmp_path, solver):
     # (bccg starts each load from the one before where its coarse start does not apply.)

@@ -4,7 +4,8 @@ use crate::arrays::{field_2d, to_numpy};
 use crate::surfaces::{choice, field_of};
 use crate::{guarded, to_py, ConvergenceError, Interrupted};
 use gfmd::contact::{
-    evaluate, solve, uses_given_start, Control, Options, Problem, Solution, Solver,
+    evaluate, plastic_nodes, solve, uses_given_start, Control, Interface, Options, Problem,
+    Solution, Solver,
 };
 use gfmd::grid::Grid;
 use numpy::{PyArray2, PyArrayMethods};
@@ -52,6 +53,7 @@ pub(crate) struct RelaxResult {
     grid: Grid,
     modulus: f64,
     control: Control,
+    interface: Interface,
     /// (displacement, gap), made on first use.
     fields: OnceLock<Fields>,
 }
@@ -70,6 +72,7 @@ impl RelaxResult {
             grid: self.grid,
             modulus: self.modulus,
             control: self.control,
+            interface: self.interface,
         };
         let eval = py.detach(|| guarded(|| Ok(evaluate(&problem, &pressure))))?;
         let shape = (self.grid.ny, self.grid.nx);
@@ -198,6 +201,9 @@ fn solve_released(
 ///         seconds, with the GIL held; an exception it raises (and Ctrl-C) stops the solve
 ///         and is raised from relax.
 ///     progress_interval: seconds between progress calls (and checks for Ctrl-C).
+///     hardness: penetration hardness H in the pressure's unit (gfmd-relax --hardness):
+///         perfectly plastic nodes, 0 ≤ p ≤ H; bccg only, and H at least the mean pressure.
+///         The summary's hardness and plastic_fraction are None without it.
 ///
 /// Returns:
 ///     RelaxResult (.pressure, .displacement, .gap, .iterations, .residual, .area_fraction,
@@ -213,9 +219,9 @@ fn solve_released(
 /// The GIL is released while solving: other Python threads run meanwhile.
 #[pyfunction]
 #[pyo3(
-    text_signature = "(heights, pressure=None, approach=None, solver='bccg', tol=1e-8, modulus=2.6666666666666665, boundary='periodic', *, dx=1.0, dy=None, max_iter=200000, step_factor=1.0, progress=None, progress_interval=0.1)"
+    text_signature = "(heights, pressure=None, approach=None, solver='bccg', tol=1e-8, modulus=2.6666666666666665, boundary='periodic', *, dx=1.0, dy=None, max_iter=200000, step_factor=1.0, progress=None, progress_interval=0.1, hardness=None)"
 )]
-#[pyo3(signature = (heights, pressure=None, approach=None, solver="bccg", tol=1e-8, modulus=gfmd::elastic::LATTICE_MODULUS, boundary="periodic", *, dx=1.0, dy=None, max_iter=200_000, step_factor=1.0, progress=None, progress_interval=0.1))]
+#[pyo3(signature = (heights, pressure=None, approach=None, solver="bccg", tol=1e-8, modulus=gfmd::elastic::LATTICE_MODULUS, boundary="periodic", *, dx=1.0, dy=None, max_iter=200_000, step_factor=1.0, progress=None, progress_interval=0.1, hardness=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn relax(
     py: Python<'_>,
@@ -232,6 +238,7 @@ pub(crate) fn relax(
     step_factor: f64,
     progress: Option<Py<PyAny>>,
     progress_interval: f64,
+    hardness: Option<f64>,
 ) -> PyResult<Py<PyAny>> {
     guarded(|| {
         let solvers = Solver::ALL.map(|s| (s.name(), s));
@@ -267,7 +274,11 @@ pub(crate) fn relax(
             gfmd::asperity::SpectralMoments::of_field(&surf).ok().map(|m| m.rms_slope());
         // The one copy of the heights is field_2d's; the solves and the results share it.
         let heights = Arc::new(surf.data.into_raw_vec_and_offset().0);
-        let setup = Setup { heights, grid, modulus, solver, tol, max_iter, step_factor };
+        let interface = match hardness {
+            None => Interface::HardWall,
+            Some(hardness) => Interface::Plastic { hardness },
+        };
+        let setup = Setup { heights, grid, modulus, interface, solver, tol, max_iter, step_factor };
         let results = setup.run(py, rms_slope, &controls, &progress)?;
         if listed {
             Ok(PyList::new(py, results)?.into_any().unbind())
@@ -282,6 +293,7 @@ struct Setup {
     heights: Arc<Vec<f64>>,
     grid: Grid,
     modulus: f64,
+    interface: Interface,
     solver: Solver,
     tol: f64,
     max_iter: usize,
@@ -290,7 +302,8 @@ struct Setup {
 
 impl Setup {
     fn problem(&self, control: Control) -> Problem<'_> {
-        Problem { heights: &self.heights, grid: self.grid, modulus: self.modulus, control }
+        let (modulus, interface) = (self.modulus, self.interface);
+        Problem { heights: &self.heights, grid: self.grid, modulus, control, interface }
     }
 
     /// Every load checked first, then solved in order, each from the one before where that
@@ -354,7 +367,10 @@ impl Setup {
             Control::Pressure(_) => None,
         };
         let summary = PyDict::new(py);
-        let row: [(&str, Py<PyAny>); 23] = [
+        let plastic_fraction = self.interface.hardness().map(|_| {
+            plastic_nodes(self.interface, &sol.pressure) as f64 / (grid.nx * grid.ny) as f64
+        });
+        let row: [(&str, Py<PyAny>); 25] = [
             ("n", grid.nx.into_pyobject(py)?.into_any().unbind()),
             ("nx", grid.nx.into_pyobject(py)?.into_any().unbind()),
             ("ny", grid.ny.into_pyobject(py)?.into_any().unbind()),
@@ -398,6 +414,8 @@ impl Setup {
             ),
             ("ranks", py.None()),
             ("exchange_seconds", sol.exchange_seconds.into_pyobject(py)?.into_any().unbind()),
+            ("hardness", self.interface.hardness().into_pyobject(py)?.into_any().unbind()),
+            ("plastic_fraction", plastic_fraction.into_pyobject(py)?.into_any().unbind()),
         ];
         for (k, v) in row {
             summary.set_item(k, v)?;
@@ -415,6 +433,7 @@ impl Setup {
             grid,
             modulus,
             control,
+            interface: self.interface,
             fields: OnceLock::new(),
         })
     }
