@@ -96,11 +96,7 @@ fn resolved_on_half_the_nodes(h: &[f64], g: elastic::Grid, slab: Option<&Arc<Sla
             })
         })
         .collect();
-    let per_row = match slab {
-        Some(s) => s.gather_rows(&per_row),
-        None => per_row,
-    };
-    let sums = per_row.into_iter().fold([0.0; 2], |a, b| [a[0] + b[0], a[1] + b[1]]);
+    let sums = crate::slab::sum_rows(slab, &per_row);
     // Open edges leave out a few more pairs over two nodes than over one; at the sizes where a
     // coarse start is tried (128 nodes and more) that is below 1 %.
     sums[0] > 0.0 && (sums[1] / sums[0]).sqrt() >= RATIO
@@ -244,12 +240,7 @@ impl Cascade<'_> {
     /// where it carries none.
     fn to_load(&self, p: &mut [f64], pm: f64) -> bool {
         let g = self.problem.grid;
-        let row_totals = super::row_sums(p, g.nx);
-        let row_totals = match self.slab {
-            Some(s) => s.gather_rows(&row_totals),
-            None => row_totals,
-        };
-        let total = row_totals.iter().fold(0.0, |a, [r]| a + r);
+        let [total] = crate::slab::sum_rows(self.slab, &super::row_sums(p, g.nx));
         if !(total > 0.0) {
             return false;
         }

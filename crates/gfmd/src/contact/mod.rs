@@ -249,13 +249,7 @@ pub(crate) fn row_sums(values: &[f64], nx: usize) -> Vec<[f64; 1]> {
 /// The rms of a field `nx` columns wide about its mean, summed by rows in row order (on a
 /// slab, over every rank's rows), so that one process and the ranks get the same number.
 pub(crate) fn rms_by_rows(values: &[f64], nx: usize, slab: Option<&Arc<Slab>>) -> f64 {
-    let total = |rows: Vec<[f64; 1]>| {
-        let rows = match slab {
-            Some(s) => s.gather_rows(&rows),
-            None => rows,
-        };
-        rows.iter().fold(0.0, |a, [r]| a + r)
-    };
+    let total = |rows: Vec<[f64; 1]>| crate::slab::sum_rows(slab, &rows)[0];
     let n = slab.map_or(values.len(), |s| s.ny * s.nx) as f64;
     let mean = total(row_sums(values, nx)) / n;
     let deviations: Vec<[f64; 1]> = values
@@ -841,8 +835,7 @@ impl Solution {
         let nodes = (slab.ny * slab.nx) as f64;
         let local = self.pressure.iter().filter(|p| **p > 0.0).count() as f64;
         let [contact] = slab.sum([local]);
-        let rows = slab.gather_rows(&row_sums(&self.pressure, slab.nx));
-        let load = rows.iter().fold(0.0, |a, [r]| a + r);
+        let [load] = slab.sum_rows(&row_sums(&self.pressure, slab.nx));
         self.contact_nodes = contact as usize;
         self.mean_pressure = load / nodes;
         self.area_fraction = contact / nodes;

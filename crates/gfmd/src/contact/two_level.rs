@@ -248,11 +248,7 @@ impl TwoLevel {
             .into_par_iter()
             .map(|by| [(by * cx..(by + 1) * cx).map(&term).sum::<f64>()])
             .collect();
-        let rows = match &self.blocks {
-            Some(b) => b.gather_rows(&rows),
-            None => rows,
-        };
-        rows.iter().fold(0.0, |a, [r]| a + r)
+        crate::slab::sum_rows(self.blocks.as_ref(), &rows)[0]
     }
 
     /// Reads the free set's pattern in each block (one byte a node; this rank's rows) and says
