@@ -150,22 +150,27 @@ def test_other_functions_refuse_bad_input(heights):
 def test_the_gil_is_released_during_a_solve():
     h = gfmd.surface(512, 0.3, 64, 0.031, 2)
     done = threading.Event()
+    solves = []
 
     def solve():
-        gfmd.relax(h, pressure=0.001, tol=1e-12)
+        # Solves one after another until the counting below has had half a second of them,
+        # so that the test does not depend on how fast one solve is.
+        begun = time.perf_counter()
+        while time.perf_counter() - begun < 0.5 and len(solves) < 100:
+            solves.append(gfmd.relax(h, pressure=0.001, tol=1e-12).iterations)
         done.set()
 
     t = threading.Thread(target=solve)
-    t.start()
     start, ticks = time.perf_counter(), 0
-    # Counted while the solve runs: with the GIL held by the solve this loop would stand still.
+    t.start()
+    # Counted while the solves run: with the GIL held by a solve this loop would stand still.
     while not done.is_set():
         ticks += 1
         time.sleep(0.001)
     elapsed = time.perf_counter() - start
     t.join()
-    assert elapsed > 0.2, "the solve should last long enough to tell"
-    assert ticks > 0.1 * elapsed / 0.001, (ticks, elapsed)
+    assert solves and elapsed >= 0.5
+    assert ticks > 0.1 * elapsed / 0.001, (ticks, elapsed, len(solves))
 
 
 def test_progress_is_called_and_its_exception_stops_the_solve(heights):
