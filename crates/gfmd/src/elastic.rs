@@ -1,8 +1,12 @@
-//! The elastic half-space in Fourier space: Green's function (pressure → displacement), its
+//! The elastic solid in Fourier space: Green's function (pressure → displacement), its
 //! inverse, the stiffness (displacement → pressure), for periodic and free boundaries.
 //!
-//! Periodic: ũ(q) = 2/(|q| E') p̃(q) for q ≠ 0; the q = 0 mode (rigid shift) is left out, so a
-//! displacement computed here has zero mean.
+//! The solid ([`Solid`]) is its effective modulus E' with a kernel ([`Kernel`]): the continuum
+//! half-space (the default), the semi-infinite simple-cubic lattice of the paper's sheet
+//! ([`lattice`]), or a continuum layer of finite thickness on a rigid base ([`layer`]).
+//!
+//! Periodic: ũ(q) = G(q) p̃(q) for q ≠ 0, G = 2/(|q| E') for the half-space; the q = 0 mode
+//! (rigid shift) is left out for every kernel, so a displacement computed here has zero mean.
 //!
 //! Free (non-periodic): the real-space Boussinesq response u(r) = p/(π E' r) integrated exactly
 //! over each square pixel of uniform pressure, on a grid doubled in both directions and
@@ -17,68 +21,248 @@ use std::sync::Arc;
 
 pub use crate::grid::Grid;
 
+pub mod lattice;
+pub mod layer;
+
 /// E' in lattice units, the default `--modulus`: Lamé λ = μ = 1 give E = 5/2 and ν = 1/4, so
 /// E' = E/(1 − ν²) = 8/3.
 pub const LATTICE_MODULUS: f64 = 8.0 / 3.0;
 
-/// Pressure → displacement (the grid says periodic or free).
-pub fn green(grid: Grid, modulus: f64) -> Convolver {
-    match grid.periodic {
-        true => Convolver::new(grid.ny, grid.nx, grid.ny, grid.nx, periodic_green(grid, modulus)),
-        false => free_green(grid, modulus),
-    }
+/// What lies under the surface: how a pressure mode e^{iq·r} displaces it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Kernel {
+    /// The continuum half-space, G(q) = 2/(E'|q|) (`--kernel continuum`, the default).
+    Continuum,
+    /// The semi-infinite simple-cubic lattice with nearest- and next-nearest-neighbour central
+    /// springs of equal stiffness (λ = μ, ν = 1/4), its (001) face frictionless, atoms
+    /// `spacing` apart (`--kernel lattice`: the grid's spacing); see [`lattice`].
+    Lattice {
+        /// The lattice constant a, in the grid's length unit.
+        spacing: f64,
+    },
+    /// A continuum layer of thickness T bonded to a rigid base, its top frictionless
+    /// (`--thickness`, `--poisson`); see [`layer`].
+    Layer {
+        /// T, in the grid's length unit; positive and finite.
+        thickness: f64,
+        /// Poisson's ratio ν of the layer, in (−1, 1/2].
+        poisson: f64,
+    },
 }
 
-/// The periodic Green's function over the ranks of `slab` (this rank's rows in and out).
-pub fn green_on_slab(grid: Grid, modulus: f64, slab: Arc<Slab>) -> Convolver {
-    assert!(grid.periodic, "a slab-decomposed solve is periodic");
-    Convolver::on_slab(slab, periodic_green(grid, modulus))
-}
-
-/// ũ/p̃ = 2/(|q| E'), zero for the rigid mode q = 0.
-fn periodic_green(grid: Grid, modulus: f64) -> impl Fn(usize, i64) -> f64 + Sync {
-    move |kx, ky| {
-        let q = grid.q_abs(kx, ky, grid.nx, grid.ny);
-        if q == 0.0 {
-            0.0
-        } else {
-            2.0 / (modulus * q)
+impl Kernel {
+    /// The name `--kernel` takes and `summary.csv` records: `continuum`, `lattice`, `layer`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Kernel::Continuum => "continuum",
+            Kernel::Lattice { .. } => "lattice",
+            Kernel::Layer { .. } => "layer",
         }
     }
 }
 
-/// Displacement → pressure on a periodic grid: p̃ = |q| E'/2 ũ (zero for q = 0).
-pub fn stiffness(grid: Grid, modulus: f64) -> Convolver {
-    Convolver::new(grid.ny, grid.nx, grid.ny, grid.nx, stiffness_kernel(grid, modulus))
+/// The elastic solid: effective modulus E' = E/(1 − ν²) and kernel, one value that every
+/// layer of a solve passes on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Solid {
+    /// E', in the unit of the pressure.
+    pub modulus: f64,
+    /// How the solid responds per mode.
+    pub kernel: Kernel,
+}
+
+impl Solid {
+    /// The continuum half-space of effective modulus E'.
+    pub fn half_space(modulus: f64) -> Solid {
+        Solid { modulus, kernel: Kernel::Continuum }
+    }
+
+    /// Refuse a solid that is not one, or one this grid cannot take: a modulus that is not
+    /// positive and finite, a layer whose thickness is not positive and finite or whose
+    /// Poisson's ratio is outside (−1, 1/2], a lattice spacing that is not positive and finite;
+    /// and a lattice or layer on a free boundary (their kernels are periodic tables only), a
+    /// lattice on pixels that are not square (one atom a node).
+    pub fn check(&self, grid: Grid) -> crate::error::Result<()> {
+        use crate::error::Error;
+        if !(self.modulus > 0.0 && self.modulus.is_finite()) {
+            return Err(Error::input(format!(
+                "the modulus must be positive and finite, got {}",
+                self.modulus
+            )));
+        }
+        match self.kernel {
+            Kernel::Continuum => return Ok(()),
+            Kernel::Layer { thickness, .. } if !(thickness > 0.0 && thickness.is_finite()) => {
+                return Err(Error::input(format!(
+                    "the thickness must be positive and finite, got {thickness}"
+                )))
+            }
+            Kernel::Layer { poisson, .. } if !(poisson > -1.0 && poisson <= 0.5) => {
+                return Err(Error::input(format!(
+                    "Poisson's ratio must be in (-1, 0.5], got {poisson}"
+                )))
+            }
+            Kernel::Lattice { spacing } if !(spacing > 0.0 && spacing.is_finite()) => {
+                return Err(Error::input(format!(
+                    "the lattice spacing must be positive and finite, got {spacing}"
+                )))
+            }
+            Kernel::Lattice { .. } if grid.dx != grid.dy => {
+                return Err(Error::input(format!(
+                    "--kernel lattice puts one atom on each node and needs square pixels, got dx = {} and dy = {}",
+                    grid.dx, grid.dy
+                )))
+            }
+            _ => {}
+        }
+        if !grid.periodic {
+            return Err(Error::input(format!(
+                "the {} kernel is solved on periodic grids only: give --boundary periodic, or the continuum half-space",
+                self.kernel.name()
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// The solid's response at every mode of one periodic grid: its compliance G(q) and stiffness
+/// K(q) = 1/G(q), both zero at q = 0 (the rigid mode).
+#[derive(Clone)]
+struct Modes {
+    grid: Grid,
+    solid: Solid,
+    /// The lattice's g(θ) at every mode of the grid (`Kernel::Lattice` only).
+    table: Option<Arc<lattice::Table>>,
+}
+
+impl Modes {
+    fn of(grid: Grid, solid: Solid) -> Modes {
+        let table = match solid.kernel {
+            Kernel::Lattice { spacing } => {
+                Some(lattice::table(grid.nx, grid.ny, spacing / grid.dx, spacing / grid.dy))
+            }
+            _ => None,
+        };
+        Modes { grid, solid, table }
+    }
+
+    /// G at mode (kx, ky) (signed indices on this grid).
+    fn green(&self, kx: i64, ky: i64) -> f64 {
+        let (grid, e) = (self.grid, self.solid.modulus);
+        let q = grid.q_abs(kx.unsigned_abs() as usize, ky, grid.nx, grid.ny);
+        if q == 0.0 {
+            return 0.0;
+        }
+        match (self.solid.kernel, &self.table) {
+            (Kernel::Lattice { spacing }, Some(t)) => LATTICE_MODULUS * spacing / e * t.at(kx, ky),
+            (Kernel::Layer { thickness, poisson }, _) => {
+                2.0 / (e * q) / layer::stiffness_ratio(q * thickness, poisson)
+            }
+            _ => 2.0 / (e * q),
+        }
+    }
+
+    /// K at mode (kx, ky) (signed indices on this grid).
+    fn stiffness(&self, kx: i64, ky: i64) -> f64 {
+        let (grid, e) = (self.grid, self.solid.modulus);
+        let q = grid.q_abs(kx.unsigned_abs() as usize, ky, grid.nx, grid.ny);
+        match self.solid.kernel {
+            Kernel::Continuum => 0.5 * e * q,
+            Kernel::Layer { thickness, poisson } if q > 0.0 => {
+                0.5 * e * q * layer::stiffness_ratio(q * thickness, poisson)
+            }
+            Kernel::Lattice { .. } if q > 0.0 => 1.0 / self.green(kx, ky),
+            _ => 0.0,
+        }
+    }
+
+    /// The smallest non-zero and the largest stiffness over the grid's modes: K(q_min) and
+    /// K(q_max) of the half-space, a search over the modes of the others.
+    fn stiffness_range(&self) -> (f64, f64) {
+        let (grid, e) = (self.grid, self.solid.modulus);
+        if self.solid.kernel == Kernel::Continuum {
+            return (0.5 * e * grid.q_min(), 0.5 * e * grid.q_max());
+        }
+        let (nx, ny) = (grid.nx as i64, grid.ny as i64);
+        (0..=ny / 2)
+            .into_par_iter()
+            .map(|ky| {
+                (0..=nx / 2)
+                    .map(|kx| self.stiffness(kx, ky))
+                    .filter(|k| *k > 0.0)
+                    .fold((f64::INFINITY, 0.0f64), |(lo, hi), k| (lo.min(k), hi.max(k)))
+            })
+            .reduce(|| (f64::INFINITY, 0.0), |a, b| (a.0.min(b.0), a.1.max(b.1)))
+    }
+}
+
+/// The smallest non-zero and the largest stiffness K(q) of the solid over the modes of a
+/// periodic grid: the softest and the stiffest mode of the dynamics solvers.
+pub fn stiffness_range(grid: Grid, solid: Solid) -> (f64, f64) {
+    Modes::of(grid, solid).stiffness_range()
+}
+
+/// Pressure → displacement (the grid says periodic or free; a free boundary takes the
+/// continuum half-space only, see [`Solid::check`]).
+pub fn green(grid: Grid, solid: Solid) -> Convolver {
+    match grid.periodic {
+        true => Convolver::new(grid.ny, grid.nx, grid.ny, grid.nx, periodic_green(grid, solid)),
+        false => free_green(grid, solid.modulus),
+    }
+}
+
+/// The periodic Green's function over the ranks of `slab` (this rank's rows in and out).
+pub fn green_on_slab(grid: Grid, solid: Solid, slab: Arc<Slab>) -> Convolver {
+    assert!(grid.periodic, "a slab-decomposed solve is periodic");
+    Convolver::on_slab(slab, periodic_green(grid, solid))
+}
+
+/// ũ/p̃ = G(q) of the solid, zero for the rigid mode q = 0.
+fn periodic_green(grid: Grid, solid: Solid) -> impl Fn(usize, i64) -> f64 + Sync {
+    let modes = Modes::of(grid, solid);
+    move |kx, ky| modes.green(kx as i64, ky)
+}
+
+/// Displacement → pressure on a periodic grid: p̃ = K(q) ũ, |q| E'/2 for the half-space (zero
+/// for q = 0).
+pub fn stiffness(grid: Grid, solid: Solid) -> Convolver {
+    Convolver::new(grid.ny, grid.nx, grid.ny, grid.nx, stiffness_kernel(grid, solid))
 }
 
 /// `stiffness` over the ranks of `slab` (this rank's rows in and out).
-pub fn stiffness_on_slab(grid: Grid, modulus: f64, slab: Arc<Slab>) -> Convolver {
-    Convolver::on_slab(slab, stiffness_kernel(grid, modulus))
+pub fn stiffness_on_slab(grid: Grid, solid: Solid, slab: Arc<Slab>) -> Convolver {
+    Convolver::on_slab(slab, stiffness_kernel(grid, solid))
 }
 
-fn stiffness_kernel(grid: Grid, modulus: f64) -> impl Fn(usize, i64) -> f64 + Sync {
-    move |kx, ky| 0.5 * modulus * grid.q_abs(kx, ky, grid.nx, grid.ny)
+fn stiffness_kernel(grid: Grid, solid: Solid) -> impl Fn(usize, i64) -> f64 + Sync {
+    let modes = Modes::of(grid, solid);
+    move |kx, ky| modes.stiffness(kx as i64, ky)
 }
 
-/// The stiffness as a factor of the periodic Green's function: E'|q|/2 = G̃(q) · (E'²/4)(q_x² +
-/// q_y²) (both zero at q = 0), so that `green(grid, modulus)` applies it through its own
-/// spectrum and kernel (`Convolver::convolve_columns_reweighed`).
-pub fn stiffness_over_green(grid: Grid, modulus: f64) -> SeparableFactor {
+/// The stiffness of the continuum half-space as a factor of its periodic Green's function:
+/// E'|q|/2 = G̃(q) · (E'²/4)(q_x² + q_y²) (both zero at q = 0), so that `green(grid, solid)`
+/// applies it through its own spectrum and kernel (`Convolver::convolve_columns_reweighed`).
+/// None for the other kernels, whose K/G is not separable.
+pub fn stiffness_over_green(grid: Grid, solid: Solid) -> Option<SeparableFactor> {
     assert!(grid.periodic, "the stiffness is a factor of the periodic Green's function only");
+    if solid.kernel != Kernel::Continuum {
+        return None;
+    }
+    let modulus = solid.modulus;
     let c = 0.25 * modulus * modulus;
     let (qx, qy) = (2.0 * PI / (grid.nx as f64 * grid.dx), 2.0 * PI / (grid.ny as f64 * grid.dy));
     let by_column = (0..grid.nx / 2 + 1).map(|kx| c * (qx * kx as f64).powi(2)).collect();
     let by_row = (0..grid.ny).map(|y| c * (qy * signed_mode(y, grid.ny) as f64).powi(2)).collect();
-    SeparableFactor { by_column, by_row }
+    Some(SeparableFactor { by_column, by_row })
 }
 
 /// Inverse Fourier-space masses that give every elastic mode the same frequency: 1/max(K(q),
-/// K(q_min)). The rigid mode q = 0 gets the mass of the softest elastic mode.
-pub fn mass_preconditioner(grid: Grid, modulus: f64) -> Convolver {
-    let k_min = 0.5 * modulus * grid.q_min();
+/// K_min), K_min the softest elastic mode's, which the rigid mode q = 0 gets too.
+pub fn mass_preconditioner(grid: Grid, solid: Solid) -> Convolver {
+    let modes = Modes::of(grid, solid);
+    let (k_min, _) = modes.stiffness_range();
     Convolver::new(grid.ny, grid.nx, grid.ny, grid.nx, |kx, ky| {
-        1.0 / (0.5 * modulus * grid.q_abs(kx, ky, grid.nx, grid.ny)).max(k_min)
+        1.0 / modes.stiffness(kx as i64, ky).max(k_min)
     })
 }
 
@@ -123,10 +307,10 @@ fn free_green(grid: Grid, modulus: f64) -> Convolver {
 
 /// Displacement of a node under unit pressure on that node alone: the diagonal of the
 /// Green's operator, used as a safe first step where no better one is known.
-pub fn self_compliance(grid: Grid, modulus: f64) -> f64 {
+pub fn self_compliance(grid: Grid, solid: Solid) -> f64 {
     match grid.periodic {
-        false => pixel_response(0.0, 0.0, grid.dx, grid.dy, modulus),
-        true => PointResponse::new(grid, modulus).table[0],
+        false => pixel_response(0.0, 0.0, grid.dx, grid.dy, solid.modulus),
+        true => PointResponse::new(grid, solid).table[0],
     }
 }
 
@@ -141,21 +325,12 @@ fn block_spectrum(b: usize, m: i64, n: usize) -> f64 {
     }
 }
 
-/// Periodic Green's function at fine mode (kx, ky) (signed indices).
-fn periodic_green_mode(grid: Grid, modulus: f64, kx: i64, ky: i64) -> f64 {
-    let q = grid.q_abs(kx.unsigned_abs() as usize, ky, grid.nx, grid.ny);
-    if q == 0.0 {
-        0.0
-    } else {
-        2.0 / (modulus * q)
-    }
-}
-
 /// Σ over node pairs (i, j) of a b × b block of the displacement at i under unit pressure on
 /// j: the compliance of the block loaded uniformly (b = 1: the self-compliance). Periodic,
 /// from the kernel weighted by the block's spectrum in each direction (no transform); free,
 /// from the pixel responses at the b⁴ offsets.
-pub fn block_compliance(grid: Grid, modulus: f64, b: usize) -> f64 {
+pub fn block_compliance(grid: Grid, solid: Solid, b: usize) -> f64 {
+    let modulus = solid.modulus;
     if !grid.periodic {
         let offsets = |d: usize, h: f64| (0..b).map(move |i| (i as f64 - d as f64) * h);
         return (0..b)
@@ -171,15 +346,14 @@ pub fn block_compliance(grid: Grid, modulus: f64, b: usize) -> f64 {
             .sum();
     }
     let (nx, ny) = (grid.nx, grid.ny);
+    let modes = Modes::of(grid, solid);
     let wx: Vec<f64> = (0..nx).map(|k| block_spectrum(b, signed_mode(k, nx), nx)).collect();
     let rows: Vec<f64> = (0..ny)
         .into_par_iter()
         .map(|ky| {
             let ky = signed_mode(ky, ny);
             let wy = block_spectrum(b, ky, ny);
-            (0..nx)
-                .map(|kx| periodic_green_mode(grid, modulus, signed_mode(kx, nx), ky) * wx[kx] * wy)
-                .sum::<f64>()
+            (0..nx).map(|kx| modes.green(signed_mode(kx, nx), ky) * wx[kx] * wy).sum::<f64>()
         })
         .collect();
     rows.iter().sum::<f64>() / grid.len() as f64
@@ -189,19 +363,20 @@ pub fn block_compliance(grid: Grid, modulus: f64, b: usize) -> f64 {
 /// b × b blocks, as a convolution on the grid of blocks (its modes gather the fine modes they
 /// alias, each weighted by both blocks' spectra), so that blocks of full contact interact
 /// exactly.
-pub fn block_green(grid: Grid, modulus: f64, b: usize) -> Convolver {
+pub fn block_green(grid: Grid, solid: Solid, b: usize) -> Convolver {
     let (cx, cy) = (grid.nx / b, grid.ny / b);
-    Convolver::new(cy, cx, cy, cx, block_green_kernel(grid, modulus, b))
+    Convolver::new(cy, cx, cy, cx, block_green_kernel(grid, solid, b))
 }
 
 /// `block_green` over the ranks of `slab`, a slab of the grid of blocks.
-pub fn block_green_on_slab(grid: Grid, modulus: f64, b: usize, slab: Arc<Slab>) -> Convolver {
+pub fn block_green_on_slab(grid: Grid, solid: Solid, b: usize, slab: Arc<Slab>) -> Convolver {
     assert_eq!((slab.ny, slab.nx), (grid.ny / b, grid.nx / b), "a slab of the grid of blocks");
-    Convolver::on_slab(slab, block_green_kernel(grid, modulus, b))
+    Convolver::on_slab(slab, block_green_kernel(grid, solid, b))
 }
 
-fn block_green_kernel(grid: Grid, modulus: f64, b: usize) -> impl Fn(usize, i64) -> f64 + Sync {
+fn block_green_kernel(grid: Grid, solid: Solid, b: usize) -> impl Fn(usize, i64) -> f64 + Sync {
     assert!(grid.periodic && grid.nx % b == 0 && grid.ny % b == 0);
+    let modes = Modes::of(grid, solid);
     let (cx, cy) = (grid.nx / b, grid.ny / b);
     let norm = 1.0 / (b as f64).powi(6);
     move |kx, ky| {
@@ -215,9 +390,7 @@ fn block_green_kernel(grid: Grid, modulus: f64, b: usize) -> impl Fn(usize, i64)
                     (kx as i64 + mx * cx as i64).rem_euclid(grid.nx as i64) as usize,
                     grid.nx,
                 );
-                sum += periodic_green_mode(grid, modulus, fx, fy)
-                    * block_spectrum(b, fx, grid.nx)
-                    * wy;
+                sum += modes.green(fx, fy) * block_spectrum(b, fx, grid.nx) * wy;
             }
         }
         sum * norm
@@ -240,12 +413,13 @@ pub struct PointResponse {
 }
 
 impl PointResponse {
-    /// The table for this grid and contact modulus E': periodic from the grid's Green's
-    /// function, free from the closed-form response of a uniformly loaded rectangular pixel.
-    pub fn new(grid: Grid, modulus: f64) -> Self {
+    /// The table for this grid and solid: periodic from the grid's Green's function, free
+    /// from the closed-form response of a uniformly loaded rectangular pixel of the half-space.
+    pub fn new(grid: Grid, solid: Solid) -> Self {
         if grid.periodic {
-            return PointResponse::from_green(&mut green(grid, modulus), grid, modulus);
+            return PointResponse::from_green(&mut green(grid, solid), grid, solid);
         }
+        let modulus = solid.modulus;
         let nx = grid.nx;
         let mut table = vec![0.0; grid.len()];
         table.par_chunks_mut(nx).enumerate().for_each(|(iy, row)| {
@@ -263,12 +437,12 @@ impl PointResponse {
     }
 
     /// The same table, made on a periodic grid with the Green's function convolver the caller
-    /// already has (`green(grid, modulus)`): the response to a unit load on node 0, of which
+    /// already has (`green(grid, solid)`): the response to a unit load on node 0, of which
     /// the inverse row transforms keep only the folded quarter, so that no second convolver
     /// and no whole field are built beside it.
-    pub fn from_green(green: &mut Convolver, grid: Grid, modulus: f64) -> Self {
+    pub fn from_green(green: &mut Convolver, grid: Grid, solid: Solid) -> Self {
         if !grid.periodic {
-            return PointResponse::new(grid, modulus);
+            return PointResponse::new(grid, solid);
         }
         let (nx, ny) = (grid.nx, grid.ny);
         let (width, rows) = (nx / 2 + 1, ny / 2 + 1);

@@ -19,7 +19,7 @@
 //!
 //! ```
 //! use gfmd::contact::{solve, Control, Options, Problem};
-//! use gfmd::elastic::LATTICE_MODULUS as E;
+//! use gfmd::elastic::{Solid, LATTICE_MODULUS as E};
 //! use gfmd::grid::Grid;
 //! use std::f64::consts::PI;
 //!
@@ -35,7 +35,7 @@
 //! let problem = Problem {
 //!     heights: &heights,
 //!     grid: Grid::lattice(n, n),
-//!     modulus: E,
+//!     solid: Solid::half_space(E),
 //!     control: Control::Pressure(force / (n * n) as f64),
 //! };
 //! let sol = solve(&problem, &Options { tol: 1e-10, ..Default::default() })?;

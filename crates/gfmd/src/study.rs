@@ -2,7 +2,7 @@
 //! extreme cases. Each returns table rows; the binaries write and plot them.
 
 use crate::contact::{solve, Control, Options, Problem, Solution, Solver};
-use crate::elastic::{self, Grid};
+use crate::elastic::{self, Grid, Kernel, Solid};
 use crate::error::Result;
 use crate::stats::linear_histogram;
 use crate::surface::{generate, Normalisation, SurfaceSpec};
@@ -27,10 +27,10 @@ fn periodic(
     nx: usize,
     ny: usize,
     d: f64,
-    modulus: f64,
+    solid: Solid,
     control: Control,
 ) -> Problem<'_> {
-    Problem { heights, grid: Grid { nx, ny, dx: d, dy: d, periodic: true }, modulus, control }
+    Problem { heights, grid: Grid { nx, ny, dx: d, dy: d, periodic: true }, solid, control }
 }
 
 /// One row of `figures/error-vs-time.csv` (written with [`crate::field::csv_table`]).
@@ -59,15 +59,18 @@ pub struct ErrorRow {
 }
 
 /// Every solver on one self-affine problem (H = 0.3, q_s = n/64, p̄ = 0.002), run to each of
-/// `tolerances`, against a reference solved to 1e-13 by the default solver (bccg).
+/// `tolerances`, against a reference solved to 1e-13 by the default solver (bccg); the solid
+/// is E' = 8/3 with `kernel`.
 pub fn solver_convergence(
     n: usize,
     tolerances: &[f64],
     solvers: &[Solver],
+    kernel: Kernel,
 ) -> Result<Vec<ErrorRow>> {
     let qs = (n as f64 / 64.0).max(4.0);
     let h = surface(n, n, 0.3, qs, 0.031, 1)?;
-    let problem = periodic(&h, n, n, 1.0, E_LATTICE, Control::Pressure(0.002));
+    let problem =
+        periodic(&h, n, n, 1.0, Solid { modulus: E_LATTICE, kernel }, Control::Pressure(0.002));
     let reference =
         solve(&problem, &Options { tol: 1e-13, max_iter: 20_000, ..Default::default() })?;
     let norm = l2(&reference.pressure);
@@ -96,12 +99,14 @@ pub fn solver_convergence(
 
 /// One physical surface (band q_l = 1 … q_s in units of 2π/L) sampled on grids n_max/k for each
 /// k in `coarsening` (exact for a band-limited surface while q_s < n_max/(2k)), solved by the
-/// default solver (bccg) at `tol`; errors against the finest grid.
+/// default solver (bccg) at `tol`, the solid E' = 8/3 with `kernel`; errors against the finest
+/// grid.
 pub fn discretisation(
     n_max: usize,
     qs: f64,
     coarsening: &[usize],
     tol: f64,
+    kernel: Kernel,
 ) -> Result<Vec<ErrorRow>> {
     let fine = surface(n_max, n_max, 0.3, qs, 0.031, 1)?;
     let p_mean = 0.002;
@@ -113,7 +118,14 @@ pub fn discretisation(
         let n = n_max / k;
         let h: Vec<f64> = (0..n * n).map(|i| fine[(i / n) * k * n_max + (i % n) * k]).collect();
         // The spacing is k: the same physical surface and modulus on a coarser grid.
-        let problem = periodic(&h, n, n, k as f64, E_LATTICE, Control::Pressure(p_mean));
+        let problem = periodic(
+            &h,
+            n,
+            n,
+            k as f64,
+            Solid { modulus: E_LATTICE, kernel },
+            Control::Pressure(p_mean),
+        );
         solved.push((k, solve(&problem, &Options { tol, ..Default::default() })?));
     }
     let reference = &solved[0].1;
@@ -254,18 +266,18 @@ fn judged(
 
 /// The pressure above which the whole surface is in contact: with u = h everywhere the
 /// pressure is K h + p̄, non-negative once p̄ ≥ −min(K h).
-pub fn full_contact_pressure(h: &[f64], grid: Grid, modulus: f64) -> f64 {
-    let mut k = elastic::stiffness(grid, modulus);
+pub fn full_contact_pressure(h: &[f64], grid: Grid, solid: Solid) -> f64 {
+    let mut k = elastic::stiffness(grid, solid);
     let mut kh = vec![0.0; h.len()];
     k.apply(h, &mut kh);
     -kh.iter().cloned().fold(f64::INFINITY, f64::min)
 }
 
 /// Every stability case with every solver on grids of about n² (n ≥ 16); the awkward grid
-/// sizes are the full 1000², 1023², 1024×256 from n = 128 on.
-pub fn stability(n: usize, solvers: &[Solver]) -> Result<Vec<StabilityRow>> {
+/// sizes are the full 1000², 1023², 1024×256 from n = 128 on; every solid has `kernel`.
+pub fn stability(n: usize, solvers: &[Solver], kernel: Kernel) -> Result<Vec<StabilityRow>> {
     let qs = (n as f64 / 8.0).max(2.0);
-    let mut cases = StabilityCases { n, qs, solvers, rows: Vec::new() };
+    let mut cases = StabilityCases { n, qs, solvers, kernel, rows: Vec::new() };
     cases.roughness()?;
     cases.single_contacts()?;
     let rough = surface(n, n, 0.5, qs, 0.031, 5)?;
@@ -292,10 +304,17 @@ struct StabilityCases<'a> {
     /// Short-wavelength cut-off of the rough surfaces, in units of 2π/L.
     qs: f64,
     solvers: &'a [Solver],
+    /// The kernel of every case's solid.
+    kernel: Kernel,
     rows: Vec<StabilityRow>,
 }
 
 impl StabilityCases<'_> {
+    /// The solid of modulus E' with the cases' kernel.
+    fn solid(&self, modulus: f64) -> Solid {
+        Solid { modulus, kernel: self.kernel }
+    }
+
     /// The options of every case but "tol 1e-14".
     fn opts(solver: Solver) -> Options<'static> {
         Options { solver, tol: STABILITY_TOL, max_iter: STABILITY_MAX_ITER, ..Default::default() }
@@ -319,14 +338,14 @@ impl StabilityCases<'_> {
         let (n, qs) = (self.n, self.qs);
         for &hurst in &[0.0, 0.05, 0.95, 1.0] {
             let h = surface(n, n, hurst, qs, 0.031, 3)?;
-            let problem = periodic(&h, n, n, 1.0, E_LATTICE, STABILITY_LOAD);
+            let problem = periodic(&h, n, n, 1.0, self.solid(E_LATTICE), STABILITY_LOAD);
             self.each_solver(&format!("hurst {hurst}"), &problem, CONVERGED, |_| true);
         }
         for &slope in &[1e-4, 0.5] {
             let h = surface(n, n, 0.5, qs, slope, 3)?;
             // The same area fraction needs a pressure proportional to the slope.
             let p = Control::Pressure(0.002 * slope / 0.031);
-            let problem = periodic(&h, n, n, 1.0, E_LATTICE, p);
+            let problem = periodic(&h, n, n, 1.0, self.solid(E_LATTICE), p);
             self.each_solver(&format!("rms slope {slope}"), &problem, CONVERGED, |_| true);
         }
         Ok(())
@@ -339,7 +358,7 @@ impl StabilityCases<'_> {
         let flat = vec![0.0; n * n];
         self.each_solver(
             "flat surface",
-            &periodic(&flat, n, n, 1.0, E_LATTICE, STABILITY_LOAD),
+            &periodic(&flat, n, n, 1.0, self.solid(E_LATTICE), STABILITY_LOAD),
             "full contact, uniform pressure",
             |sol| {
                 sol.contact_nodes == n * n
@@ -350,7 +369,7 @@ impl StabilityCases<'_> {
         spike[(n / 2) * n + n / 3] = 1.0;
         self.each_solver(
             "single spike",
-            &periodic(&spike, n, n, 1.0, E_LATTICE, Control::Pressure(1e-6)),
+            &periodic(&spike, n, n, 1.0, self.solid(E_LATTICE), Control::Pressure(1e-6)),
             "one node carries the load",
             |sol| sol.contact_nodes == 1,
         );
@@ -360,10 +379,10 @@ impl StabilityCases<'_> {
         let top = single.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
         single[n + 1] = top + 1.0;
         let grid = Grid::lattice(n, n);
-        let p_full = full_contact_pressure(&single, grid, E_LATTICE);
+        let p_full = full_contact_pressure(&single, grid, self.solid(E_LATTICE));
         self.each_solver(
             "first contact at one node",
-            &periodic(&single, n, n, 1.0, E_LATTICE, Control::Pressure(1e-6 * p_full)),
+            &periodic(&single, n, n, 1.0, self.solid(E_LATTICE), Control::Pressure(1e-6 * p_full)),
             "one node in contact, no NaN",
             |sol| sol.contact_nodes == 1,
         );
@@ -374,12 +393,12 @@ impl StabilityCases<'_> {
     fn loads(&mut self, rough: &[f64]) {
         let n = self.n;
         let grid = Grid::lattice(n, n);
-        let p_full = full_contact_pressure(rough, grid, E_LATTICE);
+        let p_full = full_contact_pressure(rough, grid, self.solid(E_LATTICE));
         for &f in &[1e-6, 1e-3, 0.1, 0.5, 1.001] {
             let check = if f > 1.0 { "full contact: A/A0 = 1" } else { CONVERGED };
             self.each_solver(
                 &format!("load {f} of full contact"),
-                &periodic(rough, n, n, 1.0, E_LATTICE, Control::Pressure(f * p_full)),
+                &periodic(rough, n, n, 1.0, self.solid(E_LATTICE), Control::Pressure(f * p_full)),
                 check,
                 |sol| f < 1.0 || sol.contact_nodes == n * n,
             );
@@ -391,7 +410,7 @@ impl StabilityCases<'_> {
     fn scalings(&mut self, rough: &[f64]) -> Result<()> {
         let n = self.n;
         let base = solve(
-            &periodic(rough, n, n, 1.0, E_LATTICE, STABILITY_LOAD),
+            &periodic(rough, n, n, 1.0, self.solid(E_LATTICE), STABILITY_LOAD),
             &Options { tol: 1e-10, ..Default::default() },
         )?;
         let same_area = |sol: &Solution| {
@@ -401,7 +420,7 @@ impl StabilityCases<'_> {
             let p = Control::Pressure(0.002 * e / E_LATTICE);
             self.each_solver(
                 &format!("modulus {e:e}"),
-                &periodic(rough, n, n, 1.0, e, p),
+                &periodic(rough, n, n, 1.0, self.solid(e), p),
                 "same area as E' = 8/3 (to 1e-9)",
                 same_area,
             );
@@ -411,7 +430,7 @@ impl StabilityCases<'_> {
             let p = Control::Pressure(0.002 * scale);
             self.each_solver(
                 &format!("heights x{scale:e}"),
-                &periodic(&hs, n, n, 1.0, E_LATTICE, p),
+                &periodic(&hs, n, n, 1.0, self.solid(E_LATTICE), p),
                 "same area as unscaled (to 1e-9)",
                 same_area,
             );
@@ -432,7 +451,7 @@ impl StabilityCases<'_> {
         for &(nx, ny) in &sizes {
             let qsg = (nx.min(ny * nx / nx.max(1)) as f64 / 8.0).max(2.0).min(ny as f64 / 2.0);
             let h = surface(nx, ny, 0.5, qsg, 0.031, 6)?;
-            let problem = periodic(&h, nx, ny, 1.0, E_LATTICE, STABILITY_LOAD);
+            let problem = periodic(&h, nx, ny, 1.0, self.solid(E_LATTICE), STABILITY_LOAD);
             self.each_solver(&format!("grid {nx}x{ny}"), &problem, CONVERGED, |_| true);
         }
         Ok(())
@@ -444,7 +463,7 @@ impl StabilityCases<'_> {
     fn limits(&mut self, rough: &[f64]) -> Result<()> {
         let n = self.n;
         for &s in self.solvers {
-            let problem = periodic(rough, n, n, 1.0, E_LATTICE, STABILITY_LOAD);
+            let problem = periodic(rough, n, n, 1.0, self.solid(E_LATTICE), STABILITY_LOAD);
             let o = Options { solver: s, tol: 1e-14, max_iter: 20_000, ..Default::default() };
             let mut row = judged(
                 "tol 1e-14",
@@ -459,7 +478,7 @@ impl StabilityCases<'_> {
         }
         // The time step of the damped dynamics: the default is stable, twice it diverges (and
         // says so).
-        let problem = periodic(rough, n, n, 1.0, E_LATTICE, STABILITY_LOAD);
+        let problem = periodic(rough, n, n, 1.0, self.solid(E_LATTICE), STABILITY_LOAD);
         if self.solvers.contains(&Solver::Gfmd) {
             let o = Options {
                 solver: Solver::Gfmd,

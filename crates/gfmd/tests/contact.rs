@@ -1,7 +1,9 @@
 //! The contact solvers against analytic solutions, invariants and each other.
 
 use gfmd::contact::{evaluate, solve, Control, Options, Problem, Solution, Solver};
-use gfmd::elastic::{block_compliance, block_green, green, self_compliance, Grid, PointResponse};
+use gfmd::elastic::{
+    block_compliance, block_green, green, self_compliance, Grid, PointResponse, Solid,
+};
 use gfmd::surface::{generate, Normalisation, SurfaceSpec};
 use std::f64::consts::PI;
 
@@ -19,7 +21,7 @@ fn run(
     solver: Solver,
     tol: f64,
 ) -> Solution {
-    let problem = Problem { heights, grid: g, modulus, control };
+    let problem = Problem { heights, grid: g, solid: Solid::half_space(modulus), control };
     let sol = solve(&problem, &Options { solver, tol, ..Default::default() }).unwrap();
     assert!(sol.converged, "{} did not converge: {:e}", solver.name(), sol.residual);
     sol
@@ -187,7 +189,7 @@ fn reported_residual_is_recomputable_from_the_pressure() {
         let problem = Problem {
             heights: &h,
             grid: grid(n, n),
-            modulus: E,
+            solid: Solid::half_space(E),
             control: Control::Pressure(0.002),
         };
         let eval = evaluate(&problem, &sol.pressure);
@@ -205,8 +207,12 @@ fn displacement_control_matches_load_control() {
     let n = 64;
     let h = rough(n, 4);
     let load = run(&h, grid(n, n), E, Control::Pressure(0.002), Solver::Cg, 1e-11);
-    let problem =
-        Problem { heights: &h, grid: grid(n, n), modulus: E, control: Control::Pressure(0.002) };
+    let problem = Problem {
+        heights: &h,
+        grid: grid(n, n),
+        solid: Solid::half_space(E),
+        control: Control::Pressure(0.002),
+    };
     let eval = evaluate(&problem, &load.pressure);
     let top = h.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let approach = top - eval.rigid_position;
@@ -234,7 +240,7 @@ fn free_boundary_hertz() {
     let problem = Problem {
         heights: &h,
         grid: grid(n, n).with_periodic(false),
-        modulus: E,
+        solid: Solid::half_space(E),
         control: Control::Pressure(force / (n * n) as f64),
     };
     for solver in [Solver::Cg, Solver::Bccg] {
@@ -255,7 +261,7 @@ fn free_boundary_hertz() {
 fn bad_input_is_refused() {
     let mut h = rough(32, 1);
     fn ok(h: &[f64], c: Control) -> Problem<'_> {
-        Problem { heights: h, grid: grid(32, 32), modulus: E, control: c }
+        Problem { heights: h, grid: grid(32, 32), solid: Solid::half_space(E), control: c }
     }
     assert!(solve(&ok(&h, Control::Pressure(-1.0)), &Options::default()).is_err());
     assert!(solve(&ok(&h, Control::Pressure(0.0)), &Options::default()).is_err());
@@ -276,10 +282,10 @@ fn point_responses_are_the_green_function_applied_to_point_loads() {
             load[j] += d;
         }
         let mut expected = vec![0.0; g.len()];
-        green(g, 2.0).apply(&load, &mut expected);
+        green(g, Solid::half_space(2.0)).apply(&load, &mut expected);
         let mut u: Vec<f64> = (0..g.len()).map(|i| (i as f64).sin()).collect();
         let start = u.clone();
-        PointResponse::new(g, 2.0).add(&mut u, &points);
+        PointResponse::new(g, Solid::half_space(2.0)).add(&mut u, &points);
         let scale = expected.iter().map(|v| v.abs()).fold(0.0, f64::max);
         for i in 0..g.len() {
             let got = u[i] - start[i];
@@ -311,19 +317,19 @@ fn block_compliances_are_the_green_function_summed_over_blocks() {
             load
         };
         let mut u = vec![0.0; g.len()];
-        green(g, 2.0).apply(&block_at(2, 3), &mut u);
+        green(g, Solid::half_space(2.0)).apply(&block_at(2, 3), &mut u);
         let own: f64 = block_at(2, 3).iter().zip(&u).map(|(l, u)| l * u).sum();
-        let got = block_compliance(g, 2.0, b);
+        let got = block_compliance(g, Solid::half_space(2.0), b);
         assert!((got / own - 1.0).abs() < 1e-12, "periodic {periodic}: {got} vs {own}");
-        let single = block_compliance(g, 2.0, 1);
+        let single = block_compliance(g, Solid::half_space(2.0), 1);
         assert!(
-            (single / self_compliance(g, 2.0) - 1.0).abs() < 1e-12,
+            (single / self_compliance(g, Solid::half_space(2.0)) - 1.0).abs() < 1e-12,
             "periodic {periodic}: {single}"
         );
     }
     let g = Grid { nx: 32, ny: 24, dx: 0.7, dy: 1.3, periodic: true };
     let (cx, cy) = (g.nx / b, g.ny / b);
-    let mut coarse = block_green(g, 2.0, b);
+    let mut coarse = block_green(g, Solid::half_space(2.0), b);
     let (jy, jx) = (5usize, 7usize);
     let mut impulse = vec![0.0; cx * cy];
     impulse[jy * cx + jx] = 1.0;
@@ -336,7 +342,7 @@ fn block_compliances_are_the_green_function_summed_over_blocks() {
         }
     }
     let mut u = vec![0.0; g.len()];
-    green(g, 2.0).apply(&load, &mut u);
+    green(g, Solid::half_space(2.0)).apply(&load, &mut u);
     let scale = mean.iter().map(|v| v.abs()).fold(0.0, f64::max);
     for iy in 0..cy {
         for ix in 0..cx {
@@ -364,8 +370,12 @@ fn solvers_do_not_depend_on_the_thread_count() {
         let g = grid(n, n);
         let h = rough(n, 3);
         for solver in solvers {
-            let problem =
-                Problem { heights: &h, grid: g, modulus: 2.0, control: Control::Pressure(0.01) };
+            let problem = Problem {
+                heights: &h,
+                grid: g,
+                solid: Solid::half_space(2.0),
+                control: Control::Pressure(0.01),
+            };
             let solve_on = |threads: usize| {
                 let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
                 pool.install(|| {
@@ -518,7 +528,7 @@ fn bccg_starts_from_a_given_pressure_only_without_a_coarse_start() {
         let problem = Problem {
             heights: &h,
             grid: grid(n, n),
-            modulus: E,
+            solid: Solid::half_space(E),
             control: Control::Pressure(0.004),
         };
         let cold = solve(&problem, &Options { tol: 1e-9, ..Default::default() }).unwrap();
@@ -557,7 +567,7 @@ fn bccg_stops_on_stagnation() {
     let problem = Problem {
         heights: &h,
         grid: grid(n, n),
-        modulus: E,
+        solid: Solid::half_space(E),
         control: Control::Pressure(1e5 * E * 0.031),
     };
     let sol = solve(

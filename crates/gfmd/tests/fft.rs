@@ -193,17 +193,18 @@ fn split_application_and_its_spectral_energy_match_the_direct_sums() {
 /// non-square grids of unequal spacings; and the energy the pass returns against Σ f·(K*f).
 #[test]
 fn the_stiffness_through_the_green_function_is_the_stiffness() {
-    use gfmd::elastic::{green, stiffness, stiffness_over_green, Grid};
+    use gfmd::elastic::{green, stiffness, stiffness_over_green, Grid, Solid};
     for &(ny, nx) in &[(12, 20), (9, 15), (16, 7)] {
         let g = Grid { nx, ny, dx: 0.7, dy: 1.3, periodic: true };
         let f = field(ny, nx);
         let mut expected = vec![0.0; ny * nx];
-        let expected_energy = stiffness(g, 2.5).apply_energy(&f, &mut expected);
-        let mut through = green(g, 2.5);
+        let expected_energy = stiffness(g, Solid::half_space(2.5)).apply_energy(&f, &mut expected);
+        let mut through = green(g, Solid::half_space(2.5));
         through.forward_rows(&mut vec![0.0; ny * nx], |y, _, input| {
             input.copy_from_slice(&f[y * nx..][..nx])
         });
-        let energy = through.convolve_columns_reweighed(&stiffness_over_green(g, 2.5));
+        let energy = through
+            .convolve_columns_reweighed(&stiffness_over_green(g, Solid::half_space(2.5)).unwrap());
         let mut got = vec![0.0; ny * nx];
         through.inverse_into(&mut got);
         let scale = expected.iter().map(|v| v.abs()).fold(0.0, f64::max);

@@ -7,7 +7,7 @@
 
 use clap::Parser;
 use gfmd::contact::{solve, Control, Options, Problem, Solver};
-use gfmd::elastic::{self, Grid};
+use gfmd::elastic::{self, Grid, Kernel, Solid};
 use gfmd::surface::{generate, Normalisation, SurfaceSpec};
 use std::time::Instant;
 
@@ -52,6 +52,78 @@ struct Args {
     /// The scaling table for bccg alone (cg's rows take most of its time).
     #[arg(long)]
     table_bccg_only: bool,
+    /// Instead of the solvers: the cost of each kernel (continuum, lattice, a layer of
+    /// thickness N/8) as bccg's seconds per application on an N² grid (the benchmark surface,
+    /// p̄ = 0.002; the lattice's table built before), and the lattice table's build on a
+    /// --kernels-build² grid against a continuum solve there.
+    #[arg(long, value_name = "N")]
+    kernels: Option<usize>,
+    /// The grid of --kernels' table build and the solve it is set against.
+    #[arg(long, default_value_t = 4096)]
+    kernels_build: usize,
+}
+
+/// The continuum half-space of the lattice units, E' = 8/3.
+fn half_space() -> Solid {
+    Solid::half_space(elastic::LATTICE_MODULUS)
+}
+
+/// bccg on the benchmark surface at N², p̄ = 0.002, with this solid: the fastest of `repeat`
+/// solves.
+fn timed_solve(
+    n: usize,
+    solid: Solid,
+    repeat: usize,
+) -> gfmd::Result<(gfmd::contact::Solution, f64)> {
+    let h = generate(&benchmark_surface(n, 1))?;
+    let heights = h.as_slice().unwrap_or(&[]);
+    let problem =
+        Problem { heights, grid: Grid::lattice(n, n), solid, control: Control::Pressure(0.002) };
+    let mut best: Option<(gfmd::contact::Solution, f64)> = None;
+    for _ in 0..repeat.max(1) {
+        let t0 = Instant::now();
+        let sol = solve(&problem, &Options { tol: 1e-8, ..Default::default() })?;
+        let secs = t0.elapsed().as_secs_f64();
+        if best.as_ref().is_none_or(|(_, b)| secs < *b) {
+            best = Some((sol, secs));
+        }
+    }
+    best.ok_or_else(|| gfmd::Error::Failed("no solve was timed".into()))
+}
+
+/// `--kernels N`: every kernel's seconds per application at N², and the lattice table's build
+/// at `build_n`² against a continuum solve there.
+fn kernel_costs(n: usize, build_n: usize, repeat: usize) -> gfmd::Result<()> {
+    gfmd_cli::outln!("kernel,n,iterations,applications,seconds,ms_per_application");
+    let kernels = [
+        Kernel::Continuum,
+        Kernel::Lattice { spacing: 1.0 },
+        Kernel::Layer { thickness: n as f64 / 8.0, poisson: 0.25 },
+    ];
+    for kernel in kernels {
+        if let Kernel::Lattice { .. } = kernel {
+            elastic::lattice::table(n, n, 1.0, 1.0);
+        }
+        let solid = Solid { modulus: elastic::LATTICE_MODULUS, kernel };
+        let (sol, secs) = timed_solve(n, solid, repeat)?;
+        let applications = sol.operator_applications + sol.cascade_applications;
+        gfmd_cli::outln!(
+            "{},{n},{},{applications:.1},{secs:.3},{:.3}",
+            kernel.name(),
+            sol.iterations,
+            secs / applications * 1e3
+        );
+    }
+    let t0 = Instant::now();
+    let table = elastic::lattice::Table::build(build_n, build_n, 1.0, 1.0);
+    let build = t0.elapsed().as_secs_f64();
+    drop(table);
+    let (_, solve_secs) = timed_solve(build_n, half_space(), 1)?;
+    gfmd_cli::outln!(
+        "lattice_table_build n={build_n}: {build:.3} s, continuum bccg solve: {solve_secs:.3} s, build over solve: {:.3}",
+        build / solve_secs
+    );
+    Ok(())
 }
 
 /// The benchmark surfaces: H = 0.3, q_l = 1, q_s = N/64 (at least 4), rms slope 0.031.
@@ -70,7 +142,7 @@ fn benchmark_surface(n: usize, seed: u64) -> SurfaceSpec {
 /// Time one Green's function application on an n² periodic grid (best of `repeat` means of 5).
 fn application_seconds(n: usize, repeat: usize) -> f64 {
     let grid = Grid::lattice(n, n);
-    let mut green = elastic::green(grid, elastic::LATTICE_MODULUS);
+    let mut green = elastic::green(grid, half_space());
     let input: Vec<f64> = (0..n * n).map(|i| (i as f64 * 0.37).sin()).collect();
     let mut out = vec![0.0; n * n];
     green.apply(&input, &mut out);
@@ -94,12 +166,8 @@ fn scaling_table(max: usize, repeat: usize, solvers: &[Solver]) -> gfmd::Result<
         let heights = h.as_slice().unwrap_or(&[]);
         let grid = Grid::lattice(n, n);
         for load in [0.002, 0.006] {
-            let problem = Problem {
-                heights,
-                grid,
-                modulus: elastic::LATTICE_MODULUS,
-                control: Control::Pressure(load),
-            };
+            let problem =
+                Problem { heights, grid, solid: half_space(), control: Control::Pressure(load) };
             for &solver in solvers {
                 let rounds = if solver == Solver::Bccg { repeat } else { 1 };
                 let (mut best, mut ratios, mut last) = (f64::INFINITY, vec![], None);
@@ -223,7 +291,7 @@ fn application_parts(n: usize, repeat: usize) -> gfmd::Result<()> {
     }
     let nodes = gfmd::memory::nodes(n, n)?;
     gfmd::memory::require(nodes as f64 * 56.0, &format!("--parts {n}"))?;
-    let mut green = elastic::green(Grid::lattice(n, n), elastic::LATTICE_MODULUS);
+    let mut green = elastic::green(Grid::lattice(n, n), half_space());
     let input: Vec<f64> = (0..nodes).map(|i| (i as f64 * 0.37).sin()).collect();
     let (mut out, mut aux) = (vec![0.0; nodes], vec![0.0; nodes]);
     green.apply(&input, &mut out);
@@ -305,6 +373,10 @@ fn main() -> std::process::ExitCode {
             bench_grid(a.n, 200.0, "--n")?;
             bench_grid(a.label_n, 40.0, "--label-n")?;
         }
+        if let Some(n) = a.kernels {
+            bench_grid(a.kernels_build, 200.0, "--kernels-build")?;
+            return kernel_costs(n, a.kernels_build, a.repeat);
+        }
         if a.table {
             let solvers: Vec<Solver> =
                 if a.table_bccg_only { vec![Solver::Bccg] } else { vec![Solver::Bccg, Solver::Cg] };
@@ -312,7 +384,7 @@ fn main() -> std::process::ExitCode {
         }
         let n = a.n;
         let grid = Grid::lattice(n, n);
-        let e = elastic::LATTICE_MODULUS;
+        let e = half_space();
         gfmd_cli::outln!("threads: {}", rayon::current_num_threads());
         // Floor: one Green's function application.
         let mut green = elastic::green(grid, e);
@@ -331,7 +403,7 @@ fn main() -> std::process::ExitCode {
         let spec = benchmark_surface(n, 1);
         let h = generate(&spec)?;
         let heights = h.as_slice().unwrap_or(&[]);
-        let problem = Problem { heights, grid, modulus: e, control: Control::Pressure(0.002) };
+        let problem = Problem { heights, grid, solid: e, control: Control::Pressure(0.002) };
         let solvers: Vec<Solver> =
             if a.all_solvers { Solver::ALL.to_vec() } else { vec![Solver::Bccg, Solver::Cg] };
         // The floor of an iteration: the applications it made (bccg's on the coarser grids

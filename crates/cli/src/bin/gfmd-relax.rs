@@ -2,6 +2,7 @@
 
 use clap::{Parser, ValueEnum};
 use gfmd::contact::{evaluate, sheet_on_slab, solve, Control, Options, Problem, Solver};
+use gfmd::elastic::{Kernel, Solid};
 use gfmd::field::{check_writable, csv_table, read_field, stage_field, write_text, Commit, Field};
 use gfmd::slab::files::{field_shape, read_rows, stage_rows};
 use gfmd::slab::{Comm, Slab};
@@ -21,13 +22,20 @@ enum SolverArg {
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
+enum KernelArg {
+    Continuum,
+    Lattice,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
 enum BoundaryArg {
     Periodic,
     Free,
 }
 
-/// Relax an elastic sheet (half-space, p(q) = |q| E'/2 u(q)) against a rigid surface with a hard
-/// wall, at a given mean pressure or approach.
+/// Relax an elastic sheet (half-space, p(q) = |q| E'/2 u(q), or --kernel lattice, or a
+/// --thickness layer) against a rigid surface with a hard wall, at a given mean pressure or
+/// approach.
 ///
 /// Writes RUN/pressure.npy (contact pressure, float64, zero off contact, exactly the mean
 /// pressure asked) and RUN/summary.csv (n, nx, ny, mean_pressure, area_fraction, contact_nodes,
@@ -78,6 +86,19 @@ struct Args {
     /// Effective modulus E' = E/(1−ν²) [default: 8/3, lattice units].
     #[arg(long)]
     modulus: Option<f64>,
+    /// The solid under the surface: continuum, the half-space G(q) = 2/(E'|q|); lattice, the
+    /// semi-infinite simple-cubic lattice of the paper's sheet (nearest- and next-nearest-
+    /// neighbour springs, ν = 1/4), one atom on each node, scaled to E' (periodic grids of
+    /// square pixels) [default: continuum].
+    #[arg(long, value_enum)]
+    kernel: Option<KernelArg>,
+    /// Instead of the half-space, a continuum layer this thick (the surface's length unit)
+    /// bonded to a rigid base, its top frictionless (periodic grids).
+    #[arg(long)]
+    thickness: Option<f64>,
+    /// Poisson's ratio ν of the --thickness layer, in (-1, 0.5] [default: 0.25, the lattice's].
+    #[arg(long)]
+    poisson: Option<f64>,
     /// Boundary [default: the sidecar's `periodic`, else periodic]. free: zero padding to 2N.
     #[arg(long, value_enum)]
     boundary: Option<BoundaryArg>,
@@ -117,7 +138,6 @@ fn run() -> gfmd::Result<()> {
     }
     let surf = read_field(&a.surface)?;
     surf.require_finite(&a.surface)?;
-    let modulus = a.modulus.unwrap_or(gfmd::elastic::LATTICE_MODULUS);
     let loads = loads_of(&a)?;
     let runs = runs_of(&a, &loads)?;
     let solver = solver_of(a.solver.unwrap_or(SolverArg::Bccg));
@@ -135,9 +155,10 @@ fn run() -> gfmd::Result<()> {
     }
     let heights =
         surf.data.as_slice().ok_or_else(|| Error::Failed("heights not contiguous".into()))?;
+    let solid = solid_of(&a, grid)?;
     // Every load is checked before the first is solved.
     for (control, _) in &runs {
-        Problem { heights, grid, modulus, control: *control }
+        Problem { heights, grid, solid, control: *control }
             .validate()
             .map_err(|e| e.at(&a.surface))?;
     }
@@ -151,7 +172,7 @@ fn run() -> gfmd::Result<()> {
     let mut previous: Option<Vec<f64>> = None;
     let mut history = Vec::new();
     for (control, dir) in runs {
-        let problem = Problem { heights, grid, modulus, control };
+        let problem = Problem { heights, grid, solid, control };
         // (The same for every load of the list: it depends on the surface, grid and tolerance.)
         let keep = gfmd::contact::uses_given_start(
             &problem,
@@ -172,6 +193,31 @@ fn run() -> gfmd::Result<()> {
     folders.keep = true;
     Ok(())
 }
+
+/// The solid of --modulus, --kernel, --thickness and --poisson (the lattice's spacing is the
+/// grid's); `Problem::validate` refuses a solid the grid cannot take.
+fn solid_of(a: &Args, grid: gfmd::grid::Grid) -> gfmd::Result<Solid> {
+    let modulus = a.modulus.unwrap_or(gfmd::elastic::LATTICE_MODULUS);
+    let kernel = match (a.kernel, a.thickness, a.poisson) {
+        (Some(KernelArg::Lattice), Some(_), _) => {
+            return Err(Error::input(
+                "--thickness is a continuum layer: it does not combine with --kernel lattice",
+            ))
+        }
+        (_, None, Some(_)) => {
+            return Err(Error::input("--poisson is the --thickness layer's: give --thickness too"))
+        }
+        (_, Some(thickness), poisson) => {
+            Kernel::Layer { thickness, poisson: poisson.unwrap_or(LATTICE_POISSON) }
+        }
+        (Some(KernelArg::Lattice), None, None) => Kernel::Lattice { spacing: grid.dx },
+        (Some(KernelArg::Continuum) | None, None, None) => Kernel::Continuum,
+    };
+    Ok(Solid { modulus, kernel })
+}
+
+/// ν of the lattice (λ = μ), the default --poisson.
+const LATTICE_POISSON: f64 = 0.25;
 
 fn solver_of(s: SolverArg) -> Solver {
     match s {
@@ -233,12 +279,12 @@ fn relax_on_ranks(a: &Args, comm: Arc<dyn Comm>) -> gfmd::Result<()> {
     }
     let grid = gfmd::grid::Grid { nx, ny, dx: meta.dx, dy: meta.dy, periodic: true };
     let heights = rows.as_slice().ok_or_else(|| Error::Failed("heights not contiguous".into()))?;
-    let modulus = a.modulus.unwrap_or(gfmd::elastic::LATTICE_MODULUS);
+    let solid = solid_of(a, grid)?;
     let runs = runs_of(a, &loads)?;
     // Every load is checked before the first is solved.
     let opts = Options { solver, tol: a.tol, slab: Some(&slab), ..Default::default() };
     for (control, _) in &runs {
-        gfmd::contact::validate(&Problem { heights, grid, modulus, control: *control }, &opts)
+        gfmd::contact::validate(&Problem { heights, grid, solid, control: *control }, &opts)
             .map_err(|e| e.at(&a.surface))?;
     }
     let folders = slab.agree(
@@ -251,7 +297,7 @@ fn relax_on_ranks(a: &Args, comm: Arc<dyn Comm>) -> gfmd::Result<()> {
     let rms_slope = gfmd::asperity::rms_slope_on_slab(heights, grid.dx, grid.dy, &slab);
     // Each load of a list starts afresh: bccg's multi-resolution start, or uniform pressure.
     for (control, dir) in &runs {
-        let problem = Problem { heights, grid, modulus, control: *control };
+        let problem = Problem { heights, grid, solid, control: *control };
         relax_one(
             a,
             &surf,
@@ -328,7 +374,8 @@ fn relax_one(
 ) -> gfmd::Result<Vec<f64>> {
     // On the ranks of an MPI job rank 0 reports and writes what is not the ranks' rows.
     let lead = slab.is_none_or(|s| s.rank() == 0);
-    let (grid, modulus, control) = (problem.grid, problem.modulus, problem.control);
+    let (grid, solid, control) = (problem.grid, problem.solid, problem.control);
+    let modulus = solid.modulus;
     let pressure_path = output.join("pressure.npy");
 
     let bar = if a.quiet || !lead { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
@@ -395,7 +442,7 @@ fn relax_one(
     meta.record(
         "gfmd-relax",
         json!({
-            "solver": solver.name(), "tol": a.tol, "modulus": modulus, "control": control_json,
+            "solver": solver.name(), "tol": a.tol, "modulus": modulus, "kernel": kernel_json(solid.kernel), "control": control_json,
             "boundary": boundary_name(grid), "residual": sol.residual, "iterations": sol.iterations,
             "quantity": "contact pressure", "version": env!("CARGO_PKG_VERSION"), "command": gfmd_cli::command_line(),
         }),
@@ -444,6 +491,11 @@ fn relax_one(
         solver: solver.name(),
         modulus,
         boundary: boundary_name(grid),
+        kernel: solid.kernel.name(),
+        thickness: match solid.kernel {
+            Kernel::Layer { thickness, .. } => Some(thickness),
+            _ => None,
+        },
         approach,
         time_step: sol.time_step,
         operator_applications: sol.operator_applications,
@@ -503,6 +555,10 @@ struct Summary {
     solver: &'static str,
     modulus: f64,
     boundary: &'static str,
+    /// continuum, lattice or layer (--kernel, --thickness).
+    kernel: &'static str,
+    /// The layer's thickness (empty for the half-space and the lattice).
+    thickness: Option<f64>,
     approach: Option<f64>,
     time_step: Option<f64>,
     operator_applications: f64,
@@ -517,6 +573,17 @@ struct Summary {
     ranks: Option<usize>,
     /// Seconds rank 0 spent in the all-to-alls of the transforms (empty in one process).
     exchange_seconds: Option<f64>,
+}
+
+/// The kernel as the sidecar records it: its name and parameters.
+fn kernel_json(kernel: Kernel) -> serde_json::Value {
+    match kernel {
+        Kernel::Continuum => json!({ "name": "continuum" }),
+        Kernel::Lattice { spacing } => json!({ "name": "lattice", "spacing": spacing }),
+        Kernel::Layer { thickness, poisson } => {
+            json!({ "name": "layer", "thickness": thickness, "poisson": poisson })
+        }
+    }
 }
 
 fn boundary_name(grid: gfmd::grid::Grid) -> &'static str {

@@ -1,8 +1,9 @@
 //! gfmd-study: error against run time, and the stability table (`make error-vs-time`,
 //! `make stability`).
 
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
 use gfmd::contact::Solver;
+use gfmd::elastic::Kernel;
 use gfmd::field::{csv_table, write_text};
 use gfmd::study::{discretisation, solver_convergence, stability, ErrorRow};
 use std::path::PathBuf;
@@ -14,8 +15,18 @@ use std::path::PathBuf;
     about = "Solver studies: error against run time, stability on stiff and extreme cases"
 )]
 struct Args {
+    /// The solid of every solve: continuum, the half-space; lattice, the semi-infinite
+    /// simple-cubic lattice of the paper's sheet (lattice units) [default: continuum].
+    #[arg(long, value_enum, global = true)]
+    kernel: Option<KernelArg>,
     #[command(subcommand)]
     study: Study,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum KernelArg {
+    Continuum,
+    Lattice,
 }
 
 #[derive(Subcommand)]
@@ -48,23 +59,34 @@ enum Study {
 }
 
 fn main() -> std::process::ExitCode {
-    gfmd_cli::run("gfmd-study", || match gfmd_cli::parse::<Args>().study {
+    gfmd_cli::run("gfmd-study", || {
+        let args = gfmd_cli::parse::<Args>();
+        let kernel = match args.kernel {
+            Some(KernelArg::Lattice) => Kernel::Lattice { spacing: 1.0 },
+            Some(KernelArg::Continuum) | None => Kernel::Continuum,
+        };
+        study(args.study, kernel)
+    })
+}
+
+fn study(study: Study, kernel: Kernel) -> gfmd::Result<()> {
+    match study {
         Study::ErrorVsTime { n, finest, output } => {
             let tolerances = [1e-2, 1e-4, 1e-6, 1e-8, 1e-10];
             let mut rows: Vec<ErrorRow> = Vec::new();
             for &size in &n {
-                rows.extend(solver_convergence(size, &tolerances, &Solver::ALL)?);
+                rows.extend(solver_convergence(size, &tolerances, &Solver::ALL, kernel)?);
             }
             let ks: Vec<usize> =
                 [1, 2, 4, 8, 16].into_iter().filter(|k| finest / k >= 32).collect();
-            rows.extend(discretisation(finest, 16.0, &ks, 1e-8)?);
+            rows.extend(discretisation(finest, 16.0, &ks, 1e-8, kernel)?);
             write_text(&output, &csv_table(&rows)?)
         }
         Study::Stability { n, output } => {
             if n < 16 {
                 return Err(gfmd::Error::input("--n must be at least 16"));
             }
-            let rows = stability(n, &Solver::ALL)?;
+            let rows = stability(n, &Solver::ALL, kernel)?;
             let text = csv_table(&rows)?;
             gfmd_cli::print_bytes(text.as_bytes())?;
             write_text(&output, &text)?;
@@ -77,5 +99,5 @@ fn main() -> std::process::ExitCode {
             }
             Ok(())
         }
-    })
+    }
 }

@@ -440,11 +440,11 @@ impl<'a> Bccg<'a> {
         let n = h.len();
         let slab = opts.slab;
         let mut green = match slab {
-            Some(s) => elastic::green_on_slab(problem.grid, problem.modulus, Arc::clone(s)),
-            None => elastic::green(problem.grid, problem.modulus),
+            Some(s) => elastic::green_on_slab(problem.grid, problem.solid, Arc::clone(s)),
+            None => elastic::green(problem.grid, problem.solid),
         };
-        let stiffness = Stiffness::new(problem.grid, problem.modulus);
-        let two_level = TwoLevel::new(problem.grid, problem.modulus, slab);
+        let stiffness = Stiffness::new(problem.grid, problem.solid, slab);
+        let two_level = TwoLevel::new(problem.grid, problem.solid, slab);
         let target = problem.target_pressure();
         let fixed_position = match problem.control {
             Control::Approach(d) => Some(all_max(slab, max_of(h)) - d),
@@ -465,7 +465,7 @@ impl<'a> Bccg<'a> {
             (Some((p, _)), _, _) => p,
             (None, Some(pm), _) => vec![pm; n],
             (None, None, Some(c)) => {
-                let k = 1.0 / elastic::self_compliance(problem.grid, problem.modulus);
+                let k = 1.0 / elastic::self_compliance(problem.grid, problem.solid);
                 h.par_iter().map(|h| (h - c).max(0.0) * k).collect()
             }
             _ => unreachable!("a problem is in load or displacement control"),
@@ -911,11 +911,11 @@ impl<'a> Bccg<'a> {
                     }
                 });
         }
-        let (grid, modulus) = (self.problem.grid, self.problem.modulus);
+        let (grid, solid) = (self.problem.grid, self.problem.solid);
         let (green, applications) = (&mut self.green, &mut self.applications);
         let response = self.point_response.get_or_insert_with(|| {
             *applications += 1.0;
-            elastic::PointResponse::from_green(green, grid, modulus)
+            elastic::PointResponse::from_green(green, grid, solid)
         });
         // The sheet rises under the pressure given back, so hu falls.
         let given_back: Vec<(usize, f64)> =
@@ -962,10 +962,16 @@ enum Stiffness {
 }
 
 impl Stiffness {
-    fn new(grid: elastic::Grid, modulus: f64) -> Stiffness {
-        match grid.periodic {
-            true => Stiffness::ThroughGreen(elastic::stiffness_over_green(grid, modulus)),
-            false => Stiffness::Own(elastic::stiffness(grid, modulus)),
+    /// Through G where K/G is separable (the half-space on a periodic grid); a convolver of its
+    /// own (over the ranks of `slab`, if given) for the other kernels and free boundaries.
+    fn new(grid: elastic::Grid, solid: elastic::Solid, slab: Option<&Arc<Slab>>) -> Stiffness {
+        let factor = grid.periodic.then(|| elastic::stiffness_over_green(grid, solid)).flatten();
+        match (factor, slab) {
+            (Some(factor), _) => Stiffness::ThroughGreen(factor),
+            (None, Some(s)) => {
+                Stiffness::Own(elastic::stiffness_on_slab(grid, solid, Arc::clone(s)))
+            }
+            (None, None) => Stiffness::Own(elastic::stiffness(grid, solid)),
         }
     }
 
@@ -1176,7 +1182,7 @@ impl RowSums {
 #[cfg(test)]
 mod tests {
     use super::super::{band_rows, solve, Control, Options, Problem, Solution, Solver};
-    use crate::elastic::{Grid, LATTICE_MODULUS};
+    use crate::elastic::{Grid, Solid, LATTICE_MODULUS};
     use crate::slab::{threads::on_threads, Slab};
     use crate::surface::{generate, Normalisation, SurfaceSpec};
     use std::sync::Arc;
@@ -1201,7 +1207,8 @@ mod tests {
             let slab = Arc::new(Slab::aligned(comm, grid.ny, grid.nx, align).unwrap());
             let rows = slab.my_rows();
             let heights = &h[rows.start * grid.nx..rows.end * grid.nx];
-            let problem = Problem { heights, grid, modulus: LATTICE_MODULUS, control };
+            let problem =
+                Problem { heights, grid, solid: Solid::half_space(LATTICE_MODULUS), control };
             solve(&problem, &Options { tol, slab: Some(&slab), ..Options::default() }).unwrap()
         });
         let mut sol = parts.remove(0);
@@ -1238,7 +1245,8 @@ mod tests {
                 }
                 c => c,
             };
-            let problem = Problem { heights: &h, grid, modulus: LATTICE_MODULUS, control };
+            let problem =
+                Problem { heights: &h, grid, solid: Solid::half_space(LATTICE_MODULUS), control };
             let one = solve(&problem, &Options { tol, ..Options::default() }).unwrap();
             assert!(one.converged, "{nx}x{ny}: {:?}", one.failure);
             for ranks in [2, 3, 4] {

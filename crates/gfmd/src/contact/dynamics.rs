@@ -112,14 +112,16 @@ impl<'a> Dynamics<'a> {
         let p_mean =
             problem.target_pressure().ok_or_else(|| Error::input("dynamics needs load control"))?;
         let grid = problem.grid;
-        let e = problem.modulus;
+        let solid = problem.solid;
         let scales = problem.scales(p_mean);
         let fire = opts.solver == Solver::Fire;
-        let stiffness = elastic::stiffness(grid, e);
-        let preconditioner = fire.then(|| elastic::mass_preconditioner(grid, e));
-        // Unit masses: ω_max² = K(q_max). Mass-weighted: every elastic mode has ω = 1.
-        let omega_max = if fire { 1.0 } else { (0.5 * e * grid.q_max()).sqrt() };
-        let damping = 2.0 * (0.5 * e * grid.q_min()).sqrt();
+        let stiffness = elastic::stiffness(grid, solid);
+        let preconditioner = fire.then(|| elastic::mass_preconditioner(grid, solid));
+        // Unit masses: ω_max² = K of the stiffest mode. Mass-weighted: every elastic mode has
+        // ω = 1. The damping is critical for the softest mode.
+        let (k_min, k_max) = elastic::stiffness_range(grid, solid);
+        let omega_max = if fire { 1.0 } else { k_max.sqrt() };
+        let damping = 2.0 * k_min.sqrt();
         let dt_max = opts.step_factor * if fire { 1.0 } else { 1.4 } / omega_max;
         let dt = if fire { 0.1 * dt_max } else { dt_max };
         let dt_used: f64 = dt;
@@ -140,7 +142,7 @@ impl<'a> Dynamics<'a> {
             }),
             None => Motion::Damped { damping },
         };
-        let green = elastic::green(grid, e);
+        let green = elastic::green(grid, solid);
         Ok(Dynamics {
             problem,
             h,

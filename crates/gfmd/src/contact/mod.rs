@@ -85,8 +85,8 @@ pub struct Problem<'a> {
     pub heights: &'a [f64],
     /// Size, spacing and boundary: periodic, or free (zero padding to 2N, Hockney).
     pub grid: Grid,
-    /// Effective modulus E' = E/(1 − ν²).
-    pub modulus: f64,
+    /// The elastic solid: effective modulus E' = E/(1 − ν²) and kernel.
+    pub solid: elastic::Solid,
     /// Load control (mean pressure p̄) or displacement control (approach d).
     pub control: Control,
 }
@@ -274,8 +274,10 @@ pub(crate) fn max_of(values: &[f64]) -> f64 {
 
 impl Problem<'_> {
     /// Refuse a problem no solver can take: heights that do not match the grid or are not
-    /// finite, a grid too large for memory, a modulus or load that is not positive and finite,
-    /// a load beyond [`MAX_DIMENSIONLESS_LOAD`], a periodic approach at or past full contact.
+    /// finite, a grid too large for memory, a solid [`elastic::Solid::check`] refuses (a
+    /// modulus that is not positive and finite, a kernel this grid cannot take), a load that is
+    /// not positive and finite, a load beyond [`MAX_DIMENSIONLESS_LOAD`], a periodic approach
+    /// at or past full contact.
     pub fn validate(&self) -> Result<()> {
         if self.heights.len() != self.grid.len() || self.grid.is_empty() {
             return Err(Error::input("heights do not match the grid"));
@@ -283,7 +285,8 @@ impl Problem<'_> {
         // bccg peaks at 55.7 bytes per node at 4096² (periodic; its coarse grids, the point
         // responses and the surface the tool read included); the margin is kept for cg and the
         // other solvers, and a free boundary transforms a grid four times larger.
-        let per_node = if !self.grid.periodic { 400.0 } else { 90.0 };
+        let per_node =
+            if !self.grid.periodic { 400.0 } else { periodic_bytes_per_node(self.solid) };
         crate::memory::require(
             self.grid.len() as f64 * per_node,
             &format!("relaxing a {}x{} grid", self.grid.nx, self.grid.ny),
@@ -307,7 +310,7 @@ impl Problem<'_> {
                 "a load of {p:e} is outside the supported range (at most {MAX_HEIGHT:e}): rescale the problem"
             )));
         }
-        check_modulus(self.modulus)?;
+        self.solid.check(self.grid)?;
         match self.control {
             Control::Pressure(p) if !(p > 0.0 && p.is_finite()) => {
                 Err(Error::input(format!("the mean pressure must be positive and finite, got {p}")))
@@ -348,11 +351,11 @@ impl Problem<'_> {
         let length = if h_rms > 0.0 {
             h_rms
         } else if pressure > 0.0 {
-            pressure * l / self.modulus
+            pressure * l / self.solid.modulus
         } else {
             self.grid.dx
         };
-        let pressure = if pressure > 0.0 { pressure } else { self.modulus * length / l };
+        let pressure = if pressure > 0.0 { pressure } else { self.solid.modulus * length / l };
         Scales { pressure, length }
     }
 
@@ -376,7 +379,7 @@ impl Problem<'_> {
             .sum();
         let slope = (sum / h.len() as f64).sqrt();
         if slope > 0.0 {
-            p / (self.modulus * slope)
+            p / (self.solid.modulus * slope)
         } else {
             0.0
         }
@@ -427,7 +430,7 @@ pub struct Evaluation {
 
 /// Residual of a pressure field, and the sheet and gap it implies (see the module docs).
 pub fn evaluate(problem: &Problem, pressure: &[f64]) -> Evaluation {
-    let mut green = elastic::green(problem.grid, problem.modulus);
+    let mut green = elastic::green(problem.grid, problem.solid);
     evaluate_with(problem, pressure, &mut green)
 }
 
@@ -457,7 +460,7 @@ pub fn sheet_on_slab(
     slab: &Arc<Slab>,
 ) -> (Vec<f64>, Vec<f64>) {
     let h = problem.heights;
-    let mut green = elastic::green_on_slab(problem.grid, problem.modulus, Arc::clone(slab));
+    let mut green = elastic::green_on_slab(problem.grid, problem.solid, Arc::clone(slab));
     let mut sheet = vec![0.0; h.len()];
     green.apply(pressure, &mut sheet);
     let [c] = slab.max([rigid_position(problem, h, &sheet)]);
@@ -510,7 +513,7 @@ fn validate_on_slab(problem: &Problem, opts: &Options, slab: &Slab) -> Result<()
             opts.solver.name()
         )));
     }
-    let per_node = 90.0;
+    let per_node = periodic_bytes_per_node(problem.solid);
     let local = crate::memory::require(
         h.len() as f64 * per_node,
         &format!("relaxing {} rows of a {}x{} grid", slab.my_rows().len(), grid.nx, grid.ny),
@@ -529,7 +532,7 @@ fn validate_on_slab(problem: &Problem, opts: &Options, slab: &Slab) -> Result<()
         h.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
     let [high, neg_low] = slab.max([high, -low]);
     check_height_range(-neg_low, high)?;
-    check_modulus(problem.modulus)?;
+    problem.solid.check(grid)?;
     let [sum] = slab.sum([ordered_sum(h)]);
     match problem.control {
         Control::Pressure(p) if !(p > 0.0 && p.is_finite() && p <= MAX_HEIGHT) => Err(Error::input(
@@ -560,13 +563,14 @@ fn check_height_range(low: f64, high: f64) -> Result<()> {
     Ok(())
 }
 
-fn check_modulus(modulus: f64) -> Result<()> {
-    if !(modulus > 0.0 && modulus.is_finite()) {
-        return Err(Error::input(format!(
-            "the modulus must be positive and finite, got {modulus}"
-        )));
+/// The memory a periodic solve needs a node: 90 B for the half-space (bccg peaks at 55.7 B
+/// at 4096², the margin kept for the other solvers); the other kernels add bccg's own
+/// stiffness convolver (12 B) and the lattice its table (2 B).
+fn periodic_bytes_per_node(solid: elastic::Solid) -> f64 {
+    match solid.kernel {
+        elastic::Kernel::Continuum => 90.0,
+        _ => 104.0,
     }
-    Ok(())
 }
 
 /// The largest |height| and load a solve accepts: the solvers square heights and pressures and

@@ -140,8 +140,8 @@ impl<'a> PolonskyKeer<'a> {
             Control::Pressure(_) => None,
         };
         let green = match slab {
-            Some(s) => elastic::green_on_slab(problem.grid, problem.modulus, Arc::clone(s)),
-            None => elastic::green(problem.grid, problem.modulus),
+            Some(s) => elastic::green_on_slab(problem.grid, problem.solid, Arc::clone(s)),
+            None => elastic::green(problem.grid, problem.solid),
         };
         let mut cg = PolonskyKeer {
             problem,
@@ -199,8 +199,8 @@ impl<'a> PolonskyKeer<'a> {
     }
 
     fn self_compliance(&mut self) -> f64 {
-        let (grid, modulus) = (self.problem.grid, self.problem.modulus);
-        *self.compliance.get_or_insert_with(|| elastic::self_compliance(grid, modulus))
+        let (grid, solid) = (self.problem.grid, self.problem.solid);
+        *self.compliance.get_or_insert_with(|| elastic::self_compliance(grid, solid))
     }
 
     /// The gap is recomputed before the next iteration, from the pressure rescaled to the
@@ -340,13 +340,13 @@ impl<'a> PolonskyKeer<'a> {
             self.gap_state = Gap::Stepped;
             self.sums = Some(next);
         } else if tau > 0.0 && jumps.count <= Jumps::MAX {
-            let (grid, modulus) = (self.problem.grid, self.problem.modulus);
+            let (grid, solid) = (self.problem.grid, self.problem.solid);
             // Made with G's own convolver (its spectrum is free after the step): no second
             // whole-grid transform beside the solve, on one process or on a rank.
             let green = &mut self.green;
             let response = self
                 .point_response
-                .get_or_insert_with(|| PointResponse::from_green(green, grid, modulus));
+                .get_or_insert_with(|| PointResponse::from_green(green, grid, solid));
             let first_row = self.slab.map_or(0, |s| s.my_rows().start);
             response.add_to_rows(&mut self.gap, first_row, &jumps.points[..jumps.count]);
             self.point_updates += 1;

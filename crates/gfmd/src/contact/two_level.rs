@@ -77,7 +77,7 @@ pub(super) enum Fragmentation {
 
 pub(super) struct TwoLevel {
     grid: elastic::Grid,
-    modulus: f64,
+    solid: elastic::Solid,
     nx: usize,
     cx: usize,
     /// The ranks the fine field is shared by, in bands of whole block rows, and the same ranks
@@ -116,7 +116,12 @@ struct Coarse {
 impl Coarse {
     /// The operators of the grid of blocks, over the ranks of `blocks` if given (`m`: this
     /// rank's blocks).
-    fn new(grid: elastic::Grid, modulus: f64, blocks: Option<&Arc<Slab>>, m: usize) -> Coarse {
+    fn new(
+        grid: elastic::Grid,
+        solid: elastic::Solid,
+        blocks: Option<&Arc<Slab>>,
+        m: usize,
+    ) -> Coarse {
         let coarse = elastic::Grid {
             nx: grid.nx / B,
             ny: grid.ny / B,
@@ -128,15 +133,15 @@ impl Coarse {
         // A block of n free nodes: n g₀ + n(n − 1) ḡ, less the n² S/B⁴ of the coarse
         // convolution's diagonal (S: the compliance of the full block, so that ḡ makes it
         // exact at n = B²): n (g₀ − ḡ)(1 − n/B²) ≥ 0.
-        let g0 = elastic::block_compliance(grid, modulus, 1);
-        let pair = (elastic::block_compliance(grid, modulus, B) - b2 * g0) / (b2 * b2 - b2);
+        let g0 = elastic::block_compliance(grid, solid, 1);
+        let pair = (elastic::block_compliance(grid, solid, B) - b2 * g0) / (b2 * b2 - b2);
         let own = (0..=B * B).map(|n| n as f64).map(|n| n * (g0 - pair) * (1.0 - n / b2)).collect();
         let (green, stiffness) = match blocks {
             Some(s) => (
-                elastic::block_green_on_slab(grid, modulus, B, Arc::clone(s)),
-                elastic::stiffness_on_slab(coarse, modulus, Arc::clone(s)),
+                elastic::block_green_on_slab(grid, solid, B, Arc::clone(s)),
+                elastic::stiffness_on_slab(coarse, solid, Arc::clone(s)),
             ),
-            None => (elastic::block_green(grid, modulus, B), elastic::stiffness(coarse, modulus)),
+            None => (elastic::block_green(grid, solid, B), elastic::stiffness(coarse, solid)),
         };
         Coarse {
             green,
@@ -163,7 +168,7 @@ impl TwoLevel {
     /// whole block rows). Cheap: the coarse operator is made when a solve first asks for it.
     pub(super) fn new(
         grid: elastic::Grid,
-        modulus: f64,
+        solid: elastic::Solid,
         slab: Option<&Arc<Slab>>,
     ) -> Option<TwoLevel> {
         if !TwoLevel::applies(grid) {
@@ -188,7 +193,7 @@ impl TwoLevel {
         let m = blocks.as_ref().map_or(cy, |b| b.my_rows().len()) * cx;
         Some(TwoLevel {
             grid,
-            modulus,
+            solid,
             nx: grid.nx,
             cx,
             slab: slab.cloned(),
@@ -355,11 +360,9 @@ impl TwoLevel {
 
     /// Conjugate gradient on Ẽ x = Zᵀg from zero; false if Ẽ was not positive on a direction.
     fn coarse_cg(&mut self) -> bool {
-        let (grid, modulus, m) = (self.grid, self.modulus, self.pattern.len());
-        let mut c = self
-            .coarse
-            .take()
-            .unwrap_or_else(|| Coarse::new(grid, modulus, self.blocks.as_ref(), m));
+        let (grid, solid, m) = (self.grid, self.solid, self.pattern.len());
+        let mut c =
+            self.coarse.take().unwrap_or_else(|| Coarse::new(grid, solid, self.blocks.as_ref(), m));
         let [mut r, mut z, mut t, mut et] = std::mem::take(&mut c.work);
         let mut x = std::mem::take(&mut self.solution);
         x.fill(0.0);
@@ -441,8 +444,12 @@ mod tests {
     use super::*;
 
     fn two_level(n: usize) -> TwoLevel {
-        TwoLevel::new(elastic::Grid::lattice(n, n), elastic::LATTICE_MODULUS, None)
-            .expect("a periodic grid that 8 divides")
+        TwoLevel::new(
+            elastic::Grid::lattice(n, n),
+            elastic::Solid::half_space(elastic::LATTICE_MODULUS),
+            None,
+        )
+        .expect("a periodic grid that 8 divides")
     }
 
     /// A free set with `per_block` nodes in the top rows of every occupied block, every other
