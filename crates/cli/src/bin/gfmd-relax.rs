@@ -22,12 +22,6 @@ enum SolverArg {
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
-enum KernelArg {
-    Continuum,
-    Lattice,
-}
-
-#[derive(Clone, Copy, ValueEnum, PartialEq)]
 enum BoundaryArg {
     Periodic,
     Free,
@@ -90,8 +84,8 @@ struct Args {
     /// semi-infinite simple-cubic lattice of the paper's sheet (nearest- and next-nearest-
     /// neighbour springs, ν = 1/4), one atom on each node, scaled to E' (periodic grids of
     /// square pixels) [default: continuum].
-    #[arg(long, value_enum)]
-    kernel: Option<KernelArg>,
+    #[arg(long, value_name = "continuum|lattice")]
+    kernel: Option<String>,
     /// Instead of the half-space, a continuum layer this thick (the surface's length unit)
     /// bonded to a rigid base, its top frictionless (periodic grids).
     #[arg(long)]
@@ -198,8 +192,17 @@ fn run() -> gfmd::Result<()> {
 /// grid's); `Problem::validate` refuses a solid the grid cannot take.
 fn solid_of(a: &Args, grid: gfmd::grid::Grid) -> gfmd::Result<Solid> {
     let modulus = a.modulus.unwrap_or(gfmd::elastic::LATTICE_MODULUS);
-    let kernel = match (a.kernel, a.thickness, a.poisson) {
-        (Some(KernelArg::Lattice), Some(_), _) => {
+    let lattice = match a.kernel.as_deref() {
+        None | Some("continuum") => false,
+        Some("lattice") => true,
+        Some(other) => {
+            return Err(Error::input(format!(
+                "--kernel: unknown kernel '{other}' (known: continuum, lattice)"
+            )))
+        }
+    };
+    let kernel = match (lattice, a.thickness, a.poisson) {
+        (true, Some(_), _) => {
             return Err(Error::input(
                 "--thickness is a continuum layer: it does not combine with --kernel lattice",
             ))
@@ -210,8 +213,8 @@ fn solid_of(a: &Args, grid: gfmd::grid::Grid) -> gfmd::Result<Solid> {
         (_, Some(thickness), poisson) => {
             Kernel::Layer { thickness, poisson: poisson.unwrap_or(LATTICE_POISSON) }
         }
-        (Some(KernelArg::Lattice), None, None) => Kernel::Lattice { spacing: grid.dx },
-        (Some(KernelArg::Continuum) | None, None, None) => Kernel::Continuum,
+        (true, None, None) => Kernel::Lattice { spacing: grid.dx },
+        (false, None, None) => Kernel::Continuum,
     };
     Ok(Solid { modulus, kernel })
 }

@@ -1,7 +1,7 @@
 //! gfmd-study: error against run time, and the stability table (`make error-vs-time`,
 //! `make stability`).
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 use gfmd::contact::Solver;
 use gfmd::elastic::Kernel;
 use gfmd::field::{csv_table, write_text};
@@ -17,16 +17,10 @@ use std::path::PathBuf;
 struct Args {
     /// The solid of every solve: continuum, the half-space; lattice, the semi-infinite
     /// simple-cubic lattice of the paper's sheet (lattice units) [default: continuum].
-    #[arg(long, value_enum, global = true)]
-    kernel: Option<KernelArg>,
+    #[arg(long, global = true, value_name = "continuum|lattice")]
+    kernel: Option<String>,
     #[command(subcommand)]
     study: Study,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum KernelArg {
-    Continuum,
-    Lattice,
 }
 
 #[derive(Subcommand)]
@@ -61,9 +55,14 @@ enum Study {
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("gfmd-study", || {
         let args = gfmd_cli::parse::<Args>();
-        let kernel = match args.kernel {
-            Some(KernelArg::Lattice) => Kernel::Lattice { spacing: 1.0 },
-            Some(KernelArg::Continuum) | None => Kernel::Continuum,
+        let kernel = match args.kernel.as_deref() {
+            Some("lattice") => Kernel::Lattice { spacing: 1.0 },
+            Some("continuum") | None => Kernel::Continuum,
+            Some(other) => {
+                return Err(gfmd::Error::input(format!(
+                    "--kernel: unknown kernel '{other}' (known: continuum, lattice)"
+                )))
+            }
         };
         study(args.study, kernel)
     })

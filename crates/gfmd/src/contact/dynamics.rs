@@ -118,10 +118,14 @@ impl<'a> Dynamics<'a> {
         let stiffness = elastic::stiffness(grid, solid);
         let preconditioner = fire.then(|| elastic::mass_preconditioner(grid, solid));
         // Unit masses: ω_max² = K of the stiffest mode. Mass-weighted: every elastic mode has
-        // ω = 1. The damping is critical for the softest mode.
+        // ω = 1. The damping is critical for the softest elastic mode, or for the half-space's
+        // softest (E'q_min/2) where that is softer: a thin layer's softest mode is stiff
+        // (K → E_oed/T), and damping at its rate stalled gfmd (T = 4 on 64², no halving of the
+        // residual in 20 000 iterations; 446 iterations to 1e-9 with this rule). That the
+        // rigid mode, held by the contact alone, is then overdamped is a guess at why.
         let (k_min, k_max) = elastic::stiffness_range(grid, solid);
         let omega_max = if fire { 1.0 } else { k_max.sqrt() };
-        let damping = 2.0 * k_min.sqrt();
+        let damping = 2.0 * k_min.min(0.5 * solid.modulus * grid.q_min()).sqrt();
         let dt_max = opts.step_factor * if fire { 1.0 } else { 1.4 } / omega_max;
         let dt = if fire { 0.1 * dt_max } else { dt_max };
         let dt_used: f64 = dt;
