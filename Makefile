@@ -33,14 +33,27 @@ MIN_CLUSTERS ?= 5
 ESTIMATOR ?= cluster
 export ESTIMATOR
 BUILD ?= build
+# The solid of every relaxation: KERNEL=continuum (the half-space, the default) or lattice (the
+# semi-infinite simple-cubic lattice of the paper's sheet), or THICKNESS=T (and POISSON=ν) for a
+# continuum layer on a rigid base (gfmd-relax --kernel, --thickness, --poisson). Another solid
+# than the default keeps its runs, tables and studies under $(BUILD)/solid-<name>/ and its
+# figures under $(FIG)/solid-<name>/ (the surfaces and the asperity models are shared), so
+# that kernels never take each other's cache.
+KERNEL ?= continuum
+THICKNESS ?=
+POISSON ?=
+SOLID_FLAGS := $(strip $(if $(filter-out continuum,$(KERNEL)),--kernel $(KERNEL)) $(if $(THICKNESS),--thickness $(THICKNESS)) \
+  $(if $(POISSON),--poisson $(POISSON)))
+SOLID_TAG := $(if $(filter-out continuum,$(KERNEL)),$(KERNEL))$(if $(THICKNESS),layer-T$(THICKNESS)$(if $(POISSON),-nu$(POISSON)))
+KB := $(BUILD)$(if $(SOLID_TAG),/solid-$(SOLID_TAG))
 # Files that change when ESTIMATOR or SEEDS do (written here only then), so that what depends
 # on them is redone: Fig. 7 redrawn, every ensemble table remade over the seeds now asked for
 # (a missing seed's runs are intermediates, which make would not otherwise bring back).
 stamp = $(shell mkdir -p $(dir $(1)) && { [ "$$(cat $(1) 2>/dev/null)" = "$(2)" ] || echo "$(2)" > $(1); })$(1)
-ESTIMATOR_STAMP := $(call stamp,$(BUILD)/fig7/estimator,$(ESTIMATOR))
+ESTIMATOR_STAMP := $(call stamp,$(KB)/fig7/estimator,$(ESTIMATOR))
 SEEDS_STAMP := $(call stamp,$(BUILD)/seeds,$(SEEDS))
 BIN ?= target/release
-FIG ?= figures
+FIG ?= figures$(if $(SOLID_TAG),/solid-$(SOLID_TAG))
 # How the tools are built; the pipeline test sets it to true (the binaries are already built).
 CARGO_BUILD ?= cargo build --release --workspace --quiet
 TOOLS := $(addprefix $(BIN)/,gen-surface import-surface surface-stats gfmd-relax hk-label cluster-stats hertz-fraction \
@@ -56,7 +69,7 @@ figures: fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9
 
 # `make help`: every target, one line each.
 define HELP
-Figures (SCALE=quick|paper|tiny, SEEDS="1 2 …", FIG=figures, BUILD=build):
+Figures (SCALE=quick|paper|tiny, SEEDS="1 2 …", FIG=figures, BUILD=build, KERNEL=continuum|lattice, THICKNESS=T):
   figures        Figs. 1–9 (figN.png, .svg and the plotted data .csv in $(FIG))
   fig1           map of the contact clusters on the surface
   fig2           load per cluster against its area, at several loads; crossover fits
@@ -100,12 +113,12 @@ $(TOOLS) &: $(shell find crates -name '*.rs' -o -name Cargo.toml) Cargo.toml
 
 # --- names --------------------------------------------------------------------------------
 surf = H$(1)-N$(2)-qs$(3)-s$(SEED)
-run = $(BUILD)/run/$(call surf,$(1),$(2),$(3))/p$(4)
+run = $(KB)/run/$(call surf,$(1),$(2),$(3))/p$(4)
 # The same for seed $(5) of the ensemble SEEDS.
-run_s = $(BUILD)/run/H$(1)-N$(2)-qs$(3)-s$(5)/p$(4)
+run_s = $(KB)/run/H$(1)-N$(2)-qs$(3)-s$(5)/p$(4)
 param = $(patsubst $(2)%,%,$(filter $(2)%,$(subst -, ,$(1))))
 # Of a run (its stem in a pattern rule, or its full path): surface tag, surface file, load, q_s, N, H.
-tag_of = $(firstword $(subst /, ,$(patsubst $(BUILD)/ensemble/%,%,$(patsubst $(BUILD)/run/%,%,$(1)))))
+tag_of = $(firstword $(subst /, ,$(patsubst $(KB)/ensemble/%,%,$(patsubst $(KB)/run/%,%,$(1)))))
 surf_of = $(BUILD)/surf/$(call tag_of,$(1)).npy
 load_of = $(patsubst p%,%,$(lastword $(subst /, ,$(1))))
 qs_of = $(call param,$(call tag_of,$(1)),qs)
@@ -121,11 +134,11 @@ $(BUILD)/surf/%.npy: $(SURF_STAMP) | $(TOOLS)
 	$(RUN) $(BIN)/gen-surface --n $(call param,$*,N) --hurst $(call param,$*,H) --ql 1 --qs $(call param,$*,qs) \
 	  --rms-slope $(SLOPE) --seed $(call param,$*,s) -o $@
 
-$(BUILD)/run/%/pressure.npy: $$(call surf_of,$$*) | $(TOOLS)
+$(KB)/run/%/pressure.npy: $$(call surf_of,$$*) | $(TOOLS)
 	@mkdir -p $(@D)
-	$(RUN) $(BIN)/gfmd-relax $< --pressure $(call load_of,$*) --solver $(SOLVER) --tol $(TOL) -o $(@D) -q
+	$(RUN) $(BIN)/gfmd-relax $< --pressure $(call load_of,$*) --solver $(SOLVER) $(SOLID_FLAGS) --tol $(TOL) -o $(@D) -q
 
-$(BUILD)/run/%/summary.csv: $(BUILD)/run/%/pressure.npy ;
+$(KB)/run/%/summary.csv: $(KB)/run/%/pressure.npy ;
 
 # Load sweeps: where the goals need every load of a surface's list (Fig. 2 on H = 0.3, Figs. 8
 # and 9 on both), one gfmd-relax solves the list in one process and writes RUN/p<P>/ per load,
@@ -138,35 +151,35 @@ fig8_goal := $(filter all figures fig8 fig9 paper-check,$(goals))
 SWEEP_LOADS_H0.3 := $(sort $(if $(fig2_goal),$(LOADS)) $(if $(fig8_goal),$(FIG8_LOADS)))
 SWEEP_LOADS_H0.8 := $(sort $(if $(fig8_goal),$(FIG8_LOADS)))
 define sweep_rule
-$(foreach p,$(2),$(BUILD)/run/$(1)/p$(p)/pressure.npy) &: $(BUILD)/surf/$(1).npy | $(TOOLS)
-	@mkdir -p $(BUILD)/run/$(1)
-	$(RUN) $(BIN)/gfmd-relax $$< --pressure $(subst $(space),$(comma),$(2)) --solver $(SOLVER) --tol $(TOL) -o $(BUILD)/run/$(1) -q
+$(foreach p,$(2),$(KB)/run/$(1)/p$(p)/pressure.npy) &: $(BUILD)/surf/$(1).npy | $(TOOLS)
+	@mkdir -p $(KB)/run/$(1)
+	$(RUN) $(BIN)/gfmd-relax $$< --pressure $(subst $(space),$(comma),$(2)) --solver $(SOLVER) $(SOLID_FLAGS) --tol $(TOL) -o $(KB)/run/$(1) -q
 endef
 $(foreach h,0.3 0.8,$(if $(word 2,$(SWEEP_LOADS_H$(h))),$(foreach s,$(SEEDS),\
   $(eval $(call sweep_rule,H$(h)-N$(N)-qs$(QS)-s$(s),$(SWEEP_LOADS_H$(h)))))))
 
-$(BUILD)/run/%/labels.npy: $(BUILD)/run/%/pressure.npy | $(TOOLS)
+$(KB)/run/%/labels.npy: $(KB)/run/%/pressure.npy | $(TOOLS)
 	$(RUN) $(BIN)/hk-label $< -o $@
 
-$(BUILD)/run/%/clusters.csv: $(BUILD)/run/%/labels.npy | $(TOOLS)
+$(KB)/run/%/clusters.csv: $(KB)/run/%/labels.npy | $(TOOLS)
 	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy -o $@
 
-$(BUILD)/run/%/load-area.csv: $(BUILD)/run/%/labels.npy | $(TOOLS)
+$(KB)/run/%/load-area.csv: $(KB)/run/%/labels.npy | $(TOOLS)
 	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --load-area $@ --group 10
 
-$(BUILD)/run/%/area-dist.csv: $(BUILD)/run/%/labels.npy | $(TOOLS)
+$(KB)/run/%/area-dist.csv: $(KB)/run/%/labels.npy | $(TOOLS)
 	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --area-dist $@
 
-$(BUILD)/run/%/height-dist.csv: $(BUILD)/run/%/labels.npy $$(call surf_of,$$*) | $(TOOLS)
+$(KB)/run/%/height-dist.csv: $(KB)/run/%/labels.npy $$(call surf_of,$$*) | $(TOOLS)
 	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --heights $(call surf_of,$*) --height-dist $@
 
-$(BUILD)/run/%/totals.csv: $(BUILD)/run/%/labels.npy | $(TOOLS)
+$(KB)/run/%/totals.csv: $(KB)/run/%/labels.npy | $(TOOLS)
 	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --summary $@
 
-$(BUILD)/run/%/pressure-dist.csv: $(BUILD)/run/%/labels.npy | $(TOOLS)
+$(KB)/run/%/pressure-dist.csv: $(KB)/run/%/labels.npy | $(TOOLS)
 	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --pressure-dist $@ --bins $(PDIST_BINS) --pressure-max $(PDIST_MAX)
 
-$(BUILD)/run/%/hertz.csv: $(BUILD)/run/%/clusters.csv | $(TOOLS)
+$(KB)/run/%/hertz.csv: $(KB)/run/%/clusters.csv | $(TOOLS)
 	$(RUN) $(BIN)/hertz-fraction $< --roughness-ratio $(call qs_of,$*) --lambda-s $(shell echo $$(($(call n_of,$*)/$(call qs_of,$*)))) \
 	  --min-clusters $(MIN_CLUSTERS) --allow-too-few -o $@
 
@@ -181,17 +194,17 @@ $(FIG)/fig1.png: $(FIG1_RUN)/labels.npy | $(TOOLS)
 # Distributions pooled over the seeds SEEDS: one cluster-stats over every seed's run of the
 # configuration (each run normalised by its own A_real and L), with the spread over seeds per
 # bin (density_se) or per group of clusters (load_norm_se).
-ens = $(BUILD)/ensemble/H$(1)-N$(2)-qs$(3)/p$(4)
-ens_runs = $(foreach s,$(SEEDS),$(BUILD)/run/$(subst /,-s$(s)/,$(1)))
+ens = $(KB)/ensemble/H$(1)-N$(2)-qs$(3)/p$(4)
+ens_runs = $(foreach s,$(SEEDS),$(KB)/run/$(subst /,-s$(s)/,$(1)))
 ens_pairs = $(foreach r,$(call ens_runs,$(1)),$(r)/labels.npy $(r)/pressure.npy)
 ens_surfs = $(foreach s,$(SEEDS),$(BUILD)/surf/$(firstword $(subst /, ,$(1)))-s$(s).npy)
-$(BUILD)/ensemble/%/load-area.csv: $$(addsuffix /labels.npy,$$(call ens_runs,$$*)) $(SEEDS_STAMP) | $(TOOLS)
+$(KB)/ensemble/%/load-area.csv: $$(addsuffix /labels.npy,$$(call ens_runs,$$*)) $(SEEDS_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(RUN) $(BIN)/cluster-stats $(call ens_pairs,$*) --load-area $@ --group 10
-$(BUILD)/ensemble/%/area-dist.csv: $$(addsuffix /labels.npy,$$(call ens_runs,$$*)) $(SEEDS_STAMP) | $(TOOLS)
+$(KB)/ensemble/%/area-dist.csv: $$(addsuffix /labels.npy,$$(call ens_runs,$$*)) $(SEEDS_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(RUN) $(BIN)/cluster-stats $(call ens_pairs,$*) --area-dist $@
-$(BUILD)/ensemble/%/height-dist.csv: $$(addsuffix /labels.npy,$$(call ens_runs,$$*)) $$(call ens_surfs,$$*) $(SEEDS_STAMP) | $(TOOLS)
+$(KB)/ensemble/%/height-dist.csv: $$(addsuffix /labels.npy,$$(call ens_runs,$$*)) $$(call ens_surfs,$$*) $(SEEDS_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(RUN) $(BIN)/cluster-stats $(call ens_pairs,$*) $(addprefix --heights ,$(call ens_surfs,$*)) --height-dist $@
 
@@ -208,12 +221,12 @@ endef
 # A load–area figure (Figs. 2 and 3): the pooled L_c(A_c) of every ensemble in $(1)_ENS, the
 # series named by $(1)_series of the ensemble, and its crossover fits against the column $(2).
 define load_area_figure
-$(FIG)/$(1).png: $(addsuffix /load-area.csv,$($(1)_ENS)) $(BUILD)/$(1)/crossover.csv | $(TOOLS)
+$(FIG)/$(1).png: $(addsuffix /load-area.csv,$($(1)_ENS)) $(KB)/$(1)/crossover.csv | $(TOOLS)
 	@mkdir -p $$(@D)
 	$(BIN)/plot-figure lines $(foreach r,$($(1)_ENS),--input "$(call $(1)_series,$(r))=$(r)/load-area.csv") \
 	  --x area_norm --y load_norm --err load_norm=load_norm_se --log-x --log-y --slope 1.5 --slope 1 -o $(FIG)/$(1) \
 	  --title "$($(1)_title)" --x-label "(A_c / A_real) (q_s/q_l)²" --y-label "(L_c / L) (q_s/q_l)²"
-	$(BIN)/plot-figure lines --input "=$(BUILD)/$(1)/crossover.csv" --group estimator --x $(2) --y a_star_over_lambda_s2 --y c \
+	$(BIN)/plot-figure lines --input "=$(KB)/$(1)/crossover.csv" --group estimator --x $(2) --y a_star_over_lambda_s2 --y c \
 	  --err a_star_over_lambda_s2=a_star_over_lambda_s2_se --err c=c_se --log-x --join --legend upper-right -o $(FIG)/$(1)-crossover \
 	  --title "$($(1)_fit_title)" --x-label "$($(1)_fit_x)" --y-label "A* / λ_s²" --y-label "c of Eq. 4"
 endef
@@ -232,7 +245,7 @@ fig2_series = p=$(call load_of,$(1))
 fig2_title := Fig. 2: load per cluster, H = 0.3, qs/ql = $(QS), $(words $(SEEDS)) seeds pooled
 fig2_fit_title := Fig. 2 (fits): crossover against load, H = 0.3, qs/ql = $(QS), $(words $(SEEDS)) seeds ± s.e.
 fig2_fit_x := p̄ (E' = 8/3)
-$(eval $(call crossover_table,$(BUILD)/fig2/crossover.csv,load,$(foreach r,$(FIG2_RUNS),$(call load_of,$(r))=$(r))))
+$(eval $(call crossover_table,$(KB)/fig2/crossover.csv,load,$(foreach r,$(FIG2_RUNS),$(call load_of,$(r))=$(r))))
 $(eval $(call load_area_figure,fig2,load))
 
 FIG3_RUNS := $(foreach q,$(QS_SWEEP),$(call run,0.3,$(N),$(q),$(P_FIG3)))
@@ -241,7 +254,7 @@ fig3_series = qs/ql=$(call qs_of,$(1))
 fig3_title := Fig. 3: load per cluster, H = 0.3, qa/ql = $(N), p = $(P_FIG3), $(words $(SEEDS)) seeds pooled
 fig3_fit_title := Fig. 3 (fits): crossover against q_s/q_l, H = 0.3, p = $(P_FIG3), $(words $(SEEDS)) seeds ± s.e.
 fig3_fit_x := q_s / q_l
-$(eval $(call crossover_table,$(BUILD)/fig3/crossover.csv,qs_over_ql,$(foreach r,$(FIG3_RUNS),$(call qs_of,$(r))=$(r))))
+$(eval $(call crossover_table,$(KB)/fig3/crossover.csv,qs_over_ql,$(foreach r,$(FIG3_RUNS),$(call qs_of,$(r))=$(r))))
 $(eval $(call load_area_figure,fig3,qs_over_ql))
 
 fig4_ENS := $(foreach h,0.3 0.8,$(call ens,$(h),$(N),$(QS),$(P1)))
@@ -264,11 +277,11 @@ $(FIG)/fig6.png: $(addsuffix /height-dist.csv,$(FIG6_ENS)) | $(TOOLS)
 	  --title "Fig. 6: heights of contact nodes, $(words $(SEEDS)) seeds pooled ± s.e., Gaussian fits" --x-label "h / a" --y-label "P(h)"
 # The Gaussian width of every seed's P(h) (one row per H, q_s/q_l and seed), and its mean and
 # interval over the seeds.
-$(BUILD)/fig6/widths-per-seed.csv: $$(foreach s,$$(SEEDS),$$(foreach r,$$(FIG6_RUNS),$$(subst -s$$(SEED)/,-s$$(s)/,$$(r))/height-dist.csv)) $(SEEDS_STAMP) | $(TOOLS)
+$(KB)/fig6/widths-per-seed.csv: $$(foreach s,$$(SEEDS),$$(foreach r,$$(FIG6_RUNS),$$(subst -s$$(SEED)/,-s$$(s)/,$$(r))/height-dist.csv)) $(SEEDS_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	scripts/collect.sh $@ H,qs_over_ql,seed,gauss_sd gauss_sd \
 	  $(foreach s,$(SEEDS),$(foreach r,$(FIG6_RUNS),$(call h_of,$(r)),$(call qs_of,$(r)),$(s)=$(subst -s$(SEED)/,-s$(s)/,$(r))/height-dist.csv))
-$(BUILD)/fig6/widths.csv: $(BUILD)/fig6/widths-per-seed.csv | $(TOOLS)
+$(KB)/fig6/widths.csv: $(KB)/fig6/widths-per-seed.csv | $(TOOLS)
 	$(BIN)/ensemble-mean $< --by H,qs_over_ql --value gauss_sd -o $@
 
 # One series of each kind per load of P_FIG7, each the mean ± standard error over SEEDS (a
@@ -279,29 +292,29 @@ fig7b_runs = $(foreach q,$(QS_FIG7),$(call run_s,0.3,$(N),$(q),$(1),$(2)))
 FIG7A_RUNS := $(foreach p,$(P_FIG7),$(call fig7a_runs,$(p),$(SEED)))
 FIG7B_RUNS := $(foreach p,$(P_FIG7),$(call fig7b_runs,$(p),$(SEED)))
 define fig7_seed_tables
-$(BUILD)/fig7/resolution-$(ESTIMATOR)-p$(1)-s$(2).csv: $(addsuffix /hertz.csv,$(call fig7a_runs,$(1),$(2))) | $(TOOLS)
+$(KB)/fig7/resolution-$(ESTIMATOR)-p$(1)-s$(2).csv: $(addsuffix /hertz.csv,$(call fig7a_runs,$(1),$(2))) | $(TOOLS)
 	@mkdir -p $$(@D)
 	scripts/collect.sh $$@ qa_over_qs,hertz_fraction hertz_fraction \
 	  $(foreach r,$(call fig7a_runs,$(1),$(2)),$(call qa_over_qs,$(call n_of,$(r)),$(QS))=$(r)/hertz.csv)
-$(BUILD)/fig7/roughness-$(ESTIMATOR)-p$(1)-s$(2).csv: $(addsuffix /hertz.csv,$(call fig7b_runs,$(1),$(2))) | $(TOOLS)
+$(KB)/fig7/roughness-$(ESTIMATOR)-p$(1)-s$(2).csv: $(addsuffix /hertz.csv,$(call fig7b_runs,$(1),$(2))) | $(TOOLS)
 	@mkdir -p $$(@D)
 	scripts/collect.sh $$@ qa_over_qs,hertz_fraction hertz_fraction \
 	  $(foreach r,$(call fig7b_runs,$(1),$(2)),$(call qa_over_qs,$(N),$(call qs_of,$(r)))=$(r)/hertz.csv)
 endef
 define fig7_ensemble
-$(BUILD)/fig7/$(2)-$(ESTIMATOR)-p$(1).csv: $(foreach s,$(SEEDS),$(BUILD)/fig7/$(2)-$(ESTIMATOR)-p$(1)-s$(s).csv) $(SEEDS_STAMP) | $(TOOLS)
+$(KB)/fig7/$(2)-$(ESTIMATOR)-p$(1).csv: $(foreach s,$(SEEDS),$(KB)/fig7/$(2)-$(ESTIMATOR)-p$(1)-s$(s).csv) $(SEEDS_STAMP) | $(TOOLS)
 	$(BIN)/ensemble-mean $$(filter-out $(SEEDS_STAMP),$$^) --by qa_over_qs --value hertz_fraction -o $$@
 endef
 $(foreach p,$(P_FIG7),$(foreach s,$(SEEDS),$(eval $(call fig7_seed_tables,$(p),$(s)))))
 $(foreach p,$(P_FIG7),$(foreach k,resolution roughness,$(eval $(call fig7_ensemble,$(p),$(k)))))
 # Every estimator over the seeds for the q_s/q_l series (paper-check's Hertzian shares).
-$(foreach p,$(P_FIG7),$(eval $(call crossover_table,$(BUILD)/fig7/estimators-p$(p).csv,qa_over_qs,$(foreach r,$(call fig7b_runs,$(p),$(SEED)),$(call qa_over_qs,$(N),$(call qs_of,$(r)))=$(r)))))
-FIG7_TABLES := $(foreach p,$(P_FIG7),$(BUILD)/fig7/resolution-$(ESTIMATOR)-p$(p).csv $(BUILD)/fig7/roughness-$(ESTIMATOR)-p$(p).csv)
+$(foreach p,$(P_FIG7),$(eval $(call crossover_table,$(KB)/fig7/estimators-p$(p).csv,qa_over_qs,$(foreach r,$(call fig7b_runs,$(p),$(SEED)),$(call qa_over_qs,$(N),$(call qs_of,$(r)))=$(r)))))
+FIG7_TABLES := $(foreach p,$(P_FIG7),$(KB)/fig7/resolution-$(ESTIMATOR)-p$(p).csv $(KB)/fig7/roughness-$(ESTIMATOR)-p$(p).csv)
 $(FIG)/fig7.png: $(FIG7_TABLES) $(ESTIMATOR_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(BIN)/plot-figure lines \
-	  $(foreach p,$(P_FIG7),--input "q_a/q_l varied: one surface refined (q_s/q_l = $(QS)) p=$(p)=$(BUILD)/fig7/resolution-$(ESTIMATOR)-p$(p).csv" \
-	    --input "q_s/q_l varied (q_a/q_l = $(N)) p=$(p)=$(BUILD)/fig7/roughness-$(ESTIMATOR)-p$(p).csv") \
+	  $(foreach p,$(P_FIG7),--input "q_a/q_l varied: one surface refined (q_s/q_l = $(QS)) p=$(p)=$(KB)/fig7/resolution-$(ESTIMATOR)-p$(p).csv" \
+	    --input "q_s/q_l varied (q_a/q_l = $(N)) p=$(p)=$(KB)/fig7/roughness-$(ESTIMATOR)-p$(p).csv") \
 	  --x qa_over_qs --y hertz_fraction --err hertz_fraction=hertz_fraction_se --log-x --join --legend upper-right -o $(FIG)/fig7 \
 	  --title "Fig. 7: Hertzian share ($(ESTIMATOR) estimator), $(words $(SEEDS)) seeds, ± s.e." --x-label "q_a / q_s" --y-label "A_Hertzian / A_real"
 
@@ -318,36 +331,36 @@ $(BUILD)/models/pressure-dist-H%.csv: $(BUILD)/surf/H%-s$(FIRST_SEED).npy | $(TO
 	$(RUN) $(BIN)/asperity-model $< --pressure $(P_FIG9) --models persson --pressure-dist $@ \
 	  --bins $(PDIST_BINS) --pressure-max $(PDIST_MAX) -o $(@D)/persson-H$*.csv
 ensemble_runs = $(foreach s,$(SEEDS),$(foreach p,$(2),$(call run_s,$(1),$(N),$(QS),$(p),$(s))))
-$(BUILD)/fig8/gfmd-H%.csv: $$(addsuffix /summary.csv,$$(call ensemble_runs,$$*,$$(FIG8_LOADS))) $(SEEDS_STAMP) | $(TOOLS)
+$(KB)/fig8/gfmd-H%.csv: $$(addsuffix /summary.csv,$$(call ensemble_runs,$$*,$$(FIG8_LOADS))) $(SEEDS_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(BIN)/ensemble-mean --key load $(foreach r,$(call ensemble_runs,$*,$(FIG8_LOADS)),$(call load_of,$(r))=$(r)/summary.csv) \
 	  --value mean_pressure,reduced_pressure,area_fraction,kappa -o $@
-$(BUILD)/fig9/gfmd-H%.csv: $$(addsuffix /totals.csv,$$(call ensemble_runs,$$*,$$(FIG8_LOADS))) $(SEEDS_STAMP) | $(TOOLS)
+$(KB)/fig9/gfmd-H%.csv: $$(addsuffix /totals.csv,$$(call ensemble_runs,$$*,$$(FIG8_LOADS))) $(SEEDS_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(BIN)/ensemble-mean --key load $(foreach r,$(call ensemble_runs,$*,$(FIG8_LOADS)),$(call load_of,$(r))=$(r)/totals.csv) \
 	  --value mean_pressure,clusters,contacts_per_area,mean_contact_area -o $@
-$(BUILD)/fig9/pressure-dist-H%.csv: $$(addsuffix /pressure-dist.csv,$$(call ensemble_runs,$$*,$(P_FIG9))) $(SEEDS_STAMP) | $(TOOLS)
+$(KB)/fig9/pressure-dist-H%.csv: $$(addsuffix /pressure-dist.csv,$$(call ensemble_runs,$$*,$(P_FIG9))) $(SEEDS_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(BIN)/ensemble-mean --by p $(addsuffix /pressure-dist.csv,$(call ensemble_runs,$*,$(P_FIG9))) --value density_nominal -o $@
 
 MODEL_TAG = $(1)-N$(N)-qs$(QS)
-$(FIG)/fig8.png: $(foreach h,0.3 0.8,$(BUILD)/fig8/gfmd-H$(h).csv $(BUILD)/models/H$(call MODEL_TAG,$(h)).csv) | $(TOOLS)
+$(FIG)/fig8.png: $(foreach h,0.3 0.8,$(KB)/fig8/gfmd-H$(h).csv $(BUILD)/models/H$(call MODEL_TAG,$(h)).csv) | $(TOOLS)
 	@mkdir -p $(@D)
-	$(BIN)/plot-figure lines $(foreach h,0.3 0.8,--input "GFMD H=$(h)=$(BUILD)/fig8/gfmd-H$(h).csv") \
+	$(BIN)/plot-figure lines $(foreach h,0.3 0.8,--input "GFMD H=$(h)=$(KB)/fig8/gfmd-H$(h).csv") \
 	  --curve "H=0.3=$(BUILD)/models/H$(call MODEL_TAG,0.3).csv" --curve "H=0.8=$(BUILD)/models/H$(call MODEL_TAG,0.8).csv" --group model \
 	  --x reduced_pressure --y area_fraction --y kappa --err area_fraction=area_fraction_se --err kappa=kappa_se --log-x \
 	  --legend upper-right -o $(FIG)/fig8 --x-label "p̄ / (E' ḡ)" --y-label "A_real / A0" --y-label "κ = (A/A0) E'ḡ / p̄" \
 	  --title "Fig. 8: GFMD ($(words $(SEEDS)) seeds, ± s.e.) against asperity models, qs/ql = $(QS)"
-$(FIG)/fig9.png: $(foreach h,0.3 0.8,$(BUILD)/fig9/gfmd-H$(h).csv $(BUILD)/models/H$(call MODEL_TAG,$(h)).csv) \
-                 $(BUILD)/fig9/pressure-dist-H0.3.csv $(BUILD)/models/pressure-dist-H$(call MODEL_TAG,0.3).csv | $(TOOLS)
+$(FIG)/fig9.png: $(foreach h,0.3 0.8,$(KB)/fig9/gfmd-H$(h).csv $(BUILD)/models/H$(call MODEL_TAG,$(h)).csv) \
+                 $(KB)/fig9/pressure-dist-H0.3.csv $(BUILD)/models/pressure-dist-H$(call MODEL_TAG,0.3).csv | $(TOOLS)
 	@mkdir -p $(@D)
-	$(BIN)/plot-figure lines $(foreach h,0.3 0.8,--input "GFMD H=$(h)=$(BUILD)/fig9/gfmd-H$(h).csv") \
+	$(BIN)/plot-figure lines $(foreach h,0.3 0.8,--input "GFMD H=$(h)=$(KB)/fig9/gfmd-H$(h).csv") \
 	  $(foreach h,0.3 0.8,--curve "H=$(h)=$(BUILD)/models/H$(call MODEL_TAG,$(h)).csv") --group model \
 	  --x mean_pressure --y contacts_per_area --y mean_contact_area --err contacts_per_area=contacts_per_area_se \
 	  --err mean_contact_area=mean_contact_area_se --log-x --log-y -o $(FIG)/fig9 --x-label "p̄ (E' = 8/3, ḡ = $(SLOPE))" \
 	  --y-label "contacts per area (1/a²)" --y-label "mean contact area (a²)" --legend lower-right \
 	  --title "Fig. 9: number and size of contacts, GFMD ($(words $(SEEDS)) seeds) against GW, qs/ql = $(QS)"
-	$(BIN)/plot-figure lines --input "GFMD H=0.3 ($(words $(SEEDS)) seeds)=$(BUILD)/fig9/pressure-dist-H0.3.csv" \
+	$(BIN)/plot-figure lines --input "GFMD H=0.3 ($(words $(SEEDS)) seeds)=$(KB)/fig9/pressure-dist-H0.3.csv" \
 	  --curve "Persson=$(BUILD)/models/pressure-dist-H$(call MODEL_TAG,0.3).csv" --x p --y density_nominal \
 	  --err density_nominal=density_nominal_se -o $(FIG)/fig9-pressure --legend upper-right --x-label "p" \
 	  --title "Fig. 9b: pressure distribution at p̄ = $(P_FIG9), H = 0.3, qs/ql = $(QS)" \
@@ -363,13 +376,13 @@ fig5: $(FIG)/fig5.png
 fig6: $(FIG)/fig6.png
 fig7: $(FIG)/fig7.png
 
-paper-check: $(BUILD)/fig2/crossover.csv $(BUILD)/fig3/crossover.csv $(BUILD)/fig6/widths.csv \
-             $(foreach h,0.3 0.8,$(BUILD)/fig8/gfmd-H$(h).csv $(BUILD)/fig9/gfmd-H$(h).csv $(BUILD)/models/H$(call MODEL_TAG,$(h)).csv) \
-             $(foreach p,$(P_FIG7),$(BUILD)/fig7/estimators-p$(p).csv) | $(TOOLS)
-	@scripts/paper-check.sh "$(SLOPE)" "$(N)" "$(QS)" $(BUILD)/fig2/crossover.csv $(BUILD)/fig3/crossover.csv \
-	  $(BUILD)/fig8/gfmd-H0.3.csv $(BUILD)/models/H$(call MODEL_TAG,0.3).csv $(BUILD)/fig6/widths.csv \
-	  $(foreach p,$(P_FIG7),$(p)=$(BUILD)/fig7/estimators-p$(p).csv)
-	@scripts/model-check.sh $(BUILD)/fig8 $(BUILD)/fig9 $(BUILD)/models $(call MODEL_TAG,0.3) $(call MODEL_TAG,0.8)
+paper-check: $(KB)/fig2/crossover.csv $(KB)/fig3/crossover.csv $(KB)/fig6/widths.csv \
+             $(foreach h,0.3 0.8,$(KB)/fig8/gfmd-H$(h).csv $(KB)/fig9/gfmd-H$(h).csv $(BUILD)/models/H$(call MODEL_TAG,$(h)).csv) \
+             $(foreach p,$(P_FIG7),$(KB)/fig7/estimators-p$(p).csv) | $(TOOLS)
+	@scripts/paper-check.sh "$(SLOPE)" "$(N)" "$(QS)" $(KB)/fig2/crossover.csv $(KB)/fig3/crossover.csv \
+	  $(KB)/fig8/gfmd-H0.3.csv $(BUILD)/models/H$(call MODEL_TAG,0.3).csv $(KB)/fig6/widths.csv \
+	  $(foreach p,$(P_FIG7),$(p)=$(KB)/fig7/estimators-p$(p).csv)
+	@scripts/model-check.sh $(KB)/fig8 $(KB)/fig9 $(BUILD)/models $(call MODEL_TAG,0.3) $(call MODEL_TAG,0.8)
 
 # --- one surface refined (Figs. 10 and 11, not in the paper: its criterion and its prediction)
 # The same surface (nested generation: a seed is one surface at every resolution) solved at
@@ -387,7 +400,7 @@ DECADES_LOAD ?= 0.002
 DECADES_FINE_RATIOS ?=
 DECADES_FINE_SEEDS ?= $(firstword $(SEEDS))
 DECADES_SEEDS ?= $(SEEDS)
-$(BUILD)/run/%/pressure-dist-pc.csv: $(BUILD)/run/%/labels.npy | $(TOOLS)
+$(KB)/run/%/pressure-dist-pc.csv: $(KB)/run/%/labels.npy | $(TOOLS)
 	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --pressure-dist $@ --pressure-unit contact \
 	  --bins $(CONV_BINS) --pressure-max $(CONV_PMAX)
 # RATIO:SEED=RUN of H $(1), load $(2), q_s/q_l $(3), ratios $(4), seeds $(5).
@@ -401,11 +414,11 @@ $(1).csv $(1)-per-seed.csv $(1)-pressure-dist.csv $(1)-settled.csv &: $$(call re
 	$(BIN)/convergence-table $$($(1)_RUNS) -o $(1).csv --per-seed $(1)-per-seed.csv \
 	  --pressure-dist $(1)-pressure-dist.csv --settled $(1)-settled.csv
 endef
-$(foreach h,0.3 0.8,$(foreach p,$(CONV_LOADS),$(eval $(call refined_table,$(BUILD)/fig10/H$(h)-p$(p),$(h),$(p),$(CONV_QS),$(CONV_RATIOS),$(SEEDS),$(CONV_FINE_RATIOS),$(CONV_FINE_SEEDS)))))
-$(eval $(call refined_table,$(BUILD)/fig11/H0.3-p$(DECADES_LOAD),0.3,$(DECADES_LOAD),$(DECADES_QS),$(DECADES_RATIOS),$(DECADES_SEEDS),$(DECADES_FINE_RATIOS),$(DECADES_FINE_SEEDS)))
+$(foreach h,0.3 0.8,$(foreach p,$(CONV_LOADS),$(eval $(call refined_table,$(KB)/fig10/H$(h)-p$(p),$(h),$(p),$(CONV_QS),$(CONV_RATIOS),$(SEEDS),$(CONV_FINE_RATIOS),$(CONV_FINE_SEEDS)))))
+$(eval $(call refined_table,$(KB)/fig11/H0.3-p$(DECADES_LOAD),0.3,$(DECADES_LOAD),$(DECADES_QS),$(DECADES_RATIOS),$(DECADES_SEEDS),$(DECADES_FINE_RATIOS),$(DECADES_FINE_SEEDS)))
 
-FIG10_TABLES := $(foreach h,0.3 0.8,$(foreach p,$(CONV_LOADS),$(BUILD)/fig10/H$(h)-p$(p).csv))
-fig10_inputs = $(foreach h,0.3 0.8,$(foreach p,$(CONV_LOADS),--input "H=$(h) p=$(p)=$(BUILD)/fig10/H$(h)-p$(p).csv"))
+FIG10_TABLES := $(foreach h,0.3 0.8,$(foreach p,$(CONV_LOADS),$(KB)/fig10/H$(h)-p$(p).csv))
+fig10_inputs = $(foreach h,0.3 0.8,$(foreach p,$(CONV_LOADS),--input "H=$(h) p=$(p)=$(KB)/fig10/H$(h)-p$(p).csv"))
 fig10_title = $(1) (q_s/q_l = $(CONV_QS), $(words $(SEEDS)) seeds$(if $(CONV_FINE_RATIOS),$(comma) $(words $(CONV_FINE_SEEDS)) at $(CONV_FINE_RATIOS)))
 $(FIG)/fig10.png: $(FIG10_TABLES) | $(TOOLS)
 	@mkdir -p $(@D)
@@ -423,14 +436,14 @@ $(FIG)/fig10.png: $(FIG10_TABLES) | $(TOOLS)
 	  --log-x --join --legend upper-right -o $(FIG)/fig10-small-p --title "$(call fig10_title,Fig. 10c: the small-p end of P(p))" \
 	  --x-label "q_a / q_s" --y-label "P(0) p_c (line fitted below 0.2 p_c)" --y-label "share of A_real below 0.1 p_c" \
 	  --y-label "∫|P − P(q_a/2)| dp"
-	$(foreach h,0.3 0.8,$(BIN)/plot-figure lines --input "=$(BUILD)/fig10/H$(h)-p$(firstword $(CONV_LOADS))-pressure-dist.csv" \
+	$(foreach h,0.3 0.8,$(BIN)/plot-figure lines --input "=$(KB)/fig10/H$(h)-p$(firstword $(CONV_LOADS))-pressure-dist.csv" \
 	  --group qa_over_qs --x p --y density --join --legend upper-right -o $(FIG)/fig10-pressure-H$(h) \
 	  --title "$(call fig10_title,Fig. 10d: P(p)$(comma) H = $(h)$(comma) p̄ = $(firstword $(CONV_LOADS)))" \
 	  --x-label "p / p_c" --y-label "P(p) p_c over the real area" &&) true
 	$(foreach t,$(FIG10_TABLES),cp $(t) $(FIG)/fig10-$(notdir $(t)) && cp $(t:.csv=-settled.csv) $(FIG)/fig10-$(notdir $(t:.csv=-settled.csv)) &&) true
 fig10 convergence: $(FIG)/fig10.png
 
-FIG11_TABLE := $(BUILD)/fig11/H0.3-p$(DECADES_LOAD)
+FIG11_TABLE := $(KB)/fig11/H0.3-p$(DECADES_LOAD)
 fig11_title = $(1) (H = 0.3, q_s/q_l = $(DECADES_QS), p̄ = $(DECADES_LOAD), $(words $(DECADES_SEEDS)) seeds$(if $(DECADES_FINE_RATIOS),$(comma) $(words $(DECADES_FINE_SEEDS)) at $(DECADES_FINE_RATIOS)))
 $(FIG)/fig11.png: $(FIG11_TABLE).csv | $(TOOLS)
 	@mkdir -p $(@D)
@@ -452,15 +465,15 @@ fig11 decades: $(FIG)/fig11.png
 # --- solver studies ------------------------------------------------------------------------
 # Error against run time: every solver to tolerances 1e-2 … 1e-10 on the ERROR_N grids against a
 # cg reference at 1e-13, and one surface on grids coarsened from ERROR_FINEST.
-$(BUILD)/study/error-vs-time.csv: | $(TOOLS)
+$(KB)/study/error-vs-time.csv: | $(TOOLS)
 	@mkdir -p $(@D)
-	$(RUN) $(BIN)/gfmd-study error-vs-time --n $(ERROR_N) --finest $(ERROR_FINEST) -o $@
+	$(RUN) $(BIN)/gfmd-study error-vs-time $(if $(filter-out continuum,$(KERNEL)),--kernel $(KERNEL)) --n $(ERROR_N) --finest $(ERROR_FINEST) -o $@
 
 define error_plot
-$(FIG)/error-vs-time$(1).png: $(BUILD)/study/error-vs-time.csv | $(TOOLS)
+$(FIG)/error-vs-time$(1).png: $(KB)/study/error-vs-time.csv | $(TOOLS)
 	@mkdir -p $$(@D)
 	$(BIN)/plot-figure lines --input "=$$<" --where kind=$(2) $(6) --x seconds --y $(3) \
-	  --log-x --log-y --join -o $(FIG)/error-vs-time$(1) --data $(BUILD)/study/error-vs-time$(1)-plotted.csv \
+	  --log-x --log-y --join -o $(FIG)/error-vs-time$(1) --data $(KB)/study/error-vs-time$(1)-plotted.csv \
 	  --title "$(4)" --x-label "wall-clock seconds (2 cores)" --y-label "$(5)"
 endef
 $(eval $(call error_plot,,convergence,pressure_error,Solver convergence: pressure error against run time,‖p − p_ref‖ / ‖p_ref‖,--group solver --group n))
@@ -468,7 +481,7 @@ $(eval $(call error_plot,-area,convergence,area_error,Solver convergence: contac
 $(eval $(call error_plot,-residual,convergence,residual,Solver convergence: residual against run time,residual,--group solver --group n))
 $(eval $(call error_plot,-discretisation,discretisation,area_error,Discretisation: A_real/A0 against the finest grid (points: n = 64 … 512),|A − A_finest| / A_finest,--group solver))
 
-$(FIG)/error-vs-time.csv: $(BUILD)/study/error-vs-time.csv
+$(FIG)/error-vs-time.csv: $(KB)/study/error-vs-time.csv
 	@mkdir -p $(@D)
 	cp $< $@
 error-vs-time: $(FIG)/error-vs-time.csv $(FIG)/error-vs-time.png $(FIG)/error-vs-time-area.png $(FIG)/error-vs-time-residual.png $(FIG)/error-vs-time-discretisation.png
@@ -477,7 +490,7 @@ error-vs-time: $(FIG)/error-vs-time.csv $(FIG)/error-vs-time.png $(FIG)/error-vs
 # The stability table always reruns (it is a check); exit 1 if a case fails.
 stability: | $(TOOLS)
 	@mkdir -p $(FIG)
-	$(RUN) $(BIN)/gfmd-study stability --n $(STABILITY_N) -o $(FIG)/stability.csv
+	$(RUN) $(BIN)/gfmd-study stability $(if $(filter-out continuum,$(KERNEL)),--kernel $(KERNEL)) --n $(STABILITY_N) -o $(FIG)/stability.csv
 
 # --- a measured surface through the whole chain ---------------------------------------------
 # make measured FILE=scan.x3p [PRESSURE=Pa] [MODULUS=Pa] [DETREND=plane] [IMPORT_FLAGS="--format text

@@ -955,7 +955,8 @@ fn given_start(start: Option<&[f64]>, n: usize, target: Option<f64>) -> Option<(
 /// spectrum and kernel, as K̃ = G̃ · (E'²/4)(q_x² + q_y²): G's spectrum is free while K is
 /// applied, and a second convolver would hold 12 B a node more (0.2 GB at 4096², which this
 /// machine takes 1.5–50 µs a page to map afresh). A free boundary's G is zero-padded, so there K
-/// keeps a periodic convolver of its own.
+/// keeps a periodic convolver of its own, as it does for the lattice and the layer, whose K/G
+/// is not separable.
 enum Stiffness {
     ThroughGreen(crate::fft::SeparableFactor),
     Own(crate::fft::Convolver),
@@ -1202,13 +1203,24 @@ mod tests {
 
     /// The solve on `ranks` ranks (threads here), its pressure gathered in row order.
     fn on_ranks(h: &[f64], grid: Grid, control: Control, tol: f64, ranks: usize) -> Solution {
+        on_ranks_with(h, grid, Solid::half_space(LATTICE_MODULUS), control, tol, ranks)
+    }
+
+    /// `on_ranks` for this solid.
+    fn on_ranks_with(
+        h: &[f64],
+        grid: Grid,
+        solid: Solid,
+        control: Control,
+        tol: f64,
+        ranks: usize,
+    ) -> Solution {
         let mut parts = on_threads(ranks, |comm| {
             let align = band_rows(Solver::Bccg, grid);
             let slab = Arc::new(Slab::aligned(comm, grid.ny, grid.nx, align).unwrap());
             let rows = slab.my_rows();
             let heights = &h[rows.start * grid.nx..rows.end * grid.nx];
-            let problem =
-                Problem { heights, grid, solid: Solid::half_space(LATTICE_MODULUS), control };
+            let problem = Problem { heights, grid, solid, control };
             solve(&problem, &Options { tol, slab: Some(&slab), ..Options::default() }).unwrap()
         });
         let mut sol = parts.remove(0);
@@ -1267,6 +1279,34 @@ mod tests {
                     .count();
                 assert_eq!(differ, 0, "{what}: {differ} nodes differ");
             }
+        }
+    }
+
+    /// The lattice and layer kernels on 3 ranks are their one-process solves to the byte (their
+    /// stiffness on the slab, the point responses and the two-level blocks from their tables).
+    #[test]
+    fn other_kernels_on_ranks_are_the_one_process_solve() {
+        use crate::elastic::Kernel;
+        let (nx, ny) = (128, 96);
+        let h = surface(nx, ny, 32.0);
+        let grid = Grid::lattice(nx, ny);
+        let kernels =
+            [Kernel::Lattice { spacing: 1.0 }, Kernel::Layer { thickness: 8.0, poisson: 0.3 }];
+        for kernel in kernels {
+            let solid = Solid { modulus: LATTICE_MODULUS, kernel };
+            let control = Control::Pressure(0.004);
+            let problem = Problem { heights: &h, grid, solid, control };
+            let one = solve(&problem, &Options { tol: 1e-9, ..Options::default() }).unwrap();
+            assert!(one.converged, "{kernel:?}: {:?}", one.failure);
+            let many = on_ranks_with(&h, grid, solid, control, 1e-9, 3);
+            assert_eq!(many.iterations, one.iterations, "{kernel:?}");
+            let differ = many
+                .pressure
+                .iter()
+                .zip(&one.pressure)
+                .filter(|(a, b)| a.to_bits() != b.to_bits())
+                .count();
+            assert_eq!(differ, 0, "{kernel:?}: {differ} nodes differ");
         }
     }
 }
