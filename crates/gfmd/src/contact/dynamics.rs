@@ -118,16 +118,12 @@ impl<'a> Dynamics<'a> {
         let stiffness = elastic::stiffness(grid, solid);
         let preconditioner = fire.then(|| elastic::mass_preconditioner(grid, solid));
         // Unit masses: ω_max² = K of the stiffest mode. Mass-weighted: every elastic mode has
-        // ω = 1. The damping is critical for the softest elastic mode, or for the half-space's
-        // softest (E'q_min/2) where that is softer: a thin layer's softest mode is stiff
-        // (K → E_oed/T), and damping at its rate stalled gfmd (T = 4 on 64², no halving of the
-        // residual in 20 000 iterations; 446 iterations to 1e-9 with this rule). That the
-        // rigid mode, held by the contact alone, is then overdamped is a guess at why.
+        // ω = 1. The damping is critical for the softest mode.
         let (k_min, k_max) = elastic::stiffness_range(grid, solid);
         let omega_max = if fire { 1.0 } else { k_max.sqrt() };
-        let damping = 2.0 * k_min.min(0.5 * solid.modulus * grid.q_min()).sqrt();
         let dt_max = opts.step_factor * if fire { 1.0 } else { 1.4 } / omega_max;
         let dt = if fire { 0.1 * dt_max } else { dt_max };
+        let damping = critical_damping(solid.kernel, k_min, dt);
         let dt_used: f64 = dt;
 
         // The sheet starts flat, touching the highest point of the surface, at rest.
@@ -362,6 +358,22 @@ impl Fire {
 
 /// Pressure where the sheet touches the wall and is pushed into it, zero elsewhere, scaled to
 /// the exact load.
+/// 2√K_min, critical for the softest mode; for the lattice and the layer at most 1/dt, so that
+/// the explicit update v ← (1 − γ dt) v − dt p keeps a non-negative factor: past it the
+/// stiffest modes grow at dt = 1.4/ω_max (an eigenvalue below −1 once γ dt > 1.02). The
+/// lattice's stiffest mode is softer than the half-space's, so its time step is longer, and a
+/// thin layer's softest mode is stiff (K → E_oed/T): both reached γ dt > 1 (measured: 1.2 on
+/// 16², lattice; 1.04 on a T = 4 layer at 64², which stalled without the bound). The
+/// half-space's γ dt = 2.8 √(q_min/q_max) is below 1 on every grid from 16² on, and it keeps
+/// its damping as it is.
+fn critical_damping(kernel: elastic::Kernel, k_min: f64, dt: f64) -> f64 {
+    let critical = 2.0 * k_min.sqrt();
+    match kernel {
+        elastic::Kernel::Continuum => critical,
+        _ => critical.min(1.0 / dt),
+    }
+}
+
 fn clean_pressure(p: &[f64], u: &[f64], h: &[f64], p_mean: f64) -> Vec<f64> {
     let mut out: Vec<f64> = p
         .par_iter()
