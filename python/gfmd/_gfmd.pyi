@@ -114,6 +114,9 @@ def relax(
     progress: Optional[Callable[[int, float], object]] = None,
     progress_interval: float = 0.1,
     hardness: Optional[float] = None,
+    kernel: Literal["continuum", "lattice"] = "continuum",
+    thickness: Optional[float] = None,
+    poisson: Optional[float] = None,
 ) -> RelaxResult: ...
 @overload
 def relax(
@@ -132,6 +135,9 @@ def relax(
     progress: Optional[Callable[[int, float], object]] = None,
     progress_interval: float = 0.1,
     hardness: Optional[float] = None,
+    kernel: Literal["continuum", "lattice"] = "continuum",
+    thickness: Optional[float] = None,
+    poisson: Optional[float] = None,
 ) -> list[RelaxResult]: ...
 @overload
 def relax(
@@ -150,6 +156,9 @@ def relax(
     progress: Optional[Callable[[int, float], object]] = None,
     progress_interval: float = 0.1,
     hardness: Optional[float] = None,
+    kernel: Literal["continuum", "lattice"] = "continuum",
+    thickness: Optional[float] = None,
+    poisson: Optional[float] = None,
 ) -> RelaxResult: ...
 def label(
     contact: npt.ArrayLike, periodic: bool = True, *, threshold: float = 0.0

@@ -7,6 +7,7 @@ use gfmd::contact::{
     evaluate, plastic_nodes, solve, uses_given_start, Control, Interface, Options, Problem,
     Solution, Solver,
 };
+use gfmd::elastic::{Kernel, Solid};
 use gfmd::grid::Grid;
 use numpy::{PyArray2, PyArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
@@ -51,7 +52,7 @@ pub(crate) struct RelaxResult {
     /// The problem, for the displacement and gap.
     heights: Arc<Vec<f64>>,
     grid: Grid,
-    modulus: f64,
+    solid: Solid,
     control: Control,
     interface: Interface,
     /// (displacement, gap), made on first use.
@@ -70,7 +71,7 @@ impl RelaxResult {
         let problem = Problem {
             heights: &self.heights,
             grid: self.grid,
-            modulus: self.modulus,
+            solid: self.solid,
             control: self.control,
             interface: self.interface,
         };
@@ -204,6 +205,10 @@ fn solve_released(
 ///     hardness: penetration hardness H in the pressure's unit (gfmd-relax --hardness):
 ///         perfectly plastic nodes, 0 ≤ p ≤ H; bccg only, and H at least the mean pressure.
 ///         The summary's hardness and plastic_fraction are None without it.
+///     kernel: the elastic solid (gfmd-relax --kernel): "continuum" (the half-space) or
+///         "lattice" (the semi-infinite simple-cubic lattice; periodic, square pixels).
+///     thickness, poisson: a continuum layer of this thickness (in the heights' unit) and
+///         Poisson's ratio (default 0.25) bonded to a rigid base (gfmd-relax --thickness).
 ///
 /// Returns:
 ///     RelaxResult (.pressure, .displacement, .gap, .iterations, .residual, .area_fraction,
@@ -219,9 +224,9 @@ fn solve_released(
 /// The GIL is released while solving: other Python threads run meanwhile.
 #[pyfunction]
 #[pyo3(
-    text_signature = "(heights, pressure=None, approach=None, solver='bccg', tol=1e-8, modulus=2.6666666666666665, boundary='periodic', *, dx=1.0, dy=None, max_iter=200000, step_factor=1.0, progress=None, progress_interval=0.1, hardness=None)"
+    text_signature = "(heights, pressure=None, approach=None, solver='bccg', tol=1e-8, modulus=2.6666666666666665, boundary='periodic', *, dx=1.0, dy=None, max_iter=200000, step_factor=1.0, progress=None, progress_interval=0.1, hardness=None, kernel='continuum', thickness=None, poisson=None)"
 )]
-#[pyo3(signature = (heights, pressure=None, approach=None, solver="bccg", tol=1e-8, modulus=gfmd::elastic::LATTICE_MODULUS, boundary="periodic", *, dx=1.0, dy=None, max_iter=200_000, step_factor=1.0, progress=None, progress_interval=0.1, hardness=None))]
+#[pyo3(signature = (heights, pressure=None, approach=None, solver="bccg", tol=1e-8, modulus=gfmd::elastic::LATTICE_MODULUS, boundary="periodic", *, dx=1.0, dy=None, max_iter=200_000, step_factor=1.0, progress=None, progress_interval=0.1, hardness=None, kernel="continuum", thickness=None, poisson=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn relax(
     py: Python<'_>,
@@ -239,6 +244,9 @@ pub(crate) fn relax(
     progress: Option<Py<PyAny>>,
     progress_interval: f64,
     hardness: Option<f64>,
+    kernel: &str,
+    thickness: Option<f64>,
+    poisson: Option<f64>,
 ) -> PyResult<Py<PyAny>> {
     guarded(|| {
         let solvers = Solver::ALL.map(|s| (s.name(), s));
@@ -278,7 +286,9 @@ pub(crate) fn relax(
             None => Interface::HardWall,
             Some(hardness) => Interface::Plastic { hardness },
         };
-        let setup = Setup { heights, grid, modulus, interface, solver, tol, max_iter, step_factor };
+        let solid = Solid::from_options(modulus, Some(kernel), thickness, poisson, grid.dx)
+            .map_err(to_py)?;
+        let setup = Setup { heights, grid, solid, interface, solver, tol, max_iter, step_factor };
         let results = setup.run(py, rms_slope, &controls, &progress)?;
         if listed {
             Ok(PyList::new(py, results)?.into_any().unbind())
@@ -292,7 +302,7 @@ pub(crate) fn relax(
 struct Setup {
     heights: Arc<Vec<f64>>,
     grid: Grid,
-    modulus: f64,
+    solid: Solid,
     interface: Interface,
     solver: Solver,
     tol: f64,
@@ -302,8 +312,8 @@ struct Setup {
 
 impl Setup {
     fn problem(&self, control: Control) -> Problem<'_> {
-        let (modulus, interface) = (self.modulus, self.interface);
-        Problem { heights: &self.heights, grid: self.grid, modulus, control, interface }
+        let (solid, interface) = (self.solid, self.interface);
+        Problem { heights: &self.heights, grid: self.grid, solid, control, interface }
     }
 
     /// Every load checked first, then solved in order, each from the one before where that
@@ -360,7 +370,7 @@ impl Setup {
         control: Control,
         rms_slope: Option<f64>,
     ) -> PyResult<RelaxResult> {
-        let (grid, modulus) = (self.grid, self.modulus);
+        let (grid, modulus) = (self.grid, self.solid.modulus);
         let reduced_pressure = rms_slope.map(|g| sol.mean_pressure / (modulus * g));
         let approach = match control {
             Control::Approach(d) => Some(d),
@@ -370,7 +380,11 @@ impl Setup {
         let plastic_fraction = self.interface.hardness().map(|_| {
             plastic_nodes(self.interface, &sol.pressure) as f64 / (grid.nx * grid.ny) as f64
         });
-        let row: [(&str, Py<PyAny>); 25] = [
+        let thickness = match self.solid.kernel {
+            Kernel::Layer { thickness, .. } => Some(thickness),
+            _ => None,
+        };
+        let row: [(&str, Py<PyAny>); 27] = [
             ("n", grid.nx.into_pyobject(py)?.into_any().unbind()),
             ("nx", grid.nx.into_pyobject(py)?.into_any().unbind()),
             ("ny", grid.ny.into_pyobject(py)?.into_any().unbind()),
@@ -390,6 +404,8 @@ impl Setup {
                     .into_any()
                     .unbind(),
             ),
+            ("kernel", self.solid.kernel.name().into_pyobject(py)?.into_any().unbind()),
+            ("thickness", thickness.into_pyobject(py)?.into_any().unbind()),
             ("approach", approach.into_pyobject(py)?.into_any().unbind()),
             ("time_step", sol.time_step.into_pyobject(py)?.into_any().unbind()),
             (
@@ -431,7 +447,7 @@ impl Setup {
             summary: summary.unbind(),
             heights: self.heights.clone(),
             grid,
-            modulus,
+            solid: self.solid,
             control,
             interface: self.interface,
             fields: OnceLock::new(),

@@ -5,7 +5,7 @@
 use gfmd::contact::{
     evaluate, plastic_nodes, solve, Control, Interface, Options, Problem, Solution, Solver,
 };
-use gfmd::elastic::{Grid, LATTICE_MODULUS as E};
+use gfmd::elastic::{Grid, Solid, LATTICE_MODULUS as E};
 use gfmd::surface::{generate, Normalisation, SurfaceSpec};
 
 /// A self-affine surface (H = 0.8, q_s = n/8, rms slope 0.031) as in the CLI's examples.
@@ -23,7 +23,7 @@ fn surface(n: usize, seed: u64) -> Vec<f64> {
 }
 
 fn problem(h: &[f64], grid: Grid, control: Control, interface: Interface) -> Problem<'_> {
-    Problem { heights: h, grid, modulus: E, control, interface }
+    Problem { heights: h, grid, solid: Solid::half_space(E), control, interface }
 }
 
 fn solved(problem: &Problem, solver: Solver, tol: f64) -> Solution {

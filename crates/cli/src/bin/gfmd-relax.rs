@@ -5,6 +5,7 @@ use gfmd::contact::{
     evaluate, plastic_nodes, sheet_on_slab, solve, Control, Interface, Options, Problem, Solution,
     Solver,
 };
+use gfmd::elastic::{Kernel, Solid};
 use gfmd::field::{
     check_writable, csv_table, read_field, stage_field, write_text, Commit, Field, Sidecar,
 };
@@ -31,8 +32,9 @@ enum BoundaryArg {
     Free,
 }
 
-/// Relax an elastic sheet (half-space, p(q) = |q| E'/2 u(q)) against a rigid surface with a hard
-/// wall (or, with --hardness, perfectly plastic asperities), at a given mean pressure or approach.
+/// Relax an elastic sheet (half-space, p(q) = |q| E'/2 u(q), or --kernel lattice, or a
+/// --thickness layer) against a rigid surface with a hard wall (or, with --hardness, perfectly
+/// plastic asperities), at a given mean pressure or approach.
 ///
 /// Writes RUN/pressure.npy (contact pressure, float64, zero off contact, exactly the mean
 /// pressure asked) and RUN/summary.csv (n, nx, ny, mean_pressure, area_fraction, contact_nodes,
@@ -85,6 +87,19 @@ struct Args {
     /// Effective modulus E' = E/(1−ν²) [default: 8/3, lattice units].
     #[arg(long)]
     modulus: Option<f64>,
+    /// The solid under the surface: continuum, the half-space G(q) = 2/(E'|q|); lattice, the
+    /// semi-infinite simple-cubic lattice of the paper's sheet (nearest- and next-nearest-
+    /// neighbour springs, ν = 1/4), one atom on each node, scaled to E' (periodic grids of
+    /// square pixels) [default: continuum].
+    #[arg(long, value_name = "continuum|lattice")]
+    kernel: Option<String>,
+    /// Instead of the half-space, a continuum layer this thick (the surface's length unit)
+    /// bonded to a rigid base, its top frictionless (periodic grids).
+    #[arg(long)]
+    thickness: Option<f64>,
+    /// Poisson's ratio ν of the --thickness layer, in (-1, 0.5] [default: 0.25, the lattice's].
+    #[arg(long)]
+    poisson: Option<f64>,
     /// Boundary [default: the sidecar's `periodic`, else periodic]. free: zero padding to 2N.
     #[arg(long, value_enum)]
     boundary: Option<BoundaryArg>,
@@ -133,7 +148,6 @@ fn run() -> gfmd::Result<()> {
     }
     let surf = read_field(&a.surface)?;
     surf.require_finite(&a.surface)?;
-    let modulus = a.modulus.unwrap_or(gfmd::elastic::LATTICE_MODULUS);
     let loads = loads_of(&a)?;
     let runs = runs_of(&a, &loads)?;
     let solver = solver_of(a.solver.unwrap_or(SolverArg::Bccg));
@@ -151,9 +165,10 @@ fn run() -> gfmd::Result<()> {
     }
     let heights =
         surf.data.as_slice().ok_or_else(|| Error::Failed("heights not contiguous".into()))?;
+    let solid = solid_of(&a, grid)?;
     // Every load is checked before the first is solved.
     for (control, _) in &runs {
-        let problem = Problem { heights, grid, modulus, control: *control, interface };
+        let problem = Problem { heights, grid, solid, control: *control, interface };
         let opts = Options { solver, tol: a.tol, ..Default::default() };
         gfmd::contact::validate(&problem, &opts)
             .and_then(|()| gfmd::contact::serves(&problem, &opts))
@@ -169,7 +184,7 @@ fn run() -> gfmd::Result<()> {
     let mut previous: Option<Vec<f64>> = None;
     let mut history = Vec::new();
     for (control, dir) in runs {
-        let problem = Problem { heights, grid, modulus, control, interface };
+        let problem = Problem { heights, grid, solid, control, interface };
         // (The same for every load of the list: it depends on the surface, grid and tolerance.)
         let keep = gfmd::contact::uses_given_start(
             &problem,
@@ -200,6 +215,13 @@ fn interface_of(a: &Args) -> Interface {
         None => Interface::HardWall,
         Some(hardness) => Interface::Plastic { hardness },
     }
+}
+
+/// The solid of --modulus, --kernel, --thickness and --poisson (the lattice's spacing is the
+/// grid's); `Problem::validate` refuses a solid the grid cannot take.
+fn solid_of(a: &Args, grid: gfmd::grid::Grid) -> gfmd::Result<Solid> {
+    let modulus = a.modulus.unwrap_or(gfmd::elastic::LATTICE_MODULUS);
+    Solid::from_options(modulus, a.kernel.as_deref(), a.thickness, a.poisson, grid.dx)
 }
 
 fn solver_of(s: SolverArg) -> Solver {
@@ -272,12 +294,12 @@ fn relax_on_ranks(a: &Args, comm: Arc<dyn Comm>, interface: Interface) -> gfmd::
     }
     let grid = gfmd::grid::Grid { nx, ny, dx: meta.dx, dy: meta.dy, periodic: true };
     let heights = rows.as_slice().ok_or_else(|| Error::Failed("heights not contiguous".into()))?;
-    let modulus = a.modulus.unwrap_or(gfmd::elastic::LATTICE_MODULUS);
+    let solid = solid_of(a, grid)?;
     let runs = runs_of(a, &loads)?;
     // Every load is checked before the first is solved.
     let opts = Options { solver, tol: a.tol, slab: Some(&slab), ..Default::default() };
     for (control, _) in &runs {
-        let problem = Problem { heights, grid, modulus, control: *control, interface };
+        let problem = Problem { heights, grid, solid, control: *control, interface };
         gfmd::contact::validate(&problem, &opts).map_err(|e| e.at(&a.surface))?;
     }
     let folders = slab.agree(
@@ -290,7 +312,7 @@ fn relax_on_ranks(a: &Args, comm: Arc<dyn Comm>, interface: Interface) -> gfmd::
     let rms_slope = gfmd::asperity::rms_slope_on_slab(heights, grid.dx, grid.dy, &slab);
     // Each load of a list starts afresh: bccg's multi-resolution start, or uniform pressure.
     for (control, dir) in &runs {
-        let problem = Problem { heights, grid, modulus, control: *control, interface };
+        let problem = Problem { heights, grid, solid, control: *control, interface };
         relax_one(
             a,
             &surf,
@@ -503,7 +525,7 @@ fn result_meta(
     meta.record(
         "gfmd-relax",
         json!({
-            "solver": solver.name(), "tol": a.tol, "modulus": problem.modulus, "control": control_json,
+            "solver": solver.name(), "tol": a.tol, "modulus": problem.solid.modulus, "kernel": kernel_json(problem.solid.kernel), "control": control_json,
             "interface": problem.interface.name(), "hardness": problem.interface.hardness(),
             "boundary": boundary_name(problem.grid), "residual": sol.residual, "iterations": sol.iterations,
             "quantity": "contact pressure", "version": env!("CARGO_PKG_VERSION"), "command": gfmd_cli::command_line(),
@@ -580,7 +602,8 @@ fn summary_of(
     sol: &Solution,
     slab: Option<&Arc<Slab>>,
 ) -> Summary {
-    let (grid, modulus) = (problem.grid, problem.modulus);
+    let (grid, solid) = (problem.grid, problem.solid);
+    let modulus = solid.modulus;
     let approach = match problem.control {
         Control::Approach(d) => Some(d),
         Control::Pressure(_) => None,
@@ -605,6 +628,11 @@ fn summary_of(
         solver: solver.name(),
         modulus,
         boundary: boundary_name(grid),
+        kernel: solid.kernel.name(),
+        thickness: match solid.kernel {
+            Kernel::Layer { thickness, .. } => Some(thickness),
+            _ => None,
+        },
         approach,
         time_step: sol.time_step,
         operator_applications: sol.operator_applications,
@@ -649,6 +677,10 @@ struct Summary {
     solver: &'static str,
     modulus: f64,
     boundary: &'static str,
+    /// continuum, lattice or layer (--kernel, --thickness).
+    kernel: &'static str,
+    /// The layer's thickness (empty for the half-space and the lattice).
+    thickness: Option<f64>,
     approach: Option<f64>,
     time_step: Option<f64>,
     operator_applications: f64,
@@ -667,6 +699,17 @@ struct Summary {
     hardness: Option<f64>,
     /// Nodes at the hardness over all nodes (empty for the hard wall).
     plastic_fraction: Option<f64>,
+}
+
+/// The kernel as the sidecar records it: its name and parameters.
+fn kernel_json(kernel: Kernel) -> serde_json::Value {
+    match kernel {
+        Kernel::Continuum => json!({ "name": "continuum" }),
+        Kernel::Lattice { spacing } => json!({ "name": "lattice", "spacing": spacing }),
+        Kernel::Layer { thickness, poisson } => {
+            json!({ "name": "layer", "thickness": thickness, "poisson": poisson })
+        }
+    }
 }
 
 fn boundary_name(grid: gfmd::grid::Grid) -> &'static str {

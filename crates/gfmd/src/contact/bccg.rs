@@ -475,11 +475,11 @@ impl<'a> Bccg<'a> {
         let n = h.len();
         let slab = opts.slab;
         let mut green = match slab {
-            Some(s) => elastic::green_on_slab(problem.grid, problem.modulus, Arc::clone(s)),
-            None => elastic::green(problem.grid, problem.modulus),
+            Some(s) => elastic::green_on_slab(problem.grid, problem.solid, Arc::clone(s)),
+            None => elastic::green(problem.grid, problem.solid),
         };
-        let stiffness = Stiffness::new(problem.grid, problem.modulus);
-        let two_level = TwoLevel::new(problem.grid, problem.modulus, slab);
+        let stiffness = Stiffness::new(problem.grid, problem.solid, slab);
+        let two_level = TwoLevel::new(problem.grid, problem.solid, slab);
         let target = problem.target_pressure();
         let fixed_position = match problem.control {
             Control::Approach(d) => Some(all_max(slab, max_of(h)) - d),
@@ -500,7 +500,7 @@ impl<'a> Bccg<'a> {
             (Some((p, _)), _, _) => p,
             (None, Some(pm), _) => vec![pm; n],
             (None, None, Some(c)) => {
-                let k = 1.0 / elastic::self_compliance(problem.grid, problem.modulus);
+                let k = 1.0 / elastic::self_compliance(problem.grid, problem.solid);
                 let cap = problem.interface.cap();
                 h.par_iter().map(|h| ((h - c).max(0.0) * k).min(cap)).collect()
             }
@@ -960,11 +960,11 @@ impl<'a> Bccg<'a> {
                     }
                 });
         }
-        let (grid, modulus) = (self.problem.grid, self.problem.modulus);
+        let (grid, solid) = (self.problem.grid, self.problem.solid);
         let (green, applications) = (&mut self.green, &mut self.applications);
         let response = self.point_response.get_or_insert_with(|| {
             *applications += 1.0;
-            elastic::PointResponse::from_green(green, grid, modulus)
+            elastic::PointResponse::from_green(green, grid, solid)
         });
         // The sheet rises under the pressure given back, so hu falls.
         let given_back: Vec<(usize, f64)> =
@@ -1013,17 +1013,24 @@ fn given_start(
 /// spectrum and kernel, as K̃ = G̃ · (E'²/4)(q_x² + q_y²): G's spectrum is free while K is
 /// applied, and a second convolver would hold 12 B a node more (0.2 GB at 4096², which this
 /// machine takes 1.5–50 µs a page to map afresh). A free boundary's G is zero-padded, so there K
-/// keeps a periodic convolver of its own.
+/// keeps a periodic convolver of its own, as it does for the lattice and the layer, whose K/G
+/// is not separable.
 enum Stiffness {
     ThroughGreen(crate::fft::SeparableFactor),
     Own(crate::fft::Convolver),
 }
 
 impl Stiffness {
-    fn new(grid: elastic::Grid, modulus: f64) -> Stiffness {
-        match grid.periodic {
-            true => Stiffness::ThroughGreen(elastic::stiffness_over_green(grid, modulus)),
-            false => Stiffness::Own(elastic::stiffness(grid, modulus)),
+    /// Through G where K/G is separable (the half-space on a periodic grid); a convolver of its
+    /// own (over the ranks of `slab`, if given) for the other kernels and free boundaries.
+    fn new(grid: elastic::Grid, solid: elastic::Solid, slab: Option<&Arc<Slab>>) -> Stiffness {
+        let factor = grid.periodic.then(|| elastic::stiffness_over_green(grid, solid)).flatten();
+        match (factor, slab) {
+            (Some(factor), _) => Stiffness::ThroughGreen(factor),
+            (None, Some(s)) => {
+                Stiffness::Own(elastic::stiffness_on_slab(grid, solid, Arc::clone(s)))
+            }
+            (None, None) => Stiffness::Own(elastic::stiffness(grid, solid)),
         }
     }
 
@@ -1270,7 +1277,7 @@ impl RowSums {
 #[cfg(test)]
 mod tests {
     use super::super::{band_rows, solve, Control, Interface, Options, Problem, Solution, Solver};
-    use crate::elastic::{Grid, LATTICE_MODULUS};
+    use crate::elastic::{Grid, Solid, LATTICE_MODULUS};
     use crate::slab::{threads::on_threads, Slab};
     use crate::surface::{generate, Normalisation, SurfaceSpec};
     use std::sync::Arc;
@@ -1290,18 +1297,24 @@ mod tests {
 
     /// The solve on `ranks` ranks (threads here), its pressure gathered in row order.
     fn on_ranks(h: &[f64], grid: Grid, control: Control, tol: f64, ranks: usize) -> Solution {
+        on_ranks_with(h, grid, Solid::half_space(LATTICE_MODULUS), control, tol, ranks)
+    }
+
+    /// `on_ranks` for this solid.
+    fn on_ranks_with(
+        h: &[f64],
+        grid: Grid,
+        solid: Solid,
+        control: Control,
+        tol: f64,
+        ranks: usize,
+    ) -> Solution {
         let mut parts = on_threads(ranks, |comm| {
             let align = band_rows(Solver::Bccg, grid);
             let slab = Arc::new(Slab::aligned(comm, grid.ny, grid.nx, align).unwrap());
             let rows = slab.my_rows();
             let heights = &h[rows.start * grid.nx..rows.end * grid.nx];
-            let problem = Problem {
-                heights,
-                grid,
-                modulus: LATTICE_MODULUS,
-                control,
-                interface: Interface::HardWall,
-            };
+            let problem = Problem { heights, grid, solid, control, interface: Interface::HardWall };
             solve(&problem, &Options { tol, slab: Some(&slab), ..Options::default() }).unwrap()
         });
         let mut sol = parts.remove(0);
@@ -1341,7 +1354,7 @@ mod tests {
             let problem = Problem {
                 heights: &h,
                 grid,
-                modulus: LATTICE_MODULUS,
+                solid: Solid::half_space(LATTICE_MODULUS),
                 control,
                 interface: Interface::HardWall,
             };
@@ -1365,6 +1378,35 @@ mod tests {
                     .count();
                 assert_eq!(differ, 0, "{what}: {differ} nodes differ");
             }
+        }
+    }
+
+    /// The lattice and layer kernels on 3 ranks are their one-process solves to the byte (their
+    /// stiffness on the slab, the point responses and the two-level blocks from their tables).
+    #[test]
+    fn other_kernels_on_ranks_are_the_one_process_solve() {
+        use crate::elastic::Kernel;
+        let (nx, ny) = (128, 96);
+        let h = surface(nx, ny, 32.0);
+        let grid = Grid::lattice(nx, ny);
+        let kernels =
+            [Kernel::Lattice { spacing: 1.0 }, Kernel::Layer { thickness: 8.0, poisson: 0.3 }];
+        for kernel in kernels {
+            let solid = Solid { modulus: LATTICE_MODULUS, kernel };
+            let control = Control::Pressure(0.004);
+            let problem =
+                Problem { heights: &h, grid, solid, control, interface: Interface::HardWall };
+            let one = solve(&problem, &Options { tol: 1e-9, ..Options::default() }).unwrap();
+            assert!(one.converged, "{kernel:?}: {:?}", one.failure);
+            let many = on_ranks_with(&h, grid, solid, control, 1e-9, 3);
+            assert_eq!(many.iterations, one.iterations, "{kernel:?}");
+            let differ = many
+                .pressure
+                .iter()
+                .zip(&one.pressure)
+                .filter(|(a, b)| a.to_bits() != b.to_bits())
+                .count();
+            assert_eq!(differ, 0, "{kernel:?}: {differ} nodes differ");
         }
     }
 }

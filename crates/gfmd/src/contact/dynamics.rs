@@ -112,16 +112,18 @@ impl<'a> Dynamics<'a> {
         let p_mean =
             problem.target_pressure().ok_or_else(|| Error::input("dynamics needs load control"))?;
         let grid = problem.grid;
-        let e = problem.modulus;
+        let solid = problem.solid;
         let scales = problem.scales(p_mean);
         let fire = opts.solver == Solver::Fire;
-        let stiffness = elastic::stiffness(grid, e);
-        let preconditioner = fire.then(|| elastic::mass_preconditioner(grid, e));
-        // Unit masses: ω_max² = K(q_max). Mass-weighted: every elastic mode has ω = 1.
-        let omega_max = if fire { 1.0 } else { (0.5 * e * grid.q_max()).sqrt() };
-        let damping = 2.0 * (0.5 * e * grid.q_min()).sqrt();
+        let stiffness = elastic::stiffness(grid, solid);
+        let preconditioner = fire.then(|| elastic::mass_preconditioner(grid, solid));
+        // Unit masses: ω_max² = K of the stiffest mode. Mass-weighted: every elastic mode has
+        // ω = 1. The damping is critical for the softest mode.
+        let (k_min, k_max) = elastic::stiffness_range(grid, solid);
+        let omega_max = if fire { 1.0 } else { k_max.sqrt() };
         let dt_max = opts.step_factor * if fire { 1.0 } else { 1.4 } / omega_max;
         let dt = if fire { 0.1 * dt_max } else { dt_max };
+        let damping = critical_damping(solid.kernel, k_min, dt);
         let dt_used: f64 = dt;
 
         // The sheet starts flat, touching the highest point of the surface, at rest.
@@ -140,7 +142,7 @@ impl<'a> Dynamics<'a> {
             }),
             None => Motion::Damped { damping },
         };
-        let green = elastic::green(grid, e);
+        let green = elastic::green(grid, solid);
         Ok(Dynamics {
             problem,
             h,
@@ -356,6 +358,22 @@ impl Fire {
 
 /// Pressure where the sheet touches the wall and is pushed into it, zero elsewhere, scaled to
 /// the exact load.
+/// 2√K_min, critical for the softest mode; for the lattice and the layer at most 1/dt, so that
+/// the explicit update v ← (1 − γ dt) v − dt p keeps a non-negative factor: past it the
+/// stiffest modes grow at dt = 1.4/ω_max (an eigenvalue below −1 once γ dt > 1.02). The
+/// lattice's stiffest mode is softer than the half-space's, so its time step is longer, and a
+/// thin layer's softest mode is stiff (K → E_oed/T): both reached γ dt > 1 (measured: 1.2 on
+/// 16², lattice; 1.04 on a T = 4 layer at 64², which stalled without the bound). The
+/// half-space's γ dt = 2.8 √(q_min/q_max) is below 1 on every grid from 16² on, and it keeps
+/// its damping as it is.
+fn critical_damping(kernel: elastic::Kernel, k_min: f64, dt: f64) -> f64 {
+    let critical = 2.0 * k_min.sqrt();
+    match kernel {
+        elastic::Kernel::Continuum => critical,
+        _ => critical.min(1.0 / dt),
+    }
+}
+
 fn clean_pressure(p: &[f64], u: &[f64], h: &[f64], p_mean: f64) -> Vec<f64> {
     let mut out: Vec<f64> = p
         .par_iter()
