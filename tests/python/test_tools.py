@@ -45,6 +45,22 @@ def test_relax_is_gfmd_relax_bit_for_bit(chain):
     assert r.seconds > 0
 
 
+@pytest.mark.parametrize("flags,kwargs", [
+    (["--kernel", "lattice"], dict(kernel="lattice")),
+    (["--thickness", "64", "--poisson", "0.3"], dict(thickness=64.0, poisson=0.3)),
+])
+def test_relax_with_another_solid_is_gfmd_relax_with_it(chain, tmp_path, flags, kwargs):
+    out = tmp_path / "solid"
+    run_tool("gfmd-relax", chain / "s.npy", "--pressure", "0.002", *flags, "-q", "-o", out)
+    r = gfmd.relax(np.load(chain / "s.npy"), pressure=0.002, **kwargs)
+    assert same_bits(r.pressure, np.load(out / "pressure.npy"))
+    row = read_csv(out / "summary.csv")[0]
+    assert list(r.summary) == list(row)
+    for k, v in row.items():
+        if k not in ("seconds",):
+            assert same_value(r.summary[k], v), (k, r.summary[k], v)
+
+
 def test_relax_with_hardness_is_gfmd_relax_with_hardness(chain, tmp_path):
     out = tmp_path / "plastic"
     run_tool("gfmd-relax", chain / "s.npy", "--pressure", "0.002", "--hardness", "0.004",
