@@ -370,13 +370,41 @@ impl Setup {
         control: Control,
         rms_slope: Option<f64>,
     ) -> PyResult<RelaxResult> {
+        let grid = self.grid;
+        let summary = self.summary(py, &sol, control, rms_slope)?;
+        Ok(RelaxResult {
+            pressure: to_numpy(py, sol.pressure, (grid.ny, grid.nx)),
+            iterations: sol.iterations,
+            residual: sol.residual,
+            area_fraction: sol.area_fraction,
+            seconds: sol.seconds,
+            mean_pressure: sol.mean_pressure,
+            contact_nodes: sol.contact_nodes,
+            summary,
+            heights: self.heights.clone(),
+            grid,
+            solid: self.solid,
+            control,
+            interface: self.interface,
+            fields: OnceLock::new(),
+        })
+    }
+
+    /// summary.csv's row of one solve, as gfmd-relax writes it, as a dict (None where empty).
+    fn summary(
+        &self,
+        py: Python<'_>,
+        sol: &Solution,
+        control: Control,
+        rms_slope: Option<f64>,
+    ) -> PyResult<Py<PyDict>> {
+        let summary = PyDict::new(py);
         let (grid, modulus) = (self.grid, self.solid.modulus);
         let reduced_pressure = rms_slope.map(|g| sol.mean_pressure / (modulus * g));
         let approach = match control {
             Control::Approach(d) => Some(d),
             Control::Pressure(_) => None,
         };
-        let summary = PyDict::new(py);
         let plastic_fraction = self.interface.hardness().map(|_| {
             plastic_nodes(self.interface, &sol.pressure) as f64 / (grid.nx * grid.ny) as f64
         });
@@ -436,21 +464,6 @@ impl Setup {
         for (k, v) in row {
             summary.set_item(k, v)?;
         }
-        Ok(RelaxResult {
-            pressure: to_numpy(py, sol.pressure, (grid.ny, grid.nx)),
-            iterations: sol.iterations,
-            residual: sol.residual,
-            area_fraction: sol.area_fraction,
-            seconds: sol.seconds,
-            mean_pressure: sol.mean_pressure,
-            contact_nodes: sol.contact_nodes,
-            summary: summary.unbind(),
-            heights: self.heights.clone(),
-            grid,
-            solid: self.solid,
-            control,
-            interface: self.interface,
-            fields: OnceLock::new(),
-        })
+        Ok(summary.unbind())
     }
 }

@@ -67,21 +67,7 @@ fn append_columns(table: &str, names: &[&str], values: &[String]) -> String {
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("surface-stats", || {
         let a = gfmd_cli::parse::<Args>();
-        let psd: Vec<_> = a.psd.iter().map(|p| gfmd_cli::File::Plain(p)).collect();
-        gfmd_cli::check_outputs(&[gfmd_cli::File::Field(&a.input)], &psd)?;
-        if !(1..=1000).contains(&a.bins_per_decade) {
-            return Err(gfmd::Error::input(format!(
-                "--bins-per-decade must lie in 1 ..= 1000, got {}",
-                a.bins_per_decade
-            )));
-        }
-        if let Some(r) = a.tip_radius {
-            if !(r > 0.0 && r.is_finite()) {
-                return Err(gfmd::Error::input(format!(
-                    "--tip-radius must be positive and finite, got {r}"
-                )));
-            }
-        }
+        check_args(&a)?;
         let field = read_field(&a.input)?;
         let cutoff = a
             .tip_radius
@@ -90,53 +76,9 @@ fn main() -> std::process::ExitCode {
         let psd = radial_psd(&field, a.bins_per_decade);
         let stats = SurfaceStats::compute(&field, psd.as_deref());
         if let Some(path) = &a.psd {
-            let bins = psd.as_ref().ok_or_else(|| {
-                gfmd::Error::input_at(
-                    "the PSD needs a field without undefined points (fill them first)",
-                    &a.input,
-                )
-            })?;
-            if let Some(b) = bins.iter().find(|b| !(b.psd.is_finite() && b.q.is_finite())) {
-                return Err(gfmd::Error::input_at(
-                    format!(
-                        "the PSD (∝ h²) of these heights is {} at q = {}, beyond the range of a \
-                         double: scale the heights down (e.g. import-surface --unit) to write it",
-                        b.psd, b.q
-                    ),
-                    &a.input,
-                ));
-            }
-            let lx = field.nx() as f64 * field.meta.dx;
-            let rows: Vec<PsdRow> = bins
-                .iter()
-                .map(|b| PsdRow {
-                    q: b.q,
-                    q_mode: b.q * lx / (2.0 * std::f64::consts::PI),
-                    psd: b.psd,
-                    modes: b.modes,
-                })
-                .collect();
-            write_text(path, &csv_table(&rows)?)?;
+            write_psd(path, &a.input, &field, psd.as_deref())?;
         }
-        // Scan-line offsets along either axis, the larger one named.
-        let warning = [ScanAxis::X, ScanAxis::Y]
-            .into_iter()
-            .filter_map(|axis| Some((line_offset_ratio(&field.data, axis)?, axis)))
-            .max_by(|a, b| a.0.total_cmp(&b.0))
-            .and_then(|(_, axis)| offset_warning(&field.data, axis));
-        if let Some(w) = warning {
-            eprintln!("surface-stats: warning: {w}");
-        }
-        // Line noise along either axis, the larger one named.
-        let (dx, dy) = (field.meta.dx, field.meta.dy);
-        let noise = [ScanAxis::X, ScanAxis::Y]
-            .into_iter()
-            .filter_map(|axis| Some((line_noise_ratio(&field.data, axis, dx, dy)?, axis)))
-            .max_by(|a, b| a.0.total_cmp(&b.0))
-            .and_then(|(_, axis)| line_noise_warning(&field.data, axis, dx, dy));
-        if let Some(w) = noise {
-            eprintln!("surface-stats: warning: {w}");
-        }
+        warn_of_scan_lines(&field);
         if let Some(w) = &stats.hurst_warning {
             eprintln!("surface-stats: warning: {w}");
         }
@@ -163,4 +105,77 @@ fn main() -> std::process::ExitCode {
         };
         gfmd_cli::print_bytes(text.as_bytes())
     })
+}
+
+/// Every refusal of the command line, before the input is read.
+fn check_args(a: &Args) -> gfmd::Result<()> {
+    let psd: Vec<_> = a.psd.iter().map(|p| gfmd_cli::File::Plain(p)).collect();
+    gfmd_cli::check_outputs(&[gfmd_cli::File::Field(&a.input)], &psd)?;
+    if !(1..=1000).contains(&a.bins_per_decade) {
+        return Err(gfmd::Error::input(format!(
+            "--bins-per-decade must lie in 1 ..= 1000, got {}",
+            a.bins_per_decade
+        )));
+    }
+    if let Some(r) = a.tip_radius.filter(|r| !(*r > 0.0 && r.is_finite())) {
+        return Err(gfmd::Error::input(format!(
+            "--tip-radius must be positive and finite, got {r}"
+        )));
+    }
+    Ok(())
+}
+
+/// `--psd PATH`: the radial PSD's bins as a table; refused for a field with undefined points
+/// and for heights whose PSD leaves the range of a double.
+fn write_psd(
+    path: &std::path::Path,
+    input: &std::path::Path,
+    field: &gfmd::field::Field,
+    psd: Option<&[gfmd::stats::PsdBin]>,
+) -> gfmd::Result<()> {
+    let bins = psd.ok_or_else(|| {
+        gfmd::Error::input_at(
+            "the PSD needs a field without undefined points (fill them first)",
+            input,
+        )
+    })?;
+    if let Some(b) = bins.iter().find(|b| !(b.psd.is_finite() && b.q.is_finite())) {
+        return Err(gfmd::Error::input_at(
+            format!(
+                "the PSD (∝ h²) of these heights is {} at q = {}, beyond the range of a \
+                 double: scale the heights down (e.g. import-surface --unit) to write it",
+                b.psd, b.q
+            ),
+            input,
+        ));
+    }
+    let lx = field.nx() as f64 * field.meta.dx;
+    let rows: Vec<PsdRow> = bins
+        .iter()
+        .map(|b| PsdRow {
+            q: b.q,
+            q_mode: b.q * lx / (2.0 * std::f64::consts::PI),
+            psd: b.psd,
+            modes: b.modes,
+        })
+        .collect();
+    write_text(path, &csv_table(&rows)?)
+}
+
+/// The warnings on scan-line offsets and on line noise, each along the axis where it is larger.
+fn warn_of_scan_lines(field: &gfmd::field::Field) {
+    let offsets = [ScanAxis::X, ScanAxis::Y]
+        .into_iter()
+        .filter_map(|axis| Some((line_offset_ratio(&field.data, axis)?, axis)))
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .and_then(|(_, axis)| offset_warning(&field.data, axis));
+    let (dx, dy) = (field.meta.dx, field.meta.dy);
+    let noise = [ScanAxis::X, ScanAxis::Y]
+        .into_iter()
+        .filter_map(|axis| Some((line_noise_ratio(&field.data, axis, dx, dy)?, axis)))
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .and_then(|(_, axis)| line_noise_warning(&field.data, axis, dx, dy));
+    for w in offsets.into_iter().chain(noise) {
+        eprintln!("surface-stats: warning: {w}");
+    }
 }

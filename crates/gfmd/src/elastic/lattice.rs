@@ -124,7 +124,7 @@ fn max_abs(m: &Mat3) -> f64 {
 /// The most decimation steps made: 2⁶⁰ layers, far beyond 1/θ on any grid a machine holds.
 const MAX_STEPS: usize = 60;
 
-/// g(θ) = [G_s]_zz: the normal displacement of the surface under a unit normal force per
+/// g(θ) = \[G_s\]_zz: the normal displacement of the surface under a unit normal force per
 /// atom with in-plane wavevector θ = (θx, θy) (k = 1, a = 1), the tangential forces zero.
 /// Infinite at θ = 0 (the rigid translation).
 pub fn surface_compliance(theta_x: f64, theta_y: f64) -> f64 {
