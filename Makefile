@@ -42,14 +42,14 @@ comma := ,
 # Only what the user gave is checked: the scale files and the defaults below are the repository's.
 given = $(filter command environment override,$(origin $(1)))
 check = $(foreach v,$(2),$(if $(call given,$(v)),$(call check_$(1),$(v),$(value $(v)))))
-$(call check,name,SCALE SOLVER ESTIMATOR TEST_PROFILE)
+$(call check,name,SCALE SOLVER ESTIMATOR TEST_PROFILE KERNEL)
 $(call check,path,BUILD FIG BIN MPI_TARGET MAN)
 $(call check,command,RUN CARGO_BUILD)
 $(call check,seeds,SEEDS SEED CONV_FINE_SEEDS DECADES_FINE_SEEDS DECADES_SEEDS \
   CONV_RATIOS CONV_FINE_RATIOS DECADES_RATIOS DECADES_FINE_RATIOS QS_SWEEP QS_FIG6 N_FIG7 QS_FIG7 ERROR_N)
 $(call check,integers,N QS PDIST_BINS MIN_CLUSTERS CONV_BINS CONV_QS DECADES_QS ERROR_FINEST STABILITY_N BENCH_MAX)
 $(call check,numbers,LOADS FIG8_LOADS MODEL_LOADS P_FIG7 CONV_LOADS)
-$(call check,number,TOL SLOPE P1 P_FIG3 P_FIG9 PDIST_MAX CONV_PMAX DECADES_LOAD)
+$(call check,number,TOL SLOPE P1 P_FIG3 P_FIG9 PDIST_MAX CONV_PMAX DECADES_LOAD THICKNESS POISSON)
 
 SCALE ?= quick
 $(if $(wildcard data/scales/$(SCALE).mk),,$(error make: SCALE=$(SCALE) names no scale: data/scales/ has $(basename $(notdir $(wildcard data/scales/*.mk)))))
@@ -179,7 +179,7 @@ $(BUILD)/surf/%.npy: $(SURF_STAMP) | $(TOOLS)
 
 $(KB)/run/%/pressure.npy: $$(call surf_of,$$*) | $(TOOLS)
 	@mkdir -p $(@D)
-	$(RUN) $(BIN)/gfmd-relax $< --pressure $(call load_of,$*) --solver $(SOLVER) $(SOLID_FLAGS) --tol $(TOL) -o $(@D) -q
+	$(RUN) $(BIN)/gfmd-relax $< --pressure $(call load_of,$*) --solver $(SOLVER)$(if $(SOLID_FLAGS), $(SOLID_FLAGS)) --tol $(TOL) -o $(@D) -q
 
 $(KB)/run/%/summary.csv: $(KB)/run/%/pressure.npy ;
 
@@ -196,7 +196,7 @@ SWEEP_LOADS_H0.8 := $(sort $(if $(fig8_goal),$(FIG8_LOADS)))
 define sweep_rule
 $(foreach p,$(2),$(KB)/run/$(1)/p$(p)/pressure.npy) &: $(BUILD)/surf/$(1).npy | $(TOOLS)
 	@mkdir -p $(KB)/run/$(1)
-	$(RUN) $(BIN)/gfmd-relax $$< --pressure $(subst $(space),$(comma),$(2)) --solver $(SOLVER) $(SOLID_FLAGS) --tol $(TOL) -o $(KB)/run/$(1) -q
+	$(RUN) $(BIN)/gfmd-relax $$< --pressure $(subst $(space),$(comma),$(2)) --solver $(SOLVER)$(if $(SOLID_FLAGS), $(SOLID_FLAGS)) --tol $(TOL) -o $(KB)/run/$(1) -q
 endef
 $(foreach h,0.3 0.8,$(if $(word 2,$(SWEEP_LOADS_H$(h))),$(foreach s,$(SEEDS),\
   $(eval $(call sweep_rule,H$(h)-N$(N)-qs$(QS)-s$(s),$(SWEEP_LOADS_H$(h)))))))
