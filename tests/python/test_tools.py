@@ -10,6 +10,15 @@ import gfmd
 from conftest import SURFACE, read_csv, run_tool, same_bits, same_value
 
 
+def assert_summary_is(summary, row):
+    """gfmd.relax's summary is gfmd-relax's summary.csv row: its columns in order, every value
+    but the time."""
+    assert list(summary) == list(row)
+    for k, v in row.items():
+        if k != "seconds":
+            assert same_value(summary[k], v), (k, summary[k], v)
+
+
 def test_surface_is_gen_surface_bit_for_bit(chain):
     assert same_bits(gfmd.surface(**SURFACE), np.load(chain / "s.npy"))
 
@@ -36,10 +45,7 @@ def test_relax_is_gfmd_relax_bit_for_bit(chain):
     assert same_bits(r.displacement, np.load(run / "displacement.npy"))
     assert same_bits(r.gap, np.load(run / "gap.npy"))
     row = read_csv(run / "summary.csv")[0]
-    assert list(r.summary) == list(row)
-    for k, v in row.items():
-        if k not in ("seconds",):
-            assert same_value(r.summary[k], v), (k, r.summary[k], v)
+    assert_summary_is(r.summary, row)
     assert (r.iterations, r.residual, r.area_fraction) == (
         int(row["iterations"]), float(row["residual"]), float(row["area_fraction"]))
     assert r.seconds > 0
@@ -55,10 +61,7 @@ def test_relax_with_another_solid_is_gfmd_relax_with_it(chain, tmp_path, flags, 
     r = gfmd.relax(np.load(chain / "s.npy"), pressure=0.002, **kwargs)
     assert same_bits(r.pressure, np.load(out / "pressure.npy"))
     row = read_csv(out / "summary.csv")[0]
-    assert list(r.summary) == list(row)
-    for k, v in row.items():
-        if k not in ("seconds",):
-            assert same_value(r.summary[k], v), (k, r.summary[k], v)
+    assert_summary_is(r.summary, row)
 
 
 def test_relax_with_hardness_is_gfmd_relax_with_hardness(chain, tmp_path):
@@ -68,10 +71,7 @@ def test_relax_with_hardness_is_gfmd_relax_with_hardness(chain, tmp_path):
     r = gfmd.relax(np.load(chain / "s.npy"), pressure=0.002, hardness=0.004)
     assert same_bits(r.pressure, np.load(out / "pressure.npy"))
     row = read_csv(out / "summary.csv")[0]
-    assert list(r.summary) == list(row)
-    for k, v in row.items():
-        if k not in ("seconds",):
-            assert same_value(r.summary[k], v), (k, r.summary[k], v)
+    assert_summary_is(r.summary, row)
     assert 0 < r.summary["plastic_fraction"] < 1
     assert r.pressure.max() <= 0.004
 

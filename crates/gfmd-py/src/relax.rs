@@ -4,10 +4,10 @@ use crate::arrays::{field_2d, to_numpy};
 use crate::surfaces::{choice, field_of};
 use crate::{guarded, to_py, ConvergenceError, Interrupted};
 use gfmd::contact::{
-    evaluate, plastic_nodes, solve, uses_given_start, Control, Interface, Options, Problem,
+    evaluate, plastic_fraction, solve, uses_given_start, Control, Interface, Options, Problem,
     Solution, Solver,
 };
-use gfmd::elastic::{Kernel, Solid};
+use gfmd::elastic::Solid;
 use gfmd::grid::Grid;
 use numpy::{PyArray2, PyArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
@@ -405,13 +405,8 @@ impl Setup {
             Control::Approach(d) => Some(d),
             Control::Pressure(_) => None,
         };
-        let plastic_fraction = self.interface.hardness().map(|_| {
-            plastic_nodes(self.interface, &sol.pressure) as f64 / (grid.nx * grid.ny) as f64
-        });
-        let thickness = match self.solid.kernel {
-            Kernel::Layer { thickness, .. } => Some(thickness),
-            _ => None,
-        };
+        let plastic_fraction = plastic_fraction(self.interface, &sol.pressure);
+        let thickness = self.solid.kernel.thickness();
         let row: [(&str, Py<PyAny>); 27] = [
             ("n", grid.nx.into_pyobject(py)?.into_any().unbind()),
             ("nx", grid.nx.into_pyobject(py)?.into_any().unbind()),

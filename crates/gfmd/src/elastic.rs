@@ -54,6 +54,14 @@ pub enum Kernel {
 }
 
 impl Kernel {
+    /// The layer's thickness, summary.csv's `thickness`; None for the other kernels.
+    pub fn thickness(&self) -> Option<f64> {
+        match self {
+            Kernel::Layer { thickness, .. } => Some(*thickness),
+            _ => None,
+        }
+    }
+
     /// The name `--kernel` takes and `summary.csv` records: `continuum`, `lattice`, `layer`.
     pub fn name(&self) -> &'static str {
         match self {

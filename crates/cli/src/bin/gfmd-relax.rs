@@ -2,8 +2,8 @@
 
 use clap::{Parser, ValueEnum};
 use gfmd::contact::{
-    evaluate, plastic_nodes, sheet_on_slab, solve, Control, Interface, Options, Problem, Solution,
-    Solver,
+    evaluate, plastic_fraction, sheet_on_slab, solve, Control, Interface, Options, Problem,
+    Solution, Solver,
 };
 use gfmd::elastic::{Kernel, Solid};
 use gfmd::field::{
@@ -609,11 +609,7 @@ fn summary_of(
         Control::Pressure(_) => None,
     };
     let reduced_pressure = rms_slope.map(|g| sol.mean_pressure / (modulus * g));
-    let nodes = (grid.nx * grid.ny) as f64;
-    let plastic_fraction = problem
-        .interface
-        .hardness()
-        .map(|_| plastic_nodes(problem.interface, &sol.pressure) as f64 / nodes);
+    let plastic_fraction = plastic_fraction(problem.interface, &sol.pressure);
     Summary {
         n: grid.nx,
         nx: grid.nx,
@@ -629,10 +625,7 @@ fn summary_of(
         modulus,
         boundary: boundary_name(grid),
         kernel: solid.kernel.name(),
-        thickness: match solid.kernel {
-            Kernel::Layer { thickness, .. } => Some(thickness),
-            _ => None,
-        },
+        thickness: solid.kernel.thickness(),
         approach,
         time_step: sol.time_step,
         operator_applications: sol.operator_applications,

@@ -613,6 +613,12 @@ pub fn plastic_nodes(interface: Interface, pressure: &[f64]) -> usize {
     pressure.par_iter().filter(|p| interface.is_plastic(**p)).count()
 }
 
+/// The plastic nodes over all nodes, summary.csv's `plastic_fraction`; None on the hard wall.
+pub fn plastic_fraction(interface: Interface, pressure: &[f64]) -> Option<f64> {
+    let share = |n: usize| n as f64 / pressure.len().max(1) as f64;
+    interface.hardness().map(|_| share(plastic_nodes(interface, pressure)))
+}
+
 /// The rows each band of a slab-decomposed solve by `solver` must be a whole number of (see
 /// [`Slab::aligned`]): bccg's two-level correction takes blocks of 8 rows.
 pub fn band_rows(solver: Solver, grid: Grid) -> usize {
