@@ -227,12 +227,14 @@ $(KB)/run/%/hertz.csv: $(KB)/run/%/clusters.csv | $(TOOLS)
 	  --min-clusters $(MIN_CLUSTERS) --allow-too-few -o $@
 
 # --- figures -------------------------------------------------------------------------------
+# The pressure unit of every axis: pressures are in lattice units (the paper's Lamé constants).
+PU := lattice units, E' = 8/3
 
 FIG1_RUN := $(call run,0.3,$(N),$(QS),$(P1))
 $(FIG)/fig1.png: $(FIG1_RUN)/labels.npy | $(TOOLS)
 	@mkdir -p $(@D)
 	$(BIN)/plot-figure map --heights $(BUILD)/surf/$(call surf,0.3,$(N),$(QS)).npy --labels $< -o $(FIG)/fig1 \
-	  --title "Fig. 1: H = 0.3, qs/ql = $(QS), qa/qs = $(shell echo $$(($(N)/$(QS)))), contact at p = $(P1)"
+	  --title "Fig. 1: H = 0.3, qs/ql = $(QS), qa/qs = $(shell echo $$(($(N)/$(QS)))), p̄ = $(P1) ($(PU))"
 
 # Distributions pooled over the seeds SEEDS: one cluster-stats over every seed's run of the
 # configuration (each run normalised by its own A_real and L), with the spread over seeds per
@@ -241,9 +243,10 @@ ens = $(KB)/ensemble/H$(1)-N$(2)-qs$(3)/p$(4)
 ens_runs = $(foreach s,$(SEEDS),$(KB)/run/$(subst /,-s$(s)/,$(1)))
 ens_pairs = $(foreach r,$(call ens_runs,$(1)),$(r)/labels.npy $(r)/pressure.npy)
 ens_surfs = $(foreach s,$(SEEDS),$(BUILD)/surf/$(firstword $(subst /, ,$(1)))-s$(s).npy)
+LOAD_AREA_GROUP := 10
 $(KB)/ensemble/%/load-area.csv: $$(addsuffix /labels.npy,$$(call ens_runs,$$*)) $(SEEDS_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
-	$(RUN) $(BIN)/cluster-stats $(call ens_pairs,$*) --load-area $@ --group 10
+	$(RUN) $(BIN)/cluster-stats $(call ens_pairs,$*) --load-area $@ --group $(LOAD_AREA_GROUP)
 $(KB)/ensemble/%/area-dist.csv: $$(addsuffix /labels.npy,$$(call ens_runs,$$*)) $(SEEDS_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(RUN) $(BIN)/cluster-stats $(call ens_pairs,$*) --area-dist $@
@@ -267,10 +270,14 @@ define load_area_figure
 $(FIG)/$(1).png: $(addsuffix /load-area.csv,$($(1)_ENS)) $(KB)/$(1)/crossover.csv | $(TOOLS)
 	@mkdir -p $$(@D)
 	$(BIN)/plot-figure lines $(foreach r,$($(1)_ENS),--input "$(call $(1)_series,$(r))=$(r)/load-area.csv") \
-	  --x area_norm --y load_norm --err load_norm=load_norm_se --log-x --log-y --slope 1.5 --slope 1 -o $(FIG)/$(1) \
+	  --x area_norm --y load_norm --err load_norm=load_norm_se --log-x --log-y -o $(FIG)/$(1) \
+	  --slope 1@high --slope-style solid --slope-label "linear L_c ∼ A_c" \
+	  --slope 1.5@low --slope-style dashed --slope-label "Hertzian L_c ∼ A_c^(3/2)" \
+	  --err-label "± 1 s.e. of the group's mean ($(LOAD_AREA_GROUP) clusters)" \
 	  --title "$($(1)_title)" --x-label "(A_c / A_real) (q_s/q_l)²" --y-label "(L_c / L) (q_s/q_l)²"
 	$(BIN)/plot-figure lines --input "=$(KB)/$(1)/crossover.csv" --group estimator --x $(2) --y a_star_over_lambda_s2 --y c \
 	  --err a_star_over_lambda_s2=a_star_over_lambda_s2_se --err c=c_se --log-x --join --legend upper-right -o $(FIG)/$(1)-crossover \
+	  --err-label "± 1 s.e. over $(words $(SEEDS)) seeds" \
 	  --title "$($(1)_fit_title)" --x-label "$($(1)_fit_x)" --y-label "A* / λ_s²" --y-label "c of Eq. 4"
 endef
 # A cluster-size figure (Figs. 4 and 5): the pooled P(A_c) of every ensemble in $(1)_ENS.
@@ -279,35 +286,36 @@ $(FIG)/$(1).png: $(addsuffix /area-dist.csv,$($(1)_ENS)) | $(TOOLS)
 	@mkdir -p $$(@D)
 	$(BIN)/plot-figure lines $(foreach r,$($(1)_ENS),--input "$(call $(1)_series,$(r))=$(r)/area-dist.csv") \
 	  --x area --y density --err density=density_se --log-x --log-y --join -o $(FIG)/$(1) \
-	  --title "$($(1)_title)" --x-label "A_c / a²" --y-label "P(A_c)"
+	  --err-label "± 1 s.e. over $(words $(SEEDS)) seeds (per bin)" \
+	  --title "$($(1)_title)" --x-label "A_c / a²" --y-label "P(A_c), per unit area (1/a²)"
 endef
 
 FIG2_RUNS := $(foreach p,$(LOADS),$(call run,0.3,$(N),$(QS),$(p)))
 fig2_ENS := $(foreach p,$(LOADS),$(call ens,0.3,$(N),$(QS),$(p)))
-fig2_series = p=$(call load_of,$(1))
+fig2_series = p̄ = $(call load_of,$(1))
 fig2_title := Fig. 2: load per cluster, H = 0.3, qs/ql = $(QS), $(words $(SEEDS)) seeds pooled
 fig2_fit_title := Fig. 2 (fits): crossover against load, H = 0.3, qs/ql = $(QS), $(words $(SEEDS)) seeds ± s.e.
-fig2_fit_x := p̄ (E' = 8/3)
+fig2_fit_x := p̄ ($(PU))
 $(eval $(call crossover_table,$(KB)/fig2/crossover.csv,load,$(foreach r,$(FIG2_RUNS),$(call load_of,$(r))=$(r))))
 $(eval $(call load_area_figure,fig2,load))
 
 FIG3_RUNS := $(foreach q,$(QS_SWEEP),$(call run,0.3,$(N),$(q),$(P_FIG3)))
 fig3_ENS := $(foreach q,$(QS_SWEEP),$(call ens,0.3,$(N),$(q),$(P_FIG3)))
 fig3_series = qs/ql=$(call qs_of,$(1))
-fig3_title := Fig. 3: load per cluster, H = 0.3, qa/ql = $(N), p = $(P_FIG3), $(words $(SEEDS)) seeds pooled
-fig3_fit_title := Fig. 3 (fits): crossover against q_s/q_l, H = 0.3, p = $(P_FIG3), $(words $(SEEDS)) seeds ± s.e.
+fig3_title := Fig. 3: load per cluster, H = 0.3, qa/ql = $(N), p̄ = $(P_FIG3), $(words $(SEEDS)) seeds pooled
+fig3_fit_title := Fig. 3 (fits): crossover against q_s/q_l, H = 0.3, p̄ = $(P_FIG3), $(words $(SEEDS)) seeds ± s.e.
 fig3_fit_x := q_s / q_l
 $(eval $(call crossover_table,$(KB)/fig3/crossover.csv,qs_over_ql,$(foreach r,$(FIG3_RUNS),$(call qs_of,$(r))=$(r))))
 $(eval $(call load_area_figure,fig3,qs_over_ql))
 
 fig4_ENS := $(foreach h,0.3 0.8,$(call ens,$(h),$(N),$(QS),$(P1)))
 fig4_series = H=$(call h_of,$(1))
-fig4_title := Fig. 4: cluster sizes, qs/ql = $(QS), p = $(P1), $(words $(SEEDS)) seeds ± s.e.
+fig4_title := Fig. 4: cluster sizes, qs/ql = $(QS), p̄ = $(P1), $(words $(SEEDS)) seeds ± s.e.
 $(eval $(call area_dist_figure,fig4))
 
 fig5_ENS := $(foreach q,$(QS_SWEEP),$(call ens,0.3,$(N),$(q),$(P_FIG3)))
 fig5_series = qs/ql=$(call qs_of,$(1))
-fig5_title := Fig. 5: cluster sizes, H = 0.3, p = $(P_FIG3), $(words $(SEEDS)) seeds ± s.e.
+fig5_title := Fig. 5: cluster sizes, H = 0.3, p̄ = $(P_FIG3), $(words $(SEEDS)) seeds ± s.e.
 $(eval $(call area_dist_figure,fig5))
 
 FIG6_RUNS := $(foreach h,0.3 0.8,$(foreach q,$(QS_FIG6),$(call run,$(h),$(N),$(q),$(P_FIG3))))
@@ -317,7 +325,8 @@ $(FIG)/fig6.png: $(addsuffix /height-dist.csv,$(FIG6_ENS)) | $(TOOLS)
 	$(BIN)/plot-figure lines \
 	  $(foreach r,$(FIG6_ENS),--input "H=$(call h_of,$(r)) qs/ql=$(call qs_of,$(r))=$(r)/height-dist.csv") \
 	  --x h --y density --err density=density_se --fit gauss_density -o $(FIG)/fig6 \
-	  --title "Fig. 6: heights of contact nodes, $(words $(SEEDS)) seeds pooled ± s.e., Gaussian fits" --x-label "h / a" --y-label "P(h)"
+	  --err-label "± 1 s.e. over $(words $(SEEDS)) seeds (per bin)" --x-label "h / a" --y-label "P(h), per unit height (1/a)" \
+	  --title "Fig. 6: heights of contact nodes at p̄ = $(P_FIG3), $(words $(SEEDS)) seeds pooled, Gaussian fits (black)"
 # The Gaussian width of every seed's P(h) (one row per H, q_s/q_l and seed), and its mean and
 # interval over the seeds.
 $(KB)/fig6/widths-per-seed.csv: $$(foreach s,$$(SEEDS),$$(foreach r,$$(FIG6_RUNS),$$(subst -s$$(SEED)/,-s$$(s)/,$$(r))/height-dist.csv)) $(SEEDS_STAMP) | $(TOOLS)
@@ -392,7 +401,7 @@ $(FIG)/fig8.png: $(foreach h,0.3 0.8,$(KB)/fig8/gfmd-H$(h).csv $(BUILD)/models/H
 	$(BIN)/plot-figure lines $(foreach h,0.3 0.8,--input "GFMD H=$(h)=$(KB)/fig8/gfmd-H$(h).csv") \
 	  --curve "H=0.3=$(BUILD)/models/H$(call MODEL_TAG,0.3).csv" --curve "H=0.8=$(BUILD)/models/H$(call MODEL_TAG,0.8).csv" --group model \
 	  --x reduced_pressure --y area_fraction --y kappa --err area_fraction=area_fraction_se --err kappa=kappa_se --log-x \
-	  --legend upper-right -o $(FIG)/fig8 --x-label "p̄ / (E' ḡ)" --y-label "A_real / A0" --y-label "κ = (A/A0) E'ḡ / p̄" \
+	  --legend upper-right -o $(FIG)/fig8 --err-label "± 1 s.e. over $(words $(SEEDS)) seeds" --x-label "p̄ / (E' ḡ)" --y-label "A_real / A0" --y-label "κ = (A/A0) E'ḡ / p̄" \
 	  --title "Fig. 8: GFMD ($(words $(SEEDS)) seeds, ± s.e.) against asperity models, qs/ql = $(QS)"
 $(FIG)/fig9.png: $(foreach h,0.3 0.8,$(KB)/fig9/gfmd-H$(h).csv $(BUILD)/models/H$(call MODEL_TAG,$(h)).csv) \
                  $(KB)/fig9/pressure-dist-H0.3.csv $(BUILD)/models/pressure-dist-H$(call MODEL_TAG,0.3).csv | $(TOOLS)
@@ -400,14 +409,16 @@ $(FIG)/fig9.png: $(foreach h,0.3 0.8,$(KB)/fig9/gfmd-H$(h).csv $(BUILD)/models/H
 	$(BIN)/plot-figure lines $(foreach h,0.3 0.8,--input "GFMD H=$(h)=$(KB)/fig9/gfmd-H$(h).csv") \
 	  $(foreach h,0.3 0.8,--curve "H=$(h)=$(BUILD)/models/H$(call MODEL_TAG,$(h)).csv") --group model \
 	  --x mean_pressure --y contacts_per_area --y mean_contact_area --err contacts_per_area=contacts_per_area_se \
-	  --err mean_contact_area=mean_contact_area_se --log-x --log-y -o $(FIG)/fig9 --x-label "p̄ (E' = 8/3, ḡ = $(SLOPE))" \
+	  --err mean_contact_area=mean_contact_area_se --log-x --log-y -o $(FIG)/fig9 --x-label "p̄ ($(PU); ḡ = $(SLOPE))" \
+	  --err-label "± 1 s.e. over $(words $(SEEDS)) seeds" \
 	  --y-label "contacts per area (1/a²)" --y-label "mean contact area (a²)" --legend lower-right \
 	  --title "Fig. 9: number and size of contacts, GFMD ($(words $(SEEDS)) seeds) against GW, qs/ql = $(QS)"
 	$(BIN)/plot-figure lines --input "GFMD H=0.3 ($(words $(SEEDS)) seeds)=$(KB)/fig9/pressure-dist-H0.3.csv" \
 	  --curve "Persson=$(BUILD)/models/pressure-dist-H$(call MODEL_TAG,0.3).csv" --x p --y density_nominal \
-	  --err density_nominal=density_nominal_se -o $(FIG)/fig9-pressure --legend upper-right --x-label "p" \
+	  --err density_nominal=density_nominal_se -o $(FIG)/fig9-pressure --legend upper-right --x-label "p ($(PU))" \
+	  --err-label "± 1 s.e. over $(words $(SEEDS)) seeds (per bin)" \
 	  --title "Fig. 9b: pressure distribution at p̄ = $(P_FIG9), H = 0.3, qs/ql = $(QS)" \
-	  --y-label "P(p) over the nominal area"
+	  --y-label "P(p), per unit pressure (∫ P dp = A_real / A0)"
 fig8: $(FIG)/fig8.png
 fig9: $(FIG)/fig9.png
 
@@ -460,48 +471,54 @@ endef
 $(foreach h,0.3 0.8,$(foreach p,$(CONV_LOADS),$(eval $(call refined_table,$(KB)/fig10/H$(h)-p$(p),$(h),$(p),$(CONV_QS),$(CONV_RATIOS),$(SEEDS),$(CONV_FINE_RATIOS),$(CONV_FINE_SEEDS)))))
 $(eval $(call refined_table,$(KB)/fig11/H0.3-p$(DECADES_LOAD),0.3,$(DECADES_LOAD),$(DECADES_QS),$(DECADES_RATIOS),$(DECADES_SEEDS),$(DECADES_FINE_RATIOS),$(DECADES_FINE_SEEDS)))
 
+# The Hertzian share's panels and P(p) in units of the mean contact pressure (Figs. 10 and 11).
+hertz_labels = --y-label "A_Hertzian / A_real, cluster estimator" --y-label "A_Hertzian / A_real, binned estimator" \
+  --y-label "A_Hertzian / A_real, split estimator"
+pc_label := p / p_c (p_c = p̄ A0/A_real: mean contact pressure)
+pdist_label := P(p) p_c, per unit p/p_c (∫ = 1 over A_real)
 FIG10_TABLES := $(foreach h,0.3 0.8,$(foreach p,$(CONV_LOADS),$(KB)/fig10/H$(h)-p$(p).csv))
-fig10_inputs = $(foreach h,0.3 0.8,$(foreach p,$(CONV_LOADS),--input "H=$(h) p=$(p)=$(KB)/fig10/H$(h)-p$(p).csv"))
+fig10_inputs = $(foreach h,0.3 0.8,$(foreach p,$(CONV_LOADS),--input "H = $(h), p̄ = $(p)=$(KB)/fig10/H$(h)-p$(p).csv"))
+fig10_err = --err-label "± 1 s.e. over the seeds"
 fig10_title = $(1) (q_s/q_l = $(CONV_QS), $(words $(SEEDS)) seeds$(if $(CONV_FINE_RATIOS),$(comma) $(words $(CONV_FINE_SEEDS)) at $(CONV_FINE_RATIOS)))
 $(FIG)/fig10.png: $(FIG10_TABLES) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(BIN)/plot-figure lines $(fig10_inputs) --x qa_over_qs --y area_fraction --y kappa --y clusters \
 	  --err area_fraction=area_fraction_se --err kappa=kappa_se --err clusters=clusters_se \
-	  --log-x --join --legend upper-right -o $(FIG)/fig10 --title "$(call fig10_title,Fig. 10: one surface per seed refined; ± s.e.)" \
+	  --log-x --join --legend upper-right $(fig10_err) -o $(FIG)/fig10 --title "$(call fig10_title,Fig. 10: one surface per seed refined; ± s.e.)" \
 	  --x-label "q_a / q_s" --y-label "A_real / A0" --y-label "κ = (A/A0) E'ḡ / p̄" --y-label "clusters in the box L²"
 	$(BIN)/plot-figure lines $(fig10_inputs) --x qa_over_qs --y hertz_fraction_cluster --y hertz_fraction_binned \
 	  --y hertz_fraction_split --err hertz_fraction_cluster=hertz_fraction_cluster_se \
 	  --err hertz_fraction_binned=hertz_fraction_binned_se --err hertz_fraction_split=hertz_fraction_split_se \
-	  --log-x --join --legend upper-right -o $(FIG)/fig10-hertz --title "$(call fig10_title,Fig. 10b: Hertzian share)" \
-	  --x-label "q_a / q_s" --y-label "cluster estimator" --y-label "binned estimator" --y-label "split estimator"
+	  --log-x --join --legend upper-right $(fig10_err) -o $(FIG)/fig10-hertz --title "$(call fig10_title,Fig. 10b: Hertzian share)" \
+	  --x-label "q_a / q_s" $(hertz_labels)
 	$(BIN)/plot-figure lines $(fig10_inputs) --x qa_over_qs --y p_density_at_zero --y area_share_below --y l1_to_coarser \
 	  --err p_density_at_zero=p_density_at_zero_se --err area_share_below=area_share_below_se --err l1_to_coarser=l1_to_coarser_se \
-	  --log-x --join --legend upper-right -o $(FIG)/fig10-small-p --title "$(call fig10_title,Fig. 10c: the small-p end of P(p))" \
-	  --x-label "q_a / q_s" --y-label "P(0) p_c (line fitted below 0.2 p_c)" --y-label "share of A_real below 0.1 p_c" \
+	  --log-x --join --legend upper-right $(fig10_err) -o $(FIG)/fig10-small-p --title "$(call fig10_title,Fig. 10c: the small-p end of P(p))" \
+	  --x-label "q_a / q_s" --y-label "P(0) p_c, per unit p / p_c (line fitted below 0.2 p_c)" --y-label "share of A_real below 0.1 p_c" \
 	  --y-label "∫|P − P(q_a/2)| dp"
 	$(foreach h,0.3 0.8,$(BIN)/plot-figure lines --input "=$(KB)/fig10/H$(h)-p$(firstword $(CONV_LOADS))-pressure-dist.csv" \
 	  --group qa_over_qs --x p --y density --join --legend upper-right -o $(FIG)/fig10-pressure-H$(h) \
 	  --title "$(call fig10_title,Fig. 10d: P(p)$(comma) H = $(h)$(comma) p̄ = $(firstword $(CONV_LOADS)))" \
-	  --x-label "p / p_c" --y-label "P(p) p_c over the real area" &&) true
+	  --x-label "$(pc_label)" --y-label "$(pdist_label)" &&) true
 	$(foreach t,$(FIG10_TABLES),cp $(t) $(FIG)/fig10-$(notdir $(t)) && cp $(t:.csv=-settled.csv) $(FIG)/fig10-$(notdir $(t:.csv=-settled.csv)) &&) true
 fig10 convergence: $(FIG)/fig10.png
 
 FIG11_TABLE := $(KB)/fig11/H0.3-p$(DECADES_LOAD)
+fig11_series := GFMD, H = 0.3, p̄ = $(DECADES_LOAD)
 fig11_title = $(1) (H = 0.3, q_s/q_l = $(DECADES_QS), p̄ = $(DECADES_LOAD), $(words $(DECADES_SEEDS)) seeds$(if $(DECADES_FINE_RATIOS),$(comma) $(words $(DECADES_FINE_SEEDS)) at $(DECADES_FINE_RATIOS)))
 $(FIG)/fig11.png: $(FIG11_TABLE).csv | $(TOOLS)
 	@mkdir -p $(@D)
-	$(BIN)/plot-figure lines --input "=$<" --x qa_over_qs --y hertz_fraction_cluster --y hertz_fraction_binned --y hertz_fraction_split \
+	$(BIN)/plot-figure lines --input "$(fig11_series)=$<" --x qa_over_qs --y hertz_fraction_cluster --y hertz_fraction_binned --y hertz_fraction_split \
 	  --err hertz_fraction_cluster=hertz_fraction_cluster_se --err hertz_fraction_binned=hertz_fraction_binned_se \
-	  --err hertz_fraction_split=hertz_fraction_split_se --log-x --join -o $(FIG)/fig11 \
-	  --title "$(call fig11_title,Fig. 11: Hertzian share)" --x-label "q_a / q_s" \
-	  --y-label "cluster estimator" --y-label "binned estimator" --y-label "split estimator"
-	$(BIN)/plot-figure lines --input "=$<" --x qa_over_qs --y area_fraction --y p_density_at_zero --y area_share_below \
+	  --err hertz_fraction_split=hertz_fraction_split_se --log-x --join --legend upper-right $(fig10_err) -o $(FIG)/fig11 \
+	  --title "$(call fig11_title,Fig. 11: Hertzian share)" --x-label "q_a / q_s" $(hertz_labels)
+	$(BIN)/plot-figure lines --input "$(fig11_series)=$<" --x qa_over_qs --y area_fraction --y p_density_at_zero --y area_share_below \
 	  --err area_fraction=area_fraction_se --err p_density_at_zero=p_density_at_zero_se --err area_share_below=area_share_below_se \
-	  --log-x --join -o $(FIG)/fig11-area --title "$(call fig11_title,Fig. 11b: area$(comma) small-p end of P(p))" \
-	  --x-label "q_a / q_s" --y-label "A_real / A0" --y-label "P(0) p_c (line fitted below 0.2 p_c)" --y-label "share of A_real below 0.1 p_c"
+	  --log-x --join --legend upper-right $(fig10_err) -o $(FIG)/fig11-area --title "$(call fig11_title,Fig. 11b: area$(comma) small-p end of P(p))" \
+	  --x-label "q_a / q_s" --y-label "A_real / A0" --y-label "P(0) p_c, per unit p / p_c (line fitted below 0.2 p_c)" --y-label "share of A_real below 0.1 p_c"
 	$(BIN)/plot-figure lines --input "=$(FIG11_TABLE)-pressure-dist.csv" --group qa_over_qs --x p --y density --join \
 	  --legend upper-right -o $(FIG)/fig11-pressure --title "$(call fig11_title,Fig. 11c: P(p))" \
-	  --x-label "p / p_c" --y-label "P(p) p_c over the real area"
+	  --x-label "$(pc_label)" --y-label "$(pdist_label)"
 	cp $< $(FIG)/fig11-table.csv && cp $(FIG11_TABLE)-settled.csv $(FIG)/fig11-settled.csv
 fig11 decades: $(FIG)/fig11.png
 

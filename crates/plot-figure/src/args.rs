@@ -1,5 +1,6 @@
 //! The command line: the two kinds of figure and their options.
 
+use crate::legend::Stroke;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -61,9 +62,20 @@ pub struct Lines {
     /// Keep only rows where COLUMN=VALUE (repeat to require several).
     #[arg(long = "where")]
     pub filters: Vec<String>,
-    /// Reference power laws y ∝ x^S through the middle of the data (repeat).
+    /// Error bars' meaning, shown in the legend beside a bar (e.g. "± 1 s.e. over 8 seeds").
+    #[arg(long, default_value = "± 1 standard error")]
+    pub err_label: String,
+    /// Reference power laws y ∝ x^S (repeat): S@low passes through the points of smallest x,
+    /// S@high through those of largest x (each drawn over that side), S or S@mid through the
+    /// middle of the axes (drawn across).
     #[arg(long = "slope", allow_hyphen_values = true)]
-    pub slopes: Vec<f64>,
+    pub slopes: Vec<String>,
+    /// Legend text of each --slope, in their order (default "∝ x^S").
+    #[arg(long)]
+    pub slope_label: Vec<String>,
+    /// Line of each --slope, in their order (default: dashed).
+    #[arg(long, value_enum)]
+    pub slope_style: Vec<Stroke>,
     /// Title above the first panel.
     #[arg(long, default_value = "")]
     pub title: String,

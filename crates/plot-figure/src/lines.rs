@@ -1,10 +1,13 @@
 //! The `lines` figure: series of points and curves in panels side by side, and the plotted
 //! data beside them.
 
-use crate::args::{Corner, Lines};
+use crate::args::Lines;
 use crate::axes::{log_ticks, range, tick};
+use crate::guides::{guides, Guide};
+use crate::legend::{draw_legend, Entry, Glyph, Stroke};
 use crate::output::{check_prefix, csv_fail, fail, with_ext};
-use crate::series::{ok, read_series, Series};
+use crate::series::{ok, read_series, Point, Series};
+use crate::text::{draw_label, Align, Direction};
 use gfmd::field::Commit;
 use gfmd::Error;
 use gfmd_cli::{key_and_path, File, KeyEnd};
@@ -59,6 +62,7 @@ fn draw_lines<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     a: &Lines,
     series: &[Series],
+    guides: &[Guide],
     k: usize,
 ) -> Result<(), String>
 where
@@ -66,14 +70,10 @@ where
 {
     let ((x0, x1), (y0, y1)) = panel_ranges(a, series, k)?;
     let mut builder = ChartBuilder::on(root);
-    let caption = if k == 0 { a.title.as_str() } else { "" };
-    builder
-        .caption(caption, ("sans-serif", 24))
-        .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(80);
+    // The axes' names are drawn by Panel::axis_names, beyond the tick labels.
+    builder.margin(16).x_label_area_size(58).y_label_area_size(90);
     let y_label = a.y_label.get(k).cloned().unwrap_or_else(|| a.y[k].clone());
-    let panel = Panel { a, series, k, x: (x0, x1), y: (y0, y1), y_label };
+    let panel = Panel { a, series, guides, k, x: (x0, x1), y: (y0, y1), y_label, root };
     let ((xb, xl), (yb, yl)) = (log_ticks(x0, x1), log_ticks(y0, y1));
     let log_x = || (x0..x1).log_scale().with_key_points(xb.clone()).with_light_points(xl.clone());
     let log_y = || (y0..y1).log_scale().with_key_points(yb.clone()).with_light_points(yl.clone());
@@ -93,39 +93,50 @@ where
 }
 
 /// What one panel draws and the ranges of its axes, whichever kind of axes they are.
-struct Panel<'a> {
+struct Panel<'a, DB: DrawingBackend> {
     a: &'a Lines,
     series: &'a [Series],
+    guides: &'a [Guide],
     /// Which panel: the column a.y[k].
     k: usize,
     x: (f64, f64),
     y: (f64, f64),
     y_label: String,
+    /// The panel's whole area, axes' names included.
+    root: &'a DrawingArea<DB, Shift>,
 }
 
 /// A panel's chart on linear or logarithmic axes.
 type Chart<'c, DB, X, Y> = ChartContext<'c, DB, Cartesian2d<X, Y>>;
 
-impl Panel<'_> {
-    /// The mesh, every series, the reference slopes and the legend, in that order.
-    fn draw<'c, DB, X, Y>(&self, chart: &mut Chart<'c, DB, X, Y>) -> Result<(), String>
+/// What a panel's points showed that the legend explains: error bars, single-seed points.
+#[derive(Default)]
+struct Shown {
+    bars: bool,
+    single: bool,
+}
+
+impl<DB: DrawingBackend> Panel<'_, DB>
+where
+    DB::ErrorType: 'static,
+{
+    /// The mesh, every series, the guides, the legend and the axes' names, in that order.
+    fn draw<'c, X, Y>(&self, chart: &mut Chart<'c, DB, X, Y>) -> Result<(), String>
     where
-        DB: DrawingBackend + 'c,
-        DB::ErrorType: 'static,
+        DB: 'c,
         X: Ranged<ValueType = f64> + ValueFormatter<f64>,
         Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
     {
         let a = self.a;
         chart
             .configure_mesh()
-            .x_desc(&a.x_label)
-            .y_desc(&self.y_label)
             .x_label_formatter(&|v| tick(*v, a.log_x))
             .y_label_formatter(&|v| tick(*v, a.log_y))
             .label_style(("sans-serif", 15))
-            .axis_desc_style(("sans-serif", 18))
             .draw()
             .map_err(|e| e.to_string())?;
+        let mut entries = Vec::new();
+        let mut shown = Shown::default();
         for (n, s) in self.series.iter().enumerate() {
             let color = Palette99::pick(n).to_rgba();
             let pts: Vec<(f64, f64)> = s.xy(self.k, a.log_y).collect();
@@ -135,72 +146,93 @@ impl Panel<'_> {
             if s.curve {
                 chart
                     .draw_series(LineSeries::new(pts, color.stroke_width(2)))
-                    .map_err(|e| e.to_string())?
-                    .label(&s.label)
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                    });
+                    .map_err(|e| e.to_string())?;
+                entries.push(Entry {
+                    glyph: Glyph::Line(color, 2, Stroke::Solid),
+                    label: s.label.clone(),
+                });
                 continue;
             }
-            self.draw_points(chart, s, &pts, color)?;
+            let this = self.draw_points(chart, s, color)?;
+            shown.bars |= this.bars;
+            shown.single |= this.single;
+            entries.push(Entry { glyph: Glyph::Marker(color), label: s.label.clone() });
         }
-        self.draw_slopes(chart)?;
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 15))
-            .position(match a.legend {
-                Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
-                Corner::UpperRight => SeriesLabelPosition::UpperRight,
-                Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
-                Corner::LowerRight => SeriesLabelPosition::LowerRight,
-            })
-            .draw()
-            .map_err(|e| e.to_string())
+        entries.extend(self.draw_guides(chart)?);
+        if shown.bars {
+            entries.push(Entry { glyph: Glyph::ErrorBar, label: a.err_label.clone() });
+        }
+        if shown.single {
+            entries.push(Entry { glyph: Glyph::Hollow, label: "1 seed (no error bar)".into() });
+        }
+        draw_legend(&chart.plotting_area().strip_coord_spec(), &entries, a.legend)?;
+        self.axis_names(chart)
     }
 
-    /// A series of points: its error bars, the markers, the joining line, the fit.
-    fn draw_points<'c, DB, X, Y>(
+    /// The names of the x axis (below its tick labels) and the y axis (left of its tick
+    /// labels, reading upwards), bars over their letters.
+    fn axis_names<'c, X, Y>(&self, chart: &Chart<'c, DB, X, Y>) -> Result<(), String>
+    where
+        DB: 'c,
+        X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+        Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    {
+        let (xr, yr) = chart.plotting_area().get_pixel_range();
+        let base = self.root.get_base_pixel();
+        let (xm, ym) = ((xr.start + xr.end) / 2 - base.0, (yr.start + yr.end) / 2 - base.1);
+        let below = (xm, yr.end - base.1 + 28);
+        draw_label(self.root, &self.a.x_label, 18.0, below, Align::Centre, Direction::Across)?;
+        let left = (xr.start - base.0 - 86, ym);
+        draw_label(self.root, &self.y_label, 18.0, left, Align::Centre, Direction::Up)
+    }
+
+    /// A series of points: its error bars, the markers (hollow where a point is a mean over
+    /// one seed), the joining line, the fit.
+    fn draw_points<'c, X, Y>(
         &self,
         chart: &mut Chart<'c, DB, X, Y>,
         s: &Series,
-        pts: &[(f64, f64)],
         color: RGBAColor,
-    ) -> Result<(), String>
+    ) -> Result<Shown, String>
     where
-        DB: DrawingBackend + 'c,
-        DB::ErrorType: 'static,
+        DB: 'c,
         X: Ranged<ValueType = f64> + ValueFormatter<f64>,
         Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
     {
         let (a, k, (y0, y1)) = (self.a, self.k, self.y);
+        let drawn: Vec<_> = s.points.iter().filter(|p| ok(p.y[k], a.log_y)).collect();
         // Error bars: a vertical line from y − e to y + e (clipped to positive values on
         // a log axis).
-        let bars = s
-            .points
-            .iter()
-            .filter(|p| ok(p.y[k], a.log_y) && p.err[k].is_finite() && p.err[k] > 0.0)
-            .map(|p| {
-                let lo = if a.log_y && p.y[k] - p.err[k] <= 1e-3 * p.y[k] {
-                    y0
-                } else {
-                    p.y[k] - p.err[k]
-                };
-                PathElement::new(
-                    vec![(p.x, lo.max(y0)), (p.x, (p.y[k] + p.err[k]).min(y1))],
-                    color.stroke_width(2),
-                )
-            });
+        let with_bar: Vec<_> =
+            drawn.iter().filter(|p| p.err[k].is_finite() && p.err[k] > 0.0).collect();
+        let bars = with_bar.iter().map(|p| {
+            let lo =
+                if a.log_y && p.y[k] - p.err[k] <= 1e-3 * p.y[k] { y0 } else { p.y[k] - p.err[k] };
+            PathElement::new(
+                vec![(p.x, lo.max(y0)), (p.x, (p.y[k] + p.err[k]).min(y1))],
+                color.stroke_width(2),
+            )
+        });
         chart.draw_series(bars).map_err(|e| e.to_string())?;
+        let (single, many): (Vec<&Point>, Vec<&Point>) =
+            drawn.iter().partition(|p| p.single_seed(k));
         chart
-            .draw_series(pts.iter().map(|p| Circle::new(*p, 4, color.filled())))
-            .map_err(|e| e.to_string())?
-            .label(&s.label)
-            .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+            .draw_series(many.iter().map(|p| Circle::new((p.x, p.y[k]), 4, color.filled())))
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(single.iter().map(|p| {
+                // A hollow square: a mean over one seed.
+                EmptyElement::at((p.x, p.y[k]))
+                    + Rectangle::new([(-5, -5), (5, 5)], WHITE.filled())
+                    + Rectangle::new([(-5, -5), (5, 5)], color.stroke_width(2))
+            }))
+            .map_err(|e| e.to_string())?;
         if a.join {
             chart
-                .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(1)))
+                .draw_series(LineSeries::new(
+                    drawn.iter().map(|p| (p.x, p.y[k])),
+                    color.stroke_width(1),
+                ))
                 .map_err(|e| e.to_string())?;
         }
         let fit: Vec<(f64, f64)> = s
@@ -214,56 +246,76 @@ impl Panel<'_> {
                 .draw_series(LineSeries::new(fit, BLACK.stroke_width(2)))
                 .map_err(|e| e.to_string())?;
         }
-        Ok(())
+        Ok(Shown { bars: !with_bar.is_empty(), single: !single.is_empty() })
     }
 
-    /// Reference power laws through the geometric middle of the data.
-    fn draw_slopes<'c, DB, X, Y>(&self, chart: &mut Chart<'c, DB, X, Y>) -> Result<(), String>
+    /// The guides y ∝ x^S, each through its anchor over its part of the x axis, and their
+    /// legend entries.
+    fn draw_guides<'c, X, Y>(&self, chart: &mut Chart<'c, DB, X, Y>) -> Result<Vec<Entry>, String>
     where
-        DB: DrawingBackend + 'c,
-        DB::ErrorType: 'static,
+        DB: 'c,
         X: Ranged<ValueType = f64> + ValueFormatter<f64>,
         Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
     {
-        let ((x0, x1), (y0, y1)) = (self.x, self.y);
-        let (xm, ym) = ((x0 * x1).sqrt(), (y0 * y1).sqrt());
-        for (n, slope) in self.a.slopes.iter().enumerate() {
-            let f = |x: f64| ym * (x / xm).powf(*slope);
+        let (y0, y1) = self.y;
+        let mut entries = Vec::new();
+        for (n, g) in self.guides.iter().enumerate() {
+            let ((xa, ya), (s0, s1)) = g.placement(self.a, self.series, self.k, self.x, self.y);
+            let f = |x: f64| ya * (x / xa).powf(g.exponent);
             let pts: Vec<(f64, f64)> = (0..=50)
-                .map(|i| x0 * (x1 / x0).powf(i as f64 / 50.0))
+                .map(|i| {
+                    let t = i as f64 / 50.0;
+                    if self.a.log_x {
+                        s0 * (s1 / s0).powf(t)
+                    } else {
+                        s0 + t * (s1 - s0)
+                    }
+                })
                 .map(|x| (x, f(x)))
                 .filter(|p| p.1 >= y0 && p.1 <= y1)
                 .collect();
-            let style = if n % 2 == 0 {
-                BLACK.stroke_width(2)
-            } else {
-                RGBColor(90, 90, 90).stroke_width(2)
-            };
-            chart
-                .draw_series(DashedLineSeries::new(pts, 8, 5, style))
-                .map_err(|e| e.to_string())?
-                .label(format!("∝ x^{slope}"))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+            let color = if n % 2 == 0 { BLACK.to_rgba() } else { RGBColor(90, 90, 90).to_rgba() };
+            let style = color.stroke_width(2);
+            match g.stroke {
+                Stroke::Solid => chart.draw_series(LineSeries::new(pts, style)).map(|_| ()),
+                Stroke::Dashed => {
+                    chart.draw_series(DashedLineSeries::new(pts, 8, 5, style)).map(|_| ())
+                }
+            }
+            .map_err(|e| e.to_string())?;
+            entries.push(Entry { glyph: Glyph::Line(color, 2, g.stroke), label: g.label.clone() });
         }
-        Ok(())
+        Ok(entries)
     }
 }
 
-/// All panels, side by side.
+/// All panels side by side, under the title.
 fn draw_panels<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     a: &Lines,
     series: &[Series],
+    guides: &[Guide],
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    for (k, area) in root.split_evenly((1, a.y.len())).iter().enumerate() {
-        draw_lines(area, a, series, k)?;
+    let panels = if a.title.is_empty() {
+        root.clone()
+    } else {
+        let (top, rest) = root.split_vertically(TITLE_HEIGHT);
+        let middle = top.dim_in_pixel().0 as i32 / 2;
+        draw_label(&top, &a.title, 24.0, (middle, 10), Align::Centre, Direction::Across)?;
+        rest
+    };
+    for (k, area) in panels.split_evenly((1, a.y.len())).iter().enumerate() {
+        draw_lines(area, a, series, guides, k)?;
     }
     root.present().map_err(|e| e.to_string())
 }
+
+/// The height of the title's strip above the panels, in pixels.
+const TITLE_HEIGHT: u32 = 40;
 
 /// The `lines` figure: PREFIX.png, PREFIX.svg and the plotted data (PREFIX.csv or --data),
 /// moved into place together.
@@ -279,9 +331,7 @@ pub fn lines(a: &Lines) -> gfmd::Result<()> {
     if a.inputs.is_empty() && a.curves.is_empty() {
         return Err(Error::input("give at least one --input or --curve"));
     }
-    if let Some(s) = a.slopes.iter().find(|s| !s.is_finite()) {
-        return Err(Error::input(format!("--slope must be a finite exponent, got {s}")));
-    }
+    let guides = guides(a)?;
     let mut series = Vec::new();
     for spec in &a.inputs {
         series.extend(read_series(a, spec, false)?);
@@ -307,12 +357,12 @@ pub fn lines(a: &Lines) -> gfmd::Result<()> {
     let csv = plotted_data(a, &series)?;
     // The three files are drawn to temporaries and moved into place together.
     let mut commit = Commit::new();
-    let size = (900 * a.y.len() as u32, 650);
+    let size = (900 * a.y.len() as u32, 650 + if a.title.is_empty() { 0 } else { TITLE_HEIGHT });
     let tmp = commit.stage_path(&png)?;
-    draw_panels(BitMapBackend::new(&tmp, size).into_drawing_area(), a, &series)
+    draw_panels(BitMapBackend::new(&tmp, size).into_drawing_area(), a, &series, &guides)
         .map_err(|e| fail(&png, e))?;
     let tmp = commit.stage_path(&svg)?;
-    draw_panels(SVGBackend::new(&tmp, size).into_drawing_area(), a, &series)
+    draw_panels(SVGBackend::new(&tmp, size).into_drawing_area(), a, &series, &guides)
         .map_err(|e| fail(&svg, e))?;
     commit.stage(&data, |w| {
         w.write_all(csv.as_bytes()).map_err(|e| Error::io("cannot write", &data, e))
@@ -321,15 +371,23 @@ pub fn lines(a: &Lines) -> gfmd::Result<()> {
 }
 
 /// The plotted data, one row per point: series, kind (points or curve), x, each panel's y (and
-/// its error where --err gives one), the fit, and the number of seeds where the input says it.
+/// its error where --err gives one, and its own number of seeds where the input gives
+/// `Y_seeds`), the fit, and the number of seeds where the input says it.
 fn plotted_data(a: &Lines, series: &[Series]) -> gfmd::Result<String> {
     // Columns in a fixed order (the map would sort them): y's, then errors, then the fit.
     let mut w = csv::Writer::from_writer(Vec::new());
     let mut header = vec!["series".to_string(), "kind".into(), a.x.clone()];
-    for y in &a.y {
+    // Per-quantity seed counts (`Y_seeds`) where an input gives them.
+    let panel_seeds: Vec<bool> = (0..a.y.len())
+        .map(|k| series.iter().any(|s| s.points.iter().any(|p| p.panel_seeds[k].is_finite())))
+        .collect();
+    for (k, y) in a.y.iter().enumerate() {
         header.push(y.clone());
         if a.errors.iter().any(|e| e.split_once('=').map(|p| p.0) == Some(y)) {
             header.push(format!("{y}_err"));
+        }
+        if panel_seeds[k] {
+            header.push(format!("{y}_seeds"));
         }
     }
     if let Some(f) = &a.fit {
@@ -353,6 +411,10 @@ fn plotted_data(a: &Lines, series: &[Series]) -> gfmd::Result<String> {
                 row.push(cell(p.y[k]));
                 if a.errors.iter().any(|e| e.split_once('=').map(|p| p.0) == Some(y)) {
                     row.push(cell(p.err[k]));
+                }
+                if panel_seeds[k] {
+                    let n = p.panel_seeds[k];
+                    row.push(if n.is_finite() { format!("{n}") } else { String::new() });
                 }
             }
             if a.fit.is_some() {

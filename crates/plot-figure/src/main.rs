@@ -5,10 +5,13 @@
 
 mod args;
 mod axes;
+mod guides;
+mod legend;
 mod lines;
 mod map;
 mod output;
 mod series;
+mod text;
 
 use args::{Args, Kind};
 use gfmd::Error;

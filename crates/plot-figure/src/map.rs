@@ -4,6 +4,7 @@
 use crate::args::Map;
 use crate::axes::{length_unit, tick};
 use crate::output::{check_prefix, csv_fail, fail, with_ext};
+use crate::text::{draw_label, Align, Direction};
 use gfmd::field::{read_field, read_labels, Commit, Sidecar};
 use gfmd::Error;
 use gfmd_import::metres_per;
@@ -81,6 +82,9 @@ impl Plot<'_> {
         DB::ErrorType: 'static,
     {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
+        // draw_label bars its letters (p̄) where plotters' own captions would not.
+        let middle = root.dim_in_pixel().0 as i32 / 2;
+        draw_label(&root, self.title, 20.0, (middle, 10), Align::Centre, Direction::Across)?;
         let (map, side) = root.split_horizontally(Self::SIZE.0);
         self.map(&map)?;
         let (bar, legend) = side.split_vertically(Self::SIZE.2 - 150);
@@ -96,9 +100,11 @@ impl Plot<'_> {
     {
         let (sx, sy) = self.scale.node;
         let extent = (self.side.0 as f64 * sx, self.side.1 as f64 * sy);
+        // Room for the title, which Plot::draw puts across the whole figure.
+        let title_room = if self.title.is_empty() { 0 } else { 34 };
         let mut chart = ChartBuilder::on(area)
-            .caption(self.title, ("sans-serif", 22))
             .margin(12)
+            .margin_top(12 + title_room)
             .x_label_area_size(40)
             .y_label_area_size(56)
             .build_cartesian_2d(0.0..extent.0, 0.0..extent.1)

@@ -14,6 +14,25 @@ pub struct Point {
     pub fit: f64,
     /// How many seeds the point is a mean over (the input's `seeds` or `runs`; NaN: not said).
     pub seeds: f64,
+    /// How many seeds each panel's value is a mean over, where the input says it per quantity
+    /// (its column `Y_seeds`; NaN: not said).
+    pub panel_seeds: Vec<f64>,
+}
+
+impl Point {
+    /// How many seeds panel k's value is a mean over (NaN: not said).
+    pub fn seeds_of(&self, k: usize) -> f64 {
+        if self.panel_seeds[k].is_finite() {
+            self.panel_seeds[k]
+        } else {
+            self.seeds
+        }
+    }
+
+    /// Whether panel k's value is a mean over one seed only (it has no spread to show).
+    pub fn single_seed(&self, k: usize) -> bool {
+        self.seeds_of(k) == 1.0
+    }
 }
 
 /// The points of one --input (or one group of it) or one --curve.
@@ -68,6 +87,8 @@ pub fn read_series(a: &Lines, spec: &OsStr, curve: bool) -> gfmd::Result<Vec<Ser
     }
     let ifit = if curve { None } else { a.fit.as_deref().map(col).transpose()? };
     let iseeds = find("seeds").or_else(|| find("runs"));
+    let ipanel_seeds: Vec<Option<usize>> =
+        a.y.iter().map(|y| find(&format!("{y}_seeds"))).collect();
     let igroup: Vec<(String, usize)> =
         a.group.iter().filter_map(|g| find(g).map(|i| (g.clone(), i))).collect();
     let filters = a
@@ -111,6 +132,7 @@ pub fn read_series(a: &Lines, spec: &OsStr, curve: bool) -> gfmd::Result<Vec<Ser
                 err: ierr.iter().map(|i| get(*i)).collect(),
                 fit: get(ifit),
                 seeds: get(iseeds),
+                panel_seeds: ipanel_seeds.iter().map(|i| get(*i)).collect(),
             });
         }
     }
