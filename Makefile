@@ -497,7 +497,7 @@ $(FIG)/fig10.png: $(FIG10_TABLES) | $(TOOLS)
 	  --x-label "q_a / q_s" --y-label "P(0) p_c, per unit p / p_c (line fitted below 0.2 p_c)" --y-label "share of A_real below 0.1 p_c" \
 	  --y-label "∫|P − P(q_a/2)| dp"
 	$(foreach h,0.3 0.8,$(BIN)/plot-figure lines --input "=$(KB)/fig10/H$(h)-p$(firstword $(CONV_LOADS))-pressure-dist.csv" \
-	  --group qa_over_qs --x p --y density --join --legend upper-right -o $(FIG)/fig10-pressure-H$(h) \
+	  --group qa_over_qs --group-label q_a/q_s --x p --y density --join --legend upper-right -o $(FIG)/fig10-pressure-H$(h) \
 	  --title "$(call fig10_title,Fig. 10d: P(p)$(comma) H = $(h)$(comma) p̄ = $(firstword $(CONV_LOADS)))" \
 	  --x-label "$(pc_label)" --y-label "$(pdist_label)" &&) true
 	$(foreach t,$(FIG10_TABLES),cp $(t) $(FIG)/fig10-$(notdir $(t)) && cp $(t:.csv=-settled.csv) $(FIG)/fig10-$(notdir $(t:.csv=-settled.csv)) &&) true
@@ -516,7 +516,7 @@ $(FIG)/fig11.png: $(FIG11_TABLE).csv | $(TOOLS)
 	  --err area_fraction=area_fraction_se --err p_density_at_zero=p_density_at_zero_se --err area_share_below=area_share_below_se \
 	  --log-x --join --legend upper-right $(fig10_err) -o $(FIG)/fig11-area --title "$(call fig11_title,Fig. 11b: area$(comma) small-p end of P(p))" \
 	  --x-label "q_a / q_s" --y-label "A_real / A0" --y-label "P(0) p_c, per unit p / p_c (line fitted below 0.2 p_c)" --y-label "share of A_real below 0.1 p_c"
-	$(BIN)/plot-figure lines --input "=$(FIG11_TABLE)-pressure-dist.csv" --group qa_over_qs --x p --y density --join \
+	$(BIN)/plot-figure lines --input "=$(FIG11_TABLE)-pressure-dist.csv" --group qa_over_qs --group-label q_a/q_s --x p --y density --join \
 	  --legend upper-right -o $(FIG)/fig11-pressure --title "$(call fig11_title,Fig. 11c: P(p))" \
 	  --x-label "$(pc_label)" --y-label "$(pdist_label)"
 	cp $< $(FIG)/fig11-table.csv && cp $(FIG11_TABLE)-settled.csv $(FIG)/fig11-settled.csv

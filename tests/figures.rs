@@ -339,8 +339,26 @@ fn the_figure_recipes_name_units_densities_and_error_bars() {
         let said =
             !values(c, "--err-label").is_empty() || titles.iter().any(|t| t.contains("± s.e."));
         assert!(!c.contains("--err ") || said, "error bars unexplained: {c}");
+        if c.contains("--group qa_over_qs") {
+            assert!(c.contains("--group-label q_a/q_s"), "{c}");
+        }
         if c.contains("-o ") && c.contains("/fig11 ") {
             assert!(values(c, "--input").iter().all(|i| !i.starts_with('=')), "{c}");
         }
     }
+}
+
+/// --group-label names a group's column as a reader writes it: "q_a/q_s = 2", not
+/// "qa_over_qs=2"; without it the column's name stays.
+#[test]
+fn a_group_label_names_the_column_as_written() {
+    let d = tmp("group");
+    let t = d.join("t.csv");
+    std::fs::write(&t, "qa_over_qs,p,density\n2,0.1,1\n2,0.3,2\n4,0.1,1.5\n").unwrap();
+    let input = format!("={}", t.display());
+    let base = ["--input", &input, "--group", "qa_over_qs", "--x", "p", "--y", "density"];
+    let named = texts(&plot(&[&base[..], &["--group-label", "q_a/q_s"]].concat(), &d.join("f")));
+    assert!(named.iter().any(|t| t == "q_a/q_s = 2") && named.iter().any(|t| t == "q_a/q_s = 4"));
+    let plain = texts(&plot(&base, &d.join("g")));
+    assert!(plain.iter().any(|t| t == "qa_over_qs=2"), "{plain:?}");
 }

@@ -59,6 +59,10 @@ pub struct Lines {
     /// inputs without the column stay one series.
     #[arg(long)]
     pub group: Vec<String>,
+    /// Name of each --group column in the series' labels, in their order (labelled
+    /// LABEL NAME = VALUE; default: the column's own name, as COLUMN=VALUE).
+    #[arg(long)]
+    pub group_label: Vec<String>,
     /// Keep only rows where COLUMN=VALUE (repeat to require several).
     #[arg(long = "where")]
     pub filters: Vec<String>,

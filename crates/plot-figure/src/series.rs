@@ -89,8 +89,16 @@ pub fn read_series(a: &Lines, spec: &OsStr, curve: bool) -> gfmd::Result<Vec<Ser
     let iseeds = find("seeds").or_else(|| find("runs"));
     let ipanel_seeds: Vec<Option<usize>> =
         a.y.iter().map(|y| find(&format!("{y}_seeds"))).collect();
-    let igroup: Vec<(String, usize)> =
-        a.group.iter().filter_map(|g| find(g).map(|i| (g.clone(), i))).collect();
+    // Each group's label part: "COLUMN=" or "NAME = " (--group-label).
+    let igroup: Vec<(String, usize)> = a
+        .group
+        .iter()
+        .enumerate()
+        .filter_map(|(n, g)| {
+            let part = a.group_label.get(n).map_or(format!("{g}="), |l| format!("{l} = "));
+            find(g).map(|i| (part, i))
+        })
+        .collect();
     let filters = a
         .filters
         .iter()
@@ -109,7 +117,7 @@ pub fn read_series(a: &Lines, spec: &OsStr, curve: bool) -> gfmd::Result<Vec<Ser
         }
         let mut name = label.to_string();
         for (g, i) in &igroup {
-            name = format!("{name} {g}={}", rec.get(*i).unwrap_or(""));
+            name = format!("{name} {g}{}", rec.get(*i).unwrap_or(""));
         }
         let name = name.trim().to_string();
         let k = match out.iter().position(|s| s.label == name) {
