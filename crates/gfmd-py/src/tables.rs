@@ -165,17 +165,19 @@ fn areas_and_loads(
 }
 
 /// The Hertzian and linear branches of L_c(A_c) and the Hertzian share of the real contact
-/// area (the paper's Eqs. 3–5), by three estimators, as hertz-fraction writes them: a dict of
+/// area (the paper's Eqs. 3–5), by four estimators, as hertz-fraction writes them: a dict of
 /// numpy columns named as in its CSV (estimator, a_star, a_star_ci_low, a_star_ci_high,
 /// a_star_over_lambda_s2, hertz_fraction, ci_low, ci_high, c, resolved, alpha, beta, a_split,
 /// n_small, n_large, small_exponent, large_exponent, a_real, rms_log_error), one entry per
-/// estimator (cluster, binned, split); an empty field is NaN.
+/// estimator (cluster, binned, split, and eq4 with roughness_ratio); an empty field is NaN.
 ///
 /// Args:
 ///     clusters: the dict clusters() returns (its area and load columns), or the areas.
 ///     load: the clusters' loads, when clusters is the areas.
 ///     a_real: real contact area (default: the clusters' total area).
-///     roughness_ratio: q_s/q_l, for c of Eq. 4.
+///     roughness_ratio: q_s/q_l, for c of Eq. 4 and the eq4 estimator (its entry only with it).
+///     eq4_c: c of the eq4 estimator's threshold A_c* = c A_real (q_l/q_s)² (default 2, the
+///         paper's "c ≈ 2"); needs roughness_ratio.
 ///     lambda_s: λ_s = L/q_s in the table's length unit, for A*/λ_s².
 ///     min_clusters: fewest clusters on each side of the split.
 ///     bootstrap: resamples of the 95 % intervals (0: none; at most 10000).
@@ -187,7 +189,7 @@ fn areas_and_loads(
 ///         cluster without positive area or with a negative load.
 ///     TypeError: columns that are not 1-D or differ in length.
 #[pyfunction]
-#[pyo3(signature = (clusters, load=None, *, a_real=None, roughness_ratio=None, lambda_s=None, min_clusters=5, bootstrap=200, seed=1, allow_too_few=false))]
+#[pyo3(signature = (clusters, load=None, *, a_real=None, roughness_ratio=None, eq4_c=None, lambda_s=None, min_clusters=5, bootstrap=200, seed=1, allow_too_few=false))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn hertz_fraction(
     py: Python<'_>,
@@ -195,6 +197,7 @@ pub(crate) fn hertz_fraction(
     load: Option<&Bound<'_, PyAny>>,
     a_real: Option<f64>,
     roughness_ratio: Option<f64>,
+    eq4_c: Option<f64>,
     lambda_s: Option<f64>,
     min_clusters: usize,
     bootstrap: usize,
@@ -202,7 +205,8 @@ pub(crate) fn hertz_fraction(
     allow_too_few: bool,
 ) -> PyResult<Py<PyDict>> {
     guarded(|| {
-        let options = TableOptions { roughness_ratio, lambda_s, min_clusters, bootstrap, seed };
+        let options =
+            TableOptions { roughness_ratio, lambda_s, min_clusters, bootstrap, seed, eq4_c };
         options.validate().map_err(to_py)?;
         let (areas, loads) = areas_and_loads(py, clusters, load)?;
         let a_real = real_area(&areas, a_real).map_err(to_py)?;

@@ -1,7 +1,7 @@
 //! The Hertzian and linear regimes of L_c(A_c), their crossover A* and the Hertzian share of the
-//! real contact area (paper Eqs. 3–5, Fig. 7), by three estimators with bootstrap intervals.
+//! real contact area (paper Eqs. 3–5, Fig. 7), by four estimators with bootstrap intervals.
 //!
-//! The estimate depends on how A* is read off the data, so all three are offered side by side:
+//! The estimate depends on how A* is read off the data, so all four are offered side by side:
 //! - `cluster`: one point per cluster, the two laws L = α A^{3/2} and L = β A fitted in log
 //!   space on either side of the best split, A* = (β/α)² where they meet; share below A*.
 //! - `binned`: the same fit on one point per logarithmic area bin (mean log A, mean log L), what
@@ -9,6 +9,10 @@
 //!   few large ones.
 //! - `split`: the share below the fitted split itself (the area that separates the two ranges of
 //!   the cluster fit) instead of below the laws' intersection.
+//! - `eq4`: no fit; A* is the threshold of the paper's Eq. 4 as the paper writes it,
+//!   "A_c*/A_real (q_s/q_l)² ∼ c, with c being a constant such that c ≈ 2", i.e.
+//!   A* = c A_real (q_l/q_s)² with c = 2 unless told otherwise ([`EQ4_C`]). The two laws are
+//!   then fitted on either side of that A*, for the same columns as the other estimators.
 
 use crate::stats::linear_fit;
 use rand::{Rng, SeedableRng};
@@ -43,7 +47,7 @@ pub struct HertzSplit {
 }
 
 /// How A* and the share are read off the clusters.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Estimator {
     /// The two laws fitted on one point per cluster; A* = (β/α)².
     Cluster,
@@ -51,19 +55,39 @@ pub enum Estimator {
     Binned,
     /// A* is the split of the cluster fit itself, not the laws' intersection.
     Split,
+    /// A* from the paper's Eq. 4, A_c*/A_real (q_s/q_l)² ∼ c: A* = c A_real (q_l/q_s)²
+    /// ([`eq4_threshold`]).
+    Eq4 {
+        /// The constant c of Eq. 4 (the paper: "c ≈ 2"; [`EQ4_C`]).
+        c: f64,
+        /// The roughness ratio q_s/q_l of the surface.
+        roughness_ratio: f64,
+    },
 }
 
 impl Estimator {
-    /// Every estimator, in the order `hertz-fraction` writes its rows.
-    pub const ALL: [Estimator; 3] = [Estimator::Cluster, Estimator::Binned, Estimator::Split];
-    /// The name in the `estimator` column of `hertz-fraction` (`cluster`, `binned`, `split`).
+    /// The estimators that fit A* to the clusters, in the order `hertz-fraction` writes their
+    /// rows (the `eq4` row, where q_s/q_l is known, follows them).
+    pub const FITTED: [Estimator; 3] = [Estimator::Cluster, Estimator::Binned, Estimator::Split];
+    /// The name in the `estimator` column of `hertz-fraction` (`cluster`, `binned`, `split`,
+    /// `eq4`).
     pub fn name(self) -> &'static str {
         match self {
             Estimator::Cluster => "cluster",
             Estimator::Binned => "binned",
             Estimator::Split => "split",
+            Estimator::Eq4 { .. } => "eq4",
         }
     }
+}
+
+/// The paper's constant c of Eq. 4: "with c being a constant such that c ≈ 2".
+pub const EQ4_C: f64 = 2.0;
+
+/// The crossover of the paper's Eq. 4, A_c*/A_real (q_s/q_l)² ∼ c, solved for A_c*:
+/// A_c* = c A_real (q_l/q_s)².
+pub fn eq4_threshold(a_real: f64, roughness_ratio: f64, c: f64) -> f64 {
+    c * a_real / (roughness_ratio * roughness_ratio)
 }
 
 /// Logarithmic area bins of the `binned` estimator, per decade.
@@ -152,8 +176,45 @@ fn binned_points(pts: &[(f64, f64)]) -> Vec<(f64, f64)> {
     out.into_iter().map(|(x, y, n)| (x / n, y / n)).collect()
 }
 
+/// The two laws on either side of a crossover `a_star` given in advance (the `eq4` estimator):
+/// ln α is the mean of ln L − 3/2 ln A over the clusters below it, ln β the mean of ln L − ln A
+/// over the others; a side without clusters leaves its law and exponent NaN.
+fn split_at(areas: &[f64], loads: &[f64], a_real: f64, a_star: f64) -> HertzSplit {
+    let pts = log_points(areas, loads);
+    // log_points sorts by area: the k clusters below A* are its first k points.
+    let k = areas
+        .iter()
+        .zip(loads)
+        .filter(|(a, l)| **a > 0.0 && **l > 0.0 && a.is_finite() && l.is_finite() && **a < a_star)
+        .count();
+    let (small, large) = pts.split_at(k);
+    let offset = |range: &[(f64, f64)], slope: f64| {
+        range.iter().map(|p| p.1 - slope * p.0).sum::<f64>() / range.len() as f64
+    };
+    let (ln_alpha, ln_beta) = (offset(small, 1.5), offset(large, 1.0));
+    let squares = |range: &[(f64, f64)], slope: f64, ln_c: f64| {
+        range.iter().map(|p| (p.1 - slope * p.0 - ln_c).powi(2)).sum::<f64>()
+    };
+    let sse = squares(small, 1.5, ln_alpha) + squares(large, 1.0, ln_beta);
+    let hertz_area: f64 = areas.iter().filter(|a| **a < a_star).sum::<f64>() + 0.0;
+    HertzSplit {
+        alpha: ln_alpha.exp(),
+        beta: ln_beta.exp(),
+        a_star,
+        a_split: a_star,
+        n_small: small.len(),
+        n_large: large.len(),
+        small_exponent: if small.len() >= 2 { free_exponent(small) } else { f64::NAN },
+        large_exponent: if large.len() >= 2 { free_exponent(large) } else { f64::NAN },
+        a_real,
+        hertz_fraction: hertz_area / a_real,
+        rms_log_error: (sse / pts.len() as f64).sqrt(),
+    }
+}
+
 /// Fit the small-cluster law L = α A^{3/2} and the large-cluster law L = β A, by `estimator`.
-/// `min_per_side`: the fewest clusters (cluster, split) or bins (binned, at least 2) on each side.
+/// `min_per_side`: the fewest clusters (cluster, split) or bins (binned, at least 2) on each side
+/// of a fitted split; `eq4` fits no split and takes any table.
 pub fn hertz_split_by(
     areas: &[f64],
     loads: &[f64],
@@ -161,6 +222,9 @@ pub fn hertz_split_by(
     min_per_side: usize,
     estimator: Estimator,
 ) -> Option<HertzSplit> {
+    if let Estimator::Eq4 { c, roughness_ratio } = estimator {
+        return Some(split_at(areas, loads, a_real, eq4_threshold(a_real, roughness_ratio, c)));
+    }
     let pts = log_points(areas, loads);
     let m = min_per_side.max(2);
     let (fit, fitted_points) = match estimator {
@@ -269,8 +333,11 @@ pub const MAX_BOOTSTRAP: usize = 10_000;
 /// What `hertz-fraction` asks of the fits besides the clusters themselves.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TableOptions {
-    /// q_s/q_l, for c of Eq. 4 (at least 1).
+    /// q_s/q_l, for c of Eq. 4 and the `eq4` estimator (at least 1; without it no `eq4` row).
     pub roughness_ratio: Option<f64>,
+    /// c of the `eq4` estimator's threshold (positive; None: [`EQ4_C`]). Refused without
+    /// `roughness_ratio`, which the threshold needs.
+    pub eq4_c: Option<f64>,
     /// λ_s = L/q_s in the table's length unit, for A*/λ_s².
     pub lambda_s: Option<f64>,
     /// Fewest clusters on each side of the split (cluster and split estimators).
@@ -283,13 +350,24 @@ pub struct TableOptions {
 
 impl TableOptions {
     /// Refuse a roughness ratio below 1 or not finite, a λ_s that is not positive and finite,
-    /// and a bootstrap beyond [`MAX_BOOTSTRAP`].
+    /// a c of Eq. 4 that is not positive and finite or is given without q_s/q_l, and a
+    /// bootstrap beyond [`MAX_BOOTSTRAP`].
     pub fn validate(&self) -> crate::Result<()> {
         use crate::Error;
         if let Some(r) = self.roughness_ratio.filter(|r| !(r.is_finite() && *r >= 1.0)) {
             return Err(Error::input(format!(
                 "--roughness-ratio is q_s/q_l and must be finite and at least 1, got {r}"
             )));
+        }
+        if let Some(c) = self.eq4_c.filter(|c| !(*c > 0.0 && c.is_finite())) {
+            return Err(Error::input(format!(
+                "--eq4-c is c of Eq. 4 and must be positive and finite, got {c}"
+            )));
+        }
+        if self.eq4_c.is_some() && self.roughness_ratio.is_none() {
+            return Err(Error::input(
+                "--eq4-c: the eq4 estimator's threshold c A_real (q_l/q_s)² needs q_s/q_l: give --roughness-ratio or --band-of",
+            ));
         }
         if let Some(l) = self.lambda_s.filter(|l| !(*l > 0.0 && l.is_finite())) {
             return Err(Error::input(format!("--lambda-s must be positive and finite, got {l}")));
@@ -359,14 +437,15 @@ pub struct TableRow {
     pub ci_low: Option<f64>,
     /// 95 % bootstrap interval of the share, high end.
     pub ci_high: Option<f64>,
-    /// c = (A*/A_real)(q_s/q_l)² of Eq. 4, with [`TableOptions::roughness_ratio`].
+    /// c = (A*/A_real)(q_s/q_l)² of Eq. 4, with [`TableOptions::roughness_ratio`] (for `eq4`
+    /// the c its threshold was set by).
     pub c: Option<f64>,
     /// [`resolved`].
     pub resolved: bool,
-    /// α of L = α A^{3/2}.
-    pub alpha: f64,
-    /// β of L = β A.
-    pub beta: f64,
+    /// α of L = α A^{3/2}; empty where no cluster lies below A* (`eq4`).
+    pub alpha: Option<f64>,
+    /// β of L = β A; empty where no cluster lies at or above A* (`eq4`).
+    pub beta: Option<f64>,
     /// The fitted split.
     pub a_split: f64,
     /// Clusters below the split.
@@ -383,11 +462,15 @@ pub struct TableRow {
     pub rms_log_error: f64,
 }
 
-/// The rows of `hertz-fraction`, one per estimator that can fit, in [`Estimator::ALL`]'s order;
-/// none when the cluster estimator cannot ([`too_few_message`] says why).
+/// The rows of `hertz-fraction`, one per estimator that can fit, in [`Estimator::FITTED`]'s
+/// order, then `eq4` where q_s/q_l is known; none when the cluster estimator cannot fit
+/// ([`too_few_message`] says why).
 pub fn table_rows(areas: &[f64], loads: &[f64], a_real: f64, o: &TableOptions) -> Vec<TableRow> {
     let mut rows = Vec::new();
-    for estimator in Estimator::ALL {
+    let eq4 = o
+        .roughness_ratio
+        .map(|roughness_ratio| Estimator::Eq4 { c: o.eq4_c.unwrap_or(EQ4_C), roughness_ratio });
+    for estimator in Estimator::FITTED.into_iter().chain(eq4) {
         let Some(fit) = hertz_split_by(areas, loads, a_real, o.min_clusters, estimator) else {
             if estimator == Estimator::Cluster {
                 break;
@@ -413,10 +496,13 @@ pub fn table_rows(areas: &[f64], loads: &[f64], a_real: f64, o: &TableOptions) -
             hertz_fraction: fit.hertz_fraction,
             ci_low: ci.map(|c| c.1 .0),
             ci_high: ci.map(|c| c.1 .1),
-            c: o.roughness_ratio.map(|r| fit.a_star / a_real * r * r),
+            c: match estimator {
+                Estimator::Eq4 { c, .. } => Some(c),
+                _ => o.roughness_ratio.map(|r| fit.a_star / a_real * r * r),
+            },
             resolved: resolved(&fit, areas, loads),
-            alpha: fit.alpha,
-            beta: fit.beta,
+            alpha: finite(fit.alpha),
+            beta: finite(fit.beta),
             a_split: fit.a_split,
             n_small: fit.n_small,
             n_large: fit.n_large,

@@ -242,8 +242,10 @@ fn per_seed_rows(runs: &[RunDir], small: SmallP) -> Result<Vec<RunRow>> {
             same_bins(&reference.bins, &r.bins, &r.run.dir)?;
         }
     }
-    // hertz-fraction's estimators are always columns, and any other a table names.
-    let mut estimators: Vec<String> = Estimator::ALL.iter().map(|e| e.name().to_string()).collect();
+    // The fitted estimators are always columns, and any other a table names (eq4, where the
+    // runs' q_s/q_l was known).
+    let mut estimators: Vec<String> =
+        Estimator::FITTED.iter().map(|e| e.name().to_string()).collect();
     for (name, _) in rows.iter().flat_map(|r| &r.hertz) {
         if !estimators.contains(name) {
             estimators.push(name.clone());

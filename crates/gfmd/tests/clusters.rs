@@ -278,7 +278,7 @@ fn hertz_estimators_find_the_crossover() {
     }
     let a_real: f64 = areas.iter().sum();
     let truth: f64 = areas.iter().filter(|a| **a < a_star).sum::<f64>() / a_real;
-    for e in Estimator::ALL {
+    for e in Estimator::FITTED {
         let fit = hertz_split_by(&areas, &loads, a_real, 5, e).unwrap();
         // The split lies between neighbouring clusters on either side of A*: within the gap
         // between two clusters near 625, a few per cent here.
