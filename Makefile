@@ -71,7 +71,8 @@ TOL ?= 1e-8
 SLOPE ?= 0.031
 SEED ?= 1
 MIN_CLUSTERS ?= 5
-# Which estimator of A* and the Hertzian share Fig. 7 draws (hertz-fraction: cluster, binned, split).
+# Which estimator of A* and the Hertzian share Fig. 7 draws (hertz-fraction: cluster, binned, split,
+# eq4); fig7-eq4 beside it draws eq4's, the threshold of the paper's Eq. 4.
 ESTIMATOR ?= cluster
 export ESTIMATOR
 BUILD ?= build
@@ -222,8 +223,9 @@ $(KB)/run/%/totals.csv: $(KB)/run/%/labels.npy | $(TOOLS)
 $(KB)/run/%/pressure-dist.csv: $(KB)/run/%/labels.npy | $(TOOLS)
 	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --pressure-dist $@ --bins $(PDIST_BINS) --pressure-max $(PDIST_MAX)
 
+# q_s/q_l (for c of Eq. 4 and the eq4 estimator) from the band the run's pressure field records.
 $(KB)/run/%/hertz.csv: $(KB)/run/%/clusters.csv | $(TOOLS)
-	$(RUN) $(BIN)/hertz-fraction $< --roughness-ratio $(call qs_of,$*) --lambda-s $(shell echo $$(($(call n_of,$*)/$(call qs_of,$*)))) \
+	$(RUN) $(BIN)/hertz-fraction $< --band-of $(@D)/pressure.npy --lambda-s $(shell echo $$(($(call n_of,$*)/$(call qs_of,$*)))) \
 	  --min-clusters $(MIN_CLUSTERS) --allow-too-few -o $@
 
 # --- figures -------------------------------------------------------------------------------
@@ -328,38 +330,50 @@ $(KB)/fig6/widths.csv: $(KB)/fig6/widths-per-seed.csv | $(TOOLS)
 	$(BIN)/ensemble-mean $< --by H,qs_over_ql --seed-column seed --value gauss_sd -o $@
 
 # One series of each kind per load of P_FIG7, each the mean ± standard error over SEEDS (a
-# per-seed table, then ensemble-mean); paper-check reads the runs of SEED.
+# per-seed table, then ensemble-mean), for ESTIMATOR and eq4; paper-check reads the runs of SEED.
+# Both figures mark the shares the paper's text gives (data/paper-text/fig7.csv).
 qa_over_qs = $(shell echo $$(($(1)/$(2))))
 fig7a_runs = $(foreach n,$(N_FIG7),$(call run_s,0.3,$(n),$(QS),$(1),$(2)))
 fig7b_runs = $(foreach q,$(QS_FIG7),$(call run_s,0.3,$(N),$(q),$(1),$(2)))
 FIG7A_RUNS := $(foreach p,$(P_FIG7),$(call fig7a_runs,$(p),$(SEED)))
 FIG7B_RUNS := $(foreach p,$(P_FIG7),$(call fig7b_runs,$(p),$(SEED)))
+FIG7_ESTIMATORS := $(ESTIMATOR) $(filter-out $(ESTIMATOR),eq4)
+PAPER_FIG7 := data/paper-text/fig7.csv
+# $(1) load, $(2) seed, $(3) estimator.
 define fig7_seed_tables
-$(KB)/fig7/resolution-$(ESTIMATOR)-p$(1)-s$(2).csv: $(addsuffix /hertz.csv,$(call fig7a_runs,$(1),$(2))) | $(TOOLS)
+$(KB)/fig7/resolution-$(3)-p$(1)-s$(2).csv: $(addsuffix /hertz.csv,$(call fig7a_runs,$(1),$(2))) | $(TOOLS)
 	@mkdir -p $$(@D)
-	scripts/collect.sh $$@ qa_over_qs,hertz_fraction hertz_fraction \
+	ESTIMATOR=$(3) scripts/collect.sh $$@ qa_over_qs,hertz_fraction hertz_fraction \
 	  $(foreach r,$(call fig7a_runs,$(1),$(2)),$(call qa_over_qs,$(call n_of,$(r)),$(QS))=$(r)/hertz.csv)
-$(KB)/fig7/roughness-$(ESTIMATOR)-p$(1)-s$(2).csv: $(addsuffix /hertz.csv,$(call fig7b_runs,$(1),$(2))) | $(TOOLS)
+$(KB)/fig7/roughness-$(3)-p$(1)-s$(2).csv: $(addsuffix /hertz.csv,$(call fig7b_runs,$(1),$(2))) | $(TOOLS)
 	@mkdir -p $$(@D)
-	scripts/collect.sh $$@ qa_over_qs,hertz_fraction hertz_fraction \
+	ESTIMATOR=$(3) scripts/collect.sh $$@ qa_over_qs,hertz_fraction hertz_fraction \
 	  $(foreach r,$(call fig7b_runs,$(1),$(2)),$(call qa_over_qs,$(N),$(call qs_of,$(r)))=$(r)/hertz.csv)
 endef
+# $(1) load, $(2) kind, $(3) estimator.
 define fig7_ensemble
-$(KB)/fig7/$(2)-$(ESTIMATOR)-p$(1).csv: $(foreach s,$(SEEDS),$(KB)/fig7/$(2)-$(ESTIMATOR)-p$(1)-s$(s).csv) $(SEEDS_STAMP) | $(TOOLS)
+$(KB)/fig7/$(2)-$(3)-p$(1).csv: $(foreach s,$(SEEDS),$(KB)/fig7/$(2)-$(3)-p$(1)-s$(s).csv) $(SEEDS_STAMP) | $(TOOLS)
 	$(BIN)/ensemble-mean $$(filter-out $(SEEDS_STAMP),$$^) --by qa_over_qs --value hertz_fraction -o $$@
 endef
-$(foreach p,$(P_FIG7),$(foreach s,$(SEEDS),$(eval $(call fig7_seed_tables,$(p),$(s)))))
-$(foreach p,$(P_FIG7),$(foreach k,resolution roughness,$(eval $(call fig7_ensemble,$(p),$(k)))))
+$(foreach e,$(FIG7_ESTIMATORS),$(foreach p,$(P_FIG7),$(foreach s,$(SEEDS),$(eval $(call fig7_seed_tables,$(p),$(s),$(e))))))
+$(foreach e,$(FIG7_ESTIMATORS),$(foreach p,$(P_FIG7),$(foreach k,resolution roughness,$(eval $(call fig7_ensemble,$(p),$(k),$(e))))))
 # Every estimator over the seeds for the q_s/q_l series (paper-check's Hertzian shares).
 $(foreach p,$(P_FIG7),$(eval $(call crossover_table,$(KB)/fig7/estimators-p$(p).csv,qa_over_qs,$(foreach r,$(call fig7b_runs,$(p),$(SEED)),$(call qa_over_qs,$(N),$(call qs_of,$(r)))=$(r)))))
-FIG7_TABLES := $(foreach p,$(P_FIG7),$(KB)/fig7/resolution-$(ESTIMATOR)-p$(p).csv $(KB)/fig7/roughness-$(ESTIMATOR)-p$(p).csv)
-$(FIG)/fig7.png: $(FIG7_TABLES) $(ESTIMATOR_STAMP) | $(TOOLS)
+FIG7_TABLES := $(foreach e,$(FIG7_ESTIMATORS),$(foreach p,$(P_FIG7),$(KB)/fig7/resolution-$(e)-p$(p).csv $(KB)/fig7/roughness-$(e)-p$(p).csv))
+fig7_title = $(if $(filter eq4,$(1)),eq4 estimator: A_c* = 2 A_real (q_l/q_s)² of Eq. 4,$(1) estimator)
+# The figure of estimator $(1) at prefix $(2).
+define fig7_plot
+$(BIN)/plot-figure lines \
+  $(foreach p,$(P_FIG7),--input "q_a/q_l varied: one surface refined (q_s/q_l = $(QS)) p=$(p)=$(KB)/fig7/resolution-$(1)-p$(p).csv" \
+    --input "q_s/q_l varied (q_a/q_l = $(N)) p=$(p)=$(KB)/fig7/roughness-$(1)-p$(p).csv") \
+  --reference "paper (≈, text of Sec. III D)=$(PAPER_FIG7)" \
+  --x qa_over_qs --y hertz_fraction --err hertz_fraction=hertz_fraction_se --log-x --join --legend upper-right -o $(2) \
+  --title "Fig. 7: Hertzian share ($(call fig7_title,$(1))), $(words $(SEEDS)) seeds, ± s.e." --x-label "q_a / q_s" --y-label "A_Hertzian / A_real"
+endef
+$(FIG)/fig7.png: $(FIG7_TABLES) $(PAPER_FIG7) $(ESTIMATOR_STAMP) | $(TOOLS)
 	@mkdir -p $(@D)
-	$(BIN)/plot-figure lines \
-	  $(foreach p,$(P_FIG7),--input "q_a/q_l varied: one surface refined (q_s/q_l = $(QS)) p=$(p)=$(KB)/fig7/resolution-$(ESTIMATOR)-p$(p).csv" \
-	    --input "q_s/q_l varied (q_a/q_l = $(N)) p=$(p)=$(KB)/fig7/roughness-$(ESTIMATOR)-p$(p).csv") \
-	  --x qa_over_qs --y hertz_fraction --err hertz_fraction=hertz_fraction_se --log-x --join --legend upper-right -o $(FIG)/fig7 \
-	  --title "Fig. 7: Hertzian share ($(ESTIMATOR) estimator), $(words $(SEEDS)) seeds, ± s.e." --x-label "q_a / q_s" --y-label "A_Hertzian / A_real"
+	$(call fig7_plot,$(ESTIMATOR),$(FIG)/fig7)
+	$(if $(filter-out eq4,$(ESTIMATOR)),$(call fig7_plot,eq4,$(FIG)/fig7-eq4))
 
 # Fig. 8 and 9 (not in the paper; its question): GFMD over the seeds SEEDS beside the asperity
 # models of the first seed's surface (GW, BGT, Persson; GW depends on H through m0 and m4, BGT and

@@ -8,11 +8,21 @@
 #   MODELS      asperity-model's table of the H = 0.3 surface (Nayak's summit radius)
 #   WIDTHS      the Gaussian width of P(h) per H and q_s/q_l (Fig. 6's runs)
 #   ESTIMATORS  the Fig. 7 q_s/q_l series, every estimator, at one load
-# $ESTIMATOR (default cluster) is the estimator quoted first; the others follow it.
+# $ESTIMATOR (default cluster) is the estimator quoted first; the others follow it. The eq4
+# estimator takes A* from the paper's Eq. 4, A_c*/A_real (q_s/q_l)² ∼ c with c ≈ 2, so its c is
+# 2 by construction and is not compared; its Hertzian share is, at every load of Fig. 2 and at
+# the load whose contact is nearest the paper's Fig. 3 (A_real/A0 = 0.145).
 set -eu
 slope=$1; n=$2; qs=$3; cross2=$4; cross3=$5; gfmd=$6; models=$7; widths=$8; shift 8
 est=${ESTIMATOR:-cluster}
-others=$(for e in cluster binned split; do [ "$e" = "$est" ] || printf '%s ' "$e"; done)
+others=$(for e in cluster binned split eq4; do [ "$e" = "$est" ] || printf '%s ' "$e"; done)
+# The estimators whose c is a measurement (eq4's is the c it was given).
+fit_est=$est; [ "$est" = eq4 ] && fit_est=cluster
+fit_others=$(for e in cluster binned split; do [ "$e" = "$fit_est" ] || printf '%s ' "$e"; done)
+# The paper's share at the discretisation of Fig. 2's runs, where it gives one (Sec. III D).
+ratio=$((n / qs))
+paper_share=""; [ "$ratio" = 64 ] && paper_share="≈10% at qa/qs = 64 (Sec. III D; no load given)"
+eq4_note="eq4: A* = 2 A_real (q_l/q_s)^2 of Eq. 4"
 # value FILE COLUMN [KEY=VALUE ...]: "mean [low; high] (n seeds)" of COLUMN in the first row
 # whose KEY columns hold VALUE ("mean (1 seed)" without an interval).
 value() {
@@ -44,7 +54,7 @@ echo "estimator of A* and the Hertzian share,,$est (alternatives beside it in ev
 for p in $(awk -F, 'NR>1 && !seen[$1]++ {print $1}' "$cross2"); do
   echo "A/A0 at p=$p,,$(value "$gfmd" area_fraction load=$p),Fig. 2 runs H=0.3 qs/ql=$qs"
   echo "kappa (Eq. 3) at p=$p,no value given,$(value "$gfmd" kappa load=$p),kappa = (A/A0) E' g / p"
-  echo "c (Eq. 4) at p=$p ($est estimator),c ≈ 2,$(value "$cross2" c load=$p estimator=$est),$(for e in $others; do printf '%s %s; ' "$e" "$(value "$cross2" c load=$p estimator=$e)"; done)"
+  echo "c (Eq. 4) at p=$p ($fit_est estimator),c ≈ 2,$(value "$cross2" c load=$p estimator=$fit_est),$(for e in $fit_others; do printf '%s %s; ' "$e" "$(value "$cross2" c load=$p estimator=$e)"; done)"
   # A Hertzian asperity of Nayak's radius R at the mean contact pressure p/(A/A0) = E'g/kappa:
   # a = 3 pi R g / (4 kappa), A* = pi a^2 (README, "A* against theory").
   kappa=$(awk -F, -v p="$p" 'NR==1{for(i=1;i<=NF;i++) c[$i]=i; next} $(c["load"])==p {print $(c["kappa"]); exit}' "$gfmd")
@@ -53,9 +63,25 @@ for p in $(awk -F, 'NR>1 && !seen[$1]++ {print $1}' "$cross2"); do
   echo "small-cluster exponent at p=$p ($est estimator),3/2 (L_c ~ A_c^{3/2}),$(value "$cross2" small_exponent load=$p estimator=$est),"
   echo "large-cluster exponent at p=$p ($est estimator),1 (L_c ~ A_c),$(value "$cross2" large_exponent load=$p estimator=$est),"
   echo "share of seeds whose small branch is resolved at p=$p,,$(value "$cross2" resolved load=$p estimator=$est),a decade and exponent within 1.5 ± 0.15"
+  for e in $est $others; do
+    echo "A_Hertz/A_real at p=$p qa/qs=$ratio ($e estimator),$paper_share,$(value "$cross2" hertz_fraction load=$p estimator=$e),Fig. 2 runs H=0.3 qs/ql=$qs$([ "$e" = eq4 ] && echo "; $eq4_note")"
+  done
 done
+# The load of Fig. 2's runs whose mean A/A0 is nearest the paper's Fig. 3 (A_real/A0 = 0.145):
+# the runs as they are, not interpolated between loads.
+fig3_load=$(for p in $(awk -F, 'NR>1 && !seen[$1]++ {print $1}' "$cross2"); do
+  awk -F, -v p="$p" 'NR==1{for(i=1;i<=NF;i++) c[$i]=i; next} $(c["load"])==p {d=$(c["area_fraction"])-0.145; print (d<0?-d:d), p; exit}' "$gfmd"
+done | sort -g | awk 'NR==1{print $2}')
+if [ -n "$fig3_load" ]; then
+  loads=$(awk -F, 'NR>1 && !seen[$1]++ {printf "%s ", $1}' "$cross2")
+  fig7_at=$(for pair in "$@"; do if [ "${pair%%=*}" = "$fig3_load" ]; then echo "; the Fig. 7 rows at p=$fig3_load give it against qa/qs"; fi; done)
+  echo "load whose contact is nearest the paper's Fig. 3,A_real/A0 = 0.145 (Fig. 3 caption),p=$fig3_load: A/A0 = $(value "$gfmd" area_fraction load=$fig3_load),the nearest by mean A/A0 of the Fig. 2 loads ${loads% } (picked and not interpolated)"
+  for e in $est $others; do
+    echo "A_Hertz/A_real at the Fig. 3 contact (p=$fig3_load) qa/qs=$ratio ($e estimator),$paper_share,$(value "$cross2" hertz_fraction load=$fig3_load estimator=$e),Fig. 2 runs H=0.3 qs/ql=$qs$([ "$e" = eq4 ] && echo "; $eq4_note")$fig7_at"
+  done
+fi
 for q in $(awk -F, 'NR>1 && !seen[$1]++ {print $1}' "$cross3"); do
-  echo "c (Eq. 4) at qs/ql=$q ($est estimator),c ≈ 2,$(value "$cross3" c qs_over_ql=$q estimator=$est),Fig. 3 runs"
+  echo "c (Eq. 4) at qs/ql=$q ($fit_est estimator),c ≈ 2,$(value "$cross3" c qs_over_ql=$q estimator=$fit_est),Fig. 3 runs"
 done
 for pair in "$@"; do
   pl=${pair%%=*}; file=${pair#*=}

@@ -103,3 +103,42 @@ fn eq4_refuses_bad_input() {
         assert_eq!(std::fs::read_dir(&d).unwrap().count(), 4, "{args:?} left a file behind");
     }
 }
+
+/// plot-figure --reference: the paper's shares of Sec. III D (data/paper-text/fig7.csv) as their
+/// own series beside measured points, in the plotted data as kind `reference` and in the
+/// figure's legend under their label.
+#[test]
+fn fig7_marks_the_papers_shares() {
+    let d = tmp("reference");
+    let ours = d.join("ours.csv");
+    std::fs::write(
+        &ours,
+        "qa_over_qs,hertz_fraction,hertz_fraction_se\n4,0.2,0.01\n64,0.12,0.02\n",
+    )
+    .unwrap();
+    let paper = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/paper-text/fig7.csv");
+    let label = "paper (≈, text of Sec. III D)";
+    let o = run(tool("plot-figure")
+        .args(["lines", "--input"])
+        .arg(format!("ours={}", ours.display()))
+        .arg("--reference")
+        .arg(format!("{label}={}", paper.display()))
+        .args(["--x", "qa_over_qs", "--y", "hertz_fraction", "--err"])
+        .args(["hertz_fraction=hertz_fraction_se", "--log-x", "--join", "-o"])
+        .arg(d.join("fig7")));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let data = std::fs::read_to_string(d.join("fig7.csv")).unwrap();
+    assert!(data.contains(&format!("\"{label}\",reference,6.4e1,1e-1,\n")), "{data}");
+    assert!(data.contains(&format!("\"{label}\",reference,2e0,3e-1,\n")), "{data}");
+    assert!(data.contains("ours,points,6.4e1,1.2e-1,2e-2\n"), "{data}");
+    let svg = std::fs::read_to_string(d.join("fig7.svg")).unwrap();
+    assert!(svg.contains("paper (≈, text of Sec. III D)"), "no legend entry");
+    // A reference alone is a figure; one whose table lacks the columns is refused.
+    let o = run(tool("plot-figure")
+        .args(["lines", "--reference"])
+        .arg(format!("p={}", ours.display()))
+        .args(["--x", "qa_over_qs", "--y", "share", "-o"])
+        .arg(d.join("bad")));
+    assert_refused(&o, 2);
+    assert!(!d.join("bad.png").exists());
+}

@@ -30,6 +30,10 @@ pub struct Lines {
     /// A series drawn as a line without markers (a model, a theory): LABEL=FILE.csv.
     #[arg(long = "curve")]
     pub curves: Vec<std::ffi::OsString>,
+    /// Values quoted from a source (a paper's text), drawn as black open circles with a cross,
+    /// never joined and without error bars: LABEL=FILE.csv.
+    #[arg(long = "reference")]
+    pub references: Vec<std::ffi::OsString>,
     /// Column for x.
     #[arg(long)]
     pub x: String,

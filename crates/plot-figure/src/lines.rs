@@ -4,7 +4,7 @@
 use crate::args::{Corner, Lines};
 use crate::axes::{log_ticks, range, tick};
 use crate::output::{check_prefix, csv_fail, fail, with_ext};
-use crate::series::{ok, read_series, Series};
+use crate::series::{ok, read_series, Drawn, Series};
 use gfmd::field::Commit;
 use gfmd::Error;
 use gfmd_cli::{key_and_path, File, KeyEnd};
@@ -132,7 +132,11 @@ impl Panel<'_> {
             if pts.is_empty() {
                 continue;
             }
-            if s.curve {
+            if s.drawn == Drawn::Reference {
+                draw_reference(chart, s, &pts)?;
+                continue;
+            }
+            if s.drawn == Drawn::Curve {
                 chart
                     .draw_series(LineSeries::new(pts, color.stroke_width(2)))
                     .map_err(|e| e.to_string())?
@@ -249,6 +253,36 @@ impl Panel<'_> {
     }
 }
 
+/// Quoted values: black open circles with a cross, distinct from every coloured series.
+fn draw_reference<'c, DB, X, Y>(
+    chart: &mut Chart<'c, DB, X, Y>,
+    s: &Series,
+    pts: &[(f64, f64)],
+) -> Result<(), String>
+where
+    DB: DrawingBackend + 'c,
+    DB::ErrorType: 'static,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    // The same marker in the legend, in the backend's pixel coordinates.
+    let marker = |c: (i32, i32)| {
+        EmptyElement::at(c)
+            + Circle::new((0, 0), 8, BLACK.stroke_width(2))
+            + Cross::new((0, 0), 5, BLACK.stroke_width(2))
+    };
+    chart
+        .draw_series(pts.iter().map(|p| {
+            EmptyElement::at(*p)
+                + Circle::new((0, 0), 8, BLACK.stroke_width(2))
+                + Cross::new((0, 0), 5, BLACK.stroke_width(2))
+        }))
+        .map_err(|e| e.to_string())?
+        .label(&s.label)
+        .legend(move |(x, y)| marker((x + 10, y)));
+    Ok(())
+}
+
 /// All panels, side by side.
 fn draw_panels<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
@@ -271,23 +305,31 @@ pub fn lines(a: &Lines) -> gfmd::Result<()> {
     check_prefix(&a.output)?;
     let (png, svg) = (with_ext(&a.output, "png"), with_ext(&a.output, "svg"));
     let data = a.data.clone().unwrap_or_else(|| with_ext(&a.output, "csv"));
-    let tables: Vec<_> =
-        a.inputs.iter().chain(&a.curves).filter_map(|s| key_and_path(s, KeyEnd::Last)).collect();
+    let tables: Vec<_> = a
+        .inputs
+        .iter()
+        .chain(&a.curves)
+        .chain(&a.references)
+        .filter_map(|s| key_and_path(s, KeyEnd::Last))
+        .collect();
     let tables: Vec<File> = tables.iter().map(|(_, p)| File::Plain(p)).collect();
     let outputs = [File::Plain(&png), File::Plain(&svg), File::Flag("--data", &data)];
     gfmd_cli::check_outputs(&tables, &outputs)?;
-    if a.inputs.is_empty() && a.curves.is_empty() {
-        return Err(Error::input("give at least one --input or --curve"));
+    if a.inputs.is_empty() && a.curves.is_empty() && a.references.is_empty() {
+        return Err(Error::input("give at least one --input, --curve or --reference"));
     }
     if let Some(s) = a.slopes.iter().find(|s| !s.is_finite()) {
         return Err(Error::input(format!("--slope must be a finite exponent, got {s}")));
     }
     let mut series = Vec::new();
     for spec in &a.inputs {
-        series.extend(read_series(a, spec, false)?);
+        series.extend(read_series(a, spec, Drawn::Points)?);
+    }
+    for spec in &a.references {
+        series.extend(read_series(a, spec, Drawn::Reference)?);
     }
     for spec in &a.curves {
-        for mut s in read_series(a, spec, true)? {
+        for mut s in read_series(a, spec, Drawn::Curve)? {
             // A curve is a function of x: drawn in x order whatever the table's row order.
             s.points.sort_by(|p, q| p.x.total_cmp(&q.x));
             series.push(s);
@@ -320,7 +362,7 @@ pub fn lines(a: &Lines) -> gfmd::Result<()> {
     commit.finish()
 }
 
-/// The plotted data, one row per point: series, kind (points or curve), x, each panel's y (and
+/// The plotted data, one row per point: series, kind (points, curve or reference), x, each panel's y (and
 /// its error where --err gives one), the fit, and the number of seeds where the input says it.
 fn plotted_data(a: &Lines, series: &[Series]) -> gfmd::Result<String> {
     // Columns in a fixed order (the map would sort them): y's, then errors, then the fit.
@@ -344,11 +386,7 @@ fn plotted_data(a: &Lines, series: &[Series]) -> gfmd::Result<String> {
     let cell = |v: f64| if v.is_finite() { format!("{v:e}") } else { String::new() };
     for s in series {
         for p in &s.points {
-            let mut row = vec![
-                s.label.clone(),
-                if s.curve { "curve" } else { "points" }.to_string(),
-                cell(p.x),
-            ];
+            let mut row = vec![s.label.clone(), s.drawn.name().to_string(), cell(p.x)];
             for (k, y) in a.y.iter().enumerate() {
                 row.push(cell(p.y[k]));
                 if a.errors.iter().any(|e| e.split_once('=').map(|p| p.0) == Some(y)) {

@@ -16,10 +16,32 @@ pub struct Point {
     pub seeds: f64,
 }
 
-/// The points of one --input (or one group of it) or one --curve.
+/// How a series is drawn: which option gave it.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Drawn {
+    /// --input: coloured markers, error bars, joined with --join.
+    Points,
+    /// --curve: a line without markers.
+    Curve,
+    /// --reference: quoted values, black open markers, never joined.
+    Reference,
+}
+
+impl Drawn {
+    /// The `kind` column of the plotted data.
+    pub fn name(self) -> &'static str {
+        match self {
+            Drawn::Points => "points",
+            Drawn::Curve => "curve",
+            Drawn::Reference => "reference",
+        }
+    }
+}
+
+/// The points of one --input (or one group of it), one --curve or one --reference.
 pub struct Series {
     pub label: String,
-    pub curve: bool,
+    pub drawn: Drawn,
     pub points: Vec<Point>,
 }
 
@@ -37,9 +59,10 @@ pub fn ok(v: f64, log: bool) -> bool {
 
 /// The series of one LABEL=FILE (several with --group), the rows that --where keeps and that
 /// have a drawable x.
-pub fn read_series(a: &Lines, spec: &OsStr, curve: bool) -> gfmd::Result<Vec<Series>> {
+pub fn read_series(a: &Lines, spec: &OsStr, drawn: Drawn) -> gfmd::Result<Vec<Series>> {
     let lossy = spec.to_string_lossy();
-    let bad = || Error::input(format!("--input and --curve want LABEL=FILE, got '{lossy}'"));
+    let bad =
+        || Error::input(format!("--input, --curve and --reference want LABEL=FILE, got '{lossy}'"));
     let (label, file) = key_and_path(spec, KeyEnd::Last).ok_or_else(bad)?;
     let path = file.as_path();
     gfmd::output::note_input(path);
@@ -66,7 +89,7 @@ pub fn read_series(a: &Lines, spec: &OsStr, curve: bool) -> gfmd::Result<Vec<Ser
         })?;
         ierr[k] = find(c);
     }
-    let ifit = if curve { None } else { a.fit.as_deref().map(col).transpose()? };
+    let ifit = if drawn == Drawn::Points { a.fit.as_deref().map(col).transpose()? } else { None };
     let iseeds = find("seeds").or_else(|| find("runs"));
     let igroup: Vec<(String, usize)> =
         a.group.iter().filter_map(|g| find(g).map(|i| (g.clone(), i))).collect();
@@ -94,7 +117,7 @@ pub fn read_series(a: &Lines, spec: &OsStr, curve: bool) -> gfmd::Result<Vec<Ser
         let k = match out.iter().position(|s| s.label == name) {
             Some(k) => k,
             None => {
-                out.push(Series { label: name, curve, points: Vec::new() });
+                out.push(Series { label: name, drawn, points: Vec::new() });
                 out.len() - 1
             }
         };
