@@ -360,7 +360,7 @@ $(foreach e,$(FIG7_ESTIMATORS),$(foreach p,$(P_FIG7),$(foreach k,resolution roug
 # Every estimator over the seeds for the q_s/q_l series (paper-check's Hertzian shares).
 $(foreach p,$(P_FIG7),$(eval $(call crossover_table,$(KB)/fig7/estimators-p$(p).csv,qa_over_qs,$(foreach r,$(call fig7b_runs,$(p),$(SEED)),$(call qa_over_qs,$(N),$(call qs_of,$(r)))=$(r)))))
 FIG7_TABLES := $(foreach e,$(FIG7_ESTIMATORS),$(foreach p,$(P_FIG7),$(KB)/fig7/resolution-$(e)-p$(p).csv $(KB)/fig7/roughness-$(e)-p$(p).csv))
-fig7_title = $(if $(filter eq4,$(1)),eq4 estimator: A_c* = 2 A_real (q_l/q_s)² of Eq. 4,$(1) estimator)
+fig7_title = $(if $(filter eq4,$(1)),eq4: A_c* = 2 A_real (q_l/q_s)²,$(1) estimator)
 # The figure of estimator $(1) at prefix $(2).
 define fig7_plot
 $(BIN)/plot-figure lines \
