@@ -75,6 +75,20 @@ fn make_figures_at_tiny_scale() {
             && stdout.contains("binned "),
         "{stdout}"
     );
+    // The eq4 estimator's share at every load of Fig. 2 and at the load nearest Fig. 3's contact;
+    // Fig. 7 by eq4 beside Fig. 7, both marking the paper's values of Sec. III D.
+    for row in [
+        "A_Hertz/A_real at p=0.002 qa/qs=16 (eq4 estimator)",
+        "A_Hertz/A_real at p=0.006 qa/qs=16 (eq4 estimator)",
+        "load whose contact is nearest the paper's Fig. 3,A_real/A0 = 0.145",
+        "A_Hertz/A_real at the Fig. 3 contact (p=0.006) qa/qs=16 (eq4 estimator)",
+    ] {
+        assert!(stdout.lines().any(|l| l.starts_with(row)), "no row {row}:\n{stdout}");
+    }
+    for name in ["fig7", "fig7-eq4"] {
+        let data = std::fs::read_to_string(figs.join(format!("{name}.csv"))).unwrap();
+        assert!(data.contains("\"paper (≈, text of Sec. III D)\",reference,2e0,3e-1"), "{data}");
+    }
     for row in [
         "c (Eq. 4) at p=0.006",
         "A*/lambda_s^2 at p=0.006",

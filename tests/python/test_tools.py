@@ -138,7 +138,9 @@ def test_hertz_fraction_is_the_tools_table(chain, tmp_path):
     run = chain / "run"
     table = gfmd.clusters(np.load(run / "labels.npy"), np.load(run / "pressure.npy"))
     mine = gfmd.hertz_fraction(table, roughness_ratio=16, lambda_s=8, bootstrap=50)
-    assert list(mine) == list(rows[0]) and len(mine["estimator"]) == len(rows) == 3
+    # cluster, binned, split and (with the roughness ratio) eq4.
+    assert list(mine) == list(rows[0]) and len(mine["estimator"]) == len(rows) == 4
+    assert list(mine["estimator"]) == ["cluster", "binned", "split", "eq4"]
     for i, row in enumerate(rows):
         for k, v in row.items():
             assert same_value(mine[k][i], v), (k, i, mine[k][i], v)

@@ -28,7 +28,7 @@ use std::path::{Path, PathBuf};
 ///
 /// Each with a 95 % bootstrap interval (ci_low, ci_high for the share; a_star_ci_low,
 /// a_star_ci_high; resampling clusters, --bootstrap times, seeded by --seed), c =
-/// (A_c*/A_real)(q_s/q_l)² (paper Eq. 4) with --roughness-ratio, A_c*/λ_s² with --lambda-s, and
+/// (A_c*/A_real)(q_s/q_l)² (paper Eq. 4) with q_s/q_l, A_c*/λ_s² with --lambda-s, and
 /// `resolved`: true when the clusters below A_c* span a decade of area and their free exponent
 /// lies within 1.5 ± 0.15. Free exponents fitted on the two ranges are reported too.
 #[derive(Parser)]
