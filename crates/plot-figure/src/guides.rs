@@ -2,7 +2,7 @@
 
 use crate::args::Lines;
 use crate::legend::Stroke;
-use crate::series::Series;
+use crate::series::{Drawn, Series};
 use gfmd::Error;
 
 /// Which points a guide passes through.
@@ -87,8 +87,11 @@ impl Guide {
                 0.5 * (lo + hi)
             }
         };
-        let mut pts: Vec<(f64, f64)> =
-            series.iter().filter(|s| !s.curve).flat_map(|s| s.xy(k, a.log_y)).collect();
+        let mut pts: Vec<(f64, f64)> = series
+            .iter()
+            .filter(|s| s.drawn == Drawn::Points)
+            .flat_map(|s| s.xy(k, a.log_y))
+            .collect();
         if self.anchor == Anchor::Mid || pts.is_empty() {
             return ((mid(x, a.log_x), mid(y, a.log_y)), x);
         }

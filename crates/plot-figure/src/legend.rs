@@ -17,6 +17,8 @@ pub enum Stroke {
 pub enum Glyph {
     /// A series of points: its filled marker.
     Marker(RGBAColor),
+    /// A value quoted from a source: the black open circle with a cross.
+    Reference,
     /// A point that is a mean over one seed: the hollow square.
     Hollow,
     /// A curve or a guide, with its colour, width and stroke.
@@ -50,6 +52,10 @@ where
     let mid = (x + SAMPLE / 2, y);
     match glyph {
         Glyph::Marker(c) => area.draw(&Circle::new(mid, 4, c.filled())).map_err(e),
+        Glyph::Reference => {
+            area.draw(&Circle::new(mid, 8, BLACK.stroke_width(2))).map_err(e)?;
+            area.draw(&Cross::new(mid, 5, BLACK.stroke_width(2))).map_err(e)
+        }
         Glyph::Hollow => {
             let square = [(mid.0 - 5, y - 5), (mid.0 + 5, y + 5)];
             area.draw(&Rectangle::new(square, BLACK.stroke_width(2))).map_err(e)
