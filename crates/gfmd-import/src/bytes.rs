@@ -1,6 +1,7 @@
 //! The one reader of binary numbers: a byte slice read in either byte order, every read
-//! bounds-checked so that a short file is reported instead of panicking, shared by the binary
-//! formats.
+//! bounds-checked so that a short file is reported instead of panicking, shared by every binary
+//! format. Sequential reads move [`Bytes::pos`]; a read at a given offset starts from
+//! [`Bytes::at`].
 
 use gfmd::error::{Error, Result};
 
@@ -51,6 +52,19 @@ impl<'a> Bytes<'a> {
     }
     pub(crate) fn skip(&mut self, n: usize) -> Result<()> {
         self.take(n).map(|_| ())
+    }
+    /// The length of the whole slice, read or not.
+    pub(crate) fn size(&self) -> usize {
+        self.data.len()
+    }
+    /// The bytes up to the next NUL, without it; the NUL is passed over.
+    pub(crate) fn cstr(&mut self) -> Result<&'a [u8]> {
+        let rest = self.data.get(self.pos..).unwrap_or_default();
+        let end = rest.iter().position(|&c| c == 0).ok_or_else(|| {
+            Error::input(format!("truncated: a string at offset {} without its end", self.pos))
+        })?;
+        self.pos += end + 1;
+        Ok(&rest[..end])
     }
     /// The next `N` bytes in native order, ready for `from_ne_bytes`.
     fn array<const N: usize>(&mut self) -> Result<[u8; N]> {
@@ -166,45 +180,6 @@ pub(crate) fn values(
     (0..count)
         .map(|_| block.number(number).map(|v| if Some(v) == invalid { f64::NAN } else { v }))
         .collect()
-}
-
-/// A byte slice read at given offsets in one byte order, each read through [`Bytes`]: the
-/// interface the IBW and NetCDF readers (ibw.rs, nc.rs) use, as `endian::Endian`.
-#[derive(Clone, Copy)]
-pub(crate) struct Endian<'a> {
-    pub(crate) data: &'a [u8],
-    /// Big-endian when true, little-endian otherwise.
-    pub(crate) big: bool,
-}
-
-impl<'a> Endian<'a> {
-    fn at(&self, at: usize) -> Bytes<'a> {
-        let order = if self.big { Order::Big } else { Order::Little };
-        Bytes::with_order(self.data, order).at(at)
-    }
-    /// The `n` bytes at `at`, or an error saying the file is too short.
-    pub(crate) fn slice(&self, at: usize, n: usize) -> Result<&'a [u8]> {
-        self.at(at).take(n)
-    }
-    pub(crate) fn i16(&self, at: usize) -> Result<i16> {
-        self.at(at).i16()
-    }
-    pub(crate) fn u16(&self, at: usize) -> Result<u16> {
-        self.at(at).u16()
-    }
-    pub(crate) fn i32(&self, at: usize) -> Result<i32> {
-        self.at(at).i32()
-    }
-    pub(crate) fn i64(&self, at: usize) -> Result<i64> {
-        self.at(at).i64()
-    }
-    pub(crate) fn f64(&self, at: usize) -> Result<f64> {
-        self.at(at).f64()
-    }
-    /// `count` numbers of `kind` from `at`, as f64 (see [`Bytes::numbers`]).
-    pub(crate) fn numbers(&self, at: usize, count: usize, kind: Number) -> Result<Vec<f64>> {
-        self.at(at).numbers(count, kind)
-    }
 }
 
 /// A grid size read from a header, checked before anything is allocated for it.

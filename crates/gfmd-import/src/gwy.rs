@@ -10,7 +10,7 @@
 //! SI base, which is how Gwyddion reads them whatever prefix the unit string has) and `data`,
 //! rows top first. A `/N/mask` data field marks the points of channel N above 0.5.
 
-use super::bytes::dims;
+use super::bytes::{dims, Bytes, Number};
 use super::limits;
 use super::{grid, metres_per, positive, Channel, Format, Measured};
 use gfmd::error::{Error, Result};
@@ -44,90 +44,56 @@ enum Item<'a> {
     Other,
 }
 
-/// A reader over the serialised bytes that reports truncation instead of panicking.
-struct Cursor<'a> {
-    data: &'a [u8],
-    pos: usize,
+/// `count` items of `size` bytes each, the count a u32 before them, as one slice.
+fn array<'a>(b: &mut Bytes<'a>, size: usize) -> Result<&'a [u8]> {
+    let count = b.u32()? as usize;
+    b.take(count.checked_mul(size).ok_or_else(|| Error::input("GWY array overflows"))?)
 }
 
-impl<'a> Cursor<'a> {
-    fn take(&mut self, n: usize) -> Result<&'a [u8]> {
-        let end = self.pos.checked_add(n).filter(|e| *e <= self.data.len()).ok_or_else(|| {
-            Error::input(format!(
-                "truncated GWY data: {n} bytes wanted at offset {} of {}",
-                self.pos,
-                self.data.len()
-            ))
-        })?;
-        let s = &self.data[self.pos..end];
-        self.pos = end;
-        Ok(s)
-    }
-    fn u32(&mut self) -> Result<u32> {
-        let b = self.take(4)?;
-        Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-    }
-    fn string(&mut self) -> Result<&'a [u8]> {
-        let rest = &self.data[self.pos..];
-        let end = rest
-            .iter()
-            .position(|&c| c == 0)
-            .ok_or_else(|| Error::input("truncated GWY data: a string without its end"))?;
-        self.pos += end + 1;
-        Ok(&rest[..end])
-    }
-    /// `count` items of `size` bytes, as one slice.
-    fn array(&mut self, size: usize) -> Result<&'a [u8]> {
-        let count = self.u32()? as usize;
-        self.take(count.checked_mul(size).ok_or_else(|| Error::input("GWY array overflows"))?)
-    }
-    /// An object: its type name and body.
-    fn object(&mut self) -> Result<(&'a [u8], &'a [u8])> {
-        let kind = self.string()?;
-        let size = self.u32()? as usize;
-        Ok((kind, self.take(size)?))
-    }
+/// An object: its type name and body.
+fn object<'a>(b: &mut Bytes<'a>) -> Result<(&'a [u8], &'a [u8])> {
+    let kind = b.cstr()?;
+    let size = b.u32()? as usize;
+    Ok((kind, b.take(size)?))
+}
 
-    fn item(&mut self) -> Result<Item<'a>> {
-        let kind = self.take(1)?[0];
-        Ok(match kind {
-            b'b' | b'c' => Item::Int(i64::from(self.take(1)?[0])),
-            b'i' => {
-                let b = self.take(4)?;
-                Item::Int(i64::from(i32::from_le_bytes([b[0], b[1], b[2], b[3]])))
+/// A component's type letter and value.
+fn item<'a>(b: &mut Bytes<'a>) -> Result<Item<'a>> {
+    let kind = b.take(1)?[0];
+    Ok(match kind {
+        b'b' | b'c' => Item::Int(i64::from(b.take(1)?[0])),
+        b'i' => Item::Int(i64::from(b.i32()?)),
+        b'q' => Item::Int(b.i64()?),
+        b'd' => Item::Double(b.f64()?),
+        b's' => Item::Text(b.cstr()?),
+        b'o' => {
+            let (kind, body) = object(b)?;
+            Item::Object(kind, body)
+        }
+        b'B' | b'C' => array(b, 1).map(|_| Item::Other)?,
+        b'I' => array(b, 4).map(|_| Item::Other)?,
+        b'Q' => array(b, 8).map(|_| Item::Other)?,
+        b'D' => Item::Doubles(array(b, 8)?),
+        b'S' => {
+            for _ in 0..b.u32()? {
+                b.cstr()?;
             }
-            b'q' => Item::Int(i64::from_le_bytes(self.take(8)?.try_into().unwrap_or_default())),
-            b'd' => Item::Double(f64::from_le_bytes(self.take(8)?.try_into().unwrap_or_default())),
-            b's' => Item::Text(self.string()?),
-            b'o' => {
-                let (kind, body) = self.object()?;
-                Item::Object(kind, body)
+            Item::Other
+        }
+        b'O' => {
+            for _ in 0..b.u32()? {
+                object(b)?;
             }
-            b'B' | b'C' => self.array(1).map(|_| Item::Other)?,
-            b'I' => self.array(4).map(|_| Item::Other)?,
-            b'Q' => self.array(8).map(|_| Item::Other)?,
-            b'D' => Item::Doubles(self.array(8)?),
-            b'S' => {
-                for _ in 0..self.u32()? {
-                    self.string()?;
-                }
-                Item::Other
-            }
-            b'O' => {
-                for _ in 0..self.u32()? {
-                    self.object()?;
-                }
-                Item::Other
-            }
-            other => {
-                return Err(Error::input(format!(
-                    "GWY component of unknown type '{}' at offset {}: corrupt file",
-                    other.escape_ascii(),
-                    self.pos - 1
-                )))
-            }
-        })
-    }
+            Item::Other
+        }
+        other => {
+            return Err(Error::input(format!(
+                "GWY component of unknown type '{}' at offset {}: corrupt file",
+                other.escape_ascii(),
+                b.pos - 1
+            )))
+        }
+    })
 }
 
 /// Every component of an object's body, in file order, to `each` (name, value); nothing is
@@ -136,10 +102,10 @@ fn components<'a>(
     body: &'a [u8],
     mut each: impl FnMut(&'a [u8], Item<'a>) -> Result<()>,
 ) -> Result<()> {
-    let mut c = Cursor { data: body, pos: 0 };
-    while c.pos < body.len() {
-        let name = c.string()?;
-        let item = c.item()?;
+    let mut b = Bytes::new(body);
+    while b.pos < body.len() {
+        let name = b.cstr()?;
+        let item = item(&mut b)?;
         each(name, item)?;
     }
     Ok(())
@@ -221,7 +187,7 @@ pub fn gwy(bytes: &[u8]) -> Result<Measured> {
             "a Gwyddion 1 file (GWYO): not read; open it in Gwyddion 2 and save it again",
         ));
     }
-    let (kind, top) = Cursor { data: bytes, pos: 4 }.object()?;
+    let (kind, top) = object(&mut Bytes::new(bytes).at(4))?;
     if kind != b"GwyContainer" {
         return Err(Error::input(format!("a GWY file of a {}, not a GwyContainer", text(kind))));
     }
@@ -311,10 +277,7 @@ fn data_field(body: &[u8], name: &str, held: &mut f64) -> Result<Channel> {
     }
     *held += limits::grid_bytes(nx, ny, 8);
     limits::require(*held, &format!("the GWY channels up to '{name}' ({nx}x{ny})"))?;
-    let values = data
-        .chunks_exact(8)
-        .map(|b| f64::from_le_bytes(b.try_into().unwrap_or_default()))
-        .collect();
+    let values = Bytes::new(data).numbers(nx * ny, Number::F64)?;
     let (xy, z) = (unit(xy)?, unit(z)?);
     let lateral = metres_per(&xy).is_some();
     let unit = match (lateral, metres_per(&z).is_some()) {

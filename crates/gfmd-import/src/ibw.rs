@@ -1,7 +1,6 @@
 //! Igor Pro binary wave (IBW), as Asylum Research AFMs write it.
 
-use super::bytes::dims;
-use super::endian::{Endian, Number};
+use super::bytes::{dims, Bytes, Number, Order};
 use super::limits;
 use super::{grid, metres_per, positive, Channel, Format, Measured};
 use gfmd::error::{Error, Result};
@@ -21,24 +20,26 @@ const WAVE5: usize = 320;
 
 /// The byte order and version: the version (a 16-bit number at 0) is small in the writer's byte
 /// order.
-fn order(b: &[u8]) -> Option<(bool, i16)> {
+fn order(b: &[u8]) -> Option<(Order, i16)> {
     let le = i16::from_le_bytes([*b.first()?, *b.get(1)?]);
     let be = i16::from_be_bytes([b[0], b[1]]);
-    [(false, le), (true, be)].into_iter().find(|(_, v)| matches!(v, 1 | 2 | 3 | 5 | 7))
+    [(Order::Little, le), (Order::Big, be)]
+        .into_iter()
+        .find(|(_, v)| matches!(v, 1 | 2 | 3 | 5 | 7))
 }
 
 /// A known version whose header checksum (the 16-bit sum of the headers) is zero, or a known
 /// version under the extension .ibw.
 fn detect(b: &[u8], ext: &str) -> bool {
-    let Some((big, version)) = order(b) else { return false };
+    let Some((order, version)) = order(b) else { return false };
     let n = match version {
         1 => 8 + 110,
         2 => 16 + 110,
         3 => 20 + 110,
         _ => BIN5 + WAVE5,
     };
-    let e = Endian { data: b, big };
-    let sum = (0..n / 2).try_fold(0u16, |s, k| e.u16(2 * k).map(|v| s.wrapping_add(v)));
+    let e = Bytes::with_order(b, order);
+    let sum = (0..n / 2).try_fold(0u16, |s, k| e.at(2 * k).u16().map(|v| s.wrapping_add(v)));
     matches!(sum, Ok(0)) || ext == "ibw"
 }
 
@@ -89,9 +90,9 @@ fn number_type(kind: i16) -> Result<Number> {
 
 /// The version 5 binary and wave headers, checked against each other: a 2-D map or a stack of
 /// channel maps whose points fill the wave section.
-fn wave(e: &Endian) -> Result<Wave> {
+fn wave(e: &Bytes) -> Result<Wave> {
     let size = |at: usize, what: &str| -> Result<usize> {
-        let v = e.i32(at)?;
+        let v = e.at(at).i32()?;
         usize::try_from(v)
             .map_err(|_| Error::input(format!("IBW header: the {what} size is negative ({v})")))
     };
@@ -104,9 +105,9 @@ fn wave(e: &Endian) -> Result<Wave> {
         ])
     };
     let w = BIN5;
-    let npnts = e.i32(w + 12)?;
-    let n = [e.i32(w + 68)?, e.i32(w + 72)?, e.i32(w + 76)?, e.i32(w + 80)?];
-    let number = number_type(e.i16(w + 16)?)?;
+    let npnts = e.at(w + 12).i32()?;
+    let n = [e.at(w + 68).i32()?, e.at(w + 72).i32()?, e.at(w + 76).i32()?, e.at(w + 80).i32()?];
+    let number = number_type(e.at(w + 16).i16()?)?;
     if n[0] > 0 && n[1] <= 0 {
         return Err(Error::input(format!(
             "holds a 1-D wave: a line scan of {} points, not a 2-D map",
@@ -146,10 +147,10 @@ fn wave(e: &Endian) -> Result<Wave> {
         data_eunits: size(16, "data units")?,
         dim_eunits: sizes(20, "dimension units")?,
         dim_labels: sizes(36, "dimension labels")?,
-        name: latin1(e.slice(w + 28, 32)?),
+        name: latin1(e.at(w + 28).take(32)?),
         number,
         n,
-        sfa: [e.f64(w + 84)?, e.f64(w + 92)?],
+        sfa: [e.at(w + 84).f64()?, e.at(w + 92).f64()?],
         nx,
         ny,
         layers,
@@ -165,13 +166,9 @@ struct Sections<'a> {
     labels: Vec<&'a [u8]>,
 }
 
-fn sections<'a>(e: &Endian<'a>, w: &Wave) -> Result<Sections<'a>> {
-    let mut at = BIN5 + w.wfm;
-    let mut section = |len: usize| -> Result<&'a [u8]> {
-        let s = e.slice(at, len)?;
-        at += len;
-        Ok(s)
-    };
+fn sections<'a>(e: &Bytes<'a>, w: &Wave) -> Result<Sections<'a>> {
+    let mut r = e.at(BIN5 + w.wfm);
+    let mut section = |len: usize| r.take(len);
     section(w.formula)?;
     let note = section(w.note)?;
     let data_unit_ext = section(w.data_eunits)?;
@@ -187,13 +184,13 @@ fn sections<'a>(e: &Endian<'a>, w: &Wave) -> Result<Sections<'a>> {
 /// a 3-D wave whose layers are the channels, named by the labels of the third dimension.
 /// Stored ±inf, like NaN, is undefined (NaN).
 pub fn ibw(bytes: &[u8]) -> Result<Measured> {
-    let (big, version) = order(bytes).ok_or_else(|| {
+    let (order, version) = order(bytes).ok_or_else(|| {
         Error::input("not an Igor binary wave: the version at offset 0 is none of 1, 2, 3, 5, 7")
     })?;
-    let e = Endian { data: bytes, big };
+    let e = Bytes::with_order(bytes, order);
     if version <= 3 {
         let header = [0, 8, 16, 20][version as usize];
-        let npnts = e.i32(header + 42)?;
+        let npnts = e.at(header + 42).i32()?;
         return Err(Error::input(format!(
             "holds a version {version} Igor wave, which is one-dimensional: a line scan of \
              {npnts} points, not a 2-D map; save the map from Igor Pro 3 or later (version 5)"
@@ -202,7 +199,7 @@ pub fn ibw(bytes: &[u8]) -> Result<Measured> {
     let w = wave(&e)?;
     let s = sections(&e, &w)?;
     let unit_of = |ext: &[u8], short: usize| -> Result<String> {
-        Ok(if ext.is_empty() { latin1(e.slice(short, 4)?) } else { latin1(ext) })
+        Ok(if ext.is_empty() { latin1(e.at(short).take(4)?) } else { latin1(ext) })
     };
     let data_unit = unit_of(s.data_unit_ext, BIN5 + 148)?;
     let x_unit = unit_of(s.dim_unit_ext[0], BIN5 + 152)?;
@@ -240,14 +237,14 @@ struct Units<'a> {
 
 /// One channel a layer, named by the labels of the third dimension (32-byte NUL-terminated
 /// fields: the dimension's own, then one per layer), rows from the top of the image.
-fn channels(e: &Endian, w: &Wave, labels: &[u8], units: &Units) -> Result<Vec<Channel>> {
+fn channels(e: &Bytes, w: &Wave, labels: &[u8], units: &Units) -> Result<Vec<Channel>> {
     let (nx, ny, layers) = (w.nx, w.ny, w.layers);
     // The points as float64, then each layer as a channel.
     limits::require(
         limits::grid_bytes(nx, ny * layers, 16),
         &format!("a {nx}x{ny}x{layers} IBW wave"),
     )?;
-    let data = e.numbers(BIN5 + WAVE5, nx * ny * layers, w.number)?;
+    let data = e.at(BIN5 + WAVE5).numbers(nx * ny * layers, w.number)?;
     let layer_names: Vec<String> = labels.chunks(32).skip(1).map(latin1).take(layers).collect();
     let mut unnamed = 0;
     let mut channels = Vec::with_capacity(layers);

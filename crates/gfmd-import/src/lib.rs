@@ -15,11 +15,6 @@ mod al3d;
 pub mod align;
 mod bcr;
 mod bytes;
-/// The positioned byte-order view that ibw.rs and nc.rs read through; it lives in bytes.rs
-/// beside `bytes::Bytes`, the reader every other binary format uses.
-mod endian {
-    pub(crate) use super::bytes::{Endian, Number};
-}
 mod frt;
 mod gwy;
 mod ibw;

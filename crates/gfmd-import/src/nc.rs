@@ -1,9 +1,8 @@
 //! NetCDF classic (CDF-1, CDF-2 and CDF-5), as SurfaceTopography writes topographies.
 
-use super::bytes::dims;
-use super::endian::{Endian, Number};
+use super::bytes::{dims, Bytes, Number, Order};
 use super::limits;
-use super::{grid, metres_per, positive, Channel, Format, Hints, Measured};
+use super::{grid, metres_per, positive, Format, Hints, Measured, UNNAMED};
 use gfmd::error::{Error, Result};
 use serde_json::{Map, Value};
 
@@ -84,47 +83,60 @@ struct Header {
     vars: Vec<Var>,
 }
 
-/// A cursor over the header: CDF-5 widens counts and lengths to 64 bits, CDF-2 and CDF-5
-/// widen data offsets.
-struct Cursor<'a> {
-    e: Endian<'a>,
-    pos: usize,
-    wide: bool,
-    offsets64: bool,
+/// The header's layout: CDF-5 widens counts and lengths to 64 bits, CDF-2 and CDF-5 widen
+/// data offsets.
+#[derive(Clone, Copy, PartialEq)]
+enum Layout {
+    /// CDF-1: 32-bit counts and offsets.
+    Classic,
+    /// CDF-2: 32-bit counts, 64-bit offsets.
+    Offset64,
+    /// CDF-5: 64-bit counts and offsets.
+    Data64,
 }
 
-impl Cursor<'_> {
-    fn int(&mut self) -> Result<i32> {
-        let v = self.e.i32(self.pos)?;
-        self.pos += 4;
-        Ok(v)
+/// The header read in order through the file's bytes, in its layout.
+struct HeaderReader<'a> {
+    b: Bytes<'a>,
+    layout: Layout,
+}
+
+impl HeaderReader<'_> {
+    /// A count or a length as stored: 64 bits in CDF-5, else 32.
+    fn stored_count(&mut self) -> Result<i64> {
+        match self.layout {
+            Layout::Data64 => self.b.i64(),
+            Layout::Classic | Layout::Offset64 => Ok(self.b.i32()? as i64),
+        }
     }
-    fn long(&mut self) -> Result<i64> {
-        let v = self.e.i64(self.pos)?;
-        self.pos += 8;
-        Ok(v)
+    /// A data offset: 32 bits in CDF-1, else 64.
+    fn offset(&mut self) -> Result<i64> {
+        match self.layout {
+            Layout::Classic => Ok(self.b.i32()? as i64),
+            Layout::Offset64 | Layout::Data64 => self.b.i64(),
+        }
     }
     /// A count or a length (NON_NEG).
     fn non_neg(&mut self) -> Result<u64> {
-        let v = if self.wide { self.long()? } else { self.int()? as i64 };
+        let v = self.stored_count()?;
         u64::try_from(v).map_err(|_| Error::input(format!("NetCDF header: negative count {v}")))
     }
     /// A count that is bounded by the bytes left (each item takes at least `least` bytes).
     fn count(&mut self, least: usize) -> Result<usize> {
         let n = self.non_neg()?;
-        let left = (self.e.data.len() - self.pos.min(self.e.data.len())) / least.max(1);
+        let (pos, size) = (self.b.pos, self.b.size());
+        let left = (size - pos.min(size)) / least.max(1);
         usize::try_from(n).ok().filter(|n| *n <= left).ok_or_else(|| {
             Error::input(format!(
-                "NetCDF header: {n} items at offset {} cannot fit the file's {} bytes",
-                self.pos,
-                self.e.data.len()
+                "NetCDF header: {n} items at offset {pos} cannot fit the file's {size} bytes"
             ))
         })
     }
     /// `n` bytes, then the padding to a multiple of 4.
     fn padded(&mut self, n: usize) -> Result<&[u8]> {
-        let s = self.e.slice(self.pos, n)?;
-        self.pos += n.div_ceil(4) * 4;
+        let s = self.b.take(n)?;
+        // The padding may run past the end of the file: the next read reports it.
+        self.b.pos += n.div_ceil(4) * 4 - n;
         Ok(s)
     }
     fn name(&mut self) -> Result<String> {
@@ -133,7 +145,7 @@ impl Cursor<'_> {
     }
     /// A list's tag and element count; ABSENT (zero tag, zero count) is an empty list.
     fn list(&mut self, tag: i32, what: &str) -> Result<usize> {
-        let t = self.int()?;
+        let t = self.b.i32()?;
         let n = self.count(4)?;
         if t == 0 && n == 0 {
             return Ok(0);
@@ -150,7 +162,7 @@ impl Cursor<'_> {
         let mut out = Vec::new();
         for _ in 0..n {
             let name = self.name()?;
-            let t = self.int()?;
+            let t = self.b.i32()?;
             let count = self.count(1)?;
             let value = if t == 2 {
                 let text: String = self.padded(count)?.iter().map(|&c| c as char).collect();
@@ -160,12 +172,12 @@ impl Cursor<'_> {
                 let bytes = count
                     .checked_mul(kind.size())
                     .ok_or_else(|| Error::input("NetCDF attribute size overflows"))?;
-                let at = self.pos;
+                let mut values = self.b.at(self.b.pos);
                 self.padded(bytes)?;
                 if count > MAX_ATTR_NUMBERS {
                     Attr::Many(count)
                 } else {
-                    Attr::Numbers(self.e.numbers(at, count, kind)?)
+                    Attr::Numbers(values.numbers(count, kind)?)
                 }
             };
             out.push((name, value));
@@ -173,7 +185,7 @@ impl Cursor<'_> {
         Ok(out)
     }
     fn header(&mut self) -> Result<Header> {
-        let numrecs = if self.wide { self.long()? } else { self.int()? as i64 };
+        let numrecs = self.stored_count()?;
         // STREAMING (all bits set) leaves the number of records unknown.
         let numrecs = u64::try_from(numrecs).map_err(|_| {
             Error::input("NetCDF file written as a stream (numrecs unknown): not read")
@@ -198,15 +210,15 @@ impl Cursor<'_> {
                 )?);
             }
             let attrs = self.attrs()?;
-            let t = self.int()?;
+            let t = self.b.i32()?;
             let kind = if t == 2 { None } else { Some(nc_type(t)?) };
             let vsize = self.non_neg()?;
-            let begin = if self.offsets64 { self.long()? } else { self.int()? as i64 };
+            let begin = self.offset()?;
             let begin = u64::try_from(begin)
                 .map_err(|_| Error::input(format!("NetCDF variable {name}: negative offset")))?;
             vars.push(Var { name, dims: ids, attrs, kind, vsize, begin });
         }
-        Ok(Header { end: self.pos, numrecs, dims, attrs, vars })
+        Ok(Header { end: self.b.pos, numrecs, dims, attrs, vars })
     }
 }
 
@@ -242,7 +254,7 @@ impl Header {
             .collect()
     }
     /// Every value of `v` (shape `shape`, C order), as f64, read from `bytes`.
-    fn values(&self, e: Endian, v: &Var, shape: &[usize]) -> Result<Vec<f64>> {
+    fn values(&self, e: &Bytes, v: &Var, shape: &[usize]) -> Result<Vec<f64>> {
         let kind = v.kind.ok_or_else(|| {
             Error::input(format!("NetCDF variable {} holds text, not numbers", v.name))
         })?;
@@ -258,7 +270,7 @@ impl Header {
             )));
         }
         if !self.is_record(v) {
-            return e.numbers(begin, count, kind);
+            return e.at(begin).numbers(count, kind);
         }
         // Record variables: one slab per record, the records of all record variables interleaved.
         let slab = shape[1..].iter().product::<usize>();
@@ -281,10 +293,10 @@ impl Header {
             .checked_mul(recsize)
             .and_then(|o| o.checked_add(begin))
             .ok_or_else(|| Error::input("NetCDF record offsets overflow"))?;
-        e.slice(last, slab * kind.size())?;
+        e.at(last).take(slab * kind.size())?;
         let mut out = Vec::with_capacity(count);
         for r in 0..shape[0] {
-            out.extend(e.numbers(begin + r * recsize, slab, kind)?);
+            out.extend(e.at(begin + r * recsize).numbers(slab, kind)?);
         }
         Ok(out)
     }
@@ -314,9 +326,13 @@ pub fn nc(bytes: &[u8], hints: &Hints) -> Result<Measured> {
             "NetCDF classic version {version} is not known (1, 2 and 5 are)"
         )));
     }
-    let e = Endian { data: bytes, big: true };
-    let mut c = Cursor { e, pos: 4, wide: version == 5, offsets64: version != 1 };
-    let head = c.header()?;
+    let layout = match version {
+        1 => Layout::Classic,
+        2 => Layout::Offset64,
+        _ => Layout::Data64,
+    };
+    let e = Bytes::with_order(bytes, Order::Big);
+    let head = HeaderReader { b: e.at(4), layout }.header()?;
     if head.dims.iter().any(|(n, _)| n == "n") && head.dims.iter().all(|(n, _)| n != "y") {
         return Err(Error::input("holds a non-uniform line scan (dimension n), not a 2-D map"));
     }
@@ -335,19 +351,10 @@ pub fn nc(bytes: &[u8], hints: &Hints) -> Result<Measured> {
     let y_first = dim_name(0) == "y" && dim_name(1) == "x";
     let (nx, ny) = if y_first { (d1, d0) } else { (d0, d1) };
     let s = scales(&head, h, (nx, ny), hints)?;
-    let heights = heights(&head, e, h, (d0, d1), y_first, &s)?;
+    let heights = heights(&head, &e, h, (d0, d1), y_first, &s)?;
     let meta = metadata(&head, version, &s);
-    Ok(Measured {
-        format: "nc",
-        channels: vec![Channel {
-            name: "Default".into(),
-            heights: grid(heights, ny, nx)?,
-            dx: s.dx,
-            dy: s.dy,
-            unit: s.unit,
-        }],
-        metadata: meta,
-    })
+    let heights = grid(heights, ny, nx)?;
+    Ok(Measured::single("nc", UNNAMED, heights, (s.dx, s.dy), &s.unit, meta))
 }
 
 /// The grid of a 2-D `heights`; a line scan or more dimensions are refused.
@@ -413,7 +420,7 @@ fn scales(head: &Header, h: &Var, (nx, ny): (usize, usize), hints: &Hints) -> Re
 /// (or not finite), `scale_factor` and `add_offset` applied.
 fn heights(
     head: &Header,
-    e: Endian,
+    e: &Bytes,
     h: &Var,
     (d0, d1): (usize, usize),
     y_first: bool,

@@ -5,7 +5,7 @@
 use super::bytes::dims;
 use super::limits;
 use super::tiff::{is_tiff, Tiff};
-use super::{grid, metres_per, positive, Channel, Format, Measured};
+use super::{grid, metres_per, positive, Format, Measured};
 use gfmd::error::{Error, Result};
 use serde_json::{Map, Value};
 
@@ -88,17 +88,11 @@ pub fn park(bytes: &[u8]) -> Result<Measured> {
     let m = map(&h, version)?;
     let heights = heights(&t, &m)?;
     let (nx, ny) = (m.nx, m.ny);
-    Ok(Measured {
-        format: "park",
-        channels: vec![Channel {
-            name: h.text(4, 32),
-            heights: grid(heights, ny, nx)?,
-            dx: positive(m.sx, "scan size x (µm)")? * 1e-6 / nx as f64,
-            dy: positive(m.sy, "scan size y (µm)")? * 1e-6 / ny as f64,
-            unit: "m".into(),
-        }],
-        metadata: metadata(&t, &h, &m, version),
-    })
+    let heights = grid(heights, ny, nx)?;
+    let dx = positive(m.sx, "scan size x (µm)")? * 1e-6 / nx as f64;
+    let dy = positive(m.sy, "scan size y (µm)")? * 1e-6 / ny as f64;
+    let meta = metadata(&t, &h, &m, version);
+    Ok(Measured::single("park", &h.text(4, 32), heights, (dx, dy), "m", meta))
 }
 
 /// The header block of tag 50435, as long as its version needs.

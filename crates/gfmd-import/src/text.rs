@@ -14,7 +14,7 @@
 //! line that is not understood is an error that names the line: such a header can be passed over
 //! with `--skip-header N`, and the grid then described with `--pixel-size` and `--unit`.
 
-use super::{grid, metres_per, positive, Channel, Format, Hints, Measured};
+use super::{grid, metres_per, positive, Format, Hints, Measured, UNNAMED};
 use gfmd::error::{Error, Result};
 use serde_json::{Map, Value};
 
@@ -439,10 +439,6 @@ fn read(bytes: &[u8], hints: &Hints) -> Result<Measured> {
     };
     rows.values.iter_mut().for_each(|v| *v *= scale);
     let heights = grid(rows.values, ny, nx)?;
-    let name = header.channel.clone().unwrap_or_else(|| "Default".into());
-    Ok(Measured {
-        format: "text",
-        channels: vec![Channel { name, heights, dx, dy, unit: unit.into() }],
-        metadata: header.metadata,
-    })
+    let name = header.channel.as_deref().unwrap_or(UNNAMED);
+    Ok(Measured::single("text", name, heights, (dx, dy), unit, header.metadata))
 }
