@@ -414,51 +414,62 @@ fn text_headers_are_read_or_refused_by_line() {
     assert!((c.heights[[0, 1]] - 2e-9).abs() < 1e-24);
 }
 
-/// `--format` reads an ambiguous file as the named format; an unknown name lists the formats.
+/// Four points that are both XYZ columns and a text matrix.
+const XYZ_OR_MATRIX: &str = "0 0 1\n1 0 2\n0 1 3\n1 1 4\n";
+
+/// Unnamed, the four points are XYZ columns; named `text`, a 4x3 matrix.
 #[test]
-fn format_override_and_registry() {
+fn a_format_named_overrides_recognition() {
     let p = std::path::Path::new("points.txt");
-    let rows = "0 0 1\n1 0 2\n0 1 3\n1 1 4\n";
-    let as_is = gfmd_import::read_bytes(rows.as_bytes(), p, &Hints::default()).unwrap();
+    let rows = XYZ_OR_MATRIX.as_bytes();
+    let as_is = gfmd_import::read_bytes(rows, p, &Hints::default()).unwrap();
     assert_eq!((as_is.format, as_is.channels[0].heights.dim()), ("xyz", (2, 2)));
     let forced = Hints { format: Some("text".into()), pixel_size: Some(1.0), ..Hints::default() };
-    let m = gfmd_import::read_bytes(rows.as_bytes(), p, &forced).unwrap();
+    let m = gfmd_import::read_bytes(rows, p, &forced).unwrap();
     assert_eq!((m.format, m.channels[0].heights.dim()), ("text", (4, 3)));
-    let e = gfmd_import::read_bytes(
-        rows.as_bytes(),
-        p,
-        &Hints { format: Some("tiff".into()), ..Hints::default() },
-    )
-    .unwrap_err()
-    .to_string();
+}
+
+/// A file that is not the format named is refused with every format's name.
+#[test]
+fn a_format_named_that_does_not_fit_lists_the_formats() {
+    let p = std::path::Path::new("points.txt");
+    let tiff = Hints { format: Some("tiff".into()), ..Hints::default() };
+    let e = gfmd_import::read_bytes(XYZ_OR_MATRIX.as_bytes(), p, &tiff).unwrap_err().to_string();
     for f in FORMATS {
         assert!(e.contains(f.name), "{e}");
     }
-    // Names are unique, and the table that --help shows has every one.
-    let table = gfmd_import::formats_table();
+}
+
+/// No two formats share a name.
+#[test]
+fn format_names_are_unique() {
     let mut names: Vec<&str> = FORMATS.iter().map(|f| f.name).collect();
     names.sort();
     names.dedup();
     assert_eq!(names.len(), FORMATS.len());
+}
+
+/// The table that --help and --formats show has every format's name and description.
+#[test]
+fn the_formats_table_has_every_format() {
+    let table = gfmd_import::formats_table();
     assert!(FORMATS.iter().all(|f| table.contains(f.name) && table.contains(f.description)));
 }
 
-/// Igor waves: a version 2 wave (1-D) and a 1-D version 5 wave are refused as line scans; a
-/// big-endian 2-D version 5 wave is read, its channel named after the wave.
-#[test]
-fn igor_waves_line_scans_and_byte_order() {
-    let p = std::path::Path::new("x.ibw");
-    let read = |b: &[u8]| gfmd_import::read_bytes(b, p, &Hints::default());
-    let mut v2 = vec![0u8; 16 + 110 + 40];
-    v2[0] = 2;
-    v2[16 + 42] = 10;
-    let e = read(&v2).unwrap_err().to_string();
-    assert!(e.contains("line scan of 10 points"), "{e}");
-    // Version 5, big-endian, 3 x 2 float64 points in nm, 0.5 um pixels.
+fn read_ibw(b: &[u8]) -> gfmd::Result<gfmd_import::Measured> {
+    gfmd_import::read_bytes(b, std::path::Path::new("x.ibw"), &Hints::default())
+}
+
+/// Offset of the version 5 wave header.
+const IBW_WAVE: usize = 64;
+
+/// A big-endian version 5 wave "topo": 3 x 2 float64 points 0 … 5 in nm, pixels 0.5 by
+/// 0.25 um.
+fn ibw_big_endian_map() -> Vec<u8> {
     let mut b = vec![0u8; 64 + 320];
     b[..2].copy_from_slice(&5i16.to_be_bytes());
     b[4..8].copy_from_slice(&(320 + 6 * 8i32).to_be_bytes());
-    let w = 64;
+    let w = IBW_WAVE;
     b[w + 12..w + 16].copy_from_slice(&6i32.to_be_bytes());
     b[w + 16..w + 18].copy_from_slice(&4i16.to_be_bytes());
     b[w + 28..w + 32].copy_from_slice(b"topo");
@@ -472,16 +483,38 @@ fn igor_waves_line_scans_and_byte_order() {
     for v in 0..6 {
         b.extend_from_slice(&(v as f64).to_be_bytes());
     }
-    let m = read(&b).unwrap();
+    b
+}
+
+/// A version 2 wave is one-dimensional: refused as a line scan of its points.
+#[test]
+fn igor_version_2_waves_are_refused_as_line_scans() {
+    let mut v2 = vec![0u8; 16 + 110 + 40];
+    v2[0] = 2;
+    v2[16 + 42] = 10;
+    let e = read_ibw(&v2).unwrap_err().to_string();
+    assert!(e.contains("line scan of 10 points"), "{e}");
+}
+
+/// A big-endian 2-D version 5 wave is read in metres, its channel named after the wave, row 0
+/// the wave's last column.
+#[test]
+fn igor_big_endian_maps_are_read() {
+    let m = read_ibw(&ibw_big_endian_map()).unwrap();
     let c = &m.channels[0];
     assert_eq!((m.format, c.name.as_str(), c.unit.as_str()), ("ibw", "topo", "m"));
     assert_eq!((c.heights.dim(), c.dx, c.dy), ((2, 3), 0.5e-6, 0.25e-6));
-    // Row 0 is the wave's last column.
     assert!(close(c.heights[[0, 0]], 3e-9) && close(c.heights[[1, 2]], 2e-9));
-    // The same wave as a line scan: the second dimension empty.
+}
+
+/// The same wave with its second dimension empty is refused as a line scan.
+#[test]
+fn igor_version_5_one_dimensional_waves_are_refused_as_line_scans() {
+    let mut b = ibw_big_endian_map();
+    let w = IBW_WAVE;
     b[w + 72..w + 76].copy_from_slice(&0i32.to_be_bytes());
     b[w + 12..w + 16].copy_from_slice(&3i32.to_be_bytes());
-    let e = read(&b).unwrap_err().to_string();
+    let e = read_ibw(&b).unwrap_err().to_string();
     assert!(e.contains("line scan of 3 points"), "{e}");
 }
 
@@ -560,12 +593,13 @@ struct NcVar {
     record_slab: Option<usize>,
 }
 
-/// NetCDF: CDF-5 and CDF-1 files with (y, x) and (x, y) dimension order, a record variable,
-/// units per axis and a mask; NetCDF-4 (HDF5) and line scans are refused with what to do.
-#[test]
-fn netcdf_versions_layouts_and_refusals() {
-    let p = std::path::Path::new("t.nc");
-    let read = |b: &[u8]| gfmd_import::read_bytes(b, p, &Hints::default());
+fn read_nc(b: &[u8], hints: &Hints) -> gfmd::Result<gfmd_import::Measured> {
+    gfmd_import::read_bytes(b, std::path::Path::new("t.nc"), hints)
+}
+
+/// A CDF-5 file: heights(y, x), 2 rows of 3 in nm (1 … 6), x 3 um long and y 1 um, the last
+/// point masked.
+fn netcdf_y_x_map() -> Vec<u8> {
     let axis = |name: &'static str, dim: usize, n: usize, len: &'static str| NcVar {
         name,
         dims: vec![dim],
@@ -573,7 +607,6 @@ fn netcdf_versions_layouts_and_refusals() {
         values: (0..n).map(|k| k as f64).collect(),
         record_slab: None,
     };
-    // heights(y, x): 2 rows of 3, in nm; x 3 um long, y 1 um.
     let heights = NcVar {
         name: "heights",
         dims: vec![1, 0],
@@ -589,14 +622,12 @@ fn netcdf_versions_layouts_and_refusals() {
         record_slab: None,
     };
     let vars = [axis("x", 0, 3, "3"), axis("y", 1, 2, "1"), heights, mask];
-    let file = netcdf(5, 0, &[("x", 3), ("y", 2)], &vars);
-    let m = read(&file).unwrap();
-    let c = &m.channels[0];
-    assert_eq!((m.format, c.heights.dim(), c.unit.as_str()), ("nc", (2, 3), "m"));
-    assert!(close(c.dx, 1e-6) && close(c.dy, 0.5e-6), "{} {}", c.dx, c.dy);
-    assert!(close(c.heights[[0, 2]], 3e-9) && close(c.heights[[1, 0]], 4e-9));
-    assert!(c.heights[[1, 2]].is_nan());
-    // heights(x, y) as a record variable in CDF-1: x is the record dimension.
+    netcdf(5, 0, &[("x", 3), ("y", 2)], &vars)
+}
+
+/// A CDF-1 file: heights(x, y) as a record variable (x the record dimension), in nm, without
+/// the physical size.
+fn netcdf_record_map() -> Vec<u8> {
     let rec = NcVar {
         name: "heights",
         dims: vec![0, 1],
@@ -604,15 +635,48 @@ fn netcdf_versions_layouts_and_refusals() {
         values: vec![1.0, 4.0, 2.0, 5.0, 3.0, 6.0],
         record_slab: Some(2),
     };
-    let file = netcdf(1, 3, &[("x", 0), ("y", 2)], &[rec]);
-    let m = read(&file).unwrap_err().to_string();
-    assert!(m.contains("x:length"), "{m}");
+    netcdf(1, 3, &[("x", 0), ("y", 2)], &[rec])
+}
+
+/// CDF-5, dimensions (y, x): rows of x, lengths and heights in metres.
+#[test]
+fn netcdf_y_x_maps_are_read_in_metres() {
+    let m = read_nc(&netcdf_y_x_map(), &Hints::default()).unwrap();
+    let c = &m.channels[0];
+    assert_eq!((m.format, c.heights.dim(), c.unit.as_str()), ("nc", (2, 3), "m"));
+    assert!(close(c.dx, 1e-6) && close(c.dy, 0.5e-6), "{} {}", c.dx, c.dy);
+    assert!(close(c.heights[[0, 2]], 3e-9) && close(c.heights[[1, 0]], 4e-9));
+}
+
+/// A non-zero `mask` makes its point undefined.
+#[test]
+fn netcdf_masks_mark_undefined_points() {
+    let m = read_nc(&netcdf_y_x_map(), &Hints::default()).unwrap();
+    let h = &m.channels[0].heights;
+    assert!(h[[1, 2]].is_nan());
+    assert_eq!(h.iter().filter(|v| v.is_nan()).count(), 1);
+}
+
+/// A file without x:length is refused, naming it, unless a pixel size is given.
+#[test]
+fn netcdf_files_without_their_size_need_a_pixel_size() {
+    let e = read_nc(&netcdf_record_map(), &Hints::default()).unwrap_err().to_string();
+    assert!(e.contains("x:length"), "{e}");
+}
+
+/// CDF-1 record variables with dimensions (x, y): the first index is x.
+#[test]
+fn netcdf_record_variables_are_read() {
     let hints = Hints { pixel_size: Some(2.0), unit: Some("um".into()), ..Hints::default() };
-    let m = gfmd_import::read_bytes(&file, p, &hints).unwrap();
+    let m = read_nc(&netcdf_record_map(), &hints).unwrap();
     let c = &m.channels[0];
     assert_eq!((c.heights.dim(), c.dx, c.unit.as_str()), ((2, 3), 2e-6, "m"));
     assert!(close(c.heights[[0, 2]], 3e-9) && close(c.heights[[1, 0]], 4e-9));
-    // A line scan and a NetCDF-4 file.
+}
+
+/// A one-dimensional `heights` is refused as a line scan.
+#[test]
+fn netcdf_line_scans_are_refused() {
     let line = NcVar {
         name: "heights",
         dims: vec![0],
@@ -620,44 +684,76 @@ fn netcdf_versions_layouts_and_refusals() {
         values: vec![1.0, 2.0],
         record_slab: None,
     };
-    let e = read(&netcdf(2, 0, &[("x", 2)], &[line])).unwrap_err().to_string();
+    let file = netcdf(2, 0, &[("x", 2)], &[line]);
+    let e = read_nc(&file, &Hints::default()).unwrap_err().to_string();
     assert!(e.contains("line scan of 2 points"), "{e}");
-    let e = read(b"\x89HDF\r\n\x1a\n\0\0\0\0").unwrap_err().to_string();
+}
+
+/// NetCDF-4 (HDF5) is refused with the command that converts it.
+#[test]
+fn netcdf_4_files_are_refused_with_the_conversion() {
+    let e = read_nc(b"\x89HDF\r\n\x1a\n\0\0\0\0", &Hints::default()).unwrap_err().to_string();
     assert!(e.contains("HDF5") && e.contains("nccopy -k classic"), "{e}");
 }
 
-/// MI: rows of xPixels points, the last row of the image first, count / 2^15 × bufferRange in
-/// bufferUnit; spectroscopy files and ASCII data are refused.
-#[test]
-fn mi_rows_scale_and_refusals() {
-    let p = std::path::Path::new("x.mi");
-    let read = |b: &[u8]| gfmd_import::read_bytes(b, p, &Hints::default());
-    let head = "fileType      Image\nxPixels       3\nyPixels       2\nxLength       3e-6\n\
-                yLength       1e-6\nbufferLabel   Topography\nbufferRange   2\nbufferUnit    nm\n\
-                data          BINARY\n";
-    let mut b = head.as_bytes().to_vec();
+fn read_mi(b: &[u8]) -> gfmd::Result<gfmd_import::Measured> {
+    gfmd_import::read_bytes(b, std::path::Path::new("x.mi"), &Hints::default())
+}
+
+/// An MI image's header: 3 x 2 pixels over 3 x 1 um, bufferRange 2 nm, binary data.
+const MI_HEAD: &str = "fileType      Image\nxPixels       3\nyPixels       2\nxLength       3e-6\n\
+                       yLength       1e-6\nbufferLabel   Topography\nbufferRange   2\n\
+                       bufferUnit    nm\ndata          BINARY\n";
+
+/// The MI image: the header and six counts.
+fn mi_image() -> Vec<u8> {
+    let mut b = MI_HEAD.as_bytes().to_vec();
     for v in [1i16, 2, 3, 4, 5, 16384] {
         b.extend_from_slice(&v.to_le_bytes());
     }
-    let m = read(&b).unwrap();
+    b
+}
+
+/// Rows of xPixels points, the last row of the image first, count / 2^15 × bufferRange in
+/// bufferUnit, in metres.
+#[test]
+fn mi_rows_are_read_last_first_in_metres() {
+    let m = read_mi(&mi_image()).unwrap();
     let c = &m.channels[0];
     assert_eq!((c.name.as_str(), c.heights.dim(), c.unit.as_str()), ("Topography", (2, 3), "m"));
     assert!(close(c.dx, 1e-6) && close(c.dy, 0.5e-6));
     assert!(close(c.heights[[0, 2]], 1e-9) && close(c.heights[[1, 0]], 2.0 / 32768.0 * 1e-9));
-    let e = read(&b[..b.len() - 2]).unwrap_err().to_string();
+}
+
+/// An image one count short is refused as truncated.
+#[test]
+fn mi_truncated_images_are_refused() {
+    let b = mi_image();
+    let e = read_mi(&b[..b.len() - 2]).unwrap_err().to_string();
     assert!(e.contains("truncated"), "{e}");
-    let e = read(head.replace("BINARY", "ASCII").as_bytes()).unwrap_err().to_string();
+}
+
+/// ASCII data are refused, naming them.
+#[test]
+fn mi_ascii_data_are_refused() {
+    let e = read_mi(MI_HEAD.replace("BINARY", "ASCII").as_bytes()).unwrap_err().to_string();
     assert!(e.contains("ASCII"), "{e}");
-    let e = read(b"fileType      Spectroscopy\ndata          BINARY\n").unwrap_err().to_string();
+}
+
+/// A spectroscopy file is refused, naming what it is.
+#[test]
+fn mi_spectroscopy_files_are_refused() {
+    let e = read_mi(b"fileType      Spectroscopy\ndata          BINARY\n").unwrap_err().to_string();
     assert!(e.contains("spectroscopy"), "{e}");
 }
 
-/// Nanosurf NID: lines of `Points`, the last line first, `Dim2Min + (count - lowest) / 2^bits ·
-/// Dim2Range`; data sets without lateral lengths are passed over, a file of only those refused.
-#[test]
-fn nanosurf_grid_scale_and_refusals() {
-    let p = std::path::Path::new("x.nid");
-    let read = |b: &[u8]| gfmd_import::read_bytes(b, p, &Hints::default());
+fn read_nid(b: &[u8]) -> gfmd::Result<gfmd_import::Measured> {
+    gfmd_import::read_bytes(b, std::path::Path::new("x.nid"), &Hints::default())
+}
+
+/// A NID file of two data sets: one over time (Dim0Unit s, 4 points a line), then a map of
+/// 3 x 2 points over 3 x 1 um, 16-bit counts over Dim2Range 65536 nm from Dim2Min 100 nm.
+fn nid_file() -> Vec<u8> {
     let set = |name: &str, d0: &str, points: u32| {
         format!(
             "[{name}]\r\nPoints={points}\r\nLines=2\r\nFrame=Scan forward\r\nDim0Unit={d0}\r\n\
@@ -675,8 +771,14 @@ fn nanosurf_grid_scale_and_refusals() {
     for v in [9u16, 9, 9, 9, 9, 9, 9, 9, 1, 2, 3, 4, 5, 6] {
         b.extend_from_slice(&v.to_le_bytes());
     }
-    let m = read(&b).unwrap();
-    assert_eq!(m.channels.len(), 1);
+    b
+}
+
+/// Lines of `Points`, the last line first, `Dim2Min + (count - lowest) / 2^bits · Dim2Range`,
+/// in metres.
+#[test]
+fn nanosurf_lines_are_read_last_first_in_metres() {
+    let m = read_nid(&nid_file()).unwrap();
     let c = &m.channels[0];
     assert_eq!(
         (c.name.as_str(), c.heights.dim(), c.unit.as_str()),
@@ -684,10 +786,27 @@ fn nanosurf_grid_scale_and_refusals() {
     );
     assert!(close(c.dx, 1e-6) && close(c.dy, 0.5e-6));
     assert!(close(c.heights[[0, 0]], 104e-9) && close(c.heights[[1, 2]], 103e-9));
-    let e = read(&b[..b.len() - 1]).unwrap_err().to_string();
+}
+
+/// The data set without lateral lengths (over time) is passed over.
+#[test]
+fn nanosurf_sets_without_lateral_lengths_are_passed_over() {
+    assert_eq!(read_nid(&nid_file()).unwrap().channels.len(), 1);
+}
+
+/// A file one byte short is refused as truncated.
+#[test]
+fn nanosurf_truncated_files_are_refused() {
+    let b = nid_file();
+    let e = read_nid(&b[..b.len() - 1]).unwrap_err().to_string();
     assert!(e.contains("truncated"), "{e}");
-    let only_time = String::from_utf8_lossy(&b).replace("Dim0Unit=m", "Dim0Unit=s");
-    let e = read(only_time.as_bytes()).unwrap_err().to_string();
+}
+
+/// A file of only data sets without lateral lengths is refused.
+#[test]
+fn nanosurf_files_without_a_map_are_refused() {
+    let only_time = String::from_utf8_lossy(&nid_file()).replace("Dim0Unit=m", "Dim0Unit=s");
+    let e = read_nid(only_time.as_bytes()).unwrap_err().to_string();
     assert!(e.contains("no 2-D map"), "{e}");
 }
 
