@@ -81,6 +81,9 @@ def read_surface(
     scan_axis: Optional[Literal["x", "y"]] = None,
     crop: Optional[Sequence[int]] = None,
     resample: Optional[str] = None,
+    lowpass: Optional[float] = None,
+    tip_radius: Optional[float] = None,
+    reliable_only: bool = False,
 ) -> tuple[F64, dict[str, Any]]:
     """import-surface: heights in metres and a dict of dx, dy, unit, periodic, source,
     provenance."""

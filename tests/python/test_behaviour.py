@@ -113,6 +113,11 @@ def test_read_surface_options_are_checked(tmp_path, heights):
     with pytest.warns(UserWarning, match="no length unit"):
         h, meta = gfmd.read_surface(tmp_path / "h.npy", pixel_size=1)
     assert meta["unit"] == "unknown" and meta["periodic"] is False
+    with pytest.raises(ValueError, match="--reliable-only needs --tip-radius"):
+        gfmd.read_surface(tmp_path / "h.npy", pixel_size=1, unit="m", reliable_only=True)
+    np.save(tmp_path / "nan.npy", np.full((4, 4), np.nan))
+    with pytest.raises(ValueError, match="every point of the 4x4 map is undefined"):
+        gfmd.read_surface(tmp_path / "nan.npy", pixel_size=1, unit="m")
 
 
 def test_other_functions_refuse_bad_input(heights):

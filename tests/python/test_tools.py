@@ -177,3 +177,21 @@ def test_read_surface_is_import_surface_bit_for_bit(chain, tmp_path):
     entry = meta["provenance"]["gfmd.read_surface"]
     assert entry["filled"] == side["provenance"]["import-surface"]["filled"] == 2
     assert entry["format"] == side["provenance"]["import-surface"]["format"]
+
+
+def test_read_surface_filters_as_import_surface_does(chain, tmp_path):
+    # The same preparation code: a low-pass and a tip's cutoff give the tool's bits and record.
+    h = np.load(chain / "s.npy")[:48, :40].copy() + np.linspace(0, 2, 40)
+    np.save(tmp_path / "scan.npy", h)
+    cases = [(["--lowpass", 4], dict(lowpass=4.0)),
+             (["--tip-radius", 30], dict(tip_radius=30.0)),
+             (["--tip-radius", 30, "--reliable-only"], dict(tip_radius=30.0, reliable_only=True))]
+    for k, (flags, keywords) in enumerate(cases):
+        out = tmp_path / f"i{k}.npy"
+        run_tool("import-surface", tmp_path / "scan.npy", "--pixel-size", 1, "--unit", "m",
+                 "--detrend", "plane", *flags, "-o", out)
+        heights, meta = gfmd.read_surface(tmp_path / "scan.npy", pixel_size=1, unit="m",
+                                          detrend="plane", **keywords)
+        assert same_bits(heights, np.load(out)), flags
+        tool = json.loads(out.with_suffix(".json").read_text())["provenance"]["import-surface"]
+        assert meta["provenance"]["gfmd.read_surface"]["filter"] == tool["filter"], flags

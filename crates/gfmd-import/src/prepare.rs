@@ -1,7 +1,328 @@
-//! Preparing a measured map for contact: fill undefined points, remove a trend, crop, resample.
+//! Preparing a measured map for contact: [`prepare`] is the one sequence import-surface and
+//! the Python module's `read_surface` run (choose the channel, crop, align the scan lines,
+//! fill, detrend, filter, resample), made of the steps below it (fill undefined points, remove
+//! a trend, crop, resample).
 
+use crate::align::{align_rows, fast_axis_of, line_offset_ratio, offset_warning};
+use crate::align::{RowAlign, ScanAxis};
+use crate::line_noise::line_noise_warning;
+use crate::{default_channel, Channel, Measured};
+use gfmd::contact::check_height_range;
 use gfmd::error::{Error, Result};
+use gfmd::field::{check_spacing, Field, Sidecar};
+use gfmd::filter::{lowpass, wavelength_range, Extension};
+use gfmd::stats::{reliability_cutoff, Reliability};
 use ndarray::{s, Array2};
+use serde_json::{json, Value};
+use std::path::Path;
+
+/// What to do to a measured file's channel, in the order [`prepare`] does it. The default
+/// takes the default channel and changes nothing.
+#[derive(Clone, Debug, Default)]
+pub struct Options {
+    /// The channel by name, else by index (`--channel`); None: [`default_channel`].
+    pub channel: Option<String>,
+    /// X0, Y0, WIDTH, HEIGHT in nodes (`--crop`), as given: anything but four values is
+    /// refused.
+    pub crop: Option<Vec<usize>>,
+    /// How the scan lines are aligned (`--align-rows`); None: not at all.
+    pub align: Option<RowAlign>,
+    /// The fast scan axis (`--scan-axis`); None: the file's where its format says it, else x.
+    pub scan_axis: Option<ScanAxis>,
+    /// Fill undefined points by harmonic interpolation (`--fill`).
+    pub fill: bool,
+    /// The least-squares trend removed (`--detrend`); None: none.
+    pub detrend: Option<Trend>,
+    /// The filter applied after the detrend (`--lowpass`, `--tip-radius`, `--reliable-only`).
+    pub filter: Filter,
+    /// Bilinear resampling to "N" (N×N) or "NXxNY" nodes over the same extent (`--resample`),
+    /// as given.
+    pub resample: Option<String>,
+}
+
+/// What [`prepare`] tells its caller on the way, for it to print or raise.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Notice {
+    /// Something about the map the user should know (scan-line offsets, noise between lines).
+    Warning(String),
+    /// A remark that changes nothing (a tip that resolves every scale).
+    Note(String),
+}
+
+/// The map as prepared, and what the preparation did.
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    /// Heights, shape (ny, nx), in `unit`; NaN where undefined and not filled.
+    pub heights: Array2<f64>,
+    /// Pixel spacing along x after the resampling, in `unit`.
+    pub dx: f64,
+    /// Pixel spacing along y, in `unit`.
+    pub dy: f64,
+    /// The channel's unit ("m", or "unknown" where the file gives no length unit).
+    pub unit: String,
+    /// Undefined points of the map as cropped, before the fill.
+    pub undefined: usize,
+    /// The provenance entry: format, channel, undefined and filled points, the steps taken,
+    /// the scan lines' offsets and the file's metadata (the caller adds the source).
+    pub record: Value,
+}
+
+/// The filter [`prepare`] applies after the detrend, from the three flags that ask for one.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Filter {
+    ask: FilterAsk,
+    /// The tip radius given, recorded with any filter.
+    tip_radius: Option<f64>,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+enum FilterAsk {
+    #[default]
+    None,
+    Lowpass(f64),
+    /// The tip radius, and whether the map is filtered at its cutoff.
+    Tip(f64, TipUse),
+}
+
+/// What a given tip radius is used for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum TipUse {
+    Record,
+    Filter,
+}
+
+impl Filter {
+    /// The filter of `--lowpass LAMBDA`, `--tip-radius R` and `--reliable-only`: a low-pass
+    /// at λ; or the tip's reliability cutoff recorded, and with `reliable_only` the map
+    /// filtered at it. Refused: a λ or R not positive and finite, `reliable_only` without R,
+    /// and λ with `reliable_only`.
+    pub fn new(lowpass: Option<f64>, tip_radius: Option<f64>, reliable_only: bool) -> Result<Self> {
+        if let Some(r) = tip_radius.filter(|r| !(*r > 0.0 && r.is_finite())) {
+            return Err(Error::input(format!("--tip-radius must be positive and finite, got {r}")));
+        }
+        if let Some(l) = lowpass.filter(|l| !(*l > 0.0 && l.is_finite())) {
+            return Err(Error::input(format!("--lowpass must be positive and finite, got {l}")));
+        }
+        let ask = match (lowpass, tip_radius, reliable_only) {
+            (_, None, true) => return Err(Error::input("--reliable-only needs --tip-radius R")),
+            (Some(_), Some(_), true) => {
+                return Err(Error::input(
+                    "--lowpass and --reliable-only both set the filter's wavelength: give one",
+                ))
+            }
+            (Some(l), _, false) => FilterAsk::Lowpass(l),
+            (None, Some(r), reliable) => {
+                FilterAsk::Tip(r, if reliable { TipUse::Filter } else { TipUse::Record })
+            }
+            (None, None, false) => FilterAsk::None,
+        };
+        Ok(Filter { ask, tip_radius })
+    }
+
+    /// Whether the filter leaves the pixel scale, so that noise between the lines stays.
+    fn keeps_pixel_scale(&self) -> bool {
+        matches!(self.ask, FilterAsk::None | FilterAsk::Tip(_, TipUse::Record))
+    }
+
+    /// Apply the filter to the map `h` (non-periodic), returning its record for the
+    /// provenance (None without a filter).
+    fn apply(
+        &self,
+        h: &mut Array2<f64>,
+        dx: f64,
+        dy: f64,
+        notice: &mut dyn FnMut(Notice),
+    ) -> Result<Option<Value>> {
+        let (ny, nx) = h.dim();
+        let (wavelength, cutoff) = match self.ask {
+            FilterAsk::None => return Ok(None),
+            FilterAsk::Lowpass(l) => (Some(l), None),
+            FilterAsk::Tip(r, using) => {
+                // The map is lent to the field and taken back: no copy.
+                let sidecar = Sidecar { dx, dy, periodic: false, ..Default::default() };
+                let field = Field::new(std::mem::take(h), sidecar);
+                let c = reliability_cutoff(&field, r);
+                *h = field.data;
+                match (c?, using) {
+                    (Reliability::NoScale(_), TipUse::Filter) => {
+                        return Err(Error::input(format!(
+                            "no scale of this map is reliable for a tip of radius {r:e}: even \
+                             at half the map's size it is curved more sharply than -1/(2R)"
+                        )))
+                    }
+                    (c @ Reliability::EveryScale, TipUse::Filter) => {
+                        notice(Notice::Note(format!(
+                            "a tip of radius {r:e} resolves every scale of this map: nothing \
+                             to filter"
+                        )));
+                        (None, Some(c))
+                    }
+                    (c @ Reliability::Cutoff(l), TipUse::Filter) => (Some(l), Some(c)),
+                    (c, TipUse::Record) => (None, Some(c)),
+                }
+            }
+        };
+        if let Some(l) = wavelength {
+            let (lo, hi) = wavelength_range(nx, ny, dx, dy);
+            if !(l >= lo && l <= hi) {
+                return Err(Error::input(format!(
+                    "--lowpass {l:e} must lie between two pixels ({lo:e}) and the map's size \
+                     ({hi:e})"
+                )));
+            }
+            lowpass(h, dx, dy, Extension::Mirror, l)?;
+        }
+        let reliability = cutoff.map(|c| match c {
+            Reliability::EveryScale => "every scale",
+            Reliability::Cutoff(_) => "cutoff",
+            Reliability::NoScale(_) => "no scale",
+        });
+        Ok(Some(json!({
+            "lowpass": wavelength.map(|l| json!({
+                "wavelength": l, "shape": "sharp", "extension": Extension::Mirror.name(),
+            })),
+            "tip_radius": self.tip_radius,
+            "reliability": reliability,
+            "reliability_cutoff": cutoff.and_then(Reliability::length),
+        })))
+    }
+}
+
+/// Prepare channel `options.channel` of `measured` (read from `source`) for contact, in this
+/// order: choose the channel; refuse a pixel size or heights no field can have; crop; refuse a
+/// map without one defined point; align the scan lines; fill; detrend; warn of scan-line
+/// offsets (without an alignment) and of noise between the lines (where no filter removes the
+/// pixel scale); filter; resample. The errors about the file carry `source`.
+pub fn prepare(
+    measured: Measured,
+    options: &Options,
+    source: &Path,
+    notice: &mut dyn FnMut(Notice),
+) -> Result<Prepared> {
+    let index = channel_index(&measured, options.channel.as_deref()).map_err(|e| e.at(source))?;
+    let Measured { format, mut channels, metadata } = measured;
+    let Channel { name, mut heights, dx, dy, unit } = channels.swap_remove(index);
+    check_map(&heights, dx, dy).map_err(|e| e.at(source))?;
+    if let Some(c) = &options.crop {
+        let &[x0, y0, w, hgt] = c.as_slice() else {
+            return Err(Error::input(format!(
+                "--crop wants X0,Y0,WIDTH,HEIGHT, got {} values",
+                c.len()
+            )));
+        };
+        heights = crop(&heights, x0, y0, w, hgt)?;
+    }
+    let h = &mut heights;
+    let undefined = h.iter().filter(|v| !v.is_finite()).count();
+    if undefined == h.len() {
+        return Err(Error::input_at(
+            format!(
+                "every point of the {}x{} map is undefined: no heights to write",
+                h.nrows(),
+                h.ncols()
+            ),
+            source,
+        ));
+    }
+    let axis = scan_axis(options.scan_axis, format, &metadata);
+    let aligned = match options.align {
+        Some(m) => aligned(h, axis, m)?,
+        None => Value::Null,
+    };
+    let filled = if options.fill { fill_harmonic(h)? } else { 0 };
+    if let Some(t) = options.detrend {
+        detrend(h, t)?;
+    }
+    let ratio = line_offset_ratio(h, axis.0);
+    if options.align.is_none() {
+        offset_warning(h, axis.0).into_iter().for_each(|w| notice(Notice::Warning(w)));
+    }
+    if options.filter.keeps_pixel_scale() {
+        let w = line_noise_warning(h, axis.0, dx, dy);
+        w.into_iter().for_each(|w| notice(Notice::Warning(w)));
+    }
+    // Filtered after the warnings, which judge the lines as measured.
+    let filter = options.filter.apply(h, dx, dy, notice)?;
+    let (heights, dx, dy) = match &options.resample {
+        Some(r) => {
+            let (nx2, ny2) = resample_size(r)?;
+            resample(&heights, dx, dy, nx2, ny2)?
+        }
+        None => (heights, dx, dy),
+    };
+    let mut record = json!({
+        "format": format, "channel": name, "undefined_points": undefined, "filled": filled,
+        "detrend": options.detrend.map(Trend::name), "align_rows": aligned,
+        "scan_axis": axis.0.name(), "line_offset_ratio": ratio, "crop": options.crop,
+        "resample": options.resample, "metadata": Value::Object(metadata),
+    });
+    if let (Some(f), Some(r)) = (filter, record.as_object_mut()) {
+        r.insert("filter".into(), f);
+    }
+    Ok(Prepared { heights, dx, dy, unit, undefined, record })
+}
+
+/// The channel named `name` (by name, else by index), or the file's height channel.
+pub fn channel_index(measured: &Measured, name: Option<&str>) -> Result<usize> {
+    let Some(c) = name else { return Ok(default_channel(measured)) };
+    let channels = &measured.channels;
+    channels
+        .iter()
+        .position(|ch| ch.name == c)
+        .or_else(|| c.parse::<usize>().ok().filter(|i| *i < channels.len()))
+        .ok_or_else(|| {
+            let names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
+            Error::input(format!("no channel '{c}'; the file has {}", names.join(", ")))
+        })
+}
+
+/// A pixel size and heights a field can have (the heights' range over the defined points).
+fn check_map(h: &Array2<f64>, dx: f64, dy: f64) -> Result<()> {
+    check_spacing(&Sidecar { dx, dy, ..Default::default() })?;
+    let finite = h.iter().filter(|v| v.is_finite());
+    let (low, high) =
+        finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+    if low <= high {
+        check_height_range(low, high)?;
+    }
+    Ok(())
+}
+
+/// The scan axis asked for, else the file's, else x; with where it came from.
+fn scan_axis(
+    asked: Option<ScanAxis>,
+    format: &str,
+    metadata: &serde_json::Map<String, Value>,
+) -> (ScanAxis, &'static str) {
+    match asked {
+        Some(axis) => (axis, "flag"),
+        None => match fast_axis_of(format, metadata) {
+            Some(axis) => (axis, "file"),
+            None => (ScanAxis::X, "default"),
+        },
+    }
+}
+
+/// The scan lines of `h` aligned by `method`, and the record of what was done.
+fn aligned(h: &mut Array2<f64>, (axis, from): (ScanAxis, &str), method: RowAlign) -> Result<Value> {
+    let ratio_before = line_offset_ratio(h, axis);
+    let offsets = align_rows(h, axis, method)?;
+    let rms = (offsets.iter().map(|c| c * c).sum::<f64>() / offsets.len() as f64).sqrt();
+    Ok(json!({
+        "method": method.describe(), "scan_axis": axis.name(), "scan_axis_from": from,
+        "offset_rms": rms, "offset_ratio_before": ratio_before,
+        "offset_ratio_after": line_offset_ratio(h, axis),
+    }))
+}
+
+/// The node counts of a resampling, "N" (N×N) or "NXxNY".
+fn resample_size(r: &str) -> Result<(usize, usize)> {
+    let (nx2, ny2) = match r.split_once('x') {
+        Some((x, y)) => (x.parse().ok(), y.parse().ok()),
+        None => (r.parse().ok(), r.parse().ok()),
+    };
+    nx2.zip(ny2).ok_or_else(|| Error::input(format!("--resample wants N or NXxNY, got '{r}'")))
+}
 
 /// Fill NaN points with the harmonic interpolant of their defined neighbours (the solution of
 /// Laplace's equation with the defined points as boundary values), by over-relaxed
@@ -68,6 +389,17 @@ pub enum Trend {
     Plane,
     /// A quadric in x and y (tilt and a bow or curvature of the sample).
     Curvature,
+}
+
+impl Trend {
+    /// The name `--detrend` takes and the provenance records.
+    pub fn name(self) -> &'static str {
+        match self {
+            Trend::Mean => "mean",
+            Trend::Plane => "plane",
+            Trend::Curvature => "curvature",
+        }
+    }
 }
 
 /// Subtract the least-squares mean, plane or quadric over the defined points.

@@ -7,16 +7,16 @@ use gfmd::field::{check_spacing, Field, Sidecar};
 use gfmd::stats::{radial_psd, SurfaceStats};
 use gfmd::surface::{generate, Normalisation, SurfaceSpec};
 use gfmd::Error;
-use gfmd_import::align::{align_rows, fast_axis_of, line_offset_ratio, offset_warning};
+use gfmd_import::align::{line_offset_ratio, offset_warning};
 use gfmd_import::align::{RowAlign, ScanAxis};
-use gfmd_import::prepare::{crop, detrend, fill_harmonic, resample, Trend};
-use gfmd_import::{default_channel, Hints, Measured};
+use gfmd_import::prepare::{prepare, Filter, Notice, Options, Trend};
+use gfmd_import::Hints;
 use ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2};
 use pyo3::exceptions::{PyOSError, PyTypeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use serde_json::{json, Value};
+use serde_json::json;
 use std::path::PathBuf;
 
 /// A self-affine random surface by Fourier filtering (the paper's Eq. 2), as gen-surface
@@ -87,114 +87,6 @@ pub(crate) fn surface(
     })
 }
 
-/// How import-surface prepares a measured map, in its order: crop, align rows, fill, detrend,
-/// resample.
-struct Preparation {
-    crop: Option<Vec<usize>>,
-    align: Option<RowAlign>,
-    axis: Option<ScanAxis>,
-    fill: bool,
-    detrend: Option<(Trend, String)>,
-    resample: Option<String>,
-}
-
-impl Preparation {
-    /// Apply the steps to channel `index` of `measured`; warnings are import-surface's. Returns
-    /// the heights, dx, dy and the provenance entry.
-    fn apply(
-        &self,
-        measured: &Measured,
-        index: usize,
-        warn: &mut dyn FnMut(String),
-    ) -> gfmd::Result<(Array2<f64>, f64, f64, Value)> {
-        let ch = &measured.channels[index];
-        check_spacing(&Sidecar { dx: ch.dx, dy: ch.dy, ..Default::default() })?;
-        let (mut h, mut dx, mut dy) = (ch.heights.clone(), ch.dx, ch.dy);
-        if let Some(c) = &self.crop {
-            if c.len() != 4 {
-                return Err(Error::input(format!(
-                    "--crop wants X0,Y0,WIDTH,HEIGHT, got {} values",
-                    c.len()
-                )));
-            }
-            h = crop(&h, c[0], c[1], c[2], c[3])?;
-        }
-        let (axis, axis_from) = match self.axis {
-            Some(axis) => (axis, "flag"),
-            None => match fast_axis_of(measured.format, &measured.metadata) {
-                Some(axis) => (axis, "file"),
-                None => (ScanAxis::X, "default"),
-            },
-        };
-        let undefined = h.iter().filter(|v| !v.is_finite()).count();
-        let aligned = match self.align {
-            Some(m) => {
-                let ratio_before = line_offset_ratio(&h, axis);
-                let offsets = align_rows(&mut h, axis, m)?;
-                let rms =
-                    (offsets.iter().map(|c| c * c).sum::<f64>() / offsets.len() as f64).sqrt();
-                json!({
-                    "method": m.describe(), "scan_axis": axis.name(), "scan_axis_from": axis_from,
-                    "offset_rms": rms, "offset_ratio_before": ratio_before,
-                    "offset_ratio_after": line_offset_ratio(&h, axis),
-                })
-            }
-            None => Value::Null,
-        };
-        let filled = if self.fill { fill_harmonic(&mut h)? } else { 0 };
-        if let Some((t, _)) = self.detrend {
-            detrend(&mut h, t)?;
-        }
-        let ratio = line_offset_ratio(&h, axis);
-        if self.align.is_none() {
-            if let Some(w) = offset_warning(&h, axis) {
-                warn(w);
-            }
-        }
-        if let Some(r) = &self.resample {
-            let (nx2, ny2) = match r.split_once('x') {
-                Some((x, y)) => (x.parse().ok(), y.parse().ok()),
-                None => (r.parse().ok(), r.parse().ok()),
-            };
-            let (nx2, ny2) = nx2
-                .zip(ny2)
-                .ok_or_else(|| Error::input(format!("--resample wants N or NXxNY, got '{r}'")))?;
-            (h, dx, dy) = resample(&h, dx, dy, nx2, ny2)?;
-        }
-        if undefined > 0 && !self.fill {
-            warn(format!(
-                "{undefined} undefined points kept as NaN (fill=True to interpolate them)"
-            ));
-        }
-        if ch.unit != "m" {
-            warn("the file gives no length unit; values are as stored (unit= to say)".into());
-        }
-        let entry = json!({
-            "format": measured.format, "channel": ch.name, "undefined_points": undefined,
-            "filled": filled, "detrend": self.detrend.as_ref().map(|d| d.1.clone()),
-            "align_rows": aligned, "scan_axis": axis.name(), "line_offset_ratio": ratio,
-            "crop": self.crop, "resample": self.resample,
-            "metadata": Value::Object(measured.metadata.clone()),
-        });
-        Ok((h, dx, dy, entry))
-    }
-}
-
-/// The channel import-surface --channel picks: by name, else by index; the default channel
-/// without one.
-fn channel_index(measured: &Measured, channel: Option<&str>) -> gfmd::Result<usize> {
-    let Some(c) = channel else { return Ok(default_channel(measured)) };
-    measured
-        .channels
-        .iter()
-        .position(|ch| ch.name == c)
-        .or_else(|| c.parse::<usize>().ok().filter(|i| *i < measured.channels.len()))
-        .ok_or_else(|| {
-            let names: Vec<&str> = measured.channels.iter().map(|c| c.name.as_str()).collect();
-            Error::input(format!("no channel '{c}'; the file has {}", names.join(", ")))
-        })
-}
-
 /// A name from `names` (the tool's value names), or a ValueError listing them.
 pub(crate) fn choice<T: Copy>(what: &str, given: &str, names: &[(&str, T)]) -> PyResult<T> {
     names.iter().find(|(n, _)| *n == given).map(|(_, v)| *v).ok_or_else(|| {
@@ -204,30 +96,29 @@ pub(crate) fn choice<T: Copy>(what: &str, given: &str, names: &[(&str, T)]) -> P
 }
 
 /// The preparation the keyword arguments ask for, or the ValueError of an unknown name.
-fn preparation(
-    align_rows: Option<&str>,
-    align_degree: usize,
-    scan_axis: Option<&str>,
+fn options(
+    channel: Option<String>,
+    (align_rows, align_degree, scan_axis): (Option<&str>, usize, Option<&str>),
     (fill, trend): (bool, Option<&str>),
-    crop: Option<Vec<usize>>,
-    resample: Option<String>,
-) -> PyResult<Preparation> {
+    filter: (Option<f64>, Option<f64>, bool),
+    (crop, resample): (Option<Vec<usize>>, Option<String>),
+) -> PyResult<Options> {
     let methods = [
         ("median", RowAlign::Median),
         ("mean", RowAlign::Mean),
         ("poly", RowAlign::Poly(align_degree)),
     ];
     let trends = [("mean", Trend::Mean), ("plane", Trend::Plane), ("curvature", Trend::Curvature)];
-    Ok(Preparation {
+    Ok(Options {
+        channel,
         crop,
         align: align_rows.map(|m| choice("align_rows method", m, &methods)).transpose()?,
-        axis: scan_axis
+        scan_axis: scan_axis
             .map(|a| choice("scan_axis", a, &[("x", ScanAxis::X), ("y", ScanAxis::Y)]))
             .transpose()?,
         fill,
-        detrend: trend
-            .map(|t| PyResult::Ok((choice("detrend", t, &trends)?, t.to_string())))
-            .transpose()?,
+        detrend: trend.map(|t| choice("detrend", t, &trends)).transpose()?,
+        filter: Filter::new(filter.0, filter.1, filter.2).map_err(to_py)?,
         resample,
     })
 }
@@ -235,8 +126,8 @@ fn preparation(
 /// Read a measured topography (X3P, SDF, SUR, MountainsMap, OPD, OPDx, Nanoscope, Igor IBW,
 /// MI, NID, Park TIFF, JPK, WSxM, Keyence ZON, Gwyddion GWY, FRT, TMD, BCR, NMS, PLU, MetroPro,
 /// AL3D, NetCDF, text, XYZ, npy; the format from the content, or format=) and prepare it as
-/// import-surface does, in its order: crop, align_rows, fill, detrend, resample. The heights
-/// are import-surface's, bit for bit.
+/// import-surface does, by the same code, in its order: crop, align_rows, fill, detrend,
+/// lowpass (or the tip's cutoff), resample. The heights are import-surface's, bit for bit.
 ///
 /// Args:
 ///     path: the measured file (str or os.PathLike).
@@ -252,6 +143,13 @@ fn preparation(
 ///     scan_axis: fast scan axis, "x" or "y" (default: the file's, else x).
 ///     crop: (x0, y0, width, height) in nodes.
 ///     resample: "N" or "NXxNY": bilinear resampling to that many nodes over the same extent.
+///     lowpass: remove the wavelengths below this λ (the map's length unit, metres where the
+///         file gives its unit; from two pixels to the map's size): a sharp cut, the map
+///         mirrored about its edges, after the detrend.
+///     tip_radius: the scanning probe's tip radius R, in the map's length unit: the
+///         provenance records the scanning-probe reliability cutoff (surface-stats --tip-radius
+///         computes the same).
+///     reliable_only: filter at the cutoff of tip_radius (not with lowpass).
 ///
 /// Returns:
 ///     (heights, meta): heights float64 (ny, nx) in metres (in the file's values where it
@@ -260,15 +158,15 @@ fn preparation(
 ///     provenance.
 ///
 /// Warns:
-///     UserWarning: import-surface's warnings (scan-line offsets, undefined points kept, no
-///     length unit).
+///     UserWarning: import-surface's warnings (scan-line offsets, noise between the scan
+///     lines, undefined points kept, no length unit).
 ///
 /// Raises:
 ///     OSError: a file that does not exist, cannot be read, or is not a topography the
 ///     readers know (FileNotFoundError for a missing one).
 ///     ValueError: an option refused (an unknown channel, a crop outside the map, …).
 #[pyfunction]
-#[pyo3(signature = (path, channel=None, align_rows=None, fill=false, detrend=None, *, format=None, pixel_size=None, unit=None, skip_header=None, align_degree=1, scan_axis=None, crop=None, resample=None))]
+#[pyo3(signature = (path, channel=None, align_rows=None, fill=false, detrend=None, *, format=None, pixel_size=None, unit=None, skip_header=None, align_degree=1, scan_axis=None, crop=None, resample=None, lowpass=None, tip_radius=None, reliable_only=false))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn read_surface(
     py: Python<'_>,
@@ -285,15 +183,17 @@ pub(crate) fn read_surface(
     scan_axis: Option<String>,
     crop: Option<Vec<usize>>,
     resample: Option<String>,
+    lowpass: Option<f64>,
+    tip_radius: Option<f64>,
+    reliable_only: bool,
 ) -> PyResult<(Py<PyArray2<f64>>, Py<PyDict>)> {
     guarded(|| {
-        let prep = preparation(
-            align_rows.as_deref(),
-            align_degree,
-            scan_axis.as_deref(),
+        let options = options(
+            channel,
+            (align_rows.as_deref(), align_degree, scan_axis.as_deref()),
             (fill, detrend.as_deref()),
-            crop,
-            resample,
+            (lowpass, tip_radius, reliable_only),
+            (crop, resample),
         )?;
         let hints = Hints { pixel_size, unit, skip_header, format };
         // A file that cannot be read as a topography is the file's fault: OSError.
@@ -301,23 +201,41 @@ pub(crate) fn read_surface(
             Error::Input { .. } => PyOSError::new_err(e.to_string()),
             e => to_py(e),
         })?;
-        let index = channel_index(&measured, channel.as_deref()).map_err(|e| to_py(e.at(&path)))?;
-        let mut warnings = Vec::new();
-        let (h, dx, dy, mut entry) = py
-            .detach(|| prep.apply(&measured, index, &mut |w| warnings.push(w)))
+        let mut notices = Vec::new();
+        let map = py
+            .detach(|| prepare(measured, &options, &path, &mut |n| notices.push(n)))
             .map_err(|e| to_py(e.at(&path)))?;
+        let mut warnings: Vec<String> = notices
+            .into_iter()
+            .filter_map(|n| match n {
+                Notice::Warning(w) => Some(w),
+                // A remark that changes nothing is import-surface's standard error only.
+                Notice::Note(_) => None,
+            })
+            .collect();
+        if map.undefined > 0 && !fill {
+            warnings.push(format!(
+                "{} undefined points kept as NaN (fill=True to interpolate them)",
+                map.undefined
+            ));
+        }
+        if map.unit != "m" {
+            warnings
+                .push("the file gives no length unit; values are as stored (unit= to say)".into());
+        }
         for w in warnings {
             PyErr::warn(py, &py.get_type::<PyUserWarning>(), &std::ffi::CString::new(w)?, 1)?;
         }
+        let mut entry = map.record;
         entry["source"] = json!(path.display().to_string());
         let meta = PyDict::new(py);
-        meta.set_item("dx", dx)?;
-        meta.set_item("dy", dy)?;
-        meta.set_item("unit", measured.channels[index].unit.clone())?;
+        meta.set_item("dx", map.dx)?;
+        meta.set_item("dy", map.dy)?;
+        meta.set_item("unit", map.unit)?;
         meta.set_item("periodic", false)?;
         meta.set_item("source", path.display().to_string())?;
         meta.set_item("provenance", json_to_py(py, &json!({ "gfmd.read_surface": entry }))?)?;
-        Ok((h.into_pyarray(py).unbind(), meta.unbind()))
+        Ok((map.heights.into_pyarray(py).unbind(), meta.unbind()))
     })
 }
 

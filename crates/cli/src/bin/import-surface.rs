@@ -1,21 +1,14 @@
 //! import-surface: a measured topography file → heights in metres as .npy with a sidecar.
 
 use clap::{Parser, ValueEnum};
-use gfmd::contact::check_height_range;
-use gfmd::field::{check_spacing, check_writable, write_field, Field, Sidecar};
-use gfmd::filter::{lowpass, wavelength_range, Extension};
-use gfmd::stats::{reliability_cutoff, Reliability};
+use gfmd::field::{check_writable, write_field, Field, Sidecar};
 use gfmd::Error;
 use gfmd_cli::File;
-use gfmd_import::align::{align_rows, fast_axis_of, line_offset_ratio, offset_warning};
 use gfmd_import::align::{RowAlign, ScanAxis};
-use gfmd_import::line_noise::line_noise_warning;
-use gfmd_import::prepare::{crop, detrend, fill_harmonic, resample, Trend};
-use gfmd_import::{default_channel, formats_table, read, read_bytes, read_input, Hints};
-use gfmd_import::{Channel, Measured};
-use ndarray::Array2;
-use serde_json::{json, Value};
-use std::path::{Path, PathBuf};
+use gfmd_import::prepare::{prepare, Filter, Notice, Options, Trend};
+use gfmd_import::{formats_table, read, read_bytes, read_input, Hints, Measured};
+use serde_json::json;
+use std::path::PathBuf;
 
 #[derive(Clone, Copy, ValueEnum)]
 enum TrendArg {
@@ -126,100 +119,6 @@ struct Args {
     reliable_only: bool,
 }
 
-/// The filter the flags ask for, checked before anything is read.
-enum FilterAsk {
-    None,
-    Lowpass(f64),
-    /// The tip radius, and whether the map is filtered at its cutoff.
-    Tip(f64, TipUse),
-}
-
-/// What a given tip radius is used for.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum TipUse {
-    Record,
-    Filter,
-}
-
-impl FilterAsk {
-    fn of(a: &Args) -> gfmd::Result<FilterAsk> {
-        if let Some(r) = a.tip_radius.filter(|r| !(*r > 0.0 && r.is_finite())) {
-            return Err(Error::input(format!("--tip-radius must be positive and finite, got {r}")));
-        }
-        if let Some(l) = a.lowpass.filter(|l| !(*l > 0.0 && l.is_finite())) {
-            return Err(Error::input(format!("--lowpass must be positive and finite, got {l}")));
-        }
-        match (a.lowpass, a.tip_radius, a.reliable_only) {
-            (_, None, true) => Err(Error::input("--reliable-only needs --tip-radius R")),
-            (Some(_), Some(_), true) => Err(Error::input(
-                "--lowpass and --reliable-only both set the filter's wavelength: give one",
-            )),
-            (Some(l), _, false) => Ok(FilterAsk::Lowpass(l)),
-            (None, Some(r), reliable) => {
-                Ok(FilterAsk::Tip(r, if reliable { TipUse::Filter } else { TipUse::Record }))
-            }
-            (None, None, false) => Ok(FilterAsk::None),
-        }
-    }
-}
-
-/// Apply the filter asked for to the prepared map `h` (non-periodic), returning its record for
-/// the provenance (None without a filter flag).
-fn apply_filter(
-    ask: &FilterAsk,
-    h: &mut ndarray::Array2<f64>,
-    dx: f64,
-    dy: f64,
-    tip_radius: Option<f64>,
-) -> gfmd::Result<Option<Value>> {
-    let (ny, nx) = h.dim();
-    let (wavelength, cutoff) = match *ask {
-        FilterAsk::None => return Ok(None),
-        FilterAsk::Lowpass(l) => (Some(l), None),
-        FilterAsk::Tip(r, using) => {
-            let field =
-                Field::new(h.clone(), Sidecar { dx, dy, periodic: false, ..Default::default() });
-            let c = reliability_cutoff(&field, r)?;
-            match (c, using) {
-                (Reliability::NoScale(_), TipUse::Filter) => {
-                    return Err(Error::input(format!(
-                        "no scale of this map is reliable for a tip of radius {r:e}: even at \
-                         half the map's size it is curved more sharply than -1/(2R)"
-                    )))
-                }
-                (Reliability::EveryScale, TipUse::Filter) => {
-                    eprintln!("import-surface: note: a tip of radius {r:e} resolves every scale of this map: nothing to filter");
-                    (None, Some(c))
-                }
-                (Reliability::Cutoff(l), TipUse::Filter) => (Some(l), Some(c)),
-                (_, TipUse::Record) => (None, Some(c)),
-            }
-        }
-    };
-    if let Some(l) = wavelength {
-        let (lo, hi) = wavelength_range(nx, ny, dx, dy);
-        if !(l >= lo && l <= hi) {
-            return Err(Error::input(format!(
-                "--lowpass {l:e} must lie between two pixels ({lo:e}) and the map's size ({hi:e})"
-            )));
-        }
-        lowpass(h, dx, dy, Extension::Mirror, l)?;
-    }
-    let reliability = cutoff.map(|c| match c {
-        Reliability::EveryScale => "every scale",
-        Reliability::Cutoff(_) => "cutoff",
-        Reliability::NoScale(_) => "no scale",
-    });
-    Ok(Some(json!({
-        "lowpass": wavelength.map(|l| json!({
-            "wavelength": l, "shape": "sharp", "extension": Extension::Mirror.name(),
-        })),
-        "tip_radius": tip_radius,
-        "reliability": reliability,
-        "reliability_cutoff": cutoff.and_then(Reliability::length),
-    })))
-}
-
 fn main() -> std::process::ExitCode {
     gfmd_cli::run("import-surface", run)
 }
@@ -239,10 +138,7 @@ fn run() -> gfmd::Result<()> {
         };
         gfmd_cli::check_outputs(&[read], &[File::Field(output)])?;
     }
-    if a.align_degree.is_some() && !matches!(a.align_rows, Some(AlignArg::Poly)) {
-        return Err(Error::input("--align-degree has no effect without --align-rows poly"));
-    }
-    let filter_ask = FilterAsk::of(&a)?;
+    let options = options(&a)?;
     let hints = Hints {
         pixel_size: a.pixel_size,
         unit: a.unit.clone(),
@@ -260,52 +156,56 @@ fn run() -> gfmd::Result<()> {
     }
     let output = a.output.clone().ok_or_else(|| Error::input("give -o OUTPUT.npy"))?;
     check_writable(&output)?;
-    let ch = &measured.channels[channel_index(&a, &measured, &input)?];
-    // The file's pixel size (after the unit's conversion to metres) and its heights must be
-    // ones a field can have: refused here, before any preparation, naming the file.
-    check_spacing(&Sidecar { dx: ch.dx, dy: ch.dy, ..Default::default() })
-        .map_err(|e| e.at(&input))?;
-    let finite = ch.heights.iter().filter(|v| v.is_finite());
-    let (low, high) =
-        finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
-    if low <= high {
-        check_height_range(low, high).map_err(|e| e.at(&input))?;
-    }
-    let map = prepare(&a, &measured, ch, &input, &filter_ask)?;
+    let map = prepare(measured, &options, &input, &mut |n| match n {
+        Notice::Warning(w) => eprintln!("import-surface: warning: {w}"),
+        Notice::Note(w) => eprintln!("import-surface: note: {w}"),
+    })?;
     if map.undefined > 0 && !a.fill {
         eprintln!(
             "import-surface: warning: {} undefined points kept as NaN (--fill to interpolate them)",
             map.undefined
         );
     }
-    if ch.unit != "m" {
+    if map.unit != "m" {
         eprintln!("import-surface: warning: the file gives no length unit; values are as stored (--unit to say)");
     }
-    let mut meta = Sidecar {
-        dx: map.dx,
-        dy: map.dy,
-        unit: ch.unit.clone(),
-        periodic: false,
-        ..Default::default()
-    };
-    meta.record("import-surface", provenance(&a, &measured, ch, &input, &map));
+    let mut meta =
+        Sidecar { dx: map.dx, dy: map.dy, unit: map.unit, periodic: false, ..Default::default() };
+    let mut record = map.record;
+    if let Some(r) = record.as_object_mut() {
+        r.insert("source".into(), json!(input.display().to_string()));
+        r.insert("command".into(), json!(gfmd_cli::command_line()));
+    }
+    meta.record("import-surface", record);
     write_field(&output, &Field::new(map.heights, meta))
 }
 
-/// The import's record in the sidecar: the source, what was done to it, and the command.
-fn provenance(a: &Args, measured: &Measured, ch: &Channel, input: &Path, map: &Prepared) -> Value {
-    let mut record = json!({
-        "source": input.display().to_string(), "format": measured.format, "channel": ch.name,
-        "undefined_points": map.undefined, "filled": map.filled,
-        "detrend": a.detrend.map(|t| match t { TrendArg::Mean => "mean", TrendArg::Plane => "plane", TrendArg::Curvature => "curvature" }),
-        "align_rows": map.aligned, "scan_axis": map.axis.name(), "line_offset_ratio": map.ratio,
-        "crop": a.crop, "resample": a.resample, "metadata": Value::Object(measured.metadata.clone()),
-        "command": gfmd_cli::command_line(),
-    });
-    if let (Some(f), Some(record)) = (&map.filter, record.as_object_mut()) {
-        record.insert("filter".into(), f.clone());
+/// The preparation the flags ask for, checked before anything is read.
+fn options(a: &Args) -> gfmd::Result<Options> {
+    if a.align_degree.is_some() && !matches!(a.align_rows, Some(AlignArg::Poly)) {
+        return Err(Error::input("--align-degree has no effect without --align-rows poly"));
     }
-    record
+    Ok(Options {
+        channel: a.channel.clone(),
+        crop: a.crop.clone(),
+        align: a.align_rows.map(|m| match m {
+            AlignArg::Median => RowAlign::Median,
+            AlignArg::Mean => RowAlign::Mean,
+            AlignArg::Poly => RowAlign::Poly(a.align_degree.unwrap_or(1)),
+        }),
+        scan_axis: a.scan_axis.map(|x| match x {
+            AxisArg::X => ScanAxis::X,
+            AxisArg::Y => ScanAxis::Y,
+        }),
+        fill: a.fill,
+        detrend: a.detrend.map(|t| match t {
+            TrendArg::Mean => Trend::Mean,
+            TrendArg::Plane => Trend::Plane,
+            TrendArg::Curvature => Trend::Curvature,
+        }),
+        filter: Filter::new(a.lowpass, a.tip_radius, a.reliable_only)?,
+        resample: a.resample.clone(),
+    })
 }
 
 /// `--list`: one line per channel of the file.
@@ -324,137 +224,4 @@ fn list_channels(measured: &Measured) -> gfmd::Result<()> {
         );
     }
     Ok(())
-}
-
-/// The channel --channel names (by name or number), or the file's height channel.
-fn channel_index(a: &Args, measured: &Measured, input: &Path) -> gfmd::Result<usize> {
-    let Some(c) = &a.channel else { return Ok(default_channel(measured)) };
-    measured
-        .channels
-        .iter()
-        .position(|ch| &ch.name == c)
-        .or_else(|| c.parse::<usize>().ok().filter(|i| *i < measured.channels.len()))
-        .ok_or_else(|| {
-            let names: Vec<&str> = measured.channels.iter().map(|c| c.name.as_str()).collect();
-            Error::input_at(format!("no channel '{c}'; the file has {}", names.join(", ")), input)
-        })
-}
-
-/// The scan axis (--scan-axis, the file's, or x), and the scan lines aligned as
-/// --align-rows says, with what was done for the provenance.
-fn align(
-    a: &Args,
-    measured: &Measured,
-    h: &mut Array2<f64>,
-) -> gfmd::Result<(ScanAxis, Option<RowAlign>, Value)> {
-    let (axis, axis_from) = match a.scan_axis {
-        Some(AxisArg::X) => (ScanAxis::X, "flag"),
-        Some(AxisArg::Y) => (ScanAxis::Y, "flag"),
-        None => match fast_axis_of(measured.format, &measured.metadata) {
-            Some(axis) => (axis, "file"),
-            None => (ScanAxis::X, "default"),
-        },
-    };
-    let method = a.align_rows.map(|m| match m {
-        AlignArg::Median => RowAlign::Median,
-        AlignArg::Mean => RowAlign::Mean,
-        AlignArg::Poly => RowAlign::Poly(a.align_degree.unwrap_or(1)),
-    });
-    let aligned = match method {
-        Some(m) => {
-            let ratio_before = line_offset_ratio(h, axis);
-            let offsets = align_rows(h, axis, m)?;
-            let rms = (offsets.iter().map(|c| c * c).sum::<f64>() / offsets.len() as f64).sqrt();
-            json!({
-                "method": m.describe(), "scan_axis": axis.name(), "scan_axis_from": axis_from,
-                "offset_rms": rms, "offset_ratio_before": ratio_before,
-                "offset_ratio_after": line_offset_ratio(h, axis),
-            })
-        }
-        None => Value::Null,
-    };
-    Ok((axis, method, aligned))
-}
-
-/// The map as prepared for writing, and what the preparation did, for the provenance.
-struct Prepared {
-    heights: Array2<f64>,
-    dx: f64,
-    dy: f64,
-    /// Undefined points of the map as cropped, before --fill.
-    undefined: usize,
-    filled: usize,
-    aligned: Value,
-    axis: ScanAxis,
-    /// Scan-line offsets left in the prepared map, before resampling (which blurs the lines).
-    ratio: Option<f64>,
-    /// The filter's record (None without a filter flag).
-    filter: Option<Value>,
-}
-
-/// Crop, align the scan lines, fill, detrend, filter and resample the channel, as the flags
-/// say. A map (as cropped) without one defined point is refused.
-fn prepare(
-    a: &Args,
-    measured: &Measured,
-    ch: &Channel,
-    input: &Path,
-    filter_ask: &FilterAsk,
-) -> gfmd::Result<Prepared> {
-    let (mut h, mut dx, mut dy) = (ch.heights.clone(), ch.dx, ch.dy);
-    if let Some(c) = &a.crop {
-        if c.len() != 4 {
-            return Err(Error::input(format!(
-                "--crop wants X0,Y0,WIDTH,HEIGHT, got {} values",
-                c.len()
-            )));
-        }
-        h = crop(&h, c[0], c[1], c[2], c[3])?;
-    }
-    let undefined = h.iter().filter(|v| !v.is_finite()).count();
-    if undefined == h.len() {
-        return Err(Error::input_at(
-            format!(
-                "every point of the {}x{} map is undefined: no heights to write",
-                h.nrows(),
-                h.ncols()
-            ),
-            input,
-        ));
-    }
-    let (axis, method, aligned) = align(a, measured, &mut h)?;
-    let filled = if a.fill { fill_harmonic(&mut h)? } else { 0 };
-    if let Some(t) = a.detrend {
-        let trend = match t {
-            TrendArg::Mean => Trend::Mean,
-            TrendArg::Plane => Trend::Plane,
-            TrendArg::Curvature => Trend::Curvature,
-        };
-        detrend(&mut h, trend)?;
-    }
-    let ratio = line_offset_ratio(&h, axis);
-    if method.is_none() {
-        if let Some(w) = offset_warning(&h, axis) {
-            eprintln!("import-surface: warning: {w}");
-        }
-    }
-    // Noise between the lines matters where no filter removes the pixel scale.
-    if matches!(filter_ask, FilterAsk::None | FilterAsk::Tip(_, TipUse::Record)) {
-        if let Some(w) = line_noise_warning(&h, axis, dx, dy) {
-            eprintln!("import-surface: warning: {w}");
-        }
-    }
-    // Filtered after the warnings, which judge the lines as measured.
-    let filter = apply_filter(filter_ask, &mut h, dx, dy, a.tip_radius)?;
-    if let Some(r) = &a.resample {
-        let (nx2, ny2) = match r.split_once('x') {
-            Some((x, y)) => (x.parse().ok(), y.parse().ok()),
-            None => (r.parse().ok(), r.parse().ok()),
-        };
-        let (nx2, ny2) = nx2
-            .zip(ny2)
-            .ok_or_else(|| Error::input(format!("--resample wants N or NXxNY, got '{r}'")))?;
-        (h, dx, dy) = resample(&h, dx, dy, nx2, ny2)?;
-    }
-    Ok(Prepared { heights: h, dx, dy, undefined, filled, aligned, axis, ratio, filter })
 }
