@@ -4,10 +4,10 @@ beside the Python call, on one surface.
     GFMD_BIN=target/release python bench/python_overhead.py [--n 1024] [--repeat 5]
 
 Prints, for each repeat, the tool's wall time and its own `seconds` (the solve), the Python
-call's wall time and its `seconds`, and the overhead of the call: (wall − seconds) / seconds,
-the conversion in, the result out and the summary (with ḡ's transform for κ, which the tool
-also spends outside its `seconds`). The issue's budget is 2 %. Run it on a
-quiet machine: on a shared one the numbers say little.
+call's wall time and its `seconds`, the overhead of the call: (wall − seconds) / seconds, the
+conversion in and the result out; and the time of the first read of `.summary`, which is
+made then (with ḡ's transform for κ, which the tool also spends outside its `seconds`). The
+budget of a call is 2 %. Run it on a quiet machine: on a shared one the numbers say little.
 """
 
 import argparse
@@ -34,7 +34,8 @@ def main():
     h = gfmd.surface(a.n, 0.3, a.n / 64, 0.031, 1)
     with tempfile.TemporaryDirectory() as d:
         np.save(f"{d}/s.npy", h)
-        print("repeat,tool_wall,tool_seconds,python_wall,python_seconds,python_overhead")
+        print("repeat,tool_wall,tool_seconds,python_wall,python_seconds,python_overhead,"
+              "summary_seconds")
         for k in range(a.repeat):
             t = time.perf_counter()
             subprocess.run([bin_dir / "gfmd-relax", f"{d}/s.npy", "--pressure", str(a.pressure),
@@ -46,7 +47,11 @@ def main():
             r = gfmd.relax(h, pressure=a.pressure)
             wall = time.perf_counter() - t
             overhead = (wall - r.seconds) / r.seconds
-            print(f"{k},{tool_wall:.4f},{tool_seconds:.4f},{wall:.4f},{r.seconds:.4f},{overhead:.4%}")
+            t = time.perf_counter()
+            r.summary
+            summary = time.perf_counter() - t
+            print(f"{k},{tool_wall:.4f},{tool_seconds:.4f},{wall:.4f},{r.seconds:.4f},{overhead:.4%},"
+                  f"{summary:.4f}")
 
 
 if __name__ == "__main__":

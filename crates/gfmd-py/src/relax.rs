@@ -8,6 +8,7 @@ use gfmd::contact::{
     Solution, Solver,
 };
 use gfmd::elastic::Solid;
+use gfmd::field::Field;
 use gfmd::grid::Grid;
 use numpy::{PyArray2, PyArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
@@ -20,8 +21,8 @@ use std::time::Instant;
 /// A result's displacement and gap.
 type Fields = (Py<PyArray2<f64>>, Py<PyArray2<f64>>);
 
-/// The solved contact at one load: gfmd-relax's pressure.npy and summary.csv, and on demand
-/// its --fields displacement and gap.
+/// The solved contact at one load: gfmd-relax's pressure.npy, and on demand its summary.csv
+/// row and its --fields displacement and gap.
 #[pyclass(frozen, module = "gfmd", name = "RelaxResult")]
 pub(crate) struct RelaxResult {
     /// Contact pressure, float64 (ny, nx): zero off contact, its mean exactly the load asked
@@ -46,15 +47,14 @@ pub(crate) struct RelaxResult {
     /// Nodes in contact (pressure > 0).
     #[pyo3(get)]
     contact_nodes: usize,
-    /// summary.csv's row as a dict, its columns in gfmd-relax's order (None where empty).
-    #[pyo3(get)]
-    summary: Py<PyDict>,
-    /// The problem, for the displacement and gap.
-    heights: Arc<Vec<f64>>,
-    grid: Grid,
-    solid: Solid,
+    /// The surface and settings of the call, for the summary, displacement and gap.
+    setup: Arc<Setup>,
     control: Control,
-    interface: Interface,
+    /// The solve's counts and times (its pressure is `pressure`).
+    solution: Solution,
+    plastic_fraction: Option<f64>,
+    /// summary.csv's row, made on first use.
+    summary: OnceLock<Py<PyDict>>,
     /// (displacement, gap), made on first use.
     fields: OnceLock<Fields>,
 }
@@ -68,15 +68,9 @@ impl RelaxResult {
         }
         let pressure: Vec<f64> =
             self.pressure.bind(py).readonly().as_array().iter().copied().collect();
-        let problem = Problem {
-            heights: &self.heights,
-            grid: self.grid,
-            solid: self.solid,
-            control: self.control,
-            interface: self.interface,
-        };
+        let problem = self.setup.problem(self.control);
         let eval = py.detach(|| guarded(|| Ok(evaluate(&problem, &pressure))))?;
-        let shape = (self.grid.ny, self.grid.nx);
+        let shape = (self.setup.grid.ny, self.setup.grid.nx);
         let made = (to_numpy(py, eval.sheet, shape), to_numpy(py, eval.gap, shape));
         Ok(self.fields.get_or_init(|| made))
     }
@@ -84,6 +78,18 @@ impl RelaxResult {
 
 #[pymethods]
 impl RelaxResult {
+    /// summary.csv's row as a dict, its columns in gfmd-relax's order (None where empty);
+    /// made on first use, ḡ (for κ) once for all the loads of a call.
+    #[getter]
+    fn summary(&self, py: Python<'_>) -> PyResult<Py<PyDict>> {
+        if let Some(s) = self.summary.get() {
+            return Ok(s.clone_ref(py));
+        }
+        let rms_slope = py.detach(|| self.setup.rms_slope());
+        let (sol, plastic) = (&self.solution, self.plastic_fraction);
+        let made = self.setup.summary(py, sol, self.control, rms_slope, plastic)?;
+        Ok(self.summary.get_or_init(|| made).clone_ref(py))
+    }
     /// Sheet position z = u + c, float64 (ny, nx), in the heights' unit (gfmd-relax
     /// --fields displacement).
     #[getter]
@@ -277,19 +283,25 @@ pub(crate) fn relax(
             last: Mutex::new(Instant::now()),
             error: Mutex::new(None),
         };
-        // ḡ for κ in the summary (none for a flat surface), before the heights move on.
-        let rms_slope =
-            gfmd::asperity::SpectralMoments::of_field(&surf).ok().map(|m| m.rms_slope());
-        // The one copy of the heights is field_2d's; the solves and the results share it.
-        let heights = Arc::new(surf.data.into_raw_vec_and_offset().0);
         let interface = match hardness {
             None => Interface::HardWall,
             Some(hardness) => Interface::Plastic { hardness },
         };
         let solid = Solid::from_options(modulus, Some(kernel), thickness, poisson, grid.dx)
             .map_err(to_py)?;
-        let setup = Setup { heights, grid, solid, interface, solver, tol, max_iter, step_factor };
-        let results = setup.run(py, rms_slope, &controls, &progress)?;
+        // The one copy of the heights is field_2d's; the solves and the results share it.
+        let setup = Arc::new(Setup {
+            surf,
+            grid,
+            solid,
+            interface,
+            solver,
+            tol,
+            max_iter,
+            step_factor,
+            rms_slope: OnceLock::new(),
+        });
+        let results = Setup::run(&setup, py, &controls, &progress)?;
         if listed {
             Ok(PyList::new(py, results)?.into_any().unbind())
         } else {
@@ -298,9 +310,10 @@ pub(crate) fn relax(
     })
 }
 
-/// One call's surface and solver settings, shared by its loads.
+/// One call's surface and solver settings, shared by its loads and their results.
 struct Setup {
-    heights: Arc<Vec<f64>>,
+    /// The heights in C order (field_2d's array).
+    surf: Field,
     grid: Grid,
     solid: Solid,
     interface: Interface,
@@ -308,20 +321,30 @@ struct Setup {
     tol: f64,
     max_iter: usize,
     step_factor: f64,
+    /// ḡ for κ in the summary (None for a flat surface), computed when a summary is first
+    /// asked for: a transform of the heights that the solve does not need.
+    rms_slope: OnceLock<Option<f64>>,
 }
 
 impl Setup {
     fn problem(&self, control: Control) -> Problem<'_> {
         let (solid, interface) = (self.solid, self.interface);
-        Problem { heights: &self.heights, grid: self.grid, solid, control, interface }
+        // field_2d's array is in standard order; anything else fails validate's length check.
+        let heights = self.surf.data.as_slice().unwrap_or_default();
+        Problem { heights, grid: self.grid, solid, control, interface }
+    }
+
+    fn rms_slope(&self) -> Option<f64> {
+        *self.rms_slope.get_or_init(|| {
+            gfmd::asperity::SpectralMoments::of_field(&self.surf).ok().map(|m| m.rms_slope())
+        })
     }
 
     /// Every load checked first, then solved in order, each from the one before where that
     /// pays (gfmd-relax's order, so its bits).
     fn run(
-        &self,
+        self: &Arc<Self>,
         py: Python<'_>,
-        rms_slope: Option<f64>,
         controls: &[Control],
         progress: &Progress,
     ) -> PyResult<Vec<RelaxResult>> {
@@ -331,7 +354,7 @@ impl Setup {
         let report = |it: usize, r: f64| progress.report(it, r);
         let mut previous: Option<Vec<f64>> = None;
         let mut results = Vec::new();
-        for &control in controls {
+        for (k, &control) in controls.iter().enumerate() {
             let problem = self.problem(control);
             let opts = Options {
                 solver: self.solver,
@@ -356,38 +379,40 @@ impl Setup {
                     sol.residual, sol.iterations, sol.seconds
                 )));
             }
-            previous = keep.then(|| sol.pressure.clone());
-            results.push(self.result(py, sol, control, rms_slope)?);
+            // The start of the next load only: the last load's pressure is not copied.
+            previous = (keep && k + 1 < controls.len()).then(|| sol.pressure.clone());
+            results.push(self.result(py, sol, control));
         }
         Ok(results)
     }
 
-    /// The result of one solve, with summary.csv's row.
+    /// The result of one solve: its pressure becomes the array (no copy).
     fn result(
-        &self,
+        self: &Arc<Self>,
         py: Python<'_>,
-        sol: Solution,
+        mut sol: Solution,
         control: Control,
-        rms_slope: Option<f64>,
-    ) -> PyResult<RelaxResult> {
+    ) -> RelaxResult {
         let grid = self.grid;
-        let summary = self.summary(py, &sol, control, rms_slope)?;
-        Ok(RelaxResult {
-            pressure: to_numpy(py, sol.pressure, (grid.ny, grid.nx)),
+        let plastic_fraction = plastic_fraction(self.interface, &sol.pressure);
+        let pressure = to_numpy(py, std::mem::take(&mut sol.pressure), (grid.ny, grid.nx));
+        // The iteration history is gfmd-relax --history's, not part of the result.
+        sol.history = Vec::new();
+        RelaxResult {
+            pressure,
             iterations: sol.iterations,
             residual: sol.residual,
             area_fraction: sol.area_fraction,
             seconds: sol.seconds,
             mean_pressure: sol.mean_pressure,
             contact_nodes: sol.contact_nodes,
-            summary,
-            heights: self.heights.clone(),
-            grid,
-            solid: self.solid,
+            setup: Arc::clone(self),
             control,
-            interface: self.interface,
+            solution: sol,
+            plastic_fraction,
+            summary: OnceLock::new(),
             fields: OnceLock::new(),
-        })
+        }
     }
 
     /// summary.csv's row of one solve, as gfmd-relax writes it, as a dict (None where empty).
@@ -397,6 +422,7 @@ impl Setup {
         sol: &Solution,
         control: Control,
         rms_slope: Option<f64>,
+        plastic_fraction: Option<f64>,
     ) -> PyResult<Py<PyDict>> {
         let summary = PyDict::new(py);
         let (grid, modulus) = (self.grid, self.solid.modulus);
@@ -405,7 +431,6 @@ impl Setup {
             Control::Approach(d) => Some(d),
             Control::Pressure(_) => None,
         };
-        let plastic_fraction = plastic_fraction(self.interface, &sol.pressure);
         let thickness = self.solid.kernel.thickness();
         let row: [(&str, Py<PyAny>); 27] = [
             ("n", grid.nx.into_pyobject(py)?.into_any().unbind()),
