@@ -107,7 +107,8 @@ pub struct Options<'a> {
     /// [`MIN_TOL`, 1).
     pub tol: f64,
     /// Iterations after which a solve that has not reached `tol` stops, not converged; default
-    /// 100 000.
+    /// ([`Options::default`]) 100 000. gfmd-relax's `--max-iter` and the Python module's
+    /// `relax(max_iter=…)` set it themselves, to 200 000 unless given.
     pub max_iter: usize,
     /// Multiplies the default time step of `gfmd` (1.4/ω_max) or the maximum step of `fire`
     /// (1/ω in mass-weighted units). 1 is the default; ≥ 2/1.4 makes `gfmd` unstable.
