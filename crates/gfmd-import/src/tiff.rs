@@ -2,6 +2,7 @@
 //! the chain of IFDs and each tag's values, every offset checked against the file. Pixel data
 //! are not decoded here; a format reads the strips or private tags it needs.
 
+use super::bytes::{Bytes, Order};
 use gfmd::error::{Error, Result};
 
 /// At most this many IFDs are followed (a corrupt chain stops there).
@@ -31,7 +32,7 @@ pub(crate) struct Entry {
 /// A TIFF file's directories.
 pub(crate) struct Tiff<'a> {
     data: &'a [u8],
-    big_endian: bool,
+    order: Order,
     /// The IFDs in chain order, each its entries in file order.
     pub ifds: Vec<Vec<Entry>>,
 }
@@ -53,7 +54,8 @@ impl<'a> Tiff<'a> {
         if !is_tiff(data) {
             return Err(Error::input("not a TIFF file (no II*/MM* header)"));
         }
-        let mut t = Tiff { data, big_endian: data[0] == b'M', ifds: Vec::new() };
+        let order = if data[0] == b'M' { Order::Big } else { Order::Little };
+        let mut t = Tiff { data, order, ifds: Vec::new() };
         let mut next = t.u32_at(4)? as usize;
         // Where each directory lies (start → end): directories that overlap, or a chain that
         // comes back, would let a small file list the same bytes as entries again and again.
@@ -166,11 +168,7 @@ impl<'a> Tiff<'a> {
         }
         match e.kind {
             11 => self.u32_at(e.at).ok().map(|v| f32::from_bits(v) as f64),
-            12 => {
-                let (hi, lo) = if self.big_endian { (e.at, e.at + 4) } else { (e.at + 4, e.at) };
-                let v = (u64::from(self.u32_at(hi).ok()?) << 32) | u64::from(self.u32_at(lo).ok()?);
-                Some(f64::from_bits(v))
-            }
+            12 => self.at(e.at).f64().ok(),
             _ => self.int(ifd, tag).map(|v| v as f64),
         }
     }
@@ -183,33 +181,16 @@ impl<'a> Tiff<'a> {
     /// One point of 2 or 4 bytes in the file's byte order, by the TIFF sample format (1
     /// unsigned, 2 signed, 3 float); NaN for a float that is not finite.
     pub(crate) fn sample(&self, b: &[u8], format: u64) -> f64 {
-        let v = match *b {
-            [a, c] => {
-                let u = if self.big_endian {
-                    u16::from_be_bytes([a, c])
-                } else {
-                    u16::from_le_bytes([a, c])
-                };
-                if format == 2 {
-                    u as i16 as f64
-                } else {
-                    u as f64
-                }
-            }
-            [a, c, d, e] => {
-                let u = if self.big_endian {
-                    u32::from_be_bytes([a, c, d, e])
-                } else {
-                    u32::from_le_bytes([a, c, d, e])
-                };
-                match format {
-                    2 => u as i32 as f64,
-                    3 => f32::from_bits(u) as f64,
-                    _ => u as f64,
-                }
-            }
-            _ => f64::NAN,
-        };
+        let mut r = Bytes::with_order(b, self.order);
+        let v = match (b.len(), format) {
+            (2, 2) => r.i16().map(f64::from),
+            (2, _) => r.u16().map(f64::from),
+            (4, 2) => r.i32().map(f64::from),
+            (4, 3) => r.f32(),
+            (4, _) => r.u32().map(f64::from),
+            _ => Ok(f64::NAN),
+        }
+        .unwrap_or(f64::NAN);
         if v.is_finite() {
             v
         } else {
@@ -225,24 +206,16 @@ impl<'a> Tiff<'a> {
         Some(String::from_utf8_lossy(b).trim().to_string())
     }
 
+    /// The file read in its byte order from `at`.
+    fn at(&self, at: usize) -> Bytes<'a> {
+        Bytes::with_order(self.data, self.order).at(at)
+    }
+
     fn u16_at(&self, at: usize) -> Result<u16> {
-        let b =
-            self.data.get(at..at.saturating_add(2)).filter(|b| b.len() == 2).ok_or_else(|| {
-                Error::input(format!("truncated: TIFF directory at offset {at} beyond the file"))
-            })?;
-        Ok(if self.big_endian {
-            u16::from_be_bytes([b[0], b[1]])
-        } else {
-            u16::from_le_bytes([b[0], b[1]])
-        })
+        self.at(at).u16()
     }
 
     fn u32_at(&self, at: usize) -> Result<u32> {
-        let b =
-            self.data.get(at..at.saturating_add(4)).filter(|b| b.len() == 4).ok_or_else(|| {
-                Error::input(format!("truncated: TIFF directory at offset {at} beyond the file"))
-            })?;
-        let a = [b[0], b[1], b[2], b[3]];
-        Ok(if self.big_endian { u32::from_be_bytes(a) } else { u32::from_le_bytes(a) })
+        self.at(at).u32()
     }
 }
