@@ -214,7 +214,7 @@ mod tests {
     /// Periodic: Fourier modes cos(2π(k x/L_x + m y/L_y) + φ); mirror: the cosine modes
     /// cos(πk(x+½)/n_x) cos(πm(y+½)/n_y), exact modes of the even extension.
     #[test]
-    fn the_transfer_function_is_one_above_and_zero_below_the_wavelength() {
+    fn the_transfer_function_is_a_sharp_step_at_the_wavelength() {
         let (nx, ny, d, lambda) = (64usize, 48usize, 0.5, 5.0);
         let (lx, ly) = (nx as f64 * d, ny as f64 * d);
         // (k, m, amplitude): wavelengths 1/√((k/L_x)² + (m/L_y)²) of the periodic modes, 2× that
@@ -265,22 +265,34 @@ mod tests {
         }
     }
 
+    /// Wavelengths below two pixels (1 here), beyond the map's size (32), NaN or negative are
+    /// refused; two pixels is taken.
     #[test]
-    fn wavelengths_out_of_range_and_undefined_points_are_refused() {
+    fn wavelengths_out_of_range_are_refused() {
         let mut h = Array2::zeros((16, 32));
         for l in [0.9, 33.0, f64::NAN, -1.0] {
             assert!(lowpass(&mut h, 0.5, 1.0, Extension::Mirror, l).is_err(), "{l}");
         }
         lowpass(&mut h, 0.5, 1.0, Extension::Mirror, 1.0).unwrap();
+    }
+
+    #[test]
+    fn maps_with_undefined_points_are_refused() {
+        let mut h = Array2::zeros((16, 32));
         h[[3, 3]] = f64::NAN;
         assert!(lowpass(&mut h, 0.5, 1.0, Extension::Mirror, 4.0).is_err());
     }
 
-    /// The cosine transform against its definition, and back, for odd and even lengths.
+    /// Three lines of `n` values, none of them special.
+    fn dct_lines(n: usize) -> Array2<f64> {
+        Array2::from_shape_fn((3, n), |(r, i)| ((r * 31 + i * 17) % 11) as f64 - 4.5)
+    }
+
+    /// The cosine transform against its definition, for odd and even lengths.
     #[test]
-    fn dct_is_the_definition_and_inverts() {
+    fn dct_is_its_definition() {
         for n in [2usize, 3, 7, 8, 12] {
-            let x = Array2::from_shape_fn((3, n), |(r, i)| ((r * 31 + i * 17) % 11) as f64 - 4.5);
+            let x = dct_lines(n);
             let mut a = x.clone();
             let dct = Dct::new(n);
             dct.forward_lines(&mut a);
@@ -294,6 +306,17 @@ mod tests {
                     assert!((a[[r, k]] - want).abs() < 1e-12 * n as f64 * 10.0, "n {n} k {k}");
                 }
             }
+        }
+    }
+
+    /// The inverse transform gives the lines back, to round-off.
+    #[test]
+    fn dct_inverts() {
+        for n in [2usize, 3, 7, 8, 12] {
+            let x = dct_lines(n);
+            let mut a = x.clone();
+            let dct = Dct::new(n);
+            dct.forward_lines(&mut a);
             dct.inverse_lines(&mut a);
             assert!(a.iter().zip(&x).all(|(p, q)| (p - q).abs() < 1e-13 * 10.0), "n {n}");
         }

@@ -48,7 +48,7 @@ fn lattice_reaches_the_continuum_at_small_q_at_first_order() {
 /// The lattice's bulk is isotropic with λ = μ = 1: C11 = 3, C12 = C44 = 1 from the bonds, as
 /// the energy density of a uniform strain ε, ½ Σ over bonds of (r·ε·r)²/|r|², per unit cell.
 #[test]
-fn lattice_bonds_give_lambda_and_mu_one() {
+fn lattice_bonds_give_unit_lame_constants() {
     let energy = |eps: [[f64; 3]; 3]| -> f64 {
         bonds()
             .iter()
@@ -260,7 +260,7 @@ fn deep_finite_slab_converges_to_the_semi_infinite_lattice() {
 /// E' and a scale the lattice: G = (8/3)(a/E') g(q a), through the convolver on a grid of
 /// spacing a.
 #[test]
-fn lattice_kernel_scales_with_modulus_and_spacing() {
+fn lattice_kernel_scales_as_spacing_over_modulus() {
     let (n, a, e) = (32, 0.25, 7.0);
     let grid = Grid { nx: n, ny: n, dx: a, dy: a, periodic: true };
     let solid = Solid { modulus: e, kernel: Kernel::Lattice { spacing: a } };
@@ -362,7 +362,7 @@ fn layer_is_the_navier_solution_across_it() {
 /// and 1/4, measured: 5.0e-10 and 3.0e-10 at qT = 0.01 in 40-digit arithmetic); the two
 /// forms of R meet at qT = 1/2.
 #[test]
-fn layer_limits_are_the_half_space_and_the_confined_thin_layer() {
+fn layer_kernel_meets_its_asymptotes_at_both_thicknesses() {
     for (poisson, expected_order) in [(0.0, 4.0), (0.25, 4.0), (0.45, 2.0), (-0.3, 2.0)] {
         assert!((stiffness_ratio(40.0, poisson) - 1.0).abs() < 1e-15);
         assert_eq!(stiffness_ratio(1e6, poisson), 1.0);
@@ -445,7 +445,7 @@ fn every_solver_and_displacement_control_take_every_kernel() {
 
 /// A kernel the grid cannot take is refused where the problem is checked.
 #[test]
-fn lattice_and_layer_are_refused_on_a_free_boundary() {
+fn kernels_beside_the_half_space_are_refused_on_a_free_boundary() {
     let h = rough(16, 1);
     for kernel in
         [Kernel::Lattice { spacing: 1.0 }, Kernel::Layer { thickness: 2.0, poisson: 0.25 }]

@@ -239,11 +239,15 @@ mod tests {
     }
 
     #[test]
-    fn bad_radii_and_tiny_maps_are_refused() {
+    fn radii_not_positive_and_finite_are_refused() {
         let f = field(Array2::zeros((32, 32)), 1.0, false);
         for r in [0.0, -1.0, f64::NAN, f64::INFINITY] {
             assert!(reliability_cutoff(&f, r).is_err());
         }
+    }
+
+    #[test]
+    fn maps_too_small_to_judge_are_refused() {
         assert!(reliability_cutoff(&field(Array2::zeros((3, 3)), 1.0, false), 1.0).is_err());
     }
 }
