@@ -2,7 +2,7 @@
 //! (TIFF-based formats of other makers go before this one in [`super::FORMATS`]); a TIFF without
 //! Park's tags is refused with what it is.
 
-use super::bytes::dims;
+use super::bytes::{dims, Bytes, Number};
 use super::limits;
 use super::tiff::{is_tiff, Tiff};
 use super::{grid, metres_per, positive, Format, Measured};
@@ -23,26 +23,26 @@ const TAG_DATA: u16 = 50434;
 const TAG_HEADER: u16 = 50435;
 const MAGIC: u64 = 0x0E03_1301;
 
-/// Little-endian fields of Park's header block at fixed offsets.
-struct Header<'a>(&'a [u8]);
+/// Little-endian fields of Park's header block at fixed offsets. [`header`] checks the
+/// block's length against its version, so that every field read here lies within it (a
+/// default would stand in for one that did not).
+struct Header<'a>(Bytes<'a>);
 
 impl Header<'_> {
     fn u32(&self, at: usize) -> u32 {
-        u32::from_le_bytes(self.0[at..at + 4].try_into().unwrap_or_default())
+        self.0.at(at).u32().unwrap_or_default()
     }
     fn i32(&self, at: usize) -> i32 {
-        i32::from_le_bytes(self.0[at..at + 4].try_into().unwrap_or_default())
+        self.0.at(at).i32().unwrap_or_default()
     }
     fn f64(&self, at: usize) -> f64 {
-        f64::from_le_bytes(self.0[at..at + 8].try_into().unwrap_or_default())
+        self.0.at(at).f64().unwrap_or_default()
     }
     /// UTF-16LE text of `chars` characters, up to the first NUL.
     fn text(&self, at: usize, chars: usize) -> String {
-        let units: Vec<u16> = self.0[at..at + 2 * chars]
-            .chunks_exact(2)
-            .map(|c| u16::from_le_bytes([c[0], c[1]]))
-            .take_while(|u| *u != 0)
-            .collect();
+        let mut b = self.0.at(at);
+        let units: Vec<u16> =
+            (0..chars).map_while(|_| b.u16().ok()).take_while(|u| *u != 0).collect();
         String::from_utf16_lossy(&units).trim().to_string()
     }
 }
@@ -117,7 +117,7 @@ fn header<'a>(t: &Tiff<'a>, version: u64) -> Result<Header<'a>> {
             version & 0xff
         )));
     }
-    Ok(Header(header))
+    Ok(Header(Bytes::new(header)))
 }
 
 /// The map the header describes; a line profile or data of an unknown kind is refused.
@@ -159,7 +159,12 @@ fn map(h: &Header, version: u64) -> Result<Map2d> {
 /// is undefined (NaN).
 fn heights(t: &Tiff, m: &Map2d) -> Result<Vec<f64>> {
     let (nx, ny, unit) = (m.nx, m.ny, &m.unit);
-    let size = if m.data_type == 0 { 2 } else { 4 };
+    let kind = match m.data_type {
+        0 => Number::I16,
+        1 => Number::I32,
+        _ => Number::F32,
+    };
+    let size = kind.size();
     let metres = metres_per(unit).ok_or_else(|| {
         Error::input(format!("Park Systems data unit '{unit}' is not a length: not a height map"))
     })?;
@@ -188,11 +193,7 @@ fn heights(t: &Tiff, m: &Map2d) -> Result<Vec<f64>> {
         .rev()
         .flat_map(|row| row.chunks_exact(size))
         .map(|c| {
-            let v = match m.data_type {
-                0 => i16::from_le_bytes([c[0], c[1]]) as f64,
-                1 => i32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64,
-                _ => f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64,
-            };
+            let v = Bytes::new(c).number(kind).unwrap_or(f64::NAN);
             if v.is_finite() {
                 v * z + z0
             } else {
