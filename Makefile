@@ -39,17 +39,37 @@ check_name = $(if $(and $(call only,$(name_chars),$(2)),$(filter 1,$(words $(2))
 check_path = $(if $(and $(call only,$(path_chars),$(2)),$(filter 1,$(words $(2)))),,$(call refuse_value,$(1),$(2),must be one path of letters$(comma) digits and . _ - + / (no spaces or other characters)))
 check_command = $(if $(call only,$(command_chars),$(2)),,$(call refuse_value,$(1),$(2),must be a command of words of letters$(comma) digits and . _ - + / = $(comma) : @))
 comma := ,
+# Folders the recipes write into (and `make clean` removes): a path as above that names a folder
+# of its own, never `.`, `/`, the repository or a folder above it, one of the repository's
+# sources (its first component inside the tree), nor a path with a `..` component or an empty
+# one (`//`, a trailing `/`, which would make `rm -rf` follow a link).
+sources := .ci .git .gitignore CHANGELOG.md Cargo.lock Cargo.toml Makefile README.md bench crates data docs \
+  pyproject.toml python rustfmt.toml scripts tests
+inside = $(patsubst $(CURDIR)/%,%,$(abspath $(1)))
+folder_fault = $(strip $(if $(filter ..,$(subst /, ,$(1))),has a .. component,\
+  $(if $(or $(findstring //,$(1)),$(filter %/,$(1))),has an empty component (// or a trailing /),\
+  $(if $(filter $(abspath $(1))/%,$(CURDIR)/),is the repository or a folder above it,\
+  $(if $(and $(filter-out /%,$(call inside,$(1))),$(filter $(sources),$(firstword $(subst /, ,$(call inside,$(1)))))),\
+  is one of the repository's sources)))))
+check_folder = $(call check_path,$(1),$(2))$(if $(call folder_fault,$(2)),$(call refuse_value,$(1),$(2),$(call folder_fault,$(2)): must name a folder of its own))
+# `make clean` removes BUILD and FIG: only inside the repository, the folders above each
+# resolved through links.
+clean_fault = $(if $(filter $(CURDIR) $(CURDIR)/%,$(or $(realpath $(dir $(abspath $(1)))),$(abspath $(1)))),,is outside the repository)
+check_cleanable = $(if $(call clean_fault,$(2)),$(call refuse_value,$(1),$(2),$(call clean_fault,$(2)): make clean removes only folders inside it))
 # Only what the user gave is checked: the scale files and the defaults below are the repository's.
 given = $(filter command environment override,$(origin $(1)))
 check = $(foreach v,$(2),$(if $(call given,$(v)),$(call check_$(1),$(v),$(value $(v)))))
 $(call check,name,SCALE SOLVER ESTIMATOR TEST_PROFILE KERNEL)
-$(call check,path,BUILD FIG BIN MPI_TARGET MAN)
+$(call check,path,BIN GFMD_BIN CARGO_TARGET_DIR)
+$(call check,folder,BUILD FIG MAN MPI_TARGET PY_VENV)
+$(call check,command,PYTHON)
 $(call check,command,RUN CARGO_BUILD)
 $(call check,seeds,SEEDS SEED CONV_FINE_SEEDS DECADES_FINE_SEEDS DECADES_SEEDS \
   CONV_RATIOS CONV_FINE_RATIOS DECADES_RATIOS DECADES_FINE_RATIOS QS_SWEEP QS_FIG6 N_FIG7 QS_FIG7 ERROR_N)
 $(call check,integers,N QS PDIST_BINS MIN_CLUSTERS CONV_BINS CONV_QS DECADES_QS ERROR_FINEST STABILITY_N BENCH_MAX)
 $(call check,numbers,LOADS FIG8_LOADS MODEL_LOADS P_FIG7 CONV_LOADS)
 $(call check,number,TOL SLOPE P1 P_FIG3 P_FIG9 PDIST_MAX CONV_PMAX DECADES_LOAD THICKNESS POISSON)
+$(if $(filter clean,$(MAKECMDGOALS)),$(call check,cleanable,BUILD FIG))
 
 SCALE ?= quick
 $(if $(wildcard data/scales/$(SCALE).mk),,$(error make: SCALE=$(SCALE) names no scale: data/scales/ has $(basename $(notdir $(wildcard data/scales/*.mk)))))
@@ -84,6 +104,11 @@ BUILD ?= build
 KERNEL ?= continuum
 THICKNESS ?=
 POISSON ?=
+# Refused here, before any surface is made or folder named after it: a kernel gfmd-relax does
+# not know, a layer under the lattice, a Poisson's ratio without its layer.
+$(if $(filter-out continuum lattice,$(KERNEL)),$(call refuse_value,KERNEL,$(KERNEL),names no kernel: continuum or lattice))
+$(if $(and $(filter lattice,$(KERNEL)),$(THICKNESS)),$(error make: THICKNESS='$(THICKNESS)' is a continuum layer: it does not combine with KERNEL=lattice))
+$(if $(and $(POISSON),$(if $(THICKNESS),,yes)),$(error make: POISSON='$(POISSON)' is the THICKNESS layer's: give THICKNESS too))
 SOLID_FLAGS := $(strip $(if $(filter-out continuum,$(KERNEL)),--kernel $(KERNEL)) $(if $(THICKNESS),--thickness $(THICKNESS)) \
   $(if $(POISSON),--poisson $(POISSON)))
 SOLID_TAG := $(if $(filter-out continuum,$(KERNEL)),$(KERNEL))$(if $(THICKNESS),layer-T$(THICKNESS)$(if $(POISSON),-nu$(POISSON)))

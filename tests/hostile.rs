@@ -1515,6 +1515,151 @@ fn make_runs_with_safe_variables_at_the_tiny_scale() {
     }
 }
 
+/// The solid's variables (KERNEL, THICKNESS, POISSON) follow the rules of the others (a
+/// name, one number each), and a solid gfmd-relax cannot run is refused by make before any
+/// surface is made or any folder named after it: an unknown kernel, a layer under the
+/// lattice, a Poisson's ratio without a layer. A layer with its ratio, and the lattice, pass.
+#[test]
+fn make_solid_variables_are_checked_before_anything_is_made() {
+    let d = tmp("make-solid");
+    let canary = d.join("canary");
+    let c = canary.display().to_string();
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (vec![format!("KERNEL=lattice;touch {c}")], "KERNEL='lattice;touch"),
+        (vec![format!("KERNEL=$(shell touch {c})")], "must be one name"),
+        (vec![format!("THICKNESS=`touch {c}`")], "THICKNESS='`touch"),
+        (vec!["THICKNESS=5 6".into()], "must be one number"),
+        (vec!["THICKNESS=5".into(), format!("POISSON=0.3;touch {c}")], "must be numbers"),
+        (vec!["POISSON=$'0.3'".into()], "must be numbers"),
+        (vec!["KERNEL=foo".into()], "KERNEL='foo' names no kernel: continuum or lattice"),
+        (
+            vec!["KERNEL=lattice".into(), "THICKNESS=5".into()],
+            "does not combine with KERNEL=lattice",
+        ),
+        (vec!["POISSON=0.3".into()], "POISSON='0.3' is the THICKNESS layer's"),
+        (vec!["KERNEL=continuum".into(), "POISSON=0.3".into()], "give THICKNESS too"),
+    ];
+    for (vars, says) in cases {
+        let o =
+            make_in(&d, &[["-n".to_string(), "fig1".into()].as_slice(), vars.as_slice()].concat());
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{vars:?}: {err}");
+        assert!(err.contains("make: ") && err.contains(says), "{vars:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(!canary.exists(), "{vars:?} ran a command");
+        assert!(!d.join("build").exists(), "{vars:?}: make made the build folder");
+    }
+    for (vars, folder) in [
+        (vec!["THICKNESS=5", "POISSON=0.3"], "solid-layer-T5-nu0.3"),
+        (vec!["KERNEL=lattice"], "solid-lattice"),
+    ] {
+        let args: Vec<String> =
+            ["-n", "fig1"].iter().chain(vars.iter()).map(|s| s.to_string()).collect();
+        let o = make_in(&d, &args);
+        assert!(o.status.success(), "{vars:?}: {}", stderr(&o));
+        assert!(String::from_utf8_lossy(&o.stdout).contains(folder), "{vars:?}");
+    }
+}
+
+/// A copy of the Makefile and the scale files in `d/repo`, with a file in each of a few source
+/// folders: what `make clean` must never remove, and where a real `make clean` may run.
+fn makefile_copy(d: &Path) -> PathBuf {
+    let copy = d.join("repo");
+    std::fs::create_dir_all(copy.join("data/scales")).unwrap();
+    std::fs::copy(repo().join("Makefile"), copy.join("Makefile")).unwrap();
+    for e in std::fs::read_dir(repo().join("data/scales")).unwrap().flatten() {
+        std::fs::copy(e.path(), copy.join("data/scales").join(e.file_name())).unwrap();
+    }
+    for src in ["crates", "tests", "docs"] {
+        std::fs::create_dir_all(copy.join(src)).unwrap();
+        std::fs::write(copy.join(src).join("keep"), "source").unwrap();
+    }
+    copy
+}
+
+/// `make clean` (or a dry run of it) in the copy, with `var=value`.
+fn make_clean(copy: &Path, dry: bool, var: &str, value: &str) -> Output {
+    let mut c = Command::new("make");
+    c.current_dir(copy).args(["--no-print-directory", "SCALE=tiny"]);
+    if dry {
+        c.arg("-n");
+    }
+    run(c.arg("clean").arg(format!("{var}={value}")))
+}
+
+/// A BUILD, FIG (or another folder a recipe writes into) that would make `make clean`'s
+/// `rm -rf` remove anything outside the project's build folders is refused by make with one
+/// line before anything runs: `..`, `/`, `.`, a `..` component, a trailing `/` (which makes rm
+/// follow a link), the repository or a folder above it, a source folder, an absolute path or a
+/// link out of the tree. Real runs happen only in a copy of the Makefile in a temporary folder,
+/// and only for values that point inside that folder; the others are dry runs. What is safe
+/// still cleans: the build and figure folders go, the sources and the folder outside stay.
+#[test]
+fn make_clean_never_removes_outside_the_build_folders() {
+    let d = tmp("make-clean");
+    let copy = makefile_copy(&d);
+    let outside = d.join("outside");
+    std::fs::create_dir_all(&outside).unwrap();
+    std::fs::write(outside.join("keep"), "not the project's").unwrap();
+    std::os::unix::fs::symlink(&outside, copy.join("link")).unwrap();
+    let path = |p: &Path| p.display().to_string();
+    // (variable, value, what the message says, whether a real run stays inside `d`)
+    let cases: Vec<(&str, String, &str, bool)> = vec![
+        ("BUILD", "..".into(), "has a .. component", true),
+        ("FIG", "..".into(), "has a .. component", true),
+        ("BUILD", "build/../..".into(), "has a .. component", false),
+        ("FIG", "figures/../../outside".into(), "has a .. component", true),
+        ("BUILD", "/".into(), "empty component", false),
+        ("BUILD", "//".into(), "empty component", false),
+        ("BUILD", "build/".into(), "empty component", true),
+        ("FIG", "link/".into(), "empty component", true),
+        ("BUILD", ".".into(), "the repository or a folder above it", true),
+        ("FIG", "./.".into(), "the repository or a folder above it", true),
+        ("BUILD", path(&copy), "the repository or a folder above it", true),
+        ("BUILD", path(&d), "the repository or a folder above it", true),
+        ("BUILD", "/usr".into(), "is outside the repository", false),
+        ("FIG", path(&outside), "is outside the repository", true),
+        ("BUILD", "link/x".into(), "is outside the repository", true),
+        ("BUILD", "crates".into(), "one of the repository's sources", true),
+        ("FIG", "tests/figures".into(), "one of the repository's sources", true),
+        ("BUILD", "./docs".into(), "one of the repository's sources", true),
+        ("FIG", path(&copy.join("crates")), "one of the repository's sources", true),
+        ("BUILD", "Makefile".into(), "one of the repository's sources", true),
+        ("MAN", ".".into(), "the repository or a folder above it", true),
+        ("PY_VENV", "..".into(), "has a .. component", true),
+        ("MPI_TARGET", "/".into(), "empty component", false),
+    ];
+    let intact = || {
+        assert!(outside.join("keep").exists(), "the folder outside the tree was touched");
+        for src in ["crates", "tests", "docs"] {
+            assert!(copy.join(src).join("keep").exists(), "{src} was removed");
+        }
+        assert!(copy.join("Makefile").exists());
+    };
+    for (var, value, says, real) in cases {
+        for dry in [true, false] {
+            if !dry && !real {
+                continue;
+            }
+            let o = make_clean(&copy, dry, var, &value);
+            let err = stderr(&o);
+            assert_eq!(o.status.code(), Some(2), "{var}={value}: {err}");
+            assert!(err.contains(&format!("make: {var}='{value}' {says}")), "{var}={value}: {err}");
+            assert_eq!(err.lines().count(), 1, "{err}");
+            assert!(!String::from_utf8_lossy(&o.stdout).contains("rm "), "{var}={value}");
+            intact();
+        }
+    }
+    for (var, value) in [("BUILD", "build"), ("FIG", "figures/solid-lattice")] {
+        std::fs::create_dir_all(copy.join(value).join("sub")).unwrap();
+        std::fs::write(copy.join(value).join("sub/f"), "made").unwrap();
+        let o = make_clean(&copy, false, var, value);
+        assert!(o.status.success(), "{var}={value}: {}", stderr(&o));
+        assert!(!copy.join(value).exists(), "{var}={value} was not cleaned");
+        intact();
+    }
+}
+
 // Paths that are not UTF-8 (issue 40.4)
 
 /// Every tool given input and output paths that are not UTF-8 (a Latin-1 `ü`, a lone 0xff)
@@ -1901,4 +2046,32 @@ fn an_interrupted_load_list_leaves_no_folder() {
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
     assert!(stderr(&o).contains("interrupted"), "{}", stderr(&o));
     assert!(!d.join("new").exists(), "an interrupted run left its folders");
+}
+
+// Messages that quote a file (the mutation pass)
+
+/// An error that quotes what a file or an argument holds escapes its control characters: a
+/// token with an escape sequence, a carriage return or a record separator (as a flipped byte
+/// makes one) gives one line of printable text, never a control sequence to the terminal.
+#[test]
+fn messages_quote_control_characters_escaped() {
+    let d = tmp("control");
+    let f = d.join("m.txt");
+    std::fs::write(&f, b"1 2 3\n4 \x1b[2J5\r6 7\n8 9\x1e1 2\n").unwrap();
+    let o = run(tool("import-surface")
+        .arg(&f)
+        .args(["--pixel-size", "1", "--unit", "nm", "-o"])
+        .arg(d.join("o.npy")));
+    let channel = run(tool("import-surface")
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/measured/nc-1.nc"))
+        .args(["--channel", "h\x1b]0;title\x07", "-o"])
+        .arg(d.join("c.npy")));
+    for o in [o, channel] {
+        assert_refused(&o, 2);
+        let err = stderr(&o);
+        let body = err.strip_suffix('\n').unwrap_or(&err);
+        assert!(!body.chars().any(char::is_control), "a control character: {err:?}");
+        assert!(body.contains("\\u{1b}"), "{err:?}");
+    }
+    assert!(!d.join("o.npy").exists() && !d.join("c.npy").exists());
 }
