@@ -312,3 +312,54 @@ fn paths_that_are_not_utf8_work_on_ranks() {
     );
     assert!(out.join("summary.csv").exists() && surf.with_extension("json").exists());
 }
+
+/// An interrupt of a job on 2 ranks (SIGINT to mpirun, which ends the ranks with SIGTERM)
+/// while they solve leaves no result, no temporary and none of the folders the run made, and
+/// the job exits non-zero. The signal goes only once the run's folder exists (the ranks have
+/// read the surface and made their folders, their handlers long installed) and the job is
+/// still running; the solve (512², --tol 1e-12: 35 iterations, 17 s on the two ranks of a
+/// loaded two-core machine) lasts seconds beyond that, so the signal always lands mid-run,
+/// which the ranks' `interrupted` line shows.
+#[test]
+fn an_interrupted_job_leaves_no_temporaries() {
+    let d = tmp("interrupt");
+    let surf = d.join("s.npy");
+    surface(&["--n", "512", "--hurst", "0.3", "--qs", "32", "--rms-slope", "0.031"], &surf);
+    let out = d.join("new/run");
+    let mut job = mpirun(2, "gfmd-relax")
+        .arg(&surf)
+        .args(["--pressure", "0.002", "--tol", "1e-12", "--fields", "gap", "-q", "-o"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !out.exists() {
+        assert!(job.try_wait().unwrap().is_none(), "the job ended before it made its folder");
+        assert!(start.elapsed() < Duration::from_secs(60), "the job made no folder in 60 s");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert!(job.try_wait().unwrap().is_none(), "the job ended before the signal");
+    let pid = job.id().to_string();
+    assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while job.try_wait().unwrap().is_none() {
+        if Instant::now() > deadline {
+            let _ = job.kill();
+            panic!("the job still ran 60 s after SIGINT");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let o = job.wait_with_output().unwrap();
+    let err = stderr(&o);
+    assert!(!o.status.success(), "an interrupted job reported success: {err}");
+    assert!(err.contains("gfmd-relax: interrupted"), "no rank saw the signal mid-run: {err}");
+    let mut left: Vec<String> = std::fs::read_dir(&d)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["s.json", "s.npy"], "the job left files or folders: {err}");
+}

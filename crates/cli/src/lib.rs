@@ -28,10 +28,18 @@ pub fn run(tool: &str, body: impl FnOnce() -> gfmd::Result<()>) -> ExitCode {
     match body() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("{tool}: error: {e}");
+            eprintln!("{tool}: error: {}", printable(&e.to_string()));
             ExitCode::from(e.exit_code() as u8)
         }
     }
+}
+
+/// `text` with its control characters escaped (`\u{1b}`, `\n`, ...): a message that quotes
+/// what a file holds stays one line and sends the terminal no control sequence.
+pub fn printable(text: &str) -> String {
+    text.chars()
+        .map(|c| if c.is_control() { c.escape_default().to_string() } else { c.to_string() })
+        .collect()
 }
 
 /// The command line as one string, for provenance records; an argument that is not UTF-8 (a

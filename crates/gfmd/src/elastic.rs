@@ -129,7 +129,7 @@ impl Solid {
     }
 
     /// Refuse a solid that is not one, or one this grid cannot take: a modulus that is not
-    /// positive and finite, a layer whose thickness is not positive and finite or whose
+    /// positive and finite, a layer whose thickness is not from 1e-100 to 1e100 or whose
     /// Poisson's ratio is outside (−1, 1/2], a lattice spacing that is not positive and finite;
     /// and a lattice or layer on a free boundary (their kernels are periodic tables only), a
     /// lattice on pixels that are not square (one atom a node).
@@ -143,9 +143,12 @@ impl Solid {
         }
         match self.kernel {
             Kernel::Continuum => return Ok(()),
-            Kernel::Layer { thickness, .. } if !(thickness > 0.0 && thickness.is_finite()) => {
+            // A layer 1e-300 thick makes a stiffness near the top of the floats and a
+            // compliance near its bottom, and the solve stalls at round-off; the bounds leave
+            // 200 decades to either side, as the hardness's and the heights' 1e100 do.
+            Kernel::Layer { thickness, .. } if !(1e-100..=1e100).contains(&thickness) => {
                 return Err(Error::input(format!(
-                    "the thickness must be positive and finite, got {thickness}"
+                    "the thickness must be positive and finite (from 1e-100 to 1e100), got {thickness}"
                 )))
             }
             Kernel::Layer { poisson, .. } if !(poisson > -1.0 && poisson <= 0.5) => {

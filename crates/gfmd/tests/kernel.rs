@@ -461,3 +461,14 @@ fn lattice_and_layer_are_refused_on_a_free_boundary() {
         assert!(err.contains("periodic"), "{err}");
     }
 }
+
+/// A layer far thicker than the grid is the half-space, also where (qT)² and 2qT overflow:
+/// R is 1, never the NaN of inf · 0.
+#[test]
+fn layer_of_any_finite_thickness_has_a_finite_stiffness() {
+    for poisson in [0.0, 0.25, 0.5, -0.9] {
+        for s in [800.0, 1e154, 1e200, 1e300, f64::MAX] {
+            assert_eq!(stiffness_ratio(s, poisson), 1.0, "ν {poisson}, qT {s:e}");
+        }
+    }
+}

@@ -33,8 +33,13 @@ pub fn stiffness_ratio(s: f64, poisson: f64) -> f64 {
         let den = (kappa - 1.0) * x + kappa * sinh_minus_x;
         (kappa * x.cosh() + 2.0 * s * s + c) / den
     } else {
-        // Both sides times 2e^{−x}: finite for any thickness.
+        // Both sides times 2e^{−x}: finite for any thickness. Where e^{−x} underflows to zero
+        // (x beyond about 745) R is 1 to the last bit, and the s² and x it would multiply may
+        // overflow (s beyond 1e154 makes inf · 0).
         let (e1, e2) = ((-x).exp(), (-2.0 * x).exp());
+        if e1 == 0.0 {
+            return 1.0;
+        }
         let num = kappa * (1.0 + e2) + 2.0 * (2.0 * s * s + c) * e1;
         let den = kappa * (1.0 - e2) - 2.0 * x * e1;
         num / den
