@@ -317,14 +317,14 @@ fn paths_that_are_not_utf8_work_on_ranks() {
 /// while they solve leaves no result, no temporary and none of the folders the run made, and
 /// the job exits non-zero. The signal goes only once the run's folder exists (the ranks have
 /// read the surface and made their folders, their handlers long installed) and the job is
-/// still running; the solve (512², --tol 1e-12: 35 iterations, 17 s on the two ranks of a
+/// still running; the solve (1024², --tol 1e-12: 42 iterations, 32 s on the two ranks of a
 /// loaded two-core machine) lasts seconds beyond that, so the signal always lands mid-run,
-/// which the ranks' `interrupted` line shows.
+/// which the ranks' `interrupted` line shows; the test itself ends with the signal.
 #[test]
 fn an_interrupted_job_leaves_no_temporaries() {
     let d = tmp("interrupt");
     let surf = d.join("s.npy");
-    surface(&["--n", "512", "--hurst", "0.3", "--qs", "32", "--rms-slope", "0.031"], &surf);
+    surface(&["--n", "1024", "--hurst", "0.3", "--qs", "64", "--rms-slope", "0.031"], &surf);
     let out = d.join("new/run");
     let mut job = mpirun(2, "gfmd-relax")
         .arg(&surf)
