@@ -24,8 +24,8 @@ outcome is one of: refusal (exit 2 and one `import-surface: error:` line), succe
 exit-1, exit-2-unclear (exit 2 without that one line), panic (exit 101), over-memory (an
 allocation failure under the address-space limit), abort (another signal), timeout. The counts
 per reader and outcome go to standard output as a Markdown table; every case that is a panic,
-abort, over-memory or timeout is written to --keep (default: a `mutants` folder in the scratch
-folder's parent) so that it can be replayed.
+abort, over-memory or timeout is written to --keep (default: a folder named after the scratch
+folder with `-mutants` appended, beside it) so that it can be replayed.
 """
 import argparse
 import collections
