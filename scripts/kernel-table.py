@@ -1,0 +1,280 @@
+#!/usr/bin/env python3
+"""The paper's numbers with both elastic solids side by side: one table with a `kernel` column.
+
+    scripts/kernel-table.py collect SCALE RUNS LOG DIR
+    scripts/kernel-table.py SCALE DIR > DIR/kernel-check.csv
+
+`collect` copies, from a tree RUNS where `make figures paper-check KERNEL=lattice` (or, at the
+paper scale, `make fig7 paper-check KERNEL=lattice`) and `make decades KERNEL=lattice` ran, the
+lattice's small tables into DIR/lattice/: paper-check.csv and model-check.csv (split from LOG,
+the captured standard output of that make), fig7.csv and, where they are there, fig11-table.csv
+and fig11-settled.csv. It also writes DIR/kernel-runs.csv: per seed and kernel, the contact
+area and the Hertzian share (cluster estimator) of the runs of Fig. 2 and of Fig. 7's q_s/q_l
+series, whose surfaces are the same for both kernels. What is not there yet is left out and named on
+standard error; rerun it when the runs are done.
+
+The second form reads DIR only and prints rows of quantity, kernel, value, ci_low, ci_high,
+seeds, source. `kernel` is continuum, lattice, or for the per-seed runs lattice/continuum (the
+mean over seeds of each seed's ratio, with Student's 95 % interval over the seeds: the same
+surface solved with both solids). Continuum rows come from DIR/paper-check.csv, DIR/fig7.csv and
+DIR/fig11-table.csv, lattice rows from the same files under DIR/lattice/; a row of one kernel
+whose file is missing is left out. Python's standard library only.
+"""
+
+import csv
+import glob
+import math
+import os
+import re
+import shutil
+import sys
+
+T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
+        2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
+        2.060, 2.056, 2.052, 2.048, 2.045, 2.042]
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+HEADER = "quantity,paper,ours,where"
+
+
+def t975(dof):
+    return float("nan") if dof < 1 else (T975[dof - 1] if dof <= len(T975) else 1.96 + 2.4 / dof)
+
+
+def fail(msg):
+    sys.stderr.write("kernel-table: error: %s\n" % msg)
+    sys.exit(2)
+
+
+def note(msg):
+    sys.stderr.write("kernel-table: %s\n" % msg)
+
+
+def scale_params(scale):
+    path = os.path.join(ROOT, "data", "scales", scale + ".mk")
+    if not os.path.exists(path):
+        fail("no scale %s (data/scales/%s.mk)" % (scale, scale))
+    p = {}
+    with open(path) as f:
+        for line in f:
+            m = re.match(r"^([A-Z0-9_]+)\s*\??:?=\s*(.*?)\s*(#.*)?$", line)
+            if m:
+                p[m.group(1)] = m.group(2).split()
+    return p
+
+
+def read(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def write_atomic(path, text):
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+# --- collect -----------------------------------------------------------------------------
+
+def split_log(log):
+    """The paper-check and model-check tables of a captured `make -s ... paper-check`."""
+    with open(log) as f:
+        lines = [l for l in f.read().splitlines() if l.strip()]
+    starts = [i for i, l in enumerate(lines) if l == HEADER]
+    if len(starts) < 2:
+        return None
+    return ("\n".join(lines[starts[0]:starts[1]]) + "\n", "\n".join(lines[starts[1]:]) + "\n")
+
+
+def last_row(path, estimator=None):
+    rows = read(path)
+    if estimator:
+        rows = [r for r in rows if r.get("estimator") == estimator]
+    return rows[-1] if rows else None
+
+
+def solved_runs(runs, p, seeds):
+    """Header and rows of the runs of Fig. 2 (the loads at q_s/q_l = QS) and of Fig. 7's q_s/q_l
+    series, for each kernel: the run's keys, area fraction and mean pressure, then every column of
+    its hertz.csv, one row per estimator (the keys and the summary alone where it has none)."""
+    n = int(p["N"][0])
+    cases = sorted({(int(p["QS"][0]), x) for x in p["LOADS"]} | {(int(q), x) for q in p["QS_FIG7"] for x in p["P_FIG7"]})
+    rows, hertz_header = [], None
+    for kernel, sub in (("continuum", "build"), ("lattice", "build/solid-lattice")):
+        for q, load in cases:
+            for s in seeds:
+                run = os.path.join(runs, sub, "run", "H0.3-N%d-qs%d-s%s" % (n, q, s), "p" + load)
+                summary, hertz = os.path.join(run, "summary.csv"), os.path.join(run, "hertz.csv")
+                if not os.path.exists(summary):
+                    continue
+                sm = last_row(summary)
+                keys = [kernel, str(q), str(n // q), load, s, sm["area_fraction"], sm["mean_pressure"]]
+                with open(hertz, newline="") if os.path.exists(hertz) else open(os.devnull) as f:
+                    r = list(csv.reader(f))
+                if r:
+                    hertz_header = hertz_header or r[0]
+                    rows += [keys + line for line in r[1:]] or [keys]
+                else:
+                    rows.append(keys)
+    header = ["kernel", "qs_over_ql", "qa_over_qs", "load", "seed", "area_fraction", "mean_pressure"] + (hertz_header or [])
+    return header, rows
+
+
+def collect(scale, runs, log, d):
+    p = scale_params(scale)
+    lat = os.path.join(d, "lattice")
+    os.makedirs(lat, exist_ok=True)
+    tables = split_log(log) if os.path.exists(log) else None
+    if tables:
+        write_atomic(os.path.join(lat, "paper-check.csv"), tables[0])
+        write_atomic(os.path.join(lat, "model-check.csv"), tables[1])
+    else:
+        note("no paper-check in %s yet" % log)
+    figs = os.path.join(runs, "figures", "solid-lattice")
+    for name in ("fig7.csv", "fig11-table.csv", "fig11-settled.csv"):
+        src = os.path.join(figs, name)
+        if os.path.exists(src):
+            shutil.copyfile(src, os.path.join(lat, name + ".tmp"))
+            os.replace(os.path.join(lat, name + ".tmp"), os.path.join(lat, name))
+        else:
+            note("no %s yet" % src)
+    found = glob.glob(os.path.join(runs, "build", "run", "H0.3-*-s*"))
+    found += glob.glob(os.path.join(runs, "build", "solid-lattice", "run", "H0.3-*-s*"))
+    seeds = sorted({m.group(1) for f in found for m in [re.search(r"-s(\d+)$", f)] if m}, key=int)
+    header, rows = solved_runs(runs, p, seeds)
+    text = "".join(",".join(r) + "\n" for r in [header] + rows)
+    write_atomic(os.path.join(d, "kernel-runs.csv"), text)
+
+
+# --- the table ---------------------------------------------------------------------------
+
+def parse_ours(s):
+    m = re.match(r"^\s*(\d+) of (\d+) seeds", s)
+    if m:
+        return float(m.group(1)), float("nan"), float("nan"), int(m.group(2))
+    m = re.match(r"^\s*([-0-9.eE+]+)\s*(?:\[([-0-9.eE+]+);\s*([-0-9.eE+]+)\])?\s*\((\d+) seeds?\)", s)
+    if not m:
+        return None
+    f = lambda x: float(x) if x else float("nan")
+    return f(m.group(1)), f(m.group(2)), f(m.group(3)), int(m.group(4))
+
+
+def num(x):
+    return "" if x is None or not math.isfinite(x) else "%.6g" % x
+
+
+class Table:
+    def __init__(self):
+        self.rows = []
+
+    def add(self, quantity, kernel, stat, source):
+        m, lo, hi, n = stat
+        self.rows.append([quantity, kernel, num(m), num(lo), num(hi), str(n), source])
+
+
+def paper_check_rows(table, d):
+    for kernel, path in (("continuum", os.path.join(d, "paper-check.csv")),
+                         ("lattice", os.path.join(d, "lattice", "paper-check.csv"))):
+        if not os.path.exists(path):
+            continue
+        for r in read(path):
+            v = parse_ours(r["ours"])
+            if v is not None:
+                table.add(r["quantity"], kernel, v, os.path.relpath(path, d))
+
+
+def fig7_rows(table, d):
+    for kernel, path in (("continuum", os.path.join(d, "fig7.csv")), ("lattice", os.path.join(d, "lattice", "fig7.csv"))):
+        if not os.path.exists(path):
+            continue
+        for r in read(path):
+            if not r["series"].startswith("q_a/q_l varied"):
+                continue
+            load = r["series"].rsplit("p=", 1)[-1]
+            n = int(r["seeds"])
+            m = float(r["hertz_fraction"])
+            se = float(r["hertz_fraction_err"]) if r["hertz_fraction_err"] else float("nan")
+            h = t975(n - 1) * se
+            table.add("A_Hertz/A_real at qa/qs=%g p=%s, one surface refined (cluster estimator)" % (float(r["qa_over_qs"]), load),
+                      kernel, (m, m - h, m + h, n), os.path.relpath(path, d))
+
+
+def fig11_rows(table, d, p):
+    for kernel, path in (("continuum", os.path.join(d, "fig11-table.csv")),
+                         ("lattice", os.path.join(d, "lattice", "fig11-table.csv"))):
+        if not os.path.exists(path):
+            continue
+        for r in read(path):
+            for col in ("area_fraction", "kappa", "clusters", "hertz_fraction_cluster", "p_density_at_zero"):
+                f = lambda c: float(r[c]) if r.get(c) else float("nan")
+                table.add("%s at qa/qs=%s qs/ql=%s p=%s (three decades)" % (col, r["qa_over_qs"], p["DECADES_QS"][0],
+                                                                            p.get("DECADES_LOAD", ["0.002"])[0]),
+                          kernel, (f(col), f(col + "_ci_low"), f(col + "_ci_high"), int(r[col + "_seeds"] or 0)),
+                          os.path.relpath(path, d))
+
+
+def mean_ci(v):
+    n = len(v)
+    if n == 0:
+        return float("nan"), float("nan"), float("nan"), 0
+    m = sum(v) / n
+    if n == 1:
+        return m, float("nan"), float("nan"), 1
+    h = t975(n - 1) * math.sqrt(sum((x - m) ** 2 for x in v) / (n - 1) / n)
+    return m, m - h, m + h, n
+
+
+def paired_rows(table, d, p):
+    path = os.path.join(d, "kernel-runs.csv")
+    if not os.path.exists(path):
+        return
+    by = {}
+    for r in read(path):
+        if r.get("estimator", "cluster") in ("cluster", "", None):
+            by.setdefault((r["load"], int(r["qa_over_qs"]), r["qs_over_ql"]), {}).setdefault(r["kernel"], {})[r["seed"]] = r
+    for (load, qa, qs), k in sorted(by.items(), key=lambda x: (x[0][0], -x[0][1])):
+        c, l = k.get("continuum", {}), k.get("lattice", {})
+        seeds = sorted(set(c) & set(l), key=int)
+        if not seeds:
+            continue
+        for col, what in (("area_fraction", "A/A0"), ("hertz_fraction", "A_Hertz/A_real (cluster estimator)"),
+                          ("contact_beta", "beta/(p/(A/A0)), the linear branch over the mean contact pressure")):
+            val = lambda r: (float(r["beta"]) * float(r["area_fraction"]) / float(r["mean_pressure"])
+                             if col == "contact_beta" and r.get("beta") else
+                             float(r[col]) if col != "contact_beta" and r.get(col) else None)
+            pairs = [(val(c[s]), val(l[s])) for s in seeds]
+            pairs = [x for x in pairs if x[0] is not None and x[1] is not None]
+            if not pairs or (col == "contact_beta" and qs != p["QS"][0]):
+                continue
+            q = "%s at qa/qs=%d qs/ql=%s p=%s (seeds solved with both kernels)" % (what, qa, qs, load)
+            for kernel, i in (("continuum", 0), ("lattice", 1)):
+                table.add(q, kernel, mean_ci([x[i] for x in pairs]), "kernel-runs.csv")
+            table.add(q, "lattice/continuum", mean_ci([b / a for a, b in pairs if a > 0]), "kernel-runs.csv (per-seed ratio)")
+
+
+def main(argv):
+    if len(argv) == 5 and argv[0] == "collect":
+        collect(argv[1], argv[2], argv[3], argv[4])
+        return
+    if len(argv) != 2:
+        fail("usage: kernel-table.py collect SCALE RUNS LOG DIR | kernel-table.py SCALE DIR")
+    p = scale_params(argv[0])
+    d = argv[1]
+    table = Table()
+    paper_check_rows(table, d)
+    fig7_rows(table, d)
+    fig11_rows(table, d, p)
+    paired_rows(table, d, p)
+    # Kernels of one quantity side by side, in the order the quantities first appear.
+    order = {}
+    for r in table.rows:
+        order.setdefault(r[0], len(order))
+    rank = {"continuum": 0, "lattice": 1, "lattice/continuum": 2}
+    table.rows.sort(key=lambda r: (order[r[0]], rank[r[1]]))
+    w = csv.writer(sys.stdout, lineterminator="\n")
+    w.writerow(["quantity", "kernel", "value", "ci_low", "ci_high", "seeds", "source"])
+    w.writerows(table.rows)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
