@@ -9,9 +9,9 @@ paper scale, `make fig7 paper-check KERNEL=lattice`) and `make decades KERNEL=la
 lattice's small tables into DIR/lattice/: paper-check.csv and model-check.csv (split from LOG,
 the captured standard output of that make), fig7.csv and, where they are there, fig11-table.csv
 and fig11-settled.csv. It also writes DIR/kernel-runs.csv: per seed and kernel, the contact
-area and the Hertzian share (cluster estimator) of the runs of Fig. 2 and of Fig. 7's q_s/q_l
-series, whose surfaces are the same for both kernels. What is not there yet is left out and named on
-standard error; rerun it when the runs are done.
+area, the mean pressure and every column of hertz.csv (each estimator) of the runs of Fig. 2
+and of Fig. 7's two series, whose surfaces are the same for both kernels. What is not there
+yet is left out and named on standard error; rerun it when the runs are done.
 
 The second form reads DIR only and prints rows of quantity, kernel, value, ci_low, ci_high,
 seeds, source. `kernel` is continuum, lattice, or for the per-seed runs lattice/continuum (the
@@ -77,13 +77,17 @@ def write_atomic(path, text):
 # --- collect -----------------------------------------------------------------------------
 
 def split_log(log):
-    """The paper-check and model-check tables of a captured `make -s ... paper-check`."""
+    """The paper-check and model-check tables of a captured `make -s ... paper-check`: the rows
+    after paper-check's header, model-check's being those of GFMD against the models (it prints
+    no header of its own)."""
     with open(log) as f:
         lines = [l for l in f.read().splitlines() if l.strip()]
-    starts = [i for i, l in enumerate(lines) if l == HEADER]
-    if len(starts) < 2:
+    if HEADER not in lines:
         return None
-    return ("\n".join(lines[starts[0]:starts[1]]) + "\n", "\n".join(lines[starts[1]:]) + "\n")
+    rows = lines[lines.index(HEADER) + 1:]
+    model = [l for l in rows if ": GFMD against " in l.split(",", 1)[0]]
+    paper = [l for l in rows if l not in model]
+    return ("\n".join([HEADER] + paper) + "\n", "\n".join([HEADER] + model) + "\n")
 
 
 def last_row(path, estimator=None):
@@ -94,21 +98,22 @@ def last_row(path, estimator=None):
 
 
 def solved_runs(runs, p, seeds):
-    """Header and rows of the runs of Fig. 2 (the loads at q_s/q_l = QS) and of Fig. 7's q_s/q_l
-    series, for each kernel: the run's keys, area fraction and mean pressure, then every column of
+    """Header and rows of the runs of Fig. 2 (the loads at q_s/q_l = QS) and of Fig. 7's two
+    series (q_s/q_l varied on the N grid; the N_FIG7 grids at QS), for each kernel: the run's keys, area fraction and mean pressure, then every column of
     its hertz.csv, one row per estimator (the keys and the summary alone where it has none)."""
-    n = int(p["N"][0])
-    cases = sorted({(int(p["QS"][0]), x) for x in p["LOADS"]} | {(int(q), x) for q in p["QS_FIG7"] for x in p["P_FIG7"]})
+    n, qs = int(p["N"][0]), int(p["QS"][0])
+    cases = {(n, qs, x) for x in p["LOADS"]} | {(n, int(q), x) for q in p["QS_FIG7"] for x in p["P_FIG7"]}
+    cases = sorted(cases | {(int(m), qs, x) for m in p["N_FIG7"] for x in p["P_FIG7"]})
     rows, hertz_header = [], None
     for kernel, sub in (("continuum", "build"), ("lattice", "build/solid-lattice")):
-        for q, load in cases:
+        for m, q, load in cases:
             for s in seeds:
-                run = os.path.join(runs, sub, "run", "H0.3-N%d-qs%d-s%s" % (n, q, s), "p" + load)
+                run = os.path.join(runs, sub, "run", "H0.3-N%d-qs%d-s%s" % (m, q, s), "p" + load)
                 summary, hertz = os.path.join(run, "summary.csv"), os.path.join(run, "hertz.csv")
                 if not os.path.exists(summary):
                     continue
                 sm = last_row(summary)
-                keys = [kernel, str(q), str(n // q), load, s, sm["area_fraction"], sm["mean_pressure"]]
+                keys = [kernel, str(m), str(q), str(m // q), load, s, sm["area_fraction"], sm["mean_pressure"]]
                 with open(hertz, newline="") if os.path.exists(hertz) else open(os.devnull) as f:
                     r = list(csv.reader(f))
                 if r:
@@ -116,7 +121,7 @@ def solved_runs(runs, p, seeds):
                     rows += [keys + line for line in r[1:]] or [keys]
                 else:
                     rows.append(keys)
-    header = ["kernel", "qs_over_ql", "qa_over_qs", "load", "seed", "area_fraction", "mean_pressure"] + (hertz_header or [])
+    header = ["kernel", "n", "qs_over_ql", "qa_over_qs", "load", "seed", "area_fraction", "mean_pressure"] + (hertz_header or [])
     return header, rows
 
 
@@ -231,8 +236,8 @@ def paired_rows(table, d, p):
     by = {}
     for r in read(path):
         if r.get("estimator", "cluster") in ("cluster", "", None):
-            by.setdefault((r["load"], int(r["qa_over_qs"]), r["qs_over_ql"]), {}).setdefault(r["kernel"], {})[r["seed"]] = r
-    for (load, qa, qs), k in sorted(by.items(), key=lambda x: (x[0][0], -x[0][1])):
+            by.setdefault((r["load"], int(r["qa_over_qs"]), r["qs_over_ql"], r["n"]), {}).setdefault(r["kernel"], {})[r["seed"]] = r
+    for (load, qa, qs, n), k in sorted(by.items(), key=lambda x: (x[0][0], -int(x[0][3]), -x[0][1])):
         c, l = k.get("continuum", {}), k.get("lattice", {})
         seeds = sorted(set(c) & set(l), key=int)
         if not seeds:
@@ -244,9 +249,9 @@ def paired_rows(table, d, p):
                              float(r[col]) if col != "contact_beta" and r.get(col) else None)
             pairs = [(val(c[s]), val(l[s])) for s in seeds]
             pairs = [x for x in pairs if x[0] is not None and x[1] is not None]
-            if not pairs or (col == "contact_beta" and qs != p["QS"][0]):
+            if not pairs or (col == "contact_beta" and (qs, n) != (p["QS"][0], p["N"][0])):
                 continue
-            q = "%s at qa/qs=%d qs/ql=%s p=%s (seeds solved with both kernels)" % (what, qa, qs, load)
+            q = "%s at qa/qs=%d qs/ql=%s N=%s p=%s (seeds solved with both kernels)" % (what, qa, qs, n, load)
             for kernel, i in (("continuum", 0), ("lattice", 1)):
                 table.add(q, kernel, mean_ci([x[i] for x in pairs]), "kernel-runs.csv")
             table.add(q, "lattice/continuum", mean_ci([b / a for a, b in pairs if a > 0]), "kernel-runs.csv (per-seed ratio)")
