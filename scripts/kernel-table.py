@@ -229,6 +229,31 @@ def mean_ci(v):
     return m, m - h, m + h, n
 
 
+PAIRED = (("area_fraction", "A/A0"), ("hertz_fraction", "A_Hertz/A_real (cluster estimator)"),
+          ("contact_beta", "beta over the mean contact pressure p/(A/A0)"))
+
+
+def run_value(r, col):
+    """A column of a kernel-runs.csv row; contact_beta is beta over the mean contact pressure."""
+    if col == "contact_beta":
+        return float(r["beta"]) * float(r["area_fraction"]) / float(r["mean_pressure"]) if r.get("beta") else None
+    return float(r[col]) if r.get(col) else None
+
+
+def continuum_from_runs_table(d):
+    """Continuum area fractions by (load, qa/qs, q_s/q_l, N, seed) from DIR/runs.csv (the paper
+    scale keeps its runs' table, not their folders)."""
+    path = os.path.join(d, "runs.csv")
+    out = {}
+    if os.path.exists(path):
+        for r in read(path):
+            m = re.match(r"^H0\.3-N(\d+)-qs(\d+)-s(\d+)/p([0-9.]+)$", r["run"])
+            if m:
+                n, q, s, load = m.groups()
+                out[(load, int(n) // int(q), q, n, s)] = {"area_fraction": r["area_fraction"]}
+    return out
+
+
 def paired_rows(table, d, p):
     path = os.path.join(d, "kernel-runs.csv")
     if not os.path.exists(path):
@@ -237,24 +262,26 @@ def paired_rows(table, d, p):
     for r in read(path):
         if r.get("estimator", "cluster") in ("cluster", "", None):
             by.setdefault((r["load"], int(r["qa_over_qs"]), r["qs_over_ql"], r["n"]), {}).setdefault(r["kernel"], {})[r["seed"]] = r
-    for (load, qa, qs, n), k in sorted(by.items(), key=lambda x: (x[0][0], -int(x[0][3]), -x[0][1])):
-        c, l = k.get("continuum", {}), k.get("lattice", {})
-        seeds = sorted(set(c) & set(l), key=int)
-        if not seeds:
-            continue
-        for col, what in (("area_fraction", "A/A0"), ("hertz_fraction", "A_Hertz/A_real (cluster estimator)"),
-                          ("contact_beta", "beta/(p/(A/A0)), the linear branch over the mean contact pressure")):
-            val = lambda r: (float(r["beta"]) * float(r["area_fraction"]) / float(r["mean_pressure"])
-                             if col == "contact_beta" and r.get("beta") else
-                             float(r[col]) if col != "contact_beta" and r.get(col) else None)
-            pairs = [(val(c[s]), val(l[s])) for s in seeds]
+    fallback = continuum_from_runs_table(d)
+    for key, k in sorted(by.items(), key=lambda x: (x[0][0], -int(x[0][3]), -x[0][1])):
+        load, qa, qs, n = key
+        c, l = dict(k.get("continuum", {})), k.get("lattice", {})
+        source = "kernel-runs.csv"
+        for s in l:
+            if s not in c and key + (s,) in fallback:
+                c[s] = fallback[key + (s,)]
+                source = "kernel-runs.csv and runs.csv"
+        for col, what in PAIRED:
+            if col == "contact_beta" and (qs, n) != (p["QS"][0], p["N"][0]):
+                continue
+            pairs = [(run_value(c[s], col), run_value(l[s], col)) for s in sorted(set(c) & set(l), key=int)]
             pairs = [x for x in pairs if x[0] is not None and x[1] is not None]
-            if not pairs or (col == "contact_beta" and (qs, n) != (p["QS"][0], p["N"][0])):
+            if not pairs:
                 continue
             q = "%s at qa/qs=%d qs/ql=%s N=%s p=%s (seeds solved with both kernels)" % (what, qa, qs, n, load)
             for kernel, i in (("continuum", 0), ("lattice", 1)):
-                table.add(q, kernel, mean_ci([x[i] for x in pairs]), "kernel-runs.csv")
-            table.add(q, "lattice/continuum", mean_ci([b / a for a, b in pairs if a > 0]), "kernel-runs.csv (per-seed ratio)")
+                table.add(q, kernel, mean_ci([x[i] for x in pairs]), source)
+            table.add(q, "lattice/continuum", mean_ci([b / a for a, b in pairs if a > 0]), source + " (per-seed ratio)")
 
 
 def main(argv):
