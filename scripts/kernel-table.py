@@ -205,6 +205,10 @@ def fig7_rows(table, d):
 
 
 def fig11_rows(table, d, p):
+    """The three-decade table of each kernel, and where both are there the ratio of the means,
+    lattice/continuum, its interval from the two intervals' relative half-widths in quadrature
+    (the surfaces are the same, so this is wider than a per-seed ratio would be)."""
+    stats = {}
     for kernel, path in (("continuum", os.path.join(d, "fig11-table.csv")),
                          ("lattice", os.path.join(d, "lattice", "fig11-table.csv"))):
         if not os.path.exists(path):
@@ -212,10 +216,18 @@ def fig11_rows(table, d, p):
         for r in read(path):
             for col in ("area_fraction", "kappa", "clusters", "hertz_fraction_cluster", "p_density_at_zero"):
                 f = lambda c: float(r[c]) if r.get(c) else float("nan")
-                table.add("%s at qa/qs=%s qs/ql=%s p=%s (three decades)" % (col, r["qa_over_qs"], p["DECADES_QS"][0],
-                                                                            p.get("DECADES_LOAD", ["0.002"])[0]),
-                          kernel, (f(col), f(col + "_ci_low"), f(col + "_ci_high"), int(r[col + "_seeds"] or 0)),
-                          os.path.relpath(path, d))
+                q = "%s at qa/qs=%s qs/ql=%s p=%s (three decades)" % (col, r["qa_over_qs"], p["DECADES_QS"][0],
+                                                                    p.get("DECADES_LOAD", ["0.002"])[0])
+                v = (f(col), f(col + "_ci_low"), f(col + "_ci_high"), int(r[col + "_seeds"] or 0))
+                stats.setdefault(q, {})[kernel] = v
+                table.add(q, kernel, v, os.path.relpath(path, d))
+    for q, k in stats.items():
+        if "continuum" in k and "lattice" in k:
+            c, l = k["continuum"], k["lattice"]
+            r = l[0] / c[0]
+            half = r * math.hypot((c[2] - c[1]) / 2 / c[0], (l[2] - l[1]) / 2 / l[0])
+            table.add(q, "lattice/continuum", (r, r - half, r + half, min(c[3], l[3])),
+                      "fig11-table.csv of both (ratio of the means)")
 
 
 def mean_ci(v):
