@@ -290,7 +290,7 @@ def paired_rows(table, d, p):
             pairs = [x for x in pairs if x[0] is not None and x[1] is not None]
             if not pairs:
                 continue
-            q = "%s at qa/qs=%d qs/ql=%s N=%s p=%s (seeds solved with both kernels)" % (what, qa, qs, n, load)
+            q = "%s at qa/qs=%d qs/ql=%s N=%s p=%s (same surfaces)" % (what, qa, qs, n, load)
             for kernel, i in (("continuum", 0), ("lattice", 1)):
                 table.add(q, kernel, mean_ci([x[i] for x in pairs]), source)
             table.add(q, "lattice/continuum", mean_ci([b / a for a, b in pairs if a > 0]), source + " (per-seed ratio)")
