@@ -9,9 +9,12 @@ paper scale, `make fig7 paper-check KERNEL=lattice`) and `make decades KERNEL=la
 lattice's small tables into DIR/lattice/: paper-check.csv and model-check.csv (split from LOG,
 the captured standard output of that make), fig7.csv and, where they are there, fig11-table.csv
 and fig11-settled.csv. It also writes DIR/kernel-runs.csv: per seed and kernel, the contact
-area, the mean pressure and every column of hertz.csv (each estimator) of the runs of Fig. 2
-and of Fig. 7's two series, whose surfaces are the same for both kernels. What is not there
-yet is left out and named on standard error; rerun it when the runs are done.
+area, the mean pressure and every column of hertz.csv (each estimator) of the runs of Fig. 2,
+of Fig. 7's two series and of the three decades, whose surfaces are the same for both kernels
+(where a scale keeps only its runs' table, DIR/runs.csv, the continuum's area comes from it).
+What is not there yet is left out and named on standard error; rerun it when the runs are done.
+The decades' surfaces (q_s/q_l = 1024 on 2048² … 8192²) are the same at both scales, so the
+quick-scale lattice decades pair with the paper scale's continuum runs in DIR/runs.csv.
 
 The second form reads DIR only and prints rows of quantity, kernel, value, ci_low, ci_high,
 seeds, source. `kernel` is continuum, lattice, or for the per-seed runs lattice/continuum (the
@@ -53,7 +56,8 @@ def scale_params(scale):
     path = os.path.join(ROOT, "data", "scales", scale + ".mk")
     if not os.path.exists(path):
         fail("no scale %s (data/scales/%s.mk)" % (scale, scale))
-    p = {}
+    # The Makefile's defaults of what the scale files may leave out.
+    p = {"DECADES_LOAD": ["0.002"]}
     with open(path) as f:
         for line in f:
             m = re.match(r"^([A-Z0-9_]+)\s*\??:?=\s*(.*?)\s*(#.*)?$", line)
@@ -98,12 +102,16 @@ def last_row(path, estimator=None):
 
 
 def solved_runs(runs, p, seeds):
-    """Header and rows of the runs of Fig. 2 (the loads at q_s/q_l = QS) and of Fig. 7's two
-    series (q_s/q_l varied on the N grid; the N_FIG7 grids at QS), for each kernel: the run's keys, area fraction and mean pressure, then every column of
+    """Header and rows of the runs of Fig. 2 (the loads at q_s/q_l = QS), of Fig. 7's two series
+    (q_s/q_l varied on the N grid; the N_FIG7 grids at QS) and of the three decades, for each
+    kernel: the run's keys, area fraction and mean pressure, then every column of
     its hertz.csv, one row per estimator (the keys and the summary alone where it has none)."""
     n, qs = int(p["N"][0]), int(p["QS"][0])
     cases = {(n, qs, x) for x in p["LOADS"]} | {(n, int(q), x) for q in p["QS_FIG7"] for x in p["P_FIG7"]}
-    cases = sorted(cases | {(int(m), qs, x) for m in p["N_FIG7"] for x in p["P_FIG7"]})
+    cases |= {(int(m), qs, x) for m in p["N_FIG7"] for x in p["P_FIG7"]}
+    dq = int(p["DECADES_QS"][0])
+    cases = sorted(cases | {(int(r) * dq, dq, p["DECADES_LOAD"][0])
+                            for r in p["DECADES_RATIOS"] + p.get("DECADES_FINE_RATIOS", [])})
     rows, hertz_header = [], None
     for kernel, sub in (("continuum", "build"), ("lattice", "build/solid-lattice")):
         for m, q, load in cases:
@@ -125,6 +133,21 @@ def solved_runs(runs, p, seeds):
     return header, rows
 
 
+def fig7_is_scale(path, p):
+    """Whether a Fig. 7 table is of the scale p: its series name q_s/q_l = QS and q_a/q_l = N."""
+    names = {r["series"] for r in read(path)}
+    return bool(names) and all("(q_s/q_l = %s)" % p["QS"][0] in n or "(q_a/q_l = %s)" % p["N"][0] in n for n in names)
+
+
+def fig11_is_scale(path, p):
+    """Whether a three-decade table is of the scale p: its ratios and seed counts."""
+    if not os.path.exists(path):
+        return False
+    want = {r: len(p["DECADES_SEEDS"]) for r in p["DECADES_RATIOS"]}
+    want.update({r: len(p.get("DECADES_FINE_SEEDS", [])) for r in p.get("DECADES_FINE_RATIOS", [])})
+    return {r["qa_over_qs"]: int(r["seeds"]) for r in read(path)} == want
+
+
 def collect(scale, runs, log, d):
     p = scale_params(scale)
     lat = os.path.join(d, "lattice")
@@ -135,14 +158,18 @@ def collect(scale, runs, log, d):
         write_atomic(os.path.join(lat, "model-check.csv"), tables[1])
     else:
         note("no paper-check in %s yet" % log)
+    # figures/ is one folder for every scale: a table is taken only if it is this scale's.
     figs = os.path.join(runs, "figures", "solid-lattice")
-    for name in ("fig7.csv", "fig11-table.csv", "fig11-settled.csv"):
+    for name, ours in (("fig7.csv", fig7_is_scale), ("fig11-table.csv", fig11_is_scale),
+                       ("fig11-settled.csv", lambda _, p: fig11_is_scale(os.path.join(figs, "fig11-table.csv"), p))):
         src = os.path.join(figs, name)
-        if os.path.exists(src):
+        if not os.path.exists(src):
+            note("no %s yet" % src)
+        elif not ours(src, p):
+            note("%s is another scale's" % src)
+        else:
             shutil.copyfile(src, os.path.join(lat, name + ".tmp"))
             os.replace(os.path.join(lat, name + ".tmp"), os.path.join(lat, name))
-        else:
-            note("no %s yet" % src)
     found = glob.glob(os.path.join(runs, "build", "run", "H0.3-*-s*"))
     found += glob.glob(os.path.join(runs, "build", "solid-lattice", "run", "H0.3-*-s*"))
     seeds = sorted({m.group(1) for f in found for m in [re.search(r"-s(\d+)$", f)] if m}, key=int)
