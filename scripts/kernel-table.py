@@ -315,9 +315,14 @@ def paired_rows(table, d, p):
                 continue
             pairs = [(run_value(c[s], col), run_value(l[s], col)) for s in sorted(set(c) & set(l), key=int)]
             pairs = [x for x in pairs if x[0] is not None and x[1] is not None]
-            if not pairs:
-                continue
             q = "%s at qa/qs=%d qs/ql=%s N=%s p=%s (same surfaces)" % (what, qa, qs, n, load)
+            if not pairs:
+                # A kernel's runs without the other's: its own mean over seeds.
+                for kernel, runs in (("continuum", c), ("lattice", l)):
+                    v = [x for x in (run_value(r, col) for r in runs.values()) if x is not None]
+                    if v:
+                        table.add(q.replace(" (same surfaces)", ""), kernel, mean_ci(v), source)
+                continue
             for kernel, i in (("continuum", 0), ("lattice", 1)):
                 table.add(q, kernel, mean_ci([x[i] for x in pairs]), source)
             table.add(q, "lattice/continuum", mean_ci([b / a for a, b in pairs if a > 0]), source + " (per-seed ratio)")
