@@ -248,7 +248,7 @@ impl Cascade<'_> {
         p.par_iter_mut().for_each(|v| *v *= scale);
         let cap = self.problem.interface.cap();
         if cap.is_finite() {
-            fit_under_cap(p, cap, pm * g.len() as f64, g.nx);
+            fit_under_cap(p, cap, pm * g.len() as f64, g.nx, self.slab);
         }
         true
     }
@@ -896,10 +896,10 @@ impl<'a> Bccg<'a> {
         } else if scale != 1.0 && clip.at_cap > 0 {
             // Scaled, the nodes at the cap would leave it (above: infeasible; below: elastic
             // again though the surface pushes them up): the nodes below it take the load.
-            let short =
-                fit_under_cap(&mut self.p, self.cap, self.target.unwrap_or(0.0) * nf, self.nx);
-            let hu = &self.hu;
-            spread_at_cap(&mut self.p, |i| c - hu[i], self.cap, short);
+            let load = self.target.unwrap_or(0.0) * nf;
+            let short = fit_under_cap(&mut self.p, self.cap, load, self.nx, self.slab);
+            let (hu, first_node) = (&self.hu, self.first_row * self.nx);
+            spread_at_cap(&mut self.p, |i| c - hu[i], self.cap, short, (self.slab, first_node));
             over_sheet(&mut self.green, &self.p, self.problem.heights, &mut self.hu);
             self.applications += 1.0;
             self.displacement = Displacement::Exact;
@@ -1004,7 +1004,7 @@ fn given_start(
     };
     if cap.is_finite() {
         let load = target.map_or(total.min(cap * n as f64), |pm| pm * n as f64);
-        fit_under_cap(&mut p, cap, load, problem.grid.nx);
+        fit_under_cap(&mut p, cap, load, problem.grid.nx, None);
     }
     Some((p, 0.0))
 }

@@ -447,7 +447,7 @@ pub(crate) fn evaluate_with(
     let h = problem.heights;
     let mut sheet = vec![0.0; h.len()];
     green.apply(pressure, &mut sheet);
-    let c = rigid_position(problem, pressure, &sheet);
+    let c = rigid_position(problem, pressure, &sheet, None);
     sheet.par_iter_mut().for_each(|z| *z += c);
     let gap: Vec<f64> = sheet.par_iter().zip(h.par_iter()).map(|(z, h)| z - h).collect();
     let mean_p = ordered_sum(pressure) / pressure.len() as f64;
@@ -468,7 +468,7 @@ pub fn sheet_on_slab(
     let mut green = elastic::green_on_slab(problem.grid, problem.solid, Arc::clone(slab));
     let mut sheet = vec![0.0; h.len()];
     green.apply(pressure, &mut sheet);
-    let [c] = slab.max([rigid_position(problem, pressure, &sheet)]);
+    let c = rigid_position(problem, pressure, &sheet, Some(slab));
     sheet.par_iter_mut().for_each(|z| *z += c);
     let gap = sheet.par_iter().zip(h.par_iter()).map(|(z, h)| z - h).collect();
     (sheet, gap)
@@ -476,10 +476,10 @@ pub fn sheet_on_slab(
 
 /// In load control the position that just removes all penetration of the nodes that are not
 /// plastic, max(h − u) over them (with every node plastic, min(h − u): no node lifts off); in
-/// displacement control max(h) − d.
-fn rigid_position(problem: &Problem, p: &[f64], u: &[f64]) -> f64 {
+/// displacement control max(h) − d. On a slab, over every rank's rows.
+fn rigid_position(problem: &Problem, p: &[f64], u: &[f64], slab: Option<&Arc<Slab>>) -> f64 {
     let (h, interface) = (problem.heights, problem.interface);
-    match problem.control {
+    let local = match problem.control {
         Control::Pressure(_) => {
             let over = |plastic: bool, pick: fn(f64, f64) -> f64, none: f64| {
                 h.par_iter()
@@ -488,14 +488,15 @@ fn rigid_position(problem: &Problem, p: &[f64], u: &[f64]) -> f64 {
                     .map(|(h, (u, _))| h - u)
                     .reduce(|| none, pick)
             };
-            let c = over(false, f64::max, f64::NEG_INFINITY);
-            if c > f64::NEG_INFINITY {
-                c
-            } else {
-                over(true, f64::min, f64::INFINITY)
-            }
+            [over(false, f64::max, f64::NEG_INFINITY), -over(true, f64::min, f64::INFINITY)]
         }
-        Control::Approach(d) => max_of(h) - d,
+        Control::Approach(d) => [max_of(h) - d, f64::NEG_INFINITY],
+    };
+    let [below, lowest_plastic] = slab.map_or(local, |s| s.max(local));
+    if below > f64::NEG_INFINITY {
+        below
+    } else {
+        -lowest_plastic
     }
 }
 
@@ -525,8 +526,15 @@ const FIT_ROUNDS: usize = 16;
 /// are held there, round after round until none is; where the nodes at the cap alone carry
 /// more than the load, every node is scaled down. A multiplicative rescale of every node, the
 /// hard wall's load correction, would take the nodes at the cap above it. Returns the load the
-/// nodes with pressure cannot carry (0 where the load is met), for [`spread_at_cap`].
-pub(crate) fn fit_under_cap(p: &mut [f64], cap: f64, total: f64, nx: usize) -> f64 {
+/// nodes with pressure cannot carry (0 where the load is met), for [`spread_at_cap`]. On a
+/// slab, p is this rank's rows and every sum is over every rank's rows, in row order.
+pub(crate) fn fit_under_cap(
+    p: &mut [f64],
+    cap: f64,
+    total: f64,
+    nx: usize,
+    slab: Option<&Arc<Slab>>,
+) -> f64 {
     for _ in 0..FIT_ROUNDS {
         let rows: Vec<[f64; 2]> = p
             .par_chunks_mut(nx)
@@ -543,7 +551,7 @@ pub(crate) fn fit_under_cap(p: &mut [f64], cap: f64, total: f64, nx: usize) -> f
                 })
             })
             .collect();
-        let [below, at] = rows.iter().fold([0.0, 0.0], |a, r| [a[0] + r[0], a[1] + r[1]]);
+        let [below, at] = crate::slab::sum_rows(slab, &rows);
         let rest = total - cap * at;
         if !(rest > 0.0) {
             let s = total / (below + cap * at);
@@ -570,42 +578,80 @@ pub(crate) fn fit_under_cap(p: &mut [f64], cap: f64, total: f64, nx: usize) -> f
                 usize::from(*v >= cap)
             })
             .sum();
-        if lifted == 0 {
+        if slab.map_or(lifted, |s| s.sum([lifted as f64])[0] as usize) == 0 {
             return 0.0;
         }
     }
     p.par_iter_mut().for_each(|v| *v = v.min(cap));
-    (total - ordered_sum(p)).max(0.0)
+    let [carried] = crate::slab::sum_rows(slab, &row_sums(p, nx));
+    (total - carried).max(0.0)
 }
 
 /// The load `missing` placed on the nodes without pressure with the smallest gap `gap(i)`, the
 /// cap each (the last the rest): where the nodes in contact are all at the cap, the load goes
 /// to the next highest summits, as plastic flow spreads to them (a bearing-area step). Without
-/// it the load can only be regained as fast as the iteration lets nodes enter one by one.
+/// it the load can only be regained as fast as the iteration lets nodes enter one by one. On
+/// a slab, p is this rank's rows, its first node `first_node` of the whole grid, and the nodes
+/// are chosen over every rank's (ties of the gap go to the first node in row order, as in one
+/// process).
 pub(crate) fn spread_at_cap(
     p: &mut [f64],
     gap: impl Fn(usize) -> f64 + Sync,
     cap: f64,
     missing: f64,
+    (slab, first_node): (Option<&Arc<Slab>>, usize),
 ) {
     if !(missing > 0.0 && cap.is_finite()) {
         return;
     }
-    let mut free: Vec<(f64, usize)> =
-        p.par_iter().enumerate().filter(|(_, p)| **p <= 0.0).map(|(i, _)| (gap(i), i)).collect();
-    let k = ((missing / cap).ceil() as usize).min(free.len());
+    let mut free: Vec<(f64, usize)> = p
+        .par_iter()
+        .enumerate()
+        .filter(|(_, p)| **p <= 0.0)
+        .map(|(i, _)| (gap(i), first_node + i))
+        .collect();
+    let all_free = slab.map_or(free.len(), |s| s.sum([free.len() as f64])[0] as usize);
+    let k = ((missing / cap).ceil() as usize).min(all_free);
     if k == 0 {
         return;
     }
     let by_gap = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
-    if k < free.len() {
-        free.select_nth_unstable_by(k - 1, by_gap);
+    let mut chosen = smallest(free.as_mut_slice(), k, by_gap).to_vec();
+    if let Some(s) = slab {
+        // Every rank's k smallest hold the k smallest of the whole grid.
+        let mine: Vec<f64> = chosen.iter().flat_map(|&(g, i)| [g, i as f64]).collect();
+        let counts: Vec<usize> =
+            s.comm().all_gather(&[mine.len() as f64]).iter().map(|c| *c as usize).collect();
+        let mut all: Vec<(f64, usize)> = s
+            .gather_values(&mine, &counts)
+            .chunks_exact(2)
+            .map(|pair| (pair[0], pair[1] as usize))
+            .collect();
+        chosen = smallest(all.as_mut_slice(), k, by_gap).to_vec();
     }
-    let chosen = &mut free[..k];
-    chosen.sort_unstable_by(by_gap);
     for (j, &(_, i)) in chosen.iter().enumerate() {
-        p[i] = if j + 1 < k { cap } else { (missing - cap * (k - 1) as f64).min(cap) };
+        if let Some(v) = i.checked_sub(first_node).and_then(|i| p.get_mut(i)) {
+            *v = if j + 1 < k { cap } else { (missing - cap * (k - 1) as f64).min(cap) };
+        }
     }
+}
+
+/// The (at most) k smallest of `items` by `order`, sorted.
+fn smallest<T>(
+    items: &mut [T],
+    k: usize,
+    order: impl Fn(&T, &T) -> std::cmp::Ordering + Copy,
+) -> &mut [T] {
+    let k = k.min(items.len());
+    if k == 0 {
+        return &mut items[..0];
+    }
+    if k < items.len() {
+        items.select_nth_unstable_by(k - 1, order);
+    }
+    let chosen = &mut items[..k];
+    chosen.sort_unstable_by(order);
+    chosen
 }
 
 /// The plastic nodes of a pressure field (at the hardness); none on the hard wall.
@@ -670,12 +716,7 @@ fn validate_on_slab(problem: &Problem, opts: &Options, slab: &Slab) -> Result<()
     let [high, neg_low] = slab.max([high, -low]);
     check_height_range(-neg_low, high)?;
     problem.solid.check(grid)?;
-    if problem.interface != Interface::HardWall {
-        return Err(Error::input(format!(
-            "a solve shared by {} ranks has a hard wall: solve a plastic interface (--hardness) in one process",
-            slab.size()
-        )));
-    }
+    check_interface(problem)?;
     let [sum] = slab.sum([ordered_sum(h)]);
     match problem.control {
         Control::Pressure(p) if !(p > 0.0 && p.is_finite() && p <= MAX_HEIGHT) => Err(Error::input(
@@ -774,17 +815,14 @@ pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
     Ok(sol)
 }
 
-/// Whether `opts.solver` serves the problem: a plastic interface is solved by `bccg`; `gfmd`
-/// and `fire` take load control on a periodic grid; `bccg` and `cg` take both controls and
-/// boundaries. [`solve`] checks it, and a tool
-/// can before its first solve.
+/// Whether `opts.solver` serves the problem: a plastic interface is solved by `bccg` and
+/// `cg`; `gfmd` and `fire` take load control on a periodic grid; `bccg` and `cg` take both
+/// controls and boundaries. [`solve`] checks it, and a tool can before its first solve.
 pub fn serves(problem: &Problem, opts: &Options) -> Result<()> {
-    if problem.interface != Interface::HardWall && opts.solver != Solver::Bccg {
-        // cg with the pressure clipped to [0, H] and the load fitted under the cap stagnated
-        // on 128² and 256² self-affine surfaces (residual 1e-2 after 2000 iterations at 2 %
-        // plastic nodes), where bccg converges in 12-21 iterations.
+    if problem.interface != Interface::HardWall && !matches!(opts.solver, Solver::Bccg | Solver::Cg)
+    {
         return Err(Error::input(format!(
-            "a {} interface (--hardness) is solved by --solver bccg, not {}",
+            "a {} interface (--hardness) is solved by --solver bccg or cg, not {}",
             problem.interface.name(),
             opts.solver.name()
         )));

@@ -1,7 +1,10 @@
 //! `cg`: the constrained conjugate gradient of Polonsky & Keer (Wear 231, 206, 1999), with the
 //! streaming work fused into the transforms' row passes.
 
-use super::{all_max, finish, max_of, Control, Options, Problem, Scales, Solution};
+use super::{
+    all_max, finish, fit_under_cap, max_of, spread_at_cap, Control, Interface, Options, Problem,
+    Scales, Solution,
+};
 use crate::elastic::{self, PointResponse};
 use crate::error::Result;
 use crate::fft::Convolver;
@@ -37,7 +40,7 @@ pub(super) fn solve(problem: &Problem, opts: &Options, clock: Instant) -> Result
             it,
             clock,
             residual,
-            dir.contact / cg.nodes(),
+            (dir.contact + dir.plastic) / cg.nodes(),
             cg.applications as f64,
         );
         if !residual.is_finite() {
@@ -102,6 +105,10 @@ struct PolonskyKeer<'a> {
     point_response: Option<PointResponse>,
     target: Option<f64>,
     fixed_position: Option<f64>,
+    /// The interface's largest pressure (infinite on the hard wall). Nodes at it are plastic:
+    /// their pressure is fixed, and they stay out of the conjugate-gradient subspace as the
+    /// nodes without pressure do.
+    cap: f64,
     p: Vec<f64>,
     gap: Vec<f64>,
     t: Vec<f64>,
@@ -121,7 +128,9 @@ struct PolonskyKeer<'a> {
 /// What an iteration's pass B found: the residual, the step's inputs and the iterate's load.
 struct Iterate {
     residual: f64,
+    /// Nodes between the bounds (the subspace of the step), and nodes at the cap.
     contact: f64,
+    plastic: f64,
     load: f64,
     g_norm: f64,
     sum_gt: f64,
@@ -151,6 +160,7 @@ impl<'a> PolonskyKeer<'a> {
             point_response: None,
             target,
             fixed_position,
+            cap: problem.interface.cap(),
             p: Vec::new(),
             gap: vec![0.0; n],
             t: crate::memory::written_zeros(n),
@@ -165,8 +175,8 @@ impl<'a> PolonskyKeer<'a> {
         cg.p = match (target, fixed_position) {
             (Some(pm), _) => vec![pm; n],
             (None, Some(c)) => {
-                let k = 1.0 / cg.self_compliance();
-                h.par_iter().map(|h| (h - c).max(0.0) * k).collect()
+                let (k, cap) = (1.0 / cg.self_compliance(), cg.cap);
+                h.par_iter().map(|h| ((h - c).max(0.0) * k).min(cap)).collect()
             }
             _ => unreachable!("a problem is in load or displacement control"),
         };
@@ -184,8 +194,9 @@ impl<'a> PolonskyKeer<'a> {
         let Some(slab) = self.slab else {
             return rows.fold(ContactSums::EMPTY, |a, b| a.merge(&b));
         };
-        let local: Vec<[f64; 6]> =
-            rows.map(|r| [r.sum_p, r.count, r.sum_d, r.sum_d2, r.sum_t, r.max_pen]).collect();
+        let local: Vec<[f64; 7]> = rows
+            .map(|r| [r.sum_p, r.count, r.sum_d, r.sum_d2, r.sum_t, r.max_pen, r.plastic])
+            .collect();
         slab.gather_rows(&local).iter().fold(ContactSums::EMPTY, |a, r| {
             a.merge(&ContactSums {
                 sum_p: r[0],
@@ -194,6 +205,7 @@ impl<'a> PolonskyKeer<'a> {
                 sum_d2: r[3],
                 sum_t: r[4],
                 max_pen: r[5],
+                plastic: r[6],
             })
         })
     }
@@ -211,6 +223,20 @@ impl<'a> PolonskyKeer<'a> {
         self.total = load;
     }
 
+    /// The pressure brought to the target load under the cap ([`fit_under_cap`]), the load the
+    /// nodes in contact cannot carry spread to the nodes without pressure nearest the sheet
+    /// ([`spread_at_cap`]; the conjugacy restarts where it placed some). The gap is stale.
+    fn fit_under_cap(&mut self, pm: f64) {
+        let (nx, cap, slab, total) = (self.problem.grid.nx, self.cap, self.slab, pm * self.nodes());
+        let short = fit_under_cap(&mut self.p, cap, total, nx, slab);
+        if short > 0.0 {
+            let (gap, shift) = (&self.gap, self.shift_ref);
+            let first_node = slab.map_or(0, |s| s.my_rows().start * nx);
+            spread_at_cap(&mut self.p, |i| gap[i] + shift, cap, short, (slab, first_node));
+            self.conjugate_to = None;
+        }
+    }
+
     /// Pass B: the residual of the iterate and the new direction t, made as G's forward rows
     /// read it (recomputing the gap first where it is stale).
     fn direction(&mut self) -> Iterate {
@@ -219,6 +245,10 @@ impl<'a> PolonskyKeer<'a> {
         let h = self.problem.heights;
         if self.gap_state == Gap::Stale {
             let load_scale = match self.target {
+                Some(pm) if self.cap.is_finite() => {
+                    self.fit_under_cap(pm);
+                    1.0
+                }
                 Some(pm) if self.total > 0.0 && (pm * nf / self.total).is_finite() => {
                     pm * nf / self.total
                 }
@@ -230,7 +260,7 @@ impl<'a> PolonskyKeer<'a> {
                 &mut self.gap,
                 h,
                 &self.t,
-                self.shift_ref,
+                (self.shift_ref, self.cap),
                 load_scale,
             );
             self.sums = Some(self.in_row_order(rows.into_iter()));
@@ -241,7 +271,8 @@ impl<'a> PolonskyKeer<'a> {
         let a = match self.sums.take() {
             Some(a) => a,
             None => self.in_row_order(
-                contact_sums(&self.p, &self.gap, &self.t, nx, self.shift_ref).into_iter(),
+                contact_sums(&self.p, &self.gap, &self.t, nx, (self.shift_ref, self.cap))
+                    .into_iter(),
             ),
         };
         let c = self.fixed_position.unwrap_or(a.max_pen);
@@ -256,6 +287,10 @@ impl<'a> PolonskyKeer<'a> {
         let shift = match self.fixed_position {
             Some(c) => c,
             None if a.count > 0.0 => self.shift_ref - a.sum_d / a.count,
+            // Every node in contact at the cap: the position that removes the penetration of
+            // the others.
+            None if a.plastic > 0.0 && a.max_pen.is_finite() => a.max_pen,
+            None if a.plastic > 0.0 => self.shift_ref,
             None => 0.0,
         };
         let ds = shift - self.shift_ref;
@@ -271,6 +306,7 @@ impl<'a> PolonskyKeer<'a> {
             mean_old,
             c,
             load_control,
+            interface: self.problem.interface,
             inv_p: 1.0 / s.pressure,
             inv_l: 1.0 / s.length,
         };
@@ -291,7 +327,15 @@ impl<'a> PolonskyKeer<'a> {
         if !(a.sum_p.is_finite() && g_norm.is_finite()) {
             residual = f64::NAN;
         }
-        Iterate { residual, contact: a.count, load: a.sum_p, g_norm, sum_gt, shift }
+        Iterate {
+            residual,
+            contact: a.count,
+            plastic: a.plastic,
+            load: a.sum_p,
+            g_norm,
+            sum_gt,
+            shift,
+        }
     }
 
     /// The rest of the iteration after pass B: tᵀGt, then pass E (the step, as G's inverse rows
@@ -307,7 +351,7 @@ impl<'a> PolonskyKeer<'a> {
         // The step keeps the load; the rescale removes the load error that jumps left.
         // A load error below 1e-14 (the round-off of a few hundred steps) is left alone, so
         // that a plain step needs no heights.
-        let scale = match self.target {
+        let mut scale = match self.target {
             Some(pm)
                 if it.load > 0.0
                     && (pm * nf / it.load).is_finite()
@@ -317,10 +361,16 @@ impl<'a> PolonskyKeer<'a> {
             }
             _ => 1.0,
         };
+        // Scaled, the nodes at the cap would leave it: their load error is fitted under the
+        // cap after the step instead (see `fit_under_cap`).
+        let mut refit = it.plastic > 0.0 && scale != 1.0;
+        if it.plastic > 0.0 {
+            scale = 1.0;
+        }
         // Nodes that penetrate without pressure get pressure directly (a step of the
         // self-compliance where the conjugate step is not defined yet).
         let tau_overlap = if tau > 0.0 { tau } else { 1.0 / self.self_compliance() };
-        let step = Step { tau, tau_overlap, scale, shift: it.shift };
+        let step = Step { tau, tau_overlap, scale, shift: it.shift, cap: self.cap };
         let t = &self.t;
         let rows =
             self.green.inverse_rows(&mut self.p, &mut self.gap, |y, p_row, gap_row, r_row| {
@@ -333,8 +383,12 @@ impl<'a> PolonskyKeer<'a> {
         }
         self.conjugate_to = (jumps.overlaps == 0).then_some(it.g_norm);
         self.total = next.sum_p;
+        // With nodes at the cap, a jump's load is not the rescale's to fix either.
+        refit |= jumps.count > 0 && (it.plastic > 0.0 || next.plastic > 0.0);
         if let (Some(pm), false) = (self.target, next.sum_p > 0.0) {
             self.p.par_iter_mut().for_each(|p| *p = pm);
+            self.gap_state = Gap::Stale;
+        } else if refit && self.target.is_some() {
             self.gap_state = Gap::Stale;
         } else if tau > 0.0 && jumps.count == 0 {
             self.gap_state = Gap::Stepped;
@@ -369,7 +423,7 @@ fn recompute_gap(
     gap: &mut [f64],
     h: &[f64],
     t: &[f64],
-    shift_ref: f64,
+    (shift_ref, cap): (f64, f64),
     s: f64,
 ) -> Vec<ContactSums> {
     let nx = green.nx;
@@ -385,7 +439,7 @@ fn recompute_gap(
         for (g, (u, h)) in gap_row.iter_mut().zip(u_row.iter().zip(h)) {
             *g = u - h;
         }
-        ContactLanes::of(p_row, gap_row, t, shift_ref)
+        ContactLanes::of(p_row, gap_row, t, (shift_ref, cap))
     });
     rows
 }
@@ -428,10 +482,10 @@ fn larger(a: f64, b: f64) -> f64 {
     }
 }
 
-/// Sums over the contact set (p > 0) that start an iteration: load, size, the gap taken
-/// about a rigid position close to the coming one, d = u − h + shift_ref (so that Σd² keeps its
-/// digits when the mean is removed from it), and the last direction t; and the largest
-/// penetration max(h − u) over all nodes.
+/// Sums over the contact set (0 < p < cap) that start an iteration: load (of every node),
+/// size, the gap taken about a rigid position close to the coming one, d = u − h + shift_ref
+/// (so that Σd² keeps its digits when the mean is removed from it), and the last direction t;
+/// the largest penetration max(h − u) over the nodes below the cap; the nodes at the cap.
 #[derive(Clone, Copy)]
 struct ContactSums {
     sum_p: f64,
@@ -440,6 +494,7 @@ struct ContactSums {
     sum_d2: f64,
     sum_t: f64,
     max_pen: f64,
+    plastic: f64,
 }
 
 impl ContactSums {
@@ -450,6 +505,7 @@ impl ContactSums {
         sum_d2: 0.0,
         sum_t: 0.0,
         max_pen: f64::NEG_INFINITY,
+        plastic: 0.0,
     };
     fn merge(self, b: &ContactSums) -> ContactSums {
         ContactSums {
@@ -459,41 +515,48 @@ impl ContactSums {
             sum_d2: self.sum_d2 + b.sum_d2,
             sum_t: self.sum_t + b.sum_t,
             max_pen: self.max_pen.max(b.max_pen),
+            plastic: self.plastic + b.plastic,
         }
     }
 }
 
 /// ContactSums in LANES partial sums.
-struct ContactLanes([[f64; LANES]; 6]);
+struct ContactLanes([[f64; LANES]; 7]);
 
 impl ContactLanes {
     fn new() -> Self {
-        let mut s = [[0.0; LANES]; 6];
+        let mut s = [[0.0; LANES]; 7];
         s[5] = [f64::NEG_INFINITY; LANES];
         ContactLanes(s)
     }
-    /// A node with pressure `p`, gap u − h and direction `t`.
+    /// A node with pressure `p`, gap u − h and direction `t`, with the sums' rigid position and
+    /// the cap.
     #[inline(always)]
-    fn add(&mut self, l: usize, p: f64, gap: f64, t: f64, shift_ref: f64) {
+    fn add(&mut self, l: usize, p: f64, gap: f64, t: f64, (shift_ref, cap): (f64, f64)) {
         let s = &mut self.0;
-        let contact = p > 0.0;
+        let below_cap = p < cap;
+        let contact = p > 0.0 && below_cap;
         let d = if contact { gap + shift_ref } else { 0.0 };
         s[0][l] += p;
         s[1][l] += if contact { 1.0 } else { 0.0 };
         s[2][l] += d;
         s[3][l] += d * d;
         s[4][l] += if contact { t } else { 0.0 };
-        s[5][l] = larger(-gap, s[5][l]);
+        if below_cap {
+            s[5][l] = larger(-gap, s[5][l]);
+        } else {
+            s[6][l] += 1.0;
+        }
     }
     /// The sums of a stretch of nodes.
-    fn of(p: &[f64], gap: &[f64], t: &[f64], shift_ref: f64) -> ContactSums {
+    fn of(p: &[f64], gap: &[f64], t: &[f64], at: (f64, f64)) -> ContactSums {
         let mut acc = ContactLanes::new();
         for k in (0..p.len()).step_by(LANES) {
             let end = (k + LANES).min(p.len());
             if off_contact(&p[k..end]) {
                 in_group(k, end, |i, l| acc.add_off_contact(l, gap[i]));
             } else {
-                in_group(k, end, |i, l| acc.add(l, p[i], gap[i], t[i], shift_ref));
+                in_group(k, end, |i, l| acc.add(l, p[i], gap[i], t[i], at));
             }
         }
         acc.total()
@@ -512,20 +575,22 @@ impl ContactLanes {
             sum_d2: s[3].iter().sum(),
             sum_t: s[4].iter().sum(),
             max_pen: s[5].iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            plastic: s[6].iter().sum(),
         }
     }
 }
 
 /// Pass A on its own (after point responses changed the gap), one sum per row as the fused
 /// passes take them.
-fn contact_sums(p: &[f64], gap: &[f64], t: &[f64], nx: usize, shift_ref: f64) -> Vec<ContactSums> {
+fn contact_sums(p: &[f64], gap: &[f64], t: &[f64], nx: usize, at: (f64, f64)) -> Vec<ContactSums> {
     p.par_chunks(nx)
         .zip(gap.par_chunks(nx).zip(t.par_chunks(nx)))
-        .map(|(p, (gap, t))| ContactLanes::of(p, gap, t, shift_ref))
+        .map(|(p, (gap, t))| ContactLanes::of(p, gap, t, at))
         .collect()
 }
 
-/// Pass B: with g = gap + shift, t ← g + βt − mean_old on the contact set, 0 off it.
+/// Pass B: with g = gap + shift, t ← g + βt − mean_old on the contact set (0 < p < cap), 0
+/// off it.
 #[derive(Clone, Copy)]
 struct Direction {
     shift: f64,
@@ -535,13 +600,15 @@ struct Direction {
     /// Rigid position of the residual (penetration-free in load control).
     c: f64,
     load_control: bool,
+    interface: Interface,
     inv_p: f64,
     inv_l: f64,
 }
 
 impl Direction {
     /// One row: writes t and the transform's input; returns the row's part of the node
-    /// residual, max |min(p/P, (gap + c)/ℓ)|, and of Σ g t over the contact set.
+    /// residual, max |min(p/P, (gap + c)/ℓ)| (the interface's node residual), and of Σ g t over
+    /// the contact set.
     fn row(&self, p: &[f64], gap: &[f64], t: &mut [f64], input: &mut [f64]) -> (f64, f64) {
         let mut res = [0.0; LANES];
         let mut gt = [0.0; LANES];
@@ -562,23 +629,25 @@ impl Direction {
                 }
                 continue;
             }
+            let cap = self.interface.cap();
             in_group(k, end, |i, l| {
                 let g = gap[i] + self.shift;
-                let next = if p[i] > 0.0 { g + self.beta * t[i] - self.mean_old } else { 0.0 };
+                let free = p[i] > 0.0 && p[i] < cap;
+                let next = if free { g + self.beta * t[i] - self.mean_old } else { 0.0 };
                 t[i] = next;
                 input[i] = next;
                 gt[l] += g * next;
-                let (a, b) = (p[i] * self.inv_p, (gap[i] + self.c) * self.inv_l);
-                let m = if a < b { a } else { b };
-                res[l] = larger(m.abs(), res[l]);
+                let m = self.interface.node_residual(p[i], gap[i] + self.c, self.inv_p, self.inv_l);
+                res[l] = larger(m, res[l]);
             });
         }
         (res.iter().copied().fold(0.0, f64::max), gt.iter().sum())
     }
 }
 
-/// Pass E: p ← s(p − τt) clipped at zero, u ← s(u − τ G·t), penetrating nodes without
-/// pressure given some.
+/// Pass E: p ← s(p − τt) clipped to [0, cap], u ← s(u − τ G·t), penetrating nodes without
+/// pressure given some, nodes at the cap that lift off given less (s is 1 where nodes are at
+/// the cap).
 #[derive(Clone, Copy)]
 struct Step {
     tau: f64,
@@ -586,6 +655,7 @@ struct Step {
     scale: f64,
     /// The rigid position just used, about which the next sums are taken.
     shift: f64,
+    cap: f64,
 }
 
 impl Step {
@@ -637,7 +707,8 @@ impl Step {
         r: &[f64],
         h: &[f64],
     ) -> (Jumps, ContactSums) {
-        let Step { tau, tau_overlap, scale, shift } = *self;
+        let Step { tau, scale, shift, cap, .. } = *self;
+        let at = (shift, cap);
         let mut jumps = Jumps::default();
         let mut acc = ContactLanes::new();
         for k in (0..p.len()).step_by(LANES) {
@@ -653,38 +724,70 @@ impl Step {
                     continue;
                 }
             } else if (k..end).all(|i| {
-                if p[i] > 0.0 {
-                    scale * (p[i] - tau * t[i]) >= 0.0
+                if p[i] >= cap {
+                    self.rescaled::<RESCALE>(gap[i], h, i) + shift <= 0.0
+                } else if p[i] > 0.0 {
+                    let next = scale * (p[i] - tau * t[i]);
+                    next >= 0.0 && next <= cap
                 } else {
                     self.rescaled::<RESCALE>(gap[i], h, i) + shift >= 0.0
                 }
             }) {
                 in_group(k, end, |i, l| {
-                    p[i] = if p[i] > 0.0 { scale * (p[i] - tau * t[i]) } else { 0.0 };
+                    if p[i] < cap {
+                        p[i] = if p[i] > 0.0 { scale * (p[i] - tau * t[i]) } else { 0.0 };
+                    }
                     gap[i] = self.stepped::<RESCALE>(gap[i], r[i], h, i);
-                    acc.add(l, p[i], gap[i], t[i], shift);
+                    acc.add(l, p[i], gap[i], t[i], at);
                 });
                 continue;
             }
             for i in k..end {
-                if p[i] > 0.0 {
-                    let next = scale * (p[i] - tau * t[i]);
-                    if next < 0.0 {
-                        jumps.push(start + i, -next);
-                    }
-                    p[i] = next.max(0.0);
-                }
                 let g = self.rescaled::<RESCALE>(gap[i], h, i) + shift;
-                if p[i] == 0.0 && g < 0.0 {
-                    p[i] = -tau_overlap * g;
-                    jumps.push(start + i, p[i]);
-                    jumps.overlaps += 1;
+                if p[i] >= cap {
+                    self.lift_off(start + i, &mut p[i], g, &mut jumps);
+                } else {
+                    self.clip(start + i, &mut p[i], t[i], g, &mut jumps);
                 }
                 gap[i] = self.stepped::<RESCALE>(gap[i], r[i], h, i);
-                acc.add(i - k, p[i], gap[i], t[i], shift);
+                acc.add(i - k, p[i], gap[i], t[i], at);
             }
         }
         (jumps, acc.total())
+    }
+
+    /// A node below the cap that jumps off the linear step (node number `j`, gap g by the
+    /// step's rigid position): clipped to [0, cap], or given pressure where it is without and
+    /// penetrates.
+    #[inline(always)]
+    fn clip(&self, j: usize, p: &mut f64, t: f64, g: f64, jumps: &mut Jumps) {
+        if *p > 0.0 {
+            let next = self.scale * (*p - self.tau * t);
+            if next < 0.0 {
+                jumps.push(j, -next);
+            } else if next > self.cap {
+                jumps.push(j, self.cap - next);
+            }
+            *p = next.max(0.0).min(self.cap);
+        }
+        if *p == 0.0 && g < 0.0 {
+            *p = (-self.tau_overlap * g).min(self.cap);
+            jumps.push(j, *p);
+            jumps.overlaps += 1;
+        }
+    }
+
+    /// A node at the cap whose gap opens (g > 0) lets go of pressure, as a node without
+    /// pressure that penetrates takes some; it then belongs to the contact set, and the
+    /// conjugacy restarts.
+    #[inline(always)]
+    fn lift_off(&self, j: usize, p: &mut f64, g: f64, jumps: &mut Jumps) {
+        if g > 0.0 {
+            let next = (*p - self.tau_overlap * g).max(0.0);
+            jumps.push(j, next - *p);
+            *p = next;
+            jumps.overlaps += 1;
+        }
     }
 }
 
