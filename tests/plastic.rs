@@ -37,7 +37,7 @@ fn field(path: &Path) -> Vec<f64> {
 
 /// The plastic field marks the nodes at H (1) and no other (0), its share is plastic_fraction,
 /// and the plastic displacement is the overlap −g ≥ 0 at those nodes, 0 elsewhere; in load
-/// and approach control, periodic and free.
+/// and approach control, periodic and free, by bccg and cg.
 #[test]
 fn hardness_writes_the_plastic_fields_and_fraction() {
     let d = tmp("fields");
@@ -47,6 +47,8 @@ fn hardness_writes_the_plastic_fields_and_fraction() {
         vec!["--pressure", "0.002"],
         vec!["--pressure", "0.002", "--boundary", "free"],
         vec!["--approach", "0.3"],
+        vec!["--pressure", "0.002", "--solver", "cg"],
+        vec!["--approach", "0.3", "--boundary", "free", "--solver", "cg"],
     ]
     .into_iter()
     .enumerate()
@@ -93,21 +95,20 @@ fn the_hard_wall_leaves_the_plastic_columns_empty() {
     assert_eq!(row["plastic_fraction"], "");
 }
 
-/// H ≤ 0, H not finite, H below the mean pressure and a solver other than bccg: exit 2 with
-/// one line, and no output folder; p̄ = H (every node plastic) is solved.
+/// H ≤ 0, H not finite, H below the mean pressure and a solver other than bccg or cg: exit 2
+/// with one line, and no output folder; p̄ = H (every node plastic) is solved.
 #[test]
 fn bad_hardness_is_refused_in_one_line() {
     let d = tmp("bad");
     let s = surface(&d);
     let r = d.join("r");
-    let cases: [&[&str]; 9] = [
+    let cases: [&[&str]; 8] = [
         &["--pressure", "0.002", "--hardness", "0"],
         &["--pressure", "0.002", "--hardness", "-1"],
         &["--pressure", "0.002", "--hardness", "nan"],
         &["--pressure", "0.002", "--hardness", "inf"],
         &["--pressure", "0.002", "--hardness", "0.0019"],
         &["--pressure", "0.001,0.003", "--hardness", "0.0025"],
-        &["--pressure", "0.002", "--hardness", "0.01", "--solver", "cg"],
         &["--pressure", "0.002", "--hardness", "0.01", "--solver", "fire"],
         &["--pressure", "0.002", "--hardness", "0.01", "--solver", "gfmd"],
     ];

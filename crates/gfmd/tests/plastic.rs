@@ -186,7 +186,7 @@ fn the_coarse_start_respects_the_cap() {
 }
 
 /// The interface refuses what it cannot be: H ≤ 0, H not finite, H below the load asked for
-/// (p̄ = H is accepted: every node plastic), and gfmd, fire and cg do not serve it.
+/// (p̄ = H is accepted: every node plastic), and gfmd and fire do not serve it.
 #[test]
 fn bad_hardness_is_refused() {
     let h = surface(32, 6);
@@ -201,9 +201,75 @@ fn bad_hardness_is_refused() {
     }
     let e = at(0.001, 0.002, Solver::Bccg).unwrap_err().to_string();
     assert!(e.contains("below the mean pressure"), "{e}");
-    assert!(at(0.002, 0.002, Solver::Bccg).unwrap().converged);
-    for solver in [Solver::Gfmd, Solver::Fire, Solver::Cg] {
+    for solver in [Solver::Bccg, Solver::Cg] {
+        assert!(at(0.002, 0.002, solver).unwrap().converged, "{}", solver.name());
+    }
+    for solver in [Solver::Gfmd, Solver::Fire] {
         let e = at(0.01, 0.002, solver).unwrap_err().to_string();
-        assert!(e.contains("is solved by --solver bccg, not"), "{e}");
+        assert!(e.contains("is solved by --solver bccg or cg, not"), "{e}");
+    }
+}
+
+/// The largest |a − b| over the nodes.
+fn largest_difference(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+}
+
+/// cg and bccg solve the same plastic problem alike, at p̄/H = 0.5 and 0.99, periodic and free,
+/// in load control and in approach control (at the approach the load solve reached, which
+/// then gives its load back): every node meets the law in both, the plastic nodes are the
+/// same, and the pressures agree to 1e-6 H (both stop on the residual 1e-9; measured: at most
+/// 3.4e-7 H, in approach control, where the load is not held).
+#[test]
+fn cg_and_bccg_agree_with_a_hardness() {
+    let n = 128;
+    let h = surface(n, 7);
+    let (pm, tol) = (0.002, 1e-9);
+    let top = h.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    for periodic in [true, false] {
+        let grid = Grid::lattice(n, n).with_periodic(periodic);
+        for share in [0.5, 0.99] {
+            let interface = Interface::Plastic { hardness: pm / share };
+            let load = problem(&h, grid, Control::Pressure(pm), interface);
+            let reference = solved(&load, Solver::Bccg, tol);
+            let approach = top - evaluate(&load, &reference.pressure).rigid_position;
+            let shifted = problem(&h, grid, Control::Approach(approach), interface);
+            for pr in [load, shifted] {
+                let what = format!("periodic {periodic}, p̄/H {share}, {:?}", pr.control);
+                let (b, c) = (solved(&pr, Solver::Bccg, tol), solved(&pr, Solver::Cg, tol));
+                let [_, plastic, _] = check_conditions(&pr, &c, tol);
+                check_conditions(&pr, &b, tol);
+                assert!(plastic > 0, "{what}: no plastic node");
+                assert_eq!(plastic, plastic_nodes(interface, &b.pressure), "{what}");
+                let worst = largest_difference(&b.pressure, &c.pressure);
+                assert!(worst <= 1e-6 * interface.cap(), "{what}: pressures differ by {worst:e}");
+                assert!((c.mean_pressure / pm - 1.0).abs() <= 1e-6, "{what}: {}", c.mean_pressure);
+            }
+        }
+    }
+}
+
+/// cg with a hardness a million times the mean pressure is cg on the hard wall to the
+/// tolerance (the same contact nodes, pressures to 1e-7 of the largest), and p̄ = H leaves
+/// every node plastic.
+#[test]
+fn cg_with_a_large_hardness_is_the_hard_wall() {
+    let n = 128;
+    let h = surface(n, 2);
+    let (pm, tol) = (0.002, 1e-9);
+    for periodic in [true, false] {
+        let grid = Grid::lattice(n, n).with_periodic(periodic);
+        let control = Control::Pressure(pm);
+        let wall = solved(&problem(&h, grid, control, Interface::HardWall), Solver::Cg, tol);
+        let hard = Interface::Plastic { hardness: 1e6 * pm };
+        let plastic = solved(&problem(&h, grid, control, hard), Solver::Cg, tol);
+        let peak = wall.pressure.iter().cloned().fold(0.0, f64::max);
+        let worst = largest_difference(&wall.pressure, &plastic.pressure);
+        assert!(worst <= 1e-7 * peak, "periodic {periodic}: {worst:e} of {peak:e}");
+        assert_eq!(wall.contact_nodes, plastic.contact_nodes, "periodic {periodic}");
+        assert_eq!(plastic_nodes(hard, &plastic.pressure), 0);
+        let full = Interface::Plastic { hardness: pm };
+        let all = solved(&problem(&h, grid, control, full), Solver::Cg, tol);
+        assert_eq!(plastic_nodes(full, &all.pressure), n * n, "periodic {periodic}");
     }
 }

@@ -2,8 +2,8 @@
 
 use clap::{Parser, ValueEnum};
 use gfmd::contact::{
-    evaluate, plastic_fraction, sheet_on_slab, solve, Control, Interface, Options, Problem,
-    Solution, Solver,
+    evaluate, plastic_fraction, plastic_nodes, sheet_on_slab, solve, Control, Interface, Options,
+    Problem, Solution, Solver,
 };
 use gfmd::elastic::{Kernel, Solid};
 use gfmd::field::{
@@ -609,7 +609,14 @@ fn summary_of(
         Control::Pressure(_) => None,
     };
     let reduced_pressure = rms_slope.map(|g| sol.mean_pressure / (modulus * g));
-    let plastic_fraction = plastic_fraction(problem.interface, &sol.pressure);
+    // On ranks the pressure is this rank's rows: the plastic nodes are counted over every rank.
+    let plastic_fraction = match slab {
+        Some(s) => problem.interface.hardness().map(|_| {
+            let [plastic] = s.sum([plastic_nodes(problem.interface, &sol.pressure) as f64]);
+            plastic / grid.len() as f64
+        }),
+        None => plastic_fraction(problem.interface, &sol.pressure),
+    };
     Summary {
         n: grid.nx,
         nx: grid.nx,

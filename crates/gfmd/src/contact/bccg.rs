@@ -1324,6 +1324,81 @@ mod tests {
         sol
     }
 
+    /// The solve of `problem` by `solver` on `ranks` ranks (threads here), its pressure
+    /// gathered in row order.
+    fn on_ranks_by(problem: &Problem, solver: Solver, tol: f64, ranks: usize) -> Solution {
+        let (grid, h) = (problem.grid, problem.heights);
+        let mut parts = on_threads(ranks, |comm| {
+            let slab =
+                Arc::new(Slab::aligned(comm, grid.ny, grid.nx, band_rows(solver, grid)).unwrap());
+            let rows = slab.my_rows();
+            let heights = &h[rows.start * grid.nx..rows.end * grid.nx];
+            let mine = Problem { heights, ..*problem };
+            solve(&mine, &Options { solver, tol, slab: Some(&slab), ..Options::default() }).unwrap()
+        });
+        let mut sol = parts.remove(0);
+        for part in parts {
+            sol.pressure.extend(part.pressure);
+        }
+        sol
+    }
+
+    /// With a hardness, bccg and cg on 2 and 3 ranks are their one-process solves to the byte,
+    /// in as many iterations: p̄/H = 0.04 (few plastic nodes), 0.5 and 0.99 in load control,
+    /// approach control, and bccg's multi-resolution start (256², its 128² level gathered),
+    /// where the load is fitted under the cap over the ranks and spread to the nodes nearest
+    /// the sheet over every rank's rows.
+    #[test]
+    fn a_hardness_on_ranks_is_the_one_process_solve() {
+        let pm = 0.002;
+        let cases = [
+            (128, 64.0, Control::Pressure(pm), 0.04, 1e-8),
+            (128, 16.0, Control::Pressure(pm), 0.5, 1e-8),
+            (128, 16.0, Control::Pressure(pm), 0.99, 1e-8),
+            (128, 32.0, Control::Approach(0.0), 0.5, 1e-8),
+            (256, 32.0, Control::Pressure(pm), 0.5, 1e-8),
+        ];
+        for (n, qs, control, share, tol) in cases {
+            let h = surface(n, n, qs);
+            let grid = Grid::lattice(n, n);
+            let control = match control {
+                Control::Approach(_) => {
+                    let (lo, hi) =
+                        h.iter().fold((f64::MAX, f64::MIN), |(l, u), v| (l.min(*v), u.max(*v)));
+                    Control::Approach(0.2 * (hi - lo))
+                }
+                c => c,
+            };
+            let interface = Interface::Plastic { hardness: pm / share };
+            let solid = Solid::half_space(LATTICE_MODULUS);
+            let problem = Problem { heights: &h, grid, solid, control, interface };
+            for solver in
+                [Solver::Bccg, Solver::Cg].into_iter().filter(|s| n < 512 || *s == Solver::Bccg)
+            {
+                let opts = Options { solver, tol, ..Options::default() };
+                let one = solve(&problem, &opts).unwrap();
+                let what = format!("{n}² {control:?} p̄/H {share} {}", solver.name());
+                assert!(one.converged, "{what}: {:?}", one.failure);
+                let plastic = super::super::plastic_nodes(interface, &one.pressure);
+                assert!(plastic > 0, "{what}: no plastic node");
+                for ranks in [2, 3] {
+                    let many = on_ranks_by(&problem, solver, tol, ranks);
+                    let what = format!("{what} on {ranks} ranks");
+                    assert_eq!(many.iterations, one.iterations, "{what}");
+                    assert_eq!(many.operator_applications, one.operator_applications, "{what}");
+                    assert_eq!(many.residual.to_bits(), one.residual.to_bits(), "{what}");
+                    let differ = many
+                        .pressure
+                        .iter()
+                        .zip(&one.pressure)
+                        .filter(|(a, b)| a.to_bits() != b.to_bits())
+                        .count();
+                    assert_eq!(differ, 0, "{what}: {differ} nodes differ");
+                }
+            }
+        }
+    }
+
     /// bccg on 2, 3 and 4 ranks is the one-process solve to the byte, in as many iterations,
     /// applications and point updates: rough and smooth surfaces (with and without the
     /// two-level correction), both controls, bands that do not divide the rows, and

@@ -326,7 +326,14 @@ impl Problem<'_> {
                  (which is reached near 1), where the solution is round-off: give a smaller --pressure or a larger --modulus",
                 self.dimensionless_load(p)
             ))),
-            Control::Approach(d) if self.grid.periodic && d > 0.0 && d >= self.full_contact_approach() => {
+            // With a hardness the plastic nodes overlap the surface, so the mean gap may be
+            // negative: any approach has a solution (at most every node at H).
+            Control::Approach(d)
+                if self.grid.periodic
+                    && self.interface == Interface::HardWall
+                    && d > 0.0
+                    && d >= self.full_contact_approach() =>
+            {
                 Err(Error::input(format!(
                     "the approach {d} is at or beyond full contact (max(h) − mean(h) = {:e}): on a periodic grid the mean \
                      gap would be negative; give a smaller --approach, or --pressure",
@@ -725,11 +732,15 @@ fn validate_on_slab(problem: &Problem, opts: &Options, slab: &Slab) -> Result<()
         Control::Approach(d) if !d.is_finite() || !(0.0..=MAX_HEIGHT).contains(&d) => Err(Error::input(
             format!("the approach must be non-negative and finite (at most {MAX_HEIGHT:e}), got {d}"),
         )),
-        Control::Approach(d) if d > 0.0 && d >= high - sum / grid.len() as f64 => Err(Error::input(format!(
+        Control::Approach(d)
+            if problem.interface == Interface::HardWall && d > 0.0 && d >= high - sum / grid.len() as f64 =>
+        {
+            Err(Error::input(format!(
             "the approach {d} is at or beyond full contact (max(h) − mean(h) = {:e}): on a periodic grid the mean \
              gap would be negative; give a smaller --approach, or --pressure",
             high - sum / grid.len() as f64
-        ))),
+        )))
+        }
         _ => Ok(()),
     }
 }
