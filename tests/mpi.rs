@@ -2,7 +2,7 @@
 //! (one rank runs as one process): `gen-surface` makes the one-process surface to the byte, and
 //! `gfmd-relax` the one-process bccg and cg pressure (and displacement and gap) to the byte, in as many
 //! iterations (periodic, load and displacement control, bands that do not divide the rows, 64²
-//! to 2048²); a killed rank
+//! to 2048²; the hard wall and a hardness); a killed rank
 //! ends the job with no result and a grid with fewer rows than ranks is refused. Needs `mpirun`
 //! (Open MPI) on the PATH.
 
@@ -151,6 +151,59 @@ fn relax_on_ranks_is_the_one_process_solve() {
                     assert!(same, "{what} on {r} ranks: {field} differs");
                 }
                 same_summary(&one, &many, &format!("{what} on {r} ranks"));
+            }
+        }
+    }
+}
+
+/// With a hardness (`--hardness`, p̄/H = 0.5 and 0.99, load and approach control), bccg and cg
+/// on 2 and 3 ranks give the one-process pressure and plastic field to the byte, and the same
+/// summary: counts, residual and plastic_fraction as written.
+#[test]
+fn a_hardness_on_ranks_is_the_one_process_solve() {
+    let d = tmp("hardness");
+    let surf = d.join("s.npy");
+    surface(&["--n", "128", "--hurst", "0.5", "--qs", "32", "--rms-slope", "0.05"], &surf);
+    let cases: [&[&str]; 3] = [
+        &["--pressure", "0.01", "--hardness", "0.02"],
+        &["--pressure", "0.01", "--hardness", "0.010101"],
+        &["--approach", "0.5", "--hardness", "0.02"],
+    ];
+    let plastic_fraction = |dir: &Path| {
+        let text = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
+        let mut lines = text.lines().map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>());
+        let (head, row) = (lines.next().unwrap(), lines.next().unwrap());
+        row[head.iter().position(|h| h == "plastic_fraction").unwrap()].clone()
+    };
+    for (k, args) in cases.iter().enumerate() {
+        for solver in ["bccg", "cg"] {
+            let what = format!("{args:?} --solver {solver}");
+            let common = ["--solver", solver, "--fields", "plastic", "-q", "-o"];
+            let one = d.join(format!("one{k}-{solver}"));
+            ok(&run(tool("gfmd-relax").arg(&surf).args(*args).args(common).arg(&one)), &what);
+            let fraction: f64 = plastic_fraction(&one).parse().unwrap();
+            assert!(fraction > 0.0 && fraction < 1.0, "{what}: plastic fraction {fraction}");
+            for ranks in [2, 3] {
+                let many = d.join(format!("r{ranks}-{k}-{solver}"));
+                ok(
+                    &run(mpirun(ranks, "gfmd-relax")
+                        .arg(&surf)
+                        .args(*args)
+                        .args(common)
+                        .arg(&many)),
+                    &what,
+                );
+                for field in ["pressure.npy", "plastic.npy"] {
+                    let same = std::fs::read(one.join(field)).unwrap()
+                        == std::fs::read(many.join(field)).unwrap();
+                    assert!(same, "{what} on {ranks} ranks: {field} differs");
+                }
+                assert_eq!(
+                    plastic_fraction(&one),
+                    plastic_fraction(&many),
+                    "{what} on {ranks} ranks"
+                );
+                same_summary(&one, &many, &format!("{what} on {ranks} ranks"));
             }
         }
     }

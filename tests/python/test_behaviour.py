@@ -77,7 +77,7 @@ def test_bad_heights_raise(heights, bad, exc, words):
     (dict(pressure=0.002, hardness=0.0), ValueError, "hardness"),
     (dict(pressure=0.002, hardness=math.nan), ValueError, "hardness"),
     (dict(pressure=0.002, hardness=0.001), ValueError, "hardness"),
-    (dict(pressure=0.002, hardness=0.004, solver="cg"), ValueError, "hardness"),
+    (dict(pressure=0.002, hardness=0.004, solver="fire"), ValueError, "hardness"),
 ])
 def test_bad_loads_and_options_raise(heights, kwargs, exc, words):
     with pytest.raises(exc) as e:

@@ -203,7 +203,7 @@ fn solve_released(
 ///         and is raised from relax.
 ///     progress_interval: seconds between progress calls (and checks for Ctrl-C).
 ///     hardness: penetration hardness H in the pressure's unit (gfmd-relax --hardness):
-///         perfectly plastic nodes, 0 ≤ p ≤ H; bccg only, and H at least the mean pressure.
+///         perfectly plastic nodes, 0 ≤ p ≤ H; bccg and cg, and H at least the mean pressure.
 ///         The summary's hardness and plastic_fraction are None without it.
 ///     kernel: the elastic solid (gfmd-relax --kernel): "continuum" (the half-space) or
 ///         "lattice" (the semi-infinite simple-cubic lattice; periodic, square pixels).

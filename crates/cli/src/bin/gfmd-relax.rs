@@ -108,9 +108,10 @@ struct Args {
     /// solve is at; empty under --approach). With several loads, every load's rows, in order.
     #[arg(long)]
     history: Option<PathBuf>,
-    /// Penetration hardness H, in the unit of the pressure (bccg and cg): perfectly plastic
-    /// nodes, 0 ≤ p ≤ H, where a node at H may overlap the rigid surface. At least the mean
-    /// pressure (--pressure H makes every node plastic).
+    /// Penetration hardness H, in the unit of the pressure (--solver bccg or cg, also on MPI
+    /// ranks): perfectly plastic nodes, 0 ≤ p ≤ H, where a node at H may overlap the rigid
+    /// surface (so an --approach past the hard wall's full contact is accepted). At least the
+    /// mean pressure (--pressure H makes every node plastic).
     #[arg(long)]
     hardness: Option<f64>,
     /// Extra fields to write, comma separated: displacement (sheet position), gap, plastic (1 at

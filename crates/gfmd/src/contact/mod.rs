@@ -95,7 +95,7 @@ pub struct Problem<'a> {
     pub solid: elastic::Solid,
     /// Load control (mean pressure p̄) or displacement control (approach d).
     pub control: Control,
-    /// The law at the interface: the hard wall, or plastic hardness (solved by `bccg`).
+    /// The law at the interface: the hard wall, or plastic hardness (solved by `bccg` and `cg`).
     pub interface: Interface,
 }
 
