@@ -157,8 +157,8 @@ fn relax_on_ranks_is_the_one_process_solve() {
 }
 
 /// With a hardness (`--hardness`, p̄/H = 0.5 and 0.99, load and approach control), bccg and cg
-/// on 2 and 3 ranks give the one-process pressure and plastic field to the byte, and the same
-/// summary: counts, residual and plastic_fraction as written.
+/// on 2 ranks (and 3 at p̄/H = 0.5) give the one-process pressure and plastic field to the
+/// byte, and the same summary: counts, residual and plastic_fraction as written.
 #[test]
 fn a_hardness_on_ranks_is_the_one_process_solve() {
     let d = tmp("hardness");
@@ -183,7 +183,8 @@ fn a_hardness_on_ranks_is_the_one_process_solve() {
             ok(&run(tool("gfmd-relax").arg(&surf).args(*args).args(common).arg(&one)), &what);
             let fraction: f64 = plastic_fraction(&one).parse().unwrap();
             assert!(fraction > 0.0 && fraction < 1.0, "{what}: plastic fraction {fraction}");
-            for ranks in [2, 3] {
+            // 3 ranks for the first case only: each mpirun costs a second or so.
+            for &ranks in if k == 0 { &[2, 3][..] } else { &[2][..] } {
                 let many = d.join(format!("r{ranks}-{k}-{solver}"));
                 ok(
                     &run(mpirun(ranks, "gfmd-relax")

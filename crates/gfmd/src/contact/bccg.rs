@@ -1372,9 +1372,7 @@ mod tests {
             let interface = Interface::Plastic { hardness: pm / share };
             let solid = Solid::half_space(LATTICE_MODULUS);
             let problem = Problem { heights: &h, grid, solid, control, interface };
-            for solver in
-                [Solver::Bccg, Solver::Cg].into_iter().filter(|s| n < 512 || *s == Solver::Bccg)
-            {
+            for solver in [Solver::Bccg, Solver::Cg] {
                 let opts = Options { solver, tol, ..Options::default() };
                 let one = solve(&problem, &opts).unwrap();
                 let what = format!("{n}² {control:?} p̄/H {share} {}", solver.name());

@@ -237,35 +237,41 @@ impl<'a> PolonskyKeer<'a> {
         }
     }
 
+    /// The gap made afresh from p, brought to the target load first (under the cap where there
+    /// is one), with the sums that start the iteration.
+    fn recompute_gap(&mut self) {
+        let nf = self.nodes();
+        let load_scale = match self.target {
+            Some(pm) if self.cap.is_finite() => {
+                self.fit_under_cap(pm);
+                1.0
+            }
+            Some(pm) if self.total > 0.0 && (pm * nf / self.total).is_finite() => {
+                pm * nf / self.total
+            }
+            _ => 1.0,
+        };
+        let rows = recompute_gap(
+            &mut self.green,
+            &mut self.p,
+            &mut self.gap,
+            self.problem.heights,
+            &self.t,
+            (self.shift_ref, self.cap),
+            load_scale,
+        );
+        self.sums = Some(self.in_row_order(rows.into_iter()));
+        self.applications += 1;
+        self.gap_state = Gap::Exact;
+    }
+
     /// Pass B: the residual of the iterate and the new direction t, made as G's forward rows
     /// read it (recomputing the gap first where it is stale).
     fn direction(&mut self) -> Iterate {
         let nf = self.nodes();
         let nx = self.problem.grid.nx;
-        let h = self.problem.heights;
         if self.gap_state == Gap::Stale {
-            let load_scale = match self.target {
-                Some(pm) if self.cap.is_finite() => {
-                    self.fit_under_cap(pm);
-                    1.0
-                }
-                Some(pm) if self.total > 0.0 && (pm * nf / self.total).is_finite() => {
-                    pm * nf / self.total
-                }
-                _ => 1.0,
-            };
-            let rows = recompute_gap(
-                &mut self.green,
-                &mut self.p,
-                &mut self.gap,
-                h,
-                &self.t,
-                (self.shift_ref, self.cap),
-                load_scale,
-            );
-            self.sums = Some(self.in_row_order(rows.into_iter()));
-            self.applications += 1;
-            self.gap_state = Gap::Exact;
+            self.recompute_gap();
         }
         // Pass A (only after the gap changed other than by a plain step).
         let a = match self.sums.take() {
