@@ -2,8 +2,8 @@
 
 use clap::{Parser, ValueEnum};
 use gfmd::contact::{
-    evaluate, plastic_fraction, sheet_on_slab, solve, Control, Interface, Options, Problem,
-    Solution, Solver,
+    evaluate, plastic_fraction, plastic_nodes, sheet_on_slab, solve, Control, Interface, Options,
+    Problem, Solution, Solver,
 };
 use gfmd::elastic::{Kernel, Solid};
 use gfmd::field::{
@@ -108,9 +108,10 @@ struct Args {
     /// solve is at; empty under --approach). With several loads, every load's rows, in order.
     #[arg(long)]
     history: Option<PathBuf>,
-    /// Penetration hardness H, in the unit of the pressure (bccg and cg): perfectly plastic
-    /// nodes, 0 ≤ p ≤ H, where a node at H may overlap the rigid surface. At least the mean
-    /// pressure (--pressure H makes every node plastic).
+    /// Penetration hardness H, in the unit of the pressure (--solver bccg or cg, also on MPI
+    /// ranks): perfectly plastic nodes, 0 ≤ p ≤ H, where a node at H may overlap the rigid
+    /// surface (so an --approach past the hard wall's full contact is accepted). At least the
+    /// mean pressure (--pressure H makes every node plastic).
     #[arg(long)]
     hardness: Option<f64>,
     /// Extra fields to write, comma separated: displacement (sheet position), gap, plastic (1 at
@@ -609,7 +610,14 @@ fn summary_of(
         Control::Pressure(_) => None,
     };
     let reduced_pressure = rms_slope.map(|g| sol.mean_pressure / (modulus * g));
-    let plastic_fraction = plastic_fraction(problem.interface, &sol.pressure);
+    // On ranks the pressure is this rank's rows: the plastic nodes are counted over every rank.
+    let plastic_fraction = match slab {
+        Some(s) => problem.interface.hardness().map(|_| {
+            let [plastic] = s.sum([plastic_nodes(problem.interface, &sol.pressure) as f64]);
+            plastic / grid.len() as f64
+        }),
+        None => plastic_fraction(problem.interface, &sol.pressure),
+    };
     Summary {
         n: grid.nx,
         nx: grid.nx,

@@ -248,7 +248,7 @@ impl Cascade<'_> {
         p.par_iter_mut().for_each(|v| *v *= scale);
         let cap = self.problem.interface.cap();
         if cap.is_finite() {
-            fit_under_cap(p, cap, pm * g.len() as f64, g.nx);
+            fit_under_cap(p, cap, pm * g.len() as f64, g.nx, self.slab);
         }
         true
     }
@@ -896,10 +896,10 @@ impl<'a> Bccg<'a> {
         } else if scale != 1.0 && clip.at_cap > 0 {
             // Scaled, the nodes at the cap would leave it (above: infeasible; below: elastic
             // again though the surface pushes them up): the nodes below it take the load.
-            let short =
-                fit_under_cap(&mut self.p, self.cap, self.target.unwrap_or(0.0) * nf, self.nx);
-            let hu = &self.hu;
-            spread_at_cap(&mut self.p, |i| c - hu[i], self.cap, short);
+            let load = self.target.unwrap_or(0.0) * nf;
+            let short = fit_under_cap(&mut self.p, self.cap, load, self.nx, self.slab);
+            let (hu, first_node) = (&self.hu, self.first_row * self.nx);
+            spread_at_cap(&mut self.p, |i| c - hu[i], self.cap, short, (self.slab, first_node));
             over_sheet(&mut self.green, &self.p, self.problem.heights, &mut self.hu);
             self.applications += 1.0;
             self.displacement = Displacement::Exact;
@@ -1004,7 +1004,7 @@ fn given_start(
     };
     if cap.is_finite() {
         let load = target.map_or(total.min(cap * n as f64), |pm| pm * n as f64);
-        fit_under_cap(&mut p, cap, load, problem.grid.nx);
+        fit_under_cap(&mut p, cap, load, problem.grid.nx, None);
     }
     Some((p, 0.0))
 }
@@ -1322,6 +1322,79 @@ mod tests {
             sol.pressure.extend(part.pressure);
         }
         sol
+    }
+
+    /// The solve of `problem` by `solver` on `ranks` ranks (threads here), its pressure
+    /// gathered in row order.
+    fn on_ranks_by(problem: &Problem, solver: Solver, tol: f64, ranks: usize) -> Solution {
+        let (grid, h) = (problem.grid, problem.heights);
+        let mut parts = on_threads(ranks, |comm| {
+            let slab =
+                Arc::new(Slab::aligned(comm, grid.ny, grid.nx, band_rows(solver, grid)).unwrap());
+            let rows = slab.my_rows();
+            let heights = &h[rows.start * grid.nx..rows.end * grid.nx];
+            let mine = Problem { heights, ..*problem };
+            solve(&mine, &Options { solver, tol, slab: Some(&slab), ..Options::default() }).unwrap()
+        });
+        let mut sol = parts.remove(0);
+        for part in parts {
+            sol.pressure.extend(part.pressure);
+        }
+        sol
+    }
+
+    /// With a hardness, bccg and cg on 2 and 3 ranks are their one-process solves to the byte,
+    /// in as many iterations: p̄/H = 0.04 (few plastic nodes), 0.5 and 0.99 in load control,
+    /// approach control, and bccg's multi-resolution start (256², its 128² level gathered),
+    /// where the load is fitted under the cap over the ranks and spread to the nodes nearest
+    /// the sheet over every rank's rows.
+    #[test]
+    fn a_hardness_on_ranks_is_the_one_process_solve() {
+        let pm = 0.002;
+        let cases = [
+            (128, 64.0, Control::Pressure(pm), 0.04, 1e-8),
+            (128, 16.0, Control::Pressure(pm), 0.5, 1e-8),
+            (128, 16.0, Control::Pressure(pm), 0.99, 1e-8),
+            (128, 32.0, Control::Approach(0.0), 0.5, 1e-8),
+            (256, 32.0, Control::Pressure(pm), 0.5, 1e-8),
+        ];
+        for (n, qs, control, share, tol) in cases {
+            let h = surface(n, n, qs);
+            let grid = Grid::lattice(n, n);
+            let control = match control {
+                Control::Approach(_) => {
+                    let (lo, hi) =
+                        h.iter().fold((f64::MAX, f64::MIN), |(l, u), v| (l.min(*v), u.max(*v)));
+                    Control::Approach(0.2 * (hi - lo))
+                }
+                c => c,
+            };
+            let interface = Interface::Plastic { hardness: pm / share };
+            let solid = Solid::half_space(LATTICE_MODULUS);
+            let problem = Problem { heights: &h, grid, solid, control, interface };
+            for solver in [Solver::Bccg, Solver::Cg] {
+                let opts = Options { solver, tol, ..Options::default() };
+                let one = solve(&problem, &opts).unwrap();
+                let what = format!("{n}² {control:?} p̄/H {share} {}", solver.name());
+                assert!(one.converged, "{what}: {:?}", one.failure);
+                let plastic = super::super::plastic_nodes(interface, &one.pressure);
+                assert!(plastic > 0, "{what}: no plastic node");
+                for ranks in [2, 3] {
+                    let many = on_ranks_by(&problem, solver, tol, ranks);
+                    let what = format!("{what} on {ranks} ranks");
+                    assert_eq!(many.iterations, one.iterations, "{what}");
+                    assert_eq!(many.operator_applications, one.operator_applications, "{what}");
+                    assert_eq!(many.residual.to_bits(), one.residual.to_bits(), "{what}");
+                    let differ = many
+                        .pressure
+                        .iter()
+                        .zip(&one.pressure)
+                        .filter(|(a, b)| a.to_bits() != b.to_bits())
+                        .count();
+                    assert_eq!(differ, 0, "{what}: {differ} nodes differ");
+                }
+            }
+        }
     }
 
     /// bccg on 2, 3 and 4 ranks is the one-process solve to the byte, in as many iterations,
