@@ -2,8 +2,8 @@
 
 use clap::{Parser, ValueEnum};
 use gfmd::contact::{
-    evaluate, plastic_fraction, sheet_on_slab, solve, Control, Interface, Options, Problem,
-    Solution, Solver,
+    evaluate, plastic_fraction, sheet_on_slab, solve, Adhesion, AdhesionLaw, Control, Interface,
+    Options, Problem, Solution, Solver,
 };
 use gfmd::elastic::{Kernel, Solid};
 use gfmd::field::{
@@ -34,19 +34,22 @@ enum BoundaryArg {
 
 /// Relax an elastic sheet (half-space, p(q) = |q| E'/2 u(q), or --kernel lattice, or a
 /// --thickness layer) against a rigid surface with a hard wall (or, with --hardness, perfectly
-/// plastic asperities), at a given mean pressure or approach.
+/// plastic asperities; with --adhesion, the hard wall and an attractive traction), at a given
+/// mean pressure or approach.
 ///
 /// Writes RUN/pressure.npy (contact pressure, float64, zero off contact, exactly the mean
 /// pressure asked) and RUN/summary.csv (n, nx, ny, mean_pressure, area_fraction, contact_nodes,
 /// iterations, residual, tol, seconds, solver, ..., rms_slope ḡ, reduced_pressure p̄/(E'ḡ),
-/// kappa, hardness, plastic_fraction). Units: those of the surface (lattice units a = 1 by default, where E' = 8/3 from
+/// kappa, hardness, plastic_fraction, adhesion, work, range, attractive_fraction). Units: those of the surface (lattice units a = 1 by default, where E' = 8/3 from
 /// λ = μ = 1; for a surface in metres give --modulus and --pressure in Pa).
 ///
 /// Residual (the same for every solver): r = max over nodes of |min(p/p̄, g/h_rms)|, with the
 /// gap g from u = G*p and the rigid position that removes all penetration, or |mean p/p̄ − 1|
 /// where that is larger (load control). With --hardness H the node term is the median of
 /// (p − H)/p̄, g/h_rms and p/p̄, and the rigid position removes the penetration of the nodes
-/// below H.
+/// below H. With --adhesion the node term is |min((p − t(g))/P, g/h_rms)|, t(g) ≤ 0 the
+/// law's traction and P at least W/ρ, and pressure.npy is the net traction (negative where
+/// attractive).
 /// A run that does not reach --tol exits 1 and writes no result.
 ///
 /// Built with `make mpi` and started by `mpirun -np R` or `srun`, the ranks share one periodic
@@ -68,8 +71,14 @@ struct Args {
     )]
     pressure: Vec<String>,
     /// Approach d (displacement control; bccg and cg): the sheet's rigid position is max(h) − d.
-    #[arg(long)]
-    approach: Option<f64>,
+    /// A comma-separated list is a path: each step starts from the solution of the one before
+    /// (so loading and unloading follow their own branches), values may repeat, and each step
+    /// writes RUN/step<K>/ (K = 000, 001, … in the order given) and a row of RUN/path.csv
+    /// (step, approach, mean_pressure, repulsive_fraction, attractive_fraction, iterations,
+    /// residual), also written for a single adhesive approach. With --adhesion d may be
+    /// negative (the sheet above the highest summit).
+    #[arg(long, value_delimiter = ',')]
+    approach: Vec<String>,
     /// Output folder (created if missing).
     #[arg(short, long)]
     output: PathBuf,
@@ -113,9 +122,22 @@ struct Args {
     /// pressure (--pressure H makes every node plastic).
     #[arg(long)]
     hardness: Option<f64>,
+    /// An adhesive traction beside the hard wall (bccg, periodic grids, --approach): exp, the
+    /// energy per area −W exp(−g/ρ); dugdale, the Maugis–Dugdale traction −W/ρ for gaps below
+    /// ρ. Needs --work and --range.
+    #[arg(long, value_name = "exp|dugdale")]
+    adhesion: Option<String>,
+    /// Work of adhesion W ≥ 0 of --adhesion, energy per area (pressure × length).
+    #[arg(long)]
+    work: Option<f64>,
+    /// Range ρ > 0 of --adhesion, in the length unit of the surface.
+    #[arg(long)]
+    range: Option<f64>,
     /// Extra fields to write, comma separated: displacement (sheet position), gap, plastic (1 at
     /// the nodes at the hardness, else 0), plastic_displacement (how far the rigid surface is
-    /// flattened there: the overlap of the sheet and the surface, ≥ 0).
+    /// flattened there: the overlap of the sheet and the surface, ≥ 0), repulsive (the
+    /// repulsive pressure, zero off the repulsive contact: what hk-label and cluster-stats take
+    /// with --adhesion), attractive (1 in the attractive zone of --adhesion, else 0).
     #[arg(long, value_delimiter = ',')]
     fields: Vec<String>,
     /// Scale of the time step of gfmd and fire (stability studies).
@@ -140,7 +162,7 @@ fn run() -> gfmd::Result<()> {
             )));
         }
     }
-    let interface = interface_of(&a);
+    let interface = interface_of(&a)?;
     if let Some(comm) = gfmd_cli::ranks()? {
         return gfmd_cli::on_ranks("gfmd-relax", comm.as_ref(), || {
             relax_on_ranks(&a, comm.clone(), interface)
@@ -149,7 +171,7 @@ fn run() -> gfmd::Result<()> {
     let surf = read_field(&a.surface)?;
     surf.require_finite(&a.surface)?;
     let loads = loads_of(&a)?;
-    let runs = runs_of(&a, &loads)?;
+    let runs = runs_of(&a, &loads, &approaches_of(&a)?)?;
     let solver = solver_of(a.solver.unwrap_or(SolverArg::Bccg));
     // The surface's own periodicity unless --boundary says otherwise.
     let grid = surf.grid().with_periodic(match a.boundary {
@@ -183,7 +205,8 @@ fn run() -> gfmd::Result<()> {
     let mut commit = Commit::new();
     let mut previous: Option<Vec<f64>> = None;
     let mut history = Vec::new();
-    for (control, dir) in runs {
+    let mut path = Vec::new();
+    for (step, (control, dir)) in runs.into_iter().enumerate() {
         let problem = Problem { heights, grid, solid, control, interface };
         // (The same for every load of the list: it depends on the surface, grid and tolerance.)
         let keep = gfmd::contact::uses_given_start(
@@ -199,7 +222,15 @@ fn run() -> gfmd::Result<()> {
             (previous.as_deref(), None),
             (&mut commit, &mut history),
         )?;
-        previous = keep.then_some(solution);
+        path.push(PathRow::of(step, control, &solution));
+        previous = keep.then_some(solution.pressure);
+    }
+    if writes_path(&a) {
+        let table = csv_table(&path)?;
+        let file = a.output.join("path.csv");
+        commit.stage(&file, |w| {
+            w.write_all(table.as_bytes()).map_err(|e| Error::io("cannot write", &file, e))
+        })?;
     }
     commit.finish()?;
     folders.keep();
@@ -207,14 +238,40 @@ fn run() -> gfmd::Result<()> {
 }
 
 /// The fields --fields can name.
-const FIELDS: [&str; 4] = ["displacement", "gap", "plastic", "plastic_displacement"];
+const FIELDS: [&str; 6] =
+    ["displacement", "gap", "plastic", "plastic_displacement", "repulsive", "attractive"];
 
-/// The interface of --hardness: plastic at H, else the hard wall.
-fn interface_of(a: &Args) -> Interface {
-    match a.hardness {
-        None => Interface::HardWall,
-        Some(hardness) => Interface::Plastic { hardness },
+/// The interface of --hardness (plastic at H) or --adhesion (with --work and --range), else the
+/// hard wall; the adhesive options come all three or not at all, and not with --hardness.
+fn interface_of(a: &Args) -> gfmd::Result<Interface> {
+    let adhesion = match (&a.adhesion, a.work, a.range) {
+        (None, None, None) => None,
+        (Some(name), Some(work), Some(range)) => {
+            let law = AdhesionLaw::from_name(name).ok_or_else(|| {
+                Error::input(format!("unknown --adhesion '{name}' (known: exp, dugdale)"))
+            })?;
+            Some(Adhesion { law, work, range })
+        }
+        (None, ..) => return Err(Error::input(
+            "--work and --range are the parameters of --adhesion: give --adhesion exp or dugdale",
+        )),
+        (Some(_), ..) => {
+            return Err(Error::input("--adhesion needs both --work W and --range RHO"))
+        }
+    };
+    match (a.hardness, adhesion) {
+        (Some(_), Some(_)) => {
+            Err(Error::input("--adhesion and --hardness together are not solved: give one of them"))
+        }
+        (Some(hardness), None) => Ok(Interface::Plastic { hardness }),
+        (None, Some(law)) => Ok(Interface::Adhesive(law)),
+        (None, None) => Ok(Interface::HardWall),
     }
+}
+
+/// Whether the run writes RUN/path.csv: a list of approaches, or an adhesive approach.
+fn writes_path(a: &Args) -> bool {
+    a.approach.len() > 1 || (a.approach.len() == 1 && a.adhesion.is_some())
 }
 
 /// The solid of --modulus, --kernel, --thickness and --poisson (the lattice's spacing is the
@@ -256,11 +313,38 @@ fn loads_of(a: &Args) -> gfmd::Result<Vec<(String, f64)>> {
     Ok(loads)
 }
 
+/// The approaches of --approach, in order (a path: values may repeat).
+fn approaches_of(a: &Args) -> gfmd::Result<Vec<f64>> {
+    a.approach
+        .iter()
+        .map(|t| {
+            t.trim()
+                .parse::<f64>()
+                .map_err(|_| Error::input(format!("--approach: '{t}' is not a number")))
+        })
+        .collect()
+}
+
+/// The folder of step `i` of a path of `steps`: step000, step001, … (wide enough to sort).
+fn step_folder(i: usize, steps: usize) -> String {
+    let width = (steps.saturating_sub(1).to_string().len()).max(3);
+    format!("step{i:0width$}")
+}
+
 /// Each solve of the run and its folder.
-fn runs_of(a: &Args, loads: &[(String, f64)]) -> gfmd::Result<Vec<(Control, PathBuf)>> {
-    Ok(match (loads.len(), a.approach) {
-        (0, Some(d)) => vec![(Control::Approach(d), a.output.clone())],
-        (0, None) => return Err(Error::input("give --pressure or --approach")),
+fn runs_of(
+    a: &Args,
+    loads: &[(String, f64)],
+    approaches: &[f64],
+) -> gfmd::Result<Vec<(Control, PathBuf)>> {
+    Ok(match (loads.len(), approaches) {
+        (0, [d]) => vec![(Control::Approach(*d), a.output.clone())],
+        (0, []) => return Err(Error::input("give --pressure or --approach")),
+        (0, _) => approaches
+            .iter()
+            .enumerate()
+            .map(|(i, d)| (Control::Approach(*d), a.output.join(step_folder(i, approaches.len()))))
+            .collect(),
         (1, _) => vec![(Control::Pressure(loads[0].1), a.output.clone())],
         _ => loads
             .iter()
@@ -275,6 +359,12 @@ fn runs_of(a: &Args, loads: &[(String, f64)]) -> gfmd::Result<Vec<(Control, Path
 fn relax_on_ranks(a: &Args, comm: Arc<dyn Comm>, interface: Interface) -> gfmd::Result<()> {
     let loads = loads_of(a)?;
     let refuse = |what: &str| Err(Error::input(format!("on the ranks of an MPI job {what}")));
+    if interface.adhesion().is_some() {
+        return refuse("the interface is a hard wall: solve --adhesion in one process");
+    }
+    if a.approach.len() > 1 {
+        return refuse("one approach is solved: solve a path of approaches in one process");
+    }
     if matches!(a.boundary, Some(BoundaryArg::Free)) {
         return refuse("the grid is periodic: a free boundary is solved in one process");
     }
@@ -295,7 +385,7 @@ fn relax_on_ranks(a: &Args, comm: Arc<dyn Comm>, interface: Interface) -> gfmd::
     let grid = gfmd::grid::Grid { nx, ny, dx: meta.dx, dy: meta.dy, periodic: true };
     let heights = rows.as_slice().ok_or_else(|| Error::Failed("heights not contiguous".into()))?;
     let solid = solid_of(a, grid)?;
-    let runs = runs_of(a, &loads)?;
+    let runs = runs_of(a, &loads, &approaches_of(a)?)?;
     // Every load is checked before the first is solved.
     let opts = Options { solver, tol: a.tol, slab: Some(&slab), ..Default::default() };
     for (control, _) in &runs {
@@ -383,6 +473,9 @@ fn prepare_folders(a: &Args, runs: &[(Control, PathBuf)]) -> gfmd::Result<Folder
     if let Some(h) = &a.history {
         check_writable(h)?;
     }
+    if writes_path(a) {
+        check_writable(&a.output.join("path.csv"))?;
+    }
     Ok(folders)
 }
 
@@ -391,6 +484,9 @@ fn prepare_folders(a: &Args, runs: &[(Control, PathBuf)]) -> gfmd::Result<Folder
 fn check_run_outputs(a: &Args, runs: &[(Control, PathBuf)]) -> gfmd::Result<()> {
     let mut fields: Vec<PathBuf> = Vec::new();
     let mut tables: Vec<PathBuf> = Vec::new();
+    if writes_path(a) {
+        tables.push(a.output.join("path.csv"));
+    }
     for (_, dir) in runs {
         fields.push(dir.join("pressure.npy"));
         fields.extend(a.fields.iter().map(|f| dir.join(format!("{f}.npy"))));
@@ -416,7 +512,7 @@ fn relax_one(
     output: &Path,
     (start, slab): (Option<&[f64]>, Option<&Arc<Slab>>),
     (commit, history): (&mut Commit, &mut Vec<LoadHistoryRow>),
-) -> gfmd::Result<Vec<f64>> {
+) -> gfmd::Result<Solution> {
     // On the ranks of an MPI job rank 0 reports and writes what is not the ranks' rows.
     let lead = slab.is_none_or(|s| s.rank() == 0);
     let sol = solve_with_progress(a, problem, solver, (start, slab), lead)?;
@@ -437,7 +533,7 @@ fn relax_one(
     }
     let out =
         Staged { a, problem, output, slab, meta: result_meta(a, surf, problem, solver, &sol) };
-    out.fields(commit, &sol.pressure)?;
+    out.fields(commit, &sol)?;
     let summary = csv_table(&[summary_of(a, problem, (solver, rms_slope), &sol, slab)])?;
     out.pressure(commit, &sol.pressure)?;
     let summary_path = output.join("summary.csv");
@@ -452,7 +548,7 @@ fn relax_one(
             solver.name(), sol.iterations, sol.seconds, sol.residual, sol.area_fraction
         );
     }
-    Ok(sol.pressure)
+    Ok(sol)
 }
 
 /// The solve, with a spinner on a terminal (rank 0 of an MPI job only).
@@ -522,15 +618,20 @@ fn result_meta(
         Control::Pressure(p) => json!({ "pressure": p }),
         Control::Approach(d) => json!({ "approach": d }),
     };
-    meta.record(
-        "gfmd-relax",
-        json!({
+    let mut record = json!({
             "solver": solver.name(), "tol": a.tol, "modulus": problem.solid.modulus, "kernel": kernel_json(problem.solid.kernel), "control": control_json,
             "interface": problem.interface.name(), "hardness": problem.interface.hardness(),
             "boundary": boundary_name(problem.grid), "residual": sol.residual, "iterations": sol.iterations,
             "quantity": "contact pressure", "version": env!("CARGO_PKG_VERSION"), "command": gfmd_cli::command_line(),
-        }),
-    );
+    });
+    if let (Some(law), Some(fields)) = (problem.interface.adhesion(), record.as_object_mut()) {
+        fields.insert(
+            "adhesion".into(),
+            json!({ "law": law.law.name(), "work": law.work, "range": law.range }),
+        );
+        fields.insert("quantity".into(), json!("net traction (negative where attractive)"));
+    }
+    meta.record("gfmd-relax", record);
     meta
 }
 
@@ -562,15 +663,20 @@ impl Staged<'_> {
         self.stage(commit, "pressure", pressure.to_vec())
     }
 
-    /// The fields of --fields, from the sheet and the gap the pressure implies.
-    fn fields(&self, commit: &mut Commit, pressure: &[f64]) -> gfmd::Result<()> {
+    /// The fields of --fields, from the sheet and the gap the pressure implies (with adhesion,
+    /// the solver's own gap, exactly zero on the repulsive contact).
+    fn fields(&self, commit: &mut Commit, sol: &Solution) -> gfmd::Result<()> {
         if self.a.fields.is_empty() {
             return Ok(());
         }
-        let problem = self.problem;
-        let (sheet, gap) = match self.slab {
-            Some(s) => sheet_on_slab(problem, pressure, s),
-            None => {
+        let (problem, pressure) = (self.problem, &sol.pressure);
+        let (sheet, gap) = match (self.slab, &sol.gap) {
+            (Some(s), _) => sheet_on_slab(problem, pressure, s),
+            // The sheet z = g + h.
+            (None, Some(gap)) => {
+                (gap.iter().zip(problem.heights).map(|(g, h)| g + h).collect(), gap.clone())
+            }
+            (None, None) => {
                 let eval = evaluate(problem, pressure);
                 (eval.sheet, eval.gap)
             }
@@ -580,11 +686,19 @@ impl Staged<'_> {
         let flattened =
             pressure.iter().zip(&gap).map(|(p, g)| interface.plastic_displacement(*p, *g));
         let (plastic, flattened): (Vec<f64>, Vec<f64>) = (plastic.collect(), flattened.collect());
+        let repulsive =
+            pressure.iter().zip(&gap).map(|(p, g)| interface.repulsive_pressure(*p, *g)).collect();
+        let attractive = gap
+            .iter()
+            .map(|g| f64::from(u8::from(interface.adhesion().is_some_and(|a| a.is_attractive(*g)))))
+            .collect();
         for (name, values) in [
             ("displacement", sheet),
             ("gap", gap),
             ("plastic", plastic),
             ("plastic_displacement", flattened),
+            ("repulsive", repulsive),
+            ("attractive", attractive),
         ] {
             if self.a.fields.iter().any(|f| f == name) {
                 self.stage(commit, name, values)?;
@@ -638,6 +752,45 @@ fn summary_of(
         exchange_seconds: sol.exchange_seconds,
         hardness: problem.interface.hardness(),
         plastic_fraction,
+        adhesion: problem.interface.adhesion().map(|l| l.law.name()),
+        work: problem.interface.adhesion().map(|l| l.work),
+        range: problem.interface.adhesion().map(|l| l.range),
+        attractive_fraction: problem
+            .interface
+            .adhesion()
+            .map(|_| sol.attractive_nodes as f64 / grid.len() as f64),
+    }
+}
+
+/// One row of RUN/path.csv: a step of a path of approaches.
+#[derive(Default, serde::Serialize)]
+struct PathRow {
+    /// The step's index, from 0, as in its folder's name.
+    step: usize,
+    approach: f64,
+    /// The net force per nominal area (negative in tension).
+    mean_pressure: f64,
+    /// Nodes on the wall (the repulsive contact) over all nodes.
+    repulsive_fraction: f64,
+    /// Nodes of the attractive zone over all nodes (0 without adhesion).
+    attractive_fraction: f64,
+    iterations: usize,
+    residual: f64,
+}
+
+impl PathRow {
+    fn of(step: usize, control: Control, sol: &Solution) -> PathRow {
+        let (Control::Approach(approach) | Control::Pressure(approach)) = control;
+        let n = sol.pressure.len().max(1) as f64;
+        PathRow {
+            step,
+            approach,
+            mean_pressure: sol.mean_pressure,
+            repulsive_fraction: sol.area_fraction,
+            attractive_fraction: sol.attractive_nodes as f64 / n,
+            iterations: sol.iterations,
+            residual: sol.residual,
+        }
     }
 }
 
@@ -692,6 +845,12 @@ struct Summary {
     hardness: Option<f64>,
     /// Nodes at the hardness over all nodes (empty for the hard wall).
     plastic_fraction: Option<f64>,
+    /// --adhesion: exp or dugdale (empty without adhesion), its W and ρ.
+    adhesion: Option<&'static str>,
+    work: Option<f64>,
+    range: Option<f64>,
+    /// Nodes of the attractive zone over all nodes (empty without adhesion).
+    attractive_fraction: Option<f64>,
 }
 
 /// The kernel as the sidecar records it: its name and parameters.

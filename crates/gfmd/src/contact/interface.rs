@@ -1,6 +1,7 @@
-//! The law at the interface between the sheet and the rigid surface: the hard wall, or a
-//! perfectly plastic one that caps the pressure at a hardness. The residual, the solvers'
-//! projections and the outputs read it through the methods here.
+//! The law at the interface between the sheet and the rigid surface: the hard wall, a
+//! perfectly plastic one that caps the pressure at a hardness, or the hard wall with an
+//! adhesive traction at positive gaps. The residual, the solvers' projections and the outputs
+//! read it through the methods here.
 
 /// What the interface allows at a node: the hard wall (g ≥ 0, p ≥ 0, p g = 0), or perfect
 /// plasticity at hardness H (0 ≤ p ≤ H; where p < H the hard wall holds, where p = H the rigid
@@ -15,6 +16,105 @@ pub enum Interface {
         /// The penetration hardness H > 0.
         hardness: f64,
     },
+    /// The hard wall (g ≥ 0) with an attractive traction t(g) ≤ 0 at every node: the pressure
+    /// is p = t(g) + p_r, with the repulsive part p_r ≥ 0 only where g = 0. Solved by the
+    /// projected quasi-Newton method of `contact/adhesion.rs`.
+    Adhesive(Adhesion),
+}
+
+/// Which gap-dependent traction acts beside the hard wall.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AdhesionLaw {
+    /// Interaction energy per area −W exp(−g/ρ): traction −(W/ρ) exp(−g/ρ) (the law of the
+    /// contact-mechanics challenge, Müser et al., Tribol. Lett. 65, 118, 2017).
+    Exponential,
+    /// Maugis–Dugdale cohesive zone: traction −W/ρ for 0 ≤ g < ρ, zero beyond (energy
+    /// −W (1 − g/ρ) for g < ρ).
+    Dugdale,
+}
+
+impl AdhesionLaw {
+    /// The name `--adhesion` takes and `summary.csv` records: `exp` or `dugdale`.
+    pub fn name(self) -> &'static str {
+        match self {
+            AdhesionLaw::Exponential => "exp",
+            AdhesionLaw::Dugdale => "dugdale",
+        }
+    }
+
+    /// The law of a name [`AdhesionLaw::name`] gives.
+    pub fn from_name(name: &str) -> Option<AdhesionLaw> {
+        match name {
+            "exp" => Some(AdhesionLaw::Exponential),
+            "dugdale" => Some(AdhesionLaw::Dugdale),
+            _ => None,
+        }
+    }
+}
+
+/// An adhesive law with its work of adhesion W (energy per area, W ≥ 0) and range ρ > 0 (a
+/// length): the largest attractive traction is W/ρ, at contact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Adhesion {
+    /// The traction's shape.
+    pub law: AdhesionLaw,
+    /// W, the work of adhesion: the energy per area it takes to separate the surfaces.
+    pub work: f64,
+    /// ρ, the range of the interaction.
+    pub range: f64,
+}
+
+/// The share of the largest attractive traction W/ρ above which a node of the exponential law
+/// counts as attractive: g < ρ ln 100.
+pub const EXP_ATTRACTIVE_SHARE: f64 = 0.01;
+
+impl Adhesion {
+    /// The interaction energy per area at gap g ≥ 0 (≤ 0).
+    #[inline(always)]
+    pub fn energy(self, g: f64) -> f64 {
+        match self.law {
+            AdhesionLaw::Exponential => -self.work * (-g / self.range).exp(),
+            AdhesionLaw::Dugdale if g < self.range => -self.work * (1.0 - g / self.range),
+            AdhesionLaw::Dugdale => 0.0,
+        }
+    }
+
+    /// φ(g + s) − φ(g), computed as a change (exp: through expm1), so that its round-off is
+    /// that of the change rather than of φ.
+    #[inline(always)]
+    pub fn energy_change(self, g: f64, s: f64) -> f64 {
+        match self.law {
+            AdhesionLaw::Exponential => {
+                -self.work * (-g / self.range).exp() * (-s / self.range).exp_m1()
+            }
+            AdhesionLaw::Dugdale if g < self.range && g + s < self.range => {
+                self.work * s / self.range
+            }
+            AdhesionLaw::Dugdale => self.energy(g + s) - self.energy(g),
+        }
+    }
+
+    /// The traction t(g) = −dφ/dg the surface exerts at gap g ≥ 0 (≤ 0: attractive).
+    #[inline(always)]
+    pub fn traction(self, g: f64) -> f64 {
+        let peak = self.work / self.range;
+        match self.law {
+            AdhesionLaw::Exponential => -peak * (-g / self.range).exp(),
+            AdhesionLaw::Dugdale if g < self.range => -peak,
+            AdhesionLaw::Dugdale => 0.0,
+        }
+    }
+
+    /// Whether a node off the repulsive contact (g > 0) is in the attractive zone: for
+    /// `dugdale` g < ρ (the cohesive zone), for `exp` an attraction of at least
+    /// [`EXP_ATTRACTIVE_SHARE`] of W/ρ, g < ρ ln 100. Never where W = 0.
+    pub fn is_attractive(self, g: f64) -> bool {
+        let edge = match self.law {
+            AdhesionLaw::Exponential => self.range * (1.0 / EXP_ATTRACTIVE_SHARE).ln(),
+            AdhesionLaw::Dugdale => self.range,
+        };
+        self.work > 0.0 && g > 0.0 && g < edge
+    }
 }
 
 impl Interface {
@@ -22,7 +122,7 @@ impl Interface {
     #[inline(always)]
     pub fn cap(self) -> f64 {
         match self {
-            Interface::HardWall => f64::INFINITY,
+            Interface::HardWall | Interface::Adhesive(_) => f64::INFINITY,
             Interface::Plastic { hardness } => hardness,
         }
     }
@@ -42,10 +142,14 @@ impl Interface {
     /// The residual at one node, with `inv_p` = 1/P and `inv_l` = 1/ℓ: the median of
     /// (p − H)/P, g/ℓ and p/P, which is |min(p/P, g/ℓ)| on the hard wall (H = ∞). It is zero
     /// exactly where the node satisfies the law: g = 0 with 0 < p < H, g ≥ 0 at p = 0, g ≤ 0
-    /// at p = H.
+    /// at p = H. With adhesion it is |min((p − t(g))/P, g/ℓ)|, the hard wall's on the
+    /// repulsive part p − t(g) (t at max(g, 0)).
     #[inline(always)]
     pub fn node_residual(self, p: f64, g: f64, inv_p: f64, inv_l: f64) -> f64 {
-        ((p - self.cap()) * inv_p).max((p * inv_p).min(g * inv_l)).abs()
+        match self {
+            Interface::Adhesive(a) => ((p - a.traction(g.max(0.0))) * inv_p).min(g * inv_l).abs(),
+            _ => ((p - self.cap()) * inv_p).max((p * inv_p).min(g * inv_l)).abs(),
+        }
     }
 
     /// How far the rigid surface is flattened at a node with pressure `p` and gap `g`: the
@@ -58,19 +162,38 @@ impl Interface {
         }
     }
 
+    /// The repulsive part of the pressure `p` at a node with gap `g`: p itself on the hard wall
+    /// and the plastic interface; with adhesion p − t(0) on the wall (g ≤ 0), 0 off it.
+    pub fn repulsive_pressure(self, p: f64, g: f64) -> f64 {
+        match self {
+            Interface::Adhesive(a) if g <= 0.0 => p - a.traction(0.0),
+            Interface::Adhesive(_) => 0.0,
+            _ => p,
+        }
+    }
+
     /// The hardness, if the interface has one.
     pub fn hardness(self) -> Option<f64> {
         match self {
-            Interface::HardWall => None,
+            Interface::HardWall | Interface::Adhesive(_) => None,
             Interface::Plastic { hardness } => Some(hardness),
         }
     }
 
-    /// The name `summary.csv` and the sidecar record: `hard-wall` or `plastic`.
+    /// The adhesive law, if the interface has one.
+    pub fn adhesion(self) -> Option<Adhesion> {
+        match self {
+            Interface::Adhesive(a) => Some(a),
+            _ => None,
+        }
+    }
+
+    /// The name `summary.csv` and the sidecar record: `hard-wall`, `plastic` or `adhesive`.
     pub fn name(self) -> &'static str {
         match self {
             Interface::HardWall => "hard-wall",
             Interface::Plastic { .. } => "plastic",
+            Interface::Adhesive(_) => "adhesive",
         }
     }
 }

@@ -28,13 +28,15 @@
 //! displacement control and free boundaries; `fire` and `gfmd` take load control on periodic
 //! grids.
 
+mod adhesion;
 mod bccg;
 mod dynamics;
 mod interface;
 mod polonsky_keer;
 mod two_level;
 
-pub use interface::Interface;
+pub use adhesion::energy_and_gradient;
+pub use interface::{Adhesion, AdhesionLaw, Interface, EXP_ATTRACTIVE_SHARE};
 
 use crate::elastic;
 use crate::error::{Error, Result};
@@ -162,10 +164,14 @@ pub struct Solution {
     pub pressure: Vec<f64>,
     /// p̄, the mean of `pressure` over all nodes (the load per nominal area).
     pub mean_pressure: f64,
-    /// Nodes with p > 0.
+    /// Nodes with p > 0; with adhesion, the nodes on the wall (g = 0, the repulsive contact).
     pub contact_nodes: usize,
     /// A_real/A0 = `contact_nodes` over the number of nodes.
     pub area_fraction: f64,
+    /// With adhesion, the nodes of the attractive zone ([`Adhesion::is_attractive`]); else 0.
+    pub attractive_nodes: usize,
+    /// With adhesion, the gap the solver ends on, exactly 0 on the repulsive contact; else None.
+    pub gap: Option<Vec<f64>>,
     /// Iterations the solver made.
     pub iterations: usize,
     /// [`evaluate`] of `pressure`.
@@ -318,15 +324,19 @@ impl Problem<'_> {
             Control::Pressure(p) if !(p > 0.0 && p.is_finite()) => {
                 Err(Error::input(format!("the mean pressure must be positive and finite, got {p}")))
             }
-            Control::Approach(d) if !d.is_finite() || d < 0.0 => {
+            // An adhesive sheet above the highest summit still feels the attraction.
+            Control::Approach(d) if self.interface.adhesion().is_none() && (!d.is_finite() || d < 0.0) => {
                 Err(Error::input(format!("the approach must be non-negative and finite, got {d}")))
+            }
+            Control::Approach(d) if !d.is_finite() => {
+                Err(Error::input(format!("the approach must be finite, got {d}")))
             }
             Control::Pressure(p) if self.dimensionless_load(p) > MAX_DIMENSIONLESS_LOAD => Err(Error::input(format!(
                 "the load p̄/(E' ḡ) = {:e} (ḡ the rms slope) is beyond {MAX_DIMENSIONLESS_LOAD:e}, far past full contact \
                  (which is reached near 1), where the solution is round-off: give a smaller --pressure or a larger --modulus",
                 self.dimensionless_load(p)
             ))),
-            Control::Approach(d) if self.grid.periodic && d > 0.0 && d >= self.full_contact_approach() => {
+            Control::Approach(d) if self.grid.periodic && d >= self.full_contact_approach() && (d > 0.0 || self.interface.adhesion().is_some()) => {
                 Err(Error::input(format!(
                     "the approach {d} is at or beyond full contact (max(h) − mean(h) = {:e}): on a periodic grid the mean \
                      gap would be negative; give a smaller --approach, or --pressure",
@@ -359,6 +369,12 @@ impl Problem<'_> {
             self.grid.dx
         };
         let pressure = if pressure > 0.0 { pressure } else { self.solid.modulus * length / l };
+        // With adhesion the net pressure may be zero or tensile: the scale is at least the
+        // largest attractive traction W/ρ.
+        let pressure = match self.interface {
+            Interface::Adhesive(a) => pressure.max(a.work / a.range),
+            _ => pressure,
+        };
         Scales { pressure, length }
     }
 
@@ -502,6 +518,9 @@ fn rigid_position(problem: &Problem, p: &[f64], u: &[f64]) -> f64 {
 /// The interface's parameters: a hardness positive and finite, and in load control at least
 /// the mean pressure (p̄ = H is the full-plastic limit, every node at H).
 fn check_interface(problem: &Problem) -> Result<()> {
+    if let Interface::Adhesive(a) = problem.interface {
+        return check_adhesion(problem, a);
+    }
     let Interface::Plastic { hardness } = problem.interface else { return Ok(()) };
     if !(hardness > 0.0 && hardness.is_finite() && hardness <= MAX_HEIGHT) {
         return Err(Error::input(format!(
@@ -515,6 +534,40 @@ fn check_interface(problem: &Problem) -> Result<()> {
         ))),
         _ => Ok(()),
     }
+}
+
+/// An adhesive law's parameters (W ≥ 0 and ρ > 0, finite) and what its solver takes: a
+/// periodic grid, displacement control, and the memory of its L-BFGS pairs.
+fn check_adhesion(problem: &Problem, a: Adhesion) -> Result<()> {
+    if !(a.work >= 0.0 && a.work.is_finite() && a.work <= MAX_HEIGHT) {
+        return Err(Error::input(format!(
+            "the work of adhesion must be non-negative and finite (at most {MAX_HEIGHT:e}), got {}",
+            a.work
+        )));
+    }
+    if !(a.range > 0.0 && a.range.is_finite() && a.range <= MAX_HEIGHT) {
+        return Err(Error::input(format!(
+            "the range of adhesion must be positive and finite (at most {MAX_HEIGHT:e}), got {}",
+            a.range
+        )));
+    }
+    if !problem.grid.periodic {
+        return Err(Error::input(
+            "adhesion is solved on periodic grids: give --boundary periodic (the stiffness of a free boundary is not diagonal in Fourier space)",
+        ));
+    }
+    if let Control::Pressure(_) = problem.control {
+        // Under a load the adhesive branches are not all reachable (past the pull-off there is
+        // no equilibrium, and jump-in and jump-out are jumps of the approach at a given load).
+        return Err(Error::input(
+            "adhesion is solved in displacement control: give --approach (a list is a loading path)",
+        ));
+    }
+    let pairs = 2.0 * adhesion::MEMORY as f64;
+    crate::memory::require(
+        problem.grid.len() as f64 * 8.0 * (12.0 + pairs),
+        &format!("an adhesive solve of a {}x{} grid", problem.grid.nx, problem.grid.ny),
+    )
 }
 
 /// Rounds of [`fit_under_cap`] before it gives up on an exact load (each a pass over p).
@@ -672,8 +725,9 @@ fn validate_on_slab(problem: &Problem, opts: &Options, slab: &Slab) -> Result<()
     problem.solid.check(grid)?;
     if problem.interface != Interface::HardWall {
         return Err(Error::input(format!(
-            "a solve shared by {} ranks has a hard wall: solve a plastic interface (--hardness) in one process",
-            slab.size()
+            "a solve shared by {} ranks has a hard wall: solve a {} interface in one process",
+            slab.size(),
+            problem.interface.name()
         )));
     }
     let [sum] = slab.sum([ordered_sum(h)]);
@@ -734,6 +788,10 @@ pub const MIN_TOL: f64 = 1e-15;
 /// Whether `opts.start` would be used by this solve: bccg, where its multi-resolution start
 /// does not apply. A load sweep keeps the last solution only then.
 pub fn uses_given_start(problem: &Problem, opts: &Options) -> bool {
+    if problem.interface.adhesion().is_some() {
+        // A path of approaches follows its branch from the step before.
+        return opts.solver == Solver::Bccg;
+    }
     opts.solver == Solver::Bccg && !bccg::coarse_start_applies(problem, opts)
 }
 
@@ -767,6 +825,9 @@ pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
     let clock = Instant::now();
     let mut sol = match opts.solver {
         Solver::Cg => polonsky_keer::solve(problem, opts, clock)?,
+        Solver::Bccg if problem.interface.adhesion().is_some() => {
+            adhesion::solve(problem, opts, clock)?
+        }
         Solver::Bccg => bccg::solve(problem, opts, clock)?,
         Solver::Gfmd | Solver::Fire => dynamics::solve(problem, opts, clock)?,
     };
@@ -779,6 +840,12 @@ pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
 /// boundaries. [`solve`] checks it, and a tool
 /// can before its first solve.
 pub fn serves(problem: &Problem, opts: &Options) -> Result<()> {
+    if problem.interface.adhesion().is_some() && opts.solver != Solver::Bccg {
+        return Err(Error::input(format!(
+            "an adhesive interface (--adhesion) is solved by --solver bccg (its projected L-BFGS on the gap), not {}",
+            opts.solver.name()
+        )));
+    }
     if problem.interface != Interface::HardWall && opts.solver != Solver::Bccg {
         // cg with the pressure clipped to [0, H] and the load fitted under the cap stagnated
         // on 128² and 256² self-affine surfaces (residual 1e-2 after 2000 iterations at 2 %
@@ -824,6 +891,8 @@ pub(crate) fn finish(
         mean_pressure,
         contact_nodes,
         area_fraction: contact_nodes as f64 / n as f64,
+        attractive_nodes: 0,
+        gap: None,
         iterations,
         residual,
         converged: residual <= tol,
