@@ -1,0 +1,219 @@
+//! Adhesion at the interface: the limit W → 0 (the hard wall), the law at every node checked
+//! from the pressure alone, the solver's gradient against finite differences, a paraboloid's
+//! pull-off against DMT and JKR, and the hysteresis of a loading–unloading path.
+
+use gfmd::contact::{
+    energy_and_gradient, evaluate, solve, Adhesion, AdhesionLaw, Control, Interface, Options,
+    Problem, Solution,
+};
+use gfmd::elastic::{Grid, Solid};
+use std::f64::consts::PI;
+
+/// A paraboloid of radius R, its apex at the centre of an n × n periodic cell of unit spacing.
+fn paraboloid(n: usize, radius: f64) -> Vec<f64> {
+    let c = (n / 2) as f64;
+    (0..n * n)
+        .map(|i| {
+            let (x, y) = ((i % n) as f64 - c, (i / n) as f64 - c);
+            -(x * x + y * y) / (2.0 * radius)
+        })
+        .collect()
+}
+
+fn problem(h: &[f64], d: f64, interface: Interface) -> Problem<'_> {
+    let n = (h.len() as f64).sqrt() as usize;
+    Problem {
+        heights: h,
+        grid: Grid::lattice(n, n),
+        solid: Solid::half_space(1.0),
+        control: Control::Approach(d),
+        interface,
+    }
+}
+
+fn adhesive(law: AdhesionLaw, work: f64, range: f64) -> Interface {
+    Interface::Adhesive(Adhesion { law, work, range })
+}
+
+/// Solve each approach of `path` from the solution of the one before; the forces (Σ p over
+/// the nodes, the net load in the unit E' · length²).
+fn forces_along(h: &[f64], interface: Interface, path: &[f64], tol: f64) -> Vec<f64> {
+    let mut start: Option<Vec<f64>> = None;
+    path.iter()
+        .map(|&d| {
+            let opts = Options { tol, start: start.as_deref(), ..Default::default() };
+            let sol = solve(&problem(h, d, interface), &opts).unwrap();
+            assert!(sol.converged, "d = {d}: {:?} at {:e}", sol.failure, sol.residual);
+            let force = sol.mean_pressure * h.len() as f64;
+            start = Some(sol.pressure);
+            force
+        })
+        .collect()
+}
+
+/// From d0 to d1 in steps of `step` (d1 included).
+fn steps(d0: f64, d1: f64, step: f64) -> Vec<f64> {
+    let k = ((d1 - d0) / step).abs().round() as usize;
+    (0..=k).map(|i| d0 + (d1 - d0) * i as f64 / k as f64).collect()
+}
+
+/// As W → 0 the adhesive solution is the hard wall's: the same contact nodes and the same
+/// load, to the tolerance (W = 1e-12 moves the load by about W/ρ · A0 / (p̄ A0) = 1e-9).
+#[test]
+fn vanishing_work_is_the_hard_wall() {
+    let h = paraboloid(64, 50.0);
+    let tol = 1e-10;
+    let opts = Options { tol, ..Default::default() };
+    let wall = solve(&problem(&h, 0.5, Interface::HardWall), &opts).unwrap();
+    let weak = adhesive(AdhesionLaw::Exponential, 1e-12, 1.0);
+    let glued = solve(&problem(&h, 0.5, weak), &opts).unwrap();
+    assert!(wall.converged && glued.converged);
+    assert!(wall.contact_nodes > 50, "{}", wall.contact_nodes);
+    assert_eq!(glued.contact_nodes, wall.contact_nodes);
+    let rel = (glued.mean_pressure / wall.mean_pressure - 1.0).abs();
+    assert!(rel < 1e-7, "loads {} and {}: {rel:e}", glued.mean_pressure, wall.mean_pressure);
+    let peak = wall.pressure.iter().cloned().fold(0.0, f64::max);
+    let worst =
+        glued.pressure.iter().zip(&wall.pressure).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-7 * peak, "largest difference {worst:e} of {peak:e}");
+}
+
+/// The law at every node, from the pressure alone (u = G * p and c = max(h) − d give the
+/// gap): no penetration beyond tol·ℓ; on the repulsive contact g = 0 to tol·ℓ and p ≥ t(0)
+/// to tol·P; elsewhere p = t(g) to tol·P (P the residual's pressure scale, ≥ W/ρ).
+fn check_law(problem: &Problem, sol: &Solution, tol: f64) -> [usize; 3] {
+    let law = problem.interface.adhesion().unwrap();
+    let eval = evaluate(problem, &sol.pressure);
+    let gap = sol.gap.as_ref().unwrap();
+    let mean = sol.pressure.iter().sum::<f64>() / sol.pressure.len() as f64;
+    let s = problem.scales(mean);
+    let (p_tol, l_tol) = (2.0 * tol * s.pressure, 2.0 * tol * s.length);
+    let mut counts = [0; 3];
+    for (i, (&p, &g)) in sol.pressure.iter().zip(&eval.gap).enumerate() {
+        assert!(g >= -l_tol, "node {i} penetrates: g = {g:e}");
+        if gap[i] == 0.0 {
+            counts[0] += 1;
+            assert!(g.abs() <= l_tol, "contact node {i} off the wall: g = {g:e}");
+            assert!(p - law.traction(0.0) >= -p_tol, "contact node {i} pulls: p = {p:e}");
+        } else if law.law == AdhesionLaw::Dugdale && (g - law.range).abs() <= l_tol {
+            counts[2] += 1;
+        } else {
+            counts[1 + usize::from(!law.is_attractive(g))] += 1;
+            let t = law.traction(g.max(0.0));
+            assert!((p - t).abs() <= p_tol, "node {i} at g = {g:e}: p = {p:e}, t(g) = {t:e}");
+        }
+    }
+    counts
+}
+
+/// Both laws at an approach with repulsive contact, an attractive zone and free nodes.
+#[test]
+fn every_node_meets_the_adhesive_law() {
+    let h = paraboloid(64, 50.0);
+    let tol = 1e-8;
+    for interface in
+        [adhesive(AdhesionLaw::Exponential, 0.02, 0.5), adhesive(AdhesionLaw::Dugdale, 0.02, 0.5)]
+    {
+        let pr = problem(&h, 0.3, interface);
+        let sol = solve(&pr, &Options { tol, ..Default::default() }).unwrap();
+        assert!(sol.converged, "{:?}", sol.failure);
+        let [contact, attractive, rest] = check_law(&pr, &sol, tol);
+        assert_eq!(contact, sol.contact_nodes);
+        assert!(contact > 20 && attractive > 20 && rest > 100, "{contact} {attractive} {rest}");
+    }
+}
+
+/// The gradient the solver descends is the energy's: central differences of Π at a few nodes
+/// of a 16 × 16 cell, both laws, at relative 1e-6 (the differences' error is ε²Π''' and
+/// round-off Π·1e-16/ε at ε = 1e-5).
+#[test]
+fn the_gradient_is_the_energys() {
+    let n = 16;
+    let h: Vec<f64> = (0..n * n).map(|i| ((i * 7 % 13) as f64 * 0.37).sin()).collect();
+    let gap: Vec<f64> =
+        (0..n * n).map(|i| 0.05 + ((i * 5 % 11) as f64 * 0.91).cos().abs() * 0.8).collect();
+    for law in [AdhesionLaw::Exponential, AdhesionLaw::Dugdale] {
+        let pr = problem(&h, 0.1, adhesive(law, 0.3, 0.6));
+        let (_, grad) = energy_and_gradient(&pr, &gap);
+        let eps = 1e-5;
+        for i in [0, 17, 100, 201, 255] {
+            if (gap[i] - 0.6).abs() < 2.0 * eps {
+                continue;
+            }
+            let at = |delta: f64| {
+                let mut g = gap.clone();
+                g[i] += delta;
+                energy_and_gradient(&pr, &g).0
+            };
+            let fd = (at(eps) - at(-eps)) / (2.0 * eps);
+            assert!(
+                (fd - grad[i]).abs() <= 1e-6 * grad[i].abs().max(1e-3),
+                "{law:?} node {i}: {fd} vs {}",
+                grad[i]
+            );
+        }
+    }
+}
+
+/// DMT: at a small Tabor parameter μ = (R W²/(E'² ρ³))^(1/3) (E' = E/(1 − ν²), the modulus
+/// the half-space's G(q) = 2/(E'|q|) uses, which is E* for a rigid sphere) the pull-off force,
+/// the most negative force of an unloading path, is 2πWR. Here μ = 0.11 (R = 100, W = 0.01,
+/// ρ = 2): the Derjaguin sum over the nodes of a paraboloid whose attractive zone is 14 nodes
+/// across is within 1 % of the integral, and the elastic correction at this μ is a few per
+/// cent (Maugis' curve), so the bound is 5 %. Measured: 6.146 against 6.283 (−2.2 %) with
+/// unloading steps of 0.05.
+#[test]
+fn pull_off_at_a_small_tabor_parameter_is_dmt() {
+    let (radius, work, range) = (100.0, 0.01, 2.0);
+    let h = paraboloid(128, radius);
+    let mut path = steps(-4.0, 0.5, 1.5);
+    path.extend(steps(0.5, -1.5, 0.05));
+    let forces = forces_along(&h, adhesive(AdhesionLaw::Exponential, work, range), &path, 1e-8);
+    let pull_off = -forces.iter().cloned().fold(f64::INFINITY, f64::min);
+    let dmt = 2.0 * PI * work * radius;
+    eprintln!("DMT pull-off {pull_off} against {dmt}");
+    assert!((pull_off / dmt - 1.0).abs() < 0.05, "pull-off {pull_off} against 2πWR = {dmt}");
+}
+
+/// JKR: at a large Tabor parameter the pull-off of the unloading path is 1.5πWR, and loading
+/// and unloading over the same approaches differ (jump-in on loading, the neck held on
+/// unloading). Here μ = 2.5 (R = 100, W = 0.05, ρ = 0.25), where the Maugis–Dugdale pull-off is
+/// still a few per cent above JKR's, and the contact at pull-off is about 11 nodes in radius,
+/// so that its edge moving by one node changes the force by a few per cent (the force along the
+/// path is jagged at that level): the bound is 10 %. Measured: 24.60 against 23.56 (+4.4 %)
+/// with unloading steps of 0.05.
+#[test]
+fn pull_off_at_a_large_tabor_parameter_is_jkr_with_hysteresis() {
+    let (radius, work, range) = (100.0, 0.05, 0.25);
+    let h = paraboloid(128, radius);
+    let interface = adhesive(AdhesionLaw::Exponential, work, range);
+    let down = steps(-1.0, 0.6, 0.2);
+    let up = steps(0.6, -1.0, 0.1);
+    let mut path = down.clone();
+    path.extend(up.iter().skip(1));
+    let forces = forces_along(&h, interface, &path, 1e-8);
+    let pull_off = -forces.iter().cloned().fold(f64::INFINITY, f64::min);
+    let jkr = 1.5 * PI * work * radius;
+    eprintln!("JKR pull-off {pull_off} against {jkr}");
+    assert!((pull_off / jkr - 1.0).abs() < 0.1, "pull-off {pull_off} against 1.5πWR = {jkr}");
+    // The same approach on the two branches: at d = −0.8 loading has not jumped in yet, while
+    // unloading still holds a neck (measured along steps of 0.05: −0.65 and −19.7).
+    let at = |d: f64, from: usize| {
+        let i = (from..path.len()).find(|i| (path[*i] - d).abs() < 1e-9).unwrap();
+        forces[i]
+    };
+    let (loading, unloading) = (at(-0.8, 0), at(-0.8, down.len()));
+    eprintln!("d = -0.8: loading {loading}, unloading {unloading}");
+    assert!(unloading < loading - 0.3 * jkr, "d = -0.8: loading {loading}, unloading {unloading}");
+}
+
+/// Without adhesion a path has no hysteresis: loading and unloading give the same forces.
+#[test]
+fn without_work_the_path_is_reversible() {
+    let h = paraboloid(64, 50.0);
+    let path = [0.2, 0.6, 1.0, 0.6, 0.2];
+    let f = forces_along(&h, adhesive(AdhesionLaw::Exponential, 0.0, 0.5), &path, 1e-10);
+    for (a, b) in [(0, 4), (1, 3)] {
+        assert!((f[a] / f[b] - 1.0).abs() < 1e-8, "{} and {}", f[a], f[b]);
+    }
+}
