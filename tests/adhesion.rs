@@ -33,7 +33,9 @@ const EXP: [&str; 7] = ["--adhesion", "exp", "--work", "0.02", "--range", "0.5",
 fn a_path_writes_its_steps_in_order() {
     let dir = temp_folder("adhesion", "path");
     let s = paraboloid(&dir);
-    for (name, form) in [("eq", vec!["--approach=-1,0.4,1,0.4,-1"]), ("sp", vec!["--approach", "-1,0.4,1,0.4,-1"])] {
+    for (name, form) in
+        [("eq", vec!["--approach=-1,0.4,1,0.4,-1"]), ("sp", vec!["--approach", "-1,0.4,1,0.4,-1"])]
+    {
         let out = dir.join(name);
         let mut args: Vec<&str> = EXP.to_vec();
         args.extend(["1", "--fields", "repulsive,attractive"]);
@@ -82,7 +84,10 @@ fn the_hard_wall_leaves_the_adhesive_columns_empty() {
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     let header = text.lines().next().unwrap();
-    assert!(header.ends_with(",hardness,plastic_fraction,adhesion,work,range,attractive_fraction"), "{header}");
+    assert!(
+        header.ends_with(",hardness,plastic_fraction,adhesion,work,range,attractive_fraction"),
+        "{header}"
+    );
     assert!(text.lines().nth(1).unwrap().ends_with(",,,,,,"));
     assert!(!out.join("path.csv").exists());
 }
@@ -118,11 +123,19 @@ fn bad_adhesive_input_is_refused() {
         assert!(!out.exists(), "{case:?} wrote {}", out.display());
     }
     let out = dir.join("pressure");
-    let o = relax(&s, &out, &["--adhesion", "exp", "--work", "0.1", "--range", "0.5", "--pressure", "0.01"]);
+    let o = relax(
+        &s,
+        &out,
+        &["--adhesion", "exp", "--work", "0.1", "--range", "0.5", "--pressure", "0.01"],
+    );
     assert_refused(&o, 2);
     assert!(!out.exists());
     let out = dir.join("inf");
-    let o = relax(&s, &out, &["--adhesion", "exp", "--work", "0.1", "--range", "0.5", "--approach", "0.5,inf"]);
+    let o = relax(
+        &s,
+        &out,
+        &["--adhesion", "exp", "--work", "0.1", "--range", "0.5", "--approach", "0.5,inf"],
+    );
     assert_refused(&o, 2);
     assert!(!out.exists());
 }

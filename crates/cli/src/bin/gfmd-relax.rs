@@ -225,13 +225,7 @@ fn run() -> gfmd::Result<()> {
         path.push(PathRow::of(step, control, &solution));
         previous = keep.then_some(solution.pressure);
     }
-    if writes_path(&a) {
-        let table = csv_table(&path)?;
-        let file = a.output.join("path.csv");
-        commit.stage(&file, |w| {
-            w.write_all(table.as_bytes()).map_err(|e| Error::io("cannot write", &file, e))
-        })?;
-    }
+    stage_path(&a, &path, &mut commit)?;
     commit.finish()?;
     folders.keep();
     Ok(())
@@ -267,6 +261,18 @@ fn interface_of(a: &Args) -> gfmd::Result<Interface> {
         (None, Some(law)) => Ok(Interface::Adhesive(law)),
         (None, None) => Ok(Interface::HardWall),
     }
+}
+
+/// Stage RUN/path.csv, where the run writes it ([`writes_path`]), with the others.
+fn stage_path(a: &Args, path: &[PathRow], commit: &mut Commit) -> gfmd::Result<()> {
+    if !writes_path(a) {
+        return Ok(());
+    }
+    let table = csv_table(path)?;
+    let file = a.output.join("path.csv");
+    commit.stage(&file, |w| {
+        w.write_all(table.as_bytes()).map_err(|e| Error::io("cannot write", &file, e))
+    })
 }
 
 /// Whether the run writes RUN/path.csv: a list of approaches, or an adhesive approach.

@@ -325,14 +325,15 @@ impl<'a> Relaxation<'a> {
             // F + p̄ rather than F: the mean pressure times the round-off of Σ s (zero in exact
             // arithmetic) outweighs F·s near convergence.
             let slope = dot(&self.force, &s) + self.mean_pressure * ordered_sum(&s);
-            if !(slope < 0.0) {
-                return false;
-            }
-            let elastic = self.elastic_pressure(&trial);
-            let (change, roundoff) = self.energy_change(&s, &elastic);
-            if change <= ARMIJO * slope + roundoff {
-                self.accept(trial, s, elastic);
-                return true;
+            // A long step the projection bends uphill is shortened (a short one is downhill:
+            // the nodes it clips are those the direction would move into the wall).
+            if slope < 0.0 {
+                let elastic = self.elastic_pressure(&trial);
+                let (change, roundoff) = self.energy_change(&s, &elastic);
+                if change <= ARMIJO * slope + roundoff {
+                    self.accept(trial, s, elastic);
+                    return true;
+                }
             }
             alpha *= 0.5;
         }
