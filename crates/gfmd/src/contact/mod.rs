@@ -1,6 +1,7 @@
-//! Frictionless, non-adhesive contact of an elastic half-space with a rigid rough surface
-//! (a hard wall, or perfectly plastic asperities of a given hardness: [`Interface`]), solved
-//! four ways that all stop on the same residual.
+//! Frictionless contact of an elastic half-space with a rigid rough surface (a hard wall,
+//! perfectly plastic asperities of a given hardness, or the hard wall with an adhesive
+//! traction: [`Interface`]), solved four ways that all stop on the same residual; adhesion, a
+//! nonconvex problem, by `bccg`'s projected L-BFGS on the gap (`contact/adhesion.rs`).
 //!
 //! Conventions: the rigid surface has heights h(r); the elastic sheet sits at z(r) = u(r) + c,
 //! where u = G * p is the displacement caused by the contact pressure p (zero-mean on a
@@ -835,7 +836,8 @@ pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
     Ok(sol)
 }
 
-/// Whether `opts.solver` serves the problem: a plastic interface is solved by `bccg`; `gfmd`
+/// Whether `opts.solver` serves the problem: a plastic or adhesive interface is solved by
+/// `bccg` (adhesion by its projected L-BFGS, see [`Adhesion`]); `gfmd`
 /// and `fire` take load control on a periodic grid; `bccg` and `cg` take both controls and
 /// boundaries. [`solve`] checks it, and a tool
 /// can before its first solve.
