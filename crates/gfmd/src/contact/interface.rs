@@ -200,7 +200,34 @@ impl Interface {
 
 #[cfg(test)]
 mod tests {
-    use super::Interface;
+    use super::{Adhesion, AdhesionLaw, Interface};
+
+    #[test]
+    fn an_adhesive_node_is_on_the_wall_or_at_its_traction() {
+        for law in [AdhesionLaw::Exponential, AdhesionLaw::Dugdale] {
+            let a = Adhesion { law, work: 0.5, range: 2.0 };
+            let i = Interface::Adhesive(a);
+            assert_eq!(i.node_residual(a.traction(0.0) + 1.0, 0.0, 1.0, 1.0), 0.0);
+            assert_eq!(i.node_residual(a.traction(1.0), 1.0, 1.0, 1.0), 0.0);
+            assert_eq!(i.node_residual(a.traction(3.0), 3.0, 1.0, 1.0), 0.0);
+            assert_eq!(i.node_residual(a.traction(0.0) - 0.25, 0.0, 1.0, 1.0), 0.25);
+            assert!((i.node_residual(a.traction(1.0) + 0.1, 1.0, 1.0, 10.0) - 0.1).abs() < 1e-15);
+            assert_eq!(i.repulsive_pressure(a.traction(0.0) + 1.0, 0.0), 1.0);
+            assert_eq!(i.repulsive_pressure(a.traction(1.0), 1.0), 0.0);
+            for (g, s) in [(0.5, 0.25), (1.9, 0.2), (2.5, -1.0), (0.0, 1e-9)] {
+                let direct = a.energy(g + s) - a.energy(g);
+                assert!((a.energy_change(g, s) - direct).abs() <= 1e-15, "{law:?} {g} {s}");
+            }
+        }
+        let dugdale = Adhesion { law: AdhesionLaw::Dugdale, work: 0.5, range: 2.0 };
+        assert!(
+            dugdale.is_attractive(1.9)
+                && !dugdale.is_attractive(2.0)
+                && !dugdale.is_attractive(0.0)
+        );
+        let exp = Adhesion { law: AdhesionLaw::Exponential, work: 0.5, range: 2.0 };
+        assert!(exp.is_attractive(9.0) && !exp.is_attractive(9.3));
+    }
 
     #[test]
     fn the_node_residual_is_the_hard_walls_without_a_cap() {
