@@ -5,6 +5,8 @@
 //!
 //! The modules, in the order they are declared:
 //!
+//! - [`adhesion_theory`]: analytic references of adhesive contact (JKR, DMT, Maugis–Dugdale,
+//!   Johnson's wavy surface).
 //! - [`asperity`]: the asperity models and Persson's theory the simulations are compared with.
 //! - [`cluster_tables`]: the tables of the labelled clusters: the per-cluster table (one
 //!   [`cluster_tables::Cluster`] a cluster), load against area, P(A_c), P(h), P(p) and totals.
@@ -68,6 +70,7 @@
 //! # Ok::<(), gfmd::Error>(())
 //! ```
 
+pub mod adhesion_theory;
 pub mod asperity;
 pub mod cluster_tables;
 pub mod clusters;
