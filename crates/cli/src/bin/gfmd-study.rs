@@ -5,11 +5,11 @@
 use clap::ValueEnum;
 use clap::{Parser, Subcommand};
 use gfmd::adhesion_theory::{
-    pull_off_table, reduce_path, sphere_curve, Branch, Sphere, SphereModel,
+    paraboloid, pull_off_table, reduce_path, sphere_curve, Branch, Sphere, SphereModel,
 };
 use gfmd::contact::Solver;
 use gfmd::elastic::Kernel;
-use gfmd::field::{csv_table, write_text};
+use gfmd::field::{csv_table, write_field, write_text, Field, Sidecar};
 use gfmd::study::{discretisation, solver_convergence, stability, ErrorRow};
 use std::path::PathBuf;
 
@@ -56,6 +56,19 @@ enum Study {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// A paraboloid apex up, h = −r²/(2R), apex (h = 0) on node (N/2, N/2), lattice units,
+    /// periodic: the sphere of `make adhesion` as a surface for gfmd-relax.
+    Paraboloid {
+        /// Grid size N (N × N nodes).
+        #[arg(long)]
+        n: usize,
+        /// Radius R.
+        #[arg(long)]
+        radius: f64,
+        /// The surface to write (.npy with its sidecar).
+        #[arg(short, long)]
+        output: PathBuf,
+    },
     /// A sphere's force–approach curve by a theory, in Maugis' reduced units (K = 4E'/3):
     /// contact radius A = a/(πWR²/K)^{1/3}, force P̄ = F/(πWR), approach
     /// Δ = δ/(π²W²R/K²)^{1/3}. CSV columns: contact_radius, force, approach, zone_ratio (c/a),
@@ -90,9 +103,11 @@ enum Study {
         #[arg(short, long)]
         output: PathBuf,
     },
-    /// A sphere's approach path (gfmd-relax's path.csv) in Maugis' reduced units: CSV columns
-    /// step, approach (Δ), force (P̄ = mean_pressure × area / (πWR)), branch (loading,
-    /// unloading, hold: the sign of the step's change in approach).
+    /// A sphere's approach path (gfmd-relax's path.csv, solved on a square periodic cell) in
+    /// Maugis' reduced units of the isolated sphere: CSV columns step, approach (Δ of the
+    /// isolated sphere: the cell's approach plus 3.9002649 F/(πE'L), the periodic images'
+    /// displacement), force (P̄ = mean_pressure × L² / (πWR)), branch (loading, unloading, hold:
+    /// the sign of the step's change in approach).
     AdhesionReduce {
         /// The path table (columns approach and mean_pressure at least).
         path: PathBuf,
@@ -105,9 +120,9 @@ enum Study {
         /// Effective modulus E' [default: 8/3, lattice units].
         #[arg(long, default_value_t = gfmd::elastic::LATTICE_MODULUS)]
         modulus: f64,
-        /// Area A0 of the cell the mean pressure is over (N² nodes on a lattice of a = 1).
+        /// Side L of the square periodic cell (N on a lattice of a = 1).
         #[arg(long)]
-        area: f64,
+        cell: f64,
         /// The CSV table to write.
         #[arg(short, long)]
         output: PathBuf,
@@ -165,12 +180,20 @@ fn study(study: Study, kernel: Kernel) -> gfmd::Result<()> {
             };
             write_text(&output, &csv_table(&sphere_curve(model, radius_max, points, branch)?)?)
         }
+        Study::Paraboloid { n, radius, output } => {
+            let mut meta = Sidecar::lattice(n, n);
+            meta.record(
+                "gfmd-study",
+                serde_json::json!({ "paraboloid": { "n": n, "radius": radius } }),
+            );
+            write_field(&output, &Field::new(paraboloid(n, n, radius)?, meta))
+        }
         Study::AdhesionPullOff { lambda, output } => {
             write_text(&output, &csv_table(&pull_off_table(&lambda)?)?)
         }
-        Study::AdhesionReduce { path, radius, work, modulus, area, output } => {
+        Study::AdhesionReduce { path, radius, work, modulus, cell, output } => {
             for (name, v) in
-                [("--radius", radius), ("--work", work), ("--modulus", modulus), ("--area", area)]
+                [("--radius", radius), ("--work", work), ("--modulus", modulus), ("--cell", cell)]
             {
                 if !(v > 0.0) || !v.is_finite() {
                     return Err(gfmd::Error::input(format!(
@@ -180,7 +203,7 @@ fn study(study: Study, kernel: Kernel) -> gfmd::Result<()> {
             }
             let sphere = Sphere { radius, modulus, work };
             let steps = read_path(&path)?;
-            write_text(&output, &csv_table(&reduce_path(&sphere, area, &steps))?)
+            write_text(&output, &csv_table(&reduce_path(&sphere, cell, &steps))?)
         }
         Study::ErrorVsTime { n, finest, output } => {
             let tolerances = [1e-2, 1e-4, 1e-6, 1e-8, 1e-10];
