@@ -47,9 +47,11 @@ $(call check,path,BUILD FIG BIN MPI_TARGET MAN)
 $(call check,command,RUN CARGO_BUILD)
 $(call check,seeds,SEEDS SEED CONV_FINE_SEEDS DECADES_FINE_SEEDS DECADES_SEEDS \
   CONV_RATIOS CONV_FINE_RATIOS DECADES_RATIOS DECADES_FINE_RATIOS QS_SWEEP QS_FIG6 N_FIG7 QS_FIG7 ERROR_N)
-$(call check,integers,N QS PDIST_BINS MIN_CLUSTERS CONV_BINS CONV_QS DECADES_QS ERROR_FINEST STABILITY_N BENCH_MAX)
-$(call check,numbers,LOADS FIG8_LOADS MODEL_LOADS P_FIG7 CONV_LOADS)
-$(call check,number,TOL SLOPE P1 P_FIG3 P_FIG9 PDIST_MAX CONV_PMAX DECADES_LOAD THICKNESS POISSON)
+$(call check,integers,N QS PDIST_BINS MIN_CLUSTERS CONV_BINS CONV_QS DECADES_QS ERROR_FINEST STABILITY_N BENCH_MAX ADH_N ADH_RANDOM_QS)
+$(call check,numbers,LOADS FIG8_LOADS MODEL_LOADS P_FIG7 CONV_LOADS ADH_LAMBDAS)
+$(call check,number,TOL SLOPE P1 P_FIG3 P_FIG9 PDIST_MAX CONV_PMAX DECADES_LOAD THICKNESS POISSON \
+  ADH_RADIUS ADH_WORK ADH_DMIN ADH_DMAX ADH_DSTEP ADH_TOL ADH_RANDOM_WORK ADH_RANDOM_RANGE \
+  ADH_RANDOM_DMIN ADH_RANDOM_DMAX ADH_RANDOM_DSTEP)
 
 SCALE ?= quick
 $(if $(wildcard data/scales/$(SCALE).mk),,$(error make: SCALE=$(SCALE) names no scale: data/scales/ has $(basename $(notdir $(wildcard data/scales/*.mk)))))
@@ -102,7 +104,7 @@ TOOLS := $(addprefix $(BIN)/,gen-surface import-surface surface-stats gfmd-relax
   asperity-model ensemble-mean plot-figure gfmd-study gfmd-bench convergence-table)
 
 .PHONY: all help figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 fig10 fig11 paper-check convergence decades \
-  error-vs-time stability measured \
+  error-vs-time stability adhesion measured \
   test lint docs man bench tools clean mpi test-mpi test-python
 
 # The default goal: every figure at the scale SCALE.
@@ -128,6 +130,7 @@ Figures (SCALE=quick|paper|tiny, SEEDS="1 2 …", FIG=figures, BUILD=build, KERN
 Studies:
   error-vs-time  every solver's error against run time, and the discretisation error
   stability      every solver on stiff and extreme cases (exit 1 if one fails)
+  adhesion       a sphere's adhesive loading and unloading against JKR, DMT, Maugis–Dugdale; a random surface's
   measured       a measured file through the whole chain: FILE=scan.x3p [PRESSURE= MODULUS= IMPORT_FLAGS= TIP_RADIUS= LOWPASS=]
   bench          solver timings against the FFT floor
 Development:
@@ -534,6 +537,88 @@ error-vs-time: $(FIG)/error-vs-time.csv $(FIG)/error-vs-time.png $(FIG)/error-vs
 stability: | $(TOOLS)
 	@mkdir -p $(FIG)
 	$(RUN) $(BIN)/gfmd-study stability $(if $(filter-out continuum,$(KERNEL)),--kernel $(KERNEL)) --n $(STABILITY_N) -o $(FIG)/stability.csv
+
+# --- adhesion: a sphere against JKR, DMT and Maugis–Dugdale; a random surface ---------------
+# A paraboloid of radius ADH_RADIUS apex up on an ADH_N² periodic cell (lattice units, E' = 8/3)
+# with the Dugdale law (work ADH_WORK) at each Maugis parameter of ADH_LAMBDAS (the range
+# ρ = 2W/λ (R/(πWK²))^{1/3}, K = 4E'/3, computed here), along one approach path from ADH_DMIN up
+# to ADH_DMAX and back in steps of ADH_DSTEP (gfmd-relax --approach d1,d2,…: each step starts
+# from the one before, so loading and unloading follow their own branches). The defaults put
+# Maugis' unit of length (πWR²/K)^{1/3} at 20 nodes and of approach (π²W²R/K²)^{1/3} at 2.
+# gfmd-study adhesion-reduce turns path.csv into F/(πWR) and δ in that unit (the approach of
+# the isolated sphere: the cell's plus the images' 3.9002649 F/(πE'L)); the theories come from
+# gfmd-study adhesion-theory. A random surface (H = 0.8, q_s = ADH_RANDOM_QS, rms slope SLOPE,
+# seed SEED) with the exponential law is loaded from ADH_RANDOM_DMIN to ADH_RANDOM_DMAX and back.
+# Writes $(FIG)/adhesion-sphere-lambda<λ>.{png,svg,csv}, $(FIG)/adhesion-random.{png,svg,csv} and
+# $(FIG)/adhesion-pull-off.csv (the least force of each path beside Maugis–Dugdale's pull-off).
+ADH_N ?= 256
+ADH_RADIUS ?= 200
+ADH_WORK ?= 0.226
+ADH_LAMBDAS ?= 0.3 1 3
+ADH_DMIN ?= -5
+ADH_DMAX ?= 8
+ADH_DSTEP ?= 0.25
+ADH_TOL ?= 1e-8
+ADH_RANDOM_QS ?= 16
+ADH_RANDOM_WORK ?= 0.002
+ADH_RANDOM_RANGE ?= 0.1
+ADH_RANDOM_DMIN ?= -0.2
+ADH_RANDOM_DMAX ?= 1
+ADH_RANDOM_DSTEP ?= 0.05
+ADH := $(BUILD)/adhesion
+ADH_SPHERE := $(ADH)/sphere-N$(ADH_N)-R$(ADH_RADIUS)
+adh_range = $(shell awk 'BEGIN { pi = atan2(0, -1); k = 4 * 8 / 9; \
+  printf "%.6g", 2 * $(ADH_WORK) / $(1) * ($(ADH_RADIUS) / (pi * $(ADH_WORK) * k * k)) ^ (1 / 3) }')
+# A path there and back: $(1) to $(2) in steps of $(3), then back to $(1), comma separated.
+adh_path = $(shell seq -s, $(1) $(3) $(2)),$(shell seq -s, $(2) -$(3) $(1))
+ADH_THEORY := $(ADH)/theory
+ADH_RANDOM_SURF := $(BUILD)/surf/$(call surf,0.8,$(ADH_N),$(ADH_RANDOM_QS)).npy
+ADH_RANDOM_RUN := $(ADH)/random-$(call surf,0.8,$(ADH_N),$(ADH_RANDOM_QS))-W$(ADH_RANDOM_WORK)-r$(ADH_RANDOM_RANGE)
+
+adhesion: $(foreach l,$(ADH_LAMBDAS),$(FIG)/adhesion-sphere-lambda$(l).png) $(FIG)/adhesion-random.png $(FIG)/adhesion-pull-off.csv
+	@column -s, -t $(FIG)/adhesion-pull-off.csv 2>/dev/null || cat $(FIG)/adhesion-pull-off.csv
+
+$(ADH_SPHERE).npy: | $(TOOLS)
+	@mkdir -p $(@D)
+	$(RUN) $(BIN)/gfmd-study paraboloid --n $(ADH_N) --radius $(ADH_RADIUS) -o $@
+$(ADH_SPHERE)-W$(ADH_WORK)-lambda%/path.csv: $(ADH_SPHERE).npy | $(TOOLS)
+	@mkdir -p $(@D)
+	$(RUN) $(BIN)/gfmd-relax $< --approach=$(call adh_path,$(ADH_DMIN),$(ADH_DMAX),$(ADH_DSTEP)) \
+	  --adhesion dugdale --work $(ADH_WORK) --range $(call adh_range,$*) --tol $(ADH_TOL) -q -o $(@D)
+$(ADH_SPHERE)-W$(ADH_WORK)-lambda%/reduced.csv: $(ADH_SPHERE)-W$(ADH_WORK)-lambda%/path.csv | $(TOOLS)
+	$(BIN)/gfmd-study adhesion-reduce $< --radius $(ADH_RADIUS) --work $(ADH_WORK) --cell $(ADH_N) -o $@
+$(ADH_THEORY)/%.csv: | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/gfmd-study adhesion-theory $(if $(filter md-%,$*),--model maugis-dugdale --lambda $(patsubst md-%,%,$*),--model $*) -o $@
+$(ADH_THEORY)/pull-off.csv: | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/gfmd-study adhesion-pull-off --lambda $(subst $(space),$(comma),$(ADH_LAMBDAS)) -o $@
+$(FIG)/adhesion-sphere-lambda%.png: $(ADH_SPHERE)-W$(ADH_WORK)-lambda%/reduced.csv $(ADH_THEORY)/jkr.csv $(ADH_THEORY)/dmt.csv \
+  $(ADH_THEORY)/md-%.csv | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/plot-figure lines --input "GFMD $(ADH_N)² (loading, unloading)=$<" --join \
+	  --curve "JKR=$(ADH_THEORY)/jkr.csv" --curve "DMT=$(ADH_THEORY)/dmt.csv" \
+	  --curve "Maugis–Dugdale λ = $*=$(ADH_THEORY)/md-$*.csv" --x approach --y force --legend upper-left \
+	  --title "Sphere, Dugdale law, λ = $*: force against approach" \
+	  --x-label "approach δ / (π²W²R/K²)^(1/3), K = 4E'/3" --y-label "force F / (πWR)" -o $(FIG)/adhesion-sphere-lambda$*
+$(FIG)/adhesion-pull-off.csv: $(foreach l,$(ADH_LAMBDAS),$(ADH_SPHERE)-W$(ADH_WORK)-lambda$(l)/reduced.csv) $(ADH_THEORY)/pull-off.csv
+	@mkdir -p $(@D)
+	@{ echo "lambda,range,gfmd_pull_off,maugis_dugdale_pull_off,relative_difference"; \
+	  $(foreach l,$(ADH_LAMBDAS),awk -F, -v l=$(l) -v r=$(call adh_range,$(l)) \
+	    'NR == FNR && FNR > 1 && $$1 == l { md = $$2 } NR > FNR && FNR > 1 && (m == "" || $$3 < m) { m = $$3 } \
+	     END { printf "%s,%s,%.6g,%.6g,%.3g\n", l, r, m, md, (m - md) / -md }' \
+	    $(ADH_THEORY)/pull-off.csv $(ADH_SPHERE)-W$(ADH_WORK)-lambda$(l)/reduced.csv;) } > $@.tmp && mv $@.tmp $@
+$(ADH_RANDOM_RUN)/path.csv: $(ADH_RANDOM_SURF) | $(TOOLS)
+	@mkdir -p $(@D)
+	$(RUN) $(BIN)/gfmd-relax $< --approach=$(call adh_path,$(ADH_RANDOM_DMIN),$(ADH_RANDOM_DMAX),$(ADH_RANDOM_DSTEP)) \
+	  --adhesion exp --work $(ADH_RANDOM_WORK) --range $(ADH_RANDOM_RANGE) --tol $(ADH_TOL) -q -o $(@D)
+$(FIG)/adhesion-random.png: $(ADH_RANDOM_RUN)/path.csv | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/plot-figure lines --input "GFMD $(ADH_N)² (loading, unloading)=$<" --join \
+	  --x approach --y mean_pressure --y repulsive_fraction --y attractive_fraction --legend upper-left \
+	  --title "Random surface (H = 0.8, q_s = $(ADH_RANDOM_QS), ḡ = $(SLOPE)), exponential law W = $(ADH_RANDOM_WORK), ρ = $(ADH_RANDOM_RANGE)" \
+	  --x-label "approach d (lattice units a)" --y-label "mean pressure p̄ (lattice units, E' = 8/3)" \
+	  --y-label "repulsive area A_rep / A0" --y-label "attractive area A_att / A0" -o $(FIG)/adhesion-random
 
 # --- a measured surface through the whole chain ---------------------------------------------
 # make measured FILE=scan.x3p [PRESSURE=Pa] [MODULUS=Pa] [DETREND=plane] [TIP_RADIUS=m] [LOWPASS=m]
