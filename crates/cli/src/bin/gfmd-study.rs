@@ -195,7 +195,7 @@ fn study(study: Study, kernel: Kernel) -> gfmd::Result<()> {
             for (name, v) in
                 [("--radius", radius), ("--work", work), ("--modulus", modulus), ("--cell", cell)]
             {
-                if !(v > 0.0) || !v.is_finite() {
+                if v.is_nan() || v <= 0.0 || v.is_infinite() {
                     return Err(gfmd::Error::input(format!(
                         "{name} must be positive and finite, got {v}"
                     )));
