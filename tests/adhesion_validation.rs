@@ -39,3 +39,77 @@ fn sphere_without_adhesion_is_hertz_once_the_images_are_corrected() {
     assert!((corrected / hertz - 1.0).abs() < 3e-3, "{corrected} against Hertz {hertz}");
     assert!((approach / hertz - 1.0).abs() > 0.1, "the images matter here: {approach} {hertz}");
 }
+
+#[test]
+fn sphere_pull_off_at_small_tabor_parameter_is_maugis_dugdale() {
+    // R = 100, W = 0.1132 on 128²: Maugis' length (πWR²/K)^{1/3} is 10 nodes and his approach
+    // unit 1. The Dugdale range ρ = 6.367 gives λ = 0.1, where Maugis–Dugdale's pull-off is
+    // −1.95059 πWR at vanishing contact (attraction out to about 34 nodes). Unloading from
+    // approach 0.2 to −0.8 in steps of 0.1, the least force is −1.95054 πWR (measured; −1.9557
+    // with steps of 0.05 from 1 to −1, 0.26 % off): asserted to 1 %. At λ = 1
+    // and 3 the same grid is 5 % and 26 % off (zones of a few nodes), so they are not tested
+    // here: docs/adhesion.md gives the measured gaps.
+    use gfmd::adhesion_theory::{Sphere, SphereModel};
+    let dir = temp_folder("adhesion-validation", "pull-off");
+    let (n, radius, work, lambda) = (128, 100.0, 0.1132, 0.1);
+    let sphere_units = Sphere { radius, modulus: E, work };
+    let range = sphere_units.dugdale_range(lambda);
+    let surf = sphere(&dir, n, radius);
+    let path: Vec<String> = (0..=10).map(|i| format!("{:.1}", 0.2 - 0.1 * i as f64)).collect();
+    let out = dir.join("run");
+    let o = run(tool("gfmd-relax")
+        .arg(&surf)
+        .arg(format!("--approach={}", path.join(",")))
+        .args(["--adhesion", "dugdale", "--work", &work.to_string()])
+        .args(["--range", &range.to_string(), "--tol", "1e-8", "-q", "-o"])
+        .arg(&out));
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let least = csv_rows(&out.join("path.csv"))
+        .iter()
+        .map(|r| num(r, "mean_pressure") * (n * n) as f64)
+        .fold(f64::INFINITY, f64::min);
+    let measured = least / sphere_units.force_unit();
+    let theory = SphereModel::MaugisDugdale(lambda).pull_off().unwrap().force;
+    assert!((measured / theory - 1.0).abs() < 0.01, "pull-off {measured} against {theory}");
+}
+
+#[test]
+fn wavy_surface_follows_johnson() {
+    // h = −Δ(1 − cos(2πx/λ)), Δ = 2, λ = 1024 nodes, constant along y (1024 × 2); Johnson's
+    // α = 0.3 (W = 0.0046264), p* = πE'Δ/λ = 0.016362. The exponential law of range 0.05 (the
+    // short-range limit Johnson's JKR solution is): along the path 0.2, 0.5, 1, 1.5, 1, 0.5, 0.2
+    // the mean pressure at the measured contact half-width a (repulsive fraction × λ/2) is
+    // Johnson's p* sin²ψ − (2E'W tan ψ/λ)^{1/2} to 0.40 % of p* (measured; at range 0.1 of the
+    // Dugdale law 2.1 %). Asserted to 1 % of p*: the half-width is known to half a node
+    // (0.3 % of p*), the finite range accounts for the rest.
+    use gfmd::adhesion_theory::Wavy;
+    let dir = temp_folder("adhesion-validation", "wavy");
+    let (nx, ny, amplitude, work) = (1024, 2, 2.0, 0.004_626_377_063_010_636);
+    let heights: Vec<f64> = (0..nx * ny)
+        .map(|i| {
+            let x = (i % nx) as f64;
+            -amplitude * (1.0 - (2.0 * std::f64::consts::PI * x / nx as f64).cos())
+        })
+        .collect();
+    let surf = dir.join("wavy.npy");
+    std::fs::write(&surf, common::npy_f64(&heights, ny, nx)).unwrap();
+    let out = dir.join("run");
+    let o = run(tool("gfmd-relax")
+        .arg(&surf)
+        .args(["--approach=0.2,0.5,1,1.5,1,0.5,0.2", "--adhesion", "exp"])
+        .args(["--work", &work.to_string(), "--range", "0.05", "--tol", "1e-9", "-q", "-o"])
+        .arg(&out));
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let wavy = Wavy { wavelength: nx as f64, amplitude, modulus: E, work };
+    assert!((wavy.alpha() - 0.3).abs() < 1e-12);
+    let p_star = wavy.full_contact_pressure();
+    let rows = csv_rows(&out.join("path.csv"));
+    assert_eq!(rows.len(), 7);
+    for r in &rows {
+        let a = num(r, "repulsive_fraction") * nx as f64 / 2.0;
+        let (p, johnson) = (num(r, "mean_pressure"), wavy.mean_pressure(a));
+        assert!((p - johnson).abs() < 0.01 * p_star, "a = {a}: {p} against Johnson {johnson}");
+        // And not Westergaard's: adhesion lowers the pressure by 19 % to 32 % of p* here.
+        assert!(p_star * (std::f64::consts::PI * a / nx as f64).sin().powi(2) - p > 0.15 * p_star);
+    }
+}
