@@ -26,8 +26,9 @@ displacement of zero mean. ContactMechanics' gap is disp - h - offset with a per
 half-space whose mean displacement is held by a spring (stiffness_q0, the lowest non-zero
 stiffness by default); so ContactMechanics is run first at offset = d - max(h), and
 gfmd-relax at the approach that ContactMechanics actually reached, d - mean(disp), the same
-gap field. A node is in repulsive contact in ContactMechanics where its gap is 0 and its
-pressure positive; in gfmd-relax where its repulsive pressure is (path.csv:
+gap field. A node is in repulsive contact in ContactMechanics where its
+gap is 0 (compute_nb_contact_pts; its compute_nb_repulsive_pts, which also asks for a positive
+net pressure, is printed beside it); in gfmd-relax where its repulsive pressure is (path.csv:
 repulsive_fraction).
 """
 
@@ -107,7 +108,14 @@ def contact_mechanics(a, heights, approach, gtol):
     disp = sol.x.reshape((n, n))
     system.evaluate(disp, offset, forces=True)
     pressure = system.compute_normal_force() / (n * n)
-    repulsive = system.compute_nb_repulsive_pts() / (n * n)
+    # In contact where the gap is zero (the hard wall carries a repulsive part there), as
+    # gfmd-relax counts repulsive_fraction; ContactMechanics' own compute_nb_repulsive_pts
+    # counts only the nodes where the net pressure (repulsion less the attraction at zero gap)
+    # is positive, and is printed beside it.
+    repulsive = system.compute_nb_contact_pts() / (n * n)
+    net = system.compute_nb_repulsive_pts() / (n * n)
+    print(f"# ContactMechanics gtol {gtol}: gap-zero fraction {repulsive:.6g}, net-repulsive "
+          f"fraction {net:.6g}, iterations {sol.nit}", file=sys.stderr)
     return pressure, repulsive, seconds, approach - disp.mean(), sol.success
 
 
@@ -115,7 +123,7 @@ def gfmd(a, surf, approach, tol, name):
     """One gfmd-relax solve: (mean pressure, repulsive fraction, seconds)."""
     out = os.path.join(a.work_dir, name)
     start = time.perf_counter()
-    run([os.path.join(a.bin, "gfmd-relax"), surf, "--approach", repr(approach),
+    run([os.path.join(a.bin, "gfmd-relax"), surf, "--approach=" + repr(float(approach)),
          "--adhesion", "exp", "--work", str(a.work), "--range", str(a.range),
          "--modulus", str(a.modulus), "--tol", str(tol), "--max-iter", str(a.max_iter),
          "-q", "-o", out])
