@@ -589,7 +589,7 @@ $(ADH_SPHERE)-W$(ADH_WORK)-lambda%/reduced.csv: $(ADH_SPHERE)-W$(ADH_WORK)-lambd
 	$(BIN)/gfmd-study adhesion-reduce $< --radius $(ADH_RADIUS) --work $(ADH_WORK) --cell $(ADH_N) -o $@
 $(ADH_THEORY)/%.csv: | $(TOOLS)
 	@mkdir -p $(@D)
-	$(BIN)/gfmd-study adhesion-theory $(if $(filter md-%,$*),--model maugis-dugdale --lambda $(patsubst md-%,%,$*),--model $*) -o $@
+	$(BIN)/gfmd-study adhesion-theory $(if $(filter md-%,$*),--model maugis-dugdale --lambda $(patsubst md-%,%,$*),--model $*) --radius-max 2.4 -o $@
 $(ADH_THEORY)/pull-off.csv: | $(TOOLS)
 	@mkdir -p $(@D)
 	$(BIN)/gfmd-study adhesion-pull-off --lambda $(subst $(space),$(comma),$(ADH_LAMBDAS)) -o $@
