@@ -558,7 +558,7 @@ ADH_LAMBDAS ?= 0.3 1 3
 ADH_DMIN ?= -5
 ADH_DMAX ?= 8
 ADH_DSTEP ?= 0.25
-ADH_TOL ?= 1e-8
+ADH_TOL ?= 1e-7
 ADH_RANDOM_QS ?= 16
 ADH_RANDOM_WORK ?= 0.002
 ADH_RANDOM_RANGE ?= 0.1
@@ -573,7 +573,7 @@ adh_range = $(shell awk 'BEGIN { pi = atan2(0, -1); k = 4 * 8 / 9; \
 adh_path = $(shell seq -s, $(1) $(3) $(2)),$(shell seq -s, $(2) -$(3) $(1))
 ADH_THEORY := $(ADH)/theory
 ADH_RANDOM_SURF := $(BUILD)/surf/$(call surf,0.8,$(ADH_N),$(ADH_RANDOM_QS)).npy
-ADH_RANDOM_RUN := $(ADH)/random-$(call surf,0.8,$(ADH_N),$(ADH_RANDOM_QS))-W$(ADH_RANDOM_WORK)-r$(ADH_RANDOM_RANGE)
+ADH_RANDOM_RUN := $(ADH)/random-$(call surf,0.8,$(ADH_N),$(ADH_RANDOM_QS))-W$(ADH_RANDOM_WORK)-r$(ADH_RANDOM_RANGE)-tol$(ADH_TOL)
 
 adhesion: $(foreach l,$(ADH_LAMBDAS),$(FIG)/adhesion-sphere-lambda$(l).png) $(FIG)/adhesion-random.png $(FIG)/adhesion-pull-off.csv
 	@column -s, -t $(FIG)/adhesion-pull-off.csv 2>/dev/null || cat $(FIG)/adhesion-pull-off.csv
@@ -581,11 +581,11 @@ adhesion: $(foreach l,$(ADH_LAMBDAS),$(FIG)/adhesion-sphere-lambda$(l).png) $(FI
 $(ADH_SPHERE).npy: | $(TOOLS)
 	@mkdir -p $(@D)
 	$(RUN) $(BIN)/gfmd-study paraboloid --n $(ADH_N) --radius $(ADH_RADIUS) -o $@
-$(ADH_SPHERE)-W$(ADH_WORK)-lambda%/path.csv: $(ADH_SPHERE).npy | $(TOOLS)
+$(ADH_SPHERE)-W$(ADH_WORK)-tol$(ADH_TOL)-lambda%/path.csv: $(ADH_SPHERE).npy | $(TOOLS)
 	@mkdir -p $(@D)
 	$(RUN) $(BIN)/gfmd-relax $< --approach=$(call adh_path,$(ADH_DMIN),$(ADH_DMAX),$(ADH_DSTEP)) \
 	  --adhesion dugdale --work $(ADH_WORK) --range $(call adh_range,$*) --tol $(ADH_TOL) -q -o $(@D)
-$(ADH_SPHERE)-W$(ADH_WORK)-lambda%/reduced.csv: $(ADH_SPHERE)-W$(ADH_WORK)-lambda%/path.csv | $(TOOLS)
+$(ADH_SPHERE)-W$(ADH_WORK)-tol$(ADH_TOL)-lambda%/reduced.csv: $(ADH_SPHERE)-W$(ADH_WORK)-tol$(ADH_TOL)-lambda%/path.csv | $(TOOLS)
 	$(BIN)/gfmd-study adhesion-reduce $< --radius $(ADH_RADIUS) --work $(ADH_WORK) --cell $(ADH_N) -o $@
 $(ADH_THEORY)/%.csv: | $(TOOLS)
 	@mkdir -p $(@D)
@@ -593,7 +593,7 @@ $(ADH_THEORY)/%.csv: | $(TOOLS)
 $(ADH_THEORY)/pull-off.csv: | $(TOOLS)
 	@mkdir -p $(@D)
 	$(BIN)/gfmd-study adhesion-pull-off --lambda $(subst $(space),$(comma),$(ADH_LAMBDAS)) -o $@
-$(FIG)/adhesion-sphere-lambda%.png: $(ADH_SPHERE)-W$(ADH_WORK)-lambda%/reduced.csv $(ADH_THEORY)/jkr.csv $(ADH_THEORY)/dmt.csv \
+$(FIG)/adhesion-sphere-lambda%.png: $(ADH_SPHERE)-W$(ADH_WORK)-tol$(ADH_TOL)-lambda%/reduced.csv $(ADH_THEORY)/jkr.csv $(ADH_THEORY)/dmt.csv \
   $(ADH_THEORY)/md-%.csv | $(TOOLS)
 	@mkdir -p $(@D)
 	$(BIN)/plot-figure lines --input "GFMD $(ADH_N)² (loading, unloading)=$<" --join \
@@ -601,13 +601,13 @@ $(FIG)/adhesion-sphere-lambda%.png: $(ADH_SPHERE)-W$(ADH_WORK)-lambda%/reduced.c
 	  --curve "Maugis–Dugdale λ = $*=$(ADH_THEORY)/md-$*.csv" --x approach --y force --legend upper-left \
 	  --title "Sphere, Dugdale law, λ = $*: force against approach" \
 	  --x-label "approach δ / (π²W²R/K²)^(1/3), K = 4E'/3" --y-label "force F / (πWR)" -o $(FIG)/adhesion-sphere-lambda$*
-$(FIG)/adhesion-pull-off.csv: $(foreach l,$(ADH_LAMBDAS),$(ADH_SPHERE)-W$(ADH_WORK)-lambda$(l)/reduced.csv) $(ADH_THEORY)/pull-off.csv
+$(FIG)/adhesion-pull-off.csv: $(foreach l,$(ADH_LAMBDAS),$(ADH_SPHERE)-W$(ADH_WORK)-tol$(ADH_TOL)-lambda$(l)/reduced.csv) $(ADH_THEORY)/pull-off.csv
 	@mkdir -p $(@D)
 	@{ echo "lambda,range,gfmd_pull_off,maugis_dugdale_pull_off,relative_difference"; \
 	  $(foreach l,$(ADH_LAMBDAS),awk -F, -v l=$(l) -v r=$(call adh_range,$(l)) \
 	    'NR == FNR && FNR > 1 && $$1 == l { md = $$2 } NR > FNR && FNR > 1 && (m == "" || $$3 < m) { m = $$3 } \
 	     END { printf "%s,%s,%.6g,%.6g,%.3g\n", l, r, m, md, (m - md) / -md }' \
-	    $(ADH_THEORY)/pull-off.csv $(ADH_SPHERE)-W$(ADH_WORK)-lambda$(l)/reduced.csv;) } > $@.tmp && mv $@.tmp $@
+	    $(ADH_THEORY)/pull-off.csv $(ADH_SPHERE)-W$(ADH_WORK)-tol$(ADH_TOL)-lambda$(l)/reduced.csv;) } > $@.tmp && mv $@.tmp $@
 $(ADH_RANDOM_RUN)/path.csv: $(ADH_RANDOM_SURF) | $(TOOLS)
 	@mkdir -p $(@D)
 	$(RUN) $(BIN)/gfmd-relax $< --approach=$(call adh_path,$(ADH_RANDOM_DMIN),$(ADH_RANDOM_DMAX),$(ADH_RANDOM_DSTEP)) \
