@@ -104,7 +104,7 @@ TOOLS := $(addprefix $(BIN)/,gen-surface import-surface surface-stats gfmd-relax
   asperity-model ensemble-mean plot-figure gfmd-study gfmd-bench convergence-table)
 
 .PHONY: all help figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 fig10 fig11 paper-check convergence decades \
-  error-vs-time stability adhesion measured \
+  error-vs-time stability adhesion adhesion-random measured \
   test lint docs man bench tools clean mpi test-mpi test-python
 
 # The default goal: every figure at the scale SCALE.
@@ -130,7 +130,8 @@ Figures (SCALE=quick|paper|tiny, SEEDS="1 2 …", FIG=figures, BUILD=build, KERN
 Studies:
   error-vs-time  every solver's error against run time, and the discretisation error
   stability      every solver on stiff and extreme cases (exit 1 if one fails)
-  adhesion       a sphere's adhesive loading and unloading against JKR, DMT, Maugis–Dugdale; a random surface's
+  adhesion       a sphere's adhesive loading and unloading against JKR, DMT and Maugis–Dugdale
+  adhesion-random  a random surface's adhesive loading and unloading (exponential law)
   measured       a measured file through the whole chain: FILE=scan.x3p [PRESSURE= MODULUS= IMPORT_FLAGS= TIP_RADIUS= LOWPASS=]
   bench          solver timings against the FFT floor
 Development:
@@ -549,16 +550,17 @@ stability: | $(TOOLS)
 # the isolated sphere: the cell's plus the images' 3.9002649 F/(πE'L)); the theories come from
 # gfmd-study adhesion-theory. A random surface (H = 0.8, q_s = ADH_RANDOM_QS, rms slope SLOPE,
 # seed SEED) with the exponential law is loaded from ADH_RANDOM_DMIN to ADH_RANDOM_DMAX and back.
-# Writes $(FIG)/adhesion-sphere-lambda<λ>.{png,svg,csv}, $(FIG)/adhesion-random.{png,svg,csv} and
-# $(FIG)/adhesion-pull-off.csv (the least force of each path beside Maugis–Dugdale's pull-off).
+# `make adhesion` writes $(FIG)/adhesion-sphere-lambda<λ>.{png,svg,csv} and
+# $(FIG)/adhesion-pull-off.csv (the least force of each path beside Maugis–Dugdale's pull-off);
+# `make adhesion-random` writes $(FIG)/adhesion-random.{png,svg,csv}.
 ADH_N ?= 256
 ADH_RADIUS ?= 200
 ADH_WORK ?= 0.226
-ADH_LAMBDAS ?= 0.3 1 3
-ADH_DMIN ?= -5
+ADH_LAMBDAS ?= 0.3 1
+ADH_DMIN ?= -4.5
 ADH_DMAX ?= 8
 ADH_DSTEP ?= 0.25
-ADH_TOL ?= 1e-7
+ADH_TOL ?= 1e-8
 ADH_RANDOM_QS ?= 16
 ADH_RANDOM_WORK ?= 0.002
 ADH_RANDOM_RANGE ?= 0.1
@@ -575,8 +577,11 @@ ADH_THEORY := $(ADH)/theory
 ADH_RANDOM_SURF := $(BUILD)/surf/$(call surf,0.8,$(ADH_N),$(ADH_RANDOM_QS)).npy
 ADH_RANDOM_RUN := $(ADH)/random-$(call surf,0.8,$(ADH_N),$(ADH_RANDOM_QS))-W$(ADH_RANDOM_WORK)-r$(ADH_RANDOM_RANGE)-tol$(ADH_TOL)
 
-adhesion: $(foreach l,$(ADH_LAMBDAS),$(FIG)/adhesion-sphere-lambda$(l).png) $(FIG)/adhesion-random.png $(FIG)/adhesion-pull-off.csv
+adhesion: $(foreach l,$(ADH_LAMBDAS),$(FIG)/adhesion-sphere-lambda$(l).png) $(FIG)/adhesion-pull-off.csv
 	@column -s, -t $(FIG)/adhesion-pull-off.csv 2>/dev/null || cat $(FIG)/adhesion-pull-off.csv
+# The random surface's path there and back is its own goal: with the defaults its way back stops
+# with a stalled line search (gfmd-relax exit 1; docs/adhesion.md).
+adhesion-random: $(FIG)/adhesion-random.png
 
 $(ADH_SPHERE).npy: | $(TOOLS)
 	@mkdir -p $(@D)
