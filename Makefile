@@ -156,7 +156,7 @@ Figures (SCALE=quick|paper|tiny, SEEDS="1 2 …", FIG=figures, BUILD=build, KERN
 Studies:
   error-vs-time  every solver's error against run time, and the discretisation error
   stability      every solver on stiff and extreme cases (exit 1 if one fails)
-  adhesion       a sphere's adhesive loading and unloading against JKR, DMT and Maugis–Dugdale
+  adhesion       a sphere's adhesive paths against JKR, DMT and Maugis–Dugdale, and a random surface's
   adhesion-random  a random surface's adhesive loading and unloading (exponential law)
   measured       a measured file through the whole chain: FILE=scan.x3p [PRESSURE= MODULUS= IMPORT_FLAGS= TIP_RADIUS= LOWPASS=]
   bench          solver timings against the FFT floor
@@ -633,10 +633,10 @@ ADH_THEORY := $(ADH)/theory
 ADH_RANDOM_SURF := $(BUILD)/surf/$(call surf,0.8,$(ADH_N),$(ADH_RANDOM_QS)).npy
 ADH_RANDOM_RUN := $(ADH)/random-$(call surf,0.8,$(ADH_N),$(ADH_RANDOM_QS))-W$(ADH_RANDOM_WORK)-r$(ADH_RANDOM_RANGE)-tol$(ADH_TOL)
 
-adhesion: $(foreach l,$(ADH_LAMBDAS),$(FIG)/adhesion-sphere-lambda$(l).png) $(FIG)/adhesion-pull-off.csv
+adhesion: $(foreach l,$(ADH_LAMBDAS),$(FIG)/adhesion-sphere-lambda$(l).png) $(FIG)/adhesion-pull-off.csv \
+  $(FIG)/adhesion-random.png
 	@column -s, -t $(FIG)/adhesion-pull-off.csv 2>/dev/null || cat $(FIG)/adhesion-pull-off.csv
-# The random surface's path there and back is its own goal: with the defaults its way back stops
-# with a stalled line search (gfmd-relax exit 1; docs/adhesion.md).
+# The random surface's path there and back alone.
 adhesion-random: $(FIG)/adhesion-random.png
 
 $(ADH_SPHERE).npy: | $(TOOLS)

@@ -120,6 +120,9 @@ def relax(
     kernel: Literal["continuum", "lattice"] = "continuum",
     thickness: Optional[float] = None,
     poisson: Optional[float] = None,
+    adhesion: Optional[Literal["exp", "dugdale"]] = None,
+    work: Optional[float] = None,
+    range: Optional[float] = None,
 ) -> RelaxResult: ...
 @overload
 def relax(
@@ -141,6 +144,9 @@ def relax(
     kernel: Literal["continuum", "lattice"] = "continuum",
     thickness: Optional[float] = None,
     poisson: Optional[float] = None,
+    adhesion: Optional[Literal["exp", "dugdale"]] = None,
+    work: Optional[float] = None,
+    range: Optional[float] = None,
 ) -> list[RelaxResult]: ...
 @overload
 def relax(
@@ -162,7 +168,34 @@ def relax(
     kernel: Literal["continuum", "lattice"] = "continuum",
     thickness: Optional[float] = None,
     poisson: Optional[float] = None,
+    adhesion: Optional[Literal["exp", "dugdale"]] = None,
+    work: Optional[float] = None,
+    range: Optional[float] = None,
 ) -> RelaxResult: ...
+@overload
+def relax(
+    heights: Heights,
+    pressure: None = None,
+    *,
+    approach: Sequence[float],
+    solver: Solver = "bccg",
+    tol: float = 1e-8,
+    modulus: float = ...,
+    boundary: Boundary = "periodic",
+    dx: float = 1.0,
+    dy: Optional[float] = None,
+    max_iter: int = 200000,
+    step_factor: float = 1.0,
+    progress: Optional[Callable[[int, float], object]] = None,
+    progress_interval: float = 0.1,
+    hardness: Optional[float] = None,
+    kernel: Literal["continuum", "lattice"] = "continuum",
+    thickness: Optional[float] = None,
+    poisson: Optional[float] = None,
+    adhesion: Optional[Literal["exp", "dugdale"]] = None,
+    work: Optional[float] = None,
+    range: Optional[float] = None,
+) -> list[RelaxResult]: ...
 def label(
     contact: npt.ArrayLike, periodic: bool = True, *, threshold: float = 0.0
 ) -> npt.NDArray[np.uint32]:

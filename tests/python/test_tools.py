@@ -76,6 +76,40 @@ def test_relax_with_hardness_is_gfmd_relax_with_hardness(chain, tmp_path):
     assert r.pressure.max() <= 0.004
 
 
+def test_an_adhesive_path_is_gfmd_relax_with_the_path(chain, tmp_path):
+    # Loading and unloading over the same approaches: each step starts from the one before.
+    path = [-0.05, 0.15, 0.3, 0.15, -0.05]
+    run_tool("gfmd-relax", chain / "s.npy", "--approach=" + ",".join(map(str, path)),
+             "--adhesion", "exp", "--work", "0.002", "--range", "0.1", "--fields", "gap",
+             "-q", "-o", tmp_path)
+    results = gfmd.relax(np.load(chain / "s.npy"), approach=path, adhesion="exp",
+                         work=0.002, range=0.1)
+    assert isinstance(results, list) and len(results) == len(path)
+    rows = read_csv(tmp_path / "path.csv")
+    for k, (r, step) in enumerate(zip(results, rows)):
+        folder = tmp_path / f"step{k:03}"
+        assert same_bits(r.pressure, np.load(folder / "pressure.npy"))
+        assert same_bits(r.gap, np.load(folder / "gap.npy"))
+        assert_summary_is(r.summary, read_csv(folder / "summary.csv")[0])
+        assert same_value(r.summary["mean_pressure"], step["mean_pressure"])
+        assert same_value(r.summary["attractive_fraction"], step["attractive_fraction"])
+        assert r.summary["adhesion"] == "exp" and r.summary["work"] == 0.002
+    # Adhesion pulls: the net force is tensile at the negative approaches.
+    assert results[0].mean_pressure < 0 and results[-1].mean_pressure < 0
+
+
+def test_adhesive_options_are_checked(chain):
+    h = np.load(chain / "s.npy")
+    with pytest.raises(ValueError, match="needs both --work"):
+        gfmd.relax(h, approach=0.1, adhesion="exp", work=0.002)
+    with pytest.raises(ValueError, match="unknown --adhesion"):
+        gfmd.relax(h, approach=0.1, adhesion="lj", work=0.002, range=0.1)
+    with pytest.raises(ValueError, match="together are not solved"):
+        gfmd.relax(h, approach=0.1, adhesion="exp", work=0.002, range=0.1, hardness=0.01)
+    with pytest.raises(ValueError, match="range"):
+        gfmd.relax(h, approach=0.1, adhesion="dugdale", work=0.002, range=-1.0)
+
+
 @pytest.mark.parametrize("solver", ["bccg", "cg"])
 def test_a_list_of_loads_is_gfmd_relax_with_a_list(chain, tmp_path, solver):
     # (bccg starts each load from the one before where its coarse start does not apply.)

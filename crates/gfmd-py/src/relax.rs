@@ -61,16 +61,23 @@ pub(crate) struct RelaxResult {
 
 impl RelaxResult {
     /// The sheet position and the gap of the pressure, as gfmd-relax --fields writes them:
-    /// one Green's function application, made the first time either is asked for.
+    /// one Green's function application, made the first time either is asked for; with
+    /// adhesion the solver's own gap (exactly zero on the repulsive contact) and h + g.
     fn fields(&self, py: Python<'_>) -> PyResult<&Fields> {
         if let Some(f) = self.fields.get() {
             return Ok(f);
+        }
+        let shape = (self.setup.grid.ny, self.setup.grid.nx);
+        if let Some(gap) = &self.solution.gap {
+            let heights = self.setup.surf.data.as_slice().unwrap_or_default();
+            let sheet: Vec<f64> = gap.iter().zip(heights).map(|(g, h)| g + h).collect();
+            let made = (to_numpy(py, sheet, shape), to_numpy(py, gap.clone(), shape));
+            return Ok(self.fields.get_or_init(|| made));
         }
         let pressure: Vec<f64> =
             self.pressure.bind(py).readonly().as_array().iter().copied().collect();
         let problem = self.setup.problem(self.control);
         let eval = py.detach(|| guarded(|| Ok(evaluate(&problem, &pressure))))?;
-        let shape = (self.setup.grid.ny, self.setup.grid.nx);
         let made = (to_numpy(py, eval.sheet, shape), to_numpy(py, eval.gap, shape));
         Ok(self.fields.get_or_init(|| made))
     }
@@ -110,16 +117,16 @@ impl RelaxResult {
 }
 
 /// The loads of `pressure` (a number or a sequence of numbers) and whether it was a sequence.
-fn loads(pressure: &Bound<'_, PyAny>) -> PyResult<(Vec<f64>, bool)> {
-    if let Ok(p) = pressure.extract::<f64>() {
+fn loads(values: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, bool)> {
+    if let Ok(p) = values.extract::<f64>() {
         return Ok((vec![p], false));
     }
-    match pressure.extract::<Vec<f64>>() {
-        Ok(v) if v.is_empty() => Err(PyValueError::new_err("pressure: an empty list of loads")),
+    match values.extract::<Vec<f64>>() {
+        Ok(v) if v.is_empty() => Err(PyValueError::new_err(format!("{name}: an empty list"))),
         Ok(v) => Ok((v, true)),
         Err(_) => Err(PyTypeError::new_err(format!(
-            "pressure must be a number or a sequence of numbers, got {}",
-            pressure.get_type().name()?
+            "{name} must be a number or a sequence of numbers, got {}",
+            values.get_type().name()?
         ))),
     }
 }
@@ -193,8 +200,9 @@ fn solve_released(
 ///         order are converted).
 ///     pressure: mean pressure p̄ (> 0), or a sequence of them: one solve each, each starting
 ///         from the one before where that pays, as gfmd-relax --pressure P1,P2,… does.
-///     approach: approach d ≥ 0 instead (bccg and cg): the sheet's rigid position is
-///         max(h) − d.
+///     approach: approach d instead (bccg and cg), or a sequence of them: a path, each step
+///         starting from the one before, as gfmd-relax --approach d1,d2,… does. The sheet's
+///         rigid position is max(h) − d; d ≥ 0 except with adhesion.
 ///     solver: "bccg" (bound-constrained conjugate gradient, the default), "cg" (Polonsky &
 ///         Keer), "fire" (FIRE) or "gfmd" (the paper's damped dynamics); fire and gfmd take
 ///         load control on periodic grids.
@@ -215,11 +223,17 @@ fn solve_released(
 ///         "lattice" (the semi-infinite simple-cubic lattice; periodic, square pixels).
 ///     thickness, poisson: a continuum layer of this thickness (in the heights' unit) and
 ///         Poisson's ratio (default 0.25) bonded to a rigid base (gfmd-relax --thickness).
+///     adhesion, work, range: an adhesive law beside the hard wall (gfmd-relax --adhesion
+///         --work --range): "exp" (energy per area −W exp(−g/ρ)) or "dugdale" (traction W/ρ for
+///         gaps g below ρ), W ≥ 0 an energy per area (pressure × length), ρ > 0 in the heights'
+///         unit; bccg, approach control, periodic. The pressure is then the net traction,
+///         negative where attractive, and the summary gains adhesion, work, range and
+///         attractive_fraction (None without adhesion).
 ///
 /// Returns:
 ///     RelaxResult (.pressure, .displacement, .gap, .iterations, .residual, .area_fraction,
 ///     .seconds, .mean_pressure, .contact_nodes, .summary), or a list of them, one per load,
-///     when pressure is a sequence.
+///     when pressure or approach is a sequence.
 ///
 /// Raises:
 ///     TypeError: heights not a 2-D real array; pressure not a number or a sequence.
@@ -230,15 +244,15 @@ fn solve_released(
 /// The GIL is released while solving: other Python threads run meanwhile.
 #[pyfunction]
 #[pyo3(
-    text_signature = "(heights, pressure=None, approach=None, solver='bccg', tol=1e-8, modulus=2.6666666666666665, boundary='periodic', *, dx=1.0, dy=None, max_iter=200000, step_factor=1.0, progress=None, progress_interval=0.1, hardness=None, kernel='continuum', thickness=None, poisson=None)"
+    text_signature = "(heights, pressure=None, approach=None, solver='bccg', tol=1e-8, modulus=2.6666666666666665, boundary='periodic', *, dx=1.0, dy=None, max_iter=200000, step_factor=1.0, progress=None, progress_interval=0.1, hardness=None, kernel='continuum', thickness=None, poisson=None, adhesion=None, work=None, range=None)"
 )]
-#[pyo3(signature = (heights, pressure=None, approach=None, solver="bccg", tol=1e-8, modulus=gfmd::elastic::LATTICE_MODULUS, boundary="periodic", *, dx=1.0, dy=None, max_iter=200_000, step_factor=1.0, progress=None, progress_interval=0.1, hardness=None, kernel="continuum", thickness=None, poisson=None))]
+#[pyo3(signature = (heights, pressure=None, approach=None, solver="bccg", tol=1e-8, modulus=gfmd::elastic::LATTICE_MODULUS, boundary="periodic", *, dx=1.0, dy=None, max_iter=200_000, step_factor=1.0, progress=None, progress_interval=0.1, hardness=None, kernel="continuum", thickness=None, poisson=None, adhesion=None, work=None, range=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn relax(
     py: Python<'_>,
     heights: &Bound<'_, PyAny>,
     pressure: Option<&Bound<'_, PyAny>>,
-    approach: Option<f64>,
+    approach: Option<&Bound<'_, PyAny>>,
     solver: &str,
     tol: f64,
     modulus: f64,
@@ -253,6 +267,9 @@ pub(crate) fn relax(
     kernel: &str,
     thickness: Option<f64>,
     poisson: Option<f64>,
+    adhesion: Option<&str>,
+    work: Option<f64>,
+    range: Option<f64>,
 ) -> PyResult<Py<PyAny>> {
     guarded(|| {
         let solvers = Solver::ALL.map(|s| (s.name(), s));
@@ -263,10 +280,13 @@ pub(crate) fn relax(
                 return Err(PyValueError::new_err("give pressure or approach, not both"))
             }
             (Some(p), None) => {
-                let (v, listed) = loads(p)?;
+                let (v, listed) = loads(p, "pressure")?;
                 (v.into_iter().map(Control::Pressure).collect::<Vec<_>>(), listed)
             }
-            (None, Some(d)) => (vec![Control::Approach(d)], false),
+            (None, Some(d)) => {
+                let (v, listed) = loads(d, "approach")?;
+                (v.into_iter().map(Control::Approach).collect::<Vec<_>>(), listed)
+            }
             (None, None) => return Err(PyValueError::new_err("give pressure or approach")),
         };
         let surf = field_of(field_2d(py, heights, "heights")?, dx, dy, "a", periodic)?;
@@ -283,10 +303,7 @@ pub(crate) fn relax(
             last: Mutex::new(Instant::now()),
             error: Mutex::new(None),
         };
-        let interface = match hardness {
-            None => Interface::HardWall,
-            Some(hardness) => Interface::Plastic { hardness },
-        };
+        let interface = Interface::from_options(hardness, adhesion, work, range).map_err(to_py)?;
         let solid = Solid::from_options(modulus, Some(kernel), thickness, poisson, grid.dx)
             .map_err(to_py)?;
         // The one copy of the heights is field_2d's; the solves and the results share it.
@@ -432,7 +449,9 @@ impl Setup {
             Control::Pressure(_) => None,
         };
         let thickness = self.solid.kernel.thickness();
-        let row: [(&str, Py<PyAny>); 27] = [
+        let adhesive = self.interface.adhesion();
+        let attractive = adhesive.map(|_| sol.attractive_nodes as f64 / grid.len() as f64);
+        let row: [(&str, Py<PyAny>); 31] = [
             ("n", grid.nx.into_pyobject(py)?.into_any().unbind()),
             ("nx", grid.nx.into_pyobject(py)?.into_any().unbind()),
             ("ny", grid.ny.into_pyobject(py)?.into_any().unbind()),
@@ -480,6 +499,10 @@ impl Setup {
             ("exchange_seconds", sol.exchange_seconds.into_pyobject(py)?.into_any().unbind()),
             ("hardness", self.interface.hardness().into_pyobject(py)?.into_any().unbind()),
             ("plastic_fraction", plastic_fraction.into_pyobject(py)?.into_any().unbind()),
+            ("adhesion", adhesive.map(|l| l.law.name()).into_pyobject(py)?.into_any().unbind()),
+            ("work", adhesive.map(|l| l.work).into_pyobject(py)?.into_any().unbind()),
+            ("range", adhesive.map(|l| l.range).into_pyobject(py)?.into_any().unbind()),
+            ("attractive_fraction", attractive.into_pyobject(py)?.into_any().unbind()),
         ];
         for (k, v) in row {
             summary.set_item(k, v)?;

@@ -1,6 +1,7 @@
 //! Adhesion at the interface: the limit W → 0 (the hard wall), the law at every node checked
 //! from the pressure alone, the solver's gradient against finite differences, a paraboloid's
-//! pull-off against DMT and JKR, and the hysteresis of a loading–unloading path.
+//! pull-off against DMT and JKR, the hysteresis of a loading–unloading path, and the same bits
+//! on every thread count.
 
 use gfmd::contact::{
     energy_and_gradient, evaluate, solve, Adhesion, AdhesionLaw, Control, Interface, Options,
@@ -216,4 +217,21 @@ fn without_work_the_path_is_reversible() {
     for (a, b) in [(0, 4), (1, 3)] {
         assert!((f[a] / f[b] - 1.0).abs() < 1e-8, "{} and {}", f[a], f[b]);
     }
+}
+
+/// A solve gives the same bits on every thread count: its sums are made in a fixed order.
+#[test]
+fn the_solve_is_the_same_on_every_thread_count() {
+    let h = paraboloid(64, 40.0);
+    let interface = adhesive(AdhesionLaw::Exponential, 0.02, 0.5);
+    let solve_on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let sol = solve(&problem(&h, 0.5, interface), &Options::default()).unwrap();
+            assert!(sol.converged, "{threads} threads: {:?}", sol.failure);
+            sol.pressure.iter().map(|p| p.to_bits()).collect::<Vec<_>>()
+        })
+    };
+    let one = solve_on(1);
+    assert!(one == solve_on(2) && one == solve_on(3), "the pressure depends on the thread count");
 }

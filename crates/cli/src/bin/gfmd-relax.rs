@@ -2,8 +2,8 @@
 
 use clap::{Parser, ValueEnum};
 use gfmd::contact::{
-    evaluate, plastic_fraction, plastic_nodes, sheet_on_slab, solve, Adhesion, AdhesionLaw,
-    Control, Interface, Options, Problem, Solution, Solver,
+    evaluate, plastic_fraction, plastic_nodes, sheet_on_slab, solve, Control, Interface, Options,
+    Problem, Solution, Solver,
 };
 use gfmd::elastic::{Kernel, Solid};
 use gfmd::field::{
@@ -236,32 +236,9 @@ fn run() -> gfmd::Result<()> {
 const FIELDS: [&str; 6] =
     ["displacement", "gap", "plastic", "plastic_displacement", "repulsive", "attractive"];
 
-/// The interface of --hardness (plastic at H) or --adhesion (with --work and --range), else the
-/// hard wall; the adhesive options come all three or not at all, and not with --hardness.
+/// The interface of --hardness or --adhesion (with --work and --range), else the hard wall.
 fn interface_of(a: &Args) -> gfmd::Result<Interface> {
-    let adhesion = match (&a.adhesion, a.work, a.range) {
-        (None, None, None) => None,
-        (Some(name), Some(work), Some(range)) => {
-            let law = AdhesionLaw::from_name(name).ok_or_else(|| {
-                Error::input(format!("unknown --adhesion '{name}' (known: exp, dugdale)"))
-            })?;
-            Some(Adhesion { law, work, range })
-        }
-        (None, ..) => return Err(Error::input(
-            "--work and --range are the parameters of --adhesion: give --adhesion exp or dugdale",
-        )),
-        (Some(_), ..) => {
-            return Err(Error::input("--adhesion needs both --work W and --range RHO"))
-        }
-    };
-    match (a.hardness, adhesion) {
-        (Some(_), Some(_)) => {
-            Err(Error::input("--adhesion and --hardness together are not solved: give one of them"))
-        }
-        (Some(hardness), None) => Ok(Interface::Plastic { hardness }),
-        (None, Some(law)) => Ok(Interface::Adhesive(law)),
-        (None, None) => Ok(Interface::HardWall),
-    }
+    Interface::from_options(a.hardness, a.adhesion.as_deref(), a.work, a.range)
 }
 
 /// Stage RUN/path.csv, where the run writes it ([`writes_path`]), with the others.

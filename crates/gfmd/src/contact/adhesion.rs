@@ -307,7 +307,11 @@ impl<'a> Relaxation<'a> {
     fn on_free(&self, z: &[f64]) -> Vec<f64> {
         let free = |i: usize| self.gap[i] > 0.0 || self.reduced[i] != 0.0;
         let n = (0..z.len()).into_par_iter().filter(|i| free(*i)).count().max(1) as f64;
-        let mean = (0..z.len()).into_par_iter().filter(|i| free(*i)).map(|i| z[i]).sum::<f64>() / n;
+        // Summed in a fixed order (rayon's sum splits by the work stealing), so a solve gives
+        // the same bits on every run and thread count.
+        let on: Vec<f64> =
+            (0..z.len()).into_par_iter().map(|i| if free(i) { z[i] } else { 0.0 }).collect();
+        let mean = ordered_sum(&on) / n;
         (0..z.len()).into_par_iter().map(|i| if free(i) { mean - z[i] } else { 0.0 }).collect()
     }
 

@@ -118,6 +118,44 @@ impl Adhesion {
 }
 
 impl Interface {
+    /// The interface of the tools' options: `hardness` (plastic at H) or `adhesion` (a law's
+    /// name, `exp` or `dugdale`, with its `work` and `range`), else the hard wall. The adhesive
+    /// options come all three or not at all, and not with a hardness; the values themselves are
+    /// checked with the problem.
+    pub fn from_options(
+        hardness: Option<f64>,
+        adhesion: Option<&str>,
+        work: Option<f64>,
+        range: Option<f64>,
+    ) -> crate::Result<Interface> {
+        use crate::Error;
+        let adhesion = match (adhesion, work, range) {
+            (None, None, None) => None,
+            (Some(name), Some(work), Some(range)) => {
+                let law = AdhesionLaw::from_name(name).ok_or_else(|| {
+                    Error::input(format!("unknown --adhesion '{name}' (known: exp, dugdale)"))
+                })?;
+                Some(Adhesion { law, work, range })
+            }
+            (None, ..) => {
+                return Err(Error::input(
+                    "--work and --range are the parameters of --adhesion: give --adhesion exp or dugdale",
+                ))
+            }
+            (Some(_), ..) => {
+                return Err(Error::input("--adhesion needs both --work W and --range RHO"))
+            }
+        };
+        match (hardness, adhesion) {
+            (Some(_), Some(_)) => Err(Error::input(
+                "--adhesion and --hardness together are not solved: give one of them",
+            )),
+            (Some(hardness), None) => Ok(Interface::Plastic { hardness }),
+            (None, Some(law)) => Ok(Interface::Adhesive(law)),
+            (None, None) => Ok(Interface::HardWall),
+        }
+    }
+
     /// The largest pressure a node carries: H, or infinity for the hard wall.
     #[inline(always)]
     pub fn cap(self) -> f64 {
