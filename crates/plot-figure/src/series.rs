@@ -76,6 +76,71 @@ pub fn ok(v: f64, log: bool) -> bool {
     v.is_finite() && (!log || v > 0.0)
 }
 
+/// Where each quantity of a table is: the columns of x, the y's, their errors, the fit, the
+/// seed counts, the groups (with their label parts) and the `--where` filters.
+struct Columns {
+    ix: usize,
+    iy: Vec<usize>,
+    ierr: Vec<Option<usize>>,
+    ifit: Option<usize>,
+    iseeds: Option<usize>,
+    ipanel_seeds: Vec<Option<usize>>,
+    igroup: Vec<(String, usize)>,
+    filters: Vec<(usize, String)>,
+}
+
+impl Columns {
+    fn of(
+        a: &Lines,
+        headers: &csv::StringRecord,
+        drawn: Drawn,
+        path: &std::path::Path,
+    ) -> gfmd::Result<Columns> {
+        let find = |name: &str| headers.iter().position(|h| h == name);
+        let col = |name: &str| {
+            find(name).ok_or_else(|| Error::input_at(format!("no column '{name}'"), path))
+        };
+        let ix = col(&a.x)?;
+        let iy = a.y.iter().map(|y| col(y)).collect::<gfmd::Result<Vec<_>>>()?;
+        let mut ierr = vec![None; a.y.len()];
+        for e in &a.errors {
+            let (y, c) = e
+                .split_once('=')
+                .ok_or_else(|| Error::input(format!("--err wants Y=COLUMN, got '{e}'")))?;
+            let k = a.y.iter().position(|v| v == y).ok_or_else(|| {
+                Error::input(format!("--err {e}: '{y}' is not one of the --y columns"))
+            })?;
+            ierr[k] = find(c);
+        }
+        let ifit =
+            if drawn == Drawn::Points { a.fit.as_deref().map(col).transpose()? } else { None };
+        let iseeds = find("seeds").or_else(|| find("runs"));
+        let ipanel_seeds: Vec<Option<usize>> =
+            a.y.iter().map(|y| find(&format!("{y}_seeds"))).collect();
+        // Each group's label part: "COLUMN=" or "NAME = " (--group-label).
+        let igroup: Vec<(String, usize)> = a
+            .group
+            .iter()
+            .enumerate()
+            .filter_map(|(n, g)| {
+                let part = a.group_label.get(n).map_or(format!("{g}="), |l| format!("{l} = "));
+                find(g).map(|i| (part, i))
+            })
+            .collect();
+        let filters = a
+            .filters
+            .iter()
+            .map(|f| {
+                let (c, v) = f.split_once('=').ok_or_else(|| {
+                    Error::input(format!("--where wants COLUMN=VALUE, got '{f}'"))
+                })?;
+                Ok((col(c)?, v.to_string()))
+            })
+            .collect::<gfmd::Result<Vec<_>>>()?;
+        Ok(Columns { ix, iy, ierr, ifit, iseeds, ipanel_seeds, igroup, filters })
+    }
+}
+
 /// The series of one LABEL=FILE (several with --group), the rows that --where keeps and that
 /// have a drawable x.
 pub fn read_series(a: &Lines, spec: &OsStr, drawn: Drawn) -> gfmd::Result<Vec<Series>> {
@@ -93,53 +158,15 @@ pub fn read_series(a: &Lines, spec: &OsStr, drawn: Drawn) -> gfmd::Result<Vec<Se
     };
     let mut rdr = csv::Reader::from_reader(source);
     let headers = rdr.headers().map_err(|e| Error::input_at(e.to_string(), path))?.clone();
-    let find = |name: &str| headers.iter().position(|h| h == name);
-    let col =
-        |name: &str| find(name).ok_or_else(|| Error::input_at(format!("no column '{name}'"), path));
-    let ix = col(&a.x)?;
-    let iy = a.y.iter().map(|y| col(y)).collect::<gfmd::Result<Vec<_>>>()?;
-    let mut ierr = vec![None; a.y.len()];
-    for e in &a.errors {
-        let (y, c) = e
-            .split_once('=')
-            .ok_or_else(|| Error::input(format!("--err wants Y=COLUMN, got '{e}'")))?;
-        let k = a.y.iter().position(|v| v == y).ok_or_else(|| {
-            Error::input(format!("--err {e}: '{y}' is not one of the --y columns"))
-        })?;
-        ierr[k] = find(c);
-    }
-    let ifit = if drawn == Drawn::Points { a.fit.as_deref().map(col).transpose()? } else { None };
-    let iseeds = find("seeds").or_else(|| find("runs"));
-    let ipanel_seeds: Vec<Option<usize>> =
-        a.y.iter().map(|y| find(&format!("{y}_seeds"))).collect();
-    // Each group's label part: "COLUMN=" or "NAME = " (--group-label).
-    let igroup: Vec<(String, usize)> = a
-        .group
-        .iter()
-        .enumerate()
-        .filter_map(|(n, g)| {
-            let part = a.group_label.get(n).map_or(format!("{g}="), |l| format!("{l} = "));
-            find(g).map(|i| (part, i))
-        })
-        .collect();
-    let filters = a
-        .filters
-        .iter()
-        .map(|f| {
-            let (c, v) = f
-                .split_once('=')
-                .ok_or_else(|| Error::input(format!("--where wants COLUMN=VALUE, got '{f}'")))?;
-            Ok((col(c)?, v.to_string()))
-        })
-        .collect::<gfmd::Result<Vec<_>>>()?;
+    let c = Columns::of(a, &headers, drawn, path)?;
     let mut out: Vec<Series> = Vec::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| Error::input_at(e.to_string(), path))?;
-        if filters.iter().any(|(c, v)| rec.get(*c) != Some(v.as_str())) {
+        if c.filters.iter().any(|(c, v)| rec.get(*c) != Some(v.as_str())) {
             continue;
         }
         let mut name = label.to_string();
-        for (g, i) in &igroup {
+        for (g, i) in &c.igroup {
             name = format!("{name} {g}{}", rec.get(*i).unwrap_or(""));
         }
         let name = name.trim().to_string();
@@ -155,15 +182,15 @@ pub fn read_series(a: &Lines, spec: &OsStr, drawn: Drawn) -> gfmd::Result<Vec<Se
                 .and_then(|v| v.trim().parse::<f64>().ok())
                 .unwrap_or(f64::NAN)
         };
-        let x = get(Some(ix));
+        let x = get(Some(c.ix));
         if ok(x, a.log_x) {
             out[k].points.push(Point {
                 x,
-                y: iy.iter().map(|i| get(Some(*i))).collect(),
-                err: ierr.iter().map(|i| get(*i)).collect(),
-                fit: get(ifit),
-                seeds: get(iseeds),
-                panel_seeds: ipanel_seeds.iter().map(|i| get(*i)).collect(),
+                y: c.iy.iter().map(|i| get(Some(*i))).collect(),
+                err: c.ierr.iter().map(|i| get(*i)).collect(),
+                fit: get(c.ifit),
+                seeds: get(c.iseeds),
+                panel_seeds: c.ipanel_seeds.iter().map(|i| get(*i)).collect(),
             });
         }
     }
