@@ -32,15 +32,9 @@ import re
 import shutil
 import sys
 
-T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
-        2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
-        2.060, 2.056, 2.052, 2.048, 2.045, 2.042]
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from seed_stats import mean_ci, read, scale_params, t975
+
 HEADER = "quantity,paper,ours,where"
-
-
-def t975(dof):
-    return float("nan") if dof < 1 else (T975[dof - 1] if dof <= len(T975) else 1.96 + 2.4 / dof)
 
 
 def fail(msg):
@@ -50,25 +44,6 @@ def fail(msg):
 
 def note(msg):
     sys.stderr.write("kernel-table: %s\n" % msg)
-
-
-def scale_params(scale):
-    path = os.path.join(ROOT, "data", "scales", scale + ".mk")
-    if not os.path.exists(path):
-        fail("no scale %s (data/scales/%s.mk)" % (scale, scale))
-    # The Makefile's defaults of what the scale files may leave out.
-    p = {"DECADES_LOAD": ["0.002"]}
-    with open(path) as f:
-        for line in f:
-            m = re.match(r"^([A-Z0-9_]+)\s*\??:?=\s*(.*?)\s*(#.*)?$", line)
-            if m:
-                p[m.group(1)] = m.group(2).split()
-    return p
-
-
-def read(path):
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
 
 
 def write_atomic(path, text):
@@ -149,7 +124,7 @@ def fig11_is_scale(path, p):
 
 
 def collect(scale, runs, log, d):
-    p = scale_params(scale)
+    p = scale_params(scale) or fail("no scale %s (data/scales/%s.mk)" % (scale, scale))
     lat = os.path.join(d, "lattice")
     os.makedirs(lat, exist_ok=True)
     tables = split_log(log) if os.path.exists(log) else None
@@ -257,17 +232,6 @@ def fig11_rows(table, d, p):
                       "fig11-table.csv of both (ratio of the means)")
 
 
-def mean_ci(v):
-    n = len(v)
-    if n == 0:
-        return float("nan"), float("nan"), float("nan"), 0
-    m = sum(v) / n
-    if n == 1:
-        return m, float("nan"), float("nan"), 1
-    h = t975(n - 1) * math.sqrt(sum((x - m) ** 2 for x in v) / (n - 1) / n)
-    return m, m - h, m + h, n
-
-
 PAIRED = (("area_fraction", "A/A0"), ("hertz_fraction", "A_Hertz/A_real (cluster estimator)"),
           ("contact_beta", "beta over the mean contact pressure p/(A/A0)"))
 
@@ -334,7 +298,7 @@ def main(argv):
         return
     if len(argv) != 2:
         fail("usage: kernel-table.py collect SCALE RUNS LOG DIR | kernel-table.py SCALE DIR")
-    p = scale_params(argv[0])
+    p = scale_params(argv[0]) or fail("no scale %s (data/scales/%s.mk)" % (argv[0], argv[0]))
     d = argv[1]
     table = Table()
     paper_check_rows(table, d)

@@ -30,7 +30,6 @@ Python's standard library only.
 """
 
 import csv
-import glob
 import math
 import os
 import re
@@ -38,56 +37,12 @@ import subprocess
 import sys
 import tempfile
 
-# Student's t, two-sided 95 %, by degrees of freedom (1 ... 30; beyond, 1.96 + 2.4/dof).
-T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
-        2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
-        2.060, 2.056, 2.052, 2.048, 2.045, 2.042]
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-
-
-def t975(dof):
-    if dof < 1:
-        return float("nan")
-    d = int(math.floor(dof))
-    return T975[d - 1] if d <= len(T975) else 1.96 + 2.4 / dof
+from seed_stats import ROOT, mean_ci, read, scale_params, t975
 
 
 def fail(msg, code=2):
     sys.stderr.write("paper-statements: error: %s\n" % msg)
     sys.exit(code)
-
-
-def scale_params(scale):
-    path = os.path.join(ROOT, "data", "scales", scale + ".mk")
-    if not os.path.exists(path):
-        fail("no scale %s (data/scales/%s.mk)" % (scale, scale))
-    # The Makefile's defaults of what the scale files may leave out.
-    p = {"DECADES_LOAD": ["0.002"]}
-    with open(path) as f:
-        for line in f:
-            m = re.match(r"^([A-Z0-9_]+)\s*\??:?=\s*(.*?)\s*(#.*)?$", line)
-            if m:
-                p[m.group(1)] = m.group(2).split()
-    return p
-
-
-def read(path):
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
-
-
-def mean_ci(values):
-    """Mean, low, high (Student t over the values), count."""
-    v = [x for x in values if x is not None and math.isfinite(x)]
-    n = len(v)
-    if n == 0:
-        return (float("nan"),) * 3 + (0,)
-    m = sum(v) / n
-    if n == 1:
-        return m, float("nan"), float("nan"), 1
-    sd = math.sqrt(sum((x - m) ** 2 for x in v) / (n - 1))
-    h = t975(n - 1) * sd / math.sqrt(n)
-    return m, m - h, m + h, n
 
 
 def line_fit(xs, ys, ws):
@@ -401,7 +356,7 @@ def conclusion_rows(table, d, p):
 # --- collect -----------------------------------------------------------------------------
 
 def collect(scale, build, out, seeds):
-    p = scale_params(scale)
+    p = scale_params(scale) or fail("no scale %s (data/scales/%s.mk)" % (scale, scale))
     n = p["N"][0]
     bin_dir = os.environ.get("BIN", os.path.join(ROOT, "target", "release"))
     tool = os.path.join(bin_dir, "cluster-stats")
@@ -457,7 +412,7 @@ def main(argv):
         return
     if len(argv) != 2:
         fail("usage: paper-statements.py SCALE DIR | collect SCALE BUILD OUT [SEEDS...]")
-    p = scale_params(argv[0])
+    p = scale_params(argv[0]) or fail("no scale %s (data/scales/%s.mk)" % (argv[0], argv[0]))
     d = argv[1]
     for f in ("fig4.csv", "fig5.csv", "fig6.csv", "paper-check.csv", "fig11-table.csv"):
         if not os.path.exists(os.path.join(d, f)):
