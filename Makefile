@@ -130,7 +130,7 @@ TOOLS := $(addprefix $(BIN)/,gen-surface import-surface surface-stats gfmd-relax
   asperity-model ensemble-mean plot-figure gfmd-study gfmd-bench convergence-table)
 
 .PHONY: all help figures fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 fig10 fig11 paper-check convergence decades \
-  error-vs-time stability adhesion adhesion-random measured \
+  error-vs-time stability adhesion adhesion-random adhesion-refine measured \
   test lint docs man bench tools clean mpi test-mpi test-python
 
 # The default goal: every figure at the scale SCALE.
@@ -158,6 +158,7 @@ Studies:
   stability      every solver on stiff and extreme cases (exit 1 if one fails)
   adhesion       a sphere's adhesive paths against JKR, DMT and Maugis–Dugdale, and a random surface's
   adhesion-random  a random surface's adhesive loading and unloading (exponential law)
+  adhesion-refine  the sphere's pull-off at one λ (ADH_REFINE_LAMBDA=3) as the grid is refined
   measured       a measured file through the whole chain: FILE=scan.x3p [PRESSURE= MODULUS= IMPORT_FLAGS= TIP_RADIUS= LOWPASS=]
   bench          solver timings against the FFT floor
 Development:
@@ -680,6 +681,76 @@ $(FIG)/adhesion-random.png: $(ADH_RANDOM_RUN)/path.csv | $(TOOLS)
 	  --title "Random surface (H = 0.8, q_s = $(ADH_RANDOM_QS), ḡ = $(SLOPE)), exponential law W = $(ADH_RANDOM_WORK), ρ = $(ADH_RANDOM_RANGE)" \
 	  --x-label "approach d (lattice units a)" --y-label "mean pressure p̄ (lattice units, E' = 8/3)" \
 	  --y-label "repulsive area A_rep / A0" --y-label "attractive area A_att / A0" -o $(FIG)/adhesion-random
+
+# --- adhesion-refine: the sphere's pull-off at one λ as the grid is refined --------------------
+# The sphere of `make adhesion` (R = 200, W = 0.226, E' = 8/3) with the Dugdale law at
+# ADH_REFINE_LAMBDA, with every length scaled by s for each s of ADH_REFINE_SCALES: a cell of
+# ADH_REFINE_CELL·s nodes, R = 200 s, W = 0.226 s (the range ρ follows), the same continuum
+# problem on a grid of spacing 1/s. λ, a/L and the problem in Maugis' units stay fixed while
+# Maugis' length (20 s nodes) and the cohesive zone grow in nodes. The default cell of 128 s
+# nodes holds the contact at a/L = 0.17 at pull-off at λ = 3 (for λ ≤ 1 the attraction reaches
+# further: ADH_REFINE_CELL=256). One unloading path per s, in
+# the cell's approach in Maugis' unit (2 s lattice units) from ADH_REFINE_DTOP down to
+# ADH_REFINE_DBOT in steps of ADH_REFINE_DSTEP. Writes $(FIG)/adhesion-refine-lambda<λ>.csv: per
+# s the grid, the least force along the path (πWR), Maugis–Dugdale's pull-off, their relative
+# difference, and at the least force the contact radius a and the cohesive zone c − a in nodes
+# (from the repulsive area πa² and the attractive area π(c² − a²)). data/adhesion/README.md
+# says how the committed data/adhesion/pull-off.csv came from this target (s = 8 is 1024²: most
+# of an hour on a shared machine; ADH_REFINE_SCALES="1 2" takes a few minutes).
+ADH_REFINE_LAMBDA ?= 3
+ADH_REFINE_SCALES ?= 0.5 1 2 4
+ADH_REFINE_CELL ?= 128
+ADH_REFINE_DTOP ?= 0.1
+ADH_REFINE_DBOT ?= -0.5
+ADH_REFINE_DSTEP ?= 0.025
+ADH_REFINE := $(ADH)/refine-lambda$(ADH_REFINE_LAMBDA)-cell$(ADH_REFINE_CELL)-d$(ADH_REFINE_DTOP)$(ADH_REFINE_DBOT)-step$(ADH_REFINE_DSTEP)-tol$(ADH_TOL)
+# The grid, radius, work, range and approach unit at scale $(1).
+adh_refine_n = $(shell awk 'BEGIN { printf "%d", $(ADH_REFINE_CELL) * $(1) }')
+adh_refine_r = $(shell awk 'BEGIN { printf "%.10g", 200 * $(1) }')
+adh_refine_w = $(shell awk 'BEGIN { printf "%.10g", 0.226 * $(1) }')
+adh_refine_rho = $(shell awk -v w=$(call adh_refine_w,$(1)) -v r=$(call adh_refine_r,$(1)) 'BEGIN { \
+  pi = atan2(0, -1); k = 4 * 8 / 9; printf "%.10g", 2 * w / $(ADH_REFINE_LAMBDA) * (r / (pi * w * k * k)) ^ (1 / 3) }')
+adh_refine_path = $(shell awk -v w=$(call adh_refine_w,$(1)) -v r=$(call adh_refine_r,$(1)) 'BEGIN { \
+  pi = atan2(0, -1); k = 4 * 8 / 9; u = (pi * pi * w * w * r / (k * k)) ^ (1 / 3); s = ""; \
+  for (d = $(ADH_REFINE_DTOP); d > $(ADH_REFINE_DBOT) - 1e-9; d -= $(ADH_REFINE_DSTEP)) \
+    s = s (s == "" ? "" : ",") sprintf("%.6g", d * u); print s }')
+
+adhesion-refine: $(FIG)/adhesion-refine-lambda$(ADH_REFINE_LAMBDA).csv
+	@column -s, -t $< 2>/dev/null || cat $<
+
+$(ADH_REFINE)/s%/sphere.npy: | $(TOOLS)
+	@mkdir -p $(@D)
+	$(RUN) $(BIN)/gfmd-study paraboloid --n $(call adh_refine_n,$*) --radius $(call adh_refine_r,$*) -o $@
+$(ADH_REFINE)/s%/path.csv: $(ADH_REFINE)/s%/sphere.npy | $(TOOLS)
+	$(RUN) $(BIN)/gfmd-relax $< --approach=$(call adh_refine_path,$*) --adhesion dugdale \
+	  --work $(call adh_refine_w,$*) --range $(call adh_refine_rho,$*) --tol $(ADH_TOL) -q -o $(@D)/run
+	cp $(@D)/run/path.csv $@
+$(ADH_REFINE)/s%/reduced.csv: $(ADH_REFINE)/s%/path.csv | $(TOOLS)
+	$(BIN)/gfmd-study adhesion-reduce $< --radius $(call adh_refine_r,$*) --work $(call adh_refine_w,$*) \
+	  --cell $(call adh_refine_n,$*) -o $@
+$(ADH_REFINE)/pull-off.csv: | $(TOOLS)
+	@mkdir -p $(@D)
+	$(BIN)/gfmd-study adhesion-pull-off --lambda $(ADH_REFINE_LAMBDA) -o $@
+# The least force's row of reduced.csv beside the same step's areas in path.csv, per scale;
+# Maugis–Dugdale's zone c − a = (m − 1)a at its pull-off, m = sec θ from Maugis' equation for
+# θ (bisection), in nodes.
+$(FIG)/adhesion-refine-lambda$(ADH_REFINE_LAMBDA).csv: $(foreach s,$(ADH_REFINE_SCALES),$(ADH_REFINE)/s$(s)/reduced.csv) \
+  $(ADH_REFINE)/pull-off.csv
+	@mkdir -p $(@D)
+	@{ echo "lambda,scale,n,radius,work,range,step,maugis_length_nodes,gfmd_pull_off,maugis_dugdale_pull_off,relative_difference,contact_radius_nodes,zone_nodes,maugis_dugdale_zone_nodes"; \
+	  $(foreach s,$(ADH_REFINE_SCALES),awk -F, -v l=$(ADH_REFINE_LAMBDA) -v s=$(s) -v n=$(call adh_refine_n,$(s)) \
+	    -v r=$(call adh_refine_r,$(s)) -v w=$(call adh_refine_w,$(s)) -v rho=$(call adh_refine_rho,$(s)) -v st=$(ADH_REFINE_DSTEP) \
+	    'FILENAME ~ /pull-off/ { if (FNR == 2) { md = $$2; ma = $$3 }; next } \
+	     FILENAME ~ /path.csv/ { if (FNR > 1) { rep[$$1] = $$4; att[$$1] = $$5 }; next } \
+	     FNR > 1 && (m == "" || $$3 < m) { m = $$3; k = $$1 } \
+	     END { pi = atan2(0, -1); a = sqrt(rep[k] / pi) * n; c = sqrt((rep[k] + att[k]) / pi) * n; \
+	       len = (pi * w * r * r / (4 * 8 / 9)) ^ (1 / 3); lo = 0; hi = pi / 2; \
+	       for (i = 0; i < 100; i++) { t = (lo + hi) / 2; sec = 1 / cos(t); tn = sin(t) * sec; \
+	         f = l * ma * ma / 2 * (tn + (sec * sec - 2) * t) + 4 * l * l * ma / 3 * (tn * t - sec + 1) - 1; \
+	         if (f < 0) lo = t; else hi = t } \
+	       printf "%s,%s,%d,%s,%s,%s,%s,%.4g,%.6g,%.6g,%.3g,%.4g,%.3g,%.3g\n", l, s, n, r, w, rho, st, len, m, md, \
+	         (m - md) / -md, a, c - a, (1 / cos((lo + hi) / 2) - 1) * ma * len }' \
+	    $(ADH_REFINE)/pull-off.csv $(ADH_REFINE)/s$(s)/path.csv $(ADH_REFINE)/s$(s)/reduced.csv;) } > $@.tmp && mv $@.tmp $@
 
 # --- a measured surface through the whole chain ---------------------------------------------
 # make measured FILE=scan.x3p [PRESSURE=Pa] [MODULUS=Pa] [DETREND=plane] [TIP_RADIUS=m] [LOWPASS=m]

@@ -47,8 +47,8 @@ fn sphere_pull_off_at_small_tabor_parameter_is_maugis_dugdale() {
     // −1.95059 πWR at vanishing contact (attraction out to about 34 nodes). Unloading from
     // approach 0.2 to −0.8 in steps of 0.1, the least force is −1.95054 πWR (measured; −1.9557
     // with steps of 0.05 from 1 to −1, 0.26 % off): asserted to 1 %. At λ = 1
-    // and 3 the same grid is 5 % and 26 % off (zones of a few nodes), so they are not tested
-    // here: docs/adhesion.md gives the measured gaps.
+    // and 3 the same grid is 5 % and 26 % off (cohesive zones of a few nodes and less): λ = 3
+    // is the refinement test below, docs/adhesion.md gives the measured gaps.
     use gfmd::adhesion_theory::{Sphere, SphereModel};
     let dir = temp_folder("adhesion-validation", "pull-off");
     let (n, radius, work, lambda) = (128, 100.0, 0.1132, 0.1);
@@ -71,6 +71,62 @@ fn sphere_pull_off_at_small_tabor_parameter_is_maugis_dugdale() {
     let measured = least / sphere_units.force_unit();
     let theory = SphereModel::MaugisDugdale(lambda).pull_off().unwrap().force;
     assert!((measured / theory - 1.0).abs() < 0.01, "pull-off {measured} against {theory}");
+}
+
+/// The least force (in πWR) along an unloading path of the sphere with the Dugdale law at
+/// Maugis parameter `lambda`: the continuum problem of R = 200, W = 0.226 on a 128² cell
+/// (Maugis' length 20 nodes, a/L = 0.17 at pull-off), with every length scaled by `scale`
+/// (the same problem on a grid of spacing 1/scale). The path is the cell's approach from 0.1
+/// down to −0.5 in Maugis' approach unit (2·scale lattice units) in steps of 0.05. Returns the
+/// least force and Maugis–Dugdale's pull-off.
+fn refined_sphere_pull_off(dir: &Path, lambda: f64, scale: f64) -> (f64, f64) {
+    use gfmd::adhesion_theory::{Sphere, SphereModel};
+    let n = (128.0 * scale) as usize;
+    let units = Sphere { radius: 200.0 * scale, modulus: E, work: 0.226 * scale };
+    let range = units.dugdale_range(lambda);
+    let dir = dir.join(format!("scale{scale}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let surf = sphere(&dir, n, units.radius);
+    let path: Vec<String> = (0..=12)
+        .map(|i| format!("{:.6}", (0.1 - 0.05 * i as f64) * units.approach_unit()))
+        .collect();
+    let out = dir.join("run");
+    let o = run(tool("gfmd-relax")
+        .arg(&surf)
+        .arg(format!("--approach={}", path.join(",")))
+        .args(["--adhesion", "dugdale", "--work", &units.work.to_string()])
+        .args(["--range", &range.to_string(), "--tol", "1e-8", "-q", "-o"])
+        .arg(&out));
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let least = csv_rows(&out.join("path.csv"))
+        .iter()
+        .map(|r| num(r, "mean_pressure") * (n * n) as f64)
+        .fold(f64::INFINITY, f64::min);
+    let theory = SphereModel::MaugisDugdale(lambda).pull_off().unwrap().force;
+    (least / units.force_unit(), theory)
+}
+
+#[test]
+fn sphere_pull_off_at_tabor_parameter_three_converges_under_refinement() {
+    // λ = 3: Maugis–Dugdale's pull-off is −1.51676 πWR with a cohesive zone c − a = 0.068a,
+    // 1.5 nodes at scale 1 (a = 22 nodes). With steps of 0.05 Maugis' approach units the
+    // least force is −1.8649 at scale 1 (22.9 % stronger, measured) and −1.7012 at scale 2
+    // (256², zone 3 nodes: 12.2 %): the error falls by 1.88 when the spacing halves. Finer
+    // steps and grids come closer, slowly (7.5 % at 512² with steps of 0.025:
+    // data/adhesion/pull-off.csv, docs/adhesion.md). Asserted: both stronger than the theory,
+    // the finer within 15 %, and the error falling by at least 1.5.
+    let dir = temp_folder("adhesion-validation", "refine-lambda3");
+    let errors: Vec<f64> = [1.0, 2.0]
+        .iter()
+        .map(|&scale| {
+            let (measured, theory) = refined_sphere_pull_off(&dir, 3.0, scale);
+            measured / theory - 1.0
+        })
+        .collect();
+    let (coarse, fine) = (errors[0], errors[1]);
+    assert!(coarse > 0.0 && fine > 0.0, "the lattice adheres more strongly: {errors:?}");
+    assert!(fine < 0.15, "at scale 2 within 15 % of Maugis–Dugdale: {errors:?}");
+    assert!(coarse / fine > 1.5, "the error falls as the spacing: {errors:?}");
 }
 
 #[test]
