@@ -695,8 +695,8 @@ $(FIG)/adhesion-random.png: $(ADH_RANDOM_RUN)/path.csv | $(TOOLS)
 # s the grid, the least force along the path (πWR), Maugis–Dugdale's pull-off, their relative
 # difference, and at the least force the contact radius a and the cohesive zone c − a in nodes
 # (from the repulsive area πa² and the attractive area π(c² − a²)). data/adhesion/README.md
-# says how the committed data/adhesion/pull-off.csv came from this target (s = 8 is 1024²: most
-# of an hour on a shared machine; ADH_REFINE_SCALES="1 2" takes a few minutes).
+# says how the committed data/adhesion/pull-off.csv came from this target (s = 4 is 512², about
+# 45 CPU-seconds; ADH_REFINE_SCALES=8 ADH_REFINE_DBOT=-0.3 is 1024², about 200).
 ADH_REFINE_LAMBDA ?= 3
 ADH_REFINE_SCALES ?= 0.5 1 2 4
 ADH_REFINE_CELL ?= 128

@@ -112,7 +112,7 @@ fn sphere_pull_off_at_tabor_parameter_three_converges_under_refinement() {
     // 1.5 nodes at scale 1 (a = 22 nodes). With steps of 0.05 Maugis' approach units the
     // least force is −1.8649 at scale 1 (22.9 % stronger, measured) and −1.7012 at scale 2
     // (256², zone 3 nodes: 12.2 %): the error falls by 1.88 when the spacing halves. Finer
-    // steps and grids come closer, slowly (7.5 % at 512² with steps of 0.025:
+    // steps and grids come closer (steps of 0.025: 7.5 % at 512², 4.2 % at 1024²;
     // data/adhesion/pull-off.csv, docs/adhesion.md). Asserted: both stronger than the theory,
     // the finer within 15 %, and the error falling by at least 1.5.
     let dir = temp_folder("adhesion-validation", "refine-lambda3");
