@@ -4,11 +4,16 @@
 Both codes solve the same periodic problem: a self-affine surface from gen-surface, the
 elastic half-space of modulus E', the hard wall, and the exponential law of the
 contact-mechanics challenge (energy per area -W exp(-g/rho)), at one approach. Each runs at a
-list of tolerances; each result's error is its distance from a reference (gfmd-relax at
---ref-tol), in the force and in the repulsive contact area. The table printed has, per run,
-the code, its tolerance, the mean pressure, the repulsive area fraction, the two errors and
-the wall-clock seconds; the last lines pair every ContactMechanics run with the fastest
-gfmd-relax run whose errors are no larger (equal error) and give the time ratio.
+list of tolerances. The two codes' tolerances do not mean the same thing (ContactMechanics'
+gtol bounds the largest projected gradient, gfmd-relax's --tol its scaled complementarity
+residual), so equal error is defined on the results: each result's error is its distance from
+one tight reference (gfmd-relax at --ref-tol, at the approach of ContactMechanics' tightest
+run), relative in the force and in the repulsive contact area, and the printed distance of
+ContactMechanics' tightest run from that reference says how well the two codes agree on the
+problem. The table printed has, per run, the code, its tolerance, the mean pressure, the
+repulsive area fraction, the two errors, and the wall-clock and CPU seconds; the last lines
+pair every ContactMechanics run with the fastest (in CPU seconds) gfmd-relax run whose errors
+are both no larger (equal error) and give the ratios of the two times.
 
 Usage (a venv of its own; the tools built in release):
 
@@ -18,15 +23,18 @@ Usage (a venv of its own; the tools built in release):
     VENV/bin/python bench/adhesion_peer.py                # 1024², the benchmark
     VENV/bin/python bench/adhesion_peer.py --n 256        # a quick run (about a minute)
 
-Run it on a quiet machine: the times are wall-clock seconds of whole solves (ContactMechanics'
-includes Python's overhead, gfmd-relax's its reading and writing of files).
+Run it on a quiet machine: the times are those of whole solves (ContactMechanics' includes
+Python's overhead but not the set-up of its system, gfmd-relax's the start of the process and
+its reading and writing of files). CPU seconds are the process's (ContactMechanics) and the
+child's (gfmd-relax, all its threads) user and system time: on a shared machine their ratio is
+the estimate to trust, under the same nice for both.
 
 Conventions. gfmd-relax's approach d puts the sheet's rigid position at max(h) - d with a
 displacement of zero mean. ContactMechanics' gap is disp - h - offset with a periodic
 half-space whose mean displacement is held by a spring (stiffness_q0, the lowest non-zero
 stiffness by default); so ContactMechanics is run first at offset = d - max(h), and
-gfmd-relax at the approach that ContactMechanics actually reached, d - mean(disp), the same
-gap field. A node is in repulsive contact in ContactMechanics where its
+gfmd-relax at the approach that ContactMechanics' tightest run reached, d - mean(disp), the
+same gap field (a looser run's error in its mean displacement is part of its error). A node is in repulsive contact in ContactMechanics where its
 gap is 0 (compute_nb_contact_pts; its compute_nb_repulsive_pts, which also asks for a positive
 net pressure, is printed beside it); in gfmd-relax where its repulsive pressure is (path.csv:
 repulsive_fraction).
@@ -35,6 +43,7 @@ repulsive_fraction).
 import argparse
 import csv
 import os
+import resource
 import subprocess
 import sys
 import time
@@ -57,7 +66,9 @@ def parse_args():
     p.add_argument("--cm-gtol", default="1e-4,1e-6,1e-8",
                    help="ContactMechanics' tolerances (L-BFGS-B gtol on the largest projected "
                         "force per node, divided by E' here), comma separated")
-    p.add_argument("--tol", default="1e-4,1e-6,1e-8", help="gfmd-relax's --tol list")
+    p.add_argument("--cm-maxcor", type=int, default=3,
+                   help="ContactMechanics' L-BFGS-B memory (maxcor) [3]")
+    p.add_argument("--tol", default="1e-3,1e-4,1e-6,1e-8", help="gfmd-relax's --tol list")
     p.add_argument("--ref-tol", type=float, default=1e-11, help="the reference's --tol [1e-11]")
     p.add_argument("--bin", default="target/release", help="folder of the tools [target/release]")
     p.add_argument("--work-dir", default="build/bench/adhesion-peer",
@@ -85,8 +96,8 @@ def surface(a):
 
 
 def contact_mechanics(a, heights, approach, gtol):
-    """One ContactMechanics/Adhesion solve: (mean pressure, repulsive fraction, seconds,
-    approach reached)."""
+    """One ContactMechanics/Adhesion solve: (mean pressure, repulsive fraction, wall-clock and
+    CPU seconds, approach reached, converged)."""
     from Adhesion.Interactions import Exponential
     from Adhesion.System import BoundedSmoothContactSystem, make_system
     from ContactMechanics import PeriodicFFTElasticHalfSpace
@@ -98,11 +109,11 @@ def contact_mechanics(a, heights, approach, gtol):
     system = make_system(interaction=Exponential(a.work, a.range), surface=topo,
                          substrate=substrate, system_class=BoundedSmoothContactSystem)
     offset = approach - heights.max()
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     sol = system.minimize_proxy(offset=offset, lbounds="auto",
-                                options=dict(gtol=gtol * a.modulus, ftol=0, maxcor=3,
+                                options=dict(gtol=gtol * a.modulus, ftol=0, maxcor=a.cm_maxcor,
                                              maxiter=a.max_iter))
-    seconds = time.perf_counter() - start
+    seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
     if not sol.success:
         print(f"# ContactMechanics gtol {gtol}: not converged ({sol.message})", file=sys.stderr)
     disp = sol.x.reshape((n, n))
@@ -116,21 +127,27 @@ def contact_mechanics(a, heights, approach, gtol):
     net = system.compute_nb_repulsive_pts() / (n * n)
     print(f"# ContactMechanics gtol {gtol}: gap-zero fraction {repulsive:.6g}, net-repulsive "
           f"fraction {net:.6g}, iterations {sol.nit}", file=sys.stderr)
-    return pressure, repulsive, seconds, approach - disp.mean(), sol.success
+    return pressure, repulsive, seconds, cpu, approach - disp.mean(), sol.success
 
 
 def gfmd(a, surf, approach, tol, name):
-    """One gfmd-relax solve: (mean pressure, repulsive fraction, seconds)."""
+    """One gfmd-relax solve: (mean pressure, repulsive fraction, wall-clock and CPU seconds)."""
     out = os.path.join(a.work_dir, name)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), children_cpu()
     run([os.path.join(a.bin, "gfmd-relax"), surf, "--approach=" + repr(float(approach)),
          "--adhesion", "exp", "--work", str(a.work), "--range", str(a.range),
          "--modulus", str(a.modulus), "--tol", str(tol), "--max-iter", str(a.max_iter),
          "-q", "-o", out])
-    seconds = time.perf_counter() - start
+    seconds, cpu = time.perf_counter() - start, children_cpu() - cpu
     with open(os.path.join(out, "path.csv")) as f:
         row = list(csv.DictReader(f))[-1]
-    return float(row["mean_pressure"]), float(row["repulsive_fraction"]), seconds
+    return float(row["mean_pressure"]), float(row["repulsive_fraction"]), seconds, cpu
+
+
+def children_cpu():
+    """User and system CPU seconds of the finished child processes."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
 
 
 def main():
@@ -140,42 +157,47 @@ def main():
     print(f"# N = {a.n}, H = {a.hurst}, rms slope {a.rms_slope}, seed {a.seed}, E' = {a.modulus}, "
           f"exp law W = {a.work}, rho = {a.range}, approach {approach:.6g}")
     rows = []
+    gtols = sorted(float(t) for t in a.cm_gtol.split(","))
     reached = None
-    for gtol in [float(t) for t in a.cm_gtol.split(",")]:
-        p, area, sec, reached_d, ok = contact_mechanics(a, heights, approach, gtol)
-        rows.append(["ContactMechanics", gtol, p, area, sec, ok])
+    for gtol in gtols:
+        p, area, sec, cpu, reached_d, ok = contact_mechanics(a, heights, approach, gtol)
+        rows.append(["ContactMechanics", gtol, p, area, sec, cpu, ok])
         reached = reached_d if reached is None else reached
-    # gfmd-relax at the approach ContactMechanics reached (its mean displacement differs from
-    # 0 by its q = 0 spring); the first run's, as the loosest runs move it least.
-    ref_p, ref_area, _ = gfmd(a, surf, reached, a.ref_tol, "reference")
-    for tol in [float(t) for t in a.tol.split(",")]:
-        p, area, sec = gfmd(a, surf, reached, tol, f"tol{tol}")
-        rows.append(["gfmd-relax", tol, p, area, sec, True])
+    # gfmd-relax at the approach ContactMechanics reached (its mean displacement sits on its
+    # q = 0 spring): that of the tightest run, the nearest to its exact solution, so that a
+    # looser run's error in the mean displacement counts as the error it is.
+    ref_p, ref_area, _, _ = gfmd(a, surf, reached, a.ref_tol, "reference")
+    for tol in sorted((float(t) for t in a.tol.split(",")), reverse=True):
+        p, area, sec, cpu = gfmd(a, surf, reached, tol, f"tol{tol}")
+        rows.append(["gfmd-relax", tol, p, area, sec, cpu, True])
     print(f"# reference: gfmd-relax --tol {a.ref_tol} at approach {reached:.9g}: "
           f"mean pressure {ref_p:.9g}, repulsive fraction {ref_area:.9g}")
+
+    def errors(r):
+        return abs(r[2] - ref_p) / abs(ref_p), abs(r[3] - ref_area) / max(ref_area, 1e-300)
+
     w = csv.writer(sys.stdout)
     w.writerow(["code", "tol", "mean_pressure", "repulsive_fraction", "force_error",
-                "area_error", "seconds", "converged"])
-    for code, tol, p, area, sec, ok in rows:
-        fe = abs(p - ref_p) / abs(ref_p)
-        ae = abs(area - ref_area) / ref_area if ref_area > 0 else float("nan")
-        w.writerow([code, tol, f"{p:.9g}", f"{area:.9g}", f"{fe:.3g}", f"{ae:.3g}", f"{sec:.3f}",
-                    "yes" if ok else "no"])
+                "area_error", "seconds", "cpu_seconds", "converged"])
+    for r in rows:
+        fe, ae = errors(r)
+        w.writerow([r[0], r[1], f"{r[2]:.9g}", f"{r[3]:.9g}", f"{fe:.3g}", f"{ae:.3g}",
+                    f"{r[4]:.3f}", f"{r[5]:.3f}", "yes" if r[6] else "no"])
     print("# equal error: each ContactMechanics run beside the fastest gfmd-relax run whose "
-          "force and area errors are no larger")
+          "force and area errors are no larger; ratios of wall-clock and of CPU seconds")
     ours = [r for r in rows if r[0] == "gfmd-relax"]
-    for code, tol, p, area, sec, _ in rows:
-        if code != "ContactMechanics":
+    for r in rows:
+        if r[0] != "ContactMechanics":
             continue
-        fe, ae = abs(p - ref_p) / abs(ref_p), abs(area - ref_area) / max(ref_area, 1e-300)
-        fits = [r for r in ours
-                if abs(r[2] - ref_p) / abs(ref_p) <= fe and abs(r[3] - ref_area) / max(ref_area, 1e-300) <= ae]
+        fe, ae = errors(r)
+        fits = [o for o in ours if errors(o)[0] <= fe and errors(o)[1] <= ae]
         if fits:
-            best = min(fits, key=lambda r: r[4])
-            print(f"# gtol {tol:g} ({sec:.2f} s) ~ gfmd-relax --tol {best[1]:g} ({best[4]:.2f} s): "
-                  f"time ratio {sec / best[4]:.1f}")
+            best = min(fits, key=lambda o: o[5])
+            print(f"# gtol {r[1]:g} ({r[4]:.2f} s, {r[5]:.2f} CPU s) ~ gfmd-relax --tol "
+                  f"{best[1]:g} ({best[4]:.2f} s, {best[5]:.2f} CPU s): time ratio "
+                  f"{r[4] / best[4]:.1f}, CPU ratio {r[5] / best[5]:.1f}")
         else:
-            print(f"# gtol {tol:g} ({sec:.2f} s): no gfmd-relax run as accurate in this list")
+            print(f"# gtol {r[1]:g} ({r[4]:.2f} s): no gfmd-relax run as accurate in this list")
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@
 //! say how close to the applications it made, and to a single one, an iteration keeps.
 
 use clap::Parser;
-use gfmd::contact::{solve, Control, Interface, Options, Problem, Solver};
+use gfmd::contact::{solve, Adhesion, AdhesionLaw, Control, Interface, Options, Problem, Solver};
 use gfmd::elastic::{self, Grid, Kernel, Solid};
 use gfmd::surface::{generate, Normalisation, SurfaceSpec};
 use std::time::Instant;
@@ -58,6 +58,16 @@ struct Args {
     /// and the ratio to the hard wall (`gfmd-bench --n 2048 --plastic 0.5,0.9,0.99`).
     #[arg(long, value_delimiter = ',', value_name = "SHARES")]
     plastic: Vec<f64>,
+    /// Instead of the solvers: the adhesive approach solve of bench/adhesion_peer.py (its N²
+    /// surface: H = 0.8, q_s = N/16, rms slope 0.1, seed 1; E' = 8/3; the exponential law with
+    /// W = 0.05, ρ = 1; at --adhesion-approach) at each tolerance of this list, `repeat` rounds:
+    /// the fastest solve of each, its iterations and applications
+    /// (`gfmd-bench --n 1024 --adhesion 1e-4,1e-6,1e-8`).
+    #[arg(long, value_delimiter = ',', value_name = "TOLS")]
+    adhesion: Vec<f64>,
+    /// The approach of --adhesion, in lattice units (0: the highest summit just touches).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    adhesion_approach: f64,
     /// Instead of the solvers: the cost of each kernel (continuum, lattice, a layer of
     /// thickness N/8) as bccg's seconds per application on an N² grid (the benchmark surface,
     /// p̄ = 0.002; the lattice's table built before), and the lattice table's build on a
@@ -392,6 +402,64 @@ fn plastic_against_wall(n: usize, repeat: usize, shares: &[f64]) -> gfmd::Result
     Ok(())
 }
 
+/// The adhesive solves of `Args::adhesion`: one row per tolerance, the fastest of `repeat`
+/// rounds, the tolerances alternated within a round.
+fn adhesive_solves(n: usize, approach: f64, repeat: usize, tols: &[f64]) -> gfmd::Result<()> {
+    if let Some(t) = tols.iter().find(|t| !(**t >= 1e-15 && **t < 1.0)) {
+        return Err(gfmd::Error::input(format!(
+            "--adhesion: tolerances are in [1e-15, 1), got {t}"
+        )));
+    }
+    if !approach.is_finite() {
+        return Err(gfmd::Error::input("--adhesion-approach must be finite"));
+    }
+    let spec = SurfaceSpec {
+        nx: n,
+        ny: n,
+        hurst: 0.8,
+        ql: 1.0,
+        qs: (n / 16) as f64,
+        normalisation: Normalisation::RmsSlope(0.1),
+        seed: 1,
+    };
+    let h = generate(&spec)?;
+    let heights = h.as_slice().unwrap_or(&[]);
+    let law = Adhesion { law: AdhesionLaw::Exponential, work: 0.05, range: 1.0 };
+    let problem = Problem {
+        heights,
+        grid: Grid::lattice(n, n),
+        solid: half_space(),
+        control: Control::Approach(approach),
+        interface: Interface::Adhesive(law),
+    };
+    let mut best = vec![(f64::INFINITY, None); tols.len()];
+    for _ in 0..repeat {
+        for (k, &tol) in tols.iter().enumerate() {
+            let sol = solve(&problem, &Options { tol, ..Default::default() })?;
+            if !sol.converged {
+                return Err(gfmd::Error::Failed(format!("--adhesion: tol {tol} did not converge")));
+            }
+            if sol.seconds < best[k].0 {
+                best[k] = (sol.seconds, Some(sol));
+            }
+        }
+    }
+    gfmd_cli::outln!("n,approach,tol,mean_pressure,repulsive_fraction,iterations,applications,residual,seconds,ms_per_application");
+    for (tol, (seconds, sol)) in tols.iter().zip(&best) {
+        let Some(sol) = sol else { continue };
+        gfmd_cli::outln!(
+            "{n},{approach},{tol},{},{},{},{},{:.3e},{seconds:.4},{:.3}",
+            sol.mean_pressure,
+            sol.area_fraction,
+            sol.iterations,
+            sol.operator_applications,
+            sol.residual,
+            seconds / sol.operator_applications * 1e3
+        );
+    }
+    Ok(())
+}
+
 fn mean_seconds(reps: usize, f: &mut dyn FnMut()) -> f64 {
     let t0 = Instant::now();
     for _ in 0..reps {
@@ -428,6 +496,10 @@ fn main() -> std::process::ExitCode {
         }
         if let Some(n) = a.parts {
             return application_parts(n, a.repeat);
+        }
+        if !a.adhesion.is_empty() {
+            bench_grid(a.n, 200.0, "--n")?;
+            return adhesive_solves(a.n, a.adhesion_approach, a.repeat, &a.adhesion);
         }
         if !a.plastic.is_empty() {
             bench_grid(a.n, 200.0, "--n")?;
