@@ -58,6 +58,8 @@ struct Relaxation<'a> {
     mean_gap: f64,
     /// The rigid position c = max(h) − d.
     rigid: f64,
+    /// The rms height, for the residual's scales (computed once, not every iteration).
+    h_rms: f64,
     stiffness: Convolver,
     green: Convolver,
     gap: Vec<f64>,
@@ -99,6 +101,7 @@ impl<'a> Relaxation<'a> {
             law,
             mean_gap,
             rigid,
+            h_rms: super::rms_by_rows(h, grid.nx, None),
             stiffness: elastic::stiffness(grid, solid),
             green: elastic::green(grid, solid),
             gap: vec![0.0; n],
@@ -238,7 +241,7 @@ impl<'a> Relaxation<'a> {
     /// on p = p_el + p̄ and g, at the problem's scales.
     fn residual(&self) -> f64 {
         let p = self.pressure();
-        let s = self.problem.scales(ordered_sum(&p) / p.len() as f64);
+        let s = self.problem.scales_with_rms(ordered_sum(&p) / p.len() as f64, self.h_rms);
         super::natural_residual(&p, &self.gap, s, self.problem.interface)
     }
 
@@ -315,10 +318,58 @@ impl<'a> Relaxation<'a> {
         (0..z.len()).into_par_iter().map(|i| if free(i) { mean - z[i] } else { 0.0 }).collect()
     }
 
+    /// The line search: along the straight path where the full step leaves every node off the
+    /// wall or on it (g + d ≥ 0), else along the projected path.
+    fn search(&mut self, d: &[f64]) -> bool {
+        let straight = self.gap.par_iter().zip(d.par_iter()).all(|(g, d)| g + d >= 0.0);
+        if straight {
+            self.search_straight(d)
+        } else {
+            self.search_projected(d)
+        }
+    }
+
+    /// Backtrack along g + α d, α ≤ 1, from α = 1 until the energy falls by the Armijo share
+    /// of α F·d. The path is feasible (g + α d ≥ 0 between g and g + d, and d has zero mean),
+    /// so K u is linear in α: one application of K to d serves every trial. Each backtrack
+    /// goes to the minimiser of the quadratic through the slope and the last change, kept
+    /// within [α/10, α/2]. False where no trial of the allowed ones passes.
+    fn search_straight(&mut self, d: &[f64]) -> bool {
+        let mut kd = vec![0.0; d.len()];
+        self.stiffness.apply(d, &mut kd);
+        self.applications += 1.0;
+        let slope = dot(&self.force, d) + self.mean_pressure * ordered_sum(d);
+        if !(slope < 0.0) {
+            return false;
+        }
+        let mut alpha = 1.0;
+        for _ in 0..BACKTRACKS {
+            let s: Vec<f64> = d.par_iter().map(|d| alpha * d).collect();
+            let elastic: Vec<f64> =
+                self.elastic.par_iter().zip(kd.par_iter()).map(|(p, k)| p + alpha * k).collect();
+            let (change, roundoff) = self.energy_change(&s, &elastic);
+            if change <= ARMIJO * alpha * slope + roundoff {
+                let trial =
+                    self.gap.par_iter().zip(s.par_iter()).map(|(g, s)| (g + s).max(0.0)).collect();
+                self.accept(trial, s, elastic);
+                return true;
+            }
+            // change = α slope + c α² on the quadratic; a failed Armijo test makes c > 0.
+            let curvature = (change - alpha * slope) / (alpha * alpha);
+            let minimiser = -slope / (2.0 * curvature);
+            alpha = if minimiser.is_finite() {
+                minimiser.clamp(0.1 * alpha, 0.5 * alpha)
+            } else {
+                0.5 * alpha
+            };
+        }
+        false
+    }
+
     /// Backtrack along the projected path g(α) = P(g + α d) from α = 1 until the energy falls
     /// by the Armijo share of F·(g(α) − g); keep the step and its pair. False where no step
     /// of the allowed halvings does.
-    fn search(&mut self, d: &[f64]) -> bool {
+    fn search_projected(&mut self, d: &[f64]) -> bool {
         let mut alpha = 1.0;
         for _ in 0..BACKTRACKS {
             let mut trial: Vec<f64> =
