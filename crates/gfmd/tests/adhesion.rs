@@ -1,7 +1,7 @@
 //! Adhesion at the interface: the limit W → 0 (the hard wall), the law at every node checked
 //! from the pressure alone, the solver's gradient against finite differences, a paraboloid's
-//! pull-off against DMT and JKR, the hysteresis of a loading–unloading path, and the same bits
-//! on every thread count.
+//! pull-off against DMT and JKR, the hysteresis of a loading–unloading path, the same bits
+//! on every thread count, and the line search's cost in applications.
 
 use gfmd::contact::{
     energy_and_gradient, evaluate, solve, Adhesion, AdhesionLaw, Control, Interface, Options,
@@ -234,4 +234,32 @@ fn the_solve_is_the_same_on_every_thread_count() {
     };
     let one = solve_on(1);
     assert!(one == solve_on(2) && one == solve_on(3), "the pressure depends on the thread count");
+}
+
+/// The line search's cost: on the random surface of bench/adhesion_peer.py at 256² (H = 0.8,
+/// q_s = 16, rms slope 0.1, E' = 8/3, exp law W = 0.05, ρ = 1) the contact settles after a few
+/// iterations, and from then on each full step leaves every gap non-negative, so an iteration
+/// costs G once and K once however many backtracks it takes (measured: 44 applications in 21
+/// iterations, the first being the start's; with K applied at every trial the same solve takes
+/// 52, 2.4 an iteration).
+#[test]
+fn an_iteration_on_a_settled_contact_costs_two_applications() {
+    use gfmd::surface::{generate, Normalisation, SurfaceSpec};
+    let n = 256;
+    let spec = SurfaceSpec {
+        nx: n,
+        ny: n,
+        hurst: 0.8,
+        ql: 1.0,
+        qs: 16.0,
+        normalisation: Normalisation::RmsSlope(0.1),
+        seed: 1,
+    };
+    let h = generate(&spec).unwrap().into_raw_vec_and_offset().0;
+    let mut p = problem(&h, 0.0703, adhesive(AdhesionLaw::Exponential, 0.05, 1.0));
+    p.solid = Solid::half_space(8.0 / 3.0);
+    let sol = solve(&p, &Options { tol: 1e-8, ..Default::default() }).unwrap();
+    assert!(sol.converged, "{:?} at {:e}", sol.failure, sol.residual);
+    let per_iteration = (sol.operator_applications - 1.0) / sol.iterations as f64;
+    assert!(per_iteration < 2.25, "{per_iteration} applications an iteration");
 }
