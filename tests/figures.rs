@@ -236,18 +236,14 @@ fn guides_pass_through_the_points_they_guide_in_the_legends_style() {
     assert!((line_at(panel_dashes, low.0) - low.1).abs() < 2.0, "Hertzian guide misses {low:?}");
 }
 
-/// A point that is a mean over one seed (its quantity's own `Y_seeds`, else `seeds`) is a
-/// hollow square with a legend entry saying so; the others stay filled circles; the plotted
-/// data carries the per-quantity count. A series without a name has no legend entry.
-#[test]
-fn single_seed_points_are_marked_and_unnamed_series_have_no_entry() {
-    let d = tmp("seeds");
+/// plot-figure's elements for a named series of three points, the last a mean over one seed,
+/// with error bars, beside an unnamed series of one point; drawn into `d` as f.svg and f.csv.
+fn seeds_plot(d: &Path) -> Vec<El> {
     let (t, u) = (d.join("t.csv"), d.join("u.csv"));
     std::fs::write(&t, "x,seeds,a,a_se,a_seeds\n2,8,1.0,0.1,8\n4,8,0.8,0.1,8\n8,1,0.7,,1\n")
         .unwrap();
     std::fs::write(&u, "x,a\n2,0.5\n").unwrap();
-    let prefix = d.join("f");
-    let els = plot(
+    plot(
         &[
             "--input",
             &format!("GFMD, H = 0.3={}", t.display()),
@@ -263,12 +259,19 @@ fn single_seed_points_are_marked_and_unnamed_series_have_no_entry() {
             "± 1 s.e. over the seeds",
             "--log-x",
         ],
-        &prefix,
-    );
+        &d.join("f"),
+    )
+}
+
+/// A point that is a mean over one seed (its quantity's own `Y_seeds`, else `seeds`) is a
+/// hollow square with a legend entry saying so; the others stay filled circles; the plotted
+/// data carries the per-quantity count.
+#[test]
+fn single_seed_points_are_marked() {
+    let d = tmp("seeds");
+    let els = seeds_plot(&d);
     let text = texts(&els);
-    for want in ["GFMD, H = 0.3", "± 1 s.e. over the seeds", "1 seed (no error bar)"] {
-        assert_eq!(text.iter().filter(|t| *t == want).count(), 1, "'{want}': {text:?}");
-    }
+    assert_eq!(text.iter().filter(|t| *t == "1 seed (no error bar)").count(), 1, "{text:?}");
     // The hollow square: a white one under a coloured outline, 10 pixels a side, on the
     // panel and one black outline in the legend.
     let squares = els
@@ -276,13 +279,24 @@ fn single_seed_points_are_marked_and_unnamed_series_have_no_entry() {
         .filter(|e| matches!(e, El::Rect { w, h, stroke: Some(_) } if *w == 10.0 && *h == 10.0))
         .count();
     assert_eq!(squares, 2, "one marked point and its legend sample");
+    let data = std::fs::read_to_string(d.join("f.csv")).unwrap();
+    assert!(data.starts_with("series,kind,x,a,a_err,a_seeds,seeds\n"), "{data}");
+    assert!(data.contains("\"GFMD, H = 0.3\",points,8e0,7e-1,,1,1\n"), "{data}");
+}
+
+/// A series without a name has no legend entry: the legend names the named series and the
+/// error bars once each, and only they have a sample circle.
+#[test]
+fn unnamed_series_have_no_legend_entry() {
+    let els = seeds_plot(&tmp("unnamed"));
+    let text = texts(&els);
+    for want in ["GFMD, H = 0.3", "± 1 s.e. over the seeds"] {
+        assert_eq!(text.iter().filter(|t| *t == want).count(), 1, "'{want}': {text:?}");
+    }
     let circles = els.iter().filter(|e| matches!(e, El::Circle { .. })).count();
     // Three filled points (two of the first series, one of the second) and two legend samples
     // (the first series, the error bar); the unnamed series has none.
     assert_eq!(circles, 5);
-    let data = std::fs::read_to_string(d.join("f.csv")).unwrap();
-    assert!(data.starts_with("series,kind,x,a,a_err,a_seeds,seeds\n"), "{data}");
-    assert!(data.contains("\"GFMD, H = 0.3\",points,8e0,7e-1,,1,1\n"), "{data}");
 }
 
 /// The Makefile's figure recipes at the tiny scale, as `make -n` prints them: every
@@ -318,33 +332,70 @@ fn values(cmd: &str, flag: &str) -> Vec<String> {
         .collect()
 }
 
-/// Every pressure axis states its unit (lattice units, or units of p_c), every distribution is
-/// labelled as a density per unit of its variable, every figure with error bars says what they
-/// are, and Fig. 11's series is named.
+/// The figure recipes' commands, read once for the tests below.
+fn recipes() -> &'static [String] {
+    static COMMANDS: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
+    COMMANDS.get_or_init(|| {
+        let cmds = figure_commands();
+        assert!(cmds.len() >= 18, "{cmds:?}");
+        cmds
+    })
+}
+
+/// The axis labels of a figure command.
+fn labels(cmd: &str) -> Vec<String> {
+    [values(cmd, "--x-label"), values(cmd, "--y-label")].concat()
+}
+
+/// Every pressure axis states its unit: lattice units, or units of p_c.
 #[test]
-fn the_figure_recipes_name_units_densities_and_error_bars() {
-    let cmds = figure_commands();
-    assert!(cmds.len() >= 18, "{cmds:?}");
-    for c in &cmds {
-        let labels = [values(c, "--x-label"), values(c, "--y-label")].concat();
-        for l in &labels {
-            if l.starts_with("p ") || l.starts_with("p\u{304} (") {
-                assert!(l.contains("lattice units") || l.contains("p_c"), "no unit: {l}");
-            }
-            if l.starts_with("P(") {
-                assert!(l.contains("per unit"), "not said to be a density: {l}");
-            }
+fn every_pressure_axis_states_its_unit() {
+    for l in recipes().iter().flat_map(|c| labels(c)) {
+        if l.starts_with("p ") || l.starts_with("p\u{304} (") {
+            assert!(l.contains("lattice units") || l.contains("p_c"), "no unit: {l}");
         }
+    }
+}
+
+/// Every distribution is labelled as a density per unit of its variable.
+#[test]
+fn every_distribution_axis_is_a_density() {
+    for l in recipes().iter().flat_map(|c| labels(c)) {
+        if l.starts_with("P(") {
+            assert!(l.contains("per unit"), "not said to be a density: {l}");
+        }
+    }
+}
+
+/// Every figure with error bars says what they are, in an --err-label or its title.
+#[test]
+fn every_error_bar_says_what_it_is() {
+    for c in recipes() {
         let titles = values(c, "--title");
         let said =
             !values(c, "--err-label").is_empty() || titles.iter().any(|t| t.contains("± s.e."));
         assert!(!c.contains("--err ") || said, "error bars unexplained: {c}");
+    }
+}
+
+/// Series grouped by q_a/q_s are labelled with it as written.
+#[test]
+fn groups_by_the_discretisation_ratio_read_q_a_over_q_s() {
+    for c in recipes() {
         if c.contains("--group qa_over_qs") {
             assert!(c.contains("--group-label q_a/q_s"), "{c}");
         }
-        if c.contains("-o ") && c.contains("/fig11 ") {
-            assert!(values(c, "--input").iter().all(|i| !i.starts_with('=')), "{c}");
-        }
+    }
+}
+
+/// Fig. 11's series are named.
+#[test]
+fn fig11_names_its_series() {
+    let fig11: Vec<&String> =
+        recipes().iter().filter(|c| c.contains("-o ") && c.contains("/fig11 ")).collect();
+    assert!(!fig11.is_empty(), "no recipe draws fig11");
+    for c in fig11 {
+        assert!(values(c, "--input").iter().all(|i| !i.starts_with('=')), "{c}");
     }
 }
 

@@ -1252,14 +1252,19 @@ fn an_align_degree_without_polynomial_alignment_is_refused() {
     }
 }
 
-#[test]
-fn an_undefined_line_between_offset_blocks_is_aligned_and_the_provenance_says_so() {
-    let d = tmp("align-bridge");
-    // Two blocks of one profile, the second 10 nm higher, with an undefined line between.
+/// Two blocks of one profile, the second 10 nm higher, with an undefined line between: the
+/// profile, the offsets of its lines, and the map of those rows.
+fn offset_blocks() -> ([f64; 6], [f64; 6], Vec<Vec<f64>>) {
     let profile = [0.0, 3.0, 1.0, 4.0, 1.0, 5.0];
     let offsets = [0.0, 0.0, 0.0, f64::NAN, 10.0, 10.0];
-    let rows: Vec<Vec<f64>> =
-        offsets.iter().map(|o| profile.iter().map(|p| p + o).collect()).collect();
+    let rows = offsets.iter().map(|o| profile.iter().map(|p| p + o).collect()).collect();
+    (profile, offsets, rows)
+}
+
+#[test]
+fn an_undefined_line_between_offset_blocks_is_aligned_across_it() {
+    let d = tmp("align-bridge");
+    let (profile, offsets, rows) = offset_blocks();
     for method in ["median", "mean"] {
         assert_ok(&import_rows(&d, &rows, &["--align-rows", method]));
         let f = gfmd::field::read_field(&d.join("out.npy")).unwrap();
@@ -1274,6 +1279,15 @@ fn an_undefined_line_between_offset_blocks_is_aligned_and_the_provenance_says_so
                 }
             }
         }
+    }
+}
+
+#[test]
+fn the_provenance_gives_the_rms_of_the_offsets_removed_across_an_undefined_line() {
+    let d = tmp("align-bridge-provenance");
+    let (_, _, rows) = offset_blocks();
+    for method in ["median", "mean"] {
+        assert_ok(&import_rows(&d, &rows, &["--align-rows", method]));
         // The offsets removed: -4 nm on three lines, +6 nm on two, none on the undefined one.
         let text = std::fs::read_to_string(d.join("out.json")).unwrap();
         let v: serde_json::Value = serde_json::from_str(&text).unwrap();

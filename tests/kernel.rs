@@ -27,8 +27,9 @@ fn assert_refused_in_one_line(out: &Output, what: &str) {
     assert!(lines.len() == 1 && lines[0].contains("error:"), "{what}: not one error line: {err}");
 }
 
+/// A refusal is exit 2, one line, and no output folder.
 #[test]
-fn gfmd_relax_refuses_kernels_it_cannot_take_and_writes_nothing() {
+fn gfmd_relax_refuses_kernels_it_cannot_take() {
     let d = tmp("refused");
     let s = d.join("s.npy");
     surface(&s);
@@ -92,39 +93,54 @@ fn summary(dir: &Path) -> std::collections::HashMap<String, String> {
     headers.iter().zip(row.iter()).map(|(h, v)| (h.to_string(), v.to_string())).collect()
 }
 
-/// Each kernel solves and says so in summary.csv; the stiffer layer and the softer lattice move
-/// the contact area the way their kernels say (a thin layer is stiffer than the half-space at
-/// every q, the lattice softer at the zone boundary).
-#[test]
-fn gfmd_relax_records_the_kernel_and_each_kernel_changes_the_area() {
-    let d = tmp("kinds");
+/// The solids the kernel tests relax on: the name summary.csv gives each, its flags.
+const SOLIDS: [(&str, &[&str]); 4] = [
+    ("continuum", &[]),
+    ("continuum", &["--kernel", "continuum"]),
+    ("lattice", &["--kernel", "lattice"]),
+    ("layer", &["--thickness", "2", "--poisson", "0.3"]),
+];
+
+/// The summary row of one relaxation at p̄ = 0.004 for each of SOLIDS, in their order.
+fn relax_every_solid(name: &str) -> Vec<std::collections::HashMap<String, String>> {
+    let d = tmp(name);
     let s = d.join("s.npy");
     surface(&s);
-    let mut area = Vec::new();
-    for (i, (name, args)) in [
-        ("continuum", vec![]),
-        ("continuum", vec!["--kernel", "continuum"]),
-        ("lattice", vec!["--kernel", "lattice"]),
-        ("layer", vec!["--thickness", "2", "--poisson", "0.3"]),
-    ]
-    .into_iter()
-    .enumerate()
-    {
+    let mut rows = Vec::new();
+    for (i, (_, args)) in SOLIDS.iter().enumerate() {
         let r = d.join(format!("r-{i}"));
         let o = run(tool("gfmd-relax")
             .arg(&s)
             .args(["--pressure", "0.004"])
-            .args(&args)
+            .args(*args)
             .arg("-q")
             .arg("-o")
             .arg(&r));
         assert!(o.status.success(), "{args:?}: {}", stderr(&o));
-        let row = summary(&r);
-        assert_eq!(row["kernel"], name, "{args:?}");
-        let expected_thickness = if name == "layer" { "2.0" } else { "" };
-        assert_eq!(row["thickness"], expected_thickness, "{args:?}");
-        area.push(row["area_fraction"].parse::<f64>().unwrap());
+        rows.push(summary(&r));
     }
+    rows
+}
+
+/// summary.csv names each run's kernel, and the layer's thickness (empty for the others).
+#[test]
+fn gfmd_relax_records_the_kernel_in_the_summary() {
+    for ((name, args), row) in SOLIDS.iter().zip(relax_every_solid("kinds")) {
+        assert_eq!(row["kernel"], *name, "{args:?}");
+        let expected_thickness = if *name == "layer" { "2.0" } else { "" };
+        assert_eq!(row["thickness"], expected_thickness, "{args:?}");
+    }
+}
+
+/// The stiffer layer and the softer lattice move the contact area the way their kernels say
+/// (a thin layer is stiffer than the half-space at every q, the lattice softer at the zone
+/// boundary); `--kernel continuum` is the default to the bit.
+#[test]
+fn each_kernel_moves_the_area_the_way_its_stiffness_says() {
+    let area: Vec<f64> = relax_every_solid("areas")
+        .iter()
+        .map(|row| row["area_fraction"].parse().unwrap())
+        .collect();
     assert_eq!(area[0], area[1], "--kernel continuum is the default");
     assert!(area[2] > area[0], "lattice {} vs continuum {}", area[2], area[0]);
     assert!(area[3] < area[0], "layer {} vs continuum {}", area[3], area[0]);

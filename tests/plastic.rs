@@ -35,51 +35,87 @@ fn field(path: &Path) -> Vec<f64> {
     gfmd::field::read_field(path).unwrap().data.into_iter().collect()
 }
 
-/// The plastic field marks the nodes at H (1) and no other (0), its share is plastic_fraction,
-/// and the plastic displacement is the overlap −g ≥ 0 at those nodes, 0 elsewhere; in load
-/// and approach control, periodic and free, by bccg and cg.
-#[test]
-fn hardness_writes_the_plastic_fields_and_fraction() {
-    let d = tmp("fields");
+/// The routes the plastic tests relax by: load and approach control, periodic and free, by
+/// bccg and cg.
+const ROUTES: [&[&str]; 5] = [
+    &["--pressure", "0.002"],
+    &["--pressure", "0.002", "--boundary", "free"],
+    &["--approach", "0.3"],
+    &["--pressure", "0.002", "--solver", "cg"],
+    &["--approach", "0.3", "--boundary", "free", "--solver", "cg"],
+];
+
+/// One relaxation at H = 0.004: its pressure, plastic, plastic displacement and gap fields,
+/// and its summary row.
+struct Plastic {
+    pressure: Vec<f64>,
+    plastic: Vec<f64>,
+    flat: Vec<f64>,
+    gap: Vec<f64>,
+    summary: std::collections::HashMap<String, String>,
+}
+
+/// A relaxation at H = 0.004 by each of ROUTES, in their order.
+fn relax_every_route(name: &str) -> Vec<Plastic> {
+    let d = tmp(name);
     let s = surface(&d);
-    let hardness = 0.004;
-    for (i, args) in [
-        vec!["--pressure", "0.002"],
-        vec!["--pressure", "0.002", "--boundary", "free"],
-        vec!["--approach", "0.3"],
-        vec!["--pressure", "0.002", "--solver", "cg"],
-        vec!["--approach", "0.3", "--boundary", "free", "--solver", "cg"],
-    ]
-    .into_iter()
-    .enumerate()
-    {
+    let mut runs = Vec::new();
+    for (i, args) in ROUTES.iter().enumerate() {
         let r = d.join(format!("r{i}"));
         assert_ok(&run(tool("gfmd-relax")
             .arg(&s)
-            .args(&args)
+            .args(*args)
             .args(["--hardness", "0.004", "-q", "--fields"])
             .arg("plastic,plastic_displacement,gap")
             .arg("-o")
             .arg(&r)));
-        let (p, plastic) = (field(&r.join("pressure.npy")), field(&r.join("plastic.npy")));
-        let (flat, gap) = (field(&r.join("plastic_displacement.npy")), field(&r.join("gap.npy")));
-        let mut count = 0;
-        for k in 0..p.len() {
-            assert!(p[k] <= hardness, "{args:?}: node {k} above H");
-            assert_eq!(plastic[k], if p[k] >= hardness { 1.0 } else { 0.0 }, "{args:?}");
-            if plastic[k] == 1.0 {
-                count += 1;
-                assert_eq!(flat[k], (-gap[k]).max(0.0), "{args:?}: node {k}");
-            } else {
-                assert_eq!(flat[k], 0.0, "{args:?}: node {k}");
-            }
+        runs.push(Plastic {
+            pressure: field(&r.join("pressure.npy")),
+            plastic: field(&r.join("plastic.npy")),
+            flat: field(&r.join("plastic_displacement.npy")),
+            gap: field(&r.join("gap.npy")),
+            summary: summary(&r),
+        });
+    }
+    runs
+}
+
+/// No node's pressure exceeds H, and the plastic field marks the nodes at H (1) and no other
+/// (0); some node is plastic on every route.
+#[test]
+fn the_plastic_field_marks_the_nodes_at_the_hardness() {
+    let hardness = 0.004;
+    for (args, r) in ROUTES.iter().zip(relax_every_route("fields")) {
+        for (k, (&p, &plastic)) in r.pressure.iter().zip(&r.plastic).enumerate() {
+            assert!(p <= hardness, "{args:?}: node {k} above H");
+            assert_eq!(plastic, if p >= hardness { 1.0 } else { 0.0 }, "{args:?}: node {k}");
         }
-        assert!(count > 0, "{args:?}: no plastic node");
-        let row = summary(&r);
-        assert_eq!(row["hardness"], "0.004");
+        assert!(r.plastic.contains(&1.0), "{args:?}: no plastic node");
+    }
+}
+
+/// The plastic displacement is the overlap −g ≥ 0 at the plastic nodes, 0 elsewhere.
+#[test]
+fn the_plastic_displacement_is_the_overlap_at_plastic_nodes() {
+    for (args, r) in ROUTES.iter().zip(relax_every_route("displacement")) {
+        for k in 0..r.plastic.len() {
+            let want = if r.plastic[k] == 1.0 { (-r.gap[k]).max(0.0) } else { 0.0 };
+            assert_eq!(r.flat[k], want, "{args:?}: node {k}");
+        }
+    }
+}
+
+/// The summary gives the hardness and, as plastic_fraction, the share of plastic nodes, which
+/// the contact area includes.
+#[test]
+fn the_summary_gives_the_share_of_plastic_nodes() {
+    for (args, r) in ROUTES.iter().zip(relax_every_route("fraction")) {
+        let row = &r.summary;
+        assert_eq!(row["hardness"], "0.004", "{args:?}");
+        let count = r.plastic.iter().filter(|&&v| v == 1.0).count();
         let fraction: f64 = row["plastic_fraction"].parse().unwrap();
-        assert_eq!(fraction, count as f64 / p.len() as f64, "{args:?}");
-        assert!(row["area_fraction"].parse::<f64>().unwrap() >= fraction);
+        assert_eq!(fraction, count as f64 / r.plastic.len() as f64, "{args:?}");
+        assert!(row["area_fraction"].parse::<f64>().unwrap() >= fraction, "{args:?}");
     }
 }
 

@@ -51,11 +51,10 @@ fn no_filter_leaves_the_output_unchanged() {
 }
 
 /// A map of cosine modes cos(πk(x+½)/n_x) cos(πm(y+½)/n_y), the modes of the mirrored map the
-/// filter works on, of wavelengths (2L_x/k, 2L_y/m combined) above and below λ = 8 nm: the
-/// filtered map is the sum of those above, to round-off.
-#[test]
-fn lowpass_keeps_the_longer_modes_exactly_and_removes_the_shorter() {
-    let dir = temp_folder("tip", "lowpass");
+/// filter works on, of wavelengths (2L_x/k, 2L_y/m combined) above and below λ = 8 nm,
+/// imported into `dir` with --lowpass 8e-9 as out.npy; returns the sum of the modes above λ
+/// (in nm), which is what the filter should leave.
+fn lowpass_cosines(dir: &Path) -> Vec<f64> {
     let (nx, ny) = (48usize, 40usize);
     let modes = [(1, 0, 3.0), (2, 3, 1.0), (6, 1, 0.5), (13, 0, 0.4), (0, 17, 0.3), (20, 20, 0.2)];
     // Pixels of 1 nm: a mode's wavelength is 1 / √((k/2L_x)² + (m/2L_y)²) nm.
@@ -97,10 +96,24 @@ fn lowpass_keeps_the_longer_modes_exactly_and_removes_the_shorter() {
         "8e-9",
     ]));
     assert!(out.status.success(), "{}", stderr(&out));
+    map(true)
+}
+
+/// The filtered map is the sum of the modes longer than the wavelength, to round-off.
+#[test]
+fn lowpass_leaves_exactly_the_modes_longer_than_its_wavelength() {
+    let dir = temp_folder("tip", "lowpass");
+    let want = lowpass_cosines(&dir);
     let got = read_heights(&dir.join("out.npy"));
-    let want = map(true);
     let err = got.iter().zip(&want).map(|(g, w)| (g * 1e9 - w).abs()).fold(0.0, f64::max);
     assert!(err < 1e-12, "largest difference {err} nm");
+}
+
+/// The sidecar records the low-pass filter: its wavelength, shape and extension, no tip.
+#[test]
+fn the_sidecar_records_the_lowpass_filter() {
+    let dir = temp_folder("tip", "lowpass-sidecar");
+    lowpass_cosines(&dir);
     let filter = &sidecar(&dir.join("out.npy"))["provenance"]["import-surface"]["filter"];
     assert_eq!(filter["lowpass"]["wavelength"], 8e-9);
     assert_eq!(filter["lowpass"]["shape"], "sharp");
@@ -155,9 +168,10 @@ fn reliable_only_filters_at_the_cutoff_surface_stats_reports() {
     assert!(after < before, "rms slope {before} before, {after} after");
 }
 
-/// Each bad value exits 2 with one line and writes nothing.
+/// Each bad tip radius, wavelength or flag combination of import-surface exits 2 with one
+/// line and writes nothing.
 #[test]
-fn bad_radii_wavelengths_and_flags_are_refused() {
+fn import_surface_refuses_bad_filter_flags() {
     let dir = temp_folder("tip", "bad");
     let di = fixture("measured/di-3.di");
     let out_path = dir.join("out.npy");
@@ -180,7 +194,14 @@ fn bad_radii_wavelengths_and_flags_are_refused() {
         assert_eq!(stderr(&out).lines().count(), 1, "{args:?}: {}", stderr(&out));
         assert!(std::fs::read_dir(&dir).unwrap().next().is_none(), "{args:?} wrote something");
     }
-    let map = dir.join("../gfmd-tip-bad-map.npy");
+}
+
+/// Each bad tip radius of surface-stats exits 2 with one line and prints no table.
+#[test]
+fn surface_stats_refuses_bad_tip_radii() {
+    let dir = temp_folder("tip", "bad-stats");
+    let di = fixture("measured/di-3.di");
+    let map = dir.join("map.npy");
     let out = run(tool("import-surface").arg(&di).arg("-o").arg(&map));
     assert!(out.status.success());
     for r in ["0", "-2", "inf", "nan"] {
@@ -189,8 +210,6 @@ fn bad_radii_wavelengths_and_flags_are_refused() {
         assert_eq!(stderr(&out).lines().count(), 1, "{r}: {}", stderr(&out));
         assert!(out.stdout.is_empty());
     }
-    let _ = std::fs::remove_file(&map);
-    let _ = std::fs::remove_file(map.with_extension("json"));
 }
 
 /// di-3.di with line noise added: each scan line a noise of its own, smooth along it (a moving

@@ -485,32 +485,46 @@ mod tests {
     }
 
     #[test]
-    fn maugis_dugdale_tends_to_jkr_and_to_dmt() {
+    fn maugis_dugdale_pull_off_tends_to_jkr_at_large_lambda() {
         // λ → ∞: JKR's −1.5 (measured: −1.5000164 at λ = 100, −1.5016 at λ = 10).
         let jkr = SphereModel::MaugisDugdale(100.0).pull_off().unwrap().force;
         assert!(rel(jkr, -1.5) < 1e-4, "λ = 100: {jkr}");
         let jkr = SphereModel::MaugisDugdale(1e4).pull_off().unwrap().force;
         assert!(rel(jkr, -1.5) < 1e-6, "λ = 1e4: {jkr}");
+    }
+
+    #[test]
+    fn maugis_dugdale_pull_off_tends_to_dmt_at_small_lambda() {
         // λ → 0: DMT's −2 (measured: −1.99829 at λ = 0.01; the correction is of order λ).
         let dmt = SphereModel::MaugisDugdale(0.01).pull_off().unwrap().force;
         assert!(rel(dmt, -2.0) < 2e-3, "λ = 0.01: {dmt}");
         let dmt = SphereModel::MaugisDugdale(1e-4).pull_off().unwrap().force;
         assert!(rel(dmt, -2.0) < 2e-5, "λ = 1e-4: {dmt}");
+    }
+
+    #[test]
+    fn maugis_dugdale_pull_off_at_unit_lambda_is_the_reference_value() {
         // λ = 1: −1.600735, the least of Adhesion 0.93's ReferenceSolutions.MaugisDugdale._load
         // (an independent implementation: brentq on m) over 20000 radii in 0.01 … 2; the
         // Carpick–Ogletree–Salmeron-type fit −7/4 + (1/4)(4.04λ^{1/4} − 1)/(4.04λ^{1/4} + 1)
         // quoted for Maugis' curve gives −1.599 there.
         let one = SphereModel::MaugisDugdale(1.0).pull_off().unwrap().force;
         assert!((one + 1.600735).abs() < 2e-6, "λ = 1: {one}");
-        // The pull-off falls monotonically from DMT to JKR in between.
+    }
+
+    #[test]
+    fn maugis_dugdale_pull_off_falls_monotonically_from_dmt_to_jkr() {
         let lambdas = [0.01, 0.1, 0.3, 0.5, 1.0, 2.0, 3.0, 10.0, 100.0];
         let f: Vec<f64> = lambdas
             .iter()
             .map(|&l| SphereModel::MaugisDugdale(l).pull_off().unwrap().force)
             .collect();
         assert!(f.windows(2).all(|w| w[1] > w[0]), "{f:?}");
-        // Whole curves: at λ = 1000 every point within 0.015 (force) and 0.01 (approach) of
-        // JKR; at λ = 1e-6 within 0.005 of DMT (the approach converges as λ^{1/2}).
+    }
+
+    #[test]
+    fn maugis_dugdale_curve_tends_to_jkr_at_large_lambda() {
+        // At λ = 1000 every point within 0.015 (force) and 0.01 (approach) of JKR.
         for a in [0.3, 0.7, 1.0, 1.5, 2.5] {
             let (md, jkr) = (
                 SphereModel::MaugisDugdale(1000.0).at(a).unwrap(),
@@ -518,6 +532,13 @@ mod tests {
             );
             assert!((md.force - jkr.force).abs() < 0.015, "A = {a}: {md:?} {jkr:?}");
             assert!((md.approach - jkr.approach).abs() < 0.01, "A = {a}: {md:?} {jkr:?}");
+        }
+    }
+
+    #[test]
+    fn maugis_dugdale_curve_tends_to_dmt_at_small_lambda() {
+        // At λ = 1e-6 every point within 0.005 of DMT (the approach converges as λ^{1/2}).
+        for a in [0.3, 0.7, 1.0, 1.5, 2.5] {
             let (md, dmt) =
                 (SphereModel::MaugisDugdale(1e-6).at(a).unwrap(), SphereModel::Dmt.at(a).unwrap());
             assert!((md.force - dmt.force).abs() < 0.005, "A = {a}: {md:?} {dmt:?}");
@@ -597,15 +618,22 @@ mod tests {
         }
     }
 
+    /// A wavy surface whose Johnson parameter α is below 1/2: it has a pull-off.
+    const WAVY: Wavy = Wavy { wavelength: 64.0, amplitude: 1.0, modulus: 8.0 / 3.0, work: 0.02 };
+
     #[test]
-    fn wavy_pull_off_is_a_minimum_and_vanishes_with_alpha_large() {
-        let w = Wavy { wavelength: 64.0, amplitude: 1.0, modulus: 8.0 / 3.0, work: 0.02 };
+    fn wavy_pull_off_is_a_minimum_of_the_mean_pressure() {
+        let w = WAVY;
+        assert!(w.alpha() < 0.5);
         let (p, a) = w.pull_off().unwrap();
         assert!(p < 0.0);
         let h = 1e-4;
         assert!(w.mean_pressure(a - h) > p && w.mean_pressure(a + h) > p);
-        let sticky = Wavy { work: 1.0, ..w };
-        assert!(w.alpha() < 0.5);
+    }
+
+    #[test]
+    fn wavy_pull_off_vanishes_with_alpha_large() {
+        let sticky = Wavy { work: 1.0, ..WAVY };
         assert!(sticky.alpha() > 0.6 && sticky.pull_off().is_none());
     }
 }

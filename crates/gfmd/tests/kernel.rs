@@ -257,10 +257,9 @@ fn deep_finite_slab_converges_to_the_semi_infinite_lattice() {
     }
 }
 
-/// E' and a scale the lattice: G = (8/3)(a/E') g(q a), through the convolver on a grid of
-/// spacing a.
-#[test]
-fn lattice_kernel_scales_as_spacing_over_modulus() {
+/// A grid of spacing a under a solid of modulus E on the lattice kernel, and the cosine wave
+/// of mode (3, 5) on it.
+fn scaled_lattice() -> (Grid, Solid, Vec<f64>, f64) {
     let (n, a, e) = (32, 0.25, 7.0);
     let grid = Grid { nx: n, ny: n, dx: a, dy: a, periodic: true };
     let solid = Solid { modulus: e, kernel: Kernel::Lattice { spacing: a } };
@@ -268,35 +267,54 @@ fn lattice_kernel_scales_as_spacing_over_modulus() {
     let wave: Vec<f64> = (0..n * n)
         .map(|i| (2.0 * PI * ((i % n * kx + i / n * ky) as f64) / n as f64).cos())
         .collect();
-    let mut u = vec![0.0; n * n];
-    green(grid, solid).apply(&wave, &mut u);
     let g = surface_compliance(2.0 * PI * kx as f64 / n as f64, 2.0 * PI * ky as f64 / n as f64);
-    let want = 8.0 / 3.0 * a / e * g;
-    for i in 0..n * n {
+    (grid, solid, wave, 8.0 / 3.0 * a / e * g)
+}
+
+/// E' and a scale the lattice: G = (8/3)(a/E') g(q a), through the convolver on a grid of
+/// spacing a.
+#[test]
+fn lattice_kernel_scales_as_spacing_over_modulus() {
+    let (grid, solid, wave, want) = scaled_lattice();
+    let mut u = vec![0.0; wave.len()];
+    green(grid, solid).apply(&wave, &mut u);
+    for i in 0..wave.len() {
         assert!((u[i] - want * wave[i]).abs() < 1e-12 * want, "node {i}");
     }
-    // The stiffness is its inverse, mode by mode.
-    let mut p = vec![0.0; n * n];
+}
+
+/// The lattice's stiffness is its compliance's inverse, mode by mode.
+#[test]
+fn lattice_stiffness_inverts_its_compliance() {
+    let (grid, solid, wave, want) = scaled_lattice();
+    let u: Vec<f64> = wave.iter().map(|w| want * w).collect();
+    let mut p = vec![0.0; wave.len()];
     stiffness(grid, solid).apply(&u, &mut p);
-    for i in 0..n * n {
+    for i in 0..wave.len() {
         assert!((p[i] - wave[i]).abs() < 1e-11, "node {i}: {} vs {}", p[i], wave[i]);
     }
 }
 
-/// The table is built once per grid and shared, and has the lattice's x ↔ y symmetry on a
-/// square grid (filled by mirroring) as on a rectangular one (computed mode by mode).
+/// The table is built once per grid and shared.
 #[test]
-fn lattice_table_is_shared_and_symmetric() {
+fn lattice_table_is_built_once_per_grid() {
     let t1 = lattice::table(24, 24, 1.0, 1.0);
     let t2 = lattice::table(24, 24, 1.0, 1.0);
     assert!(std::sync::Arc::ptr_eq(&t1, &t2));
+}
+
+/// The table is the surface compliance with the lattice's x ↔ y symmetry, on a square grid
+/// (filled by mirroring) as on a rectangular one (computed mode by mode).
+#[test]
+fn lattice_table_is_the_surface_compliance_on_any_grid_shape() {
+    let square = lattice::Table::build(24, 24, 1.0, 1.0);
     let wide = lattice::Table::build(48, 24, 2.0, 1.0);
     for k in 0..=12i64 {
         for l in 0..=12i64 {
             let direct = surface_compliance(2.0 * PI * k as f64 / 24.0, 2.0 * PI * l as f64 / 24.0);
             let want = if k == 0 && l == 0 { 0.0 } else { direct };
-            assert!((t1.at(k, l) - want).abs() <= 1e-12 * want, "({k}, {l})");
-            assert!((t1.at(k, l) - t1.at(l, k)).abs() <= 1e-12 * want, "({k}, {l})");
+            assert!((square.at(k, l) - want).abs() <= 1e-12 * want, "({k}, {l})");
+            assert!((square.at(k, l) - square.at(l, k)).abs() <= 1e-12 * want, "({k}, {l})");
             assert!((wide.at(k, l) - want).abs() <= 1e-12 * want, "({k}, {l}) on 48×24");
         }
     }
@@ -394,23 +412,27 @@ fn rough(n: usize, seed: u64) -> Vec<f64> {
     generate(&spec).unwrap().into_raw_vec_and_offset().0
 }
 
-/// Every solver solves every kernel to the same pressure; displacement control at the
-/// approach of the load-controlled solution gives it back.
+/// The kernels beside the half-space.
+const KERNELS: [Kernel; 2] =
+    [Kernel::Lattice { spacing: 1.0 }, Kernel::Layer { thickness: 4.0, poisson: 0.3 }];
+
+/// A 64² rough surface under p̄ = 0.004 on `kernel`.
+fn loaded(h: &[f64], kernel: Kernel) -> Problem<'_> {
+    Problem {
+        heights: h,
+        grid: Grid::lattice(64, 64),
+        solid: Solid { modulus: LATTICE_MODULUS, kernel },
+        control: Control::Pressure(0.004),
+        interface: Interface::HardWall,
+    }
+}
+
+/// Every solver solves every kernel to the pressure of a tight bccg solve.
 #[test]
-fn every_solver_and_displacement_control_take_every_kernel() {
-    let n = 64;
-    let h = rough(n, 7);
-    let kernels =
-        [Kernel::Lattice { spacing: 1.0 }, Kernel::Layer { thickness: 4.0, poisson: 0.3 }];
-    for kernel in kernels {
-        let solid = Solid { modulus: LATTICE_MODULUS, kernel };
-        let problem = Problem {
-            heights: &h,
-            grid: Grid::lattice(n, n),
-            solid,
-            control: Control::Pressure(0.004),
-            interface: Interface::HardWall,
-        };
+fn every_solver_takes_every_kernel() {
+    let h = rough(64, 7);
+    for kernel in KERNELS {
+        let problem = loaded(&h, kernel);
         let reference = solve(&problem, &Options { tol: 1e-12, ..Default::default() }).unwrap();
         assert!(reference.converged);
         let norm = reference.pressure.iter().map(|p| p * p).sum::<f64>().sqrt();
@@ -427,6 +449,17 @@ fn every_solver_and_displacement_control_take_every_kernel() {
                 .sqrt();
             assert!(diff < 1e-6 * norm, "{kernel:?} {}: {:e}", solver.name(), diff / norm);
         }
+    }
+}
+
+/// Displacement control at the approach of the load-controlled solution gives its load back,
+/// on every kernel.
+#[test]
+fn displacement_control_takes_every_kernel() {
+    let h = rough(64, 7);
+    for kernel in KERNELS {
+        let problem = loaded(&h, kernel);
+        let reference = solve(&problem, &Options { tol: 1e-12, ..Default::default() }).unwrap();
         let top = h.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
         let approach = top - evaluate(&problem, &reference.pressure).rigid_position;
         let by_approach = Problem { control: Control::Approach(approach), ..problem };

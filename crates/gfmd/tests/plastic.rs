@@ -221,7 +221,7 @@ fn largest_difference(a: &[f64], b: &[f64]) -> f64 {
 /// same, and the pressures agree to 1e-6 H (both stop on the residual 1e-9; measured: at most
 /// 3.4e-7 H, in approach control, where the load is not held).
 #[test]
-fn cg_and_bccg_agree_with_a_hardness() {
+fn cg_agrees_with_bccg_under_a_hardness() {
     let n = 128;
     let h = surface(n, 7);
     let (pm, tol) = (0.002, 1e-9);

@@ -239,7 +239,7 @@ mod tests {
     }
 
     #[test]
-    fn radii_not_positive_and_finite_are_refused() {
+    fn radii_that_are_not_positive_finite_numbers_are_refused() {
         let f = field(Array2::zeros((32, 32)), 1.0, false);
         for r in [0.0, -1.0, f64::NAN, f64::INFINITY] {
             assert!(reliability_cutoff(&f, r).is_err());
