@@ -7,7 +7,7 @@
 //! height counts (4 bytes a point), a byte of flags per point (1) or an RGB colour image (3).
 //! A Keyence ZAG file, which holds several ZON measurements, has the same header; it is refused.
 
-use super::bytes::dims;
+use super::bytes::{dims, Bytes, Number};
 use super::limits;
 use super::{grid, positive, Channel, Format, Measured};
 use gfmd::error::{Error, Result};
@@ -103,11 +103,8 @@ pub fn zon(bytes: &[u8]) -> Result<Measured> {
     let pixel = calibration(&values, "XYCalibration/MeterPerPixel", "pixel size")?;
     let step = calibration(&values, "ZCalibration/MeterPerUnit", "height step")?;
     let (nx, ny) = (counts.nx, counts.ny);
-    let mut heights: Vec<f64> = counts
-        .points
-        .chunks_exact(4)
-        .map(|c| i32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64 * step)
-        .collect();
+    let mut heights = Bytes::new(&counts.points).numbers(nx * ny, Number::I32)?;
+    heights.iter_mut().for_each(|h| *h *= step);
     drop(counts);
     let mut meta = values;
     if let Some(flags) = flags {
@@ -155,10 +152,11 @@ fn calibration(values: &Map<String, Value>, key: &str, what: &str) -> Result<f64
 /// Where the zip archive starts: after the header and the thumbnail whose size it gives, at the
 /// first local-file signature within [`MAX_GAP`] bytes.
 fn archive_start(bytes: &[u8]) -> Result<usize> {
-    let size = bytes
-        .get(4..8)
-        .map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]) as usize)
-        .ok_or_else(|| Error::input("truncated: the Keyence header has fewer than 8 bytes"))?;
+    let size = Bytes::new(bytes)
+        .at(4)
+        .u32()
+        .map_err(|_| Error::input("truncated: the Keyence header has fewer than 8 bytes"))?
+        as usize;
     let from = 8usize.saturating_add(size);
     let window = bytes.get(from..).map(|rest| &rest[..rest.len().min(MAX_GAP + 4)]);
     window
@@ -234,16 +232,15 @@ fn contents(zip: &mut zip::ZipArchive<Cursor<&[u8]>>, input: usize) -> Result<Co
 /// A layer's grid, bytes per point and bytes per row, where `head` is a layer's header; None
 /// where the member is something else, an error where a layer's header contradicts itself.
 fn layer_header(head: &[u8]) -> Result<Option<(usize, usize, usize, usize)>> {
-    if head.len() < 16 {
+    let mut b = Bytes::new(head);
+    let (Ok(nx), Ok(ny), Ok(size), Ok(stride)) = (b.u32(), b.u32(), b.u32(), b.u32()) else {
         return Ok(None);
-    }
-    let word = |i: usize| u32::from_le_bytes([head[i], head[i + 1], head[i + 2], head[i + 3]]);
-    let size = word(8) as usize;
+    };
+    let (size, stride) = (size as usize, stride as usize);
     if ![1, 3, 4].contains(&size) {
         return Ok(None);
     }
-    let (nx, ny) = dims(word(0), word(4))?;
-    let stride = word(12) as usize;
+    let (nx, ny) = dims(nx, ny)?;
     if stride < nx * size || stride % if size == 4 { 4 } else { 1 } != 0 {
         return Err(Error::input(format!(
             "ZON layer of {nx} points a row of {size} bytes with {stride} bytes a row: corrupt file"
@@ -287,12 +284,14 @@ fn zstd_window(head: &[u8]) -> Option<u64> {
     // A single-segment frame's window is its content size, after the dictionary id.
     let dict = [0, 1, 2, 4][usize::from(descriptor & 3)];
     let field = [1, 2, 4, 8][usize::from(descriptor >> 6)];
-    let at = 1 + dict;
-    let raw = rest.get(at..at + field)?;
-    let mut le = [0u8; 8];
-    le[..field].copy_from_slice(raw);
-    let size = u64::from_le_bytes(le);
-    Some(if field == 2 { size + 256 } else { size })
+    let mut b = Bytes::new(rest).at(1 + dict);
+    let size = match field {
+        1 => u64::from(b.take(1).ok()?[0]),
+        2 => u64::from(b.u16().ok()?) + 256,
+        4 => u64::from(b.u32().ok()?),
+        _ => b.u64().ok()?,
+    };
+    Some(size)
 }
 
 /// The colour images as channels, one a colour, 0–255 as stored.
