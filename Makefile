@@ -118,7 +118,8 @@ SOLID_TAG := $(if $(filter-out continuum,$(KERNEL)),$(KERNEL))$(if $(THICKNESS),
 KB := $(BUILD)$(if $(SOLID_TAG),/solid-$(SOLID_TAG))
 # Files that change when ESTIMATOR or SEEDS do (written here only then), so that what depends
 # on them is redone: Fig. 7 redrawn, every ensemble table remade over the seeds now asked for
-# (a missing seed's runs are intermediates, which make would not otherwise bring back).
+# (a missing seed's runs are intermediates, which make would not otherwise bring back); the
+# same for the flags of a step (HERTZ_STAMP below).
 stamp = $(shell mkdir -p $(dir $(1)) && { [ "$$(cat $(1) 2>/dev/null)" = "$(2)" ] || echo "$(2)" > $(1); })$(1)
 ESTIMATOR_STAMP := $(call stamp,$(KB)/fig7/estimator,$(ESTIMATOR))
 SEEDS_STAMP := $(call stamp,$(BUILD)/seeds,$(SEEDS))
@@ -253,9 +254,12 @@ $(KB)/run/%/pressure-dist.csv: $(KB)/run/%/labels.npy | $(TOOLS)
 	$(RUN) $(BIN)/cluster-stats $< $(@D)/pressure.npy --pressure-dist $@ --bins $(PDIST_BINS) --pressure-max $(PDIST_MAX)
 
 # q_s/q_l (for c of Eq. 4 and the eq4 estimator) from the band the run's pressure field records.
-$(KB)/run/%/hertz.csv: $(KB)/run/%/clusters.csv | $(TOOLS)
-	$(RUN) $(BIN)/hertz-fraction $< --band-of $(@D)/pressure.npy --lambda-s $(shell echo $$(($(call n_of,$*)/$(call qs_of,$*)))) \
-	  --min-clusters $(MIN_CLUSTERS) --allow-too-few -o $@
+# The flags of hertz-fraction for the run in folder $(1) with λ_s = $(2); the stamp holds them
+# with both left as names, so that a cache of hertz.csv made with other flags is remade.
+hertz_flags = --band-of $(1)/pressure.npy --lambda-s $(2) --min-clusters $(MIN_CLUSTERS) --allow-too-few
+HERTZ_STAMP := $(call stamp,$(KB)/hertz-flags,$(call hertz_flags,RUN,N/QS))
+$(KB)/run/%/hertz.csv: $(KB)/run/%/clusters.csv $(HERTZ_STAMP) | $(TOOLS)
+	$(RUN) $(BIN)/hertz-fraction $< $(call hertz_flags,$(@D),$(shell echo $$(($(call n_of,$*)/$(call qs_of,$*))))) -o $@
 
 # --- figures -------------------------------------------------------------------------------
 # The pressure unit of every axis: pressures are in lattice units (the paper's Lamé constants).
