@@ -84,7 +84,7 @@ fn lowpass_cosines(dir: &Path) -> Vec<f64> {
         npy("<f8", &format!("({ny}, {nx})"), &f64_bytes(&map(false))),
     )
     .unwrap();
-    let out = run(tool("import-surface").current_dir(&dir).args([
+    let out = run(tool("import-surface").current_dir(dir).args([
         "in.npy",
         "-o",
         "out.npy",
