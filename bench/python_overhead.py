@@ -3,11 +3,16 @@ beside the Python call, on one surface.
 
     GFMD_BIN=target/release python bench/python_overhead.py [--n 1024] [--repeat 5]
 
-Prints, for each repeat, the tool's wall time and its own `seconds` (the solve), the Python
-call's wall time and its `seconds`, the overhead of the call: (wall − seconds) / seconds, the
-conversion in and the result out; and the time of the first read of `.summary`, which is
-made then (with ḡ's transform for κ, which the tool also spends outside its `seconds`). The
-budget of a call is 2 %. Run it on a quiet machine: on a shared one the numbers say little.
+Prints, for each repeat, the tool's wall time and its own `seconds`, the Python call's wall
+time and its `seconds`, the overhead of the call, and the time of the first read of
+`.summary`. Both `seconds` are the same clock of the library's solve, started after its checks
+of the problem and stopped when the solver returns; so the overhead, (wall − seconds) /
+seconds of the Python call, is all the call adds around that solve: the conversion of the
+heights in, the checks of the problem, the release and the retaking of the GIL, and the
+result out. The previous result is freed outside the timed call. The summary is made on its
+first read (with ḡ's transform for κ, which the tool also spends outside its `seconds`) and is
+timed on its own. The budget of a call is 2 %. Run it on a quiet machine: on a shared one the
+numbers say little.
 """
 
 import argparse
@@ -46,11 +51,14 @@ def main():
             t = time.perf_counter()
             r = gfmd.relax(h, pressure=a.pressure)
             wall = time.perf_counter() - t
-            overhead = (wall - r.seconds) / r.seconds
+            seconds = r.seconds
+            overhead = (wall - seconds) / seconds
             t = time.perf_counter()
             r.summary
             summary = time.perf_counter() - t
-            print(f"{k},{tool_wall:.4f},{tool_seconds:.4f},{wall:.4f},{r.seconds:.4f},{overhead:.4%},"
+            # Freeing this result is not the next call's cost: it goes here, untimed.
+            del r
+            print(f"{k},{tool_wall:.4f},{tool_seconds:.4f},{wall:.4f},{seconds:.4f},{overhead:.4%},"
                   f"{summary:.4f}")
 
 

@@ -358,15 +358,18 @@ impl Setup {
     }
 
     /// Every load checked first, then solved in order, each from the one before where that
-    /// pays (gfmd-relax's order, so its bits).
+    /// pays (gfmd-relax's order, so its bits). One load is checked by its solve alone: the
+    /// checks pass over every node, and a second pass would add to the call.
     fn run(
         self: &Arc<Self>,
         py: Python<'_>,
         controls: &[Control],
         progress: &Progress,
     ) -> PyResult<Vec<RelaxResult>> {
-        for c in controls {
-            self.problem(*c).validate().map_err(to_py)?;
+        if let [_, _, ..] = controls {
+            for c in controls {
+                self.problem(*c).validate().map_err(to_py)?;
+            }
         }
         let report = |it: usize, r: f64| progress.report(it, r);
         let mut previous: Option<Vec<f64>> = None;
@@ -382,7 +385,9 @@ impl Setup {
                 start: previous.as_deref(),
                 slab: None,
             };
-            let keep = uses_given_start(&problem, &opts);
+            // Whether the next load starts from this one: asked only where there is a next
+            // load, since the answer takes a pass over the heights.
+            let keep = k + 1 < controls.len() && uses_given_start(&problem, &opts);
             let sol = solve_released(py, &problem, &opts, progress)?;
             if !sol.converged {
                 let why = sol.failure.clone().unwrap_or_else(|| {
@@ -397,7 +402,7 @@ impl Setup {
                 )));
             }
             // The start of the next load only: the last load's pressure is not copied.
-            previous = (keep && k + 1 < controls.len()).then(|| sol.pressure.clone());
+            previous = keep.then(|| sol.pressure.clone());
             results.push(self.result(py, sol, control));
         }
         Ok(results)

@@ -601,3 +601,46 @@ fn bccg_stops_on_stagnation() {
         sol.residual
     );
 }
+
+/// p̄/(E' ḡ) by the definition, node by node with the wrapped neighbours' indices (the sum in
+/// row order, each row from x = 0): what `Problem::dimensionless_load` computes.
+fn dimensionless_load_by_definition(h: &[f64], g: Grid, modulus: f64, p: f64) -> f64 {
+    let (nx, ny) = (g.nx, g.ny);
+    let mut rows = Vec::new();
+    for y in 0..ny {
+        let mut row = 0.0;
+        for x in 0..nx {
+            let v = h[y * nx + x];
+            let gx = (h[y * nx + (x + 1) % nx] - v) / g.dx;
+            let gy = (h[((y + 1) % ny) * nx + x] - v) / g.dy;
+            row += gx * gx + gy * gy;
+        }
+        rows.push(row);
+    }
+    let slope = (rows.iter().sum::<f64>() / h.len() as f64).sqrt();
+    if slope > 0.0 {
+        p / (modulus * slope)
+    } else {
+        0.0
+    }
+}
+
+/// The dimensionless load the checks refuse beyond MAX_DIMENSIONLESS_LOAD is the definition's,
+/// bit for bit, on grids of one row, one column, one node and a rectangle with dx ≠ dy.
+#[test]
+fn dimensionless_load_is_the_definition_bit_for_bit() {
+    for (nx, ny) in [(13, 7), (1, 9), (9, 1), (1, 1), (64, 32)] {
+        let h: Vec<f64> = (0..nx * ny).map(|i| ((i * 7919) % 113) as f64 * 0.37 - 11.0).collect();
+        let g = Grid { dx: 0.7, dy: 1.3, ..Grid::lattice(nx, ny) };
+        let problem = Problem {
+            heights: &h,
+            grid: g,
+            solid: Solid::half_space(E),
+            control: Control::Pressure(0.01),
+            interface: Interface::HardWall,
+        };
+        let got = problem.dimensionless_load(0.01);
+        let want = dimensionless_load_by_definition(&h, g, E, 0.01);
+        assert_eq!(got.to_bits(), want.to_bits(), "{nx}x{ny}: {got:e} against {want:e}");
+    }
+}

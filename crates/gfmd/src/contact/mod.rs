@@ -301,7 +301,9 @@ impl Problem<'_> {
             self.grid.len() as f64 * per_node,
             &format!("relaxing a {}x{} grid", self.grid.nx, self.grid.ny),
         )?;
-        if let Some(i) = self.heights.iter().position(|v| !v.is_finite()) {
+        // The scans of every node run in parallel; the first bad node is looked for only then.
+        if self.heights.par_iter().any(|v| !v.is_finite()) {
+            let i = self.heights.iter().position(|v| !v.is_finite()).unwrap_or_default();
             let count = self.heights.iter().filter(|v| !v.is_finite()).count();
             return Err(Error::input(format!(
                 "{count} undefined (NaN or infinite) heights, the first at row {}, column {}; fill them first",
@@ -311,8 +313,12 @@ impl Problem<'_> {
         }
         let (low, high) = self
             .heights
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
+            .par_chunks(4096)
+            .map(|c| {
+                c.iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)))
+            })
+            .reduce(|| (f64::INFINITY, f64::NEG_INFINITY), |(l, h), (a, b)| (l.min(a), h.max(b)));
         check_height_range(low, high)?;
         let (Control::Pressure(p) | Control::Approach(p)) = self.control;
         if p.abs() > MAX_HEIGHT {
@@ -391,16 +397,21 @@ impl Problem<'_> {
     /// p̄/(E' ḡ), with ḡ the rms slope by forward differences (0 for a flat surface).
     pub fn dimensionless_load(&self, p: f64) -> f64 {
         let (nx, ny, h) = (self.grid.nx, self.grid.ny, self.heights);
+        let (dx, dy) = (self.grid.dx, self.grid.dy);
+        let square = |v: f64, right: f64, below: f64| {
+            let (gx, gy) = ((right - v) / dx, (below - v) / dy);
+            gx * gx + gy * gy
+        };
+        // Row by row, the wrapped neighbours taken once per row (an integer remainder per
+        // node costs more than the differences): the same terms in the same order.
         let sum: f64 = (0..ny)
             .into_par_iter()
             .map(|y| {
-                (0..nx)
-                    .map(|x| {
-                        let v = h[y * nx + x];
-                        let gx = (h[y * nx + (x + 1) % nx] - v) / self.grid.dx;
-                        let gy = (h[((y + 1) % ny) * nx + x] - v) / self.grid.dy;
-                        gx * gx + gy * gy
-                    })
+                let row = &h[y * nx..(y + 1) * nx];
+                let below = &h[((y + 1) % ny) * nx..][..nx];
+                let inner = row.windows(2).zip(below).map(|(w, b)| square(w[0], w[1], *b));
+                inner
+                    .chain(std::iter::once(square(row[nx - 1], row[0], below[nx - 1])))
                     .sum::<f64>()
             })
             .collect::<Vec<_>>()
