@@ -626,10 +626,11 @@ fn dimensionless_load_by_definition(h: &[f64], g: Grid, modulus: f64, p: f64) ->
 }
 
 /// The dimensionless load the checks refuse beyond MAX_DIMENSIONLESS_LOAD is the definition's,
-/// bit for bit, on grids of one row, one column, one node and a rectangle with dx ≠ dy.
+/// bit for bit, on grids of one row, one column, one node, no column and a rectangle with
+/// dx ≠ dy.
 #[test]
 fn dimensionless_load_is_the_definition_bit_for_bit() {
-    for (nx, ny) in [(13, 7), (1, 9), (9, 1), (1, 1), (64, 32)] {
+    for (nx, ny) in [(13, 7), (1, 9), (9, 1), (1, 1), (64, 32), (0, 3)] {
         let h: Vec<f64> = (0..nx * ny).map(|i| ((i * 7919) % 113) as f64 * 0.37 - 11.0).collect();
         let g = Grid { dx: 0.7, dy: 1.3, ..Grid::lattice(nx, ny) };
         let problem = Problem {

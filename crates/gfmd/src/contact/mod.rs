@@ -402,17 +402,20 @@ impl Problem<'_> {
             let (gx, gy) = ((right - v) / dx, (below - v) / dy);
             gx * gx + gy * gy
         };
-        // Row by row, the wrapped neighbours taken once per row (an integer remainder per
-        // node costs more than the differences): the same terms in the same order.
+        // Row by row, the wrapped neighbours taken once per row rather than by an integer
+        // remainder per node: the same terms in the same order.
         let sum: f64 = (0..ny)
             .into_par_iter()
             .map(|y| {
                 let row = &h[y * nx..(y + 1) * nx];
                 let below = &h[((y + 1) % ny) * nx..][..nx];
+                let (Some(&first), Some(&last), Some(&under)) =
+                    (row.first(), row.last(), below.last())
+                else {
+                    return 0.0;
+                };
                 let inner = row.windows(2).zip(below).map(|(w, b)| square(w[0], w[1], *b));
-                inner
-                    .chain(std::iter::once(square(row[nx - 1], row[0], below[nx - 1])))
-                    .sum::<f64>()
+                inner.chain(std::iter::once(square(last, first, under))).sum::<f64>()
             })
             .collect::<Vec<_>>()
             .iter()
