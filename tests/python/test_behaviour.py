@@ -17,7 +17,7 @@ def heights():
     return gfmd.surface(64, 0.3, 8, 0.031, 3)
 
 
-def test_any_memory_order_and_float32_are_converted(heights):
+def test_any_memory_order_is_converted(heights):
     base = gfmd.relax(heights, pressure=0.002).pressure
     fortran = np.asfortranarray(heights)
     assert np.array_equal(gfmd.relax(fortran, pressure=0.002).pressure, base)
@@ -29,11 +29,15 @@ def test_any_memory_order_and_float32_are_converted(heights):
     assert np.array_equal(gfmd.relax(strided[:, ::2], pressure=0.002).pressure, base)
     swapped = heights.astype(">f8")
     assert np.array_equal(gfmd.relax(swapped, pressure=0.002).pressure, base)
-    # float32 is widened exactly: the same as relaxing the widened array.
+
+
+def test_float32_is_widened_exactly(heights):
     single = heights.astype(np.float32)
     assert np.array_equal(gfmd.relax(single, pressure=0.002).pressure,
                           gfmd.relax(single.astype(np.float64), pressure=0.002).pressure)
-    # Integers are heights too, where a double holds them.
+
+
+def test_integers_are_heights_where_a_double_holds_them(heights):
     ints = np.round(heights * 100).astype(np.int32)
     assert gfmd.stats(ints) == gfmd.stats(ints.astype(np.float64))
 
@@ -79,7 +83,7 @@ def test_bad_heights_raise(heights, bad, exc, words):
     (dict(pressure=0.002, hardness=0.001), ValueError, "hardness"),
     (dict(pressure=0.002, hardness=0.004, solver="fire"), ValueError, "hardness"),
 ])
-def test_bad_loads_and_options_raise(heights, kwargs, exc, words):
+def test_bad_arguments_raise(heights, kwargs, exc, words):
     with pytest.raises(exc) as e:
         gfmd.relax(heights, **kwargs)
     assert words in str(e.value)
@@ -178,13 +182,15 @@ def test_the_gil_is_released_during_a_solve():
     assert ticks > 0.1 * elapsed / 0.001, (ticks, elapsed, len(solves))
 
 
-def test_progress_is_called_and_its_exception_stops_the_solve(heights):
+def test_progress_is_called_during_the_solve(heights):
     calls = []
     r = gfmd.relax(heights, pressure=0.002, solver="fire",
                    progress=lambda i, res: calls.append((i, res)), progress_interval=0.0)
     assert calls and all(isinstance(i, int) and isinstance(x, float) for i, x in calls)
     assert calls[-1][0] <= r.iterations
 
+
+def test_an_exception_in_progress_stops_the_solve(heights):
     class Stop(Exception):
         pass
 
@@ -206,13 +212,17 @@ def test_help_is_the_manual():
     assert gfmd.relax.__text_signature__.startswith("(heights, pressure=None")
 
 
-def test_results_and_summary(heights):
+def test_result_fields_meet_the_contact_conditions(heights):
     r = gfmd.relax(heights, pressure=0.003)
     assert r.pressure.shape == heights.shape and r.pressure.flags["C_CONTIGUOUS"]
     assert math.isclose(r.pressure.mean(), 0.003, rel_tol=1e-12)
     # The gap is zero where there is contact and non-negative everywhere.
     assert (r.gap >= 0).all() and (r.gap[r.pressure > 0] <= 1e-7 * heights.std()).all()
     assert np.allclose(r.displacement - heights, r.gap)
+
+
+def test_the_summary_counts_the_contact_nodes(heights):
+    r = gfmd.relax(heights, pressure=0.003)
     assert r.summary["contact_nodes"] == (r.pressure > 0).sum() == r.contact_nodes
     assert "RelaxResult(" in repr(r)
 
