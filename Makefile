@@ -797,9 +797,13 @@ mpi:
 	cargo build --release -p gfmd-cli --features mpi $(SHARED_BUILD) --bin gfmd-relax --bin gen-surface
 	@echo "MPI tools: $(MPI_BIN)/gfmd-relax $(MPI_BIN)/gen-surface"
 
-# Open MPI refuses to run as root without the two variables (CI machines run as root).
+# Clippy over what the feature changes: the two libraries' MPI code, the two tools that run on
+# ranks and the MPI tests (the other tools' code is the same with and without it, and `make lint`
+# has checked it). Open MPI refuses to run as root without the two variables (CI machines run as
+# root).
+MPI_CLIPPY_TARGETS := -p gfmd -p gfmd-cli --features gfmd-cli/mpi --lib --bin gfmd-relax --bin gen-surface --test mpi
 test-mpi:
-	cargo clippy --profile $(TEST_PROFILE) -p gfmd-cli --all-targets --features mpi --quiet -- -D warnings
+	cargo clippy --profile $(TEST_PROFILE) $(MPI_CLIPPY_TARGETS) --quiet -- -D warnings
 	OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 \
 	  cargo test --profile $(TEST_PROFILE) -p gfmd-cli --features mpi $(SHARED_BUILD) --test mpi
 

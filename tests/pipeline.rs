@@ -194,7 +194,16 @@ fn make_figures_at_tiny_scale() {
     // (Koala), a SUR with a z offset and undefined points (filled), and one file of each of
     // these readers: FRT (undefined points, nx != ny), TMD, BCRF, MountainsMap, IBW, NetCDF, MI,
     // NID, WSxM, Park Systems TIFF, NanoFocus NMS, Keyence ZON (undefined rows),
-    // Gwyddion GWY (unequal pixel sizes) and JPK (a big-endian TIFF, ten channels).
+    // Gwyddion GWY (unequal pixel sizes) and JPK (a big-endian TIFF, ten channels). The maps of
+    // more than 300² nodes are read, filled and detrended whole, then resampled (the last step
+    // of the import) to a quarter of their nodes a side, so that the chain after the import
+    // runs on at most 256² nodes.
+    let resampled = |name: &str| match name {
+        "bcrf-1.bcrf" | "mnt-1.mnt" => Some("--resample 240x150"),
+        "zon-1.zon" => Some("--resample 256x192"),
+        "example_ps.tiff" | "nms-1.nms" => Some("--resample 128"),
+        _ => None,
+    };
     let fixtures = repo().join("tests/fixtures/measured");
     for name in [
         "matrix-3.txt",
@@ -221,6 +230,7 @@ fn make_figures_at_tiny_scale() {
             .args(["PRESSURE=5e8", "MODULUS=1e11"])
             // nc-1.nc is a 5×10 ramp: with its plane removed nothing would be left to press on.
             .args((name == "nc-1.nc").then_some("DETREND=mean"))
+            .args(resampled(name).map(|flags| format!("IMPORT_FLAGS={flags}")))
             .output()
             .unwrap();
         let stdout = String::from_utf8_lossy(&out.stdout);

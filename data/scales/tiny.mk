@@ -14,7 +14,9 @@ MIN_CLUSTERS := 3
 
 ERROR_N := 32 64
 ERROR_FINEST := 128
-STABILITY_N := 32
+# The stability table's wiring (make stability, gfmd-study, the CSV): every case at 16² in a few
+# seconds; the cases at 32² are a library test (crates/gfmd/tests/study.rs).
+STABILITY_N := 16
 SEEDS ?= 1 2
 
 # make convergence and make decades: a few resolutions in seconds.

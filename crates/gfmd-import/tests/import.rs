@@ -222,9 +222,14 @@ fn allocation_bound(len: usize) -> usize {
     16 * len + (1 << 20)
 }
 
+/// Mutants of each fixture in [`readers_survive_corrupted_inputs`]: 20 of each of the five kinds.
+const MUTANTS: usize = 100;
+
 /// Mutated fixtures (truncations, flipped and overwritten bytes, inserted digits, inflated binary
 /// header numbers) never make a reader panic, and no reader allocates more than
 /// [`allocation_bound`] of the bytes it is given: each gives a map or an error.
+/// [`MUTANTS`] cases per fixture, every kind of mutation in turn; the wider sweep through
+/// import-surface, thousands of cases per reader, is scripts/mutate-fixtures.py.
 #[test]
 fn readers_survive_corrupted_inputs() {
     use rand::{Rng, SeedableRng};
@@ -252,7 +257,7 @@ fn readers_survive_corrupted_inputs() {
         let path = dir.join(name);
         let original = std::fs::read(&path).unwrap();
         assert!(bounded_read(&original, &path, name), "{name} panicked");
-        for trial in 0..300 {
+        for trial in 0..MUTANTS {
             let mut b = original.clone();
             match trial % 5 {
                 0 => b.truncate(rng.random_range(0..b.len().max(1))),
@@ -294,7 +299,7 @@ fn readers_survive_corrupted_inputs() {
             runs += 1;
         }
     }
-    assert_eq!(runs, 300 * names.len());
+    assert_eq!(runs, MUTANTS * names.len());
 }
 
 #[test]
