@@ -786,26 +786,30 @@ test: lint
 	  else echo "Python tests skipped: $(PYTHON) cannot make a venv"; fi
 	@awk -f scripts/test-tally.awk $(BUILD)/test.log
 
-# The MPI build: the same tools with `--features mpi`, in a target folder of their own so that
-# the default build never needs an MPI library and the two builds' binaries never replace each
-# other; the dependencies they share compile once, in the default target's build folder. Run
-# them with `mpirun -np R $(MPI_BIN)/gfmd-relax …`.
+# The MPI build: the two tools that run on ranks, gfmd-relax and gen-surface, with `--features
+# mpi` and without the others (`--no-default-features` leaves out the feature all-tools that
+# they require, crates/cli/Cargo.toml), in a target folder of their own so that the default
+# build never needs an MPI library and the two builds' binaries never replace each other; the
+# dependencies they share compile once, in the default target's build folder. Run them with
+# `mpirun -np R $(MPI_BIN)/gfmd-relax …`.
 MPI_TARGET ?= target/mpi
+MPI_FEATURES := --no-default-features --features mpi
 MPI_BIN := $(MPI_TARGET)/release
 SHARED_BUILD := --config 'build.build-dir="$(TARGET_DIR)"' --target-dir $(MPI_TARGET)
 mpi:
-	cargo build --release -p gfmd-cli --features mpi $(SHARED_BUILD) --bin gfmd-relax --bin gen-surface
+	cargo build --release -p gfmd-cli $(MPI_FEATURES) $(SHARED_BUILD) --bin gfmd-relax --bin gen-surface
 	@echo "MPI tools: $(MPI_BIN)/gfmd-relax $(MPI_BIN)/gen-surface"
 
 # Clippy over what the feature changes: the two libraries' MPI code, the two tools that run on
 # ranks and the MPI tests (the other tools' code is the same with and without it, and `make lint`
 # has checked it). Open MPI refuses to run as root without the two variables (CI machines run as
 # root).
-MPI_CLIPPY_TARGETS := -p gfmd -p gfmd-cli --features gfmd-cli/mpi --lib --bin gfmd-relax --bin gen-surface --test mpi
+MPI_CLIPPY_TARGETS := -p gfmd -p gfmd-cli --no-default-features --features gfmd-cli/mpi --lib --bin gfmd-relax --bin gen-surface \
+  --test mpi
 test-mpi:
 	cargo clippy --profile $(TEST_PROFILE) $(MPI_CLIPPY_TARGETS) --quiet -- -D warnings
 	OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 \
-	  cargo test --profile $(TEST_PROFILE) -p gfmd-cli --features mpi $(SHARED_BUILD) --test mpi
+	  cargo test --profile $(TEST_PROFILE) -p gfmd-cli $(MPI_FEATURES) $(SHARED_BUILD) --test mpi
 
 # The Python module: a venv of its own with maturin, pytest and numpy from PyPI, the module
 # built into it by `maturin develop` with the test profile and the workspace's target folder
@@ -832,7 +836,7 @@ lint:
 # The tables in docs/ marked `<!-- table: FILE … -->` remade from their CSVs (`make test`
 # fails while one differs).
 docs:
-	GFMD_UPDATE_DOCS=1 cargo test --profile $(TEST_PROFILE) -p gfmd-cli --test docs --quiet
+	GFMD_UPDATE_DOCS=1 cargo test --profile $(TEST_PROFILE) -p gfmd-cli --test tools docs:: --quiet
 
 # A man page per tool (and per subcommand) from its command-line definition.
 MAN ?= man
