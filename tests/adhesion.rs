@@ -122,14 +122,16 @@ fn bad_adhesive_input_is_refused() {
         assert_eq!(stderr(&o).trim_end().lines().count(), 1, "{case:?}: {}", stderr(&o));
         assert!(!out.exists(), "{case:?} wrote {}", out.display());
     }
-    let out = dir.join("pressure");
-    let o = relax(
-        &s,
-        &out,
-        &["--adhesion", "exp", "--work", "0.1", "--range", "0.5", "--pressure", "0.01"],
-    );
-    assert_refused(&o, 2);
-    assert!(!out.exists());
+    for load in ["nan", "-inf", "0.01,inf"] {
+        let out = dir.join("pressure");
+        let o = relax(
+            &s,
+            &out,
+            &["--adhesion", "exp", "--work", "0.1", "--range", "0.5", "--pressure", load],
+        );
+        assert_refused(&o, 2);
+        assert!(!out.exists(), "--pressure {load} wrote {}", out.display());
+    }
     let out = dir.join("inf");
     let o = relax(
         &s,
@@ -150,5 +152,66 @@ fn a_failed_step_leaves_nothing() {
     args.extend(["1", "--approach", "0.2,0.8", "--max-iter", "1"]);
     let o = relax(&s, &out, &args);
     assert_refused(&o, 1);
+    assert!(stderr(&o).contains("step 0 (approach 0.2): "), "{}", stderr(&o));
+    assert!(!out.exists());
+}
+
+/// A path of loads (--pressure with --adhesion) writes what a path of approaches does: its
+/// steps' folders in order (a repeated load too), path.csv with the same columns, the approach
+/// each load is found at; every load is met to the tolerance on the residual's pressure scale
+/// (at least W/ρ = 0.04), compressions and tensions alike.
+#[test]
+fn a_path_of_loads_writes_its_steps_in_order() {
+    let dir = temp_folder("adhesion", "loads");
+    let s = paraboloid(&dir);
+    let out = dir.join("run");
+    let loads = [0.002, -0.0005, -0.0005];
+    let mut args: Vec<&str> = EXP.to_vec();
+    args.extend(["1", "--tol", "1e-7", "--pressure=0.002,-0.0005,-0.0005"]);
+    let o = relax(&s, &out, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(out.join("path.csv")).unwrap();
+    assert_eq!(
+        text.lines().next().unwrap(),
+        "step,approach,mean_pressure,repulsive_fraction,attractive_fraction,iterations,residual"
+    );
+    let rows = csv_rows(&out.join("path.csv"));
+    assert_eq!(rows.len(), loads.len());
+    for (k, (row, p)) in rows.iter().zip(loads).enumerate() {
+        assert_eq!(num(row, "step") as usize, k);
+        let mean = num(row, "mean_pressure");
+        assert!((mean - p).abs() <= 1e-7 * 0.04, "step {k}: {mean} for {p}");
+        assert!(num(row, "residual") <= 1e-7);
+        let summary = &csv_rows(&out.join(format!("step{k:03}/summary.csv")))[0];
+        assert_eq!(summary["approach"], row["approach"]);
+        assert_eq!(summary["mean_pressure"], row["mean_pressure"]);
+        assert!(num(row, "repulsive_fraction") > 0.0);
+    }
+    // Pulled out from the compression to the tension; the repeated load stays where it is.
+    let d: Vec<f64> = rows.iter().map(|r| num(r, "approach")).collect();
+    assert!(d[1] < d[0] && (d[2] - d[1]).abs() < 1e-6, "{d:?}");
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["path.csv", "step000", "step001", "step002"]);
+}
+
+/// A tension beyond the pull-off (about 1.4e-3 here) stops the run at that step with exit 1
+/// and one line naming the step and the load, and nothing of the run is written.
+#[test]
+fn a_tension_beyond_pull_off_fails_the_run() {
+    let dir = temp_folder("adhesion", "pull-off");
+    let s = paraboloid(&dir);
+    let out = dir.join("run");
+    let mut args: Vec<&str> = EXP.to_vec();
+    args.extend(["1", "--tol", "1e-7", "--pressure=0.002,-0.005"]);
+    let o = relax(&s, &out, &args);
+    assert_refused(&o, 1);
+    let message = stderr(&o);
+    assert_eq!(message.trim_end().lines().count(), 1, "{message}");
+    assert!(message.contains("step 1 (load -0.005): "), "{message}");
+    assert!(message.contains("beyond the pull-off"), "{message}");
     assert!(!out.exists());
 }

@@ -48,9 +48,11 @@ class RelaxResult:
     @property
     def summary(self) -> dict[str, Any]:
         """summary.csv's row: n, nx, ny, mean_pressure, area_fraction, contact_nodes,
-        iterations, residual, tol, seconds, solver, modulus, boundary, approach, time_step,
+        iterations, residual, tol, seconds, solver, modulus, boundary, kernel, thickness,
+        approach (given, or with adhesion under a load the one found), time_step,
         operator_applications, point_updates, coarse_applications, rms_slope,
-        reduced_pressure, kappa, ranks, exchange_seconds (None where empty)."""
+        reduced_pressure, kappa, ranks, exchange_seconds, hardness, plastic_fraction,
+        adhesion, work, range, attractive_fraction (None where empty)."""
 
 def surface(
     n: Optional[int] = None,

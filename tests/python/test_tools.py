@@ -98,6 +98,40 @@ def test_an_adhesive_path_is_gfmd_relax_with_the_path(chain, tmp_path):
     assert results[0].mean_pressure < 0 and results[-1].mean_pressure < 0
 
 
+def paraboloid(n=48, radius=50.0):
+    """A paraboloid apex up, its apex on node (n/2, n/2) of a periodic cell of unit spacing."""
+    y, x = np.mgrid[0:n, 0:n] - n // 2
+    return -(x * x + y * y) / (2.0 * radius)
+
+
+def test_an_adhesive_path_of_loads_is_gfmd_relax_with_the_path(tmp_path):
+    # A compression, then a tension held by the neck, repeated: a path under load control.
+    loads = [0.002, -0.0005, -0.0005]
+    np.save(tmp_path / "sphere.npy", paraboloid())
+    law = dict(adhesion="exp", work=0.02, range=0.5, modulus=1.0, tol=1e-7)
+    run_tool("gfmd-relax", tmp_path / "sphere.npy", "--pressure=" + ",".join(map(str, loads)),
+             "--adhesion", "exp", "--work", "0.02", "--range", "0.5", "--modulus", "1",
+             "--tol", "1e-7", "--fields", "gap", "-q", "-o", tmp_path / "run")
+    results = gfmd.relax(np.load(tmp_path / "sphere.npy"), pressure=loads, **law)
+    assert isinstance(results, list) and len(results) == len(loads)
+    rows = read_csv(tmp_path / "run" / "path.csv")
+    for k, (r, step, p) in enumerate(zip(results, rows, loads)):
+        folder = tmp_path / "run" / f"step{k:03}"
+        assert same_bits(r.pressure, np.load(folder / "pressure.npy"))
+        assert same_bits(r.gap, np.load(folder / "gap.npy"))
+        assert_summary_is(r.summary, read_csv(folder / "summary.csv")[0])
+        assert same_value(r.summary["approach"], step["approach"])
+        # The load to the tolerance on the residual's pressure scale, W/ρ = 0.04.
+        assert abs(r.mean_pressure - p) <= 1e-7 * 0.04
+    assert results[1].contact_nodes > 0
+
+
+def test_a_tension_beyond_pull_off_raises_naming_the_step():
+    with pytest.raises(gfmd.ConvergenceError, match=r"step 1 \(load -0.005\): .*beyond the pull-off"):
+        gfmd.relax(paraboloid(), pressure=[0.002, -0.005], adhesion="exp", work=0.02,
+                   range=0.5, modulus=1.0, tol=1e-7)
+
+
 def test_adhesive_options_are_checked(chain):
     h = np.load(chain / "s.npy")
     with pytest.raises(ValueError, match="needs both --work"):

@@ -94,7 +94,7 @@ impl RelaxResult {
         }
         let rms_slope = py.detach(|| self.setup.rms_slope());
         let (sol, plastic) = (&self.solution, self.plastic_fraction);
-        let made = self.setup.summary(py, sol, self.control, rms_slope, plastic)?;
+        let made = self.setup.summary(py, sol, rms_slope, plastic)?;
         Ok(self.summary.get_or_init(|| made).clone_ref(py))
     }
     /// Sheet position z = u + c, float64 (ny, nx), in the heights' unit (gfmd-relax
@@ -199,7 +199,11 @@ fn solve_released(
 ///     heights: rigid surface, float64 (ny, nx), finite (float32, integers and any memory
 ///         order are converted).
 ///     pressure: mean pressure p̄ (> 0), or a sequence of them: one solve each, each starting
-///         from the one before where that pays, as gfmd-relax --pressure P1,P2,… does.
+///         from the one before where that pays, as gfmd-relax --pressure P1,P2,… does. With
+///         adhesion any finite p̄ (zero, or negative: tension), and a sequence is a path: each
+///         load is found by a root-find on the approach from the step before, on the branch
+///         it follows where that is stable under a load; a tension beyond its pull-off raises
+///         ConvergenceError. The summary's approach is then the approach found.
 ///     approach: approach d instead (bccg and cg), or a sequence of them: a path, each step
 ///         starting from the one before, as gfmd-relax --approach d1,d2,… does. The sheet's
 ///         rigid position is max(h) − d; d ≥ 0 except with adhesion.
@@ -226,7 +230,7 @@ fn solve_released(
 ///     adhesion, work, range: an adhesive law beside the hard wall (gfmd-relax --adhesion
 ///         --work --range): "exp" (energy per area −W exp(−g/ρ)) or "dugdale" (traction W/ρ for
 ///         gaps g below ρ), W ≥ 0 an energy per area (pressure × length), ρ > 0 in the heights'
-///         unit; bccg, approach control, periodic. The pressure is then the net traction,
+///         unit; bccg, periodic, approach or load control. The pressure is then the net traction,
 ///         negative where attractive, and the summary gains adhesion, work, range and
 ///         attractive_fraction (None without adhesion).
 ///
@@ -239,7 +243,8 @@ fn solve_released(
 ///     TypeError: heights not a 2-D real array; pressure not a number or a sequence.
 ///     ValueError: NaN or infinite heights, a load that is negative, zero or not finite, an
 ///         unknown solver or boundary, a tolerance out of range (gfmd-relax's message).
-///     ConvergenceError: tol not reached within max_iter (a RuntimeError).
+///     ConvergenceError: tol not reached within max_iter, or with adhesion a load beyond the
+///         pull-off (a RuntimeError); in a path the message names the step and its value.
 ///
 /// The GIL is released while solving: other Python threads run meanwhile.
 #[pyfunction]
@@ -369,7 +374,11 @@ impl Setup {
             self.problem(*c).validate().map_err(to_py)?;
         }
         let report = |it: usize, r: f64| progress.report(it, r);
-        let mut previous: Option<Vec<f64>> = None;
+        // A failed step of a path (gfmd-relax's path.csv runs) is named by its number.
+        let path = self.interface.adhesion().is_some()
+            || matches!(controls, [Control::Approach(_), _, ..]);
+        // The pressure and approach of the step before.
+        let mut previous: Option<(Vec<f64>, Option<f64>)> = None;
         let mut results = Vec::new();
         for (k, &control) in controls.iter().enumerate() {
             let problem = self.problem(control);
@@ -379,7 +388,8 @@ impl Setup {
                 max_iter: self.max_iter,
                 step_factor: self.step_factor,
                 progress: Some(&report),
-                start: previous.as_deref(),
+                start: previous.as_ref().map(|(p, _)| p.as_slice()),
+                start_approach: previous.as_ref().and_then(|(_, d)| *d),
                 slab: None,
             };
             let keep = uses_given_start(&problem, &opts);
@@ -391,13 +401,19 @@ impl Setup {
                         self.tol, self.max_iter
                     )
                 });
+                let step = match control {
+                    Control::Approach(d) if path => format!("step {k} (approach {d}): "),
+                    Control::Pressure(p) if path => format!("step {k} (load {p}): "),
+                    _ => String::new(),
+                };
                 return Err(ConvergenceError::new_err(format!(
-                    "{why}: residual {:e} after {} iterations ({:.2} s); no result written",
+                    "{step}{why}: residual {:e} after {} iterations ({:.2} s); no result written",
                     sol.residual, sol.iterations, sol.seconds
                 )));
             }
             // The start of the next load only: the last load's pressure is not copied.
-            previous = (keep && k + 1 < controls.len()).then(|| sol.pressure.clone());
+            previous =
+                (keep && k + 1 < controls.len()).then(|| (sol.pressure.clone(), sol.approach));
             results.push(self.result(py, sol, control));
         }
         Ok(results)
@@ -437,17 +453,13 @@ impl Setup {
         &self,
         py: Python<'_>,
         sol: &Solution,
-        control: Control,
         rms_slope: Option<f64>,
         plastic_fraction: Option<f64>,
     ) -> PyResult<Py<PyDict>> {
         let summary = PyDict::new(py);
         let (grid, modulus) = (self.grid, self.solid.modulus);
         let reduced_pressure = rms_slope.map(|g| sol.mean_pressure / (modulus * g));
-        let approach = match control {
-            Control::Approach(d) => Some(d),
-            Control::Pressure(_) => None,
-        };
+        let approach = sol.approach;
         let thickness = self.solid.kernel.thickness();
         let adhesive = self.interface.adhesion();
         let attractive = adhesive.map(|_| sol.attractive_nodes as f64 / grid.len() as f64);

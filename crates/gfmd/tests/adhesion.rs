@@ -235,3 +235,128 @@ fn the_solve_is_the_same_on_every_thread_count() {
     let one = solve_on(1);
     assert!(one == solve_on(2) && one == solve_on(3), "the pressure depends on the thread count");
 }
+
+/// Solve each load of `loads` from the solution of the one before (its pressure and
+/// approach), as gfmd-relax --pressure P1,P2,… --adhesion does.
+fn loads_along(h: &[f64], interface: Interface, loads: &[f64], tol: f64) -> Vec<Solution> {
+    let n = (h.len() as f64).sqrt() as usize;
+    let mut out: Vec<Solution> = Vec::new();
+    for &p in loads {
+        let last = out.last();
+        let opts = Options {
+            tol,
+            start: last.map(|s| s.pressure.as_slice()),
+            start_approach: last.and_then(|s| s.approach),
+            ..Default::default()
+        };
+        let pr = Problem {
+            heights: h,
+            grid: Grid::lattice(n, n),
+            solid: Solid::half_space(1.0),
+            control: Control::Pressure(p),
+            interface,
+        };
+        let sol = solve(&pr, &opts).unwrap();
+        assert!(sol.converged, "p = {p}: {:?} at {:e}", sol.failure, sol.residual);
+        out.push(sol);
+    }
+    out
+}
+
+/// The largest |a − b| over the nodes.
+fn largest_difference(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+}
+
+/// Under a load the solution is the approach-controlled one at the approach it finds: a
+/// loading then unloading path of loads (a compression, then a tension on the neck) against
+/// the path of the approaches found, both at tol 1e-9. The load is met to the tolerance on the
+/// residual's pressure scale (W/ρ = 0.04 here), and the two pressures agree to 1e-7 W/ρ
+/// (measured: 1.3e-9 and 2.2e-9 W/ρ).
+#[test]
+fn a_load_is_the_approach_solution_at_the_approach_it_finds() {
+    let h = paraboloid(64, 50.0);
+    let interface = adhesive(AdhesionLaw::Exponential, 0.02, 0.5);
+    let (tol, peak) = (1e-9, 0.02 / 0.5);
+    let loads = [2e-3, -5e-4];
+    let under_load = loads_along(&h, interface, &loads, tol);
+    let mut start: Option<Vec<f64>> = None;
+    for (sol, p) in under_load.iter().zip(loads) {
+        let d = sol.approach.unwrap();
+        assert!((sol.mean_pressure - p).abs() <= tol * peak, "{} for {p}", sol.mean_pressure);
+        let opts = Options { tol, start: start.as_deref(), ..Default::default() };
+        let at = solve(&problem(&h, d, interface), &opts).unwrap();
+        assert!(at.converged, "d = {d}: {:?}", at.failure);
+        let worst = largest_difference(&sol.pressure, &at.pressure);
+        eprintln!("load {p}: approach {d}, pressures within {worst:e}");
+        assert!(worst <= 1e-7 * peak, "load {p}, approach {d}: pressures {worst:e} apart");
+        assert_eq!(sol.contact_nodes, at.contact_nodes);
+        start = Some(at.pressure);
+    }
+    assert!(under_load[1].contact_nodes > 0, "the tension is held by a neck");
+}
+
+/// A path of loads on a sphere retraces the force–approach points of a path of approaches on
+/// its stable branch (where the force falls as the sheet is pulled out): the loads of an
+/// unloading path of approaches give back its approaches to 1e-7: the load's slack, tol W/ρ,
+/// over the slope dp̄/dδ ≈ 4e-3 is 1e-8 (measured: within 2e-10).
+#[test]
+fn a_path_of_loads_retraces_the_stable_branch_of_a_path_of_approaches() {
+    let h = paraboloid(64, 50.0);
+    let interface = adhesive(AdhesionLaw::Exponential, 0.02, 0.5);
+    let tol = 1e-9;
+    let approaches = [0.8, 0.4, 0.15];
+    let forces = forces_along(&h, interface, &approaches, tol);
+    assert!(forces.windows(2).all(|w| w[1] < w[0]), "not one stable branch: {forces:?}");
+    let loads: Vec<f64> = forces.iter().map(|f| f / h.len() as f64).collect();
+    let under_load = loads_along(&h, interface, &loads, tol);
+    for ((sol, d), p) in under_load.iter().zip(approaches).zip(&loads) {
+        let found = sol.approach.unwrap();
+        eprintln!("load {p}: approach {found} against {d}");
+        assert!((found - d).abs() <= 1e-7, "load {p}: approach {found} against {d}");
+    }
+    assert!(loads[2] < 0.0, "the path reaches tension: {loads:?}");
+}
+
+/// Without work of adhesion a load is the hard wall's: the same contact and pressure as the
+/// default solver's hard wall at the same load, to the tolerance (tol 1e-9: pressures within
+/// 1e-8 of the largest; measured 1.3e-9).
+#[test]
+fn without_work_a_load_is_the_hard_walls() {
+    let h = paraboloid(64, 50.0);
+    let tol = 1e-9;
+    let p = 2e-3;
+    let glued = &loads_along(&h, adhesive(AdhesionLaw::Dugdale, 0.0, 0.5), &[p], tol)[0];
+    let pr = Problem { control: Control::Pressure(p), ..problem(&h, 0.0, Interface::HardWall) };
+    let wall = solve(&pr, &Options { tol, ..Default::default() }).unwrap();
+    assert!(wall.converged);
+    assert!((glued.mean_pressure / p - 1.0).abs() <= tol, "load {}", glued.mean_pressure);
+    assert_eq!(glued.contact_nodes, wall.contact_nodes);
+    let peak = wall.pressure.iter().cloned().fold(0.0, f64::max);
+    let worst = largest_difference(&glued.pressure, &wall.pressure);
+    eprintln!("W = 0 under a load: pressures within {worst:e} of {peak:e}");
+    assert!(worst <= 1e-8 * peak, "pressures {worst:e} apart, the largest {peak:e}");
+}
+
+/// A tension beyond the pull-off of the branch has no stable state: the solve ends not
+/// converged, and says so.
+#[test]
+fn a_tension_beyond_pull_off_is_not_held() {
+    let h = paraboloid(64, 50.0);
+    let interface = adhesive(AdhesionLaw::Exponential, 0.02, 0.5);
+    let held = &loads_along(&h, interface, &[1e-3], 1e-8)[0];
+    // The JKR pull-off, 1.5πWR, per node of the cell is 1.15e-3; DMT's 2πWR 1.53e-3.
+    let pr = Problem { control: Control::Pressure(-5e-3), ..problem(&h, 0.0, interface) };
+    let opts = Options {
+        start: Some(&held.pressure),
+        start_approach: held.approach,
+        ..Default::default()
+    };
+    let sol = solve(&pr, &opts).unwrap();
+    assert!(!sol.converged);
+    assert!(
+        sol.failure.as_deref().unwrap_or("").contains("beyond the pull-off"),
+        "{:?}",
+        sol.failure
+    );
+}

@@ -48,8 +48,9 @@ enum BoundaryArg {
 /// where that is larger (load control). With --hardness H the node term is the median of
 /// (p − H)/p̄, g/h_rms and p/p̄, and the rigid position removes the penetration of the nodes
 /// below H. With --adhesion the node term is |min((p − t(g))/P, g/h_rms)|, t(g) ≤ 0 the
-/// law's traction and P at least W/ρ, and pressure.npy is the net traction (negative where
-/// attractive).
+/// law's traction and P at least W/ρ, the load term under --pressure p̄ is |mean p − p̄|/P
+/// (pressure.npy is not rescaled to the load), and pressure.npy is the net traction (negative
+/// where attractive).
 /// A run that does not reach --tol exits 1 and writes no result.
 ///
 /// Built with `make mpi` and started by `mpirun -np R` or `srun`, the ranks share one periodic
@@ -62,7 +63,12 @@ struct Args {
     /// Surface heights (.npy with optional sidecar).
     surface: PathBuf,
     /// Mean pressure p̄ (load control). A comma-separated list solves each load in this run
-    /// and writes RUN/p<P>/ per load (P as written), the same files in each.
+    /// and writes RUN/p<P>/ per load (P as written), the same files in each. With --adhesion
+    /// p̄ may be zero or negative (tension), and the list is a path as --approach's is (values
+    /// may repeat, RUN/step<K>/, RUN/path.csv with the approach each load is found at): each
+    /// load is found by a root-find on the approach from the step before, on the branch it
+    /// follows, where that branch is stable under a load (force rising with the approach); a
+    /// tension beyond the branch's pull-off has no stable state and fails the run (exit 1).
     #[arg(
         long,
         required_unless_present = "approach",
@@ -75,7 +81,8 @@ struct Args {
     /// (so loading and unloading follow their own branches), values may repeat, and each step
     /// writes RUN/step<K>/ (K = 000, 001, … in the order given) and a row of RUN/path.csv
     /// (step, approach, mean_pressure, repulsive_fraction, attractive_fraction, iterations,
-    /// residual), also written for a single adhesive approach. With --adhesion d may be
+    /// residual), also written for a single adhesive approach or load. A step that fails
+    /// (exit 1) is named by its number and value, and nothing of the run is written. With --adhesion d may be
     /// negative (the sheet above the highest summit).
     #[arg(long, value_delimiter = ',')]
     approach: Vec<String>,
@@ -123,9 +130,9 @@ struct Args {
     /// mean pressure (--pressure H makes every node plastic).
     #[arg(long)]
     hardness: Option<f64>,
-    /// An adhesive traction beside the hard wall (bccg, periodic grids, --approach): exp, the
-    /// energy per area −W exp(−g/ρ); dugdale, the Maugis–Dugdale traction −W/ρ for gaps below
-    /// ρ. Needs --work and --range.
+    /// An adhesive traction beside the hard wall (bccg, periodic grids, --approach or
+    /// --pressure): exp, the energy per area −W exp(−g/ρ); dugdale, the Maugis–Dugdale traction
+    /// −W/ρ for gaps below ρ. Needs --work and --range.
     #[arg(long, value_name = "exp|dugdale")]
     adhesion: Option<String>,
     /// Work of adhesion W ≥ 0 of --adhesion, energy per area (pressure × length).
@@ -204,9 +211,10 @@ fn run() -> gfmd::Result<()> {
     let mut folders = prepare_folders(&a, &runs)?;
     // Every load's files are staged here and moved into place together after the last solve.
     let mut commit = Commit::new();
-    let mut previous: Option<Vec<f64>> = None;
+    let mut previous: Option<(Vec<f64>, Option<f64>)> = None;
     let mut history = Vec::new();
     let mut path = Vec::new();
+    let steps = writes_path(&a);
     for (step, (control, dir)) in runs.into_iter().enumerate() {
         let problem = Problem { heights, grid, solid, control, interface };
         // (The same for every load of the list: it depends on the surface, grid and tolerance.)
@@ -220,16 +228,29 @@ fn run() -> gfmd::Result<()> {
             &problem,
             (solver, rms_slope),
             &dir,
-            (previous.as_deref(), None),
+            (previous.as_ref().map(|(p, d)| (p.as_slice(), *d)), None),
             (&mut commit, &mut history),
-        )?;
+        )
+        .map_err(|e| if steps { at_step(e, step, control) } else { e })?;
         path.push(PathRow::of(step, control, &solution));
-        previous = keep.then_some(solution.pressure);
+        previous = keep.then_some((solution.pressure, solution.approach));
     }
     stage_path(&a, &path, &mut commit)?;
     commit.finish()?;
     folders.keep();
     Ok(())
+}
+
+/// A failed step of a path, named by its number and its approach or load.
+fn at_step(e: Error, step: usize, control: Control) -> Error {
+    let value = match control {
+        Control::Approach(d) => format!("approach {d}"),
+        Control::Pressure(p) => format!("load {p}"),
+    };
+    match e {
+        Error::Failed(why) => Error::Failed(format!("step {step} ({value}): {why}")),
+        other => other,
+    }
 }
 
 /// The fields --fields can name.
@@ -253,9 +274,10 @@ fn stage_path(a: &Args, path: &[PathRow], commit: &mut Commit) -> gfmd::Result<(
     })
 }
 
-/// Whether the run writes RUN/path.csv: a list of approaches, or an adhesive approach.
+/// Whether the run writes RUN/path.csv: a list of approaches, or an adhesive run (approaches
+/// or loads).
 fn writes_path(a: &Args) -> bool {
-    a.approach.len() > 1 || (a.approach.len() == 1 && a.adhesion.is_some())
+    a.approach.len() > 1 || a.adhesion.is_some()
 }
 
 /// The solid of --modulus, --kernel, --thickness and --poisson (the lattice's spacing is the
@@ -275,7 +297,8 @@ fn solver_of(s: SolverArg) -> Solver {
 }
 
 /// The loads of --pressure, each with its text as given (the folder name of a list); a load
-/// given twice (in any spelling) is refused, as its folder would be written twice.
+/// given twice (in any spelling) is refused, as its folder would be written twice, except in
+/// an adhesive path, whose folders are numbered.
 fn loads_of(a: &Args) -> gfmd::Result<Vec<(String, f64)>> {
     let loads = a
         .pressure
@@ -287,6 +310,9 @@ fn loads_of(a: &Args) -> gfmd::Result<Vec<(String, f64)>> {
                 .map_err(|_| Error::input(format!("--pressure: '{t}' is not a number")))
         })
         .collect::<gfmd::Result<Vec<_>>>()?;
+    if a.adhesion.is_some() {
+        return Ok(loads);
+    }
     for (i, (t, p)) in loads.iter().enumerate() {
         if let Some((first, _)) = loads[..i].iter().find(|(_, q)| q == p) {
             return Err(Error::input(format!(
@@ -330,6 +356,12 @@ fn runs_of(
             .map(|(i, d)| (Control::Approach(*d), a.output.join(step_folder(i, approaches.len()))))
             .collect(),
         (1, _) => vec![(Control::Pressure(loads[0].1), a.output.clone())],
+        // With adhesion a list of loads is a path.
+        (k, _) if a.adhesion.is_some() => loads
+            .iter()
+            .enumerate()
+            .map(|(i, (_, p))| (Control::Pressure(*p), a.output.join(step_folder(i, k))))
+            .collect(),
         _ => loads
             .iter()
             .map(|(t, p)| (Control::Pressure(*p), a.output.join(format!("p{t}"))))
@@ -486,15 +518,15 @@ fn check_run_outputs(a: &Args, runs: &[(Control, PathBuf)]) -> gfmd::Result<()> 
 }
 
 /// Solve one problem and stage its folder's files in `commit`; `(solver, rms_slope)` are the
-/// solver and the surface's ḡ, `(start, slab)` the pressure to start from and the ranks that
-/// share the field.
+/// solver and the surface's ḡ, `(start, slab)` the pressure to start from (with the approach
+/// it is at, where known) and the ranks that share the field.
 fn relax_one(
     a: &Args,
     surf: &Field,
     problem: &Problem,
     (solver, rms_slope): (Solver, Option<f64>),
     output: &Path,
-    (start, slab): (Option<&[f64]>, Option<&Arc<Slab>>),
+    (start, slab): (Option<(&[f64], Option<f64>)>, Option<&Arc<Slab>>),
     (commit, history): (&mut Commit, &mut Vec<LoadHistoryRow>),
 ) -> gfmd::Result<Solution> {
     // On the ranks of an MPI job rank 0 reports and writes what is not the ranks' rows.
@@ -540,7 +572,7 @@ fn solve_with_progress(
     a: &Args,
     problem: &Problem,
     solver: Solver,
-    (start, slab): (Option<&[f64]>, Option<&Arc<Slab>>),
+    (start, slab): (Option<(&[f64], Option<f64>)>, Option<&Arc<Slab>>),
     lead: bool,
 ) -> gfmd::Result<Solution> {
     let bar = if a.quiet || !lead { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
@@ -560,7 +592,8 @@ fn solve_with_progress(
         max_iter: a.max_iter,
         step_factor: a.step_factor,
         progress: Some(&progress),
-        start,
+        start: start.map(|(p, _)| p),
+        start_approach: start.and_then(|(_, d)| d),
         slab,
     };
     let sol = solve(problem, &opts)?;
@@ -702,10 +735,7 @@ fn summary_of(
 ) -> Summary {
     let (grid, solid) = (problem.grid, problem.solid);
     let modulus = solid.modulus;
-    let approach = match problem.control {
-        Control::Approach(d) => Some(d),
-        Control::Pressure(_) => None,
-    };
+    let approach = sol.approach;
     let reduced_pressure = rms_slope.map(|g| sol.mean_pressure / (modulus * g));
     // On ranks the pressure is this rank's rows: the plastic nodes are counted over every rank.
     let plastic_fraction = match slab {
@@ -753,11 +783,12 @@ fn summary_of(
     }
 }
 
-/// One row of RUN/path.csv: a step of a path of approaches.
+/// One row of RUN/path.csv: a step of a path of approaches or (with adhesion) loads.
 #[derive(Default, serde::Serialize)]
 struct PathRow {
     /// The step's index, from 0, as in its folder's name.
     step: usize,
+    /// The approach given, or under a load the one found.
     approach: f64,
     /// The net force per nominal area (negative in tension).
     mean_pressure: f64,
@@ -771,11 +802,11 @@ struct PathRow {
 
 impl PathRow {
     fn of(step: usize, control: Control, sol: &Solution) -> PathRow {
-        let (Control::Approach(approach) | Control::Pressure(approach)) = control;
+        let (Control::Approach(given) | Control::Pressure(given)) = control;
         let n = sol.pressure.len().max(1) as f64;
         PathRow {
             step,
-            approach,
+            approach: sol.approach.unwrap_or(given),
             mean_pressure: sol.mean_pressure,
             repulsive_fraction: sol.area_fraction,
             attractive_fraction: sol.attractive_nodes as f64 / n,
@@ -798,7 +829,7 @@ struct LoadHistoryRow {
 }
 
 /// RUN/summary.csv (contract: n, mean_pressure, area_fraction, iterations, residual, seconds,
-/// solver); `approach` is empty in load control, `time_step` for the solvers that have none.
+/// solver); `approach` is empty in load control without adhesion (with it, the approach found), `time_step` for the solvers that have none.
 #[derive(Default, serde::Serialize)]
 struct Summary {
     n: usize,

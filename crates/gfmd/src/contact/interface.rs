@@ -18,7 +18,8 @@ pub enum Interface {
     },
     /// The hard wall (g ≥ 0) with an attractive traction t(g) ≤ 0 at every node: the pressure
     /// is p = t(g) + p_r, with the repulsive part p_r ≥ 0 only where g = 0. Solved by the
-    /// projected quasi-Newton method of `contact/adhesion.rs`.
+    /// projected quasi-Newton method of `contact/adhesion.rs`, under a load by the root-find on
+    /// the approach of `contact/adhesive_load.rs`.
     Adhesive(Adhesion),
 }
 

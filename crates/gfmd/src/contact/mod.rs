@@ -1,7 +1,8 @@
 //! Frictionless contact of an elastic half-space with a rigid rough surface (a hard wall,
 //! perfectly plastic asperities of a given hardness, or the hard wall with an adhesive
 //! traction: [`Interface`]), solved four ways that all stop on the same residual; adhesion, a
-//! nonconvex problem, by `bccg`'s projected L-BFGS on the gap (`contact/adhesion.rs`).
+//! nonconvex problem, by `bccg`'s projected L-BFGS on the gap (`contact/adhesion.rs`), under a
+//! load by a root-find on the approach around it (`contact/adhesive_load.rs`).
 //!
 //! Conventions: the rigid surface has heights h(r); the elastic sheet sits at z(r) = u(r) + c,
 //! where u = G * p is the displacement caused by the contact pressure p (zero-mean on a
@@ -30,6 +31,7 @@
 //! grids.
 
 mod adhesion;
+mod adhesive_load;
 mod bccg;
 mod dynamics;
 mod interface;
@@ -122,6 +124,10 @@ pub struct Options<'a> {
     /// multi-resolution start does not apply; the others ignore it), e.g. the solution at a
     /// neighbouring load; rescaled to the target load.
     pub start: Option<&'a [f64]>,
+    /// With adhesion under a load: the approach of `start` (the [`Solution::approach`] of the
+    /// step before), where the search for the load's approach begins; without it the search
+    /// begins at approach 0 (the sheet on the highest summit). Ignored otherwise.
+    pub start_approach: Option<f64>,
     /// The ranks the field is shared by, if more than this process (`--features mpi`): the
     /// heights are this rank's rows, and so is the solution's pressure. Solved by `bccg` or
     /// `cg` on a periodic grid, in bands of [`band_rows`].
@@ -137,6 +143,7 @@ impl Default for Options<'_> {
             step_factor: 1.0,
             progress: None,
             start: None,
+            start_approach: None,
             slab: None,
         }
     }
@@ -174,7 +181,10 @@ pub struct Solution {
     pub attractive_nodes: usize,
     /// With adhesion, the gap the solver ends on, exactly 0 on the repulsive contact; else None.
     pub gap: Option<Vec<f64>>,
-    /// Iterations the solver made.
+    /// The approach of the solution: the one given in displacement control, with adhesion under
+    /// a load the one found; None under a load without adhesion.
+    pub approach: Option<f64>,
+    /// Iterations the solver made (with adhesion under a load, every solve of the search).
     pub iterations: usize,
     /// [`evaluate`] of `pressure`.
     pub residual: f64,
@@ -323,7 +333,11 @@ impl Problem<'_> {
         self.solid.check(self.grid)?;
         check_interface(self)?;
         match self.control {
-            Control::Pressure(p) if !(p > 0.0 && p.is_finite()) => {
+            // With adhesion a load may be zero or tensile.
+            Control::Pressure(p) if self.interface.adhesion().is_some() && !p.is_finite() => {
+                Err(Error::input(format!("the mean pressure must be finite, got {p}")))
+            }
+            Control::Pressure(p) if self.interface.adhesion().is_none() && !(p > 0.0 && p.is_finite()) => {
                 Err(Error::input(format!("the mean pressure must be positive and finite, got {p}")))
             }
             // An adhesive sheet above the highest summit still feels the attraction.
@@ -548,7 +562,7 @@ fn check_interface(problem: &Problem) -> Result<()> {
 }
 
 /// An adhesive law's parameters (W ≥ 0 and ρ > 0, finite) and what its solver takes: a
-/// periodic grid, displacement control, and the memory of its L-BFGS pairs.
+/// periodic grid and the memory of its L-BFGS pairs.
 fn check_adhesion(problem: &Problem, a: Adhesion) -> Result<()> {
     if !(a.work >= 0.0 && a.work.is_finite() && a.work <= MAX_HEIGHT) {
         return Err(Error::input(format!(
@@ -565,13 +579,6 @@ fn check_adhesion(problem: &Problem, a: Adhesion) -> Result<()> {
     if !problem.grid.periodic {
         return Err(Error::input(
             "adhesion is solved on periodic grids: give --boundary periodic (the stiffness of a free boundary is not diagonal in Fourier space)",
-        ));
-    }
-    if let Control::Pressure(_) = problem.control {
-        // Under a load the adhesive branches are not all reachable (past the pull-off there is
-        // no equilibrium, and jump-in and jump-out are jumps of the approach at a given load).
-        return Err(Error::input(
-            "adhesion is solved in displacement control: give --approach (a list is a loading path)",
         ));
     }
     let pairs = 2.0 * adhesion::MEMORY as f64;
@@ -849,7 +856,7 @@ pub const MIN_TOL: f64 = 1e-15;
 /// does not apply. A load sweep keeps the last solution only then.
 pub fn uses_given_start(problem: &Problem, opts: &Options) -> bool {
     if problem.interface.adhesion().is_some() {
-        // A path of approaches follows its branch from the step before.
+        // A path of approaches or loads follows its branch from the step before.
         return opts.solver == Solver::Bccg;
     }
     opts.solver == Solver::Bccg && !bccg::coarse_start_applies(problem, opts)
@@ -885,12 +892,16 @@ pub fn solve(problem: &Problem, opts: &Options) -> Result<Solution> {
     let clock = Instant::now();
     let mut sol = match opts.solver {
         Solver::Cg => polonsky_keer::solve(problem, opts, clock)?,
-        Solver::Bccg if problem.interface.adhesion().is_some() => {
-            adhesion::solve(problem, opts, clock)?
-        }
+        Solver::Bccg if problem.interface.adhesion().is_some() => match problem.control {
+            Control::Approach(_) => adhesion::solve(problem, opts, clock)?,
+            Control::Pressure(_) => adhesive_load::solve(problem, opts, clock)?,
+        },
         Solver::Bccg => bccg::solve(problem, opts, clock)?,
         Solver::Gfmd | Solver::Fire => dynamics::solve(problem, opts, clock)?,
     };
+    if let Control::Approach(d) = problem.control {
+        sol.approach = Some(d);
+    }
     sol.seconds = clock.elapsed().as_secs_f64();
     Ok(sol)
 }
@@ -951,6 +962,7 @@ pub(crate) fn finish(
         area_fraction: contact_nodes as f64 / n as f64,
         attractive_nodes: 0,
         gap: None,
+        approach: None,
         iterations,
         residual,
         converged: residual <= tol,
