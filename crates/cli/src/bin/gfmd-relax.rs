@@ -241,6 +241,9 @@ fn run() -> gfmd::Result<()> {
     Ok(())
 }
 
+/// A solve's start: the pressure of the step before and, where known, its approach.
+type Start<'a> = (&'a [f64], Option<f64>);
+
 /// A failed step of a path, named by its number and its approach or load.
 fn at_step(e: Error, step: usize, control: Control) -> Error {
     let value = match control {
@@ -526,7 +529,7 @@ fn relax_one(
     problem: &Problem,
     (solver, rms_slope): (Solver, Option<f64>),
     output: &Path,
-    (start, slab): (Option<(&[f64], Option<f64>)>, Option<&Arc<Slab>>),
+    (start, slab): (Option<Start>, Option<&Arc<Slab>>),
     (commit, history): (&mut Commit, &mut Vec<LoadHistoryRow>),
 ) -> gfmd::Result<Solution> {
     // On the ranks of an MPI job rank 0 reports and writes what is not the ranks' rows.
@@ -572,7 +575,7 @@ fn solve_with_progress(
     a: &Args,
     problem: &Problem,
     solver: Solver,
-    (start, slab): (Option<(&[f64], Option<f64>)>, Option<&Arc<Slab>>),
+    (start, slab): (Option<Start>, Option<&Arc<Slab>>),
     lead: bool,
 ) -> gfmd::Result<Solution> {
     let bar = if a.quiet || !lead { ProgressBar::hidden() } else { ProgressBar::new_spinner() };

@@ -32,11 +32,12 @@ const OVERSHOOT: f64 = 1.25;
 /// The most a walking step grows over the one before.
 const GROWTH: f64 = 4.0;
 
-/// One solved approach: δ, the force F(δ) (the mean pressure) and its solution.
+/// One solved approach: δ, the force F(δ) (the mean pressure) and its solution (boxed: the
+/// search moves points around).
 struct Point {
     approach: f64,
     force: f64,
-    solution: Solution,
+    solution: Box<Solution>,
 }
 
 /// How a search ends: at the load, or short of it with the reason.
@@ -115,7 +116,7 @@ impl<'a> Search<'a> {
         );
         self.iterations += solution.iterations;
         self.applications += solution.operator_applications;
-        Ok(Point { approach: d, force: solution.mean_pressure, solution })
+        Ok(Point { approach: d, force: solution.mean_pressure, solution: Box::new(solution) })
     }
 
     /// `d`, or where it is at or past full contact (no periodic solution), halfway from `from`
@@ -257,7 +258,7 @@ impl<'a> Search<'a> {
             End::Held(p) => (p, None),
             End::Lost(p, why) => (p, Some(why)),
         };
-        let mut sol = point.solution;
+        let mut sol = *point.solution;
         let load_error = (sol.mean_pressure - self.target).abs() / self.scale;
         sol.residual = sol.residual.max(load_error);
         sol.converged = failure.is_none() && sol.residual <= self.opts.tol;
