@@ -34,10 +34,10 @@ displacement of zero mean. ContactMechanics' gap is disp - h - offset with a per
 half-space whose mean displacement is held by a spring (stiffness_q0, the lowest non-zero
 stiffness by default); so ContactMechanics is run first at offset = d - max(h), and
 gfmd-relax at the approach that ContactMechanics' tightest run reached, d - mean(disp), the
-same gap field (a looser run's error in its mean displacement is part of its error). A node is in repulsive contact in ContactMechanics where its
-gap is 0 (compute_nb_contact_pts; its compute_nb_repulsive_pts, which also asks for a positive
-net pressure, is printed beside it); in gfmd-relax where its repulsive pressure is (path.csv:
-repulsive_fraction).
+same gap field (a looser run's error in its mean displacement is part of its error). A node
+is in repulsive contact in ContactMechanics where its gap is 0 (compute_nb_contact_pts; its
+compute_nb_repulsive_pts, which also asks for a positive net pressure, is printed beside it);
+in gfmd-relax where its repulsive pressure is (path.csv: repulsive_fraction).
 """
 
 import argparse

@@ -241,8 +241,9 @@ fn solve_released(
 ///
 /// Raises:
 ///     TypeError: heights not a 2-D real array; pressure not a number or a sequence.
-///     ValueError: NaN or infinite heights, a load that is negative, zero or not finite, an
-///         unknown solver or boundary, a tolerance out of range (gfmd-relax's message).
+///     ValueError: NaN or infinite heights, a load that is negative, zero or not finite (with
+///         adhesion: not finite), an unknown solver or boundary, a tolerance out of range
+///         (gfmd-relax's message).
 ///     ConvergenceError: tol not reached within max_iter, or with adhesion a load beyond the
 ///         pull-off (a RuntimeError); in a path the message names the step and its value.
 ///

@@ -300,7 +300,8 @@ fn largest_difference(a: &[f64], b: &[f64]) -> f64 {
 /// loading then unloading path of loads (a compression, then a tension on the neck) against
 /// the path of the approaches found, both at tol 1e-9. The load is met to the tolerance on the
 /// residual's pressure scale (W/ρ = 0.04 here), and the two pressures agree to 1e-7 W/ρ
-/// (measured: 1.3e-9 and 2.2e-9 W/ρ).
+/// (measured: 4.4e-10 and 3.3e-10 W/ρ); the residual recomputed from the pressure alone is
+/// within 2 tol.
 #[test]
 fn a_load_is_the_approach_solution_at_the_approach_it_finds() {
     let h = paraboloid(64, 50.0);
@@ -312,6 +313,11 @@ fn a_load_is_the_approach_solution_at_the_approach_it_finds() {
     for (sol, p) in under_load.iter().zip(loads) {
         let d = sol.approach.unwrap();
         assert!((sol.mean_pressure - p).abs() <= tol * peak, "{} for {p}", sol.mean_pressure);
+        // The residual recomputed from the pressure alone, the load term on the same scale (2 tol:
+        // the gap from u = G * p, not the solver's own, as check_law allows).
+        let loaded = Problem { control: Control::Pressure(p), ..problem(&h, 0.0, interface) };
+        let recomputed = evaluate(&loaded, &sol.pressure).residual;
+        assert!(recomputed <= 2.0 * tol, "load {p}: residual from the pressure {recomputed:e}");
         let opts = Options { tol, start: start.as_deref(), ..Default::default() };
         let at = solve(&problem(&h, d, interface), &opts).unwrap();
         assert!(at.converged, "d = {d}: {:?}", at.failure);

@@ -6,7 +6,9 @@
 //! say how close to the applications it made, and to a single one, an iteration keeps.
 
 use clap::Parser;
-use gfmd::contact::{solve, Adhesion, AdhesionLaw, Control, Interface, Options, Problem, Solver};
+use gfmd::contact::{
+    solve, Adhesion, AdhesionLaw, Control, Interface, Options, Problem, Solver, MIN_TOL,
+};
 use gfmd::elastic::{self, Grid, Kernel, Solid};
 use gfmd::surface::{generate, Normalisation, SurfaceSpec};
 use std::time::Instant;
@@ -405,9 +407,9 @@ fn plastic_against_wall(n: usize, repeat: usize, shares: &[f64]) -> gfmd::Result
 /// The adhesive solves of `Args::adhesion`: one row per tolerance, the fastest of `repeat`
 /// rounds, the tolerances alternated within a round.
 fn adhesive_solves(n: usize, approach: f64, repeat: usize, tols: &[f64]) -> gfmd::Result<()> {
-    if let Some(t) = tols.iter().find(|t| !(**t >= 1e-15 && **t < 1.0)) {
+    if let Some(t) = tols.iter().find(|t| !(**t >= MIN_TOL && **t < 1.0)) {
         return Err(gfmd::Error::input(format!(
-            "--adhesion: tolerances are in [1e-15, 1), got {t}"
+            "--adhesion: tolerances are in [{MIN_TOL:e}, 1), got {t}"
         )));
     }
     if !approach.is_finite() {

@@ -82,8 +82,8 @@ struct Args {
     /// writes RUN/step<K>/ (K = 000, 001, … in the order given) and a row of RUN/path.csv
     /// (step, approach, mean_pressure, repulsive_fraction, attractive_fraction, iterations,
     /// residual), also written for a single adhesive approach or load. A step that fails
-    /// (exit 1) is named by its number and value, and nothing of the run is written. With --adhesion d may be
-    /// negative (the sheet above the highest summit).
+    /// (exit 1) is named by its number and value, and nothing of the run is written. With
+    /// --adhesion d may be negative (the sheet above the highest summit).
     #[arg(long, value_delimiter = ',')]
     approach: Vec<String>,
     /// Output folder (created if missing).
@@ -832,7 +832,8 @@ struct LoadHistoryRow {
 }
 
 /// RUN/summary.csv (contract: n, mean_pressure, area_fraction, iterations, residual, seconds,
-/// solver); `approach` is empty in load control without adhesion (with it, the approach found), `time_step` for the solvers that have none.
+/// solver); `approach` is empty in load control without adhesion (with it, the approach
+/// found), `time_step` for the solvers that have none.
 #[derive(Default, serde::Serialize)]
 struct Summary {
     n: usize,

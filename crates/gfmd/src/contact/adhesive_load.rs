@@ -110,10 +110,13 @@ impl<'a> Search<'a> {
         let opts = Options { start: from, start_approach: None, ..*self.opts };
         let solution = adhesion::solve(&problem, &opts, self.clock)?;
         self.solves += 1;
-        let offset = self.iterations;
-        self.history.extend(
-            solution.history.iter().map(|r| HistoryRow { iteration: r.iteration + offset, ..*r }),
-        );
+        // The rows count on from the solves before, as the solution's totals do.
+        let (done, applied) = (self.iterations, self.applications);
+        self.history.extend(solution.history.iter().map(|r| HistoryRow {
+            iteration: r.iteration + done,
+            applications: r.applications + applied,
+            ..*r
+        }));
         self.iterations += solution.iterations;
         self.applications += solution.operator_applications;
         Ok(Point { approach: d, force: solution.mean_pressure, solution: Box::new(solution) })

@@ -467,10 +467,14 @@ pub fn natural_residual(p: &[f64], g: &[f64], s: Scales, interface: Interface) -
         .reduce(|| 0.0, f64::max)
 }
 
-fn load_error(p: &[f64], target: Option<f64>) -> f64 {
-    match target {
-        Some(t) => (ordered_sum(p) / p.len() as f64 / t - 1.0).abs(),
-        None => 0.0,
+/// The load term of the residual in load control at the mean pressure `mean`: |p̄/P − 1|, and
+/// with adhesion (where P may be zero or tensile) |p̄ − P| on the residual's pressure scale
+/// `scale`, the term the adhesive search under a load stops on.
+fn load_error(mean: f64, target: Option<f64>, interface: Interface, scale: f64) -> f64 {
+    match (target, interface) {
+        (Some(t), Interface::Adhesive(_)) => (mean - t).abs() / scale,
+        (Some(t), _) => (mean / t - 1.0).abs(),
+        (None, _) => 0.0,
     }
 }
 
@@ -506,8 +510,12 @@ pub(crate) fn evaluate_with(
     let gap: Vec<f64> = sheet.par_iter().zip(h.par_iter()).map(|(z, h)| z - h).collect();
     let mean_p = ordered_sum(pressure) / pressure.len() as f64;
     let s = problem.scales(mean_p);
-    let residual = natural_residual(pressure, &gap, s, problem.interface)
-        .max(load_error(pressure, problem.target_pressure()));
+    let residual = natural_residual(pressure, &gap, s, problem.interface).max(load_error(
+        mean_p,
+        problem.target_pressure(),
+        problem.interface,
+        s.pressure,
+    ));
     Evaluation { residual, sheet, gap, rigid_position: c }
 }
 
