@@ -16,7 +16,8 @@
 //! It is zero exactly at a solution, and it measures penetration (g < 0), tensile pressure
 //! (p < 0) and violated complementarity (p > 0 and g > 0) alike. With a hardness H the node
 //! term is |mid((p − H)/P, g/ℓ, p/P)| ([`Interface::node_residual`]), and the rigid position
-//! removes the penetration of the nodes below H. For a pressure field alone
+//! removes the penetration of the nodes below H. With adhesion P is at least W/ρ (a load may
+//! be zero or tensile) and the load term is |mean(p) − p̄|/P. For a pressure field alone
 //! (what `gfmd-relax` writes), g is computed from u = G * p with the rigid position c that
 //! just removes all penetration, so the reported residual can be recomputed from the output by
 //! anyone ([`evaluate`]).
