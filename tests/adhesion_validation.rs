@@ -56,21 +56,34 @@ fn sphere_pull_off_at_small_tabor_parameter_is_maugis_dugdale() {
     let range = sphere_units.dugdale_range(lambda);
     let surf = sphere(&dir, n, radius);
     let path: Vec<String> = (0..=10).map(|i| format!("{:.1}", 0.2 - 0.1 * i as f64)).collect();
+    let least = least_force_along(&dir, &surf, n * n, &path, work, range);
+    let measured = least / sphere_units.force_unit();
+    let theory = SphereModel::MaugisDugdale(lambda).pull_off().unwrap().force;
+    assert!((measured / theory - 1.0).abs() < 0.01, "pull-off {measured} against {theory}");
+}
+
+/// The least total force along the approach path `path` of the surface `surf` (`nodes` nodes)
+/// under the Dugdale law of work `work` and range `range`, solved by gfmd-relax into dir/run.
+fn least_force_along(
+    dir: &Path,
+    surf: &Path,
+    nodes: usize,
+    path: &[String],
+    work: f64,
+    range: f64,
+) -> f64 {
     let out = dir.join("run");
     let o = run(tool("gfmd-relax")
-        .arg(&surf)
+        .arg(surf)
         .arg(format!("--approach={}", path.join(",")))
         .args(["--adhesion", "dugdale", "--work", &work.to_string()])
         .args(["--range", &range.to_string(), "--tol", "1e-8", "-q", "-o"])
         .arg(&out));
     assert!(o.status.success(), "{}", common::stderr(&o));
-    let least = csv_rows(&out.join("path.csv"))
+    csv_rows(&out.join("path.csv"))
         .iter()
-        .map(|r| num(r, "mean_pressure") * (n * n) as f64)
-        .fold(f64::INFINITY, f64::min);
-    let measured = least / sphere_units.force_unit();
-    let theory = SphereModel::MaugisDugdale(lambda).pull_off().unwrap().force;
-    assert!((measured / theory - 1.0).abs() < 0.01, "pull-off {measured} against {theory}");
+        .map(|r| num(r, "mean_pressure") * nodes as f64)
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// The least force (in πWR) along an unloading path of the sphere with the Dugdale law at
@@ -90,18 +103,7 @@ fn refined_sphere_pull_off(dir: &Path, lambda: f64, scale: f64) -> (f64, f64) {
     let path: Vec<String> = (0..=12)
         .map(|i| format!("{:.6}", (0.1 - 0.05 * i as f64) * units.approach_unit()))
         .collect();
-    let out = dir.join("run");
-    let o = run(tool("gfmd-relax")
-        .arg(&surf)
-        .arg(format!("--approach={}", path.join(",")))
-        .args(["--adhesion", "dugdale", "--work", &units.work.to_string()])
-        .args(["--range", &range.to_string(), "--tol", "1e-8", "-q", "-o"])
-        .arg(&out));
-    assert!(o.status.success(), "{}", common::stderr(&o));
-    let least = csv_rows(&out.join("path.csv"))
-        .iter()
-        .map(|r| num(r, "mean_pressure") * (n * n) as f64)
-        .fold(f64::INFINITY, f64::min);
+    let least = least_force_along(&dir, &surf, n * n, &path, units.work, range);
     let theory = SphereModel::MaugisDugdale(lambda).pull_off().unwrap().force;
     (least / units.force_unit(), theory)
 }
