@@ -407,11 +407,7 @@ impl Setup {
                         self.tol, self.max_iter
                     )
                 });
-                let step = match control {
-                    Control::Approach(d) if path => format!("step {k} (approach {d}): "),
-                    Control::Pressure(p) if path => format!("step {k} (load {p}): "),
-                    _ => String::new(),
-                };
+                let step = if path { format!("{}: ", control.step_name(k)) } else { String::new() };
                 return Err(ConvergenceError::new_err(format!(
                     "{step}{why}: residual {:e} after {} iterations ({:.2} s); no result written",
                     sol.residual, sol.iterations, sol.seconds

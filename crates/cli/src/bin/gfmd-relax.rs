@@ -246,12 +246,8 @@ type Start<'a> = (&'a [f64], Option<f64>);
 
 /// A failed step of a path, named by its number and its approach or load.
 fn at_step(e: Error, step: usize, control: Control) -> Error {
-    let value = match control {
-        Control::Approach(d) => format!("approach {d}"),
-        Control::Pressure(p) => format!("load {p}"),
-    };
     match e {
-        Error::Failed(why) => Error::Failed(format!("step {step} ({value}): {why}")),
+        Error::Failed(why) => Error::Failed(format!("{}: {why}", control.step_name(step))),
         other => other,
     }
 }

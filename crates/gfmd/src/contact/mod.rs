@@ -90,6 +90,17 @@ pub enum Control {
     Approach(f64),
 }
 
+impl Control {
+    /// The name of step `step` of a path of these controls in messages: `step K (approach d)`
+    /// or `step K (load p)`.
+    pub fn step_name(self, step: usize) -> String {
+        match self {
+            Control::Approach(d) => format!("step {step} (approach {d})"),
+            Control::Pressure(p) => format!("step {step} (load {p})"),
+        }
+    }
+}
+
 /// One contact problem. Heights are row-major (ny, nx).
 #[derive(Clone, Copy, Debug)]
 pub struct Problem<'a> {
